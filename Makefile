@@ -1,0 +1,45 @@
+# resvib: `make test` and `make run` work on a fresh clone with only Python 3.11+.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed-stamp
+
+.PHONY: all derive check-generated test run bench lint clean
+
+all: test
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[test]"
+	touch $(STAMP)
+
+## regenerate generated/ from derive/ (deterministic)
+derive: $(STAMP)
+	$(BIN)/python -m derive generated
+
+## fail with a diff when the checked-in generated/ is stale
+check-generated: $(STAMP)
+	@tmp=$$(mktemp -d); \
+	$(BIN)/python -m derive $$tmp || { rm -rf $$tmp; exit 1; }; \
+	if diff -ru -x __pycache__ generated $$tmp; then \
+		echo "check-generated: generated/ is up to date"; rm -rf $$tmp; \
+	else \
+		echo "check-generated: generated/ is stale; run 'make derive'"; rm -rf $$tmp; exit 1; \
+	fi
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
+test: $(STAMP) check-generated lint
+	$(BIN)/python -m pytest
+
+## reproduce every implemented thesis result into report/
+run: $(STAMP)
+	$(BIN)/resvib reproduce all --out report
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/run.py
+
+clean:
+	rm -rf $(VENV) report .pytest_cache

@@ -1,0 +1,189 @@
+"""The ``resvib`` console script.
+
+Every command takes ``--help``. Bad input prints one line ``resvib: error: ...``
+on stderr and exits with status 2, without a traceback and without writing
+partial output.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+
+from .errors import ResvibError
+
+__all__ = ["main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line and a ResvibError."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        raise ResvibError(f"{self.prog}: {message}")
+
+
+def _gains(text: str) -> tuple[float, float, float]:
+    parts = text.split(",")
+    if len(parts) != 3:
+        raise ResvibError(f"--pid = {text!r}: must be three numbers KP,KI,KD")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise ResvibError(f"--pid = {text!r}: must be three numbers KP,KI,KD") from None
+    return values  # type: ignore[return-value]
+
+
+def _print_json(data) -> None:
+    print(json.dumps(data, indent=2, allow_nan=False, default=_json_default))
+
+
+def _json_default(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"cannot serialise {type(value).__name__}")
+
+
+def _finite_list(values) -> list:
+    return [None if not np.isfinite(v) else float(v) for v in values]
+
+
+# ------------------------------------------------------------------ commands
+def _cmd_modes(args) -> int:
+    from .io import load_system
+
+    system = load_system(args.model)
+    modes = system.linear_model().modes()
+    if args.json:
+        data = {key: _finite_list(values) for key, values in modes.to_dict().items()}
+        _print_json(data)
+        return 0
+    print(f"Modes of {system.name} ({system.linear_model().n_dof} DOF)")
+    print(f"{'mode':>4} {'f_n (Hz)':>12} {'zeta':>10} {'f_d (Hz)':>12} {'t_h (s)':>12}")
+    for j, (fn, zeta, fd, th) in enumerate(
+        zip(modes.natural_frequencies_hz, modes.damping_ratios, modes.damped_frequencies_hz,
+            modes.half_periods_s, strict=True), start=1):
+        print(f"{j:>4} {fn:>12.6g} {zeta:>10.4g} {fd:>12.6g} {th:>12.6g}")
+    return 0
+
+
+def _polynomial_text(coefficients: Sequence[float]) -> str:
+    degree = len(coefficients) - 1
+    terms = []
+    for i, c in enumerate(coefficients):
+        power = degree - i
+        if c == 0:
+            continue
+        mono = "" if power == 0 else ("s" if power == 1 else f"s^{power}")
+        terms.append(f"{c:.6g}{' ' + mono if mono else ''}")
+    return " + ".join(terms).replace("+ -", "- ") or "0"
+
+
+def _cmd_tf(args) -> int:
+    from .io import load_system
+
+    system = load_system(args.model)
+    if args.pid is None:
+        num, den = system.receptance(args.output)
+        label = f"H_{args.output or system.n}1(s) = X_{args.output or system.n}(s)/F_1(s)"
+    else:
+        num, den = system.closed_loop(
+            _gains(args.pid), feedback=args.feedback, output=args.output,
+            feedback_damping=not args.thesis_variant,
+        )
+        label = f"X_{args.output or system.n}(s)/X_r(s)"
+    if args.json:
+        _print_json({"num": [float(v) for v in num], "den": [float(v) for v in den]})
+        return 0
+    print(label)
+    print(f"  num: {_polynomial_text(num)}")
+    print(f"  den: {_polynomial_text(den)}")
+    return 0
+
+
+def _cmd_reproduce(args) -> int:
+    from .thesis import reproduce
+
+    if args.id == "list":
+        for identifier, title in reproduce.ids():
+            print(f"{identifier:<18} {title}")
+        return 0
+    targets = [i for i, _ in reproduce.ids()] if args.id == "all" else [args.id]
+    results = [reproduce.run(identifier) for identifier in targets]
+    if args.out:
+        reproduce.write_report(results, args.out)
+    if args.json:
+        data = [r.to_dict() for r in results]
+        _print_json(data if args.id == "all" else data[0])
+        return 0
+    for rep in results:
+        print(f"{rep.id}: {rep.title}")
+        print(f"  {'row':<22} {'column':<24} {'published':>12} {'computed':>12} {'dev':>9}")
+        for cell in rep.cells:
+            dev = "" if cell.deviation is None else f"{100 * cell.deviation:+.2f}%"
+            pub = "" if cell.published is None else f"{cell.published:.6g}"
+            com = "" if cell.computed is None else f"{cell.computed:.6g}"
+            line = f"  {cell.row:<22} {cell.column:<24} {pub:>12} {com:>12} {dev:>9}"
+            if cell.thesis_reading is not None:
+                line += f"   thesis' reading {cell.thesis_reading:.6g}"
+            print(line)
+        for note in rep.notes:
+            print(f"  note: {note}")
+        print()
+    print(reproduce.summary(results))
+    if args.out:
+        print(f"report written to {args.out}/")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``resvib`` command."""
+    parser = _Parser(prog="resvib", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    modes = sub.add_parser("modes", help="modal table: frequencies, damping, half periods",
+                           description="Undamped and damped modal analysis of a model.")
+    modes.add_argument("model", metavar="MODEL", help="model TOML file or built-in name "
+                       "(thesis-chain)")
+    modes.add_argument("--json", action="store_true", help="print JSON")
+    modes.set_defaults(run=_cmd_modes)
+
+    tf = sub.add_parser("tf", help="open- or closed-loop transfer function of a chain",
+                        description="H_n1(s) without --pid; X_n(s)/X_r(s) under a PID with it.")
+    tf.add_argument("model", metavar="MODEL")
+    tf.add_argument("--pid", metavar="KP,KI,KD", help="PID gains (closed loop)")
+    tf.add_argument("--feedback", default="average",
+                    help="sensed signal: average | last | W1,W2,... (default average)")
+    tf.add_argument("--output", type=int, default=None, help="1-based mass index (default last)")
+    tf.add_argument("--thesis-variant", action="store_true",
+                    help="c1 s + k1 in the numerator only, as the thesis' analytic column")
+    tf.add_argument("--json", action="store_true", help='print {"num": [...], "den": [...]}')
+    tf.set_defaults(run=_cmd_tf)
+
+    rep = sub.add_parser("reproduce", help="a thesis result: published vs computed",
+                         description="Reproduce a thesis table, figure or equation. "
+                         "ID is one of `resvib reproduce list`, or all.")
+    rep.add_argument("id", metavar="ID", help="reproduction ID, 'list' or 'all'")
+    rep.add_argument("--json", action="store_true", help="print JSON")
+    rep.add_argument("--out", metavar="DIR", help="write Markdown, CSV and PNG files here")
+    rep.set_defaults(run=_cmd_reproduce)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit status (2 on bad input)."""
+    try:
+        args = build_parser().parse_args(argv)
+        return args.run(args)
+    except ResvibError as exc:
+        print(f"resvib: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # e.g. `resvib ... | head`
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,40 @@
+"""Errors raised by resvib.
+
+Every error that a user can cause is a :class:`ResvibError`, a ``ValueError``
+whose message names the parameter, its value and the rule that it broke.
+"""
+
+from __future__ import annotations
+
+__all__ = ["ResvibError", "check_positive", "check_nonnegative", "check_finite"]
+
+
+class ResvibError(ValueError):
+    """Bad input to resvib: the message names the parameter, value and rule."""
+
+
+def check_finite(name: str, value: float) -> float:
+    """Return ``value`` as a float, or raise if it is not a finite number."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ResvibError(f"{name} = {value!r}: must be a number") from None
+    if number != number or number in (float("inf"), float("-inf")):
+        raise ResvibError(f"{name} = {value!r}: must be finite")
+    return number
+
+
+def check_positive(name: str, value: float) -> float:
+    """Return ``value`` as a float, or raise if it is not finite and > 0."""
+    number = check_finite(name, value)
+    if number <= 0.0:
+        raise ResvibError(f"{name} = {value!r}: must be positive")
+    return number
+
+
+def check_nonnegative(name: str, value: float) -> float:
+    """Return ``value`` as a float, or raise if it is not finite and >= 0."""
+    number = check_finite(name, value)
+    if number < 0.0:
+        raise ResvibError(f"{name} = {value!r}: must not be negative")
+    return number

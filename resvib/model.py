@@ -1,0 +1,370 @@
+"""Linear second-order models M q'' + C q' + K q = B0 w + B1 w' + B2 w''.
+
+Every system in resvib (chains, beams, links) becomes a :class:`LinearModel`.
+Inputs ``w`` are named signals (a base displacement, a force, a joint angle);
+the three input matrices let a signal act through springs (B0), dampers (B1)
+and inertia (B2). Outputs are named linear combinations of the coordinates.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from .errors import ResvibError
+
+__all__ = ["LinearModel", "ModalResult"]
+
+
+def _as_matrix(name: str, value, shape: tuple[int, int]) -> np.ndarray:
+    array = np.array(value, dtype=float)
+    if array.ndim == 1 and shape[1] == 1:
+        array = array.reshape(-1, 1)
+    if array.shape != shape:
+        raise ResvibError(f"{name} has shape {array.shape}: must be {shape}")
+    if not np.all(np.isfinite(array)):
+        raise ResvibError(f"{name} = {array.tolist()}: entries must be finite")
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
+class ModalResult:
+    """Modal properties of a :class:`LinearModel`, in ascending frequency.
+
+    Attributes
+    ----------
+    natural_frequencies_hz : ndarray
+        Undamped natural frequencies f_j from |K - omega^2 M| = 0 (eq. 2.26), Hz.
+    mode_shapes : ndarray
+        Mass-normalised undamped mode shapes, one column per mode.
+    eigenvalues : ndarray
+        Complex eigenvalues lambda_j of the state matrix (one per mode, the one
+        with non-negative imaginary part), 1/s.
+    damping_ratios : ndarray
+        zeta_j = -Re(lambda_j)/|lambda_j| (dimensionless; NaN for a rigid-body mode).
+    damped_frequencies_hz : ndarray
+        f_jd = Im(lambda_j)/(2 pi), Hz (0 for an overdamped mode).
+    """
+
+    natural_frequencies_hz: np.ndarray
+    mode_shapes: np.ndarray
+    eigenvalues: np.ndarray
+    damping_ratios: np.ndarray
+    damped_frequencies_hz: np.ndarray
+
+    @property
+    def half_periods_s(self) -> np.ndarray:
+        """t_jh = 1/(2 f_jd) of eq. 2.31, s (inf for a mode that does not oscillate)."""
+        with np.errstate(divide="ignore"):
+            return np.where(
+                self.damped_frequencies_hz > 0, 0.5 / self.damped_frequencies_hz, np.inf
+            )
+
+    def to_dict(self) -> dict[str, list[float]]:
+        """The modal table as plain lists (the ``resvib modes --json`` schema)."""
+        return {
+            "natural_frequencies_hz": self.natural_frequencies_hz.tolist(),
+            "damping_ratios": self.damping_ratios.tolist(),
+            "damped_frequencies_hz": self.damped_frequencies_hz.tolist(),
+            "half_periods_s": self.half_periods_s.tolist(),
+        }
+
+
+def _modal_from_state_eigenvalues(
+    eigenvalues: np.ndarray, n_modes: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One (eigenvalue, damping ratio, damped frequency) per mode, ascending in |lambda|.
+
+    An oscillating mode is the upper eigenvalue of a conjugate pair, with
+    zeta = -Re/|lambda| and f_d = Im/(2 pi). An overdamped mode has two real
+    eigenvalues l_a, l_b; neighbours in the sorted real spectrum are paired, with
+    omega = sqrt(l_a l_b), zeta = -(l_a + l_b)/(2 omega) >= 1 and f_d = 0; its
+    representative eigenvalue is the slower root. A rigid-body mode (l = 0) has
+    zeta = NaN.
+    """
+    scale = max(float(np.max(np.abs(eigenvalues))), 1.0)
+    is_real = np.abs(eigenvalues.imag) <= 1e-9 * scale
+    oscillatory = eigenvalues[~is_real & (eigenvalues.imag > 0)]
+    rows = [(abs(lam), lam, -lam.real / abs(lam), lam.imag / (2 * np.pi)) for lam in oscillatory]
+    real = np.sort(eigenvalues[is_real].real)[::-1]  # 0 first, then increasingly negative
+    for a, b in zip(real[0::2], real[1::2], strict=False):
+        omega = float(np.sqrt(max(a * b, 0.0)))
+        zeta = -(a + b) / (2 * omega) if omega > 0 else np.nan
+        rows.append((omega, complex(a, 0.0), zeta, 0.0))
+    rows.sort(key=lambda row: row[0])
+    rows = rows[:n_modes]
+    return (
+        np.array([r[1] for r in rows], dtype=complex),
+        np.array([r[2] for r in rows], dtype=float),
+        np.array([r[3] for r in rows], dtype=float),
+    )
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """A linear time-invariant model M q'' + C q' + K q = B0 w + B1 w' + B2 w''.
+
+    Parameters
+    ----------
+    M, C, K : array_like, shape (n, n)
+        Mass (kg or kg m^2), damping (N s/m) and stiffness (N/m) matrices in SI units.
+    B0, B1, B2 : array_like, shape (n, m)
+        Input matrices through which the input signals w (and their first and second
+        time derivatives) act. Missing ones are zero.
+    input_names : sequence of str
+        One name per input signal, e.g. ``("z",)`` for a base displacement.
+    output_matrix : array_like, shape (p, n), optional
+        Named outputs y = output_matrix @ q; defaults to the identity (every coordinate).
+    output_names : sequence of str, optional
+        One name per output; defaults to the coordinate names.
+    coordinate_names : sequence of str, optional
+        Names of the generalised coordinates q; default ``q1 ... qn``.
+    name : str
+        A label for reports.
+    """
+
+    M: np.ndarray
+    C: np.ndarray
+    K: np.ndarray
+    B0: np.ndarray | None = None
+    B1: np.ndarray | None = None
+    B2: np.ndarray | None = None
+    input_names: tuple[str, ...] = ()
+    output_matrix: np.ndarray | None = None
+    output_names: tuple[str, ...] = ()
+    coordinate_names: tuple[str, ...] = ()
+    name: str = "model"
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        mass = np.asarray(self.M, dtype=float)
+        if mass.ndim != 2 or mass.shape[0] != mass.shape[1] or mass.shape[0] == 0:
+            raise ResvibError(f"M has shape {mass.shape}: must be a non-empty square matrix")
+        n = mass.shape[0]
+        set_ = object.__setattr__
+        set_(self, "M", _as_matrix("M", self.M, (n, n)))
+        set_(self, "C", _as_matrix("C", self.C, (n, n)))
+        set_(self, "K", _as_matrix("K", self.K, (n, n)))
+        m = len(self.input_names)
+        for key in ("B0", "B1", "B2"):
+            value = getattr(self, key)
+            set_(self, key, np.zeros((n, m)) if value is None else _as_matrix(key, value, (n, m)))
+            getattr(self, key).setflags(write=False)
+        coordinates = tuple(self.coordinate_names) or tuple(f"q{i + 1}" for i in range(n))
+        if len(coordinates) != n:
+            raise ResvibError(f"coordinate_names has {len(coordinates)} names: must have {n}")
+        set_(self, "coordinate_names", coordinates)
+        if self.output_matrix is None:
+            set_(self, "output_matrix", _as_matrix("output_matrix", np.eye(n), (n, n)))
+            set_(self, "output_names", tuple(self.output_names) or coordinates)
+        else:
+            out = np.array(self.output_matrix, dtype=float)
+            out = out.reshape(1, -1) if out.ndim == 1 else out
+            set_(self, "output_matrix", _as_matrix("output_matrix", out, (out.shape[0], n)))
+        if len(self.output_names) != self.output_matrix.shape[0]:
+            raise ResvibError(
+                f"output_names has {len(self.output_names)} names: "
+                f"must have {self.output_matrix.shape[0]} (one per output row)"
+            )
+        set_(self, "input_names", tuple(self.input_names))
+        set_(self, "output_names", tuple(self.output_names))
+        for label, matrix in (("M", self.M), ("K", self.K), ("C", self.C)):
+            if not np.allclose(matrix, matrix.T, rtol=1e-10, atol=1e-12 * np.abs(matrix).max()):
+                raise ResvibError(
+                    f"{label} is not symmetric: M, C and K must equal their transposes"
+                )
+        try:
+            np.linalg.cholesky(self.M)
+        except np.linalg.LinAlgError:
+            raise ResvibError("M is not positive definite: every coordinate needs mass") from None
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n_dof(self) -> int:
+        """Number of generalised coordinates n."""
+        return self.M.shape[0]
+
+    @property
+    def n_inputs(self) -> int:
+        """Number of input signals m."""
+        return len(self.input_names)
+
+    def input_index(self, name: str) -> int:
+        """Index of the input called ``name``."""
+        if name not in self.input_names:
+            raise ResvibError(f"input = {name!r}: unknown; this model has {list(self.input_names)}")
+        return self.input_names.index(name)
+
+    def output_index(self, name: str) -> int:
+        """Index of the output called ``name``."""
+        if name not in self.output_names:
+            raise ResvibError(
+                f"output = {name!r}: unknown; this model has {list(self.output_names)}"
+            )
+        return self.output_names.index(name)
+
+    # ----------------------------------------------------------- state space
+    def state_matrix(self) -> np.ndarray:
+        """A of x' = A x + ... with x = [q, q'], shape (2n, 2n), 1/s."""
+        if "A" not in self._cache:
+            n = self.n_dof
+            minv_k = np.linalg.solve(self.M, self.K)
+            minv_c = np.linalg.solve(self.M, self.C)
+            a = np.zeros((2 * n, 2 * n))
+            a[:n, n:] = np.eye(n)
+            a[n:, :n] = -minv_k
+            a[n:, n:] = -minv_c
+            self._cache["A"] = a
+        return self._cache["A"]
+
+    def state_space_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Proper state-space realisation (A, B, C, D) from the inputs w to the outputs y.
+
+        The input derivatives are removed by the change of state p = q - E2 w,
+        r = p' - E1 w with E2 = M^-1 B2 and E1 = M^-1 (B1 - C E2), so the state is
+        x = [p, r] and y = output_matrix (p + E2 w).
+        """
+        n = self.n_dof
+        e2 = np.linalg.solve(self.M, self.B2)
+        e1 = np.linalg.solve(self.M, self.B1 - self.C @ e2)
+        a = self.state_matrix()
+        b = np.vstack([e1, np.linalg.solve(self.M, self.B0 - self.K @ e2 - self.C @ e1)])
+        c = np.hstack([self.output_matrix, np.zeros_like(self.output_matrix)])
+        d = self.output_matrix @ e2
+        assert a.shape == (2 * n, 2 * n)
+        return a, b, c, d
+
+    def frequency_response(self, s: complex | np.ndarray) -> np.ndarray:
+        """Transfer matrix y(s)/w(s) = Cy (s^2 M + s C + K)^-1 (B0 + s B1 + s^2 B2).
+
+        Parameters
+        ----------
+        s : complex or array of complex
+            Laplace variable(s), 1/s.
+
+        Returns
+        -------
+        ndarray, shape (..., p, m)
+        """
+        s_arr = np.asarray(s, dtype=complex)
+        flat = s_arr.reshape(-1)
+        out = np.empty((flat.size, self.output_matrix.shape[0], self.n_inputs), dtype=complex)
+        for i, si in enumerate(flat):
+            dynamic = si**2 * self.M + si * self.C + self.K
+            out[i] = self.output_matrix @ np.linalg.solve(
+                dynamic, self.B0 + si * self.B1 + si**2 * self.B2
+            )
+        return out.reshape(s_arr.shape + out.shape[1:])
+
+    def to_statespace(self):
+        """The model as a python-control ``StateSpace`` with named inputs and outputs."""
+        import control
+
+        a, b, c, d = self.state_space_matrices()
+        n = self.n_dof
+        if np.any(self.B1) or np.any(self.B2):
+            # the realisation's states are p = q - E2 w and r = p' - E1 w, not q and q'
+            states = [f"p_{q}" for q in self.coordinate_names] + [
+                f"r_{q}" for q in self.coordinate_names
+            ]
+        else:
+            states = [f"{q}" for q in self.coordinate_names] + [
+                f"{q}_dot" for q in self.coordinate_names
+            ]
+        assert len(states) == 2 * n
+        return control.ss(
+            a, b, c, d,
+            inputs=list(self.input_names), outputs=list(self.output_names), states=states,
+            name=self.name,
+        )
+
+    def to_transfer_function(self, input: str | None = None, output: str | None = None):
+        """The model as a python-control ``TransferFunction``.
+
+        Parameters
+        ----------
+        input, output : str, optional
+            Restrict to one input and/or one output (by name). Without them the
+            full MIMO transfer matrix is returned.
+
+        Notes
+        -----
+        The polynomials come from ``scipy.signal.ss2tf`` on the proper realisation,
+        one input column at a time (python-control needs slycot for MIMO).
+        """
+        import control
+        import scipy.signal
+
+        a, b, c, d = self.state_space_matrices()
+        inputs = range(self.n_inputs) if input is None else [self.input_index(input)]
+        outputs = range(c.shape[0]) if output is None else [self.output_index(output)]
+        outputs = list(outputs)
+        nums, dens = [[None] * len(inputs) for _ in outputs], [
+            [None] * len(inputs) for _ in outputs
+        ]
+        for j, col in enumerate(inputs):
+            num, den = scipy.signal.ss2tf(a, b, c[outputs], d[outputs], input=col)
+            for i in range(len(outputs)):
+                nums[i][j] = np.trim_zeros(_clean(num[i], den), "f") if np.any(num[i]) else [0.0]
+                dens[i][j] = den
+        names_in = [self.input_names[j] for j in inputs]
+        names_out = [self.output_names[i] for i in outputs]
+        if len(outputs) == 1 and len(names_in) == 1:
+            return control.tf(nums[0][0], dens[0][0], inputs=names_in, outputs=names_out)
+        return control.tf(nums, dens, inputs=names_in, outputs=names_out)
+
+    # -------------------------------------------------------------- modal
+    def modes(self) -> ModalResult:
+        """Undamped and damped modal analysis (eq. 2.26 and the state eigenvalues).
+
+        Returns
+        -------
+        ModalResult
+            Frequencies in ascending order; damping ratios and damped frequencies
+            from the complex eigenvalues of the state matrix, which is exact for
+            non-proportional damping as well.
+        """
+        if "modes" in self._cache:
+            return self._cache["modes"]
+        omega2, shapes = scipy.linalg.eigh(self.K, self.M)
+        omega2 = np.where(np.abs(omega2) < 1e-10 * max(np.abs(omega2).max(), 1.0), 0.0, omega2)
+        if np.any(omega2 < 0):
+            raise ResvibError(
+                f"K has a negative eigenvalue {omega2.min():.6g}: the model is statically unstable"
+            )
+        natural = np.sqrt(omega2) / (2 * np.pi)
+        lam, zeta, damped = _modal_from_state_eigenvalues(
+            np.linalg.eigvals(self.state_matrix()), self.n_dof
+        )
+        result = ModalResult(
+            natural_frequencies_hz=natural,
+            mode_shapes=shapes,
+            eigenvalues=lam,
+            damping_ratios=zeta,
+            damped_frequencies_hz=damped,
+        )
+        self._cache["modes"] = result
+        return result
+
+    def half_periods(self) -> np.ndarray:
+        """t_jh = 1/(2 f_jd) for every mode, ascending in frequency, s (eq. 2.31)."""
+        return self.modes().half_periods_s
+
+    def with_damping(self, C: Sequence | np.ndarray) -> LinearModel:
+        """A copy of this model with another damping matrix (e.g. C = 0)."""
+        return LinearModel(
+            self.M, C, self.K, self.B0, self.B1, self.B2, self.input_names,
+            self.output_matrix, self.output_names, self.coordinate_names, self.name,
+        )
+
+
+def _clean(num: np.ndarray, den: np.ndarray) -> np.ndarray:
+    """Zero the round-off entries of an ss2tf numerator (relative to its largest entry)."""
+    num = np.array(num, dtype=float)
+    scale = np.abs(num).max()
+    num[np.abs(num) < 1e-12 * scale] = 0.0
+    return num

@@ -1,0 +1,883 @@
+"""Motion profiles: trapezoidal, triangular, cycloidal and the smooth step pulse.
+
+A motion profile moves an axis (or a base, or a joint) through a travel ``distance``
+(m, or rad for a joint) in a motion time ``t_move`` (s), starting at rest at ``start``
+(s) and ending at rest. Every profile offers
+
+- ``position(t)``, ``velocity(t)`` and ``acceleration(t)``, vectorised and exact;
+- the scalars ``distance``, ``start``, ``t_move``, ``v_max``, ``max_acceleration`` and
+  ``max_deceleration``;
+- ``breaks``, the times where the profile's pieces meet (where the acceleration, or for
+  the cycloid the jerk, is discontinuous); an integrator on a fixed grid should split the
+  grid cells that contain them;
+- ``as_piecewise()``, the position as a :class:`PiecewisePolynomial` (exact integrators
+  consume its ``breaks`` and local coefficients), or ``None`` if the profile is not
+  piecewise polynomial.
+
+The trapezoidal velocity profile follows thesis section 2.3, eq. 2.27-2.31:
+``t_m = t_a + t_c + t_d`` and ``v_max = d0 / (t_m - 0.5 t_a - 0.5 t_d)``; the triangular
+profile is the case ``t_c = 0``. The thesis notation ``[t_a, t_c, t_d, t_m]`` with ``*``
+for the computed time and ``k t_jh`` for multiples of the half period
+``t_jh = 1 / (2 f_jd)`` is read by :func:`parse_profile_times` and
+:func:`profile_from_notation`.
+
+Examples
+--------
+>>> from resvib.motion import profile_from_notation
+>>> t_1h = 0.479846
+>>> profile = profile_from_notation("[*,0,t1h,2]", distance=0.05, half_periods=[t_1h])
+>>> round(profile.t_acc, 4), round(profile.v_max, 6)
+(1.5202, 0.05)
+>>> profile.position(2.0)
+0.05
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from resvib.errors import ResvibError, check_finite, check_nonnegative, check_positive
+
+__all__ = [
+    "CycloidalProfile",
+    "MotionProfile",
+    "PiecewisePolynomial",
+    "TrapezoidalProfile",
+    "cycloidal",
+    "parse_profile_times",
+    "profile_from_notation",
+    "step_pulse",
+    "trapezoidal",
+    "triangular",
+]
+
+#: Relative tolerance with which the four thesis times must add up, and below which a
+#: computed time that comes out negative by rounding is taken as zero.
+_SUM_TOLERANCE = 1e-9
+
+_TIME_NAMES = ("t_acc", "t_con", "t_dec", "t_move")
+
+
+def _as_times(t: ArrayLike, name: str = "t") -> np.ndarray:
+    """Return ``t`` as a float ndarray, or raise if it holds non-finite values."""
+    try:
+        times = np.asarray(t, dtype=float)
+    except (TypeError, ValueError):
+        raise ResvibError(f"{name} = {t!r}: must be a number or an array of numbers") from None
+    if not np.all(np.isfinite(times)):
+        raise ResvibError(f"{name} = {t!r}: must be finite")
+    return times
+
+
+def _output(values: np.ndarray, t: ArrayLike) -> float | np.ndarray:
+    """Return a float for a scalar time ``t`` and an ndarray otherwise."""
+    if np.ndim(t) == 0:
+        return float(values)
+    return values
+
+
+# ---------------------------------------------------------------------------------------
+# Piecewise polynomial
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class PiecewisePolynomial:
+    """A signal that is a polynomial of local time on each of P pieces.
+
+    On piece ``p``, ``breaks[p] <= t < breaks[p + 1]``, the value is
+
+        ``sum(coefficients[p, k] * tau**k for k in range(D + 1))``,
+        ``tau = t - breaks[p]``,
+
+    i.e. the coefficients are in ascending powers of the *local* time ``tau`` (s), so
+    ``coefficients[p, 0]`` is the value at the start of piece ``p``. Pieces are
+    right-continuous: at ``t = breaks[p]`` piece ``p`` is used.
+
+    Outside ``[breaks[0], breaks[-1]]``:
+
+    - for ``t < breaks[0]`` the value is the constant ``before``; by default
+      ``coefficients[0, 0]``, i.e. the signal is held at rest at its starting value;
+    - for ``t >= breaks[-1]`` the polynomial of the last piece is continued. The profile
+      builders end with a piece of constant position, so holding after the motion is
+      exact; its right end ``breaks[-1]`` is then nominal.
+
+    :meth:`derivative` gives ``before = 0`` (the derivative of a held constant), so it is
+    the derivative of the signal everywhere except at the breaks.
+
+    Parameters
+    ----------
+    breaks : array_like, shape (P + 1,)
+        Strictly increasing, finite break times (s); at least two.
+    coefficients : array_like, shape (P, D + 1)
+        Coefficients of each piece in ascending powers of local time; units of the
+        signal per s**k for column ``k``.
+    before : float or None, optional
+        Constant value for ``t < breaks[0]``; ``None`` (default) means
+        ``coefficients[0, 0]``.
+
+    Attributes
+    ----------
+    breaks : ndarray, shape (P + 1,)
+        Read-only copy of the break times (s).
+    coefficients : ndarray, shape (P, D + 1)
+        Read-only copy of the local coefficients.
+    before : float
+        The value held before ``breaks[0]`` (never ``None`` after construction).
+
+    Raises
+    ------
+    ResvibError
+        If the breaks are not a strictly increasing finite 1-D array of length >= 2, or
+        the coefficients are not finite with shape (len(breaks) - 1, D + 1), or
+        ``before`` is not finite.
+
+    Examples
+    --------
+    >>> ramp = PiecewisePolynomial([0.0, 1.0, 2.0], [[0.0, 1.0], [1.0, 0.0]])
+    >>> ramp(0.5), ramp(5.0), ramp(-1.0)
+    (0.5, 1.0, 0.0)
+    >>> ramp.derivative()(0.5)
+    1.0
+    """
+
+    breaks: np.ndarray
+    coefficients: np.ndarray
+    before: float | None = None
+
+    def __post_init__(self) -> None:
+        breaks = np.array(self.breaks, dtype=float)
+        if breaks.ndim != 1 or breaks.size < 2:
+            raise ResvibError(
+                f"breaks = {self.breaks!r}: must be a 1-D array of at least two times"
+            )
+        if not np.all(np.isfinite(breaks)):
+            raise ResvibError(f"breaks = {self.breaks!r}: must be finite")
+        if not np.all(np.diff(breaks) > 0.0):
+            raise ResvibError(f"breaks = {self.breaks!r}: must be strictly increasing")
+        coefficients = np.array(self.coefficients, dtype=float)
+        if coefficients.ndim != 2 or coefficients.shape[0] != breaks.size - 1:
+            raise ResvibError(
+                f"coefficients of shape {coefficients.shape}: must have shape "
+                f"(len(breaks) - 1, degree + 1) = ({breaks.size - 1}, D + 1)"
+            )
+        if coefficients.shape[1] < 1:
+            raise ResvibError("coefficients: must have at least one column (degree >= 0)")
+        if not np.all(np.isfinite(coefficients)):
+            raise ResvibError(f"coefficients = {self.coefficients!r}: must be finite")
+        if self.before is None:
+            before = float(coefficients[0, 0])
+        else:
+            before = check_finite("before", self.before)
+        breaks.flags.writeable = False
+        coefficients.flags.writeable = False
+        object.__setattr__(self, "breaks", breaks)
+        object.__setattr__(self, "coefficients", coefficients)
+        object.__setattr__(self, "before", before)
+
+    @property
+    def degree(self) -> int:
+        """int: Nominal polynomial degree D (number of coefficient columns minus one)."""
+        return self.coefficients.shape[1] - 1
+
+    @property
+    def n_pieces(self) -> int:
+        """int: Number of pieces P."""
+        return self.coefficients.shape[0]
+
+    def __call__(self, t: ArrayLike) -> float | np.ndarray:
+        """Evaluate the signal at times ``t`` (s).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times (s), any shape.
+
+        Returns
+        -------
+        float or ndarray
+            The value(s), a float for a scalar ``t`` and an array of the shape of ``t``
+            otherwise.
+        """
+        times = _as_times(t)
+        flat = times.ravel()
+        index = np.searchsorted(self.breaks, flat, side="right") - 1
+        index = np.clip(index, 0, self.n_pieces - 1)
+        tau = flat - self.breaks[index]
+        coefficients = self.coefficients[index]
+        values = coefficients[:, -1].copy()
+        for k in range(self.degree - 1, -1, -1):
+            values = values * tau + coefficients[:, k]
+        before = flat < self.breaks[0]
+        values[before] = self.before
+        return _output(values.reshape(times.shape), t)
+
+    def derivative(self, order: int = 1) -> PiecewisePolynomial:
+        """Return the ``order``-th time derivative, piece by piece.
+
+        Parameters
+        ----------
+        order : int, optional
+            Derivative order >= 0 (default 1); 0 returns ``self``.
+
+        Returns
+        -------
+        PiecewisePolynomial
+            Same breaks; degree ``max(D - order, 0)``; units of the signal per s**order;
+            ``before = 0``.
+
+        Raises
+        ------
+        ResvibError
+            If ``order`` is not an integer >= 0.
+        """
+        if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 0:
+            raise ResvibError(f"order = {order!r}: must be an integer >= 0")
+        if order == 0:
+            return self
+        coefficients = np.array(self.coefficients)
+        for _ in range(order):
+            if coefficients.shape[1] == 1:
+                coefficients = np.zeros_like(coefficients)
+                break
+            powers = np.arange(1, coefficients.shape[1], dtype=float)
+            coefficients = coefficients[:, 1:] * powers
+        return PiecewisePolynomial(self.breaks, coefficients, before=0.0)
+
+
+# ---------------------------------------------------------------------------------------
+# Profiles
+# ---------------------------------------------------------------------------------------
+
+
+@runtime_checkable
+class MotionProfile(Protocol):
+    """What every motion profile offers; integrators and plots rely on nothing else.
+
+    Attributes
+    ----------
+    distance : float
+        Travel d0 (m, or rad for a joint); negative moves back.
+    start : float
+        Time at which the motion starts (s); before it the position is 0.
+    t_move : float
+        Motion time t_m (s); after ``start + t_move`` the position is ``distance``.
+    breaks : ndarray
+        Times (s) where the profile's pieces meet.
+    v_max : float
+        Peak velocity (m/s or rad/s), signed as ``distance``.
+    max_acceleration : float
+        Peak acceleration while speeding up (m/s**2 or rad/s**2), signed as ``distance``.
+    max_deceleration : float
+        Peak deceleration while slowing down (m/s**2 or rad/s**2), signed as
+        ``distance``: the acceleration then is ``-max_deceleration``.
+    """
+
+    @property
+    def distance(self) -> float: ...
+
+    @property
+    def start(self) -> float: ...
+
+    @property
+    def t_move(self) -> float: ...
+
+    @property
+    def breaks(self) -> np.ndarray: ...
+
+    @property
+    def v_max(self) -> float: ...
+
+    @property
+    def max_acceleration(self) -> float: ...
+
+    @property
+    def max_deceleration(self) -> float: ...
+
+    def position(self, t: ArrayLike) -> float | np.ndarray:
+        """Position (m or rad) at times ``t`` (s)."""
+        ...
+
+    def velocity(self, t: ArrayLike) -> float | np.ndarray:
+        """Velocity (m/s or rad/s) at times ``t`` (s)."""
+        ...
+
+    def acceleration(self, t: ArrayLike) -> float | np.ndarray:
+        """Acceleration (m/s**2 or rad/s**2) at times ``t`` (s)."""
+        ...
+
+    def as_piecewise(self) -> PiecewisePolynomial | None:
+        """The position as a PiecewisePolynomial, or None if it is not polynomial."""
+        ...
+
+
+@dataclass(frozen=True)
+class TrapezoidalProfile:
+    """Trapezoidal velocity profile (thesis eq. 2.27-2.30).
+
+    The velocity rises linearly during ``t_acc``, stays at ``v_max`` during ``t_con``
+    and falls linearly to zero during ``t_dec``; with ``t_con = 0`` it is the triangular
+    profile. The position starts at 0 at ``start`` and ends at ``distance`` at
+    ``start + t_move``, where it stays.
+
+    Parameters
+    ----------
+    distance : float
+        Travel d0 (m, or rad for a joint); finite, negative moves back, zero allowed.
+    t_acc : float
+        Acceleration time t_a (s), > 0.
+    t_con : float
+        Constant-velocity time t_c (s), >= 0.
+    t_dec : float
+        Deceleration time t_d (s), > 0.
+    start : float, optional
+        Start time of the motion (s), default 0.
+
+    Raises
+    ------
+    ResvibError
+        If a parameter is not finite, ``t_con`` is negative, or ``t_acc`` or ``t_dec``
+        is not positive: a zero ramp time is a velocity jump, i.e. an impulsive
+        acceleration that a piecewise-polynomial position cannot carry. Also if
+        ``t_acc`` or ``t_dec`` is too small to change ``start`` in floating point.
+
+    Notes
+    -----
+    Velocity and acceleration are right-continuous at the breaks: at
+    ``start + t_acc`` the acceleration is already that of the next piece.
+
+    Examples
+    --------
+    >>> p = TrapezoidalProfile(distance=0.05, t_acc=0.5, t_con=1.0, t_dec=0.5)
+    >>> p.t_move, p.v_max, p.max_acceleration
+    (2.0, 0.03333333333333333, 0.06666666666666667)
+    >>> p.position(2.0), p.velocity(1.0)
+    (0.05, 0.03333333333333333)
+    """
+
+    distance: float
+    t_acc: float
+    t_con: float
+    t_dec: float
+    start: float = 0.0
+    _piecewise: PiecewisePolynomial = field(init=False, repr=False, compare=False)
+    _velocity: PiecewisePolynomial = field(init=False, repr=False, compare=False)
+    _acceleration: PiecewisePolynomial = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "distance", check_finite("distance", self.distance))
+        object.__setattr__(self, "t_acc", check_positive("t_acc", self.t_acc))
+        object.__setattr__(self, "t_con", check_nonnegative("t_con", self.t_con))
+        object.__setattr__(self, "t_dec", check_positive("t_dec", self.t_dec))
+        object.__setattr__(self, "start", check_finite("start", self.start))
+        piecewise = self._build_piecewise()
+        object.__setattr__(self, "_piecewise", piecewise)
+        object.__setattr__(self, "_velocity", piecewise.derivative(1))
+        object.__setattr__(self, "_acceleration", piecewise.derivative(2))
+
+    @property
+    def t_move(self) -> float:
+        """float: Motion time t_m = t_acc + t_con + t_dec (s), eq. 2.28."""
+        return self.t_acc + self.t_con + self.t_dec
+
+    @property
+    def v_max(self) -> float:
+        """float: Peak velocity d0 / (t_m - 0.5 t_acc - 0.5 t_dec), eq. 2.27 (m/s).
+
+        Signed as ``distance``. For ``t_con = 0`` this is eq. 2.29.
+        """
+        return self.distance / (0.5 * self.t_acc + self.t_con + 0.5 * self.t_dec)
+
+    @property
+    def max_acceleration(self) -> float:
+        """float: Acceleration v_max / t_acc during the first ramp (m/s**2), signed."""
+        return self.v_max / self.t_acc
+
+    @property
+    def max_deceleration(self) -> float:
+        """float: Deceleration v_max / t_dec during the last ramp (m/s**2), signed.
+
+        The acceleration during the last ramp is ``-max_deceleration``.
+        """
+        return self.v_max / self.t_dec
+
+    @property
+    def breaks(self) -> np.ndarray:
+        """ndarray: Start, end of acceleration, start of deceleration, end (s).
+
+        The start of deceleration is omitted when ``t_con = 0`` (it equals the end of
+        acceleration), or when ``t_con`` is too small to separate the two in floating
+        point.
+        """
+        return self._piecewise.breaks[:-1].copy()
+
+    def _build_piecewise(self) -> PiecewisePolynomial:
+        """Position as accel, constant (if t_con > 0), decel and hold pieces."""
+        v = self.v_max
+        x_acc = 0.5 * v * self.t_acc
+        x_con = x_acc + v * self.t_con
+        end_acc = self.start + self.t_acc
+        end_con = end_acc + self.t_con
+        end = self.start + self.t_move
+        if not end_acc > self.start:
+            raise ResvibError(
+                f"t_acc = {self.t_acc!r}: too short to resolve at start = {self.start!r}"
+            )
+        if not end > end_con:
+            raise ResvibError(
+                f"t_dec = {self.t_dec!r}: too short to resolve at start + t_acc + t_con = "
+                f"{end_con!r}"
+            )
+        breaks = [self.start, end_acc]
+        coefficients = [[0.0, 0.0, 0.5 * self.max_acceleration]]
+        if end_con > end_acc:  # a constant-velocity piece that is resolvable in floats
+            breaks.append(end_con)
+            coefficients.append([x_acc, v, 0.0])
+        breaks.append(end)
+        coefficients.append([x_con, v, -0.5 * self.max_deceleration])
+        # Final hold: exact constant position; its right end (one motion time later) is
+        # nominal because the last piece is continued for ever.
+        breaks.append(max(end + self.t_move, float(np.nextafter(end, np.inf))))
+        coefficients.append([self.distance, 0.0, 0.0])
+        return PiecewisePolynomial(np.array(breaks), np.array(coefficients), before=0.0)
+
+    def as_piecewise(self) -> PiecewisePolynomial:
+        """Return the position as a :class:`PiecewisePolynomial` (degree 2).
+
+        Returns
+        -------
+        PiecewisePolynomial
+            Pieces: acceleration, constant velocity (omitted if ``t_con = 0``),
+            deceleration and a final hold at ``distance`` whose nominal length is
+            ``t_move``. Before ``start`` the position is 0.
+        """
+        return self._piecewise
+
+    def position(self, t: ArrayLike) -> float | np.ndarray:
+        """Position (m) at times ``t`` (s); 0 before ``start``, d0 after the motion.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times (s).
+
+        Returns
+        -------
+        float or ndarray
+            Float for scalar ``t``, else an array of the shape of ``t``.
+        """
+        return self._piecewise(t)
+
+    def velocity(self, t: ArrayLike) -> float | np.ndarray:
+        """Velocity (m/s) at times ``t`` (s); piecewise linear, zero outside the motion.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times (s).
+
+        Returns
+        -------
+        float or ndarray
+            Float for scalar ``t``, else an array of the shape of ``t``.
+        """
+        return self._velocity(t)
+
+    def acceleration(self, t: ArrayLike) -> float | np.ndarray:
+        """Acceleration (m/s**2) at times ``t`` (s); piecewise constant, right-continuous.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times (s).
+
+        Returns
+        -------
+        float or ndarray
+            Float for scalar ``t``, else an array of the shape of ``t``.
+        """
+        return self._acceleration(t)
+
+
+def _resolve_time(name: str, value: float | None) -> float | None:
+    return None if value is None else check_nonnegative(name, value)
+
+
+def trapezoidal(
+    distance: float,
+    t_acc: float | None = None,
+    t_con: float | None = None,
+    t_dec: float | None = None,
+    t_move: float | None = None,
+    start: float = 0.0,
+) -> TrapezoidalProfile:
+    """Build a trapezoidal profile from the thesis times ``[t_acc, t_con, t_dec, t_move]``.
+
+    At most one of the four times may be ``None``; it is computed from
+    ``t_move = t_acc + t_con + t_dec`` (eq. 2.28). With none missing the four must add
+    up within ``1e-9 * max(1, t_move)``.
+
+    Parameters
+    ----------
+    distance : float
+        Travel d0 (m, or rad for a joint); finite, may be negative.
+    t_acc, t_con, t_dec, t_move : float or None
+        Acceleration, constant-velocity, deceleration and motion times (s), >= 0.
+    start : float, optional
+        Start time of the motion (s), default 0.
+
+    Returns
+    -------
+    TrapezoidalProfile
+
+    Raises
+    ------
+    ResvibError
+        If a time is negative or not finite, more than one is missing, the four do not
+        add up, the computed time comes out negative, ``t_move`` is zero, ``t_acc`` or
+        ``t_dec`` is zero, or ``distance`` is not finite.
+
+    Examples
+    --------
+    >>> p = trapezoidal(0.05, t_acc=None, t_con=0.0, t_dec=0.5, t_move=2.0)
+    >>> p.t_acc, p.v_max
+    (1.5, 0.05)
+    """
+    distance = check_finite("distance", distance)
+    given = {
+        name: _resolve_time(name, value)
+        for name, value in zip(_TIME_NAMES, (t_acc, t_con, t_dec, t_move), strict=True)
+    }
+    missing = [name for name, value in given.items() if value is None]
+    if len(missing) > 1:
+        raise ResvibError(
+            f"{', '.join(missing)} = None: at most one of t_acc, t_con, t_dec, t_move "
+            "may be missing (computed from t_move = t_acc + t_con + t_dec)"
+        )
+    if missing:
+        name = missing[0]
+        if name == "t_move":
+            given["t_move"] = given["t_acc"] + given["t_con"] + given["t_dec"]
+        else:
+            others = sum(v for k, v in given.items() if k not in (name, "t_move"))
+            computed = given["t_move"] - others
+            tolerance = _SUM_TOLERANCE * max(1.0, given["t_move"])
+            if computed < -tolerance:
+                raise ResvibError(
+                    f"{name} = {computed!r} (computed as t_move - the other times): "
+                    "must not be negative"
+                )
+            given[name] = max(computed, 0.0)
+    else:
+        total = given["t_acc"] + given["t_con"] + given["t_dec"]
+        if abs(total - given["t_move"]) > _SUM_TOLERANCE * max(1.0, given["t_move"]):
+            raise ResvibError(
+                f"t_move = {given['t_move']!r}: must equal t_acc + t_con + t_dec = {total!r}"
+            )
+    if given["t_move"] <= 0.0:
+        raise ResvibError(f"t_move = {given['t_move']!r}: must be positive")
+    return TrapezoidalProfile(distance, given["t_acc"], given["t_con"], given["t_dec"], start=start)
+
+
+def triangular(
+    distance: float,
+    t_acc: float | None = None,
+    t_dec: float | None = None,
+    t_move: float | None = None,
+    start: float = 0.0,
+) -> TrapezoidalProfile:
+    """Build a triangular profile (``t_con = 0``, eq. 2.29-2.30).
+
+    At most one of ``t_acc``, ``t_dec``, ``t_move`` may be ``None``; see
+    :func:`trapezoidal` for parameters, units and errors.
+
+    Examples
+    --------
+    >>> triangular(1.0, t_acc=0.5, t_move=1.0).v_max
+    2.0
+    """
+    return trapezoidal(distance, t_acc=t_acc, t_con=0.0, t_dec=t_dec, t_move=t_move, start=start)
+
+
+@dataclass(frozen=True)
+class CycloidalProfile:
+    """Cycloidal profile: d0 (t/T - sin(2 pi t/T) / (2 pi)) over the motion time T.
+
+    Velocity and acceleration are zero at both ends; the jerk jumps there. Not a
+    polynomial: :meth:`as_piecewise` returns ``None``.
+
+    Parameters
+    ----------
+    distance : float
+        Travel d0 (m, or rad for a joint); finite, may be negative.
+    t_move : float
+        Motion time T (s), > 0.
+    start : float, optional
+        Start time (s), default 0.
+
+    Raises
+    ------
+    ResvibError
+        If ``distance`` or ``start`` is not finite or ``t_move`` is not positive.
+
+    Examples
+    --------
+    >>> p = CycloidalProfile(distance=2.0, t_move=1.0)
+    >>> p.position(0.5), p.velocity(0.5), p.v_max
+    (1.0, 4.0, 4.0)
+    """
+
+    distance: float
+    t_move: float
+    start: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "distance", check_finite("distance", self.distance))
+        object.__setattr__(self, "t_move", check_positive("t_move", self.t_move))
+        object.__setattr__(self, "start", check_finite("start", self.start))
+
+    @property
+    def v_max(self) -> float:
+        """float: Peak velocity 2 d0 / T at mid-motion (m/s), signed."""
+        return 2.0 * self.distance / self.t_move
+
+    @property
+    def max_acceleration(self) -> float:
+        """float: Peak acceleration 2 pi d0 / T**2 at T/4 (m/s**2), signed."""
+        return 2.0 * math.pi * self.distance / self.t_move**2
+
+    @property
+    def max_deceleration(self) -> float:
+        """float: Peak deceleration 2 pi d0 / T**2 at 3T/4 (m/s**2), signed."""
+        return self.max_acceleration
+
+    @property
+    def breaks(self) -> np.ndarray:
+        """ndarray: ``[start, start + t_move]`` (s)."""
+        return np.array([self.start, self.start + self.t_move])
+
+    def _phase(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """Return the clipped normalised time s in [0, 1] and a mask of t inside."""
+        times = _as_times(t)
+        s = (times - self.start) / self.t_move
+        inside = (s > 0.0) & (s < 1.0)
+        return np.clip(s, 0.0, 1.0), inside
+
+    def position(self, t: ArrayLike) -> float | np.ndarray:
+        """Position (m) at times ``t`` (s); 0 before ``start``, d0 after the motion."""
+        s, inside = self._phase(t)
+        values = np.where(s >= 1.0, 1.0, s - np.sin(2.0 * np.pi * s) / (2.0 * np.pi))
+        values = np.where(inside | (s >= 1.0), values, 0.0)
+        return _output(self.distance * values, t)
+
+    def velocity(self, t: ArrayLike) -> float | np.ndarray:
+        """Velocity (m/s) at times ``t`` (s); zero outside the motion."""
+        s, inside = self._phase(t)
+        values = np.where(inside, 1.0 - np.cos(2.0 * np.pi * s), 0.0)
+        return _output(self.distance / self.t_move * values, t)
+
+    def acceleration(self, t: ArrayLike) -> float | np.ndarray:
+        """Acceleration (m/s**2) at times ``t`` (s); zero outside the motion."""
+        s, inside = self._phase(t)
+        values = np.where(inside, np.sin(2.0 * np.pi * s), 0.0)
+        return _output(self.max_acceleration * values, t)
+
+    def as_piecewise(self) -> PiecewisePolynomial | None:
+        """Return ``None``: the cycloid is not piecewise polynomial."""
+        return None
+
+
+def cycloidal(distance: float, t_move: float, start: float = 0.0) -> CycloidalProfile:
+    """Build a :class:`CycloidalProfile` of travel ``distance`` (m) over ``t_move`` (s).
+
+    Examples
+    --------
+    >>> cycloidal(1.0, 2.0).v_max
+    1.0
+    """
+    return CycloidalProfile(distance, t_move, start=start)
+
+
+def step_pulse(
+    duration: float, start: float = 0.0, ramp_fraction: float = 0.25
+) -> TrapezoidalProfile:
+    """Smooth unit step: a reference going from 0 to 1 with a trapezoidal velocity pulse.
+
+    The velocity is a trapezoidal pulse of unit area lasting ``duration`` seconds from
+    ``start`` (thesis section 2.4, the step reference of Figure 2.14), with ramps of
+    ``ramp_fraction * duration`` each.
+
+    Parameters
+    ----------
+    duration : float
+        Length of the pulse (s), > 0; e.g. a few integration steps.
+    start : float, optional
+        Start of the pulse (s), default 0.
+    ramp_fraction : float, optional
+        Fraction of ``duration`` taken by each ramp, in (0, 0.5]; default 0.25, and 0.5
+        gives a triangular pulse.
+
+    Returns
+    -------
+    TrapezoidalProfile
+        Of distance 1 (dimensionless).
+
+    Raises
+    ------
+    ResvibError
+        If ``duration`` is not positive, ``start`` is not finite or ``ramp_fraction`` is
+        outside (0, 0.5].
+
+    Examples
+    --------
+    >>> pulse = step_pulse(0.004, start=0.001)
+    >>> pulse.position(0.0), pulse.position(0.005)
+    (0.0, 1.0)
+    """
+    duration = check_positive("duration", duration)
+    start = check_finite("start", start)
+    ramp_fraction = check_positive("ramp_fraction", ramp_fraction)
+    if ramp_fraction > 0.5:
+        raise ResvibError(f"ramp_fraction = {ramp_fraction!r}: must be at most 0.5")
+    ramp = ramp_fraction * duration
+    return TrapezoidalProfile(1.0, ramp, duration - 2.0 * ramp, ramp, start=start)
+
+
+# ---------------------------------------------------------------------------------------
+# Thesis notation "[t_acc, t_con, t_dec, t_m]"
+# ---------------------------------------------------------------------------------------
+
+_NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
+_HALF_PERIOD = re.compile(rf"^(?P<k>{_NUMBER})?\s*t_?\{{?(?P<j>\d+)\s*h\}}?$", re.IGNORECASE)
+_PLAIN = re.compile(rf"^{_NUMBER}$")
+
+
+def parse_profile_times(
+    text: str, half_periods: Sequence[float] = ()
+) -> tuple[float | None, float | None, float | None, float | None]:
+    """Read the thesis notation ``"[t_acc, t_con, t_dec, t_m]"`` into four times.
+
+    Each entry is ``*`` (the time to compute; at most one), a plain number of seconds,
+    or ``<k>t<j>h``: ``k`` (optional, may be decimal) times the j-th half period
+    ``t_jh = 1 / (2 f_jd)`` (eq. 2.31), ``j >= 1``. ``t_1h``, ``t_{1h}`` and upper case
+    are accepted too; whitespace and the brackets are optional.
+
+    Parameters
+    ----------
+    text : str
+        The notation, e.g. ``"[*,0,2t1h,2]"`` or ``"[0.1,*,0.1,1]"``.
+    half_periods : sequence of float, optional
+        Half periods t_1h, t_2h, ... (s) in ascending mode order, each > 0.
+
+    Returns
+    -------
+    tuple of 4 float or None
+        ``(t_acc, t_con, t_dec, t_move)`` in s, ``None`` for the ``*`` entry.
+
+    Raises
+    ------
+    ResvibError
+        Quoting the text, if it does not have four entries, an entry cannot be read, more
+        than one entry is ``*``, an entry refers to a half period that is not given (or
+        to ``t0h``), or an entry is negative or not finite.
+
+    Examples
+    --------
+    >>> parse_profile_times("[*, 0, 2t1h, 2]", half_periods=[0.5])
+    (None, 0.0, 1.0, 2.0)
+    """
+    if not isinstance(text, str):
+        raise ResvibError(f"text = {text!r}: must be a string like '[*,0,2t1h,2]'")
+    periods = [check_positive(f"half_periods[{i}]", h) for i, h in enumerate(half_periods)]
+    body = text.strip()
+    if body.startswith("["):
+        if not body.endswith("]"):
+            raise ResvibError(f"text = {text!r}: '[' without a closing ']'")
+        body = body[1:-1]
+    elif body.endswith("]"):
+        raise ResvibError(f"text = {text!r}: ']' without an opening '['")
+    entries = [entry.strip() for entry in body.split(",")]
+    if len(entries) != 4:
+        raise ResvibError(
+            f"text = {text!r}: must have 4 entries [t_acc, t_con, t_dec, t_m], found {len(entries)}"
+        )
+    stars = [name for name, entry in zip(_TIME_NAMES, entries, strict=True) if entry == "*"]
+    if len(stars) > 1:
+        raise ResvibError(
+            f"text = {text!r}: at most one entry may be '*', found {len(stars)} "
+            f"({', '.join(stars)})"
+        )
+    times: list[float | None] = []
+    for name, entry in zip(_TIME_NAMES, entries, strict=True):
+        times.append(None if entry == "*" else _parse_entry(text, name, entry, periods))
+    return times[0], times[1], times[2], times[3]
+
+
+def _parse_entry(text: str, name: str, entry: str, periods: list[float]) -> float:
+    """Read one entry that is not ``*``: a number or ``<k>t<j>h``."""
+    where = f"text = {text!r}: {name} entry {entry!r}"
+    if _PLAIN.match(entry):
+        value = float(entry)
+    elif match := _HALF_PERIOD.match(entry):
+        k = float(match["k"]) if match["k"] is not None else 1.0
+        j = int(match["j"])
+        if j < 1:
+            raise ResvibError(f"{where}: half-period index must be >= 1")
+        if j > len(periods):
+            raise ResvibError(
+                f"{where}: refers to t{j}h but only {len(periods)} half period(s) given"
+            )
+        value = k * periods[j - 1]
+    else:
+        raise ResvibError(f"{where}: cannot be read; use '*', a number of seconds or '<k>t<j>h'")
+    if not math.isfinite(value):
+        raise ResvibError(f"{where}: must be finite")
+    if value < 0.0:
+        raise ResvibError(f"{where}: must not be negative")
+    return value
+
+
+def profile_from_notation(
+    text: str, distance: float, half_periods: Sequence[float] = (), start: float = 0.0
+) -> TrapezoidalProfile:
+    """Build a trapezoidal profile from the thesis notation ``"[t_acc, t_con, t_dec, t_m]"``.
+
+    Parameters
+    ----------
+    text : str
+        The notation; see :func:`parse_profile_times`.
+    distance : float
+        Travel d0 (m, or rad for a joint); finite, may be negative.
+    half_periods : sequence of float, optional
+        Half periods t_1h, t_2h, ... (s) in ascending mode order.
+    start : float, optional
+        Start time of the motion (s), default 0.
+
+    Returns
+    -------
+    TrapezoidalProfile
+
+    Raises
+    ------
+    ResvibError
+        As :func:`parse_profile_times` and :func:`trapezoidal`; the message quotes
+        ``text``.
+
+    Examples
+    --------
+    >>> p = profile_from_notation("[0.1,*,0.1,1]", distance=1.0)
+    >>> round(p.t_con, 12)
+    0.8
+    """
+    t_acc, t_con, t_dec, t_move = parse_profile_times(text, half_periods)
+    try:
+        return trapezoidal(distance, t_acc, t_con, t_dec, t_move, start=start)
+    except ResvibError as error:
+        raise ResvibError(f"text = {text!r}: {error}") from None

@@ -1,0 +1,132 @@
+"""Reproductions of the 4-DOF chain's modal data and polynomials (thesis 2.2-2.4)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..generated import chain as generated
+from ..io import load_system
+from ..systems.chain import Chain, feedback_weights
+from . import published
+from .reproduce import Reproduction, register
+
+__all__ = ["thesis_chain"]
+
+
+def thesis_chain(damped: bool = True) -> Chain:
+    """The chain of Figure 2.1 from the built-in model file (C = 0 if not ``damped``)."""
+    chain = load_system("thesis-chain")
+    if damped:
+        return chain
+    return Chain(chain.masses, [0.0] * chain.n, chain.springs, name=chain.name + " (C = 0)")
+
+
+def _coefficient(coefficients, power: int) -> float:
+    """Coefficient of s**power in a descending coefficient list."""
+    index = len(coefficients) - 1 - power
+    return float(coefficients[index]) if 0 <= index < len(coefficients) else 0.0
+
+
+@register("section-2.3", "Natural frequencies, damping ratios and half periods of the chain")
+def _section_2_3(rep: Reproduction) -> None:
+    modes = thesis_chain().linear_model().modes()
+    ref = published.SECTION_2_3
+    for j in range(4):
+        rep.add(f"mode {j + 1}", "f_n (Hz)", ref["natural_frequencies_hz"][j],
+                modes.natural_frequencies_hz[j])
+    for j in range(4):
+        rep.add(f"mode {j + 1}", "zeta", ref["damping_ratios"][j], modes.damping_ratios[j])
+    for j in range(4):
+        rep.add(f"mode {j + 1}", "f_d (Hz)", ref["damped_frequencies_hz"][j],
+                modes.damped_frequencies_hz[j])
+    rounded_f1d = round(float(modes.damped_frequencies_hz[0]), 3)
+    rep.add("mode 1", "t_1h = 1/(2 f_1d) (s)", ref["t1h_s"], modes.half_periods_s[0],
+            thesis_reading=0.5 / rounded_f1d)
+    # Which damping ratio would the printed f_3d imply?  |lambda_3| is computed.
+    omega3 = abs(modes.eigenvalues[2])
+    f3d_from_printed_zeta = omega3 * np.sqrt(1 - ref["damping_ratios"][2] ** 2) / (2 * np.pi)
+    rep.notes += [
+        "zeta_j = -Re(lambda_j)/|lambda_j| and f_jd = Im(lambda_j)/(2 pi) from the complex "
+        "eigenvalues of the state matrix (the damping is not proportional).",
+        f"The printed zeta_3 = 0.041 does not fit the printed f_3d = 3.894 Hz: with the "
+        f"computed |lambda_3|/(2 pi) = {omega3 / (2 * np.pi):.5f} Hz it would give "
+        f"f_3d = {f3d_from_printed_zeta:.4f} Hz; the computed zeta_3 = "
+        f"{modes.damping_ratios[2]:.4f} gives {modes.damped_frequencies_hz[2]:.4f} Hz.",
+        f"t_1h: the thesis' reading divides by the rounded f_1d = {rounded_f1d} Hz "
+        f"({0.5 / rounded_f1d:.6f} s, which gives its t_a = 1.5202 s and 3.0403 s); resvib "
+        "uses the unrounded f_1d.",
+    ]
+
+
+@register("eq-2.41", "Undamped receptance numerators H_i1(s) of the chain (C = 0)")
+def _eq_2_41(rep: Reproduction) -> None:
+    chain = thesis_chain(damped=False)
+    nums, _ = generated.OPEN_LOOP[4](chain.masses, chain.dampers, chain.springs)
+    for i, terms in published.EQ_2_41.items():
+        for power in range(len(nums[i - 1]) - 1, -1, -1):
+            computed = _coefficient(nums[i - 1], power)
+            if power in terms or computed != 0:
+                rep.add(f"H{i}1 numerator", f"s^{power}", terms.get(power, 0.0), computed)
+    rep.notes.append("Coefficients of the generated (SymPy-derived) polynomials, "
+                     "denominator D(s) = det(s^2 M + K) with m_i = 1 kg.")
+
+
+def _gain_parts(polynomial_of_gains, power: int) -> dict[str, float]:
+    """Split the s^power coefficient of a polynomial linear in (Kp, Ki, Kd)."""
+    base = _coefficient(polynomial_of_gains((0.0, 0.0, 0.0)), power)
+    parts = {"1": base}
+    for name, gains in (("Kp", (1.0, 0.0, 0.0)), ("Ki", (0.0, 1.0, 0.0)),
+                        ("Kd", (0.0, 0.0, 1.0))):
+        parts[name] = _coefficient(polynomial_of_gains(gains), power) - base
+    return parts
+
+
+@register("eq-2.43", "Closed-loop polynomials with symbolic PID gains (C = 0, average feedback)")
+def _eq_2_43(rep: Reproduction) -> None:
+    chain = thesis_chain(damped=False)
+    weights = feedback_weights("average", chain.n)
+
+    def loop(gains):
+        return generated.CLOSED_LOOP[4](chain.masses, chain.dampers, chain.springs,
+                                        gains, weights)
+
+    def numerator(gains):
+        return loop(gains)[0][3]
+
+    def denominator(gains):
+        return loop(gains)[1]
+
+    for label, function, table in (("numerator", numerator, published.EQ_2_43_NUMERATOR),
+                                   ("denominator", denominator,
+                                    published.EQ_2_43_DENOMINATOR)):
+        for power in range(9, -1, -1):
+            parts = _gain_parts(function, power)
+            printed = table.get(power, {})
+            for gain in ("1", "Kp", "Ki", "Kd"):
+                if gain in printed or parts[gain] != 0:
+                    rep.add(f"{label} s^{power}", f"[{gain}]", printed.get(gain, 0.0),
+                            parts[gain])
+    rep.notes += [
+        "Each coefficient is linear in the gains; [1] is the gain-free part, [Kp] the "
+        "factor of Kp, and so on.",
+        "The printed eq. 2.43 is the closed-loop transfer function H_CL(s) = X_4(s)/X_r(s) "
+        "itself: X_4(s) for a step needs a further factor 1/s (DESIGN.md section 5).",
+    ]
+
+
+@register("eq-2.44-2.45", "Damped receptance numerators H_i1(s) and D(s), printed x250")
+def _eq_2_44(rep: Reproduction) -> None:
+    chain = thesis_chain()
+    nums, den = generated.OPEN_LOOP[4](chain.masses, chain.dampers, chain.springs)
+    scale = published.EQ_2_44_SCALE
+    for i, terms in published.EQ_2_44.items():
+        for power in sorted(terms, reverse=True):
+            rep.add(f"H{i}1 numerator", f"s^{power}", terms[power],
+                    scale * _coefficient(nums[i - 1], power))
+    for power in sorted(published.EQ_2_45, reverse=True):
+        rep.add("D(s) (eq. 2.45)", f"s^{power}", published.EQ_2_45[power],
+                scale * _coefficient(den, power))
+    rep.notes.append(
+        f"The printed polynomials are {scale} x N_i(s) and {scale} x det(s^2 M + s C + K) "
+        "(m_i = 1 kg); eq. 2.45 is printed to four significant figures."
+    )

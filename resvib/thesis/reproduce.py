@@ -1,0 +1,235 @@
+"""The reproduction mechanism: published thesis numbers beside computed ones.
+
+Each reproduction is a function registered under an ID (``table-2.1``,
+``eq-2.41``, ...). It returns a :class:`Reproduction` whose cells pair a
+published value (a reference, never a result) with the value resvib computes,
+and, where the thesis computed a different quantity by a slip, the thesis'
+reading of it, labelled as such.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import shutil
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import ResvibError
+
+__all__ = ["Cell", "Reproduction", "register", "ids", "run", "write_report", "summary"]
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One compared number.
+
+    Attributes
+    ----------
+    row, column : str
+        Where the number sits in the thesis table, equation or figure.
+    published : float or None
+        The value printed in the thesis (None where it prints none).
+    computed : float or None
+        The value resvib computes for the quantity the thesis names.
+    thesis_reading : float or None
+        Where the published number was computed differently by the thesis (see
+        the notes), resvib's computation of that reading, for comparison.
+    """
+
+    row: str
+    column: str
+    published: float | None
+    computed: float | None
+    thesis_reading: float | None = None
+
+    @property
+    def deviation(self) -> float | None:
+        """(computed - published)/|published|, None where either is missing or published = 0."""
+        if self.published is None or self.computed is None or self.published == 0:
+            return None
+        if not (math.isfinite(self.published) and math.isfinite(self.computed)):
+            return None
+        return (self.computed - self.published) / abs(self.published)
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return {
+            "row": self.row,
+            "column": self.column,
+            "published": self.published,
+            "computed": self.computed,
+            "deviation": self.deviation,
+            "thesis_reading": self.thesis_reading,
+        }
+
+
+Figure = Callable[[Path], None]
+
+
+@dataclass
+class Reproduction:
+    """A reproduced thesis result: cells, notes and figures to draw."""
+
+    id: str
+    title: str
+    cells: list[Cell] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    figures: dict[str, Figure] = field(default_factory=dict)
+
+    def add(self, row: str, column: str, published, computed, thesis_reading=None) -> None:
+        """Append a cell (values converted to float, None kept)."""
+        def number(value):
+            return None if value is None else float(value)
+
+        self.cells.append(
+            Cell(row, column, number(published), number(computed), number(thesis_reading))
+        )
+
+    def to_dict(self) -> dict:
+        """The ``resvib reproduce --json`` schema."""
+        return {
+            "id": self.id,
+            "title": self.title,
+            "cells": [cell.to_dict() for cell in self.cells],
+            "notes": list(self.notes),
+        }
+
+
+_REGISTRY: dict[str, tuple[str, Callable[[], Reproduction]]] = {}
+
+
+def register(identifier: str, title: str):
+    """Decorator: register a reproduction function under ``identifier``."""
+
+    def decorate(function: Callable[[Reproduction], None]):
+        def build() -> Reproduction:
+            result = Reproduction(identifier, title)
+            function(result)
+            return result
+
+        _REGISTRY[identifier] = (title, build)
+        return function
+
+    return decorate
+
+
+def _load_all() -> None:
+    from . import chain_results  # noqa: F401  (registers its reproductions)
+
+
+def ids() -> list[tuple[str, str]]:
+    """(ID, title) of every registered reproduction, in thesis order."""
+    _load_all()
+    return [(key, _REGISTRY[key][0]) for key in _REGISTRY]
+
+
+def run(identifier: str) -> Reproduction:
+    """Compute one reproduction."""
+    _load_all()
+    if identifier not in _REGISTRY:
+        known = ", ".join(_REGISTRY)
+        raise ResvibError(f"ID = {identifier!r}: unknown reproduction (known: {known}, all)")
+    return _REGISTRY[identifier][1]()
+
+
+def _format(value: float | None) -> str:
+    if value is None:
+        return "–"
+    if value == 0:
+        return "0"
+    return f"{value:.6g}"
+
+
+def _markdown(rep: Reproduction, figure_files: list[str]) -> str:
+    out = [f"# {rep.id}: {rep.title}\n\n"]
+    readings = any(cell.thesis_reading is not None for cell in rep.cells)
+    header = "| row | column | published | computed | deviation |"
+    rule = "|---|---|---|---|---|"
+    if readings:
+        header += " thesis' reading |"
+        rule += "---|"
+    out += [header + "\n", rule + "\n"]
+    for cell in rep.cells:
+        dev = "–" if cell.deviation is None else f"{100 * cell.deviation:+.2f} %"
+        line = (
+            f"| {cell.row} | {cell.column} | {_format(cell.published)} | "
+            f"{_format(cell.computed)} | {dev} |"
+        )
+        if readings:
+            line += f" {_format(cell.thesis_reading)} |"
+        out.append(line + "\n")
+    if rep.notes:
+        out.append("\nNotes:\n\n")
+        out += [f"- {note}\n" for note in rep.notes]
+    for name in figure_files:
+        out.append(f"\n![{name}]({name})\n")
+    return "".join(out)
+
+
+def _csv(rep: Reproduction) -> str:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["row", "column", "published", "computed", "deviation", "thesis_reading"])
+    for cell in rep.cells:
+        d = cell.to_dict()
+        writer.writerow(["" if d[k] is None else d[k] for k in
+                         ("row", "column", "published", "computed", "deviation",
+                          "thesis_reading")])
+    return buffer.getvalue()
+
+
+def summary(reproductions: list[Reproduction]) -> str:
+    """A plain-text count of how much of the thesis is reproduced, per result."""
+    lines = [f"{'ID':<18} {'cells':>5} {'<=0.5%':>7} {'<=2%':>6} {'<=10%':>6} {'worst':>9}"]
+    for rep in reproductions:
+        devs = [abs(c.deviation) for c in rep.cells if c.deviation is not None]
+        worst = f"{100 * max(devs):.2f}%" if devs else "–"
+        lines.append(
+            f"{rep.id:<18} {len(rep.cells):>5} {sum(d <= 0.005 for d in devs):>7} "
+            f"{sum(d <= 0.02 for d in devs):>6} {sum(d <= 0.10 for d in devs):>6} {worst:>9}"
+        )
+    return "\n".join(lines)
+
+
+def write_report(reproductions: list[Reproduction], out_dir: str | Path) -> list[Path]:
+    """Write Markdown, CSV and PNG figures for each reproduction, and an index.
+
+    Everything is written into a temporary folder first and moved into ``out_dir``
+    only when complete, so a failure leaves no partial report.
+    """
+    out = Path(out_dir)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=".report-", dir=out.parent))
+    try:
+        index = ["# resvib reproduction report\n\n",
+                 "Published thesis values beside values computed by resvib. ",
+                 "Deviation = (computed - published)/|published|.\n\n```\n",
+                 summary(reproductions), "\n```\n\n"]
+        for rep in reproductions:
+            figure_files = []
+            for name, draw in rep.figures.items():
+                draw(staging / name)
+                figure_files.append(name)
+            stem = rep.id
+            (staging / f"{stem}.md").write_text(_markdown(rep, figure_files), encoding="utf-8")
+            (staging / f"{stem}.csv").write_text(_csv(rep), encoding="utf-8")
+            (staging / f"{stem}.json").write_text(
+                json.dumps(rep.to_dict(), indent=2) + "\n", encoding="utf-8"
+            )
+            index.append(f"- [{rep.id}]({stem}.md): {rep.title}\n")
+        (staging / "README.md").write_text("".join(index), encoding="utf-8")
+        out.mkdir(exist_ok=True)
+        written = []
+        for file in sorted(staging.iterdir()):
+            target = out / file.name
+            os.replace(file, target)
+            written.append(target)
+        return written
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
