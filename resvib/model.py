@@ -294,7 +294,9 @@ class LinearModel:
         Notes
         -----
         The polynomials come from ``scipy.signal.ss2tf`` on the proper realisation,
-        one input column at a time (python-control needs slycot for MIMO).
+        one input column at a time (python-control needs slycot for MIMO). Their
+        coefficients carry round-off of about 1e-16 of the largest one; coefficients
+        that are structurally zero show up at that level.
         """
         import control
         import scipy.signal
@@ -308,8 +310,15 @@ class LinearModel:
         ]
         for j, col in enumerate(inputs):
             num, den = scipy.signal.ss2tf(a, b, c[outputs], d[outputs], input=col)
+            # displacement outputs: the coefficients of s^2n (and s^(2n-1) unless the
+            # input acts through B2, s^(2n-2) ... through B1) are structurally zero;
+            # remove their round-off so that the degree is right
+            if not np.any(self.B2[:, col]):
+                num[:, 0] = 0.0
+                if not np.any(self.B1[:, col]):
+                    num[:, 1] = 0.0
             for i in range(len(outputs)):
-                nums[i][j] = np.trim_zeros(_clean(num[i], den), "f") if np.any(num[i]) else [0.0]
+                nums[i][j] = np.trim_zeros(num[i], "f") if np.any(num[i]) else [0.0]
                 dens[i][j] = den
         names_in = [self.input_names[j] for j in inputs]
         names_out = [self.output_names[i] for i in outputs]
@@ -360,11 +369,3 @@ class LinearModel:
             self.M, C, self.K, self.B0, self.B1, self.B2, self.input_names,
             self.output_matrix, self.output_names, self.coordinate_names, self.name,
         )
-
-
-def _clean(num: np.ndarray, den: np.ndarray) -> np.ndarray:
-    """Zero the round-off entries of an ss2tf numerator (relative to its largest entry)."""
-    num = np.array(num, dtype=float)
-    scale = np.abs(num).max()
-    num[np.abs(num) < 1e-12 * scale] = 0.0
-    return num

@@ -26,6 +26,8 @@ __all__ = ["Chain", "assemble_chain_matrices", "feedback_weights"]
 
 
 def _tuple(name: str, values: Sequence[float], check) -> tuple[float, ...]:
+    if isinstance(values, np.ndarray):
+        values = values.tolist()
     if isinstance(values, (str, bytes)) or not isinstance(values, Sequence):
         raise ResvibError(f"{name} = {values!r}: must be a list of numbers")
     return tuple(check(f"{name}[{i}]", v) for i, v in enumerate(values))

@@ -6,6 +6,9 @@ printed value is kept here and the reproduction says so.
 
 from __future__ import annotations
 
+__all__ = ["SECTION_2_3", "EQ_2_41", "EQ_2_43_NUMERATOR", "EQ_2_43_DENOMINATOR", "EQ_2_44",
+           "EQ_2_44_SCALE", "EQ_2_45"]
+
 #: Section 2.2.3 / 2.3: modal properties of the 4-DOF chain.
 SECTION_2_3 = {
     "natural_frequencies_hz": [1.042, 2.738, 3.899, 5.652],

@@ -1,0 +1,517 @@
+"""Time-stepping integrators for a LinearModel: RK4, Newmark and CVODES.
+
+Every integrator has the signature ``(model, inputs, timepts, initial_state=None,
+**options) -> Response`` and is registered in :data:`INTEGRATORS`, from which
+:func:`resvib.simulate.simulate` dispatches. ``timepts`` is a uniform, increasing grid
+(s); the step is ``timepts[1] - timepts[0]``. ``initial_state`` is ``[q, q']`` at
+``timepts[0]`` (default rest at q = 0). The returned :class:`~resvib.simulate.Response`
+carries q, q', the accelerations q'' = M^-1 (u - C q' - K q) from the equation of
+motion at every sample (u from :func:`resvib.simulate.forcing`), and the input
+signals w at the samples.
+
+``rk4``
+    Classical fourth-order Runge-Kutta (thesis eq. 2.32-2.33) on x = [q, q'],
+    x' = A x + [0; M^-1 u(t)]. One step is a CasADi function of
+    (x_n, u(t_n), u(t_n + h/2), u(t_{n+1})); the whole run is one call of its
+    ``mapaccum``. The forcing is sampled at the three times of each step (the end of a
+    step takes the left limit, so a jump of u at a grid point is seen by the step
+    after it, as by the exact solution). Fourth order where u is smooth over each step.
+``newmark``
+    Newmark's method (thesis eq. 2.36-2.38, with the velocity update of eq. 2.37
+    corrected to q'_{n+1} = q'_n + a6 q''_n + a7 q''_{n+1}) with amplitude decay factor
+    ``gamma``: alpha = (1 + gamma)^2 / 4, delta = 1/2 + gamma. ``gamma = 0`` (the
+    default) is the average-acceleration rule, second order and non-dissipative;
+    ``gamma > 0`` damps the high frequencies and is first order. The effective
+    stiffness a0 M + a1 C + K is Cholesky-factored once (banded when the matrices
+    have a small bandwidth), then each step is one solve.
+``cvodes``
+    SUNDIALS CVODES (BDF, through CasADi) with tight tolerances, the forcing an
+    explicit CasADi expression of time built from the inputs' piecewise polynomials
+    (or the cycloid formulas). The run is split at the input breaks so that no step
+    straddles a discontinuity of the forcing or its derivatives.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+
+import casadi as ca
+import numpy as np
+import scipy.linalg
+
+from .errors import ResvibError, check_finite, check_positive
+from .model import LinearModel
+from .motion import CycloidalProfile, PiecewisePolynomial
+from .simulate import InputSignal, Response, forcing, input_signals
+
+__all__ = ["INTEGRATORS", "rk4", "newmark", "cvodes", "newmark_coefficients"]
+
+#: Relative tolerance on the spacing of a "uniform" grid (times the step).
+_UNIFORM_RTOL = 1e-9
+
+
+# --------------------------------------------------------------------------- helpers
+def _check_options(method: str, options: Mapping[str, object], allowed: Sequence[str]) -> None:
+    unknown = sorted(set(options) - set(allowed))
+    if unknown:
+        takes = f"takes {', '.join(allowed)}" if allowed else "takes no options"
+        raise ResvibError(f"method {method!r}: unknown option(s) {', '.join(unknown)}; it {takes}")
+
+
+def _uniform_grid(timepts) -> tuple[np.ndarray, float]:
+    """The times as a float array and the step h (s); raise unless uniform and increasing."""
+    try:
+        times = np.asarray(timepts, dtype=float)
+    except (TypeError, ValueError):
+        raise ResvibError(f"timepts = {timepts!r}: must be an array of times") from None
+    if times.ndim != 1 or times.size < 2:
+        raise ResvibError(
+            f"timepts has shape {times.shape}: must be a 1-D array of at least two times"
+        )
+    if not np.all(np.isfinite(times)):
+        raise ResvibError("timepts: must be finite")
+    h = float(times[1] - times[0])
+    if not h > 0.0:
+        raise ResvibError(f"timepts: step timepts[1] - timepts[0] = {h!r} must be positive")
+    # rounding of t0 + k h is ~eps |t|; allow that plus a relative slack on h
+    slack = _UNIFORM_RTOL * h + 8.0 * np.finfo(float).eps * float(np.max(np.abs(times)))
+    deviation = float(np.max(np.abs(np.diff(times) - h)))
+    if deviation > slack:
+        raise ResvibError(
+            f"timepts: must be a uniform grid (spacing deviates from the step {h!r} s "
+            f"by up to {deviation:.3g} s); fixed-step methods need a constant step"
+        )
+    return times, h
+
+
+def _initial(model: LinearModel, initial_state) -> tuple[np.ndarray, np.ndarray]:
+    n = model.n_dof
+    if initial_state is None:
+        return np.zeros(n), np.zeros(n)
+    x0 = np.asarray(initial_state, dtype=float).reshape(-1)
+    if x0.shape != (2 * n,):
+        raise ResvibError(
+            f"initial_state has shape {np.shape(initial_state)}: must be ({2 * n},) = [q, q']"
+        )
+    if not np.all(np.isfinite(x0)):
+        raise ResvibError("initial_state: must be finite")
+    return x0[:n].copy(), x0[n:].copy()
+
+
+def _accelerations(model: LinearModel, u: np.ndarray, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """q'' = M^-1 (u - C q' - K q) row by row, shape (N, n)."""
+    rhs = u - qd @ model.C.T - q @ model.K.T
+    return scipy.linalg.cho_solve(scipy.linalg.cho_factor(model.M), rhs.T).T
+
+
+def _response(
+    model: LinearModel,
+    signals: list[InputSignal],
+    times: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    method: str,
+    u: np.ndarray | None = None,
+) -> Response:
+    if u is None:
+        u = forcing(model, signals, times)
+    qdd = _accelerations(model, u, q, qd)
+    if signals:
+        w = np.column_stack([s.derivative(0, times) for s in signals])
+    else:
+        w = np.zeros((times.size, 0))
+    return Response(times, q, qd, qdd, w, model, method)
+
+
+# ------------------------------------------------------------------------------ RK4
+def rk4(
+    model: LinearModel,
+    inputs: Mapping[str, object] | None,
+    timepts,
+    initial_state=None,
+    **options,
+) -> Response:
+    """Classical fourth-order Runge-Kutta on a uniform grid (thesis eq. 2.32-2.33).
+
+    Parameters
+    ----------
+    model : LinearModel
+        M q'' + C q' + K q = B0 w + B1 w' + B2 w'' (SI units).
+    inputs : mapping of input name to signal, or None
+        Motion profiles, PiecewisePolynomials or constants (m, rad, N ...); missing
+        inputs are 0.
+    timepts : array_like, shape (N,)
+        Uniform increasing output times, s; the step is ``timepts[1] - timepts[0]``.
+    initial_state : array_like, shape (2n,), optional
+        [q, q'] at ``timepts[0]`` (m and m/s, or rad and rad/s); default zeros.
+    **options
+        None accepted.
+
+    Returns
+    -------
+    Response
+        ``method = "rk4"``.
+
+    Raises
+    ------
+    ResvibError
+        For an option, a non-uniform grid, a bad initial state or an unknown input.
+
+    Notes
+    -----
+    x = [q, q'], x' = f(x, u) = A x + [0; M^-1 u]. With k1 = f(x_n, u(t_n)),
+    k2 = f(x_n + h k1/2, u(t_n + h/2)), k3 = f(x_n + h k2/2, u(t_n + h/2)),
+    k4 = f(x_n + h k3, u(t_{n+1})): x_{n+1} = x_n + h (k1 + 2 k2 + 2 k3 + k4)/6.
+    """
+    _check_options("rk4", options, ())
+    times, h = _uniform_grid(timepts)
+    q0, qd0 = _initial(model, initial_state)
+    signals = input_signals(model, inputs)
+    n = model.n_dof
+    steps = times.size - 1
+
+    u_start = forcing(model, signals, times)  # right-continuous: u(t_n^+), all samples
+    u_mid = forcing(model, signals, times[:-1] + 0.5 * h)
+    u_end = forcing(model, signals, np.nextafter(times[1:], -np.inf))  # u(t_{n+1}^-)
+
+    step = _rk4_step(model, h)
+    run = step.mapaccum(steps)
+    x0 = np.concatenate([q0, qd0])
+    states = np.asarray(run(x0, u_start[:-1].T, u_mid.T, u_end.T))  # (2n, N-1)
+    x = np.vstack([x0, states.T])
+    return _response(model, signals, times, x[:, :n], x[:, n:], "rk4", u_start)
+
+
+def _rk4_step(model: LinearModel, h: float) -> ca.Function:
+    """CasADi function x_{n+1} = step(x_n, u_n, u_{n+1/2}, u_{n+1}) for step h (s)."""
+    n = model.n_dof
+    a = ca.DM(model.state_matrix())
+    minv = ca.DM(np.linalg.inv(model.M))
+    x = ca.SX.sym("x", 2 * n)
+    u = ca.SX.sym("u", n)
+    f = ca.Function("f", [x, u], [a @ x + ca.vertcat(ca.SX.zeros(n), minv @ u)])
+    u0, um, u1 = ca.SX.sym("u0", n), ca.SX.sym("um", n), ca.SX.sym("u1", n)
+    k1 = f(x, u0)
+    k2 = f(x + 0.5 * h * k1, um)
+    k3 = f(x + 0.5 * h * k2, um)
+    k4 = f(x + h * k3, u1)
+    x_next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return ca.Function("rk4_step", [x, u0, um, u1], [x_next], ["x", "u0", "um", "u1"], ["xf"])
+
+
+# -------------------------------------------------------------------------- Newmark
+def newmark_coefficients(h: float, gamma: float = 0.0) -> tuple[float, ...]:
+    """Newmark constants a0 ... a7 of eq. 2.38 for step h (s) and decay factor gamma.
+
+    Parameters
+    ----------
+    h : float
+        Time step, s, > 0.
+    gamma : float, optional
+        Amplitude decay factor (dimensionless), >= 0; alpha = (1 + gamma)^2/4,
+        delta = 1/2 + gamma.
+
+    Returns
+    -------
+    tuple of 8 float
+        a0 (1/s^2), a1 (1/s), a2 (1/s), a3 (-), a4 (-), a5 (s), a6 (s), a7 (s).
+
+    Raises
+    ------
+    ResvibError
+        If h is not positive or gamma is negative or not finite.
+    """
+    h = check_positive("dt", h)
+    gamma = check_finite("gamma", gamma)
+    if gamma < 0.0:
+        raise ResvibError(
+            f"gamma = {gamma!r}: must be >= 0; Newmark with delta = 1/2 + gamma and "
+            "alpha = (1 + gamma)^2/4 is unconditionally stable only if delta >= 1/2 and "
+            "alpha >= (delta + 1/2)^2/4, i.e. gamma >= 0 (gamma < 0 grows the amplitude)"
+        )
+    alpha = 0.25 * (1.0 + gamma) ** 2
+    delta = 0.5 + gamma
+    return (
+        1.0 / (alpha * h * h),
+        delta / (alpha * h),
+        1.0 / (alpha * h),
+        1.0 / (2.0 * alpha) - 1.0,
+        delta / alpha - 1.0,
+        0.5 * h * (delta / alpha - 2.0),
+        h * (1.0 - delta),
+        delta * h,
+    )
+
+
+def _bandwidth(*matrices: np.ndarray) -> int:
+    """Largest |i - j| of a non-zero entry of any of the (square) matrices."""
+    rows, cols = np.nonzero(np.any([m != 0.0 for m in matrices], axis=0))
+    return int(np.max(np.abs(rows - cols))) if rows.size else 0
+
+
+def _spd_solver(matrix: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """A solve x = matrix^-1 b with the Cholesky factor computed once.
+
+    Banded storage (LAPACK pbtrf/pbtrs) is used when the bandwidth is small compared
+    to the size; LU if the matrix is not positive definite.
+    """
+    n = matrix.shape[0]
+    bandwidth = _bandwidth(matrix)
+    try:
+        if 4 * (bandwidth + 1) <= n:
+            banded = np.zeros((bandwidth + 1, n))  # upper form: banded[b + i - j, j] = A[i, j]
+            for k in range(bandwidth + 1):
+                banded[bandwidth - k, k:] = np.diagonal(matrix, k)
+            factor = scipy.linalg.cholesky_banded(banded, lower=False)
+
+            def solve(b: np.ndarray) -> np.ndarray:
+                return scipy.linalg.cho_solve_banded((factor, False), b, check_finite=False)
+
+            return solve
+        dense = scipy.linalg.cho_factor(matrix)
+    except np.linalg.LinAlgError:
+        lu = scipy.linalg.lu_factor(matrix)
+        return lambda b: scipy.linalg.lu_solve(lu, b, check_finite=False)
+    return lambda b: scipy.linalg.cho_solve(dense, b, check_finite=False)
+
+
+def newmark(
+    model: LinearModel,
+    inputs: Mapping[str, object] | None,
+    timepts,
+    initial_state=None,
+    *,
+    gamma: float = 0.0,
+    **options,
+) -> Response:
+    """Newmark's method on a uniform grid (thesis eq. 2.36-2.38, eq. 2.37 corrected).
+
+    Parameters
+    ----------
+    model : LinearModel
+        M q'' + C q' + K q = B0 w + B1 w' + B2 w'' (SI units).
+    inputs : mapping of input name to signal, or None
+        Motion profiles, PiecewisePolynomials or constants; missing inputs are 0.
+    timepts : array_like, shape (N,)
+        Uniform increasing output times, s; the step is ``timepts[1] - timepts[0]``.
+    initial_state : array_like, shape (2n,), optional
+        [q, q'] at ``timepts[0]``; default zeros. The initial acceleration comes from
+        the equation of motion at ``timepts[0]``.
+    gamma : float, optional
+        Amplitude decay factor (dimensionless), >= 0; default 0 (average
+        acceleration, second order, no numerical damping).
+    **options
+        No others accepted.
+
+    Returns
+    -------
+    Response
+        ``method = "newmark"``.
+
+    Raises
+    ------
+    ResvibError
+        For gamma < 0 (only conditionally stable), an unknown option, a non-uniform
+        grid, a bad initial state or an unknown input.
+
+    Notes
+    -----
+    (a0 M + a1 C + K) q_{n+1} = u_{n+1} + M (a0 q_n + a2 q'_n + a3 q''_n)
+    + C (a1 q_n + a4 q'_n + a5 q''_n);
+    q''_{n+1} = a0 (q_{n+1} - q_n) - a2 q'_n - a3 q''_n;
+    q'_{n+1} = q'_n + a6 q''_n + a7 q''_{n+1}. The load u_{n+1} is u(t_{n+1}).
+    """
+    _check_options("newmark", options, ("gamma",))
+    times, h = _uniform_grid(timepts)
+    a0, a1, a2, a3, a4, a5, a6, a7 = newmark_coefficients(h, gamma)
+    q_n, qd_n = _initial(model, initial_state)
+    signals = input_signals(model, inputs)
+    mass, damping, stiffness = model.M, model.C, model.K
+    u = forcing(model, signals, times)
+    solve = _spd_solver(a0 * mass + a1 * damping + stiffness)
+
+    n_samples, n = times.size, model.n_dof
+    q = np.empty((n_samples, n))
+    qd = np.empty((n_samples, n))
+    q[0], qd[0] = q_n, qd_n
+    qdd_n = _accelerations(model, u[:1], q[:1], qd[:1])[0]
+    for k in range(1, n_samples):
+        rhs = u[k] + mass @ (a0 * q_n + a2 * qd_n + a3 * qdd_n)
+        rhs += damping @ (a1 * q_n + a4 * qd_n + a5 * qdd_n)
+        q_next = solve(rhs)
+        qdd_next = a0 * (q_next - q_n) - a2 * qd_n - a3 * qdd_n
+        qd_n = qd_n + a6 * qdd_n + a7 * qdd_next
+        q_n, qdd_n = q_next, qdd_next
+        q[k], qd[k] = q_n, qd_n
+    return _response(model, signals, times, q, qd, "newmark", u)
+
+
+# --------------------------------------------------------------------------- CVODES
+def _polynomial(coefficients: np.ndarray, tau: ca.SX) -> ca.SX:
+    """sum_k c_k tau^k by Horner's rule."""
+    value = ca.SX(float(coefficients[-1]))
+    for c in coefficients[-2::-1]:
+        value = value * tau + float(c)
+    return value
+
+
+def _piecewise_chain(pp: PiecewisePolynomial, t: ca.SX, s: ca.SX) -> list[ca.SX]:
+    """[w, w', w''](t) of a piecewise polynomial, the piece chosen by the time s.
+
+    The piece is the one that holds at the selector time ``s`` (right-continuous), so
+    with s fixed inside one interval between breaks the expression is a single smooth
+    polynomial of t, also for t slightly beyond the interval.
+    """
+    breaks = pp.breaks
+    out = []
+    for order in range(3):
+        d = pp.derivative(order)
+        value = ca.SX(d.before)  # s < breaks[0]
+        for p in range(d.n_pieces):
+            piece = _polynomial(d.coefficients[p], t - breaks[p])
+            value = ca.if_else(s >= breaks[p], piece, value)  # later pieces override
+        out.append(value)
+    return out
+
+
+def _cycloid_chain(profile: CycloidalProfile, t: ca.SX, s: ca.SX) -> list[ca.SX]:
+    """[w, w', w''](t) of a cycloidal profile, the phase (before/during/after) from s."""
+    d0, period, start = profile.distance, profile.t_move, profile.start
+    phase = (t - start) / period
+    angle = 2.0 * np.pi * phase
+    during = [
+        d0 * (phase - ca.sin(angle) / (2.0 * np.pi)),
+        d0 / period * (1.0 - ca.cos(angle)),
+        profile.max_acceleration * ca.sin(angle),
+    ]
+    after = [ca.SX(d0), ca.SX(0.0), ca.SX(0.0)]
+    inside = ca.logic_and(s > start, s < start + period)
+    return [
+        ca.if_else(s >= start + period, a, ca.if_else(inside, b, ca.SX(0.0)))
+        for a, b in zip(after, during, strict=True)
+    ]
+
+
+def _forcing_expression(
+    model: LinearModel, inputs: Mapping[str, object] | None, signals: list[InputSignal],
+    t: ca.SX, s: ca.SX,
+) -> tuple[ca.SX, np.ndarray]:
+    """u(t) = B0 w + B1 w' + B2 w'' as a CasADi expression, and all input breaks (s)."""
+    sources = dict(inputs or {})
+    u = ca.SX.zeros(model.n_dof)
+    breaks = [np.zeros(0)]
+    for j, (name, signal) in enumerate(zip(model.input_names, signals, strict=True)):
+        source = sources.get(name, 0.0)
+        if signal.piecewise is not None:
+            chain = _piecewise_chain(signal.piecewise, t, s)
+        elif isinstance(source, CycloidalProfile):
+            chain = _cycloid_chain(source, t, s)
+        else:
+            raise ResvibError(
+                f"input {name!r}: method 'cvodes' needs a piecewise-polynomial or cycloidal "
+                f"input, got {type(source).__name__} (use rk4 or newmark)"
+            )
+        breaks.append(np.asarray(signal.breaks, dtype=float))
+        for order, matrix in enumerate((model.B0, model.B1, model.B2)):
+            column = matrix[:, j]
+            if np.any(column):
+                u += ca.DM(column) * chain[order]
+    return u, np.unique(np.concatenate(breaks))
+
+
+def cvodes(
+    model: LinearModel,
+    inputs: Mapping[str, object] | None,
+    timepts,
+    initial_state=None,
+    *,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    **options,
+) -> Response:
+    """Adaptive BDF integration with SUNDIALS CVODES (through CasADi).
+
+    Parameters
+    ----------
+    model : LinearModel
+        M q'' + C q' + K q = B0 w + B1 w' + B2 w'' (SI units).
+    inputs : mapping of input name to signal, or None
+        Piecewise-polynomial inputs (trapezoidal profiles, PiecewisePolynomials,
+        constants) or cycloidal profiles; missing inputs are 0.
+    timepts : array_like, shape (N,)
+        Uniform increasing output times, s.
+    initial_state : array_like, shape (2n,), optional
+        [q, q'] at ``timepts[0]``; default zeros.
+    rtol : float, optional
+        Relative tolerance, > 0 (default 1e-10).
+    atol : float, optional
+        Absolute tolerance in the units of the state, > 0 (default 1e-12).
+    **options
+        No others accepted.
+
+    Returns
+    -------
+    Response
+        ``method = "cvodes"``.
+
+    Raises
+    ------
+    ResvibError
+        For an input that cannot be written as an expression of time, a bad
+        tolerance, an unknown option, a non-uniform grid or a bad initial state.
+
+    Notes
+    -----
+    The forcing u(t) is an explicit CasADi expression of t whose piece is chosen by a
+    parameter, the midpoint of the current interval between input breaks; one
+    integrator runs each interval, so discontinuities of u (or of its derivatives)
+    fall on interval ends and CVODES never steps across them.
+    """
+    _check_options("cvodes", options, ("rtol", "atol"))
+    rtol = check_positive("rtol", rtol)
+    atol = check_positive("atol", atol)
+    times, _ = _uniform_grid(timepts)
+    q0, qd0 = _initial(model, initial_state)
+    signals = input_signals(model, inputs)
+    n = model.n_dof
+
+    t = ca.SX.sym("t")
+    s = ca.SX.sym("s")  # piece selector: a time inside the current interval
+    x = ca.SX.sym("x", 2 * n)
+    u, breaks = _forcing_expression(model, inputs, signals, t, s)
+    minv = ca.DM(np.linalg.inv(model.M))
+    ode = ca.DM(model.state_matrix()) @ x + ca.vertcat(ca.SX.zeros(n), minv @ u)
+    dae = {"x": x, "t": t, "p": s, "ode": ode}
+    opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 100000}
+
+    # interval ends: the grid ends and the breaks inside, a break within rounding of a
+    # grid time taken at that grid time
+    span = times[-1] - times[0]
+    tolerance = 1e-12 * max(span, 1.0)
+    inner = breaks[(breaks > times[0]) & (breaks < times[-1])]
+    closest = np.abs(times[None, :] - inner[:, None]).argmin(axis=1).reshape(-1)
+    snapped = np.where(np.abs(times[closest] - inner) <= tolerance, times[closest], inner)
+    ends = np.union1d([times[0], times[-1]], snapped)
+
+    states = np.empty((times.size, 2 * n))
+    states[0] = np.concatenate([q0, qd0])
+    state = states[0].copy()
+    for a, b in zip(ends[:-1], ends[1:], strict=True):
+        inside = np.nonzero((times > a + tolerance) & (times < b - tolerance))[0]
+        grid = np.concatenate([times[inside], [b]])
+        integrator = ca.integrator("cvodes_piece", "cvodes", dae, float(a), grid, opts)
+        try:
+            result = integrator(x0=state, p=0.5 * (a + b))
+        except RuntimeError as error:
+            raise ResvibError(f"method 'cvodes' failed on [{a}, {b}] s: {error}") from None
+        xf = np.asarray(result["xf"]).reshape(2 * n, -1)
+        states[inside] = xf[:, :-1].T
+        state = xf[:, -1]
+        end_index = np.nonzero(np.abs(times - b) <= tolerance)[0]
+        states[end_index] = state
+    return _response(model, signals, times, states[:, :n], states[:, n:], "cvodes")
+
+
+#: The integrators by method name, each ``(model, inputs, timepts, initial_state=None,
+#: **options) -> Response``.
+INTEGRATORS: dict[str, Callable[..., Response]] = {"rk4": rk4, "newmark": newmark, "cvodes": cvodes}

@@ -1,0 +1,108 @@
+"""The resvib command line: JSON schemas, errors, no partial output."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from resvib.cli import main
+
+THESIS_TOML = """[chain]
+masses  = [1, 1, 1, 1]
+dampers = [1.5, 1.2, 0.8, 0.8]
+springs = [600, 400, 200, 200]
+"""
+
+
+def run(capsys, *args):
+    status = main(list(args))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def test_modes_json_schema_and_values(capsys, tmp_path):
+    path = tmp_path / "chain.toml"
+    path.write_text(THESIS_TOML)
+    status, out, _ = run(capsys, "modes", str(path), "--json")
+    assert status == 0
+    data = json.loads(out)
+    assert list(data) == ["natural_frequencies_hz", "damping_ratios", "damped_frequencies_hz",
+                          "half_periods_s"]
+    np.testing.assert_allclose(data["natural_frequencies_hz"], [1.042, 2.738, 3.899, 5.652],
+                               rtol=1e-3)
+    np.testing.assert_allclose(data["half_periods_s"],
+                               0.5 / np.array(data["damped_frequencies_hz"]))
+
+
+def test_modes_table_for_builtin(capsys):
+    status, out, _ = run(capsys, "modes", "thesis-chain")
+    assert status == 0 and "1.04203" in out and "5.65208" in out
+
+
+def test_tf_json_is_monic_and_matches_library(capsys):
+    status, out, _ = run(capsys, "tf", "thesis-chain", "--pid", "0.5,3,0.2", "--json")
+    data = json.loads(out)
+    assert status == 0 and data["den"][0] == 1.0 and len(data["den"]) == 10
+    from resvib import Chain
+
+    num, den = Chain([1] * 4, [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200]).closed_loop(
+        (0.5, 3, 0.2))
+    np.testing.assert_allclose(data["num"], num)
+    status, out, _ = run(capsys, "tf", "thesis-chain", "--json")
+    data = json.loads(out)
+    assert data["num"] == pytest.approx([0.768, 640, 176000, 1.6e7])
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["modes", "missing.toml"], "MODEL = 'missing.toml': no such file"),
+        (["tf", "thesis-chain", "--pid", "1,2"], "--pid = '1,2'"),
+        (["tf", "thesis-chain", "--pid", "1,2,3", "--feedback", "1,1"], "has 2 weights"),
+        (["reproduce", "table-9.9"], "ID = 'table-9.9': unknown"),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
+def test_errors_are_one_line_and_exit_2(capsys, args, message):
+    status, out, err = run(capsys, *args)
+    assert status == 2 and out == ""
+    assert err.count("\n") == 1 and message in err and err.startswith("resvib: error: ")
+
+
+def test_bad_model_file_errors(capsys, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(THESIS_TOML.replace("springs", "sprigns"))
+    status, _, err = run(capsys, "modes", str(bad))
+    assert status == 2 and "unknown key 'sprigns'" in err and str(bad) in err
+    bad.write_text("[chain\nmasses = [1]")
+    status, _, err = run(capsys, "modes", str(bad))
+    assert status == 2 and "malformed TOML" in err
+    bad.write_text(THESIS_TOML.replace("[1, 1, 1, 1]", "[1, 0, 1, 1]"))
+    status, _, err = run(capsys, "modes", str(bad))
+    assert status == 2 and "masses[1] = 0" in err
+
+
+def test_reproduce_json_and_report(capsys, tmp_path):
+    status, out, _ = run(capsys, "reproduce", "eq-2.41", "--json")
+    data = json.loads(out)
+    assert status == 0 and data["id"] == "eq-2.41"
+    assert set(data["cells"][0]) >= {"row", "column", "published", "computed", "deviation"}
+    assert all(c["deviation"] == 0 for c in data["cells"] if c["published"])
+    status, out, _ = run(capsys, "reproduce", "all", "--out", str(tmp_path / "report"))
+    assert status == 0
+    files = {p.name for p in (tmp_path / "report").iterdir()}
+    assert {"README.md", "section-2.3.md", "section-2.3.csv", "eq-2.43.json"} <= files
+
+
+def test_reproduce_error_writes_nothing(capsys, tmp_path):
+    status, _, _ = run(capsys, "reproduce", "nope", "--out", str(tmp_path / "r"))
+    assert status == 2 and not (tmp_path / "r").exists()
+
+
+def test_console_script_help():
+    for command in ([], ["modes"], ["tf"], ["reproduce"]):
+        result = subprocess.run([sys.executable, "-m", "resvib.cli", *command, "--help"],
+                                capture_output=True, text=True, check=True)
+        assert "usage: resvib" in result.stdout
