@@ -40,19 +40,19 @@ def _observed_orders(errors: list[float]) -> np.ndarray:
 
 # ---------------------------------------------------------------- thesis case
 @pytest.mark.parametrize(
-    ("method", "bound"),
+    ("method", "bound", "acceleration_bound"),
     [
-        ("rk4", 1e-7),  # measured 2.90e-8 m
-        ("newmark", 1.5e-4),  # measured 4.65e-5 m
+        ("rk4", 1e-7, 1.2e-4),  # measured 2.90e-8 m and 3.85e-5 m/s^2
+        ("newmark", 1.5e-4, 1.5e-2),  # measured 4.65e-5 m and 4.39e-3 m/s^2
     ],
 )
-def test_thesis_step_against_exact(chain, thesis_case, method, bound):
+def test_thesis_step_against_exact(chain, thesis_case, method, bound, acceleration_bound):
     profile, exact = thesis_case
     response = simulate(chain, {"z": profile}, 6.0, THESIS_DT, method=method)
     assert response.method == method
     assert _x4_error(response, exact) < bound
     # q'' from the equation of motion, consistent with the exact one
-    assert np.max(np.abs(response.qdd - exact.qdd)) < 1e4 * bound
+    assert np.max(np.abs(response.qdd - exact.qdd)) < acceleration_bound
     np.testing.assert_array_equal(response.inputs, exact.inputs)
 
 
@@ -190,6 +190,11 @@ def test_newmark_banded_matches_exact():
 def test_newmark_coefficients_average_acceleration():
     a = stepping.newmark_coefficients(0.1)
     np.testing.assert_allclose(a, [400.0, 20.0, 40.0, 1.0, 1.0, 0.0, 0.05, 0.05])
+    # gamma = 0.1: alpha = 1.21/4 = 0.3025, delta = 0.6 (eq. 2.38)
+    alpha, delta, h = 0.3025, 0.6, 0.1
+    expected = [1 / (alpha * h**2), delta / (alpha * h), 1 / (alpha * h), 1 / (2 * alpha) - 1,
+                delta / alpha - 1, h / 2 * (delta / alpha - 2), h * (1 - delta), delta * h]
+    np.testing.assert_allclose(stepping.newmark_coefficients(h, gamma=0.1), expected)
 
 
 # --------------------------------------------------------------- errors
@@ -267,6 +272,17 @@ def test_free_vibration_from_initial_state(chain, method, bound):
     np.testing.assert_array_equal(response.q[0], x0[:4])
     np.testing.assert_array_equal(response.qd[0], x0[4:])
     assert np.max(np.abs(response.q - exact.q)) < bound
+
+
+def test_model_without_inputs():
+    model = LinearModel([[2.0]], [[0.0]], [[8.0]])  # omega = 2 rad/s
+    times = time_grid(1.0, 0.001)
+    expected = 0.1 * np.cos(2.0 * times)
+    # measured 2.4e-14, 6.1e-8 and 8.6e-11 m
+    for method, bound in (("rk4", 1e-13), ("newmark", 2e-7), ("cvodes", 3e-10)):
+        response = stepping.INTEGRATORS[method](model, None, times, [0.1, 0.0])
+        assert response.inputs.shape == (times.size, 0)
+        assert np.max(np.abs(response.q[:, 0] - expected)) < bound, method
 
 
 def test_grid_may_start_late(chain):
