@@ -236,11 +236,53 @@ def exact(
     if times.ndim != 1 or times.size < 1 or np.any(np.diff(times) <= 0):
         raise ResvibError("timepts: must be a non-empty, strictly increasing 1-D array")
     n, m = model.n_dof, model.n_inputs
-    length = _chain_length(model, signals) if m else 1
-    aug = augmented_matrix(model, length)
     x = np.zeros(2 * n) if initial_state is None else np.asarray(initial_state, float).copy()
     if x.shape != (2 * n,):
         raise ResvibError(f"initial_state has shape {x.shape}: must be ({2 * n},)")
+    states = _modal_states(model, signals, times, x)
+    if states is None:
+        states = _expm_states(model, signals, times, x)
+    q, qd = states[:, :n], states[:, n:]
+    u = forcing(model, signals, times)
+    qdd = np.linalg.solve(model.M, (u - qd @ model.C.T - q @ model.K.T).T).T
+    w = np.column_stack([s.derivative(0, times) for s in signals]) if m else np.zeros(
+        (times.size, 0))
+    return Response(times, q, qd, qdd, w, model, "exact")
+
+
+def _modal_states(model, signals, times, x0) -> np.ndarray | None:
+    """States by the modal closed form (superposed over inputs), or None if not applicable."""
+    from .modal import ModalSolver, PiecewiseBatch
+
+    if model.n_inputs == 0:
+        return None
+    try:
+        solver = ModalSolver(model, model.input_names[0])
+    except ResvibError:
+        return None
+    total = np.zeros((times.size, 2 * model.n_dof))
+    initial_used = False
+    for j, signal in enumerate(signals):
+        pp = signal.piecewise
+        if not np.any(pp.coefficients) and pp.before == 0.0:
+            continue  # an input that is identically zero contributes nothing
+        if pp.breaks[0] < times[0]:
+            return None  # the input started before the first output time
+        if j > 0:
+            solver = ModalSolver(model, model.input_names[j])
+        batch = PiecewiseBatch.from_piecewise([pp])
+        total += solver.states(batch, times, None if initial_used else x0, t0=times[0])[0]
+        initial_used = True
+    if not initial_used:
+        return None
+    return total
+
+
+def _expm_states(model, signals, times, x0) -> np.ndarray:
+    """States by the augmented matrix exponential (works for defective state matrices)."""
+    n, m = model.n_dof, model.n_inputs
+    length = _chain_length(model, signals) if m else 1
+    aug = augmented_matrix(model, length)
 
     def chains(t: float) -> np.ndarray:
         return np.concatenate([s.chain(t, length) for s in signals]) if m else np.zeros(0)
@@ -249,10 +291,10 @@ def exact(
     breaks = breaks[(breaks > times[0]) & (breaks < times[-1])]
     events = np.union1d(times, breaks)
     is_output = np.isin(events, times)
+    is_break = np.isin(events, breaks)
     cache: dict[float, np.ndarray] = {}
-    z = np.concatenate([x, chains(events[0])])
+    z = np.concatenate([x0, chains(events[0])])
     states = np.empty((times.size, 2 * n))
-    chain_values = np.empty((times.size, m * length))
     k = 0
     for i, t in enumerate(events):
         if i > 0:
@@ -263,18 +305,12 @@ def exact(
                 propagator = scipy.linalg.expm(aug * step)
                 cache[key] = propagator
             z = propagator @ z
-            z[2 * n:] = chains(t)  # right-continuous reset of the input chains
+            if is_break[i]:
+                z[2 * n:] = chains(t)  # right-continuous reset of the input chains
         if is_output[i]:
             states[k] = z[: 2 * n]
-            chain_values[k] = z[2 * n:]
             k += 1
-    q, qd = states[:, :n], states[:, n:]
-    u = forcing(model, signals, times)
-    qdd = np.linalg.solve(model.M, (u - qd @ model.C.T - q @ model.K.T).T).T
-    w = np.column_stack([s.derivative(0, times) for s in signals]) if m else np.zeros(
-        (times.size, 0))
-    assert chain_values.shape[0] == times.size
-    return Response(times, q, qd, qdd, w, model, "exact")
+    return states
 
 
 def simulate(

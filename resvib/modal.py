@@ -1,0 +1,330 @@
+"""Closed-form modal solution for piecewise-polynomial inputs, batched over cases.
+
+With x = [q, q'] and A = V diag(lambda) V^-1, every mode obeys
+eta' = lambda eta + beta(t). On a piece where the forcing is a polynomial
+beta(tau) = sum_k beta_k tau^k of the local time tau,
+
+    eta(tau) = e^(lambda tau) eta(0) + sum_k beta_k k! tau^(k+1) phi_(k+1)(lambda tau),
+
+with the phi-functions phi_k(z) = sum_i z^i/(i+k)! evaluated stably for small z.
+Everything is NumPy broadcasting over (cases, times, modes): a 1000-case sweep
+with full histories, or 10^5 cases of metrics only, need no Python loop per case.
+
+After the motion the input is constant, so the residual RMS over a window of
+length T has the closed form sqrt(x~^T W x~ / T) with the finite-horizon Gramian
+W = int_0^T e^(A^T tau) c^T c e^(A tau) d tau (Van Loan) and x~ = x(t_m) - x_rest.
+
+This engine needs a diagonalisable state matrix with a well-conditioned
+eigenvector matrix (distinct modes, no rigid-body or critically damped mode);
+:class:`ModalSolver` raises ResvibError otherwise, and :func:`resvib.simulate.exact`
+then falls back to the augmented matrix exponential.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import factorial
+
+import numpy as np
+import scipy.linalg
+
+from .errors import ResvibError
+from .model import LinearModel
+
+__all__ = ["ModalSolver", "PiecewiseBatch", "phi", "trapezoidal_batch", "finite_gramian"]
+
+_MAX_ELEMENTS = 4_000_000  # complex numbers per chunk of (cases, times, modes)
+
+
+def phi(k: int, z: np.ndarray) -> np.ndarray:
+    """phi_k(z) = sum_{i>=0} z^i/(i+k)! (phi_0 = exp), elementwise, stable near z = 0."""
+    z = np.asarray(z, dtype=complex)
+    if k == 0:
+        return np.exp(z)
+    out = np.empty_like(z)
+    small = np.abs(z) < 1.0
+    if np.any(small):
+        zs = z[small]
+        total = np.zeros_like(zs)
+        term = np.full_like(zs, 1.0 / factorial(k))
+        for i in range(1, 25):
+            total += term
+            term = term * zs / (i + k)
+        out[small] = total + term
+    if np.any(~small):
+        zl = z[~small]
+        value = np.exp(zl)
+        for j in range(1, k + 1):
+            value = (value - 1.0 / factorial(j - 1)) / zl
+        out[~small] = value
+    return out
+
+
+@dataclass(frozen=True)
+class PiecewiseBatch:
+    """A batch of B piecewise polynomials with the same number of pieces P.
+
+    Attributes
+    ----------
+    breaks : ndarray, shape (B, P + 1)
+        Non-decreasing break times of each case, s (zero-length pieces allowed).
+    coefficients : ndarray, shape (B, P, D + 1)
+        Ascending coefficients in the local time of each piece; the last piece
+        continues after ``breaks[:, -1]``.
+    before : ndarray, shape (B,)
+        Value held before ``breaks[:, 0]``.
+    """
+
+    breaks: np.ndarray
+    coefficients: np.ndarray
+    before: np.ndarray
+
+    @classmethod
+    def from_piecewise(cls, signals) -> PiecewiseBatch:
+        """Stack PiecewisePolynomial objects that have the same number of pieces."""
+        signals = list(signals)
+        pieces = {s.n_pieces for s in signals}
+        if len(pieces) != 1:
+            raise ResvibError(f"profiles have {sorted(pieces)} pieces: a batch needs one count")
+        degree = max(s.degree for s in signals)
+        coefficients = np.zeros((len(signals), pieces.pop(), degree + 1))
+        for b, s in enumerate(signals):
+            coefficients[b, :, : s.degree + 1] = s.coefficients
+        return cls(np.array([s.breaks for s in signals]), coefficients,
+                   np.array([s.before for s in signals]))
+
+    @property
+    def size(self) -> int:
+        """Number of cases B."""
+        return self.breaks.shape[0]
+
+
+def trapezoidal_batch(distance, t_acc, t_con, t_dec, start=0.0) -> PiecewiseBatch:
+    """Trapezoidal position profiles (eq. 2.27-2.28) for arrays of times, vectorised.
+
+    Parameters
+    ----------
+    distance, t_acc, t_con, t_dec, start : float or array_like
+        Broadcast to one shape (B,): travel (m or rad) and times (s); t_acc, t_dec > 0.
+
+    Returns
+    -------
+    PiecewiseBatch
+        Pieces: acceleration, constant velocity (possibly of zero length),
+        deceleration, hold.
+    """
+    d, ta, tc, td, t0 = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=float))
+                                              for v in (distance, t_acc, t_con, t_dec, start)))
+    if np.any(ta <= 0) or np.any(td <= 0) or np.any(tc < 0):
+        raise ResvibError("t_acc and t_dec must be positive and t_con non-negative")
+    v = d / (ta + tc + td - 0.5 * ta - 0.5 * td)
+    a, dec = v / ta, v / td
+    w1 = 0.5 * a * ta**2
+    w2 = w1 + v * tc
+    zeros = np.zeros_like(d)
+    coefficients = np.stack([
+        np.stack([zeros, zeros, 0.5 * a], -1),
+        np.stack([w1, v, zeros], -1),
+        np.stack([w2, v, -0.5 * dec], -1),
+        np.stack([d, zeros, zeros], -1),
+    ], axis=1)
+    breaks = np.stack([t0, t0 + ta, t0 + ta + tc, t0 + ta + tc + td, t0 + 2 * (ta + tc + td)], -1)
+    return PiecewiseBatch(breaks, coefficients, zeros.copy())
+
+
+def finite_gramian(a: np.ndarray, c: np.ndarray, horizon: float) -> np.ndarray:
+    """W = int_0^T e^(A^T t) c^T c e^(A t) dt by Van Loan's block exponential."""
+    size = a.shape[0]
+    q = c.reshape(-1, size).T @ c.reshape(-1, size)
+    block = np.zeros((2 * size, 2 * size))
+    block[:size, :size] = -a.T
+    block[:size, size:] = q
+    block[size:, size:] = a
+    expo = scipy.linalg.expm(block * horizon)
+    w = expo[size:, size:].T @ expo[:size, size:]
+    return 0.5 * (w + w.T)
+
+
+class ModalSolver:
+    """Closed-form responses of one LinearModel to one driven input.
+
+    Parameters
+    ----------
+    model : LinearModel
+    input : str, optional
+        The driven input (default: the first); other inputs are zero.
+    """
+
+    def __init__(self, model: LinearModel, input: str | None = None) -> None:
+        self.model = model
+        j = 0 if input is None else model.input_index(input)
+        if model.n_inputs == 0:
+            raise ResvibError("the model has no inputs to drive")
+        n = model.n_dof
+        a = model.state_matrix()
+        lam, vec = np.linalg.eig(a)
+        condition = np.linalg.cond(vec)
+        if not np.isfinite(condition) or condition > 1e8:
+            raise ResvibError(
+                f"state matrix eigenvectors have condition {condition:.3g}: the modal "
+                "closed form needs distinct, non-defective modes"
+            )
+        self.a, self.lam, self.vec = a, lam, vec
+        self.vec_inv = np.linalg.inv(vec)
+        # b(t) = G [w, w', w''] on the state; g[:, k] is the column of w^(k)
+        g = np.zeros((2 * n, 3))
+        for k, matrix in enumerate((model.B0, model.B1, model.B2)):
+            g[n:, k] = np.linalg.solve(model.M, matrix[:, j])
+        self.g = g
+        self.modal_g = self.vec_inv @ g  # (2n, 3)
+
+    # ------------------------------------------------------------ forcing
+    def _modal_forcing(self, coefficients: np.ndarray) -> np.ndarray:
+        """Polynomial coefficients of beta on each piece: (B, P, K, 2n), K = D + 1."""
+        _, _, width = coefficients.shape
+        out = np.zeros(coefficients.shape[:2] + (width, self.lam.size), dtype=complex)
+        for k in range(width):
+            for order in range(3):
+                if k + order < width and np.any(self.modal_g[:, order]):
+                    scale = factorial(k + order) / factorial(k)
+                    out[:, :, k, :] += (scale * coefficients[:, :, k + order])[..., None] * \
+                        self.modal_g[:, order]
+        return out
+
+    def _advance(self, eta, beta, tau):
+        """eta(tau) for start values eta (..., 2n) and piece forcing beta (..., K, 2n)."""
+        z = self.lam * tau[..., None]
+        result = np.exp(z) * eta
+        for k in range(beta.shape[-2]):
+            result = result + beta[..., k, :] * factorial(k) * tau[..., None] ** (k + 1) * phi(
+                k + 1, z)
+        return result
+
+    def _segments(self, batch: PiecewiseBatch, initial: np.ndarray, t0: float):
+        """Segments [t0, b_0), [b_0, b_1), ..., [b_{P-1}, inf) of every case.
+
+        Returns the segment origins (B, P + 1), the modal state at each origin
+        (B, P + 1, 2n) and the modal forcing polynomial of each segment
+        (B, P + 1, K, 2n); segment 0 holds the input at its ``before`` value.
+        """
+        if np.any(batch.breaks[:, 0] < t0 - 1e-12):
+            raise ResvibError("the profiles must start at or after the initial time")
+        beta = self._modal_forcing(batch.coefficients)
+        before = np.zeros_like(beta[:, :1])
+        before[:, 0, 0, :] = batch.before[:, None] * self.modal_g[:, 0]
+        forcing = np.concatenate([before, beta], axis=1)
+        origins = np.concatenate([np.full((batch.size, 1), t0), batch.breaks[:, :-1]], axis=1)
+        eta = np.broadcast_to(initial, (batch.size, self.lam.size)).astype(complex)
+        starts = [eta]
+        for p in range(origins.shape[1] - 1):
+            eta = self._advance(eta, forcing[:, p], origins[:, p + 1] - origins[:, p])
+            starts.append(eta)
+        return origins, np.stack(starts, axis=1), forcing
+
+    def _initial(self, initial_state) -> np.ndarray:
+        if initial_state is None:
+            return np.zeros(self.lam.size, dtype=complex)
+        return self.vec_inv @ np.asarray(initial_state, dtype=float)
+
+    # ------------------------------------------------------------ results
+    def states(self, batch: PiecewiseBatch, times: np.ndarray, initial_state=None,
+               t0: float = 0.0) -> np.ndarray:
+        """State x = [q, q'] of every case at the given times, shape (B, N, 2n).
+
+        Parameters
+        ----------
+        batch : PiecewiseBatch
+            The input signal of every case.
+        times : ndarray, shape (N,) or (B, N)
+            Output times, s (>= t0).
+        initial_state : array_like, shape (2n,), optional
+            State at t0 (default rest at zero).
+        t0 : float
+            Initial time, s.
+        """
+        origins, starts, forcing = self._segments(batch, self._initial(initial_state), t0)
+        times = np.asarray(times, dtype=float)
+        if np.any(times < t0 - 1e-12):
+            raise ResvibError(f"times: must not be earlier than the initial time {t0}")
+        times = np.broadcast_to(times, (batch.size, times.shape[-1]))
+        out = np.empty(times.shape + (self.lam.size,))
+        chunk = max(1, _MAX_ELEMENTS // max(1, times.shape[1] * self.lam.size))
+        for lo in range(0, batch.size, chunk):
+            sl = slice(lo, lo + chunk)
+            out[sl] = self._states_chunk(origins[sl], starts[sl], forcing[sl], times[sl])
+        return out
+
+    def _states_chunk(self, origins, starts, forcing, times):
+        # segment of every (case, time): the last origin <= t (origins are non-decreasing)
+        index = (times[:, :, None] >= origins[:, None, :]).sum(axis=2) - 1
+        index = np.clip(index, 0, origins.shape[1] - 1)
+        rows = np.arange(times.shape[0])[:, None]
+        eta = self._advance(starts[rows, index], forcing[rows, index],
+                            times - origins[rows, index])
+        return np.real(eta @ self.vec.T)
+
+    def forcing_terms(self, batch: PiecewiseBatch, times: np.ndarray) -> np.ndarray:
+        """[w, w', w''] of every case at the times, shape (B, N, 3)."""
+        times = np.broadcast_to(np.asarray(times, float), (batch.size, np.shape(times)[-1]))
+        out = np.zeros(times.shape + (3,))
+        width = batch.coefficients.shape[2]
+        for b in range(batch.size):
+            p = np.searchsorted(batch.breaks[b], times[b], side="right") - 1
+            pre = p < 0
+            p = np.clip(p, 0, batch.coefficients.shape[1] - 1)
+            tau = times[b] - batch.breaks[b, p]
+            c = batch.coefficients[b, p]  # (N, K)
+            for order in range(3):
+                total = np.zeros(times.shape[1])
+                for k in range(order, width):
+                    total += c[:, k] * factorial(k) / factorial(k - order) * tau ** (k - order)
+                out[b, :, order] = np.where(pre, batch.before[b] if order == 0 else 0.0, total)
+        return out
+
+    def state_at(self, batch: PiecewiseBatch, times: np.ndarray, initial_state=None,
+                 t0: float = 0.0) -> np.ndarray:
+        """State of case b at its own time times[b], shape (B, 2n) (metric sweeps)."""
+        times = np.broadcast_to(np.asarray(times, dtype=float), (batch.size,))
+        return self.states(batch, times[:, None], initial_state, t0)[:, 0]
+
+    def rest_state(self, value: np.ndarray) -> np.ndarray:
+        """Equilibrium state for a constant input value w, shape (B, 2n)."""
+        value = np.atleast_1d(np.asarray(value, dtype=float))
+        return -np.linalg.solve(self.a, np.outer(self.g[:, 0], value)).T
+
+    def residual_rms(self, batch: PiecewiseBatch, t_move: np.ndarray, window: float,
+                     output_row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Continuous-time RMS of (y - y_rest) and of y'' over [t_m, t_m + window].
+
+        Parameters
+        ----------
+        batch : PiecewiseBatch
+            Inputs; each must be constant after its own t_move.
+        t_move : ndarray, shape (B,)
+            End of the motion of every case, s.
+        window : float
+            Residual window length t_res, s.
+        output_row : ndarray, shape (n,)
+            y = output_row @ q.
+
+        Returns
+        -------
+        (rms_displacement, rms_acceleration) : ndarrays of shape (B,)
+            In the output's units and per s^2.
+        """
+        n = self.model.n_dof
+        state = self.state_at(batch, t_move)
+        final = batch.coefficients[:, -1, 0]
+        deviation = state - self.rest_state(final)
+        c_disp = np.concatenate([output_row, np.zeros(n)])
+        c_acc = output_row @ self.a[n:, :]
+        out = []
+        for c in (c_disp, c_acc):
+            key = (float(window), tuple(c))
+            cache = self.__dict__.setdefault("_gramians", {})
+            if key not in cache:
+                cache[key] = finite_gramian(self.a, c, window)
+            w = cache[key]
+            energy = np.einsum("bi,ij,bj->b", deviation, w, deviation)
+            out.append(np.sqrt(np.maximum(energy, 0.0) / window))
+        return out[0], out[1]
