@@ -31,33 +31,41 @@ import scipy.linalg
 from .errors import ResvibError
 from .model import LinearModel
 
-__all__ = ["ModalSolver", "PiecewiseBatch", "phi", "trapezoidal_batch", "finite_gramian"]
+__all__ = ["ModalSolver", "PiecewiseBatch", "phi", "phis", "trapezoidal_batch", "finite_gramian"]
 
 _MAX_ELEMENTS = 4_000_000  # complex numbers per chunk of (cases, times, modes)
 
 
-def phi(k: int, z: np.ndarray) -> np.ndarray:
-    """phi_k(z) = sum_{i>=0} z^i/(i+k)! (phi_0 = exp), elementwise, stable near z = 0."""
+def phis(count: int, z: np.ndarray) -> list[np.ndarray]:
+    """[phi_1(z), ..., phi_count(z)] with phi_k(z) = sum_{i>=0} z^i/(i+k)!, elementwise.
+
+    For |z| >= 1 the recursion phi_k = (phi_{k-1} - 1/(k-1)!)/z from phi_0 = e^z is
+    accurate; for |z| < 1 a Taylor series (24 terms) avoids its cancellation.
+    """
     z = np.asarray(z, dtype=complex)
-    if k == 0:
-        return np.exp(z)
-    out = np.empty_like(z)
     small = np.abs(z) < 1.0
+    safe = np.where(small, 1.0, z)
+    value = np.exp(z)
+    out = []
+    for k in range(1, count + 1):
+        value = (value - 1.0 / factorial(k - 1)) / safe
+        out.append(value)
     if np.any(small):
         zs = z[small]
-        total = np.zeros_like(zs)
-        term = np.full_like(zs, 1.0 / factorial(k))
-        for i in range(1, 25):
-            total += term
-            term = term * zs / (i + k)
-        out[small] = total + term
-    if np.any(~small):
-        zl = z[~small]
-        value = np.exp(zl)
-        for j in range(1, k + 1):
-            value = (value - 1.0 / factorial(j - 1)) / zl
-        out[~small] = value
+        for k in range(1, count + 1):
+            total = np.full_like(zs, 1.0 / factorial(k + 24))
+            for i in range(23, -1, -1):
+                total = total * zs + 1.0 / factorial(k + i)
+            out[k - 1] = out[k - 1].copy()
+            out[k - 1][small] = total
     return out
+
+
+def phi(k: int, z: np.ndarray) -> np.ndarray:
+    """phi_k(z) = sum_{i>=0} z^i/(i+k)! (phi_0 = exp), elementwise, stable near z = 0."""
+    if k == 0:
+        return np.exp(np.asarray(z, dtype=complex))
+    return phis(k, z)[k - 1]
 
 
 @dataclass(frozen=True)
@@ -169,8 +177,13 @@ class ModalSolver:
                 f"state matrix eigenvectors have condition {condition:.3g}: the modal "
                 "closed form needs distinct, non-defective modes"
             )
-        self.a, self.lam, self.vec = a, lam, vec
-        self.vec_inv = np.linalg.inv(vec)
+        # A real system's modal states come in conjugate pairs: keep one of each
+        # (weight 2) and every real eigenvalue (weight 1), so x = Re(V_kept eta_kept).
+        keep = (lam.imag > 0) | (lam.imag == 0)
+        weight = np.where(lam.imag > 0, 2.0, 1.0)[keep]
+        self.a, self.lam = a, lam[keep]
+        self.vec = vec[:, keep] * weight
+        self.vec_inv = np.linalg.inv(vec)[keep]
         # b(t) = G [w, w', w''] on the state; g[:, k] is the column of w^(k)
         g = np.zeros((2 * n, 3))
         for k, matrix in enumerate((model.B0, model.B1, model.B2)):
@@ -180,24 +193,29 @@ class ModalSolver:
 
     # ------------------------------------------------------------ forcing
     def _modal_forcing(self, coefficients: np.ndarray) -> np.ndarray:
-        """Polynomial coefficients of beta on each piece: (B, P, K, 2n), K = D + 1."""
-        _, _, width = coefficients.shape
-        out = np.zeros(coefficients.shape[:2] + (width, self.lam.size), dtype=complex)
+        """Polynomial coefficients of beta on each piece: (B, P, K, 2n), K = D + 1.
+
+        beta_k = sum_order (k+order)!/k! a_(k+order) V^-1 g_order, since the input
+        enters as g0 w + g1 w' + g2 w'' and w = sum_j a_j tau^j.
+        """
+        width = coefficients.shape[-1]
+        mixing = np.zeros((width, width, self.lam.size), dtype=complex)  # [j, k, mode]
         for k in range(width):
             for order in range(3):
-                if k + order < width and np.any(self.modal_g[:, order]):
-                    scale = factorial(k + order) / factorial(k)
-                    out[:, :, k, :] += (scale * coefficients[:, :, k + order])[..., None] * \
+                if k + order < width:
+                    mixing[k + order, k] = factorial(k + order) / factorial(k) * \
                         self.modal_g[:, order]
-        return out
+        return np.einsum("bpj,jkm->bpkm", coefficients, mixing, optimize=True)
 
     def _advance(self, eta, beta, tau):
         """eta(tau) for start values eta (..., 2n) and piece forcing beta (..., K, 2n)."""
-        z = self.lam * tau[..., None]
+        tau = tau[..., None]
+        z = self.lam * tau
         result = np.exp(z) * eta
-        for k in range(beta.shape[-2]):
-            result = result + beta[..., k, :] * factorial(k) * tau[..., None] ** (k + 1) * phi(
-                k + 1, z)
+        power = tau
+        for k, value in enumerate(phis(beta.shape[-2], z)):
+            result = result + (factorial(k) * beta[..., k, :]) * power * value
+            power = power * tau
         return result
 
     def _segments(self, batch: PiecewiseBatch, initial: np.ndarray, t0: float):
@@ -209,15 +227,18 @@ class ModalSolver:
         """
         if np.any(batch.breaks[:, 0] < t0 - 1e-12):
             raise ResvibError("the profiles must start at or after the initial time")
-        beta = self._modal_forcing(batch.coefficients)
-        before = np.zeros_like(beta[:, :1])
-        before[:, 0, 0, :] = batch.before[:, None] * self.modal_g[:, 0]
-        forcing = np.concatenate([before, beta], axis=1)
+        shape = batch.coefficients.shape
+        coefficients = np.zeros((shape[0], shape[1] + 1, shape[2]))
+        coefficients[:, 0, 0] = batch.before  # segment 0 holds the input before the motion
+        coefficients[:, 1:] = batch.coefficients
+        forcing = self._modal_forcing(coefficients)
         origins = np.concatenate([np.full((batch.size, 1), t0), batch.breaks[:, :-1]], axis=1)
         eta = np.broadcast_to(initial, (batch.size, self.lam.size)).astype(complex)
         starts = [eta]
         for p in range(origins.shape[1] - 1):
-            eta = self._advance(eta, forcing[:, p], origins[:, p + 1] - origins[:, p])
+            duration = origins[:, p + 1] - origins[:, p]
+            if np.any(duration):
+                eta = self._advance(eta, forcing[:, p], duration)
             starts.append(eta)
         return origins, np.stack(starts, axis=1), forcing
 
@@ -247,7 +268,7 @@ class ModalSolver:
         if np.any(times < t0 - 1e-12):
             raise ResvibError(f"times: must not be earlier than the initial time {t0}")
         times = np.broadcast_to(times, (batch.size, times.shape[-1]))
-        out = np.empty(times.shape + (self.lam.size,))
+        out = np.empty(times.shape + (self.vec.shape[0],))
         chunk = max(1, _MAX_ELEMENTS // max(1, times.shape[1] * self.lam.size))
         for lo in range(0, batch.size, chunk):
             sl = slice(lo, lo + chunk)
@@ -292,16 +313,23 @@ class ModalSolver:
         value = np.atleast_1d(np.asarray(value, dtype=float))
         return -np.linalg.solve(self.a, np.outer(self.g[:, 0], value)).T
 
-    def residual_rms(self, batch: PiecewiseBatch, t_move: np.ndarray, window: float,
+    def motion_end_state(self, batch: PiecewiseBatch, initial_state=None,
+                         t0: float = 0.0) -> np.ndarray:
+        """State at the start of every case's last piece (the end of the motion), (B, 2n)."""
+        _, starts, _ = self._segments(batch, self._initial(initial_state), t0)
+        return np.real(starts[:, -1] @ self.vec.T)
+
+    def residual_rms(self, batch: PiecewiseBatch, window: float,
                      output_row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Continuous-time RMS of (y - y_rest) and of y'' over [t_m, t_m + window].
+        """Continuous-time RMS of (y - y_rest) and of y'' over the residual window.
+
+        The window is [t_m, t_m + window] with t_m the start of each case's last
+        piece, on which the input must be constant (the hold after the move).
 
         Parameters
         ----------
         batch : PiecewiseBatch
-            Inputs; each must be constant after its own t_move.
-        t_move : ndarray, shape (B,)
-            End of the motion of every case, s.
+            Inputs of the cases, starting from rest at t = 0.
         window : float
             Residual window length t_res, s.
         output_row : ndarray, shape (n,)
@@ -312,19 +340,18 @@ class ModalSolver:
         (rms_displacement, rms_acceleration) : ndarrays of shape (B,)
             In the output's units and per s^2.
         """
+        if np.any(batch.coefficients[:, -1, 1:]):
+            raise ResvibError("the last piece of every profile must be a constant hold")
         n = self.model.n_dof
-        state = self.state_at(batch, t_move)
-        final = batch.coefficients[:, -1, 0]
-        deviation = state - self.rest_state(final)
+        deviation = self.motion_end_state(batch) - self.rest_state(batch.coefficients[:, -1, 0])
         c_disp = np.concatenate([output_row, np.zeros(n)])
         c_acc = output_row @ self.a[n:, :]
         out = []
+        cache = self.__dict__.setdefault("_gramians", {})
         for c in (c_disp, c_acc):
             key = (float(window), tuple(c))
-            cache = self.__dict__.setdefault("_gramians", {})
             if key not in cache:
                 cache[key] = finite_gramian(self.a, c, window)
-            w = cache[key]
-            energy = np.einsum("bi,ij,bj->b", deviation, w, deviation)
+            energy = np.einsum("bi,ij,bj->b", deviation, cache[key], deviation)
             out.append(np.sqrt(np.maximum(energy, 0.0) / window))
         return out[0], out[1]

@@ -74,7 +74,7 @@ def test_closed_form_rms_equals_the_integral_of_the_history():
     solver = ModalSolver(CHAIN)
     td = CHAIN.half_periods()[0]
     batch = trapezoidal_batch(0.05, 2 - td, 0.0, td)
-    rms_d, rms_a = solver.residual_rms(batch, np.array([2.0]), 4.0, np.eye(4)[3])
+    rms_d, rms_a = solver.residual_rms(batch, 4.0, np.eye(4)[3])
     profile = trapezoidal(0.05, t_con=0, t_dec=td, t_move=2.0)
     response = simulate(CHAIN, {"z": profile}, 6.0, 1e-4)
     window = response.time >= 2.0
