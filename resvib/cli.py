@@ -104,6 +104,89 @@ def _cmd_tf(args) -> int:
     return 0
 
 
+def _cmd_move(args) -> int:
+    from .io import load_system
+    from .metrics import residual_metrics
+    from .motion import profile_from_notation
+    from .simulate import simulate
+
+    model = load_system(args.model).linear_model()
+    profile = profile_from_notation(args.profile, args.distance, model.half_periods())
+    if args.output is not None:
+        model.output_index(args.output)
+    options = {"gamma": args.gamma} if args.method == "newmark" and args.gamma else {}
+    dt = args.dt if args.dt is not None else 1e-3
+    if not args.residual > 0:
+        raise ResvibError(f"--residual = {args.residual}: must be positive")
+    t_end = profile.t_move + args.residual
+    t_end = dt * np.ceil(t_end / dt - 1e-9)  # cover the whole window on the dt grid
+    response = simulate(model, {model.input_names[0]: profile}, t_end, dt, method=args.method,
+                        **options)
+    metrics = residual_metrics(response, profile.t_move, args.residual, args.output)
+    result = {
+        "t_acc": profile.t_acc, "t_con": profile.t_con, "t_dec": profile.t_dec,
+        "t_move": profile.t_move, "v_max": profile.v_max,
+        "rms_displacement": metrics.rms_displacement,
+        "rms_acceleration": metrics.rms_acceleration,
+    }
+    if args.plot:
+        from .plot import plot_move
+
+        plot_move(args.plot, [response], [args.method], profile.t_move, args.output,
+                  residual_only=False, title=f"{args.profile}, d0 = {args.distance}",
+                  profile=profile)
+    if args.json:
+        _print_json(result)
+        return 0
+    name = args.output or model.output_names[-1]
+    print(f"profile {args.profile}: t_acc {profile.t_acc:.6g} s, t_con {profile.t_con:.6g} s, "
+          f"t_dec {profile.t_dec:.6g} s, t_m {profile.t_move:.6g} s, v_max {profile.v_max:.6g}")
+    print(f"residual window [{profile.t_move:.6g}, {t_end:.6g}] s of {name} ({args.method}, "
+          f"dt = {dt:g} s):")
+    print(f"  RMS displacement  {metrics.rms_displacement:.6g}")
+    print(f"  RMS acceleration  {metrics.rms_acceleration:.6g}")
+    return 0
+
+
+def _cmd_sweep(args) -> int:
+    from .design import parse_range, sweep
+    from .io import load_system
+
+    model = load_system(args.model).linear_model()
+    parameter, values = parse_range(args.vary)
+    result = sweep(model, args.distance, args.profile, parameter, values, args.residual,
+                   args.output)
+    if args.csv or args.plot:
+        import csv
+        import os
+        import tempfile
+
+        if args.csv:
+            handle, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(args.csv)) or ".",
+                                           suffix=".csv")
+            with os.fdopen(handle, "w", newline="") as stream:
+                writer = csv.writer(stream)
+                writer.writerow([f"{parameter}_s", "v_max", "rms_displacement",
+                                 "rms_acceleration"])
+                for row in zip(result.values, result.v_max, result.rms_displacement,
+                               result.rms_acceleration, strict=True):
+                    writer.writerow([f"{v:.12g}" for v in row])
+            os.replace(tmp, args.csv)
+        if args.plot:
+            from .plot import plot_spectrum
+
+            plot_spectrum(args.plot, [result], [args.profile], model.half_periods()[0],
+                          f"residual RMS versus {parameter}")
+    if args.json:
+        _print_json(result.to_dict())
+        return 0
+    print(f"{parameter + ' (s)':>12} {'v_max':>12} {'RMS disp':>12} {'RMS acc':>12}")
+    for row in zip(result.values, result.v_max, result.rms_displacement,
+                   result.rms_acceleration, strict=True):
+        print(" ".join(f"{v:>12.6g}" for v in row))
+    return 0
+
+
 def _cmd_reproduce(args) -> int:
     from .thesis import reproduce
 
@@ -162,6 +245,36 @@ def build_parser() -> argparse.ArgumentParser:
                     help="c1 s + k1 in the numerator only, as the thesis' analytic column")
     tf.add_argument("--json", action="store_true", help='print {"num": [...], "den": [...]}')
     tf.set_defaults(run=_cmd_tf)
+
+    move = sub.add_parser("move", help="residual vibration after one velocity-profile move",
+                          description="Move the model's first input along a trapezoidal "
+                          "profile and report the residual vibration of an output.")
+    move.add_argument("model", metavar="MODEL")
+    move.add_argument("--distance", type=float, required=True, help="travel d0, m (or rad)")
+    move.add_argument("--profile", required=True,
+                      help='thesis notation [t_acc,t_con,t_dec,t_m], e.g. "[*,0,2t1h,2]"')
+    move.add_argument("--residual", type=float, default=4.0, help="window t_res, s (4)")
+    move.add_argument("--method", default="exact", choices=["exact", "rk4", "newmark", "cvodes"])
+    move.add_argument("--dt", type=float, default=None, help="output/integration step, s (1e-3)")
+    move.add_argument("--gamma", type=float, default=0.0, help="Newmark amplitude decay (0)")
+    move.add_argument("--output", default=None, help="output name (default: the last)")
+    move.add_argument("--json", action="store_true", help="print JSON (SI units)")
+    move.add_argument("--plot", metavar="FILE", help="write a PNG of the response")
+    move.set_defaults(run=_cmd_move)
+
+    swp = sub.add_parser("sweep", help="residual RMS versus one profile time (a spectrum)",
+                         description="Vary one profile time (marked T in --profile) and "
+                         "compute the residual RMS of every case in closed form.")
+    swp.add_argument("model", metavar="MODEL")
+    swp.add_argument("--distance", type=float, required=True, help="travel d0, m (or rad)")
+    swp.add_argument("--profile", required=True, help='e.g. "[*,0,T,2]" (T is varied)')
+    swp.add_argument("--vary", required=True, help="NAME=START:STOP:N, e.g. t_dec=0.1:2:100")
+    swp.add_argument("--residual", type=float, default=4.0, help="window t_res, s (4)")
+    swp.add_argument("--output", default=None, help="output name (default: the last)")
+    swp.add_argument("--csv", metavar="FILE", help="write the spectrum as CSV")
+    swp.add_argument("--plot", metavar="FILE", help="write the spectrum as PNG")
+    swp.add_argument("--json", action="store_true", help="print JSON")
+    swp.set_defaults(run=_cmd_sweep)
 
     rep = sub.add_parser("reproduce", help="a thesis result: published vs computed",
                          description="Reproduce a thesis table, figure or equation. "

@@ -51,7 +51,12 @@ def rest_output(model: LinearModel, final_inputs: np.ndarray, output: str | None
 
 
 def window_rms(time: np.ndarray, values: np.ndarray, start: float, length: float) -> float:
-    """Continuous-time RMS of sampled ``values`` over [start, start + length] (trapezoid)."""
+    """Continuous-time RMS of sampled ``values`` over [start, start + length] (trapezoid).
+
+    The samples inside the window are integrated by the trapezoidal rule and divided
+    by the span they cover; where the window ends fall between samples this is exact
+    to O(dt).
+    """
     length = check_positive("t_res", length)
     mask = (time >= start - 1e-9) & (time <= start + length + 1e-9)
     if mask.sum() < 2:
@@ -59,7 +64,8 @@ def window_rms(time: np.ndarray, values: np.ndarray, start: float, length: float
             f"t_res = {length}: the response has fewer than two samples in the residual window"
         )
     t, v = time[mask], values[mask]
-    if t[-1] - t[0] < length * (1 - 1e-6):
+    step = float(np.max(np.diff(t)))
+    if t[-1] - t[0] < length - 2 * step * (1 + 1e-6):
         raise ResvibError(
             f"t_res = {length}: the response ends at {time[-1]:.6g} s, before t_m + t_res"
         )

@@ -13,6 +13,7 @@ import csv
 import io
 import json
 import math
+from decimal import Decimal
 import os
 import shutil
 import tempfile
@@ -49,6 +50,13 @@ class Cell:
     thesis_reading: float | None = None
 
     @property
+    def reading_matches(self) -> bool | None:
+        """Whether the thesis' reading rounds to the published value (None without one)."""
+        if self.thesis_reading is None or self.published is None:
+            return None
+        return abs(self.thesis_reading - self.published) <= printed_half_unit(self.published)
+
+    @property
     def deviation(self) -> float | None:
         """(computed - published)/|published|, None where either is missing or published = 0."""
         if self.published is None or self.computed is None or self.published == 0:
@@ -66,10 +74,20 @@ class Cell:
             "computed": self.computed,
             "deviation": self.deviation,
             "thesis_reading": self.thesis_reading,
+            "reading_matches": self.reading_matches,
         }
 
 
 Figure = Callable[[Path], None]
+
+
+def printed_half_unit(value: float) -> float:
+    """Half a unit of the last printed digit of ``value`` (its shortest repr), plus round-off.
+
+    ``0.0019`` -> 5e-5; ``2.6462e-04`` -> 5e-9; ``57.62`` -> 0.005.
+    """
+    exponent = Decimal(repr(float(value))).normalize().as_tuple().exponent
+    return 0.5 * 10.0 ** int(exponent) * (1 + 1e-9)
 
 
 @dataclass
@@ -120,7 +138,7 @@ def register(identifier: str, title: str):
 
 
 def _load_all() -> None:
-    from . import chain_results  # noqa: F401  (registers its reproductions)
+    from . import chain_results, passive_results  # noqa: F401  (register reproductions)
 
 
 def ids() -> list[tuple[str, str]]:
@@ -152,8 +170,8 @@ def _markdown(rep: Reproduction, figure_files: list[str]) -> str:
     header = "| row | column | published | computed | deviation |"
     rule = "|---|---|---|---|---|"
     if readings:
-        header += " thesis' reading |"
-        rule += "---|"
+        header += " thesis' reading | reading rounds to published |"
+        rule += "---|---|"
     out += [header + "\n", rule + "\n"]
     for cell in rep.cells:
         dev = "–" if cell.deviation is None else f"{100 * cell.deviation:+.2f} %"
@@ -162,7 +180,8 @@ def _markdown(rep: Reproduction, figure_files: list[str]) -> str:
             f"{_format(cell.computed)} | {dev} |"
         )
         if readings:
-            line += f" {_format(cell.thesis_reading)} |"
+            match = {None: "–", True: "yes", False: "**no**"}[cell.reading_matches]
+            line += f" {_format(cell.thesis_reading)} | {match} |"
         out.append(line + "\n")
     if rep.notes:
         out.append("\nNotes:\n\n")
@@ -175,24 +194,32 @@ def _markdown(rep: Reproduction, figure_files: list[str]) -> str:
 def _csv(rep: Reproduction) -> str:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["row", "column", "published", "computed", "deviation", "thesis_reading"])
+    keys = ("row", "column", "published", "computed", "deviation", "thesis_reading",
+            "reading_matches")
+    writer.writerow(keys)
     for cell in rep.cells:
         d = cell.to_dict()
-        writer.writerow(["" if d[k] is None else d[k] for k in
-                         ("row", "column", "published", "computed", "deviation",
-                          "thesis_reading")])
+        writer.writerow(["" if d[k] is None else d[k] for k in keys])
     return buffer.getvalue()
 
 
 def summary(reproductions: list[Reproduction]) -> str:
     """A plain-text count of how much of the thesis is reproduced, per result."""
-    lines = [f"{'ID':<18} {'cells':>5} {'<=0.5%':>7} {'<=2%':>6} {'<=10%':>6} {'worst':>9}"]
+    lines = [
+        "computed vs published: cells within 0.5 %, 2 %, 10 %; reading: cells whose thesis' "
+        "reading rounds to the published value",
+        f"{'ID':<18} {'cells':>5} {'<=0.5%':>7} {'<=2%':>6} {'<=10%':>6} {'worst':>10} "
+        f"{'reading':>9}",
+    ]
     for rep in reproductions:
         devs = [abs(c.deviation) for c in rep.cells if c.deviation is not None]
         worst = f"{100 * max(devs):.2f}%" if devs else "–"
+        readings = [c.reading_matches for c in rep.cells if c.reading_matches is not None]
+        reading = f"{sum(readings)}/{len(readings)}" if readings else "–"
         lines.append(
             f"{rep.id:<18} {len(rep.cells):>5} {sum(d <= 0.005 for d in devs):>7} "
-            f"{sum(d <= 0.02 for d in devs):>6} {sum(d <= 0.10 for d in devs):>6} {worst:>9}"
+            f"{sum(d <= 0.02 for d in devs):>6} {sum(d <= 0.10 for d in devs):>6} {worst:>10} "
+            f"{reading:>9}"
         )
     return "\n".join(lines)
 

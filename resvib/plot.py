@@ -1,0 +1,113 @@
+"""Matplotlib figures (Agg backend; every function writes one PNG file)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+__all__ = ["plot_move", "plot_spectrum", "plot_profile", "plot_compare"]
+
+
+def _save(fig, path: str | Path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_profile(path: str | Path, profile, title: str = "", samples: int = 1000) -> None:
+    """Velocity and displacement of a motion profile (as Figures 2.4 and 2.10)."""
+    t = np.linspace(0.0, profile.start + profile.t_move * 1.1, samples)
+    fig, axes = plt.subplots(2, 1, figsize=(6.4, 5.2), sharex=True)
+    axes[0].plot(t, profile.velocity(t))
+    axes[0].set_ylabel("velocity (m/s)")
+    axes[1].plot(t, profile.position(t))
+    axes[1].set_ylabel("displacement (m)")
+    axes[1].set_xlabel("time (s)")
+    axes[0].set_title(title)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    _save(fig, path)
+
+
+def plot_move(path: str | Path, responses: Sequence, labels: Sequence[str], t_move: float,
+              output: str | None = None, residual_only: bool = False, title: str = "",
+              profile=None) -> None:
+    """Displacement and acceleration of an output for one or more responses.
+
+    With ``residual_only`` the rest position is subtracted and only t >= t_m is
+    shown (as Figures 2.6, 2.7, 2.9, 2.11); ``profile`` adds the input velocity.
+    """
+    rows = 3 if profile is not None else 2
+    fig, axes = plt.subplots(rows, 1, figsize=(6.4, 2.4 * rows + 0.6), sharex=True)
+    for response, label in zip(responses, labels, strict=True):
+        t = response.time
+        y = response.output(output)
+        a = response.output_acceleration(output)
+        if residual_only:
+            from .metrics import rest_output
+
+            keep = t >= t_move - 1e-12
+            rest = rest_output(response.model, response.inputs[-1], output)
+            t, y, a = t[keep], y[keep] - rest, a[keep]
+        axes[0].plot(t, y, label=label, lw=1)
+        axes[1].plot(t, a, label=label, lw=1)
+    name = output or responses[0].output_names[-1]
+    axes[0].set_ylabel(f"{name}{' - rest' if residual_only else ''} (m)")
+    axes[1].set_ylabel(f"{name}'' (m/s²)")
+    if profile is not None:
+        t = np.linspace(0, responses[0].time[-1], 2000)
+        axes[2].plot(t, profile.velocity(t), color="k", lw=1)
+        axes[2].set_ylabel("input velocity (m/s)")
+    axes[-1].set_xlabel("time (s)")
+    axes[0].set_title(title)
+    axes[0].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    _save(fig, path)
+
+
+def plot_compare(path: str | Path, series: Sequence[tuple], xlabel: str, ylabel: str,
+                 title: str = "") -> None:
+    """Several (x, y, label) curves on one axis."""
+    fig, ax = plt.subplots(figsize=(6.4, 4))
+    for x, y, label in series:
+        ax.plot(x, y, label=label, lw=1)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    _save(fig, path)
+
+
+def plot_spectrum(path: str | Path, sweeps: Sequence, labels: Sequence[str],
+                  half_period: float | None = None, title: str = "") -> None:
+    """RMS of the residual vibration versus the varied time (as Figure 2.12).
+
+    ``half_period`` marks the multiples k t_1h with dotted lines.
+    """
+    fig, axes = plt.subplots(2, 1, figsize=(6.4, 6), sharex=True)
+    for result, label in zip(sweeps, labels, strict=True):
+        axes[0].plot(result.values, result.rms_displacement, label=label)
+        axes[1].plot(result.values, result.rms_acceleration, label=label)
+    if half_period:
+        top = max(float(np.max(r.values)) for r in sweeps)
+        for k in range(1, int(top / half_period) + 1):
+            for ax in axes:
+                ax.axvline(k * half_period, color="grey", ls=":", lw=0.8)
+            axes[0].annotate(f"{k}t1h", (k * half_period, 1), xycoords=("data", "axes fraction"),
+                             fontsize=7, ha="center", va="bottom")
+    axes[0].set_ylabel("RMS displacement (m)")
+    axes[1].set_ylabel("RMS acceleration (m/s²)")
+    axes[1].set_xlabel(f"{sweeps[0].parameter} (s)")
+    axes[0].set_title(title, pad=14)
+    axes[0].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    _save(fig, path)
