@@ -61,8 +61,11 @@ def bench_modes() -> None:
 
 def main() -> None:
     """Run every benchmark."""
+    import passive
+
     for bench in (bench_transfer_functions, bench_modes):
         bench()
+    passive.main()
 
 
 if __name__ == "__main__":

@@ -15,12 +15,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ResvibError, check_positive
-from .model import LinearModel
 from .modal import ModalSolver, trapezoidal_batch
+from .model import LinearModel
 from .motion import parse_profile_times
 
 __all__ = ["SweepResult", "PROFILE_TIMES", "half_period_multiple", "parse_range", "sweep",
-           "profile_arrays"]
+           "profile_arrays", "sweep_histories"]
 
 #: names of the four entries of the thesis notation [t_acc, t_con, t_dec, t_m]
 PROFILE_TIMES = ("t_acc", "t_con", "t_dec", "t_move")
@@ -173,3 +173,33 @@ def sweep(
         rms_d[sl], rms_a[sl] = solver.residual_rms(batch, t_res, row)
     v_max = distance / (times["t_move"] - 0.5 * times["t_acc"] - 0.5 * times["t_dec"])
     return SweepResult(parameter, values, times, v_max, rms_d, rms_a)
+
+
+def sweep_histories(
+    model: LinearModel,
+    distance: float,
+    notation: str,
+    parameter: str,
+    values: np.ndarray,
+    timepts: np.ndarray,
+    output: str | None = None,
+    input: str | None = None,
+) -> np.ndarray:
+    """Full output histories y(t) of every case of a sweep, shape (cases, len(timepts)).
+
+    Same cases as :func:`sweep`; the exact modal solution on the given times (s),
+    computed in chunks of cases. Only the output is kept (8 bytes per sample).
+    """
+    values = np.atleast_1d(np.asarray(values, dtype=float))
+    times = profile_arrays(notation, parameter, values, model.half_periods())
+    solver = ModalSolver(model, input)
+    row = model.output_matrix[-1 if output is None else model.output_index(output)]
+    timepts = np.asarray(timepts, dtype=float)
+    out = np.empty((values.size, timepts.size))
+    chunk = max(1, 2_000_000 // max(1, timepts.size * model.n_dof))
+    for lo in range(0, values.size, chunk):
+        sl = slice(lo, lo + chunk)
+        batch = trapezoidal_batch(distance, times["t_acc"][sl], times["t_con"][sl],
+                                  times["t_dec"][sl])
+        out[sl] = solver.states(batch, timepts)[:, :, : model.n_dof] @ row
+    return out

@@ -267,12 +267,49 @@ class ModalSolver:
         times = np.asarray(times, dtype=float)
         if np.any(times < t0 - 1e-12):
             raise ResvibError(f"times: must not be earlier than the initial time {t0}")
+        shared = times.ndim == 1
         times = np.broadcast_to(times, (batch.size, times.shape[-1]))
         out = np.empty(times.shape + (self.vec.shape[0],))
         chunk = max(1, _MAX_ELEMENTS // max(1, times.shape[1] * self.lam.size))
         for lo in range(0, batch.size, chunk):
             sl = slice(lo, lo + chunk)
-            out[sl] = self._states_chunk(origins[sl], starts[sl], forcing[sl], times[sl])
+            if shared and self._hold_applies(forcing[sl], times[0, -1] - origins[sl, -1].min()):
+                out[sl] = self._states_with_hold(origins[sl], starts[sl], forcing[sl], times[0])
+            else:
+                out[sl] = self._states_chunk(origins[sl], starts[sl], forcing[sl], times[sl])
+        return out
+
+    def _hold_applies(self, forcing, horizon: float) -> bool:
+        """The last segment is a constant hold and e^(lambda t) separates without overflow."""
+        return (not np.any(forcing[:, -1, 1:]) and bool(np.all(self.lam != 0))
+                and float(np.max(-self.lam.real, initial=0.0)) * max(horizon, 0.0) < 500.0)
+
+    def _states_with_hold(self, origins, starts, forcing, times):
+        """General path before each case's hold, and the separable free decay after it.
+
+        On the hold (constant forcing beta0 from t_h on) eta = eta_rest +
+        e^(lambda (t - t_h)) (eta_h - eta_rest) with eta_rest = -beta0/lambda, so the
+        states are one matrix product over the modes instead of phi-functions.
+        """
+        hold_start = origins[:, -1]
+        first = int(np.searchsorted(times, hold_start.min(), side="left"))
+        last = int(np.searchsorted(times, hold_start.max(), side="left"))
+        out = np.empty((origins.shape[0], times.size, self.vec.shape[0]))
+        if last > 0:
+            early = np.broadcast_to(times[:last], (origins.shape[0], last))
+            out[:, :last] = self._states_chunk(origins, starts, forcing, early)
+        if first < times.size:
+            late = times[first:]
+            rest = -forcing[:, -1, 0, :] / self.lam  # (B, modes)
+            shift = np.min(hold_start)
+            amplitude = (starts[:, -1] - rest) * np.exp(-np.outer(hold_start - shift, self.lam))
+            # x = Re(V eta): the rest part is constant, the decay separates in t and case
+            decay = np.exp(np.outer(late - shift, self.lam))  # (N_late, modes)
+            values = np.real(np.einsum("bj,tj,kj->btk", amplitude, decay, self.vec,
+                                       optimize=True) + (rest @ self.vec.T)[:, None, :])
+            in_hold = late[None, :] >= hold_start[:, None]
+            out[:, first:] = np.where(in_hold[..., None], values, out[:, first:]
+                                      if last > first else values)
         return out
 
     def _states_chunk(self, origins, starts, forcing, times):
@@ -283,30 +320,6 @@ class ModalSolver:
         eta = self._advance(starts[rows, index], forcing[rows, index],
                             times - origins[rows, index])
         return np.real(eta @ self.vec.T)
-
-    def forcing_terms(self, batch: PiecewiseBatch, times: np.ndarray) -> np.ndarray:
-        """[w, w', w''] of every case at the times, shape (B, N, 3)."""
-        times = np.broadcast_to(np.asarray(times, float), (batch.size, np.shape(times)[-1]))
-        out = np.zeros(times.shape + (3,))
-        width = batch.coefficients.shape[2]
-        for b in range(batch.size):
-            p = np.searchsorted(batch.breaks[b], times[b], side="right") - 1
-            pre = p < 0
-            p = np.clip(p, 0, batch.coefficients.shape[1] - 1)
-            tau = times[b] - batch.breaks[b, p]
-            c = batch.coefficients[b, p]  # (N, K)
-            for order in range(3):
-                total = np.zeros(times.shape[1])
-                for k in range(order, width):
-                    total += c[:, k] * factorial(k) / factorial(k - order) * tau ** (k - order)
-                out[b, :, order] = np.where(pre, batch.before[b] if order == 0 else 0.0, total)
-        return out
-
-    def state_at(self, batch: PiecewiseBatch, times: np.ndarray, initial_state=None,
-                 t0: float = 0.0) -> np.ndarray:
-        """State of case b at its own time times[b], shape (B, 2n) (metric sweeps)."""
-        times = np.broadcast_to(np.asarray(times, dtype=float), (batch.size,))
-        return self.states(batch, times[:, None], initial_state, t0)[:, 0]
 
     def rest_state(self, value: np.ndarray) -> np.ndarray:
         """Equilibrium state for a constant input value w, shape (B, 2n)."""

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from resvib import Chain, LinearModel, ResvibError
-from resvib.modal import ModalSolver, PiecewiseBatch, phi, trapezoidal_batch
+from resvib.modal import ModalSolver, phi, trapezoidal_batch
 from resvib.motion import profile_from_notation, trapezoidal
 from resvib.simulate import _expm_states, exact, input_signals, simulate
 
@@ -94,3 +94,12 @@ def test_bad_simulation_input():
         simulate(CHAIN, {}, 1.0, -0.1)
     with pytest.raises(ResvibError, match="takes no options"):
         simulate(CHAIN, {}, 1.0, 0.1, gamma=0.1)
+
+
+def test_separable_hold_path_equals_the_general_path():
+    solver = ModalSolver(CHAIN)
+    batch = trapezoidal_batch(0.05, [0.5, 0.9, 1.2], [0.0, 0.4, 0.1], [0.3, 0.6, 1.1])
+    times = np.linspace(0, 6, 1201)
+    shared = solver.states(batch, times)  # 1-D times: hold path after each t_m
+    general = solver.states(batch, np.tile(times, (3, 1)))  # per-case times: general path
+    np.testing.assert_allclose(shared, general, rtol=0, atol=1e-13)

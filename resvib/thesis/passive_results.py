@@ -159,7 +159,7 @@ def _response_figure(rep: Reproduction, notations, residual_only: bool, title: s
                      with_profile: bool = False) -> None:
     halves = _model().half_periods()
     runs = [run_case(n, halves) for n in notations]
-    for notation, (profile, _, metrics, sample) in zip(notations, runs, strict=True):
+    for notation, (_, _, metrics, sample) in zip(notations, runs, strict=True):
         rep.add(notation, "window RMS (m)", None, metrics.rms_displacement,
                 thesis_reading=sample[0])
         rep.add(notation, "window RMS (m/s^2)", None, metrics.rms_acceleration,

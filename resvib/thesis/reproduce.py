@@ -13,12 +13,12 @@ import csv
 import io
 import json
 import math
-from decimal import Decimal
 import os
 import shutil
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from decimal import Decimal
 from pathlib import Path
 
 from ..errors import ResvibError

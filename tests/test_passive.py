@@ -1,0 +1,121 @@
+"""Passive control: metrics, sweeps, the thesis tables and the move/sweep commands."""
+
+import json
+
+import numpy as np
+import pytest
+
+from resvib import Chain, ResvibError
+from resvib.cli import main
+from resvib.design import half_period_multiple, parse_range, profile_arrays, sweep
+from resvib.metrics import reduction, residual_metrics, thesis_sample_reading
+from resvib.motion import profile_from_notation
+from resvib.simulate import simulate
+from resvib.thesis import reproduce
+
+MODEL = Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200]).linear_model()
+
+
+def test_window_rms_of_a_sampled_response_matches_the_closed_form():
+    profile = profile_from_notation("[*,t1h,2t1h,4]", 0.05, MODEL.half_periods())
+    response = simulate(MODEL, {"z": profile}, 8.0, 5e-4)
+    metrics = residual_metrics(response, 4.0, 4.0)
+    result = sweep(MODEL, 0.05, "[*,t1h,T,4]", "t_dec", [profile.t_dec])
+    assert metrics.rms_displacement == pytest.approx(result.rms_displacement[0], rel=1e-6)
+    assert metrics.rms_acceleration == pytest.approx(result.rms_acceleration[0], rel=1e-5)
+    assert metrics.rest == pytest.approx(0.05)
+
+
+def test_two_half_periods_cancel_better_than_one():
+    """The thesis' t_dec = 2 t_1h rule: a whole first-mode period cancels the ringing."""
+    t1h = half_period_multiple(MODEL, 1)
+    result = sweep(MODEL, 0.05, "[*,0,T,2]", "t_dec", [t1h, 2 * t1h, 3 * t1h])
+    rms = result.rms_displacement
+    assert rms[1] < 0.15 * min(rms[0], rms[2])  # measured: 0.083 and 0.100
+    assert reduction(rms[1], rms[0]) > 90
+
+
+def test_sweep_is_a_vectorised_copy_of_single_moves():
+    values = np.linspace(0.3, 1.5, 7)
+    result = sweep(MODEL, 0.05, "[*,t1h,T,4]", "t_dec", values)
+    for value, rms in zip(values, result.rms_displacement, strict=True):
+        profile = profile_from_notation(f"[*,t1h,{float(value)!r},4]", 0.05, MODEL.half_periods())
+        single = residual_metrics(simulate(MODEL, {"z": profile}, 8.0, 2e-4), 4.0, 4.0)
+        assert rms == pytest.approx(single.rms_displacement, rel=1e-5)
+
+
+def test_sample_reading_is_one_sample_after_the_move():
+    profile = profile_from_notation("[*,0,t1h,2]", 0.05, MODEL.half_periods())
+    response = simulate(MODEL, {"z": profile}, 6.0, 1e-3)
+    displacement, acceleration = thesis_sample_reading(response, 2.0)
+    assert displacement == pytest.approx(abs(response.output()[2001] - 0.05))
+    assert acceleration == pytest.approx(abs(response.output_acceleration()[2001]))
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("t_dec=1:2",), "must look like t_dec=START:STOP:N"),
+        (("t_zz=1:2:3",), "'t_zz' is not one of"),
+        (("t_dec=1:2:1",), "N = 1 must be at least 2"),
+    ],
+)
+def test_bad_ranges(args, message):
+    with pytest.raises(ResvibError, match=message):
+        parse_range(*args)
+
+
+def test_bad_sweep_profiles():
+    halves = MODEL.half_periods()
+    with pytest.raises(ResvibError, match="exactly one entry must be T"):
+        profile_arrays("[*,0,0.5,2]", "t_dec", np.array([1.0]), halves)
+    with pytest.raises(ResvibError, match="the T in --profile"):
+        profile_arrays("[*,T,0.5,2]", "t_dec", np.array([1.0]), halves)
+    with pytest.raises(ResvibError, match="t_acc must be positive: it is -1 s for t_dec = 3"):
+        profile_arrays("[*,0,T,2]", "t_dec", np.array([1.0, 3.0]), halves)
+
+
+def test_table_2_1_reading_reproduces_the_published_samples():
+    rep = reproduce.run("table-2.1")
+    cells = {(c.row, c.column): c for c in rep.cells}
+    for case, value in [("Case1_a", 0.0078), ("Case1_b", 2.6462e-4), ("Case2_b", 0.0085),
+                        ("Case4_d", 0.0085)]:
+        cell = cells[(case, "RMS (m)")]
+        assert cell.published == value and cell.reading_matches
+        # the window RMS is a different quantity, and resvib reports it as computed
+        assert abs(cell.computed - cell.thesis_reading) > 0.05 * cell.thesis_reading
+    assert cells[("Case1_c", "RMS (m/s^2)")].thesis_reading == pytest.approx(0.3081, abs=1e-4)
+
+
+def test_table_2_2_typo_and_reductions():
+    rep = reproduce.run("table-2.2")
+    a = next(c for c in rep.cells if c.row == "Case5_a" and c.column == "RMS (m)")
+    assert a.thesis_reading == pytest.approx(0.0026, abs=5e-5) and not a.reading_matches
+    assert any("86.71, 72.17, 79.32" in note for note in rep.notes)
+
+
+def test_move_and_sweep_commands(capsys, tmp_path):
+    status = main(["move", "thesis-chain", "--distance", "0.05", "--profile", "[*,0,2t1h,2]",
+                   "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert status == 0
+    assert list(data) == ["t_acc", "t_con", "t_dec", "t_move", "v_max", "rms_displacement",
+                          "rms_acceleration"]
+    assert data["t_dec"] == pytest.approx(2 * MODEL.half_periods()[0])
+    csv_file, png = tmp_path / "s.csv", tmp_path / "s.png"
+    status = main(["sweep", "thesis-chain", "--distance", "0.05", "--profile", "[*,0,T,2]",
+                   "--vary", "t_dec=0.2:1.5:14", "--json", "--csv", str(csv_file),
+                   "--plot", str(png)])
+    data = json.loads(capsys.readouterr().out)
+    assert status == 0 and data["parameter"] == "t_dec" and len(data["values"]) == 14
+    assert len(csv_file.read_text().splitlines()) == 15 and png.stat().st_size > 1000
+    i = int(np.argmin(data["rms_displacement"]))
+    assert data["values"][i] == pytest.approx(2 * MODEL.half_periods()[0], abs=0.1)
+
+
+def test_move_errors_write_no_plot(capsys, tmp_path):
+    png = tmp_path / "m.png"
+    status = main(["move", "thesis-chain", "--distance", "0.05", "--profile", "[*,0,5,2]",
+                   "--plot", str(png)])
+    err = capsys.readouterr().err
+    assert status == 2 and "resvib: error:" in err and not png.exists()
