@@ -56,7 +56,8 @@ def bench_single_case() -> None:
     err_ivp = np.max(np.abs(ivp.y[3] - reference))
     err_exact = np.max(np.abs(ex.output() - reference))
     print("one Table 2.1 case, 6001 samples of the full state")
-    print(f"  baseline  solve_ivp RK45 rtol 1e-8   {t_ivp * 1e3:9.2f} ms  max error {err_ivp:.2e} m")
+    print(f"  baseline  solve_ivp RK45 rtol 1e-8   {t_ivp * 1e3:9.2f} ms  "
+          f"max error {err_ivp:.2e} m")
     print(f"  candidate resvib exact (modal)       {t_exact * 1e3:9.2f} ms  max error "
           f"{err_exact:.2e} m   speed-up {t_ivp / t_exact:7.1f}x (target >= 20x)")
 
