@@ -2,11 +2,8 @@
 
 from __future__ import annotations
 
-import json
-import resource
-import subprocess
-import sys
 import time
+import tracemalloc
 
 import numpy as np
 import scipy.integrate
@@ -94,26 +91,21 @@ def bench_metric_spectrum() -> None:
 
 
 def bench_memory() -> None:
-    """Peak resident memory of a 10^5-case metric-only sweep, in a fresh process."""
-    code = (
-        "import json, resource, numpy as np\n"
-        "from resvib import Chain\nfrom resvib.design import sweep\n"
-        "m = Chain([1]*4, [1.5,1.2,.8,.8], [600,400,200,200]).linear_model()\n"
-        "base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
-        "sweep(m, 0.05, '[*,0,T,2]', 't_dec', np.linspace(0.05, 1.95, {n}))\n"
-        "print(json.dumps([base, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss]))\n"
-    )
-    out = {}
+    """Peak memory allocated by a 10^5-case metric-only sweep (tracemalloc, NumPy included).
+
+    (ru_maxrss of a child process is not used: on Linux it inherits the parent's peak.)
+    """
+    peaks = {}
     for n in (2, 100_000):
-        result = subprocess.run([sys.executable, "-c", code.format(n=n)], capture_output=True,
-                                text=True, check=True)
-        out[n] = json.loads(result.stdout)
-    small, large = out[2][1] / 1024, out[100_000][1] / 1024
-    print("peak memory (max RSS) of a metric-only sweep, fresh process")
-    print(f"  baseline  2 cases                   {small:9.1f} MB")
-    print(f"  candidate 10^5 cases                {large:9.1f} MB   ratio {large / small:5.2f}"
-          " (target < 1024 MB)")
-    assert resource  # imported for the subprocess' sake
+        values = np.linspace(0.05, 1.95, n)
+        tracemalloc.start()
+        sweep(MODEL, 0.05, "[*,0,T,2]", "t_dec", values)
+        peaks[n] = tracemalloc.get_traced_memory()[1] / 2**20
+        tracemalloc.stop()
+    print("peak memory allocated by a metric-only sweep (tracemalloc)")
+    print(f"  baseline  2 cases                   {peaks[2]:9.2f} MB")
+    print(f"  candidate 10^5 cases                {peaks[100_000]:9.2f} MB   ratio "
+          f"{peaks[100_000] / peaks[2]:7.1f} (target < 1024 MB)")
 
 
 def main() -> None:
