@@ -7,6 +7,7 @@ from decimal import Decimal
 import numpy as np
 
 from ..design import sweep
+from ..modal import ModalSolver, trapezoidal_batch
 from ..metrics import reduction, residual_metrics, thesis_sample_reading
 from ..motion import profile_from_notation
 from ..plot import plot_move, plot_profile, plot_spectrum
@@ -239,7 +240,17 @@ def _figure_2_12(rep: Reproduction) -> None:
         minima = np.flatnonzero((rms[1:-1] < rms[:-2]) & (rms[1:-1] < rms[2:])) + 1
         for k, index in enumerate(minima[:2], start=1):
             rep.add(label, f"minimum {k}: t_dec / t_1h", 2.0 * k, values[index] / t1h)
+    sample_minima = []
+    for label, result in results:
+        batch = trapezoidal_batch(pub.DISTANCE, result.times["t_acc"], result.times["t_con"],
+                                  result.times["t_dec"])
+        tip = ModalSolver(model).states(batch, (result.times["t_move"] + SAMPLE)[:, None])
+        sample = np.abs(tip[:, 0, 3] - pub.DISTANCE)
+        lows = np.flatnonzero((sample[1:-1] < sample[:-2]) & (sample[1:-1] < sample[2:])) + 1
+        sample_minima.append(f"{label}: " + ", ".join(f"{values[i] / t1h:.2f}" for i in lows))
     rep.notes += [
+        "Minima of the thesis' single-sample reading |x4(t_m + 1 ms) - d0| versus t_dec, in "
+        "multiples of t_1h: " + "; ".join(sample_minima) + ".",
         "The thesis finds that even multiples of t_1h cancel best; the published cells are "
         "those multiples (2, 4) and the computed ones the local minima of the window-RMS "
         "spectrum (400 points, closed form).",
