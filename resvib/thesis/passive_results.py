@@ -7,8 +7,8 @@ from decimal import Decimal
 import numpy as np
 
 from ..design import sweep
-from ..modal import ModalSolver, trapezoidal_batch
 from ..metrics import reduction, residual_metrics, thesis_sample_reading
+from ..modal import ModalSolver, trapezoidal_batch
 from ..motion import profile_from_notation
 from ..plot import plot_move, plot_profile, plot_spectrum
 from ..simulate import exact, simulate
