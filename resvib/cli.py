@@ -86,6 +86,11 @@ def _cmd_tf(args) -> int:
     from .io import load_system
 
     system = load_system(args.model)
+    if not hasattr(system, "closed_loop"):
+        raise ResvibError(
+            f"MODEL = {args.model!r}: tf needs a [chain] model (its transfer functions are "
+            "derived symbolically); use LinearModel.to_transfer_function for others"
+        )
     if args.pid is None:
         num, den = system.receptance(args.output)
         label = f"H_{args.output or system.n}1(s) = X_{args.output or system.n}(s)/F_1(s)"
