@@ -20,7 +20,7 @@ from .model import LinearModel
 from .motion import parse_profile_times
 
 __all__ = ["SweepResult", "PROFILE_TIMES", "half_period_multiple", "parse_range", "sweep",
-           "profile_arrays", "sweep_histories"]
+           "profile_arrays", "sweep_histories", "calibrate", "Calibration"]
 
 #: names of the four entries of the thesis notation [t_acc, t_con, t_dec, t_m]
 PROFILE_TIMES = ("t_acc", "t_con", "t_dec", "t_move")
@@ -203,3 +203,81 @@ def sweep_histories(
                                   times["t_dec"][sl])
         out[sl] = solver.states(batch, timepts)[:, :, : model.n_dof] @ row
     return out
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Result of :func:`calibrate`.
+
+    Attributes
+    ----------
+    value : float
+        The calibrated parameter value (its own units).
+    frequency_hz : float
+        The model's natural frequency of the chosen mode at that value, Hz.
+    target_hz : float
+        The measured frequency it was calibrated to, Hz.
+    evaluations : int
+        Number of modal analyses used.
+    """
+
+    value: float
+    frequency_hz: float
+    target_hz: float
+    evaluations: int
+
+
+def calibrate(build, initial: float, target_hz: float, mode: int = 1,
+              rtol: float = 1e-10) -> Calibration:
+    """Find the value of one scalar parameter that gives a measured natural frequency.
+
+    Parameters
+    ----------
+    build : callable
+        ``build(value) -> LinearModel`` for a trial value of the parameter.
+    initial : float
+        A starting value (> 0); the search brackets it geometrically.
+    target_hz : float
+        Measured frequency of ``mode``, Hz.
+    mode : int
+        1-based mode number (in ascending undamped frequency).
+    rtol : float
+        Relative tolerance on the parameter.
+
+    Notes
+    -----
+    The frequency must be monotonic in the parameter near the solution (a modulus,
+    a stiffness, a mass); Brent's method is used on log(value) after bracketing.
+    """
+    import scipy.optimize
+
+    initial = check_positive("initial", initial)
+    target_hz = check_positive("frequency", target_hz)
+    count = [0]
+
+    def frequency(log_value: float) -> float:
+        count[0] += 1
+        modes = build(float(np.exp(log_value))).modes()
+        if mode > modes.natural_frequencies_hz.size:
+            raise ResvibError(f"mode = {mode}: the model has {modes.natural_frequencies_hz.size}")
+        return float(modes.natural_frequencies_hz[mode - 1]) - target_hz
+
+    start = np.log(initial)
+    lo = hi = start
+    f_lo = f_hi = frequency(start)
+    for decades in range(1, 13):  # bracket within a factor of 1e12 either way
+        if f_lo * f_hi <= 0:
+            break
+        lo, hi = start - decades * np.log(10), start + decades * np.log(10)
+        try:
+            f_lo, f_hi = frequency(lo), frequency(hi)
+        except (ResvibError, np.linalg.LinAlgError, FloatingPointError):
+            break
+    if not f_lo * f_hi <= 0:
+        raise ResvibError(
+            f"frequency = {target_hz} Hz: cannot be reached by varying the parameter "
+            f"within a factor of 1e12 of {initial:g}"
+        )
+    root = scipy.optimize.brentq(frequency, lo, hi, xtol=rtol, rtol=rtol)
+    value = float(np.exp(root))
+    return Calibration(value, frequency(root) + target_hz, target_hz, count[0])

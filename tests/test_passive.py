@@ -119,3 +119,16 @@ def test_move_errors_write_no_plot(capsys, tmp_path):
                    "--plot", str(png)])
     err = capsys.readouterr().err
     assert status == 2 and "resvib: error:" in err and not png.exists()
+
+
+def test_calibrate_a_spring_to_a_measured_frequency():
+    from resvib.design import calibrate
+
+    def build(k1):
+        return Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [k1, 400, 200, 200]).linear_model()
+
+    result = calibrate(build, 100.0, 1.0)
+    assert result.frequency_hz == pytest.approx(1.0, rel=1e-9)
+    assert build(result.value).modes().natural_frequencies_hz[0] == pytest.approx(1.0, rel=1e-9)
+    with pytest.raises(ResvibError, match="cannot be reached"):
+        calibrate(build, 100.0, 50.0)  # mode 1 of this chain stays below ~1.6 Hz
