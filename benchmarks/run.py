@@ -61,11 +61,13 @@ def bench_modes() -> None:
 
 def main() -> None:
     """Run every benchmark."""
+    import beam
     import passive
 
     for bench in (bench_transfer_functions, bench_modes):
         bench()
     passive.main()
+    beam.main()
 
 
 if __name__ == "__main__":

@@ -1,12 +1,16 @@
 """resvib: residual vibration control of flexible machines moved by velocity profiles.
 
 The public API. Models are :class:`LinearModel` objects built by the system
-builders (:class:`Chain`, ...); everything else works on any LinearModel.
+builders (:class:`Chain`, :class:`Beam`, :class:`PlanarFrame`); everything else
+works on any LinearModel.
 """
 
 from .errors import ResvibError
 from .model import LinearModel, ModalResult
+from .systems.beam import Beam, BeamMass, BeamSpring
 from .systems.chain import Chain, feedback_weights
+from .systems.frame import PlanarFrame, Section, rayleigh_coefficients
 
-__all__ = ["Chain", "LinearModel", "ModalResult", "ResvibError", "feedback_weights"]
+__all__ = ["Beam", "BeamMass", "BeamSpring", "Chain", "LinearModel", "ModalResult",
+           "PlanarFrame", "ResvibError", "Section", "feedback_weights", "rayleigh_coefficients"]
 __version__ = "0.1.0"

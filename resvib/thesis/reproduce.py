@@ -138,7 +138,7 @@ def register(identifier: str, title: str):
 
 
 def _load_all() -> None:
-    from . import chain_results, passive_results  # noqa: F401  (register reproductions)
+    from . import beam_results, chain_results, passive_results  # noqa: F401  (registers)
 
 
 def ids() -> list[tuple[str, str]]:

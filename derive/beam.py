@@ -1,0 +1,328 @@
+"""Euler-Bernoulli frame elements by symbolic integration of their shape functions.
+
+Planar element (thesis eq. 2.47 / 2.50, Bathe 2014), local DOFs
+``(u1, v1, th1, u2, v2, th2)``: axial displacement u with the linear shape functions
+N1 = 1 - xi, N2 = xi; transverse displacement v with the Hermite cubics
+H1 = 1 - 3 xi^2 + 2 xi^3, H2 = L (xi - 2 xi^2 + xi^3), H3 = 3 xi^2 - 2 xi^3,
+H4 = L (xi^3 - xi^2); th = dv/dx; xi = x/L. Then
+
+    K = int_0^L (EA N_u'^T N_u' + EI N_v''^T N_v'') dx,
+    M = int_0^L rho A (N_u^T N_u + N_v^T N_v) dx,
+    f = int_0^L (q_x N_u^T + q_y N_v^T) dx
+
+(consistent mass, no rotary inertia of the section; uniform distributed loads q_x,
+q_y in N/m along the local axes).
+
+3-D element, local DOFs ``(u1, v1, w1, tx1, ty1, tz1, u2, ...)``: axial u (EA), bending
+in the x-y plane (v, tz = dv/dx; E Iz), bending in the x-z plane (w, ty = -dw/dx;
+E Iy), torsion tx with linear shape functions (G J stiffness, rho Ip polar mass).
+
+Each result is compared with the textbook closed form written out below (Przemieniecki
+1968; Logan, *A First Course in the Finite Element Method*; Bathe 2014). The thesis'
+eq. 2.47 prints the mass matrix correctly but garbles the last two stiffness rows
+(DESIGN.md section 5); the textbook stiffness is used. The thesis' eq. 2.50 load
+vector prints +q L^2/12 at the far node: the integral gives -q L^2/12.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+__all__ = [
+    "BeamDerivationError",
+    "ElementMatrices",
+    "PLANAR_DOFS",
+    "FRAME3D_DOFS",
+    "planar_symbols",
+    "derive_planar",
+    "derive_frame3d",
+    "textbook_planar",
+    "textbook_frame3d",
+    "verify",
+]
+
+xi = sp.Symbol("xi", real=True)
+
+#: Local DOF names of the planar element.
+PLANAR_DOFS = ("u1", "v1", "th1", "u2", "v2", "th2")
+#: Local DOF names of the 3-D element.
+FRAME3D_DOFS = ("u1", "v1", "w1", "tx1", "ty1", "tz1", "u2", "v2", "w2", "tx2", "ty2", "tz2")
+
+
+class BeamDerivationError(RuntimeError):
+    """A derived element matrix differs from its textbook closed form."""
+
+
+@dataclass(frozen=True)
+class ElementMatrices:
+    """Stiffness K, consistent mass M and distributed-load vector f of one element."""
+
+    K: sp.Matrix
+    M: sp.Matrix
+    f: sp.Matrix
+
+
+def planar_symbols() -> dict[str, sp.Symbol]:
+    """The positive symbols E, G, A, I, Iy, Iz, J, Ip, rho, L and the loads qx, qy, qz."""
+    names = ("E", "G", "A", "I", "Iy", "Iz", "J", "Ip", "rho", "L")
+    out = {name: sp.Symbol(name, positive=True) for name in names}
+    out.update({name: sp.Symbol(name, real=True) for name in ("qx", "qy", "qz")})
+    return out
+
+
+def _integrate01(expr: sp.Expr) -> sp.Expr:
+    """int_0^1 expr d(xi) for an expression polynomial in xi (exact, term by term)."""
+    poly = sp.Poly(sp.expand(expr), xi)
+    total = sp.Integer(0)
+    for (power,), coeff in poly.terms():
+        total += coeff / (power + 1)
+    return sp.expand(total)
+
+
+def _outer_integral(row_a: sp.Matrix, row_b: sp.Matrix, factor: sp.Expr) -> sp.Matrix:
+    """factor * int_0^1 row_a^T row_b d(xi), symmetric when row_a == row_b."""
+    n = row_a.cols
+    out = sp.zeros(n, n)
+    for i in range(n):
+        for j in range(n):
+            if row_a[i] == 0 or row_b[j] == 0:
+                continue
+            out[i, j] = sp.expand(factor * _integrate01(row_a[i] * row_b[j]))
+    return out
+
+
+def _load_integral(row: sp.Matrix, factor: sp.Expr) -> sp.Matrix:
+    """factor * int_0^1 row^T d(xi) as a column."""
+    return sp.Matrix([sp.expand(factor * _integrate01(entry)) for entry in row])
+
+
+def _hermite(length: sp.Symbol) -> list[sp.Expr]:
+    return [
+        1 - 3 * xi**2 + 2 * xi**3,
+        length * (xi - 2 * xi**2 + xi**3),
+        3 * xi**2 - 2 * xi**3,
+        length * (xi**3 - xi**2),
+    ]
+
+
+def _linear() -> list[sp.Expr]:
+    return [1 - xi, xi]
+
+
+def _row(size: int, entries: dict[int, sp.Expr]) -> sp.Matrix:
+    row = sp.zeros(1, size)
+    for index, value in entries.items():
+        row[index] = value
+    return row
+
+
+def derive_planar() -> ElementMatrices:
+    """K, M, f of the planar frame element (6 DOF) from its shape functions."""
+    s = planar_symbols()
+    E, A, I, rho, L, qx, qy = (s[k] for k in ("E", "A", "I", "rho", "L", "qx", "qy"))
+    n1, n2 = _linear()
+    h1, h2, h3, h4 = _hermite(L)
+    n_u = _row(6, {0: n1, 3: n2})
+    n_v = _row(6, {1: h1, 2: h2, 4: h3, 5: h4})
+    d_u = n_u.diff(xi) / L  # d/dx = (1/L) d/dxi
+    dd_v = n_v.diff(xi, 2) / L**2
+    # dx = L dxi
+    K = _outer_integral(d_u, d_u, E * A * L) + _outer_integral(dd_v, dd_v, E * I * L)
+    M = _outer_integral(n_u, n_u, rho * A * L) + _outer_integral(n_v, n_v, rho * A * L)
+    f = _load_integral(qx * n_u, L) + _load_integral(qy * n_v, L)
+    return ElementMatrices(K, M, f)
+
+
+def derive_frame3d() -> ElementMatrices:
+    """K, M, f of the 3-D frame element (12 DOF) from its shape functions."""
+    s = planar_symbols()
+    E, G, A, Iy, Iz, J, Ip, rho, L = (
+        s[k] for k in ("E", "G", "A", "Iy", "Iz", "J", "Ip", "rho", "L")
+    )
+    qx, qy, qz = s["qx"], s["qy"], s["qz"]
+    n1, n2 = _linear()
+    h1, h2, h3, h4 = _hermite(L)
+    # DOF order: u1 v1 w1 tx1 ty1 tz1 | u2 v2 w2 tx2 ty2 tz2
+    n_u = _row(12, {0: n1, 6: n2})
+    n_v = _row(12, {1: h1, 5: h2, 7: h3, 11: h4})  # tz = +dv/dx
+    n_w = _row(12, {2: h1, 4: -h2, 8: h3, 10: -h4})  # ty = -dw/dx
+    n_t = _row(12, {3: n1, 9: n2})
+    d_u = n_u.diff(xi) / L
+    dd_v = n_v.diff(xi, 2) / L**2
+    dd_w = n_w.diff(xi, 2) / L**2
+    d_t = n_t.diff(xi) / L
+    K = (
+        _outer_integral(d_u, d_u, E * A * L)
+        + _outer_integral(dd_v, dd_v, E * Iz * L)
+        + _outer_integral(dd_w, dd_w, E * Iy * L)
+        + _outer_integral(d_t, d_t, G * J * L)
+    )
+    M = (
+        _outer_integral(n_u, n_u, rho * A * L)
+        + _outer_integral(n_v, n_v, rho * A * L)
+        + _outer_integral(n_w, n_w, rho * A * L)
+        + _outer_integral(n_t, n_t, rho * Ip * L)
+    )
+    f = _load_integral(qx * n_u, L) + _load_integral(qy * n_v, L) + _load_integral(qz * n_w, L)
+    return ElementMatrices(K, M, f)
+
+
+# ------------------------------------------------------------- textbook closed forms
+def textbook_planar() -> ElementMatrices:
+    """The closed forms: eq. 2.47's mass matrix and the textbook stiffness and loads."""
+    s = planar_symbols()
+    E, A, I, rho, L, qx, qy = (s[k] for k in ("E", "A", "I", "rho", "L", "qx", "qy"))
+    a = E * A / L
+    b = E * I / L**3
+    K = sp.Matrix([
+        [a, 0, 0, -a, 0, 0],
+        [0, 12 * b, 6 * b * L, 0, -12 * b, 6 * b * L],
+        [0, 6 * b * L, 4 * b * L**2, 0, -6 * b * L, 2 * b * L**2],
+        [-a, 0, 0, a, 0, 0],
+        [0, -12 * b, -6 * b * L, 0, 12 * b, -6 * b * L],
+        [0, 6 * b * L, 2 * b * L**2, 0, -6 * b * L, 4 * b * L**2],
+    ])
+    M = rho * A * L / 420 * sp.Matrix([  # eq. 2.47 as printed
+        [140, 0, 0, 70, 0, 0],
+        [0, 156, 22 * L, 0, 54, -13 * L],
+        [0, 22 * L, 4 * L**2, 0, 13 * L, -3 * L**2],
+        [70, 0, 0, 140, 0, 0],
+        [0, 54, 13 * L, 0, 156, -22 * L],
+        [0, -13 * L, -3 * L**2, 0, -22 * L, 4 * L**2],
+    ])
+    f = sp.Matrix([qx * L / 2, qy * L / 2, qy * L**2 / 12,
+                   qx * L / 2, qy * L / 2, -qy * L**2 / 12])
+    return ElementMatrices(K, M, f)
+
+
+def textbook_frame3d() -> ElementMatrices:
+    """Przemieniecki's 12 x 12 space-frame stiffness and consistent mass (no shear)."""
+    s = planar_symbols()
+    E, G, A, Iy, Iz, J, Ip, rho, L = (
+        s[k] for k in ("E", "G", "A", "Iy", "Iz", "J", "Ip", "rho", "L")
+    )
+    qx, qy, qz = s["qx"], s["qy"], s["qz"]
+    K = sp.zeros(12, 12)
+    M = sp.zeros(12, 12)
+
+    def put(matrix, i, j, value):
+        matrix[i, j] = value
+        matrix[j, i] = value
+
+    a, t = E * A / L, G * J / L
+    bz, by = E * Iz / L**3, E * Iy / L**3
+    put(K, 0, 0, a), put(K, 6, 6, a), put(K, 0, 6, -a)
+    put(K, 3, 3, t), put(K, 9, 9, t), put(K, 3, 9, -t)
+    # x-y plane: v1 = 1, tz1 = 5, v2 = 7, tz2 = 11
+    for (i, j), value in {
+        (1, 1): 12, (1, 5): 6 * L, (1, 7): -12, (1, 11): 6 * L,
+        (5, 5): 4 * L**2, (5, 7): -6 * L, (5, 11): 2 * L**2,
+        (7, 7): 12, (7, 11): -6 * L, (11, 11): 4 * L**2,
+    }.items():
+        put(K, i, j, bz * value)
+    # x-z plane: w1 = 2, ty1 = 4, w2 = 8, ty2 = 10 (ty = -dw/dx flips the coupling signs)
+    for (i, j), value in {
+        (2, 2): 12, (2, 4): -6 * L, (2, 8): -12, (2, 10): -6 * L,
+        (4, 4): 4 * L**2, (4, 8): 6 * L, (4, 10): 2 * L**2,
+        (8, 8): 12, (8, 10): 6 * L, (10, 10): 4 * L**2,
+    }.items():
+        put(K, i, j, by * value)
+    m = rho * A * L / 420
+    put(M, 0, 0, 140 * m), put(M, 6, 6, 140 * m), put(M, 0, 6, 70 * m)
+    mt = rho * Ip * L / 6
+    put(M, 3, 3, 2 * mt), put(M, 9, 9, 2 * mt), put(M, 3, 9, mt)
+    for (i, j), value in {
+        (1, 1): 156, (1, 5): 22 * L, (1, 7): 54, (1, 11): -13 * L,
+        (5, 5): 4 * L**2, (5, 7): 13 * L, (5, 11): -3 * L**2,
+        (7, 7): 156, (7, 11): -22 * L, (11, 11): 4 * L**2,
+    }.items():
+        put(M, i, j, m * value)
+    for (i, j), value in {
+        (2, 2): 156, (2, 4): -22 * L, (2, 8): 54, (2, 10): 13 * L,
+        (4, 4): 4 * L**2, (4, 8): -13 * L, (4, 10): -3 * L**2,
+        (8, 8): 156, (8, 10): 22 * L, (10, 10): 4 * L**2,
+    }.items():
+        put(M, i, j, m * value)
+    f = sp.Matrix([
+        qx * L / 2, qy * L / 2, qz * L / 2, 0, -qz * L**2 / 12, qy * L**2 / 12,
+        qx * L / 2, qy * L / 2, qz * L / 2, 0, qz * L**2 / 12, -qy * L**2 / 12,
+    ])
+    return ElementMatrices(K, M, f)
+
+
+def _check_equal(label: str, derived: sp.Matrix, reference: sp.Matrix, dofs) -> None:
+    if derived.shape != reference.shape:
+        raise BeamDerivationError(
+            f"{label}: derived shape {derived.shape} != textbook shape {reference.shape}"
+        )
+    for i in range(derived.rows):
+        for j in range(derived.cols):
+            difference = sp.expand(derived[i, j] - reference[i, j])
+            if difference != 0:
+                where = f"[{dofs[i]}, {dofs[j]}]" if derived.cols > 1 else f"[{dofs[i]}]"
+                raise BeamDerivationError(
+                    f"{label}{where}: derived {derived[i, j]} differs from the textbook "
+                    f"closed form {reference[i, j]} by {difference}"
+                )
+
+
+def _check_rigid_body(label: str, K: sp.Matrix, modes: list[list[sp.Expr]], dofs) -> None:
+    """K annihilates every rigid-body motion (strain-free element)."""
+    for mode in modes:
+        residual = (K * sp.Matrix(mode)).applyfunc(sp.expand)
+        if any(r != 0 for r in residual):
+            raise BeamDerivationError(
+                f"{label}: K does not annihilate the rigid-body motion "
+                f"{dict(zip(dofs, mode, strict=True))}"
+            )
+
+
+def verify(derived: ElementMatrices, reference: ElementMatrices, name: str, dofs) -> None:
+    """Stop with :class:`BeamDerivationError` unless derived == textbook, entry by entry.
+
+    Also checks symmetry of K and M, that K annihilates the rigid-body motions and
+    that M carries the element mass rho A L in every translation.
+    """
+    _check_equal(f"{name} stiffness K", derived.K, reference.K, dofs)
+    _check_equal(f"{name} mass M", derived.M, reference.M, dofs)
+    _check_equal(f"{name} load vector f", derived.f, reference.f, dofs)
+    for label, matrix in (("K", derived.K), ("M", derived.M)):
+        if (matrix - matrix.T).applyfunc(sp.expand) != sp.zeros(*matrix.shape):
+            raise BeamDerivationError(f"{name} {label} is not symmetric")
+    s = planar_symbols()
+    L = s["L"]
+    n = len(dofs)
+    half = n // 2
+    translations = [d for d in ("u", "v", "w") if f"{d}1" in dofs]
+    modes = []
+    for d in translations:  # a rigid translation moves both nodes alike
+        mode = [sp.Integer(0)] * n
+        mode[dofs.index(f"{d}1")] = 1
+        mode[dofs.index(f"{d}2")] = 1
+        modes.append(mode)
+        mass = sp.expand((sp.Matrix(mode).T * derived.M * sp.Matrix(mode))[0])
+        if sp.expand(mass - s["rho"] * s["A"] * L) != 0:
+            raise BeamDerivationError(
+                f"{name} M: a rigid translation in {d} carries {mass}, not rho*A*L"
+            )
+    # rigid rotation about z: v = x, tz (or th) = 1 at both nodes
+    rot = "th" if "th1" in dofs else "tz"
+    mode = [sp.Integer(0)] * n
+    mode[dofs.index("v2")] = L
+    mode[dofs.index(f"{rot}1")] = 1
+    mode[dofs.index(f"{rot}2")] = 1
+    modes.append(mode)
+    if "w1" in dofs:  # rotation about y: w = -x, ty = 1
+        mode = [sp.Integer(0)] * n
+        mode[dofs.index("w2")] = -L
+        mode[dofs.index("ty1")] = 1
+        mode[dofs.index("ty2")] = 1
+        modes.append(mode)
+        mode = [sp.Integer(0)] * n  # rigid twist
+        mode[dofs.index("tx1")] = 1
+        mode[dofs.index("tx2")] = 1
+        modes.append(mode)
+    assert half * 2 == n
+    _check_rigid_body(f"{name} stiffness K", derived.K, modes, dofs)
