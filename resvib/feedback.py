@@ -265,6 +265,25 @@ class LoopResponse(Response):
     dt: float = 0.0
 
 
+def _factor_once(matrix: np.ndarray):
+    """x = matrix^-1 b with the Cholesky factor computed once (SPD: M > 0, C, K >= 0).
+
+    Banded storage (LAPACK pbtrf/pbtrs) when the bandwidth is small against the size,
+    as for chains and beams; dense otherwise. ``b`` may hold several columns.
+    """
+    n = matrix.shape[0]
+    rows, cols = np.nonzero(matrix)
+    bandwidth = int(np.max(np.abs(rows - cols))) if rows.size else 0
+    if 4 * (bandwidth + 1) <= n:
+        banded = np.zeros((bandwidth + 1, n))  # upper form: banded[b + i - j, j] = A[i, j]
+        for k in range(bandwidth + 1):
+            banded[bandwidth - k, k:] = np.diagonal(matrix, k)
+        factor = scipy.linalg.cholesky_banded(banded, lower=False)
+        return lambda b: scipy.linalg.cho_solve_banded((factor, False), b, check_finite=False)
+    dense = scipy.linalg.cho_factor(matrix)
+    return lambda b: scipy.linalg.cho_solve(dense, b, check_finite=False)
+
+
 class _NewmarkPID:
     """The Newmark step with the PID inside, literal (eq. 2.36-2.38, Figure 2.13).
 
@@ -274,8 +293,10 @@ class _NewmarkPID:
     identity gives the one-step matrices.
     """
 
-    def __init__(self, model, column, weights, gains, dt, gamma, input_derivatives, derivative):
+    def __init__(self, model, column, weights, gains, dt, gamma, input_derivatives, derivative,
+                 feedforward=0.0):
         self.model = model
+        self.kff = feedforward
         self.n = model.n_dof
         self.w = np.asarray(weights, dtype=float)
         self.kp, self.ki, self.kd = gains
@@ -286,8 +307,7 @@ class _NewmarkPID:
         self.b0 = np.array(model.B0[:, column])
         self.b1 = np.array(model.B1[:, column]) if input_derivatives else np.zeros(self.n)
         self.b2 = np.array(model.B2[:, column]) if input_derivatives else np.zeros(self.n)
-        # factor the effective stiffness once (SPD: M > 0, C, K >= 0)
-        self.factor = scipy.linalg.cho_factor(a0 * model.M + a1 * model.C + model.K)
+        self.solve = _factor_once(a0 * model.M + a1 * model.C + model.K)
         n = self.n
         self.iS, self.id, self.iz, self.iz2 = 3 * n, 3 * n + 1, 3 * n + 2, 3 * n + 3
         self.size = 3 * n + 4
@@ -314,7 +334,7 @@ class _NewmarkPID:
         else:
             d_new = s_n
             rate = -(s_n - x[self.id]) / self.dt
-        z = self.kp * e + self.ki * integral + self.kd * rate
+        z = self.kp * e + self.ki * integral + self.kd * rate + self.kff * r_next
         return e, integral, d_new, z
 
     def step(self, x: np.ndarray, r_next) -> np.ndarray:
@@ -329,9 +349,10 @@ class _NewmarkPID:
         u = (np.multiply.outer(self.b0, z) + np.multiply.outer(self.b1, rate)
              + np.multiply.outer(self.b2, accel))
         rhs = u + mass @ (a0 * q + a2 * qd + a3 * qdd) + damping @ (a1 * q + a4 * qd + a5 * qdd)
-        q_next = scipy.linalg.cho_solve(self.factor, rhs, check_finite=False)
+        q_next = self.solve(rhs)
         qdd_next = a0 * (q_next - q) - a2 * qd - a3 * qdd
         qd_next = qd + a6 * qdd + a7 * qdd_next
+
         def row(value):
             return np.reshape(value, (1,) + np.shape(value))
 
@@ -364,7 +385,8 @@ class _NewmarkPID:
         return np.array(keep)
 
 
-def _scheme(model_or_chain, gains, sensor, actuator, dt, gamma, input_derivatives, derivative):
+def _scheme(model_or_chain, gains, sensor, actuator, dt, gamma, input_derivatives, derivative,
+            feedforward=0.0):
     model, _ = _resolve(model_or_chain)
     gains = _gains(gains)
     column = _actuator(model, actuator)
@@ -373,7 +395,7 @@ def _scheme(model_or_chain, gains, sensor, actuator, dt, gamma, input_derivative
     gamma = check_nonnegative("gamma", gamma)
     return model, column, _NewmarkPID(
         model, column, weights, gains, dt, gamma, bool(input_derivatives),
-        _check_derivative(derivative),
+        _check_derivative(derivative), check_finite("feedforward", feedforward),
     )
 
 
@@ -387,6 +409,7 @@ def newmark_pid_map(
     gamma: float = 0.0,
     input_derivatives: bool = True,
     derivative: str = "error",
+    feedforward: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The one-step map of the Newmark + PID scheme, x_{n+1} = Phi x_n + Gamma r_{n+1}.
 
@@ -396,7 +419,7 @@ def newmark_pid_map(
         The plant.
     gains : (Kp, Ki, Kd)
         PID gains (Kp dimensionless, Ki 1/s, Kd s for a displacement loop).
-    sensor, actuator, dt, gamma, input_derivatives, derivative
+    sensor, actuator, dt, gamma, input_derivatives, derivative, feedforward
         As in :func:`pid_newmark`.
 
     Returns
@@ -406,7 +429,7 @@ def newmark_pid_map(
         On the state [q, q', q'', S, d, z_n, z_{n-1}] (see :func:`pid_newmark`).
     """
     _, _, scheme = _scheme(model_or_chain, gains, sensor, actuator, dt, gamma,
-                           input_derivatives, derivative)
+                           input_derivatives, derivative, feedforward)
     return scheme.matrices()
 
 
@@ -424,6 +447,7 @@ def pid_newmark(
     derivative: str = "error",
     pulse_steps: int = PULSE_STEPS,
     initial_state: Sequence[float] | None = None,
+    feedforward: float = 0.0,
 ) -> LoopResponse:
     """Closed-loop response with the PID inside the Newmark stepping (Figure 2.13).
 
@@ -457,6 +481,10 @@ def pid_newmark(
         Length of the default step pulse, steps.
     initial_state : array_like, shape (2n,), optional
         [q, q'] at t = 0; default rest.
+    feedforward : float
+        Reference feedforward: z_m gains a term feedforward * r(t_m). With gains 0
+        and feedforward 1 the actuator follows the reference (control off, the
+        thesis' uncontrolled rows) on the same grid and load as the closed loop.
 
     Returns
     -------
@@ -477,7 +505,7 @@ def pid_newmark(
     step with the factored effective stiffness.
     """
     model, column, scheme = _scheme(model_or_chain, gains, sensor, actuator, dt, gamma,
-                                    input_derivatives, derivative)
+                                    input_derivatives, derivative, feedforward)
     if isinstance(pulse_steps, bool) or not isinstance(pulse_steps, (int, np.integer)) \
             or pulse_steps < 1:
         raise ResvibError(f"pulse_steps = {pulse_steps!r}: must be an integer >= 1")
@@ -563,9 +591,13 @@ def _closed_loop_expressions(parts: _LoopParts, kp, ki, kd, integral: bool, deri
             "gains: Kd != 0 with a sensor that sees the actuator's B2 directly makes the "
             "loop improper; use Kd = 0 or another sensor"
         )
-    kappa = 1.0 / (1.0 + kp * parts.ds + kd * parts.dv)
-    if not sx and not math.isfinite(kappa):
-        raise ResvibError("gains: 1 + Kp W E2 + Kd W E1 = 0, the algebraic loop is singular")
+    loop_gain = 1.0 + kp * parts.ds + kd * parts.dv
+    if not sx and abs(loop_gain) < 1e-12:
+        raise ResvibError(
+            f"gains = ({kp}, {ki}, {kd}): 1 + Kp W E2 + Kd W E1 = 0, the algebraic loop "
+            "through the actuator's direct terms is singular"
+        )
+    kappa = 1.0 / loop_gain
     A, b, Cs, Cv, Co = parts.A, parts.b, parts.Cs, parts.Cv, parts.Co
     if sx:
         A, b, Cs, Cv, Co = (ca.DM(v) for v in (A, b.reshape(-1, 1), Cs.reshape(1, -1),
@@ -898,8 +930,8 @@ def steady_state_value(time, y, window: float | None = None) -> float:
     return float(np.mean(values[t >= t[-1] - window]))
 
 
-def settling_time(time, y, final: float, threshold: float = 0.02, side: str = "both",
-                  unsettled_window: float | None = None) -> float | None:
+def settling_time(time, y, final: float, threshold: float = 0.02,
+                  side: str = "both") -> float | None:
     """Time after which y stays in the band around ``final`` (last exit), s.
 
     Parameters
@@ -912,9 +944,6 @@ def settling_time(time, y, final: float, threshold: float = 0.02, side: str = "b
         Band half-width relative to |final|.
     side : {'both', 'below'}
         'both': |y - final| < threshold |final|; 'below': y > (1 - threshold) final.
-    unsettled_window : float, optional
-        If the last exit lies within this many seconds of the end, the response has
-        not settled within the run: None.
 
     Returns
     -------
@@ -936,8 +965,6 @@ def settling_time(time, y, final: float, threshold: float = 0.02, side: str = "b
         return 0.0
     settled = int(index[-1]) + 1
     if settled >= t.size:
-        return None
-    if unsettled_window is not None and t[settled] > t[-1] - unsettled_window:
         return None
     return float(t[settled])
 
@@ -1073,8 +1100,11 @@ def step_metrics(
         The final value to use for ``final_value='dcgain'`` conventions (e.g. the DC
         gain of the closed loop); without it the last sample is used.
     stable : bool
-        False (an unstable or marginal loop): every metric is None, never a number
-        read from a diverging or undecaying signal.
+        False for a loop that is not asymptotically stable (unstable, or marginal
+        such as an undamped plant without D action): SettlingTime and
+        SteadyStateError are None, never a number read from a signal that does not
+        settle; the other figures describe the samples as they are.
+        :func:`step_summary` reports no figure at all for such a loop.
 
     Returns
     -------
@@ -1082,7 +1112,7 @@ def step_metrics(
     """
     conv = _conventions(conventions)
     t, values = _series(time, y)
-    if not stable or not np.all(np.isfinite(values)):
+    if not np.all(np.isfinite(values)):
         return StepMetrics(None, None, None, None, None, None, None, None, conv.name)
     if conv.final_value == "window":
         final = steady_state_value(t, values, conv.final_window)
@@ -1090,15 +1120,14 @@ def step_metrics(
         final = float(final_value)
     else:
         final = float(values[-1])
-    ts = settling_time(
-        t, values, final, conv.settling_threshold, conv.settling_side,
-        unsettled_window=conv.final_window if conv.final_value == "window" else None,
-    )
+    ts = settling_time(t, values, final, conv.settling_threshold, conv.settling_side)
+    if not stable:
+        ts = None
     os_ = overshoot(values, final,
                     reference if conv.overshoot_relative_to == "reference" else None)
     return StepMetrics(
         SettlingTime=ts,
-        SteadyStateError=float(reference - final),
+        SteadyStateError=float(reference - final) if stable else None,
         RMS=rms(values),
         Overshoot=os_,
         RiseTime=rise_time(t, values, final, conv.rise_time_limits),
@@ -1314,17 +1343,18 @@ def step_summary(
         final = float(np.real(np.asarray(control.dcgain(system)).reshape(-1)[0]))
     metrics = step_metrics(times, y, conventions=conventions, final_value=final,
                            stable=report.stable)
+    figures = metrics.to_dict() if report.stable else dict.fromkeys(metrics.to_dict())
     summary = {
-        "SettlingTime": metrics.SettlingTime,
-        "SteadyStateError": metrics.SteadyStateError,
-        "RMS": metrics.RMS,
-        "Overshoot": metrics.Overshoot,
-        "RiseTime": metrics.RiseTime,
-        "PeakTime": metrics.PeakTime,
+        "SettlingTime": figures["SettlingTime"],
+        "SteadyStateError": figures["SteadyStateError"],
+        "RMS": figures["RMS"],
+        "Overshoot": figures["Overshoot"],
+        "RiseTime": figures["RiseTime"],
+        "PeakTime": figures["PeakTime"],
         "stable": bool(report.stable),
         "poles": _pairs(report.poles),
         "worst_pole": [report.worst_pole.real, report.worst_pole.imag],
-        "SteadyStateValue": metrics.SteadyStateValue,
+        "SteadyStateValue": figures["SteadyStateValue"],
     }
     if method == "newmark":
         mu = report.worst_eigenvalue
@@ -1361,9 +1391,11 @@ class TuneResult:
     horizon : float
         Horizon of the criterion, s.
     starts : list of dict
-        Every IPOPT start: its gains, the solution and its exact criterion value.
+        Every IPOPT start and Nelder-Mead polish: start gains, solution, solver status
+        and the exact score of the solution (inf where it broke a limit or the margin).
     baseline : dict
-        The same figures for the thesis gains (0.5, 3, 0.2).
+        ``reference_gains`` (default the thesis' 0.5, 3, 0.2) and their ``itae``,
+        ``settling`` (the search score), ``SettlingTime`` and ``Overshoot``.
     seconds : float
         Wall time of the tuning, s.
     """
@@ -1394,54 +1426,90 @@ class TuneResult:
                 "Overshoot": self.Overshoot}
 
 
+def _expm_small(matrix: np.ndarray) -> np.ndarray:
+    """exp(matrix) by scaling and squaring of a degree-12 Taylor polynomial.
+
+    For the small closed-loop matrices of the tuner (|matrix|_1 scaled to <= 0.5, the
+    truncation error 0.5^13/13! ~ 2e-14). Plain matrix products only: on a loaded
+    2-core machine ``scipy.linalg.expm`` (threaded LAPACK inside) was measured 35 times
+    slower for these 10 x 10 matrices.
+    """
+    norm = float(np.linalg.norm(matrix, 1))
+    squarings = max(0, int(np.ceil(np.log2(norm / 0.5)))) if norm > 0.5 else 0
+    scaled = matrix / 2.0**squarings
+    result = np.eye(matrix.shape[0])
+    term = np.eye(matrix.shape[0])
+    for k in range(1, 13):
+        term = term @ scaled / k
+        result = result + term
+    for _ in range(squarings):
+        result = result @ result
+    return result
+
+
 class _Evaluator:
-    """Exact step figures of the continuous loop for many gain sets (numpy, expm)."""
+    """Exact step figures of the continuous loop for many gain sets (numpy, expm).
 
-    def __init__(self, parts: _LoopParts, horizon: float, dt: float, derivative: str):
+    The closed loop always carries the integrator state here (Ki may be a decision
+    variable at 0); the response is the zero-order-hold-exact recursion of the
+    constant unit input on the grid ``dt``.
+    """
+
+    def __init__(self, parts: _LoopParts, horizon: float, dt: float, derivative: str,
+                 safety: float = 1.0):
         self.parts, self.horizon, self.dt, self.derivative = parts, horizon, dt, derivative
+        self.safety = safety
         self.times = dt * np.arange(int(round(horizon / dt)) + 1)
-
-    def response(self, gains) -> tuple[np.ndarray, np.ndarray] | None:
-        kp, ki, kd = gains
-        a, b, c, d, *_ = _closed_loop_expressions(self.parts, kp, ki, kd, True, self.derivative)
-        if np.max(np.linalg.eigvals(a).real) >= 0.0:
-            return None
-        nx = a.shape[0]
-        big = np.zeros((nx + 1, nx + 1))
-        big[:nx, :nx], big[:nx, nx] = a * self.dt, b.reshape(-1) * self.dt
-        propagator = scipy.linalg.expm(big)
-        ad, bd = propagator[:nx, :nx], propagator[:nx, nx]
-        x = np.zeros(nx)
-        states = np.empty((self.times.size, nx))
-        for k in range(self.times.size):
-            states[k] = x
-            x = ad @ x + bd
-        y = states @ c.reshape(-1) + float(np.asarray(d).reshape(-1)[0])
-        return self.times, y
 
     def abscissa(self, gains) -> float:
         kp, ki, kd = gains
         a, *_ = _closed_loop_expressions(self.parts, kp, ki, kd, ki != 0.0, self.derivative)
         return float(np.max(np.linalg.eigvals(a).real))
 
+    def response(self, gains) -> tuple[np.ndarray, np.ndarray, float]:
+        kp, ki, kd = gains
+        a, b, c, d, *_ = _closed_loop_expressions(self.parts, kp, ki, kd, True, self.derivative)
+        nx = a.shape[0]
+        big = np.zeros((nx + 1, nx + 1))
+        big[:nx, :nx], big[:nx, nx] = a * self.dt, b.reshape(-1) * self.dt
+        propagator = _expm_small(big)
+        ad, bd = propagator[:nx, :nx], propagator[:nx, nx]
+        x = np.zeros(nx)
+        states = np.empty((self.times.size, nx))
+        for k in range(self.times.size):
+            states[k] = x
+            x = ad @ x + bd
+        c, d = c.reshape(-1), float(np.asarray(d).reshape(-1)[0])
+        final = d - float(c @ np.linalg.solve(a, b.reshape(-1)))
+        return self.times, states @ c + d, final
+
     def figures(self, gains, max_overshoot) -> dict:
-        out = {"gains": [float(g) for g in gains], "itae": math.inf, "settling": math.inf,
+        gains = tuple(float(g) for g in gains)
+        out = {"gains": list(gains), "itae": math.inf, "settling": math.inf,
                "SettlingTime": None, "Overshoot": None, "abscissa": self.abscissa(gains)}
         if out["abscissa"] >= 0.0 or gains[1] <= 0.0:
             return out
-        result = self.response(gains)
-        if result is None:
+        t, y, final = self.response(gains)
+        if not np.all(np.isfinite(y)):
             return out
-        t, y = result
-        m = step_metrics(t, y, final_value=1.0)
+        m = step_metrics(t, y, final_value=final)
         out.update(itae=itae(t, y), SettlingTime=m.SettlingTime, Overshoot=m.Overshoot)
         ok = max_overshoot is None or (m.Overshoot is not None and m.Overshoot <= max_overshoot)
-        out["settling"] = m.SettlingTime if (m.SettlingTime is not None and ok) else math.inf
+        robust = settling_time(t, y, final, 0.02 * self.safety)
+        out["robust_settling"] = robust
+        out["settling"] = robust if (robust is not None and ok) else math.inf
+        if not ok:
+            out["itae"] = math.inf
         return out
 
 
-def _casadi_problem(parts, horizon, h, criterion, max_overshoot, derivative, bounds):
-    """IPOPT solver on the RK4-discretised closed loop, gains as the decision variables."""
+def _itae_solver(parts, horizon, h, max_overshoot, derivative):
+    """IPOPT on the ITAE of the RK4-discretised closed loop; gains are the variables.
+
+    The closed-loop state space is a CasADi expression of (Kp, Ki, Kd); RK4 steps of
+    ``h`` seconds are chained by ``mapaccum``; |e| is smoothed as sqrt(e^2 + 1e-8);
+    an overshoot limit becomes the path constraints y_k <= 1 + limit/100.
+    """
     p = ca.SX.sym("p", 3)
     a, b, c, d, *_ = _closed_loop_expressions(parts, p[0], p[1], p[2], True, derivative)
     nx = a.shape[0]
@@ -1458,32 +1526,28 @@ def _casadi_problem(parts, horizon, h, criterion, max_overshoot, derivative, bou
     x_next = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
     y_next = c @ x_next + d
     e = 1.0 - y_next
-    t_next = tk + h
-    if criterion == "itae":
-        integrand = t_next * (ca.sqrt(e**2 + 1e-8) - 1e-4)
-    else:  # settling surrogate: time-weighted squared excursion outside the 2 % band
-        excess = ca.fmax(ca.sqrt(e**2 + 1e-10) - 0.02, 0.0)
-        integrand = t_next**2 * excess**2 * 1e3
-    step = ca.Function("step", [ca.vertcat(x, tk), p], [ca.vertcat(x_next, t_next),
-                                                        integrand * h, y_next])
+    integrand = (tk + h) * ca.sqrt(e**2 + 1e-8) * h
+    step = ca.Function("step", [ca.vertcat(x, tk), p],
+                       [ca.vertcat(x_next, tk + h), integrand, y_next])
     steps = int(round(horizon / h))
-    run = step.mapaccum("run", steps)
-    out = run(ca.DM.zeros(nx + 1), ca.repmat(p, 1, steps))
-    objective = ca.sum2(out[1])
-    constraints, lbg, ubg = [], [], []
+    gains = ca.MX.sym("gains", 3)  # MX keeps the mapaccum a single call node
+    out = step.mapaccum("run", steps)(ca.DM.zeros(nx + 1), ca.repmat(gains, 1, steps))
+    nlp = {"x": gains, "f": ca.sum2(out[1])}
+    bounds_g = None
     if max_overshoot is not None:
-        constraints.append(out[2].T)
-        lbg.append(-np.inf * np.ones(steps))
-        ubg.append((1.0 + max_overshoot / 100.0) * np.ones(steps))
-    nlp = {"x": p, "f": objective, "g": ca.vertcat(*constraints) if constraints else ca.SX()}
+        nlp["g"] = out[2].T
+        bounds_g = (-np.inf * np.ones(steps), (1.0 + max_overshoot / 100.0) * np.ones(steps))
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.max_iter": 60,
             "ipopt.hessian_approximation": "limited-memory", "ipopt.tol": 1e-6,
             "ipopt.acceptable_tol": 1e-4, "ipopt.sb": "yes"}
-    solver = ca.nlpsol("tune", "ipopt", nlp, opts)
-    lbx = [lo for lo, _ in bounds]
-    ubx = [hi for _, hi in bounds]
-    return solver, lbx, ubx, (np.concatenate(lbg) if lbg else None,
-                              np.concatenate(ubg) if ubg else None)
+    return ca.nlpsol("tune_itae", "ipopt", nlp, opts), bounds_g
+
+
+def _axis(lo: float, hi: float, points: int, include_zero: bool) -> np.ndarray:
+    """Geometric grid over [max(lo, hi/100), hi], with 0 in front where lo = 0."""
+    low = max(lo, hi / 100.0)
+    values = np.geomspace(low, hi, points - (1 if include_zero and lo == 0.0 else 0))
+    return np.concatenate([[0.0], values]) if include_zero and lo == 0.0 else values
 
 
 def tune_pid(
@@ -1497,9 +1561,11 @@ def tune_pid(
     horizon: float = 10.0,
     bounds: Sequence[tuple[float, float]] = TUNE_BOUNDS,
     starts: int = 4,
-    margin: float = 0.05,
+    margin: float = 0.5,
     derivative: str = "error",
     input_derivatives: bool = True,
+    reference_gains: Sequence[float] = (0.5, 3.0, 0.2),
+    settling_safety: float = 0.9,
 ) -> TuneResult:
     """PID gains (Kp, Ki, Kd >= 0) minimising ITAE or settling time, by CasADi/IPOPT.
 
@@ -1508,11 +1574,11 @@ def tune_pid(
     chain_or_model : Chain or LinearModel
         The plant.
     criterion : {'itae', 'settling'}
-        'itae': the integral of t |1 - y| over ``horizon`` for a unit step. 'settling':
-        the settling time (python-control conventions, 2 % band) subject to
-        ``max_overshoot``.
+        'itae': the integral of t |1 - y| dt over ``horizon`` for a unit step (output
+        units x s^2). 'settling': the settling time (python-control conventions, 2 %
+        band), s.
     max_overshoot : float, optional
-        Overshoot limit, percent of the final value (both criteria).
+        Overshoot limit, percent of the final value (either criterion).
     feedback : str or sequence of float
         The sensor (see :func:`sensor_weights`).
     actuator, output
@@ -1520,31 +1586,59 @@ def tune_pid(
     horizon : float
         Criterion horizon, s (> the settling times of interest).
     bounds : three (low, high)
-        Search box of (Kp, Ki, Kd); lows must be >= 0.
+        Search box of (Kp, Ki, Kd); lows >= 0.
     starts : int
-        Number of IPOPT starts, taken from the best points of a 5 x 5 x 5 grid over the
-        box (the bracketing pass).
+        Number of IPOPT starts from the bracketing grid (6 x 6 x 6, geometric in each
+        gain, 0 included for Kp and Kd): the best point of each Kd level, the best
+        levels first (so that the starts lie in different basins), plus
+        ``reference_gains``.
     margin : float
-        Required stability margin: every pole Re p <= -margin, 1/s.
+        Required stability margin: every pole Re p <= -margin, 1/s. The default 0.5
+        (time constants <= 2 s) rejects designs whose zeros nearly cancel a slow,
+        lightly damped pole: the reference then hardly excites it, so a finite-horizon
+        ITAE looks excellent while any disturbance rings for tens of seconds.
     derivative, input_derivatives
         Loop structure (see :func:`closed_loop_statespace`).
+    reference_gains : (Kp, Ki, Kd)
+        Gains to beat (the thesis' hand-picked 0.5, 3, 0.2): one extra start, and the
+        ``baseline`` of the result.
+    settling_safety : float
+        For 'settling': the search minimises the last exit from a band of
+        settling_safety x 2 % (default 1.8 %), so that no later peak grazes the 2 %
+        edge. Without it the optimum sits on a jump of the criterion, and the Newmark
+        discretisation or a 0.1 % model change moves the last exit to a later peak
+        (measured: 1.58 s exact, 1.68 s by Newmark at 0.5 ms). ``criterion_value`` and
+        ``SettlingTime`` are the 2 % settling time of the result.
 
     Returns
     -------
     TuneResult
-        The best stable candidate by the exact criterion (python-control-grade step
-        response by matrix exponential), with the thesis gains as ``baseline``.
+        The best candidate by the exact criterion (matrix-exponential step response
+        on a 2 ms grid), stable with the margin.
+
+    Raises
+    ------
+    ResvibError
+        For bad parameters, or if no gain set in the box is stable with the margin
+        (and meets the overshoot limit).
 
     Notes
     -----
-    The NLP integrates the closed-loop state space (a function of the gains) with RK4
-    at 10 ms by CasADi ``mapaccum`` and minimises the ITAE (|e| smoothed) or, for
-    'settling', a smooth surrogate: the t^2-weighted squared excursion outside the
-    2 % band, with the overshoot limit as path constraints on every sample. Settling
-    time itself is piecewise constant in the gains, so IPOPT only proposes
-    candidates; every candidate (grid points and IPOPT solutions) is scored by the
-    exact criterion and the best stable one (poles left of -margin) is returned.
+    The NLP integrates the closed-loop state space, a CasADi expression of the gains,
+    with RK4 at 10 ms (``mapaccum``) and minimises the smoothed ITAE, the overshoot
+    limit as path constraints (tightened and re-solved if the 10 ms grid missed the
+    true peak). Stability is checked outside by the poles of every candidate: an
+    unstable loop, or one with a pole right of -margin, is never accepted. Settling
+    time is piecewise smooth with jumps in the gains (the last band exit hops from
+    one peak to another), so for 'settling' the IPOPT ITAE solutions are candidates
+    only. Finally the exact criterion, with the margin and the overshoot limit as
+    hard limits, is minimised locally by Nelder-Mead from the best two candidates.
+    Every candidate (starts, IPOPT solutions, polished points) is scored by the exact
+    criterion and the best wins, so the result is never worse than
+    ``reference_gains`` when they lie in the box.
     """
+    import scipy.optimize
+
     started = _time.perf_counter()
     if criterion not in ("itae", "settling"):
         raise ResvibError(f"criterion = {criterion!r}: must be 'itae' or 'settling'")
@@ -1554,7 +1648,10 @@ def tune_pid(
     margin = check_nonnegative("margin", margin)
     if isinstance(starts, bool) or not isinstance(starts, (int, np.integer)) or starts < 1:
         raise ResvibError(f"starts = {starts!r}: must be an integer >= 1")
-    box = [tuple(float(v) for v in pair) for pair in bounds]
+    try:
+        box = [tuple(float(v) for v in pair) for pair in bounds]
+    except (TypeError, ValueError):
+        raise ResvibError(f"bounds = {bounds!r}: must be three (low, high) pairs") from None
     if len(box) != 3 or any(len(pair) != 2 for pair in box):
         raise ResvibError(f"bounds = {bounds!r}: must be three (low, high) pairs")
     for name, (lo, hi) in zip(("Kp", "Ki", "Kd"), box, strict=True):
@@ -1562,63 +1659,101 @@ def tune_pid(
             raise ResvibError(
                 f"bounds[{name}] = ({lo}, {hi}): must be finite with 0 <= low < high"
             )
+    reference_gains = _gains(reference_gains)
     derivative = _check_derivative(derivative)
     _, _, _, parts, _ = _loop_setup(chain_or_model, feedback, actuator, output,
                                     input_derivatives)
-    evaluator = _Evaluator(parts, horizon, 2e-3, derivative)
+    safety = check_positive("settling_safety", settling_safety)
+    if safety > 1.0:
+        raise ResvibError(f"settling_safety = {safety!r}: must be in (0, 1]")
+    exact = _Evaluator(parts, horizon, 2e-3, derivative, safety)
     key = "itae" if criterion == "itae" else "settling"
+    lbx = np.array([lo for lo, _ in box])
+    ubx = np.array([hi for _, hi in box])
 
     def score(fig: dict) -> float:
-        if fig["abscissa"] > -margin:
-            return math.inf
-        if max_overshoot is not None and (fig["Overshoot"] is None
-                                          or fig["Overshoot"] > max_overshoot):
-            return math.inf
-        return fig[key]
+        return fig[key] if fig["abscissa"] <= -margin else math.inf
 
-    # bracketing pass: a coarse grid over the box, on a coarser time step
-    coarse = _Evaluator(parts, horizon, 1e-2, derivative)
-    axes = [np.linspace(lo + 0.1 * (hi - lo), hi, 5) for lo, hi in box]
+    # bracketing pass: a coarse geometric grid over the box
+    coarse = _Evaluator(parts, horizon, 1e-2, derivative, safety)
+    axes = (_axis(*box[0], 6, True), _axis(*box[1], 6, False), _axis(*box[2], 6, True))
     grid = [coarse.figures((kp, ki, kd), max_overshoot)
             for kp in axes[0] for ki in axes[1] for kd in axes[2]]
-    ranked = sorted(grid, key=score)
-    chosen = [g for g in ranked if math.isfinite(score(g))][: int(starts)]
-    if not chosen:
+    # diverse starts: the best grid point of each Kd level, the best levels first
+    best_per_level: dict[float, dict] = {}
+    for g in grid:
+        level = g["gains"][2]
+        if math.isfinite(score(g)) and (level not in best_per_level
+                                        or score(g) < score(best_per_level[level])):
+            best_per_level[level] = g
+    chosen = sorted(best_per_level.values(), key=score)[: int(starts)]
+    inside = bool(np.all(np.asarray(reference_gains) >= lbx)
+                  and np.all(np.asarray(reference_gains) <= ubx))
+    if inside:
+        chosen.append(coarse.figures(reference_gains, max_overshoot))
+    if not any(math.isfinite(score(g)) for g in chosen):
         raise ResvibError(
-            f"bounds = {box}: no stable gain set with margin {margin} 1/s"
-            + ("" if max_overshoot is None else f" and overshoot <= {max_overshoot} %")
-            + " on the search grid"
+            f"bounds = {box}: no gain set on the search grid is stable with margin "
+            f"{margin} 1/s" + ("" if max_overshoot is None
+                               else f" and overshoot <= {max_overshoot} %")
         )
-    solver, lbx, ubx, (lbg, ubg) = _casadi_problem(
-        parts, horizon, 1e-2, criterion, max_overshoot, derivative, box)
-    candidates = []
+    solver, bounds_g = _itae_solver(parts, horizon, 1e-2, max_overshoot, derivative)
+    candidates, record = [], []
     for start in chosen:
-        args = {"x0": start["gains"], "lbx": lbx, "ubx": ubx}
-        if lbg is not None:
-            args.update(lbg=lbg, ubg=ubg)
-        try:
-            solution = np.asarray(solver(**args)["x"], dtype=float).reshape(-1)
-        except RuntimeError:
-            solution = np.asarray(start["gains"])
-        solution = np.clip(solution, lbx, ubx)
-        exact_start = evaluator.figures(start["gains"], max_overshoot)
-        exact_solution = evaluator.figures(tuple(solution), max_overshoot)
-        candidates += [exact_start, exact_solution]
-        start["solution"] = [float(v) for v in solution]
-        start["exact"] = score(exact_solution)
+        x0, limit = start["gains"], max_overshoot
+        for _ in range(4):  # re-solve with a tighter limit if the 10 ms grid missed the peak
+            args = {"x0": x0, "lbx": lbx, "ubx": ubx}
+            if bounds_g is not None:
+                args.update(lbg=bounds_g[0], ubg=(1.0 + limit / 100.0) * np.ones_like(bounds_g[1]))
+            try:
+                solution = np.asarray(solver(**args)["x"], dtype=float).reshape(-1)
+                status = solver.stats()["return_status"]
+            except RuntimeError as error:  # IPOPT failure: keep the start
+                solution, status = np.asarray(start["gains"], dtype=float), str(error)
+            solution = np.clip(solution, lbx, ubx)
+            fig_solution = exact.figures(solution, max_overshoot)
+            if (max_overshoot is None or fig_solution["Overshoot"] is None
+                    or fig_solution["Overshoot"] <= max_overshoot):
+                break
+            limit -= fig_solution["Overshoot"] - max_overshoot + 0.02
+            x0 = solution
+        fig_start = exact.figures(start["gains"], max_overshoot)
+        candidates += [fig_start, fig_solution]
+        record.append({"start": start["gains"], "solution": fig_solution["gains"],
+                       "status": status, "exact": score(fig_solution)})
+    def objective(g):
+        value = score(exact.figures(np.clip(g, lbx, ubx), max_overshoot))
+        return value if math.isfinite(value) else 1e3 * horizon
+
+    # local polish of the exact criterion (stability margin and overshoot as hard
+    # limits) from the two best candidates: settling time is not smooth enough for
+    # IPOPT, and an IPOPT solution outside the margin is rejected, not repaired
+    polished = []
+    for candidate in sorted(candidates, key=score)[:2]:
+        if not math.isfinite(score(candidate)):
+            continue
+        found = scipy.optimize.minimize(
+            objective, candidate["gains"], method="Nelder-Mead",
+            options={"maxfev": 120, "xatol": 1e-4, "fatol": 1e-4},
+        )
+        polished.append(exact.figures(np.clip(found.x, lbx, ubx), max_overshoot))
+        record.append({"start": candidate["gains"], "solution": polished[-1]["gains"],
+                       "status": "Nelder-Mead on the exact criterion",
+                       "exact": score(polished[-1])})
+    candidates += polished
     best = min(candidates, key=score)
     if not math.isfinite(score(best)):
-        raise ResvibError("tune_pid: no candidate met the stability margin and limits")
-    baseline = evaluator.figures((0.5, 3.0, 0.2), max_overshoot)
+        raise ResvibError("tune_pid: no candidate met the stability margin and the limits")
+    baseline = exact.figures(reference_gains, max_overshoot)
     kp, ki, kd = best["gains"]
+    value = best["itae"] if criterion == "itae" else best["SettlingTime"]
     return TuneResult(
-        Kp=kp, Ki=ki, Kd=kd, criterion=criterion, criterion_value=float(best[key]),
+        Kp=kp, Ki=ki, Kd=kd, criterion=criterion, criterion_value=float(value),
         SettlingTime=best["SettlingTime"], Overshoot=best["Overshoot"],
         stable=bool(best["abscissa"] <= -margin), spectral_abscissa=best["abscissa"],
-        horizon=horizon,
-        starts=[{"start": s["gains"], "solution": s["solution"], "exact": s["exact"]}
-                for s in chosen],
-        baseline={"gains": [0.5, 3.0, 0.2], "itae": baseline["itae"],
+        horizon=horizon, starts=record,
+        baseline={"gains": list(reference_gains), "itae": baseline["itae"],
+                  "settling": baseline["settling"],
                   "SettlingTime": baseline["SettlingTime"],
                   "Overshoot": baseline["Overshoot"]},
         seconds=_time.perf_counter() - started,
@@ -1681,7 +1816,7 @@ def lqr_benchmark(
     Q: np.ndarray | None = None,
     R: float | np.ndarray = 1.0,
     output_weight: float = 100.0,
-    integral_weight: float = 100.0,
+    integral_weight: float = 1000.0,
     t_end: float = 20.0,
     dt: float = 1e-3,
     horizon: float = 10.0,

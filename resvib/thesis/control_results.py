@@ -1,0 +1,506 @@
+"""Reproductions of thesis section 2.4: PID control of the 4-DOF chain.
+
+Tables 2.4-2.5 (Newmark and analytic columns) and Figures 2.15, 2.17-2.21, plus a
+comparison of the thesis' hand-picked gains with optimal PID gains and LQR.
+
+Each table cell carries two computations beside the published number:
+
+``computed``
+    the quantity as the thesis states it, on the physically consistent loop: the
+    base motion z acts through k1 z + c1 z' (eq. 2.25) in the loop as well (eq. 2.42
+    as printed), C = 0 means every damper is 0; t_s is the last exit from the
+    two-sided +-2 % band ("decreases and stays within 2 percent of its final value").
+``thesis_reading``
+    what reproduces the printed numbers: the analytic column uses
+    H_CL = (c1 s + k1) H41 G1 / (1 + k1 G1 H_avg), c1 in the numerator only, and keeps
+    c1 = 1.5 N s/m in that numerator for the undamped table too; the Newmark column
+    loads u = [k1 z, 0, 0, 0] (no c1 z'); t_s is the last time x4 is *below*
+    (1 - 2 %) of the final value.
+
+Common to both (the thesis' definitions, DESIGN.md section 5): 60 s run, final value
+= mean of x4 over the last 5 s, e_ss = 1 - final value, RMS of x4 over the whole run,
+overshoot = 100 (max - final)/1 relative to the unit step and printed only where x4
+exceeds the step; Newmark gamma = 0, dt = 1 ms, error from the previous step's average
+position, the step as a unit-area trapezoidal velocity pulse of 4 steps.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+from collections.abc import Callable
+
+import numpy as np
+
+from .. import feedback
+from . import published_control as published
+from .chain_results import thesis_chain
+from .reproduce import Reproduction, register
+
+__all__ = [
+    "DT", "READING_CONVENTIONS", "TEXT_CONVENTIONS", "T_END", "physical_analytic",
+    "physical_newmark", "table_rows", "thesis_analytic", "thesis_newmark",
+]
+
+#: Run length of Tables 2.4-2.5, s.
+T_END = 60.0
+#: Newmark step and analytic sample step, s.
+DT = 1e-3
+
+#: Metric definitions of the thesis text (two-sided band) and of its printed numbers.
+TEXT_CONVENTIONS = feedback.Conventions(
+    "thesis text", final_value="window", final_window=5.0, settling_side="both",
+    overshoot_relative_to="reference",
+)
+READING_CONVENTIONS = feedback.CONVENTIONS["thesis"]
+
+_LABELS = {"ts": "t_s (s)", "ess": "e_ss", "rms": "RMS", "overshoot": "overshoot %"}
+_METHODS = ("Newmark", "analytic")
+
+
+def _row_label(gains) -> str:
+    kp, ki, kd = gains
+    return f"Kp={kp:g}, Ki={ki:g}, Kd={kd:g}"
+
+
+# ------------------------------------------------------------------ responses
+def _step_grid(t_end: float, dt: float) -> np.ndarray:
+    return dt * np.arange(int(round(t_end / dt)) + 1)
+
+
+def _tf_step(num, den, t_end: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    import control
+
+    times = _step_grid(t_end, dt)
+    response = control.step_response(control.tf(num, den), times)
+    return times, np.asarray(response.outputs, dtype=float).reshape(-1)
+
+
+def physical_analytic(damped: bool, gains, t_end: float = T_END, dt: float = DT):
+    """x4 step response of the physically consistent loop (eq. 2.42 as printed).
+
+    Gains (0, 0, 0) mean control off: z follows the reference (open loop).
+    """
+    chain = thesis_chain(damped)
+    if not any(gains):
+        return _tf_step(*chain.base_transfer(), t_end, dt)
+    return _tf_step(*chain.closed_loop(gains, feedback_damping=True), t_end, dt)
+
+
+def thesis_analytic(damped: bool, gains, t_end: float = T_END, dt: float = DT):
+    """x4 step response as the thesis' analytic column computed it.
+
+    (c1 s + k1) H41 G1 / (1 + k1 G1 H_avg) with the damped chain's c1 = 1.5 N s/m in
+    the numerator for both tables; H from the damped or undamped matrices.
+    """
+    full, chain = thesis_chain(True), thesis_chain(damped)
+    c1, k1 = full.dampers[0], full.springs[0]
+    if not any(gains):
+        num, den = chain.receptance()
+        return _tf_step(np.polymul([c1, k1], num), den, t_end, dt)
+    num, den = chain.closed_loop(gains, feedback_damping=False)
+    if not damped:  # the undamped chain's numerator carries k1 only
+        num = np.polymul([c1 / k1, 1.0], num)
+    return _tf_step(num, den, t_end, dt)
+
+
+def _newmark(model_or_chain, gains, input_derivatives: bool, t_end: float, dt: float):
+    """x4 by Newmark with the PID inside (gains 0: control off, z = the reference)."""
+    response = feedback.pid_newmark(
+        model_or_chain, gains, t_end=t_end, dt=dt, sensor="average",
+        input_derivatives=input_derivatives, feedforward=0.0 if any(gains) else 1.0,
+    )
+    return response.time, response.output("x4")
+
+
+def physical_newmark(damped: bool, gains, t_end: float = T_END, dt: float = DT):
+    """x4 by Newmark + PID with u = k1 z + c1 z' (eq. 2.25)."""
+    return _newmark(thesis_chain(damped), gains, True, t_end, dt)
+
+
+def thesis_newmark(damped: bool, gains, t_end: float = T_END, dt: float = DT):
+    """x4 by Newmark + PID as the thesis ran it: u = [k1 z, 0, 0, 0]."""
+    return _newmark(thesis_chain(damped), gains, False, t_end, dt)
+
+
+def _metrics(times, y, conventions, stable: bool) -> dict[str, float | None]:
+    m = feedback.step_metrics(times, y, conventions=conventions, stable=stable)
+    return {"ts": m.SettlingTime, "ess": m.SteadyStateError, "rms": m.RMS,
+            "overshoot": m.Overshoot}
+
+
+def table_rows(damped: bool) -> list[dict]:
+    """Computed rows of Table 2.4 (damped) or 2.5 (undamped), cached per process.
+
+    Returns
+    -------
+    list of dict
+        Per printed row: ``gains``, ``published`` (the printed pairs), ``computed`` and
+        ``reading``, each {metric: (Newmark, analytic)}, and ``stability`` (physical
+        and thesis-scheme :class:`~resvib.feedback.StabilityReport` at dt = 1 ms; for
+        gains 0 those of the plant). t_s and e_ss are None where the loop is not
+        asymptotically stable (the undamped plant without control).
+    """
+    return copy.deepcopy(_table_rows(bool(damped)))
+
+
+@functools.lru_cache(maxsize=2)
+def _table_rows(damped: bool) -> list[dict]:
+    table = published.TABLE_2_4 if damped else published.TABLE_2_5
+    chain = thesis_chain(damped)
+    rows = []
+    for entry in table:
+        gains = entry["gains"]
+        # physical loop, and the thesis' loop (k1 only in the feedback path), at 1 ms
+        physical = feedback.stability(chain, gains, dt=DT)
+        scheme = feedback.stability(chain, gains, dt=DT, input_derivatives=False)
+        runs = {
+            "computed": (physical_newmark(damped, gains), physical_analytic(damped, gains),
+                         TEXT_CONVENTIONS, physical),
+            "reading": (thesis_newmark(damped, gains), thesis_analytic(damped, gains),
+                        READING_CONVENTIONS, scheme),
+        }
+        row = {"gains": gains, "published": entry, "stability": (physical, scheme)}
+        for key, (newmark, analytic, conventions, report) in runs.items():
+            first = _metrics(*newmark, conventions, report.stable)
+            second = _metrics(*analytic, conventions, report.continuous_stable)
+            row[key] = {m: (first[m], second[m]) for m in published.TABLE_METRICS}
+        rows.append(row)
+    return rows
+
+
+def _add_table(rep: Reproduction, damped: bool) -> list[dict]:
+    rows = table_rows(damped)
+    roundoff = []
+    for row in rows:
+        label = _row_label(row["gains"])
+        for metric in published.TABLE_METRICS:
+            for i, method in enumerate(_METHODS):
+                printed = row["published"][metric][i]
+                computed = row["computed"][metric][i]
+                reading = row["reading"][metric][i]
+                if metric == "ess" and any(row["gains"][1:2]):
+                    # PI(D) rows: e_ss is round-off on both sides (|e| < 1e-11)
+                    roundoff.append((label, method, printed, reading))
+                    continue
+                rep.add(label, f"{_LABELS[metric]} {method}", printed, computed, reading)
+    rep.notes += _table_notes(rows, damped, roundoff)
+    return rows
+
+
+def _fmt(value) -> str:
+    return "-" if value is None else f"{value:.4g}"
+
+
+def _agreement(rows, key: str) -> tuple[int, int, float]:
+    """(cells within 0.5 %, cells compared, worst |deviation|) of one column kind."""
+    within, total, worst = 0, 0, 0.0
+    for row in rows:
+        for metric in published.TABLE_METRICS:
+            if metric == "ess" and row["gains"][1] != 0:
+                continue
+            for i in range(2):
+                printed, value = row["published"][metric][i], row[key][metric][i]
+                if printed in (None, 0) or value is None:
+                    continue
+                deviation = abs(value - printed) / abs(printed)
+                total += 1
+                within += deviation <= 0.005
+                worst = max(worst, deviation)
+    return within, total, worst
+
+
+def _table_notes(rows, damped: bool, roundoff) -> list[str]:
+    within_r, total_r, worst_r = _agreement(rows, "reading")
+    within_c, total_c, worst_c = _agreement(rows, "computed")
+    system = "damped" if damped else "undamped (C = 0)"
+    notes = [
+        f"Chain of Figure 2.1, {system}, PID on the average of x1..x4 driving the base "
+        "z, x4 judged, unit step. 'computed' = the physically consistent loop (z acts "
+        "through k1 z + c1 z' in the loop as in eq. 2.25/2.42) with the thesis' stated "
+        "definitions (two-sided 2 % band); 'thesis reading' = the variant that "
+        "reproduces the printed numbers: analytic with c1 in the numerator of eq. 2.42 "
+        "only, Newmark with u = [k1 z, 0, 0, 0], t_s = last time below 98 % of the final "
+        "value. Both: 60 s, final value = mean over the last 5 s, e_ss = 1 - final, RMS "
+        "over the run, overshoot = 100 (max - final)/1 and '-' where x4 never exceeds "
+        "the step; Newmark gamma = 0, dt = 1 ms, unit-area 4-step velocity pulse.",
+        f"Thesis reading: {within_r} of {total_r} compared cells within 0.5 % "
+        f"(worst {100 * worst_r:.2f} %). Physically consistent computation: {within_c} "
+        f"of {total_c} (worst {100 * worst_c:.2f} %).",
+        "t_s: DESIGN.md section 5 reads the thesis as the last exit from the two-sided "
+        "+-2 % band. That fails two undamped cells (Kp=0.5, Kd=0.2: 3.589 s against "
+        "3.465 s; Kp=0.5, Ki=3, Kd=0.2: 2.766 s against 2.636 s): a late peak above "
+        "+2 % is ignored by the thesis. The last time below -2 % fits every cell but "
+        "those named below.",
+    ]
+    if damped:
+        notes.append(
+            "The thesis variant of eq. 2.42 (c1 in the numerator only) is needed for the "
+            "P and PD rows and the overshoots: with c1 s + k1 in the feedback path too "
+            "(physical), t_s of the P rows drops by 6-17 % (Kp = 0.5: 42.35 s analytic, "
+            "45.25 s Newmark, against 50.64 and 54.78 s printed) and the PID overshoots "
+            "by about 0.5 points, while e_ss and RMS barely move. The thesis' Newmark "
+            "matches its analytic variant because both leave c1 z' out of the loop."
+        )
+        notes.append(
+            "Unresolved: the analytic t_s of Kp = 0.05 prints 56.58 s; resvib gives 57.475 "
+            "s (two-sided and lower band alike), the thesis' own Newmark column 57.51 s. "
+            "With the DC gain as the final value instead of the 5 s mean it would be "
+            "56.55 s, but then the control-off row would not match (56.68 s against "
+            "57.62 s), so this cell alone seems to have used another final value."
+        )
+    else:
+        notes.append(
+            "Undamped analytic column: with c1 = 0 in the numerator (C = 0 everywhere) the "
+            "overshoots come out 0.04-0.13 points low (e.g. 101.68 % against 101.81 %); "
+            "keeping the damped chain's c1 = 1.5 N s/m in (c1 s + k1) reproduces all of "
+            "them to the printed digits (184.06, 69.21, 162.02, 97.49, 101.81) and t_s "
+            "36.60, 34.82, 3.465, 5.097, 2.637 (printed 2.636): the thesis set C = 0 in "
+            "the matrices but not in the numerator factor."
+        )
+        notes.append(
+            "Unresolved (undamped Newmark column): the open-loop row (control off, no "
+            "settling) prints RMS 1.3959 and overshoot 182.88 %, against 1.3996 and "
+            "184.0 % by Newmark at 1 ms and 1.3999/184.06 analytically; an undamped "
+            "response's maximum over 60 s depends on the phase alignment of the four "
+            "modes, and no step, pulse length or gamma tried (0.5-10 ms, 1-200 steps) "
+            "gives both printed numbers. The two lightly damped PD rows print t_s 35.59 "
+            "and 35.24 s against 36.61 and 35.61 s by Newmark (the thesis' own analytic "
+            "column gives 36.60 and 34.82 s, as resvib's does): the response grazes the "
+            "band edge for tens of seconds there (minima at 0.979-0.98 of the final "
+            "value), so t_s hops between peaks for a 0.05 % change of the signal."
+        )
+    if roundoff:
+        printed = ", ".join(f"{p:.3g}" for _, _, p, _ in roundoff)
+        notes.append(
+            "e_ss of the PI(D) rows is round-off on both sides (printed " + printed +
+            "; resvib |e_ss| < 1e-11): not compared cell by cell."
+        )
+    stability = []
+    for row in rows:
+        physical, scheme = row["stability"]
+        if not any(row["gains"]):
+            continue
+        stability.append(
+            f"{_row_label(row['gains'])}: worst pole {physical.worst_pole.real:.4g}"
+            f"{physical.worst_pole.imag:+.4g}j 1/s, Newmark+PID spectral radius "
+            f"{physical.spectral_radius:.6f} (thesis scheme {scheme.spectral_radius:.6f})"
+        )
+    notes.append("Stability at dt = 1 ms (continuous poles of the physical loop; spectral "
+                 "radius of the Newmark+PID one-step map): " + "; ".join(stability) + ".")
+    return notes
+
+
+@register("table-2.4", "Closed-loop results for the damped chain (PID, Newmark and analytic)")
+def _table_2_4(rep: Reproduction) -> None:
+    _add_table(rep, damped=True)
+
+
+@register("table-2.5", "Closed-loop results for the undamped chain (PID, Newmark and analytic)")
+def _table_2_5(rep: Reproduction) -> None:
+    _add_table(rep, damped=False)
+
+
+# -------------------------------------------------------------------- figures
+def _axes(rows: int, path, draw: Callable) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(rows, 1, figsize=(7.0, 2.6 * rows + 0.6), squeeze=False)
+    try:
+        draw([ax for ax in axes[:, 0]])
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+    finally:
+        plt.close(fig)
+
+
+def _window(times, y, t_max):
+    keep = times <= t_max
+    return times[keep], y[keep]
+
+
+def _figure_newmark(damped: bool, gains, title: str, t_max: float = 10.0):
+    def draw(path) -> None:
+        def plot(axes):
+            ax = axes[0]
+            ax.plot(*_window(*thesis_newmark(damped, (0, 0, 0), t_max), t_max),
+                    label="control off", color="0.6")
+            ax.plot(*_window(*thesis_newmark(damped, gains, t_max), t_max),
+                    label=f"Newmark, {_row_label(gains)}")
+            ax.set(xlabel="t (s)", ylabel="x4 (m per m of step)", title=title)
+            ax.legend(loc="upper right", fontsize=8)
+            ax.grid(alpha=0.3)
+
+        _axes(1, path, plot)
+
+    return draw
+
+
+def _figure_analytic(damped: bool, gains, title: str, t_max: float = 10.0,
+                     newmark: bool = False):
+    def draw(path) -> None:
+        def plot(axes):
+            ax = axes[0]
+            ax.plot(*_window(*thesis_analytic(damped, (0, 0, 0), t_max), t_max),
+                    label="control off (analytic)", color="0.6")
+            ax.plot(*_window(*thesis_analytic(damped, gains, t_max), t_max),
+                    label=f"analytic, {_row_label(gains)}")
+            if newmark:
+                ax.plot(*_window(*thesis_newmark(damped, gains, t_max), t_max), "--",
+                        label="Newmark")
+            ax.set(xlabel="t (s)", ylabel="x4 (m per m of step)", title=title)
+            ax.legend(loc="upper right", fontsize=8)
+            ax.grid(alpha=0.3)
+
+        _axes(1, path, plot)
+
+    return draw
+
+
+def _figure_2_20_21(damped: bool):
+    key = "figure-2.20" if damped else "figure-2.21"
+    system = "damped" if damped else "undamped"
+
+    def draw(path) -> None:
+        def plot(axes):
+            for ax, letter, gains in zip(axes, "abc", published.FIGURE_GAINS[key],
+                                         strict=True):
+                t_max = 10.0
+                ax.plot(*_window(*thesis_analytic(damped, (0, 0, 0), t_max), t_max),
+                        label="open loop", color="0.6")
+                ax.plot(*_window(*thesis_analytic(damped, gains, t_max), t_max),
+                        label="closed loop, analytic")
+                ax.plot(*_window(*thesis_newmark(damped, gains, t_max), t_max), "--",
+                        label="closed loop, Newmark")
+                ax.set(xlabel="t (s)", ylabel="x4", title=f"{letter}) {_row_label(gains)}")
+                ax.grid(alpha=0.3)
+                ax.legend(loc="upper right", fontsize=7)
+            number = key.split("-")[1]
+            axes[0].figure.suptitle(f"Figure {number}: {system} chain (thesis reading)")
+
+        _axes(3, path, plot)
+
+    return draw
+
+
+def _figure_cells(rep: Reproduction, damped: bool, gains, t_end: float = 10.0) -> None:
+    """Peak, settling and Newmark-vs-analytic gap of a figure's closed loop."""
+    chain = thesis_chain(damped)
+    report = feedback.stability(chain, gains, dt=DT, input_derivatives=False)
+    t_a, y_a = thesis_analytic(damped, gains, T_END)
+    t_n, y_n = thesis_newmark(damped, gains, T_END)
+    m = feedback.step_metrics(t_a, y_a, conventions=READING_CONVENTIONS)
+    gap = float(np.max(np.abs(y_n - np.interp(t_n, t_a, y_a))))
+    label = _row_label(gains)
+    rep.add(label, "peak of x4 (analytic)", None, float(np.max(y_a)))
+    rep.add(label, "t_s (s, analytic)", None, m.SettlingTime)
+    rep.add(label, "max |Newmark - analytic|", None, gap)
+    rep.add(label, "stable (1 = yes)", None, 1.0 if report.stable else 0.0)
+    rep.notes.append(
+        f"{label}, {'damped' if damped else 'undamped'}: continuous poles of the thesis "
+        f"loop up to Re = {report.spectral_abscissa:.4g} 1/s, Newmark+PID spectral radius "
+        f"{report.spectral_radius:.6f} at dt = 1 ms. Curves use the thesis reading (c1 in "
+        "the numerator only; Newmark load u = [k1 z, 0, 0, 0]); the thesis prints no "
+        "numbers for the figure, so the cells are computed only. Time axis cut at "
+        f"{t_end:g} s. The Newmark curve lags the analytic one by about 3 ms (the "
+        "one-step control delay plus half the 4-step pulse), so the largest gap is where "
+        "x4 moves fastest, in the first second; it shrinks in proportion to dt."
+    )
+
+
+@register("figure-2.15", "Newmark solution, undamped chain, Kp=10, Ki=5, Kd=0.5")
+def _figure_2_15(rep: Reproduction) -> None:
+    gains = published.FIGURE_GAINS["figure-2.15"][0]
+    _figure_cells(rep, False, gains)
+    rep.figures["figure-2.15.png"] = _figure_newmark(
+        False, gains, "Figure 2.15: Newmark, undamped (thesis reading)")
+
+
+@register("figure-2.17", "Analytic solution, undamped chain, Kp=10, Ki=5, Kd=0.5")
+def _figure_2_17(rep: Reproduction) -> None:
+    gains = published.FIGURE_GAINS["figure-2.17"][0]
+    _figure_cells(rep, False, gains)
+    rep.figures["figure-2.17.png"] = _figure_analytic(
+        False, gains, "Figure 2.17: analytic, undamped (thesis reading)")
+
+
+@register("figure-2.18", "Newmark against analytic, undamped chain, Kp=10, Ki=5, Kd=0.5")
+def _figure_2_18(rep: Reproduction) -> None:
+    gains = published.FIGURE_GAINS["figure-2.18"][0]
+    _figure_cells(rep, False, gains)
+    rep.figures["figure-2.18.png"] = _figure_analytic(
+        False, gains, "Figure 2.18: Newmark and analytic, undamped (thesis reading)",
+        newmark=True)
+
+
+@register("figure-2.19", "Newmark against analytic, damped chain, Kp=10, Ki=5, Kd=0.5")
+def _figure_2_19(rep: Reproduction) -> None:
+    gains = published.FIGURE_GAINS["figure-2.19"][0]
+    _figure_cells(rep, True, gains)
+    rep.figures["figure-2.19.png"] = _figure_analytic(
+        True, gains, "Figure 2.19: Newmark and analytic, damped (thesis reading)",
+        newmark=True)
+
+
+@register("figure-2.20", "Open and closed loop, damped chain, three gain sets")
+def _figure_2_20(rep: Reproduction) -> None:
+    for gains in published.FIGURE_GAINS["figure-2.20"]:
+        _figure_cells(rep, True, gains)
+    rep.figures["figure-2.20.png"] = _figure_2_20_21(True)
+
+
+@register("figure-2.21", "Closed loop, undamped chain, three gain sets")
+def _figure_2_21(rep: Reproduction) -> None:
+    for gains in published.FIGURE_GAINS["figure-2.21"]:
+        _figure_cells(rep, False, gains)
+    rep.figures["figure-2.21.png"] = _figure_2_20_21(False)
+
+
+# --------------------------------------------------------- beyond the thesis
+@register("section-2.4-tuning", "Thesis PID gains against optimal PID (ITAE, settling) and LQR")
+def _tuning(rep: Reproduction) -> None:
+    chain = thesis_chain(True)
+    tuned_itae = feedback.tune_pid(chain, "itae")
+    tuned_settling = feedback.tune_pid(chain, "settling")
+    lqr = feedback.lqr_benchmark(chain)
+    rows = feedback.compare_controllers(chain, tuned=tuned_itae, lqr=lqr)
+    settling_rows = feedback.compare_controllers(chain, tuned=tuned_settling, lqr=lqr)
+    rows.insert(2, dict(settling_rows[1], controller="tuned PID (settling)"))
+    rows[1]["controller"] = "tuned PID (ITAE)"
+    for row in rows:
+        label = row["controller"]
+        if row["gains"] is not None:
+            label += " " + _row_label(row["gains"])
+        for key in ("ITAE", "SettlingTime", "Overshoot", "RMS", "PeakActuator",
+                    "PeakActuatorNoKick"):
+            rep.add(label, key, None, row[key])
+    rep.notes += [
+        "Not in the thesis: the damped chain, PID on the average position driving the "
+        "base (physically consistent loop, D on the error as in the thesis), unit step. "
+        "ITAE = int_0^10 t |1 - x4| dt; SettlingTime (2 % band, last exit) and "
+        "Overshoot (% of the final value) in python-control conventions from the exact "
+        "step response over 20 s; RMS of x4 over 20 s.",
+        f"Tuned by CasADi/IPOPT (multi-start from a 6x6x6 bracketing grid plus the thesis "
+        f"gains, Nelder-Mead polish on the exact criterion, poles left of -0.5 1/s): ITAE "
+        f"{tuned_itae.criterion_value:.4f} against {tuned_itae.baseline['itae']:.4f} for "
+        f"(0.5, 3, 0.2) in {tuned_itae.seconds:.1f} s; settling "
+        f"{tuned_settling.criterion_value:.3f} s against "
+        f"{tuned_settling.baseline['SettlingTime']:.3f} s in "
+        f"{tuned_settling.seconds:.1f} s. The thesis' hand-picked gains are close to the "
+        "ITAE optimum of this loop structure ("
+        f"{100 * (tuned_itae.baseline['itae'] / tuned_itae.criterion_value - 1):.0f} % "
+        "worse); an overshoot limit is what they miss (82 % of the final value: with "
+        "tune_pid(max_overshoot=20) the best settling time is about 2.8 s).",
+        "PeakActuator is max |z| in the Newmark+PID scheme at 1 ms with the thesis' 4-step "
+        "pulse: with D on the error the base jumps by Kd de/dt (66 m for Kd = 0.2), the "
+        "derivative kick, which grows as the pulse shortens. PeakActuatorNoKick is the "
+        "same gains with D on the measurement (same poles, other zeros).",
+        "LQR: control.lqr on the proper realisation of the chain with the integral of "
+        "r - (average position) as an extra state, Q = 100 x4^2 + 1000 xi^2 + 1e-3 |x|^2, "
+        "R = 1 (1/m^2): full-state feedback settles in "
+        f"{lqr.metrics.SettlingTime:.3f} s without overshoot and with z never beyond "
+        f"{lqr.peak_actuator:.3f} m, which no PID on the average position approaches.",
+    ]

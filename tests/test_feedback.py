@@ -1,0 +1,304 @@
+"""Tests of resvib.feedback: PID in the Newmark stepping, analytic loop, metrics, tuning."""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+
+from resvib import feedback as fb
+from resvib.errors import ResvibError
+from resvib.model import LinearModel
+from resvib.simulate import Response
+from resvib.systems.chain import Chain
+
+THESIS_GAINS = (0.5, 3.0, 0.2)
+
+
+@pytest.fixture(scope="module")
+def chain() -> Chain:
+    return Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200])
+
+
+@pytest.fixture(scope="module")
+def undamped() -> Chain:
+    return Chain([1, 1, 1, 1], [0, 0, 0, 0], [600, 400, 200, 200])
+
+
+@pytest.fixture(scope="module")
+def force_model() -> LinearModel:
+    """A 3-DOF damped model driven by a force on mass 2 (not a chain, no B1)."""
+    m = np.diag([1.0, 2.0, 1.5])
+    k = np.array([[300.0, -100, 0], [-100, 250, -150], [0, -150, 150]])
+    c = 0.01 * k + 0.2 * m
+    b0 = np.array([[0.0], [1.0], [0.0]])
+    return LinearModel(m, c, k, B0=b0, input_names=("f",),
+                       coordinate_names=("y1", "y2", "y3"))
+
+
+# ------------------------------------------------------------ Newmark with PID
+def _max_error(model, gains, dt, **options):
+    analytic = fb.analytic_step(model, gains, t_end=4.0, dt=1e-4, **options)
+    loop_options = {k: v for k, v in options.items() if k != "output"}
+    response = fb.pid_newmark(model, gains, t_end=4.0, dt=dt, **loop_options)
+    y = response.output(options.get("output"))
+    return float(np.max(np.abs(y - np.interp(response.time, analytic.time, analytic.output))))
+
+
+@pytest.mark.parametrize("input_derivatives", [True, False])
+def test_newmark_pid_converges_to_analytic(chain, input_derivatives):
+    # the one-step control delay and the 4-step pulse make the scheme first order:
+    # measured max |x4 error| = 27.7 dt (physical) and 27.8 dt (thesis load) per m of step
+    errors = [_max_error(chain, THESIS_GAINS, dt, input_derivatives=input_derivatives)
+              for dt in (2e-3, 1e-3, 5e-4)]
+    assert errors[-1] < 32 * 5e-4
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all((orders > 0.9) & (orders < 1.1)), orders
+
+
+def test_newmark_pid_converges_on_a_general_model(force_model):
+    # force actuator on mass 2, sensor and output y3 (non-collocated): measured
+    # max |y3 error| = 7.2 dt per unit step, first order
+    options = {"sensor": "y3", "output": "y3", "actuator": "f"}
+    errors = [_max_error(force_model, (50.0, 50.0, 2.0), dt, **options)
+              for dt in (2e-3, 1e-3, 5e-4)]
+    assert errors[-1] < 8 * 5e-4
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all((orders > 0.9) & (orders < 1.1)), orders
+
+
+def test_derivative_on_measurement_converges(chain):
+    errors = [_max_error(chain, THESIS_GAINS, dt, derivative="measurement")
+              for dt in (1e-3, 5e-4)]
+    assert errors[1] < 0.003 and 1.8 < errors[0] / errors[1] < 2.2
+
+
+def test_loop_response_is_a_response(chain):
+    response = fb.pid_newmark(chain, THESIS_GAINS, t_end=1.0, dt=1e-3)
+    assert isinstance(response, Response)
+    assert response.method == "newmark-pid"
+    np.testing.assert_array_equal(response.inputs[:, 0], response.actuator)
+    np.testing.assert_allclose(response.sensor, response.q.mean(axis=1))
+    # the error uses the previous step's sensor, as in Figure 2.13
+    np.testing.assert_allclose(response.error[1:], response.reference[1:] - response.sensor[:-1])
+    # q'' satisfies the equation of motion with the applied load u = B0 z + B1 z'
+    model = chain.linear_model()
+    z = response.actuator
+    zdot = np.concatenate([[0.0], np.diff(z) / 1e-3])
+    u = np.outer(z, model.B0[:, 0]) + np.outer(zdot, model.B1[:, 0])
+    residual = response.qdd @ model.M.T + response.qd @ model.C.T + response.q @ model.K.T - u
+    assert np.max(np.abs(residual[1:])) < 1e-6 * np.max(np.abs(u))
+
+
+def test_map_equals_literal_stepping():
+    # n > 60 runs the literal step with the factored effective stiffness; the one-step
+    # map must reproduce it
+    n = 62
+    big = Chain([1.0] * n, [0.5] * n, [400.0] * n)
+    response = fb.pid_newmark(big, (0.5, 1.0, 0.05), t_end=0.3, dt=1e-3)
+    phi, gamma = fb.newmark_pid_map(big, (0.5, 1.0, 0.05), dt=1e-3)
+    x = np.zeros(phi.shape[0])
+    for k in range(1, response.time.size):
+        x = phi @ x + gamma * response.reference[k]
+    np.testing.assert_allclose(x[:n], response.q[-1], rtol=1e-9, atol=1e-12)
+
+
+def test_feedforward_one_is_open_loop(chain):
+    from resvib.simulate import simulate
+
+    model = chain.linear_model()
+    closed = fb.pid_newmark(chain, (0, 0, 0), t_end=3.0, dt=1e-3, feedforward=1.0,
+                            input_derivatives=False)
+    thesis_model = LinearModel(model.M, model.C, model.K, B0=model.B0, input_names=("z",))
+    open_ = simulate(thesis_model, {"z": fb.step_reference(1e-3)}, 3.0, 1e-3,
+                     method="newmark")
+    np.testing.assert_allclose(closed.q, open_.q, atol=1e-10)
+
+
+# ------------------------------------------------------------------ analytic
+@pytest.mark.parametrize("gains", [(0.5, 3.0, 0.2), (0.5, 0.0, 0.2), (10.0, 5.0, 0.5),
+                                   (0.05, 0.0, 0.0), (2.0, 1.0, 0.0)])
+@pytest.mark.parametrize("sensor", ["average", "last", [0.1, 0.2, 0.3, 0.4]])
+def test_analytic_poles_equal_closed_loop_eigenvalues(chain, gains, sensor):
+    tf = fb.closed_loop_transfer(chain, gains, feedback=sensor)
+    roots = np.sort_complex(np.roots(np.asarray(tf.den[0][0], dtype=float)))
+    system = fb.closed_loop_statespace(chain, gains, sensor=sensor)
+    eig = np.sort_complex(np.linalg.eigvals(system.A))
+    assert roots.size == eig.size
+    np.testing.assert_allclose(roots, eig, rtol=1e-8, atol=1e-8)
+    np.testing.assert_allclose(np.sort_complex(fb.closed_loop_poles(chain, gains,
+                                                                     sensor=sensor)), eig)
+
+
+def test_statespace_step_equals_chain_transfer_function(chain):
+    t = np.linspace(0.0, 5.0, 2001)
+    tf = fb.closed_loop_transfer(chain, THESIS_GAINS)
+    system = fb.closed_loop_statespace(chain, THESIS_GAINS)
+    y_tf = np.asarray(control.step_response(tf, t).outputs).reshape(-1)
+    y_ss = np.asarray(control.step_response(system, t).outputs)[0].reshape(-1)
+    np.testing.assert_allclose(y_ss, y_tf, atol=1e-9)
+
+
+def test_thesis_variant_statespace_matches_transfer_function(chain):
+    # the thesis' Newmark load (k1 z only) is the chain with c1 removed from the input;
+    # its poles are those of Chain.closed_loop(feedback_damping=False)
+    _, den = chain.closed_loop(THESIS_GAINS, feedback_damping=False)
+    eig = fb.closed_loop_poles(chain, THESIS_GAINS, input_derivatives=False)
+    np.testing.assert_allclose(np.sort_complex(np.roots(den)), np.sort_complex(eig),
+                               rtol=1e-8)
+
+
+def test_discrete_eigenvalue_tends_to_continuous_pole(chain):
+    worst = fb.stability(chain, THESIS_GAINS).worst_pole
+    for dt, tolerance in ((1e-3, 0.15), (1e-4, 0.015)):
+        report = fb.stability(chain, THESIS_GAINS, dt=dt)
+        equivalent = np.log(report.worst_eigenvalue) / dt
+        assert abs(equivalent.real - worst.real) < tolerance * abs(worst.real) + 0.01
+        assert abs(abs(equivalent.imag) - abs(worst.imag)) < tolerance * abs(worst.imag)
+
+
+# ------------------------------------------------------------------- metrics
+def test_python_control_conventions_match_step_info():
+    system = control.tf([25.0], [1.0, 3.0, 25.0])
+    t = np.linspace(0.0, 8.0, 8001)
+    y = np.asarray(control.step_response(system, t).outputs).reshape(-1)
+    info = control.step_info(y, t, yfinal=1.0)
+    m = fb.step_metrics(t, y, final_value=1.0)
+    for key in ("SettlingTime", "RiseTime", "Overshoot", "PeakTime", "SteadyStateValue",
+                "Peak"):
+        assert getattr(m, key) == pytest.approx(info[key], rel=1e-12), key
+
+
+def test_thesis_overshoot_and_settling_conventions():
+    t = np.linspace(0.0, 10.0, 1001)
+    y = 0.5 * (1.0 - np.exp(-t) * np.cos(5 * t))  # final 0.5, peak below the step
+    thesis = fb.step_metrics(t, y, conventions="thesis")
+    assert thesis.Overshoot is None  # the thesis' "-": never above the unit step
+    assert fb.step_metrics(t, y).Overshoot > 0  # relative to the final value
+    # 'below': only excursions under 98 % of the final value count
+    spike = np.where((t > 3.0) & (t < 3.2), 1.1, 1.0)
+    assert fb.settling_time(t, spike, 1.0, side="below") == 0.0
+    assert fb.settling_time(t, spike, 1.0, side="both") == pytest.approx(3.2)
+
+
+# ----------------------------------------------------------------- stability
+def test_unstable_gains_are_flagged(chain):
+    summary = fb.step_summary(chain, (0.5, 20.0, 0.0), "average", t_end=10.0)
+    assert summary["stable"] is False
+    assert summary["SettlingTime"] is None and summary["Overshoot"] is None
+    assert summary["worst_pole"][0] > 0.0
+    assert max(re for re, _ in summary["poles"]) == pytest.approx(summary["worst_pole"][0])
+
+
+def test_scheme_instability_is_flagged_although_the_continuous_loop_is_stable(chain):
+    # large Kd: the one-step delay and the backward-difference c1 z' load make the
+    # Newmark + PID scheme unstable at 1 ms although every continuous pole is stable
+    gains = (0.5, 3.0, 5.0)
+    assert fb.step_summary(chain, gains, "average", t_end=10.0)["stable"] is True
+    summary = fb.step_summary(chain, gains, "average", method="newmark", t_end=2.0, dt=1e-3)
+    assert summary["stable"] is False and summary["SettlingTime"] is None
+    assert summary["spectral_radius"] > 1.05
+    assert summary["worst_pole"][0] > 0.0
+    response = fb.pid_newmark(chain, gains, t_end=1.0, dt=1e-3)
+    assert np.max(np.abs(response.output())) > 1e6  # it really diverges
+
+
+def test_marginal_undamped_p_control_is_not_stable(undamped):
+    report = fb.stability(undamped, (0.5, 0.0, 0.0), dt=1e-3, input_derivatives=False)
+    assert not report.stable and not report.continuous_stable
+    assert report.spectral_radius > 1.0  # the control delay destabilises the scheme
+    assert fb.step_summary(undamped, (0.5, 0.0, 0.0))["SettlingTime"] is None
+
+
+def test_step_summary_keys_and_values(chain):
+    summary = fb.step_summary(chain, THESIS_GAINS, "average", t_end=20.0)
+    assert {"SettlingTime", "SteadyStateError", "RMS", "Overshoot", "RiseTime", "PeakTime",
+            "stable", "poles"} <= set(summary)
+    assert summary["stable"] is True
+    assert summary["SettlingTime"] == pytest.approx(1.628, abs=2e-3)
+    assert summary["Overshoot"] == pytest.approx(81.85, abs=0.05)  # % of the final value
+    assert abs(summary["SteadyStateError"]) < 1e-9
+    thesis = fb.step_summary(chain, THESIS_GAINS, "average", t_end=60.0,
+                             thesis_conventions=True, input_derivatives=False)
+    newmark = fb.step_summary(chain, THESIS_GAINS, "average", method="newmark",
+                              t_end=60.0, thesis_conventions=True, input_derivatives=False)
+    assert newmark["SettlingTime"] == pytest.approx(1.63, rel=0.005)  # Table 2.4
+    assert newmark["Overshoot"] == pytest.approx(82.80, rel=0.005)
+    assert thesis["RMS"] == pytest.approx(0.9973, rel=0.005)
+    assert 0.99 < newmark["spectral_radius"] < 1.0
+
+
+@pytest.mark.parametrize(("call", "word"), [
+    (lambda c: fb.step_summary(c, (1.0, 2.0), "average"), "gains"),
+    (lambda c: fb.step_summary(c, (1.0, 2.0, "x"), "average"), "Kd"),
+    (lambda c: fb.step_summary(c, THESIS_GAINS, "middle"), "feedback"),
+    (lambda c: fb.step_summary(c, THESIS_GAINS, "average", method="euler"), "method"),
+    (lambda c: fb.step_summary(c, THESIS_GAINS, "average", t_end=-1.0), "t_end"),
+    (lambda c: fb.pid_newmark(c, THESIS_GAINS, dt=0.0), "dt"),
+    (lambda c: fb.pid_newmark(c, THESIS_GAINS, gamma=-0.1), "gamma"),
+    (lambda c: fb.pid_newmark(c, THESIS_GAINS, derivative="rate"), "derivative"),
+    (lambda c: fb.pid_newmark(c, THESIS_GAINS, actuator="f"), "input"),
+    (lambda c: fb.pid_newmark(c, THESIS_GAINS, pulse_steps=0), "pulse_steps"),
+    (lambda c: fb.tune_pid(c, "speed"), "criterion"),
+    (lambda c: fb.tune_pid(c, "itae", max_overshoot=-5), "max_overshoot"),
+    (lambda c: fb.tune_pid(c, bounds=((0, 1), (2, 1), (0, 1))), r"bounds\[Ki\]"),
+    (lambda c: fb.step_metrics([0, 1], [0, 1, 2]), "samples"),
+    (lambda c: fb.step_metrics([0, 1], [0, 1], conventions="matlab"), "conventions"),
+])
+def test_bad_input_names_the_parameter(chain, call, word):
+    with pytest.raises(ResvibError, match=word):
+        call(chain)
+
+
+# ---------------------------------------------------------------- tuning, LQR
+def _simulated_itae(chain, gains, dt=1e-3, horizon=10.0):
+    response = fb.pid_newmark(chain, gains, t_end=horizon, dt=dt)
+    return fb.itae(response.time, response.output())
+
+
+def test_tuned_pid_beats_the_thesis_gains_on_itae_in_simulation(chain):
+    result = fb.tune_pid(chain, "itae")
+    assert result.stable and min(result.gains) >= 0.0
+    assert result.criterion_value < result.baseline["itae"]
+    # verified by the Newmark + PID scheme that really runs (1 ms), not the tuner's model
+    tuned, thesis = _simulated_itae(chain, result.gains), _simulated_itae(chain, THESIS_GAINS)
+    assert tuned < 0.95 * thesis
+    assert fb.stability(chain, result.gains, dt=1e-3).stable
+    assert set(result.to_dict()) == {"Kp", "Ki", "Kd", "criterion_value", "SettlingTime",
+                                     "Overshoot"}
+
+
+def _simulated_metrics(chain, gains, dt=5e-4):
+    response = fb.pid_newmark(chain, gains, t_end=20.0, dt=dt)
+    return fb.step_metrics(response.time, response.output(), final_value=1.0)
+
+
+def test_tuned_pid_beats_the_thesis_gains_on_settling_time_in_simulation(chain):
+    result = fb.tune_pid(chain, "settling")
+    assert result.criterion_value < result.baseline["SettlingTime"]  # 1.58 s against 1.628 s
+    tuned, thesis = _simulated_metrics(chain, result.gains), _simulated_metrics(
+        chain, THESIS_GAINS)
+    assert tuned.SettlingTime < thesis.SettlingTime - 0.02
+
+
+def test_tuned_pid_meets_an_overshoot_limit(chain):
+    result = fb.tune_pid(chain, "settling", max_overshoot=20.0)
+    assert result.Overshoot <= 20.0 and result.spectral_abscissa <= -0.5
+    simulated = _simulated_metrics(chain, result.gains)
+    assert simulated.Overshoot <= 20.5  # Newmark at 0.5 ms with the 4-step pulse
+    assert simulated.SettlingTime == pytest.approx(result.SettlingTime, abs=0.05)
+    # the thesis gains overshoot by 82 %: the limit costs settling time (2.8 s)
+    assert result.baseline["Overshoot"] > 80.0
+    assert math.isinf(result.baseline["settling"])
+
+
+def test_lqr_benchmark(chain):
+    result = fb.lqr_benchmark(chain)
+    assert np.all(result.poles.real < 0)
+    assert result.metrics.SteadyStateValue == pytest.approx(1.0, abs=1e-9)
+    assert result.metrics.SettlingTime < 1.5 and result.metrics.Overshoot < 1.0
+    assert result.K.shape == (1, 9)
+    assert result.peak_actuator == pytest.approx(np.max(np.abs(result.actuator)))
+    assert math.isfinite(result.itae)
