@@ -192,6 +192,68 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
+STEP_KEYS = ("SettlingTime", "SteadyStateError", "RMS", "Overshoot", "RiseTime", "PeakTime",
+             "stable", "poles")
+
+
+def _cmd_step(args) -> int:
+    from .feedback import step_summary
+    from .io import load_system
+
+    system = load_system(args.model)
+    summary = step_summary(
+        system, _gains(args.pid), feedback=args.feedback, method=args.method, t_end=args.t_end,
+        dt=args.dt, thesis_conventions=args.thesis_conventions,
+        input_derivatives=not args.thesis_variant,
+    )
+    if args.plot:
+        from .feedback import analytic_step, pid_newmark
+        from .plot import plot_compare
+
+        if args.method == "newmark":
+            run = pid_newmark(system, _gains(args.pid), t_end=args.t_end, dt=args.dt,
+                              sensor=args.feedback, input_derivatives=not args.thesis_variant)
+            series = [(run.time, run.output(), "Newmark + PID")]
+        else:
+            step = analytic_step(system, _gains(args.pid), t_end=args.t_end,
+                                 sensor=args.feedback)
+            series = [(step.time, step.output, "analytic (python-control)")]
+        plot_compare(args.plot, series, "time (s)", "output (m)", f"step, PID {args.pid}")
+    if args.json:
+        _print_json({key: summary.get(key) for key in STEP_KEYS} | {
+            k: v for k, v in summary.items() if k not in STEP_KEYS})
+        return 0
+    print(f"unit step of the PID loop {args.pid} ({args.method}, "
+          f"{'thesis' if args.thesis_conventions else 'python-control'} conventions)")
+    for key, value in summary.items():
+        if key != "poles":
+            print(f"  {key:<18} {value}")
+    worst = max(summary["poles"], key=lambda p: p[0]) if summary["poles"] else None
+    print(f"  {'poles':<18} {len(summary['poles'])}, slowest {worst}")
+    if not summary["stable"]:
+        radius = summary.get("spectral_radius")
+        print("  UNSTABLE: no step metrics"
+              + (f" (the discrete loop's spectral radius is {radius:.6g} > 1)" if radius else ""))
+    return 0
+
+
+def _cmd_tune(args) -> int:
+    from .feedback import tune_summary
+    from .io import load_system
+
+    system = load_system(args.model)
+    summary = tune_summary(system, criterion=args.criterion, max_overshoot=args.max_overshoot,
+                           feedback=args.feedback)
+    if args.json:
+        _print_json(summary)
+        return 0
+    print(f"PID tuned for {args.criterion}"
+          + (f" with overshoot <= {args.max_overshoot} %" if args.max_overshoot else ""))
+    for key, value in summary.items():
+        print(f"  {key:<18} {value}")
+    return 0
+
+
 def _cmd_reproduce(args) -> int:
     from .thesis import reproduce
 
@@ -280,6 +342,35 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--plot", metavar="FILE", help="write the spectrum as PNG")
     swp.add_argument("--json", action="store_true", help="print JSON")
     swp.set_defaults(run=_cmd_sweep)
+
+    step = sub.add_parser("step", help="unit-step response of the PID loop on a chain",
+                          description="PID on a weighted feedback of the coordinates, output "
+                          "the base motion; analytic (python-control) or Newmark with the PID "
+                          "inside the time stepping.")
+    step.add_argument("model", metavar="MODEL")
+    step.add_argument("--pid", metavar="KP,KI,KD", required=True)
+    step.add_argument("--feedback", default="average", help="average | last | W1,W2,...")
+    step.add_argument("--method", default="analytic", choices=["analytic", "newmark"])
+    step.add_argument("--t-end", type=float, default=60.0, help="simulated time, s (60)")
+    step.add_argument("--dt", type=float, default=None, help="Newmark step, s (1e-3)")
+    step.add_argument("--thesis-conventions", action="store_true",
+                      help="the thesis' definitions: final value = mean of the last 5 s, "
+                      "overshoot relative to the unit step, RMS over the run")
+    step.add_argument("--thesis-variant", action="store_true",
+                      help="Newmark load u = [k1 z, 0, ...] without c1 z' (as the thesis)")
+    step.add_argument("--json", action="store_true")
+    step.add_argument("--plot", metavar="FILE", help="write a PNG of the response")
+    step.set_defaults(run=_cmd_step)
+
+    tune = sub.add_parser("tune", help="optimal PID gains (CasADi/IPOPT, multi-start)",
+                          description="PID gains Kp, Ki, Kd >= 0 that minimise ITAE, or the "
+                          "settling time under an overshoot limit, subject to stability.")
+    tune.add_argument("model", metavar="MODEL")
+    tune.add_argument("--criterion", default="itae", choices=["itae", "settling"])
+    tune.add_argument("--max-overshoot", type=float, default=None, metavar="PCT")
+    tune.add_argument("--feedback", default="average")
+    tune.add_argument("--json", action="store_true")
+    tune.set_defaults(run=_cmd_tune)
 
     rep = sub.add_parser("reproduce", help="a thesis result: published vs computed",
                          description="Reproduce a thesis table, figure or equation. "

@@ -55,7 +55,7 @@ from .errors import ResvibError, check_finite, check_nonnegative, check_positive
 from .model import LinearModel
 from .motion import PiecewisePolynomial, step_pulse
 from .simulate import Response, time_grid
-from .stepping import newmark_coefficients
+from .stepping import factor_spd, newmark_coefficients
 from .systems.chain import Chain, feedback_weights
 
 __all__ = [
@@ -265,25 +265,6 @@ class LoopResponse(Response):
     dt: float = 0.0
 
 
-def _factor_once(matrix: np.ndarray):
-    """x = matrix^-1 b with the Cholesky factor computed once (SPD: M > 0, C, K >= 0).
-
-    Banded storage (LAPACK pbtrf/pbtrs) when the bandwidth is small against the size,
-    as for chains and beams; dense otherwise. ``b`` may hold several columns.
-    """
-    n = matrix.shape[0]
-    rows, cols = np.nonzero(matrix)
-    bandwidth = int(np.max(np.abs(rows - cols))) if rows.size else 0
-    if 4 * (bandwidth + 1) <= n:
-        banded = np.zeros((bandwidth + 1, n))  # upper form: banded[b + i - j, j] = A[i, j]
-        for k in range(bandwidth + 1):
-            banded[bandwidth - k, k:] = np.diagonal(matrix, k)
-        factor = scipy.linalg.cholesky_banded(banded, lower=False)
-        return lambda b: scipy.linalg.cho_solve_banded((factor, False), b, check_finite=False)
-    dense = scipy.linalg.cho_factor(matrix)
-    return lambda b: scipy.linalg.cho_solve(dense, b, check_finite=False)
-
-
 class _NewmarkPID:
     """The Newmark step with the PID inside, literal (eq. 2.36-2.38, Figure 2.13).
 
@@ -307,7 +288,7 @@ class _NewmarkPID:
         self.b0 = np.array(model.B0[:, column])
         self.b1 = np.array(model.B1[:, column]) if input_derivatives else np.zeros(self.n)
         self.b2 = np.array(model.B2[:, column]) if input_derivatives else np.zeros(self.n)
-        self.solve = _factor_once(a0 * model.M + a1 * model.C + model.K)
+        self.solve = factor_spd(a0 * model.M + a1 * model.C + model.K)
         n = self.n
         self.iS, self.id, self.iz, self.iz2 = 3 * n, 3 * n + 1, 3 * n + 2, 3 * n + 3
         self.size = 3 * n + 4
@@ -1329,11 +1310,12 @@ def step_summary(
         step_dt = default_dt(model) if dt is None else check_positive("dt", dt)
         report = stability(model_or_chain, gains, sensor=feedback, actuator=actuator,
                            dt=step_dt, gamma=gamma, input_derivatives=input_derivatives)
-        response = pid_newmark(model_or_chain, gains, t_end=t_end, dt=step_dt,
-                               sensor=feedback, actuator=actuator, gamma=gamma,
-                               input_derivatives=input_derivatives)
-        times, y = response.time, response.output(output)
-    final = None
+        times = y = None
+        if report.stable:  # an unstable scheme is not run: its numbers would be garbage
+            response = pid_newmark(model_or_chain, gains, t_end=t_end, dt=step_dt,
+                                   sensor=feedback, actuator=actuator, gamma=gamma,
+                                   input_derivatives=input_derivatives)
+            times, y = response.time, response.output(output)
     if report.stable:
         import control
 
@@ -1341,9 +1323,11 @@ def step_summary(
                                         actuator=actuator, output=output,
                                         input_derivatives=input_derivatives)
         final = float(np.real(np.asarray(control.dcgain(system)).reshape(-1)[0]))
-    metrics = step_metrics(times, y, conventions=conventions, final_value=final,
-                           stable=report.stable)
-    figures = metrics.to_dict() if report.stable else dict.fromkeys(metrics.to_dict())
+        figures = step_metrics(times, y, conventions=conventions, final_value=final,
+                               stable=True).to_dict()
+    else:
+        figures = dict.fromkeys(("SettlingTime", "SteadyStateError", "RMS", "Overshoot",
+                                 "RiseTime", "PeakTime", "SteadyStateValue"))
     summary = {
         "SettlingTime": figures["SettlingTime"],
         "SteadyStateError": figures["SteadyStateError"],

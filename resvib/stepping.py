@@ -38,13 +38,14 @@ from collections.abc import Callable, Mapping, Sequence
 import casadi as ca
 import numpy as np
 import scipy.linalg
+import scipy.sparse
 
 from .errors import ResvibError, check_finite, check_positive
 from .model import LinearModel
 from .motion import CycloidalProfile, PiecewisePolynomial
 from .simulate import InputSignal, Response, forcing, input_signals
 
-__all__ = ["INTEGRATORS", "rk4", "newmark", "cvodes", "newmark_coefficients"]
+__all__ = ["INTEGRATORS", "rk4", "newmark", "cvodes", "newmark_coefficients", "factor_spd"]
 
 #: Relative tolerance on the spacing of a "uniform" grid (times the step).
 _UNIFORM_RTOL = 1e-9
@@ -249,7 +250,17 @@ def _bandwidth(*matrices: np.ndarray) -> int:
     return int(np.max(np.abs(rows - cols))) if rows.size else 0
 
 
-def _spd_solver(matrix: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+def _operator(matrix: np.ndarray):
+    """The matrix for products in the time loop: None if zero, CSR if large and sparse."""
+    if not np.any(matrix):
+        return None
+    n = matrix.shape[0]
+    if n >= 64 and np.count_nonzero(matrix) <= 0.1 * n * n:
+        return scipy.sparse.csr_matrix(matrix)
+    return matrix
+
+
+def factor_spd(matrix: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
     """A solve x = matrix^-1 b with the Cholesky factor computed once.
 
     Banded storage (LAPACK pbtrf/pbtrs) is used when the bandwidth is small compared
@@ -328,16 +339,18 @@ def newmark(
     signals = input_signals(model, inputs)
     mass, damping, stiffness = model.M, model.C, model.K
     u = forcing(model, signals, times)
-    solve = _spd_solver(a0 * mass + a1 * damping + stiffness)
+    solve = factor_spd(a0 * mass + a1 * damping + stiffness)
 
     n_samples, n = times.size, model.n_dof
     q = np.empty((n_samples, n))
     qd = np.empty((n_samples, n))
     q[0], qd[0] = q_n, qd_n
     qdd_n = _accelerations(model, u[:1], q[:1], qd[:1])[0]
+    mass_op, damping_op = _operator(mass), _operator(damping)
     for k in range(1, n_samples):
-        rhs = u[k] + mass @ (a0 * q_n + a2 * qd_n + a3 * qdd_n)
-        rhs += damping @ (a1 * q_n + a4 * qd_n + a5 * qdd_n)
+        rhs = u[k] + mass_op @ (a0 * q_n + a2 * qd_n + a3 * qdd_n)
+        if damping_op is not None:
+            rhs += damping_op @ (a1 * q_n + a4 * qd_n + a5 * qdd_n)
         q_next = solve(rhs)
         qdd_next = a0 * (q_next - q_n) - a2 * qd_n - a3 * qdd_n
         qd_n = qd_n + a6 * qdd_n + a7 * qdd_next

@@ -90,10 +90,13 @@ def test_reproduce_json_and_report(capsys, tmp_path):
     assert status == 0 and data["id"] == "eq-2.41"
     assert set(data["cells"][0]) >= {"row", "column", "published", "computed", "deviation"}
     assert all(c["deviation"] == 0 for c in data["cells"] if c["published"])
-    status, out, _ = run(capsys, "reproduce", "all", "--out", str(tmp_path / "report"))
-    assert status == 0
+    # `make run` (CI) reproduces everything; here two results and their files
+    for identifier in ("section-2.3", "figure-2.4"):
+        status, out, _ = run(capsys, "reproduce", identifier, "--out", str(tmp_path / "report"))
+        assert status == 0
     files = {p.name for p in (tmp_path / "report").iterdir()}
-    assert {"README.md", "section-2.3.md", "section-2.3.csv", "eq-2.43.json"} <= files
+    assert {"README.md", "section-2.3.md", "section-2.3.csv", "figure-2.4.json",
+            "figure-2.4.png"} <= files
 
 
 def test_reproduce_error_writes_nothing(capsys, tmp_path):
@@ -106,3 +109,21 @@ def test_console_script_help():
         result = subprocess.run([sys.executable, "-m", "resvib.cli", *command, "--help"],
                                 capture_output=True, text=True, check=True)
         assert "usage: resvib" in result.stdout
+
+
+def test_step_and_tune_commands(capsys):
+    status, out, _ = run(capsys, "step", "thesis-chain", "--pid", "0.5,3,0.2", "--json")
+    data = json.loads(out)
+    assert status == 0 and list(data)[:8] == ["SettlingTime", "SteadyStateError", "RMS",
+                                              "Overshoot", "RiseTime", "PeakTime", "stable",
+                                              "poles"]
+    assert data["stable"] and 1.0 < data["SettlingTime"] < 2.5
+    status, out, _ = run(capsys, "step", "thesis-chain", "--pid", "0.5,3,5", "--method",
+                         "newmark", "--json")
+    data = json.loads(out)
+    assert data["stable"] is False and data["SettlingTime"] is None
+    assert data["spectral_radius"] > 1
+    status, out, _ = run(capsys, "tune", "thesis-chain", "--json")
+    data = json.loads(out)
+    assert status == 0 and set(data) == {"Kp", "Ki", "Kd", "criterion_value", "SettlingTime",
+                                         "Overshoot"}

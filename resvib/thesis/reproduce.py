@@ -138,7 +138,10 @@ def register(identifier: str, title: str):
 
 
 def _load_all() -> None:
-    from . import beam_results, chain_results, passive_results  # noqa: F401  (registers)
+    # importing a module registers its reproductions, in thesis order
+    from . import chain_results, passive_results  # noqa: F401, I001
+    from . import control_results  # noqa: F401
+    from . import beam_results  # noqa: F401
 
 
 def ids() -> list[tuple[str, str]]:
