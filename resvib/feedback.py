@@ -49,7 +49,6 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
-import scipy.linalg
 
 from .errors import ResvibError, check_finite, check_nonnegative, check_positive
 from .model import LinearModel
