@@ -26,12 +26,11 @@ from dataclasses import dataclass
 from math import factorial
 
 import numpy as np
-import scipy.linalg
 
-from .errors import ResvibError
+from .errors import ResvibError, check_positive
 from .model import LinearModel
 
-__all__ = ["ModalSolver", "PiecewiseBatch", "phi", "phis", "trapezoidal_batch", "finite_gramian"]
+__all__ = ["ModalSolver", "PiecewiseBatch", "phi", "phis", "trapezoidal_batch", "window_energy"]
 
 _MAX_ELEMENTS = 4_000_000  # complex numbers per chunk of (cases, times, modes)
 
@@ -140,17 +139,56 @@ def trapezoidal_batch(distance, t_acc, t_con, t_dec, start=0.0) -> PiecewiseBatc
     return PiecewiseBatch(breaks, coefficients, zeros.copy())
 
 
-def finite_gramian(a: np.ndarray, c: np.ndarray, horizon: float) -> np.ndarray:
-    """W = int_0^T e^(A^T t) c^T c e^(A t) dt by Van Loan's block exponential."""
-    size = a.shape[0]
-    q = c.reshape(-1, size).T @ c.reshape(-1, size)
-    block = np.zeros((2 * size, 2 * size))
-    block[:size, :size] = -a.T
-    block[:size, size:] = q
-    block[size:, size:] = a
-    expo = scipy.linalg.expm(block * horizon)
-    w = expo[size:, size:].T @ expo[:size, size:]
-    return 0.5 * (w + w.T)
+def window_energy(a: np.ndarray, deviation: np.ndarray, rows: np.ndarray,
+                  window: float) -> np.ndarray:
+    """int_0^T (c e^(A t) x0)^2 dt for a batch of x0 and output rows c, in closed form.
+
+    With A = V diag(lambda) V^-1 and g_j = (c v_j)(V^-1 x0)_j the integral is
+    sum_ij conj(g_i) g_j T phi_1((conj(lambda_i) + lambda_j) T). It never forms
+    e^(+lambda T), so it holds for undamped, well-damped and stiff models alike (a Van
+    Loan block exponential overflows for the latter).
+
+    Parameters
+    ----------
+    a : ndarray, shape (s, s)
+        State matrix (diagonalisable).
+    deviation : ndarray, shape (B, s)
+        Initial states x0.
+    rows : ndarray, shape (p, s)
+        Output rows c.
+    window : float
+        T > 0, s.
+
+    Returns
+    -------
+    ndarray, shape (p, B)
+        The integrals (output units squared times s).
+    """
+    window = check_positive("window", window)
+    lam, vec = np.linalg.eig(a)
+    condition = np.linalg.cond(vec)
+    if not np.isfinite(condition) or condition > 1e10:
+        raise ResvibError(
+            f"state matrix eigenvectors have condition {condition:.3g}: the closed form "
+            "needs distinct, non-defective modes"
+        )
+    eta = np.linalg.solve(vec, np.atleast_2d(deviation).T).T
+    return _energy(lam, vec, eta, np.atleast_2d(rows), window)
+
+
+def _energy(lam, vec, eta, rows, window, kernel=None) -> np.ndarray:
+    if kernel is None:
+        kernel = _window_kernel(lam, window)
+    out = []
+    for c in rows:
+        g = eta * (c @ vec)
+        out.append(np.einsum("bi,ij,bj->b", g.conj(), kernel, g, optimize=True).real)
+    return np.maximum(np.array(out), 0.0)
+
+
+def _window_kernel(lam: np.ndarray, window: float) -> np.ndarray:
+    """K_ij = int_0^T e^((conj(l_i) + l_j) t) dt = T phi_1((conj(l_i) + l_j) T)."""
+    return window * phi(1, (lam.conj()[:, None] + lam[None, :]) * window)
 
 
 class ModalSolver:
@@ -179,6 +217,7 @@ class ModalSolver:
             )
         # A real system's modal states come in conjugate pairs: keep one of each
         # (weight 2) and every real eigenvalue (weight 1), so x = Re(V_kept eta_kept).
+        self.full = (lam, vec, np.linalg.inv(vec))  # the whole eigensystem (window energies)
         keep = (lam.imag > 0) | (lam.imag == 0)
         weight = np.where(lam.imag > 0, 2.0, 1.0)[keep]
         self.a, self.lam = a, lam[keep]
@@ -357,14 +396,11 @@ class ModalSolver:
             raise ResvibError("the last piece of every profile must be a constant hold")
         n = self.model.n_dof
         deviation = self.motion_end_state(batch) - self.rest_state(batch.coefficients[:, -1, 0])
-        c_disp = np.concatenate([output_row, np.zeros(n)])
-        c_acc = output_row @ self.a[n:, :]
-        out = []
-        cache = self.__dict__.setdefault("_gramians", {})
-        for c in (c_disp, c_acc):
-            key = (float(window), tuple(c))
-            if key not in cache:
-                cache[key] = finite_gramian(self.a, c, window)
-            energy = np.einsum("bi,ij,bj->b", deviation, cache[key], deviation)
-            out.append(np.sqrt(np.maximum(energy, 0.0) / window))
-        return out[0], out[1]
+        rows = np.vstack([np.concatenate([output_row, np.zeros(n)]), output_row @ self.a[n:, :]])
+        lam, vec, vec_inv = self.full
+        cache = self.__dict__.setdefault("_kernels", {})
+        if window not in cache:
+            cache[window] = _window_kernel(lam, check_positive("window", window))
+        energy = _energy(lam, vec, deviation @ vec_inv.T, rows, window, cache[window])
+        rms = np.sqrt(energy / window)
+        return rms[0], rms[1]

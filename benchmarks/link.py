@@ -1,0 +1,147 @@
+"""Rotating-link benchmarks (thesis 2.6 and chapter 3): each a ratio against a baseline.
+
+1. The thesis' 100-element steel link (301 DOF), 5 s of motion at dt = 5 ms: resvib's
+   Newmark (effective stiffness factored once, banded Cholesky) on the full FE model,
+   built from its model file, against the same recursion with a dense solve per step;
+   and the exact modal solution (:func:`resvib.systems.link.move_response`). Target
+   < 0.5 s.
+2. The whole of Tables 3.4-3.8 (both lay-ups, all cases, the three move sets per row,
+   calibrations included): the batched modal closed form against time stepping every
+   move on the full FE model at the thesis' 1 ms (a sample of moves, scaled to the
+   count). Target < 20 s on 2 cores.
+
+Run ``python benchmarks/link.py``. Timings are wall-clock on this machine; the ratios
+are what compares between machines. On a loaded 2-core machine multithreaded OpenBLAS
+can slow small dense operations a lot; ``OPENBLAS_NUM_THREADS=1`` avoids that.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import tomllib
+from importlib import resources
+
+import numpy as np
+import scipy.linalg
+
+from resvib.metrics import residual_metrics
+from resvib.simulate import forcing, input_signals, simulate
+from resvib.stepping import newmark_coefficients
+from resvib.systems.link import link_from_table, move, move_response
+
+__all__ = ["main", "dense_newmark", "bench_steel_link", "bench_composite_tables"]
+
+
+def _steel_link():
+    text = (resources.files("resvib") / "models" / "thesis_steel_link.toml").read_text()
+    return link_from_table(tomllib.loads(text)["link"], "thesis_steel_link.toml")
+
+
+def dense_newmark(model, inputs, times, gamma: float = 0.005) -> np.ndarray:
+    """The same Newmark recursion with a dense Cholesky factor-and-solve every step."""
+    h = float(times[1] - times[0])
+    a0, a1, a2, a3, a4, a5, a6, a7 = newmark_coefficients(h, gamma)
+    mass, damping, stiffness = model.M, model.C, model.K
+    u = forcing(model, input_signals(model, inputs), times)
+    keff = a0 * mass + a1 * damping + stiffness
+    n = model.n_dof
+    q = np.zeros((times.size, n))
+    q_n, qd_n = np.zeros(n), np.zeros(n)
+    qdd_n = np.linalg.solve(mass, u[0])
+    for k in range(1, times.size):
+        rhs = u[k] + mass @ (a0 * q_n + a2 * qd_n + a3 * qdd_n)
+        rhs += damping @ (a1 * q_n + a4 * qd_n + a5 * qdd_n)
+        factor = scipy.linalg.cho_factor(keff, check_finite=False)
+        q_next = scipy.linalg.cho_solve(factor, rhs, check_finite=False)
+        qdd_next = a0 * (q_next - q_n) - a2 * qd_n - a3 * qdd_n
+        qd_n = qd_n + a6 * qdd_n + a7 * qdd_next
+        q_n, qdd_n = q_next, qdd_next
+        q[k] = q_n
+    return q
+
+
+def _best(function, repeat: int = 3):
+    best, result = math.inf, None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        result = function()
+        best = min(best, time.perf_counter() - start)
+    return best, result
+
+
+def bench_steel_link() -> None:
+    """Steel link, 100 elements, [*,0,0.1,1] + 4 s residual = 5 s at dt = 5 ms."""
+    def candidate():
+        link = _steel_link()
+        result = move(link, 90.0, "[*,0,0.1,1]")
+        response = simulate(link.linear_model(), link.inputs(result.profile), 5.0, 5e-3,
+                            method="newmark", gamma=0.005)
+        return link, result, response
+
+    _steel_link()  # warm the imports
+    t_newmark, (link, result, response) = _best(candidate)
+    model = link.linear_model()
+    times = response.time
+    inputs = link.inputs(result.profile)
+    t_dense, q_dense = _best(lambda: dense_newmark(model, inputs, times), 2)
+    t_exact, _ = _best(lambda: move_response(link, result, dt=5e-3))
+    error = np.max(np.abs(q_dense - response.q)) / np.max(np.abs(response.q))
+    rms = residual_metrics(response, 1.0, 4.0, "sensor").rms_acceleration
+    print(f"steel link, {model.n_dof} DOF, 5 s at dt = 5 ms ({times.size - 1} Newmark steps)")
+    print(f"  baseline  dense solve per step                 {t_dense * 1e3:9.1f} ms")
+    print(f"  candidate build + banded Newmark (gamma 0.005) {t_newmark * 1e3:9.1f} ms   "
+          f"speed-up {t_dense / t_newmark:6.1f}x   target < 500 ms: "
+          f"{'PASS' if t_newmark < 0.5 else 'FAIL'}")
+    print(f"  candidate exact modal response (20 modes)      {t_exact * 1e3:9.1f} ms   "
+          f"speed-up {t_dense / t_exact:6.1f}x")
+    print(f"  agreement dense vs banded: {error:.1e} relative; window RMS of the sensor "
+          f"{rms:.4f} m/s^2 (Newmark 5 ms) vs {result.rms_acceleration:.4f} (closed form)")
+
+
+def bench_composite_tables() -> None:
+    """Tables 3.4-3.8 by the closed form against time stepping each move (1 ms)."""
+    from resvib.thesis import link_results, published_link, reproduce
+
+    def candidate():
+        link_results.composite_link.cache_clear()
+        return [reproduce.run(f"table-3.{k}") for k in range(4, 9)]
+
+    t_closed, reproductions = _best(candidate, 2)
+    cells = sum(len(r.cells) for r in reproductions)
+    moves = 0
+    sample = []
+    for table_id, (case, layups) in published_link.MOTION_TABLES.items():
+        angle = published_link.TABLE_3_3[case][0]
+        for layup, rows in layups.items():
+            moves += 3 * len(rows)  # own timing, experimental timing, measured-f1 model
+            if table_id == "table-3.4":  # a triangular and a trapezoidal move per lay-up
+                link = link_results.composite_link(layup, "simulation")
+                sample += [(link, angle, rows[0][0]), (link, angle, rows[7][0])]
+
+    def stepping():
+        for link, angle, notation in sample:
+            result = move(link, angle, notation)
+            t_end = result.profile.t_move + 4.0
+            response = simulate(link.linear_model(), link.inputs(result.profile), t_end,
+                                1e-3, method="newmark")
+            residual_metrics(response, result.profile.t_move, 4.0, "sensor")
+
+    t_sample, _ = _best(stepping, 1)
+    t_stepping = t_sample / len(sample) * moves
+    print(f"Tables 3.4-3.8: {moves} moves, {cells} cells, both lay-ups, calibrations included")
+    print(f"  baseline  Newmark 1 ms on the full FE, per move  {t_stepping:9.2f} s "
+          f"(measured on {len(sample)} moves, scaled)")
+    print(f"  candidate batched modal closed form              {t_closed:9.2f} s   "
+          f"speed-up {t_stepping / t_closed:6.1f}x   target < 20 s: "
+          f"{'PASS' if t_closed < 20 else 'FAIL'}")
+
+
+def main() -> None:
+    """Run the link benchmarks."""
+    bench_steel_link()
+    bench_composite_tables()
+
+
+if __name__ == "__main__":
+    main()
