@@ -62,12 +62,14 @@ def bench_modes() -> None:
 def main() -> None:
     """Run every benchmark."""
     import beam
+    import link
     import passive
 
     for bench in (bench_transfer_functions, bench_modes):
         bench()
     passive.main()
     beam.main()
+    link.main()
 
 
 if __name__ == "__main__":

@@ -109,13 +109,42 @@ def _cmd_tf(args) -> int:
     return 0
 
 
+def _link_move(system, args) -> int:
+    from .systems.link import move, move_response
+
+    if args.angle is None:
+        raise ResvibError(f"MODEL = {args.model!r} is a rotating link: give --angle DEG")
+    result = move(system, args.angle, args.profile, args.timing_frequency, args.residual)
+    if args.plot:
+        from .plot import plot_compare
+
+        response, sensor = move_response(system, result, args.dt or 1e-3)
+        plot_compare(args.plot, [(response.time, sensor, "sensor acceleration (absolute)")],
+                     "time (s)", "acceleration (m/s²)", f"{args.profile}, {args.angle}°")
+    data = result.to_dict()
+    if args.json:
+        _print_json(data)
+        return 0
+    for key, value in data.items():
+        print(f"  {key:<20} {value:.6g}")
+    return 0
+
+
 def _cmd_move(args) -> int:
     from .io import load_system
     from .metrics import residual_metrics
     from .motion import profile_from_notation
     from .simulate import simulate
+    from .systems.link import Link
 
-    model = load_system(args.model).linear_model()
+    system = load_system(args.model)
+    if isinstance(system, Link):
+        return _link_move(system, args)
+    if args.distance is None:
+        raise ResvibError("--distance: required for this model (travel d0, m)")
+    if args.timing_frequency is not None:
+        raise ResvibError("--timing-frequency: only for rotating links")
+    model = system.linear_model()
     profile = profile_from_notation(args.profile, args.distance, model.half_periods())
     if args.output is not None:
         model.output_index(args.output)
@@ -156,11 +185,21 @@ def _cmd_move(args) -> int:
 def _cmd_sweep(args) -> int:
     from .design import parse_range, sweep
     from .io import load_system
+    from .systems.link import Link, sweep_link
 
-    model = load_system(args.model).linear_model()
+    system = load_system(args.model)
+    model = system.linear_model()
     parameter, values = parse_range(args.vary)
-    result = sweep(model, args.distance, args.profile, parameter, values, args.residual,
-                   args.output)
+    if isinstance(system, Link):
+        if args.angle is None:
+            raise ResvibError(f"MODEL = {args.model!r} is a rotating link: give --angle DEG")
+        result = sweep_link(system, args.angle, args.profile, parameter, values,
+                            args.timing_frequency, args.residual)
+    else:
+        if args.distance is None:
+            raise ResvibError("--distance: required for this model (travel d0, m)")
+        result = sweep(model, args.distance, args.profile, parameter, values, args.residual,
+                       args.output)
     if args.csv or args.plot:
         import csv
         import os
@@ -180,7 +219,9 @@ def _cmd_sweep(args) -> int:
         if args.plot:
             from .plot import plot_spectrum
 
-            plot_spectrum(args.plot, [result], [args.profile], model.half_periods()[0],
+            half = (0.5 / args.timing_frequency if args.timing_frequency
+                    else float(model.half_periods()[0]))
+            plot_spectrum(args.plot, [result], [args.profile], half,
                           f"residual RMS versus {parameter}")
     if args.json:
         _print_json(result.to_dict())
@@ -189,6 +230,66 @@ def _cmd_sweep(args) -> int:
     for row in zip(result.values, result.v_max, result.rms_displacement,
                    result.rms_acceleration, strict=True):
         print(" ".join(f"{v:>12.6g}" for v in row))
+    return 0
+
+
+def _cmd_control(args) -> int:
+    from .io import load_system
+    from .link_control import PControl, controlled_moves, stability
+    from .systems.link import Link
+
+    system = load_system(args.model)
+    if not isinstance(system, Link):
+        raise ResvibError(f"MODEL = {args.model!r}: control needs a [link] model")
+    control = PControl(args.p, actuator=args.actuator, sensing=args.sensing,
+                       feedback=args.sign, bandwidth_hz=args.bandwidth,
+                       acceleration_gain=args.k)
+    verdict = stability(system, control)
+    result = controlled_moves(system, args.angle, [args.profile], [control],
+                              args.timing_frequency, args.residual)[0][0]
+    data = result.to_dict() | {"stability": verdict}
+    if args.json:
+        _print_json(data)
+        return 0
+    print(f"P control after the move, Kp = {args.p} ({args.actuator} actuator, "
+          f"{args.sensing} velocity, {args.sign} feedback)")
+    for key, value in data.items():
+        print(f"  {key:<20} {value}")
+    if not verdict["stable"]:
+        print(f"  UNSTABLE: worst pole {verdict['worst_pole']} 1/s")
+    return 0
+
+
+def _cmd_laminate(args) -> int:
+    from .io import parse_document, resolve_model
+    from .systems.link import laminate_from_document, laminate_summary
+
+    label, text = resolve_model(args.file)
+    laminate = laminate_from_document(parse_document(text, label), label)
+    data = laminate_summary(laminate)
+    if args.json:
+        _print_json(data)
+        return 0
+    for key, value in data.items():
+        print(f"  {key:<28} {value}")
+    return 0
+
+
+def _cmd_calibrate(args) -> int:
+    from .io import load_system
+    from .systems.link import calibrate_parameter
+
+    system = load_system(args.model)
+    _, result = calibrate_parameter(system, args.parameter, args.frequency, args.mode)
+    data = {"parameter": args.parameter, "value": result.value,
+            "frequency_hz": result.frequency_hz, "target_hz": result.target_hz,
+            "mode": args.mode, "evaluations": result.evaluations}
+    if args.json:
+        _print_json(data)
+        return 0
+    print(f"{args.parameter} = {result.value:.8g} gives f_{args.mode} = "
+          f"{result.frequency_hz:.8g} Hz (target {result.target_hz:g} Hz, "
+          f"{result.evaluations} modal analyses)")
     return 0
 
 
@@ -317,7 +418,11 @@ def build_parser() -> argparse.ArgumentParser:
                           description="Move the model's first input along a trapezoidal "
                           "profile and report the residual vibration of an output.")
     move.add_argument("model", metavar="MODEL")
-    move.add_argument("--distance", type=float, required=True, help="travel d0, m (or rad)")
+    move.add_argument("--distance", type=float, help="travel d0, m (chains)")
+    move.add_argument("--angle", type=float, help="joint rotation, degrees (links)")
+    move.add_argument("--timing-frequency", type=float, metavar="F",
+                      help="frequency (Hz) whose half period times t1h (links; default "
+                      "the model's f1)")
     move.add_argument("--profile", required=True,
                       help='thesis notation [t_acc,t_con,t_dec,t_m], e.g. "[*,0,2t1h,2]"')
     move.add_argument("--residual", type=float, default=4.0, help="window t_res, s (4)")
@@ -333,7 +438,10 @@ def build_parser() -> argparse.ArgumentParser:
                          description="Vary one profile time (marked T in --profile) and "
                          "compute the residual RMS of every case in closed form.")
     swp.add_argument("model", metavar="MODEL")
-    swp.add_argument("--distance", type=float, required=True, help="travel d0, m (or rad)")
+    swp.add_argument("--distance", type=float, help="travel d0, m (chains)")
+    swp.add_argument("--angle", type=float, help="joint rotation, degrees (links)")
+    swp.add_argument("--timing-frequency", type=float, metavar="F",
+                     help="frequency (Hz) whose half period times t1h (links)")
     swp.add_argument("--profile", required=True, help='e.g. "[*,0,T,2]" (T is varied)')
     swp.add_argument("--vary", required=True, help="NAME=START:STOP:N, e.g. t_dec=0.1:2:100")
     swp.add_argument("--residual", type=float, default=4.0, help="window t_res, s (4)")
@@ -371,6 +479,46 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--feedback", default="average")
     tune.add_argument("--json", action="store_true")
     tune.set_defaults(run=_cmd_tune)
+
+    ctl = sub.add_parser("control", help="P control after the move of a rotating link",
+                         description="A P controller on the average transverse velocity of "
+                         "the link, switched on at t_m, acting on the motor. The default "
+                         "actuator is a servo in velocity mode (a velocity source).")
+    ctl.add_argument("model", metavar="MODEL")
+    ctl.add_argument("--p", type=float, required=True, metavar="KP", help="gain, rad/m")
+    ctl.add_argument("--angle", type=float, required=True, help="joint rotation, degrees")
+    ctl.add_argument("--profile", required=True, help='thesis notation, e.g. "[*,0,t1h,1]"')
+    ctl.add_argument("--actuator", default="velocity",
+                     choices=["velocity", "velocity_loop", "acceleration"])
+    ctl.add_argument("--sensing", default="absolute", choices=["absolute", "relative"])
+    ctl.add_argument("--sign", default="negative", choices=["negative", "positive"],
+                     help="u = -Kp s (negative) or +Kp s")
+    ctl.add_argument("--bandwidth", type=float, default=100.0,
+                     help="velocity-loop bandwidth, Hz (velocity_loop)")
+    ctl.add_argument("--k", type=float, default=1.0,
+                     help="acceleration gain, 1/s (acceleration; the thesis' fitted "
+                     "reading is 0.1566 with --sensing relative --sign positive)")
+    ctl.add_argument("--timing-frequency", type=float, metavar="F")
+    ctl.add_argument("--residual", type=float, default=4.0, help="window t_res, s (4)")
+    ctl.add_argument("--json", action="store_true")
+    ctl.set_defaults(run=_cmd_control)
+
+    lam = sub.add_parser("laminate", help="classical lamination theory of a ply stack",
+                         description="A, B, D matrices and the narrow-beam and plate "
+                         "bending stiffnesses of a laminate ([laminate] or [link.laminate]).")
+    lam.add_argument("file", metavar="FILE", help="TOML file or built-in link model")
+    lam.add_argument("--json", action="store_true")
+    lam.set_defaults(run=_cmd_laminate)
+
+    cal = sub.add_parser("calibrate", help="fit one parameter to a measured frequency",
+                         description="Find the value of one scalar parameter (e.g. "
+                         "youngs_modulus) that gives a measured natural frequency.")
+    cal.add_argument("model", metavar="MODEL")
+    cal.add_argument("--parameter", required=True)
+    cal.add_argument("--frequency", type=float, required=True, help="measured, Hz")
+    cal.add_argument("--mode", type=int, default=1, help="1-based mode number (1)")
+    cal.add_argument("--json", action="store_true")
+    cal.set_defaults(run=_cmd_calibrate)
 
     rep = sub.add_parser("reproduce", help="a thesis result: published vs computed",
                          description="Reproduce a thesis table, figure or equation. "

@@ -1,9 +1,10 @@
 """TOML model files: read a physical description and build its system.
 
-A model file holds exactly one system table, ``[chain]`` or ``[beam]``. Unknown
+A model file holds exactly one system table, ``[chain]``, ``[beam]`` or ``[link]``
+(a rotating flexible link, :func:`resvib.systems.link.link_from_table`). Unknown
 tables or keys are errors that name the key and the file. A model argument is
 either a path or the name of a built-in model (``thesis-chain``,
-``thesis-cantilever``).
+``thesis-cantilever``, ``thesis-steel-link``, ``composite-0-90``, ``composite-45-45``).
 
 ``[beam]`` (a :class:`~resvib.systems.beam.Beam`)::
 
@@ -48,13 +49,15 @@ from .errors import ResvibError
 from .systems.beam import Beam
 from .systems.chain import Chain
 from .systems.frame import rayleigh_coefficients
+from .systems.link import BUILTIN_LINKS, Link, link_from_table
 
-__all__ = ["BUILTIN_MODELS", "load_system", "resolve_model", "parse_system"]
+__all__ = ["BUILTIN_MODELS", "load_system", "resolve_model", "parse_system", "parse_document"]
 
 #: built-in model name -> file in resvib/models/
 BUILTIN_MODELS = {
     "thesis-chain": "thesis_chain.toml",
     "thesis-cantilever": "thesis_cantilever.toml",
+    **BUILTIN_LINKS,
 }
 
 _CHAIN_KEYS = {"masses", "dampers", "springs", "name"}
@@ -63,7 +66,7 @@ _BEAM_KEYS = {
     "end_support", "rayleigh", "damping", "masses", "springs", "forces", "name",
 }
 _BEAM_REQUIRED = ("youngs_modulus", "density", "length", "width", "thickness", "elements")
-_SYSTEM_TABLES = ("chain", "beam")
+_SYSTEM_TABLES = ("chain", "beam", "link")
 
 
 def resolve_model(model: str | Path) -> tuple[str, str]:
@@ -93,21 +96,26 @@ def _check_keys(table: dict[str, Any], allowed: set[str], where: str, source: st
             )
 
 
-def parse_system(text: str, source: str = "<string>") -> Chain | Beam:
-    """Build the system described by TOML ``text`` (``source`` names it in errors)."""
+def parse_document(text: str, source: str = "<string>") -> dict[str, Any]:
+    """The TOML document ``text`` as a dict (``source`` names it in errors)."""
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ResvibError(f"{source}: malformed TOML ({exc})") from None
+
+
+def parse_system(text: str, source: str = "<string>") -> Chain | Beam | Link:
+    """Build the system described by TOML ``text`` (``source`` names it in errors)."""
+    data = parse_document(text, source)
     systems = [key for key in data if key in _SYSTEM_TABLES]
     for key in data:
         if key not in _SYSTEM_TABLES:
             raise ResvibError(
-                f"{source}: unknown table or key {key!r} (allowed: [chain], [beam])"
+                f"{source}: unknown table or key {key!r} (allowed: [chain], [beam], [link])"
             )
     if len(systems) != 1:
         raise ResvibError(
-            f"{source}: must hold exactly one system table such as [chain] or [beam]"
+            f"{source}: must hold exactly one system table: [chain], [beam] or [link]"
         )
     kind = systems[0]
     table = data[kind]
@@ -115,6 +123,8 @@ def parse_system(text: str, source: str = "<string>") -> Chain | Beam:
         raise ResvibError(f"{source}: {kind!r} must be a table, got {table!r}")
     if kind == "beam":
         return _parse_beam(table, source)
+    if kind == "link":
+        return link_from_table(table, source)
     _check_keys(table, _CHAIN_KEYS, "chain", source)
     for key in ("masses", "dampers", "springs"):
         if key not in table:
@@ -172,7 +182,7 @@ def _parse_beam(table: dict[str, Any], source: str) -> Beam:
         raise ResvibError(f"{source}: [beam] {exc}") from None
 
 
-def load_system(model: str | Path) -> Chain | Beam:
+def load_system(model: str | Path) -> Chain | Beam | Link:
     """Load a model file or built-in model name and build its system."""
     label, text = resolve_model(model)
     return parse_system(text, label)

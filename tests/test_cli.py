@@ -127,3 +127,41 @@ def test_step_and_tune_commands(capsys):
     data = json.loads(out)
     assert status == 0 and set(data) == {"Kp", "Ki", "Kd", "criterion_value", "SettlingTime",
                                          "Overshoot"}
+
+
+def test_link_commands(capsys):
+    status, out, _ = run(capsys, "move", "thesis-steel-link", "--angle", "90", "--profile",
+                         "[*,0,2t1h,2]", "--json")
+    data = json.loads(out)
+    assert status == 0 and data["omega_max"] == pytest.approx(np.pi / 2 / (2 - 0.5 * 2))
+    assert data["timing_frequency_hz"] == pytest.approx(3.1666, abs=1e-3)
+    status, out, _ = run(capsys, "move", "composite-0-90", "--angle", "90", "--profile",
+                         "[*,0,2t1h,2]", "--timing-frequency", "3.2386", "--json")
+    assert json.loads(out)["t_dec"] == pytest.approx(1 / 3.2386)
+    status, out, _ = run(capsys, "control", "thesis-steel-link", "--p", "0.5", "--angle", "90",
+                         "--profile", "[*,0,t1h,1]", "--json")
+    data = json.loads(out)
+    assert status == 0 and data["stability"]["stable"] and data["rms_on"] < data["rms_off"]
+    status, out, _ = run(capsys, "laminate", "composite-0-90", "--json")
+    assert status == 0 and json.loads(out)["thickness"] == pytest.approx(0.002)
+    status, out, _ = run(capsys, "calibrate", "thesis-cantilever", "--parameter",
+                         "youngs_modulus", "--frequency", "2.6", "--json")
+    data = json.loads(out)
+    assert data["frequency_hz"] == pytest.approx(2.6, rel=1e-8)
+    assert data["value"] == pytest.approx(68e9 * (2.6 / 2.50743) ** 2, rel=1e-3)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["move", "thesis-steel-link", "--profile", "[*,0,t1h,1]"], "give --angle DEG"),
+        (["move", "thesis-chain", "--profile", "[*,0,t1h,1]"], "--distance: required"),
+        (["control", "thesis-chain", "--p", "1", "--angle", "9", "--profile", "[*,0,t1h,1]"],
+         "control needs a [link] model"),
+        (["calibrate", "thesis-cantilever", "--parameter", "colour", "--frequency", "2"],
+         "parameter = 'colour'"),
+    ],
+)
+def test_link_command_errors(capsys, args, message):
+    status, _, err = run(capsys, *args)
+    assert status == 2 and message in err and err.count("\n") == 1
