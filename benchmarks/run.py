@@ -62,6 +62,7 @@ def bench_modes() -> None:
 def main() -> None:
     """Run every benchmark."""
     import beam
+    import cantilever
     import link
     import passive
 
@@ -69,6 +70,7 @@ def main() -> None:
         bench()
     passive.main()
     beam.main()
+    cantilever.main()
     link.main()
 
 

@@ -293,6 +293,69 @@ def _cmd_calibrate(args) -> int:
     return 0
 
 
+def _beam(args):
+    from .io import load_system
+    from .systems.beam import Beam
+
+    system = load_system(args.model)
+    if not isinstance(system, Beam):
+        raise ResvibError(f"MODEL = {args.model!r}: {args.command} needs a [beam] model")
+    return system
+
+
+def _beam_options(args) -> dict:
+    options = {"method": args.method, "modes": args.modes, "dt": args.dt, "gamma": args.gamma,
+               "t_end": args.t_end, "load": args.load}
+    if args.damping_ratio is not None:
+        options["damping_ratio"] = args.damping_ratio
+    return options
+
+
+def _cmd_impulse(args) -> int:
+    from .cantilever import impulse_response, plot_impulse
+
+    beam, gains = _beam(args), _gains(args.pid)
+    options = _beam_options(args)
+    method = options.pop("method")
+    on = impulse_response(beam, gains, args.at, method=method, **options)
+    summary = on.summary()
+    if args.plot:
+        off = impulse_response(beam, (0.0, 0.0, 0.0), args.at, method=method, **options)
+        plot_impulse(args.plot, [off, on], ["control off", f"control on, PID {args.pid}"],
+                     f"tip impulse, control force at {args.at * 1e3:g} mm")
+    if args.json:
+        _print_json(summary)
+        return 0
+    print(f"impulse at the tip, PID {args.pid} at Lc = {args.at * 1e3:g} mm ({method})")
+    for key, value in summary.items():
+        print(f"  {key:<18} {value}")
+    if not summary["stable"]:
+        print(f"  UNSTABLE: the discrete loop's spectral radius is "
+              f"{summary['spectral_radius']:.6g} > 1, so it never settles")
+    return 0
+
+
+def _cmd_place(args) -> int:
+    from .cantilever import parse_range, placement_sweep, plot_placement
+
+    beam, gains = _beam(args), _gains(args.pid)
+    positions = parse_range(args.range)
+    result = placement_sweep(beam, gains, positions, **_beam_options(args))
+    if args.csv:
+        result.to_csv(args.csv)
+    if args.plot:
+        plot_placement(args.plot, result, f"control-force position, PID {args.pid}")
+    if args.json:
+        _print_json(result.to_dict())
+        return 0
+    for criterion in ("settling", "rms"):
+        best = result.optimum(criterion)
+        print(f"optimum for {criterion}: " + ("no stable position" if best is None else
+                                              ", ".join(f"{k} {v}" for k, v in best.items())))
+    print(f"stable ranges (m): {result.stable_ranges()}")
+    return 0
+
+
 STEP_KEYS = ("SettlingTime", "SteadyStateError", "RMS", "Overshoot", "RiseTime", "PeakTime",
              "stable", "poles")
 
@@ -479,6 +542,38 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--feedback", default="average")
     tune.add_argument("--json", action="store_true")
     tune.set_defaults(run=_cmd_tune)
+
+    def beam_options(command) -> None:
+        command.add_argument("model", metavar="MODEL")
+        command.add_argument("--pid", metavar="KP,KI,KD", required=True)
+        command.add_argument("--method", default="newmark", choices=["newmark", "exact"])
+        command.add_argument("--modes", type=int, default=None,
+                             help="modal truncation: keep this many bending modes")
+        command.add_argument("--dt", type=float, default=0.02, help="control period, s")
+        command.add_argument("--gamma", type=float, default=0.0,
+                             help="Newmark amplitude decay (the thesis' reading: 0.0185)")
+        command.add_argument("--t-end", type=float, default=3.0, help="run length, s (3)")
+        command.add_argument("--load", default="consistent", choices=["consistent", "node"],
+                             help="force at Lc: consistent nodal load, or the nearest node")
+        command.add_argument("--damping-ratio", type=float, default=None,
+                             help="modal damping ratio added to every mode")
+        command.add_argument("--json", action="store_true")
+
+    imp = sub.add_parser("impulse", help="tip impulse of a beam under PID control at Lc",
+                         description="A 1 N tip force for one sample, then a PID on the tip "
+                         "displacement (reference 0) sets a transverse force at Lc.")
+    beam_options(imp)
+    imp.add_argument("--at", type=float, required=True, help="control position Lc, m")
+    imp.add_argument("--plot", metavar="FILE", help="write a PNG, control off and on")
+    imp.set_defaults(run=_cmd_impulse)
+
+    plc = sub.add_parser("place", help="sweep the control-force position along a beam",
+                         description="Settling time, RMS and stability for every Lc.")
+    beam_options(plc)
+    plc.add_argument("--range", required=True, help="START:STOP:N in m, e.g. 0.001:0.504:504")
+    plc.add_argument("--csv", metavar="FILE")
+    plc.add_argument("--plot", metavar="FILE")
+    plc.set_defaults(run=_cmd_place)
 
     ctl = sub.add_parser("control", help="P control after the move of a rotating link",
                          description="A P controller on the average transverse velocity of "

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -165,3 +166,28 @@ def test_link_commands(capsys):
 def test_link_command_errors(capsys, args, message):
     status, _, err = run(capsys, *args)
     assert status == 2 and message in err and err.count("\n") == 1
+
+
+def test_impulse_and_place_commands(capsys, tmp_path):
+    status, out, _ = run(capsys, "impulse", "thesis-cantilever", "--pid", "8,0.5,0.5", "--at",
+                         "0.168", "--json")
+    data = json.loads(out)
+    assert status == 0 and set(data) == {"SettlingTime", "RMS", "PeakDisplacement", "stable",
+                                         "spectral_radius"}
+    # the physical (gamma = 0) 50 Hz loop is unstable, so it never settles
+    assert data["stable"] is False and data["SettlingTime"] is None
+    status, out, _ = run(capsys, "impulse", "thesis-cantilever", "--pid", "8,0.5,0.5", "--at",
+                         "0.168", "--gamma", "0.0185", "--load", "node", "--json")
+    data = json.loads(out)
+    assert data["stable"] and data["SettlingTime"] == pytest.approx(0.985, abs=0.03)
+    beam = tmp_path / "beam.toml"
+    beam.write_text((Path(__file__).parent.parent / "resvib" / "models" /
+                     "thesis_cantilever.toml").read_text().replace("elements = 3",
+                                                                    "elements = 84"))
+    csv_file = tmp_path / "place.csv"
+    status, out, _ = run(capsys, "place", str(beam), "--pid", "8,0.5,0.5", "--range",
+                         "0.150:0.240:16", "--gamma", "0.0185", "--load", "node", "--json",
+                         "--csv", str(csv_file))
+    assert status == 0 and len(csv_file.read_text().splitlines()) == 17
+    status, _, err = run(capsys, "impulse", "thesis-chain", "--pid", "1,1,1", "--at", "0.1")
+    assert status == 2 and "needs a [beam] model" in err

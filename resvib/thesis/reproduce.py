@@ -142,6 +142,7 @@ def _load_all() -> None:
     from . import chain_results, passive_results  # noqa: F401, I001
     from . import control_results  # noqa: F401
     from . import beam_results  # noqa: F401
+    from . import cantilever_results  # noqa: F401
     from . import link_results  # noqa: F401
 
 
