@@ -211,20 +211,23 @@ def _csv(rep: Reproduction) -> str:
 def summary(reproductions: list[Reproduction]) -> str:
     """A plain-text count of how much of the thesis is reproduced, per result."""
     lines = [
-        "computed vs published: cells within 0.5 %, 2 %, 10 %; reading: cells whose thesis' "
-        "reading rounds to the published value",
+        "computed vs published: cells within 0.5 %, 2 %, 10 %; thesis' reading vs published: "
+        "cells that round to the printed value, and cells within 2 %",
         f"{'ID':<18} {'cells':>5} {'<=0.5%':>7} {'<=2%':>6} {'<=10%':>6} {'worst':>10} "
-        f"{'reading':>9}",
+        f"{'reading':>9} {'read<=2%':>9}",
     ]
     for rep in reproductions:
         devs = [abs(c.deviation) for c in rep.cells if c.deviation is not None]
         worst = f"{100 * max(devs):.2f}%" if devs else "–"
-        readings = [c.reading_matches for c in rep.cells if c.reading_matches is not None]
-        reading = f"{sum(readings)}/{len(readings)}" if readings else "–"
+        judged = [c for c in rep.cells if c.reading_matches is not None]
+        reading = f"{sum(c.reading_matches for c in judged)}/{len(judged)}" if judged else "–"
+        close = [c for c in judged if c.published and
+                 abs(c.thesis_reading - c.published) <= 0.02 * abs(c.published)]
+        near = f"{len(close)}/{len(judged)}" if judged else "–"
         lines.append(
             f"{rep.id:<18} {len(rep.cells):>5} {sum(d <= 0.005 for d in devs):>7} "
             f"{sum(d <= 0.02 for d in devs):>6} {sum(d <= 0.10 for d in devs):>6} {worst:>10} "
-            f"{reading:>9}"
+            f"{reading:>9} {near:>9}"
         )
     return "\n".join(lines)
 
