@@ -84,7 +84,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ResvibError, check_finite, check_nonnegative, check_positive
-from .feedback import rms, settling_time
+from .metrics import rms, settling_time
 from .model import LinearModel
 from .stepping import newmark_coefficients
 from .systems.beam import Beam

@@ -1,5 +1,5 @@
 """Active control: PID inside the Newmark time stepping, the analytic closed loop,
-step metrics, stability, optimal PID gains and an LQR benchmark (thesis 2.4).
+stability, optimal PID gains and an LQR benchmark (thesis 2.4).
 
 The loop (thesis Figure 2.13) closes around any :class:`~resvib.model.LinearModel`:
 an *actuator* input (for the chain: the base displacement ``z``, m), a *sensor* that is
@@ -24,9 +24,9 @@ with Kp (m/m), Ki (1/s) and Kd (s) for a displacement actuator and sensor.
     The continuous closed loop (eq. 2.42, physically consistent: the actuator acts
     through all its input matrices in the loop too) as a python-control state space;
     for chains the step response comes from ``Chain.closed_loop`` (SymPy-generated).
-``step_metrics``
-    Step-response figures with python-control ``step_info`` key names and conventions,
-    or the thesis conventions that reproduce Tables 2.4-2.5 (:data:`CONVENTIONS`).
+``resvib.metrics.step_metrics``
+    Step-response figures (python-control ``step_info`` names and conventions, or the
+    thesis conventions that reproduce Tables 2.4-2.5) live in :mod:`resvib.metrics`.
 ``tune_pid`` / ``lqr_benchmark`` / ``compare_controllers``
     Optimal PID gains by CasADi/IPOPT on the closed-loop model (multi-start), and LQR
     state feedback with integral action as the benchmark.
@@ -51,6 +51,12 @@ import casadi as ca
 import numpy as np
 
 from .errors import ResvibError, check_finite, check_nonnegative, check_positive
+from .metrics import (
+    StepMetrics,
+    itae,
+    settling_time,
+    step_metrics,
+)
 from .model import LinearModel
 from .motion import PiecewisePolynomial, step_pulse
 from .simulate import Response, time_grid
@@ -58,13 +64,10 @@ from .stepping import factor_spd, newmark_coefficients
 from .systems.chain import Chain, feedback_weights
 
 __all__ = [
-    "CONVENTIONS",
     "AnalyticStep",
-    "Conventions",
     "LQRResult",
     "LoopResponse",
     "StabilityReport",
-    "StepMetrics",
     "TuneResult",
     "analytic_step",
     "closed_loop_poles",
@@ -72,21 +75,13 @@ __all__ = [
     "closed_loop_transfer",
     "compare_controllers",
     "default_dt",
-    "itae",
     "lqr_benchmark",
     "newmark_pid_map",
-    "overshoot",
-    "peak_time",
     "pid_newmark",
-    "rise_time",
-    "rms",
     "sensor_weights",
-    "settling_time",
     "stability",
-    "step_metrics",
     "step_reference",
     "step_summary",
-    "steady_state_value",
     "tune_pid",
     "tune_summary",
 ]
@@ -820,302 +815,6 @@ def analytic_step(
     stable = bool(poles.size == 0 or np.max(poles.real) < _stability_tolerance(poles))
     dc = float(np.real(np.atleast_1d(control.dcgain(system)).reshape(-1)[0])) if stable else np.nan
     return AnalyticStep(times, y, actuator_signal, poles, dc, system)
-
-
-# ================================================================== metrics
-@dataclass(frozen=True)
-class Conventions:
-    """How the step metrics are defined.
-
-    Attributes
-    ----------
-    name : str
-        Label.
-    final_value : {'dcgain', 'last', 'window'}
-        SteadyStateValue: the closed loop's DC gain where known (python-control's
-        ``step_info`` on a system), the last sample (``step_info`` on data), or the mean
-        over the last ``final_window`` seconds (thesis).
-    final_window : float
-        Window for ``'window'``, s.
-    settling_threshold : float
-        Band half-width relative to |final value| (0.02).
-    settling_side : {'both', 'below'}
-        'both': the last exit from final*(1 +- threshold) (python-control). 'below':
-        the last time the output is below final*(1 - threshold) (what reproduces the
-        thesis' t_s; its "stays within 2 %" is not applied above the band).
-    overshoot_relative_to : {'final', 'reference'}
-        100 (max - final)/final (python-control) or 100 (max - final)/reference (thesis,
-        reported only when the output exceeds the reference, else None).
-    rise_time_limits : (float, float)
-        Fractions of the final value between which RiseTime is measured.
-    """
-
-    name: str
-    final_value: str = "dcgain"
-    final_window: float = 5.0
-    settling_threshold: float = 0.02
-    settling_side: str = "both"
-    overshoot_relative_to: str = "final"
-    rise_time_limits: tuple[float, float] = (0.1, 0.9)
-
-
-#: Named metric conventions: python-control ``step_info`` and the thesis (Tables 2.4-2.5).
-CONVENTIONS: dict[str, Conventions] = {
-    "python-control": Conventions("python-control"),
-    "thesis": Conventions(
-        "thesis", final_value="window", final_window=5.0, settling_side="below",
-        overshoot_relative_to="reference",
-    ),
-}
-
-
-def _conventions(conventions: str | Conventions) -> Conventions:
-    if isinstance(conventions, Conventions):
-        return conventions
-    if conventions not in CONVENTIONS:
-        raise ResvibError(
-            f"conventions = {conventions!r}: must be one of {', '.join(CONVENTIONS)}"
-        )
-    return CONVENTIONS[conventions]
-
-
-def _series(time, y) -> tuple[np.ndarray, np.ndarray]:
-    t = np.asarray(time, dtype=float).reshape(-1)
-    values = np.asarray(y, dtype=float).reshape(-1)
-    if t.size != values.size or t.size < 2:
-        raise ResvibError(
-            f"time and output have {t.size} and {values.size} samples: must be equal and >= 2"
-        )
-    return t, values
-
-
-def steady_state_value(time, y, window: float | None = None) -> float:
-    """Final value: the mean of y over the last ``window`` seconds, or the last sample.
-
-    Parameters
-    ----------
-    time, y : array_like
-        Samples (s, output units).
-    window : float, optional
-        Averaging window, s; None takes the last sample.
-
-    Returns
-    -------
-    float
-    """
-    t, values = _series(time, y)
-    if window is None:
-        return float(values[-1])
-    window = check_positive("final_window", window)
-    return float(np.mean(values[t >= t[-1] - window]))
-
-
-def settling_time(time, y, final: float, threshold: float = 0.02,
-                  side: str = "both") -> float | None:
-    """Time after which y stays in the band around ``final`` (last exit), s.
-
-    Parameters
-    ----------
-    time, y : array_like
-        Samples.
-    final : float
-        Final value.
-    threshold : float
-        Band half-width relative to |final|.
-    side : {'both', 'below'}
-        'both': |y - final| < threshold |final|; 'below': y > (1 - threshold) final.
-
-    Returns
-    -------
-    float or None
-        The first sample time after the last one outside the band (python-control
-        convention), 0 if never outside, None if not settled (or final not finite/0).
-    """
-    t, values = _series(time, y)
-    if final is None or not math.isfinite(final) or final == 0.0:
-        return None
-    if side == "both":
-        outside = np.abs(values / final - 1.0) >= threshold
-    elif side == "below":
-        outside = values / final < 1.0 - threshold
-    else:
-        raise ResvibError(f"side = {side!r}: must be 'both' or 'below'")
-    index = np.nonzero(outside)[0]
-    if index.size == 0:
-        return 0.0
-    settled = int(index[-1]) + 1
-    if settled >= t.size:
-        return None
-    return float(t[settled])
-
-
-def rise_time(time, y, final: float, limits: tuple[float, float] = (0.1, 0.9)) -> float | None:
-    """Time from first reaching limits[0]*final to first reaching limits[1]*final, s."""
-    t, values = _series(time, y)
-    if final is None or not math.isfinite(final) or final == 0.0:
-        return None
-    sign = np.sign(final)
-    lower = np.nonzero(sign * (values - limits[0] * final) >= 0)[0]
-    upper = np.nonzero(sign * (values - limits[1] * final) >= 0)[0]
-    if lower.size == 0 or upper.size == 0:
-        return None
-    return float(t[upper[0]] - t[lower[0]])
-
-
-def peak_time(time, y) -> float:
-    """Time of the peak |y|, s (python-control ``PeakTime``)."""
-    t, values = _series(time, y)
-    return float(t[int(np.argmax(np.abs(values)))])
-
-
-def overshoot(y, final: float, reference: float | None = None) -> float | None:
-    """Percent overshoot.
-
-    Parameters
-    ----------
-    y : array_like
-        Output samples.
-    final : float
-        Final value.
-    reference : float, optional
-        None: 100 (max - final)/|final|, 0 if the output never exceeds the final value
-        (python-control). A number: the thesis' 100 (max - final)/|reference|, None
-        where the output never exceeds the reference (its "-" cells).
-
-    Returns
-    -------
-    float or None
-        Percent.
-    """
-    values = np.asarray(y, dtype=float).reshape(-1)
-    if final is None or not math.isfinite(final):
-        return None
-    if reference is None:
-        if final == 0.0:
-            return None
-        peak = float(np.max(np.sign(final) * values))
-        excess = abs(peak) - abs(final)
-        return float(abs(100.0 * excess / final)) if excess > 0 else 0.0
-    if reference == 0.0:
-        return None
-    peak = float(np.max(np.sign(reference) * values)) * np.sign(reference)
-    if abs(peak) <= abs(reference):
-        return None
-    return float(100.0 * (peak - final) / abs(reference))
-
-
-def rms(y) -> float:
-    """Root mean square of the samples (over the whole run), output units."""
-    values = np.asarray(y, dtype=float).reshape(-1)
-    return float(np.sqrt(np.mean(values**2)))
-
-
-def itae(time, y, reference: float = 1.0) -> float:
-    """Integral of t |r - y| dt by the trapezoidal rule, output units x s^2."""
-    t, values = _series(time, y)
-    return float(np.trapezoid(t * np.abs(reference - values), t))
-
-
-@dataclass(frozen=True)
-class StepMetrics:
-    """Step-response figures (python-control ``step_info`` key names).
-
-    Attributes
-    ----------
-    SettlingTime : float or None
-        s; None if not settled within the run or not stable.
-    SteadyStateError : float or None
-        reference - SteadyStateValue (output units).
-    RMS : float or None
-        RMS of the output over the run.
-    Overshoot : float or None
-        Percent (see :class:`Conventions`).
-    RiseTime, PeakTime : float or None
-        s.
-    SteadyStateValue : float or None
-        Final value of the output.
-    Peak : float or None
-        max |y|.
-    conventions : str
-        Name of the conventions used.
-    """
-
-    SettlingTime: float | None
-    SteadyStateError: float | None
-    RMS: float | None
-    Overshoot: float | None
-    RiseTime: float | None
-    PeakTime: float | None
-    SteadyStateValue: float | None
-    Peak: float | None
-    conventions: str
-
-    def to_dict(self) -> dict:
-        """The metrics as a plain dict (python-control key names)."""
-        return {k: getattr(self, k) for k in (
-            "SettlingTime", "SteadyStateError", "RMS", "Overshoot", "RiseTime", "PeakTime",
-            "SteadyStateValue", "Peak")}
-
-
-def step_metrics(
-    time,
-    y,
-    *,
-    reference: float = 1.0,
-    conventions: str | Conventions = "python-control",
-    final_value: float | None = None,
-    stable: bool = True,
-) -> StepMetrics:
-    """Step-response metrics of samples y(t).
-
-    Parameters
-    ----------
-    time, y : array_like
-        Samples (s, output units) from t = 0.
-    reference : float
-        Step height.
-    conventions : str or Conventions
-        ``"python-control"`` or ``"thesis"`` (see :data:`CONVENTIONS`).
-    final_value : float, optional
-        The final value to use for ``final_value='dcgain'`` conventions (e.g. the DC
-        gain of the closed loop); without it the last sample is used.
-    stable : bool
-        False for a loop that is not asymptotically stable (unstable, or marginal
-        such as an undamped plant without D action): SettlingTime and
-        SteadyStateError are None, never a number read from a signal that does not
-        settle; the other figures describe the samples as they are.
-        :func:`step_summary` reports no figure at all for such a loop.
-
-    Returns
-    -------
-    StepMetrics
-    """
-    conv = _conventions(conventions)
-    t, values = _series(time, y)
-    if not np.all(np.isfinite(values)):
-        return StepMetrics(None, None, None, None, None, None, None, None, conv.name)
-    if conv.final_value == "window":
-        final = steady_state_value(t, values, conv.final_window)
-    elif conv.final_value == "dcgain" and final_value is not None:
-        final = float(final_value)
-    else:
-        final = float(values[-1])
-    ts = settling_time(t, values, final, conv.settling_threshold, conv.settling_side)
-    if not stable:
-        ts = None
-    os_ = overshoot(values, final,
-                    reference if conv.overshoot_relative_to == "reference" else None)
-    return StepMetrics(
-        SettlingTime=ts,
-        SteadyStateError=float(reference - final) if stable else None,
-        RMS=rms(values),
-        Overshoot=os_,
-        RiseTime=rise_time(t, values, final, conv.rise_time_limits),
-        PeakTime=peak_time(t, values),
-        SteadyStateValue=final,
-        Peak=float(np.max(np.abs(values))),
-        conventions=conv.name,
-    )
 
 
 # ================================================================== stability

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from resvib import feedback as fb
+from resvib import metrics as mt
 from resvib.thesis import control_results, published_control, reproduce
 from resvib.thesis.chain_results import thesis_chain
 
@@ -75,7 +76,7 @@ def test_public_thesis_conventions_reproduce_table_2_4_rows():
     for entry in published_control.TABLE_2_4[4:]:  # the PD and PID rows
         response = fb.pid_newmark(chain, entry["gains"], t_end=60.0, dt=1e-3,
                                   input_derivatives=False)
-        m = fb.step_metrics(response.time, response.output("x4"), conventions="thesis")
+        m = mt.step_metrics(response.time, response.output("x4"), conventions="thesis")
         assert m.SettlingTime == pytest.approx(entry["ts"][0], rel=0.005)
         assert m.RMS == pytest.approx(entry["rms"][0], rel=0.005)
         assert m.Overshoot == pytest.approx(entry["overshoot"][0], rel=0.005)
@@ -83,10 +84,10 @@ def test_public_thesis_conventions_reproduce_table_2_4_rows():
 
 def test_undamped_analytic_keeps_c1_in_the_numerator():
     t, y = control_results.thesis_analytic(False, (0.5, 3.0, 0.2))
-    m = fb.step_metrics(t, y, conventions="thesis")
+    m = mt.step_metrics(t, y, conventions="thesis")
     assert m.Overshoot == pytest.approx(101.81, abs=0.01)
     t0, y0 = control_results.physical_analytic(False, (0.5, 3.0, 0.2))
-    assert fb.step_metrics(t0, y0, conventions="thesis").Overshoot < 101.75  # c1 = 0
+    assert mt.step_metrics(t0, y0, conventions="thesis").Overshoot < 101.75  # c1 = 0
 
 
 def test_reproductions_are_registered_and_draw(tmp_path):

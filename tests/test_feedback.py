@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from resvib import feedback as fb
+from resvib import metrics as mt
 from resvib.errors import ResvibError
 from resvib.model import LinearModel
 from resvib.simulate import Response
@@ -165,7 +166,7 @@ def test_python_control_conventions_match_step_info():
     t = np.linspace(0.0, 8.0, 8001)
     y = np.asarray(control.step_response(system, t).outputs).reshape(-1)
     info = control.step_info(y, t, yfinal=1.0)
-    m = fb.step_metrics(t, y, final_value=1.0)
+    m = mt.step_metrics(t, y, final_value=1.0)
     for key in ("SettlingTime", "RiseTime", "Overshoot", "PeakTime", "SteadyStateValue",
                 "Peak"):
         assert getattr(m, key) == pytest.approx(info[key], rel=1e-12), key
@@ -174,13 +175,13 @@ def test_python_control_conventions_match_step_info():
 def test_thesis_overshoot_and_settling_conventions():
     t = np.linspace(0.0, 10.0, 1001)
     y = 0.5 * (1.0 - np.exp(-t) * np.cos(5 * t))  # final 0.5, peak below the step
-    thesis = fb.step_metrics(t, y, conventions="thesis")
+    thesis = mt.step_metrics(t, y, conventions="thesis")
     assert thesis.Overshoot is None  # the thesis' "-": never above the unit step
-    assert fb.step_metrics(t, y).Overshoot > 0  # relative to the final value
+    assert mt.step_metrics(t, y).Overshoot > 0  # relative to the final value
     # 'below': only excursions under 98 % of the final value count
     spike = np.where((t > 3.0) & (t < 3.2), 1.1, 1.0)
-    assert fb.settling_time(t, spike, 1.0, side="below") == 0.0
-    assert fb.settling_time(t, spike, 1.0, side="both") == pytest.approx(3.2)
+    assert mt.settling_time(t, spike, 1.0, side="below") == 0.0
+    assert mt.settling_time(t, spike, 1.0, side="both") == pytest.approx(3.2)
 
 
 # ----------------------------------------------------------------- stability
@@ -244,8 +245,8 @@ def test_step_summary_keys_and_values(chain):
     (lambda c: fb.tune_pid(c, "speed"), "criterion"),
     (lambda c: fb.tune_pid(c, "itae", max_overshoot=-5), "max_overshoot"),
     (lambda c: fb.tune_pid(c, bounds=((0, 1), (2, 1), (0, 1))), r"bounds\[Ki\]"),
-    (lambda c: fb.step_metrics([0, 1], [0, 1, 2]), "samples"),
-    (lambda c: fb.step_metrics([0, 1], [0, 1], conventions="matlab"), "conventions"),
+    (lambda c: mt.step_metrics([0, 1], [0, 1, 2]), "samples"),
+    (lambda c: mt.step_metrics([0, 1], [0, 1], conventions="matlab"), "conventions"),
 ])
 def test_bad_input_names_the_parameter(chain, call, word):
     with pytest.raises(ResvibError, match=word):
@@ -255,7 +256,7 @@ def test_bad_input_names_the_parameter(chain, call, word):
 # ---------------------------------------------------------------- tuning, LQR
 def _simulated_itae(chain, gains, dt=1e-3, horizon=10.0):
     response = fb.pid_newmark(chain, gains, t_end=horizon, dt=dt)
-    return fb.itae(response.time, response.output())
+    return mt.itae(response.time, response.output())
 
 
 def test_tuned_pid_beats_the_thesis_gains_on_itae_in_simulation(chain):
@@ -272,7 +273,7 @@ def test_tuned_pid_beats_the_thesis_gains_on_itae_in_simulation(chain):
 
 def _simulated_metrics(chain, gains, dt=5e-4):
     response = fb.pid_newmark(chain, gains, t_end=20.0, dt=dt)
-    return fb.step_metrics(response.time, response.output(), final_value=1.0)
+    return mt.step_metrics(response.time, response.output(), final_value=1.0)
 
 
 def test_tuned_pid_beats_the_thesis_gains_on_settling_time_in_simulation(chain):

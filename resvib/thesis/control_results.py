@@ -32,7 +32,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .. import feedback
+from .. import feedback, metrics
 from . import published_control as published
 from .chain_results import thesis_chain
 from .reproduce import Reproduction, register
@@ -48,11 +48,11 @@ T_END = 60.0
 DT = 1e-3
 
 #: Metric definitions of the thesis text (two-sided band) and of its printed numbers.
-TEXT_CONVENTIONS = feedback.Conventions(
+TEXT_CONVENTIONS = metrics.Conventions(
     "thesis text", final_value="window", final_window=5.0, settling_side="both",
     overshoot_relative_to="reference",
 )
-READING_CONVENTIONS = feedback.CONVENTIONS["thesis"]
+READING_CONVENTIONS = metrics.CONVENTIONS["thesis"]
 
 _LABELS = {"ts": "t_s (s)", "ess": "e_ss", "rms": "RMS", "overshoot": "overshoot %"}
 _METHODS = ("Newmark", "analytic")
@@ -124,7 +124,7 @@ def thesis_newmark(damped: bool, gains, t_end: float = T_END, dt: float = DT):
 
 
 def _metrics(times, y, conventions, stable: bool) -> dict[str, float | None]:
-    m = feedback.step_metrics(times, y, conventions=conventions, stable=stable)
+    m = metrics.step_metrics(times, y, conventions=conventions, stable=stable)
     return {"ts": m.SettlingTime, "ess": m.SteadyStateError, "rms": m.RMS,
             "overshoot": m.Overshoot}
 
@@ -392,7 +392,7 @@ def _figure_cells(rep: Reproduction, damped: bool, gains, t_end: float = 10.0) -
     report = feedback.stability(chain, gains, dt=DT, input_derivatives=False)
     t_a, y_a = thesis_analytic(damped, gains, T_END)
     t_n, y_n = thesis_newmark(damped, gains, T_END)
-    m = feedback.step_metrics(t_a, y_a, conventions=READING_CONVENTIONS)
+    m = metrics.step_metrics(t_a, y_a, conventions=READING_CONVENTIONS)
     gap = float(np.max(np.abs(y_n - np.interp(t_n, t_a, y_a))))
     label = _row_label(gains)
     rep.add(label, "peak of x4 (analytic)", None, float(np.max(y_a)))
