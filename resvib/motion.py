@@ -795,7 +795,12 @@ def parse_profile_times(
     """
     if not isinstance(text, str):
         raise ResvibError(f"text = {text!r}: must be a string like '[*,0,2t1h,2]'")
-    periods = [check_positive(f"half_periods[{i}]", h) for i, h in enumerate(half_periods)]
+    periods = []
+    for i, h in enumerate(half_periods):
+        value = float(h)
+        if not value > 0.0:  # inf is allowed: a mode that does not oscillate
+            raise ResvibError(f"half_periods[{i}] = {h!r}: must be positive")
+        periods.append(value)
     body = text.strip()
     if body.startswith("["):
         if not body.endswith("]"):
@@ -835,6 +840,9 @@ def _parse_entry(text: str, name: str, entry: str, periods: list[float]) -> floa
                 f"{where}: refers to t{j}h but only {len(periods)} half period(s) given"
             )
         value = k * periods[j - 1]
+        if math.isinf(periods[j - 1]):
+            raise ResvibError(f"{where}: mode {j} does not oscillate (overdamped or rigid), "
+                              "so it has no half period")
     else:
         raise ResvibError(f"{where}: cannot be read; use '*', a number of seconds or '<k>t<j>h'")
     if not math.isfinite(value):

@@ -513,3 +513,12 @@ def test_docstring_examples() -> None:
     result = doctest.testmod(motion, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 10
     assert result.failed == 0
+
+
+def test_half_periods_may_hold_a_mode_that_does_not_oscillate():
+    """An overdamped or rigid mode has t_jh = inf: allowed in the list, an error if used."""
+    from resvib.motion import parse_profile_times
+
+    assert parse_profile_times("[*,0,2t1h,2]", [0.1, float("inf")])[2] == pytest.approx(0.2)
+    with pytest.raises(ResvibError, match="mode 2 does not oscillate"):
+        parse_profile_times("[*,0,t2h,2]", [0.1, float("inf")])
