@@ -244,7 +244,12 @@ def write_report(reproductions: list[Reproduction], out_dir: str | Path) -> list
     try:
         index = ["# resvib reproduction report\n\n",
                  "Published thesis values beside values computed by resvib. ",
-                 "Deviation = (computed - published)/|published|.\n\n```\n",
+                 "Deviation = (computed - published)/|published|. `computed` is always the "
+                 "quantity the thesis names, computed the physically right way; where the "
+                 "thesis evidently computed something else (a single sample instead of an "
+                 "RMS, a different loop, a fitted setting), resvib's computation of that "
+                 "`thesis' reading` is shown beside it, and each result's notes say which "
+                 "cells match under which reading and why.\n\n```\n",
                  summary(reproductions), "\n```\n\n"]
         for rep in reproductions:
             figure_files = []
