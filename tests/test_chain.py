@@ -155,3 +155,13 @@ def test_random_chains_are_well_posed(params):
     assert np.all(np.linalg.eigvalsh(model.K) > 0)  # grounded through k1 > 0
     f = model.modes().natural_frequencies_hz
     assert np.all(f > 0) and np.all(np.diff(f) >= 0)
+
+
+def test_eq_2_46_is_a_p_only_loop_of_the_thesis_variant():
+    from resvib.thesis import reproduce
+
+    rep = reproduce.run("eq-2.46")
+    off = [c.column for c in rep.cells if not c.reading_matches]
+    assert off == ["s^0"]  # the printed 3.6e10 for 3.6e12
+    assert any(not c.reading_matches is False and c.deviation and abs(c.deviation) > 0.02
+               for c in rep.cells)  # the physical loop differs in the damper terms

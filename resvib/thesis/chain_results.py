@@ -130,3 +130,34 @@ def _eq_2_44(rep: Reproduction) -> None:
         f"The printed polynomials are {scale} x N_i(s) and {scale} x det(s^2 M + s C + K) "
         "(m_i = 1 kg); eq. 2.45 is printed to four significant figures."
     )
+
+
+@register("eq-2.46", "Closed-loop X4(s) of the damped chain as printed (a P-only loop, x250)")
+def _eq_2_46(rep: Reproduction) -> None:
+    chain = thesis_chain()
+    weights = feedback_weights("average", chain.n)
+    scale = published.EQ_2_44_SCALE
+    gains = (0.5, 0.0, 0.0)  # what the printed coefficients are (the text says 10, 5, 0.5)
+
+    def loop(feedback_damping: bool):
+        nums, den = generated.CLOSED_LOOP[4](chain.masses, chain.dampers, chain.springs, gains,
+                                             weights, None if feedback_damping else 0.0)
+        # the loop polynomials carry a factor s (Ki = 0): drop it, X4 = H_CL / s
+        return nums[3][:-1], den[:-1]
+
+    physical, variant = loop(True), loop(False)
+    for label, table, index in (("numerator", published.EQ_2_46_NUMERATOR, 0),
+                                ("denominator / s", published.EQ_2_46_DENOMINATOR, 1)):
+        for power in sorted(table, reverse=True):
+            rep.add(f"X4(s) {label}", f"s^{power}", table[power],
+                    scale * _coefficient(physical[index], power),
+                    thesis_reading=scale * _coefficient(variant[index], power))
+    rep.notes += [
+        "The printed polynomials are not those of Kp = 10, Ki = 5, Kd = 0.5 (the caption): "
+        "they are a P-only loop with Kp = 0.5 (the numerator 144 = 250 x 1.5 x 0.768 x Kp fixes "
+        "Kp), scaled by 250 like eq. 2.44-2.45.",
+        "computed: eq. 2.42 as printed (c1 s + k1 in the numerator and the feedback path); "
+        "thesis' reading: c1 s + k1 in the numerator only, which matches every printed "
+        "coefficient except the constant term, printed 3.6e10 for 3.6e12 (a typo: 250 x "
+        "(k1 k2 k3 k4 + k1 Kp k2 k3 k4) = 3.6e12).",
+    ]
