@@ -163,5 +163,5 @@ def test_eq_2_46_is_a_p_only_loop_of_the_thesis_variant():
     rep = reproduce.run("eq-2.46")
     off = [c.column for c in rep.cells if not c.reading_matches]
     assert off == ["s^0"]  # the printed 3.6e10 for 3.6e12
-    assert any(not c.reading_matches is False and c.deviation and abs(c.deviation) > 0.02
+    assert any(c.reading_matches and c.deviation and abs(c.deviation) > 0.02
                for c in rep.cells)  # the physical loop differs in the damper terms
