@@ -9,15 +9,14 @@ when ``openseespy`` is importable. The results must agree to 1e-7 relative.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import scipy.linalg
+from timing import best_of
 
 from resvib import Beam
 from resvib.motion import PiecewisePolynomial
 from resvib.simulate import forcing, input_signals, time_grid
-from resvib.stepping import newmark, newmark_coefficients
+from resvib.stepping import newmark, newmark_coefficients, newmark_update
 
 __all__ = ["main", "dense_newmark", "opensees_newmark"]
 
@@ -29,29 +28,29 @@ BEAM = Beam(68e9, 2800, 0.504, 0.0254, 0.0008, ELEMENTS, name="benchmark cantile
 PULSE = PiecewisePolynomial([0.0, 1e-3, 2e-3], [[1.0], [0.0]])
 
 
-def dense_newmark(model, inputs, times) -> np.ndarray:
-    """The same Newmark recursion (gamma = 0), a dense Cholesky solve every step.
+def dense_newmark(model, inputs, times, gamma: float = 0.0) -> np.ndarray:
+    """The same Newmark recursion, the effective stiffness factored and solved every step.
 
-    The effective stiffness is factored (``scipy.linalg.cho_factor``) and solved at every
-    step, as a naive implementation does.
+    The baseline of a naive implementation: ``scipy.linalg.cho_factor`` on the dense
+    a0 M + a1 C + K at every step, then resvib's own step (:func:`newmark_update`).
     """
-    h = float(times[1] - times[0])
-    a0, a1, a2, a3, a4, a5, a6, a7 = newmark_coefficients(h, 0.0)
+    coefficients = newmark_coefficients(float(times[1] - times[0]), gamma)
+    a0, a1 = coefficients[:2]
     mass, damping, stiffness = model.M, model.C, model.K
     u = forcing(model, input_signals(model, inputs), times)
     keff = a0 * mass + a1 * damping + stiffness
+
+    def solve(rhs):
+        factor = scipy.linalg.cho_factor(keff, check_finite=False)
+        return scipy.linalg.cho_solve(factor, rhs, check_finite=False)
+
     n = model.n_dof
     q = np.zeros((times.size, n))
     q_n, qd_n = np.zeros(n), np.zeros(n)
     qdd_n = np.linalg.solve(mass, u[0] - damping @ qd_n - stiffness @ q_n)
     for k in range(1, times.size):
-        rhs = u[k] + mass @ (a0 * q_n + a2 * qd_n + a3 * qdd_n)
-        rhs += damping @ (a1 * q_n + a4 * qd_n + a5 * qdd_n)
-        factor = scipy.linalg.cho_factor(keff, check_finite=False)
-        q_next = scipy.linalg.cho_solve(factor, rhs, check_finite=False)
-        qdd_next = a0 * (q_next - q_n) - a2 * qd_n - a3 * qdd_n
-        qd_n = qd_n + a6 * qdd_n + a7 * qdd_next
-        q_n, qdd_n = q_next, qdd_next
+        q_n, qd_n, qdd_n = newmark_update(coefficients, solve, mass, damping, q_n, qd_n, qdd_n,
+                                          u[k])
         q[k] = q_n
     return q
 
@@ -96,13 +95,6 @@ def opensees_newmark(beam: Beam, times) -> np.ndarray | None:
     return tip
 
 
-def _best(function, repeat: int):
-    best, result = np.inf, None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = function()
-        best = min(best, time.perf_counter() - start)
-    return best, result
 
 
 def main() -> None:
@@ -111,9 +103,9 @@ def main() -> None:
     times = time_grid(STEPS * DT, DT)
     assert times.size == STEPS + 1 and model.n_dof == 3 * ELEMENTS
     row = model.output_matrix[model.output_index("tip_y")]
-    t_resvib, response = _best(lambda: newmark(model, {"F_tip": PULSE}, times), 3)
+    t_resvib, response = best_of(lambda: newmark(model, {"F_tip": PULSE}, times), 3)
     tip = response.q @ row
-    t_dense, q_dense = _best(lambda: dense_newmark(model, {"F_tip": PULSE}, times), 1)
+    t_dense, q_dense = best_of(lambda: dense_newmark(model, {"F_tip": PULSE}, times), 1)
     tip_dense = q_dense @ row
     scale = np.abs(tip_dense).max()
     error = np.abs(tip - tip_dense).max() / scale
@@ -123,7 +115,7 @@ def main() -> None:
     print(f"  candidate resvib newmark (banded Cholesky) {t_resvib:9.3f} s   speed-up "
           f"{t_dense / t_resvib:7.1f}x   max relative difference {error:.1e} (limit 1e-7)")
     assert error < 1e-7, error
-    t_ops, tip_ops = _best(lambda: opensees_newmark(BEAM, times), 1)
+    t_ops, tip_ops = best_of(lambda: opensees_newmark(BEAM, times), 1)
     if tip_ops is None:
         print("  OpenSeesPy: not importable here, so not timed (target: resvib >= 5x faster)")
     else:

@@ -17,57 +17,20 @@ can slow small dense operations a lot; ``OPENBLAS_NUM_THREADS=1`` avoids that.
 
 from __future__ import annotations
 
-import math
-import time
-import tomllib
-from importlib import resources
-
 import numpy as np
-import scipy.linalg
+from beam import dense_newmark
+from timing import best_of
 
+from resvib.io import load_system
 from resvib.metrics import residual_metrics
-from resvib.simulate import forcing, input_signals, simulate
-from resvib.stepping import newmark_coefficients
-from resvib.systems.link import link_from_table, move, move_response
+from resvib.simulate import simulate
+from resvib.systems.link import move, move_response
 
-__all__ = ["main", "dense_newmark", "bench_steel_link", "bench_composite_tables"]
+__all__ = ["main", "bench_steel_link", "bench_composite_tables"]
 
 
 def _steel_link():
-    text = (resources.files("resvib") / "models" / "thesis_steel_link.toml").read_text()
-    return link_from_table(tomllib.loads(text)["link"], "thesis_steel_link.toml")
-
-
-def dense_newmark(model, inputs, times, gamma: float = 0.005) -> np.ndarray:
-    """The same Newmark recursion with a dense Cholesky factor-and-solve every step."""
-    h = float(times[1] - times[0])
-    a0, a1, a2, a3, a4, a5, a6, a7 = newmark_coefficients(h, gamma)
-    mass, damping, stiffness = model.M, model.C, model.K
-    u = forcing(model, input_signals(model, inputs), times)
-    keff = a0 * mass + a1 * damping + stiffness
-    n = model.n_dof
-    q = np.zeros((times.size, n))
-    q_n, qd_n = np.zeros(n), np.zeros(n)
-    qdd_n = np.linalg.solve(mass, u[0])
-    for k in range(1, times.size):
-        rhs = u[k] + mass @ (a0 * q_n + a2 * qd_n + a3 * qdd_n)
-        rhs += damping @ (a1 * q_n + a4 * qd_n + a5 * qdd_n)
-        factor = scipy.linalg.cho_factor(keff, check_finite=False)
-        q_next = scipy.linalg.cho_solve(factor, rhs, check_finite=False)
-        qdd_next = a0 * (q_next - q_n) - a2 * qd_n - a3 * qdd_n
-        qd_n = qd_n + a6 * qdd_n + a7 * qdd_next
-        q_n, qdd_n = q_next, qdd_next
-        q[k] = q_n
-    return q
-
-
-def _best(function, repeat: int = 3):
-    best, result = math.inf, None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = function()
-        best = min(best, time.perf_counter() - start)
-    return best, result
+    return load_system("thesis-steel-link")
 
 
 def bench_steel_link() -> None:
@@ -80,12 +43,12 @@ def bench_steel_link() -> None:
         return link, result, response
 
     _steel_link()  # warm the imports
-    t_newmark, (link, result, response) = _best(candidate)
+    t_newmark, (link, result, response) = best_of(candidate)
     model = link.linear_model()
     times = response.time
     inputs = link.inputs(result.profile)
-    t_dense, q_dense = _best(lambda: dense_newmark(model, inputs, times), 2)
-    t_exact, _ = _best(lambda: move_response(link, result, dt=5e-3))
+    t_dense, q_dense = best_of(lambda: dense_newmark(model, inputs, times, gamma=0.005), 2)
+    t_exact, _ = best_of(lambda: move_response(link, result, dt=5e-3))
     error = np.max(np.abs(q_dense - response.q)) / np.max(np.abs(response.q))
     rms = residual_metrics(response, 1.0, 4.0, "sensor").rms_acceleration
     print(f"steel link, {model.n_dof} DOF, 5 s at dt = 5 ms ({times.size - 1} Newmark steps)")
@@ -107,7 +70,7 @@ def bench_composite_tables() -> None:
         link_results.composite_link.cache_clear()
         return [reproduce.run(f"table-3.{k}") for k in range(4, 9)]
 
-    t_closed, reproductions = _best(candidate, 2)
+    t_closed, reproductions = best_of(candidate, 2)
     cells = sum(len(r.cells) for r in reproductions)
     moves = 0
     sample = []
@@ -127,7 +90,7 @@ def bench_composite_tables() -> None:
                                 1e-3, method="newmark")
             residual_metrics(response, result.profile.t_move, 4.0, "sensor")
 
-    t_sample, _ = _best(stepping, 1)
+    t_sample, _ = best_of(stepping, 1)
     t_stepping = t_sample / len(sample) * moves
     print(f"Tables 3.4-3.8: {moves} moves, {cells} cells, both lay-ups, calibrations included")
     print(f"  baseline  Newmark 1 ms on the full FE, per move  {t_stepping:9.2f} s "

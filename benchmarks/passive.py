@@ -7,6 +7,7 @@ import tracemalloc
 
 import numpy as np
 import scipy.integrate
+from timing import best_of
 
 from resvib import Chain
 from resvib.design import sweep, sweep_histories
@@ -34,20 +35,13 @@ def _solve_ivp(profile, rtol=1e-8):
                                      rtol=rtol, atol=1e-12, method="RK45")
 
 
-def _best(function, repeat=3):
-    best = np.inf
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = function()
-        best = min(best, time.perf_counter() - start)
-    return best, result
 
 
 def bench_single_case() -> None:
     """One Table 2.1 case, full 6 s response at 1 ms: exact vs solve_ivp RK45 (rtol 1e-8)."""
     profile = profile_from_notation("[*,0,t1h,2]", 0.05, MODEL.half_periods())
-    t_ivp, ivp = _best(lambda: _solve_ivp(profile), 2)
-    t_exact, ex = _best(lambda: simulate(MODEL, {"z": profile}, 6.0, 1e-3))
+    t_ivp, ivp = best_of(lambda: _solve_ivp(profile), 2)
+    t_exact, ex = best_of(lambda: simulate(MODEL, {"z": profile}, 6.0, 1e-3))
     reference = simulate(MODEL, {"z": profile}, 6.0, 1e-3, method="cvodes", rtol=1e-12,
                          atol=1e-15).output()
     err_ivp = np.max(np.abs(ivp.y[3] - reference))
@@ -68,7 +62,7 @@ def bench_sweep_histories() -> None:
         _solve_ivp(profile_from_notation(f"[*,0,{float(value)!r},2]", 0.05,
                                          MODEL.half_periods()))
     per_case = (time.perf_counter() - start) / sample.size
-    t_batch, histories = _best(lambda: sweep_histories(MODEL, 0.05, "[*,0,T,2]", "t_dec",
+    t_batch, histories = best_of(lambda: sweep_histories(MODEL, 0.05, "[*,0,T,2]", "t_dec",
                                                        values, TIMES), 2)
     assert histories.shape == (1000, TIMES.size)
     print("1000-case t_dec sweep with full histories (6001 samples each)")
@@ -81,9 +75,9 @@ def bench_sweep_histories() -> None:
 def bench_metric_spectrum() -> None:
     """Metric-only spectrum: cases per second of the closed-form residual RMS."""
     values = np.linspace(0.05, 1.95, 100_000)
-    t_metric, _ = _best(lambda: sweep(MODEL, 0.05, "[*,0,T,2]", "t_dec", values))
+    t_metric, _ = best_of(lambda: sweep(MODEL, 0.05, "[*,0,T,2]", "t_dec", values))
     single = profile_from_notation("[*,0,t1h,2]", 0.05, MODEL.half_periods())
-    t_one, _ = _best(lambda: simulate(MODEL, {"z": single}, 6.0, 1e-3))
+    t_one, _ = best_of(lambda: simulate(MODEL, {"z": single}, 6.0, 1e-3))
     print("metric-only spectrum, 10^5 cases")
     print(f"  baseline  one exact history + RMS     {1 / t_one:12.0f} cases/s")
     print(f"  candidate closed-form residual RMS    {values.size / t_metric:12.0f} cases/s   "

@@ -83,6 +83,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .design import parse_grid
 from .errors import ResvibError, check_finite, check_nonnegative, check_positive
 from .metrics import rms, settling_time
 from .model import LinearModel
@@ -1159,19 +1160,8 @@ def parse_range(text: str) -> np.ndarray:
 
     Returns ``count`` equally spaced positions from start to stop inclusive.
     """
-    parts = str(text).split(":")
-    if len(parts) != 3:
-        raise ResvibError(f"range = {text!r}: must be start:stop:count, e.g. 0.001:0.504:504")
-    start, stop = check_finite("range start", parts[0]), check_finite("range stop", parts[1])
-    try:
-        count = int(parts[2])
-    except ValueError:
-        raise ResvibError(f"range = {text!r}: count {parts[2]!r} must be a whole number") from None
-    if count < 1:
-        raise ResvibError(f"range = {text!r}: count must be at least 1")
-    if stop < start:
-        raise ResvibError(f"range = {text!r}: stop must not be below start")
-    return np.linspace(start, stop, count)
+    return parse_grid(text, "range", "start:stop:count, e.g. 0.001:0.504:504",
+                      increasing=True)
 
 
 # ============================================================== optimisation

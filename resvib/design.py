@@ -20,7 +20,7 @@ from .model import LinearModel
 from .motion import parse_profile_times
 
 __all__ = ["SweepResult", "PROFILE_TIMES", "half_period_multiple", "parse_range", "sweep",
-           "profile_arrays", "sweep_histories", "calibrate", "Calibration"]
+           "profile_arrays", "sweep_histories", "calibrate", "Calibration", "parse_grid"]
 
 #: names of the four entries of the thesis notation [t_acc, t_con, t_dec, t_m]
 PROFILE_TIMES = ("t_acc", "t_con", "t_dec", "t_move")
@@ -39,22 +39,45 @@ def half_period_multiple(model: LinearModel, k: float = 2.0, mode: int = 1) -> f
     return float(k * halves[mode - 1])
 
 
+def parse_grid(spec: str, label: str = "range", form: str = "START:STOP:N",
+               minimum: int = 1, increasing: bool = False, shown: str | None = None
+               ) -> np.ndarray:
+    """``"START:STOP:N"`` -> N equally spaced values from START to STOP, both included.
+
+    ``label``, ``form`` and ``shown`` (the text quoted, default ``spec``) shape the error
+    messages; ``increasing`` rejects STOP < START.
+    """
+    shown = spec if shown is None else shown
+    where = f"{label} = {shown!r}"
+    parts = str(spec).split(":")
+    if len(parts) != 3:
+        raise ResvibError(f"{where}: must look like {form}")
+    try:
+        lo, hi = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ResvibError(f"{where}: START and STOP must be numbers") from None
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        raise ResvibError(f"{where}: START and STOP must be finite")
+    try:
+        n = int(parts[2])
+    except ValueError:
+        raise ResvibError(f"{where}: N = {parts[2]!r} must be a whole number") from None
+    if n < minimum:
+        raise ResvibError(f"{where}: N = {n} must be at least {minimum}")
+    if increasing and hi < lo:
+        raise ResvibError(f"{where}: STOP must not be below START")
+    return np.linspace(lo, hi, n)
+
+
 def parse_range(text: str) -> tuple[str, np.ndarray]:
     """``"t_dec=0.1:2:50"`` -> ("t_dec", 50 values from 0.1 to 2 including both ends)."""
-    match = re.fullmatch(r"\s*(\w+)\s*=\s*([^:]+):([^:]+):(\d+)\s*", text)
+    match = re.fullmatch(r"\s*(\w+)\s*=\s*(\S+)\s*", text)
     if not match:
         raise ResvibError(f"--vary = {text!r}: must look like t_dec=START:STOP:N")
-    name, start, stop, count = match.groups()
+    name, spec = match.groups()
     if name not in PROFILE_TIMES:
         raise ResvibError(f"--vary = {text!r}: {name!r} is not one of {', '.join(PROFILE_TIMES)}")
-    try:
-        lo, hi = float(start), float(stop)
-    except ValueError:
-        raise ResvibError(f"--vary = {text!r}: START and STOP must be numbers") from None
-    n = int(count)
-    if n < 2:
-        raise ResvibError(f"--vary = {text!r}: N = {n} must be at least 2")
-    return name, np.linspace(lo, hi, n)
+    return name, parse_grid(spec, "--vary", "t_dec=START:STOP:N", minimum=2, shown=text)
 
 
 def profile_arrays(notation: str, parameter: str, values: np.ndarray,

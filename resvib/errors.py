@@ -6,7 +6,9 @@ whose message names the parameter, its value and the rule that it broke.
 
 from __future__ import annotations
 
-__all__ = ["ResvibError", "check_positive", "check_nonnegative", "check_finite"]
+import numpy as np
+
+__all__ = ["ResvibError", "check_positive", "check_nonnegative", "check_finite", "check_count"]
 
 
 class ResvibError(ValueError):
@@ -38,3 +40,15 @@ def check_nonnegative(name: str, value: float) -> float:
     if number < 0.0:
         raise ResvibError(f"{name} = {value!r}: must not be negative")
     return number
+
+
+def check_count(name: str, value) -> int:
+    """Return ``value`` as an int, or raise if it is not a whole number >= 1."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        else:
+            raise ResvibError(f"{name} = {value!r}: must be a whole number >= 1")
+    if value < 1:
+        raise ResvibError(f"{name} = {value}: must be at least 1")
+    return int(value)

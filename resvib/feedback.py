@@ -60,7 +60,7 @@ from .metrics import (
 from .model import LinearModel
 from .motion import PiecewisePolynomial, step_pulse
 from .simulate import Response, time_grid
-from .stepping import factor_spd, newmark_coefficients
+from .stepping import factor_spd, newmark_coefficients, newmark_update
 from .systems.chain import Chain, feedback_weights
 
 __all__ = [
@@ -314,8 +314,7 @@ class _NewmarkPID:
 
     def step(self, x: np.ndarray, r_next) -> np.ndarray:
         """x_{n+1} from x_n and r(t_{n+1}); x may be (size,) or (size, k)."""
-        n, (a0, a1, a2, a3, a4, a5, a6, a7) = self.n, self.a
-        mass, damping = self.model.M, self.model.C
+        n = self.n
         q, qd, qdd = x[:n], x[n: 2 * n], x[2 * n: 3 * n]
         _, integral, d_new, z = self.control(x, r_next)
         z_prev, z_prev2 = x[self.iz], x[self.iz2]
@@ -323,10 +322,8 @@ class _NewmarkPID:
         accel = (z - 2.0 * z_prev + z_prev2) / self.dt**2
         u = (np.multiply.outer(self.b0, z) + np.multiply.outer(self.b1, rate)
              + np.multiply.outer(self.b2, accel))
-        rhs = u + mass @ (a0 * q + a2 * qd + a3 * qdd) + damping @ (a1 * q + a4 * qd + a5 * qdd)
-        q_next = self.solve(rhs)
-        qdd_next = a0 * (q_next - q) - a2 * qd - a3 * qdd
-        qd_next = qd + a6 * qdd + a7 * qdd_next
+        q_next, qd_next, qdd_next = newmark_update(self.a, self.solve, self.model.M,
+                                                   self.model.C, q, qd, qdd, u)
 
         def row(value):
             return np.reshape(value, (1,) + np.shape(value))

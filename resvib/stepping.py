@@ -45,7 +45,8 @@ from .model import LinearModel
 from .motion import CycloidalProfile, PiecewisePolynomial
 from .simulate import InputSignal, Response, forcing, input_signals
 
-__all__ = ["INTEGRATORS", "rk4", "newmark", "cvodes", "newmark_coefficients", "factor_spd"]
+__all__ = ["INTEGRATORS", "rk4", "newmark", "cvodes", "newmark_coefficients", "newmark_update",
+           "factor_spd"]
 
 #: Relative tolerance on the spacing of a "uniform" grid (times the step).
 _UNIFORM_RTOL = 1e-9
@@ -250,6 +251,31 @@ def _bandwidth(*matrices: np.ndarray) -> int:
     return int(np.max(np.abs(rows - cols))) if rows.size else 0
 
 
+def newmark_update(coefficients, solve, mass, damping, q, qd, qdd, u):
+    """One Newmark step (eq. 2.36-2.38, eq. 2.37 corrected): (q, q', q'') at t_{n+1}.
+
+    Parameters
+    ----------
+    coefficients : tuple of 8 float
+        a0 ... a7 from :func:`newmark_coefficients`.
+    solve : callable
+        b -> (a0 M + a1 C + K)^-1 b (e.g. from :func:`factor_spd`).
+    mass, damping : matrix-like or None
+        Operators for the products M x and C x; ``damping = None`` for C = 0.
+    q, qd, qdd : ndarray
+        State at t_n, shape (n,) or (n, k) for k columns at once.
+    u : ndarray
+        Load u(t_{n+1}), same shape.
+    """
+    a0, a1, a2, a3, a4, a5, a6, a7 = coefficients
+    rhs = u + mass @ (a0 * q + a2 * qd + a3 * qdd)
+    if damping is not None:
+        rhs = rhs + damping @ (a1 * q + a4 * qd + a5 * qdd)
+    q_next = solve(rhs)
+    qdd_next = a0 * (q_next - q) - a2 * qd - a3 * qdd
+    return q_next, qd + a6 * qdd + a7 * qdd_next, qdd_next
+
+
 def _operator(matrix: np.ndarray):
     """The matrix for products in the time loop: None if zero, CSR if large and sparse."""
     if not np.any(matrix):
@@ -334,7 +360,8 @@ def newmark(
     """
     _check_options("newmark", options, ("gamma",))
     times, h = _uniform_grid(timepts)
-    a0, a1, a2, a3, a4, a5, a6, a7 = newmark_coefficients(h, gamma)
+    coefficients = newmark_coefficients(h, gamma)
+    a0, a1 = coefficients[:2]
     q_n, qd_n = _initial(model, initial_state)
     signals = input_signals(model, inputs)
     mass, damping, stiffness = model.M, model.C, model.K
@@ -348,13 +375,8 @@ def newmark(
     qdd_n = _accelerations(model, u[:1], q[:1], qd[:1])[0]
     mass_op, damping_op = _operator(mass), _operator(damping)
     for k in range(1, n_samples):
-        rhs = u[k] + mass_op @ (a0 * q_n + a2 * qd_n + a3 * qdd_n)
-        if damping_op is not None:
-            rhs += damping_op @ (a1 * q_n + a4 * qd_n + a5 * qdd_n)
-        q_next = solve(rhs)
-        qdd_next = a0 * (q_next - q_n) - a2 * qd_n - a3 * qdd_n
-        qd_n = qd_n + a6 * qdd_n + a7 * qdd_next
-        q_n, qdd_n = q_next, qdd_next
+        q_n, qd_n, qdd_n = newmark_update(coefficients, solve, mass_op, damping_op,
+                                          q_n, qd_n, qdd_n, u[k])
         q[k], qd[k] = q_n, qd_n
     return _response(model, signals, times, q, qd, "newmark", u)
 

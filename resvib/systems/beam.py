@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from ..errors import ResvibError, check_finite, check_nonnegative, check_positive
+from ..errors import ResvibError, check_count, check_finite, check_nonnegative, check_positive
 from ..model import LinearModel
 from .frame import PlanarFrame, Section, member_stations
 
@@ -188,14 +188,7 @@ class Beam:
         set_ = object.__setattr__
         for key in ("youngs_modulus", "density", "length", "width", "thickness"):
             set_(self, key, check_positive(key, getattr(self, key)))
-        elements = self.elements
-        if isinstance(elements, float) and elements.is_integer():
-            elements = int(elements)
-        if isinstance(elements, bool) or not isinstance(elements, (int, np.integer)):
-            raise ResvibError(f"elements = {self.elements!r}: must be a whole number >= 1")
-        if elements < 1:
-            raise ResvibError(f"elements = {elements}: must be at least 1")
-        set_(self, "elements", int(elements))
+        set_(self, "elements", check_count("elements", self.elements))
         for key in ("support", "end_support"):
             value = getattr(self, key)
             if value not in SUPPORTS:

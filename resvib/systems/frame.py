@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse
 
-from ..errors import ResvibError, check_finite, check_nonnegative, check_positive
+from ..errors import ResvibError, check_count, check_finite, check_nonnegative, check_positive
 from ..generated import beam as generated
 from ..model import LinearModel
 
@@ -374,7 +374,7 @@ class PlanarFrame:
             The member's nodes from start to end.
         """
         start = self._node(start, "start")
-        count = _count("elements", elements)
+        count = check_count("elements", elements)
         x0, y0 = self._nodes[start]
         if isinstance(end, (int, np.integer)) and not isinstance(end, bool):
             end_node: int | None = self._node(end, "end")
@@ -694,7 +694,7 @@ def member_stations(length: float, elements: int, stations: Iterable[float] = ()
     A station closer than 1e-9 length to a division point is merged with it.
     """
     length = check_positive("length", length)
-    points = list(np.linspace(0.0, length, _count("elements", elements) + 1))
+    points = list(np.linspace(0.0, length, check_count("elements", elements) + 1))
     tolerance = 1e-9 * length
     for s in stations:
         s = check_finite("station", s)
@@ -703,14 +703,3 @@ def member_stations(length: float, elements: int, stations: Iterable[float] = ()
         if min(abs(s - p) for p in points) > tolerance:
             points.append(s)
     return np.array(sorted(points))
-
-
-def _count(name: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        if isinstance(value, float) and value.is_integer():
-            value = int(value)
-        else:
-            raise ResvibError(f"{name} = {value!r}: must be a whole number >= 1")
-    if value < 1:
-        raise ResvibError(f"{name} = {value}: must be at least 1")
-    return int(value)

@@ -71,7 +71,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
-from ..errors import ResvibError, check_finite, check_nonnegative, check_positive
+from ..errors import ResvibError, check_count, check_finite, check_nonnegative, check_positive
 from ..laminate import Laminate, Ply
 from ..model import LinearModel
 from ..motion import PiecewisePolynomial, TrapezoidalProfile, profile_from_notation
@@ -237,13 +237,7 @@ class Link:
         set_ = object.__setattr__
         for key in ("length", "width", "thickness", "density", "youngs_modulus"):
             set_(self, key, check_positive(key, getattr(self, key)))
-        elements = self.elements
-        if isinstance(elements, float) and elements.is_integer():
-            elements = int(elements)
-        if isinstance(elements, bool) or not isinstance(elements, (int, np.integer)) \
-                or elements < 1:
-            raise ResvibError(f"elements = {self.elements!r}: must be a whole number >= 1")
-        set_(self, "elements", int(elements))
+        set_(self, "elements", check_count("elements", self.elements))
         k = self.joint_stiffness
         try:
             k = float(k)
