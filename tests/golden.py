@@ -1,0 +1,115 @@
+"""The golden copy of the reproductions: today's cell values, compared after every change.
+
+``tests/golden/reproductions.json`` holds the numbers of every cell of ``resvib reproduce
+all`` (not the notes: they carry wall-clock times), computed with one BLAS thread. The
+architecture step (issue 9) and every later refactor must leave them unchanged; a
+deliberate change of a result rewrites the file in its own commit that names the cells and
+says why::
+
+    .venv/bin/python -m tests.golden --write     # rewrite the golden copy
+    .venv/bin/python -m tests.golden             # print the cells that moved
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+from threadpoolctl import threadpool_limits
+
+GOLDEN = Path(__file__).parent / "golden" / "reproductions.json"
+
+#: Relative tolerance of a well-conditioned cell.
+RTOL = 1e-9
+#: Looser tolerances where a result amplifies round-off, with the reason. The cantilever
+#: loops of section 2.5 run the full 84- and 504-element modal models, whose dense
+#: eigenvectors move by ~1e-9 between BLAS builds and thread counts; the loops that are
+#: unstable (the physical column) or barely stable (the thesis reading, rho ~ 0.9995)
+#: amplify that over 150 steps (measured 3e-9 between one and two threads). The settling
+#: times of the lightly damped chain loops are last band exits and jump with a 1e-12
+#: change only where a peak grazes the band; none does today.
+LOOSE = {
+    "table-2.7": 1e-7,
+    "table-2.8": 1e-7,
+    "figure-2.25": 1e-7,
+    "lc-sweep": 1e-7,
+}
+
+
+def current_cells(ids: list[str] | None = None) -> dict[str, list[list]]:
+    """The cells of the reproductions (all of them by default), with one BLAS thread."""
+    from resvib.thesis import reproduce
+
+    wanted = [i for i, _ in reproduce.ids()] if ids is None else ids
+    out = {}
+    with threadpool_limits(limits=1):
+        for identifier in wanted:
+            rep = reproduce.run(identifier)
+            out[identifier] = [[c.row, c.column, c.published, c.computed, c.thesis_reading]
+                               for c in rep.cells]
+    return out
+
+
+def load() -> dict[str, list[list]]:
+    """The golden cells by reproduction ID."""
+    return json.loads(GOLDEN.read_text(encoding="utf-8"))["results"]
+
+
+def _close(a, b, rtol: float) -> bool:
+    if a is None or b is None:
+        return a is b
+    if math.isinf(a) or math.isinf(b) or math.isnan(a) or math.isnan(b):
+        return a == b or (math.isnan(a) and math.isnan(b))
+    return abs(a - b) <= rtol * max(abs(a), abs(b)) or a == b
+
+
+def differences(golden: dict, current: dict) -> list[str]:
+    """One line per cell (or structure) that differs beyond its tolerance."""
+    lines = []
+    if list(golden) != list(current):
+        lines.append(f"reproduction IDs differ: {sorted(set(golden) ^ set(current))}")
+    for identifier in golden:
+        if identifier not in current:
+            continue
+        rtol = LOOSE.get(identifier, RTOL)
+        old, new = golden[identifier], current[identifier]
+        if [c[:2] for c in old] != [c[:2] for c in new]:
+            lines.append(f"{identifier}: the rows/columns of the cells differ")
+            continue
+        for a, b in zip(old, new, strict=True):
+            for k, name in ((2, "published"), (3, "computed"), (4, "thesis_reading")):
+                if not _close(a[k], b[k], rtol):
+                    lines.append(f"{identifier} | {a[0]} | {a[1]} | {name}: golden {a[k]!r}, "
+                                 f"now {b[k]!r}")
+    return lines
+
+
+def write(cells: dict[str, list[list]], about: str) -> None:
+    """Rewrite the golden file, one cell per line (readable diffs)."""
+    lines = ["{", f' "about": {json.dumps(about)},', ' "results": {']
+    ids = list(cells)
+    for i, identifier in enumerate(ids):
+        lines.append(f"  {json.dumps(identifier)}: [")
+        rows = [json.dumps(c) for c in cells[identifier]]
+        lines += [f"   {r}{',' if j < len(rows) - 1 else ''}" for j, r in enumerate(rows)]
+        lines.append("  ]" + ("," if i < len(ids) - 1 else ""))
+    lines += [" }", "}"]
+    GOLDEN.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def main(argv: list[str]) -> int:
+    current = current_cells()
+    if "--write" in argv:
+        about = json.loads(GOLDEN.read_text(encoding="utf-8"))["about"]
+        write(current, about)
+        print(f"wrote {GOLDEN}")
+        return 0
+    lines = differences(load(), current)
+    print("\n".join(lines) or "every cell equals the golden copy")
+    return 1 if lines else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
