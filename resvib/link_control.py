@@ -570,8 +570,10 @@ def fit_acceleration_gain(link: Link, angle_deg: float, cases: Sequence[tuple[st
     values = [error(v) for v in grid]
     best = int(np.argmin(values))
     a, b = grid[max(best - 1, 0)], grid[min(best + 1, grid.size - 1)]
+    # xatol 1e-10 in log k: k is then fixed to round-off, so the cells computed with it
+    # do not move when the objective changes by round-off (at 1e-6 they moved by 1e-7)
     result = scipy.optimize.minimize_scalar(error, bounds=(a, b), method="bounded",
-                                            options={"xatol": 1e-6})
+                                            options={"xatol": 1e-10})
     return float(np.exp(result.x)), math.sqrt(float(result.fun) / len(cases))
 
 

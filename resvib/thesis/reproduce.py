@@ -120,6 +120,7 @@ class Reproduction:
 
 
 _REGISTRY: dict[str, tuple[str, Callable[[], Reproduction]]] = {}
+_MODULE_OF: dict[str, str] = {}
 
 
 def register(identifier: str, title: str):
@@ -132,24 +133,37 @@ def register(identifier: str, title: str):
             return result
 
         _REGISTRY[identifier] = (title, build)
+        _MODULE_OF[identifier] = function.__module__
         return function
 
     return decorate
 
 
+#: The modules that register reproductions, in thesis order.
+_MODULES = ("chain_results", "passive_results", "control_results", "beam_results",
+            "cantilever_results", "link_results")
+
+
 def _load_all() -> None:
-    # importing a module registers its reproductions, in thesis order
-    from . import chain_results, passive_results  # noqa: F401, I001
-    from . import control_results  # noqa: F401
-    from . import beam_results  # noqa: F401
-    from . import cantilever_results  # noqa: F401
-    from . import link_results  # noqa: F401
+    # importing a module registers its reproductions
+    import importlib
+
+    for name in _MODULES:
+        importlib.import_module(f"{__package__}.{name}")
 
 
 def ids() -> list[tuple[str, str]]:
-    """(ID, title) of every registered reproduction, in thesis order."""
+    """(ID, title) of every registered reproduction, in thesis order.
+
+    The order is that of :data:`_MODULES` and, within a module, of registration, whatever
+    order the modules happened to be imported in.
+    """
     _load_all()
-    return [(key, _REGISTRY[key][0]) for key in _REGISTRY]
+    rank = {f"{__package__}.{name}": i for i, name in enumerate(_MODULES)}
+    order = sorted(range(len(_REGISTRY)),
+                   key=lambda i: (rank[_MODULE_OF[list(_REGISTRY)[i]]], i))
+    keys = list(_REGISTRY)
+    return [(keys[i], _REGISTRY[keys[i]][0]) for i in order]
 
 
 def run(identifier: str) -> Reproduction:
