@@ -14,9 +14,8 @@ import scipy.linalg
 from timing import best_of
 
 from resvib import Beam
-from resvib.motion import PiecewisePolynomial
-from resvib.simulate import forcing, input_signals, time_grid
-from resvib.stepping import newmark, newmark_coefficients, newmark_update
+from resvib.signals import PiecewisePolynomial, forcing, input_signals, time_grid
+from resvib.solvers.stepping import newmark, newmark_coefficients, newmark_update
 
 __all__ = ["main", "dense_newmark", "opensees_newmark"]
 

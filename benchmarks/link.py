@@ -23,7 +23,7 @@ from timing import best_of
 
 from resvib.io import load_system
 from resvib.metrics import residual_metrics
-from resvib.simulate import simulate
+from resvib.solvers import simulate
 from resvib.systems.link import move, move_response
 
 __all__ = ["main", "bench_steel_link", "bench_composite_tables"]

@@ -12,7 +12,8 @@ from timing import best_of
 from resvib import Chain
 from resvib.design import sweep, sweep_histories
 from resvib.motion import profile_from_notation
-from resvib.simulate import forcing, input_signals, simulate
+from resvib.signals import forcing, input_signals
+from resvib.solvers import simulate
 
 __all__ = ["main"]
 

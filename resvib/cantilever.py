@@ -87,7 +87,7 @@ from .design import parse_grid
 from .errors import ResvibError, check_finite, check_nonnegative, check_positive
 from .metrics import rms, settling_time
 from .model import LinearModel
-from .stepping import newmark_coefficients
+from .solvers.stepping import newmark_coefficients
 from .systems.beam import Beam
 
 __all__ = [

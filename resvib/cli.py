@@ -134,7 +134,7 @@ def _cmd_move(args) -> int:
     from .io import load_system
     from .metrics import residual_metrics
     from .motion import profile_from_notation
-    from .simulate import simulate
+    from .solvers import simulate
     from .systems.link import Link
 
     system = load_system(args.model)

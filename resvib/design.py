@@ -2,7 +2,7 @@
 
 A sweep varies one profile time over N values and returns the residual RMS of
 every case. It is computed by the batched modal closed form of
-:mod:`resvib.modal` (no time stepping and no Python loop per case), in chunks so
+:mod:`resvib.solvers.modal` (no time stepping and no Python loop per case), in chunks so
 that memory stays bounded for 10^5 cases and more.
 """
 
@@ -15,9 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ResvibError, check_positive
-from .modal import ModalSolver, trapezoidal_batch
 from .model import LinearModel
-from .motion import parse_profile_times
+from .motion import parse_profile_times, trapezoidal_batch
+from .solvers.modal import ModalSolver
 
 __all__ = ["SweepResult", "PROFILE_TIMES", "half_period_multiple", "parse_range", "sweep",
            "profile_arrays", "sweep_histories", "calibrate", "Calibration", "parse_grid"]

@@ -58,9 +58,10 @@ from .metrics import (
     step_metrics,
 )
 from .model import LinearModel
-from .motion import PiecewisePolynomial, step_pulse
-from .simulate import Response, time_grid
-from .stepping import factor_spd, newmark_coefficients, newmark_update
+from .motion import step_pulse
+from .response import Response
+from .signals import PiecewisePolynomial, time_grid
+from .solvers.stepping import factor_spd, newmark_coefficients, newmark_update
 from .systems.chain import Chain, feedback_weights
 
 __all__ = [

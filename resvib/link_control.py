@@ -63,8 +63,8 @@ import scipy.optimize
 
 from .errors import ResvibError, check_finite, check_nonnegative, check_positive
 from .metrics import reduction
-from .modal import window_energy
 from .model import LinearModel
+from .solvers.modal import window_energy
 from .systems.link import Link, LinkMove, move_cases
 
 __all__ = [
@@ -381,7 +381,8 @@ class ControlledMove:
 
 def _open_loop_states(link: Link, moves: Sequence[LinkMove], modes: int) -> np.ndarray:
     """Modal state [eta, eta'] at t_m of every move, shape (B, 2m)."""
-    from .modal import ModalSolver, trapezoidal_batch
+    from .motion import trapezoidal_batch
+    from .solvers.modal import ModalSolver
 
     model = link.modal_model(modes)
     batch = trapezoidal_batch([mv.profile.distance for mv in moves],
@@ -484,7 +485,7 @@ def controlled_history(link: Link, move_result: LinkMove, control: PControl,
 
 def exact_states(model: LinearModel, profile, times: np.ndarray):
     """Exact response of a (modal) link model to the joint angle ``profile`` at ``times``."""
-    from .simulate import exact
+    from .solvers import exact
 
     return exact(model, {"theta": profile}, np.asarray(times, dtype=float))
 

@@ -7,7 +7,7 @@ that reproduce Tables 2.4-2.5 (:data:`CONVENTIONS`).
 
 The residual window is [t_m, t_m + t_res]. RMS is the continuous-time RMS,
 (1/t_res int (y - y_rest)^2 dt)^(1/2), estimated by the trapezoidal rule on a
-sampled response (and computed in closed form by :mod:`resvib.modal`); y_rest
+sampled response (and computed in closed form by :mod:`resvib.solvers.modal`); y_rest
 is the output's static rest position for the final input.
 """
 
@@ -20,7 +20,7 @@ import numpy as np
 
 from .errors import ResvibError, check_positive
 from .model import LinearModel
-from .simulate import Response
+from .response import Response
 
 __all__ = ["ResidualMetrics", "residual_metrics", "reduction", "rest_output",
            "thesis_sample_reading", "window_rms", "CONVENTIONS", "Conventions",

@@ -43,18 +43,20 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from resvib.errors import ResvibError, check_finite, check_nonnegative, check_positive
+from .errors import ResvibError, check_finite, check_nonnegative, check_positive
+from .signals import PiecewiseBatch, PiecewisePolynomial, as_times, shaped_like
 
 __all__ = [
     "CycloidalProfile",
     "MotionProfile",
-    "PiecewisePolynomial",
     "TrapezoidalProfile",
     "cycloidal",
+    "peak_velocity",
     "parse_profile_times",
     "profile_from_notation",
     "step_pulse",
     "trapezoidal",
+    "trapezoidal_batch",
     "triangular",
 ]
 
@@ -65,191 +67,23 @@ _SUM_TOLERANCE = 1e-9
 _TIME_NAMES = ("t_acc", "t_con", "t_dec", "t_move")
 
 
-def _as_times(t: ArrayLike, name: str = "t") -> np.ndarray:
-    """Return ``t`` as a float ndarray, or raise if it holds non-finite values."""
-    try:
-        times = np.asarray(t, dtype=float)
-    except (TypeError, ValueError):
-        raise ResvibError(f"{name} = {t!r}: must be a number or an array of numbers") from None
-    if not np.all(np.isfinite(times)):
-        raise ResvibError(f"{name} = {t!r}: must be finite")
-    return times
-
-
-def _output(values: np.ndarray, t: ArrayLike) -> float | np.ndarray:
-    """Return a float for a scalar time ``t`` and an ndarray otherwise."""
-    if np.ndim(t) == 0:
-        return float(values)
-    return values
-
-
-# ---------------------------------------------------------------------------------------
-# Piecewise polynomial
-# ---------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, eq=False)
-class PiecewisePolynomial:
-    """A signal that is a polynomial of local time on each of P pieces.
-
-    On piece ``p``, ``breaks[p] <= t < breaks[p + 1]``, the value is
-
-        ``sum(coefficients[p, k] * tau**k for k in range(D + 1))``,
-        ``tau = t - breaks[p]``,
-
-    i.e. the coefficients are in ascending powers of the *local* time ``tau`` (s), so
-    ``coefficients[p, 0]`` is the value at the start of piece ``p``. Pieces are
-    right-continuous: at ``t = breaks[p]`` piece ``p`` is used.
-
-    Outside ``[breaks[0], breaks[-1]]``:
-
-    - for ``t < breaks[0]`` the value is the constant ``before``; by default
-      ``coefficients[0, 0]``, i.e. the signal is held at rest at its starting value;
-    - for ``t >= breaks[-1]`` the polynomial of the last piece is continued. The profile
-      builders end with a piece of constant position, so holding after the motion is
-      exact; its right end ``breaks[-1]`` is then nominal.
-
-    :meth:`derivative` gives ``before = 0`` (the derivative of a held constant), so it is
-    the derivative of the signal everywhere except at the breaks.
+def peak_velocity(distance: ArrayLike, t_acc: ArrayLike, t_con: ArrayLike,
+                  t_dec: ArrayLike) -> float | np.ndarray:
+    """v_max = d0 / (t_m - 0.5 t_acc - 0.5 t_dec) of a trapezoidal profile, eq. 2.27.
 
     Parameters
     ----------
-    breaks : array_like, shape (P + 1,)
-        Strictly increasing, finite break times (s); at least two.
-    coefficients : array_like, shape (P, D + 1)
-        Coefficients of each piece in ascending powers of local time; units of the
-        signal per s**k for column ``k``.
-    before : float or None, optional
-        Constant value for ``t < breaks[0]``; ``None`` (default) means
-        ``coefficients[0, 0]``.
+    distance : float or array_like
+        Travel d0 (m, or rad for a joint).
+    t_acc, t_con, t_dec : float or array_like
+        Acceleration, constant-velocity and deceleration times (s), broadcast together.
 
-    Attributes
-    ----------
-    breaks : ndarray, shape (P + 1,)
-        Read-only copy of the break times (s).
-    coefficients : ndarray, shape (P, D + 1)
-        Read-only copy of the local coefficients.
-    before : float
-        The value held before ``breaks[0]`` (never ``None`` after construction).
-
-    Raises
-    ------
-    ResvibError
-        If the breaks are not a strictly increasing finite 1-D array of length >= 2, or
-        the coefficients are not finite with shape (len(breaks) - 1, D + 1), or
-        ``before`` is not finite.
-
-    Examples
-    --------
-    >>> ramp = PiecewisePolynomial([0.0, 1.0, 2.0], [[0.0, 1.0], [1.0, 0.0]])
-    >>> ramp(0.5), ramp(5.0), ramp(-1.0)
-    (0.5, 1.0, 0.0)
-    >>> ramp.derivative()(0.5)
-    1.0
+    Returns
+    -------
+    float or ndarray
+        Peak velocity (m/s or rad/s), signed as ``distance``; for ``t_con = 0`` eq. 2.29.
     """
-
-    breaks: np.ndarray
-    coefficients: np.ndarray
-    before: float | None = None
-
-    def __post_init__(self) -> None:
-        breaks = np.array(self.breaks, dtype=float)
-        if breaks.ndim != 1 or breaks.size < 2:
-            raise ResvibError(
-                f"breaks = {self.breaks!r}: must be a 1-D array of at least two times"
-            )
-        if not np.all(np.isfinite(breaks)):
-            raise ResvibError(f"breaks = {self.breaks!r}: must be finite")
-        if not np.all(np.diff(breaks) > 0.0):
-            raise ResvibError(f"breaks = {self.breaks!r}: must be strictly increasing")
-        coefficients = np.array(self.coefficients, dtype=float)
-        if coefficients.ndim != 2 or coefficients.shape[0] != breaks.size - 1:
-            raise ResvibError(
-                f"coefficients of shape {coefficients.shape}: must have shape "
-                f"(len(breaks) - 1, degree + 1) = ({breaks.size - 1}, D + 1)"
-            )
-        if coefficients.shape[1] < 1:
-            raise ResvibError("coefficients: must have at least one column (degree >= 0)")
-        if not np.all(np.isfinite(coefficients)):
-            raise ResvibError(f"coefficients = {self.coefficients!r}: must be finite")
-        if self.before is None:
-            before = float(coefficients[0, 0])
-        else:
-            before = check_finite("before", self.before)
-        breaks.flags.writeable = False
-        coefficients.flags.writeable = False
-        object.__setattr__(self, "breaks", breaks)
-        object.__setattr__(self, "coefficients", coefficients)
-        object.__setattr__(self, "before", before)
-
-    @property
-    def degree(self) -> int:
-        """int: Nominal polynomial degree D (number of coefficient columns minus one)."""
-        return self.coefficients.shape[1] - 1
-
-    @property
-    def n_pieces(self) -> int:
-        """int: Number of pieces P."""
-        return self.coefficients.shape[0]
-
-    def __call__(self, t: ArrayLike) -> float | np.ndarray:
-        """Evaluate the signal at times ``t`` (s).
-
-        Parameters
-        ----------
-        t : float or array_like
-            Finite times (s), any shape.
-
-        Returns
-        -------
-        float or ndarray
-            The value(s), a float for a scalar ``t`` and an array of the shape of ``t``
-            otherwise.
-        """
-        times = _as_times(t)
-        flat = times.ravel()
-        index = np.searchsorted(self.breaks, flat, side="right") - 1
-        index = np.clip(index, 0, self.n_pieces - 1)
-        tau = flat - self.breaks[index]
-        coefficients = self.coefficients[index]
-        values = coefficients[:, -1].copy()
-        for k in range(self.degree - 1, -1, -1):
-            values = values * tau + coefficients[:, k]
-        before = flat < self.breaks[0]
-        values[before] = self.before
-        return _output(values.reshape(times.shape), t)
-
-    def derivative(self, order: int = 1) -> PiecewisePolynomial:
-        """Return the ``order``-th time derivative, piece by piece.
-
-        Parameters
-        ----------
-        order : int, optional
-            Derivative order >= 0 (default 1); 0 returns ``self``.
-
-        Returns
-        -------
-        PiecewisePolynomial
-            Same breaks; degree ``max(D - order, 0)``; units of the signal per s**order;
-            ``before = 0``.
-
-        Raises
-        ------
-        ResvibError
-            If ``order`` is not an integer >= 0.
-        """
-        if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 0:
-            raise ResvibError(f"order = {order!r}: must be an integer >= 0")
-        if order == 0:
-            return self
-        coefficients = np.array(self.coefficients)
-        for _ in range(order):
-            if coefficients.shape[1] == 1:
-                coefficients = np.zeros_like(coefficients)
-                break
-            powers = np.arange(1, coefficients.shape[1], dtype=float)
-            coefficients = coefficients[:, 1:] * powers
-        return PiecewisePolynomial(self.breaks, coefficients, before=0.0)
+    return distance / (0.5 * t_acc + t_con + 0.5 * t_dec)
 
 
 # ---------------------------------------------------------------------------------------
@@ -393,7 +227,7 @@ class TrapezoidalProfile:
 
         Signed as ``distance``. For ``t_con = 0`` this is eq. 2.29.
         """
-        return self.distance / (0.5 * self.t_acc + self.t_con + 0.5 * self.t_dec)
+        return peak_velocity(self.distance, self.t_acc, self.t_con, self.t_dec)
 
     @property
     def max_acceleration(self) -> float:
@@ -606,6 +440,40 @@ def triangular(
     return trapezoidal(distance, t_acc=t_acc, t_con=0.0, t_dec=t_dec, t_move=t_move, start=start)
 
 
+def trapezoidal_batch(distance: ArrayLike, t_acc: ArrayLike, t_con: ArrayLike, t_dec: ArrayLike,
+                      start: ArrayLike = 0.0) -> PiecewiseBatch:
+    """Trapezoidal position profiles (eq. 2.27-2.28) for arrays of times, vectorised.
+
+    Parameters
+    ----------
+    distance, t_acc, t_con, t_dec, start : float or array_like
+        Broadcast to one shape (B,): travel (m or rad) and times (s); t_acc, t_dec > 0.
+
+    Returns
+    -------
+    PiecewiseBatch
+        Pieces: acceleration, constant velocity (possibly of zero length),
+        deceleration, hold.
+    """
+    d, ta, tc, td, t0 = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=float))
+                                              for v in (distance, t_acc, t_con, t_dec, start)))
+    if np.any(ta <= 0) or np.any(td <= 0) or np.any(tc < 0):
+        raise ResvibError("t_acc and t_dec must be positive and t_con non-negative")
+    v = peak_velocity(d, ta, tc, td)
+    a, dec = v / ta, v / td
+    w1 = 0.5 * a * ta**2
+    w2 = w1 + v * tc
+    zeros = np.zeros_like(d)
+    coefficients = np.stack([
+        np.stack([zeros, zeros, 0.5 * a], -1),
+        np.stack([w1, v, zeros], -1),
+        np.stack([w2, v, -0.5 * dec], -1),
+        np.stack([d, zeros, zeros], -1),
+    ], axis=1)
+    breaks = np.stack([t0, t0 + ta, t0 + ta + tc, t0 + ta + tc + td, t0 + 2 * (ta + tc + td)], -1)
+    return PiecewiseBatch(breaks, coefficients, zeros.copy())
+
+
 @dataclass(frozen=True)
 class CycloidalProfile:
     """Cycloidal profile: d0 (t/T - sin(2 pi t/T) / (2 pi)) over the motion time T.
@@ -665,7 +533,7 @@ class CycloidalProfile:
 
     def _phase(self, t: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Return the clipped normalised time s in [0, 1] and a mask of t inside."""
-        times = _as_times(t)
+        times = as_times(t)
         s = (times - self.start) / self.t_move
         inside = (s > 0.0) & (s < 1.0)
         return np.clip(s, 0.0, 1.0), inside
@@ -675,19 +543,19 @@ class CycloidalProfile:
         s, inside = self._phase(t)
         values = np.where(s >= 1.0, 1.0, s - np.sin(2.0 * np.pi * s) / (2.0 * np.pi))
         values = np.where(inside | (s >= 1.0), values, 0.0)
-        return _output(self.distance * values, t)
+        return shaped_like(self.distance * values, t)
 
     def velocity(self, t: ArrayLike) -> float | np.ndarray:
         """Velocity (m/s) at times ``t`` (s); zero outside the motion."""
         s, inside = self._phase(t)
         values = np.where(inside, 1.0 - np.cos(2.0 * np.pi * s), 0.0)
-        return _output(self.distance / self.t_move * values, t)
+        return shaped_like(self.distance / self.t_move * values, t)
 
     def acceleration(self, t: ArrayLike) -> float | np.ndarray:
         """Acceleration (m/s**2) at times ``t`` (s); zero outside the motion."""
         s, inside = self._phase(t)
         values = np.where(inside, np.sin(2.0 * np.pi * s), 0.0)
-        return _output(self.max_acceleration * values, t)
+        return shaped_like(self.max_acceleration * values, t)
 
     def as_piecewise(self) -> PiecewisePolynomial | None:
         """Return ``None``: the cycloid is not piecewise polynomial."""

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["plot_move", "plot_spectrum", "plot_profile", "plot_compare"]
+__all__ = ["axes", "plot_compare", "plot_move", "plot_profile", "plot_spectrum"]
 
 
 def _save(fig, path: str | Path) -> None:
@@ -111,3 +111,11 @@ def plot_spectrum(path: str | Path, sweeps: Sequence, labels: Sequence[str],
     for ax in axes:
         ax.grid(True, alpha=0.3)
     _save(fig, path)
+
+
+def axes(ax=None):
+    """``ax`` itself, or the axes of a new figure (for the result objects' ``plot``)."""
+    if ax is not None:
+        return ax
+    _, ax = plt.subplots(figsize=(6.4, 4))
+    return ax

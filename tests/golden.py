@@ -23,19 +23,28 @@ GOLDEN = Path(__file__).parent / "golden" / "reproductions.json"
 
 #: Relative tolerance of a well-conditioned cell.
 RTOL = 1e-9
-#: Looser tolerances where a result amplifies round-off, with the reason. The cantilever
-#: loops of section 2.5 run the full 84- and 504-element modal models, whose dense
-#: eigenvectors move by ~1e-9 between BLAS builds and thread counts; the loops that are
-#: unstable (the physical column) or barely stable (the thesis reading, rho ~ 0.9995)
-#: amplify that over 150 steps (measured 3e-9 between one and two threads). The settling
-#: times of the lightly damped chain loops are last band exits and jump with a 1e-12
-#: change only where a peak grazes the band; none does today.
+#: Looser tolerances where a result amplifies round-off, keyed by reproduction ID or by
+#: (ID, field), with the reason:
+#: - the cantilever loops of section 2.5 run the full 84- and 504-element modal models,
+#:   whose dense eigenvectors move by ~1e-9 between BLAS builds and thread counts; the loops
+#:   that are unstable (the physical column) or barely stable (the thesis reading,
+#:   rho ~ 0.9995) amplify that over 150 steps (measured 3e-9 between one and two threads);
+#: - the steel link's thesis reading uses k fitted by least squares to Table 2.12: the
+#:   minimum of a smooth misfit fixes k only to about sqrt(eps) ~ 1e-8 relative, so
+#:   round-off in the misfit moves k and these cells by up to ~1e-7 (measured 7e-8).
 LOOSE = {
     "table-2.7": 1e-7,
     "table-2.8": 1e-7,
     "figure-2.25": 1e-7,
     "lc-sweep": 1e-7,
+    ("table-2.12", "thesis_reading"): 1e-6,
+    **{(f"figure-2.{k}", "thesis_reading"): 1e-6 for k in (30, 31, 32, 33)},
 }
+
+
+def tolerance(identifier: str, name: str) -> float:
+    """The relative tolerance of one field ("published", "computed", "thesis_reading")."""
+    return LOOSE.get((identifier, name), LOOSE.get(identifier, RTOL))
 
 
 def current_cells(ids: list[str] | None = None) -> dict[str, list[list]]:
@@ -69,18 +78,18 @@ def differences(golden: dict, current: dict) -> list[str]:
     """One line per cell (or structure) that differs beyond its tolerance."""
     lines = []
     if list(golden) != list(current):
-        lines.append(f"reproduction IDs differ: {sorted(set(golden) ^ set(current))}")
+        lines.append(f"reproduction IDs or their order differ: golden {list(golden)}, now "
+                     f"{list(current)}")
     for identifier in golden:
         if identifier not in current:
             continue
-        rtol = LOOSE.get(identifier, RTOL)
         old, new = golden[identifier], current[identifier]
         if [c[:2] for c in old] != [c[:2] for c in new]:
             lines.append(f"{identifier}: the rows/columns of the cells differ")
             continue
         for a, b in zip(old, new, strict=True):
             for k, name in ((2, "published"), (3, "computed"), (4, "thesis_reading")):
-                if not _close(a[k], b[k], rtol):
+                if not _close(a[k], b[k], tolerance(identifier, name)):
                     lines.append(f"{identifier} | {a[0]} | {a[1]} | {name}: golden {a[k]!r}, "
                                  f"now {b[k]!r}")
     return lines

@@ -11,9 +11,9 @@ from derive import beam as dbeam
 from resvib import Beam, ResvibError
 from resvib.cli import main
 from resvib.io import load_system, parse_system
-from resvib.motion import PiecewisePolynomial
-from resvib.simulate import simulate
-from resvib.stepping import _bandwidth
+from resvib.signals import PiecewisePolynomial
+from resvib.solvers import simulate
+from resvib.solvers.stepping import _bandwidth
 
 THESIS = dict(youngs_modulus=68e9, density=2800, length=0.504, width=0.0254,
               thickness=0.0008)

@@ -12,9 +12,9 @@ import pytest
 
 from resvib import Beam, ResvibError, feedback
 from resvib import cantilever as cv
-from resvib.motion import PiecewisePolynomial
-from resvib.simulate import exact
-from resvib.stepping import newmark_coefficients
+from resvib.signals import PiecewisePolynomial
+from resvib.solvers import exact
+from resvib.solvers.stepping import newmark_coefficients
 from resvib.thesis import cantilever_results as results
 from resvib.thesis import published_cantilever as published
 from resvib.thesis import reproduce

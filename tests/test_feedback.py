@@ -12,7 +12,7 @@ from resvib import feedback as fb
 from resvib import metrics as mt
 from resvib.errors import ResvibError
 from resvib.model import LinearModel
-from resvib.simulate import Response
+from resvib.response import Response
 from resvib.systems.chain import Chain
 
 THESIS_GAINS = (0.5, 3.0, 0.2)
@@ -107,7 +107,7 @@ def test_map_equals_literal_stepping():
 
 
 def test_feedforward_one_is_open_loop(chain):
-    from resvib.simulate import simulate
+    from resvib.solvers import simulate
 
     model = chain.linear_model()
     closed = fb.pid_newmark(chain, (0, 0, 0), t_end=3.0, dt=1e-3, feedforward=1.0,

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from resvib import Chain, LinearModel, PlanarFrame, ResvibError, Section, rayleigh_coefficients
 from resvib.model import LARGE_MODEL_DOF
-from resvib.stepping import _bandwidth
+from resvib.solvers.stepping import _bandwidth
 from resvib.systems.frame import element_matrices, rayleigh_damping_ratios, transformation
 
 STEEL = Section(200e9, 7800, 64e-6, 54.61e-12)  # the link of Table 2.10

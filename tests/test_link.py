@@ -22,9 +22,9 @@ from resvib.link_control import (
     thesis_scheme,
 )
 from resvib.metrics import residual_metrics, window_rms
-from resvib.modal import trapezoidal_batch, window_energy
-from resvib.motion import trapezoidal
-from resvib.simulate import simulate
+from resvib.motion import trapezoidal, trapezoidal_batch
+from resvib.solvers import simulate
+from resvib.solvers.modal import window_energy
 from resvib.systems.beam import Beam, eigenvalue_parameters
 from resvib.systems.link import (
     BUILTIN_LINKS,

@@ -15,7 +15,6 @@ from resvib.errors import ResvibError
 from resvib.motion import (
     CycloidalProfile,
     MotionProfile,
-    PiecewisePolynomial,
     TrapezoidalProfile,
     cycloidal,
     parse_profile_times,
@@ -24,6 +23,7 @@ from resvib.motion import (
     trapezoidal,
     triangular,
 )
+from resvib.signals import PiecewisePolynomial
 
 # Thesis section 2.3: f_1d = 1.042 Hz rounded, t_1h = 1 / (2 f_1d) = 0.479846 s.
 T_1H = 0.479846

@@ -10,7 +10,7 @@ from resvib.cli import main
 from resvib.design import half_period_multiple, parse_range, profile_arrays, sweep
 from resvib.metrics import reduction, residual_metrics, thesis_sample_reading
 from resvib.motion import profile_from_notation
-from resvib.simulate import simulate
+from resvib.solvers import simulate
 from resvib.thesis import reproduce
 
 MODEL = Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200]).linear_model()

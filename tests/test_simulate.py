@@ -7,9 +7,11 @@ import numpy as np
 import pytest
 
 from resvib import Chain, LinearModel, ResvibError
-from resvib.modal import ModalSolver, phi, trapezoidal_batch
-from resvib.motion import profile_from_notation, trapezoidal
-from resvib.simulate import _expm_states, exact, input_signals, simulate
+from resvib.motion import profile_from_notation, trapezoidal, trapezoidal_batch
+from resvib.signals import input_signals
+from resvib.solvers import exact, simulate
+from resvib.solvers.exact import _expm_states
+from resvib.solvers.modal import ModalSolver, phi
 
 CHAIN = Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200]).linear_model()
 

@@ -1,15 +1,15 @@
-"""Tests of resvib.stepping: RK4, Newmark and CVODES against the exact solution."""
+"""Tests of resvib.solvers.stepping: RK4, Newmark and CVODES against the exact solution."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from resvib import stepping
 from resvib.errors import ResvibError
 from resvib.model import LinearModel
 from resvib.motion import cycloidal, profile_from_notation, trapezoidal
-from resvib.simulate import simulate, time_grid
+from resvib.signals import time_grid
+from resvib.solvers import simulate, stepping
 from resvib.systems.chain import Chain
 
 THESIS_DT = 0.0088  # s, thesis section 2.3.2

@@ -74,7 +74,8 @@ import scipy.linalg
 from ..errors import ResvibError, check_count, check_finite, check_nonnegative, check_positive
 from ..laminate import Laminate, Ply
 from ..model import LinearModel
-from ..motion import PiecewisePolynomial, TrapezoidalProfile, profile_from_notation
+from ..motion import TrapezoidalProfile, profile_from_notation, trapezoidal_batch
+from ..signals import PiecewisePolynomial
 from .frame import PlanarFrame, Section, member_stations, rayleigh_coefficients
 
 __all__ = [
@@ -737,7 +738,7 @@ def residual_rms(model: LinearModel, batch, window: float,
                  output: str = "sensor") -> tuple[np.ndarray, np.ndarray]:
     """Window RMS of an output's displacement and acceleration after every move of a batch.
 
-    :meth:`resvib.modal.ModalSolver.residual_rms` (continuous-time RMS over
+    :meth:`resvib.solvers.modal.ModalSolver.residual_rms` (continuous-time RMS over
     [t_m, t_m + window] of y - y_rest and of y'') for the named output, driven through
     the model's first input (``theta``); best on a :meth:`Link.modal_model`.
 
@@ -746,7 +747,7 @@ def residual_rms(model: LinearModel, batch, window: float,
     (rms_displacement, rms_acceleration) : ndarrays, shape (B,)
         m and m/s^2 for the sensor.
     """
-    from ..modal import ModalSolver
+    from ..solvers.modal import ModalSolver
 
     solver = ModalSolver(model, model.input_names[0])
     return solver.residual_rms(batch, window, model.output_matrix[model.output_index(output)])
@@ -843,7 +844,6 @@ def move_cases(link: Link, angle_deg: float, notations: Sequence[str],
     -------
     list of LinkMove
     """
-    from ..modal import trapezoidal_batch
 
     t_res = check_positive("t_res", t_res)
     profiles, halves = _profiles(link, angle_deg, notations, timing_frequency)
@@ -892,7 +892,7 @@ def move_response(link: Link, result: LinkMove, dt: float = 1e-3, modes: int = 2
         The response of :meth:`Link.modal_model` (outputs ``root_rz``, ``tip_y``,
         ``sensor``) and the absolute sensor signal x_s theta'' + v_s'' (m/s^2).
     """
-    from ..simulate import simulate
+    from ..solvers import simulate
 
     dt = check_positive("dt", dt)
     model = link.modal_model(modes)
@@ -916,7 +916,6 @@ def sweep_link(link: Link, angle_deg: float, notation: str, parameter: str, valu
         signal (m/s^2), ``v_max`` the peak joint speed (rad/s).
     """
     from ..design import SweepResult, profile_arrays
-    from ..modal import trapezoidal_batch
 
     values = np.atleast_1d(np.asarray(values, dtype=float))
     angle = math.radians(check_finite("angle", angle_deg))

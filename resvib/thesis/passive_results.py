@@ -8,10 +8,10 @@ import numpy as np
 
 from ..design import sweep
 from ..metrics import reduction, residual_metrics, thesis_sample_reading
-from ..modal import ModalSolver, trapezoidal_batch
-from ..motion import profile_from_notation
+from ..motion import profile_from_notation, trapezoidal_batch
 from ..plot import plot_move, plot_profile, plot_spectrum
-from ..simulate import exact, simulate
+from ..solvers import exact, simulate
+from ..solvers.modal import ModalSolver
 from . import published_passive as pub
 from .chain_results import thesis_chain
 from .reproduce import Reproduction, register

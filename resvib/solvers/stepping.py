@@ -40,10 +40,11 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse
 
-from .errors import ResvibError, check_finite, check_positive
-from .model import LinearModel
-from .motion import CycloidalProfile, PiecewisePolynomial
-from .simulate import InputSignal, Response, forcing, input_signals
+from ..errors import ResvibError, check_finite, check_positive
+from ..model import LinearModel
+from ..motion import CycloidalProfile
+from ..response import Response
+from ..signals import InputSignal, PiecewisePolynomial, forcing, input_signals
 
 __all__ = ["INTEGRATORS", "rk4", "newmark", "cvodes", "newmark_coefficients", "newmark_update",
            "factor_spd"]

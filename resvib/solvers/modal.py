@@ -12,27 +12,37 @@ with full histories, or 10^5 cases of metrics only, need no Python loop per case
 
 After the motion the input is constant, so the residual RMS over a window of
 length T has the closed form sqrt(x~^T W x~ / T) with the finite-horizon Gramian
-W = int_0^T e^(A^T tau) c^T c e^(A tau) d tau (Van Loan) and x~ = x(t_m) - x_rest.
+W = int_0^T e^(A^T tau) c^T c e^(A tau) d tau and x~ = x(t_m) - x_rest, evaluated in
+modal coordinates (:func:`window_energy`).
+
+This room of the solver layer imports the model and the signals only.
 
 This engine needs a diagonalisable state matrix with a well-conditioned
 eigenvector matrix (distinct modes, no rigid-body or critically damped mode);
-:class:`ModalSolver` raises ResvibError otherwise, and :func:`resvib.simulate.exact`
+:class:`ModalSolver` raises ResvibError otherwise, and :func:`resvib.solvers.exact`
 then falls back to the augmented matrix exponential.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from math import factorial
 
 import numpy as np
 
-from .errors import ResvibError, check_positive
-from .model import LinearModel
+from ..errors import ResvibError, check_positive
+from ..model import LinearModel
+from ..signals import PiecewiseBatch
 
-__all__ = ["ModalSolver", "PiecewiseBatch", "phi", "phis", "trapezoidal_batch", "window_energy"]
+__all__ = ["CONDITION_LIMIT", "ModalSolver", "modal_decomposition", "phi", "phis",
+           "window_energy"]
 
 _MAX_ELEMENTS = 4_000_000  # complex numbers per chunk of (cases, times, modes)
+
+#: Largest condition number of the state matrix's eigenvector matrix that the modal closed
+#: forms accept (beyond it the modes are nearly defective and the closed form loses digits;
+#: :func:`resvib.solvers.exact` then falls back to the matrix exponential). The thesis
+#: models stay below 5e5.
+CONDITION_LIMIT = 1e8
 
 
 def phis(count: int, z: np.ndarray) -> list[np.ndarray]:
@@ -67,76 +77,34 @@ def phi(k: int, z: np.ndarray) -> np.ndarray:
     return phis(k, z)[k - 1]
 
 
-@dataclass(frozen=True)
-class PiecewiseBatch:
-    """A batch of B piecewise polynomials with the same number of pieces P.
 
-    Attributes
-    ----------
-    breaks : ndarray, shape (B, P + 1)
-        Non-decreasing break times of each case, s (zero-length pieces allowed).
-    coefficients : ndarray, shape (B, P, D + 1)
-        Ascending coefficients in the local time of each piece; the last piece
-        continues after ``breaks[:, -1]``.
-    before : ndarray, shape (B,)
-        Value held before ``breaks[:, 0]``.
-    """
-
-    breaks: np.ndarray
-    coefficients: np.ndarray
-    before: np.ndarray
-
-    @classmethod
-    def from_piecewise(cls, signals) -> PiecewiseBatch:
-        """Stack PiecewisePolynomial objects that have the same number of pieces."""
-        signals = list(signals)
-        pieces = {s.n_pieces for s in signals}
-        if len(pieces) != 1:
-            raise ResvibError(f"profiles have {sorted(pieces)} pieces: a batch needs one count")
-        degree = max(s.degree for s in signals)
-        coefficients = np.zeros((len(signals), pieces.pop(), degree + 1))
-        for b, s in enumerate(signals):
-            coefficients[b, :, : s.degree + 1] = s.coefficients
-        return cls(np.array([s.breaks for s in signals]), coefficients,
-                   np.array([s.before for s in signals]))
-
-    @property
-    def size(self) -> int:
-        """Number of cases B."""
-        return self.breaks.shape[0]
-
-
-def trapezoidal_batch(distance, t_acc, t_con, t_dec, start=0.0) -> PiecewiseBatch:
-    """Trapezoidal position profiles (eq. 2.27-2.28) for arrays of times, vectorised.
+def modal_decomposition(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues and eigenvectors of a state matrix, or raise if nearly defective.
 
     Parameters
     ----------
-    distance, t_acc, t_con, t_dec, start : float or array_like
-        Broadcast to one shape (B,): travel (m or rad) and times (s); t_acc, t_dec > 0.
+    a : ndarray, shape (s, s)
+        State matrix, 1/s.
 
     Returns
     -------
-    PiecewiseBatch
-        Pieces: acceleration, constant velocity (possibly of zero length),
-        deceleration, hold.
+    (lam, vec) : ndarray
+        ``a = vec diag(lam) vec^-1``.
+
+    Raises
+    ------
+    ResvibError
+        If the eigenvector matrix has a condition number above :data:`CONDITION_LIMIT`
+        (repeated, defective or rigid-body modes).
     """
-    d, ta, tc, td, t0 = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=float))
-                                              for v in (distance, t_acc, t_con, t_dec, start)))
-    if np.any(ta <= 0) or np.any(td <= 0) or np.any(tc < 0):
-        raise ResvibError("t_acc and t_dec must be positive and t_con non-negative")
-    v = d / (ta + tc + td - 0.5 * ta - 0.5 * td)
-    a, dec = v / ta, v / td
-    w1 = 0.5 * a * ta**2
-    w2 = w1 + v * tc
-    zeros = np.zeros_like(d)
-    coefficients = np.stack([
-        np.stack([zeros, zeros, 0.5 * a], -1),
-        np.stack([w1, v, zeros], -1),
-        np.stack([w2, v, -0.5 * dec], -1),
-        np.stack([d, zeros, zeros], -1),
-    ], axis=1)
-    breaks = np.stack([t0, t0 + ta, t0 + ta + tc, t0 + ta + tc + td, t0 + 2 * (ta + tc + td)], -1)
-    return PiecewiseBatch(breaks, coefficients, zeros.copy())
+    lam, vec = np.linalg.eig(a)
+    condition = np.linalg.cond(vec)
+    if not np.isfinite(condition) or condition > CONDITION_LIMIT:
+        raise ResvibError(
+            f"state matrix eigenvectors have condition {condition:.3g} (limit "
+            f"{CONDITION_LIMIT:.0e}): the modal closed form needs distinct, non-defective modes"
+        )
+    return lam, vec
 
 
 def window_energy(a: np.ndarray, deviation: np.ndarray, rows: np.ndarray,
@@ -165,13 +133,7 @@ def window_energy(a: np.ndarray, deviation: np.ndarray, rows: np.ndarray,
         The integrals (output units squared times s).
     """
     window = check_positive("window", window)
-    lam, vec = np.linalg.eig(a)
-    condition = np.linalg.cond(vec)
-    if not np.isfinite(condition) or condition > 1e10:
-        raise ResvibError(
-            f"state matrix eigenvectors have condition {condition:.3g}: the closed form "
-            "needs distinct, non-defective modes"
-        )
+    lam, vec = modal_decomposition(a)
     eta = np.linalg.solve(vec, np.atleast_2d(deviation).T).T
     return _energy(lam, vec, eta, np.atleast_2d(rows), window)
 
@@ -208,13 +170,7 @@ class ModalSolver:
             raise ResvibError("the model has no inputs to drive")
         n = model.n_dof
         a = model.state_matrix()
-        lam, vec = np.linalg.eig(a)
-        condition = np.linalg.cond(vec)
-        if not np.isfinite(condition) or condition > 1e8:
-            raise ResvibError(
-                f"state matrix eigenvectors have condition {condition:.3g}: the modal "
-                "closed form needs distinct, non-defective modes"
-            )
+        lam, vec = modal_decomposition(a)
         # A real system's modal states come in conjugate pairs: keep one of each
         # (weight 2) and every real eigenvalue (weight 1), so x = Re(V_kept eta_kept).
         self.full = (lam, vec, np.linalg.inv(vec))  # the whole eigensystem (window energies)

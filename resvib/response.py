@@ -1,0 +1,101 @@
+"""The time response of a LinearModel: one object that carries its data and plots itself.
+
+In the manner of python-control's ``TimeResponseData``: sample times, coordinates,
+velocities, accelerations, the input signals and the model (for its names), plus the
+solution method. Every solver returns one; closed loops return a subclass that adds the
+loop's signals (:class:`resvib.control.loop.LoopResponse`). This room imports the model
+only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .model import LinearModel
+
+__all__ = ["Response"]
+
+
+@dataclass(frozen=True, eq=False)
+class Response:
+    """Time response of a LinearModel.
+
+    Attributes
+    ----------
+    time : ndarray, shape (N,)
+        Sample times, s.
+    q, qd, qdd : ndarray, shape (N, n)
+        Coordinates, their velocities and accelerations (SI units).
+    inputs : ndarray, shape (N, m)
+        Input signals w at the sample times.
+    model : LinearModel
+        The simulated model (names of inputs, outputs and coordinates).
+    method : str
+        The solution method.
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    inputs: np.ndarray
+    model: LinearModel = field(repr=False)
+    method: str = "exact"
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        """Names of the model's outputs."""
+        return self.model.output_names
+
+    def output(self, name: str | None = None) -> np.ndarray:
+        """Output y(t) (default: the last output), shape (N,), its units (m or rad)."""
+        return self.q @ self._row(name)
+
+    def output_velocity(self, name: str | None = None) -> np.ndarray:
+        """Time derivative of the output, shape (N,), per s."""
+        return self.qd @ self._row(name)
+
+    def output_acceleration(self, name: str | None = None) -> np.ndarray:
+        """Second time derivative of the output, shape (N,), per s^2."""
+        return self.qdd @ self._row(name)
+
+    def _row(self, name: str | None) -> np.ndarray:
+        index = len(self.output_names) - 1 if name is None else self.model.output_index(name)
+        return self.model.output_matrix[index]
+
+    def to_dict(self) -> dict:
+        """The histories as plain lists: time (s), every output and its acceleration.
+
+        Returns
+        -------
+        dict
+            ``{"model", "method", "time", "outputs": {name: [...]},
+            "output_accelerations": {name: [...]}, "inputs": {name: [...]}}``.
+        """
+        return {
+            "model": self.model.name, "method": self.method, "time": self.time.tolist(),
+            "outputs": {name: self.output(name).tolist() for name in self.output_names},
+            "output_accelerations": {name: self.output_acceleration(name).tolist()
+                                     for name in self.output_names},
+            "inputs": {name: self.inputs[:, j].tolist()
+                       for j, name in enumerate(self.model.input_names)},
+        }
+
+    def plot(self, ax=None, output: str | None = None, label: str | None = None):
+        """Draw one output against time on ``ax`` (a new figure without one); return ax."""
+        from .plot import axes
+
+        ax = axes(ax)
+        name = output or self.output_names[-1]
+        ax.plot(self.time, self.output(output), label=label or f"{name} ({self.method})",
+                lw=1)
+        ax.set(xlabel="time (s)", ylabel=name)
+        ax.grid(True, alpha=0.3)
+        return ax
+
+    def __str__(self) -> str:
+        span = f"{self.time[0]:.6g} ... {self.time[-1]:.6g} s" if self.time.size else "empty"
+        return (f"Response of {self.model.name!r} by {self.method}: {self.time.size} samples, "
+                f"{span}; outputs {', '.join(self.output_names)}")
