@@ -39,7 +39,7 @@ run: $(STAMP)
 	$(BIN)/resvib reproduce all --out report
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/run.py
+	$(BIN)/python -m benchmarks.run
 
 clean:
 	rm -rf $(VENV) report .pytest_cache

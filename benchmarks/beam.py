@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg
-from timing import best_of
 
 from resvib import Beam
 from resvib.signals import PiecewisePolynomial, forcing, input_signals, time_grid
 from resvib.solvers.stepping import newmark, newmark_coefficients, newmark_update
+
+from .timing import best_of
 
 __all__ = ["main", "dense_newmark", "opensees_newmark"]
 

@@ -1,6 +1,6 @@
 """Benchmark: the 504-point actuator-location sweep on the 504-element cantilever.
 
-Candidate: :func:`resvib.cantilever.placement_sweep` — the FE model (1008 bending DOF) is
+Candidate: :func:`resvib.control.placement.placement_sweep` — the FE model (1008 bending DOF) is
 built and decomposed once, each L_c = 1, 2, ..., 504 mm costs one row of the mode-shape
 matrix, all positions are stepped together (150 Newmark steps, every mode) and the
 spectral radius of the closed loop is computed at every position (32 modes plus the
@@ -10,7 +10,7 @@ Baseline, timed in the same run: rebuilding per point — a beam with a node and
 input at L_c, its FE assembly and modal analysis, then the same loop — on a subset of
 positions, scaled to 504. The figures of both must agree (1e-9 relative), and the
 truncated spectral radius is checked once against the dense eigenvalue problem of the
-whole model (size 2019). Run ``python benchmarks/cantilever.py``.
+whole model (size 2019). Run ``python -m benchmarks.cantilever``.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from resvib import Beam
-from resvib import cantilever as cv
+from resvib.control import placement as cv
 
 __all__ = ["main", "rebuild_per_point", "BEAM", "GAINS", "POSITIONS", "SUBSET"]
 
@@ -42,8 +42,7 @@ def rebuild_per_point(positions) -> tuple[list[cv.ImpulseResponse], list[float]]
         started = time.perf_counter()
         beam = Beam(BEAM.youngs_modulus, BEAM.density, BEAM.length, BEAM.width,
                     BEAM.thickness, BEAM.elements, forces={"F_c": float(x)})
-        plant = cv.ModalBeam.from_beam(beam)
-        out.append(cv.impulse_response(plant, GAINS, float(x), **OPTIONS))
+        out.append(cv.impulse_response(beam, GAINS, float(x), **OPTIONS))
         seconds.append(time.perf_counter() - started)
     return out, seconds
 
@@ -52,9 +51,9 @@ def main() -> None:
     """Time the sweep against the per-point rebuild and print the ratio."""
     cores = os.cpu_count()
     started = time.perf_counter()
-    plant = cv.ModalBeam.from_beam(BEAM)
+    plant = cv.beam_plant(BEAM)
     built = time.perf_counter() - started
-    sweep = cv.placement_sweep(plant, GAINS, POSITIONS, **OPTIONS)
+    sweep = cv.placement_sweep(BEAM, GAINS, POSITIONS, **OPTIONS)
     total = time.perf_counter() - started
 
     naive, seconds = rebuild_per_point(SUBSET)
@@ -70,14 +69,14 @@ def main() -> None:
     checks = []
     for x in (0.197, 0.3):  # stable (integral pole) and unstable (closed-loop mode pair)
         started = time.perf_counter()
-        dense = cv.impulse_response(plant, GAINS, x, stability_modes=None, **OPTIONS)
+        dense = cv.impulse_response(BEAM, GAINS, x, stability_modes=None, **OPTIONS)
         k = int(np.argmin(np.abs(POSITIONS - x)))
         checks.append((x, sweep.spectral_radius[k], dense.spectral_radius,
                        time.perf_counter() - started))
     best = sweep.optimum("settling")
 
     print(f"L_c sweep, {POSITIONS.size} positions, {BEAM.elements} elements "
-          f"({plant.model.n_dof} bending DOF, {plant.count} modes), {cores} cores")
+          f"({BEAM.bending_model().n_dof} bending DOF, {plant.n_dof} modes), {cores} cores")
     print(f"  candidate build + modes once                     {built:10.3f} s")
     print(f"  candidate sweep (response + stability, all)      {sweep.seconds:10.3f} s")
     print(f"  candidate total                                  {total:10.3f} s")
@@ -87,7 +86,7 @@ def main() -> None:
     print(f"  agreement sweep vs rebuilt models (RMS, peak, rho): max rel. diff {worst:.1e}")
     for x, cut, dense, seconds in checks:
         print(f"  spectral radius at {1e3 * x:.0f} mm: 32 modes + residual {cut:.12f}, dense "
-              f"{2 * plant.count + 3}-state eigenproblem {dense:.12f} ({seconds:.2f} s)")
+              f"{2 * plant.n_dof + 3}-state eigenproblem {dense:.12f} ({seconds:.2f} s)")
     print(f"  stable positions {int(np.count_nonzero(sweep.stable))}/{POSITIONS.size}, "
           f"optimum {1e3 * best['position']:.0f} mm, t_s {best['SettlingTime']:.2f} s "
           f"(interpolated {best['value']:.4f} s)")

@@ -17,14 +17,17 @@ can slow small dense operations a lot; ``OPENBLAS_NUM_THREADS=1`` avoids that.
 
 from __future__ import annotations
 
-import numpy as np
-from beam import dense_newmark
-from timing import best_of
+import math
 
+import numpy as np
+
+from resvib.design import move
 from resvib.io import load_system
 from resvib.metrics import residual_metrics
 from resvib.solvers import simulate
-from resvib.systems.link import move, move_response
+
+from .beam import dense_newmark
+from .timing import best_of
 
 __all__ = ["main", "bench_steel_link", "bench_composite_tables"]
 
@@ -37,7 +40,7 @@ def bench_steel_link() -> None:
     """Steel link, 100 elements, [*,0,0.1,1] + 4 s residual = 5 s at dt = 5 ms."""
     def candidate():
         link = _steel_link()
-        result = move(link, 90.0, "[*,0,0.1,1]")
+        result = move(link, math.radians(90.0), "[*,0,0.1,1]")
         response = simulate(link.linear_model(), link.inputs(result.profile), 5.0, 5e-3,
                             method="newmark", gamma=0.005)
         return link, result, response
@@ -48,7 +51,8 @@ def bench_steel_link() -> None:
     times = response.time
     inputs = link.inputs(result.profile)
     t_dense, q_dense = best_of(lambda: dense_newmark(model, inputs, times, gamma=0.005), 2)
-    t_exact, _ = best_of(lambda: move_response(link, result, dt=5e-3))
+    t_exact, _ = best_of(lambda: move(link, math.radians(90.0), "[*,0,0.1,1]", dt=5e-3,
+                                      history=True))
     error = np.max(np.abs(q_dense - response.q)) / np.max(np.abs(response.q))
     rms = residual_metrics(response, 1.0, 4.0, "sensor").rms_acceleration
     print(f"steel link, {model.n_dof} DOF, 5 s at dt = 5 ms ({times.size - 1} Newmark steps)")
@@ -84,7 +88,7 @@ def bench_composite_tables() -> None:
 
     def stepping():
         for link, angle, notation in sample:
-            result = move(link, angle, notation)
+            result = move(link, math.radians(angle), notation)
             t_end = result.profile.t_move + 4.0
             response = simulate(link.linear_model(), link.inputs(result.profile), t_end,
                                 1e-3, method="newmark")

@@ -7,13 +7,14 @@ import tracemalloc
 
 import numpy as np
 import scipy.integrate
-from timing import best_of
 
 from resvib import Chain
 from resvib.design import sweep, sweep_histories
 from resvib.motion import profile_from_notation
 from resvib.signals import forcing, input_signals
 from resvib.solvers import simulate
+
+from .timing import best_of
 
 __all__ = ["main"]
 

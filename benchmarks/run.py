@@ -1,26 +1,31 @@
 """Benchmarks: each result is a ratio against a baseline measured in the same run.
 
-Run with ``make bench``. Timings are best-of-N wall-clock times on this machine;
-only the ratios are meant to be compared between machines.
+Run with ``make bench`` (``python -m benchmarks.run``). Timings are best-of-N wall-clock
+times on this machine (:func:`benchmarks.timing.best_of`); only the ratios are meant to
+be compared between machines.
 """
 
 from __future__ import annotations
-
-import timeit
-from collections.abc import Callable
 
 import numpy as np
 
 from resvib import Chain
 
-__all__ = ["measure", "main"]
+from . import beam, cantilever, link, passive
+from .timing import best_of
+
+__all__ = ["main"]
 
 
-def measure(function: Callable[[], object], repeat: int = 5) -> float:
-    """Best time of one call, s (the number of calls per sample is chosen automatically)."""
-    timer = timeit.Timer(function)
-    number, _ = timer.autorange()
-    return min(timer.repeat(repeat=repeat, number=number)) / number
+def measure(function, repeat: int = 5) -> float:
+    """Best time of one call, s: :func:`best_of` over a batch long enough to time."""
+    def batch(calls: int):
+        return lambda: [function() for _ in range(calls)]
+
+    calls = 1
+    while best_of(batch(calls), 1)[0] < 0.05 and calls < 100_000:
+        calls *= 4
+    return best_of(batch(calls), repeat)[0] / calls
 
 
 def _report(name: str, baseline: tuple[str, float], candidate: tuple[str, float]) -> None:
@@ -61,11 +66,6 @@ def bench_modes() -> None:
 
 def main() -> None:
     """Run every benchmark."""
-    import beam
-    import cantilever
-    import link
-    import passive
-
     for bench in (bench_transfer_functions, bench_modes):
         bench()
     passive.main()

@@ -65,10 +65,12 @@ class ElementMatrices:
 
 
 def planar_symbols() -> dict[str, sp.Symbol]:
-    """The positive symbols E, G, A, I, Iy, Iz, J, Ip, rho, L and the loads qx, qy, qz."""
+    """The positive symbols E, G, A, I, Iy, Iz, J, Ip, rho, L, the loads qx, qy, qz, the
+    point forces Px, Py and the local coordinate xi = x/L."""
     names = ("E", "G", "A", "I", "Iy", "Iz", "J", "Ip", "rho", "L")
     out = {name: sp.Symbol(name, positive=True) for name in names}
-    out.update({name: sp.Symbol(name, real=True) for name in ("qx", "qy", "qz")})
+    out.update({name: sp.Symbol(name, real=True) for name in ("qx", "qy", "qz", "Px", "Py")})
+    out["xi"] = xi
     return out
 
 
@@ -167,6 +169,38 @@ def derive_frame3d() -> ElementMatrices:
     )
     f = _load_integral(qx * n_u, L) + _load_integral(qy * n_v, L) + _load_integral(qz * n_w, L)
     return ElementMatrices(K, M, f)
+
+
+def derive_planar_point_loads() -> sp.Matrix:
+    """Work-equivalent nodal loads (6) of point forces Px (axial), Py (transverse) at xi.
+
+    f = Px N_u(xi)^T + Py N_v(xi)^T with the element's own shape functions: the linear
+    axial ones and the Hermite cubics, so a static point load gives the exact nodal
+    displacements.
+    """
+    s = planar_symbols()
+    L, px, py = s["L"], s["Px"], s["Py"]
+    n1, n2 = _linear()
+    h1, h2, h3, h4 = _hermite(L)
+    column = px * _row(6, {0: n1, 3: n2}) + py * _row(6, {1: h1, 2: h2, 4: h3, 5: h4})
+    return sp.Matrix([sp.expand(entry) for entry in column])
+
+
+def verify_point_loads(point: sp.Matrix, distributed: sp.Matrix) -> None:
+    """Stop unless the point loads integrate to the uniform-load vector and sit on the nodes
+    at xi = 0 and xi = 1."""
+    s = planar_symbols()
+    smeared = sp.Matrix([_integrate01(entry.subs({s["Px"]: s["qx"] * s["L"],
+                                                   s["Py"]: s["qy"] * s["L"]}))
+                         for entry in point])
+    if (smeared - distributed).applyfunc(sp.expand) != sp.zeros(6, 1):
+        raise BeamDerivationError("point loads do not integrate to the uniform-load vector")
+    for value, node in ((0, 0), (1, 3)):
+        at = point.subs(xi, value)
+        expected = sp.zeros(6, 1)
+        expected[node], expected[node + 1] = s["Px"], s["Py"]
+        if (at - expected).applyfunc(sp.expand) != sp.zeros(6, 1):
+            raise BeamDerivationError(f"a point load at xi = {value} is not a nodal load")
 
 
 # ------------------------------------------------------------- textbook closed forms

@@ -18,10 +18,12 @@ from .beam import (
     BeamDerivationError,
     derive_frame3d,
     derive_planar,
+    derive_planar_point_loads,
     planar_symbols,
     textbook_frame3d,
     textbook_planar,
     verify,
+    verify_point_loads,
 )
 from .emit import header
 
@@ -41,8 +43,9 @@ the textbook closed forms before emission. Local DOFs:
 
 Arguments in SI units: E, G (Pa), A (m^2), I, Iy, Iz, J (m^4), rho (kg/m^3), Ip (polar
 second moment of area for the torsional inertia rho*Ip, m^4), L (m), qx, qy, qz (N/m,
-along the local axes). Only arithmetic is used, so floats, NumPy arrays or CasADi
-symbols are accepted. Results are nested lists.
+along the local axes), Px, Py (N, point forces at the local coordinate xi = x/L, the
+work-equivalent loads of the same shape functions). Only arithmetic is used, so floats,
+NumPy arrays or CasADi symbols are accepted. Results are nested lists.
 """
 
 
@@ -152,6 +155,8 @@ def module_source() -> str:
     verify(planar, textbook_planar(), "planar element", PLANAR_DOFS)
     space = derive_frame3d()
     verify(space, textbook_frame3d(), "3-D element", FRAME3D_DOFS)
+    point = derive_planar_point_loads()
+    verify_point_loads(point, planar.f)
 
     specs = [
         ("planar_stiffness", ("E", "A", "I", "L"), planar.K, "K",
@@ -160,6 +165,8 @@ def module_source() -> str:
          "Planar element consistent mass (6 x 6), kg, kg m, kg m^2 (eq. 2.47)."),
         ("planar_loads", ("qx", "qy", "L"), planar.f, "f",
          "Equivalent nodal loads (6) of uniform loads qx, qy (N/m, local axes), N, N m."),
+        ("planar_point_loads", ("Px", "Py", "xi", "L"), point, "f",
+         "Nodal loads (6) of point forces Px, Py (N, local axes) at x = xi L."),
         ("frame3d_stiffness", ("E", "G", "A", "Iy", "Iz", "J", "L"), space.K, "K",
          "3-D element stiffness (12 x 12), local DOFs FRAME3D_DOFS."),
         ("frame3d_mass", ("rho", "A", "Ip", "L"), space.M, "M",

@@ -12,11 +12,12 @@ the textbook closed forms before emission. Local DOFs:
 
 Arguments in SI units: E, G (Pa), A (m^2), I, Iy, Iz, J (m^4), rho (kg/m^3), Ip (polar
 second moment of area for the torsional inertia rho*Ip, m^4), L (m), qx, qy, qz (N/m,
-along the local axes). Only arithmetic is used, so floats, NumPy arrays or CasADi
-symbols are accepted. Results are nested lists.
+along the local axes), Px, Py (N, point forces at the local coordinate xi = x/L, the
+work-equivalent loads of the same shape functions). Only arithmetic is used, so floats,
+NumPy arrays or CasADi symbols are accepted. Results are nested lists.
 """
 
-__all__ = ['PLANAR_DOFS', 'FRAME3D_DOFS', 'frame3d_loads', 'frame3d_mass', 'frame3d_matrices', 'frame3d_stiffness', 'planar_loads', 'planar_mass', 'planar_matrices', 'planar_stiffness']
+__all__ = ['PLANAR_DOFS', 'FRAME3D_DOFS', 'frame3d_loads', 'frame3d_mass', 'frame3d_matrices', 'frame3d_stiffness', 'planar_loads', 'planar_mass', 'planar_matrices', 'planar_point_loads', 'planar_stiffness']
 
 PLANAR_DOFS = ('u1', 'v1', 'th1', 'u2', 'v2', 'th2')
 FRAME3D_DOFS = ('u1', 'v1', 'w1', 'tx1', 'ty1', 'tz1', 'u2', 'v2', 'w2', 'tx2', 'ty2', 'tz2')
@@ -57,6 +58,19 @@ def planar_loads(qx, qy, L):
         qx*L/2,
         qy*L/2,
         -qy*L**2/12,
+    ]
+    return f
+
+
+def planar_point_loads(Px, Py, xi, L):
+    """Nodal loads (6) of point forces Px, Py (N, local axes) at x = xi L."""
+    f = [
+        -Px*xi + Px,
+        2*Py*xi**3 - 3*Py*xi**2 + Py,
+        Py*xi**3*L - 2*Py*xi**2*L + Py*xi*L,
+        Px*xi,
+        -2*Py*xi**3 + 3*Py*xi**2,
+        Py*xi**3*L - Py*xi**2*L,
     ]
     return f
 

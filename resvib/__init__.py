@@ -2,19 +2,25 @@
 
 The public API. Models are :class:`LinearModel` objects built by the system
 builders (:class:`Chain`, :class:`Beam`, :class:`PlanarFrame`, :class:`Link`);
-everything else (profiles, integrators, metrics, sweeps, control) works on any
-LinearModel. Submodules: ``motion``, ``simulate``, ``stepping``, ``modal``, ``metrics``,
-``design``, ``feedback``, ``cantilever``, ``link_control``, ``laminate``, ``io``.
+everything else works on any LinearModel: profiles and the thesis notation
+(:mod:`resvib.motion`), the solvers (:func:`simulate`, :mod:`resvib.solvers`), residual
+and step metrics (:mod:`resvib.metrics`), moves and sweeps for any system
+(:mod:`resvib.design`), control (:mod:`resvib.control`: PID, the sampled loop, the
+continuous loop, tuning, LQR, placement), calibration (:mod:`resvib.calibrate`) and model
+files (:mod:`resvib.io`).
 """
 
+from .design import move, sweep
 from .errors import ResvibError
-from .model import LinearModel, ModalResult
+from .model import LinearModel, ModalResult, coordinate_weights
+from .response import Response
+from .solvers import simulate
 from .systems.beam import Beam, BeamMass, BeamSpring
-from .systems.chain import Chain, feedback_weights
+from .systems.chain import Chain
 from .systems.frame import PlanarFrame, Section, rayleigh_coefficients
 from .systems.link import Link, Payload
 
 __all__ = ["Beam", "BeamMass", "BeamSpring", "Chain", "LinearModel", "Link", "ModalResult",
-           "Payload", "PlanarFrame", "ResvibError", "Section", "feedback_weights",
-           "rayleigh_coefficients"]
+           "Payload", "PlanarFrame", "ResvibError", "Response", "Section",
+           "coordinate_weights", "move", "rayleigh_coefficients", "simulate", "sweep"]
 __version__ = "0.1.0"

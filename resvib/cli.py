@@ -26,17 +26,6 @@ class _Parser(argparse.ArgumentParser):
         raise ResvibError(f"{self.prog}: {message}")
 
 
-def _gains(text: str) -> tuple[float, float, float]:
-    parts = text.split(",")
-    if len(parts) != 3:
-        raise ResvibError(f"--pid = {text!r}: must be three numbers KP,KI,KD")
-    try:
-        values = tuple(float(p) for p in parts)
-    except ValueError:
-        raise ResvibError(f"--pid = {text!r}: must be three numbers KP,KI,KD") from None
-    return values  # type: ignore[return-value]
-
-
 def _print_json(data) -> None:
     print(json.dumps(data, indent=2, allow_nan=False, default=_json_default))
 
@@ -96,7 +85,7 @@ def _cmd_tf(args) -> int:
         label = f"H_{args.output or system.n}1(s) = X_{args.output or system.n}(s)/F_1(s)"
     else:
         num, den = system.closed_loop(
-            _gains(args.pid), feedback=args.feedback, output=args.output,
+            _gains(args.pid).gains, feedback=args.feedback, output=args.output,
             feedback_damping=not args.thesis_variant,
         )
         label = f"X_{args.output or system.n}(s)/X_r(s)"
@@ -109,133 +98,85 @@ def _cmd_tf(args) -> int:
     return 0
 
 
-def _link_move(system, args) -> int:
-    from .systems.link import move, move_response
+def _gains(text: str):
+    from .control import as_pid
 
-    if args.angle is None:
-        raise ResvibError(f"MODEL = {args.model!r} is a rotating link: give --angle DEG")
-    result = move(system, args.angle, args.profile, args.timing_frequency, args.residual)
-    if args.plot:
-        from .plot import plot_compare
-
-        response, sensor = move_response(system, result, args.dt or 1e-3)
-        plot_compare(args.plot, [(response.time, sensor, "sensor acceleration (absolute)")],
-                     "time (s)", "acceleration (m/s²)", f"{args.profile}, {args.angle}°")
-    data = result.to_dict()
-    if args.json:
-        _print_json(data)
-        return 0
-    for key, value in data.items():
-        print(f"  {key:<20} {value:.6g}")
-    return 0
+    try:
+        return as_pid(text)
+    except ResvibError:
+        raise ResvibError(f"--pid = {text!r}: must be three numbers KP,KI,KD") from None
 
 
-def _cmd_move(args) -> int:
-    from .io import load_system
-    from .metrics import residual_metrics
-    from .motion import profile_from_notation
-    from .solvers import simulate
-    from .systems.link import Link
+def _travel(system, args) -> float:
+    """The move's travel in SI: --distance (m) for chains, --angle (degrees) for links."""
+    import math
 
-    system = load_system(args.model)
-    if isinstance(system, Link):
-        return _link_move(system, args)
+    from .design import motion_setup
+
+    if motion_setup(system).rotational:
+        if args.angle is None:
+            raise ResvibError(f"MODEL = {args.model!r} is a rotating link: give --angle DEG")
+        return math.radians(args.angle)
     if args.distance is None:
         raise ResvibError("--distance: required for this model (travel d0, m)")
     if args.timing_frequency is not None:
         raise ResvibError("--timing-frequency: only for rotating links")
-    model = system.linear_model()
-    profile = profile_from_notation(args.profile, args.distance, model.half_periods())
-    if args.output is not None:
-        model.output_index(args.output)
+    return args.distance
+
+
+def _cmd_move(args) -> int:
+    from .design import move
+    from .io import load_system
+
+    system = load_system(args.model)
+    travel = _travel(system, args)
     options = {"gamma": args.gamma} if args.method == "newmark" and args.gamma else {}
-    dt = args.dt if args.dt is not None else 1e-3
     if not args.residual > 0:
         raise ResvibError(f"--residual = {args.residual}: must be positive")
-    t_end = profile.t_move + args.residual
-    t_end = dt * np.ceil(t_end / dt - 1e-9)  # cover the whole window on the dt grid
-    response = simulate(model, {model.input_names[0]: profile}, t_end, dt, method=args.method,
-                        **options)
-    metrics = residual_metrics(response, profile.t_move, args.residual, args.output)
-    result = {
-        "t_acc": profile.t_acc, "t_con": profile.t_con, "t_dec": profile.t_dec,
-        "t_move": profile.t_move, "v_max": profile.v_max,
-        "rms_displacement": metrics.rms_displacement,
-        "rms_acceleration": metrics.rms_acceleration,
-    }
+    result = move(system, travel, args.profile, t_res=args.residual, method=args.method,
+                  dt=args.dt if args.dt is not None else 1e-3, output=args.output,
+                  timing_frequency=args.timing_frequency, history=bool(args.plot),
+                  **options)
     if args.plot:
-        from .plot import plot_move
+        from .plot import save
 
-        plot_move(args.plot, [response], [args.method], profile.t_move, args.output,
-                  residual_only=False, title=f"{args.profile}, d0 = {args.distance}",
-                  profile=profile)
+        axes = result.plot()
+        save(axes[0].figure, args.plot)
     if args.json:
-        _print_json(result)
+        _print_json(result.to_dict())
         return 0
-    name = args.output or model.output_names[-1]
-    print(f"profile {args.profile}: t_acc {profile.t_acc:.6g} s, t_con {profile.t_con:.6g} s, "
-          f"t_dec {profile.t_dec:.6g} s, t_m {profile.t_move:.6g} s, v_max {profile.v_max:.6g}")
-    print(f"residual window [{profile.t_move:.6g}, {t_end:.6g}] s of {name} ({args.method}, "
-          f"dt = {dt:g} s):")
-    print(f"  RMS displacement  {metrics.rms_displacement:.6g}")
-    print(f"  RMS acceleration  {metrics.rms_acceleration:.6g}")
+    print(result)
     return 0
 
 
 def _cmd_sweep(args) -> int:
     from .design import parse_range, sweep
-    from .io import load_system
-    from .systems.link import Link, sweep_link
+    from .io import load_system, write_csv
 
     system = load_system(args.model)
-    model = system.linear_model()
+    travel = _travel(system, args)
     parameter, values = parse_range(args.vary)
-    if isinstance(system, Link):
-        if args.angle is None:
-            raise ResvibError(f"MODEL = {args.model!r} is a rotating link: give --angle DEG")
-        result = sweep_link(system, args.angle, args.profile, parameter, values,
-                            args.timing_frequency, args.residual)
-    else:
-        if args.distance is None:
-            raise ResvibError("--distance: required for this model (travel d0, m)")
-        result = sweep(model, args.distance, args.profile, parameter, values, args.residual,
-                       args.output)
-    if args.csv or args.plot:
-        import csv
-        import os
-        import tempfile
+    result = sweep(system, travel, args.profile, parameter, values, args.residual,
+                   args.output, timing_frequency=args.timing_frequency)
+    if args.csv:
+        write_csv(args.csv, *result.rows())
+    if args.plot:
+        from .plot import plot_spectrum
 
-        if args.csv:
-            handle, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(args.csv)) or ".",
-                                           suffix=".csv")
-            with os.fdopen(handle, "w", newline="") as stream:
-                writer = csv.writer(stream)
-                writer.writerow([f"{parameter}_s", "v_max", "rms_displacement",
-                                 "rms_acceleration"])
-                for row in zip(result.values, result.v_max, result.rms_displacement,
-                               result.rms_acceleration, strict=True):
-                    writer.writerow([f"{v:.12g}" for v in row])
-            os.replace(tmp, args.csv)
-        if args.plot:
-            from .plot import plot_spectrum
-
-            half = (0.5 / args.timing_frequency if args.timing_frequency
-                    else float(model.half_periods()[0]))
-            plot_spectrum(args.plot, [result], [args.profile], half,
-                          f"residual RMS versus {parameter}")
+        plot_spectrum(args.plot, [result], [args.profile],
+                      float(result.setup.half_periods[0]), f"residual RMS versus {parameter}")
     if args.json:
         _print_json(result.to_dict())
         return 0
-    print(f"{parameter + ' (s)':>12} {'v_max':>12} {'RMS disp':>12} {'RMS acc':>12}")
-    for row in zip(result.values, result.v_max, result.rms_displacement,
-                   result.rms_acceleration, strict=True):
-        print(" ".join(f"{v:>12.6g}" for v in row))
+    print(result)
     return 0
 
 
 def _cmd_control(args) -> int:
+    import math
+
+    from .control.after_move import PControl, closed_loop, controlled_moves
     from .io import load_system
-    from .link_control import PControl, controlled_moves, stability
     from .systems.link import Link
 
     system = load_system(args.model)
@@ -244,29 +185,27 @@ def _cmd_control(args) -> int:
     control = PControl(args.p, actuator=args.actuator, sensing=args.sensing,
                        feedback=args.sign, bandwidth_hz=args.bandwidth,
                        acceleration_gain=args.k)
-    verdict = stability(system, control)
-    result = controlled_moves(system, args.angle, [args.profile], [control],
+    verdict = closed_loop(system, control).stability
+    result = controlled_moves(system, math.radians(args.angle), [args.profile], [control],
                               args.timing_frequency, args.residual)[0][0]
-    data = result.to_dict() | {"stability": verdict}
+    worst = verdict.worst
+    data = result.to_dict() | {"stability": {
+        "stable": verdict.stable, "neutral": verdict.neutral,
+        "spectral_abscissa": verdict.margin, "worst_pole": [worst.real, worst.imag],
+        "worst_frequency_hz": abs(worst.imag) / (2 * math.pi)}}
     if args.json:
         _print_json(data)
         return 0
-    print(f"P control after the move, Kp = {args.p} ({args.actuator} actuator, "
-          f"{args.sensing} velocity, {args.sign} feedback)")
-    for key, value in data.items():
-        print(f"  {key:<20} {value}")
-    if not verdict["stable"]:
-        print(f"  UNSTABLE: worst pole {verdict['worst_pole']} 1/s")
+    print(result)
+    print(f"  stability            {verdict}")
     return 0
 
 
 def _cmd_laminate(args) -> int:
-    from .io import parse_document, resolve_model
-    from .systems.link import laminate_from_document, laminate_summary
+    from .io import laminate_from_document, parse_document, resolve_model
 
     label, text = resolve_model(args.file)
-    laminate = laminate_from_document(parse_document(text, label), label)
-    data = laminate_summary(laminate)
+    data = laminate_from_document(parse_document(text, label), label).to_dict()
     if args.json:
         _print_json(data)
         return 0
@@ -276,20 +215,15 @@ def _cmd_laminate(args) -> int:
 
 
 def _cmd_calibrate(args) -> int:
+    from .calibrate import calibrate_parameter
     from .io import load_system
-    from .systems.link import calibrate_parameter
 
     system = load_system(args.model)
     _, result = calibrate_parameter(system, args.parameter, args.frequency, args.mode)
-    data = {"parameter": args.parameter, "value": result.value,
-            "frequency_hz": result.frequency_hz, "target_hz": result.target_hz,
-            "mode": args.mode, "evaluations": result.evaluations}
     if args.json:
-        _print_json(data)
+        _print_json(result.to_dict())
         return 0
-    print(f"{args.parameter} = {result.value:.8g} gives f_{args.mode} = "
-          f"{result.frequency_hz:.8g} Hz (target {result.target_hz:g} Hz, "
-          f"{result.evaluations} modal analyses)")
+    print(result)
     return 0
 
 
@@ -312,109 +246,87 @@ def _beam_options(args) -> dict:
 
 
 def _cmd_impulse(args) -> int:
-    from .cantilever import impulse_response, plot_impulse
+    from .control.placement import impulse_response
 
-    beam, gains = _beam(args), _gains(args.pid)
+    beam, law = _beam(args), _gains(args.pid)
     options = _beam_options(args)
-    method = options.pop("method")
-    on = impulse_response(beam, gains, args.at, method=method, **options)
-    summary = on.summary()
+    on = impulse_response(beam, law, args.at, **options)
     if args.plot:
-        off = impulse_response(beam, (0.0, 0.0, 0.0), args.at, method=method, **options)
-        plot_impulse(args.plot, [off, on], ["control off", f"control on, PID {args.pid}"],
-                     f"tip impulse, control force at {args.at * 1e3:g} mm")
+        from .plot import axes, save
+
+        off = impulse_response(beam, (0.0, 0.0, 0.0), args.at, **options)
+        ax = off.plot(axes(), label="control off")
+        on.plot(ax, label=f"control on, PID {args.pid}")
+        ax.set_title(f"tip impulse, control force at {args.at * 1e3:g} mm")
+        ax.legend(fontsize=8, loc="upper right")
+        save(ax.figure, args.plot)
     if args.json:
-        _print_json(summary)
+        _print_json(on.summary())
         return 0
-    print(f"impulse at the tip, PID {args.pid} at Lc = {args.at * 1e3:g} mm ({method})")
-    for key, value in summary.items():
-        print(f"  {key:<18} {value}")
-    if not summary["stable"]:
-        print(f"  UNSTABLE: the discrete loop's spectral radius is "
-              f"{summary['spectral_radius']:.6g} > 1, so it never settles")
+    print(on)
     return 0
 
 
 def _cmd_place(args) -> int:
-    from .cantilever import parse_range, placement_sweep, plot_placement
+    from .control.placement import CSV_COLUMNS, placement_sweep
+    from .design import parse_grid
+    from .io import write_csv
 
-    beam, gains = _beam(args), _gains(args.pid)
-    positions = parse_range(args.range)
-    result = placement_sweep(beam, gains, positions, **_beam_options(args))
+    beam, law = _beam(args), _gains(args.pid)
+    positions = parse_grid(args.range, "range", "start:stop:count, e.g. 0.001:0.504:504",
+                           increasing=True)
+    result = placement_sweep(beam, law, positions, **_beam_options(args))
     if args.csv:
-        result.to_csv(args.csv)
+        write_csv(args.csv, CSV_COLUMNS, [[row[k] for k in CSV_COLUMNS]
+                                          for row in result.rows()])
     if args.plot:
-        plot_placement(args.plot, result, f"control-force position, PID {args.pid}")
+        from .plot import save
+
+        axes = result.plot(title=f"control-force position, PID {args.pid}")
+        save(axes[0].figure, args.plot)
     if args.json:
         _print_json(result.to_dict())
         return 0
-    for criterion in ("settling", "rms"):
-        best = result.optimum(criterion)
-        print(f"optimum for {criterion}: " + ("no stable position" if best is None else
-                                              ", ".join(f"{k} {v}" for k, v in best.items())))
-    print(f"stable ranges (m): {result.stable_ranges()}")
+    print(result)
     return 0
 
 
-STEP_KEYS = ("SettlingTime", "SteadyStateError", "RMS", "Overshoot", "RiseTime", "PeakTime",
-             "stable", "poles")
-
-
 def _cmd_step(args) -> int:
-    from .feedback import step_summary
+    from .control import step_response
     from .io import load_system
 
     system = load_system(args.model)
-    summary = step_summary(
-        system, _gains(args.pid), feedback=args.feedback, method=args.method, t_end=args.t_end,
-        dt=args.dt, thesis_conventions=args.thesis_conventions,
-        input_derivatives=not args.thesis_variant,
+    result = step_response(
+        system, _gains(args.pid), method=args.method, t_end=args.t_end, dt=args.dt,
+        sensor=args.feedback, input_derivatives=not args.thesis_variant,
+        conventions="thesis" if args.thesis_conventions else "python-control",
     )
     if args.plot:
-        from .feedback import analytic_step, pid_newmark
-        from .plot import plot_compare
+        from .plot import axes, save
 
-        if args.method == "newmark":
-            run = pid_newmark(system, _gains(args.pid), t_end=args.t_end, dt=args.dt,
-                              sensor=args.feedback, input_derivatives=not args.thesis_variant)
-            series = [(run.time, run.output(), "Newmark + PID")]
-        else:
-            step = analytic_step(system, _gains(args.pid), t_end=args.t_end,
-                                 sensor=args.feedback)
-            series = [(step.time, step.output, "analytic (python-control)")]
-        plot_compare(args.plot, series, "time (s)", "output (m)", f"step, PID {args.pid}")
+        ax = result.plot(axes(), label="Newmark + PID" if args.method == "newmark"
+                         else "analytic (python-control)")
+        ax.set_title(f"step, PID {args.pid}")
+        ax.legend(fontsize=8)
+        save(ax.figure, args.plot)
     if args.json:
-        _print_json({key: summary.get(key) for key in STEP_KEYS} | {
-            k: v for k, v in summary.items() if k not in STEP_KEYS})
+        _print_json(result.to_dict())
         return 0
-    print(f"unit step of the PID loop {args.pid} ({args.method}, "
-          f"{'thesis' if args.thesis_conventions else 'python-control'} conventions)")
-    for key, value in summary.items():
-        if key != "poles":
-            print(f"  {key:<18} {value}")
-    worst = max(summary["poles"], key=lambda p: p[0]) if summary["poles"] else None
-    print(f"  {'poles':<18} {len(summary['poles'])}, slowest {worst}")
-    if not summary["stable"]:
-        radius = summary.get("spectral_radius")
-        print("  UNSTABLE: no step metrics"
-              + (f" (the discrete loop's spectral radius is {radius:.6g} > 1)" if radius else ""))
+    print(result)
     return 0
 
 
 def _cmd_tune(args) -> int:
-    from .feedback import tune_summary
+    from .control.tuning import tune_pid
     from .io import load_system
 
     system = load_system(args.model)
-    summary = tune_summary(system, criterion=args.criterion, max_overshoot=args.max_overshoot,
-                           feedback=args.feedback)
+    result = tune_pid(system, criterion=args.criterion, max_overshoot=args.max_overshoot,
+                      feedback=args.feedback)
     if args.json:
-        _print_json(summary)
+        _print_json(result.to_dict())
         return 0
-    print(f"PID tuned for {args.criterion}"
-          + (f" with overshoot <= {args.max_overshoot} %" if args.max_overshoot else ""))
-    for key, value in summary.items():
-        print(f"  {key:<18} {value}")
+    print(result)
     return 0
 
 
@@ -434,18 +346,7 @@ def _cmd_reproduce(args) -> int:
         _print_json(data if args.id == "all" else data[0])
         return 0
     for rep in results:
-        print(f"{rep.id}: {rep.title}")
-        print(f"  {'row':<22} {'column':<24} {'published':>12} {'computed':>12} {'dev':>9}")
-        for cell in rep.cells:
-            dev = "" if cell.deviation is None else f"{100 * cell.deviation:+.2f}%"
-            pub = "" if cell.published is None else f"{cell.published:.6g}"
-            com = "" if cell.computed is None else f"{cell.computed:.6g}"
-            line = f"  {cell.row:<22} {cell.column:<24} {pub:>12} {com:>12} {dev:>9}"
-            if cell.thesis_reading is not None:
-                line += f"   thesis' reading {cell.thesis_reading:.6g}"
-            print(line)
-        for note in rep.notes:
-            print(f"  note: {note}")
+        print(rep)
         print()
     print(reproduce.summary(results))
     if args.out:

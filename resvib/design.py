@@ -1,30 +1,93 @@
-"""Motion design: the t_jh rule, sweeps and residual-vibration response spectra.
+"""Motion design for any system: moves, batched moves, sweeps and response spectra.
 
-A sweep varies one profile time over N values and returns the residual RMS of
-every case. It is computed by the batched modal closed form of
+One :func:`move` and one :func:`sweep` serve every system: a LinearModel, a Chain, a
+Beam, a Link — anything whose :class:`~resvib.motion.MotionSetup` says which model a move
+is computed on, which input it drives, which output is judged and which half periods
+t_jh = 1/(2 f_jd) (eq. 2.31) the thesis notation ``[t_acc, t_con, t_dec, t_m]`` refers
+to. A system may provide ``motion_setup(timing_frequency=None, modes=20)`` (a Link
+does: its lowest bending modes, the joint angle, the sensor, the undamped f1); otherwise
+the system's LinearModel, its first input, its last output and its damped half periods
+are used.
+
+The residual RMS of many moves is computed by the batched modal closed form of
 :mod:`resvib.solvers.modal` (no time stepping and no Python loop per case), in chunks so
-that memory stays bounded for 10^5 cases and more.
+that memory stays bounded for 10^5 cases and more. This room imports the model,
+motion, solvers and metrics; the systems only through their ``motion_setup``.
 """
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ResvibError, check_positive
-from .model import LinearModel
-from .motion import parse_profile_times, trapezoidal_batch
+from .errors import ResvibError, check_finite, check_positive
+from .metrics import residual_metrics
+from .model import LinearModel, as_model
+from .motion import (
+    MotionSetup,
+    TrapezoidalProfile,
+    parse_profile_times,
+    peak_velocity,
+    profile_from_notation,
+    trapezoidal_batch,
+)
+from .response import Response
+from .solvers import METHODS, simulate
 from .solvers.modal import ModalSolver
 
-__all__ = ["SweepResult", "PROFILE_TIMES", "half_period_multiple", "parse_range", "sweep",
-           "profile_arrays", "sweep_histories", "calibrate", "Calibration", "parse_grid"]
+__all__ = ["PROFILE_TIMES", "MoveResult", "SweepResult", "half_period_multiple", "motion_setup",
+           "move", "moves", "parse_grid", "parse_range", "profile_arrays", "sweep",
+           "sweep_histories"]
 
 #: names of the four entries of the thesis notation [t_acc, t_con, t_dec, t_m]
 PROFILE_TIMES = ("t_acc", "t_con", "t_dec", "t_move")
 _CHUNK = 20_000
+
+
+def motion_setup(system, *, input: str | None = None, output: str | None = None,
+                 timing_frequency: float | None = None, modes: int = 20) -> MotionSetup:
+    """How ``system`` is driven by a motion (see the module notes).
+
+    Parameters
+    ----------
+    system : LinearModel or a system
+        A system with ``motion_setup`` supplies its own; otherwise its LinearModel.
+    input, output : str, optional
+        The driven input and the judged output (defaults: the setup's, or the first
+        input and the last output).
+    timing_frequency : float, optional
+        f (Hz) whose half period stands for t_1h (default the model's first mode).
+    modes : int
+        Modes a system's own setup keeps (a Link's bending modes).
+
+    Returns
+    -------
+    MotionSetup
+    """
+    own = getattr(system, "motion_setup", None)
+    if own is not None:
+        setup = own(timing_frequency=timing_frequency, modes=modes)
+    else:
+        model = as_model(system)
+        if model.n_inputs == 0:
+            raise ResvibError(f"model {model.name!r}: has no inputs to move")
+        halves = np.array(model.half_periods(), dtype=float)
+        if timing_frequency is not None:
+            halves[0] = 0.5 / check_positive("timing_frequency", timing_frequency)
+        setup = MotionSetup(model, model.input_names[0], model.output_names[-1], halves)
+    if input is not None or output is not None:
+        if input is not None:
+            setup.model.input_index(input)
+        if output is not None:
+            setup.model.output_index(output)
+        setup = MotionSetup(setup.model, input or setup.input, output or setup.output,
+                            setup.half_periods, setup.rotational,
+                            setup.output_acceleration_gain)
+    return setup
 
 
 def half_period_multiple(model: LinearModel, k: float = 2.0, mode: int = 1) -> float:
@@ -123,7 +186,235 @@ def profile_arrays(notation: str, parameter: str, values: np.ndarray,
     return times
 
 
-@dataclass(frozen=True)
+# ====================================================================== moves
+@dataclass(frozen=True, eq=False)
+class MoveResult:
+    """One move and the residual vibration of the judged output.
+
+    Attributes
+    ----------
+    notation : str
+        The thesis notation of the profile.
+    profile : TrapezoidalProfile
+        The profile of the driven input (m or rad, s).
+    setup : MotionSetup
+        What was moved (model, input, output, half periods).
+    t_res : float
+        Residual window [t_m, t_m + t_res], s.
+    rms_displacement, rms_acceleration : float
+        Window RMS of y - y_rest (m or rad) and of the absolute acceleration of y.
+    method : str
+        ``exact`` (the continuous-time RMS in closed form) or the integrator whose
+        sampled response was integrated by the trapezoidal rule.
+    response : Response or None
+        The time history on the grid, where computed.
+    """
+
+    notation: str
+    profile: TrapezoidalProfile
+    setup: MotionSetup = field(repr=False)
+    t_res: float
+    rms_displacement: float
+    rms_acceleration: float
+    method: str = "exact"
+    response: Response | None = field(default=None, repr=False)
+
+    @property
+    def timing_frequency(self) -> float:
+        """f (Hz) whose half period timed the profile."""
+        return self.setup.timing_frequency_hz
+
+    @property
+    def omega_max(self) -> float:
+        """Peak speed of the driven input (rad/s for a joint, eq. 3.1)."""
+        return float(self.profile.v_max)
+
+    def output_acceleration(self) -> np.ndarray:
+        """The judged output's absolute acceleration along the response (x_s theta'' added
+        for a rotating link), per s^2."""
+        if self.response is None:
+            raise ResvibError("move: no time history was computed (history=True)")
+        elastic = self.response.output_acceleration(self.setup.output)
+        gain = self.setup.output_acceleration_gain
+        if not gain:
+            return elastic
+        return elastic + gain * np.asarray(self.profile.acceleration(self.response.time))
+
+    def to_dict(self) -> dict:
+        """The ``resvib move --json`` schema (SI; a joint's angle also in degrees)."""
+        p = self.profile
+        out = {"t_acc": p.t_acc, "t_con": p.t_con, "t_dec": p.t_dec, "t_move": p.t_move,
+               "v_max": p.v_max}
+        if self.setup.rotational:
+            out |= {"omega_max": self.omega_max, "angle_deg": math.degrees(p.distance)}
+        else:
+            out["distance"] = p.distance
+        out |= {"timing_frequency_hz": self.timing_frequency,
+                "t_1h": float(self.setup.half_periods[0]),
+                "rms_displacement": self.rms_displacement,
+                "rms_acceleration": self.rms_acceleration, "t_res": self.t_res,
+                "output": self.setup.output, "method": self.method}
+        return out
+
+    def plot(self, axes=None):
+        """The judged output's displacement and absolute acceleration over the run.
+
+        Parameters
+        ----------
+        axes : two matplotlib axes, optional
+            Where to draw (default a new figure).
+
+        Returns
+        -------
+        The two axes.
+        """
+        from . import plot
+
+        if self.response is None:
+            raise ResvibError("move: no time history was computed (history=True)")
+        if axes is None:
+            _, axes = plot.plt.subplots(2, 1, figsize=(6.4, 5.4), sharex=True)
+        name, unit = self.setup.output, "rad" if self.setup.rotational else "m"
+        time = self.response.time
+        axes[0].plot(time, self.response.output(name), lw=1, label=self.method)
+        axes[1].plot(time, self.output_acceleration(), lw=1, label=self.method)
+        axes[0].set_ylabel(f"{name} (m)")
+        axes[1].set_ylabel(f"{name}'' (m/s²)")
+        axes[1].set_xlabel("time (s)")
+        travel = f"{self.profile.distance:g} {unit}"
+        axes[0].set_title(f"{self.notation}, travel {travel}")
+        for ax in axes:
+            ax.axvline(self.profile.t_move, color="grey", ls=":", lw=0.8)
+            ax.grid(True, alpha=0.3)
+        return axes
+
+    def __str__(self) -> str:
+        p = self.profile
+        unit = "rad" if self.setup.rotational else "m"
+        return (f"{self.notation}: t_acc {p.t_acc:.6g} s, t_con {p.t_con:.6g} s, t_dec "
+                f"{p.t_dec:.6g} s, t_m {p.t_move:.6g} s, v_max {p.v_max:.6g} {unit}/s\n"
+                f"residual window [{p.t_move:.6g}, {p.t_move + self.t_res:.6g}] s of "
+                f"{self.setup.output} ({self.method}): RMS displacement "
+                f"{self.rms_displacement:.6g}, RMS acceleration {self.rms_acceleration:.6g}")
+
+
+def _closed_form_rms(setup: MotionSetup, profiles, t_res: float):
+    """Residual RMS of many trapezoids on the setup's model (batched closed form)."""
+    model = setup.model
+    batch = trapezoidal_batch([p.distance for p in profiles], [p.t_acc for p in profiles],
+                              [p.t_con for p in profiles], [p.t_dec for p in profiles])
+    solver = ModalSolver(model, setup.input)
+    return solver.residual_rms(batch, t_res, model.output_matrix[model.output_index(
+        setup.output)])
+
+
+def moves(system, travel: float, notations: Sequence[str], *, t_res: float = 4.0,
+          input: str | None = None, output: str | None = None,
+          timing_frequency: float | None = None, modes: int = 20) -> list[MoveResult]:
+    """Residual RMS of many moves at once (batched modal closed form, no time stepping).
+
+    Parameters
+    ----------
+    system : LinearModel or a system
+        See :func:`motion_setup`.
+    travel : float
+        Travel d0 of the driven input (m, or rad for a joint).
+    notations : sequence of str
+        Thesis notations ``[t_acc, t_con, t_dec, t_m]`` (``*``, seconds, ``k t1h``).
+    t_res : float
+        Residual window, s.
+    input, output, timing_frequency, modes
+        See :func:`motion_setup`.
+
+    Returns
+    -------
+    list of MoveResult
+    """
+    t_res = check_positive("t_res", t_res)
+    travel = check_finite("travel", travel)
+    setup = motion_setup(system, input=input, output=output,
+                         timing_frequency=timing_frequency, modes=modes)
+    profiles = [profile_from_notation(text, travel, setup.half_periods) for text in notations]
+    rms_d, rms_a = _closed_form_rms(setup, profiles, t_res)
+    return [MoveResult(text, p, setup, t_res, float(d), float(a))
+            for text, p, d, a in zip(notations, profiles, rms_d, rms_a, strict=True)]
+
+
+def move(system, travel: float, notation: str, *, t_res: float = 4.0, method: str = "exact",
+         dt: float = 1e-3, input: str | None = None, output: str | None = None,
+         timing_frequency: float | None = None, modes: int = 20, history: bool = False,
+         **options) -> MoveResult:
+    """One move by the thesis notation and its residual vibration, for any system.
+
+    Parameters
+    ----------
+    system : LinearModel or a system
+        See :func:`motion_setup`.
+    travel : float
+        Travel d0 of the driven input (m, or rad for a joint).
+    notation : str
+        The profile, e.g. ``"[*,0,2t1h,2]"``.
+    t_res : float
+        Residual window, s.
+    method : {"exact", "rk4", "newmark", "cvodes"}
+        ``exact``: the continuous-time window RMS in closed form (the modal engine; the
+        sampled exact response where the modes are defective). Other methods integrate
+        on the ``dt`` grid and the window RMS is the trapezoidal rule on their samples.
+    dt : float
+        Output or integration step, s (the history's grid).
+    input, output, timing_frequency, modes
+        See :func:`motion_setup`.
+    history : bool
+        Keep the time history on the grid (always kept for a time-stepping method).
+    **options
+        Method options (``gamma`` for Newmark, ``rtol``/``atol`` for CVODES).
+
+    Returns
+    -------
+    MoveResult
+
+    Examples
+    --------
+    >>> from resvib import Chain
+    >>> chain = Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200])
+    >>> result = move(chain, 0.05, "[*,0,2t1h,2]")
+    >>> round(result.profile.t_acc, 4), f"{result.rms_displacement:.3e}"
+    (1.0404, '3.617e-05')
+    """
+    if method not in METHODS:
+        raise ResvibError(f"method = {method!r}: must be one of {', '.join(METHODS)}")
+    if method == "exact" and options:
+        raise ResvibError(f"method 'exact' takes no options, got {sorted(options)}")
+    t_res = check_positive("t_res", t_res)
+    setup = motion_setup(system, input=input, output=output,
+                         timing_frequency=timing_frequency, modes=modes)
+    profile = profile_from_notation(notation, check_finite("travel", travel),
+                                    setup.half_periods)
+    response = None
+    if method != "exact" or history:
+        dt = check_positive("dt", dt)
+        t_end = dt * math.ceil((profile.t_move + t_res) / dt - 1e-9)
+        response = simulate(setup.model, {setup.input: profile}, t_end, dt, method=method,
+                            **options)
+    if method == "exact":
+        try:
+            rms_d, rms_a = _closed_form_rms(setup, [profile], t_res)
+            values = float(rms_d[0]), float(rms_a[0])
+        except ResvibError:  # defective modes: the sampled exact response instead
+            if response is None:
+                t_end = dt * math.ceil((profile.t_move + t_res) / dt - 1e-9)
+                response = simulate(setup.model, {setup.input: profile}, t_end, dt)
+            metrics = residual_metrics(response, profile.t_move, t_res, setup.output)
+            values = metrics.rms_displacement, metrics.rms_acceleration
+    else:
+        metrics = residual_metrics(response, profile.t_move, t_res, setup.output)
+        values = metrics.rms_displacement, metrics.rms_acceleration
+    return MoveResult(notation, profile, setup, t_res, *values, method=method,
+                      response=response)
+
+
+# ====================================================================== sweeps
+@dataclass(frozen=True, eq=False)
 class SweepResult:
     """Residual RMS for every value of one varied profile time.
 
@@ -139,6 +430,10 @@ class SweepResult:
         Maximum velocity of every case (m/s or rad/s).
     rms_displacement, rms_acceleration : ndarray
         Window RMS of (y - y_rest) and of y''.
+    notation : str
+        The notation with ``T`` for the varied time.
+    setup : MotionSetup or None
+        What was moved.
     """
 
     parameter: str
@@ -147,6 +442,8 @@ class SweepResult:
     v_max: np.ndarray
     rms_displacement: np.ndarray
     rms_acceleration: np.ndarray
+    notation: str = ""
+    setup: MotionSetup | None = field(default=None, repr=False)
 
     def to_dict(self) -> dict:
         """The ``resvib sweep --json`` schema."""
@@ -154,153 +451,100 @@ class SweepResult:
                 "rms_displacement": self.rms_displacement.tolist(),
                 "rms_acceleration": self.rms_acceleration.tolist()}
 
+    def rows(self) -> tuple[list[str], list[list[float]]]:
+        """(header, rows) of the spectrum table: the varied time (s), v_max, both RMS."""
+        header = [f"{self.parameter}_s", "v_max", "rms_displacement", "rms_acceleration"]
+        rows = [list(map(float, row)) for row in zip(
+            self.values, self.v_max, self.rms_displacement, self.rms_acceleration,
+            strict=True)]
+        return header, rows
 
-def sweep(
-    model: LinearModel,
-    distance: float,
-    notation: str,
-    parameter: str,
-    values: np.ndarray,
-    t_res: float = 4.0,
-    output: str | None = None,
-    input: str | None = None,
-) -> SweepResult:
+    def plot(self, axes=None, label: str | None = None):
+        """RMS displacement and acceleration against the varied time on two axes."""
+        from . import plot
+
+        if axes is None:
+            _, axes = plot.plt.subplots(2, 1, figsize=(6.4, 6), sharex=True)
+        axes[0].plot(self.values, self.rms_displacement, label=label or self.notation)
+        axes[1].plot(self.values, self.rms_acceleration, label=label or self.notation)
+        axes[0].set_ylabel("RMS displacement (m)")
+        axes[1].set_ylabel("RMS acceleration (m/s²)")
+        axes[1].set_xlabel(f"{self.parameter} (s)")
+        return axes
+
+    def __str__(self) -> str:
+        header, rows = self.rows()
+        lines = ["".join(f"{h:>18}" for h in header)]
+        lines += ["".join(f"{v:>18.6g}" for v in row) for row in rows]
+        return "\n".join(lines)
+
+
+def sweep(system, travel: float, notation: str, parameter: str, values, t_res: float = 4.0,
+          output: str | None = None, input: str | None = None, *,
+          timing_frequency: float | None = None, modes: int = 20) -> SweepResult:
     """Residual RMS versus one profile time (a response spectrum, e.g. Figure 2.12).
 
     Parameters
     ----------
-    model : LinearModel
-    distance : float
+    system : LinearModel or a system
+        See :func:`motion_setup`.
+    travel : float
         Travel d0, m (or rad).
     notation : str
         Thesis notation with ``T`` for the varied time, e.g. ``"[*,t1h,T,4]"``.
     parameter : {'t_acc', 't_con', 't_dec', 't_move'}
+        The varied time.
     values : array_like
         Values of the varied time, s.
     t_res : float
         Residual window, s.
-    output, input : str, optional
-        Output and driven input (defaults: the last output and the first input).
+    output, input, timing_frequency, modes
+        See :func:`motion_setup`.
+
+    Returns
+    -------
+    SweepResult
     """
     values = np.atleast_1d(np.asarray(values, dtype=float))
     t_res = check_positive("t_res", t_res)
-    times = profile_arrays(notation, parameter, values, model.half_periods())
-    solver = ModalSolver(model, input)
-    row = model.output_matrix[-1 if output is None else model.output_index(output)]
+    travel = check_finite("travel", travel)
+    setup = motion_setup(system, input=input, output=output,
+                         timing_frequency=timing_frequency, modes=modes)
+    times = profile_arrays(notation, parameter, values, setup.half_periods)
+    model = setup.model
+    solver = ModalSolver(model, setup.input)
+    row = model.output_matrix[model.output_index(setup.output)]
     rms_d = np.empty(values.size)
     rms_a = np.empty(values.size)
     for lo in range(0, values.size, _CHUNK):
         sl = slice(lo, lo + _CHUNK)
-        batch = trapezoidal_batch(distance, times["t_acc"][sl], times["t_con"][sl],
+        batch = trapezoidal_batch(travel, times["t_acc"][sl], times["t_con"][sl],
                                   times["t_dec"][sl])
         rms_d[sl], rms_a[sl] = solver.residual_rms(batch, t_res, row)
-    v_max = distance / (times["t_move"] - 0.5 * times["t_acc"] - 0.5 * times["t_dec"])
-    return SweepResult(parameter, values, times, v_max, rms_d, rms_a)
+    v_max = peak_velocity(travel, times["t_acc"], times["t_con"], times["t_dec"])
+    return SweepResult(parameter, values, times, v_max, rms_d, rms_a, notation, setup)
 
 
-def sweep_histories(
-    model: LinearModel,
-    distance: float,
-    notation: str,
-    parameter: str,
-    values: np.ndarray,
-    timepts: np.ndarray,
-    output: str | None = None,
-    input: str | None = None,
-) -> np.ndarray:
+def sweep_histories(system, travel: float, notation: str, parameter: str, values,
+                    timepts: np.ndarray, output: str | None = None,
+                    input: str | None = None) -> np.ndarray:
     """Full output histories y(t) of every case of a sweep, shape (cases, len(timepts)).
 
     Same cases as :func:`sweep`; the exact modal solution on the given times (s),
     computed in chunks of cases. Only the output is kept (8 bytes per sample).
     """
     values = np.atleast_1d(np.asarray(values, dtype=float))
-    times = profile_arrays(notation, parameter, values, model.half_periods())
-    solver = ModalSolver(model, input)
-    row = model.output_matrix[-1 if output is None else model.output_index(output)]
+    setup = motion_setup(system, input=input, output=output)
+    model = setup.model
+    times = profile_arrays(notation, parameter, values, setup.half_periods)
+    solver = ModalSolver(model, setup.input)
+    row = model.output_matrix[model.output_index(setup.output)]
     timepts = np.asarray(timepts, dtype=float)
     out = np.empty((values.size, timepts.size))
     chunk = max(1, 2_000_000 // max(1, timepts.size * model.n_dof))
     for lo in range(0, values.size, chunk):
         sl = slice(lo, lo + chunk)
-        batch = trapezoidal_batch(distance, times["t_acc"][sl], times["t_con"][sl],
+        batch = trapezoidal_batch(travel, times["t_acc"][sl], times["t_con"][sl],
                                   times["t_dec"][sl])
         out[sl] = solver.states(batch, timepts)[:, :, : model.n_dof] @ row
     return out
-
-
-@dataclass(frozen=True)
-class Calibration:
-    """Result of :func:`calibrate`.
-
-    Attributes
-    ----------
-    value : float
-        The calibrated parameter value (its own units).
-    frequency_hz : float
-        The model's natural frequency of the chosen mode at that value, Hz.
-    target_hz : float
-        The measured frequency it was calibrated to, Hz.
-    evaluations : int
-        Number of modal analyses used.
-    """
-
-    value: float
-    frequency_hz: float
-    target_hz: float
-    evaluations: int
-
-
-def calibrate(build, initial: float, target_hz: float, mode: int = 1,
-              rtol: float = 1e-10) -> Calibration:
-    """Find the value of one scalar parameter that gives a measured natural frequency.
-
-    Parameters
-    ----------
-    build : callable
-        ``build(value) -> LinearModel`` for a trial value of the parameter.
-    initial : float
-        A starting value (> 0); the search brackets it geometrically.
-    target_hz : float
-        Measured frequency of ``mode``, Hz.
-    mode : int
-        1-based mode number (in ascending undamped frequency).
-    rtol : float
-        Relative tolerance on the parameter.
-
-    Notes
-    -----
-    The frequency must be monotonic in the parameter near the solution (a modulus,
-    a stiffness, a mass); Brent's method is used on log(value) after bracketing.
-    """
-    import scipy.optimize
-
-    initial = check_positive("initial", initial)
-    target_hz = check_positive("frequency", target_hz)
-    count = [0]
-
-    def frequency(log_value: float) -> float:
-        count[0] += 1
-        modes = build(float(np.exp(log_value))).modes()
-        if mode > modes.natural_frequencies_hz.size:
-            raise ResvibError(f"mode = {mode}: the model has {modes.natural_frequencies_hz.size}")
-        return float(modes.natural_frequencies_hz[mode - 1]) - target_hz
-
-    start = np.log(initial)
-    lo = hi = start
-    f_lo = f_hi = frequency(start)
-    for decades in range(1, 13):  # bracket within a factor of 1e12 either way
-        if f_lo * f_hi <= 0:
-            break
-        lo, hi = start - decades * np.log(10), start + decades * np.log(10)
-        try:
-            f_lo, f_hi = frequency(lo), frequency(hi)
-        except (ResvibError, np.linalg.LinAlgError, FloatingPointError):
-            break
-    if not f_lo * f_hi <= 0:
-        raise ResvibError(
-            f"frequency = {target_hz} Hz: cannot be reached by varying the parameter "
-            f"within a factor of 1e12 of {initial:g}"
-        )
-    root = scipy.optimize.brentq(frequency, lo, hi, xtol=rtol, rtol=rtol)
-    value = float(np.exp(root))
-    return Calibration(value, frequency(root) + target_hz, target_hz, count[0])

@@ -1,10 +1,20 @@
-"""TOML model files: read a physical description and build its system.
+"""TOML model files: every table of a model file, with one key and type check.
 
-A model file holds exactly one system table, ``[chain]``, ``[beam]`` or ``[link]``
-(a rotating flexible link, :func:`resvib.systems.link.link_from_table`). Unknown
-tables or keys are errors that name the key and the file. A model argument is
-either a path or the name of a built-in model (``thesis-chain``,
-``thesis-cantilever``, ``thesis-steel-link``, ``composite-0-90``, ``composite-45-45``).
+A model file holds exactly one system table, ``[chain]``, ``[beam]`` or ``[link]`` (or a
+``[laminate]`` for ``resvib laminate``). Each table is checked against its schema
+(:data:`SCHEMAS`) in one place, :func:`check_table`: an unknown key, a missing one or a
+value of the wrong type (``axial = "false"``, ``masses = ["1", 2]``, ``masses = [true]``)
+is an error naming the file, the table, the key and the rule; the builders then check
+the physics (positive masses, positions on the beam, ...). Nothing in a file is ever
+evaluated. A model argument is either a path or the name of a built-in model
+(:data:`BUILTIN_MODELS`).
+
+``[chain]``::
+
+    [chain]
+    masses = [1.0, 1.0, 1.0, 1.0]       # kg
+    dampers = [1.5, 1.2, 0.8, 0.8]      # N s/m, damper i joins mass i-1 (base) and i
+    springs = [600, 400, 200, 200]      # N/m
 
 ``[beam]`` (a :class:`~resvib.systems.beam.Beam`)::
 
@@ -36,22 +46,77 @@ either a path or the name of a built-in model (``thesis-chain``,
     [[beam.forces]]         # optional, repeatable: a transverse force input (N)
     name = "F_c"
     position = 0.168        # m
+
+``[link]`` (a :class:`~resvib.systems.link.Link`)::
+
+    [link]
+    name = "thesis steel link"
+    length = 0.5            # m, joint axis to the free end
+    width = 0.02            # m, out of the motion plane
+    thickness = 0.0032      # m, in the motion plane (omit with a laminate)
+    density = 7800          # kg/m^3 (optional with a laminate: the ply density)
+    youngs_modulus = 200e9  # Pa (or a [link.laminate] table instead)
+    elements = 100
+    joint_stiffness = 16000 # N m/rad (K_m); "inf" or omitted: a clamped root
+    rayleigh = [0.0, 3.8e-4]    # C = a M + b K, a (1/s), b (s); or [link.damping]
+    axial = true            # optional: keep the axial DOFs (default true)
+    gravity = false         # optional: vertical motion plane
+    calibrate_frequency = 3.2386  # optional: fit youngs_modulus to this f1 (Hz)
+
+    [link.sensor]           # the accelerometer (optional: the free end, massless)
+    position = 0.430        # m from O
+    mass = 0.054            # kg
+
+    [[link.payloads]]       # optional, repeatable
+    position = 0.485        # m from O
+    mass = 0.62             # kg
+    rotary_inertia = 0.0    # kg m^2 (optional)
+
+    [link.laminate]         # optional instead of youngs_modulus: see [laminate]
+    angles = [45, -45, 45, -45, -45, 45, -45, 45]
+    stiffness = "narrow"    # narrow (b/d11) or plate (D11 b)
+    [link.laminate.ply]
+    E1 = 23.8e9
+    ...
+
+``[laminate]`` (a :class:`~resvib.systems.laminate.Laminate`): identical plies at given
+angles (degrees, bottom to top) or every ply given::
+
+    [laminate]
+    angles = [0, 90, 0, 90, 90, 0, 90, 0]
+    stiffness = "narrow"        # optional, used by [link.laminate]: narrow | plate
+    [laminate.ply]
+    E1 = 23.8e9                 # Pa
+    E2 = 22.9e9                 # Pa
+    nu12 = 0.16
+    G12 = 3.4e9                 # Pa
+    thickness = 0.25e-3         # m, per ply
+    density = 1780              # kg/m^3 (optional)
+    # or [[laminate.plies]] with the same keys plus angle (degrees)
+
+This room imports the systems and the calibration; nothing below imports it.
 """
 
 from __future__ import annotations
 
+import math
 import tomllib
+from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from .calibrate import calibrate_parameter
 from .errors import ResvibError
 from .systems.beam import Beam
 from .systems.chain import Chain
 from .systems.frame import rayleigh_coefficients
-from .systems.link import BUILTIN_LINKS, Link, link_from_table
+from .systems.laminate import STIFFNESS_MODELS, Laminate, Ply
+from .systems.link import BUILTIN_LINKS, Link
 
-__all__ = ["BUILTIN_MODELS", "load_system", "resolve_model", "parse_system", "parse_document"]
+__all__ = ["BUILTIN_MODELS", "SCHEMAS", "check_table", "csv_text", "laminate_from_document",
+           "laminate_from_table", "link_from_table", "load_system", "parse_document",
+           "parse_system", "resolve_model", "write_csv", "write_text"]
 
 #: built-in model name -> file in resvib/models/
 BUILTIN_MODELS = {
@@ -60,13 +125,116 @@ BUILTIN_MODELS = {
     **BUILTIN_LINKS,
 }
 
-_CHAIN_KEYS = {"masses", "dampers", "springs", "name"}
-_BEAM_KEYS = {
-    "youngs_modulus", "density", "length", "width", "thickness", "elements", "support",
-    "end_support", "rayleigh", "damping", "masses", "springs", "forces", "name",
+#: Value kinds of the schemas.
+NUMBER, TEXT, FLAG, NUMBERS, TABLE, TABLES, NUMBER_OR_TEXT = (
+    "a number", "a string", "true or false", "a list of numbers", "a table",
+    "an array of tables", "a number or a string")
+
+_PLY = {"E1": NUMBER, "E2": NUMBER, "nu12": NUMBER, "G12": NUMBER, "thickness": NUMBER,
+        "angle": NUMBER, "density": NUMBER}
+_DAMPING = {"ratios": NUMBERS, "frequencies": NUMBERS}
+_MASS = {"position": NUMBER, "mass": NUMBER, "rotary_inertia": NUMBER}
+
+#: Every table of a model file: key -> kind.
+SCHEMAS: dict[str, dict[str, str]] = {
+    "chain": {"masses": NUMBERS, "dampers": NUMBERS, "springs": NUMBERS, "name": TEXT},
+    "beam": {"youngs_modulus": NUMBER, "density": NUMBER, "length": NUMBER, "width": NUMBER,
+             "thickness": NUMBER, "elements": NUMBER, "support": TEXT, "end_support": TEXT,
+             "rayleigh": NUMBERS, "damping": TABLE, "masses": TABLES, "springs": TABLES,
+             "forces": TABLES, "name": TEXT},
+    "beam.damping": _DAMPING,
+    "beam.masses": _MASS,
+    "beam.springs": {"position": NUMBER, "stiffness": NUMBER, "kind": TEXT},
+    "beam.forces": {"name": TEXT, "position": NUMBER},
+    "link": {"name": TEXT, "length": NUMBER, "width": NUMBER, "thickness": NUMBER,
+             "density": NUMBER, "youngs_modulus": NUMBER, "elements": NUMBER,
+             "joint_stiffness": NUMBER_OR_TEXT, "payloads": TABLES, "sensor": TABLE,
+             "rayleigh": NUMBERS, "damping": TABLE, "axial": FLAG, "gravity": FLAG,
+             "laminate": TABLE, "calibrate_frequency": NUMBER},
+    "link.damping": _DAMPING,
+    "link.payloads": _MASS,
+    "link.sensor": {"position": NUMBER, "mass": NUMBER},
+    "laminate": {"angles": NUMBERS, "ply": TABLE, "plies": TABLES, "stiffness": TEXT},
+    "laminate.ply": _PLY,
+    "laminate.plies": _PLY,
 }
-_BEAM_REQUIRED = ("youngs_modulus", "density", "length", "width", "thickness", "elements")
+
+_REQUIRED = {
+    "chain": ("masses", "dampers", "springs"),
+    "beam": ("youngs_modulus", "density", "length", "width", "thickness", "elements"),
+    "beam.forces": ("name", "position"),
+    "link": ("length", "width", "elements"),
+    "laminate.ply": ("E1", "E2", "nu12", "G12", "thickness"),
+    "laminate.plies": ("E1", "E2", "nu12", "G12", "thickness"),
+}
 _SYSTEM_TABLES = ("chain", "beam", "link")
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _kind_ok(kind: str, value) -> bool:
+    if kind == NUMBER:
+        return _is_number(value)
+    if kind == TEXT:
+        return isinstance(value, str)
+    if kind == FLAG:
+        return isinstance(value, bool)
+    if kind == NUMBERS:
+        return isinstance(value, list) and all(_is_number(v) for v in value)
+    if kind == TABLE:
+        return isinstance(value, dict)
+    if kind == TABLES:
+        return isinstance(value, list) and all(isinstance(v, dict) for v in value)
+    return _is_number(value) or isinstance(value, str)  # NUMBER_OR_TEXT
+
+
+def check_table(table, schema: str, source: str, where: str | None = None) -> dict[str, Any]:
+    """Check one table of a model file against :data:`SCHEMAS` ``[schema]``.
+
+    Parameters
+    ----------
+    table : object
+        The parsed value (must be a table).
+    schema : str
+        The schema's name, e.g. ``"beam.masses"``.
+    source : str
+        The file, for the message.
+    where : str, optional
+        The table as the message names it (default ``schema``; e.g. ``beam.masses #2``).
+
+    Returns
+    -------
+    dict
+        The table.
+
+    Raises
+    ------
+    ResvibError
+        ``{source}: ...`` naming the table and the key, for a value that is not a table,
+        an unknown key, a missing key or a value of the wrong type.
+    """
+    where = schema if where is None else where
+    kinds = SCHEMAS[schema]
+    if not isinstance(table, dict):
+        raise ResvibError(f"{source}: [{where}] must be a table, got {table!r}")
+    for key in table:
+        if key not in kinds:
+            raise ResvibError(f"{source}: unknown key {key!r} in [{where}] "
+                              f"(allowed: {', '.join(sorted(kinds))})")
+    for key in _REQUIRED.get(schema, ()):
+        if key not in table:
+            raise ResvibError(f"{source}: [{where}] is missing the key {key!r}")
+    for key, value in table.items():
+        if not _kind_ok(kinds[key], value):
+            raise ResvibError(f"{source}: [{where}] {key} = {value!r}: must be {kinds[key]}")
+    return table
+
+
+def _tables(table: Mapping, key: str, schema: str, source: str) -> list[dict]:
+    return [check_table(item, schema, source, f"{schema} #{i + 1}")
+            for i, item in enumerate(table.get(key, []))]
 
 
 def resolve_model(model: str | Path) -> tuple[str, str]:
@@ -87,15 +255,6 @@ def resolve_model(model: str | Path) -> tuple[str, str]:
         raise ResvibError(f"MODEL = {text_name!r}: cannot be read ({exc})") from None
 
 
-def _check_keys(table: dict[str, Any], allowed: set[str], where: str, source: str) -> None:
-    for key in table:
-        if key not in allowed:
-            raise ResvibError(
-                f"{source}: unknown key {key!r} in [{where}] "
-                f"(allowed: {', '.join(sorted(allowed))})"
-            )
-
-
 def parse_document(text: str, source: str = "<string>") -> dict[str, Any]:
     """The TOML document ``text`` as a dict (``source`` names it in errors)."""
     try:
@@ -107,68 +266,46 @@ def parse_document(text: str, source: str = "<string>") -> dict[str, Any]:
 def parse_system(text: str, source: str = "<string>") -> Chain | Beam | Link:
     """Build the system described by TOML ``text`` (``source`` names it in errors)."""
     data = parse_document(text, source)
-    systems = [key for key in data if key in _SYSTEM_TABLES]
     for key in data:
         if key not in _SYSTEM_TABLES:
             raise ResvibError(
                 f"{source}: unknown table or key {key!r} (allowed: [chain], [beam], [link])"
             )
-    if len(systems) != 1:
+    if len(data) != 1:
         raise ResvibError(
             f"{source}: must hold exactly one system table: [chain], [beam] or [link]"
         )
-    kind = systems[0]
-    table = data[kind]
-    if not isinstance(table, dict):
-        raise ResvibError(f"{source}: {kind!r} must be a table, got {table!r}")
+    kind, table = next(iter(data.items()))
     if kind == "beam":
-        return _parse_beam(table, source)
+        return _beam(table, source)
     if kind == "link":
         return link_from_table(table, source)
-    _check_keys(table, _CHAIN_KEYS, "chain", source)
-    for key in ("masses", "dampers", "springs"):
-        if key not in table:
-            raise ResvibError(f"{source}: [chain] is missing the key {key!r}")
-    return Chain(
-        table["masses"], table["dampers"], table["springs"],
-        name=str(table.get("name", Path(source).stem)),
-    )
-
-
-def _table_list(table: dict[str, Any], key: str, allowed: set[str], source: str) -> list[dict]:
-    items = table.get(key, [])
-    if not isinstance(items, list) or not all(isinstance(i, dict) for i in items):
-        raise ResvibError(f"{source}: 'beam.{key}' must be an array of tables [[beam.{key}]]")
-    for i, item in enumerate(items):
-        _check_keys(item, allowed, f"beam.{key} #{i + 1}", source)
-    return items
-
-
-def _parse_beam(table: dict[str, Any], source: str) -> Beam:
-    _check_keys(table, _BEAM_KEYS, "beam", source)
-    for key in _BEAM_REQUIRED:
-        if key not in table:
-            raise ResvibError(f"{source}: [beam] is missing the key {key!r}")
-    masses = _table_list(table, "masses", {"position", "mass", "rotary_inertia"}, source)
-    springs = _table_list(table, "springs", {"position", "stiffness", "kind"}, source)
-    forces = _table_list(table, "forces", {"name", "position"}, source)
-    for i, force in enumerate(forces):
-        for key in ("name", "position"):
-            if key not in force:
-                raise ResvibError(f"{source}: [beam.forces #{i + 1}] is missing the key {key!r}")
+    check_table(table, "chain", source)
     try:
-        rayleigh = table.get("rayleigh", (0.0, 0.0))
-        if "damping" in table:
-            if "rayleigh" in table:
-                raise ResvibError("give either rayleigh or [beam.damping], not both")
-            damping = table["damping"]
-            if not isinstance(damping, dict):
-                raise ResvibError("'damping' must be a table [beam.damping]")
-            _check_keys(damping, {"ratios", "frequencies"}, "beam.damping", source)
-            rayleigh = rayleigh_coefficients(damping.get("ratios", ()),
-                                             damping.get("frequencies", ()))
-        if not isinstance(rayleigh, (list, tuple)):
-            raise ResvibError(f"rayleigh = {rayleigh!r}: must be [a, b]")
+        return Chain(table["masses"], table["dampers"], table["springs"],
+                     name=str(table.get("name", Path(source).stem)))
+    except ResvibError as exc:
+        raise ResvibError(f"{source}: [chain] {exc}") from None
+
+
+def _rayleigh(table: Mapping, where: str, source: str) -> tuple[float, float]:
+    """C = a M + b K from ``rayleigh = [a, b]`` or a ``[...damping]`` table."""
+    rayleigh = table.get("rayleigh", [0.0, 0.0])
+    if "damping" in table:
+        if "rayleigh" in table:
+            raise ResvibError(f"give either rayleigh or [{where}.damping], not both")
+        damping = check_table(table["damping"], f"{where}.damping", source)
+        rayleigh = rayleigh_coefficients(damping.get("ratios", ()),
+                                         damping.get("frequencies", ()))
+    return tuple(rayleigh)
+
+
+def _beam(table, source: str) -> Beam:
+    check_table(table, "beam", source)
+    masses = _tables(table, "masses", "beam.masses", source)
+    springs = _tables(table, "springs", "beam.springs", source)
+    forces = _tables(table, "forces", "beam.forces", source)
+    try:
         return Beam(
             youngs_modulus=table["youngs_modulus"], density=table["density"],
             length=table["length"], width=table["width"], thickness=table["thickness"],
@@ -176,13 +313,187 @@ def _parse_beam(table: dict[str, Any], source: str) -> Beam:
             end_support=table.get("end_support", "free"),
             masses=tuple(masses), springs=tuple(springs),
             forces=tuple((f["name"], f["position"]) for f in forces),
-            rayleigh=tuple(rayleigh), name=str(table.get("name", Path(source).stem)),
+            rayleigh=_rayleigh(table, "beam", source),
+            name=str(table.get("name", Path(source).stem)),
         )
     except ResvibError as exc:
         raise ResvibError(f"{source}: [beam] {exc}") from None
+
+
+def _ply(table, schema: str, where: str, source: str, angle: float | None = None) -> Ply:
+    values = dict(check_table(table, schema, source, where))
+    if angle is not None:
+        if "angle" in values:
+            raise ResvibError(f"{source}: [{where}] give the angles either in 'angles' or "
+                              "per ply, not both")
+        values["angle"] = angle
+    try:
+        return Ply(**values)
+    except ResvibError as exc:
+        raise ResvibError(f"{source}: [{where}] {exc}") from None
+
+
+def laminate_from_table(table: Mapping, source: str = "<string>") -> Laminate:
+    """Build a :class:`~resvib.systems.laminate.Laminate` from a ``[laminate]`` table.
+
+    Parameters
+    ----------
+    table : mapping
+        The parsed table (see the module notes for its keys).
+    source : str
+        File name for error messages.
+
+    Returns
+    -------
+    Laminate
+    """
+    check_table(table, "laminate", source)
+    if ("ply" in table) == ("plies" in table):
+        raise ResvibError(f"{source}: [laminate] needs either [laminate.ply] with 'angles' "
+                          "or [[laminate.plies]]")
+    if "stiffness" in table and table["stiffness"] not in STIFFNESS_MODELS:
+        raise ResvibError(f"{source}: [laminate] stiffness = {table['stiffness']!r}: must be "
+                          f"one of {', '.join(STIFFNESS_MODELS)}")
+    if "ply" in table:
+        angles = table.get("angles")
+        if not angles:
+            raise ResvibError(f"{source}: [laminate] 'angles' must be a non-empty list of "
+                              "degrees")
+        plies = tuple(_ply(table["ply"], "laminate.ply", "laminate.ply", source, float(a))
+                      for a in angles)
+    else:
+        if "angles" in table:
+            raise ResvibError(f"{source}: [laminate] 'angles' goes with [laminate.ply], "
+                              "not with [[laminate.plies]]")
+        items = table["plies"]
+        if not items:
+            raise ResvibError(f"{source}: 'laminate.plies' must be an array of tables")
+        plies = tuple(_ply(p, "laminate.plies", f"laminate.plies #{i + 1}", source)
+                      for i, p in enumerate(items))
+    return Laminate(plies)
+
+
+def laminate_from_document(data: Mapping, source: str = "<string>") -> Laminate:
+    """The laminate of a parsed TOML document: a top-level ``[laminate]`` or ``[link.laminate]``.
+
+    For ``resvib laminate FILE``: a plies file, or a link model file cut from a laminate.
+    """
+    if "laminate" in data:
+        return laminate_from_table(data["laminate"], source)
+    link = data.get("link")
+    if isinstance(link, Mapping) and "laminate" in link:
+        return laminate_from_table(link["laminate"], f"{source}: [link.laminate]")
+    raise ResvibError(f"{source}: has no [laminate] table (nor [link.laminate])")
+
+
+def link_from_table(table: Mapping, source: str = "<string>") -> Link:
+    """Build a :class:`~resvib.systems.link.Link` from a ``[link]`` table.
+
+    Parameters
+    ----------
+    table : mapping
+        The parsed ``[link]`` table (see the module notes for its keys).
+    source : str
+        File name for error messages.
+
+    Returns
+    -------
+    Link
+        With ``calibrate_frequency``, its modulus calibrated to that f1.
+    """
+    check_table(table, "link", source)
+    has_laminate = "laminate" in table
+    if has_laminate == ("youngs_modulus" in table):
+        raise ResvibError(f"{source}: [link] needs exactly one of youngs_modulus and "
+                          "[link.laminate]")
+    payloads = _tables(table, "payloads", "link.payloads", source)
+    sensor = check_table(table.get("sensor", {}), "link.sensor", source)
+    try:
+        stiffness = table.get("joint_stiffness", math.inf)
+        if isinstance(stiffness, str):
+            if stiffness.strip().lower() not in ("inf", "infinity", "rigid"):
+                raise ResvibError(f"joint_stiffness = {stiffness!r}: must be a number or 'inf'")
+            stiffness = math.inf
+        options = dict(
+            elements=table["elements"], joint_stiffness=stiffness,
+            payloads=tuple(payloads), sensor_position=sensor.get("position"),
+            sensor_mass=sensor.get("mass", 0.0), rayleigh=_rayleigh(table, "link", source),
+            axial=table.get("axial", True), gravity=table.get("gravity", False),
+            name=str(table.get("name", Path(source).stem)),
+        )
+        if has_laminate:
+            laminate = laminate_from_table(table["laminate"], f"{source}: [link.laminate]")
+            if "thickness" in table and not math.isclose(table["thickness"],
+                                                         laminate.thickness, rel_tol=1e-9):
+                raise ResvibError(f"thickness = {table['thickness']!r} m differs from the "
+                                  f"laminate's {laminate.thickness!r} m")
+            link = Link.from_laminate(laminate, table["width"], table["length"],
+                                      table["laminate"].get("stiffness", "narrow"),
+                                      table.get("density"), **options)
+        else:
+            for key in ("thickness", "density"):
+                if key not in table:
+                    raise ResvibError(f"is missing the key {key!r}")
+            link = Link(table["length"], table["width"], table["thickness"], table["density"],
+                        table["youngs_modulus"], **options)
+        if "calibrate_frequency" in table:
+            link, _ = calibrate_parameter(link, "youngs_modulus", table["calibrate_frequency"])
+        return link
+    except ResvibError as exc:
+        text = str(exc)
+        raise ResvibError(text if text.startswith(source) else f"{source}: [link] {text}") \
+            from None
 
 
 def load_system(model: str | Path) -> Chain | Beam | Link:
     """Load a model file or built-in model name and build its system."""
     label, text = resolve_model(model)
     return parse_system(text, label)
+
+
+# ====================================================================== output files
+def csv_text(header, rows) -> str:
+    """CSV text of a table: a header row, then the rows (None becomes an empty cell).
+
+    Floats are written with ``repr`` precision (round-trip exact).
+    """
+    import csv
+    import io as _io
+
+    buffer = _io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    for row in rows:
+        writer.writerow(["" if value is None else value for value in row])
+    return buffer.getvalue()
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically: a temporary file beside it, renamed when
+    complete, so a failure never leaves a truncated file or loses the previous one."""
+    import os
+    import tempfile
+
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    try:
+        handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.",
+                                             suffix=".tmp")
+    except OSError as exc:
+        raise ResvibError(f"{target}: cannot be written ({exc.strerror or exc})") from None
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8", newline="") as stream:
+            stream.write(text)
+        os.replace(temporary, target)
+    except OSError as exc:
+        Path(temporary).unlink(missing_ok=True)
+        raise ResvibError(f"{target}: cannot be written ({exc.strerror or exc})") from None
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+    return target
+
+
+def write_csv(path: str | Path, header, rows) -> Path:
+    """Write a table as CSV (:func:`csv_text`) to ``path`` atomically."""
+    return write_text(path, csv_text(header, rows))

@@ -25,7 +25,7 @@ from .response import Response
 __all__ = ["ResidualMetrics", "residual_metrics", "reduction", "rest_output",
            "thesis_sample_reading", "window_rms", "CONVENTIONS", "Conventions",
            "StepMetrics", "itae", "overshoot", "peak_time", "rise_time", "rms",
-           "settling_time", "steady_state_value", "step_metrics"]
+           "settling_time", "steady_state_value", "step_metrics", "envelope_settling_time"]
 
 
 @dataclass(frozen=True)
@@ -418,3 +418,42 @@ def step_metrics(
         Peak=float(np.max(np.abs(values))),
         conventions=conv.name,
     )
+
+
+def envelope_settling_time(time, y, band: float = 0.02,
+                           interpolate: bool = False) -> float | None:
+    """Last exit of a decaying response from the band |y| < band x max|y|, s.
+
+    Parameters
+    ----------
+    time, y : array_like
+        Samples (s, output units) of a response that should die out (an impulse
+        response, reference 0).
+    band : float
+        Band half-width as a fraction of the peak |y|.
+    interpolate : bool
+        False: the first sample after the last one outside (python-control's
+        convention, :func:`settling_time` on the envelope 1 + |y|/peak about 1); True:
+        the band crossing interpolated linearly between those two samples (as MATLAB's
+        ``lsiminfo`` reports it).
+
+    Returns
+    -------
+    float or None
+        None if the peak is 0 or not finite, or the last sample is outside the band.
+    """
+    t, values = _series(time, y)
+    magnitude = np.abs(values)
+    peak = float(np.max(magnitude))
+    if peak == 0.0 or not math.isfinite(peak):
+        return None
+    if not interpolate:
+        return settling_time(t, 1.0 + magnitude / peak, 1.0, band, "both")
+    limit = band * peak
+    outside = np.nonzero(magnitude >= limit)[0]
+    last = int(outside[-1])
+    if last + 1 >= values.size:
+        return None
+    drop = magnitude[last] - magnitude[last + 1]
+    fraction = (magnitude[last] - limit) / drop if drop > 0 else 1.0
+    return float(t[last] + fraction * (t[last + 1] - t[last]))

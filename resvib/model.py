@@ -14,9 +14,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from .errors import ResvibError
+from .errors import ResvibError, check_finite
 
-__all__ = ["LinearModel", "ModalResult", "LARGE_MODEL_DOF"]
+__all__ = ["LARGE_MODEL_DOF", "LinearModel", "ModalResult", "as_model", "coordinate_weights"]
 
 
 def _as_matrix(name: str, value, shape: tuple[int, int]) -> np.ndarray:
@@ -29,6 +29,69 @@ def _as_matrix(name: str, value, shape: tuple[int, int]) -> np.ndarray:
         raise ResvibError(f"{name} = {array.tolist()}: entries must be finite")
     array.setflags(write=False)
     return array
+
+
+def coordinate_weights(spec: str | Sequence[float], n: int) -> tuple[float, ...]:
+    """Weights w_i of a sensed signal sum_i w_i q_i over n coordinates.
+
+    Parameters
+    ----------
+    spec : str or sequence of float
+        ``"average"`` (1/n each, the thesis' Figure 2.13), ``"last"`` (the last
+        coordinate), or n weights (a sequence, or a comma-separated string such as
+        ``"0,0,0.5,0.5"``).
+    n : int
+        Number of coordinates.
+
+    Returns
+    -------
+    tuple of float
+        Dimensionless weights.
+
+    Raises
+    ------
+    ResvibError
+        For an unknown name, a wrong number of weights or a weight that is not finite.
+    """
+    if isinstance(spec, str):
+        key = spec.strip().lower()
+        if key == "average":
+            return tuple([1.0 / n] * n)
+        if key == "last":
+            return tuple([0.0] * (n - 1) + [1.0])
+        try:
+            values = [float(v) for v in key.split(",")]
+        except ValueError:
+            raise ResvibError(
+                f"feedback = {spec!r}: must be 'average', 'last' or {n} comma-separated numbers"
+            ) from None
+    else:
+        try:
+            values = [float(v) for v in spec]
+        except (TypeError, ValueError):
+            raise ResvibError(f"feedback = {spec!r}: must be {n} numbers") from None
+    if len(values) != n:
+        raise ResvibError(
+            f"feedback = {spec!r}: has {len(values)} weights, the model has {n} coordinates"
+        )
+    return tuple(check_finite(f"feedback[{i}]", v) for i, v in enumerate(values))
+
+
+def as_model(system) -> LinearModel:
+    """The LinearModel of a system: itself, or ``system.linear_model()`` (a Chain, a Beam...).
+
+    Raises
+    ------
+    ResvibError
+        If ``system`` is neither.
+    """
+    if isinstance(system, LinearModel):
+        return system
+    build = getattr(system, "linear_model", None)
+    if build is None:
+        raise ResvibError(f"model = {type(system).__name__}: must be a LinearModel or a "
+                          "system with linear_model()")
+    return build()
 
 
 @dataclass(frozen=True)
@@ -48,6 +111,9 @@ class ModalResult:
         zeta_j = -Re(lambda_j)/|lambda_j| (dimensionless; NaN for a rigid-body mode).
     damped_frequencies_hz : ndarray
         f_jd = Im(lambda_j)/(2 pi), Hz (0 for an overdamped mode).
+    modal_damping : ndarray or None
+        c_j = phi_j^T C phi_j (1/s) where the damping is classical (C phi_j = c_j M phi_j
+        for every mode), None otherwise.
     """
 
     natural_frequencies_hz: np.ndarray
@@ -55,6 +121,7 @@ class ModalResult:
     eigenvalues: np.ndarray
     damping_ratios: np.ndarray
     damped_frequencies_hz: np.ndarray
+    modal_damping: np.ndarray | None = None
 
     @property
     def half_periods_s(self) -> np.ndarray:
@@ -592,9 +659,95 @@ class LinearModel:
             eigenvalues=lam,
             damping_ratios=zeta,
             damped_frequencies_hz=damped,
+            modal_damping=classical,
         )
         self._cache[key] = result
         return result
+
+    def modal(self, count: int | None = None) -> tuple[LinearModel, np.ndarray]:
+        """The model projected on its ``count`` lowest modes, and the mode shapes.
+
+        Parameters
+        ----------
+        count : int, optional
+            Number of modes kept (1 ... n); without it every mode (the full model in
+            modal coordinates).
+
+        Returns
+        -------
+        (LinearModel, ndarray)
+            The modal model, with mass-normalised coordinates ``mode1 ...``: M = I,
+            K = diag(omega_j^2) (rad^2/s^2), C = diag(c_j) (1/s), inputs Phi^T B0, Phi^T B1,
+            Phi^T B2 and outputs Cy Phi under the same names; and Phi, shape (n, count),
+            with q = Phi eta. Cached per count.
+
+        Raises
+        ------
+        ResvibError
+            If the damping is not classical (C phi_j != c_j M phi_j): the modes would
+            couple through C, and a diagonal modal model would misrepresent it.
+
+        Notes
+        -----
+        The modes come from :meth:`modes` (shift-invert about 0 for a few modes of a
+        large model, dense otherwise), so a truncated model keeps the lowest modes
+        accurately even when the model's frequencies span many decades.
+        """
+        key = ("modal", count)
+        if key in self._cache:
+            return self._cache[key]
+        result = self.modes(count)
+        if result.modal_damping is None:
+            raise ResvibError(
+                f"{self.name}: the damping is not classical (C phi_j is not c_j M phi_j), "
+                "so the model has no diagonal modal form; use Rayleigh damping C = a M + b K"
+            )
+        shapes = result.mode_shapes
+        k = shapes.shape[1]
+        omega2 = (2.0 * np.pi * result.natural_frequencies_hz) ** 2
+        projected = LinearModel(
+            np.eye(k), np.diag(result.modal_damping), np.diag(omega2),
+            B0=shapes.T @ self.B0, B1=shapes.T @ self.B1, B2=shapes.T @ self.B2,
+            input_names=self.input_names, output_matrix=self.output_matrix @ shapes,
+            output_names=self.output_names,
+            coordinate_names=tuple(f"mode{j + 1}" for j in range(k)),
+            name=f"{self.name} ({k} modes)",
+        )
+        self._cache[key] = (projected, shapes)
+        return projected, shapes
+
+    @property
+    def is_modal(self) -> bool:
+        """True when M = I and C, K are diagonal (a model in modal coordinates)."""
+        if "is_modal" not in self._cache:
+            n = self.n_dof
+            diagonal = ~np.eye(n, dtype=bool)
+            self._cache["is_modal"] = bool(
+                np.array_equal(self.M, np.eye(n)) and not np.any(self.C[diagonal])
+                and not np.any(self.K[diagonal]))
+        return self._cache["is_modal"]
+
+    def weights(self, sensor: str | Sequence[float] = "average") -> np.ndarray:
+        """Weights w of a sensed signal s = w . q on this model's coordinates.
+
+        Parameters
+        ----------
+        sensor : str or sequence of float
+            The name of one of the model's outputs (its output row), or a
+            :func:`coordinate_weights` specification (``"average"``, ``"last"``, n
+            weights).
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            Dimensionless weights, not all zero.
+        """
+        if isinstance(sensor, str) and sensor in self.output_names:
+            return np.array(self.output_matrix[self.output_index(sensor)], dtype=float)
+        weights = np.array(coordinate_weights(sensor, self.n_dof), dtype=float)
+        if not np.any(weights):
+            raise ResvibError(f"sensor = {sensor!r}: the weights must not all be zero")
+        return weights
 
     def half_periods(self) -> np.ndarray:
         """t_jh = 1/(2 f_jd) for every mode, ascending in frequency, s (eq. 2.31)."""

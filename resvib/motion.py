@@ -38,7 +38,7 @@ import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -46,9 +46,13 @@ from numpy.typing import ArrayLike
 from .errors import ResvibError, check_finite, check_nonnegative, check_positive
 from .signals import PiecewiseBatch, PiecewisePolynomial, as_times, shaped_like
 
+if TYPE_CHECKING:
+    from .model import LinearModel
+
 __all__ = [
     "CycloidalProfile",
     "MotionProfile",
+    "MotionSetup",
     "TrapezoidalProfile",
     "cycloidal",
     "peak_velocity",
@@ -150,6 +154,40 @@ class MotionProfile(Protocol):
     def as_piecewise(self) -> PiecewisePolynomial | None:
         """The position as a PiecewisePolynomial, or None if it is not polynomial."""
         ...
+
+
+@dataclass(frozen=True, eq=False)
+class MotionSetup:
+    """How a system is driven by a motion profile (what :mod:`resvib.design` moves).
+
+    Parameters
+    ----------
+    model : LinearModel
+        The model a move is computed on (e.g. a link's lowest bending modes).
+    input : str
+        The driven input (a base displacement in m, a joint angle in rad).
+    output : str
+        The judged output.
+    half_periods : ndarray
+        t_jh of the notation's ``k t<j>h`` entries, s, in mode order.
+    rotational : bool
+        The travel is an angle (rad; degrees only at the edges), not a distance (m).
+    output_acceleration_gain : float
+        The judged output's absolute acceleration adds this times the input's
+        acceleration (a sensor at radius x_s on a rotating link: x_s theta''), m/rad.
+    """
+
+    model: LinearModel
+    input: str
+    output: str
+    half_periods: np.ndarray
+    rotational: bool = False
+    output_acceleration_gain: float = 0.0
+
+    @property
+    def timing_frequency_hz(self) -> float:
+        """f of the first half period, 1/(2 t_1h), Hz."""
+        return float(0.5 / self.half_periods[0])
 
 
 @dataclass(frozen=True)

@@ -11,10 +11,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["axes", "plot_compare", "plot_move", "plot_profile", "plot_spectrum"]
+__all__ = ["axes", "plot_move", "plot_profile", "plot_spectrum", "save"]
 
 
-def _save(fig, path: str | Path) -> None:
+def save(fig, path: str | Path) -> None:
+    """Lay out, write ``fig`` to ``path`` (PNG at 110 dpi, or the extension's format) and
+    close it."""
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -32,7 +34,7 @@ def plot_profile(path: str | Path, profile, title: str = "", samples: int = 1000
     axes[0].set_title(title)
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    _save(fig, path)
+    save(fig, path)
 
 
 def plot_move(path: str | Path, responses: Sequence, labels: Sequence[str], t_move: float,
@@ -69,21 +71,7 @@ def plot_move(path: str | Path, responses: Sequence, labels: Sequence[str], t_mo
     axes[0].legend(fontsize=8)
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    _save(fig, path)
-
-
-def plot_compare(path: str | Path, series: Sequence[tuple], xlabel: str, ylabel: str,
-                 title: str = "") -> None:
-    """Several (x, y, label) curves on one axis."""
-    fig, ax = plt.subplots(figsize=(6.4, 4))
-    for x, y, label in series:
-        ax.plot(x, y, label=label, lw=1)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    _save(fig, path)
+    save(fig, path)
 
 
 def plot_spectrum(path: str | Path, sweeps: Sequence, labels: Sequence[str],
@@ -110,7 +98,7 @@ def plot_spectrum(path: str | Path, sweeps: Sequence, labels: Sequence[str],
     axes[0].legend(fontsize=8)
     for ax in axes:
         ax.grid(True, alpha=0.3)
-    _save(fig, path)
+    save(fig, path)
 
 
 def axes(ax=None):

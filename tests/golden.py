@@ -31,13 +31,18 @@ RTOL = 1e-9
 #:   rho ~ 0.9995) amplify that over 150 steps (measured 3e-9 between one and two threads);
 #: - the steel link's thesis reading uses k fitted by least squares to Table 2.12: the
 #:   minimum of a smooth misfit fixes k only to about sqrt(eps) ~ 1e-8 relative, so
-#:   round-off in the misfit moves k and these cells by up to ~1e-7 (measured 7e-8).
+#:   round-off in the misfit moves k and these cells by up to ~1e-7 (measured 7e-8);
+#: - Table 2.12's computed reductions 100 (1 - on/off) of a few percent amplify the
+#:   relative round-off of the RMS ratio by (1 - r)/r ~ 15, and the velocity-source loop's
+#:   eigenvectors have condition numbers up to 5e5 (measured 1.6e-9 after an equivalent
+#:   rewrite of the modal damping, phi^T C phi by columns instead of the full product).
 LOOSE = {
     "table-2.7": 1e-7,
     "table-2.8": 1e-7,
     "figure-2.25": 1e-7,
     "lc-sweep": 1e-7,
     ("table-2.12", "thesis_reading"): 1e-6,
+    ("table-2.12", "computed"): 1e-8,
     **{(f"figure-2.{k}", "thesis_reading"): 1e-6 for k in (30, 31, 32, 33)},
 }
 

@@ -1,5 +1,5 @@
 """Active control of the cantilever and the actuator placement (thesis 2.5.2, Tables 2.7-2.8,
-Figure 2.25, the L_c sweep): resvib.cantilever and its reproductions."""
+Figure 2.25, the L_c sweep): resvib.control.placement and its reproductions."""
 
 from __future__ import annotations
 
@@ -10,8 +10,13 @@ import math
 import numpy as np
 import pytest
 
-from resvib import Beam, ResvibError, feedback
-from resvib import cantilever as cv
+from resvib import Beam, LinearModel, ResvibError
+from resvib.control import PID, SampledLoop
+from resvib.control import placement as cv
+from resvib.control.loop import _modal_exact_maps
+from resvib.design import parse_grid
+from resvib.io import csv_text
+from resvib.plot import save
 from resvib.signals import PiecewisePolynomial
 from resvib.solvers import exact
 from resvib.solvers.stepping import newmark_coefficients
@@ -30,12 +35,12 @@ def beam(elements: int, **kw) -> Beam:
 
 
 def literal_newmark(model, gains, dt, gamma, steps, impulse=1.0):
-    """y_tip of the impulse-then-regulate loop by feedback's one-step map on the nodal model."""
-    phi, _ = feedback.newmark_pid_map(model, gains, sensor="tip_y", actuator="F_c", dt=dt,
-                                      gamma=gamma, input_derivatives=False)
+    """y_tip of the impulse-then-regulate loop by the one-step map on the nodal model."""
+    phi, _ = SampledLoop(model, PID(*gains), dt, sensor="tip_y", actuator="F_c", gamma=gamma,
+                         input_derivatives=False).one_step_map()
     a = newmark_coefficients(dt, gamma)
     n = model.n_dof
-    x = np.zeros(phi.shape[0])  # [q, q', q'', S, d, z_n, z_{n-1}]; control is 0 at step 1
+    x = np.zeros(phi.shape[0])  # [q, q', q'', S, d, z_n, z_{n-1}, z_{n-2}]: control 0 at step 1
     x[:n] = np.linalg.solve(a[0] * model.M + model.K,
                             impulse * model.B0[:, model.input_index("F_tip")])
     x[2 * n: 3 * n] = a[0] * x[:n]
@@ -50,16 +55,16 @@ def literal_newmark(model, gains, dt, gamma, steps, impulse=1.0):
 
 # ------------------------------------------------------------ the loop itself
 @pytest.mark.parametrize("elements, position, gamma", [(3, 0.168, 0.005), (9, 0.112, 0.0185)])
-def test_modal_loop_equals_feedbacks_newmark_map_on_the_nodal_model(elements, position, gamma):
+def test_modal_loop_equals_the_newmark_map_on_the_nodal_model(elements, position, gamma):
     """The full modal run is the literal Newmark + PID on the nodal FE model (axial DOFs in)."""
     b = beam(elements)
     model = b.linear_model(force_at=position, axial=True)
     reference = literal_newmark(model, GAINS, DT, gamma, 150)
     run = cv.impulse_response(b, GAINS, position, gamma=gamma, load="node")
     np.testing.assert_allclose(run.tip, reference, rtol=0, atol=1e-10 * np.abs(reference).max())
-    report = feedback.stability(model, GAINS, sensor="tip_y", actuator="F_c", dt=DT,
-                                gamma=gamma, input_derivatives=False)
-    assert run.spectral_radius == pytest.approx(report.spectral_radius, abs=1e-10)
+    report = SampledLoop(model, PID(*GAINS), DT, sensor="tip_y", actuator="F_c", gamma=gamma,
+                         input_derivatives=False).stability()
+    assert run.spectral_radius == pytest.approx(report.margin, abs=1e-10)
 
 
 def test_exact_method_replays_through_the_exact_solver():
@@ -84,7 +89,7 @@ def test_exact_step_closed_form_equals_the_matrix_exponential(omega, zeta):
     import scipy.linalg
 
     k, c = np.array([omega**2]), np.array([2 * zeta * omega])
-    a, p, q = cv._exact_maps(k, c, DT)
+    a, p, q = _modal_exact_maps(k, c, DT, "linear")
     aug = np.zeros((4, 4))
     aug[:2, :2] = np.array([[0.0, DT], [-k[0] * DT, -c[0] * DT]])
     aug[1, 2], aug[2, 3] = DT, 1.0
@@ -112,12 +117,12 @@ def test_truncated_stability_matches_the_whole_spectrum():
             assert cut.stability_modes == 32 and full.stability_modes == 168
             assert cut.spectral_radius == pytest.approx(full.spectral_radius, abs=1e-8)
     # without the residual flexibility of the dropped modes the error would be ~1e-6
-    maps = cv._newmark_maps(cv.modal_beam(b).omega2, cv.modal_beam(b).damping, DT, 0.0)
-    plant = cv.modal_beam(b)
-    rows = plant.input_rows(0.3)
-    phi = cv._loop_matrices(tuple(m[:32] for m in maps), plant.sensor[:32], rows[:, :32],
-                            GAINS, DT)[0]
-    bare = float(np.max(np.abs(np.linalg.eigvals(phi))))
+    plant = cv.beam_plant(b)
+    rows = b.load_vectors(0.3) @ b.bending_model().modal(None)[1]
+    sub = LinearModel(np.eye(32), plant.C[:32, :32], plant.K[:32, :32])
+    sensor = plant.output_matrix[plant.output_index("tip_y")][:32]
+    bare = SampledLoop(sub, PID(*GAINS), DT, actuator_loads=rows[:, :32], sensor=sensor,
+                       input_derivatives=False).stability().margin
     whole = cv.impulse_response(b, GAINS, 0.3, stability_modes=None, t_end=0.1)
     assert abs(bare - whole.spectral_radius) > 1e-8
 
@@ -125,15 +130,14 @@ def test_truncated_stability_matches_the_whole_spectrum():
 def test_consistent_load_gives_the_exact_static_deflection():
     """A point force between nodes: tip deflection P a^2 (3L - a) / (6 EI), exactly."""
     b = beam(3)
-    plant = cv.modal_beam(b)
     ei = b.youngs_modulus * b.second_moment
-    model = plant.model
+    model = b.bending_model()
     row = model.output_matrix[model.output_index("tip_y")]
     for a in (0.05, 0.1, 0.168, 0.3, 0.504):
-        f = plant.load_vectors(a)[0]
+        f = b.load_vectors(a)[0]
         deflection = row @ np.linalg.solve(model.K, f)
         assert deflection == pytest.approx(a**2 * (3 * 0.504 - a) / (6 * ei), rel=1e-9)
-    assert plant.applied_positions([0.05, 0.1], "node").tolist() == pytest.approx([0.0, 0.168])
+    assert b.applied_positions([0.05, 0.1], "node").tolist() == pytest.approx([0.0, 0.168])
 
 
 def test_thesis_reading_reproduces_tables_2_7_and_2_8():
@@ -202,17 +206,16 @@ def test_sweep_equals_single_runs_and_serialises(tmp_path):
             assert sweep.settling_time[i] == one.settling_time
     data = json.loads(json.dumps(sweep.to_dict()))
     assert len(data["rows"]) == 5 and data["optimum_settling"]["position"] in positions
-    text = sweep.to_csv(tmp_path / "sweep.csv")
+    text = csv_text(cv.CSV_COLUMNS, [[row[k] for k in cv.CSV_COLUMNS] for row in sweep.rows()])
     lines = text.strip().splitlines()
     assert lines[0].split(",") == list(cv.CSV_COLUMNS) and len(lines) == 6
-    assert (tmp_path / "sweep.csv").read_text() == text
-    cv.plot_placement(tmp_path / "sweep.png", sweep)
+    save(sweep.plot()[0].figure, tmp_path / "sweep.png")
     assert (tmp_path / "sweep.png").stat().st_size > 1000
 
 
 def test_impulse_summary_schema_and_control_off():
     b = beam(3)
-    summary = cv.impulse_summary(b, GAINS, 0.168, gamma=0.0185, load="node")
+    summary = cv.impulse_response(b, GAINS, 0.168, gamma=0.0185, load="node").summary()
     assert set(summary) == {"SettlingTime", "RMS", "PeakDisplacement", "stable",
                             "spectral_radius"}
     assert summary["stable"] is True and summary["SettlingTime"] == pytest.approx(1.0)
@@ -224,12 +227,13 @@ def test_impulse_summary_schema_and_control_off():
 
 def test_damping_from_the_beam_and_uniform_ratio():
     rayleigh = beam(9, rayleigh=(0.5, 1e-5))
-    plant = cv.modal_beam(rayleigh)
-    np.testing.assert_allclose(plant.damping, 0.5 + 1e-5 * plant.omega2, rtol=1e-8)
-    uniform = cv.modal_beam(beam(9), damping_ratio=0.01)
-    np.testing.assert_allclose(uniform.damping, 0.02 * np.sqrt(uniform.omega2))
-    assert cv.modal_beam(beam(9)) is cv.modal_beam(beam(9))  # built once, cached
-    assert cv.modal_beam(beam(9), modes=2).count == 2
+    plant = cv.beam_plant(rayleigh)
+    omega2 = np.diag(plant.K)
+    np.testing.assert_allclose(np.diag(plant.C), 0.5 + 1e-5 * omega2, rtol=1e-8)
+    uniform = cv.beam_plant(beam(9), damping_ratio=0.01)
+    np.testing.assert_allclose(np.diag(uniform.C), 0.02 * np.sqrt(np.diag(uniform.K)))
+    assert cv.beam_plant(beam(9)) is cv.beam_plant(beam(9))  # built once, cached
+    assert cv.beam_plant(beam(9), modes=2).n_dof == 2
 
 
 def test_continuous_optimisation_is_stable_and_beats_the_grid():
@@ -275,14 +279,14 @@ def test_bad_input_names_parameter_value_and_rule():
     with pytest.raises(ResvibError, match="damping_ratio = -1"):
         cv.impulse_response(b, GAINS, 0.1, damping_ratio=-1)
     with pytest.raises(ResvibError, match="range = '0.1:0.5'"):
-        cv.parse_range("0.1:0.5")
+        parse_grid("0.1:0.5", "range")
     with pytest.raises(ResvibError, match=r"bounds = \(0\.3, 0\.2\)"):
         cv.optimise_placement(b, GAINS, bounds=(0.3, 0.2))
     with pytest.raises(ResvibError, match="end_support = 'pinned'"):
-        cv.modal_beam(beam(3, end_support="pinned"))
+        cv.beam_plant(beam(3, end_support="pinned"))
     with pytest.raises(TypeError):
         cv.impulse_response(b, GAINS, 0.1, dtt=0.01)
-    assert cv.parse_range("0.001:0.504:504")[[0, 196, -1]].tolist() == pytest.approx(
+    assert parse_grid("0.001:0.504:504")[[0, 196, -1]].tolist() == pytest.approx(
         [0.001, 0.197, 0.504])
 
 

@@ -6,7 +6,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from resvib import Chain, ResvibError, feedback_weights
+from resvib import Chain, ResvibError
+from resvib import coordinate_weights as feedback_weights
 
 THESIS = dict(masses=[1, 1, 1, 1], dampers=[1.5, 1.2, 0.8, 0.8], springs=[600, 400, 200, 200])
 
@@ -127,7 +128,7 @@ def test_bad_chain_parameters(kwargs, message):
 
 
 def test_bad_feedback():
-    with pytest.raises(ResvibError, match="has 3 weights, the chain has 4"):
+    with pytest.raises(ResvibError, match="has 3 weights, the model has 4 coordinates"):
         feedback_weights("1,1,1", 4)
     with pytest.raises(ResvibError, match="feedback = 'middle'"):
         feedback_weights("middle", 4)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from resvib import feedback as fb
 from resvib import metrics as mt
+from resvib.control import PID, SampledLoop
 from resvib.thesis import control_results, published_control, reproduce
 from resvib.thesis.chain_results import thesis_chain
 
@@ -71,11 +71,11 @@ def test_two_sided_band_fails_where_the_lower_band_fits(tables):
 
 
 def test_public_thesis_conventions_reproduce_table_2_4_rows():
-    """feedback's 'thesis' conventions and u = [k1 z, 0, 0, 0] give the Newmark column."""
+    """The 'thesis' conventions and u = [k1 z, 0, 0, 0] give the Newmark column."""
     chain = thesis_chain()
     for entry in published_control.TABLE_2_4[4:]:  # the PD and PID rows
-        response = fb.pid_newmark(chain, entry["gains"], t_end=60.0, dt=1e-3,
-                                  input_derivatives=False)
+        response = SampledLoop(chain.linear_model(), PID(*entry["gains"]), 1e-3,
+                               input_derivatives=False).run(60.0)
         m = mt.step_metrics(response.time, response.output("x4"), conventions="thesis")
         assert m.SettlingTime == pytest.approx(entry["ts"][0], rel=0.005)
         assert m.RMS == pytest.approx(entry["rms"][0], rel=0.005)

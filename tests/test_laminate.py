@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from resvib import ResvibError
-from resvib.laminate import Laminate, Ply, transformed_stiffness
+from resvib.systems.laminate import Laminate, Ply, transformed_stiffness
 
 GLASS = Ply(E1=23.8e9, E2=22.9e9, nu12=0.16, G12=3.4e9, thickness=0.25e-3, density=1780)
 

@@ -9,41 +9,28 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from resvib.design import calibrate
-from resvib.errors import ResvibError
-from resvib.laminate import Laminate, Ply
-from resvib.link_control import (
+from resvib.calibrate import calibrate, calibrate_parameter
+from resvib.control.after_move import (
     PControl,
     closed_loop,
     controlled_history,
     controlled_moves,
     gain_sweep,
-    stability,
     thesis_scheme,
 )
+from resvib.design import move, moves, sweep
+from resvib.errors import ResvibError
+from resvib.io import laminate_from_document, laminate_from_table, link_from_table
 from resvib.metrics import residual_metrics, window_rms
 from resvib.motion import trapezoidal, trapezoidal_batch
 from resvib.solvers import simulate
-from resvib.solvers.modal import window_energy
+from resvib.solvers.modal import ModalSolver, window_energy
 from resvib.systems.beam import Beam, eigenvalue_parameters
-from resvib.systems.link import (
-    BUILTIN_LINKS,
-    Link,
-    Payload,
-    calibrate_parameter,
-    laminate_from_document,
-    laminate_from_table,
-    laminate_summary,
-    link_from_table,
-    move,
-    move_cases,
-    move_response,
-    residual_rms,
-    sensor_acceleration,
-    sweep_link,
-)
+from resvib.systems.laminate import Laminate, Ply
+from resvib.systems.link import BUILTIN_LINKS, Link, Payload
 
 STEEL = dict(length=0.5, width=0.02, thickness=0.0032, density=7800, youngs_modulus=200e9)
+RIGHT = math.pi / 2  # a 90 degree move, rad
 GLASS = Ply(E1=23.8e9, E2=22.9e9, nu12=0.16, G12=3.4e9, thickness=0.25e-3, density=1780)
 
 
@@ -103,7 +90,7 @@ def test_input_matrix_is_the_rigid_rotation_inertia():
 
 def test_rigid_body_part_reaches_the_commanded_angle():
     link = steel_link(elements=20, rayleigh=(0.0, 2e-2))
-    result = move(link, 90.0, "[*,0,0.2,1]")
+    result = move(link, RIGHT, "[*,0,0.2,1]")
     assert result.profile.position(result.profile.t_move) == pytest.approx(math.pi / 2)
     model = link.linear_model()
     response = simulate(model, link.inputs(result.profile), 6.0, 2e-3, method="newmark")
@@ -123,31 +110,31 @@ def test_sensor_signal_vanishes_for_a_rigid_link():
     for factor in (1.0, 1e2, 1e4):
         link = dataclasses.replace(flexible, youngs_modulus=200e9 * factor,
                                    joint_stiffness=16000.0 * factor)
-        values.append(move(link, 90.0, "[*,0,0.1,1]"))
+        values.append(move(link, RIGHT, "[*,0,0.1,1]"))
     acc = [v.rms_acceleration for v in values]
     disp = [v.rms_displacement for v in values]
     assert acc[0] > acc[1] > acc[2] and acc[2] < 0.02 * acc[0]
     assert disp[2] < 2e-4 * disp[0]  # quasi-static deflection ~ 1/stiffness
     # during the move the absolute signal of a stiff link is the rigid x_s theta''
     stiff = dataclasses.replace(flexible, youngs_modulus=200e13, joint_stiffness=1.6e9)
-    result = move(stiff, 90.0, "[*,0,0.5,2]")
-    response, signal = move_response(stiff, result, dt=1e-3)
+    result = move(stiff, RIGHT, "[*,0,0.5,2]", history=True)
+    response, signal = result.response, result.output_acceleration()
     mid = (response.time > 0.5) & (response.time < 1.4)
     rigid = 0.43 * result.profile.acceleration(response.time[mid])
     np.testing.assert_allclose(signal[mid], rigid, atol=0.01 * np.max(np.abs(rigid)))
-    np.testing.assert_allclose(sensor_acceleration(stiff, response, result.profile), signal)
+    np.testing.assert_allclose(stiff.sensor_acceleration(response, result.profile), signal)
 
 
 def test_closed_form_rms_agrees_with_time_stepping_of_the_full_model():
     link = steel_link(elements=30)
-    result = move(link, 90.0, "[0.1,*,0.1,1]")
+    result = move(link, RIGHT, "[0.1,*,0.1,1]")
     response = simulate(link.linear_model(), link.inputs(result.profile), 5.0, 5e-4,
                         method="newmark")
     metrics = residual_metrics(response, 1.0, 4.0, "sensor")
     assert metrics.rms_acceleration == pytest.approx(result.rms_acceleration, rel=2e-3)
     assert metrics.rms_displacement == pytest.approx(result.rms_displacement, rel=2e-3)
     # and the modal model converges with few modes
-    few = move(link, 90.0, "[0.1,*,0.1,1]", modes=3)
+    few = move(link, RIGHT, "[0.1,*,0.1,1]", modes=3)
     assert few.rms_acceleration == pytest.approx(result.rms_acceleration, rel=1e-4)
 
 
@@ -166,26 +153,28 @@ def test_window_energy_matches_quadrature():
 def test_timing_frequency_is_an_explicit_input():
     link = Link(0.4, 0.02, 0.002, 1780, 22.75e9, elements=20, joint_stiffness=16000,
                 sensor_position=0.32, sensor_mass=0.054, rayleigh=(0, 4e-4))
-    own = move(link, 90, "[*,2t1h,t1h,2]")
-    timed = move(link, 90, "[*,2t1h,t1h,2]", timing_frequency=3.2386)
+    own = move(link, RIGHT, "[*,2t1h,t1h,2]")
+    timed = move(link, RIGHT, "[*,2t1h,t1h,2]", timing_frequency=3.2386)
     assert timed.omega_max == pytest.approx(1.3607, abs=5e-5)  # Table 3.4
     assert own.timing_frequency == pytest.approx(link.timing_frequency())
     assert own.omega_max != pytest.approx(timed.omega_max, abs=1e-5)
     data = timed.to_dict()
     assert data["omega_max"] == data["v_max"] and data["timing_frequency_hz"] == 3.2386
     with pytest.raises(ResvibError, match="timing_frequency"):
-        move(link, 90, "[*,0,t1h,2]", timing_frequency=-1.0)
+        move(link, RIGHT, "[*,0,t1h,2]", timing_frequency=-1.0)
 
 
 def test_sweep_and_batch_agree_with_single_moves():
     link = steel_link(elements=20)
     values = np.array([0.1, 0.2, 0.3])
-    spectrum = sweep_link(link, 90.0, "[*,0,T,1]", "t_dec", values)
-    single = [move(link, 90.0, f"[*,0,{v},1]").rms_acceleration for v in values]
+    spectrum = sweep(link, RIGHT, "[*,0,T,1]", "t_dec", values)
+    single = [move(link, RIGHT, f"[*,0,{v},1]").rms_acceleration for v in values]
     np.testing.assert_allclose(spectrum.rms_acceleration, single, rtol=1e-10)
     batch = trapezoidal_batch(math.pi / 2, 1 - values, 0.0, values)
-    np.testing.assert_allclose(residual_rms(link.modal_model(), batch, 4.0)[1], single,
-                               rtol=1e-10)
+    model = link.motion_setup().model
+    solver = ModalSolver(model, "theta")
+    row = model.output_matrix[model.output_index("sensor")]
+    np.testing.assert_allclose(solver.residual_rms(batch, 4.0, row)[1], single, rtol=1e-10)
 
 
 def test_gravity_option_gives_the_cantilever_static_deflection():
@@ -222,7 +211,7 @@ def test_laminate_tables():
     a = laminate_from_table({"angles": [45, -45, -45, 45], "ply": ply})
     b = laminate_from_table({"plies": [dict(ply, angle=x) for x in (45, -45, -45, 45)]})
     assert a == b and a.thickness == pytest.approx(1e-3)
-    summary = laminate_summary(a)
+    summary = a.to_dict()
     assert summary["effective_modulus"]["narrow"] < summary["effective_modulus"]["plate"]
     np.testing.assert_allclose(summary["B"], 0.0, atol=1e-6)
     with pytest.raises(ResvibError, match="unknown key 'E3'"):
@@ -282,7 +271,7 @@ def thesis_link():
 
 
 def test_zero_gain_leaves_the_vibration_alone(thesis_link):
-    runs = controlled_moves(thesis_link, 90, ["[*,0,0.1,1]"],
+    runs = controlled_moves(thesis_link, RIGHT, ["[*,0,0.1,1]"],
                             [PControl(0.0), PControl(0.0, "acceleration", "relative")])[0]
     for run in runs:
         assert run.rms_on == pytest.approx(run.rms_off, rel=1e-9)
@@ -290,8 +279,8 @@ def test_zero_gain_leaves_the_vibration_alone(thesis_link):
 
 
 def test_fast_velocity_loop_converges_to_the_ideal_velocity_servo(thesis_link):
-    ideal = controlled_moves(thesis_link, 90, ["[*,0,0.1,1]"], [PControl(30.0)])[0][0]
-    loops = [controlled_moves(thesis_link, 90, ["[*,0,0.1,1]"],
+    ideal = controlled_moves(thesis_link, RIGHT, ["[*,0,0.1,1]"], [PControl(30.0)])[0][0]
+    loops = [controlled_moves(thesis_link, RIGHT, ["[*,0,0.1,1]"],
                               [PControl(30.0, "velocity_loop", bandwidth_hz=f)])[0][0]
              for f in (1e4, 1e6)]
     errors = [abs(loop.rms_on - ideal.rms_on) for loop in loops]
@@ -301,13 +290,13 @@ def test_fast_velocity_loop_converges_to_the_ideal_velocity_servo(thesis_link):
 
 def test_slow_velocity_loop_is_an_acceleration_command(thesis_link):
     k = 0.156
-    accel = controlled_moves(thesis_link, 90, ["[*,0,0.1,1]"],
+    accel = controlled_moves(thesis_link, RIGHT, ["[*,0,0.1,1]"],
                              [PControl(30.0, "acceleration", "relative", "positive",
                                        acceleration_gain=k)])[0][0]
-    slow = controlled_moves(thesis_link, 90, ["[*,0,0.1,1]"],
+    slow = controlled_moves(thesis_link, RIGHT, ["[*,0,0.1,1]"],
                             [PControl(30.0, "velocity_loop", "relative", "positive",
                                       bandwidth_hz=k / (2 * math.pi) / 1e3)])[0][0]
-    slow_scaled = controlled_moves(thesis_link, 90, ["[*,0,0.1,1]"],
+    slow_scaled = controlled_moves(thesis_link, RIGHT, ["[*,0,0.1,1]"],
                                    [PControl(30.0e3, "velocity_loop", "relative", "positive",
                                              bandwidth_hz=k / (2 * math.pi) / 1e3)])[0][0]
     assert slow.reduction < 1.0  # a very slow loop barely acts ...
@@ -317,21 +306,21 @@ def test_slow_velocity_loop_is_an_acceleration_command(thesis_link):
 
 def test_literal_velocity_feedback_is_unstable_beyond_one_over_mean_radius(thesis_link):
     limit = 1.0 / thesis_link.mean_radius
-    below = stability(thesis_link, PControl(0.9 * limit, "velocity", "relative"))
-    above = stability(thesis_link, PControl(1.1 * limit, "velocity", "relative"))
-    assert below["stable"] and not above["stable"]
+    below = closed_loop(thesis_link, PControl(0.9 * limit, "velocity", "relative")).stability
+    above = closed_loop(thesis_link, PControl(1.1 * limit, "velocity", "relative")).stability
+    assert below.stable and not above.stable
     # absolute sensing with the thesis' sign stays stable for the published gains
     for kp in (10, 30, 45, 90):
-        assert stability(thesis_link, PControl(kp))["stable"]
-    run = controlled_moves(thesis_link, 90, ["[*,0,0.1,1]"],
+        assert closed_loop(thesis_link, PControl(kp)).stability.stable
+    run = controlled_moves(thesis_link, RIGHT, ["[*,0,0.1,1]"],
                            [PControl(10.0, "velocity", "relative")])[0][0]
     assert not run.stable and math.isinf(run.rms_on)
 
 
 def test_thesis_scheme_reproduces_the_continuous_loop_at_a_small_step(thesis_link):
-    result = move(thesis_link, 90, "[0.1,*,0.1,1]")
+    result = move(thesis_link, RIGHT, "[0.1,*,0.1,1]")
     control = PControl(30.0, "acceleration", "relative", "positive", acceleration_gain=0.156)
-    continuous = controlled_moves(thesis_link, 90, ["[0.1,*,0.1,1]"], [control])[0][0]
+    continuous = controlled_moves(thesis_link, RIGHT, ["[0.1,*,0.1,1]"], [control])[0][0]
     scheme = thesis_scheme(thesis_link, control, result, dt=5e-4, gamma=0.0)
     assert scheme.rms == pytest.approx(continuous.rms_on, rel=0.01)
     assert scheme.spectral_radius == pytest.approx(1.0, abs=1e-9)  # neutral motor speed
@@ -343,12 +332,12 @@ def test_thesis_scheme_reproduces_the_continuous_loop_at_a_small_step(thesis_lin
 
 def test_closed_loop_response_integrates_to_the_window_rms(thesis_link):
     loop = closed_loop(thesis_link, PControl(30.0))
-    result = move(thesis_link, 90, "[*,0,0.1,1]")
-    response, _ = move_response(thesis_link, result, dt=1e-3)
+    result = move(thesis_link, RIGHT, "[*,0,0.1,1]", history=True)
+    response = result.response
     state = np.concatenate([response.q[1000], response.qd[1000]])  # t = t_m = 1 s
     times = np.linspace(0.0, 4.0, 100001)
-    signal = loop.response(state, times)["sensor"]
-    run = gain_sweep(thesis_link, 90, "[*,0,0.1,1]", [30.0])[0]
+    signal = loop.free_response(state, times)["sensor"]
+    run = gain_sweep(thesis_link, RIGHT, "[*,0,0.1,1]", [30.0])[0]
     assert window_rms(times, signal, 0.0, 4.0) == pytest.approx(run.rms_on, rel=2e-3)
 
 
@@ -361,17 +350,17 @@ def test_bad_controls_are_rejected():
         PControl(-1.0)
 
 
-def test_move_cases_batch_matches_trapezoidal_profiles():
+def test_batched_moves_match_trapezoidal_profiles():
     link = steel_link(elements=20)
-    results = move_cases(link, 45.0, ["[*,0,0.1,1]", "[0.1,*,0.1,1]"])
+    results = moves(link, math.pi / 4, ["[*,0,0.1,1]", "[0.1,*,0.1,1]"])
     assert results[1].profile.t_con == pytest.approx(0.8)
-    assert results[0].angle == pytest.approx(math.pi / 4)
+    assert results[0].profile.distance == pytest.approx(math.pi / 4)
     reference = trapezoidal(math.pi / 4, None, 0.0, 0.1, 1.0)
     assert results[0].profile.v_max == pytest.approx(reference.v_max)
 
 
 def test_controlled_history_is_continuous_without_a_velocity_jump(thesis_link):
-    result = move(thesis_link, 90, "[*,0,0.1,1]")
+    result = move(thesis_link, RIGHT, "[*,0,0.1,1]")
     control = PControl(30.0, "acceleration", "relative", "positive", acceleration_gain=0.156)
     run = controlled_history(thesis_link, result, control, dt=1e-3)
     i = int(np.argmin(np.abs(run["time"] - result.profile.t_move)))
@@ -379,7 +368,7 @@ def test_controlled_history_is_continuous_without_a_velocity_jump(thesis_link):
     # theta'' = 0 on both sides of t_m: the sensor signal is continuous there
     assert abs(run["sensor"][i + 1] - run["sensor"][i]) < 0.05 * np.max(np.abs(run["sensor"]))
     assert window_rms(run["time"], run["sensor"], 1.0, 4.0) == pytest.approx(
-        controlled_moves(thesis_link, 90, ["[*,0,0.1,1]"], [control])[0][0].rms_on, rel=2e-3)
+        controlled_moves(thesis_link, RIGHT, ["[*,0,0.1,1]"], [control])[0][0].rms_on, rel=2e-3)
 
 
 def test_laminate_of_a_link_file():
@@ -394,4 +383,4 @@ def test_docstring_examples():
     import resvib.systems.link as module
 
     result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.attempted >= 3 and result.failed == 0
+    assert result.attempted >= 2 and result.failed == 0

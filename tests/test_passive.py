@@ -99,8 +99,9 @@ def test_move_and_sweep_commands(capsys, tmp_path):
                    "--json"])
     data = json.loads(capsys.readouterr().out)
     assert status == 0
-    assert list(data) == ["t_acc", "t_con", "t_dec", "t_move", "v_max", "rms_displacement",
-                          "rms_acceleration"]
+    assert list(data) == ["t_acc", "t_con", "t_dec", "t_move", "v_max", "distance",
+                          "timing_frequency_hz", "t_1h", "rms_displacement",
+                          "rms_acceleration", "t_res", "output", "method"]
     assert data["t_dec"] == pytest.approx(2 * MODEL.half_periods()[0])
     csv_file, png = tmp_path / "s.csv", tmp_path / "s.png"
     status = main(["sweep", "thesis-chain", "--distance", "0.05", "--profile", "[*,0,T,2]",
@@ -122,7 +123,7 @@ def test_move_errors_write_no_plot(capsys, tmp_path):
 
 
 def test_calibrate_a_spring_to_a_measured_frequency():
-    from resvib.design import calibrate
+    from resvib.calibrate import calibrate
 
     def build(k1):
         return Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [k1, 400, 200, 200]).linear_model()

@@ -2,11 +2,11 @@
 
 Every integrator has the signature ``(model, inputs, timepts, initial_state=None,
 **options) -> Response`` and is registered in :data:`INTEGRATORS`, from which
-:func:`resvib.simulate.simulate` dispatches. ``timepts`` is a uniform, increasing grid
+:func:`resvib.solvers.simulate` dispatches. ``timepts`` is a uniform, increasing grid
 (s); the step is ``timepts[1] - timepts[0]``. ``initial_state`` is ``[q, q']`` at
-``timepts[0]`` (default rest at q = 0). The returned :class:`~resvib.simulate.Response`
+``timepts[0]`` (default rest at q = 0). The returned :class:`~resvib.response.Response`
 carries q, q', the accelerations q'' = M^-1 (u - C q' - K q) from the equation of
-motion at every sample (u from :func:`resvib.simulate.forcing`), and the input
+motion at every sample (u from :func:`resvib.signals.forcing`), and the input
 signals w at the samples.
 
 ``rk4``
@@ -46,8 +46,8 @@ from ..motion import CycloidalProfile
 from ..response import Response
 from ..signals import InputSignal, PiecewisePolynomial, forcing, input_signals
 
-__all__ = ["INTEGRATORS", "rk4", "newmark", "cvodes", "newmark_coefficients", "newmark_update",
-           "factor_spd"]
+__all__ = ["INTEGRATORS", "cvodes", "factor_spd", "newmark", "newmark_coefficients",
+           "newmark_update", "rk4", "rk4_update"]
 
 #: Relative tolerance on the spacing of a "uniform" grid (times the step).
 _UNIFORM_RTOL = 1e-9
@@ -194,12 +194,39 @@ def _rk4_step(model: LinearModel, h: float) -> ca.Function:
     u = ca.SX.sym("u", n)
     f = ca.Function("f", [x, u], [a @ x + ca.vertcat(ca.SX.zeros(n), minv @ u)])
     u0, um, u1 = ca.SX.sym("u0", n), ca.SX.sym("um", n), ca.SX.sym("u1", n)
-    k1 = f(x, u0)
-    k2 = f(x + 0.5 * h * k1, um)
-    k3 = f(x + 0.5 * h * k2, um)
-    k4 = f(x + h * k3, u1)
-    x_next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    x_next = rk4_update(f, x, h, (u0, um, u1))
     return ca.Function("rk4_step", [x, u0, um, u1], [x_next], ["x", "u0", "um", "u1"], ["xf"])
+
+
+def rk4_update(f, x, h: float, inputs=None):
+    """One classical Runge-Kutta step (eq. 2.32-2.33), for numbers or CasADi symbols.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x)``, or ``f(x, u)`` when ``inputs`` is given: the state derivative.
+    x : array or CasADi expression
+        State at t.
+    h : float
+        Step, s.
+    inputs : (u0, u_half, u1), optional
+        The input at t, t + h/2 and t + h.
+
+    Returns
+    -------
+    x + h (k1 + 2 k2 + 2 k3 + k4) / 6
+    """
+    if inputs is None:
+        def g(y, _):
+            return f(y)
+        u0 = um = u1 = None
+    else:
+        g, (u0, um, u1) = f, inputs
+    k1 = g(x, u0)
+    k2 = g(x + 0.5 * h * k1, um)
+    k3 = g(x + 0.5 * h * k2, um)
+    k4 = g(x + h * k3, u1)
+    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 # -------------------------------------------------------------------------- Newmark

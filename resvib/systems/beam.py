@@ -25,6 +25,7 @@ then the named forces of the file and those of ``force_at``. Outputs (m, rad):
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -33,13 +34,17 @@ import numpy as np
 import scipy.optimize
 
 from ..errors import ResvibError, check_count, check_finite, check_nonnegative, check_positive
+from ..generated import beam as generated
 from ..model import LinearModel
 from .frame import PlanarFrame, Section, member_stations
 
-__all__ = ["Beam", "BeamMass", "BeamSpring", "SUPPORTS", "SPRING_KINDS", "eigenvalue_parameters"]
+__all__ = ["LOADS", "SPRING_KINDS", "SUPPORTS", "Beam", "BeamMass", "BeamSpring",
+           "eigenvalue_parameters"]
 
 #: Supports of a beam end: fixed DOFs (x, y, rz) of the end node.
 SUPPORTS = {"clamped": ("x", "y", "rz"), "pinned": ("x", "y"), "free": ()}
+#: How a point force between nodes is put on the FE model.
+LOADS = ("consistent", "node")
 #: Spring kinds: the DOF the spring acts on, and its unit.
 SPRING_KINDS = {"translational": ("y", "N/m"), "rotational": ("rz", "N m/rad"),
                 "axial": ("x", "N/m")}
@@ -377,9 +382,101 @@ class Beam:
         """
         return self.frame(force_at, axial).linear_model()
 
+    def bending_model(self) -> LinearModel:
+        """The bending model, :meth:`linear_model` with ``axial=False`` (cached per beam).
+
+        For a straight beam the axial DOFs decouple exactly from transverse forces and
+        the tip displacement.
+        """
+        return _bending_model(self)
+
     def bending_frequencies(self, count: int = 3) -> np.ndarray:
         """The ``count`` lowest transverse natural frequencies (Hz), axial DOFs left out."""
-        return self.linear_model(axial=False).modes(count).natural_frequencies_hz
+        return self.bending_model().modes(count).natural_frequencies_hz
+
+    def load_vectors(self, positions, load: str = "consistent",
+                     label: str = "positions") -> np.ndarray:
+        """Load vectors of a unit transverse force at each position, on the bending model.
+
+        Parameters
+        ----------
+        positions : float or sequence of float
+            x of the force, m (0 < x <= L).
+        load : {"consistent", "node"}
+            ``consistent``: the work-equivalent nodal forces and moments of a point force
+            inside its element (the generated Hermite shape functions, exact nodal
+            displacements for a static load); ``node``: a unit force on the y DOF of the
+            nearest node.
+        label : str
+            Parameter name for error messages.
+
+        Returns
+        -------
+        ndarray, shape (P, n)
+            In the coordinates of :meth:`bending_model` (N, N m).
+
+        Raises
+        ------
+        ResvibError
+            For a position off the beam, an unknown load, or a force that acts only on
+            fixed DOFs.
+        """
+        x = self.check_positions(positions, label)
+        if load not in LOADS:
+            raise ResvibError(f"load = {load!r}: must be one of {', '.join(LOADS)}")
+        model = self.bending_model()
+        names = {name: i for i, name in enumerate(model.coordinate_names)}
+        nodes = self.node_positions()
+
+        def index(node: int, dof: str) -> int:
+            return names.get(f"n{node}_{dof}", -1)
+
+        vectors = np.zeros((x.size, model.n_dof))
+        for p, xp in enumerate(x):
+            if load == "node":
+                k = int(np.argmin(np.abs(nodes - xp)))
+                entries = [(index(k, "y"), 1.0)]
+            else:
+                i = int(np.clip(np.searchsorted(nodes, xp, side="right") - 1, 0,
+                                nodes.size - 2))
+                h = nodes[i + 1] - nodes[i]
+                f = generated.planar_point_loads(0.0, 1.0, (xp - nodes[i]) / h, h)
+                entries = [(index(i, "y"), f[1]), (index(i, "rz"), f[2]),
+                           (index(i + 1, "y"), f[4]), (index(i + 1, "rz"), f[5])]
+            for j, value in entries:
+                if j >= 0:
+                    vectors[p, j] += value
+            if not np.any(np.abs(vectors[p]) > 1e-12):
+                where = label if x.size == 1 else f"{label}[{p}]"
+                raise ResvibError(
+                    f"{where} = {float(xp)!r}: the force acts on a support where y is fixed; "
+                    f"it must act on the beam, 0 < x <= L = {self.length} m"
+                )
+        return vectors
+
+    def applied_positions(self, positions, load: str = "consistent") -> np.ndarray:
+        """Where a force at each position acts: x itself, or the nearest node, m."""
+        x = self.check_positions(positions, "positions")
+        if load == "consistent":
+            return x
+        nodes = self.node_positions()
+        return nodes[np.argmin(np.abs(nodes[None, :] - x[:, None]), axis=1)]
+
+    def check_positions(self, positions, label: str) -> np.ndarray:
+        """Positions of forces on the beam as an array, m, or raise naming ``label``."""
+        try:
+            x = np.array(positions, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ResvibError(f"{label} = {positions!r}: must be numbers (m)") from None
+        tolerance = 1e-9 * self.length
+        for i, value in enumerate(x):
+            if not math.isfinite(value) or not -tolerance <= value <= self.length + tolerance:
+                where = label if x.size == 1 else f"{label}[{i}]"
+                raise ResvibError(
+                    f"{where} = {float(value)!r}: the control force must act on the beam, "
+                    f"0 < x <= L = {self.length} m"
+                )
+        return np.clip(x, 0.0, self.length)
 
     def analytic_frequencies(self, count: int = 3) -> np.ndarray:
         """Euler-Bernoulli closed form omega_n = (beta_n L)^2 / L^2 sqrt(EI/(rho A)) (Hz).
@@ -391,3 +488,8 @@ class Beam:
         beta = eigenvalue_parameters(self.support, self.end_support, count)
         scale = math.sqrt(self.youngs_modulus * self.second_moment / (self.density * self.area))
         return beta**2 / self.length**2 * scale / (2 * math.pi)
+
+
+@functools.lru_cache(maxsize=32)
+def _bending_model(beam: Beam) -> LinearModel:
+    return beam.linear_model(axial=False)

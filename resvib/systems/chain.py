@@ -20,9 +20,9 @@ import numpy as np
 
 from ..errors import ResvibError, check_finite, check_nonnegative, check_positive
 from ..generated import chain as generated
-from ..model import LinearModel
+from ..model import LinearModel, coordinate_weights
 
-__all__ = ["Chain", "assemble_chain_matrices", "feedback_weights"]
+__all__ = ["Chain", "assemble_chain_matrices"]
 
 
 def _tuple(name: str, values: Sequence[float], check) -> tuple[float, ...]:
@@ -54,38 +54,6 @@ def assemble_chain_matrices(
     b0[0, 0] = springs[0]
     b1[0, 0] = dampers[0]
     return mass, matrices[0], matrices[1], b0, b1
-
-
-def feedback_weights(spec: str | Sequence[float], n: int) -> tuple[float, ...]:
-    """Feedback weights w_i of the sensed signal sum_i w_i x_i.
-
-    Parameters
-    ----------
-    spec : str or sequence of float
-        ``"average"`` (1/n each, the thesis), ``"last"`` (the end mass), or n weights
-        (a sequence, or a comma-separated string such as ``"0,0,0.5,0.5"``).
-    n : int
-        Number of masses.
-    """
-    if isinstance(spec, str):
-        key = spec.strip().lower()
-        if key == "average":
-            return tuple([1.0 / n] * n)
-        if key == "last":
-            return tuple([0.0] * (n - 1) + [1.0])
-        try:
-            values = [float(v) for v in key.split(",")]
-        except ValueError:
-            raise ResvibError(
-                f"feedback = {spec!r}: must be 'average', 'last' or {n} comma-separated numbers"
-            ) from None
-    else:
-        values = [float(v) for v in spec]
-    if len(values) != n:
-        raise ResvibError(
-            f"feedback = {spec!r}: has {len(values)} weights, the chain has {n} masses"
-        )
-    return tuple(check_finite(f"feedback[{i}]", v) for i, v in enumerate(values))
 
 
 @dataclass(frozen=True)
@@ -191,7 +159,7 @@ class Chain:
         gains : (Kp, Ki, Kd)
             PID gains of G1(s) = Kp + Ki/s + Kd s (base displacement per unit error).
         feedback : str or sequence of float
-            The sensed signal sum_i w_i x_i (see :func:`feedback_weights`).
+            The sensed signal sum_i w_i x_i (see :func:`resvib.model.coordinate_weights`).
         output : int, optional
             1-based mass index j (default: the last mass).
         feedback_damping : bool
@@ -207,7 +175,7 @@ class Chain:
         if len(gains) != 3:
             raise ResvibError(f"gains = {gains!r}: must be three numbers (Kp, Ki, Kd)")
         kp, ki, kd = (check_finite(n, g) for n, g in zip(("Kp", "Ki", "Kd"), gains, strict=True))
-        weights = feedback_weights(feedback, self.n)
+        weights = coordinate_weights(feedback, self.n)
         if self.uses_generated_transfer:
             nums, den = generated.CLOSED_LOOP[self.n](
                 self.masses, self.dampers, self.springs, (kp, ki, kd), weights,
@@ -215,6 +183,41 @@ class Chain:
             )
             return _normalise(nums[j - 1], den)
         return self._numeric_closed_loop((kp, ki, kd), weights, j, feedback_damping)
+
+    def closed_loop_transfer_function(self, gains: Sequence[float],
+                                      feedback: str | Sequence[float] = "average",
+                                      output: str | None = None,
+                                      feedback_damping: bool = True):
+        """X_j(s)/X_r(s) under the PID loop (:meth:`closed_loop`) as a python-control TF.
+
+        Parameters
+        ----------
+        gains : (Kp, Ki, Kd)
+            PID gains; all zero gives the zero transfer function over the open-loop
+            denominator.
+        feedback : str or sequence of float
+            The sensed signal.
+        output : str, optional
+            The output name ``xj`` (default the last mass); another name gives None (the
+            symbolic loop is derived for the masses only).
+        feedback_damping : bool
+            See :meth:`closed_loop`.
+
+        Returns
+        -------
+        control.TransferFunction or None
+        """
+        import control
+
+        name = f"x{self.n}" if output is None else output
+        if not (name.startswith("x") and name[1:].isdigit() and 1 <= int(name[1:]) <= self.n):
+            return None
+        mass = int(name[1:])
+        if not any(gains):
+            _, den = self.receptance(mass)
+            return control.tf([0.0], den)
+        num, den = self.closed_loop(gains, feedback, mass, feedback_damping=feedback_damping)
+        return control.tf(num, den)
 
     def _numeric_receptances(self) -> tuple[list[np.ndarray], np.ndarray]:
         """N_i and D of H_i1 = N_i/D from M, C, K numerically (scipy ss2tf), D monic."""

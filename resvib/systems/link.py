@@ -63,45 +63,21 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import scipy.linalg
 
 from ..errors import ResvibError, check_count, check_finite, check_nonnegative, check_positive
-from ..laminate import Laminate, Ply
 from ..model import LinearModel
-from ..motion import TrapezoidalProfile, profile_from_notation, trapezoidal_batch
+from ..motion import MotionSetup
 from ..signals import PiecewisePolynomial
-from .frame import PlanarFrame, Section, member_stations, rayleigh_coefficients
+from .frame import PlanarFrame, Section, member_stations
+from .laminate import STIFFNESS_MODELS, Laminate
 
-__all__ = [
-    "BUILTIN_LINKS",
-    "LINK_KEYS",
-    "LAMINATE_KEYS",
-    "PLY_KEYS",
-    "Link",
-    "LinkMove",
-    "Payload",
-    "STIFFNESS_MODELS",
-    "AngleSignal",
-    "calibrate_parameter",
-    "laminate_from_document",
-    "laminate_from_table",
-    "laminate_summary",
-    "link_from_table",
-    "membrane_modulus",
-    "move",
-    "move_cases",
-    "move_response",
-    "residual_rms",
-    "sensor_acceleration",
-    "sweep_link",
-    "timing_half_periods",
-]
+__all__ = ["BUILTIN_LINKS", "STIFFNESS_MODELS", "AngleSignal", "Link", "Payload"]
 
 #: built-in link models -> file in resvib/models/ (for io.BUILTIN_MODELS)
 BUILTIN_LINKS = {
@@ -110,8 +86,6 @@ BUILTIN_LINKS = {
     "composite-45-45": "composite_45_45.toml",
 }
 
-#: stiffness models of a laminate link: narrow beam b/d11, plate D11 b (both per CLT)
-STIFFNESS_MODELS = ("narrow", "plate")
 
 _G = 9.81  # m/s^2, used by the gravity option
 
@@ -148,16 +122,6 @@ def _payload(value, label: str) -> Payload:
             raise ResvibError(f"{label}: is missing the key 'position'")
         return Payload(**value)
     raise ResvibError(f"{label} = {value!r}: must be a table with position, mass, rotary_inertia")
-
-
-def membrane_modulus(laminate: Laminate) -> float:
-    """In-plane (membrane) effective modulus E_x = 1/(h a11) of a laminate strip, Pa.
-
-    ``a = A^-1`` (the in-plane compliance); this is the modulus of the link bending about
-    its strong axis (out of the motion plane), where the laminate bends in its own plane.
-    """
-    a, _, _ = laminate.abd()
-    return float(1.0 / (laminate.thickness * np.linalg.inv(a)[0, 0]))
 
 
 @dataclass(frozen=True)
@@ -216,6 +180,11 @@ class Link:
     >>> [round(float(f), 3) for f in link.natural_frequencies(2)]
     [3.167, 48.26]
     """
+
+    #: the scalar parameters :meth:`with_parameter` replaces
+    SCALAR_PARAMETERS: ClassVar[tuple[str, ...]] = (
+        "youngs_modulus", "density", "length", "width", "thickness", "joint_stiffness",
+        "sensor_mass", "sensor_position")
 
     length: float
     width: float
@@ -317,9 +286,9 @@ class Link:
 
         Setting ``youngs_modulus`` marks the stiffness model ``"calibrated"``.
         """
-        if parameter not in _SCALAR_PARAMETERS:
+        if parameter not in self.SCALAR_PARAMETERS:
             raise ResvibError(
-                f"parameter = {parameter!r}: must be one of {', '.join(_SCALAR_PARAMETERS)}"
+                f"parameter = {parameter!r}: must be one of {', '.join(self.SCALAR_PARAMETERS)}"
             )
         changes: dict[str, Any] = {parameter: value}
         if parameter == "youngs_modulus":
@@ -492,6 +461,18 @@ class Link:
         return float(self.average_weights() @ self.rigid_rotation())
 
     # ------------------------------------------------------------------ modal
+    def bending_model(self) -> LinearModel:
+        """The in-plane bending model: :meth:`linear_model` without axial DOFs and gravity.
+
+        Axial and transverse motion of the straight link decouple in the linear model,
+        so this carries the same sensor signal at a third of the size (cached).
+        """
+        cached = self.__dict__.get("_cache_bending_model")
+        if cached is None:
+            cached = self.bending_only().linear_model()
+            object.__setattr__(self, "_cache_bending_model", cached)
+        return cached
+
     def natural_frequencies(self, count: int = 3) -> np.ndarray:
         """The ``count`` lowest in-plane (transverse) natural frequencies, Hz (eq. 2.65).
 
@@ -499,10 +480,11 @@ class Link:
         """
         if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
             raise ResvibError(f"count = {count!r}: must be a whole number >= 1")
-        model = self.modal_model(max(int(count), 20))
+        model = self.bending_model()
         if count > model.n_dof:
             raise ResvibError(f"count = {count}: the link has {model.n_dof} bending modes")
-        return np.sqrt(np.diag(model.K)[:count]) / (2 * np.pi)
+        wanted = min(max(int(count), 20), model.n_dof)
+        return model.modes(wanted).natural_frequencies_hz[:count]
 
     def modes(self, count: int | None = None):
         """Modal table of the in-plane bending model (axial DOFs left out), see LinearModel.modes.
@@ -510,58 +492,55 @@ class Link:
         For ``resvib modes``: the axial modes of the full model lie in the kHz range and
         decouple; this lists the bending modes in ascending order with their damping.
         """
-        return self.bending_only().linear_model().modes(count)
+        return self.bending_model().modes(count)
 
     def timing_frequency(self) -> float:
         """f1 (Hz), the undamped first natural frequency the thesis times motions with."""
         return float(self.natural_frequencies(1)[0])
 
-    def modal_model(self, count: int = 20) -> LinearModel:
-        """The link projected on its ``count`` lowest (bending) modes.
+    def timing_half_periods(self, timing_frequency: float | None = None,
+                            count: int = 3) -> np.ndarray:
+        """Half periods t_jh = 1/(2 f_j) of the undamped bending modes for the notation, s.
 
-        The modes are mass-normalised, so M = I and K = diag(omega_j^2); Rayleigh damping
-        stays diagonal, C = diag(2 zeta_j omega_j). Inputs and outputs are those of
-        :meth:`linear_model` projected (B = Phi^T B, outputs Phi); axial DOFs (which
-        decouple) and their inputs are left out. The residual RMS of the sensor converges
-        fast: 3 modes agree with 20 to about 1e-6 for the thesis' steel link. Coordinates
-        ``mode1`` ...; used by :func:`move_cases` and :mod:`resvib.link_control`.
+        ``timing_frequency`` (Hz) replaces f1 (the thesis timed the composite simulations
+        with the experimental f1, DESIGN.md section 5); the higher ones are the link's own.
         """
-        return self.modal_basis(count)[0]
+        frequencies = np.array(self.natural_frequencies(count), dtype=float)
+        if timing_frequency is not None:
+            frequencies[0] = check_positive("timing_frequency", timing_frequency)
+        return 0.5 / frequencies
 
-    def modal_basis(self, count: int = 20) -> tuple[LinearModel, np.ndarray]:
-        """(:meth:`modal_model`, mode shapes Phi) with q = Phi eta in the bending coordinates.
+    def motion_setup(self, timing_frequency: float | None = None, modes: int = 20):
+        """How a joint-angle move drives the link (for :mod:`resvib.design`).
 
-        ``Phi`` has one column per kept mode over the coordinates of the bending-only
-        model (``axial=False``); ``average_weights`` of that model times Phi gives the
-        controller's sensor in modal coordinates.
+        The move is computed on the ``modes`` lowest bending modes (the residual RMS of the
+        sensor converges fast: 3 modes agree with 20 to about 1e-6 for the thesis' steel
+        link), driven by ``theta`` (rad), judged at the ``sensor`` whose absolute
+        acceleration adds x_s theta'', and timed with the undamped f1 (or
+        ``timing_frequency``).
+
+        Returns
+        -------
+        MotionSetup
         """
-        if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
-            raise ResvibError(f"count = {count!r}: must be a whole number >= 1")
-        cache = self.__dict__.setdefault("_cache_modal", {})
-        if int(count) in cache:
-            return cache[int(count)]
-        link = self.bending_only()
-        full = link.linear_model()
-        count = min(int(count), full.n_dof)
-        if count < full.n_dof - 1:
-            # shift-invert about 0: accurate for the lowest modes even when a stiff joint
-            # or fine elements put omega^2 over many decades (dense eigh is not)
-            modes = full.modes(count)
-            omega2 = (2 * np.pi * modes.natural_frequencies_hz) ** 2
-            shapes = modes.mode_shapes
-        else:
-            omega2, shapes = scipy.linalg.eigh(full.K, full.M)
-            omega2, shapes = omega2[:count], shapes[:, :count]
-        damping = np.diag(np.diag(shapes.T @ full.C @ shapes))  # Rayleigh: diagonal
-        model = LinearModel(
-            np.eye(count), damping, np.diag(omega2), B0=shapes.T @ full.B0,
-            B2=shapes.T @ full.B2, input_names=full.input_names,
-            output_matrix=full.output_matrix @ shapes, output_names=full.output_names,
-            coordinate_names=tuple(f"mode{j + 1}" for j in range(count)),
-            name=f"{self.name} ({count} modes)",
-        )
-        cache[count] = (model, shapes)
-        return model, shapes
+        model = self.bending_model()
+        modal, _ = model.modal(min(check_count("modes", modes), model.n_dof))
+        return MotionSetup(modal, "theta", "sensor", self.timing_half_periods(timing_frequency),
+                           rotational=True, output_acceleration_gain=self.sensor_position)
+
+    def sensor_acceleration(self, response, profile) -> np.ndarray:
+        """Absolute sensor signal a_R = x_s theta'' + v_s'' along a response (m/s^2).
+
+        Parameters
+        ----------
+        response : Response
+            Of :meth:`linear_model` or a model projected from :meth:`bending_model`
+            (output ``sensor``).
+        profile : motion profile
+            The joint angle theta(t), rad.
+        """
+        elastic = response.output_acceleration("sensor")
+        return elastic + self.sensor_position * np.asarray(profile.acceleration(response.time))
 
     def bending_only(self) -> Link:
         """This link without axial DOFs (and without gravity): the in-plane bending model."""
@@ -588,7 +567,7 @@ class Link:
 
         modulus = self.youngs_modulus
         if self.laminate is not None:
-            modulus = membrane_modulus(self.laminate)
+            modulus = self.laminate.membrane_modulus()
             if self.stiffness_model == "calibrated":
                 modulus *= self.youngs_modulus / self.laminate.effective_modulus("narrow")
         beam = Beam(modulus, self.density, self.length, self.thickness, self.width,
@@ -657,9 +636,6 @@ class Link:
         return signals
 
 
-_SCALAR_PARAMETERS = ("youngs_modulus", "density", "length", "width", "thickness",
-                      "joint_stiffness", "sensor_mass", "sensor_position")
-
 
 def _squared_velocity(profile) -> PiecewisePolynomial:
     """theta'^2 of a piecewise-polynomial profile, as a PiecewisePolynomial."""
@@ -716,495 +692,3 @@ class AngleSignal:
     def as_piecewise(self) -> None:
         """None: not a polynomial."""
         return None
-
-
-# ====================================================================== signals
-def sensor_acceleration(link: Link, response, profile) -> np.ndarray:
-    """Absolute sensor signal a_R = x_s theta'' + v_s'' along a response (m/s^2).
-
-    Parameters
-    ----------
-    link : Link
-    response : Response
-        Of ``link.linear_model()`` or ``link.modal_model()`` (output ``sensor``).
-    profile : motion profile
-        The joint angle theta(t), rad.
-    """
-    elastic = response.output_acceleration("sensor")
-    return elastic + link.sensor_position * np.asarray(profile.acceleration(response.time))
-
-
-def residual_rms(model: LinearModel, batch, window: float,
-                 output: str = "sensor") -> tuple[np.ndarray, np.ndarray]:
-    """Window RMS of an output's displacement and acceleration after every move of a batch.
-
-    :meth:`resvib.solvers.modal.ModalSolver.residual_rms` (continuous-time RMS over
-    [t_m, t_m + window] of y - y_rest and of y'') for the named output, driven through
-    the model's first input (``theta``); best on a :meth:`Link.modal_model`.
-
-    Returns
-    -------
-    (rms_displacement, rms_acceleration) : ndarrays, shape (B,)
-        m and m/s^2 for the sensor.
-    """
-    from ..solvers.modal import ModalSolver
-
-    solver = ModalSolver(model, model.input_names[0])
-    return solver.residual_rms(batch, window, model.output_matrix[model.output_index(output)])
-
-
-# ====================================================================== moves
-def timing_half_periods(link: Link, timing_frequency: float | None = None,
-                        count: int = 3) -> np.ndarray:
-    """Half periods t_jh = 1/(2 f_j) for the thesis notation, s.
-
-    ``timing_frequency`` (Hz) replaces f1 (the thesis timed the composite simulations with
-    the experimental f1, DESIGN.md section 5); the higher ones are the link's own.
-    """
-    frequencies = np.array(link.natural_frequencies(count), dtype=float)
-    if timing_frequency is not None:
-        frequencies[0] = check_positive("timing_frequency", timing_frequency)
-    return 0.5 / frequencies
-
-
-@dataclass(frozen=True)
-class LinkMove:
-    """One move of a link and its residual vibration at the sensor.
-
-    Attributes
-    ----------
-    notation : str
-        The thesis notation of the profile.
-    angle : float
-        theta_m, rad.
-    profile : TrapezoidalProfile
-        The joint-angle profile (rad, s).
-    timing_frequency : float
-        f (Hz) whose half period t_1h timed the profile.
-    rms_displacement, rms_acceleration : float
-        Window RMS over [t_m, t_m + t_res] of the sensor's transverse deflection (m) and
-        of the sensor signal (m/s^2).
-    t_res : float
-        Window, s.
-    """
-
-    notation: str
-    angle: float
-    profile: TrapezoidalProfile
-    timing_frequency: float
-    rms_displacement: float
-    rms_acceleration: float
-    t_res: float
-
-    @property
-    def omega_max(self) -> float:
-        """Peak joint speed, rad/s (eq. 3.1)."""
-        return float(self.profile.v_max)
-
-    def to_dict(self) -> dict:
-        """The ``resvib move --json`` schema for a link (the chain's keys plus omega_max)."""
-        p = self.profile
-        return {
-            "t_acc": p.t_acc, "t_con": p.t_con, "t_dec": p.t_dec, "t_move": p.t_move,
-            "v_max": p.v_max, "omega_max": self.omega_max,
-            "angle_deg": math.degrees(self.angle), "timing_frequency_hz":
-            self.timing_frequency, "t_1h": 0.5 / self.timing_frequency,
-            "rms_displacement": self.rms_displacement,
-            "rms_acceleration": self.rms_acceleration, "t_res": self.t_res,
-        }
-
-
-def _profiles(link: Link, angle_deg: float, notations: Sequence[str],
-              timing_frequency: float | None) -> tuple[list[TrapezoidalProfile], np.ndarray]:
-    halves = timing_half_periods(link, timing_frequency)
-    angle = math.radians(check_finite("angle", angle_deg))
-    return [profile_from_notation(text, angle, halves) for text in notations], halves
-
-
-def move_cases(link: Link, angle_deg: float, notations: Sequence[str],
-               timing_frequency: float | None = None, t_res: float = 4.0,
-               modes: int = 20) -> list[LinkMove]:
-    """Residual RMS of many moves at once (batched modal closed form, no time stepping).
-
-    Parameters
-    ----------
-    link : Link
-    angle_deg : float
-        theta_m, degrees (converted here, once).
-    notations : sequence of str
-        Thesis notations ``[t_acc, t_con, t_dec, t_m]`` (``*``, seconds, ``k t1h``).
-    timing_frequency : float, optional
-        f1 for ``t1h`` (Hz); default the link's own first frequency.
-    t_res : float
-        Residual window, s.
-    modes : int
-        Modes of :meth:`Link.modal_model`.
-
-    Returns
-    -------
-    list of LinkMove
-    """
-
-    t_res = check_positive("t_res", t_res)
-    profiles, halves = _profiles(link, angle_deg, notations, timing_frequency)
-    model = link.modal_model(modes)
-    batch = trapezoidal_batch([p.distance for p in profiles], [p.t_acc for p in profiles],
-                              [p.t_con for p in profiles], [p.t_dec for p in profiles])
-    rms_d, rms_a = residual_rms(model, batch, t_res)
-    return [LinkMove(text, p.distance, p, 0.5 / halves[0], float(d), float(a), t_res)
-            for text, p, d, a in zip(notations, profiles, rms_d, rms_a, strict=True)]
-
-
-def move(link: Link, angle_deg: float, notation: str, timing_frequency: float | None = None,
-         t_res: float = 4.0, modes: int = 20) -> LinkMove:
-    """One move of ``angle_deg`` degrees by the thesis notation, and its residual RMS.
-
-    See :func:`move_cases`; for a time history simulate ``link.linear_model()`` (or the
-    faster ``link.modal_model()``) with ``link.inputs(result.profile)``.
-
-    Examples
-    --------
-    >>> link = Link(0.4, 0.02, 0.002, 1780, 22.75e9, elements=40, joint_stiffness=16000,
-    ...             sensor_position=0.32, sensor_mass=0.054, rayleigh=(0, 4e-4))
-    >>> result = move(link, 90, "[*,2t1h,t1h,2]", timing_frequency=3.2386)
-    >>> round(result.omega_max, 4)
-    1.3607
-    """
-    return move_cases(link, angle_deg, [notation], timing_frequency, t_res, modes)[0]
-
-
-def move_response(link: Link, result: LinkMove, dt: float = 1e-3, modes: int = 20):
-    """Time history of a move: the exact response of the modal model on a dt grid.
-
-    Parameters
-    ----------
-    link : Link
-    result : LinkMove
-        From :func:`move`.
-    dt : float
-        Output step, s; the run covers [0, t_m + t_res].
-    modes : int
-        Bending modes kept.
-
-    Returns
-    -------
-    (Response, ndarray)
-        The response of :meth:`Link.modal_model` (outputs ``root_rz``, ``tip_y``,
-        ``sensor``) and the absolute sensor signal x_s theta'' + v_s'' (m/s^2).
-    """
-    from ..solvers import simulate
-
-    dt = check_positive("dt", dt)
-    model = link.modal_model(modes)
-    t_end = dt * math.ceil((result.profile.t_move + result.t_res) / dt - 1e-9)
-    response = simulate(model, {"theta": result.profile}, t_end, dt)
-    return response, sensor_acceleration(link, response, result.profile)
-
-
-def sweep_link(link: Link, angle_deg: float, notation: str, parameter: str, values,
-               timing_frequency: float | None = None, t_res: float = 4.0, modes: int = 20):
-    """Residual RMS versus one profile time (a response spectrum such as Figure 3.6).
-
-    The link counterpart of :func:`resvib.design.sweep`: ``notation`` has ``T`` for the
-    varied time (e.g. ``"[*,0,T,2]"``), ``values`` its values in s; one batched closed-form
-    solve on :meth:`Link.modal_model`.
-
-    Returns
-    -------
-    resvib.design.SweepResult
-        ``rms_displacement`` is the sensor deflection (m), ``rms_acceleration`` the sensor
-        signal (m/s^2), ``v_max`` the peak joint speed (rad/s).
-    """
-    from ..design import SweepResult, profile_arrays
-
-    values = np.atleast_1d(np.asarray(values, dtype=float))
-    angle = math.radians(check_finite("angle", angle_deg))
-    times = profile_arrays(notation, parameter, values,
-                           timing_half_periods(link, timing_frequency))
-    batch = trapezoidal_batch(angle, times["t_acc"], times["t_con"], times["t_dec"])
-    rms_d, rms_a = residual_rms(link.modal_model(modes), batch, check_positive("t_res", t_res))
-    v_max = angle / (times["t_move"] - 0.5 * times["t_acc"] - 0.5 * times["t_dec"])
-    return SweepResult(parameter, values, times, v_max, rms_d, rms_a)
-
-
-def laminate_summary(laminate: Laminate) -> dict:
-    """The ``resvib laminate --json`` schema: A, B, D and the beam stiffnesses (SI).
-
-    Keys: ``thickness`` (m), ``density`` (kg/m^3), ``A`` (N/m), ``B`` (N), ``D`` (N m) as
-    3x3 lists, ``EI_per_width`` {narrow, plate} (N m), ``effective_modulus`` {narrow,
-    plate, membrane} (Pa), ``plies`` (angle in degrees and thickness in m, bottom to top).
-    """
-    a, b, d = laminate.abd()
-    return {
-        "thickness": laminate.thickness, "density": laminate.density,
-        "A": a.tolist(), "B": b.tolist(), "D": d.tolist(),
-        "EI_per_width": {m: laminate.bending_stiffness_per_width(m) for m in STIFFNESS_MODELS},
-        "effective_modulus": {**{m: laminate.effective_modulus(m) for m in STIFFNESS_MODELS},
-                              "membrane": membrane_modulus(laminate)},
-        "plies": [{"angle": p.angle, "thickness": p.thickness} for p in laminate.plies],
-    }
-
-
-# ====================================================================== calibration
-def calibrate_parameter(system, parameter: str, frequency_hz: float, mode: int = 1):
-    """Calibrate one scalar parameter of a system so that mode ``mode`` has ``frequency_hz``.
-
-    Works for any frozen-dataclass system with a ``linear_model()`` (a :class:`Link`, a
-    :class:`~resvib.systems.beam.Beam`, ...): the parameter is replaced by
-    :func:`dataclasses.replace` (or :meth:`Link.with_parameter`) and found by
-    :func:`resvib.design.calibrate`. For a link only the in-plane bending modes count.
-
-    Parameters
-    ----------
-    system : dataclass with linear_model()
-    parameter : str
-        Name of a numeric field, e.g. ``youngs_modulus``, ``joint_stiffness``.
-    frequency_hz : float
-        Measured frequency of ``mode``, Hz.
-    mode : int
-        1-based mode number.
-
-    Returns
-    -------
-    (system, Calibration)
-        The calibrated system and the calibration record.
-    """
-    from ..design import calibrate
-
-    if not dataclasses.is_dataclass(system) or not hasattr(system, "linear_model"):
-        raise ResvibError(f"system = {type(system).__name__}: must be a dataclass system "
-                          "with linear_model() (a Link or a Beam)")
-    fields = {f.name for f in dataclasses.fields(system)}
-    if parameter not in fields:
-        raise ResvibError(f"parameter = {parameter!r}: not a parameter of "
-                          f"{type(system).__name__} ({', '.join(sorted(fields))})")
-    initial = getattr(system, parameter)
-    if isinstance(initial, bool) or not isinstance(initial, (int, float)) or not (
-            math.isfinite(initial) and initial > 0):
-        raise ResvibError(f"parameter = {parameter!r}: is {initial!r}, not a positive number")
-
-    def build(value: float) -> LinearModel:
-        if isinstance(system, Link):
-            trial = system.with_parameter(parameter, value) if parameter in \
-                _SCALAR_PARAMETERS else dataclasses.replace(system, **{parameter: value})
-            model = trial.bending_only().linear_model()
-        else:
-            model = dataclasses.replace(system, **{parameter: value}).linear_model()
-        # the undamped frequencies are wanted: drop C (and the inputs) for a cheap modes()
-        return LinearModel(model.M, np.zeros_like(model.M), model.K)
-
-    result = calibrate(build, float(initial), frequency_hz, mode)
-    if isinstance(system, Link) and parameter in _SCALAR_PARAMETERS:
-        return system.with_parameter(parameter, result.value), result
-    return dataclasses.replace(system, **{parameter: result.value}), result
-
-
-# ====================================================================== model files
-#: keys of the [link] table
-LINK_KEYS = {
-    "name", "length", "width", "thickness", "density", "youngs_modulus", "elements",
-    "joint_stiffness", "payloads", "sensor", "rayleigh", "damping", "axial", "gravity",
-    "laminate", "calibrate_frequency",
-}
-#: keys of a [laminate] table (and of [link.laminate])
-LAMINATE_KEYS = {"angles", "ply", "plies", "stiffness"}
-#: keys of a ply table
-PLY_KEYS = {"E1", "E2", "nu12", "G12", "thickness", "angle", "density"}
-
-
-def _keys(table: Mapping, allowed: set[str], where: str, source: str) -> None:
-    if not isinstance(table, Mapping):
-        raise ResvibError(f"{source}: [{where}] must be a table, got {table!r}")
-    for key in table:
-        if key not in allowed:
-            raise ResvibError(f"{source}: unknown key {key!r} in [{where}] "
-                              f"(allowed: {', '.join(sorted(allowed))})")
-
-
-def _ply(table: Mapping, where: str, source: str, angle: float | None = None) -> Ply:
-    _keys(table, PLY_KEYS, where, source)
-    for key in ("E1", "E2", "nu12", "G12", "thickness"):
-        if key not in table:
-            raise ResvibError(f"{source}: [{where}] is missing the key {key!r}")
-    values = dict(table)
-    if angle is not None:
-        if "angle" in values:
-            raise ResvibError(f"{source}: [{where}] give the angles either in 'angles' or "
-                              "per ply, not both")
-        values["angle"] = angle
-    try:
-        return Ply(**values)
-    except ResvibError as exc:
-        raise ResvibError(f"{source}: [{where}] {exc}") from None
-
-
-def laminate_from_table(table: Mapping, source: str = "<string>") -> Laminate:
-    """Build a :class:`~resvib.laminate.Laminate` from a ``[laminate]`` table.
-
-    Either identical plies at given angles (degrees, bottom to top)::
-
-        [laminate]
-        angles = [0, 90, 0, 90, 90, 0, 90, 0]
-        stiffness = "narrow"        # optional, used by [link.laminate]: narrow | plate
-        [laminate.ply]
-        E1 = 23.8e9                 # Pa
-        E2 = 22.9e9                 # Pa
-        nu12 = 0.16
-        G12 = 3.4e9                 # Pa
-        thickness = 0.25e-3         # m, per ply
-        density = 1780              # kg/m^3 (optional)
-
-    or every ply given, ``[[laminate.plies]]`` with the same keys plus ``angle``.
-
-    Parameters
-    ----------
-    table : mapping
-        The parsed table.
-    source : str
-        File name for error messages.
-    """
-    _keys(table, LAMINATE_KEYS, "laminate", source)
-    if ("ply" in table) == ("plies" in table):
-        raise ResvibError(f"{source}: [laminate] needs either [laminate.ply] with 'angles' "
-                          "or [[laminate.plies]]")
-    if "stiffness" in table and table["stiffness"] not in STIFFNESS_MODELS:
-        raise ResvibError(f"{source}: [laminate] stiffness = {table['stiffness']!r}: must be "
-                          f"one of {', '.join(STIFFNESS_MODELS)}")
-    if "ply" in table:
-        angles = table.get("angles")
-        if not isinstance(angles, list) or not angles:
-            raise ResvibError(f"{source}: [laminate] 'angles' must be a non-empty list of "
-                              "degrees")
-        plies = tuple(_ply(table["ply"], "laminate.ply", source, check_finite("angle", a))
-                      for a in angles)
-    else:
-        if "angles" in table:
-            raise ResvibError(f"{source}: [laminate] 'angles' goes with [laminate.ply], "
-                              "not with [[laminate.plies]]")
-        items = table["plies"]
-        if not isinstance(items, list) or not items:
-            raise ResvibError(f"{source}: 'laminate.plies' must be an array of tables")
-        plies = tuple(_ply(p, f"laminate.plies #{i + 1}", source) for i, p in enumerate(items))
-    return Laminate(plies)
-
-
-def laminate_from_document(data: Mapping, source: str = "<string>") -> Laminate:
-    """The laminate of a parsed TOML document: a top-level ``[laminate]`` or ``[link.laminate]``.
-
-    For ``resvib laminate FILE``: a plies file, or a link model file cut from a laminate.
-    """
-    if "laminate" in data:
-        return laminate_from_table(data["laminate"], source)
-    link = data.get("link")
-    if isinstance(link, Mapping) and "laminate" in link:
-        return laminate_from_table(link["laminate"], f"{source}: [link.laminate]")
-    raise ResvibError(f"{source}: has no [laminate] table (nor [link.laminate])")
-
-
-def link_from_table(table: Mapping, source: str = "<string>") -> Link:
-    """Build a :class:`Link` from a ``[link]`` table.
-
-    ::
-
-        [link]
-        name = "thesis steel link"
-        length = 0.5            # m, joint axis to the free end
-        width = 0.02            # m, out of the motion plane
-        thickness = 0.0032      # m, in the motion plane (omit with a laminate)
-        density = 7800          # kg/m^3 (optional with a laminate: the ply density)
-        youngs_modulus = 200e9  # Pa (or a [link.laminate] table instead)
-        elements = 100
-        joint_stiffness = 16000 # N m/rad (K_m); "inf" or omitted: a clamped root
-        rayleigh = [0.0, 3.8e-4]    # C = a M + b K, a (1/s), b (s); or [link.damping]
-        axial = true            # optional: keep the axial DOFs (default true)
-        gravity = false         # optional: vertical motion plane
-        calibrate_frequency = 3.2386  # optional: fit youngs_modulus to this f1 (Hz)
-
-        [link.sensor]           # the accelerometer (optional: the free end, massless)
-        position = 0.430        # m from O
-        mass = 0.054            # kg
-
-        [[link.payloads]]       # optional, repeatable
-        position = 0.485        # m from O
-        mass = 0.62             # kg
-        rotary_inertia = 0.0    # kg m^2 (optional)
-
-        [link.laminate]         # optional instead of youngs_modulus: see laminate_from_table
-        angles = [45, -45, 45, -45, -45, 45, -45, 45]
-        stiffness = "narrow"    # narrow (b/d11) or plate (D11 b)
-        [link.laminate.ply]
-        E1 = 23.8e9
-        ...
-
-    Parameters
-    ----------
-    table : mapping
-        The parsed ``[link]`` table.
-    source : str
-        File name for error messages.
-    """
-    _keys(table, LINK_KEYS, "link", source)
-    for key in ("length", "width", "elements"):
-        if key not in table:
-            raise ResvibError(f"{source}: [link] is missing the key {key!r}")
-    has_laminate = "laminate" in table
-    if has_laminate == ("youngs_modulus" in table):
-        raise ResvibError(f"{source}: [link] needs exactly one of youngs_modulus and "
-                          "[link.laminate]")
-    try:
-        payloads = table.get("payloads", [])
-        if not isinstance(payloads, list) or not all(isinstance(p, dict) for p in payloads):
-            raise ResvibError("'link.payloads' must be an array of tables [[link.payloads]]")
-        for i, p in enumerate(payloads):
-            _keys(p, {"position", "mass", "rotary_inertia"}, f"link.payloads #{i + 1}", source)
-        sensor = table.get("sensor", {})
-        _keys(sensor, {"position", "mass"}, "link.sensor", source)
-        rayleigh = table.get("rayleigh", (0.0, 0.0))
-        if "damping" in table:
-            if "rayleigh" in table:
-                raise ResvibError("give either rayleigh or [link.damping], not both")
-            damping = table["damping"]
-            _keys(damping, {"ratios", "frequencies"}, "link.damping", source)
-            rayleigh = rayleigh_coefficients(damping.get("ratios", ()),
-                                             damping.get("frequencies", ()))
-        if not isinstance(rayleigh, (list, tuple)):
-            raise ResvibError(f"rayleigh = {rayleigh!r}: must be [a, b]")
-        stiffness = table.get("joint_stiffness", math.inf)
-        if isinstance(stiffness, str):
-            if stiffness.strip().lower() not in ("inf", "infinity", "rigid"):
-                raise ResvibError(f"joint_stiffness = {stiffness!r}: must be a number or 'inf'")
-            stiffness = math.inf
-        options = dict(
-            elements=table["elements"], joint_stiffness=stiffness,
-            payloads=tuple(payloads), sensor_position=sensor.get("position"),
-            sensor_mass=sensor.get("mass", 0.0), rayleigh=tuple(rayleigh),
-            axial=table.get("axial", True), gravity=table.get("gravity", False),
-            name=str(table.get("name", Path(source).stem)),
-        )
-        if has_laminate:
-            laminate = laminate_from_table(table["laminate"], f"{source}: [link.laminate]")
-            if "thickness" in table and not math.isclose(
-                    check_positive("thickness", table["thickness"]), laminate.thickness,
-                    rel_tol=1e-9):
-                raise ResvibError(f"thickness = {table['thickness']!r} m differs from the "
-                                  f"laminate's {laminate.thickness!r} m")
-            link = Link.from_laminate(laminate, table["width"], table["length"],
-                                      table["laminate"].get("stiffness", "narrow"),
-                                      table.get("density"), **options)
-        else:
-            for key in ("thickness", "density"):
-                if key not in table:
-                    raise ResvibError(f"is missing the key {key!r}")
-            link = Link(table["length"], table["width"], table["thickness"], table["density"],
-                        table["youngs_modulus"], **options)
-        if "calibrate_frequency" in table:
-            link, _ = calibrate_parameter(link, "youngs_modulus",
-                                          check_positive("calibrate_frequency",
-                                                         table["calibrate_frequency"]))
-        return link
-    except ResvibError as exc:
-        text = str(exc)
-        raise ResvibError(text if text.startswith(source) else f"{source}: [link] {text}") \
-            from None
-    except TypeError as exc:
-        raise ResvibError(f"{source}: [link] {exc}") from None

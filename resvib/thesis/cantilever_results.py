@@ -1,7 +1,7 @@
 """Reproductions of thesis section 2.5.2: PID control of the cantilever and its best actuator
 location (Tables 2.7-2.8, Figure 2.25, the L_c sweep).
 
-The loop (:mod:`resvib.cantilever`): the Table 2.6 beam, a 1 N tip force for one sample
+The loop (:mod:`resvib.control.placement`): the Table 2.6 beam, a 1 N tip force for one sample
 (t = dt), then e_m = -y_tip(t_{m-1}) and u_m = Kp e_m + Ki sum e dt + Kd (e_m - e_{m-1})/dt
 as a transverse force at L_c; 3 s run; t_s = last exit from the +-2 %-of-peak band; RMS
 of y_tip over the run; the thesis' "overshoot" is the peak |y_tip| (x100 in Table 2.7,
@@ -36,8 +36,9 @@ import math
 
 import numpy as np
 
-from .. import cantilever as cv
-from ..feedback import closed_loop_poles
+from .. import plot
+from ..control import pid_loop
+from ..control import placement as cv
 from ..model import LinearModel
 from ..systems.beam import Beam
 from . import published_cantilever as published
@@ -59,7 +60,7 @@ READING_GAMMA_WINDOW = (0.018, 0.019)
 #: Structural damping ratio of the "physical loop with a little damping" variant.
 SMALL_DAMPING = 0.001
 
-#: Named settings of :func:`resvib.cantilever.impulse_response`.
+#: Named settings of :func:`resvib.control.placement.impulse_response`.
 SETTINGS: dict[str, dict] = {
     "computed": {"method": "exact", "dt": DT, "load": "consistent"},
     "reading": {"method": "newmark", "dt": DT, "gamma": READING_GAMMA, "load": "node"},
@@ -108,17 +109,19 @@ def continuous_poles(elements: int, position: float, gains, modes: int = 10) -> 
     (or all if fewer), 1/s.
 
     The modal model of the beam with inputs F_tip, F_c and output tip_y through
-    :func:`resvib.feedback.closed_loop_poles` (D on the tip displacement).
+    :func:`resvib.control.pid_loop` (D on the tip displacement).
     """
-    full = cv.modal_beam(thesis_beam(elements))
-    plant = full.truncated(min(modes, full.count))
-    row = plant.input_rows(position, "node")[0]
+    beam = thesis_beam(elements)
+    full = cv.beam_plant(beam)
+    k = min(modes, full.n_dof)
+    row = (beam.load_vectors(position, "node")[0] @ beam.bending_model().modal(None)[1])[:k]
     model = LinearModel(
-        np.eye(plant.count), np.diag(plant.damping), np.diag(plant.omega2),
-        np.column_stack([plant.disturbance, row]), None, None, ("F_tip", "F_c"),
-        plant.sensor.reshape(1, -1), ("tip_y",), name="modal cantilever",
+        full.M[:k, :k], full.C[:k, :k], full.K[:k, :k],
+        np.column_stack([full.B0[:k, full.input_index("F_tip")], row]), None, None,
+        ("F_tip", "F_c"), full.output_matrix[[full.output_index("tip_y")], :k], ("tip_y",),
+        name="modal cantilever",
     )
-    return closed_loop_poles(model, gains, sensor="tip_y", actuator="F_c")
+    return pid_loop(model, gains, sensor="tip_y", actuator="F_c").poles
 
 
 # ------------------------------------------------------------------- tables
@@ -207,7 +210,7 @@ def _verdict(response: cv.ImpulseResponse, ki: float) -> str:
 
 def _continuous_modes(elements: int, poles: np.ndarray) -> list[int]:
     """Bending modes (1-based) nearest the unstable continuous poles."""
-    omega = np.sqrt(cv.modal_beam(thesis_beam(elements)).omega2[:10])
+    omega = np.sqrt(np.diag(cv.beam_plant(thesis_beam(elements)).K)[:10])
     unstable = poles[(poles.real > 0) & (poles.imag > 0)]
     return sorted({int(np.argmin(np.abs(omega - p.imag))) + 1 for p in unstable})
 
@@ -289,7 +292,7 @@ def _table_notes(rows, label) -> list[str]:
     )
     continuous = sorted({m for r in rows for m in _continuous_modes(r["elements"],
                                                                     r["continuous"])})
-    omega2 = float(np.sqrt(cv.modal_beam(thesis_beam(rows[-1]["elements"])).omega2[1]))
+    omega2 = float(np.sqrt(np.diag(cv.beam_plant(thesis_beam(rows[-1]["elements"])).K)[1]))
     phase = math.degrees(1.5 * DT * omega2)
     notes.append(
         "Literal Newmark (gamma = 0, no algorithmic damping) at dt = 0.02 s: unstable ("
@@ -367,15 +370,18 @@ def _impulse_figure(position: float, gains, elements: int):
         off = case(elements, position, (0.0, 0.0, 0.0), "reading")
         computed = case(elements, position, tuple(gains), "computed")
         damped = case(elements, position, tuple(gains), "damped")
-        cv.plot_impulse(
-            path, [off, reading, computed, damped],
-            labels=["control off (Newmark, thesis reading)",
-                    f"control on, thesis reading (Newmark gamma={READING_GAMMA}), "
-                    f"rho={reading.spectral_radius:.4f}",
-                    f"control on, exact (C = 0), rho={computed.spectral_radius:.4f}",
-                    f"control on, exact, {100 * SMALL_DAMPING:g} % damping, "
-                    f"rho={damped.spectral_radius:.4f}"],
-            title=f"Figure 2.25: L_c = {1e3 * position:g} mm, {_gains_label(gains)}")
+        labels = ["control off (Newmark, thesis reading)",
+                  f"control on, thesis reading (Newmark gamma={READING_GAMMA}), "
+                  f"rho={reading.spectral_radius:.4f}",
+                  f"control on, exact (C = 0), rho={computed.spectral_radius:.4f}",
+                  f"control on, exact, {100 * SMALL_DAMPING:g} % damping, "
+                  f"rho={damped.spectral_radius:.4f}"]
+        fig, ax = plot.plt.subplots(figsize=(7.0, 4.0))
+        for response, label in zip([off, reading, computed, damped], labels, strict=True):
+            response.plot(ax, label=label)
+        ax.set_title(f"Figure 2.25: L_c = {1e3 * position:g} mm, {_gains_label(gains)}")
+        ax.legend(fontsize=8, loc="upper right")
+        plot.save(fig, path)
 
     return draw
 
@@ -420,7 +426,8 @@ def sweep(setting: str) -> cv.PlacementSweep:
 
 def _sweep_figure(setting: str, title: str):
     def draw(path) -> None:
-        cv.plot_placement(path, sweep(setting), title=title)
+        axes = sweep(setting).plot(title=title)
+        plot.save(axes[0].figure, path)
 
     return draw
 

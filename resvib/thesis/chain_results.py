@@ -6,7 +6,8 @@ import numpy as np
 
 from ..generated import chain as generated
 from ..io import load_system
-from ..systems.chain import Chain, feedback_weights
+from ..model import coordinate_weights
+from ..systems.chain import Chain
 from . import published
 from .reproduce import Reproduction, register
 
@@ -84,7 +85,7 @@ def _gain_parts(polynomial_of_gains, power: int) -> dict[str, float]:
 @register("eq-2.43", "Closed-loop polynomials with symbolic PID gains (C = 0, average feedback)")
 def _eq_2_43(rep: Reproduction) -> None:
     chain = thesis_chain(damped=False)
-    weights = feedback_weights("average", chain.n)
+    weights = coordinate_weights("average", chain.n)
 
     def loop(gains):
         return generated.CLOSED_LOOP[4](chain.masses, chain.dampers, chain.springs,
@@ -135,7 +136,7 @@ def _eq_2_44(rep: Reproduction) -> None:
 @register("eq-2.46", "Closed-loop X4(s) of the damped chain as printed (a P-only loop, x250)")
 def _eq_2_46(rep: Reproduction) -> None:
     chain = thesis_chain()
-    weights = feedback_weights("average", chain.n)
+    weights = coordinate_weights("average", chain.n)
     scale = published.EQ_2_44_SCALE
     gains = (0.5, 0.0, 0.0)  # what the printed coefficients are (the text says 10, 5, 0.5)
 

@@ -32,14 +32,17 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .. import feedback, metrics
+from .. import metrics
+from ..control import PID, SampledLoop, pid_loop
+from ..control.lqr import compare_controllers, lqr_benchmark
+from ..control.tuning import tune_pid
 from . import published_control as published
 from .chain_results import thesis_chain
 from .reproduce import Reproduction, register
 
 __all__ = [
     "DT", "READING_CONVENTIONS", "TEXT_CONVENTIONS", "T_END", "physical_analytic",
-    "physical_newmark", "table_rows", "thesis_analytic", "thesis_newmark",
+    "physical_newmark", "table_rows", "thesis_analytic", "thesis_newmark", "verdicts",
 ]
 
 #: Run length of Tables 2.4-2.5, s.
@@ -106,11 +109,19 @@ def thesis_analytic(damped: bool, gains, t_end: float = T_END, dt: float = DT):
 
 def _newmark(model_or_chain, gains, input_derivatives: bool, t_end: float, dt: float):
     """x4 by Newmark with the PID inside (gains 0: control off, z = the reference)."""
-    response = feedback.pid_newmark(
-        model_or_chain, gains, t_end=t_end, dt=dt, sensor="average",
-        input_derivatives=input_derivatives, feedforward=0.0 if any(gains) else 1.0,
-    )
+    law = PID(*gains, feedforward=0.0 if any(gains) else 1.0)
+    response = SampledLoop(model_or_chain.linear_model(), law, dt, sensor="average",
+                           input_derivatives=input_derivatives).run(t_end)
     return response.time, response.output("x4")
+
+
+def verdicts(chain, gains, input_derivatives: bool = True, dt: float = DT):
+    """(continuous, discrete) :class:`~resvib.control.Stability` of the chain's PID loop:
+    the continuous poles and the Newmark + PID one-step map at ``dt``."""
+    model = chain.linear_model()
+    return (pid_loop(model, gains, input_derivatives=input_derivatives).stability,
+            SampledLoop(model, PID(*gains), dt, input_derivatives=input_derivatives)
+            .stability())
 
 
 def physical_newmark(damped: bool, gains, t_end: float = T_END, dt: float = DT):
@@ -137,7 +148,8 @@ def table_rows(damped: bool) -> list[dict]:
     list of dict
         Per printed row: ``gains``, ``published`` (the printed pairs), ``computed`` and
         ``reading``, each {metric: (Newmark, analytic)}, and ``stability`` (physical
-        and thesis-scheme :class:`~resvib.feedback.StabilityReport` at dt = 1 ms; for
+        and thesis-scheme (continuous, discrete) :class:`~resvib.control.Stability` pairs at
+        dt = 1 ms (:func:`verdicts`); for
         gains 0 those of the plant). t_s and e_ss are None where the loop is not
         asymptotically stable (the undamped plant without control).
     """
@@ -152,8 +164,8 @@ def _table_rows(damped: bool) -> list[dict]:
     for entry in table:
         gains = entry["gains"]
         # physical loop, and the thesis' loop (k1 only in the feedback path), at 1 ms
-        physical = feedback.stability(chain, gains, dt=DT)
-        scheme = feedback.stability(chain, gains, dt=DT, input_derivatives=False)
+        physical = verdicts(chain, gains)
+        scheme = verdicts(chain, gains, input_derivatives=False)
         runs = {
             "computed": (physical_newmark(damped, gains), physical_analytic(damped, gains),
                          TEXT_CONVENTIONS, physical),
@@ -161,9 +173,9 @@ def _table_rows(damped: bool) -> list[dict]:
                         READING_CONVENTIONS, scheme),
         }
         row = {"gains": gains, "published": entry, "stability": (physical, scheme)}
-        for key, (newmark, analytic, conventions, report) in runs.items():
-            first = _metrics(*newmark, conventions, report.stable)
-            second = _metrics(*analytic, conventions, report.continuous_stable)
+        for key, (newmark, analytic, conventions, (continuous, discrete)) in runs.items():
+            first = _metrics(*newmark, conventions, continuous.stable and discrete.stable)
+            second = _metrics(*analytic, conventions, continuous.stable)
             row[key] = {m: (first[m], second[m]) for m in published.TABLE_METRICS}
         rows.append(row)
     return rows
@@ -278,13 +290,13 @@ def _table_notes(rows, damped: bool, roundoff) -> list[str]:
         )
     stability = []
     for row in rows:
-        physical, scheme = row["stability"]
+        (physical, physical_map), (_, scheme_map) = row["stability"]
         if not any(row["gains"]):
             continue
         stability.append(
-            f"{_row_label(row['gains'])}: worst pole {physical.worst_pole.real:.4g}"
-            f"{physical.worst_pole.imag:+.4g}j 1/s, Newmark+PID spectral radius "
-            f"{physical.spectral_radius:.6f} (thesis scheme {scheme.spectral_radius:.6f})"
+            f"{_row_label(row['gains'])}: worst pole {physical.worst.real:.4g}"
+            f"{physical.worst.imag:+.4g}j 1/s, Newmark+PID spectral radius "
+            f"{physical_map.margin:.6f} (thesis scheme {scheme_map.margin:.6f})"
         )
     notes.append("Stability at dt = 1 ms (continuous poles of the physical loop; spectral "
                  "radius of the Newmark+PID one-step map): " + "; ".join(stability) + ".")
@@ -389,7 +401,7 @@ def _figure_2_20_21(damped: bool):
 def _figure_cells(rep: Reproduction, damped: bool, gains, t_end: float = 10.0) -> None:
     """Peak, settling and Newmark-vs-analytic gap of a figure's closed loop."""
     chain = thesis_chain(damped)
-    report = feedback.stability(chain, gains, dt=DT, input_derivatives=False)
+    continuous, discrete = verdicts(chain, gains, input_derivatives=False)
     t_a, y_a = thesis_analytic(damped, gains, T_END)
     t_n, y_n = thesis_newmark(damped, gains, T_END)
     m = metrics.step_metrics(t_a, y_a, conventions=READING_CONVENTIONS)
@@ -398,11 +410,12 @@ def _figure_cells(rep: Reproduction, damped: bool, gains, t_end: float = 10.0) -
     rep.add(label, "peak of x4 (analytic)", None, float(np.max(y_a)))
     rep.add(label, "t_s (s, analytic)", None, m.SettlingTime)
     rep.add(label, "max |Newmark - analytic|", None, gap)
-    rep.add(label, "stable (1 = yes)", None, 1.0 if report.stable else 0.0)
+    rep.add(label, "stable (1 = yes)", None,
+            1.0 if continuous.stable and discrete.stable else 0.0)
     rep.notes.append(
         f"{label}, {'damped' if damped else 'undamped'}: continuous poles of the thesis "
-        f"loop up to Re = {report.spectral_abscissa:.4g} 1/s, Newmark+PID spectral radius "
-        f"{report.spectral_radius:.6f} at dt = 1 ms. Curves use the thesis reading (c1 in "
+        f"loop up to Re = {continuous.margin:.4g} 1/s, Newmark+PID spectral radius "
+        f"{discrete.margin:.6f} at dt = 1 ms. Curves use the thesis reading (c1 in "
         "the numerator only; Newmark load u = [k1 z, 0, 0, 0]); the thesis prints no "
         "numbers for the figure, so the cells are computed only. Time axis cut at "
         f"{t_end:g} s. The Newmark curve lags the analytic one by about 3 ms (the "
@@ -463,11 +476,11 @@ def _figure_2_21(rep: Reproduction) -> None:
 @register("section-2.4-tuning", "Thesis PID gains against optimal PID (ITAE, settling) and LQR")
 def _tuning(rep: Reproduction) -> None:
     chain = thesis_chain(True)
-    tuned_itae = feedback.tune_pid(chain, "itae")
-    tuned_settling = feedback.tune_pid(chain, "settling")
-    lqr = feedback.lqr_benchmark(chain)
-    rows = feedback.compare_controllers(chain, tuned=tuned_itae, lqr=lqr)
-    settling_rows = feedback.compare_controllers(chain, tuned=tuned_settling, lqr=lqr)
+    tuned_itae = tune_pid(chain, "itae")
+    tuned_settling = tune_pid(chain, "settling")
+    lqr = lqr_benchmark(chain)
+    rows = compare_controllers(chain, tuned=tuned_itae, lqr=lqr)
+    settling_rows = compare_controllers(chain, tuned=tuned_settling, lqr=lqr)
     rows.insert(2, dict(settling_rows[1], controller="tuned PID (settling)"))
     rows[1]["controller"] = "tuned PID (ITAE)"
     for row in rows:

@@ -33,27 +33,22 @@ from importlib import resources
 
 import numpy as np
 
-from ..laminate import Laminate, Ply
-from ..link_control import (
+from ..calibrate import calibrate_parameter
+from ..control.after_move import (
     PControl,
     controlled_history,
     controlled_moves,
     fit_acceleration_gain,
     gain_sweep,
-    stability,
     thesis_scheme,
     thesis_scheme_stability,
 )
+from ..control.after_move import closed_loop as link_loop
+from ..design import move, moves
+from ..io import link_from_table
 from ..metrics import reduction
-from ..systems.link import (
-    Link,
-    Payload,
-    calibrate_parameter,
-    link_from_table,
-    membrane_modulus,
-    move,
-    move_cases,
-)
+from ..systems.laminate import Laminate, Ply
+from ..systems.link import Link, Payload
 from . import published_link as pub
 from .reproduce import Reproduction, register
 
@@ -61,6 +56,7 @@ __all__ = ["T_RES", "steel_link", "composite_link", "physical_control", "reading
            "fitted_acceleration_gain", "thesis_laminate"]
 
 T_RES = 4.0  # residual window of the thesis, s
+STEEL_ANGLE = math.radians(pub.STEEL_ANGLE)  # theta_m of Table 2.12, rad (printed in degrees)
 _GAINS = (10.0, 30.0, 45.0, 90.0)
 
 
@@ -105,7 +101,7 @@ def fitted_acceleration_gain() -> tuple[float, float]:
     """k (1/s) of the acceleration reading fitted to Table 2.12, and the RMS misfit (points)."""
     cases = [(reading, kp, red) for _, reading, _, gains in pub.TABLE_2_12
              for kp, (_, red) in gains.items()]
-    return fit_acceleration_gain(steel_link(), pub.STEEL_ANGLE, cases, t_res=T_RES)
+    return fit_acceleration_gain(steel_link(), STEEL_ANGLE, cases, t_res=T_RES)
 
 
 def reading_control(gain: float, k: float | None = None) -> PControl:
@@ -153,21 +149,18 @@ def _stability_rows(rep: Reproduction, link: Link, gains) -> list[str]:
     literal = []
     for kp in gains:
         row = f"Kp={kp:g} stability"
-        physical = stability(link, physical_control(kp))
-        rep.add(row, "max Re pole, velocity servo, absolute s (1/s)", None,
-                physical["spectral_abscissa"])
-        rel = stability(link, PControl(kp, "velocity", "relative", "negative"))
-        rep.add(row, "max Re pole, velocity servo, relative s (1/s)", None,
-                rel["spectral_abscissa"])
-        reading = stability(link, reading_control(kp))
-        rep.add(row, "max Re pole, acceleration reading (1/s)", None,
-                reading["spectral_abscissa"])
+        for column, control in (
+                ("max Re pole, velocity servo, absolute s (1/s)", physical_control(kp)),
+                ("max Re pole, velocity servo, relative s (1/s)",
+                 PControl(kp, "velocity", "relative", "negative")),
+                ("max Re pole, acceleration reading (1/s)", reading_control(kp))):
+            rep.add(row, column, None, float(np.max(link_loop(link, control).poles.real)))
         schemes = {}
         for name, control in (("literal", PControl(kp, "velocity", "relative", "negative")),
                               ("literal, other sign",
                                PControl(kp, "velocity", "relative", "positive")),
                               ("reading", reading_control(kp))):
-            schemes[name] = thesis_scheme_stability(link, control).spectral_radius
+            schemes[name] = thesis_scheme_stability(link, control).margin
         rep.add(row, "spectral radius, thesis Newmark scheme, literal", None,
                 schemes["literal"])
         rep.add(row, "spectral radius, thesis Newmark scheme, reading", None,
@@ -181,13 +174,13 @@ def _stability_rows(rep: Reproduction, link: Link, gains) -> list[str]:
 def _minimum_bandwidth(link: Link, kp: float) -> float:
     """Lowest velocity-loop bandwidth (Hz) at which the absolute-velocity loop is stable."""
     lo, hi = 1.0, 1e5
-    if not stability(link, PControl(kp, "velocity_loop", "absolute", bandwidth_hz=hi))[
-            "stable"]:
+    if not link_loop(link, PControl(kp, "velocity_loop", "absolute",
+                                    bandwidth_hz=hi)).stability.stable:
         return math.inf
     for _ in range(40):
         mid = math.sqrt(lo * hi)
-        if stability(link, PControl(kp, "velocity_loop", "absolute", bandwidth_hz=mid))[
-                "stable"]:
+        if link_loop(link, PControl(kp, "velocity_loop", "absolute",
+                                    bandwidth_hz=mid)).stability.stable:
             hi = mid
         else:
             lo = mid
@@ -200,7 +193,7 @@ def _table_2_12(rep: Reproduction) -> None:
     k, misfit = fitted_acceleration_gain()
     notations = [reading for _, reading, _, _ in pub.TABLE_2_12]
     controls = [physical_control(g) for g in _GAINS] + [reading_control(g) for g in _GAINS]
-    results = controlled_moves(link, pub.STEEL_ANGLE, notations, controls, t_res=T_RES)
+    results = controlled_moves(link, STEEL_ANGLE, notations, controls, t_res=T_RES)
     angle_notes = []
     for (printed, reading, off, gains), row in zip(pub.TABLE_2_12, results, strict=True):
         label = printed if printed == reading else f"{printed} read {reading}"
@@ -218,15 +211,14 @@ def _table_2_12(rep: Reproduction) -> None:
                 f"Kp = {kp:g}: {math.degrees(row[_GAINS.index(kp)].angle_change):+.2f} deg"
                 for kp in gains) + f"; the reading's motor keeps turning at "
             f"{row[len(_GAINS)].final_speed:+.2e} rad/s (Kp = 10)")
-    printed_rows = move_cases(link, pub.STEEL_ANGLE, ["[*,0.1,0.1,1]", "[*,0.05,0.1,1]",
-                                                      pub.TABLE_2_12_TEXT_CASE_4[1]],
-                              t_res=T_RES)
+    printed_rows = moves(link, STEEL_ANGLE, ["[*,0.1,0.1,1]", "[*,0.05,0.1,1]",
+                                            pub.TABLE_2_12_TEXT_CASE_4[1]], t_res=T_RES)
     schemes = _stability_rows(rep, link, _GAINS)
     bandwidths = {kp: _minimum_bandwidth(link, kp) for kp in (10.0, 90.0)}
-    one_over_2pi = controlled_moves(link, pub.STEEL_ANGLE, notations,
+    one_over_2pi = controlled_moves(link, STEEL_ANGLE, notations,
                                     [reading_control(g, 1 / (2 * math.pi)) for g in _GAINS],
                                     t_res=T_RES)
-    unit_k = controlled_moves(link, pub.STEEL_ANGLE, notations,
+    unit_k = controlled_moves(link, STEEL_ANGLE, notations,
                               [reading_control(g, 1.0) for g in _GAINS], t_res=T_RES)
 
     scheme_reductions = []
@@ -262,7 +254,8 @@ def _table_2_12(rep: Reproduction) -> None:
         "Literal reading (relative velocities of the FE nodes, u = -Kp s): the effective "
         "mass I - Kp r w^T is singular at Kp x-bar = 1 (x-bar = 0.25 m, Kp = 4 rad/m), so "
         "every published gain is unstable in continuous time; the thesis' own scheme "
-        "(Newmark, dt = 5 ms, gamma = 0.005, one-step delay, via resvib.feedback) diverges "
+        "(Newmark, dt = 5 ms, gamma = 0.005, one-step delay, a resvib.control.SampledLoop) "
+        "diverges "
         "for either sign. Spectral radii of that scheme: " + "; ".join(schemes) + ".",
         f"Thesis reading (the thesis_reading column): an angular-acceleration command "
         f"theta'' = k Kp s on the relative average velocity (the sign that damps), k fitted "
@@ -288,7 +281,7 @@ def _table_2_12(rep: Reproduction) -> None:
 # ====================================================================== Figures 2.30-2.33
 def _history(link: Link, notation: str, controls, dt: float = 1e-3):
     """Sensor signal for t in [0, t_m + 4]: open loop, then each closed loop after t_m."""
-    result = move(link, pub.STEEL_ANGLE, notation, t_res=T_RES)
+    result = move(link, STEEL_ANGLE, notation, t_res=T_RES)
     t_move = result.profile.t_move
     curves = {}
     for label, control in [("control off", PControl(0.0))] + list(controls):
@@ -314,7 +307,7 @@ def _history_figure(rep: Reproduction, case: int) -> None:
                             reading_control)):
         controls = [(f"Kp = {kp:g}", factory(kp)) for kp in kps]
         panels.append((title, _history(link, reading, controls)))
-    results = controlled_moves(link, pub.STEEL_ANGLE, [reading],
+    results = controlled_moves(link, STEEL_ANGLE, [reading],
                                [physical_control(kp) for kp in kps]
                                + [reading_control(kp) for kp in kps], t_res=T_RES)[0]
     rep.add(reading, "RMS control-off (m/s^2)", off, results[0].rms_off)
@@ -368,9 +361,9 @@ def _gain_figure(rep: Reproduction, case: int) -> None:
     link = steel_link()
     printed, reading, off, gains = pub.TABLE_2_12[case]
     kps = np.unique(np.concatenate([np.linspace(0.0, 100.0, 51), list(gains)]))
-    physical = gain_sweep(link, pub.STEEL_ANGLE, reading, kps, physical_control(0.0),
+    physical = gain_sweep(link, STEEL_ANGLE, reading, kps, physical_control(0.0),
                           t_res=T_RES)
-    fitted = gain_sweep(link, pub.STEEL_ANGLE, reading, kps, reading_control(0.0),
+    fitted = gain_sweep(link, STEEL_ANGLE, reading, kps, reading_control(0.0),
                         t_res=T_RES)
     for kp, (on, _) in gains.items():
         i = int(np.argmin(np.abs(kps - kp)))
@@ -444,7 +437,7 @@ def _table_3_2(rep: Reproduction) -> None:
             f"{laminate.effective_modulus('plate') / 1e9:.3f} GPa, calibrated to the "
             f"simulation {links['simulation'].youngs_modulus / 1e9:.3f} GPa and to the "
             f"experiment {links['experiment'].youngs_modulus / 1e9:.3f} GPa; membrane "
-            f"E_x = {membrane_modulus(laminate) / 1e9:.3f} GPa")
+            f"E_x = {laminate.membrane_modulus() / 1e9:.3f} GPa")
     rep.notes += [
         "Beam model: 40 Euler-Bernoulli elements, L = 400 mm, b = 20 mm, h = 2 mm (eight "
         "0.25 mm plies of Table 3.1, symmetric lay-ups [0/90]_2s and [45/-45]_2s), "
@@ -501,9 +494,10 @@ def _motion_table(rep: Reproduction, table_id: str) -> None:
         notations = [r[0] for r in rows]
         f_exp = pub.TABLE_3_2[layup][1][1]
         sim = composite_link(layup, "simulation")
-        own = move_cases(sim, angle, notations, t_res=T_RES)
-        timed = move_cases(sim, angle, notations, timing_frequency=f_exp, t_res=T_RES)
-        measured = move_cases(composite_link(layup, "experiment"), angle, notations,
+        theta = math.radians(angle)
+        own = moves(sim, theta, notations, t_res=T_RES)
+        timed = moves(sim, theta, notations, timing_frequency=f_exp, t_res=T_RES)
+        measured = moves(composite_link(layup, "experiment"), theta, notations,
                               t_res=T_RES)
         base = {}
         for i, (notation, omega, rms_exp, red_exp, rms_sim, red_sim) in enumerate(rows):
@@ -587,8 +581,8 @@ def _figure_3_6(rep: Reproduction) -> None:
         link = composite_link(layup, "simulation")
         for name, tc in (("triangular [*,0,T,2]", "0"), ("trapezoidal [*,2t1h,T,2]", "2t1h")):
             notations = [f"[*,{tc},{k * t1h:.12g},2]" for k in k_values]
-            rms = np.array([m.rms_acceleration for m in move_cases(
-                link, angle, notations, timing_frequency=f_exp, t_res=T_RES)])
+            rms = np.array([m.rms_acceleration for m in moves(
+                link, math.radians(angle), notations, timing_frequency=f_exp, t_res=T_RES)])
             curves[(label, name)] = rms
             inside = (k_values > 1.5) & (k_values < 6.5)
             best = int(np.argmin(np.where(inside, rms, np.inf)))

@@ -9,8 +9,6 @@ reading of it, labelled as such.
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
 import os
@@ -108,6 +106,20 @@ class Reproduction:
         self.cells.append(
             Cell(row, column, number(published), number(computed), number(thesis_reading))
         )
+
+    def __str__(self) -> str:
+        lines = [f"{self.id}: {self.title}",
+                 f"  {'row':<22} {'column':<24} {'published':>12} {'computed':>12} {'dev':>9}"]
+        for cell in self.cells:
+            dev = "" if cell.deviation is None else f"{100 * cell.deviation:+.2f}%"
+            pub = "" if cell.published is None else f"{cell.published:.6g}"
+            com = "" if cell.computed is None else f"{cell.computed:.6g}"
+            line = f"  {cell.row:<22} {cell.column:<24} {pub:>12} {com:>12} {dev:>9}"
+            if cell.thesis_reading is not None:
+                line += f"   thesis' reading {cell.thesis_reading:.6g}"
+            lines.append(line)
+        lines += [f"  note: {note}" for note in self.notes]
+        return "\n".join(lines)
 
     def to_dict(self) -> dict:
         """The ``resvib reproduce --json`` schema."""
@@ -211,15 +223,11 @@ def _markdown(rep: Reproduction, figure_files: list[str]) -> str:
 
 
 def _csv(rep: Reproduction) -> str:
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
+    from ..io import csv_text
+
     keys = ("row", "column", "published", "computed", "deviation", "thesis_reading",
             "reading_matches")
-    writer.writerow(keys)
-    for cell in rep.cells:
-        d = cell.to_dict()
-        writer.writerow(["" if d[k] is None else d[k] for k in keys])
-    return buffer.getvalue()
+    return csv_text(keys, [[cell.to_dict()[k] for k in keys] for cell in rep.cells])
 
 
 def summary(reproductions: list[Reproduction]) -> str:

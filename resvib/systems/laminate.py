@@ -20,9 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ResvibError, check_finite, check_positive
+from ..errors import ResvibError, check_finite, check_positive
 
-__all__ = ["Ply", "Laminate", "reduced_stiffness", "transformed_stiffness"]
+__all__ = ["Laminate", "Ply", "STIFFNESS_MODELS", "reduced_stiffness", "transformed_stiffness"]
+
+#: Beam stiffness models of a laminate: narrow beam b/d11, plate D11 b (both per CLT).
+STIFFNESS_MODELS = ("narrow", "plate")
 
 
 @dataclass(frozen=True)
@@ -138,3 +141,30 @@ class Laminate:
     def effective_modulus(self, model: str = "narrow") -> float:
         """E_eff = 12 (EI/b) / h^3 of a beam cut from the laminate, Pa."""
         return 12.0 * self.bending_stiffness_per_width(model) / self.thickness**3
+
+    def membrane_modulus(self) -> float:
+        """In-plane (membrane) effective modulus E_x = 1/(h a11) of a laminate strip, Pa.
+
+        ``a = A^-1`` (the in-plane compliance); this is the modulus of a strip bending
+        about its strong axis, where the laminate bends in its own plane.
+        """
+        a, _, _ = self.abd()
+        return float(1.0 / (self.thickness * np.linalg.inv(a)[0, 0]))
+
+    def to_dict(self) -> dict:
+        """The ``resvib laminate --json`` schema: A, B, D and the beam stiffnesses (SI).
+
+        Keys: ``thickness`` (m), ``density`` (kg/m^3), ``A`` (N/m), ``B`` (N), ``D`` (N m)
+        as 3x3 lists, ``EI_per_width`` {narrow, plate} (N m), ``effective_modulus``
+        {narrow, plate, membrane} (Pa), ``plies`` (angle in degrees and thickness in m,
+        bottom to top).
+        """
+        a, b, d = self.abd()
+        return {
+            "thickness": self.thickness, "density": self.density,
+            "A": a.tolist(), "B": b.tolist(), "D": d.tolist(),
+            "EI_per_width": {m: self.bending_stiffness_per_width(m) for m in STIFFNESS_MODELS},
+            "effective_modulus": {**{m: self.effective_modulus(m) for m in STIFFNESS_MODELS},
+                                  "membrane": self.membrane_modulus()},
+            "plies": [{"angle": p.angle, "thickness": p.thickness} for p in self.plies],
+        }

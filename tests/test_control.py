@@ -1,4 +1,4 @@
-"""Tests of resvib.feedback: PID in the Newmark stepping, analytic loop, metrics, tuning."""
+"""Tests of resvib.control: the sampled loop, the continuous loop, metrics, tuning, LQR."""
 
 from __future__ import annotations
 
@@ -8,8 +8,18 @@ import control
 import numpy as np
 import pytest
 
-from resvib import feedback as fb
 from resvib import metrics as mt
+from resvib.control import (
+    PID,
+    SampledLoop,
+    analytic_step,
+    closed_loop_statespace,
+    pid_loop,
+    step_reference,
+    step_response,
+)
+from resvib.control.lqr import lqr_benchmark
+from resvib.control.tuning import tune_pid
 from resvib.errors import ResvibError
 from resvib.model import LinearModel
 from resvib.response import Response
@@ -40,10 +50,17 @@ def force_model() -> LinearModel:
 
 
 # ------------------------------------------------------------ Newmark with PID
-def _max_error(model, gains, dt, **options):
-    analytic = fb.analytic_step(model, gains, t_end=4.0, dt=1e-4, **options)
+def _loop(system, gains, dt=None, *, derivative="error", feedforward=0.0, **options):
+    model = system if isinstance(system, LinearModel) else system.linear_model()
+    return SampledLoop(model, PID(*gains, derivative=derivative, feedforward=feedforward), dt,
+                       **options)
+
+
+def _max_error(model, gains, dt, derivative="error", **options):
+    analytic = analytic_step(model, PID(*gains, derivative=derivative), t_end=4.0, dt=1e-4,
+                             **options)
     loop_options = {k: v for k, v in options.items() if k != "output"}
-    response = fb.pid_newmark(model, gains, t_end=4.0, dt=dt, **loop_options)
+    response = _loop(model, gains, dt, derivative=derivative, **loop_options).run(4.0)
     y = response.output(options.get("output"))
     return float(np.max(np.abs(y - np.interp(response.time, analytic.time, analytic.output))))
 
@@ -77,7 +94,7 @@ def test_derivative_on_measurement_converges(chain):
 
 
 def test_loop_response_is_a_response(chain):
-    response = fb.pid_newmark(chain, THESIS_GAINS, t_end=1.0, dt=1e-3)
+    response = _loop(chain, THESIS_GAINS, 1e-3).run(1.0)
     assert isinstance(response, Response)
     assert response.method == "newmark-pid"
     np.testing.assert_array_equal(response.inputs[:, 0], response.actuator)
@@ -94,12 +111,14 @@ def test_loop_response_is_a_response(chain):
 
 
 def test_map_equals_literal_stepping():
-    # n > 60 runs the literal step with the factored effective stiffness; the one-step
-    # map must reproduce it
-    n = 62
+    # a large loop state runs the literal step with the factored effective stiffness; the
+    # one-step map must reproduce it
+    n = 70
     big = Chain([1.0] * n, [0.5] * n, [400.0] * n)
-    response = fb.pid_newmark(big, (0.5, 1.0, 0.05), t_end=0.3, dt=1e-3)
-    phi, gamma = fb.newmark_pid_map(big, (0.5, 1.0, 0.05), dt=1e-3)
+    loop = _loop(big, (0.5, 1.0, 0.05), 1e-3)
+    assert loop.size > 200  # the run takes the literal step
+    response = loop.run(0.3)
+    phi, gamma = loop.one_step_map()
     x = np.zeros(phi.shape[0])
     for k in range(1, response.time.size):
         x = phi @ x + gamma * response.reference[k]
@@ -110,11 +129,9 @@ def test_feedforward_one_is_open_loop(chain):
     from resvib.solvers import simulate
 
     model = chain.linear_model()
-    closed = fb.pid_newmark(chain, (0, 0, 0), t_end=3.0, dt=1e-3, feedforward=1.0,
-                            input_derivatives=False)
+    closed = _loop(chain, (0, 0, 0), 1e-3, feedforward=1.0, input_derivatives=False).run(3.0)
     thesis_model = LinearModel(model.M, model.C, model.K, B0=model.B0, input_names=("z",))
-    open_ = simulate(thesis_model, {"z": fb.step_reference(1e-3)}, 3.0, 1e-3,
-                     method="newmark")
+    open_ = simulate(thesis_model, {"z": step_reference(1e-3)}, 3.0, 1e-3, method="newmark")
     np.testing.assert_allclose(closed.q, open_.q, atol=1e-10)
 
 
@@ -123,20 +140,21 @@ def test_feedforward_one_is_open_loop(chain):
                                    (0.05, 0.0, 0.0), (2.0, 1.0, 0.0)])
 @pytest.mark.parametrize("sensor", ["average", "last", [0.1, 0.2, 0.3, 0.4]])
 def test_analytic_poles_equal_closed_loop_eigenvalues(chain, gains, sensor):
-    tf = fb.closed_loop_transfer(chain, gains, feedback=sensor)
+    model = chain.linear_model()
+    tf = chain.closed_loop_transfer_function(gains, feedback=sensor)
     roots = np.sort_complex(np.roots(np.asarray(tf.den[0][0], dtype=float)))
-    system = fb.closed_loop_statespace(chain, gains, sensor=sensor)
+    system = closed_loop_statespace(model, gains, sensor=sensor)
     eig = np.sort_complex(np.linalg.eigvals(system.A))
     assert roots.size == eig.size
     np.testing.assert_allclose(roots, eig, rtol=1e-8, atol=1e-8)
-    np.testing.assert_allclose(np.sort_complex(fb.closed_loop_poles(chain, gains,
-                                                                     sensor=sensor)), eig)
+    np.testing.assert_allclose(np.sort_complex(pid_loop(model, gains, sensor=sensor).poles),
+                               eig)
 
 
 def test_statespace_step_equals_chain_transfer_function(chain):
     t = np.linspace(0.0, 5.0, 2001)
-    tf = fb.closed_loop_transfer(chain, THESIS_GAINS)
-    system = fb.closed_loop_statespace(chain, THESIS_GAINS)
+    tf = chain.closed_loop_transfer_function(THESIS_GAINS)
+    system = closed_loop_statespace(chain.linear_model(), THESIS_GAINS)
     y_tf = np.asarray(control.step_response(tf, t).outputs).reshape(-1)
     y_ss = np.asarray(control.step_response(system, t).outputs)[0].reshape(-1)
     np.testing.assert_allclose(y_ss, y_tf, atol=1e-9)
@@ -146,16 +164,15 @@ def test_thesis_variant_statespace_matches_transfer_function(chain):
     # the thesis' Newmark load (k1 z only) is the chain with c1 removed from the input;
     # its poles are those of Chain.closed_loop(feedback_damping=False)
     _, den = chain.closed_loop(THESIS_GAINS, feedback_damping=False)
-    eig = fb.closed_loop_poles(chain, THESIS_GAINS, input_derivatives=False)
+    eig = pid_loop(chain.linear_model(), THESIS_GAINS, input_derivatives=False).poles
     np.testing.assert_allclose(np.sort_complex(np.roots(den)), np.sort_complex(eig),
                                rtol=1e-8)
 
 
 def test_discrete_eigenvalue_tends_to_continuous_pole(chain):
-    worst = fb.stability(chain, THESIS_GAINS).worst_pole
+    worst = pid_loop(chain.linear_model(), THESIS_GAINS).stability.worst
     for dt, tolerance in ((1e-3, 0.15), (1e-4, 0.015)):
-        report = fb.stability(chain, THESIS_GAINS, dt=dt)
-        equivalent = np.log(report.worst_eigenvalue) / dt
+        equivalent = _loop(chain, THESIS_GAINS, dt).stability().equivalent_pole
         assert abs(equivalent.real - worst.real) < tolerance * abs(worst.real) + 0.01
         assert abs(abs(equivalent.imag) - abs(worst.imag)) < tolerance * abs(worst.imag)
 
@@ -186,7 +203,7 @@ def test_thesis_overshoot_and_settling_conventions():
 
 # ----------------------------------------------------------------- stability
 def test_unstable_gains_are_flagged(chain):
-    summary = fb.step_summary(chain, (0.5, 20.0, 0.0), "average", t_end=10.0)
+    summary = step_response(chain, (0.5, 20.0, 0.0), t_end=10.0).to_dict()
     assert summary["stable"] is False
     assert summary["SettlingTime"] is None and summary["Overshoot"] is None
     assert summary["worst_pole"][0] > 0.0
@@ -197,34 +214,36 @@ def test_scheme_instability_is_flagged_although_the_continuous_loop_is_stable(ch
     # large Kd: the one-step delay and the backward-difference c1 z' load make the
     # Newmark + PID scheme unstable at 1 ms although every continuous pole is stable
     gains = (0.5, 3.0, 5.0)
-    assert fb.step_summary(chain, gains, "average", t_end=10.0)["stable"] is True
-    summary = fb.step_summary(chain, gains, "average", method="newmark", t_end=2.0, dt=1e-3)
+    assert step_response(chain, gains, t_end=10.0).stable is True
+    summary = step_response(chain, gains, method="newmark", t_end=2.0, dt=1e-3).to_dict()
     assert summary["stable"] is False and summary["SettlingTime"] is None
     assert summary["spectral_radius"] > 1.05
     assert summary["worst_pole"][0] > 0.0
-    response = fb.pid_newmark(chain, gains, t_end=1.0, dt=1e-3)
+    response = _loop(chain, gains, 1e-3).run(1.0)
     assert np.max(np.abs(response.output())) > 1e6  # it really diverges
 
 
 def test_marginal_undamped_p_control_is_not_stable(undamped):
-    report = fb.stability(undamped, (0.5, 0.0, 0.0), dt=1e-3, input_derivatives=False)
-    assert not report.stable and not report.continuous_stable
-    assert report.spectral_radius > 1.0  # the control delay destabilises the scheme
-    assert fb.step_summary(undamped, (0.5, 0.0, 0.0))["SettlingTime"] is None
+    model = undamped.linear_model()
+    continuous = pid_loop(model, (0.5, 0.0, 0.0), input_derivatives=False).stability
+    discrete = _loop(undamped, (0.5, 0.0, 0.0), 1e-3, input_derivatives=False).stability()
+    assert not continuous.stable and not discrete.stable
+    assert discrete.margin > 1.0  # the control delay destabilises the scheme
+    assert step_response(undamped, (0.5, 0.0, 0.0)).to_dict()["SettlingTime"] is None
 
 
 def test_step_summary_keys_and_values(chain):
-    summary = fb.step_summary(chain, THESIS_GAINS, "average", t_end=20.0)
+    summary = step_response(chain, THESIS_GAINS, t_end=20.0).to_dict()
     assert {"SettlingTime", "SteadyStateError", "RMS", "Overshoot", "RiseTime", "PeakTime",
             "stable", "poles"} <= set(summary)
     assert summary["stable"] is True
     assert summary["SettlingTime"] == pytest.approx(1.628, abs=2e-3)
     assert summary["Overshoot"] == pytest.approx(81.85, abs=0.05)  # % of the final value
     assert abs(summary["SteadyStateError"]) < 1e-9
-    thesis = fb.step_summary(chain, THESIS_GAINS, "average", t_end=60.0,
-                             thesis_conventions=True, input_derivatives=False)
-    newmark = fb.step_summary(chain, THESIS_GAINS, "average", method="newmark",
-                              t_end=60.0, thesis_conventions=True, input_derivatives=False)
+    thesis = step_response(chain, THESIS_GAINS, t_end=60.0, conventions="thesis",
+                           input_derivatives=False).to_dict()
+    newmark = step_response(chain, THESIS_GAINS, method="newmark", t_end=60.0,
+                            conventions="thesis", input_derivatives=False).to_dict()
     assert newmark["SettlingTime"] == pytest.approx(1.63, rel=0.005)  # Table 2.4
     assert newmark["Overshoot"] == pytest.approx(82.80, rel=0.005)
     assert thesis["RMS"] == pytest.approx(0.9973, rel=0.005)
@@ -232,19 +251,21 @@ def test_step_summary_keys_and_values(chain):
 
 
 @pytest.mark.parametrize(("call", "word"), [
-    (lambda c: fb.step_summary(c, (1.0, 2.0), "average"), "gains"),
-    (lambda c: fb.step_summary(c, (1.0, 2.0, "x"), "average"), "Kd"),
-    (lambda c: fb.step_summary(c, THESIS_GAINS, "middle"), "feedback"),
-    (lambda c: fb.step_summary(c, THESIS_GAINS, "average", method="euler"), "method"),
-    (lambda c: fb.step_summary(c, THESIS_GAINS, "average", t_end=-1.0), "t_end"),
-    (lambda c: fb.pid_newmark(c, THESIS_GAINS, dt=0.0), "dt"),
-    (lambda c: fb.pid_newmark(c, THESIS_GAINS, gamma=-0.1), "gamma"),
-    (lambda c: fb.pid_newmark(c, THESIS_GAINS, derivative="rate"), "derivative"),
-    (lambda c: fb.pid_newmark(c, THESIS_GAINS, actuator="f"), "input"),
-    (lambda c: fb.pid_newmark(c, THESIS_GAINS, pulse_steps=0), "pulse_steps"),
-    (lambda c: fb.tune_pid(c, "speed"), "criterion"),
-    (lambda c: fb.tune_pid(c, "itae", max_overshoot=-5), "max_overshoot"),
-    (lambda c: fb.tune_pid(c, bounds=((0, 1), (2, 1), (0, 1))), r"bounds\[Ki\]"),
+    (lambda c: step_response(c, (1.0, 2.0)), "gains"),
+    (lambda c: step_response(c, (1.0, 2.0, "x")), "Kd"),
+    (lambda c: step_response(c, THESIS_GAINS, sensor="middle"), "feedback"),
+    (lambda c: step_response(c, THESIS_GAINS, method="euler"), "method"),
+    (lambda c: step_response(c, THESIS_GAINS, t_end=-1.0), "t_end"),
+    (lambda c: _loop(c, THESIS_GAINS, 0.0), "dt"),
+    (lambda c: _loop(c, THESIS_GAINS, 1e-3, gamma=-0.1), "gamma"),
+    (lambda c: _loop(c, THESIS_GAINS, 1e-3, derivative="rate"), "derivative"),
+    (lambda c: _loop(c, THESIS_GAINS, 1e-3, actuator="f"), "input"),
+    (lambda c: _loop(c, THESIS_GAINS, 1e-3).run(1.0, pulse_steps=0), "pulse_steps"),
+    (lambda c: _loop(c, THESIS_GAINS, 1e-3, scheme="euler"), "scheme"),
+    (lambda c: _loop(c, THESIS_GAINS, 1e-3, hold="zero"), "hold"),
+    (lambda c: tune_pid(c, "speed"), "criterion"),
+    (lambda c: tune_pid(c, "itae", max_overshoot=-5), "max_overshoot"),
+    (lambda c: tune_pid(c, bounds=((0, 1), (2, 1), (0, 1))), r"bounds\[Ki\]"),
     (lambda c: mt.step_metrics([0, 1], [0, 1, 2]), "samples"),
     (lambda c: mt.step_metrics([0, 1], [0, 1], conventions="matlab"), "conventions"),
 ])
@@ -255,29 +276,29 @@ def test_bad_input_names_the_parameter(chain, call, word):
 
 # ---------------------------------------------------------------- tuning, LQR
 def _simulated_itae(chain, gains, dt=1e-3, horizon=10.0):
-    response = fb.pid_newmark(chain, gains, t_end=horizon, dt=dt)
+    response = _loop(chain, gains, dt).run(horizon)
     return mt.itae(response.time, response.output())
 
 
 def test_tuned_pid_beats_the_thesis_gains_on_itae_in_simulation(chain):
-    result = fb.tune_pid(chain, "itae")
+    result = tune_pid(chain, "itae")
     assert result.stable and min(result.gains) >= 0.0
     assert result.criterion_value < result.baseline["itae"]
     # verified by the Newmark + PID scheme that really runs (1 ms), not the tuner's model
     tuned, thesis = _simulated_itae(chain, result.gains), _simulated_itae(chain, THESIS_GAINS)
     assert tuned < 0.95 * thesis
-    assert fb.stability(chain, result.gains, dt=1e-3).stable
+    assert _loop(chain, result.gains, 1e-3).stability().stable
     assert set(result.to_dict()) == {"Kp", "Ki", "Kd", "criterion_value", "SettlingTime",
                                      "Overshoot"}
 
 
 def _simulated_metrics(chain, gains, dt=5e-4):
-    response = fb.pid_newmark(chain, gains, t_end=20.0, dt=dt)
+    response = _loop(chain, gains, dt).run(20.0)
     return mt.step_metrics(response.time, response.output(), final_value=1.0)
 
 
 def test_tuned_pid_beats_the_thesis_gains_on_settling_time_in_simulation(chain):
-    result = fb.tune_pid(chain, "settling")
+    result = tune_pid(chain, "settling")
     assert result.criterion_value < result.baseline["SettlingTime"]  # 1.58 s against 1.628 s
     tuned, thesis = _simulated_metrics(chain, result.gains), _simulated_metrics(
         chain, THESIS_GAINS)
@@ -285,7 +306,7 @@ def test_tuned_pid_beats_the_thesis_gains_on_settling_time_in_simulation(chain):
 
 
 def test_tuned_pid_meets_an_overshoot_limit(chain):
-    result = fb.tune_pid(chain, "settling", max_overshoot=20.0)
+    result = tune_pid(chain, "settling", max_overshoot=20.0)
     assert result.Overshoot <= 20.0 and result.spectral_abscissa <= -0.5
     simulated = _simulated_metrics(chain, result.gains)
     assert simulated.Overshoot <= 20.5  # Newmark at 0.5 ms with the 4-step pulse
@@ -296,7 +317,7 @@ def test_tuned_pid_meets_an_overshoot_limit(chain):
 
 
 def test_lqr_benchmark(chain):
-    result = fb.lqr_benchmark(chain)
+    result = lqr_benchmark(chain)
     assert np.all(result.poles.real < 0)
     assert result.metrics.SteadyStateValue == pytest.approx(1.0, abs=1e-9)
     assert result.metrics.SettlingTime < 1.5 and result.metrics.Overshoot < 1.0

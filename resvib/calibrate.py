@@ -1,0 +1,177 @@
+"""Calibration: one scalar parameter of a system to a measured natural frequency.
+
+:func:`calibrate` brackets and solves f_mode(value) = target for any ``build(value)``
+returning a LinearModel; :func:`calibrate_parameter` does it for a named field of a
+system dataclass (a Link's ``youngs_modulus`` or ``joint_stiffness``, a Beam's ...). This
+room imports the model and the errors; systems are used through their fields,
+``with_parameter`` (where a system marks the calibration) and ``bending_model`` (where
+only bending modes count).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ResvibError, check_positive
+from .model import LinearModel
+
+__all__ = ["Calibration", "calibrate", "calibrate_parameter"]
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Result of :func:`calibrate`.
+
+    Attributes
+    ----------
+    value : float
+        The calibrated parameter value (its own units).
+    frequency_hz : float
+        The model's natural frequency of the chosen mode at that value, Hz.
+    target_hz : float
+        The measured frequency it was calibrated to, Hz.
+    evaluations : int
+        Number of modal analyses used.
+    parameter : str
+        The parameter's name ("" where not named).
+    mode : int
+        The 1-based mode.
+    """
+
+    value: float
+    frequency_hz: float
+    target_hz: float
+    evaluations: int
+    parameter: str = ""
+    mode: int = 1
+
+    def to_dict(self) -> dict:
+        """The ``resvib calibrate --json`` schema."""
+        return {"parameter": self.parameter, "value": self.value,
+                "frequency_hz": self.frequency_hz, "target_hz": self.target_hz,
+                "mode": self.mode, "evaluations": self.evaluations}
+
+    def __str__(self) -> str:
+        return (f"{self.parameter or 'parameter'} = {self.value:.8g} gives f_{self.mode} = "
+                f"{self.frequency_hz:.8g} Hz (target {self.target_hz:g} Hz, "
+                f"{self.evaluations} modal analyses)")
+
+
+def calibrate(build, initial: float, target_hz: float, mode: int = 1,
+              rtol: float = 1e-10) -> Calibration:
+    """Find the value of one scalar parameter that gives a measured natural frequency.
+
+    Parameters
+    ----------
+    build : callable
+        ``build(value) -> LinearModel`` for a trial value of the parameter.
+    initial : float
+        A starting value (> 0); the search brackets it geometrically.
+    target_hz : float
+        Measured frequency of ``mode``, Hz.
+    mode : int
+        1-based mode number (in ascending undamped frequency).
+    rtol : float
+        Relative tolerance on the parameter.
+
+    Returns
+    -------
+    Calibration
+
+    Notes
+    -----
+    The frequency must be monotonic in the parameter near the solution (a modulus,
+    a stiffness, a mass); Brent's method is used on log(value) after bracketing.
+    """
+    import scipy.optimize
+
+    initial = check_positive("initial", initial)
+    target_hz = check_positive("frequency", target_hz)
+    count = [0]
+
+    def frequency(log_value: float) -> float:
+        count[0] += 1
+        modes = build(float(np.exp(log_value))).modes()
+        if mode > modes.natural_frequencies_hz.size:
+            raise ResvibError(f"mode = {mode}: the model has {modes.natural_frequencies_hz.size}")
+        return float(modes.natural_frequencies_hz[mode - 1]) - target_hz
+
+    start = np.log(initial)
+    lo = hi = start
+    f_lo = f_hi = frequency(start)
+    for decades in range(1, 13):  # bracket within a factor of 1e12 either way
+        if f_lo * f_hi <= 0:
+            break
+        lo, hi = start - decades * np.log(10), start + decades * np.log(10)
+        try:
+            f_lo, f_hi = frequency(lo), frequency(hi)
+        except (ResvibError, np.linalg.LinAlgError, FloatingPointError):
+            break
+    if not f_lo * f_hi <= 0:
+        raise ResvibError(
+            f"frequency = {target_hz} Hz: cannot be reached by varying the parameter "
+            f"within a factor of 1e12 of {initial:g}"
+        )
+    root = scipy.optimize.brentq(frequency, lo, hi, xtol=rtol, rtol=rtol)
+    value = float(np.exp(root))
+    return Calibration(value, frequency(root) + target_hz, target_hz, count[0], mode=mode)
+
+
+def calibrate_parameter(system, parameter: str, frequency_hz: float, mode: int = 1):
+    """Calibrate one scalar parameter of a system so that mode ``mode`` has ``frequency_hz``.
+
+    Works for any frozen-dataclass system with a ``linear_model()`` (a Link, a Beam,
+    ...): the parameter is replaced by the system's ``with_parameter`` where it has one
+    (a Link then marks its stiffness model calibrated), else :func:`dataclasses.replace`,
+    and found by :func:`calibrate`. Where the system has a ``bending_model()`` (a Link)
+    only its bending modes count.
+
+    Parameters
+    ----------
+    system : dataclass with linear_model()
+        The system.
+    parameter : str
+        Name of a numeric field, e.g. ``youngs_modulus``, ``joint_stiffness``.
+    frequency_hz : float
+        Measured frequency of ``mode``, Hz.
+    mode : int
+        1-based mode number.
+
+    Returns
+    -------
+    (system, Calibration)
+        The calibrated system and the calibration record.
+    """
+    if not dataclasses.is_dataclass(system) or not hasattr(system, "linear_model"):
+        raise ResvibError(f"system = {type(system).__name__}: must be a dataclass system "
+                          "with linear_model() (a Link or a Beam)")
+    fields = {f.name for f in dataclasses.fields(system)}
+    if parameter not in fields:
+        raise ResvibError(f"parameter = {parameter!r}: not a parameter of "
+                          f"{type(system).__name__} ({', '.join(sorted(fields))})")
+    initial = getattr(system, parameter)
+    if isinstance(initial, bool) or not isinstance(initial, (int, float)) or not (
+            math.isfinite(initial) and initial > 0):
+        raise ResvibError(f"parameter = {parameter!r}: is {initial!r}, not a positive number")
+
+    marked = getattr(system, "with_parameter", None)
+    if marked is not None and parameter not in getattr(system, "SCALAR_PARAMETERS", ()):
+        marked = None
+
+    def replace(value: float):
+        if marked is not None:
+            return marked(parameter, value)
+        return dataclasses.replace(system, **{parameter: value})
+
+    def build(value: float) -> LinearModel:
+        trial = replace(value)
+        model = getattr(trial, "bending_model", trial.linear_model)()
+        # the undamped frequencies are wanted: drop C (and the inputs) for a cheap modes()
+        return LinearModel(model.M, np.zeros_like(model.M), model.K)
+
+    result = calibrate(build, float(initial), frequency_hz, mode)
+    return replace(result.value), dataclasses.replace(result, parameter=parameter)

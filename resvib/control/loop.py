@@ -1,0 +1,762 @@
+"""One sampled loop: a controller inside the time step of any LinearModel.
+
+A :class:`SampledLoop` is a plant (a LinearModel), an actuator (one of its inputs, or a
+load vector per case for many actuator positions at once), a sensor (weights on the
+coordinates), a control law (:class:`~resvib.control.pid.PID`), a sample time and a
+scheme, plus optional disturbance inputs. Every sample m the controller reads the sensor
+of the previous sample n = m - 1 (a one-sample delay, thesis Figure 2.13):
+
+    e_m = r_m - s_n,   S_m = S_n + e_m dt,
+    z_m = Kp e_m + Ki S_m + Kd (e_m - e_n)/dt + Kff r_m        (D on the error)
+
+and the actuator load of the step n -> m is f_m = B0 z_m + B1 z'_m + B2 z''_m with the
+derivatives by backward differences (``input_derivatives``; the thesis' chain runs with
+B0 only), plus the disturbance loads. Schemes:
+
+``"newmark"``
+    Newmark's method (eq. 2.36-2.38, eq. 2.37 corrected) with decay factor ``gamma``,
+    the load at the step end; the effective stiffness factored once. On a plant in
+    modal coordinates the step is applied mode by mode.
+``"exact"``
+    The sampled loads held between samples — ``hold="linear"`` (the load history
+    Newmark's step assumes, a first-order hold) or ``"zero"`` (a zero-order hold) — and
+    the plant integrated exactly: mode by mode in closed form (phi-functions) for a modal
+    plant, by the matrix exponential of the augmented plant otherwise (small models).
+
+The scheme is linear, so one step is a linear map X_m = Phi X_n + Gamma r_m on the
+loop state X = [plant state, S, d, z_n, z_{n-1}, z_{n-2}] (d the previous error, or
+sensor value for D on the measurement); :meth:`SampledLoop.one_step_map` builds Phi from
+the step itself and :meth:`SampledLoop.stability` its spectral radius: the stability of
+what really runs. The chain PID (Tables 2.4-2.5), the cantilever's digital loop
+(Tables 2.7-2.8, batched over actuator positions) and the link's thesis scheme are three
+ways of constructing a SampledLoop. This room imports the model, signals, response and
+the solvers' Newmark step and phi-functions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from ..errors import ResvibError, check_finite, check_nonnegative, check_positive
+from ..model import LinearModel
+from ..motion import step_pulse
+from ..response import Response
+from ..signals import PiecewisePolynomial, time_grid
+from ..solvers.modal import phis
+from ..solvers.stepping import factor_spd, newmark_coefficients, newmark_update
+from .pid import PID, as_pid
+from .stability import Stability, discrete_stability
+
+__all__ = ["HOLDS", "PULSE_STEPS", "SCHEMES", "LoopResponse", "SampledLoop", "default_dt",
+           "step_reference"]
+
+#: Schemes of the loop.
+SCHEMES = ("newmark", "exact")
+#: How the exact scheme holds the sampled loads between samples.
+HOLDS = ("linear", "zero")
+#: Number of steps of the unit-area velocity pulse that stands for a unit step.
+PULSE_STEPS = 4
+#: Plants with more DOFs than this are not given the dense augmented exponential.
+_EXACT_GENERAL_DOF = 200
+#: Loop states up to which a run uses the dense one-step map (the step itself beyond).
+_DENSE_RUN_STATES = 200
+
+
+def default_dt(model: LinearModel) -> float:
+    """Default step: min(1 ms, 1/(20 f_max)) with f_max the highest f_n, s."""
+    f_max = float(np.max(model.modes().natural_frequencies_hz))
+    return 1e-3 if f_max <= 0 else min(1e-3, 1.0 / (20.0 * f_max))
+
+
+def step_reference(dt: float, steps: int = PULSE_STEPS, start: float = 0.0):
+    """Unit step approximated by a unit-area trapezoidal velocity pulse (Figure 2.14).
+
+    Parameters
+    ----------
+    dt : float
+        Time step, s; the pulse lasts ``steps * dt``.
+    steps : int
+        Pulse length in steps (>= 1); ramps of a quarter of it each.
+    start : float
+        Start of the pulse, s.
+
+    Returns
+    -------
+    TrapezoidalProfile
+        Position 0 -> 1 (dimensionless, or m for a displacement reference).
+    """
+    dt = check_positive("dt", dt)
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+        raise ResvibError(f"steps = {steps!r}: must be an integer >= 1")
+    return step_pulse(steps * dt, start=start, ramp_fraction=0.25 if steps > 1 else 0.5)
+
+
+def _sample_reference(reference, times: np.ndarray, dt: float, pulse_steps: int) -> np.ndarray:
+    """Reference samples r(t_k) on the grid."""
+    if reference is None:
+        return step_reference(dt, pulse_steps, start=float(times[0])).position(times)
+    if isinstance(reference, (int, float, np.floating)) and not isinstance(reference, bool):
+        amplitude = check_finite("reference", reference)
+        return amplitude * step_reference(dt, pulse_steps, start=float(times[0])).position(times)
+    if isinstance(reference, PiecewisePolynomial):
+        return np.asarray(reference(times), dtype=float)
+    if hasattr(reference, "position"):
+        return np.asarray(reference.position(times), dtype=float)
+    if callable(reference):
+        values = np.asarray(reference(times), dtype=float)
+    else:
+        values = np.asarray(reference, dtype=float)
+    if values.shape != times.shape or not np.all(np.isfinite(values)):
+        raise ResvibError(
+            f"reference: must give {times.size} finite samples on the time grid, got shape "
+            f"{values.shape}"
+        )
+    return values
+
+
+# ================================================================ plant steps
+def _column(values: np.ndarray, like: np.ndarray) -> np.ndarray:
+    """``values`` (k,) shaped to broadcast along the first axis of ``like``."""
+    return values.reshape(values.shape + (1,) * (like.ndim - 1))
+
+
+class _Diagonal:
+    """A diagonal operator for :func:`newmark_update` on modal coordinates."""
+
+    def __init__(self, values: np.ndarray) -> None:
+        self.values = values
+
+    def __matmul__(self, x: np.ndarray) -> np.ndarray:
+        return _column(self.values, x) * x
+
+
+class _NewmarkPlant:
+    """Newmark on M, C, K with the acceleration carried: state [q, q', q''] (3n)."""
+
+    uses_previous_load = False
+
+    def __init__(self, model: LinearModel, dt: float, gamma: float) -> None:
+        self.model, self.n = model, model.n_dof
+        self.coefficients = newmark_coefficients(dt, gamma)
+        a0, a1 = self.coefficients[:2]
+        self.solve = factor_spd(a0 * model.M + a1 * model.C + model.K)
+        self.size = 3 * self.n
+
+    def initial(self, q0, qd0, f0) -> np.ndarray:
+        m = self.model
+        qdd0 = np.linalg.solve(m.M, f0 - m.C @ qd0 - m.K @ q0)
+        return np.concatenate([q0, qd0, qdd0])
+
+    def advance(self, x, f_prev, f_next):
+        n = self.n
+        q_next, qd_next, qdd_next = newmark_update(
+            self.coefficients, self.solve, self.model.M, self.model.C, x[:n], x[n: 2 * n],
+            x[2 * n:], f_next)
+        return np.concatenate([q_next, qd_next, qdd_next])
+
+    def kinematics(self, x) -> tuple[np.ndarray, np.ndarray]:
+        n = self.n
+        return x[:n], x[n: 2 * n]
+
+    def accelerations(self, x, loads) -> np.ndarray:
+        return x[2 * self.n:]
+
+
+class _MapPlant:
+    """x_{n+1} = A x_n + P f_n + Q f_{n+1} on x = [q, q'], mode by mode or dense."""
+
+    uses_previous_load = True
+
+    def __init__(self, model: LinearModel, maps, modal: bool) -> None:
+        self.model, self.n, self.modal = model, model.n_dof, modal
+        self.a, self.p, self.q = maps
+        self.size = 2 * self.n
+
+    def initial(self, q0, qd0, f0) -> np.ndarray:
+        return np.concatenate([q0, qd0])
+
+    def advance(self, x, f_prev, f_next):
+        if not self.modal:
+            return self.a @ x + self.p @ f_prev + self.q @ f_next
+        n, a, p, q = self.n, self.a, self.p, self.q
+        eta, vel = x[:n], x[n:]
+        parts = [_column(v, eta) for v in (a[:, 0, 0], a[:, 0, 1], a[:, 1, 0], a[:, 1, 1],
+                                           p[:, 0], p[:, 1], q[:, 0], q[:, 1])]
+        a00, a01, a10, a11, p0, p1, q0, q1 = parts
+        return np.concatenate([a00 * eta + a01 * vel + p0 * f_prev + q0 * f_next,
+                               a10 * eta + a11 * vel + p1 * f_prev + q1 * f_next])
+
+    def kinematics(self, x) -> tuple[np.ndarray, np.ndarray]:
+        return x[: self.n], x[self.n:]
+
+    def accelerations(self, x, loads) -> np.ndarray:
+        m = self.model
+        q, qd = x[: self.n], x[self.n:]
+        if self.modal:
+            return loads - _column(np.diag(m.C), qd) * qd - _column(np.diag(m.K), q) * q
+        return np.linalg.solve(m.M, loads - m.C @ qd - m.K @ q)
+
+    def open_loop_eigenvalues(self) -> np.ndarray:
+        """Eigenvalues of each mode's 2 x 2 map, shape (n, 2) (modal plants)."""
+        return np.linalg.eigvals(self.a)
+
+
+def _modal_newmark_maps(omega2, damping, dt: float, gamma: float):
+    """(A, P, Q) of Newmark's step on each mode, x_{n+1} = A x_n + P f_n + Q f_{n+1}.
+
+    x = (eta, eta'); the acceleration at step n is the equilibrium one,
+    f_n - c eta'_n - k eta_n, which Newmark's step satisfies at every step end.
+    """
+    coefficients = newmark_coefficients(dt, gamma)
+    a0, a1 = coefficients[:2]
+    k, c = np.asarray(omega2, dtype=float), np.asarray(damping, dtype=float)
+    mass, damper = _Diagonal(np.ones_like(k)), _Diagonal(c)
+
+    def solve(b):
+        return b / (a0 + a1 * c + k)
+
+    def step(eta, vel, f_n, f_m):
+        acc = f_n - c * vel - k * eta
+        eta_m, vel_m, _ = newmark_update(coefficients, solve, mass, damper, eta, vel, acc, f_m)
+        return eta_m, vel_m
+
+    one, zero = np.ones_like(k), np.zeros_like(k)
+    a = np.empty((k.size, 2, 2))
+    a[:, :, 0] = np.stack(step(one, zero, zero, zero), axis=-1)
+    a[:, :, 1] = np.stack(step(zero, one, zero, zero), axis=-1)
+    return a, np.stack(step(zero, zero, one, zero), -1), np.stack(step(zero, zero, zero, one), -1)
+
+
+def _modal_exact_maps(omega2, damping, dt: float, hold: str):
+    """(A, P, Q) of the exact solution of each mode over one step, loads held by ``hold``.
+
+    eta'' + c eta' + k eta = f(t): x_{n+1} = e^{F h} x_n + P f_n + Q f_{n+1} with
+    F = [[0, 1], [-k, -c]], g = [0, 1]; a linear hold gives P = h (phi_1 - phi_2)(F h) g,
+    Q = h phi_2(F h) g, a zero hold P = h phi_1(F h) g, Q = 0. The matrix functions by
+    Lagrange interpolation on the two eigenvalues of F h (the closed form, exact to
+    round-off at any omega h); modes with (nearly) coincident eigenvalues by the matrix
+    exponential of the augmented matrix.
+    """
+    h = float(dt)
+    k, c = np.asarray(omega2, dtype=float), np.asarray(damping, dtype=float)
+    root = np.sqrt(c.astype(complex) ** 2 - 4.0 * k)
+    mu1, mu2 = 0.5 * h * (-c + root), 0.5 * h * (-c - root)
+    x = np.zeros((k.size, 2, 2))
+    x[:, 0, 1], x[:, 1, 0], x[:, 1, 1] = h, -k * h, -c * h
+    eye = np.eye(2)
+    phi1_a, phi2_a = phis(2, mu1)
+    phi1_b, phi2_b = phis(2, mu2)
+    delta = mu1 - mu2
+    distinct = np.abs(delta) > 1e-4
+    safe = np.where(distinct, delta, 1.0)
+
+    def matrix(f1, f2):
+        # f(X) = (f1 (X - mu2 I) - f2 (X - mu1 I)) / (mu1 - mu2)
+        out = (f1[:, None, None] * (x - mu2[:, None, None] * eye)
+               - f2[:, None, None] * (x - mu1[:, None, None] * eye)) / safe[:, None, None]
+        return out.real
+
+    a = matrix(np.exp(mu1), np.exp(mu2))
+    if hold == "linear":
+        p = h * matrix(phi1_a - phi2_a, phi1_b - phi2_b)[:, :, 1]
+        q = h * matrix(phi2_a, phi2_b)[:, :, 1]
+    else:
+        p = h * matrix(phi1_a, phi1_b)[:, :, 1]
+        q = np.zeros_like(p)
+    for j in np.nonzero(~distinct)[0]:
+        aug = np.zeros((4, 4))
+        aug[:2, :2] = x[j]
+        aug[1, 2] = h
+        aug[2, 3] = 1.0
+        big = scipy.linalg.expm(aug)
+        a[j] = big[:2, :2]
+        gamma0, gamma1 = big[:2, 2], big[:2, 3]  # constant and unit-ramp (tau/h) load
+        p[j], q[j] = (gamma0 - gamma1, gamma1) if hold == "linear" else (gamma0, 0.0)
+    return a, p, q
+
+
+def _general_exact_maps(model: LinearModel, dt: float, hold: str):
+    """(A, P, Q) of the exact step of a general plant by one augmented exponential."""
+    n = model.n_dof
+    if n > _EXACT_GENERAL_DOF:
+        raise ResvibError(
+            f"scheme 'exact': a {n}-DOF plant not in modal coordinates; project it with "
+            "LinearModel.modal() (or use scheme 'newmark')")
+    s = 2 * n
+    aug = np.zeros((s + 2 * n, s + 2 * n))
+    aug[:s, :s] = model.state_matrix() * dt
+    aug[n:s, s: s + n] = np.linalg.inv(model.M) * dt
+    aug[s: s + n, s + n:] = np.eye(n)
+    big = scipy.linalg.expm(aug)
+    a, gamma0, gamma1 = big[:s, :s], big[:s, s: s + n], big[:s, s + n:]
+    if hold == "linear":
+        return a, gamma0 - gamma1, gamma1
+    return a, gamma0, np.zeros_like(gamma0)
+
+
+# ================================================================ the loop
+@dataclass(frozen=True, eq=False)
+class LoopResponse(Response):
+    """Closed-loop time response: a :class:`~resvib.response.Response` plus the loop.
+
+    Attributes
+    ----------
+    reference, error, actuator, sensor : ndarray, shape (N,)
+        r(t_k), e_k = r_k - s_{k-1}, the actuator signal z_k (m for the chain's base, N
+        for a force) and s_k, at the sample times.
+    law : PID
+        The control law.
+    dt : float
+        Time step, s.
+    """
+
+    reference: np.ndarray = field(default=None, repr=False)
+    error: np.ndarray = field(default=None, repr=False)
+    actuator: np.ndarray = field(default=None, repr=False)
+    sensor: np.ndarray = field(default=None, repr=False)
+    law: PID = field(default=None)
+    dt: float = 0.0
+
+    @property
+    def gains(self) -> tuple[float, float, float]:
+        """(Kp, Ki, Kd)."""
+        return self.law.gains
+
+
+@dataclass(frozen=True, eq=False)
+class SampledLoop:
+    """A controller sampled inside the time step of a LinearModel (see the module notes).
+
+    Parameters
+    ----------
+    plant : LinearModel
+        The plant (SI units); C = 0 is allowed.
+    law : PID or (Kp, Ki, Kd)
+        The control law.
+    dt : float, optional
+        Sample and integration step, s; default :func:`default_dt`.
+    actuator : str, optional
+        The input the controller drives (default: the only input); ignored for the
+        load vector when ``actuator_loads`` is given.
+    actuator_loads : array_like, shape (n,) or (cases, n), optional
+        The actuator's load vector B0 per unit signal, one row per case (many actuator
+        positions at once; B1 = B2 = 0).
+    sensor : str or sequence of float
+        See :meth:`LinearModel.weights`; default ``"average"``.
+    scheme : {"newmark", "exact"}
+        See the module notes.
+    gamma : float
+        Newmark decay factor >= 0 (0: average acceleration).
+    hold : {"linear", "zero"}
+        Load hold of the exact scheme.
+    input_derivatives : bool
+        The actuator acts through B0 z + B1 z' + B2 z'' (True) or B0 only.
+    disturbance : str, optional
+        A plant input driven by an external signal in :meth:`run` (e.g. a tip pulse).
+    sensor_feedthrough : float or array_like, optional
+        A static term added to the sensed signal per unit actuator signal of the
+        previous sample (the residual flexibility of truncated modes), per case.
+    """
+
+    plant: LinearModel
+    law: PID
+    dt: float | None = None
+    actuator: str | None = None
+    actuator_loads: np.ndarray | None = None
+    sensor: str | Sequence[float] = "average"
+    scheme: str = "newmark"
+    gamma: float = 0.0
+    hold: str = "linear"
+    input_derivatives: bool = True
+    disturbance: str | None = None
+    sensor_feedthrough: float | np.ndarray = 0.0
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "law", as_pid(self.law))
+        set_(self, "dt", default_dt(self.plant) if self.dt is None
+             else check_positive("dt", self.dt))
+        set_(self, "gamma", check_nonnegative("gamma", self.gamma))
+        if self.scheme not in SCHEMES:
+            raise ResvibError(f"scheme = {self.scheme!r}: must be one of {', '.join(SCHEMES)}")
+        if self.hold not in HOLDS:
+            raise ResvibError(f"hold = {self.hold!r}: must be one of {', '.join(HOLDS)}")
+        if self.scheme == "newmark" and self.hold != "linear":
+            raise ResvibError("hold: only the exact scheme takes a hold (Newmark's load is "
+                              "linear between samples)")
+        plant, n = self.plant, self.plant.n_dof
+        if self.actuator_loads is None:
+            column = self._actuator_column()
+            b = [np.array(m[:, column]) for m in (plant.B0, plant.B1, plant.B2)]
+            if not self.input_derivatives:
+                b[1], b[2] = np.zeros(n), np.zeros(n)
+        else:
+            loads = np.array(self.actuator_loads, dtype=float)
+            if loads.ndim == 1:
+                loads = loads[None, :]
+            if loads.ndim != 2 or loads.shape[1] != n or not np.all(np.isfinite(loads)):
+                raise ResvibError(f"actuator_loads has shape {loads.shape}: must be (cases, "
+                                  f"{n}) finite loads")
+            b = [loads.T if loads.shape[0] > 1 else loads[0], None, None]
+            b[1] = np.zeros_like(b[0])
+            b[2] = np.zeros_like(b[0])
+        set_(self, "_b", tuple(b))
+        set_(self, "_w", plant.weights(self.sensor))
+        feed = np.asarray(self.sensor_feedthrough, dtype=float)
+        if not np.all(np.isfinite(feed)):
+            raise ResvibError("sensor_feedthrough: must be finite")
+        set_(self, "_feed", feed)
+        if self.disturbance is not None:
+            set_(self, "_d", np.array(plant.B0[:, plant.input_index(self.disturbance)]))
+
+    def _actuator_column(self) -> int:
+        plant = self.plant
+        if self.actuator is None:
+            if plant.n_inputs != 1:
+                raise ResvibError(
+                    f"actuator = None: the model has {plant.n_inputs} inputs "
+                    f"{list(plant.input_names)}; name the one the controller drives")
+            return 0
+        return plant.input_index(self.actuator)
+
+    # ------------------------------------------------------------------ structure
+    @property
+    def cases(self) -> int:
+        """Number of actuator cases (1 unless ``actuator_loads`` has several rows)."""
+        return 1 if self._b[0].ndim == 1 else self._b[0].shape[1]
+
+    @property
+    def discretisation(self):
+        """The plant step (cached): Newmark or the exact maps, mode by mode if modal."""
+        if "plant" not in self._cache:
+            plant = self.plant
+            if self.scheme == "newmark" and not plant.is_modal:
+                self._cache["plant"] = _NewmarkPlant(plant, self.dt, self.gamma)
+            elif plant.is_modal:
+                omega2, damping = np.diag(plant.K), np.diag(plant.C)
+                maps = (_modal_newmark_maps(omega2, damping, self.dt, self.gamma)
+                        if self.scheme == "newmark"
+                        else _modal_exact_maps(omega2, damping, self.dt, self.hold))
+                self._cache["plant"] = _MapPlant(plant, maps, modal=True)
+            else:
+                self._cache["plant"] = _MapPlant(
+                    plant, _general_exact_maps(plant, self.dt, self.hold), modal=False)
+        return self._cache["plant"]
+
+    @property
+    def size(self) -> int:
+        """Length of the loop state [plant state, S, d, z_n, z_{n-1}, z_{n-2}]."""
+        return self.discretisation.size + 5
+
+    def active_states(self) -> np.ndarray:
+        """Indices of the states that take part in the loop dynamics.
+
+        S is left out when Ki = 0 (it accumulates but feeds nothing back: an
+        eigenvalue 1 of a mode that no output sees), d when Kd = 0, and the actuator
+        history beyond what the loads of the scheme use.
+        """
+        plant = self.discretisation
+        base = plant.size
+        keep = list(range(base))
+        b1, b2 = (np.any(v) for v in self._b[1:])
+        if self.law.ki != 0.0:
+            keep.append(base)
+        if self.law.kd != 0.0:
+            keep.append(base + 1)
+        previous = plant.uses_previous_load
+        if b1 or b2 or previous or np.any(self._feed):
+            keep.append(base + 2)
+        if b2 or (b1 and previous):
+            keep.append(base + 3)
+        if b2 and previous:
+            keep.append(base + 4)
+        return np.array(keep)
+
+    # ------------------------------------------------------------------ the step
+    def _load(self, z, z1, z2, b0, b1, b2):
+        dt = self.dt
+
+        def times(b, value):
+            return np.multiply.outer(b, value) if b.ndim == 1 else b * value
+
+        return times(b0, z) + times(b1, (z - z1) / dt) + times(b2, (z - 2.0 * z1 + z2) / dt**2)
+
+    def _step(self, x, r_next, b, feed, dist_prev=None, dist_next=None):
+        """X_{n+1} from X_n and r(t_{n+1}); X may be (size,) or (size, k) columns."""
+        plant = self.discretisation
+        base = plant.size
+        law, dt = self.law, self.dt
+        inner = x[:base]
+        integral0, d0, z1, z2, z3 = (x[base + i] for i in range(5))
+        q, _ = plant.kinematics(inner)
+        s_n = self._w @ q
+        if np.any(feed):
+            s_n = s_n + feed * z1
+        e = r_next - s_n
+        integral = integral0 + e * dt
+        if law.derivative == "error":
+            d_new = e
+            rate = (e - d0) / dt
+        else:
+            d_new = s_n
+            rate = -(s_n - d0) / dt
+        z = law.kp * e + law.ki * integral + law.kd * rate + law.feedforward * r_next
+        f_next = self._load(z, z1, z2, *b)
+        if dist_next is not None:
+            f_next = f_next + dist_next
+        f_prev = None
+        if plant.uses_previous_load:
+            f_prev = self._load(z1, z2, z3, *b)
+            if dist_prev is not None:
+                f_prev = f_prev + dist_prev
+        inner_next = plant.advance(inner, f_prev, f_next)
+
+        def row(value):
+            return np.reshape(value, (1,) + np.shape(value))
+
+        return np.concatenate([inner_next, row(integral), row(d_new), row(z), row(z1),
+                               row(z2)]), f_next
+
+    def _case(self, index: int):
+        """(b0, b1, b2) and the sensor feedthrough of one case."""
+        b = tuple(v if v.ndim == 1 else v[:, index] for v in self._b)
+        feed = self._feed if self._feed.ndim == 0 else self._feed[index]
+        return b, feed
+
+    def one_step_map(self, case: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """(Phi, Gamma) of one case, X_{n+1} = Phi X_n + Gamma r_{n+1} (no disturbance).
+
+        Returns
+        -------
+        Phi : ndarray, shape (size, size)
+        Gamma : ndarray, shape (size,)
+            On the state [plant state, S, d, z_n, z_{n-1}, z_{n-2}], the plant state
+            [q, q', q''] for Newmark on a general plant, [q, q'] otherwise.
+        """
+        b, feed = self._case(case)
+        size = self.size
+        phi, _ = self._step(np.eye(size), np.zeros(size), b, feed)
+        gamma, _ = self._step(np.zeros(size), 1.0, b, feed)
+        return phi, gamma
+
+    def stability(self, modes: int | None = None) -> Stability | list[Stability]:
+        """The spectral radius of the one-step map: stability of what runs.
+
+        Parameters
+        ----------
+        modes : int, optional
+            For a modal plant, solve the eigenvalue problem on the ``modes`` lowest modes
+            only, with the quasi-static response of the others to the actuator added to
+            the sensed signal (residual flexibility) and their own multipliers kept at
+            their open-loop radius (a lower bound). With 32 modes this matches the full
+            eigenvalue problem to 1e-8 or better for the cantilever, at a fraction of the
+            cost. None solves the whole loop.
+
+        Returns
+        -------
+        Stability or list of Stability
+            One per case (a list when there are several). ``worst_mode`` is the mode
+            (1-based) whose open-loop multiplier lies nearest the worst one (within 0.1), 0
+            for a pole of the controller (modal plants only).
+        """
+        loop = self
+        plant = self.discretisation
+        floor = None
+        if modes is not None and not isinstance(plant, _MapPlant):
+            raise ResvibError("modes: a truncated stability check needs a modal plant")
+        modal = isinstance(plant, _MapPlant) and plant.modal
+        if modal:
+            open_loop = plant.open_loop_eigenvalues()
+            kept = plant.n if modes is None else min(int(modes), plant.n)
+            if kept < plant.n:
+                loop, floor = self._truncated(kept)
+        results = []
+        for case in range(self.cases):
+            phi, _ = loop.one_step_map(case)
+            keep = loop.active_states()
+            eig = np.linalg.eigvals(phi[np.ix_(keep, keep)])
+            index = int(np.argmax(np.abs(eig)))
+            worst = complex(eig[index])
+            mode = None
+            if modal:
+                distance = np.min(np.abs(worst - open_loop[:kept]), axis=1)
+                nearest = int(np.argmin(distance))
+                mode = nearest + 1 if distance[nearest] <= 0.1 else 0
+                if floor is not None and abs(worst) < floor[0]:
+                    worst, mode = floor[1], floor[2]
+                    eig = np.append(eig, worst)
+            results.append(discrete_stability(eig, self.dt, mode))
+        return results[0] if self.cases == 1 else results
+
+    def _truncated(self, kept: int):
+        """The loop on the ``kept`` lowest modes with residual flexibility, and the floor
+        (radius, multiplier, mode) of the modes left out."""
+        plant = self.plant
+        omega2 = np.diag(plant.K)
+        b0 = self._b[0]
+        rows = b0 if b0.ndim == 1 else b0.T
+        residual = np.atleast_2d(rows)[:, kept:] @ (self._w[kept:] / omega2[kept:])
+        sub = LinearModel(
+            np.eye(kept), plant.C[:kept, :kept], plant.K[:kept, :kept], B0=plant.B0[:kept],
+            input_names=plant.input_names, output_matrix=plant.output_matrix[:, :kept],
+            output_names=plant.output_names, name=f"{plant.name} (first {kept})")
+        loads = np.atleast_2d(rows)[:, :kept]
+        loop = SampledLoop(sub, self.law, self.dt, actuator_loads=loads,
+                           sensor=self._w[:kept], scheme=self.scheme, gamma=self.gamma,
+                           hold=self.hold, input_derivatives=False,
+                           sensor_feedthrough=residual if residual.size > 1 else residual[0])
+        open_loop = self.discretisation.open_loop_eigenvalues()
+        radii = np.max(np.abs(open_loop), axis=1)
+        j = kept + int(np.argmax(radii[kept:]))
+        worst = complex(open_loop[j][int(np.argmax(np.abs(open_loop[j])))])
+        return loop, (float(radii[j]), worst, j + 1)
+
+    # ------------------------------------------------------------------ runs
+    def _grid(self, t_end: float) -> np.ndarray:
+        return time_grid(check_positive("t_end", t_end), self.dt)
+
+    def _disturbance_loads(self, disturbance, times):
+        if disturbance is None:
+            return None
+        if self.disturbance is None:
+            raise ResvibError("disturbance: the loop has no disturbance input (give "
+                              "disturbance=NAME when building it)")
+        values = np.asarray(disturbance, dtype=float)
+        if values.shape != times.shape or not np.all(np.isfinite(values)):
+            raise ResvibError(f"disturbance: must give {times.size} finite samples on the "
+                              f"time grid, got shape {values.shape}")
+        return values
+
+    def histories(self, t_end: float, *, output: str | None = None, reference=None,
+                  disturbance=None, pulse_steps: int = PULSE_STEPS):
+        """Output and actuator histories of every case at once, from rest.
+
+        Parameters
+        ----------
+        t_end : float
+            Run length, s (grid 0, dt, ..., t_end).
+        output : str, optional
+            The judged output (default the plant's last).
+        reference, disturbance, pulse_steps
+            See :meth:`run`.
+
+        Returns
+        -------
+        (time, y, z) : ndarrays
+            Times (N,), s; the output (cases, N) and the actuator signal (cases, N).
+        """
+        times = self._grid(t_end)
+        r = _sample_reference(reference, times, self.dt, pulse_steps)
+        w = self._disturbance_loads(disturbance, times)
+        row = self.plant.output_matrix[
+            len(self.plant.output_names) - 1 if output is None
+            else self.plant.output_index(output)]
+        plant = self.discretisation
+        cases = self.cases
+        n = self.plant.n_dof
+        start = np.zeros(self.size)
+        start[: plant.size] = plant.initial(np.zeros(n), np.zeros(n),
+                                            np.zeros(n) if w is None else self._d * w[0])
+        if self.law.derivative == "error":
+            start[plant.size + 1] = r[0]
+        x = np.repeat(start[:, None], cases, axis=1)
+        y = np.zeros((cases, times.size))
+        z = np.zeros((cases, times.size))
+        feed = self._feed
+        for k in range(1, times.size):
+            dist_prev = None if w is None else (self._d * w[k - 1])[:, None]
+            dist_next = None if w is None else (self._d * w[k])[:, None]
+            x, _ = self._step(x, r[k], self._b, feed, dist_prev, dist_next)
+            q, _ = plant.kinematics(x[: plant.size])
+            y[:, k] = row @ q
+            z[:, k] = x[plant.size + 2]
+        return times, y, z
+
+    def run(self, t_end: float, *, reference=None, disturbance=None,
+            initial_state: Sequence[float] | None = None,
+            pulse_steps: int = PULSE_STEPS) -> LoopResponse:
+        """The closed-loop response of one case on the grid 0, dt, ..., t_end.
+
+        Parameters
+        ----------
+        t_end : float
+            Simulated time, s.
+        reference : None, number, motion profile, PiecewisePolynomial, callable or array
+            r(t). None: a unit step approximated by a unit-area trapezoidal velocity pulse
+            ``pulse_steps`` steps long (Figure 2.14); a number: that step height.
+        disturbance : array_like, optional
+            Samples of the disturbance input on the grid (its load acts through the
+            plant's B0 column of that input, linear between samples).
+        initial_state : array_like, shape (2n,), optional
+            [q, q'] at t = 0; default rest.
+        pulse_steps : int
+            Length of the default step pulse, steps.
+
+        Returns
+        -------
+        LoopResponse
+            ``method`` names the scheme; ``inputs`` holds z in the actuator column.
+        """
+        if self.cases != 1:
+            raise ResvibError(f"run: the loop has {self.cases} actuator cases; use "
+                              "histories() for all of them")
+        if isinstance(pulse_steps, bool) or not isinstance(pulse_steps, (int, np.integer)) \
+                or pulse_steps < 1:
+            raise ResvibError(f"pulse_steps = {pulse_steps!r}: must be an integer >= 1")
+        times = self._grid(t_end)
+        r = _sample_reference(reference, times, self.dt, int(pulse_steps))
+        w = self._disturbance_loads(disturbance, times)
+        plant, n = self.discretisation, self.plant.n_dof
+        if initial_state is None:
+            q0, qd0 = np.zeros(n), np.zeros(n)
+        else:
+            x0 = np.asarray(initial_state, dtype=float).reshape(-1)
+            if x0.shape != (2 * n,) or not np.all(np.isfinite(x0)):
+                raise ResvibError(f"initial_state: must be {2 * n} finite numbers [q, q']")
+            q0, qd0 = x0[:n], x0[n:]
+        b, feed = self._case(0)
+        f0 = np.zeros(n) if w is None else self._d * w[0]
+        states = np.empty((times.size, self.size))
+        loads = np.empty((times.size, n))
+        start = np.zeros(self.size)
+        start[: plant.size] = plant.initial(q0, qd0, f0)
+        s0 = self._w @ q0
+        start[plant.size + 1] = (r[0] - s0) if self.law.derivative == "error" else s0
+        states[0], loads[0] = start, f0
+        if w is None and self.size <= _DENSE_RUN_STATES:
+            phi, gam = self.one_step_map()
+            x = states[0]
+            for k in range(1, times.size):
+                x = phi @ x + gam * r[k]
+                states[k] = x
+            z = states[:, plant.size + 2]
+            loads[1:] = self._load(z[1:], z[:-1], np.concatenate([[0.0], z[:-2]]), *b).T
+        else:
+            x = states[0]
+            for k in range(1, times.size):
+                dist_prev = None if w is None else self._d * w[k - 1]
+                dist_next = None if w is None else self._d * w[k]
+                x, loads[k] = self._step(x, r[k], b, feed, dist_prev, dist_next)
+                states[k] = x
+        inner = states[:, : plant.size].T
+        q, qd = plant.kinematics(inner)
+        qdd = plant.accelerations(inner, loads.T)
+        z = states[:, plant.size + 2]
+        s = q.T @ self._w
+        e = np.empty_like(r)
+        e[0] = r[0] - s[0]
+        e[1:] = r[1:] - s[:-1]
+        inputs = np.zeros((times.size, self.plant.n_inputs))
+        if self.actuator_loads is None:
+            inputs[:, self._actuator_column()] = z
+        if w is not None:
+            inputs[:, self.plant.input_index(self.disturbance)] = w
+        method = f"{self.scheme}-{self.law.__class__.__name__.lower()}"
+        return LoopResponse(times, q.T, qd.T, np.asarray(qdd).T, inputs, self.plant, method,
+                            reference=r, error=e, actuator=z, sensor=s, law=self.law,
+                            dt=self.dt)

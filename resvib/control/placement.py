@@ -1,0 +1,815 @@
+"""Active control of a beam by a sampled PID after a tip pulse, and the actuator placement.
+
+The experiment (thesis section 2.5.2, Figure 2.24; the library itself knows nothing of the
+thesis): a transverse force pulse of ``impulse`` newtons acts at the beam tip for one
+sample (the force sample at t = dt, zero at every other sample). A PID on the tip
+displacement, reference 0, sets a transverse control force u at x = ``at``:
+
+    e_m = 0 - y_tip(t_{m-1}),   u_m = Kp e_m + Ki sum_{j<=m} e_j dt + Kd (e_m - e_{m-1})/dt,
+
+with Kp in N/m, Ki in N/(m s) and Kd in N s/m: a :class:`~resvib.control.loop.SampledLoop`
+on the beam's bending model in modal coordinates (:meth:`LinearModel.modal`, every mode by
+default: the full FE model, since Newmark's recursion and the exact solution are both
+invariant under the modal transformation), the control force's modal load vector from the
+beam's consistent nodal loads (or the nearest node), the pulse as the disturbance input
+``F_tip``. ``method="newmark"`` is Newmark's method with decay factor ``gamma``; at a large
+step its algorithmic damping and period elongation are part of the result.
+``method="exact"`` integrates the same sampled loads, linear between samples, exactly:
+the beam's true response to this digital controller.
+
+A force position changes only the actuator's load vector, so a placement sweep builds and
+decomposes the FE model once and steps all positions together (one case per position);
+stability is the spectral radius of every position's one-step map, from the lowest
+``stability_modes`` modes with the residual flexibility of the others.
+
+Metrics (``SettlingTime``, ``RMS``, ``PeakDisplacement``): the peak |y_tip| (m); the RMS of
+y_tip over the whole run (m, samples from t = 0); the settling time as the last exit from
+the band |y_tip| < ``band`` x peak (:func:`resvib.metrics.envelope_settling_time`; None if
+the loop is not asymptotically stable or the last sample is outside), also interpolated
+between samples at the band crossing. This room imports the sampled loop, the metrics and
+the beam's load vectors (through the beam object).
+
+Examples
+--------
+>>> from resvib.systems.beam import Beam
+>>> beam = Beam(68e9, 2800, 0.504, 0.0254, 0.0008, elements=84)
+>>> result = impulse_response(beam, (8.0, 0.5, 0.5), 0.168, modes=2, gamma=0.005)
+>>> result.stable, round(result.settling_time, 2), round(result.peak, 4)
+(True, 0.98, 0.1164)
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ResvibError, check_finite, check_nonnegative, check_positive
+from ..metrics import envelope_settling_time, rms
+from ..model import LinearModel
+from .loop import SampledLoop
+from .pid import as_pid
+from .stability import Stability
+
+__all__ = ["CRITERIA", "CSV_COLUMNS", "METHODS", "STABILITY_MODES", "ImpulseResponse",
+           "PlacementOptimum", "PlacementSweep", "beam_plant", "impulse_response",
+           "optimise_placement", "placement_sweep"]
+
+#: Integration methods of the loop.
+METHODS = ("newmark", "exact")
+#: Placement criteria.
+CRITERIA = ("settling", "rms")
+#: Columns of :meth:`PlacementSweep.rows`.
+CSV_COLUMNS = ("position", "applied_position", "SettlingTime", "SettlingTimeInterpolated",
+               "RMS", "PeakDisplacement", "stable", "spectral_radius", "worst_mode")
+#: Default number of modes in the eigenvalue problem of the stability check.
+STABILITY_MODES = 32
+
+
+def beam_plant(beam, modes: int | None = None,
+               damping_ratio: float | None = None) -> LinearModel:
+    """The beam's bending model in modal coordinates, its tip free (cached per beam).
+
+    Parameters
+    ----------
+    beam : Beam
+        The beam; its tip (x = L) must be free to move in y.
+    modes : int, optional
+        Keep the ``modes`` lowest bending modes (modal truncation); None keeps all.
+    damping_ratio : float, optional
+        Uniform modal damping ratio zeta >= 0 of every mode instead of the beam's C.
+
+    Returns
+    -------
+    LinearModel
+        M = I, K = diag(omega^2), C = diag(2 zeta omega) (classical damping only), inputs
+        ``F_tip`` and the beam's forces, outputs incl. ``tip_y``.
+    """
+    model = beam.bending_model()
+    if "F_tip" not in model.input_names or "tip_y" not in model.output_names:
+        raise ResvibError(
+            f"beam: end_support = {beam.end_support!r}: the pulse and the sensor act at "
+            "the tip, whose y must be free"
+        )
+    n = model.n_dof
+    if modes is not None and (isinstance(modes, bool) or not isinstance(modes, (int, np.integer))
+                              or not 1 <= modes <= n):
+        raise ResvibError(f"modes = {modes!r}: must be None (all) or 1 ... {n}")
+    plant, _ = model.modal(None if modes is None else int(modes))
+    if damping_ratio is not None:
+        zeta = check_nonnegative("damping_ratio", damping_ratio)
+        plant = plant.with_damping(np.diag(2.0 * zeta * np.sqrt(np.maximum(
+            np.diag(plant.K), 0.0))))
+    return plant
+
+
+def _shapes(beam, modes: int | None) -> np.ndarray:
+    return beam.bending_model().modal(None if modes is None else int(modes))[1]
+
+
+# ================================================================== results
+@dataclass(frozen=True, eq=False)
+class ImpulseResponse:
+    """Tip response to the pulse with the PID loop closed.
+
+    Attributes
+    ----------
+    time : ndarray, shape (N,)
+        0, dt, ..., t_end, s.
+    tip : ndarray, shape (N,)
+        y_tip, m.
+    control : ndarray, shape (N,)
+        The control force u at the samples, N.
+    position, applied_position : float
+        Requested position of the control force and where it acts, m.
+    gains : (Kp, Ki, Kd)
+        N/m, N/(m s), N s/m.
+    method : str
+        ``newmark`` or ``exact``.
+    modes : int
+        Number of modes of the model (all modes of the FE model unless truncated).
+    truncated : bool
+        True for a modal-truncation model (fewer modes than DOFs).
+    dt, gamma, band : float
+        Step (s), Newmark decay factor, settling band (fraction of the peak).
+    stability : Stability
+        Of the closed-loop one-step map (``worst_mode``: the bending mode nearest the
+        worst multiplier, 0 for a pole of the controller).
+    stability_modes : int
+        Modes in the eigenvalue problem.
+    """
+
+    time: np.ndarray = field(repr=False)
+    tip: np.ndarray = field(repr=False)
+    control: np.ndarray = field(repr=False)
+    position: float
+    applied_position: float
+    gains: tuple[float, float, float]
+    method: str
+    modes: int
+    truncated: bool
+    dt: float
+    gamma: float
+    band: float
+    stability: Stability = field(repr=False)
+    stability_modes: int
+
+    @property
+    def stable(self) -> bool:
+        """Spectral radius < 1: the loop is asymptotically stable."""
+        return self.stability.stable
+
+    @property
+    def spectral_radius(self) -> float:
+        """Of the closed-loop one-step map."""
+        return self.stability.margin
+
+    @property
+    def worst_eigenvalue(self) -> complex:
+        """The multiplier of largest modulus."""
+        return self.stability.worst
+
+    @property
+    def worst_mode(self) -> int:
+        """The bending mode of the worst multiplier (0: a pole of the controller)."""
+        return int(self.stability.worst_mode or 0)
+
+    @property
+    def worst_pole(self) -> complex:
+        """s-plane equivalent log(mu)/dt of the worst multiplier mu, 1/s (aliased)."""
+        return self.stability.equivalent_pole
+
+    @property
+    def peak(self) -> float:
+        """max |y_tip|, m."""
+        return float(np.max(np.abs(self.tip)))
+
+    @property
+    def peak_time(self) -> float:
+        """Time of the peak |y_tip|, s."""
+        return float(self.time[int(np.argmax(np.abs(self.tip)))])
+
+    @property
+    def rms(self) -> float:
+        """RMS of y_tip over the run, m."""
+        return rms(self.tip)
+
+    @property
+    def settling_time(self) -> float | None:
+        """Last exit from the band (None if not stable or not settled), s."""
+        return envelope_settling_time(self.time, self.tip, self.band) if self.stable else None
+
+    @property
+    def settling_time_interpolated(self) -> float | None:
+        """The band crossing interpolated between samples (None if not stable), s."""
+        if not self.stable:
+            return None
+        return envelope_settling_time(self.time, self.tip, self.band, interpolate=True)
+
+    def summary(self) -> dict:
+        """``{"SettlingTime", "RMS", "PeakDisplacement", "stable", "spectral_radius"}``."""
+        return {"SettlingTime": self.settling_time, "RMS": self.rms,
+                "PeakDisplacement": self.peak, "stable": self.stable,
+                "spectral_radius": float(self.spectral_radius)}
+
+    def to_dict(self) -> dict:
+        """The summary plus the interpolated settling time, peak time, worst pole and setup."""
+        pole = self.worst_pole
+        return dict(
+            self.summary(),
+            SettlingTimeInterpolated=self.settling_time_interpolated,
+            PeakTime=self.peak_time,
+            worst_pole=[float(pole.real), float(pole.imag)], worst_mode=self.worst_mode,
+            position=self.position, applied_position=self.applied_position,
+            gains=list(self.gains), method=self.method, modes=self.modes,
+            truncated=self.truncated, dt=self.dt, gamma=self.gamma,
+            stability_modes=self.stability_modes,
+        )
+
+    def plot(self, ax=None, label: str | None = None):
+        """y_tip against time, with the settling band; returns ax."""
+        from ..plot import axes
+
+        ax = axes(ax)
+        label = label or (f"Kp={self.gains[0]:g}, Ki={self.gains[1]:g}, Kd={self.gains[2]:g} "
+                          f"(rho={self.spectral_radius:.4f})")
+        ax.plot(self.time, self.tip, label=label, lw=1.2)
+        limit = self.band * self.peak
+        ax.axhline(limit, color="0.5", lw=0.6, ls=":")
+        ax.axhline(-limit, color="0.5", lw=0.6, ls=":")
+        ax.set(xlabel="t (s)", ylabel="tip displacement y_tip (m)")
+        ax.grid(alpha=0.3)
+        return ax
+
+    def __str__(self) -> str:
+        lines = [f"impulse at the tip, PID {tuple(self.gains)} at Lc = "
+                 f"{self.position * 1e3:g} mm ({self.method})"]
+        lines += [f"  {key:<18} {value}" for key, value in self.summary().items()]
+        if not self.stable:
+            lines.append(f"  UNSTABLE: the discrete loop's spectral radius is "
+                         f"{self.spectral_radius:.6g} > 1, so it never settles")
+        return "\n".join(lines)
+
+
+def _none(value) -> float | None:
+    return None if value is None or not math.isfinite(float(value)) else float(value)
+
+
+@dataclass(frozen=True, eq=False)
+class PlacementSweep:
+    """Figures of the loop for every position of the control force.
+
+    Attributes
+    ----------
+    positions, applied_positions : ndarray, shape (P,)
+        Requested positions and where the force acts, m.
+    settling_time, settling_time_interpolated : ndarray
+        s; NaN where the loop is not stable or not settled.
+    rms, peak : ndarray
+        RMS and peak of y_tip, m.
+    spectral_radius : ndarray
+        Of the closed-loop one-step map.
+    stable : ndarray of bool
+        Spectral radius < 1.
+    worst_mode : ndarray of int
+        The mode of the eigenvalue of largest modulus (see :class:`ImpulseResponse`).
+    gains : (Kp, Ki, Kd)
+    method : str
+    modes : int
+        Modes of the model.
+    truncated : bool
+        Modal-truncation model.
+    dt, gamma, t_end, band : float
+    load : str
+    stability_modes : int
+    seconds : float
+        Wall-clock time of the sweep, s.
+    """
+
+    positions: np.ndarray = field(repr=False)
+    applied_positions: np.ndarray = field(repr=False)
+    settling_time: np.ndarray = field(repr=False)
+    settling_time_interpolated: np.ndarray = field(repr=False)
+    rms: np.ndarray = field(repr=False)
+    peak: np.ndarray = field(repr=False)
+    spectral_radius: np.ndarray = field(repr=False)
+    stable: np.ndarray = field(repr=False)
+    worst_mode: np.ndarray = field(repr=False)
+    gains: tuple[float, float, float]
+    method: str
+    modes: int
+    truncated: bool
+    dt: float
+    gamma: float
+    t_end: float
+    band: float
+    load: str
+    stability_modes: int
+    seconds: float
+
+    def optimum(self, criterion: str = "settling") -> dict | None:
+        """Best stable position for a criterion, None if no position qualifies.
+
+        Parameters
+        ----------
+        criterion : {'settling', 'rms'}
+            Smallest interpolated settling time (ties by RMS), or smallest RMS.
+
+        Returns
+        -------
+        dict or None
+            ``position``, ``applied_position`` (m), ``criterion``, ``value``,
+            ``SettlingTime``, ``SettlingTimeInterpolated``, ``RMS``,
+            ``PeakDisplacement``, ``spectral_radius`` and ``tied``: the positions (m)
+            with the same grid settling time (for 'settling').
+        """
+        if criterion not in CRITERIA:
+            raise ResvibError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
+        if criterion == "settling":
+            key = np.where(self.stable, self.settling_time_interpolated, np.nan)
+        else:
+            key = np.where(self.stable, self.rms, np.nan)
+        if not np.any(np.isfinite(key)):
+            return None
+        best = np.nanmin(key)
+        candidates = np.nonzero(key == best)[0]
+        i = int(candidates[np.argmin(self.rms[candidates])])
+        tied = []
+        if criterion == "settling":
+            grid = self.settling_time[i]
+            tied = [float(x) for x in self.positions[self.stable & (self.settling_time == grid)]]
+        return {
+            "position": float(self.positions[i]),
+            "applied_position": float(self.applied_positions[i]),
+            "criterion": criterion, "value": float(best),
+            "SettlingTime": _none(self.settling_time[i]),
+            "SettlingTimeInterpolated": _none(self.settling_time_interpolated[i]),
+            "RMS": float(self.rms[i]), "PeakDisplacement": float(self.peak[i]),
+            "spectral_radius": float(self.spectral_radius[i]), "tied": tied,
+        }
+
+    def stable_ranges(self) -> list[tuple[float, float]]:
+        """Runs of consecutive stable positions as (first, last), m."""
+        ranges, start = [], None
+        for i, ok in enumerate(self.stable):
+            if ok and start is None:
+                start = i
+            if start is not None and (not ok or i == self.stable.size - 1):
+                end = i if ok else i - 1
+                ranges.append((float(self.positions[start]), float(self.positions[end])))
+                start = None
+        return ranges
+
+    def rows(self) -> list[dict]:
+        """One dict per position with the :data:`CSV_COLUMNS` keys (None for NaN)."""
+        return [
+            {"position": float(self.positions[i]),
+             "applied_position": float(self.applied_positions[i]),
+             "SettlingTime": _none(self.settling_time[i]),
+             "SettlingTimeInterpolated": _none(self.settling_time_interpolated[i]),
+             "RMS": float(self.rms[i]), "PeakDisplacement": float(self.peak[i]),
+             "stable": bool(self.stable[i]),
+             "spectral_radius": float(self.spectral_radius[i]),
+             "worst_mode": int(self.worst_mode[i])}
+            for i in range(self.positions.size)
+        ]
+
+    def to_dict(self) -> dict:
+        """``resvib place --json``: setup, optima, stable ranges and the rows."""
+        return {
+            "gains": list(self.gains), "method": self.method, "modes": self.modes,
+            "truncated": self.truncated, "dt": self.dt, "gamma": self.gamma,
+            "t_end": self.t_end, "band": self.band, "load": self.load,
+            "stability_modes": self.stability_modes,
+            "optimum_settling": self.optimum("settling"), "optimum_rms": self.optimum("rms"),
+            "stable_ranges": [list(r) for r in self.stable_ranges()],
+            "stable_count": int(np.count_nonzero(self.stable)),
+            "rows": self.rows(), "seconds": self.seconds,
+        }
+
+    def plot(self, axes=None, title: str = ""):
+        """Settling time, RMS and spectral radius against the position (three axes)."""
+        from .. import plot
+
+        if axes is None:
+            _, axes = plot.plt.subplots(3, 1, figsize=(7.0, 7.2), sharex=True)
+        x = 1e3 * self.positions
+        axes[0].plot(x, self.settling_time, ".", ms=2, label="grid")
+        axes[0].plot(x, self.settling_time_interpolated, lw=0.8, label="interpolated")
+        best = self.optimum("settling")
+        if best is not None:
+            axes[0].plot(1e3 * best["position"], best["value"], "r*", ms=9,
+                         label=f"optimum {1e3 * best['position']:.1f} mm, "
+                               f"{best['value']:.3f} s")
+        axes[0].set_ylabel("settling time (s)")
+        axes[0].legend(fontsize=8)
+        axes[1].semilogy(x, np.where(self.stable, self.rms, np.nan), lw=0.9, label="stable")
+        axes[1].semilogy(x[~self.stable], self.rms[~self.stable], "x", color="0.6", ms=3,
+                         label="not stable (run of t_end)")
+        axes[1].set_ylabel("RMS of y_tip (m)")
+        axes[1].legend(fontsize=8)
+        axes[2].plot(x, self.spectral_radius, lw=0.9)
+        axes[2].axhline(1.0, color="r", lw=0.6)
+        axes[2].set_ylabel("spectral radius")
+        axes[2].set_xlabel("position of the control force L_c (mm)")
+        for ax in axes:
+            ax.grid(alpha=0.3)
+        axes[0].set_title(title or (
+            f"{self.method}, {'modes=' + str(self.modes) if self.truncated else 'full model'}, "
+            f"dt={self.dt:g} s, gamma={self.gamma:g}"))
+        return axes
+
+    def __str__(self) -> str:
+        lines = []
+        for criterion in CRITERIA:
+            best = self.optimum(criterion)
+            lines.append(f"optimum for {criterion}: " + (
+                "no stable position" if best is None
+                else ", ".join(f"{k} {v}" for k, v in best.items())))
+        lines.append(f"stable ranges (m): {self.stable_ranges()}")
+        return "\n".join(lines)
+
+
+# ================================================================== the loops
+def _setup(beam, gains, method, modes, dt, gamma, t_end, impulse, load, band, stability_modes,
+           damping_ratio):
+    law = as_pid(gains)
+    if method not in METHODS:
+        raise ResvibError(f"method = {method!r}: must be one of {', '.join(METHODS)}")
+    dt = check_positive("dt", dt)
+    gamma = check_nonnegative("gamma", gamma)
+    t_end = check_positive("t_end", t_end)
+    steps = int(math.floor(t_end / dt + 1e-9))
+    if steps < 2:
+        raise ResvibError(f"t_end = {t_end!r}: must be at least two steps of dt = {dt} s")
+    impulse = check_finite("impulse", impulse)
+    band = check_positive("band", band)
+    if band >= 1.0:
+        raise ResvibError(f"band = {band!r}: must be a fraction of the peak, 0 < band < 1")
+    if stability_modes is not None and (
+            isinstance(stability_modes, bool)
+            or not isinstance(stability_modes, (int, np.integer)) or stability_modes < 1):
+        raise ResvibError(
+            f"stability_modes = {stability_modes!r}: must be None (all) or an integer >= 1")
+    plant = beam_plant(beam, modes, damping_ratio)
+    return law, dt, gamma, steps, impulse, band, plant
+
+
+def _loop(plant, law, rows, method, dt, gamma) -> SampledLoop:
+    return SampledLoop(plant, law, dt, actuator_loads=rows, sensor="tip_y", scheme=method,
+                       gamma=gamma, input_derivatives=False, disturbance="F_tip")
+
+
+def _pulse(steps: int, impulse: float) -> np.ndarray:
+    samples = np.zeros(steps + 1)
+    samples[1] = impulse
+    return samples
+
+
+def impulse_response(
+    beam,
+    gains: Sequence[float],
+    at: float,
+    *,
+    method: str = "newmark",
+    modes: int | None = None,
+    dt: float = 0.02,
+    gamma: float = 0.0,
+    t_end: float = 3.0,
+    impulse: float = 1.0,
+    load: str = "consistent",
+    band: float = 0.02,
+    stability_modes: int | None = STABILITY_MODES,
+    damping_ratio: float | None = None,
+) -> ImpulseResponse:
+    """Tip response to a one-sample tip pulse with the PID force at ``at`` (Figure 2.24).
+
+    Parameters
+    ----------
+    beam : Beam
+        The beam (its C as modal damping; the thesis' is undamped, C = 0).
+    gains : (Kp, Ki, Kd)
+        PID gains, N/m, N/(m s), N s/m. (0, 0, 0) is control off.
+    at : float
+        Position of the control force, m from the root, 0 < at <= L.
+    method : {'newmark', 'exact'}
+        Newmark's method, or the exact solution of the same sampled loop.
+    modes : int, optional
+        Modal truncation to the lowest ``modes`` bending modes; None (default) is the
+        full FE model.
+    dt : float
+        Sample and integration step, s (default 0.02 s: a 50 Hz controller).
+    gamma : float
+        Newmark decay factor >= 0 (0: average acceleration, no algorithmic damping).
+    t_end : float
+        Length of the run, s.
+    impulse : float
+        The tip force sample at t = dt, N (zero at every other sample).
+    load : {'consistent', 'node'}
+        How the point force enters the FE model (see :meth:`Beam.load_vectors`).
+    band : float
+        Settling band as a fraction of the peak |y_tip|.
+    stability_modes : int, optional
+        Modes in the eigenvalue problem of the stability check; None uses all.
+    damping_ratio : float, optional
+        Uniform modal damping ratio instead of the beam's C.
+
+    Returns
+    -------
+    ImpulseResponse
+
+    Raises
+    ------
+    ResvibError
+        For bad gains, a position off the beam, an unknown method or load, or bad
+        step, decay factor, run length, band or mode counts.
+    """
+    law, dt, gamma, steps, impulse, band, plant = _setup(
+        beam, gains, method, modes, dt, gamma, t_end, impulse, load, band, stability_modes,
+        damping_ratio)
+    rows = beam.load_vectors(at, load, "at") @ _shapes(beam, modes)
+    loop = _loop(plant, law, rows, method, dt, gamma)
+    time, y, u = loop.histories(steps * dt, output="tip_y", reference=0.0,
+                                disturbance=_pulse(steps, impulse))
+    verdict = loop.stability(stability_modes)
+    position = float(beam.check_positions(at, "at")[0])
+    kept = plant.n_dof if stability_modes is None else min(int(stability_modes), plant.n_dof)
+    return ImpulseResponse(
+        time=time, tip=y[0], control=u[0], position=position,
+        applied_position=float(beam.applied_positions(position, load)[0]), gains=law.gains,
+        method=method, modes=plant.n_dof, truncated=plant.n_dof < beam.bending_model().n_dof,
+        dt=dt, gamma=gamma, band=band, stability=verdict, stability_modes=kept,
+    )
+
+
+def _figures(time, y, stable, band):
+    """(grid t_s, interpolated t_s, RMS, peak) arrays for the rows of y."""
+    count = y.shape[0]
+    ts, tsi = np.full(count, np.nan), np.full(count, np.nan)
+    for i in range(count):
+        if stable[i]:
+            a = envelope_settling_time(time, y[i], band)
+            b = envelope_settling_time(time, y[i], band, interpolate=True)
+            ts[i] = np.nan if a is None else a
+            tsi[i] = np.nan if b is None else b
+    return ts, tsi, np.sqrt(np.mean(y**2, axis=1)), np.max(np.abs(y), axis=1)
+
+
+def placement_sweep(
+    beam,
+    gains: Sequence[float],
+    positions,
+    *,
+    method: str = "newmark",
+    modes: int | None = None,
+    dt: float = 0.02,
+    gamma: float = 0.0,
+    t_end: float = 3.0,
+    impulse: float = 1.0,
+    load: str = "consistent",
+    band: float = 0.02,
+    stability_modes: int | None = STABILITY_MODES,
+    damping_ratio: float | None = None,
+    chunk: int = 128,
+) -> PlacementSweep:
+    """Settling time, RMS, peak and stability for every position of the control force.
+
+    The FE model is built and decomposed once; the positions are stepped together.
+
+    Parameters
+    ----------
+    beam, gains, method, modes, dt, gamma, t_end, impulse, load, band, stability_modes,
+    damping_ratio
+        See :func:`impulse_response`.
+    positions : sequence of float
+        Positions of the control force, m (0 < x <= L).
+    chunk : int
+        Positions stepped together (memory: about 5 chunk x modes floats).
+
+    Returns
+    -------
+    PlacementSweep
+    """
+    started = _time.perf_counter()
+    law, dt, gamma, steps, impulse, band, plant = _setup(
+        beam, gains, method, modes, dt, gamma, t_end, impulse, load, band, stability_modes,
+        damping_ratio)
+    if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
+        raise ResvibError(f"chunk = {chunk!r}: must be an integer >= 1")
+    x = beam.check_positions(positions, "positions")
+    if x.size == 0:
+        raise ResvibError("positions = []: give at least one position")
+    rows = beam.load_vectors(x, load, "positions") @ _shapes(beam, modes)
+    pulse = _pulse(steps, impulse)
+    verdicts = _loop(plant, law, rows, method, dt, gamma).stability(stability_modes)
+    verdicts = verdicts if isinstance(verdicts, list) else [verdicts]
+    radius = np.array([v.margin for v in verdicts])
+    stable = np.array([v.stable for v in verdicts])
+    worst_mode = np.array([int(v.worst_mode or 0) for v in verdicts])
+    parts = []
+    for start in range(0, x.size, int(chunk)):
+        loop = _loop(plant, law, rows[start: start + chunk], method, dt, gamma)
+        time, y, _ = loop.histories(steps * dt, output="tip_y", reference=0.0,
+                                    disturbance=pulse)
+        parts.append(_figures(time, y, stable[start: start + chunk], band))
+    ts, tsi, rms_values, peak = (np.concatenate([p[i] for p in parts]) for i in range(4))
+    kept = plant.n_dof if stability_modes is None else min(int(stability_modes), plant.n_dof)
+    return PlacementSweep(
+        positions=x, applied_positions=beam.applied_positions(x, load), settling_time=ts,
+        settling_time_interpolated=tsi, rms=rms_values, peak=peak, spectral_radius=radius,
+        stable=stable, worst_mode=worst_mode, gains=law.gains, method=method,
+        modes=plant.n_dof, truncated=plant.n_dof < beam.bending_model().n_dof, dt=dt,
+        gamma=gamma, t_end=steps * dt, band=band, load=load, stability_modes=kept,
+        seconds=_time.perf_counter() - started,
+    )
+
+
+# ============================================================== optimisation
+@dataclass(frozen=True)
+class PlacementOptimum:
+    """Result of :func:`optimise_placement`.
+
+    Attributes
+    ----------
+    position : float
+        Optimal position of the control force, m.
+    gains : (Kp, Ki, Kd)
+        The gains (optimised too if asked), N/m, N/(m s), N s/m.
+    criterion : str
+        ``settling`` (interpolated settling time, s) or ``rms`` (m).
+    value : float
+        The criterion at the optimum.
+    figures : dict
+        :meth:`ImpulseResponse.to_dict` at the optimum.
+    grid_position, grid_value : float
+        The best grid point that bracketed the search, m and criterion units.
+    bracket : (float, float)
+        Interval of the continuous search, m.
+    evaluations : int
+        Loop evaluations of the continuous search.
+    seconds : float
+        Wall-clock time, s.
+    """
+
+    position: float
+    gains: tuple[float, float, float]
+    criterion: str
+    value: float
+    figures: dict
+    grid_position: float
+    grid_value: float
+    bracket: tuple[float, float]
+    evaluations: int
+    seconds: float
+
+    def to_dict(self) -> dict:
+        """JSON-ready form."""
+        return {"position": self.position, "gains": list(self.gains),
+                "criterion": self.criterion, "value": self.value, "figures": self.figures,
+                "grid_position": self.grid_position, "grid_value": self.grid_value,
+                "bracket": list(self.bracket), "evaluations": self.evaluations,
+                "seconds": self.seconds}
+
+    def __str__(self) -> str:
+        return (f"best position {1e3 * self.position:.3f} mm for {self.criterion}: "
+                f"{self.value:.6g} ({self.evaluations} evaluations, {self.seconds:.2f} s)")
+
+
+def optimise_placement(
+    beam,
+    gains: Sequence[float],
+    *,
+    criterion: str = "settling",
+    bounds: tuple[float, float] | None = None,
+    grid: int = 64,
+    sweep: PlacementSweep | None = None,
+    vary_gains: bool = False,
+    gain_bounds: Sequence[tuple[float, float]] | None = None,
+    tolerance: float = 1e-5,
+    **options,
+) -> PlacementOptimum:
+    """Continuous optimisation of the control-force position (and optionally the gains).
+
+    A grid (``sweep``, or ``grid`` equally spaced positions over ``bounds``) brackets the
+    best stable position; ``scipy.optimize.minimize_scalar`` (bounded Brent) then refines
+    it between the neighbouring grid points, with consistent nodal loads so that the
+    criterion is continuous in x. With ``vary_gains`` Nelder-Mead then moves (x, Kp, Ki,
+    Kd) together within ``bounds`` and ``gain_bounds``. Unstable or unsettled points are
+    penalised above every feasible value, so the result is always stable; it is never
+    worse than the best grid point.
+
+    Parameters
+    ----------
+    beam : Beam
+        The beam.
+    gains : (Kp, Ki, Kd)
+        Gains (the start when ``vary_gains``), N/m, N/(m s), N s/m.
+    criterion : {'settling', 'rms'}
+        Interpolated settling time (s) or RMS of y_tip (m).
+    bounds : (float, float), optional
+        Search interval, m; default (L/grid, L).
+    grid : int
+        Grid points when no ``sweep`` is given (>= 3).
+    sweep : PlacementSweep, optional
+        A sweep to bracket from (its gains and setup should match ``options``).
+    vary_gains : bool
+        Optimise the gains too.
+    gain_bounds : three (low, high) pairs, optional
+        Gain box for ``vary_gains``; default (0, 4 |g| + 1) each.
+    tolerance : float
+        Position tolerance of the bounded search, m.
+    **options
+        ``method``, ``modes``, ``dt``, ``gamma``, ``t_end``, ``impulse``, ``band``,
+        ``stability_modes``, ``damping_ratio`` of :func:`impulse_response` (``load`` is
+        ``consistent``).
+
+    Returns
+    -------
+    PlacementOptimum
+
+    Raises
+    ------
+    ResvibError
+        For a bad criterion, bounds or grid, or when no grid point is stable.
+    """
+    import scipy.optimize
+
+    started = _time.perf_counter()
+    if criterion not in CRITERIA:
+        raise ResvibError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
+    if "load" in options:
+        raise ResvibError("load: optimise_placement uses consistent loads (continuous in x)")
+    gains = as_pid(gains).gains
+    length = beam.length
+    if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 3:
+        raise ResvibError(f"grid = {grid!r}: must be an integer >= 3")
+    if bounds is None:
+        bounds = (length / grid, length)
+    try:
+        lo, hi = (float(b) for b in bounds)
+    except (TypeError, ValueError):
+        raise ResvibError(f"bounds = {bounds!r}: must be (low, high) in m") from None
+    if not (0.0 < lo < hi <= length * (1 + 1e-9)):
+        raise ResvibError(f"bounds = {bounds!r}: must satisfy 0 < low < high <= L = {length} m")
+    tolerance = check_positive("tolerance", tolerance)
+    if sweep is None:
+        sweep = placement_sweep(beam, gains, np.linspace(lo, hi, int(grid)), **options)
+    key = sweep.settling_time_interpolated if criterion == "settling" else sweep.rms
+    key = np.where(sweep.stable & (sweep.positions >= lo) & (sweep.positions <= hi), key, np.nan)
+    if not np.any(np.isfinite(key)):
+        raise ResvibError(
+            f"bounds = ({lo}, {hi}): no grid position gives a stable, settled loop with "
+            f"gains {list(gains)}"
+        )
+    i = int(np.nanargmin(key))
+    penalty = 10.0 * float(np.nanmax(key)) + 1.0
+    evaluations = 0
+
+    def evaluate(x: float, g) -> tuple[float, ImpulseResponse]:
+        nonlocal evaluations
+        evaluations += 1
+        response = impulse_response(beam, g, x, load="consistent", **options)
+        value = (response.settling_time_interpolated if criterion == "settling"
+                 else response.rms)
+        if not response.stable or value is None:
+            return penalty + response.spectral_radius, response
+        return float(value), response
+
+    left = float(sweep.positions[max(i - 1, 0)])
+    right = float(sweep.positions[min(i + 1, sweep.positions.size - 1)])
+    left, right = max(left, lo), min(right, hi)
+    best_x, best_g = float(sweep.positions[i]), gains
+    best_value, best_response = evaluate(best_x, gains)
+    if right > left:
+        found = scipy.optimize.minimize_scalar(
+            lambda x: evaluate(float(x), gains)[0], bounds=(left, right), method="bounded",
+            options={"xatol": tolerance})
+        value, response = evaluate(float(found.x), gains)
+        if value < best_value:
+            best_x, best_value, best_response = float(found.x), value, response
+    if vary_gains:
+        if gain_bounds is None:
+            gain_bounds = [(0.0, 4.0 * abs(g) + 1.0) for g in gains]
+        box = [(lo, hi)] + [tuple(float(v) for v in pair) for pair in gain_bounds]
+        if len(box) != 4 or any(len(pair) != 2 or pair[1] <= pair[0] for pair in box):
+            raise ResvibError(f"gain_bounds = {gain_bounds!r}: must be three (low, high) pairs")
+        start = np.array([best_x, *best_g], dtype=float)
+        found = scipy.optimize.minimize(
+            lambda v: evaluate(float(v[0]), tuple(v[1:]))[0], start, method="Nelder-Mead",
+            bounds=box, options={"maxfev": 300, "xatol": tolerance, "fatol": 1e-6})
+        value, response = evaluate(float(found.x[0]), tuple(found.x[1:]))
+        if value < best_value:
+            best_x, best_g, best_value, best_response = (
+                float(found.x[0]), tuple(float(v) for v in found.x[1:]), value, response)
+    if not best_response.stable:
+        raise ResvibError("optimise_placement: no stable optimum found")
+    return PlacementOptimum(
+        position=best_x, gains=tuple(best_g), criterion=criterion, value=best_value,
+        figures=best_response.to_dict(), grid_position=float(sweep.positions[i]),
+        grid_value=float(key[i]), bracket=(left, right), evaluations=evaluations,
+        seconds=_time.perf_counter() - started,
+    )
+

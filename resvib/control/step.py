@@ -1,0 +1,192 @@
+"""Unit-step response of a PID loop, analytic or as the sampled scheme runs, as one result.
+
+:func:`step_response` returns a :class:`StepResult`: the response samples, the step
+figures (:class:`~resvib.metrics.StepMetrics`, python-control's ``step_info`` names, or
+the thesis' conventions that reproduce Tables 2.4-2.5), the continuous verdict and, for
+the sampled scheme, the discrete one. A loop that is not stable is not run: its figures
+would be garbage. This room imports the continuous and sampled loops and the metrics.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ResvibError, check_positive
+from ..metrics import StepMetrics, step_metrics
+from ..model import as_model
+from .continuous import analytic_step, pid_loop
+from .loop import SampledLoop, default_dt
+from .pid import PID, as_pid
+from .stability import Stability
+
+__all__ = ["METHODS", "StepResult", "step_response"]
+
+#: How the step response is computed.
+METHODS = ("analytic", "newmark")
+
+_FIGURES = ("SettlingTime", "SteadyStateError", "RMS", "Overshoot", "RiseTime", "PeakTime")
+
+
+def _pairs(values: np.ndarray) -> list[list[float]]:
+    order = np.lexsort((values.imag, values.real))
+    return [[float(values[i].real), float(values[i].imag)] for i in order]
+
+
+@dataclass(frozen=True, eq=False)
+class StepResult:
+    """Unit-step response of a PID loop.
+
+    Attributes
+    ----------
+    method : {"analytic", "newmark"}
+        python-control step response of the continuous loop, or the sampled scheme.
+    law : PID
+        The control law.
+    conventions : str
+        Metric conventions (``python-control`` or ``thesis``).
+    time, output : ndarray or None
+        The response (s, output units); None when the loop is not stable (not run).
+    metrics : StepMetrics or None
+        The step figures; None when not stable.
+    continuous : Stability
+        Verdict on the continuous closed loop.
+    discrete : Stability or None
+        Verdict on the sampled scheme's one-step map (newmark).
+    output_name : str
+        The judged output.
+    """
+
+    method: str
+    law: PID
+    conventions: str
+    time: np.ndarray | None = field(repr=False)
+    output: np.ndarray | None = field(repr=False)
+    metrics: StepMetrics | None
+    continuous: Stability = field(repr=False)
+    discrete: Stability | None = field(default=None, repr=False)
+    output_name: str = ""
+
+    @property
+    def stable(self) -> bool:
+        """The continuous loop and, for the sampled scheme, its one-step map are stable."""
+        return self.continuous.stable and (self.discrete is None or self.discrete.stable)
+
+    def to_dict(self) -> dict:
+        """The ``resvib step --json`` schema.
+
+        ``SettlingTime``, ``SteadyStateError``, ``RMS``, ``Overshoot``, ``RiseTime``,
+        ``PeakTime`` (None where undefined, all None when not stable), ``stable``,
+        ``poles`` ([[re, im], ...] of the continuous loop, 1/s), ``worst_pole`` ([re, im],
+        1/s: the continuous pole of largest real part; for Newmark the s-plane equivalent
+        log(mu)/dt of the discrete map's eigenvalue mu of largest modulus, i.e. of what
+        really runs), ``SteadyStateValue`` and, for Newmark, ``spectral_radius`` (|mu|).
+        """
+        figures = self.metrics.to_dict() if self.metrics is not None else {}
+        out = {key: figures.get(key) for key in _FIGURES}
+        worst = self.continuous.worst if self.discrete is None else \
+            self.discrete.equivalent_pole
+        out |= {"stable": self.stable, "poles": _pairs(self.continuous.eigenvalues),
+                "worst_pole": [float(worst.real), float(worst.imag)],
+                "SteadyStateValue": figures.get("SteadyStateValue")}
+        if self.discrete is not None:
+            out["spectral_radius"] = self.discrete.margin
+        return out
+
+    def plot(self, ax=None, label: str | None = None):
+        """The step response with the reference; returns ax."""
+        from ..plot import axes
+
+        ax = axes(ax)
+        if self.time is None:
+            raise ResvibError("step: the loop is not stable, so it was not run")
+        ax.plot(self.time, self.output, lw=1, label=label or f"{self.method} ({self.law})")
+        ax.axhline(1.0, color="k", lw=0.6, ls="--", label="reference")
+        ax.set(xlabel="time (s)", ylabel=f"{self.output_name} (m)")
+        ax.grid(True, alpha=0.3)
+        return ax
+
+    def __str__(self) -> str:
+        lines = [f"unit step of the PID loop {self.law.label()} ({self.method}, "
+                 f"{self.conventions} conventions)"]
+        for key, value in self.to_dict().items():
+            if key != "poles":
+                lines.append(f"  {key:<18} {value}")
+        poles = self.to_dict()["poles"]
+        worst = max(poles, key=lambda p: p[0]) if poles else None
+        lines.append(f"  {'poles':<18} {len(poles)}, slowest {worst}")
+        if not self.stable:
+            radius = None if self.discrete is None else self.discrete.margin
+            lines.append("  UNSTABLE: no step metrics" + (
+                f" (the discrete loop's spectral radius is {radius:.6g} > 1)" if radius else ""))
+        return "\n".join(lines)
+
+
+def step_response(system, law, *, method: str = "analytic", t_end: float = 60.0,
+                  dt: float | None = None, sensor: str | Sequence[float] = "average",
+                  actuator: str | None = None, output: str | None = None, gamma: float = 0.0,
+                  input_derivatives: bool = True, conventions: str = "python-control"
+                  ) -> StepResult:
+    """Unit-step response and figures of the PID loop.
+
+    Parameters
+    ----------
+    system : LinearModel or a system with linear_model()
+        The plant (a Chain's symbolic closed loop is used by the analytic method).
+    law : PID or (Kp, Ki, Kd)
+        The gains.
+    method : {"analytic", "newmark"}
+        python-control step response of the continuous loop, or the sampled Newmark
+        scheme (unit-area pulse of 4 steps as the step).
+    t_end : float
+        Run length, s.
+    dt : float, optional
+        Sample step (analytic, default 1 ms) or Newmark step (default
+        :func:`~resvib.control.loop.default_dt`), s.
+    sensor, actuator, output
+        The sensed signal, the driven input and the judged output.
+    gamma : float
+        Newmark decay factor.
+    input_derivatives : bool
+        The actuator acts through all its input matrices (True) or B0 only.
+    conventions : {"python-control", "thesis"}
+        Metric definitions (:data:`resvib.metrics.CONVENTIONS`).
+
+    Returns
+    -------
+    StepResult
+    """
+    law = as_pid(law)
+    if method not in METHODS:
+        raise ResvibError(f"method = {method!r}: must be one of {', '.join(METHODS)}")
+    t_end = check_positive("t_end", t_end)
+    model = as_model(system)
+    loop = pid_loop(model, law, sensor=sensor, actuator=actuator, output=output,
+                    input_derivatives=input_derivatives)
+    discrete = None
+    times = y = None
+    if method == "analytic":
+        step = analytic_step(system, law, t_end=t_end,
+                             dt=1e-3 if dt is None else check_positive("dt", dt),
+                             sensor=sensor, actuator=actuator, output=output,
+                             input_derivatives=input_derivatives)
+        times, y = step.time, step.output
+    else:
+        sampled = SampledLoop(model, law, default_dt(model) if dt is None else dt,
+                              actuator=actuator, sensor=sensor, gamma=gamma,
+                              input_derivatives=input_derivatives)
+        discrete = sampled.stability()
+        if loop.stability.stable and discrete.stable:
+            response = sampled.run(t_end)
+            times, y = response.time, response.output(output)
+    metrics = None
+    if loop.stability.stable and (discrete is None or discrete.stable):
+        import control
+
+        final = float(np.real(np.asarray(control.dcgain(loop.to_statespace())).reshape(-1)[0]))
+        metrics = step_metrics(times, y, conventions=conventions, final_value=final,
+                               stable=True)
+    return StepResult(method, law, conventions, times, y, metrics, loop.stability, discrete,
+                      list(loop.rows)[0])
