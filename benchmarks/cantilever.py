@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 from resvib import Beam
+from resvib.control import impulse
 from resvib.control import placement as cv
 
 __all__ = ["main", "rebuild_per_point", "BEAM", "GAINS", "POSITIONS", "SUBSET"]
@@ -32,7 +33,7 @@ SUBSET = (0.05, 0.168, 0.197, 0.3)
 OPTIONS = {"method": "newmark", "dt": 0.02, "gamma": 0.0185, "t_end": 3.0, "load": "node"}
 
 
-def rebuild_per_point(positions) -> tuple[list[cv.ImpulseResponse], list[float]]:
+def rebuild_per_point(positions) -> tuple[list[impulse.ImpulseResponse], list[float]]:
     """The naive sweep: a new FE model (node and input at L_c) and its modes for each point.
 
     Returns the responses and the wall-clock time of each point, s.
@@ -42,7 +43,7 @@ def rebuild_per_point(positions) -> tuple[list[cv.ImpulseResponse], list[float]]
         started = time.perf_counter()
         beam = Beam(BEAM.youngs_modulus, BEAM.density, BEAM.length, BEAM.width,
                     BEAM.thickness, BEAM.elements, forces={"F_c": float(x)})
-        out.append(cv.impulse_response(beam, GAINS, float(x), **OPTIONS))
+        out.append(impulse.impulse_response(beam, GAINS, float(x), **OPTIONS))
         seconds.append(time.perf_counter() - started)
     return out, seconds
 
@@ -51,7 +52,7 @@ def main() -> None:
     """Time the sweep against the per-point rebuild and print the ratio."""
     cores = os.cpu_count()
     started = time.perf_counter()
-    plant = cv.beam_plant(BEAM)
+    plant = impulse.beam_plant(BEAM)
     built = time.perf_counter() - started
     sweep = cv.placement_sweep(BEAM, GAINS, POSITIONS, **OPTIONS)
     total = time.perf_counter() - started
@@ -69,7 +70,7 @@ def main() -> None:
     checks = []
     for x in (0.197, 0.3):  # stable (integral pole) and unstable (closed-loop mode pair)
         started = time.perf_counter()
-        dense = cv.impulse_response(BEAM, GAINS, x, stability_modes=None, **OPTIONS)
+        dense = impulse.impulse_response(BEAM, GAINS, x, stability_modes=None, **OPTIONS)
         k = int(np.argmin(np.abs(POSITIONS - x)))
         checks.append((x, sweep.spectral_radius[k], dense.spectral_radius,
                        time.perf_counter() - started))

@@ -68,10 +68,10 @@ def bench_steel_link() -> None:
 
 def bench_composite_tables() -> None:
     """Tables 3.4-3.8 by the closed form against time stepping each move (1 ms)."""
-    from resvib.thesis import link_results, published_link, reproduce
+    from resvib.thesis import composite_results, published_link, reproduce
 
     def candidate():
-        link_results.composite_link.cache_clear()
+        composite_results.composite_link.cache_clear()
         return [reproduce.run(f"table-3.{k}") for k in range(4, 9)]
 
     t_closed, reproductions = best_of(candidate, 2)
@@ -83,7 +83,7 @@ def bench_composite_tables() -> None:
         for layup, rows in layups.items():
             moves += 3 * len(rows)  # own timing, experimental timing, measured-f1 model
             if table_id == "table-3.4":  # a triangular and a trapezoidal move per lay-up
-                link = link_results.composite_link(layup, "simulation")
+                link = composite_results.composite_link(layup, "simulation")
                 sample += [(link, angle, rows[0][0]), (link, angle, rows[7][0])]
 
     def stepping():

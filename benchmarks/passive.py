@@ -10,7 +10,7 @@ import scipy.integrate
 
 from resvib import Chain
 from resvib.design import sweep, sweep_histories
-from resvib.motion import profile_from_notation
+from resvib.notation import profile_from_notation
 from resvib.signals import forcing, input_signals
 from resvib.solvers import simulate
 

@@ -12,7 +12,8 @@ files (:mod:`resvib.io`).
 
 from .design import move, sweep
 from .errors import ResvibError
-from .model import LinearModel, ModalResult, coordinate_weights
+from .model import LinearModel, coordinate_weights
+from .modes import ModalResult
 from .response import Response
 from .solvers import simulate
 from .systems.beam import Beam, BeamMass, BeamSpring

@@ -150,8 +150,9 @@ def _cmd_move(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from .design import parse_range, sweep
+    from .design import sweep
     from .io import load_system, write_csv
+    from .notation import parse_range
 
     system = load_system(args.model)
     travel = _travel(system, args)
@@ -269,8 +270,8 @@ def _cmd_impulse(args) -> int:
 
 def _cmd_place(args) -> int:
     from .control.placement import CSV_COLUMNS, placement_sweep
-    from .design import parse_grid
     from .io import write_csv
+    from .notation import parse_grid
 
     beam, law = _beam(args), _gains(args.pid)
     positions = parse_grid(args.range, "range", "start:stop:count, e.g. 0.001:0.504:504",

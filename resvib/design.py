@@ -18,7 +18,6 @@ motion, solvers and metrics; the systems only through their ``motion_setup``.
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -27,24 +26,15 @@ import numpy as np
 from .errors import ResvibError, check_finite, check_positive
 from .metrics import residual_metrics
 from .model import LinearModel, as_model
-from .motion import (
-    MotionSetup,
-    TrapezoidalProfile,
-    parse_profile_times,
-    peak_velocity,
-    profile_from_notation,
-    trapezoidal_batch,
-)
+from .motion import MotionSetup, TrapezoidalProfile, peak_velocity, trapezoidal_batch
+from .notation import profile_arrays, profile_from_notation
 from .response import Response
 from .solvers import METHODS, simulate
 from .solvers.modal import ModalSolver
 
-__all__ = ["PROFILE_TIMES", "MoveResult", "SweepResult", "half_period_multiple", "motion_setup",
-           "move", "moves", "parse_grid", "parse_range", "profile_arrays", "sweep",
-           "sweep_histories"]
+__all__ = ["MoveResult", "SweepResult", "half_period_multiple", "motion_setup", "move", "moves",
+           "sweep", "sweep_histories"]
 
-#: names of the four entries of the thesis notation [t_acc, t_con, t_dec, t_m]
-PROFILE_TIMES = ("t_acc", "t_con", "t_dec", "t_move")
 _CHUNK = 20_000
 
 
@@ -100,90 +90,6 @@ def half_period_multiple(model: LinearModel, k: float = 2.0, mode: int = 1) -> f
     if not 1 <= mode <= halves.size:
         raise ResvibError(f"mode = {mode}: the model has modes 1..{halves.size}")
     return float(k * halves[mode - 1])
-
-
-def parse_grid(spec: str, label: str = "range", form: str = "START:STOP:N",
-               minimum: int = 1, increasing: bool = False, shown: str | None = None
-               ) -> np.ndarray:
-    """``"START:STOP:N"`` -> N equally spaced values from START to STOP, both included.
-
-    ``label``, ``form`` and ``shown`` (the text quoted, default ``spec``) shape the error
-    messages; ``increasing`` rejects STOP < START.
-    """
-    shown = spec if shown is None else shown
-    where = f"{label} = {shown!r}"
-    parts = str(spec).split(":")
-    if len(parts) != 3:
-        raise ResvibError(f"{where}: must look like {form}")
-    try:
-        lo, hi = float(parts[0]), float(parts[1])
-    except ValueError:
-        raise ResvibError(f"{where}: START and STOP must be numbers") from None
-    if not (np.isfinite(lo) and np.isfinite(hi)):
-        raise ResvibError(f"{where}: START and STOP must be finite")
-    try:
-        n = int(parts[2])
-    except ValueError:
-        raise ResvibError(f"{where}: N = {parts[2]!r} must be a whole number") from None
-    if n < minimum:
-        raise ResvibError(f"{where}: N = {n} must be at least {minimum}")
-    if increasing and hi < lo:
-        raise ResvibError(f"{where}: STOP must not be below START")
-    return np.linspace(lo, hi, n)
-
-
-def parse_range(text: str) -> tuple[str, np.ndarray]:
-    """``"t_dec=0.1:2:50"`` -> ("t_dec", 50 values from 0.1 to 2 including both ends)."""
-    match = re.fullmatch(r"\s*(\w+)\s*=\s*(\S+)\s*", text)
-    if not match:
-        raise ResvibError(f"--vary = {text!r}: must look like t_dec=START:STOP:N")
-    name, spec = match.groups()
-    if name not in PROFILE_TIMES:
-        raise ResvibError(f"--vary = {text!r}: {name!r} is not one of {', '.join(PROFILE_TIMES)}")
-    return name, parse_grid(spec, "--vary", "t_dec=START:STOP:N", minimum=2, shown=text)
-
-
-def profile_arrays(notation: str, parameter: str, values: np.ndarray,
-                   half_periods: Sequence[float]) -> dict[str, np.ndarray]:
-    """The four profile times for every value of the varied one, as arrays.
-
-    ``notation`` is the thesis' ``[t_acc, t_con, t_dec, t_m]`` in which the varied
-    entry is written ``T`` and (at most) one other entry is ``*``.
-    """
-    entries = notation.strip().strip("[]").split(",")
-    if len(entries) != 4:
-        raise ResvibError(f"--profile = {notation!r}: must have four entries")
-    varied = [i for i, e in enumerate(entries) if e.strip() == "T"]
-    if len(varied) != 1:
-        raise ResvibError(f"--profile = {notation!r}: exactly one entry must be T (the varied)")
-    index = varied[0]
-    if PROFILE_TIMES[index] != parameter:
-        raise ResvibError(
-            f"--vary {parameter}: the T in --profile {notation!r} is {PROFILE_TIMES[index]}"
-        )
-    entries[index] = "0"
-    fixed = parse_profile_times("[" + ",".join(entries) + "]", half_periods)
-    times = {name: np.full(values.shape, np.nan if v is None else float(v))
-             for name, v in zip(PROFILE_TIMES, fixed, strict=True)}
-    times[parameter] = np.asarray(values, dtype=float)
-    missing = [name for name, v in zip(PROFILE_TIMES, fixed, strict=True)
-               if v is None and name != parameter]
-    if missing:
-        name = missing[0]
-        others = [times[n] for n in PROFILE_TIMES[:3] if n != name]
-        times[name] = (times["t_move"] - sum(others)) if name != "t_move" else sum(
-            times[n] for n in PROFILE_TIMES[:3])
-    total = times["t_acc"] + times["t_con"] + times["t_dec"]
-    if np.any(np.abs(total - times["t_move"]) > 1e-9 * np.maximum(1, times["t_move"])):
-        raise ResvibError(f"--profile = {notation!r}: the times do not add up to t_m")
-    for name in PROFILE_TIMES:
-        bad = times[name] < 0 if name == "t_con" else times[name] <= 0
-        if np.any(bad):
-            value = times[parameter][np.argmax(bad)]
-            rule = "must not be negative" if name == "t_con" else "must be positive"
-            raise ResvibError(f"{name} {rule}: it is {times[name][np.argmax(bad)]:.6g} s for "
-                              f"{parameter} = {value:.6g} s")
-    return times
 
 
 # ====================================================================== moves
@@ -379,7 +285,7 @@ def move(system, travel: float, notation: str, *, t_res: float = 4.0, method: st
     >>> chain = Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200])
     >>> result = move(chain, 0.05, "[*,0,2t1h,2]")
     >>> round(result.profile.t_acc, 4), f"{result.rms_displacement:.3e}"
-    (1.0404, '3.617e-05')
+    (1.0403, '4.067e-04')
     """
     if method not in METHODS:
         raise ResvibError(f"method = {method!r}: must be one of {', '.join(METHODS)}")

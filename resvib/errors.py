@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ResvibError", "check_positive", "check_nonnegative", "check_finite", "check_count"]
+__all__ = ["ResvibError", "check_count", "check_finite", "check_nonnegative", "check_positive",
+           "check_record"]
 
 
 class ResvibError(ValueError):
@@ -52,3 +53,43 @@ def check_count(name: str, value) -> int:
     if value < 1:
         raise ResvibError(f"{name} = {value}: must be at least 1")
     return int(value)
+
+
+def check_record(cls, value, label: str):
+    """``value`` as a ``cls`` record: itself, or ``cls(**value)`` for a mapping.
+
+    Parameters
+    ----------
+    cls : dataclass type
+        The record type (e.g. a lumped mass), whose fields are the allowed keys.
+    value : cls or mapping
+        The record or its keys.
+    label : str
+        Where it sits, for the message (e.g. ``"masses[2]"``).
+
+    Returns
+    -------
+    cls
+
+    Raises
+    ------
+    ResvibError
+        For a key the record does not have, a missing one, or another type.
+    """
+    import dataclasses
+    from collections.abc import Mapping
+
+    if isinstance(value, cls):
+        return value
+    keys = [f.name for f in dataclasses.fields(cls)]
+    if not isinstance(value, Mapping):
+        raise ResvibError(f"{label} = {value!r}: must be a table with {', '.join(keys)}")
+    unknown = sorted(set(value) - set(keys))
+    if unknown:
+        raise ResvibError(f"{label}: unknown key {unknown[0]!r} (allowed: {', '.join(keys)})")
+    required = [f.name for f in dataclasses.fields(cls)
+                if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+    for key in required:
+        if key not in value:
+            raise ResvibError(f"{label}: is missing the key {key!r}")
+    return cls(**value)

@@ -12,11 +12,21 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
 
 from .errors import ResvibError, check_finite
+from .modes import (
+    LARGE_MODEL_DOF,
+    SPLICED_MODES,
+    ModalResult,
+    classical_modal_damping,
+    dense_modes,
+    modal_from_classical,
+    modal_from_state_eigenvalues,
+    shift_invert_modes,
+    state_eigenvalues_near_zero,
+)
 
-__all__ = ["LARGE_MODEL_DOF", "LinearModel", "ModalResult", "as_model", "coordinate_weights"]
+__all__ = ["LinearModel", "as_model", "coordinate_weights"]
 
 
 def _as_matrix(name: str, value, shape: tuple[int, int]) -> np.ndarray:
@@ -92,278 +102,6 @@ def as_model(system) -> LinearModel:
         raise ResvibError(f"model = {type(system).__name__}: must be a LinearModel or a "
                           "system with linear_model()")
     return build()
-
-
-@dataclass(frozen=True)
-class ModalResult:
-    """Modal properties of a :class:`LinearModel`, in ascending frequency.
-
-    Attributes
-    ----------
-    natural_frequencies_hz : ndarray
-        Undamped natural frequencies f_j from |K - omega^2 M| = 0 (eq. 2.26), Hz.
-    mode_shapes : ndarray
-        Mass-normalised undamped mode shapes, one column per mode.
-    eigenvalues : ndarray
-        Complex eigenvalues lambda_j of the state matrix (one per mode, the one
-        with non-negative imaginary part), 1/s.
-    damping_ratios : ndarray
-        zeta_j = -Re(lambda_j)/|lambda_j| (dimensionless; NaN for a rigid-body mode).
-    damped_frequencies_hz : ndarray
-        f_jd = Im(lambda_j)/(2 pi), Hz (0 for an overdamped mode).
-    modal_damping : ndarray or None
-        c_j = phi_j^T C phi_j (1/s) where the damping is classical (C phi_j = c_j M phi_j
-        for every mode), None otherwise.
-    """
-
-    natural_frequencies_hz: np.ndarray
-    mode_shapes: np.ndarray
-    eigenvalues: np.ndarray
-    damping_ratios: np.ndarray
-    damped_frequencies_hz: np.ndarray
-    modal_damping: np.ndarray | None = None
-
-    @property
-    def half_periods_s(self) -> np.ndarray:
-        """t_jh = 1/(2 f_jd) of eq. 2.31, s (inf for a mode that does not oscillate)."""
-        with np.errstate(divide="ignore"):
-            return np.where(
-                self.damped_frequencies_hz > 0, 0.5 / self.damped_frequencies_hz, np.inf
-            )
-
-    def to_dict(self) -> dict[str, list[float]]:
-        """The modal table as plain lists (the ``resvib modes --json`` schema)."""
-        return {
-            "natural_frequencies_hz": self.natural_frequencies_hz.tolist(),
-            "damping_ratios": self.damping_ratios.tolist(),
-            "damped_frequencies_hz": self.damped_frequencies_hz.tolist(),
-            "half_periods_s": self.half_periods_s.tolist(),
-        }
-
-
-def _modal_from_state_eigenvalues(
-    eigenvalues: np.ndarray, n_modes: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One (eigenvalue, damping ratio, damped frequency) per mode, ascending in |lambda|.
-
-    An oscillating mode is the upper eigenvalue of a conjugate pair, with
-    zeta = -Re/|lambda| and f_d = Im/(2 pi). An overdamped mode has two real
-    eigenvalues l_a, l_b; neighbours in the sorted real spectrum are paired, with
-    omega = sqrt(l_a l_b), zeta = -(l_a + l_b)/(2 omega) >= 1 and f_d = 0; its
-    representative eigenvalue is the slower root. A rigid-body mode (l = 0) has
-    zeta = NaN.
-    """
-    scale = max(float(np.max(np.abs(eigenvalues))), 1.0)
-    is_real = np.abs(eigenvalues.imag) <= 1e-9 * scale
-    oscillatory = eigenvalues[~is_real & (eigenvalues.imag > 0)]
-    rows = [(abs(lam), lam, -lam.real / abs(lam), lam.imag / (2 * np.pi)) for lam in oscillatory]
-    real = np.sort(eigenvalues[is_real].real)[::-1]  # 0 first, then increasingly negative
-    for a, b in zip(real[0::2], real[1::2], strict=False):
-        omega = float(np.sqrt(max(a * b, 0.0)))
-        zeta = -(a + b) / (2 * omega) if omega > 0 else np.nan
-        rows.append((omega, complex(a, 0.0), zeta, 0.0))
-    rows.sort(key=lambda row: row[0])
-    rows = rows[:n_modes]
-    return (
-        np.array([r[1] for r in rows], dtype=complex),
-        np.array([r[2] for r in rows], dtype=float),
-        np.array([r[3] for r in rows], dtype=float),
-    )
-
-
-
-#: Models with more DOFs than this use the sparse (shift-invert) path in modes().
-LARGE_MODEL_DOF = 400
-#: Lowest modes recomputed by shift-invert when a large model's full spectrum is wanted.
-_SPLICED_MODES = 24
-_EPS = float(np.finfo(float).eps)
-
-
-def _negative_stiffness(value: float) -> ResvibError:
-    return ResvibError(
-        f"K has a negative eigenvalue {value:.6g}: the model is statically unstable"
-    )
-
-
-def _dense_modes(stiffness: np.ndarray, mass: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """All (omega^2, mass-normalised shapes) by dense eigh; rigid-body noise set to 0."""
-    omega2, shapes = scipy.linalg.eigh(stiffness, mass)
-    # eigh resolves omega^2 to about eps * max|omega^2|: anything within 1e3 of that is 0
-    tolerance = 1e3 * _EPS * max(float(np.abs(omega2).max()), 1.0)
-    omega2 = np.where(np.abs(omega2) < tolerance, 0.0, omega2)
-    if np.any(omega2 < 0):
-        raise _negative_stiffness(float(omega2.min()))
-    return omega2, shapes
-
-
-def _rounding_level(stiffness, shapes: np.ndarray) -> np.ndarray:
-    """|phi_j|^T |K| |phi_j|: the rounding scale of phi_j^T K phi_j, one per mode."""
-    magnitude = np.abs(shapes)
-    return np.einsum("ij,ij->j", magnitude, abs(stiffness) @ magnitude)
-
-
-def _shift_invert_modes(stiffness, mass, count: int) -> tuple[np.ndarray, np.ndarray]:
-    """The ``count`` lowest (omega^2, mass-normalised shapes) by shift-invert eigsh.
-
-    The shift is sigma = 0 when K can be factored with positive pivots; for a
-    singular K (rigid-body modes, a hinge) it is a small negative shift, -1e-9 times
-    the largest diagonal ratio K_ii/M_ii, refined once to a tenth of the lowest
-    elastic omega^2 found. The signs of the (symmetrically pivoted) LU pivots count
-    the eigenvalues below the shift (Sylvester), so a statically unstable K is
-    reported even when its negative eigenvalues are not among the ``count`` wanted.
-    A computed omega^2 within 64 eps |phi|^T |K| |phi| of zero (its rounding level)
-    is a rigid-body mode and set to 0.
-    """
-    import scipy.sparse
-    import scipy.sparse.linalg
-
-    k_sparse = scipy.sparse.csc_matrix(stiffness)
-    m_sparse = scipy.sparse.csc_matrix(mass)
-    n = k_sparse.shape[0]
-    diag_k, diag_m = k_sparse.diagonal(), m_sparse.diagonal()
-    ratio_scale = float(np.max(np.abs(diag_k) / np.where(diag_m > 0, diag_m, np.inf)))
-    ratio_scale = ratio_scale if ratio_scale > 0 else 1.0
-    start = np.random.default_rng(0).standard_normal(n)
-
-    def factor(sigma: float):
-        """LU of K - sigma M with symmetric (diagonal) pivoting, and its negative pivots.
-
-        With a symmetric permutation the pivots are those of an L D L^T factorisation,
-        so by Sylvester's law their signs count the eigenvalues below sigma.
-        """
-        lu = scipy.sparse.linalg.splu(
-            (k_sparse - sigma * m_sparse).tocsc(), permc_spec="MMD_AT_PLUS_A",
-            diag_pivot_thresh=0.0, options={"SymmetricMode": True},
-        )
-        negative = None
-        if np.array_equal(lu.perm_r, lu.perm_c):
-            negative = int(np.count_nonzero(lu.U.diagonal() < 0))
-        probe = lu.solve(m_sparse @ start)
-        if not np.all(np.isfinite(probe)):
-            raise RuntimeError("singular")
-        return lu, negative
-
-    def solve(sigma: float, lu) -> tuple[np.ndarray, np.ndarray]:
-        operator = scipy.sparse.linalg.LinearOperator((n, n), matvec=lu.solve, dtype=float)
-        return scipy.sparse.linalg.eigsh(
-            k_sparse, k=count, M=m_sparse, sigma=sigma, which="LM", OPinv=operator, v0=start
-        )
-
-    def unstable(negative: int, sigma: float) -> ResvibError:
-        return ResvibError(
-            f"K has {negative} negative eigenvalue(s) (below {sigma:.6g}): the model is "
-            "statically unstable"
-        )
-
-    try:
-        lu, negative = factor(0.0)
-        if negative:
-            raise RuntimeError("indefinite or singular at sigma = 0")
-        values, vectors = solve(0.0, lu)
-    except RuntimeError:
-        shift = -1e-9 * ratio_scale
-        try:
-            lu, negative = factor(shift)
-        except RuntimeError:
-            raise ResvibError("K - sigma M is singular at sigma = 0 and at a small "
-                              "negative shift: check the model") from None
-        if negative:
-            raise unstable(negative, shift) from None
-        values, vectors = solve(shift, lu)
-        elastic = values[values > 64 * _EPS * ratio_scale]
-        if elastic.size and 0.1 * float(elastic.min()) < -shift:
-            refined = -0.1 * float(elastic.min())
-            values, vectors = solve(refined, factor(refined)[0])
-    order = np.argsort(values)
-    values, vectors = values[order], vectors[:, order]
-    norms = np.sqrt(np.einsum("ij,ij->j", vectors, m_sparse @ vectors))
-    vectors = vectors / norms
-    level = 64 * _EPS * _rounding_level(k_sparse, vectors)
-    values = np.where(np.abs(values) <= level, 0.0, values)
-    if np.any(values < 0):
-        raise _negative_stiffness(float(values.min()))
-    return values, vectors
-
-
-def _classical_modal_damping(damping, mass, shapes: np.ndarray) -> np.ndarray | None:
-    """c_j = phi_j^T C phi_j if C phi_j = c_j M phi_j for every mode (classical), else None.
-
-    The residual is compared with its rounding scale |C| |phi_j| + |c_j| |M| |phi_j|,
-    relative tolerance 1e-8.
-    """
-    if not np.any(damping):
-        return np.zeros(shapes.shape[1])
-    c_phi = damping @ shapes
-    m_phi = mass @ shapes
-    modal = np.einsum("ij,ij->j", shapes, c_phi)
-    residual = np.linalg.norm(c_phi - m_phi * modal, axis=0)
-    magnitude = np.abs(shapes)
-    scale = np.linalg.norm(np.abs(damping) @ magnitude, axis=0) + np.abs(modal) * np.linalg.norm(
-        np.abs(mass) @ magnitude, axis=0
-    )
-    if np.all(residual <= 1e-8 * scale):
-        return modal
-    return None
-
-
-def _modal_from_classical(
-    omega2: np.ndarray, modal_damping: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(eigenvalue, zeta, f_d) of q_j'' + c_j q_j' + omega_j^2 q_j = 0, mode by mode.
-
-    zeta_j = c_j / (2 omega_j); an underdamped mode has lambda = -zeta omega + i omega_d,
-    f_d = omega sqrt(1 - zeta^2) / (2 pi); an overdamped or critical one the slower real
-    root and f_d = 0; a rigid-body mode (omega = 0) lambda = 0 and zeta = NaN.
-    """
-    omega = np.sqrt(omega2)
-    lam = np.zeros(omega.size, dtype=complex)
-    zeta = np.full(omega.size, np.nan)
-    damped = np.zeros(omega.size)
-    for j, (w, c) in enumerate(zip(omega, modal_damping, strict=True)):
-        if w == 0.0:
-            continue
-        z = c / (2.0 * w)
-        zeta[j] = z
-        if z < 1.0:
-            wd = w * np.sqrt(1.0 - z * z)
-            lam[j] = complex(-z * w, wd)
-            damped[j] = wd / (2 * np.pi)
-        else:
-            lam[j] = complex(-z * w + w * np.sqrt(z * z - 1.0), 0.0)
-    return lam, zeta, damped
-
-
-def _state_eigenvalues_near_zero(mass, damping, stiffness, k: int) -> np.ndarray:
-    """About ``k`` eigenvalues of the state matrix nearest 0, by shift-invert eigs.
-
-    The pencil [[0, I], [-K, -C]] x = lambda [[I, 0], [0, M]] x is used, so M^-1 K
-    is never formed; the shift is a small negative number if the pencil is singular.
-    """
-    import scipy.sparse
-    import scipy.sparse.linalg
-
-    n = mass.shape[0]
-    eye = scipy.sparse.identity(n, format="csc")
-    a = scipy.sparse.bmat(
-        [[None, eye], [-scipy.sparse.csc_matrix(stiffness), -scipy.sparse.csc_matrix(damping)]],
-        format="csc",
-    )
-    b = scipy.sparse.block_diag([eye, scipy.sparse.csc_matrix(mass)], format="csc")
-    start = np.random.default_rng(0).standard_normal(2 * n)
-    scale = float(np.max(np.abs(stiffness.diagonal()) / mass.diagonal())) ** 0.5 or 1.0
-    for sigma in (0.0, -1e-6 * scale):
-        try:
-            factor = scipy.sparse.linalg.splu((a - sigma * b).tocsc())
-        except RuntimeError:
-            continue
-        operator = scipy.sparse.linalg.LinearOperator(
-            (2 * n, 2 * n), matvec=factor.solve, dtype=float
-        )
-        values = scipy.sparse.linalg.eigs(
-            a, k=k, M=b, sigma=sigma, OPinv=operator, v0=start, return_eigenvectors=False
-        )
-        return np.asarray(values, dtype=complex)
-    raise ResvibError("the state matrix is singular at every shift tried")
 
 
 @dataclass(frozen=True)
@@ -629,29 +367,29 @@ class LinearModel:
         if key in self._cache:
             return self._cache[key]
         if count is None and n <= LARGE_MODEL_DOF:
-            omega2, shapes = _dense_modes(self.K, self.M)
+            omega2, shapes = dense_modes(self.K, self.M)
         elif count is not None and count < n - 1:
-            omega2, shapes = _shift_invert_modes(self.K, self.M, count)
+            omega2, shapes = shift_invert_modes(self.K, self.M, count)
         else:
-            omega2, shapes = _dense_modes(self.K, self.M)
-            low = min(n - 2, _SPLICED_MODES)
+            omega2, shapes = dense_modes(self.K, self.M)
+            low = min(n - 2, SPLICED_MODES)
             if low >= 1:
-                omega2_low, shapes_low = _shift_invert_modes(self.K, self.M, low)
+                omega2_low, shapes_low = shift_invert_modes(self.K, self.M, low)
                 omega2[:low], shapes[:, :low] = omega2_low, shapes_low
             if count is not None:
                 omega2, shapes = omega2[:count], shapes[:, :count]
         wanted = n if count is None else count
         natural = np.sqrt(omega2) / (2 * np.pi)
-        classical = _classical_modal_damping(self.C, self.M, shapes)
+        classical = classical_modal_damping(self.C, self.M, shapes)
         if classical is not None:
-            lam, zeta, damped = _modal_from_classical(omega2, classical)
+            lam, zeta, damped = modal_from_classical(omega2, classical)
         elif wanted == n or 2 * wanted + 2 >= 2 * n - 1:
-            lam, zeta, damped = _modal_from_state_eigenvalues(
+            lam, zeta, damped = modal_from_state_eigenvalues(
                 np.linalg.eigvals(self.state_matrix()), wanted
             )
         else:
-            lam, zeta, damped = _modal_from_state_eigenvalues(
-                _state_eigenvalues_near_zero(self.M, self.C, self.K, 2 * wanted + 2), wanted
+            lam, zeta, damped = modal_from_state_eigenvalues(
+                state_eigenvalues_near_zero(self.M, self.C, self.K, 2 * wanted + 2), wanted
             )
         result = ModalResult(
             natural_frequencies_hz=natural,

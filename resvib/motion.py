@@ -18,25 +18,14 @@ The trapezoidal velocity profile follows thesis section 2.3, eq. 2.27-2.31:
 ``t_m = t_a + t_c + t_d`` and ``v_max = d0 / (t_m - 0.5 t_a - 0.5 t_d)``; the triangular
 profile is the case ``t_c = 0``. The thesis notation ``[t_a, t_c, t_d, t_m]`` with ``*``
 for the computed time and ``k t_jh`` for multiples of the half period
-``t_jh = 1 / (2 f_jd)`` is read by :func:`parse_profile_times` and
-:func:`profile_from_notation`.
-
-Examples
---------
->>> from resvib.motion import profile_from_notation
->>> t_1h = 0.479846
->>> profile = profile_from_notation("[*,0,t1h,2]", distance=0.05, half_periods=[t_1h])
->>> round(profile.t_acc, 4), round(profile.v_max, 6)
-(1.5202, 0.05)
->>> profile.position(2.0)
-0.05
+``t_jh = 1 / (2 f_jd)`` is read by :mod:`resvib.notation`. :class:`MotionSetup` says how a
+system is driven by a motion (what :mod:`resvib.design` moves). This room imports the
+signals and the errors.
 """
 
 from __future__ import annotations
 
 import math
-import re
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
@@ -56,8 +45,6 @@ __all__ = [
     "TrapezoidalProfile",
     "cycloidal",
     "peak_velocity",
-    "parse_profile_times",
-    "profile_from_notation",
     "step_pulse",
     "trapezoidal",
     "trapezoidal_batch",
@@ -654,144 +641,3 @@ def step_pulse(
         raise ResvibError(f"ramp_fraction = {ramp_fraction!r}: must be at most 0.5")
     ramp = ramp_fraction * duration
     return TrapezoidalProfile(1.0, ramp, duration - 2.0 * ramp, ramp, start=start)
-
-
-# ---------------------------------------------------------------------------------------
-# Thesis notation "[t_acc, t_con, t_dec, t_m]"
-# ---------------------------------------------------------------------------------------
-
-_NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
-_HALF_PERIOD = re.compile(rf"^(?P<k>{_NUMBER})?\s*t_?\{{?(?P<j>\d+)\s*h\}}?$", re.IGNORECASE)
-_PLAIN = re.compile(rf"^{_NUMBER}$")
-
-
-def parse_profile_times(
-    text: str, half_periods: Sequence[float] = ()
-) -> tuple[float | None, float | None, float | None, float | None]:
-    """Read the thesis notation ``"[t_acc, t_con, t_dec, t_m]"`` into four times.
-
-    Each entry is ``*`` (the time to compute; at most one), a plain number of seconds,
-    or ``<k>t<j>h``: ``k`` (optional, may be decimal) times the j-th half period
-    ``t_jh = 1 / (2 f_jd)`` (eq. 2.31), ``j >= 1``. ``t_1h``, ``t_{1h}`` and upper case
-    are accepted too; whitespace and the brackets are optional.
-
-    Parameters
-    ----------
-    text : str
-        The notation, e.g. ``"[*,0,2t1h,2]"`` or ``"[0.1,*,0.1,1]"``.
-    half_periods : sequence of float, optional
-        Half periods t_1h, t_2h, ... (s) in ascending mode order, each > 0.
-
-    Returns
-    -------
-    tuple of 4 float or None
-        ``(t_acc, t_con, t_dec, t_move)`` in s, ``None`` for the ``*`` entry.
-
-    Raises
-    ------
-    ResvibError
-        Quoting the text, if it does not have four entries, an entry cannot be read, more
-        than one entry is ``*``, an entry refers to a half period that is not given (or
-        to ``t0h``), or an entry is negative or not finite.
-
-    Examples
-    --------
-    >>> parse_profile_times("[*, 0, 2t1h, 2]", half_periods=[0.5])
-    (None, 0.0, 1.0, 2.0)
-    """
-    if not isinstance(text, str):
-        raise ResvibError(f"text = {text!r}: must be a string like '[*,0,2t1h,2]'")
-    periods = []
-    for i, h in enumerate(half_periods):
-        value = float(h)
-        if not value > 0.0:  # inf is allowed: a mode that does not oscillate
-            raise ResvibError(f"half_periods[{i}] = {h!r}: must be positive")
-        periods.append(value)
-    body = text.strip()
-    if body.startswith("["):
-        if not body.endswith("]"):
-            raise ResvibError(f"text = {text!r}: '[' without a closing ']'")
-        body = body[1:-1]
-    elif body.endswith("]"):
-        raise ResvibError(f"text = {text!r}: ']' without an opening '['")
-    entries = [entry.strip() for entry in body.split(",")]
-    if len(entries) != 4:
-        raise ResvibError(
-            f"text = {text!r}: must have 4 entries [t_acc, t_con, t_dec, t_m], found {len(entries)}"
-        )
-    stars = [name for name, entry in zip(_TIME_NAMES, entries, strict=True) if entry == "*"]
-    if len(stars) > 1:
-        raise ResvibError(
-            f"text = {text!r}: at most one entry may be '*', found {len(stars)} "
-            f"({', '.join(stars)})"
-        )
-    times: list[float | None] = []
-    for name, entry in zip(_TIME_NAMES, entries, strict=True):
-        times.append(None if entry == "*" else _parse_entry(text, name, entry, periods))
-    return times[0], times[1], times[2], times[3]
-
-
-def _parse_entry(text: str, name: str, entry: str, periods: list[float]) -> float:
-    """Read one entry that is not ``*``: a number or ``<k>t<j>h``."""
-    where = f"text = {text!r}: {name} entry {entry!r}"
-    if _PLAIN.match(entry):
-        value = float(entry)
-    elif match := _HALF_PERIOD.match(entry):
-        k = float(match["k"]) if match["k"] is not None else 1.0
-        j = int(match["j"])
-        if j < 1:
-            raise ResvibError(f"{where}: half-period index must be >= 1")
-        if j > len(periods):
-            raise ResvibError(
-                f"{where}: refers to t{j}h but only {len(periods)} half period(s) given"
-            )
-        value = k * periods[j - 1]
-        if math.isinf(periods[j - 1]):
-            raise ResvibError(f"{where}: mode {j} does not oscillate (overdamped or rigid), "
-                              "so it has no half period")
-    else:
-        raise ResvibError(f"{where}: cannot be read; use '*', a number of seconds or '<k>t<j>h'")
-    if not math.isfinite(value):
-        raise ResvibError(f"{where}: must be finite")
-    if value < 0.0:
-        raise ResvibError(f"{where}: must not be negative")
-    return value
-
-
-def profile_from_notation(
-    text: str, distance: float, half_periods: Sequence[float] = (), start: float = 0.0
-) -> TrapezoidalProfile:
-    """Build a trapezoidal profile from the thesis notation ``"[t_acc, t_con, t_dec, t_m]"``.
-
-    Parameters
-    ----------
-    text : str
-        The notation; see :func:`parse_profile_times`.
-    distance : float
-        Travel d0 (m, or rad for a joint); finite, may be negative.
-    half_periods : sequence of float, optional
-        Half periods t_1h, t_2h, ... (s) in ascending mode order.
-    start : float, optional
-        Start time of the motion (s), default 0.
-
-    Returns
-    -------
-    TrapezoidalProfile
-
-    Raises
-    ------
-    ResvibError
-        As :func:`parse_profile_times` and :func:`trapezoidal`; the message quotes
-        ``text``.
-
-    Examples
-    --------
-    >>> p = profile_from_notation("[0.1,*,0.1,1]", distance=1.0)
-    >>> round(p.t_con, 12)
-    0.8
-    """
-    t_acc, t_con, t_dec, t_move = parse_profile_times(text, half_periods)
-    try:
-        return trapezoidal(distance, t_acc, t_con, t_dec, t_move, start=start)
-    except ResvibError as error:
-        raise ResvibError(f"text = {text!r}: {error}") from None

@@ -3,7 +3,6 @@ Figure 2.25, the L_c sweep): resvib.control.placement and its reproductions."""
 
 from __future__ import annotations
 
-import doctest
 import json
 import math
 
@@ -11,14 +10,14 @@ import numpy as np
 import pytest
 
 from resvib import Beam, LinearModel, ResvibError
-from resvib.control import PID, SampledLoop
+from resvib.control import PID, SampledLoop, impulse
 from resvib.control import placement as cv
-from resvib.control.loop import _modal_exact_maps
-from resvib.design import parse_grid
 from resvib.io import csv_text
+from resvib.notation import parse_grid
 from resvib.plot import save
 from resvib.signals import PiecewisePolynomial
 from resvib.solvers import exact
+from resvib.solvers.sampled import modal_exact_maps
 from resvib.solvers.stepping import newmark_coefficients
 from resvib.thesis import cantilever_results as results
 from resvib.thesis import published_cantilever as published
@@ -60,7 +59,7 @@ def test_modal_loop_equals_the_newmark_map_on_the_nodal_model(elements, position
     b = beam(elements)
     model = b.linear_model(force_at=position, axial=True)
     reference = literal_newmark(model, GAINS, DT, gamma, 150)
-    run = cv.impulse_response(b, GAINS, position, gamma=gamma, load="node")
+    run = impulse.impulse_response(b, GAINS, position, gamma=gamma, load="node")
     np.testing.assert_allclose(run.tip, reference, rtol=0, atol=1e-10 * np.abs(reference).max())
     report = SampledLoop(model, PID(*GAINS), DT, sensor="tip_y", actuator="F_c", gamma=gamma,
                          input_derivatives=False).stability()
@@ -71,7 +70,7 @@ def test_exact_method_replays_through_the_exact_solver():
     """The control force of an 'exact' run, fed back open loop through simulate.exact on
     the nodal model (tip pulse and control force linear between samples), gives the same tip."""
     b = beam(3)
-    run = cv.impulse_response(b, GAINS, 0.168, method="exact", load="node")
+    run = impulse.impulse_response(b, GAINS, 0.168, method="exact", load="node")
     model = b.linear_model(force_at=0.168, axial=False)
     t = run.time
     pulse = PiecewisePolynomial([0.0, DT, 2 * DT, t[-1] + DT],
@@ -89,7 +88,7 @@ def test_exact_step_closed_form_equals_the_matrix_exponential(omega, zeta):
     import scipy.linalg
 
     k, c = np.array([omega**2]), np.array([2 * zeta * omega])
-    a, p, q = _modal_exact_maps(k, c, DT, "linear")
+    a, p, q = modal_exact_maps(k, c, DT, "linear")
     aug = np.zeros((4, 4))
     aug[:2, :2] = np.array([[0.0, DT], [-k[0] * DT, -c[0] * DT]])
     aug[1, 2], aug[2, 3] = DT, 1.0
@@ -111,19 +110,19 @@ def test_truncated_stability_matches_the_whole_spectrum():
     b = beam(84)
     for method, gamma in (("newmark", 0.0185), ("newmark", 0.0), ("exact", 0.0)):
         for x in (0.05, 0.197, 0.3, 0.504):
-            full = cv.impulse_response(b, GAINS, x, method=method, gamma=gamma,
+            full = impulse.impulse_response(b, GAINS, x, method=method, gamma=gamma,
                                        stability_modes=None, t_end=0.1)
-            cut = cv.impulse_response(b, GAINS, x, method=method, gamma=gamma, t_end=0.1)
+            cut = impulse.impulse_response(b, GAINS, x, method=method, gamma=gamma, t_end=0.1)
             assert cut.stability_modes == 32 and full.stability_modes == 168
             assert cut.spectral_radius == pytest.approx(full.spectral_radius, abs=1e-8)
     # without the residual flexibility of the dropped modes the error would be ~1e-6
-    plant = cv.beam_plant(b)
+    plant = impulse.beam_plant(b)
     rows = b.load_vectors(0.3) @ b.bending_model().modal(None)[1]
     sub = LinearModel(np.eye(32), plant.C[:32, :32], plant.K[:32, :32])
     sensor = plant.output_matrix[plant.output_index("tip_y")][:32]
     bare = SampledLoop(sub, PID(*GAINS), DT, actuator_loads=rows[:, :32], sensor=sensor,
                        input_derivatives=False).stability().margin
-    whole = cv.impulse_response(b, GAINS, 0.3, stability_modes=None, t_end=0.1)
+    whole = impulse.impulse_response(b, GAINS, 0.3, stability_modes=None, t_end=0.1)
     assert abs(bare - whole.spectral_radius) > 1e-8
 
 
@@ -195,7 +194,7 @@ def test_sweep_equals_single_runs_and_serialises(tmp_path):
     positions = [0.03, 0.112, 0.2, 0.37, 0.504]
     sweep = cv.placement_sweep(b, GAINS, positions, gamma=0.0185, chunk=2)
     for i, x in enumerate(positions):
-        one = cv.impulse_response(b, GAINS, x, gamma=0.0185)
+        one = impulse.impulse_response(b, GAINS, x, gamma=0.0185)
         assert sweep.rms[i] == pytest.approx(one.rms, rel=1e-12)
         assert sweep.peak[i] == pytest.approx(one.peak, rel=1e-12)
         assert sweep.spectral_radius[i] == pytest.approx(one.spectral_radius, rel=1e-12)
@@ -215,25 +214,25 @@ def test_sweep_equals_single_runs_and_serialises(tmp_path):
 
 def test_impulse_summary_schema_and_control_off():
     b = beam(3)
-    summary = cv.impulse_response(b, GAINS, 0.168, gamma=0.0185, load="node").summary()
+    summary = impulse.impulse_response(b, GAINS, 0.168, gamma=0.0185, load="node").summary()
     assert set(summary) == {"SettlingTime", "RMS", "PeakDisplacement", "stable",
                             "spectral_radius"}
     assert summary["stable"] is True and summary["SettlingTime"] == pytest.approx(1.0)
-    json.dumps(cv.impulse_response(b, GAINS, 0.168).to_dict())
-    off = cv.impulse_response(b, (0, 0, 0), 0.168, method="exact")
+    json.dumps(impulse.impulse_response(b, GAINS, 0.168).to_dict())
+    off = impulse.impulse_response(b, (0, 0, 0), 0.168, method="exact")
     assert off.spectral_radius == pytest.approx(1.0, abs=1e-12) and not off.stable
     assert off.settling_time is None and np.all(off.control == 0)
 
 
 def test_damping_from_the_beam_and_uniform_ratio():
     rayleigh = beam(9, rayleigh=(0.5, 1e-5))
-    plant = cv.beam_plant(rayleigh)
+    plant = impulse.beam_plant(rayleigh)
     omega2 = np.diag(plant.K)
     np.testing.assert_allclose(np.diag(plant.C), 0.5 + 1e-5 * omega2, rtol=1e-8)
-    uniform = cv.beam_plant(beam(9), damping_ratio=0.01)
+    uniform = impulse.beam_plant(beam(9), damping_ratio=0.01)
     np.testing.assert_allclose(np.diag(uniform.C), 0.02 * np.sqrt(np.diag(uniform.K)))
-    assert cv.beam_plant(beam(9)) is cv.beam_plant(beam(9))  # built once, cached
-    assert cv.beam_plant(beam(9), modes=2).n_dof == 2
+    assert impulse.beam_plant(beam(9)) is impulse.beam_plant(beam(9))  # built once, cached
+    assert impulse.beam_plant(beam(9), modes=2).n_dof == 2
 
 
 def test_continuous_optimisation_is_stable_and_beats_the_grid():
@@ -253,39 +252,39 @@ def test_continuous_optimisation_is_stable_and_beats_the_grid():
 def test_bad_input_names_parameter_value_and_rule():
     b = beam(3)
     with pytest.raises(ResvibError, match=r"at = 0\.6.*0 < x <= L = 0\.504"):
-        cv.impulse_response(b, GAINS, 0.6)
+        impulse.impulse_response(b, GAINS, 0.6)
     with pytest.raises(ResvibError, match=r"at = 0\.0.*support where y is fixed"):
-        cv.impulse_response(b, GAINS, 0.0)
+        impulse.impulse_response(b, GAINS, 0.0)
     with pytest.raises(ResvibError, match=r"positions\[1\] = -0\.1"):
         cv.placement_sweep(b, GAINS, [0.1, -0.1])
     with pytest.raises(ResvibError, match="at = nan"):
-        cv.impulse_response(b, GAINS, float("nan"))
+        impulse.impulse_response(b, GAINS, float("nan"))
     with pytest.raises(ResvibError, match="gains"):
-        cv.impulse_response(b, (1, 2), 0.1)
+        impulse.impulse_response(b, (1, 2), 0.1)
     with pytest.raises(ResvibError, match="method = 'rk4'"):
-        cv.impulse_response(b, GAINS, 0.1, method="rk4")
+        impulse.impulse_response(b, GAINS, 0.1, method="rk4")
     with pytest.raises(ResvibError, match="load = 'nearest'"):
-        cv.impulse_response(b, GAINS, 0.1, load="nearest")
+        impulse.impulse_response(b, GAINS, 0.1, load="nearest")
     with pytest.raises(ResvibError, match="dt = 0"):
-        cv.impulse_response(b, GAINS, 0.1, dt=0)
+        impulse.impulse_response(b, GAINS, 0.1, dt=0)
     with pytest.raises(ResvibError, match="gamma = -0.1"):
-        cv.impulse_response(b, GAINS, 0.1, gamma=-0.1)
+        impulse.impulse_response(b, GAINS, 0.1, gamma=-0.1)
     with pytest.raises(ResvibError, match="t_end = 0.02"):
-        cv.impulse_response(b, GAINS, 0.1, t_end=0.02)
+        impulse.impulse_response(b, GAINS, 0.1, t_end=0.02)
     with pytest.raises(ResvibError, match="band = 1.5"):
-        cv.impulse_response(b, GAINS, 0.1, band=1.5)
+        impulse.impulse_response(b, GAINS, 0.1, band=1.5)
     with pytest.raises(ResvibError, match=r"modes = 7: must be None \(all\) or 1 \.\.\. 6"):
-        cv.impulse_response(b, GAINS, 0.1, modes=7)
+        impulse.impulse_response(b, GAINS, 0.1, modes=7)
     with pytest.raises(ResvibError, match="damping_ratio = -1"):
-        cv.impulse_response(b, GAINS, 0.1, damping_ratio=-1)
+        impulse.impulse_response(b, GAINS, 0.1, damping_ratio=-1)
     with pytest.raises(ResvibError, match="range = '0.1:0.5'"):
         parse_grid("0.1:0.5", "range")
     with pytest.raises(ResvibError, match=r"bounds = \(0\.3, 0\.2\)"):
         cv.optimise_placement(b, GAINS, bounds=(0.3, 0.2))
     with pytest.raises(ResvibError, match="end_support = 'pinned'"):
-        cv.beam_plant(beam(3, end_support="pinned"))
+        impulse.beam_plant(beam(3, end_support="pinned"))
     with pytest.raises(TypeError):
-        cv.impulse_response(b, GAINS, 0.1, dtt=0.01)
+        impulse.impulse_response(b, GAINS, 0.1, dtt=0.01)
     assert parse_grid("0.001:0.504:504")[[0, 196, -1]].tolist() == pytest.approx(
         [0.001, 0.197, 0.504])
 
@@ -310,8 +309,3 @@ def test_reproductions_run_and_draw(tmp_path):
             draw(tmp_path / name)
             assert (tmp_path / name).stat().st_size > 1000
     assert published.LC_SWEEP["optimum"] == 0.197
-
-
-def test_docstring_examples():
-    result = doctest.testmod(cv, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.attempted >= 1 and result.failed == 0

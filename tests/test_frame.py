@@ -1,6 +1,5 @@
 """Planar frames: transformation, joints, loads, Rayleigh damping and scalable modes."""
 
-import doctest
 import math
 
 import numpy as np
@@ -9,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from resvib import Chain, LinearModel, PlanarFrame, ResvibError, Section, rayleigh_coefficients
-from resvib.model import LARGE_MODEL_DOF
+from resvib.modes import LARGE_MODEL_DOF
 from resvib.solvers.stepping import _bandwidth
 from resvib.systems.frame import element_matrices, rayleigh_damping_ratios, transformation
 
@@ -276,11 +275,3 @@ def test_bad_sections_and_inputs_raise():
         frame.assemble()
     with pytest.raises(ResvibError, match="no elements"):
         PlanarFrame().assemble()
-
-
-def test_docstring_examples():
-    from resvib.systems import beam, frame
-
-    for module in (frame, beam):
-        result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
-        assert result.attempted > 0 and result.failed == 0

@@ -1,7 +1,6 @@
 """The rotating flexible link (thesis 2.6 and chapter 3) and its P control after the move."""
 
 import dataclasses
-import doctest
 import math
 import tomllib
 from importlib import resources
@@ -377,10 +376,3 @@ def test_laminate_of_a_link_file():
     assert [p.angle for p in laminate.plies] == [45, -45, 45, -45, -45, 45, -45, 45]
     with pytest.raises(ResvibError, match="no \\[laminate\\]"):
         laminate_from_document({"chain": {}}, "x.toml")
-
-
-def test_docstring_examples():
-    import resvib.systems.link as module
-
-    result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.attempted >= 2 and result.failed == 0

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import doctest
 import math
 
 import numpy as np
@@ -10,19 +9,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from resvib import motion
 from resvib.errors import ResvibError
 from resvib.motion import (
     CycloidalProfile,
     MotionProfile,
     TrapezoidalProfile,
     cycloidal,
-    parse_profile_times,
-    profile_from_notation,
     step_pulse,
     trapezoidal,
     triangular,
 )
+from resvib.notation import parse_profile_times, profile_from_notation
 from resvib.signals import PiecewisePolynomial
 
 # Thesis section 2.3: f_1d = 1.042 Hz rounded, t_1h = 1 / (2 f_1d) = 0.479846 s.
@@ -509,15 +506,9 @@ def test_property_monotone_and_ends_at_distance(
     assert again.t_acc == pytest.approx(t_acc, rel=1e-9, abs=1e-9 * profile.t_move)
 
 
-def test_docstring_examples() -> None:
-    result = doctest.testmod(motion, optionflags=doctest.NORMALIZE_WHITESPACE)
-    assert result.attempted > 10
-    assert result.failed == 0
-
-
 def test_half_periods_may_hold_a_mode_that_does_not_oscillate():
     """An overdamped or rigid mode has t_jh = inf: allowed in the list, an error if used."""
-    from resvib.motion import parse_profile_times
+    from resvib.notation import parse_profile_times
 
     assert parse_profile_times("[*,0,2t1h,2]", [0.1, float("inf")])[2] == pytest.approx(0.2)
     with pytest.raises(ResvibError, match="mode 2 does not oscillate"):

@@ -7,9 +7,9 @@ import pytest
 
 from resvib import Chain, ResvibError
 from resvib.cli import main
-from resvib.design import half_period_multiple, parse_range, profile_arrays, sweep
+from resvib.design import half_period_multiple, sweep
 from resvib.metrics import reduction, residual_metrics, thesis_sample_reading
-from resvib.motion import profile_from_notation
+from resvib.notation import parse_range, profile_arrays, profile_from_notation
 from resvib.solvers import simulate
 from resvib.thesis import reproduce
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from resvib import Chain, LinearModel, ResvibError
-from resvib.motion import profile_from_notation, trapezoidal, trapezoidal_batch
+from resvib.motion import trapezoidal, trapezoidal_batch
+from resvib.notation import profile_from_notation
 from resvib.signals import input_signals
 from resvib.solvers import exact, simulate
 from resvib.solvers.exact import _expm_states

@@ -7,7 +7,8 @@ import pytest
 
 from resvib.errors import ResvibError
 from resvib.model import LinearModel
-from resvib.motion import cycloidal, profile_from_notation, trapezoidal
+from resvib.motion import cycloidal, trapezoidal
+from resvib.notation import profile_from_notation
 from resvib.signals import time_grid
 from resvib.solvers import simulate, stepping
 from resvib.systems.chain import Chain

@@ -19,12 +19,13 @@ rooms; they reach systems only through the objects passed in (duck typing), and 
 below imports them.
 """
 
-from .continuous import ClosedLoop, analytic_step, closed_loop_statespace, pid_loop
+from .continuous import ClosedLoop, closed_loop_statespace, pid_loop
 from .loop import LoopResponse, SampledLoop, default_dt, step_reference
 from .pid import PID, as_pid
 from .stability import Stability, continuous_stability, discrete_stability
-from .step import StepResult, step_response
+from .step import AnalyticStep, StepResult, analytic_step, step_response
 
-__all__ = ["PID", "ClosedLoop", "LoopResponse", "SampledLoop", "Stability", "StepResult",
-           "analytic_step", "as_pid", "closed_loop_statespace", "continuous_stability",
-           "default_dt", "discrete_stability", "pid_loop", "step_reference", "step_response"]
+__all__ = ["PID", "AnalyticStep", "ClosedLoop", "LoopResponse", "SampledLoop", "Stability",
+           "StepResult", "analytic_step", "as_pid", "closed_loop_statespace",
+           "continuous_stability", "default_dt", "discrete_stability", "pid_loop",
+           "step_reference", "step_response"]

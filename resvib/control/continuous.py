@@ -25,8 +25,8 @@ follows the controller output u decides the realisation:
 
 Both give a :class:`ClosedLoop`: its state matrix, output rows, poles, one
 :class:`~resvib.control.stability.Stability`, python-control conversion and free
-responses. This room imports the model, the solvers' modal closed form, the PID and the
-stability verdict.
+responses (step responses: :mod:`resvib.control.step`). This room imports the model, the
+solvers' modal closed form, the PID and the stability verdict.
 """
 
 from __future__ import annotations
@@ -40,13 +40,11 @@ import numpy as np
 
 from ..errors import ResvibError, check_finite, check_positive
 from ..model import LinearModel
-from ..signals import time_grid
 from .pid import PID, as_pid
 from .stability import Stability, continuous_stability
 
-__all__ = ["ACTUATORS", "SENSINGS", "AnalyticStep", "ClosedLoop", "LoopParts", "analytic_step",
-           "closed_loop_expressions", "closed_loop_statespace", "inertial_loop",
-           "loop_parts", "pid_loop"]
+__all__ = ["ACTUATORS", "SENSINGS", "ClosedLoop", "LoopParts", "closed_loop_expressions",
+           "closed_loop_statespace", "inertial_loop", "loop_parts", "output_row", "pid_loop"]
 
 #: How the actuator follows the controller output.
 ACTUATORS = ("position", "velocity", "velocity_loop", "acceleration")
@@ -179,7 +177,8 @@ def without_input_derivatives(model: LinearModel, column: int) -> LinearModel:
     )
 
 
-def _output_row(model: LinearModel, output: str | None) -> tuple[np.ndarray, str]:
+def output_row(model: LinearModel, output: str | None) -> tuple[np.ndarray, str]:
+    """The weights of an output on q and its name (default: the model's last output)."""
     index = len(model.output_names) - 1 if output is None else model.output_index(output)
     return np.array(model.output_matrix[index], dtype=float), model.output_names[index]
 
@@ -211,7 +210,7 @@ def loop_parts(model: LinearModel, sensor: str | Sequence[float] = "average",
     if not input_derivatives:
         model = without_input_derivatives(model, column)
     weights = model.weights(sensor)
-    out_row, out_name = _output_row(model, output)
+    out_row, out_name = output_row(model, output)
     n = model.n_dof
     a, b, _, _ = model.state_space_matrices()
     e2 = np.linalg.solve(model.M, model.B2[:, column])
@@ -456,87 +455,3 @@ def inertial_loop(model: LinearModel, gain: float, *, actuator: str, velocity_we
     law = PID(-g)
     verdict = continuous_stability(np.linalg.eigvals(a), allow_neutral=True)
     return ClosedLoop(a, np.zeros(a.shape[0]), out, {}, states, entry, verdict, law, kind)
-
-
-# ================================================================ step responses
-@dataclass(frozen=True)
-class AnalyticStep:
-    """Unit-step response of a continuous closed loop.
-
-    Attributes
-    ----------
-    time : ndarray
-        Sample times, s.
-    output : ndarray
-        The judged output (x4 for the chain), per unit step.
-    actuator : ndarray or None
-        The regular part of the actuator signal z (without the derivative-kick
-        impulse), None where computed from a transfer function.
-    poles : ndarray
-        Closed-loop poles, 1/s.
-    dc_gain : float
-        Final value of the output for a unit step (nan if not stable).
-    system : object
-        The python-control TransferFunction or StateSpace used.
-    """
-
-    time: np.ndarray
-    output: np.ndarray
-    actuator: np.ndarray | None
-    poles: np.ndarray
-    dc_gain: float
-    system: object = field(repr=False)
-
-
-def analytic_step(system, law, *, t_end: float = 60.0, dt: float = 1e-3,
-                  sensor: str | Sequence[float] = "average", actuator: str | None = None,
-                  output: str | None = None, input_derivatives: bool = True) -> AnalyticStep:
-    """Unit-step response of the continuous closed loop by python-control.
-
-    Parameters
-    ----------
-    system : LinearModel or a system with linear_model()
-        The plant. A system that derives its closed loop symbolically
-        (``closed_loop_transfer_function``, the Chain's eq. 2.42) supplies the transfer
-        function when D acts on the error and the actuator acts through all its input
-        matrices; otherwise :func:`pid_loop` gives the state space.
-    law : PID or (Kp, Ki, Kd)
-        The gains.
-    t_end, dt : float
-        Grid 0, dt, ..., t_end, s.
-    sensor, actuator, output, input_derivatives
-        See :func:`loop_parts`.
-
-    Returns
-    -------
-    AnalyticStep
-    """
-    import control
-
-    from ..model import as_model
-
-    law = as_pid(law)
-    times = time_grid(check_positive("t_end", t_end), dt)
-    model = as_model(system)
-    symbolic = getattr(system, "closed_loop_transfer_function", None)
-    tf = None
-    if symbolic is not None and law.derivative == "error" and input_derivatives:
-        weights = model.weights(sensor)
-        tf = symbolic(law.gains, weights, _output_row(model, output)[1])
-    if tf is not None:
-        y = np.asarray(control.step_response(tf, times).outputs, dtype=float).reshape(-1)
-        poles = np.roots(np.asarray(tf.den[0][0], dtype=float))
-        system_used, actuator_signal = tf, None
-        verdict = continuous_stability(poles)
-    else:
-        loop = pid_loop(model, law, sensor=sensor, actuator=actuator, output=output,
-                        input_derivatives=input_derivatives)
-        system_used = loop.to_statespace()
-        response = control.step_response(system_used, times)
-        outputs = np.asarray(response.outputs, dtype=float).reshape(2, -1)
-        y, actuator_signal = outputs[0], outputs[1]
-        poles = loop.poles
-        verdict = loop.stability
-    dc = (float(np.real(np.atleast_1d(control.dcgain(system_used)).reshape(-1)[0]))
-          if verdict.stable else np.nan)
-    return AnalyticStep(times, y, actuator_signal, poles, dc, system_used)

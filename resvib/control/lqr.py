@@ -18,9 +18,10 @@ from ..errors import ResvibError, check_nonnegative, check_positive
 from ..metrics import StepMetrics, itae, step_metrics
 from ..model import as_model
 from ..signals import time_grid
-from .continuous import analytic_step, loop_parts
+from .continuous import loop_parts
 from .loop import SampledLoop
 from .pid import PID, as_pid
+from .step import analytic_step
 from .tuning import TuneResult, tune_pid
 
 __all__ = ["LQRResult", "compare_controllers", "lqr_benchmark"]

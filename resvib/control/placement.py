@@ -1,41 +1,12 @@
-"""Active control of a beam by a sampled PID after a tip pulse, and the actuator placement.
+"""The best position of a beam's control force: placement sweeps and their optimisation.
 
-The experiment (thesis section 2.5.2, Figure 2.24; the library itself knows nothing of the
-thesis): a transverse force pulse of ``impulse`` newtons acts at the beam tip for one
-sample (the force sample at t = dt, zero at every other sample). A PID on the tip
-displacement, reference 0, sets a transverse control force u at x = ``at``:
-
-    e_m = 0 - y_tip(t_{m-1}),   u_m = Kp e_m + Ki sum_{j<=m} e_j dt + Kd (e_m - e_{m-1})/dt,
-
-with Kp in N/m, Ki in N/(m s) and Kd in N s/m: a :class:`~resvib.control.loop.SampledLoop`
-on the beam's bending model in modal coordinates (:meth:`LinearModel.modal`, every mode by
-default: the full FE model, since Newmark's recursion and the exact solution are both
-invariant under the modal transformation), the control force's modal load vector from the
-beam's consistent nodal loads (or the nearest node), the pulse as the disturbance input
-``F_tip``. ``method="newmark"`` is Newmark's method with decay factor ``gamma``; at a large
-step its algorithmic damping and period elongation are part of the result.
-``method="exact"`` integrates the same sampled loads, linear between samples, exactly:
-the beam's true response to this digital controller.
-
-A force position changes only the actuator's load vector, so a placement sweep builds and
-decomposes the FE model once and steps all positions together (one case per position);
-stability is the spectral radius of every position's one-step map, from the lowest
-``stability_modes`` modes with the residual flexibility of the others.
-
-Metrics (``SettlingTime``, ``RMS``, ``PeakDisplacement``): the peak |y_tip| (m); the RMS of
-y_tip over the whole run (m, samples from t = 0); the settling time as the last exit from
-the band |y_tip| < ``band`` x peak (:func:`resvib.metrics.envelope_settling_time`; None if
-the loop is not asymptotically stable or the last sample is outside), also interpolated
-between samples at the band crossing. This room imports the sampled loop, the metrics and
-the beam's load vectors (through the beam object).
-
-Examples
---------
->>> from resvib.systems.beam import Beam
->>> beam = Beam(68e9, 2800, 0.504, 0.0254, 0.0008, elements=84)
->>> result = impulse_response(beam, (8.0, 0.5, 0.5), 0.168, modes=2, gamma=0.005)
->>> result.stable, round(result.settling_time, 2), round(result.peak, 4)
-(True, 0.98, 0.1164)
+A force position changes only the actuator's load vector of the loop of
+:mod:`resvib.control.impulse`, so :func:`placement_sweep` builds and decomposes the FE
+model once and steps all positions together (one case per position of one
+:class:`~resvib.control.loop.SampledLoop`), with the spectral radius of every position's
+one-step map; :func:`optimise_placement` refines the best grid point by a bounded scalar
+search (and optionally the gains by Nelder-Mead). This room imports the impulse
+experiment and the metrics.
 """
 
 from __future__ import annotations
@@ -47,211 +18,27 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ResvibError, check_finite, check_nonnegative, check_positive
-from ..metrics import envelope_settling_time, rms
-from ..model import LinearModel
-from .loop import SampledLoop
+from ..errors import ResvibError, check_positive
+from ..metrics import envelope_settling_time
+from .impulse import (
+    STABILITY_MODES,
+    ImpulseResponse,
+    beam_shapes,
+    impulse_response,
+    pulse_loop,
+    pulse_samples,
+    pulse_settings,
+)
 from .pid import as_pid
-from .stability import Stability
 
-__all__ = ["CRITERIA", "CSV_COLUMNS", "METHODS", "STABILITY_MODES", "ImpulseResponse",
-           "PlacementOptimum", "PlacementSweep", "beam_plant", "impulse_response",
+__all__ = ["CRITERIA", "CSV_COLUMNS", "PlacementOptimum", "PlacementSweep",
            "optimise_placement", "placement_sweep"]
 
-#: Integration methods of the loop.
-METHODS = ("newmark", "exact")
 #: Placement criteria.
 CRITERIA = ("settling", "rms")
 #: Columns of :meth:`PlacementSweep.rows`.
 CSV_COLUMNS = ("position", "applied_position", "SettlingTime", "SettlingTimeInterpolated",
                "RMS", "PeakDisplacement", "stable", "spectral_radius", "worst_mode")
-#: Default number of modes in the eigenvalue problem of the stability check.
-STABILITY_MODES = 32
-
-
-def beam_plant(beam, modes: int | None = None,
-               damping_ratio: float | None = None) -> LinearModel:
-    """The beam's bending model in modal coordinates, its tip free (cached per beam).
-
-    Parameters
-    ----------
-    beam : Beam
-        The beam; its tip (x = L) must be free to move in y.
-    modes : int, optional
-        Keep the ``modes`` lowest bending modes (modal truncation); None keeps all.
-    damping_ratio : float, optional
-        Uniform modal damping ratio zeta >= 0 of every mode instead of the beam's C.
-
-    Returns
-    -------
-    LinearModel
-        M = I, K = diag(omega^2), C = diag(2 zeta omega) (classical damping only), inputs
-        ``F_tip`` and the beam's forces, outputs incl. ``tip_y``.
-    """
-    model = beam.bending_model()
-    if "F_tip" not in model.input_names or "tip_y" not in model.output_names:
-        raise ResvibError(
-            f"beam: end_support = {beam.end_support!r}: the pulse and the sensor act at "
-            "the tip, whose y must be free"
-        )
-    n = model.n_dof
-    if modes is not None and (isinstance(modes, bool) or not isinstance(modes, (int, np.integer))
-                              or not 1 <= modes <= n):
-        raise ResvibError(f"modes = {modes!r}: must be None (all) or 1 ... {n}")
-    plant, _ = model.modal(None if modes is None else int(modes))
-    if damping_ratio is not None:
-        zeta = check_nonnegative("damping_ratio", damping_ratio)
-        plant = plant.with_damping(np.diag(2.0 * zeta * np.sqrt(np.maximum(
-            np.diag(plant.K), 0.0))))
-    return plant
-
-
-def _shapes(beam, modes: int | None) -> np.ndarray:
-    return beam.bending_model().modal(None if modes is None else int(modes))[1]
-
-
-# ================================================================== results
-@dataclass(frozen=True, eq=False)
-class ImpulseResponse:
-    """Tip response to the pulse with the PID loop closed.
-
-    Attributes
-    ----------
-    time : ndarray, shape (N,)
-        0, dt, ..., t_end, s.
-    tip : ndarray, shape (N,)
-        y_tip, m.
-    control : ndarray, shape (N,)
-        The control force u at the samples, N.
-    position, applied_position : float
-        Requested position of the control force and where it acts, m.
-    gains : (Kp, Ki, Kd)
-        N/m, N/(m s), N s/m.
-    method : str
-        ``newmark`` or ``exact``.
-    modes : int
-        Number of modes of the model (all modes of the FE model unless truncated).
-    truncated : bool
-        True for a modal-truncation model (fewer modes than DOFs).
-    dt, gamma, band : float
-        Step (s), Newmark decay factor, settling band (fraction of the peak).
-    stability : Stability
-        Of the closed-loop one-step map (``worst_mode``: the bending mode nearest the
-        worst multiplier, 0 for a pole of the controller).
-    stability_modes : int
-        Modes in the eigenvalue problem.
-    """
-
-    time: np.ndarray = field(repr=False)
-    tip: np.ndarray = field(repr=False)
-    control: np.ndarray = field(repr=False)
-    position: float
-    applied_position: float
-    gains: tuple[float, float, float]
-    method: str
-    modes: int
-    truncated: bool
-    dt: float
-    gamma: float
-    band: float
-    stability: Stability = field(repr=False)
-    stability_modes: int
-
-    @property
-    def stable(self) -> bool:
-        """Spectral radius < 1: the loop is asymptotically stable."""
-        return self.stability.stable
-
-    @property
-    def spectral_radius(self) -> float:
-        """Of the closed-loop one-step map."""
-        return self.stability.margin
-
-    @property
-    def worst_eigenvalue(self) -> complex:
-        """The multiplier of largest modulus."""
-        return self.stability.worst
-
-    @property
-    def worst_mode(self) -> int:
-        """The bending mode of the worst multiplier (0: a pole of the controller)."""
-        return int(self.stability.worst_mode or 0)
-
-    @property
-    def worst_pole(self) -> complex:
-        """s-plane equivalent log(mu)/dt of the worst multiplier mu, 1/s (aliased)."""
-        return self.stability.equivalent_pole
-
-    @property
-    def peak(self) -> float:
-        """max |y_tip|, m."""
-        return float(np.max(np.abs(self.tip)))
-
-    @property
-    def peak_time(self) -> float:
-        """Time of the peak |y_tip|, s."""
-        return float(self.time[int(np.argmax(np.abs(self.tip)))])
-
-    @property
-    def rms(self) -> float:
-        """RMS of y_tip over the run, m."""
-        return rms(self.tip)
-
-    @property
-    def settling_time(self) -> float | None:
-        """Last exit from the band (None if not stable or not settled), s."""
-        return envelope_settling_time(self.time, self.tip, self.band) if self.stable else None
-
-    @property
-    def settling_time_interpolated(self) -> float | None:
-        """The band crossing interpolated between samples (None if not stable), s."""
-        if not self.stable:
-            return None
-        return envelope_settling_time(self.time, self.tip, self.band, interpolate=True)
-
-    def summary(self) -> dict:
-        """``{"SettlingTime", "RMS", "PeakDisplacement", "stable", "spectral_radius"}``."""
-        return {"SettlingTime": self.settling_time, "RMS": self.rms,
-                "PeakDisplacement": self.peak, "stable": self.stable,
-                "spectral_radius": float(self.spectral_radius)}
-
-    def to_dict(self) -> dict:
-        """The summary plus the interpolated settling time, peak time, worst pole and setup."""
-        pole = self.worst_pole
-        return dict(
-            self.summary(),
-            SettlingTimeInterpolated=self.settling_time_interpolated,
-            PeakTime=self.peak_time,
-            worst_pole=[float(pole.real), float(pole.imag)], worst_mode=self.worst_mode,
-            position=self.position, applied_position=self.applied_position,
-            gains=list(self.gains), method=self.method, modes=self.modes,
-            truncated=self.truncated, dt=self.dt, gamma=self.gamma,
-            stability_modes=self.stability_modes,
-        )
-
-    def plot(self, ax=None, label: str | None = None):
-        """y_tip against time, with the settling band; returns ax."""
-        from ..plot import axes
-
-        ax = axes(ax)
-        label = label or (f"Kp={self.gains[0]:g}, Ki={self.gains[1]:g}, Kd={self.gains[2]:g} "
-                          f"(rho={self.spectral_radius:.4f})")
-        ax.plot(self.time, self.tip, label=label, lw=1.2)
-        limit = self.band * self.peak
-        ax.axhline(limit, color="0.5", lw=0.6, ls=":")
-        ax.axhline(-limit, color="0.5", lw=0.6, ls=":")
-        ax.set(xlabel="t (s)", ylabel="tip displacement y_tip (m)")
-        ax.grid(alpha=0.3)
-        return ax
-
-    def __str__(self) -> str:
-        lines = [f"impulse at the tip, PID {tuple(self.gains)} at Lc = "
-                 f"{self.position * 1e3:g} mm ({self.method})"]
-        lines += [f"  {key:<18} {value}" for key, value in self.summary().items()]
-        if not self.stable:
-            lines.append(f"  UNSTABLE: the discrete loop's spectral radius is "
-                         f"{self.spectral_radius:.6g} > 1, so it never settles")
-        return "\n".join(lines)
 
 
 def _none(value) -> float | None:
@@ -433,118 +220,6 @@ class PlacementSweep:
         return "\n".join(lines)
 
 
-# ================================================================== the loops
-def _setup(beam, gains, method, modes, dt, gamma, t_end, impulse, load, band, stability_modes,
-           damping_ratio):
-    law = as_pid(gains)
-    if method not in METHODS:
-        raise ResvibError(f"method = {method!r}: must be one of {', '.join(METHODS)}")
-    dt = check_positive("dt", dt)
-    gamma = check_nonnegative("gamma", gamma)
-    t_end = check_positive("t_end", t_end)
-    steps = int(math.floor(t_end / dt + 1e-9))
-    if steps < 2:
-        raise ResvibError(f"t_end = {t_end!r}: must be at least two steps of dt = {dt} s")
-    impulse = check_finite("impulse", impulse)
-    band = check_positive("band", band)
-    if band >= 1.0:
-        raise ResvibError(f"band = {band!r}: must be a fraction of the peak, 0 < band < 1")
-    if stability_modes is not None and (
-            isinstance(stability_modes, bool)
-            or not isinstance(stability_modes, (int, np.integer)) or stability_modes < 1):
-        raise ResvibError(
-            f"stability_modes = {stability_modes!r}: must be None (all) or an integer >= 1")
-    plant = beam_plant(beam, modes, damping_ratio)
-    return law, dt, gamma, steps, impulse, band, plant
-
-
-def _loop(plant, law, rows, method, dt, gamma) -> SampledLoop:
-    return SampledLoop(plant, law, dt, actuator_loads=rows, sensor="tip_y", scheme=method,
-                       gamma=gamma, input_derivatives=False, disturbance="F_tip")
-
-
-def _pulse(steps: int, impulse: float) -> np.ndarray:
-    samples = np.zeros(steps + 1)
-    samples[1] = impulse
-    return samples
-
-
-def impulse_response(
-    beam,
-    gains: Sequence[float],
-    at: float,
-    *,
-    method: str = "newmark",
-    modes: int | None = None,
-    dt: float = 0.02,
-    gamma: float = 0.0,
-    t_end: float = 3.0,
-    impulse: float = 1.0,
-    load: str = "consistent",
-    band: float = 0.02,
-    stability_modes: int | None = STABILITY_MODES,
-    damping_ratio: float | None = None,
-) -> ImpulseResponse:
-    """Tip response to a one-sample tip pulse with the PID force at ``at`` (Figure 2.24).
-
-    Parameters
-    ----------
-    beam : Beam
-        The beam (its C as modal damping; the thesis' is undamped, C = 0).
-    gains : (Kp, Ki, Kd)
-        PID gains, N/m, N/(m s), N s/m. (0, 0, 0) is control off.
-    at : float
-        Position of the control force, m from the root, 0 < at <= L.
-    method : {'newmark', 'exact'}
-        Newmark's method, or the exact solution of the same sampled loop.
-    modes : int, optional
-        Modal truncation to the lowest ``modes`` bending modes; None (default) is the
-        full FE model.
-    dt : float
-        Sample and integration step, s (default 0.02 s: a 50 Hz controller).
-    gamma : float
-        Newmark decay factor >= 0 (0: average acceleration, no algorithmic damping).
-    t_end : float
-        Length of the run, s.
-    impulse : float
-        The tip force sample at t = dt, N (zero at every other sample).
-    load : {'consistent', 'node'}
-        How the point force enters the FE model (see :meth:`Beam.load_vectors`).
-    band : float
-        Settling band as a fraction of the peak |y_tip|.
-    stability_modes : int, optional
-        Modes in the eigenvalue problem of the stability check; None uses all.
-    damping_ratio : float, optional
-        Uniform modal damping ratio instead of the beam's C.
-
-    Returns
-    -------
-    ImpulseResponse
-
-    Raises
-    ------
-    ResvibError
-        For bad gains, a position off the beam, an unknown method or load, or bad
-        step, decay factor, run length, band or mode counts.
-    """
-    law, dt, gamma, steps, impulse, band, plant = _setup(
-        beam, gains, method, modes, dt, gamma, t_end, impulse, load, band, stability_modes,
-        damping_ratio)
-    rows = beam.load_vectors(at, load, "at") @ _shapes(beam, modes)
-    loop = _loop(plant, law, rows, method, dt, gamma)
-    time, y, u = loop.histories(steps * dt, output="tip_y", reference=0.0,
-                                disturbance=_pulse(steps, impulse))
-    verdict = loop.stability(stability_modes)
-    position = float(beam.check_positions(at, "at")[0])
-    kept = plant.n_dof if stability_modes is None else min(int(stability_modes), plant.n_dof)
-    return ImpulseResponse(
-        time=time, tip=y[0], control=u[0], position=position,
-        applied_position=float(beam.applied_positions(position, load)[0]), gains=law.gains,
-        method=method, modes=plant.n_dof, truncated=plant.n_dof < beam.bending_model().n_dof,
-        dt=dt, gamma=gamma, band=band, stability=verdict, stability_modes=kept,
-    )
-
-
 def _figures(time, y, stable, band):
     """(grid t_s, interpolated t_s, RMS, peak) arrays for the rows of y."""
     count = y.shape[0]
@@ -594,7 +269,7 @@ def placement_sweep(
     PlacementSweep
     """
     started = _time.perf_counter()
-    law, dt, gamma, steps, impulse, band, plant = _setup(
+    law, dt, gamma, steps, impulse, band, plant = pulse_settings(
         beam, gains, method, modes, dt, gamma, t_end, impulse, load, band, stability_modes,
         damping_ratio)
     if isinstance(chunk, bool) or not isinstance(chunk, (int, np.integer)) or chunk < 1:
@@ -602,16 +277,16 @@ def placement_sweep(
     x = beam.check_positions(positions, "positions")
     if x.size == 0:
         raise ResvibError("positions = []: give at least one position")
-    rows = beam.load_vectors(x, load, "positions") @ _shapes(beam, modes)
-    pulse = _pulse(steps, impulse)
-    verdicts = _loop(plant, law, rows, method, dt, gamma).stability(stability_modes)
+    rows = beam.load_vectors(x, load, "positions") @ beam_shapes(beam, modes)
+    pulse = pulse_samples(steps, impulse)
+    verdicts = pulse_loop(plant, law, rows, method, dt, gamma).stability(stability_modes)
     verdicts = verdicts if isinstance(verdicts, list) else [verdicts]
     radius = np.array([v.margin for v in verdicts])
     stable = np.array([v.stable for v in verdicts])
     worst_mode = np.array([int(v.worst_mode or 0) for v in verdicts])
     parts = []
     for start in range(0, x.size, int(chunk)):
-        loop = _loop(plant, law, rows[start: start + chunk], method, dt, gamma)
+        loop = pulse_loop(plant, law, rows[start: start + chunk], method, dt, gamma)
         time, y, _ = loop.histories(steps * dt, output="tip_y", reference=0.0,
                                     disturbance=pulse)
         parts.append(_figures(time, y, stable[start: start + chunk], band))
@@ -812,4 +487,3 @@ def optimise_placement(
         grid_value=float(key[i]), bracket=(left, right), evaluations=evaluations,
         seconds=_time.perf_counter() - started,
     )
-

@@ -17,17 +17,99 @@ import numpy as np
 from ..errors import ResvibError, check_positive
 from ..metrics import StepMetrics, step_metrics
 from ..model import as_model
-from .continuous import analytic_step, pid_loop
+from ..signals import time_grid
+from .continuous import output_row, pid_loop
 from .loop import SampledLoop, default_dt
 from .pid import PID, as_pid
-from .stability import Stability
+from .stability import Stability, continuous_stability
 
-__all__ = ["METHODS", "StepResult", "step_response"]
+__all__ = ["METHODS", "AnalyticStep", "StepResult", "analytic_step", "step_response"]
 
 #: How the step response is computed.
 METHODS = ("analytic", "newmark")
 
 _FIGURES = ("SettlingTime", "SteadyStateError", "RMS", "Overshoot", "RiseTime", "PeakTime")
+
+
+@dataclass(frozen=True)
+class AnalyticStep:
+    """Unit-step response of a continuous closed loop.
+
+    Attributes
+    ----------
+    time : ndarray
+        Sample times, s.
+    output : ndarray
+        The judged output (x4 for the chain), per unit step.
+    actuator : ndarray or None
+        The regular part of the actuator signal z (without the derivative-kick
+        impulse), None where computed from a transfer function.
+    poles : ndarray
+        Closed-loop poles, 1/s.
+    dc_gain : float
+        Final value of the output for a unit step (nan if not stable).
+    system : object
+        The python-control TransferFunction or StateSpace used.
+    """
+
+    time: np.ndarray
+    output: np.ndarray
+    actuator: np.ndarray | None
+    poles: np.ndarray
+    dc_gain: float
+    system: object = field(repr=False)
+
+
+def analytic_step(system, law, *, t_end: float = 60.0, dt: float = 1e-3,
+                  sensor: str | Sequence[float] = "average", actuator: str | None = None,
+                  output: str | None = None, input_derivatives: bool = True) -> AnalyticStep:
+    """Unit-step response of the continuous closed loop by python-control.
+
+    Parameters
+    ----------
+    system : LinearModel or a system with linear_model()
+        The plant. A system that derives its closed loop symbolically
+        (``closed_loop_transfer_function``, the Chain's eq. 2.42) supplies the transfer
+        function when D acts on the error and the actuator acts through all its input
+        matrices; otherwise :func:`pid_loop` gives the state space.
+    law : PID or (Kp, Ki, Kd)
+        The gains.
+    t_end, dt : float
+        Grid 0, dt, ..., t_end, s.
+    sensor, actuator, output, input_derivatives
+        See :func:`loop_parts`.
+
+    Returns
+    -------
+    AnalyticStep
+    """
+    import control
+
+    law = as_pid(law)
+    times = time_grid(check_positive("t_end", t_end), dt)
+    model = as_model(system)
+    symbolic = getattr(system, "closed_loop_transfer_function", None)
+    tf = None
+    if symbolic is not None and law.derivative == "error" and input_derivatives:
+        weights = model.weights(sensor)
+        tf = symbolic(law.gains, weights, output_row(model, output)[1])
+    if tf is not None:
+        y = np.asarray(control.step_response(tf, times).outputs, dtype=float).reshape(-1)
+        poles = np.roots(np.asarray(tf.den[0][0], dtype=float))
+        system_used, actuator_signal = tf, None
+        verdict = continuous_stability(poles)
+    else:
+        loop = pid_loop(model, law, sensor=sensor, actuator=actuator, output=output,
+                        input_derivatives=input_derivatives)
+        system_used = loop.to_statespace()
+        response = control.step_response(system_used, times)
+        outputs = np.asarray(response.outputs, dtype=float).reshape(2, -1)
+        y, actuator_signal = outputs[0], outputs[1]
+        poles = loop.poles
+        verdict = loop.stability
+    dc = (float(np.real(np.atleast_1d(control.dcgain(system_used)).reshape(-1)[0]))
+          if verdict.stable else np.nan)
+    return AnalyticStep(times, y, actuator_signal, poles, dc, system_used)
 
 
 def _pairs(values: np.ndarray) -> list[list[float]]:

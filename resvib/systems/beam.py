@@ -27,13 +27,20 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.optimize
 
-from ..errors import ResvibError, check_count, check_finite, check_nonnegative, check_positive
+from ..errors import (
+    ResvibError,
+    check_count,
+    check_finite,
+    check_nonnegative,
+    check_positive,
+    check_record,
+)
 from ..generated import beam as generated
 from ..model import LinearModel
 from .frame import PlanarFrame, Section, member_stations
@@ -70,21 +77,6 @@ class BeamSpring:
     position: float
     stiffness: float
     kind: str = "translational"
-
-
-def _record(cls, value, label: str, keys: Sequence[str]):
-    if isinstance(value, cls):
-        return value
-    if isinstance(value, Mapping):
-        unknown = sorted(set(value) - set(keys))
-        if unknown:
-            raise ResvibError(
-                f"{label}: unknown key {unknown[0]!r} (allowed: {', '.join(keys)})"
-            )
-        if "position" not in value:
-            raise ResvibError(f"{label}: is missing the key 'position'")
-        return cls(**value)
-    raise ResvibError(f"{label} = {value!r}: must be a table with {', '.join(keys)}")
 
 
 def eigenvalue_parameters(support: str, end_support: str, count: int) -> np.ndarray:
@@ -201,7 +193,7 @@ class Beam:
                     f"{key} = {value!r}: must be one of {', '.join(SUPPORTS)}"
                 )
         masses = tuple(
-            _record(BeamMass, m, f"masses[{i}]", ("position", "mass", "rotary_inertia"))
+            check_record(BeamMass, m, f"masses[{i}]")
             for i, m in enumerate(self.masses)
         )
         for i, m in enumerate(masses):
@@ -210,7 +202,7 @@ class Beam:
             check_nonnegative(f"masses[{i}].rotary_inertia", m.rotary_inertia)
         set_(self, "masses", masses)
         springs = tuple(
-            _record(BeamSpring, s, f"springs[{i}]", ("position", "stiffness", "kind"))
+            check_record(BeamSpring, s, f"springs[{i}]")
             for i, s in enumerate(self.springs)
         )
         for i, s in enumerate(springs):

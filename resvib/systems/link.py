@@ -63,14 +63,20 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 import scipy.linalg
 
-from ..errors import ResvibError, check_count, check_finite, check_nonnegative, check_positive
+from ..errors import (
+    ResvibError,
+    check_count,
+    check_finite,
+    check_nonnegative,
+    check_positive,
+    check_record,
+)
 from ..model import LinearModel
 from ..motion import MotionSetup
 from ..signals import PiecewisePolynomial
@@ -107,21 +113,6 @@ class Payload:
     position: float
     mass: float = 0.0
     rotary_inertia: float = 0.0
-
-
-def _payload(value, label: str) -> Payload:
-    if isinstance(value, Payload):
-        return value
-    if isinstance(value, Mapping):
-        unknown = sorted(set(value) - {"position", "mass", "rotary_inertia"})
-        if unknown:
-            raise ResvibError(
-                f"{label}: unknown key {unknown[0]!r} (allowed: position, mass, rotary_inertia)"
-            )
-        if "position" not in value:
-            raise ResvibError(f"{label}: is missing the key 'position'")
-        return Payload(**value)
-    raise ResvibError(f"{label} = {value!r}: must be a table with position, mass, rotary_inertia")
 
 
 @dataclass(frozen=True)
@@ -216,7 +207,8 @@ class Link:
         if not (k == math.inf or (math.isfinite(k) and k > 0.0)):
             raise ResvibError(f"joint_stiffness = {self.joint_stiffness!r}: must be > 0 or inf")
         set_(self, "joint_stiffness", k)
-        payloads = tuple(_payload(p, f"payloads[{i}]") for i, p in enumerate(self.payloads))
+        payloads = tuple(check_record(Payload, p, f"payloads[{i}]")
+                         for i, p in enumerate(self.payloads))
         for i, p in enumerate(payloads):
             self._check_position(f"payloads[{i}].position", p.position, allow_root=False)
             check_nonnegative(f"payloads[{i}].mass", p.mass)

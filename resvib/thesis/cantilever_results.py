@@ -37,7 +37,7 @@ import math
 import numpy as np
 
 from .. import plot
-from ..control import pid_loop
+from ..control import impulse, pid_loop
 from ..control import placement as cv
 from ..model import LinearModel
 from ..systems.beam import Beam
@@ -86,7 +86,7 @@ _TABLE_SETTINGS = ("computed", "reading", "gamma-0.005", "two-mode", "literal", 
 @functools.lru_cache(maxsize=256)
 def case(elements: int, position: float, gains: tuple, setting: str,
          dt: float | None = None, modes: int | None = None,
-         t_end: float = T_END) -> cv.ImpulseResponse:
+         t_end: float = T_END) -> impulse.ImpulseResponse:
     """The impulse response of one case in a named setting (:data:`SETTINGS`), cached.
 
     ``dt`` overrides the setting's step (for the small-step stability check, with a short
@@ -97,10 +97,10 @@ def case(elements: int, position: float, gains: tuple, setting: str,
         options["dt"] = dt
     if modes is not None:
         options["modes"] = modes
-    return cv.impulse_response(thesis_beam(elements), gains, position, t_end=t_end, **options)
+    return impulse.impulse_response(thesis_beam(elements), gains, position, t_end=t_end, **options)
 
 
-def _ts(response: cv.ImpulseResponse, interpolated: bool) -> float | None:
+def _ts(response: impulse.ImpulseResponse, interpolated: bool) -> float | None:
     return response.settling_time_interpolated if interpolated else response.settling_time
 
 
@@ -112,7 +112,7 @@ def continuous_poles(elements: int, position: float, gains, modes: int = 10) -> 
     :func:`resvib.control.pid_loop` (D on the tip displacement).
     """
     beam = thesis_beam(elements)
-    full = cv.beam_plant(beam)
+    full = impulse.beam_plant(beam)
     k = min(modes, full.n_dof)
     row = (beam.load_vectors(position, "node")[0] @ beam.bending_model().modal(None)[1])[:k]
     model = LinearModel(
@@ -196,7 +196,7 @@ def _spread(values) -> float:
     return max(values) / min(values) - 1.0 if values else 0.0
 
 
-def _verdict(response: cv.ImpulseResponse, ki: float) -> str:
+def _verdict(response: impulse.ImpulseResponse, ki: float) -> str:
     """What the eigenvalue of largest modulus is."""
     mu = response.worst_eigenvalue
     if response.worst_mode:
@@ -210,7 +210,7 @@ def _verdict(response: cv.ImpulseResponse, ki: float) -> str:
 
 def _continuous_modes(elements: int, poles: np.ndarray) -> list[int]:
     """Bending modes (1-based) nearest the unstable continuous poles."""
-    omega = np.sqrt(np.diag(cv.beam_plant(thesis_beam(elements)).K)[:10])
+    omega = np.sqrt(np.diag(impulse.beam_plant(thesis_beam(elements)).K)[:10])
     unstable = poles[(poles.real > 0) & (poles.imag > 0)]
     return sorted({int(np.argmin(np.abs(omega - p.imag))) + 1 for p in unstable})
 
@@ -292,7 +292,7 @@ def _table_notes(rows, label) -> list[str]:
     )
     continuous = sorted({m for r in rows for m in _continuous_modes(r["elements"],
                                                                     r["continuous"])})
-    omega2 = float(np.sqrt(np.diag(cv.beam_plant(thesis_beam(rows[-1]["elements"])).K)[1]))
+    omega2 = float(np.sqrt(np.diag(impulse.beam_plant(thesis_beam(rows[-1]["elements"])).K)[1]))
     phase = math.degrees(1.5 * DT * omega2)
     notes.append(
         "Literal Newmark (gamma = 0, no algorithmic damping) at dt = 0.02 s: unstable ("

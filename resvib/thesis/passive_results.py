@@ -8,7 +8,8 @@ import numpy as np
 
 from ..design import sweep
 from ..metrics import reduction, residual_metrics, thesis_sample_reading
-from ..motion import profile_from_notation, trapezoidal_batch
+from ..motion import trapezoidal_batch
+from ..notation import profile_from_notation
 from ..plot import plot_move, plot_profile, plot_spectrum
 from ..solvers import exact, simulate
 from ..solvers.modal import ModalSolver

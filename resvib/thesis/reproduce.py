@@ -153,7 +153,7 @@ def register(identifier: str, title: str):
 
 #: The modules that register reproductions, in thesis order.
 _MODULES = ("chain_results", "passive_results", "control_results", "beam_results",
-            "cantilever_results", "link_results")
+            "cantilever_results", "link_results", "composite_results")
 
 
 def _load_all() -> None:

@@ -1,0 +1,257 @@
+"""The thesis notation of a trapezoidal profile, ``[t_acc, t_con, t_dec, t_m]``.
+
+Each entry is ``*`` (the time computed from t_m = t_acc + t_con + t_dec, eq. 2.28; at
+most one), a number of seconds, or ``<k>t<j>h``: ``k`` times the half period
+t_jh = 1/(2 f_jd) of mode j (eq. 2.31). :func:`profile_from_notation` builds the profile;
+:func:`profile_arrays` reads a notation with ``T`` for a varied time into arrays (a
+sweep); :func:`parse_grid` reads ``START:STOP:N`` and :func:`parse_range`
+``NAME=START:STOP:N``. This room imports the motion
+profiles and the errors.
+
+Examples
+--------
+>>> t_1h = 0.479846
+>>> profile = profile_from_notation("[*,0,t1h,2]", distance=0.05, half_periods=[t_1h])
+>>> round(profile.t_acc, 4), round(profile.v_max, 6)
+(1.5202, 0.05)
+>>> profile.position(2.0)
+0.05
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+
+import numpy as np
+
+from .errors import ResvibError
+from .motion import TrapezoidalProfile, trapezoidal
+
+__all__ = ["PROFILE_TIMES", "parse_grid", "parse_profile_times", "parse_range", "profile_arrays",
+           "profile_from_notation"]
+
+#: names of the four entries of the thesis notation [t_acc, t_con, t_dec, t_m]
+PROFILE_TIMES = ("t_acc", "t_con", "t_dec", "t_move")
+_TIME_NAMES = PROFILE_TIMES
+
+_NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
+_HALF_PERIOD = re.compile(rf"^(?P<k>{_NUMBER})?\s*t_?\{{?(?P<j>\d+)\s*h\}}?$", re.IGNORECASE)
+_PLAIN = re.compile(rf"^{_NUMBER}$")
+
+
+def parse_profile_times(
+    text: str, half_periods: Sequence[float] = ()
+) -> tuple[float | None, float | None, float | None, float | None]:
+    """Read the thesis notation ``"[t_acc, t_con, t_dec, t_m]"`` into four times.
+
+    Each entry is ``*`` (the time to compute; at most one), a plain number of seconds,
+    or ``<k>t<j>h``: ``k`` (optional, may be decimal) times the j-th half period
+    ``t_jh = 1 / (2 f_jd)`` (eq. 2.31), ``j >= 1``. ``t_1h``, ``t_{1h}`` and upper case
+    are accepted too; whitespace and the brackets are optional.
+
+    Parameters
+    ----------
+    text : str
+        The notation, e.g. ``"[*,0,2t1h,2]"`` or ``"[0.1,*,0.1,1]"``.
+    half_periods : sequence of float, optional
+        Half periods t_1h, t_2h, ... (s) in ascending mode order, each > 0.
+
+    Returns
+    -------
+    tuple of 4 float or None
+        ``(t_acc, t_con, t_dec, t_move)`` in s, ``None`` for the ``*`` entry.
+
+    Raises
+    ------
+    ResvibError
+        Quoting the text, if it does not have four entries, an entry cannot be read, more
+        than one entry is ``*``, an entry refers to a half period that is not given (or
+        to ``t0h``), or an entry is negative or not finite.
+
+    Examples
+    --------
+    >>> parse_profile_times("[*, 0, 2t1h, 2]", half_periods=[0.5])
+    (None, 0.0, 1.0, 2.0)
+    """
+    if not isinstance(text, str):
+        raise ResvibError(f"text = {text!r}: must be a string like '[*,0,2t1h,2]'")
+    periods = []
+    for i, h in enumerate(half_periods):
+        value = float(h)
+        if not value > 0.0:  # inf is allowed: a mode that does not oscillate
+            raise ResvibError(f"half_periods[{i}] = {h!r}: must be positive")
+        periods.append(value)
+    body = text.strip()
+    if body.startswith("["):
+        if not body.endswith("]"):
+            raise ResvibError(f"text = {text!r}: '[' without a closing ']'")
+        body = body[1:-1]
+    elif body.endswith("]"):
+        raise ResvibError(f"text = {text!r}: ']' without an opening '['")
+    entries = [entry.strip() for entry in body.split(",")]
+    if len(entries) != 4:
+        raise ResvibError(
+            f"text = {text!r}: must have 4 entries [t_acc, t_con, t_dec, t_m], found {len(entries)}"
+        )
+    stars = [name for name, entry in zip(_TIME_NAMES, entries, strict=True) if entry == "*"]
+    if len(stars) > 1:
+        raise ResvibError(
+            f"text = {text!r}: at most one entry may be '*', found {len(stars)} "
+            f"({', '.join(stars)})"
+        )
+    times: list[float | None] = []
+    for name, entry in zip(_TIME_NAMES, entries, strict=True):
+        times.append(None if entry == "*" else _parse_entry(text, name, entry, periods))
+    return times[0], times[1], times[2], times[3]
+
+
+def _parse_entry(text: str, name: str, entry: str, periods: list[float]) -> float:
+    """Read one entry that is not ``*``: a number or ``<k>t<j>h``."""
+    where = f"text = {text!r}: {name} entry {entry!r}"
+    if _PLAIN.match(entry):
+        value = float(entry)
+    elif match := _HALF_PERIOD.match(entry):
+        k = float(match["k"]) if match["k"] is not None else 1.0
+        j = int(match["j"])
+        if j < 1:
+            raise ResvibError(f"{where}: half-period index must be >= 1")
+        if j > len(periods):
+            raise ResvibError(
+                f"{where}: refers to t{j}h but only {len(periods)} half period(s) given"
+            )
+        value = k * periods[j - 1]
+        if math.isinf(periods[j - 1]):
+            raise ResvibError(f"{where}: mode {j} does not oscillate (overdamped or rigid), "
+                              "so it has no half period")
+    else:
+        raise ResvibError(f"{where}: cannot be read; use '*', a number of seconds or '<k>t<j>h'")
+    if not math.isfinite(value):
+        raise ResvibError(f"{where}: must be finite")
+    if value < 0.0:
+        raise ResvibError(f"{where}: must not be negative")
+    return value
+
+
+def profile_from_notation(
+    text: str, distance: float, half_periods: Sequence[float] = (), start: float = 0.0
+) -> TrapezoidalProfile:
+    """Build a trapezoidal profile from the thesis notation ``"[t_acc, t_con, t_dec, t_m]"``.
+
+    Parameters
+    ----------
+    text : str
+        The notation; see :func:`parse_profile_times`.
+    distance : float
+        Travel d0 (m, or rad for a joint); finite, may be negative.
+    half_periods : sequence of float, optional
+        Half periods t_1h, t_2h, ... (s) in ascending mode order.
+    start : float, optional
+        Start time of the motion (s), default 0.
+
+    Returns
+    -------
+    TrapezoidalProfile
+
+    Raises
+    ------
+    ResvibError
+        As :func:`parse_profile_times` and :func:`trapezoidal`; the message quotes
+        ``text``.
+
+    Examples
+    --------
+    >>> p = profile_from_notation("[0.1,*,0.1,1]", distance=1.0)
+    >>> round(p.t_con, 12)
+    0.8
+    """
+    t_acc, t_con, t_dec, t_move = parse_profile_times(text, half_periods)
+    try:
+        return trapezoidal(distance, t_acc, t_con, t_dec, t_move, start=start)
+    except ResvibError as error:
+        raise ResvibError(f"text = {text!r}: {error}") from None
+
+
+def parse_grid(spec: str, label: str = "range", form: str = "START:STOP:N",
+               minimum: int = 1, increasing: bool = False, shown: str | None = None
+               ) -> np.ndarray:
+    """``"START:STOP:N"`` -> N equally spaced values from START to STOP, both included.
+
+    ``label``, ``form`` and ``shown`` (the text quoted, default ``spec``) shape the error
+    messages; ``increasing`` rejects STOP < START.
+    """
+    shown = spec if shown is None else shown
+    where = f"{label} = {shown!r}"
+    parts = str(spec).split(":")
+    if len(parts) != 3:
+        raise ResvibError(f"{where}: must look like {form}")
+    try:
+        lo, hi = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ResvibError(f"{where}: START and STOP must be numbers") from None
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        raise ResvibError(f"{where}: START and STOP must be finite")
+    try:
+        n = int(parts[2])
+    except ValueError:
+        raise ResvibError(f"{where}: N = {parts[2]!r} must be a whole number") from None
+    if n < minimum:
+        raise ResvibError(f"{where}: N = {n} must be at least {minimum}")
+    if increasing and hi < lo:
+        raise ResvibError(f"{where}: STOP must not be below START")
+    return np.linspace(lo, hi, n)
+
+
+def parse_range(text: str) -> tuple[str, np.ndarray]:
+    """``"t_dec=0.1:2:50"`` -> ("t_dec", 50 values from 0.1 to 2 including both ends)."""
+    match = re.fullmatch(r"\s*(\w+)\s*=\s*(\S+)\s*", text)
+    if not match:
+        raise ResvibError(f"--vary = {text!r}: must look like t_dec=START:STOP:N")
+    name, spec = match.groups()
+    if name not in PROFILE_TIMES:
+        raise ResvibError(f"--vary = {text!r}: {name!r} is not one of {', '.join(PROFILE_TIMES)}")
+    return name, parse_grid(spec, "--vary", "t_dec=START:STOP:N", minimum=2, shown=text)
+
+
+def profile_arrays(notation: str, parameter: str, values: np.ndarray,
+                   half_periods: Sequence[float]) -> dict[str, np.ndarray]:
+    """The four profile times for every value of the varied one, as arrays.
+
+    ``notation`` is the thesis' ``[t_acc, t_con, t_dec, t_m]`` in which the varied
+    entry is written ``T`` and (at most) one other entry is ``*``.
+    """
+    entries = notation.strip().strip("[]").split(",")
+    if len(entries) != 4:
+        raise ResvibError(f"--profile = {notation!r}: must have four entries")
+    varied = [i for i, e in enumerate(entries) if e.strip() == "T"]
+    if len(varied) != 1:
+        raise ResvibError(f"--profile = {notation!r}: exactly one entry must be T (the varied)")
+    index = varied[0]
+    if PROFILE_TIMES[index] != parameter:
+        raise ResvibError(
+            f"--vary {parameter}: the T in --profile {notation!r} is {PROFILE_TIMES[index]}"
+        )
+    entries[index] = "0"
+    fixed = parse_profile_times("[" + ",".join(entries) + "]", half_periods)
+    times = {name: np.full(values.shape, np.nan if v is None else float(v))
+             for name, v in zip(PROFILE_TIMES, fixed, strict=True)}
+    times[parameter] = np.asarray(values, dtype=float)
+    missing = [name for name, v in zip(PROFILE_TIMES, fixed, strict=True)
+               if v is None and name != parameter]
+    if missing:
+        name = missing[0]
+        others = [times[n] for n in PROFILE_TIMES[:3] if n != name]
+        times[name] = (times["t_move"] - sum(others)) if name != "t_move" else sum(
+            times[n] for n in PROFILE_TIMES[:3])
+    total = times["t_acc"] + times["t_con"] + times["t_dec"]
+    if np.any(np.abs(total - times["t_move"]) > 1e-9 * np.maximum(1, times["t_move"])):
+        raise ResvibError(f"--profile = {notation!r}: the times do not add up to t_m")
+    for name in PROFILE_TIMES:
+        bad = times[name] < 0 if name == "t_con" else times[name] <= 0
+        if np.any(bad):
+            value = times[parameter][np.argmax(bad)]
+            rule = "must not be negative" if name == "t_con" else "must be positive"
+            raise ResvibError(f"{name} {rule}: it is {times[name][np.argmax(bad)]:.6g} s for "
+                              f"{parameter} = {value:.6g} s")
+    return times
