@@ -51,11 +51,7 @@ def _cmd_modes(args) -> int:
         _print_json(data)
         return 0
     print(f"Modes of {system.name} ({system.linear_model().n_dof} DOF)")
-    print(f"{'mode':>4} {'f_n (Hz)':>12} {'zeta':>10} {'f_d (Hz)':>12} {'t_h (s)':>12}")
-    for j, (fn, zeta, fd, th) in enumerate(
-        zip(modes.natural_frequencies_hz, modes.damping_ratios, modes.damped_frequencies_hz,
-            modes.half_periods_s, strict=True), start=1):
-        print(f"{j:>4} {fn:>12.6g} {zeta:>10.4g} {fd:>12.6g} {th:>12.6g}")
+    print(modes)
     return 0
 
 
@@ -189,11 +185,7 @@ def _cmd_control(args) -> int:
     verdict = closed_loop(system, control).stability
     result = controlled_moves(system, math.radians(args.angle), [args.profile], [control],
                               args.timing_frequency, args.residual)[0][0]
-    worst = verdict.worst
-    data = result.to_dict() | {"stability": {
-        "stable": verdict.stable, "neutral": verdict.neutral,
-        "spectral_abscissa": verdict.margin, "worst_pole": [worst.real, worst.imag],
-        "worst_frequency_hz": abs(worst.imag) / (2 * math.pi)}}
+    data = result.to_dict() | {"stability": verdict.to_dict()}
     if args.json:
         _print_json(data)
         return 0

@@ -13,16 +13,16 @@ is the output's static rest position for the final input.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import ResvibError, check_positive
-from .model import LinearModel
 from .response import Response
 
-__all__ = ["ResidualMetrics", "residual_metrics", "reduction", "rest_output",
+__all__ = ["ResidualMetrics", "residual_metrics", "reduction",
            "thesis_sample_reading", "window_rms", "CONVENTIONS", "Conventions",
            "StepMetrics", "itae", "overshoot", "peak_time", "rise_time", "rms",
            "settling_time", "steady_state_value", "step_metrics", "envelope_settling_time"]
@@ -50,12 +50,14 @@ class ResidualMetrics:
     t_res: float
     rest: float
 
+    def to_dict(self) -> dict:
+        """``{"rms_displacement", "rms_acceleration", "t_move", "t_res", "rest"}`` (SI)."""
+        return dataclasses.asdict(self)
 
-def rest_output(model: LinearModel, final_inputs: np.ndarray, output: str | None = None) -> float:
-    """Static rest value of an output for constant inputs w (K q = B0 w)."""
-    row = model.output_matrix[-1 if output is None else model.output_index(output)]
-    q = np.linalg.solve(model.K, model.B0 @ np.atleast_1d(np.asarray(final_inputs, float)))
-    return float(row @ q)
+    def __str__(self) -> str:
+        return (f"residual window [{self.t_move:.6g}, {self.t_move + self.t_res:.6g}] s: RMS "
+                f"displacement {self.rms_displacement:.6g}, RMS acceleration "
+                f"{self.rms_acceleration:.6g} (rest {self.rest:.6g})")
 
 
 def window_rms(time: np.ndarray, values: np.ndarray, start: float, length: float) -> float:
@@ -96,7 +98,7 @@ def residual_metrics(
     output : str, optional
         Output name (default: the model's last output, the end mass of a chain).
     """
-    rest = rest_output(response.model, response.inputs[-1], output)
+    rest = response.model.rest_output(response.inputs[-1], output)
     y = response.output(output) - rest
     a = response.output_acceleration(output)
     return ResidualMetrics(window_rms(response.time, y, t_move, t_res),
@@ -119,7 +121,7 @@ def thesis_sample_reading(
     index = int(np.argmin(np.abs(response.time - (t_move + delay))))
     if abs(response.time[index] - (t_move + delay)) > 1e-9:
         raise ResvibError(f"the response has no sample at t_m + {delay} s = {t_move + delay}")
-    rest = rest_output(response.model, response.inputs[-1], output)
+    rest = response.model.rest_output(response.inputs[-1], output)
     return (abs(float(response.output(output)[index]) - rest),
             abs(float(response.output_acceleration(output)[index])))
 
@@ -357,6 +359,10 @@ class StepMetrics:
         return {k: getattr(self, k) for k in (
             "SettlingTime", "SteadyStateError", "RMS", "Overshoot", "RiseTime", "PeakTime",
             "SteadyStateValue", "Peak")}
+
+    def __str__(self) -> str:
+        return "\n".join(f"  {key:<18} {'-' if value is None else f'{value:.6g}'}"
+                         for key, value in self.to_dict().items())
 
 
 def step_metrics(

@@ -465,6 +465,25 @@ class LinearModel:
                 and not np.any(self.K[diagonal]))
         return self._cache["is_modal"]
 
+    def rest_output(self, inputs, output: str | None = None) -> float:
+        """Static rest value of an output for constant inputs w (K q = B0 w).
+
+        Parameters
+        ----------
+        inputs : array_like, shape (m,)
+            The constant input values (their SI units).
+        output : str, optional
+            The output (default the last).
+
+        Returns
+        -------
+        float
+            y_rest in the output's units (m or rad).
+        """
+        row = self.output_matrix[-1 if output is None else self.output_index(output)]
+        q = np.linalg.solve(self.K, self.B0 @ np.atleast_1d(np.asarray(inputs, float)))
+        return float(row @ q)
+
     def weights(self, sensor: str | Sequence[float] = "average") -> np.ndarray:
         """Weights w of a sensed signal s = w . q on this model's coordinates.
 

@@ -59,6 +59,14 @@ class ModalResult:
                 self.damped_frequencies_hz > 0, 0.5 / self.damped_frequencies_hz, np.inf
             )
 
+    def __str__(self) -> str:
+        lines = [f"{'mode':>4} {'f_n (Hz)':>12} {'zeta':>10} {'f_d (Hz)':>12} {'t_h (s)':>12}"]
+        for j, (fn, zeta, fd, th) in enumerate(
+                zip(self.natural_frequencies_hz, self.damping_ratios,
+                    self.damped_frequencies_hz, self.half_periods_s, strict=True), start=1):
+            lines.append(f"{j:>4} {fn:>12.6g} {zeta:>10.4g} {fd:>12.6g} {th:>12.6g}")
+        return "\n".join(lines)
+
     def to_dict(self) -> dict[str, list[float]]:
         """The modal table as plain lists (the ``resvib modes --json`` schema)."""
         return {

@@ -1,4 +1,9 @@
-"""Matplotlib figures (Agg backend; every function writes one PNG file)."""
+"""Matplotlib figures: the Agg backend, one way to save, and the thesis' figure layouts.
+
+A leaf room: it imports nothing from resvib, so every result object's ``plot`` method can
+use :func:`axes` and :func:`save`; the ``plot_*`` functions draw the layouts of the
+reproduction figures from result objects passed in.
+"""
 
 from __future__ import annotations
 
@@ -52,10 +57,8 @@ def plot_move(path: str | Path, responses: Sequence, labels: Sequence[str], t_mo
         y = response.output(output)
         a = response.output_acceleration(output)
         if residual_only:
-            from .metrics import rest_output
-
             keep = t >= t_move - 1e-12
-            rest = rest_output(response.model, response.inputs[-1], output)
+            rest = response.model.rest_output(response.inputs[-1], output)
             t, y, a = t[keep], y[keep] - rest, a[keep]
         axes[0].plot(t, y, label=label, lw=1)
         axes[1].plot(t, a, label=label, lw=1)

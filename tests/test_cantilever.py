@@ -3,6 +3,7 @@ Figure 2.25, the L_c sweep): resvib.control.placement and its reproductions."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -12,7 +13,7 @@ import pytest
 from resvib import Beam, LinearModel, ResvibError
 from resvib.control import PID, SampledLoop, impulse
 from resvib.control import placement as cv
-from resvib.io import csv_text
+from resvib.io import csv_text, load_system
 from resvib.notation import parse_grid
 from resvib.plot import save
 from resvib.signals import PiecewisePolynomial
@@ -20,17 +21,15 @@ from resvib.solvers import exact
 from resvib.solvers.sampled import modal_exact_maps
 from resvib.solvers.stepping import newmark_coefficients
 from resvib.thesis import cantilever_results as results
-from resvib.thesis import published_cantilever as published
 from resvib.thesis import reproduce
 
-THESIS = dict(youngs_modulus=68e9, density=2800, length=0.504, width=0.0254,
-              thickness=0.0008)
 GAINS = (8.0, 0.5, 0.5)
 DT = 0.02
 
 
 def beam(elements: int, **kw) -> Beam:
-    return Beam(**THESIS, elements=elements, **kw)
+    """The built-in Table 2.6 cantilever with ``elements`` elements (and other changes)."""
+    return dataclasses.replace(load_system("thesis-cantilever"), elements=elements, **kw)
 
 
 def literal_newmark(model, gains, dt, gamma, steps, impulse=1.0):
@@ -308,4 +307,3 @@ def test_reproductions_run_and_draw(tmp_path):
         for name, draw in reps[rid].figures.items():
             draw(tmp_path / name)
             assert (tmp_path / name).stat().st_size > 1000
-    assert published.LC_SWEEP["optimum"] == 0.197

@@ -9,8 +9,6 @@ from hypothesis import strategies as st
 from resvib import Chain, ResvibError
 from resvib import coordinate_weights as feedback_weights
 
-THESIS = dict(masses=[1, 1, 1, 1], dampers=[1.5, 1.2, 0.8, 0.8], springs=[600, 400, 200, 200])
-
 
 def random_chain(rng, n):
     return Chain(rng.uniform(0.5, 3, n), rng.uniform(0.0, 2, n), rng.uniform(50, 900, n))
@@ -72,21 +70,21 @@ def test_closed_loop_equals_python_control_feedback(n, feedback):
         np.testing.assert_allclose(evaluate(num, den, s), want, rtol=1e-8)
 
 
-def test_thesis_variant_differs_only_in_feedback_damping():
-    chain = Chain(**THESIS)
+def test_thesis_variant_differs_only_in_feedback_damping(thesis_chain, undamped_chain):
+    chain = thesis_chain
     physical = chain.closed_loop((10, 5, 0.5))
     variant = chain.closed_loop((10, 5, 0.5), feedback_damping=False)
     # same numerator polynomial up to the monic scaling of the denominators
     np.testing.assert_allclose(physical[0] / physical[0][0], variant[0] / variant[0][0])
     assert not np.allclose(physical[1], variant[1])
-    undamped = Chain(THESIS["masses"], [0, 0, 0, 0], THESIS["springs"])
+    undamped = undamped_chain
     a, b = undamped.closed_loop((1, 2, 3)), undamped.closed_loop((1, 2, 3),
                                                                   feedback_damping=False)
     np.testing.assert_allclose(a[1], b[1])
 
 
-def test_thesis_frequencies_within_0_1_percent():
-    modes = Chain(**THESIS).linear_model().modes()
+def test_thesis_frequencies_within_0_1_percent(thesis_chain):
+    modes = thesis_chain.linear_model().modes()
     np.testing.assert_allclose(modes.natural_frequencies_hz, [1.042, 2.738, 3.899, 5.652],
                                rtol=1e-3)
     np.testing.assert_allclose(modes.damped_frequencies_hz, [1.042, 2.737, 3.894, 5.644],
@@ -95,8 +93,8 @@ def test_thesis_frequencies_within_0_1_percent():
                                atol=6e-5)
 
 
-def test_p_only_loop_cancels_the_explicit_integrator():
-    num, den = Chain(**THESIS).closed_loop((1.0, 0.0, 0.0))
+def test_p_only_loop_cancels_the_explicit_integrator(thesis_chain):
+    num, den = thesis_chain.closed_loop((1.0, 0.0, 0.0))
     assert len(den) == 9 and den[-1] != 0  # degree 2n, not 2n + 1 with a root at s = 0
 
 
@@ -127,13 +125,13 @@ def test_bad_chain_parameters(kwargs, message):
         Chain(**kwargs)
 
 
-def test_bad_feedback():
+def test_bad_feedback(thesis_chain):
     with pytest.raises(ResvibError, match="has 3 weights, the model has 4 coordinates"):
         feedback_weights("1,1,1", 4)
     with pytest.raises(ResvibError, match="feedback = 'middle'"):
         feedback_weights("middle", 4)
     with pytest.raises(ResvibError, match="output = 7"):
-        Chain(**THESIS).receptance(7)
+        thesis_chain.receptance(7)
 
 
 @settings(max_examples=40, deadline=None)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from resvib.cli import main
+from resvib.io import load_system
 
 THESIS_TOML = """[chain]
 masses  = [1, 1, 1, 1]
@@ -46,9 +47,8 @@ def test_tf_json_is_monic_and_matches_library(capsys):
     status, out, _ = run(capsys, "tf", "thesis-chain", "--pid", "0.5,3,0.2", "--json")
     data = json.loads(out)
     assert status == 0 and data["den"][0] == 1.0 and len(data["den"]) == 10
-    from resvib import Chain
 
-    num, den = Chain([1] * 4, [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200]).closed_loop(
+    num, den = load_system("thesis-chain").closed_loop(
         (0.5, 3, 0.2))
     np.testing.assert_allclose(data["num"], num)
     status, out, _ = run(capsys, "tf", "thesis-chain", "--json")

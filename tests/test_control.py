@@ -29,13 +29,13 @@ THESIS_GAINS = (0.5, 3.0, 0.2)
 
 
 @pytest.fixture(scope="module")
-def chain() -> Chain:
-    return Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200])
+def chain(thesis_chain) -> Chain:
+    return thesis_chain
 
 
 @pytest.fixture(scope="module")
-def undamped() -> Chain:
-    return Chain([1, 1, 1, 1], [0, 0, 0, 0], [600, 400, 200, 200])
+def undamped(undamped_chain) -> Chain:
+    return undamped_chain
 
 
 @pytest.fixture(scope="module")

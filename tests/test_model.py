@@ -3,9 +3,7 @@
 import numpy as np
 import pytest
 
-from resvib import Chain, LinearModel, ResvibError
-
-THESIS = Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200])
+from resvib import LinearModel, ResvibError
 
 
 def random_model(rng, n=3, with_b2=True):
@@ -30,8 +28,8 @@ def test_state_space_realisation_equals_frequency_response():
         np.testing.assert_allclose(direct, model.frequency_response(s), rtol=1e-10)
 
 
-def test_python_control_objects_match_the_model():
-    model = THESIS.linear_model()
+def test_python_control_objects_match_the_model(thesis_chain):
+    model = thesis_chain.linear_model()
     sys = model.to_statespace()
     assert sys.input_labels == ["z"] and sys.output_labels == ["x1", "x2", "x3", "x4"]
     tf = model.to_transfer_function(input="z", output="x4")
@@ -40,7 +38,7 @@ def test_python_control_objects_match_the_model():
         np.testing.assert_allclose(sys(s)[3, 0], want, rtol=1e-10)
         np.testing.assert_allclose(tf(s), want, rtol=1e-9)
     # X4/Z = (c1 s + k1) H41 from the generated polynomials
-    num, den = THESIS.base_transfer()
+    num, den = thesis_chain.base_transfer()
     np.testing.assert_allclose(np.polyval(num, 2j) / np.polyval(den, 2j),
                                model.frequency_response(2j)[3, 0], rtol=1e-10)
 
@@ -91,8 +89,8 @@ def test_bad_models(kwargs, message):
         LinearModel(**kwargs)
 
 
-def test_unknown_names_and_keywords_are_rejected():
-    model = THESIS.linear_model()
+def test_unknown_names_and_keywords_are_rejected(thesis_chain):
+    model = thesis_chain.linear_model()
     with pytest.raises(ResvibError, match="output = 'x9'"):
         model.output_index("x9")
     with pytest.raises(TypeError):

@@ -13,40 +13,39 @@ from resvib.notation import parse_range, profile_arrays, profile_from_notation
 from resvib.solvers import simulate
 from resvib.thesis import reproduce
 
-MODEL = Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200]).linear_model()
 
-
-def test_window_rms_of_a_sampled_response_matches_the_closed_form():
-    profile = profile_from_notation("[*,t1h,2t1h,4]", 0.05, MODEL.half_periods())
-    response = simulate(MODEL, {"z": profile}, 8.0, 5e-4)
+def test_window_rms_of_a_sampled_response_matches_the_closed_form(thesis_model):
+    profile = profile_from_notation("[*,t1h,2t1h,4]", 0.05, thesis_model.half_periods())
+    response = simulate(thesis_model, {"z": profile}, 8.0, 5e-4)
     metrics = residual_metrics(response, 4.0, 4.0)
-    result = sweep(MODEL, 0.05, "[*,t1h,T,4]", "t_dec", [profile.t_dec])
+    result = sweep(thesis_model, 0.05, "[*,t1h,T,4]", "t_dec", [profile.t_dec])
     assert metrics.rms_displacement == pytest.approx(result.rms_displacement[0], rel=1e-6)
     assert metrics.rms_acceleration == pytest.approx(result.rms_acceleration[0], rel=1e-5)
     assert metrics.rest == pytest.approx(0.05)
 
 
-def test_two_half_periods_cancel_better_than_one():
+def test_two_half_periods_cancel_better_than_one(thesis_model):
     """The thesis' t_dec = 2 t_1h rule: a whole first-mode period cancels the ringing."""
-    t1h = half_period_multiple(MODEL, 1)
-    result = sweep(MODEL, 0.05, "[*,0,T,2]", "t_dec", [t1h, 2 * t1h, 3 * t1h])
+    t1h = half_period_multiple(thesis_model, 1)
+    result = sweep(thesis_model, 0.05, "[*,0,T,2]", "t_dec", [t1h, 2 * t1h, 3 * t1h])
     rms = result.rms_displacement
     assert rms[1] < 0.15 * min(rms[0], rms[2])  # measured: 0.083 and 0.100
     assert reduction(rms[1], rms[0]) > 90
 
 
-def test_sweep_is_a_vectorised_copy_of_single_moves():
+def test_sweep_is_a_vectorised_copy_of_single_moves(thesis_model):
     values = np.linspace(0.3, 1.5, 7)
-    result = sweep(MODEL, 0.05, "[*,t1h,T,4]", "t_dec", values)
+    result = sweep(thesis_model, 0.05, "[*,t1h,T,4]", "t_dec", values)
     for value, rms in zip(values, result.rms_displacement, strict=True):
-        profile = profile_from_notation(f"[*,t1h,{float(value)!r},4]", 0.05, MODEL.half_periods())
-        single = residual_metrics(simulate(MODEL, {"z": profile}, 8.0, 2e-4), 4.0, 4.0)
+        profile = profile_from_notation(f"[*,t1h,{float(value)!r},4]", 0.05,
+                                        thesis_model.half_periods())
+        single = residual_metrics(simulate(thesis_model, {"z": profile}, 8.0, 2e-4), 4.0, 4.0)
         assert rms == pytest.approx(single.rms_displacement, rel=1e-5)
 
 
-def test_sample_reading_is_one_sample_after_the_move():
-    profile = profile_from_notation("[*,0,t1h,2]", 0.05, MODEL.half_periods())
-    response = simulate(MODEL, {"z": profile}, 6.0, 1e-3)
+def test_sample_reading_is_one_sample_after_the_move(thesis_model):
+    profile = profile_from_notation("[*,0,t1h,2]", 0.05, thesis_model.half_periods())
+    response = simulate(thesis_model, {"z": profile}, 6.0, 1e-3)
     displacement, acceleration = thesis_sample_reading(response, 2.0)
     assert displacement == pytest.approx(abs(response.output()[2001] - 0.05))
     assert acceleration == pytest.approx(abs(response.output_acceleration()[2001]))
@@ -65,8 +64,8 @@ def test_bad_ranges(args, message):
         parse_range(*args)
 
 
-def test_bad_sweep_profiles():
-    halves = MODEL.half_periods()
+def test_bad_sweep_profiles(thesis_model):
+    halves = thesis_model.half_periods()
     with pytest.raises(ResvibError, match="exactly one entry must be T"):
         profile_arrays("[*,0,0.5,2]", "t_dec", np.array([1.0]), halves)
     with pytest.raises(ResvibError, match="the T in --profile"):
@@ -94,7 +93,7 @@ def test_table_2_2_typo_and_reductions():
     assert any("86.71, 72.17, 79.32" in note for note in rep.notes)
 
 
-def test_move_and_sweep_commands(capsys, tmp_path):
+def test_move_and_sweep_commands(thesis_model, capsys, tmp_path):
     status = main(["move", "thesis-chain", "--distance", "0.05", "--profile", "[*,0,2t1h,2]",
                    "--json"])
     data = json.loads(capsys.readouterr().out)
@@ -102,7 +101,7 @@ def test_move_and_sweep_commands(capsys, tmp_path):
     assert list(data) == ["t_acc", "t_con", "t_dec", "t_move", "v_max", "distance",
                           "timing_frequency_hz", "t_1h", "rms_displacement",
                           "rms_acceleration", "t_res", "output", "method"]
-    assert data["t_dec"] == pytest.approx(2 * MODEL.half_periods()[0])
+    assert data["t_dec"] == pytest.approx(2 * thesis_model.half_periods()[0])
     csv_file, png = tmp_path / "s.csv", tmp_path / "s.png"
     status = main(["sweep", "thesis-chain", "--distance", "0.05", "--profile", "[*,0,T,2]",
                    "--vary", "t_dec=0.2:1.5:14", "--json", "--csv", str(csv_file),
@@ -111,7 +110,7 @@ def test_move_and_sweep_commands(capsys, tmp_path):
     assert status == 0 and data["parameter"] == "t_dec" and len(data["values"]) == 14
     assert len(csv_file.read_text().splitlines()) == 15 and png.stat().st_size > 1000
     i = int(np.argmin(data["rms_displacement"]))
-    assert data["values"][i] == pytest.approx(2 * MODEL.half_periods()[0], abs=0.1)
+    assert data["values"][i] == pytest.approx(2 * thesis_model.half_periods()[0], abs=0.1)
 
 
 def test_move_errors_write_no_plot(capsys, tmp_path):

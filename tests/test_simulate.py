@@ -6,15 +6,13 @@ import mpmath
 import numpy as np
 import pytest
 
-from resvib import Chain, LinearModel, ResvibError
+from resvib import LinearModel, ResvibError
 from resvib.motion import trapezoidal, trapezoidal_batch
 from resvib.notation import profile_from_notation
 from resvib.signals import input_signals
 from resvib.solvers import exact, simulate
 from resvib.solvers.exact import _expm_states
 from resvib.solvers.modal import ModalSolver, phi
-
-CHAIN = Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200]).linear_model()
 
 
 def test_phi_functions_match_their_definition():
@@ -27,27 +25,27 @@ def test_phi_functions_match_their_definition():
         np.testing.assert_allclose(phi(k, z), want, rtol=1e-13)
 
 
-def test_modal_and_expm_paths_agree_to_1e_10():
-    profile = profile_from_notation("[*,0,t1h,2]", 0.05, CHAIN.half_periods())
+def test_modal_and_expm_paths_agree_to_1e_10(thesis_model):
+    profile = profile_from_notation("[*,0,t1h,2]", 0.05, thesis_model.half_periods())
     times = np.arange(0, 6.0005, 0.0013)  # breaks fall between samples
-    modal = exact(CHAIN, {"z": profile}, times)
-    signals = input_signals(CHAIN, {"z": profile})
-    states = _expm_states(CHAIN, signals, times, np.zeros(8))
+    modal = exact(thesis_model, {"z": profile}, times)
+    signals = input_signals(thesis_model, {"z": profile})
+    states = _expm_states(thesis_model, signals, times, np.zeros(8))
     scale = np.abs(states).max(axis=0)
     assert np.all(np.abs(modal.q - states[:, :4]) <= 1e-10 * scale[:4])
     assert np.all(np.abs(modal.qd - states[:, 4:]) <= 1e-10 * scale[4:])
 
 
-def test_exact_is_independent_of_the_grid():
+def test_exact_is_independent_of_the_grid(thesis_model):
     profile = trapezoidal(0.05, t_con=0.3, t_dec=0.7, t_move=2.0)
-    fine = simulate(CHAIN, {"z": profile}, 4.0, 0.0005)
-    coarse = simulate(CHAIN, {"z": profile}, 4.0, 0.002)
+    fine = simulate(thesis_model, {"z": profile}, 4.0, 0.0005)
+    coarse = simulate(thesis_model, {"z": profile}, 4.0, 0.002)
     np.testing.assert_allclose(coarse.q, fine.q[::4], rtol=0, atol=1e-14)
 
 
-def test_response_reaches_the_travel_and_rests():
-    profile = trapezoidal(0.05, t_con=0.0, t_dec=2 * CHAIN.half_periods()[0], t_move=2.0)
-    response = simulate(CHAIN, {"z": profile}, 200.0, 0.05)
+def test_response_reaches_the_travel_and_rests(thesis_model):
+    profile = trapezoidal(0.05, t_con=0.0, t_dec=2 * thesis_model.half_periods()[0], t_move=2.0)
+    response = simulate(thesis_model, {"z": profile}, 200.0, 0.05)
     assert response.output("x4")[-1] == pytest.approx(0.05, abs=1e-8)
     np.testing.assert_allclose(response.inputs[-1], 0.05)
 
@@ -62,24 +60,24 @@ def test_defective_model_falls_back_to_the_exponential():
     assert response.q[2, 0] == pytest.approx(4 * 0.5**4 / 24, rel=1e-12)
 
 
-def test_batched_states_equal_single_runs():
-    solver = ModalSolver(CHAIN)
+def test_batched_states_equal_single_runs(thesis_model):
+    solver = ModalSolver(thesis_model)
     t_dec = np.array([0.2, 0.48, 0.9, 1.3])
     batch = trapezoidal_batch(0.05, 2.0 - t_dec, 0.0, t_dec)
     times = np.linspace(0, 5, 501)
     states = solver.states(batch, times)
     for b, td in enumerate(t_dec):
-        single = exact(CHAIN, {"z": trapezoidal(0.05, t_con=0, t_dec=td, t_move=2.0)}, times)
+        single = exact(thesis_model, {"z": trapezoidal(0.05, t_con=0, t_dec=td, t_move=2.0)}, times)
         np.testing.assert_allclose(states[b, :, :4], single.q, atol=1e-13)
 
 
-def test_closed_form_rms_equals_the_integral_of_the_history():
-    solver = ModalSolver(CHAIN)
-    td = CHAIN.half_periods()[0]
+def test_closed_form_rms_equals_the_integral_of_the_history(thesis_model):
+    solver = ModalSolver(thesis_model)
+    td = thesis_model.half_periods()[0]
     batch = trapezoidal_batch(0.05, 2 - td, 0.0, td)
     rms_d, rms_a = solver.residual_rms(batch, 4.0, np.eye(4)[3])
     profile = trapezoidal(0.05, t_con=0, t_dec=td, t_move=2.0)
-    response = simulate(CHAIN, {"z": profile}, 6.0, 1e-4)
+    response = simulate(thesis_model, {"z": profile}, 6.0, 1e-4)
     window = response.time >= 2.0
     y = response.output("x4")[window] - 0.05
     a = response.output_acceleration("x4")[window]
@@ -88,19 +86,19 @@ def test_closed_form_rms_equals_the_integral_of_the_history():
     assert rms_a[0] == pytest.approx(np.sqrt(np.trapezoid(a**2, t) / 4), rel=1e-6)
 
 
-def test_bad_simulation_input():
+def test_bad_simulation_input(thesis_model):
     with pytest.raises(ResvibError, match="method = 'euler'"):
-        simulate(CHAIN, {}, 1.0, 0.1, method="euler")
+        simulate(thesis_model, {}, 1.0, 0.1, method="euler")
     with pytest.raises(ResvibError, match="input = 'y'"):
-        simulate(CHAIN, {"y": 1.0}, 1.0, 0.1)
+        simulate(thesis_model, {"y": 1.0}, 1.0, 0.1)
     with pytest.raises(ResvibError, match="dt = -0.1"):
-        simulate(CHAIN, {}, 1.0, -0.1)
+        simulate(thesis_model, {}, 1.0, -0.1)
     with pytest.raises(ResvibError, match="takes no options"):
-        simulate(CHAIN, {}, 1.0, 0.1, gamma=0.1)
+        simulate(thesis_model, {}, 1.0, 0.1, gamma=0.1)
 
 
-def test_separable_hold_path_equals_the_general_path():
-    solver = ModalSolver(CHAIN)
+def test_separable_hold_path_equals_the_general_path(thesis_model):
+    solver = ModalSolver(thesis_model)
     batch = trapezoidal_batch(0.05, [0.5, 0.9, 1.2], [0.0, 0.4, 0.1], [0.3, 0.6, 1.1])
     times = np.linspace(0, 6, 1201)
     shared = solver.states(batch, times)  # 1-D times: hold path after each t_m

@@ -18,8 +18,8 @@ D0 = 0.05  # m
 
 
 @pytest.fixture(scope="module")
-def chain() -> LinearModel:
-    return Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200]).linear_model()
+def chain(thesis_model) -> LinearModel:
+    return thesis_model
 
 
 @pytest.fixture(scope="module")

@@ -448,6 +448,17 @@ class ThesisSchemeResult:
         """Of the Newmark + controller one-step map."""
         return self.stability.margin
 
+    def to_dict(self) -> dict:
+        """``{"rms", "spectral_radius", "continuous_stable", "gains"}`` (rms in m/s^2, None
+        for a diverging run)."""
+        return {"rms": self.rms if math.isfinite(self.rms) else None,
+                "spectral_radius": self.spectral_radius,
+                "continuous_stable": self.continuous.stable, "gains": list(self.gains)}
+
+    def __str__(self) -> str:
+        return (f"thesis scheme, PID {self.gains}: RMS {self.rms:.6g} m/s^2, spectral radius "
+                f"{self.spectral_radius:.6g}")
+
 
 def _thesis_gains(control: PControl) -> tuple[float, float, float]:
     if control.sensing != "relative" or control.actuator == "velocity_loop":

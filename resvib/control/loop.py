@@ -31,6 +31,9 @@ what really runs. The chain PID (Tables 2.4-2.5), the cantilever's digital loop
 (Tables 2.7-2.8, batched over actuator positions) and the link's thesis scheme are three
 ways of constructing a SampledLoop. This room imports the model, signals, response and
 the solvers' sampled-data steps (:mod:`resvib.solvers.sampled`).
+
+This module is long because the one SampledLoop keeps its state layout, its step, its
+one-step map, the truncated stability check and the runs together.
 """
 
 from __future__ import annotations

@@ -60,6 +60,17 @@ class LQRResult:
     Q: np.ndarray
     R: np.ndarray
 
+    def to_dict(self) -> dict:
+        """The gain, poles ([re, im], 1/s), step figures, ITAE and peak actuator signal."""
+        return {"K": self.K.tolist(), "poles": [[p.real, p.imag] for p in self.poles],
+                "metrics": self.metrics.to_dict(), "itae": self.itae,
+                "peak_actuator": self.peak_actuator}
+
+    def __str__(self) -> str:
+        return (f"LQR with integral action: settling time "
+                f"{self.metrics.SettlingTime:.4g} s, overshoot {self.metrics.Overshoot:.3g} %, "
+                f"ITAE {self.itae:.4g}, peak actuator {self.peak_actuator:.4g}")
+
 
 def lqr_benchmark(
     chain_or_model,

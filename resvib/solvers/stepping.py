@@ -29,6 +29,9 @@ signals w at the samples.
     explicit CasADi expression of time built from the inputs' piecewise polynomials
     (or the cycloid formulas). The run is split at the input breaks so that no step
     straddles a discontinuity of the forcing or its derivatives.
+
+This module is long because it holds the three time-stepping integrators with their
+shared grid and state checks and the CasADi forcing expressions CVODES needs.
 """
 
 from __future__ import annotations

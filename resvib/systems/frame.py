@@ -28,6 +28,10 @@ Joints: :meth:`PlanarFrame.add_joint` makes a second node at the same point shar
 first node's translations (exact DOF sharing, no penalty stiffness) and joins the two
 rotations by a rotational spring k (N m/rad): k = inf shares the rotation too (a rigid
 joint), k = 0 is a hinge.
+
+This module is long because one builder of planar frames keeps its parts together:
+sections, elements, supports, masses, springs, joints, DOF numbering and the sparse
+assembly.
 """
 
 from __future__ import annotations

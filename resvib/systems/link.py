@@ -57,6 +57,10 @@ node by node from the root ``n{k}_x`` (with ``axial=True``), ``n{k}_y`` (m), ``n
 (rad). Outputs: ``root_rz`` (joint deflection, rad), ``tip_y`` (m), ``sensor`` (m, last:
 the default output of a response). Units are SI throughout; angles in degrees appear
 only in :func:`move` and in model files' ply angles.
+
+This module is long because the link builder carries its laminate constructor, its input
+signals (joint angle, centripetal load, gravity) and two analyses of the physical link
+(out-of-plane bending, centrifugal stiffening), each documented.
 """
 
 from __future__ import annotations

@@ -27,6 +27,10 @@ Each cell carries two computations beside the printed number:
 The notes also report the readings of DESIGN.md section 5 (gamma = 0.005: the full model
 slowly unstable; a two-bending-mode model), the literal scheme at gamma = 0 and at dt =
 1 ms, the continuous loop, and the physical loop with a little structural damping.
+
+This module is long because its notes compute and explain eight readings of the same
+loop (the physical one, the fitted reading, DESIGN.md's, the literal, the damped ...)
+for three reproductions.
 """
 
 from __future__ import annotations

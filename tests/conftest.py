@@ -1,0 +1,44 @@
+"""Shared fixtures: the built-in models, loaded once per test session from their files.
+
+The thesis systems are the canonical sample systems of the tests (as sympy.physics.
+mechanics' ``models.py``): nothing here types their numbers again.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from resvib import Beam, Chain, LinearModel, Link
+from resvib.io import load_system
+
+
+@pytest.fixture(scope="session")
+def thesis_chain() -> Chain:
+    """The 4-DOF base-excited chain of thesis Figure 2.1 (built-in ``thesis-chain``)."""
+    return load_system("thesis-chain")
+
+
+@pytest.fixture(scope="session")
+def undamped_chain(thesis_chain) -> Chain:
+    """The same chain with every damper removed (Table 2.5)."""
+    return dataclasses.replace(thesis_chain, dampers=(0.0,) * thesis_chain.n)
+
+
+@pytest.fixture(scope="session")
+def thesis_model(thesis_chain) -> LinearModel:
+    """The thesis chain's LinearModel (input ``z``, outputs ``x1 ... x4``)."""
+    return thesis_chain.linear_model()
+
+
+@pytest.fixture(scope="session")
+def thesis_beam() -> Beam:
+    """The aluminium cantilever of Table 2.6 (built-in ``thesis-cantilever``)."""
+    return load_system("thesis-cantilever")
+
+
+@pytest.fixture(scope="session")
+def steel_link() -> Link:
+    """The rotating steel link of Table 2.10 (built-in ``thesis-steel-link``)."""
+    return load_system("thesis-steel-link")
