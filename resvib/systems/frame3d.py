@@ -1,0 +1,686 @@
+"""Spatial Euler-Bernoulli frames with revolute motor joints (thesis chapter 4).
+
+A :class:`Frame3D` describes a serial robot's positioning axes the way chapter 4 meshes
+them (members OA1A2A3A4, BC, D1D2D5 of beam elements, revolute motor joints with a
+rotational spring K_m, lumped motor masses, Rayleigh damping eq. 4.1) and turns the
+description into sparse matrices (:meth:`Frame3D.assemble`), nothing else.
+
+Conventions
+-----------
+Every node has six DOFs in the global axes: translations ``ux, uy, uz`` (m) and small
+rotations ``rx, ry, rz`` (rad, a rotation vector). Element matrices are the SymPy-derived
+:func:`resvib.generated.beam.frame3d_matrices` in the member's local triad (x from the
+start node to the end node, y the normal part of ``orientation``, z = x cross y), turned
+to global axes by k_g = T^T k_l T with T = diag(L, L, L, L) and L the rows x, y, z.
+They are built for all elements at once by broadcasting and assembled by one COO -> CSR.
+
+Joints are exact constraints, q_full = T q (no penalty): the moving node's translations
+and its rotation components normal to the unit axis a are the base node's, and one
+coordinate ``joint{j}_phi`` (the rotation of the moving node relative to the base about
+a) carries the spring K_m; the moving node's rotation is r_base + a phi. K_m = inf
+welds (no phi), K_m = 0 is a free hinge. Supports remove global DOFs. The reduced
+matrices are M = T^T M_full T, K = T^T K_full T + diag(K_m on phi), C = a M + b K.
+Coordinates are numbered node by node in the order the nodes were added (a joint's phi
+where its moving node comes), named ``n{node}_{dof}`` and ``joint{j}_phi``.
+
+Poses: joint angles theta_j (rad) move everything on the moving ("distal") side of
+joint j, the nodes connected to its moving node without passing through the joint, by
+the product of exponentials p' = exp(xi_1 theta_1) ... exp(xi_n theta_n) p of the
+zero-pose screws (a rotation about the line through the joint along its axis), joints
+ordered from the supports outward (:meth:`Frame3D.joint_order`). Member orientations,
+lumped inertia tensors, distal joint axes and sensor directions turn with their nodes.
+
+Commanded joint angles: ``rigid_rotations[:, j]`` is r_j, the coordinates of a unit
+rigid rotation about joint j of its distal side (translations a x (p - p_j), rotations a,
+phi_j = 1). In coordinates relative to the joint frames, M q'' + C q' + K q = B2 theta''
+with ``B2 = -T^T M_full u_j`` (u_j the full rigid field), which equals -M r_j for a joint
+with finite K_m (T r_j = u_j); a welded joint has no phi, T r_j differs from u_j at its
+moving node and only ``B2`` is the consistent load. Gravity, centrifugal and Coriolis
+terms are not modelled (chapter 4 keeps gravity out of the vibration direction).
+
+Mesh size: K of Euler-Bernoulli elements much shorter than their section is badly
+conditioned (12 E I / h^3 against the soft joint modes). Chapter 4's 1 mm elements on
+its 30 cm tube give cond(K) ~ 1e16, and shift-invert frequencies then scatter by ~1e-3;
+elements of 2-5 cm with ``stations`` at the masses converge to ~1e-5 and solve cleanly.
+
+Length: about 700 lines, a third of them docstrings; the description, the mechanism's
+topology (distal sets, joint order, poses) and the constraint assembly share the
+builder's private state, so they stay in one module as in :mod:`.frame`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse
+from scipy.sparse.csgraph import breadth_first_order
+
+from ..errors import ResvibError, check_count, check_finite, check_nonnegative, check_positive
+from ..generated import beam as generated
+from .frame import member_stations, rayleigh_coefficients
+
+__all__ = ["DOFS3D", "Section3D", "Member3D", "Joint3D", "Frame3D", "Frame3DMatrices",
+           "rotation_matrix"]
+
+#: DOF names of a node: translations (m) and rotations (rad) about the global axes.
+DOFS3D = ("ux", "uy", "uz", "rx", "ry", "rz")
+_KINDS = ("translation", "rotation")
+_PARALLEL = 1e-6  # sine of the angle below which a direction counts as parallel
+
+
+def rotation_matrix(axis: Sequence[float], angle: float) -> np.ndarray:
+    """Rodrigues' rotation by ``angle`` (rad, right-handed) about the unit ``axis``."""
+    a = np.asarray(axis, dtype=float)
+    cross = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    c, s = math.cos(angle), math.sin(angle)
+    return c * np.eye(3) + s * cross + (1.0 - c) * np.outer(a, a)
+
+
+def _vector(name: str, value, unit: bool = False) -> np.ndarray:
+    try:
+        v = np.array([check_finite(f"{name}[{i}]", x) for i, x in enumerate(value)])
+    except TypeError:
+        raise ResvibError(f"{name} = {value!r}: must be three numbers") from None
+    if v.shape != (3,):
+        raise ResvibError(f"{name} = {value!r}: must be three numbers (x, y, z)")
+    if unit:
+        norm = float(np.linalg.norm(v))
+        if not norm > 0.0:
+            raise ResvibError(f"{name} = {value!r}: must be a non-zero vector")
+        v = v / norm
+    return v
+
+
+@dataclass(frozen=True)
+class Section3D:
+    """Material and cross-section of a spatial member (SI units).
+
+    Parameters
+    ----------
+    name : str
+    youngs_modulus, shear_modulus : float
+        E, G > 0, Pa.
+    density : float
+        rho > 0, kg/m^3 (may be tiny, e.g. the thesis' 1 kg/m^3 connector).
+    area : float
+        A > 0, m^2.
+    iy, iz : float
+        Second moments of area about the member's local y and z axes, m^4 (iz governs
+        bending in the local x-y plane, iy in the x-z plane).
+    torsion : float
+        Torsion constant J > 0, m^4 (stiffness G J).
+    polar : float, optional
+        Ip > 0, m^4, for the torsional inertia rho Ip; default iy + iz.
+    """
+
+    name: str
+    youngs_modulus: float
+    shear_modulus: float
+    density: float
+    area: float
+    iy: float
+    iz: float
+    torsion: float
+    polar: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "name", str(self.name))
+        keys = ("youngs_modulus", "shear_modulus", "density", "area", "iy", "iz", "torsion")
+        for key in keys:
+            object.__setattr__(self, key, check_positive(key, getattr(self, key)))
+        polar = self.iy + self.iz if self.polar is None else self.polar
+        object.__setattr__(self, "polar", check_positive("polar", polar))
+
+    @property
+    def mass_per_length(self) -> float:
+        """rho A, kg/m."""
+        return self.density * self.area
+
+
+@dataclass(frozen=True)
+class Member3D:
+    """A straight member: its nodes start to end and the unit local y axis (current pose)."""
+
+    start: str
+    end: str
+    section: Section3D
+    nodes: tuple[str, ...]
+    orientation: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Joint3D:
+    """A revolute joint: ``moving`` turns about the unit ``axis`` relative to ``base``."""
+
+    base: str
+    moving: str
+    axis: tuple[float, float, float]
+    stiffness: float
+
+
+@dataclass(frozen=True)
+class Frame3DMatrices:
+    """Sparse matrices of an assembled spatial frame (SI units).
+
+    Attributes
+    ----------
+    M, C, K : scipy.sparse.csr_matrix, shape (n, n)
+        Mass (kg, kg m, kg m^2), Rayleigh damping and stiffness (N/m, N, N m/rad).
+    coordinate_names : tuple of str
+        ``n{node}_{dof}`` and ``joint{j}_phi``.
+    output_matrix : scipy.sparse.csr_matrix, shape (p, n)
+        One row per output, in ``output_names`` order.
+    output_names : tuple of str
+    rigid_rotations : ndarray, shape (n, n_joints)
+        Column j: r_j, the coordinates of a unit rigid rotation of joint j's distal side
+        (m/rad and rad/rad), phi_j = 1.
+    B2 : ndarray, shape (n, n_joints)
+        Inertia load of the commanded angles, -T^T M_full u_j (N per rad/s^2, N m per
+        rad/s^2); equals -M r_j for joints with finite stiffness.
+    transformation : scipy.sparse.csr_matrix, shape (6 nodes, n)
+        T: q_full = T q, the six global DOFs of every node (node order, DOFS3D order).
+    node_names : tuple of str
+    """
+
+    M: scipy.sparse.csr_matrix
+    C: scipy.sparse.csr_matrix
+    K: scipy.sparse.csr_matrix
+    coordinate_names: tuple[str, ...]
+    output_matrix: scipy.sparse.csr_matrix
+    output_names: tuple[str, ...]
+    rigid_rotations: np.ndarray
+    B2: np.ndarray
+    transformation: scipy.sparse.csr_matrix
+    node_names: tuple[str, ...]
+
+    @property
+    def n_dof(self) -> int:
+        """Number of model coordinates."""
+        return self.M.shape[0]
+
+
+def _stack(nested, count: int) -> np.ndarray:
+    """Nested lists of scalars and length-``count`` arrays -> array (count, 12, 12)."""
+    out = np.empty((12, 12, count))
+    for i, row in enumerate(nested):
+        for j, value in enumerate(row):
+            out[i, j] = value
+    return np.moveaxis(out, 2, 0)
+
+
+class Frame3D:
+    """A spatial frame of Euler-Bernoulli members and revolute joints, assembled sparse.
+
+    Examples
+    --------
+    A cantilever on a motor joint about z (K_m = 28000 N m/rad):
+
+    >>> s = Section3D("tube", 210e9, 81e9, 7850, 1e-3, 2e-7, 2e-7, 4e-7)
+    >>> frame = Frame3D()
+    >>> frame.add_node("ground", (0, 0, 0)); frame.add_node("O", (0, 0, 0))
+    >>> frame.add_node("tip", (0.5, 0, 0))
+    >>> _ = frame.add_member("O", "tip", s, elements=10)
+    >>> frame.add_support("ground")
+    >>> frame.add_joint("ground", "O", (0, 0, 1), 28000.0)
+    0
+    >>> parts = frame.assemble()
+    >>> parts.n_dof, parts.coordinate_names[:2]
+    (61, ('joint0_phi', 'ntip_ux'))
+    """
+
+    def __init__(self, name: str = "frame3d") -> None:
+        self.name = str(name)
+        self._names: list[str] = []
+        self._index: dict[str, int] = {}
+        self._xyz: list[tuple[float, float, float]] = []
+        self._members: list[list] = []  # [start, end, section, node indices, y axis]
+        self._supports: dict[int, set[int]] = {}
+        self._masses: dict[int, list] = {}  # node -> [mass, 3x3 inertia tensor]
+        self._joints: list[list] = []  # [base, moving, axis, stiffness]
+        self._outputs: dict[str, list[tuple[int, np.ndarray, int]]] = {}
+        self.rayleigh: tuple[float, float] = (0.0, 0.0)
+
+    # ------------------------------------------------------------------ description
+    @property
+    def nodes(self) -> dict[str, tuple[float, float, float]]:
+        """Node positions (m) by name, in the order added (current pose)."""
+        return dict(zip(self._names, self._xyz, strict=True))
+
+    @property
+    def members(self) -> tuple[Member3D, ...]:
+        """The members in the order added."""
+        return tuple(Member3D(self._names[s], self._names[e], sec,
+                              tuple(self._names[i] for i in nodes), tuple(y.tolist()))
+                     for s, e, sec, nodes, y in self._members)
+
+    @property
+    def joints(self) -> tuple[Joint3D, ...]:
+        """The joints in the order added (joint j of the angles and coordinate names)."""
+        return tuple(Joint3D(self._names[b], self._names[m], tuple(a.tolist()), k)
+                     for b, m, a, k in self._joints)
+
+    @property
+    def masses(self) -> dict[str, tuple[float, np.ndarray]]:
+        """Lumped (mass kg, 3x3 inertia tensor kg m^2 in global axes) by node name."""
+        return {self._names[i]: (m, t.copy()) for i, (m, t) in self._masses.items()}
+
+    @property
+    def outputs(self) -> dict[str, list[tuple[str, np.ndarray, str]]]:
+        """Outputs: name -> [(node, unit direction in global axes, kind)]."""
+        return {name: [(self._names[i], d.copy(), _KINDS[k]) for i, d, k in items]
+                for name, items in self._outputs.items()}
+
+    def _node(self, node, label: str = "node") -> int:
+        try:
+            return self._index[str(node)]
+        except KeyError:
+            raise ResvibError(f"{label} = {node!r}: no such node "
+                              f"(the frame has {len(self._names)} nodes)") from None
+
+    def add_node(self, name: str, xyz: Sequence[float]) -> None:
+        """Add node ``name`` at ``xyz`` = (x, y, z), m (zero pose)."""
+        name = str(name)
+        if not name or name in self._index:
+            raise ResvibError(f"node = {name!r}: names must be non-empty and unique")
+        self._index[name] = len(self._names)
+        self._names.append(name)
+        self._xyz.append(tuple(_vector("xyz", xyz).tolist()))
+
+    def add_member(self, start: str, end: str, section: Section3D, elements: int | None = None,
+                   element_size: float | None = None, orientation: Sequence[float] | None = None,
+                   stations: Iterable[float] = ()) -> list[str]:
+        """A straight member from node ``start`` to node ``end`` of equal elements.
+
+        Parameters
+        ----------
+        start, end : str
+            Existing nodes at different positions.
+        section : Section3D
+        elements : int, optional
+            Number of equal elements (>= 1). Give exactly one of ``elements`` and
+            ``element_size``.
+        element_size : float, optional
+            Largest element length, m: the member gets ceil(L / size) equal elements.
+        orientation : (x, y, z), optional
+            Direction of the local y axis (its part normal to the member is used);
+            default global z, or global x for a member parallel to z.
+        stations : iterable of float
+            Distances from ``start`` (m) where a node is placed as well (masses, sensors).
+
+        Returns
+        -------
+        list of str
+            The member's nodes start to end; interior nodes are named ``"{start}-{end}#k"``.
+        """
+        a, b = self._node(start, "start"), self._node(end, "end")
+        if not isinstance(section, Section3D):
+            raise ResvibError(f"section = {section!r}: must be a Section3D")
+        p0, p1 = np.array(self._xyz[a]), np.array(self._xyz[b])
+        length = float(np.linalg.norm(p1 - p0))
+        if not length > 0.0:
+            raise ResvibError(f"member {self._names[a]!r}-{self._names[b]!r}: the end nodes "
+                              f"coincide at {tuple(p0.tolist())}; a member needs a length > 0")
+        if (elements is None) == (element_size is None):
+            raise ResvibError(f"elements = {elements!r}, element_size = {element_size!r}: "
+                              "give exactly one of the two")
+        if element_size is not None:
+            count = max(1, math.ceil(length / check_positive("element_size", element_size)
+                                     - 1e-9))
+        else:
+            count = check_count("elements", elements)
+        ex = (p1 - p0) / length
+        explicit = orientation is not None
+        o = _vector("orientation", orientation if explicit else (0, 0, 1), unit=True)
+        if np.linalg.norm(np.cross(ex, o)) < _PARALLEL:
+            if explicit:
+                raise ResvibError(f"orientation = {tuple(orientation)!r}: is parallel to member "
+                                  f"{self._names[a]!r}-{self._names[b]!r} (direction "
+                                  f"{tuple(np.round(ex, 12).tolist())}); the local y axis "
+                                  "needs a part normal to the member")
+            o = np.array([1.0, 0.0, 0.0])
+        y = o - (o @ ex) * ex
+        points = member_stations(length, count, stations)
+        nodes = [a]
+        for k, s in enumerate(points[1:-1], start=1):
+            self.add_node(f"{self._names[a]}-{self._names[b]}#{k}", p0 + (p1 - p0) * s / length)
+            nodes.append(len(self._names) - 1)
+        nodes.append(b)
+        self._members.append([a, b, section, np.array(nodes), y / np.linalg.norm(y)])
+        return [self._names[i] for i in nodes]
+
+    def add_support(self, node: str, dofs: str | Iterable[str] = "all") -> None:
+        """Fix DOFs of ``node`` in global axes: ``"all"`` (clamped) or a subset of DOFS3D."""
+        i = self._node(node)
+        names = DOFS3D if dofs == "all" else ((dofs,) if isinstance(dofs, str) else tuple(dofs))
+        for d in names:
+            if d not in DOFS3D:
+                raise ResvibError(f"dofs = {d!r}: must be 'all' or among {', '.join(DOFS3D)}")
+            self._supports.setdefault(i, set()).add(DOFS3D.index(d))
+
+    def add_mass(self, node: str, mass: float = 0.0, inertia=(0.0, 0.0, 0.0)) -> None:
+        """Lump a mass (kg) and a rotary inertia (kg m^2) at ``node``; repeats add up.
+
+        ``inertia`` is (Ixx, Iyy, Izz) about the global axes at the zero pose, or a
+        symmetric positive semi-definite 3 x 3 tensor; it turns with the node under poses.
+        """
+        i = self._node(node)
+        m = check_nonnegative("mass", mass)
+        tensor = np.asarray(inertia, dtype=float)
+        if tensor.shape == (3,):
+            tensor = np.diag([check_nonnegative(f"inertia[{k}]", v)
+                              for k, v in enumerate(tensor.tolist())])
+        if (tensor.shape != (3, 3) or not np.all(np.isfinite(tensor))
+                or not np.allclose(tensor, tensor.T, rtol=1e-12, atol=0.0)
+                or np.linalg.eigvalsh(tensor)[0] < -1e-12 * max(1.0, np.abs(tensor).max())):
+            raise ResvibError(f"inertia = {inertia!r}: must be (Ixx, Iyy, Izz) >= 0 or a "
+                              "symmetric positive semi-definite 3 x 3 tensor, kg m^2")
+        entry = self._masses.setdefault(i, [0.0, np.zeros((3, 3))])
+        entry[0] += m
+        entry[1] = entry[1] + 0.5 * (tensor + tensor.T)
+
+    def add_joint(self, base: str, moving: str, axis: Sequence[float],
+                  stiffness: float = math.inf) -> int:
+        """A revolute joint at coincident nodes ``base`` and ``moving``; returns its index j.
+
+        Parameters
+        ----------
+        base, moving : str
+            The nodes (the supports' side and the turning side); a node can be the moving
+            node of one joint only.
+        axis : (x, y, z)
+            Joint axis (normalised), global axes at the zero pose.
+        stiffness : float
+            K_m >= 0 (N m/rad) on the relative rotation phi about the axis; inf welds.
+        """
+        b, m = self._node(base, "base"), self._node(moving, "moving")
+        pb, pm = np.array(self._xyz[b]), np.array(self._xyz[m])
+        if b == m or np.linalg.norm(pb - pm) > 1e-9 * max(1.0, np.abs(pb).max()):
+            raise ResvibError(f"joint {self._names[b]!r}-{self._names[m]!r}: two different nodes "
+                              f"at the same point needed, got {tuple(pb.tolist())} and "
+                              f"{tuple(pm.tolist())}")
+        a = _vector("axis", axis, unit=True)
+        try:
+            k = float(stiffness)
+        except (TypeError, ValueError):
+            k = math.nan
+        if not (k == math.inf or (math.isfinite(k) and k >= 0.0)):
+            raise ResvibError(f"stiffness = {stiffness!r}: must be >= 0 (N m/rad) or inf")
+        for j, (_, other, _, _) in enumerate(self._joints):
+            if other == m:
+                raise ResvibError(f"moving = {moving!r}: is already the moving node of joint {j}")
+        self._joints.append([b, m, a, k])
+        return len(self._joints) - 1
+
+    def add_output(self, name: str, node: str, direction: Sequence[float],
+                   kind: str = "translation") -> None:
+        """Output ``name``: the ``direction`` component (m or rad) of ``node``'s displacement.
+
+        ``direction`` is given at the zero pose in global axes, is fixed to the node's
+        member and turns with it under poses; ``kind`` is "translation" or "rotation".
+        Repeating a name adds the terms.
+        """
+        i = self._node(node)
+        if kind not in _KINDS:
+            raise ResvibError(f"kind = {kind!r}: must be 'translation' or 'rotation'")
+        entry = (i, _vector("direction", direction, unit=True), _KINDS.index(kind))
+        self._outputs.setdefault(str(name), []).append(entry)
+
+    def set_rayleigh(self, a: float, b: float) -> None:
+        """Rayleigh damping C = a M + b K (eq. 4.1, eta = a in 1/s, beta = b in s)."""
+        self.rayleigh = (check_nonnegative("a", a), check_nonnegative("b", b))
+
+    def set_damping_ratios(self, damping_ratios: Sequence[float],
+                           frequencies_hz: Sequence[float]) -> tuple[float, float]:
+        """Rayleigh damping with two target ratios at two frequencies (Hz); returns (a, b)."""
+        a, b = rayleigh_coefficients(damping_ratios, frequencies_hz)
+        if a < 0 or b < 0:
+            raise ResvibError(f"damping_ratios = {tuple(damping_ratios)!r} at "
+                              f"{tuple(frequencies_hz)!r} Hz: give a = {a:.4g}, b = {b:.4g}; "
+                              "Rayleigh damping needs both >= 0")
+        self.rayleigh = (a, b)
+        return a, b
+
+    # ------------------------------------------------------------------ topology
+    def _element_nodes(self) -> tuple[np.ndarray, np.ndarray]:
+        if not self._members:
+            return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
+        return (np.concatenate([m[3][:-1] for m in self._members]),
+                np.concatenate([m[3][1:] for m in self._members]))
+
+    def _topology(self) -> tuple[np.ndarray, tuple[int, ...]]:
+        """Distal masks (n_joints, n_nodes) and the joints from the supports outward."""
+        n, joints = len(self._names), self._joints
+        distal = np.zeros((len(joints), n), dtype=bool)
+        if not joints:
+            return distal, ()
+        if not self._supports:
+            raise ResvibError(f"the frame has {len(joints)} joints but no supports: a mechanism "
+                              "needs a support (the ground) to tell each joint's base side")
+        starts, ends = self._element_nodes()
+        bases = np.array([j[0] for j in joints])
+        moving = np.array([j[1] for j in joints])
+        for j, (b, m, _, _) in enumerate(joints):
+            keep = np.arange(len(joints)) != j
+            rows = np.concatenate([starts, bases[keep]])
+            cols = np.concatenate([ends, moving[keep]])
+            graph = scipy.sparse.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+            distal[j, breadth_first_order(graph, m, directed=False,
+                                          return_predecessors=False)] = True
+            label = f"joint {j} (base {self._names[b]!r}, moving {self._names[m]!r})"
+            if distal[j, b]:
+                raise ResvibError(f"{label}: its moving side reaches the base node without "
+                                  "passing through the joint (a closed loop)")
+            grounded = [i for i in self._supports if distal[j, i]]
+            if grounded:
+                raise ResvibError(f"{label}: its moving side reaches the support at node "
+                                  f"{self._names[grounded[0]]!r} (a closed loop through the "
+                                  "ground; are base and moving swapped?)")
+        parent = distal[:, bases]  # parent[i, j]: joint j sits on the distal side of joint i
+        np.fill_diagonal(parent, False)
+        order: list[int] = []
+        remaining = set(range(len(joints)))
+        while remaining:
+            ready = [j for j in sorted(remaining) if not parent[list(remaining), j].any()]
+            if not ready:
+                raise ResvibError(f"joints {sorted(remaining)}: each lies distal of another "
+                                  "(a closed loop)")
+            order.append(ready[0])
+            remaining.remove(ready[0])
+        return distal, tuple(order)
+
+    def joint_order(self) -> tuple[int, ...]:
+        """Joint indices from the supports outward (ties in the order added)."""
+        return self._topology()[1]
+
+    def _angles(self, angles) -> np.ndarray:
+        values = np.atleast_1d(np.asarray(angles, dtype=float)).ravel()
+        if values.size != len(self._joints):
+            raise ResvibError(f"angles = {angles!r}: expected {len(self._joints)} joint angles "
+                              f"(rad, one per joint in the order added), got {values.size}")
+        for j, v in enumerate(values):
+            check_finite(f"angles[{j}]", v)
+        return values
+
+    def posed(self, angles: Sequence[float]) -> Frame3D:
+        """A copy of the frame with joint j turned by ``angles[j]`` (rad) about its axis.
+
+        Product of exponentials of the current (zero-pose) screws, distal-first, joints in
+        :meth:`joint_order`; the copy's own pose is its zero pose.
+        """
+        theta = self._angles(angles)
+        distal, order = self._topology()
+        xyz = np.array(self._xyz, dtype=float).reshape(-1, 3)
+        rot = np.tile(np.eye(3), (len(xyz), 1, 1))
+        shift = np.zeros_like(xyz)
+        patterns, inverse = np.unique(distal.T, axis=0, return_inverse=True)
+        for g, pattern in enumerate(patterns):
+            r, t = np.eye(3), np.zeros(3)
+            for j in order:
+                if pattern[j]:
+                    rj = rotation_matrix(self._joints[j][2], theta[j])
+                    pj = xyz[self._joints[j][0]]
+                    t, r = r @ (pj - rj @ pj) + t, r @ rj
+            rot[inverse.ravel() == g], shift[inverse.ravel() == g] = r, t
+        new = Frame3D(self.name)
+        new._names, new._index = list(self._names), dict(self._index)
+        new._xyz = [tuple(p) for p in (np.einsum("nij,nj->ni", rot, xyz) + shift).tolist()]
+        new._members = [[s, e, sec, nodes, rot[s] @ y] for s, e, sec, nodes, y in self._members]
+        new._supports = {i: set(d) for i, d in self._supports.items()}
+        new._masses = {i: [m, rot[i] @ t @ rot[i].T] for i, (m, t) in self._masses.items()}
+        new._joints = [[b, m, rot[b] @ a, k] for b, m, a, k in self._joints]
+        new._outputs = {name: [(i, rot[i] @ d, k) for i, d, k in items]
+                        for name, items in self._outputs.items()}
+        new.rayleigh = self.rayleigh
+        return new
+
+    # ------------------------------------------------------------------ assembly
+    def _reduction(self):
+        """T (6 nodes x n), coordinate names, full DOF of each coordinate, phi columns."""
+        moving_of = {m: j for j, (_, m, _, _) in enumerate(self._joints)}
+        names: list[str] = []
+        source: list[int] = []
+        col: dict[int, int] = {}  # full DOF -> coordinate
+        phi: dict[int, int] = {}  # joint -> coordinate
+        for p, name in enumerate(self._names):
+            if p in moving_of:
+                j = moving_of[p]
+                if self._joints[j][3] != math.inf:
+                    phi[j] = len(names)
+                    names.append(f"joint{j}_phi")
+                    source.append(-1)
+                continue
+            for d in range(6):
+                if d not in self._supports.get(p, ()):
+                    col[6 * p + d] = len(names)
+                    names.append(f"n{name}_{DOFS3D[d]}")
+                    source.append(6 * p + d)
+        rows_of: dict[int, list[dict[int, float]]] = {}
+
+        def node_rows(p: int) -> list[dict[int, float]]:
+            if p not in rows_of:
+                if p in moving_of:
+                    j = moving_of[p]
+                    base, _, axis, _ = self._joints[j]
+                    rows_of[p] = []  # a placeholder: a loop of joints meets it
+                    rows = [dict(r) for r in node_rows(base)]
+                    for d in range(3):
+                        if j in phi and axis[d] != 0.0:
+                            rows[3 + d][phi[j]] = rows[3 + d].get(phi[j], 0.0) + axis[d]
+                else:
+                    rows = [{col[6 * p + d]: 1.0} if 6 * p + d in col else {} for d in range(6)]
+                rows_of[p] = rows
+            if not rows_of[p]:
+                raise ResvibError(f"node {self._names[p]!r}: its joints form a closed loop")
+            return rows_of[p]
+
+        r, c, v = [], [], []
+        for p in range(len(self._names)):
+            for d, row in enumerate(node_rows(p)):
+                for k, value in row.items():
+                    r.append(6 * p + d)
+                    c.append(k)
+                    v.append(value)
+        t = scipy.sparse.csr_matrix((v, (r, c)), shape=(6 * len(self._names), len(names)))
+        return t, tuple(names), np.array(source, dtype=int), phi
+
+    def _full_matrices(self, xyz: np.ndarray) -> tuple[scipy.sparse.csr_matrix, ...]:
+        """Element and lumped K_full, M_full over the 6 global DOFs of every node."""
+        starts, ends = self._element_nodes()
+        counts = [len(m[3]) - 1 for m in self._members]
+        sec = [m[2] for m in self._members]
+
+        def per_element(key):
+            return np.repeat([getattr(s, key) for s in sec], counts)
+
+        d = xyz[ends] - xyz[starts]
+        length = np.linalg.norm(d, axis=1)
+        ex = d / length[:, None]
+        y = np.repeat(np.array([m[4] for m in self._members]), counts, axis=0)
+        ey = y - np.einsum("ei,ei->e", y, ex)[:, None] * ex
+        ey /= np.linalg.norm(ey, axis=1)[:, None]
+        lam = np.stack([ex, ey, np.cross(ex, ey)], axis=1)  # rows: local x, y, z
+        k_local, m_local = generated.frame3d_matrices(
+            per_element("youngs_modulus"), per_element("shear_modulus"), per_element("area"),
+            per_element("iy"), per_element("iz"), per_element("torsion"),
+            per_element("density"), per_element("polar"), length)
+        ne, n_full = len(length), 6 * len(xyz)
+        index = np.concatenate([6 * starts[:, None] + np.arange(6),
+                                6 * ends[:, None] + np.arange(6)], axis=1)
+        rows = np.repeat(index[:, :, None], 12, axis=2).ravel()
+        cols = np.repeat(index[:, None, :], 12, axis=1).ravel()
+        out = []
+        for local in (k_local, m_local):
+            blocks = _stack(local, ne).reshape(ne, 4, 3, 4, 3)
+            g = np.einsum("eji,eajbk,ekl->eaibl", lam, blocks, lam, optimize=True)
+            g = g.reshape(ne, 12, 12)
+            out.append(0.5 * (g + g.transpose(0, 2, 1)))
+        lumped_r, lumped_c, lumped_v = [], [], []
+        for p, (m, tensor) in self._masses.items():
+            lumped_r += [6 * p, 6 * p + 1, 6 * p + 2] + [6 * p + 3 + i for i in range(3)
+                                                         for _ in range(3)]
+            lumped_c += [6 * p, 6 * p + 1, 6 * p + 2] + [6 * p + 3 + k for _ in range(3)
+                                                         for k in range(3)]
+            lumped_v += [m, m, m] + tensor.ravel().tolist()
+        stiffness = scipy.sparse.csr_matrix((out[0].ravel(), (rows, cols)), shape=(n_full,) * 2)
+        mass = scipy.sparse.csr_matrix(
+            (np.concatenate([out[1].ravel(), lumped_v]),
+             (np.concatenate([rows, lumped_r]).astype(int),
+              np.concatenate([cols, lumped_c]).astype(int))), shape=(n_full,) * 2)
+        return stiffness, mass
+
+    def assemble(self, angles: Sequence[float] | None = None) -> Frame3DMatrices:
+        """Sparse M, C, K, outputs, r_j and B2 at the current pose or at joint ``angles``.
+
+        Raises
+        ------
+        ResvibError
+            For a frame without members, an invalid mechanism (see :meth:`joint_order`), or
+            a coordinate without mass (a node on no member).
+        """
+        if angles is not None:
+            return self.posed(angles).assemble()
+        if not self._members:
+            raise ResvibError("the frame has no members")
+        distal, _ = self._topology()
+        xyz = np.array(self._xyz, dtype=float)
+        k_full, m_full = self._full_matrices(xyz)
+        t, names, source, phi = self._reduction()
+        if not names:
+            raise ResvibError("every DOF of the frame is fixed: nothing to analyse")
+        tt = t.T.tocsr()
+        mass = tt @ m_full @ t
+        springs = np.zeros(len(names))
+        for j, column in phi.items():
+            springs[column] = self._joints[j][3]
+        stiffness = tt @ k_full @ t + scipy.sparse.diags(springs)
+        mass, stiffness = (((x + x.T) * 0.5).tocsr() for x in (mass, stiffness))
+        empty = np.flatnonzero(mass.diagonal() <= 0.0)
+        if empty.size:
+            raise ResvibError(f"coordinate {names[empty[0]]!r}: has no mass (is its node on "
+                              "a member?)")
+        a, b = self.rayleigh
+        damping = (a * mass + b * stiffness).tocsr()
+        field = np.zeros((6 * len(xyz), len(self._joints)))
+        for j, (base, _, axis, _) in enumerate(self._joints):
+            nodes = np.flatnonzero(distal[j])
+            field[6 * nodes[:, None] + np.arange(3), j] = np.cross(axis, xyz[nodes] - xyz[base])
+            field[6 * nodes[:, None] + np.arange(3, 6), j] = axis
+        rigid = np.zeros((len(names), len(self._joints)))
+        rigid[source >= 0] = field[source[source >= 0]]
+        for j, column in phi.items():
+            rigid[column, j] = 1.0
+        b2 = -(tt @ (m_full @ field))
+        out_r, out_c, out_v = [], [], []
+        for row, items in enumerate(self._outputs.values()):
+            for p, direction, kind in items:
+                out_r += [row] * 3
+                out_c += [6 * p + 3 * kind + i for i in range(3)]
+                out_v += direction.tolist()
+        out = scipy.sparse.csr_matrix((out_v, (out_r, out_c)),
+                                      shape=(len(self._outputs), 6 * len(xyz))) @ t
+        return Frame3DMatrices(mass, damping, stiffness, names, out.tocsr(),
+                               tuple(self._outputs), rigid, np.asarray(b2), t,
+                               tuple(self._names))
