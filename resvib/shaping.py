@@ -20,6 +20,10 @@ Examples
 ([0.0, 0.25, 0.5], [0.25, 0.5, 0.25])
 >>> zvd.residual(2.0) < 1e-15, round(zvd.insensitivity(), 3)
 (True, 0.287)
+
+This module is long because the three EI shapers are designed exactly for a damped mode
+by solving their defining equations (7, 11 and 15 unknowns), beside the closed forms and
+the convolution of profiles.
 """
 
 from __future__ import annotations
@@ -33,8 +37,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import brentq, least_squares, minimize_scalar
 
-from resvib.errors import ResvibError, check_nonnegative, check_positive
-from resvib.motion import MotionProfile, PiecewisePolynomial
+from .errors import ResvibError, check_nonnegative, check_positive
+from .motion import MotionProfile
+from .signals import PiecewisePolynomial
 
 __all__ = ["SHAPERS", "ShapedProfile", "Shaper", "ei", "mzv", "shaper", "three_hump_ei",
            "two_hump_ei", "zv", "zvd", "zvdd"]

@@ -20,7 +20,7 @@ LAYERS = (
     ("resvib.signals", "resvib.modes", "resvib.generated"),
     ("resvib.model",),
     ("resvib.response", "resvib.motion"),
-    ("resvib.notation", "resvib.solvers"),
+    ("resvib.notation", "resvib.solvers", "resvib.shaping"),
     ("resvib.metrics",),
     ("resvib.systems",),
     ("resvib.calibrate", "resvib.design"),
@@ -148,6 +148,7 @@ RESULTS = (
     "resvib.control.impulse.ImpulseResponse", "resvib.control.placement.PlacementSweep",
     "resvib.control.placement.PlacementOptimum", "resvib.control.after_move.ControlledMove",
     "resvib.control.after_move.ThesisSchemeResult", "resvib.thesis.reproduce.Reproduction",
+    "resvib.shaping.Shaper",
 )
 
 

@@ -2,7 +2,6 @@
 
 import doctest
 import math
-import time
 
 import numpy as np
 import pytest
@@ -407,13 +406,12 @@ def thesis_sized_robot():
     return frame
 
 
-def test_thesis_sized_robot_assembles_sparse_and_fast():
+def test_thesis_sized_robot_assembles_sparse():
+    # its speed is measured in make bench, not here
     frame = thesis_sized_robot()
-    start = time.perf_counter()
     parts = frame.assemble((math.radians(60), math.radians(30), math.radians(50)))
-    elapsed = time.perf_counter() - start
     assert sum(len(m.nodes) - 1 for m in frame.members) == 1982
-    assert 11_800 < parts.n_dof < 12_000 and elapsed < 5.0  # ~0.1 s measured
+    assert 11_800 < parts.n_dof < 12_000
     assert parts.K.nnz < 40 * parts.n_dof
     lam = scipy.sparse.linalg.eigsh(parts.K.tocsc(), k=10, M=parts.M.tocsc(), sigma=-1.0,
                                     return_eigenvectors=False)

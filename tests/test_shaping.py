@@ -15,10 +15,10 @@ from scipy.optimize import brentq, minimize_scalar
 import resvib
 from resvib import shaping
 from resvib.errors import ResvibError
-from resvib.metrics import rest_output
-from resvib.motion import MotionProfile, PiecewisePolynomial, cycloidal, trapezoidal
+from resvib.motion import MotionProfile, cycloidal, trapezoidal
 from resvib.shaping import SHAPERS, ShapedProfile, Shaper, shaper
-from resvib.simulate import exact, simulate
+from resvib.signals import PiecewisePolynomial
+from resvib.solvers import exact, simulate
 
 F = 2.5  # design frequency, Hz
 DAMPINGS = (0.0, 0.05, 0.1)
@@ -283,7 +283,7 @@ def test_exact_solver_on_a_shaped_trapezoid():
     np.testing.assert_allclose(response.q, expected, rtol=0, atol=1e-11)
     # the final position is reached: after the move, a free vibration about rest at distance
     assert response.inputs[-1, 0] == pytest.approx(distance, abs=1e-15)
-    assert rest_output(model, [distance]) == pytest.approx(distance, rel=1e-12)
+    assert model.rest_output([distance]) == pytest.approx(distance, rel=1e-12)
     rest = np.concatenate([np.linalg.solve(model.K, model.B0 @ [distance]), np.zeros(model.n_dof)])
     after = response.time >= shaped.start + shaped.t_move
 

@@ -43,9 +43,9 @@ conditioned (12 E I / h^3 against the soft joint modes). Chapter 4's 1 mm elemen
 its 30 cm tube give cond(K) ~ 1e16, and shift-invert frequencies then scatter by ~1e-3;
 elements of 2-5 cm with ``stations`` at the masses converge to ~1e-5 and solve cleanly.
 
-Length: about 700 lines, a third of them docstrings; the description, the mechanism's
-topology (distal sets, joint order, poses) and the constraint assembly share the
-builder's private state, so they stay in one module as in :mod:`.frame`.
+This module is long because a third of it is docstrings and the description, the
+mechanism's topology (distal sets, joint order, poses) and the constraint assembly share
+the builder's private state, so they stay in one module as in :mod:`.frame`.
 """
 
 from __future__ import annotations
