@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ResvibError", "check_count", "check_finite", "check_nonnegative", "check_positive",
-           "check_record"]
+__all__ = ["ResvibError", "check_count", "check_finite", "check_gains", "check_nonnegative",
+           "check_positive", "check_record"]
 
 
 class ResvibError(ValueError):
@@ -93,3 +93,39 @@ def check_record(cls, value, label: str):
         if key not in value:
             raise ResvibError(f"{label}: is missing the key {key!r}")
     return cls(**value)
+
+
+def check_gains(gains) -> tuple[float, float, float]:
+    """(Kp, Ki, Kd) as floats from three numbers or the text ``"KP,KI,KD"``.
+
+    Parameters
+    ----------
+    gains : sequence of 3 float or str
+        The PID gains (units of the loop).
+
+    Returns
+    -------
+    tuple of 3 float
+
+    Raises
+    ------
+    ResvibError
+        Unless ``gains`` is three finite numbers.
+    """
+    if isinstance(gains, str):
+        parts = gains.split(",")
+        try:
+            values = [float(p) for p in parts]
+        except ValueError:
+            values = []
+        if len(parts) != 3 or len(values) != 3:
+            raise ResvibError(f"gains = {gains!r}: must be three numbers KP,KI,KD")
+        gains = values
+    try:
+        count = len(gains)
+    except TypeError:
+        count = -1
+    if isinstance(gains, bytes) or count != 3:
+        raise ResvibError(f"gains = {gains!r}: must be three numbers (Kp, Ki, Kd)")
+    return tuple(check_finite(name, g) for name, g in zip(("Kp", "Ki", "Kd"), gains,
+                                                          strict=True))

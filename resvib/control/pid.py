@@ -9,12 +9,9 @@ imports the errors only.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numpy as np
-
-from ..errors import ResvibError, check_finite
+from ..errors import ResvibError, check_finite, check_gains
 
 __all__ = ["DERIVATIVES", "PID", "as_pid"]
 
@@ -106,16 +103,4 @@ def as_pid(gains, derivative: str = "error", feedforward: float = 0.0) -> PID:
     """
     if isinstance(gains, PID):
         return gains
-    if isinstance(gains, str):
-        parts = gains.split(",")
-        try:
-            values = [float(p) for p in parts]
-        except ValueError:
-            values = []
-        if len(parts) != 3 or len(values) != 3:
-            raise ResvibError(f"gains = {gains!r}: must be three numbers KP,KI,KD")
-        gains = values
-    if isinstance(gains, bytes) or not isinstance(gains, (Sequence, np.ndarray)) \
-            or len(gains) != 3:
-        raise ResvibError(f"gains = {gains!r}: must be three numbers (Kp, Ki, Kd)")
-    return PID(*gains, derivative=derivative, feedforward=feedforward)
+    return PID(*check_gains(gains), derivative=derivative, feedforward=feedforward)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ResvibError, check_finite, check_nonnegative, check_positive
+from ..errors import ResvibError, check_gains, check_nonnegative, check_positive
 from ..generated import chain as generated
 from ..model import LinearModel, coordinate_weights
 
@@ -172,9 +172,7 @@ class Chain:
             Descending powers of s, den monic.
         """
         j = self._output(output)
-        if len(gains) != 3:
-            raise ResvibError(f"gains = {gains!r}: must be three numbers (Kp, Ki, Kd)")
-        kp, ki, kd = (check_finite(n, g) for n, g in zip(("Kp", "Ki", "Kd"), gains, strict=True))
+        kp, ki, kd = check_gains(gains)
         weights = coordinate_weights(feedback, self.n)
         if self.uses_generated_transfer:
             nums, den = generated.CLOSED_LOOP[self.n](

@@ -132,7 +132,6 @@ class Reproduction:
 
 
 _REGISTRY: dict[str, tuple[str, Callable[[], Reproduction]]] = {}
-_MODULE_OF: dict[str, str] = {}
 
 
 def register(identifier: str, title: str):
@@ -145,42 +144,19 @@ def register(identifier: str, title: str):
             return result
 
         _REGISTRY[identifier] = (title, build)
-        _MODULE_OF[identifier] = function.__module__
         return function
 
     return decorate
 
 
-#: The modules that register reproductions, in thesis order.
-_MODULES = ("chain_results", "passive_results", "control_results", "beam_results",
-            "cantilever_results", "link_results", "composite_results")
-
-
-def _load_all() -> None:
-    # importing a module registers its reproductions
-    import importlib
-
-    for name in _MODULES:
-        importlib.import_module(f"{__package__}.{name}")
-
-
 def ids() -> list[tuple[str, str]]:
-    """(ID, title) of every registered reproduction, in thesis order.
-
-    The order is that of :data:`_MODULES` and, within a module, of registration, whatever
-    order the modules happened to be imported in.
-    """
-    _load_all()
-    rank = {f"{__package__}.{name}": i for i, name in enumerate(_MODULES)}
-    order = sorted(range(len(_REGISTRY)),
-                   key=lambda i: (rank[_MODULE_OF[list(_REGISTRY)[i]]], i))
-    keys = list(_REGISTRY)
-    return [(keys[i], _REGISTRY[keys[i]][0]) for i in order]
+    """(ID, title) of every registered reproduction, in thesis order (that of the imports
+    in :mod:`resvib.thesis`)."""
+    return [(key, value[0]) for key, value in _REGISTRY.items()]
 
 
 def run(identifier: str) -> Reproduction:
     """Compute one reproduction."""
-    _load_all()
     if identifier not in _REGISTRY:
         known = ", ".join(_REGISTRY)
         raise ResvibError(f"ID = {identifier!r}: unknown reproduction (known: {known}, all)")
