@@ -29,7 +29,7 @@ class Calibration:
     Attributes
     ----------
     value : float
-        The calibrated parameter value (its own units).
+        The calibrated parameter value (in the SI unit of the parameter).
     frequency_hz : float
         The model's natural frequency of the chosen mode at that value, Hz.
     target_hz : float
@@ -50,7 +50,14 @@ class Calibration:
     mode: int = 1
 
     def to_dict(self) -> dict:
-        """The ``resvib calibrate --json`` schema."""
+        """The ``resvib calibrate --json`` schema.
+
+        Returns
+        -------
+        dict
+            ``parameter``, ``value`` (SI unit of the parameter), ``frequency_hz`` and
+            ``target_hz`` (Hz), ``mode``, ``evaluations``.
+        """
         return {"parameter": self.parameter, "value": self.value,
                 "frequency_hz": self.frequency_hz, "target_hz": self.target_hz,
                 "mode": self.mode, "evaluations": self.evaluations}
@@ -70,13 +77,14 @@ def calibrate(build, initial: float, target_hz: float, mode: int = 1,
     build : callable
         ``build(value) -> LinearModel`` for a trial value of the parameter.
     initial : float
-        A starting value (> 0); the search brackets it geometrically.
+        A starting value (> 0), in the SI unit of the parameter; the search brackets it
+        geometrically.
     target_hz : float
         Measured frequency of ``mode``, Hz.
     mode : int
         1-based mode number (in ascending undamped frequency).
     rtol : float
-        Relative tolerance on the parameter.
+        Relative tolerance on the parameter (dimensionless).
 
     Returns
     -------

@@ -520,7 +520,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit status (2 on bad input)."""
+    """Run the command line; return the exit status (2 on bad input).
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     try:
         args = build_parser().parse_args(argv)
         return args.run(args)

@@ -85,6 +85,24 @@ def half_period_multiple(model: LinearModel, k: float = 2.0, mode: int = 1) -> f
 
     The thesis' rule: a deceleration time of an even multiple of t_1h (whole
     periods of the first damped mode) cancels the residual vibration best.
+
+    Parameters
+    ----------
+    model : LinearModel
+    k : float
+        The multiple (dimensionless).
+    mode : int
+        The mode j, 1-based.
+
+    Returns
+    -------
+    float
+        k t_jh, s.
+
+    Raises
+    ------
+    ResvibError
+        For a mode the model does not have.
     """
     halves = model.half_periods()
     if not 1 <= mode <= halves.size:
@@ -137,7 +155,18 @@ class MoveResult:
 
     def output_acceleration(self) -> np.ndarray:
         """The judged output's absolute acceleration along the response (x_s theta'' added
-        for a rotating link), per s^2."""
+        for a rotating link), per s^2.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            On the response's times; m/s^2 (rad/s^2 for an angle output).
+
+        Raises
+        ------
+        ResvibError
+            If no time history was kept (``history=False`` with the exact method).
+        """
         if self.response is None:
             raise ResvibError("move: no time history was computed (history=True)")
         elastic = self.response.output_acceleration(self.setup.output)
@@ -147,7 +176,15 @@ class MoveResult:
         return elastic + gain * np.asarray(self.profile.acceleration(self.response.time))
 
     def to_dict(self) -> dict:
-        """The ``resvib move --json`` schema (SI; a joint's angle also in degrees)."""
+        """The ``resvib move --json`` schema (SI; a joint's angle also in degrees).
+
+        Returns
+        -------
+        dict
+            Profile times (s), ``v_max`` (m/s or rad/s), the distance (m) or ``omega_max``
+            and ``angle_deg``, ``timing_frequency_hz`` (Hz), ``t_1h`` (s), both RMS (output
+            units), ``t_res`` (s), ``output`` and ``method``.
+        """
         p = self.profile
         out = {"t_acc": p.t_acc, "t_con": p.t_con, "t_dec": p.t_dec, "t_move": p.t_move,
                "v_max": p.v_max}
@@ -335,7 +372,7 @@ class SweepResult:
     v_max : ndarray
         Maximum velocity of every case (m/s or rad/s).
     rms_displacement, rms_acceleration : ndarray
-        Window RMS of (y - y_rest) and of y''.
+        Window RMS of (y - y_rest) and of y'' (output units: m or rad, and per s^2).
     notation : str
         The notation with ``T`` for the varied time.
     setup : MotionSetup or None
@@ -352,13 +389,28 @@ class SweepResult:
     setup: MotionSetup | None = field(default=None, repr=False)
 
     def to_dict(self) -> dict:
-        """The ``resvib sweep --json`` schema."""
+        """The ``resvib sweep --json`` schema.
+
+        Returns
+        -------
+        dict
+            ``parameter``, ``values`` (s) and both RMS lists (output units, and per s^2).
+        """
         return {"parameter": self.parameter, "values": self.values.tolist(),
                 "rms_displacement": self.rms_displacement.tolist(),
                 "rms_acceleration": self.rms_acceleration.tolist()}
 
     def rows(self) -> tuple[list[str], list[list[float]]]:
-        """(header, rows) of the spectrum table: the varied time (s), v_max, both RMS."""
+        """(header, rows) of the spectrum table: the varied time (s), v_max, both RMS.
+
+        Returns
+        -------
+        header : list of str
+            Column names.
+        rows : list of list of float
+            One row per case: the varied time (s), v_max (m/s or rad/s), RMS displacement
+            (output units) and RMS acceleration (output units per s^2).
+        """
         header = [f"{self.parameter}_s", "v_max", "rms_displacement", "rms_acceleration"]
         rows = [list(map(float, row)) for row in zip(
             self.values, self.v_max, self.rms_displacement, self.rms_acceleration,
@@ -366,7 +418,19 @@ class SweepResult:
         return header, rows
 
     def plot(self, axes=None, label: str | None = None):
-        """RMS displacement and acceleration against the varied time on two axes."""
+        """RMS displacement and acceleration against the varied time on two axes.
+
+        Parameters
+        ----------
+        axes : two matplotlib axes, optional
+            Where to draw (default a new figure).
+        label : str, optional
+            Legend label; default the notation.
+
+        Returns
+        -------
+        The two axes.
+        """
         from . import plot
 
         if axes is None:
@@ -438,6 +502,28 @@ def sweep_histories(system, travel: float, notation: str, parameter: str, values
 
     Same cases as :func:`sweep`; the exact modal solution on the given times (s),
     computed in chunks of cases. Only the output is kept (8 bytes per sample).
+
+    Parameters
+    ----------
+    system : LinearModel or a system
+        See :func:`motion_setup`.
+    travel : float
+        Travel d0 of the driven input (m, or rad for a joint).
+    notation : str
+        The profile with ``T`` for the varied time, e.g. ``"[*,0,T,2]"``.
+    parameter : str
+        The varied time (t_acc, t_con, t_dec or t_move).
+    values : array_like
+        Its values, s.
+    timepts : ndarray
+        Output times, s.
+    output, input : str, optional
+        See :func:`motion_setup`.
+
+    Returns
+    -------
+    ndarray, shape (cases, len(timepts))
+        y(t), output units (m or rad).
     """
     values = np.atleast_1d(np.asarray(values, dtype=float))
     setup = motion_setup(system, input=input, output=output)

@@ -17,7 +17,20 @@ class ResvibError(ValueError):
 
 
 def check_finite(name: str, value: float) -> float:
-    """Return ``value`` as a float, or raise if it is not a finite number."""
+    """Return ``value`` as a float, or raise if it is not a finite number.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : float
+        The value, in any unit.
+
+    Returns
+    -------
+    float
+        As a float, in the unit of ``value``.
+    """
     try:
         number = float(value)
     except (TypeError, ValueError):
@@ -28,7 +41,20 @@ def check_finite(name: str, value: float) -> float:
 
 
 def check_positive(name: str, value: float) -> float:
-    """Return ``value`` as a float, or raise if it is not finite and > 0."""
+    """Return ``value`` as a float, or raise if it is not finite and > 0.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : float
+        The value, in any unit.
+
+    Returns
+    -------
+    float
+        As a float, in the unit of ``value``.
+    """
     number = check_finite(name, value)
     if number <= 0.0:
         raise ResvibError(f"{name} = {value!r}: must be positive")
@@ -36,7 +62,20 @@ def check_positive(name: str, value: float) -> float:
 
 
 def check_nonnegative(name: str, value: float) -> float:
-    """Return ``value`` as a float, or raise if it is not finite and >= 0."""
+    """Return ``value`` as a float, or raise if it is not finite and >= 0.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : float
+        The value, in any unit.
+
+    Returns
+    -------
+    float
+        As a float, in the unit of ``value``.
+    """
     number = check_finite(name, value)
     if number < 0.0:
         raise ResvibError(f"{name} = {value!r}: must not be negative")
@@ -44,7 +83,19 @@ def check_nonnegative(name: str, value: float) -> float:
 
 
 def check_count(name: str, value) -> int:
-    """Return ``value`` as an int, or raise if it is not a whole number >= 1."""
+    """Return ``value`` as an int, or raise if it is not a whole number >= 1.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : int
+        The count (an integral float is accepted).
+
+    Returns
+    -------
+    int
+    """
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         if isinstance(value, float) and value.is_integer():
             value = int(value)
@@ -106,6 +157,7 @@ def check_gains(gains) -> tuple[float, float, float]:
     Returns
     -------
     tuple of 3 float
+        (Kp, Ki, Kd), in the units of the loop.
 
     Raises
     ------

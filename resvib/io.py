@@ -95,6 +95,10 @@ angles (degrees, bottom to top) or every ply given::
     # or [[laminate.plies]] with the same keys plus angle (degrees)
 
 This room imports the systems and the calibration; nothing below imports it.
+
+This module is long because its public functions and classes document every
+parameter, return and unit (numpydoc), which the house rules in
+``tests/test_docstrings.py`` require.
 """
 
 from __future__ import annotations
@@ -238,7 +242,25 @@ def _tables(table: Mapping, key: str, schema: str, source: str) -> list[dict]:
 
 
 def resolve_model(model: str | Path) -> tuple[str, str]:
-    """Return (label, TOML text) for a path or a built-in model name."""
+    """Return (label, TOML text) for a path or a built-in model name.
+
+    Parameters
+    ----------
+    model : str or Path
+        A file, or a name of :data:`BUILTIN_MODELS`.
+
+    Returns
+    -------
+    label : str
+        The built-in name, or the path.
+    text : str
+        The file's TOML text.
+
+    Raises
+    ------
+    ResvibError
+        If it is neither a file nor a built-in name, or cannot be read.
+    """
     text_name = str(model)
     if text_name in BUILTIN_MODELS:
         file = resources.files("resvib") / "models" / BUILTIN_MODELS[text_name]
@@ -256,7 +278,24 @@ def resolve_model(model: str | Path) -> tuple[str, str]:
 
 
 def parse_document(text: str, source: str = "<string>") -> dict[str, Any]:
-    """The TOML document ``text`` as a dict (``source`` names it in errors)."""
+    """The TOML document ``text`` as a dict (``source`` names it in errors).
+
+    Parameters
+    ----------
+    text : str
+        TOML text.
+    source : str
+        Names the document in errors.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ResvibError
+        For malformed TOML.
+    """
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -264,7 +303,24 @@ def parse_document(text: str, source: str = "<string>") -> dict[str, Any]:
 
 
 def parse_system(text: str, source: str = "<string>") -> Chain | Beam | Link:
-    """Build the system described by TOML ``text`` (``source`` names it in errors)."""
+    """Build the system described by TOML ``text`` (``source`` names it in errors).
+
+    Parameters
+    ----------
+    text : str
+        TOML text with exactly one ``[chain]``, ``[beam]`` or ``[link]`` table (SI units).
+    source : str
+        Names the document in errors; its stem is a chain's default name.
+
+    Returns
+    -------
+    Chain, Beam or Link
+
+    Raises
+    ------
+    ResvibError
+        For an unknown, missing or invalid table.
+    """
     data = parse_document(text, source)
     for key in data:
         if key not in _SYSTEM_TABLES:
@@ -377,6 +433,22 @@ def laminate_from_document(data: Mapping, source: str = "<string>") -> Laminate:
     """The laminate of a parsed TOML document: a top-level ``[laminate]`` or ``[link.laminate]``.
 
     For ``resvib laminate FILE``: a plies file, or a link model file cut from a laminate.
+
+    Parameters
+    ----------
+    data : mapping
+        The parsed document (:func:`parse_document`).
+    source : str
+        Names the document in errors.
+
+    Returns
+    -------
+    Laminate
+
+    Raises
+    ------
+    ResvibError
+        If the document has neither table, or the table is invalid.
     """
     if "laminate" in data:
         return laminate_from_table(data["laminate"], source)
@@ -446,7 +518,17 @@ def link_from_table(table: Mapping, source: str = "<string>") -> Link:
 
 
 def load_system(model: str | Path) -> Chain | Beam | Link:
-    """Load a model file or built-in model name and build its system."""
+    """Load a model file or built-in model name and build its system.
+
+    Parameters
+    ----------
+    model : str or Path
+        A TOML model file, or a name of :data:`BUILTIN_MODELS`.
+
+    Returns
+    -------
+    Chain, Beam or Link
+    """
     label, text = resolve_model(model)
     return parse_system(text, label)
 
@@ -456,6 +538,17 @@ def csv_text(header, rows) -> str:
     """CSV text of a table: a header row, then the rows (None becomes an empty cell).
 
     Floats are written with ``repr`` precision (round-trip exact).
+
+    Parameters
+    ----------
+    header : sequence of str
+        Column names.
+    rows : iterable of sequences
+        The rows, values as they are (numbers in the units the table's columns name).
+
+    Returns
+    -------
+    str
     """
     import csv
     import io as _io
@@ -470,7 +563,23 @@ def csv_text(header, rows) -> str:
 
 def write_text(path: str | Path, text: str) -> Path:
     """Write ``text`` to ``path`` atomically: a temporary file beside it, renamed when
-    complete, so a failure never leaves a truncated file or loses the previous one."""
+    complete, so a failure never leaves a truncated file or loses the previous one.
+
+    Parameters
+    ----------
+    path : str or Path
+    text : str
+
+    Returns
+    -------
+    Path
+        The file written.
+
+    Raises
+    ------
+    ResvibError
+        If the file cannot be written.
+    """
     import os
     import tempfile
 
@@ -495,5 +604,17 @@ def write_text(path: str | Path, text: str) -> Path:
 
 
 def write_csv(path: str | Path, header, rows) -> Path:
-    """Write a table as CSV (:func:`csv_text`) to ``path`` atomically."""
+    """Write a table as CSV (:func:`csv_text`) to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+    header, rows
+        See :func:`csv_text`.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     return write_text(path, csv_text(header, rows))

@@ -9,6 +9,10 @@ The residual window is [t_m, t_m + t_res]. RMS is the continuous-time RMS,
 (1/t_res int (y - y_rest)^2 dt)^(1/2), estimated by the trapezoidal rule on a
 sampled response (and computed in closed form by :mod:`resvib.solvers.modal`); y_rest
 is the output's static rest position for the final input.
+
+This module is long because its public functions and classes document every
+parameter, return and unit (numpydoc), which the house rules in
+``tests/test_docstrings.py`` require.
 """
 
 from __future__ import annotations
@@ -41,7 +45,7 @@ class ResidualMetrics:
     t_move, t_res : float
         Window start and length, s.
     rest : float
-        The rest position y_rest.
+        The rest position y_rest (output units, m or rad).
     """
 
     rms_displacement: float
@@ -51,7 +55,13 @@ class ResidualMetrics:
     rest: float
 
     def to_dict(self) -> dict:
-        """``{"rms_displacement", "rms_acceleration", "t_move", "t_res", "rest"}`` (SI)."""
+        """``{"rms_displacement", "rms_acceleration", "t_move", "t_res", "rest"}`` (SI).
+
+        Returns
+        -------
+        dict of str to float
+            The fields, SI (output units, output units per s^2, s, s, output units).
+        """
         return dataclasses.asdict(self)
 
     def __str__(self) -> str:
@@ -66,6 +76,25 @@ def window_rms(time: np.ndarray, values: np.ndarray, start: float, length: float
     The samples inside the window are integrated by the trapezoidal rule and divided
     by the span they cover; where the window ends fall between samples this is exact
     to O(dt).
+
+    Parameters
+    ----------
+    time : ndarray
+        Sample times, s.
+    values : ndarray
+        Samples, in any unit.
+    start, length : float
+        Window start and length, s.
+
+    Returns
+    -------
+    float
+        The RMS, in the unit of ``values``.
+
+    Raises
+    ------
+    ResvibError
+        If the window holds fewer than two samples or the samples end before it does.
     """
     length = check_positive("t_res", length)
     mask = (time >= start - 1e-9) & (time <= start + length + 1e-9)
@@ -97,6 +126,10 @@ def residual_metrics(
         Window length, s (the thesis uses 4 s).
     output : str, optional
         Output name (default: the model's last output, the end mass of a chain).
+
+    Returns
+    -------
+    ResidualMetrics
     """
     rest = response.model.rest_output(response.inputs[-1], output)
     y = response.output(output) - rest
@@ -106,7 +139,19 @@ def residual_metrics(
 
 
 def reduction(value, baseline):
-    """Reduction in % of ``value`` against ``baseline``: 100 (1 - value/baseline)."""
+    """Reduction in % of ``value`` against ``baseline``: 100 (1 - value/baseline).
+
+    Parameters
+    ----------
+    value, baseline : float or array_like
+        The reduced and the reference figure, in any unit (the same for both; broadcast
+        together).
+
+    Returns
+    -------
+    ndarray
+        Reduction, % (0-d for scalars).
+    """
     return 100.0 * (1.0 - np.asarray(value, dtype=float) / np.asarray(baseline, dtype=float))
 
 
@@ -117,6 +162,29 @@ def thesis_sample_reading(
 
     DESIGN.md section 5: the RMS columns of Tables 2.1-2.3 are one sample taken 1 ms
     after the motion (an RMS of a one-element vector). ``response`` must contain t*.
+
+    Parameters
+    ----------
+    response : Response
+        Must have a sample at t* (to 1e-9 s).
+    t_move : float
+        End of the motion t_m, s.
+    output : str, optional
+        Output name (default: the model's last output).
+    delay : float
+        t* - t_m, s.
+
+    Returns
+    -------
+    displacement : float
+        |y(t*) - y_rest|, output units (m or rad).
+    acceleration : float
+        |y''(t*)|, output units per s^2.
+
+    Raises
+    ------
+    ResvibError
+        If the response has no sample at t*.
     """
     index = int(np.argmin(np.abs(response.time - (t_move + delay))))
     if abs(response.time[index] - (t_move + delay)) > 1e-9:
@@ -142,7 +210,7 @@ class Conventions:
     final_window : float
         Window for ``'window'``, s.
     settling_threshold : float
-        Band half-width relative to |final value| (0.02).
+        Band half-width relative to |final value| (dimensionless, 0.02).
     settling_side : {'both', 'below'}
         'both': the last exit from final*(1 +- threshold) (python-control). 'below':
         the last time the output is below final*(1 - threshold) (what reproduces the
@@ -151,7 +219,7 @@ class Conventions:
         100 (max - final)/final (python-control) or 100 (max - final)/reference (thesis,
         reported only when the output exceeds the reference, else None).
     rise_time_limits : (float, float)
-        Fractions of the final value between which RiseTime is measured.
+        Fractions of the final value between which RiseTime is measured (dimensionless).
     """
 
     name: str
@@ -206,6 +274,7 @@ def steady_state_value(time, y, window: float | None = None) -> float:
     Returns
     -------
     float
+        Output units.
     """
     t, values = _series(time, y)
     if window is None:
@@ -221,11 +290,11 @@ def settling_time(time, y, final: float, threshold: float = 0.02,
     Parameters
     ----------
     time, y : array_like
-        Samples.
+        Samples (s, output units).
     final : float
-        Final value.
+        Final value (output units).
     threshold : float
-        Band half-width relative to |final|.
+        Band half-width relative to |final| (dimensionless).
     side : {'both', 'below'}
         'both': |y - final| < threshold |final|; 'below': y > (1 - threshold) final.
 
@@ -233,7 +302,7 @@ def settling_time(time, y, final: float, threshold: float = 0.02,
     -------
     float or None
         The first sample time after the last one outside the band (python-control
-        convention), 0 if never outside, None if not settled (or final not finite/0).
+        convention), s; 0 if never outside, None if not settled (or final not finite/0).
     """
     t, values = _series(time, y)
     if final is None or not math.isfinite(final) or final == 0.0:
@@ -254,7 +323,22 @@ def settling_time(time, y, final: float, threshold: float = 0.02,
 
 
 def rise_time(time, y, final: float, limits: tuple[float, float] = (0.1, 0.9)) -> float | None:
-    """Time from first reaching limits[0]*final to first reaching limits[1]*final, s."""
+    """Time from first reaching limits[0]*final to first reaching limits[1]*final, s.
+
+    Parameters
+    ----------
+    time, y : array_like
+        Samples (s, output units).
+    final : float
+        Final value (output units).
+    limits : (float, float)
+        Fractions of ``final`` (dimensionless).
+
+    Returns
+    -------
+    float or None
+        Rise time, s; None if ``final`` is 0 or not finite, or a limit is never reached.
+    """
     t, values = _series(time, y)
     if final is None or not math.isfinite(final) or final == 0.0:
         return None
@@ -267,7 +351,18 @@ def rise_time(time, y, final: float, limits: tuple[float, float] = (0.1, 0.9)) -
 
 
 def peak_time(time, y) -> float:
-    """Time of the peak |y|, s (python-control ``PeakTime``)."""
+    """Time of the peak |y|, s (python-control ``PeakTime``).
+
+    Parameters
+    ----------
+    time, y : array_like
+        Samples (s, output units).
+
+    Returns
+    -------
+    float
+        s.
+    """
     t, values = _series(time, y)
     return float(t[int(np.argmax(np.abs(values)))])
 
@@ -278,13 +373,14 @@ def overshoot(y, final: float, reference: float | None = None) -> float | None:
     Parameters
     ----------
     y : array_like
-        Output samples.
+        Output samples (output units).
     final : float
-        Final value.
+        Final value (output units).
     reference : float, optional
-        None: 100 (max - final)/|final|, 0 if the output never exceeds the final value
-        (python-control). A number: the thesis' 100 (max - final)/|reference|, None
-        where the output never exceeds the reference (its "-" cells).
+        Step height (output units). None: 100 (max - final)/|final|, 0 if the output
+        never exceeds the final value (python-control). A number: the thesis' 100 (max -
+        final)/|reference|, None where the output never exceeds the reference (its "-"
+        cells).
 
     Returns
     -------
@@ -309,13 +405,37 @@ def overshoot(y, final: float, reference: float | None = None) -> float | None:
 
 
 def rms(y) -> float:
-    """Root mean square of the samples (over the whole run), output units."""
+    """Root mean square of the samples (over the whole run), output units.
+
+    Parameters
+    ----------
+    y : array_like
+        Samples (output units).
+
+    Returns
+    -------
+    float
+        RMS, output units.
+    """
     values = np.asarray(y, dtype=float).reshape(-1)
     return float(np.sqrt(np.mean(values**2)))
 
 
 def itae(time, y, reference: float = 1.0) -> float:
-    """Integral of t |r - y| dt by the trapezoidal rule, output units x s^2."""
+    """Integral of t |r - y| dt by the trapezoidal rule, output units x s^2.
+
+    Parameters
+    ----------
+    time, y : array_like
+        Samples (s, output units).
+    reference : float
+        Step height r (output units).
+
+    Returns
+    -------
+    float
+        ITAE, output units x s^2.
+    """
     t, values = _series(time, y)
     return float(np.trapezoid(t * np.abs(reference - values), t))
 
@@ -331,15 +451,15 @@ class StepMetrics:
     SteadyStateError : float or None
         reference - SteadyStateValue (output units).
     RMS : float or None
-        RMS of the output over the run.
+        RMS of the output over the run (output units).
     Overshoot : float or None
         Percent (see :class:`Conventions`).
     RiseTime, PeakTime : float or None
         s.
     SteadyStateValue : float or None
-        Final value of the output.
+        Final value of the output (output units).
     Peak : float or None
-        max |y|.
+        max |y| (output units).
     conventions : str
         Name of the conventions used.
     """
@@ -355,7 +475,13 @@ class StepMetrics:
     conventions: str
 
     def to_dict(self) -> dict:
-        """The metrics as a plain dict (python-control key names)."""
+        """The metrics as a plain dict (python-control key names).
+
+        Returns
+        -------
+        dict of str to float or None
+            The figures in the units of :class:`StepMetrics` (s, output units, percent).
+        """
         return {k: getattr(self, k) for k in (
             "SettlingTime", "SteadyStateError", "RMS", "Overshoot", "RiseTime", "PeakTime",
             "SteadyStateValue", "Peak")}
@@ -381,12 +507,12 @@ def step_metrics(
     time, y : array_like
         Samples (s, output units) from t = 0.
     reference : float
-        Step height.
+        Step height (output units).
     conventions : str or Conventions
         ``"python-control"`` or ``"thesis"`` (see :data:`CONVENTIONS`).
     final_value : float, optional
-        The final value to use for ``final_value='dcgain'`` conventions (e.g. the DC
-        gain of the closed loop); without it the last sample is used.
+        The final value (output units) to use for ``final_value='dcgain'`` conventions
+        (e.g. the DC gain of the closed loop); without it the last sample is used.
     stable : bool
         False for a loop that is not asymptotically stable (unstable, or marginal
         such as an undamped plant without D action): SettlingTime and
@@ -436,7 +562,7 @@ def envelope_settling_time(time, y, band: float = 0.02,
         Samples (s, output units) of a response that should die out (an impulse
         response, reference 0).
     band : float
-        Band half-width as a fraction of the peak |y|.
+        Band half-width as a fraction of the peak |y| (dimensionless).
     interpolate : bool
         False: the first sample after the last one outside (python-control's
         convention, :func:`settling_time` on the envelope 1 + |y|/peak about 1); True:
@@ -446,7 +572,8 @@ def envelope_settling_time(time, y, band: float = 0.02,
     Returns
     -------
     float or None
-        None if the peak is 0 or not finite, or the last sample is outside the band.
+        Settling time, s; None if the peak is 0 or not finite, or the last sample is
+        outside the band.
     """
     t, values = _series(time, y)
     magnitude = np.abs(values)

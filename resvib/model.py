@@ -4,6 +4,10 @@ Every system in resvib (chains, beams, links) becomes a :class:`LinearModel`.
 Inputs ``w`` are named signals (a base displacement, a force, a joint angle);
 the three input matrices let a signal act through springs (B0), dampers (B1)
 and inertia (B2). Outputs are named linear combinations of the coordinates.
+
+This module is long because its public functions and classes document every
+parameter, return and unit (numpydoc), which the house rules in
+``tests/test_docstrings.py`` require.
 """
 
 from __future__ import annotations
@@ -48,8 +52,8 @@ def coordinate_weights(spec: str | Sequence[float], n: int) -> tuple[float, ...]
     ----------
     spec : str or sequence of float
         ``"average"`` (1/n each, the thesis' Figure 2.13), ``"last"`` (the last
-        coordinate), or n weights (a sequence, or a comma-separated string such as
-        ``"0,0,0.5,0.5"``).
+        coordinate), or n dimensionless weights (a sequence, or a comma-separated string
+        such as ``"0,0,0.5,0.5"``).
     n : int
         Number of coordinates.
 
@@ -90,6 +94,15 @@ def coordinate_weights(spec: str | Sequence[float], n: int) -> tuple[float, ...]
 def as_model(system) -> LinearModel:
     """The LinearModel of a system: itself, or ``system.linear_model()`` (a Chain, a Beam...).
 
+    Parameters
+    ----------
+    system : LinearModel or a system
+        Anything with a ``linear_model()`` method.
+
+    Returns
+    -------
+    LinearModel
+
     Raises
     ------
     ResvibError
@@ -114,11 +127,13 @@ class LinearModel:
         Mass (kg or kg m^2), damping (N s/m) and stiffness (N/m) matrices in SI units.
     B0, B1, B2 : array_like, shape (n, m)
         Input matrices through which the input signals w (and their first and second
-        time derivatives) act. Missing ones are zero.
+        time derivatives) act, SI (generalised force per unit of the input, of its rate
+        and of its second rate). Missing ones are zero.
     input_names : sequence of str
         One name per input signal, e.g. ``("z",)`` for a base displacement.
     output_matrix : array_like, shape (p, n), optional
         Named outputs y = output_matrix @ q; defaults to the identity (every coordinate).
+        Dimensionless when the outputs are coordinates or their combinations.
     output_names : sequence of str, optional
         One name per output; defaults to the coordinate names.
     coordinate_names : sequence of str, optional
@@ -194,13 +209,43 @@ class LinearModel:
         return len(self.input_names)
 
     def input_index(self, name: str) -> int:
-        """Index of the input called ``name``."""
+        """Index of the input called ``name``.
+
+        Parameters
+        ----------
+        name : str
+            One of ``input_names``.
+
+        Returns
+        -------
+        int
+
+        Raises
+        ------
+        ResvibError
+            For an unknown name.
+        """
         if name not in self.input_names:
             raise ResvibError(f"input = {name!r}: unknown; this model has {list(self.input_names)}")
         return self.input_names.index(name)
 
     def output_index(self, name: str) -> int:
-        """Index of the output called ``name``."""
+        """Index of the output called ``name``.
+
+        Parameters
+        ----------
+        name : str
+            One of ``output_names``.
+
+        Returns
+        -------
+        int
+
+        Raises
+        ------
+        ResvibError
+            For an unknown name.
+        """
         if name not in self.output_names:
             raise ResvibError(
                 f"output = {name!r}: unknown; this model has {list(self.output_names)}"
@@ -209,7 +254,13 @@ class LinearModel:
 
     # ----------------------------------------------------------- state space
     def state_matrix(self) -> np.ndarray:
-        """A of x' = A x + ... with x = [q, q'], shape (2n, 2n), 1/s."""
+        """A of x' = A x + ... with x = [q, q'], shape (2n, 2n), 1/s.
+
+        Returns
+        -------
+        ndarray, shape (2n, 2n)
+            [[0, I], [-M^-1 K, -M^-1 C]]; SI (blocks in 1/s^2 and 1/s). Cached: do not modify it.
+        """
         if "A" not in self._cache:
             n = self.n_dof
             minv_k = np.linalg.solve(self.M, self.K)
@@ -227,6 +278,17 @@ class LinearModel:
         The input derivatives are removed by the change of state p = q - E2 w,
         r = p' - E1 w with E2 = M^-1 B2 and E1 = M^-1 (B1 - C E2), so the state is
         x = [p, r] and y = output_matrix (p + E2 w).
+
+        Returns
+        -------
+        A : ndarray, shape (2n, 2n)
+            State matrix, SI (see :meth:`state_matrix`).
+        B : ndarray, shape (2n, m)
+            Input matrix, SI (state units per unit of input and second).
+        C : ndarray, shape (p, 2n)
+            Output matrix [output_matrix, 0], dimensionless for coordinate outputs.
+        D : ndarray, shape (p, m)
+            Feedthrough output_matrix E2, SI (output units per unit of input).
         """
         n = self.n_dof
         e2 = np.linalg.solve(self.M, self.B2)
@@ -261,7 +323,14 @@ class LinearModel:
         return out.reshape(s_arr.shape + out.shape[1:])
 
     def to_statespace(self):
-        """The model as a python-control ``StateSpace`` with named inputs and outputs."""
+        """The model as a python-control ``StateSpace`` with named inputs and outputs.
+
+        Returns
+        -------
+        control.StateSpace
+            The realisation of :meth:`state_space_matrices` (SI units); states ``q``,
+            ``q_dot`` (or ``p_q``, ``r_q`` when inputs act through B1 or B2).
+        """
         import control
 
         a, b, c, d = self.state_space_matrices()
@@ -290,6 +359,11 @@ class LinearModel:
         input, output : str, optional
             Restrict to one input and/or one output (by name). Without them the
             full MIMO transfer matrix is returned.
+
+        Returns
+        -------
+        control.TransferFunction
+            SISO for one input and one output, else the transfer matrix; s in rad/s.
 
         Notes
         -----
@@ -492,7 +566,7 @@ class LinearModel:
         sensor : str or sequence of float
             The name of one of the model's outputs (its output row), or a
             :func:`coordinate_weights` specification (``"average"``, ``"last"``, n
-            weights).
+            dimensionless weights).
 
         Returns
         -------
@@ -507,11 +581,27 @@ class LinearModel:
         return weights
 
     def half_periods(self) -> np.ndarray:
-        """t_jh = 1/(2 f_jd) for every mode, ascending in frequency, s (eq. 2.31)."""
+        """t_jh = 1/(2 f_jd) for every mode, ascending in frequency, s (eq. 2.31).
+
+        Returns
+        -------
+        ndarray
+            Half periods of the damped modes, s.
+        """
         return self.modes().half_periods_s
 
     def with_damping(self, C: Sequence | np.ndarray) -> LinearModel:
-        """A copy of this model with another damping matrix (e.g. C = 0)."""
+        """A copy of this model with another damping matrix (e.g. C = 0).
+
+        Parameters
+        ----------
+        C : array_like, shape (n, n)
+            The new damping matrix, SI (N s/m, or N m s/rad for rotations).
+
+        Returns
+        -------
+        LinearModel
+        """
         return LinearModel(
             self.M, C, self.K, self.B0, self.B1, self.B2, self.input_names,
             self.output_matrix, self.output_names, self.coordinate_names, self.name,

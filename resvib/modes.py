@@ -31,7 +31,8 @@ class ModalResult:
     natural_frequencies_hz : ndarray
         Undamped natural frequencies f_j from |K - omega^2 M| = 0 (eq. 2.26), Hz.
     mode_shapes : ndarray
-        Mass-normalised undamped mode shapes, one column per mode.
+        Mass-normalised undamped mode shapes (phi^T M phi = 1, so SI units of the
+        coordinate per square root of its mass), one column per mode.
     eigenvalues : ndarray
         Complex eigenvalues lambda_j of the state matrix (one per mode, the one
         with non-negative imaginary part), 1/s.
@@ -68,7 +69,14 @@ class ModalResult:
         return "\n".join(lines)
 
     def to_dict(self) -> dict[str, list[float]]:
-        """The modal table as plain lists (the ``resvib modes --json`` schema)."""
+        """The modal table as plain lists (the ``resvib modes --json`` schema).
+
+        Returns
+        -------
+        dict of str to list of float
+            ``natural_frequencies_hz`` and ``damped_frequencies_hz`` (Hz), ``damping_ratios``
+            (dimensionless) and ``half_periods_s`` (s).
+        """
         return {
             "natural_frequencies_hz": self.natural_frequencies_hz.tolist(),
             "damping_ratios": self.damping_ratios.tolist(),
@@ -88,6 +96,22 @@ def modal_from_state_eigenvalues(
     omega = sqrt(l_a l_b), zeta = -(l_a + l_b)/(2 omega) >= 1 and f_d = 0; its
     representative eigenvalue is the slower root. A rigid-body mode (l = 0) has
     zeta = NaN.
+
+    Parameters
+    ----------
+    eigenvalues : ndarray of complex
+        Eigenvalues of the state matrix, 1/s.
+    n_modes : int
+        Number of modes to keep (the lowest in |lambda|).
+
+    Returns
+    -------
+    eigenvalues : ndarray of complex, shape (n_modes,)
+        One representative lambda_j per mode, 1/s.
+    damping_ratios : ndarray, shape (n_modes,)
+        zeta_j, dimensionless (NaN for a rigid-body mode).
+    damped_frequencies_hz : ndarray, shape (n_modes,)
+        f_jd, Hz.
     """
     scale = max(float(np.max(np.abs(eigenvalues))), 1.0)
     is_real = np.abs(eigenvalues.imag) <= 1e-9 * scale
@@ -122,7 +146,25 @@ def _negative_stiffness(value: float) -> ResvibError:
 
 
 def dense_modes(stiffness: np.ndarray, mass: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """All (omega^2, mass-normalised shapes) by dense eigh; rigid-body noise set to 0."""
+    """All (omega^2, mass-normalised shapes) by dense eigh; rigid-body noise set to 0.
+
+    Parameters
+    ----------
+    stiffness, mass : ndarray, shape (n, n)
+        K and M, SI units.
+
+    Returns
+    -------
+    omega2 : ndarray, shape (n,)
+        Squared undamped natural frequencies, ascending, rad^2/s^2.
+    shapes : ndarray, shape (n, n)
+        Mass-normalised mode shapes, one per column (SI, phi^T M phi = 1).
+
+    Raises
+    ------
+    ResvibError
+        If K has a negative eigenvalue (a statically unstable model).
+    """
     omega2, shapes = scipy.linalg.eigh(stiffness, mass)
     # eigh resolves omega^2 to about eps * max|omega^2|: anything within 1e3 of that is 0
     tolerance = 1e3 * _EPS * max(float(np.abs(omega2).max()), 1.0)
@@ -149,6 +191,25 @@ def shift_invert_modes(stiffness, mass, count: int) -> tuple[np.ndarray, np.ndar
     reported even when its negative eigenvalues are not among the ``count`` wanted.
     A computed omega^2 within 64 eps |phi|^T |K| |phi| of zero (its rounding level)
     is a rigid-body mode and set to 0.
+
+    Parameters
+    ----------
+    stiffness, mass : array_like or sparse matrix, shape (n, n)
+        K and M, SI units.
+    count : int
+        Number of modes wanted.
+
+    Returns
+    -------
+    omega2 : ndarray, shape (count,)
+        Squared undamped natural frequencies, ascending, rad^2/s^2.
+    shapes : ndarray, shape (n, count)
+        Mass-normalised mode shapes, one per column (SI, phi^T M phi = 1).
+
+    Raises
+    ------
+    ResvibError
+        If K has a negative eigenvalue (a statically unstable model).
     """
     import scipy.sparse
     import scipy.sparse.linalg
@@ -226,6 +287,19 @@ def classical_modal_damping(damping, mass, shapes: np.ndarray) -> np.ndarray | N
 
     The residual is compared with its rounding scale |C| |phi_j| + |c_j| |M| |phi_j|,
     relative tolerance 1e-8.
+
+    Parameters
+    ----------
+    damping, mass : ndarray, shape (n, n)
+        C and M, SI units.
+    shapes : ndarray, shape (n, k)
+        Mass-normalised mode shapes phi_j, one per column (SI, phi^T M phi = 1).
+
+    Returns
+    -------
+    ndarray, shape (k,) or None
+        c_j = 2 zeta_j omega_j, 1/s (zeros when C = 0); None if the damping is not
+        classical.
     """
     if not np.any(damping):
         return np.zeros(shapes.shape[1])
@@ -250,6 +324,22 @@ def modal_from_classical(
     zeta_j = c_j / (2 omega_j); an underdamped mode has lambda = -zeta omega + i omega_d,
     f_d = omega sqrt(1 - zeta^2) / (2 pi); an overdamped or critical one the slower real
     root and f_d = 0; a rigid-body mode (omega = 0) lambda = 0 and zeta = NaN.
+
+    Parameters
+    ----------
+    omega2 : ndarray, shape (k,)
+        Squared undamped natural frequencies, rad^2/s^2.
+    modal_damping : ndarray, shape (k,)
+        c_j = phi_j^T C phi_j, 1/s.
+
+    Returns
+    -------
+    eigenvalues : ndarray of complex, shape (k,)
+        lambda_j, 1/s.
+    damping_ratios : ndarray, shape (k,)
+        zeta_j, dimensionless (NaN for a rigid-body mode).
+    damped_frequencies_hz : ndarray, shape (k,)
+        f_jd, Hz.
     """
     omega = np.sqrt(omega2)
     lam = np.zeros(omega.size, dtype=complex)
@@ -274,6 +364,23 @@ def state_eigenvalues_near_zero(mass, damping, stiffness, k: int) -> np.ndarray:
 
     The pencil [[0, I], [-K, -C]] x = lambda [[I, 0], [0, M]] x is used, so M^-1 K
     is never formed; the shift is a small negative number if the pencil is singular.
+
+    Parameters
+    ----------
+    mass, damping, stiffness : array_like or sparse matrix, shape (n, n)
+        M, C and K, SI units.
+    k : int
+        Number of eigenvalues wanted (< 2n - 1).
+
+    Returns
+    -------
+    ndarray of complex, shape (k,)
+        Eigenvalues lambda, 1/s, in the order eigs returns them.
+
+    Raises
+    ------
+    ResvibError
+        If the pencil cannot be factored at any shift tried.
     """
     import scipy.sparse
     import scipy.sparse.linalg

@@ -109,40 +109,94 @@ class MotionProfile(Protocol):
     """
 
     @property
-    def distance(self) -> float: ...
+    def distance(self) -> float:
+        """Travel d0, m (rad for a joint)."""
+        ...
 
     @property
-    def start(self) -> float: ...
+    def start(self) -> float:
+        """Start time of the motion, s."""
+        ...
 
     @property
-    def t_move(self) -> float: ...
+    def t_move(self) -> float:
+        """Motion time t_m, s."""
+        ...
 
     @property
-    def breaks(self) -> np.ndarray: ...
+    def breaks(self) -> np.ndarray:
+        """Times where the profile's pieces meet, s."""
+        ...
 
     @property
-    def v_max(self) -> float: ...
+    def v_max(self) -> float:
+        """Peak velocity, m/s (rad/s for a joint)."""
+        ...
 
     @property
-    def max_acceleration(self) -> float: ...
+    def max_acceleration(self) -> float:
+        """Peak acceleration, m/s^2 (rad/s^2 for a joint), signed as d0."""
+        ...
 
     @property
-    def max_deceleration(self) -> float: ...
+    def max_deceleration(self) -> float:
+        """Deceleration at the end of the motion, m/s^2 (rad/s^2 for a joint), signed as d0."""
+        ...
 
     def position(self, t: ArrayLike) -> float | np.ndarray:
-        """Position (m or rad) at times ``t`` (s)."""
+        """Position (m or rad) at times ``t`` (s).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times, s.
+
+        Returns
+        -------
+        float or ndarray
+            Float for scalar ``t``, else an array of the shape of ``t``; m, or rad for a joint.
+        """
         ...
 
     def velocity(self, t: ArrayLike) -> float | np.ndarray:
-        """Velocity (m/s or rad/s) at times ``t`` (s)."""
+        """Velocity (m/s or rad/s) at times ``t`` (s).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times, s.
+
+        Returns
+        -------
+        float or ndarray
+            Float for scalar ``t``, else an array of the shape of ``t``; m/s, or rad/s for a
+            joint.
+        """
         ...
 
     def acceleration(self, t: ArrayLike) -> float | np.ndarray:
-        """Acceleration (m/s**2 or rad/s**2) at times ``t`` (s)."""
+        """Acceleration (m/s**2 or rad/s**2) at times ``t`` (s).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times, s.
+
+        Returns
+        -------
+        float or ndarray
+            Float for scalar ``t``, else an array of the shape of ``t``; m/s^2, or rad/s^2 for
+            a joint.
+        """
         ...
 
     def as_piecewise(self) -> PiecewisePolynomial | None:
-        """The position as a PiecewisePolynomial, or None if it is not polynomial."""
+        """The position as a PiecewisePolynomial, or None if it is not polynomial.
+
+        Returns
+        -------
+        PiecewisePolynomial or None
+        """
         ...
 
 
@@ -333,7 +387,7 @@ class TrapezoidalProfile:
         Returns
         -------
         float or ndarray
-            Float for scalar ``t``, else an array of the shape of ``t``.
+            Float for scalar ``t``, else an array of the shape of ``t``; m, or rad for a joint.
         """
         return self._piecewise(t)
 
@@ -348,7 +402,7 @@ class TrapezoidalProfile:
         Returns
         -------
         float or ndarray
-            Float for scalar ``t``, else an array of the shape of ``t``.
+            Float for scalar ``t``, else an array of the shape of ``t``; m/s, or rad/s for a joint.
         """
         return self._velocity(t)
 
@@ -363,7 +417,8 @@ class TrapezoidalProfile:
         Returns
         -------
         float or ndarray
-            Float for scalar ``t``, else an array of the shape of ``t``.
+            Float for scalar ``t``, else an array of the shape of ``t``; m/s^2, or rad/s^2
+            for a joint.
         """
         return self._acceleration(t)
 
@@ -458,7 +513,20 @@ def triangular(
     """Build a triangular profile (``t_con = 0``, eq. 2.29-2.30).
 
     At most one of ``t_acc``, ``t_dec``, ``t_move`` may be ``None``; see
-    :func:`trapezoidal` for parameters, units and errors.
+    :func:`trapezoidal` for the errors.
+
+    Parameters
+    ----------
+    distance : float
+        Travel d0 (m, or rad for a joint); finite, may be negative.
+    t_acc, t_dec, t_move : float or None
+        Acceleration, deceleration and motion times (s), >= 0.
+    start : float, optional
+        Start time of the motion (s), default 0.
+
+    Returns
+    -------
+    TrapezoidalProfile
 
     Examples
     --------
@@ -567,31 +635,84 @@ class CycloidalProfile:
         return np.clip(s, 0.0, 1.0), inside
 
     def position(self, t: ArrayLike) -> float | np.ndarray:
-        """Position (m) at times ``t`` (s); 0 before ``start``, d0 after the motion."""
+        """Position (m) at times ``t`` (s); 0 before ``start``, d0 after the motion.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times, s.
+
+        Returns
+        -------
+        float or ndarray
+            Float for scalar ``t``, else an array of the shape of ``t``; m, or rad for a joint.
+        """
         s, inside = self._phase(t)
         values = np.where(s >= 1.0, 1.0, s - np.sin(2.0 * np.pi * s) / (2.0 * np.pi))
         values = np.where(inside | (s >= 1.0), values, 0.0)
         return shaped_like(self.distance * values, t)
 
     def velocity(self, t: ArrayLike) -> float | np.ndarray:
-        """Velocity (m/s) at times ``t`` (s); zero outside the motion."""
+        """Velocity (m/s) at times ``t`` (s); zero outside the motion.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times, s.
+
+        Returns
+        -------
+        float or ndarray
+            Float for scalar ``t``, else an array of the shape of ``t``; m/s, or rad/s for a
+            joint.
+        """
         s, inside = self._phase(t)
         values = np.where(inside, 1.0 - np.cos(2.0 * np.pi * s), 0.0)
         return shaped_like(self.distance / self.t_move * values, t)
 
     def acceleration(self, t: ArrayLike) -> float | np.ndarray:
-        """Acceleration (m/s**2) at times ``t`` (s); zero outside the motion."""
+        """Acceleration (m/s**2) at times ``t`` (s); zero outside the motion.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times, s.
+
+        Returns
+        -------
+        float or ndarray
+            Float for scalar ``t``, else an array of the shape of ``t``; m/s^2, or rad/s^2 for
+            a joint.
+        """
         s, inside = self._phase(t)
         values = np.where(inside, np.sin(2.0 * np.pi * s), 0.0)
         return shaped_like(self.max_acceleration * values, t)
 
     def as_piecewise(self) -> PiecewisePolynomial | None:
-        """Return ``None``: the cycloid is not piecewise polynomial."""
+        """Return ``None``: the cycloid is not piecewise polynomial.
+
+        Returns
+        -------
+        None
+        """
         return None
 
 
 def cycloidal(distance: float, t_move: float, start: float = 0.0) -> CycloidalProfile:
     """Build a :class:`CycloidalProfile` of travel ``distance`` (m) over ``t_move`` (s).
+
+    Parameters
+    ----------
+    distance : float
+        Travel d0, m (rad for a joint).
+    t_move : float
+        Motion time, s.
+    start : float, optional
+        Start time of the motion, s; default 0.
+
+    Returns
+    -------
+    CycloidalProfile
 
     Examples
     --------
@@ -617,8 +738,8 @@ def step_pulse(
     start : float, optional
         Start of the pulse (s), default 0.
     ramp_fraction : float, optional
-        Fraction of ``duration`` taken by each ramp, in (0, 0.5]; default 0.25, and 0.5
-        gives a triangular pulse.
+        Fraction of ``duration`` taken by each ramp (dimensionless), in (0, 0.5]; default
+        0.25, and 0.5 gives a triangular pulse.
 
     Returns
     -------

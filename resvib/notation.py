@@ -178,8 +178,28 @@ def parse_grid(spec: str, label: str = "range", form: str = "START:STOP:N",
                ) -> np.ndarray:
     """``"START:STOP:N"`` -> N equally spaced values from START to STOP, both included.
 
-    ``label``, ``form`` and ``shown`` (the text quoted, default ``spec``) shape the error
-    messages; ``increasing`` rejects STOP < START.
+    Parameters
+    ----------
+    spec : str
+        The grid text; START and STOP in the unit of the quantity gridded.
+    label, form : str
+        The parameter's name and the expected form, for the error messages.
+    minimum : int
+        Smallest N accepted.
+    increasing : bool
+        Reject STOP < START.
+    shown : str, optional
+        The text quoted in the error messages; default ``spec``.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        The values, in the unit of START and STOP.
+
+    Raises
+    ------
+    ResvibError
+        For a malformed text, non-finite bounds or N below ``minimum``.
     """
     shown = spec if shown is None else shown
     where = f"{label} = {shown!r}"
@@ -204,7 +224,25 @@ def parse_grid(spec: str, label: str = "range", form: str = "START:STOP:N",
 
 
 def parse_range(text: str) -> tuple[str, np.ndarray]:
-    """``"t_dec=0.1:2:50"`` -> ("t_dec", 50 values from 0.1 to 2 including both ends)."""
+    """``"t_dec=0.1:2:50"`` -> ("t_dec", 50 values from 0.1 to 2 including both ends).
+
+    Parameters
+    ----------
+    text : str
+        ``NAME=START:STOP:N`` with NAME one of :data:`PROFILE_TIMES`, times in s.
+
+    Returns
+    -------
+    name : str
+        The varied profile time.
+    values : ndarray, shape (N,)
+        Its values, s (N >= 2).
+
+    Raises
+    ------
+    ResvibError
+        For a malformed text or an unknown name.
+    """
     match = re.fullmatch(r"\s*(\w+)\s*=\s*(\S+)\s*", text)
     if not match:
         raise ResvibError(f"--vary = {text!r}: must look like t_dec=START:STOP:N")
@@ -220,6 +258,28 @@ def profile_arrays(notation: str, parameter: str, values: np.ndarray,
 
     ``notation`` is the thesis' ``[t_acc, t_con, t_dec, t_m]`` in which the varied
     entry is written ``T`` and (at most) one other entry is ``*``.
+
+    Parameters
+    ----------
+    notation : str
+        The profile with its varied entry ``T``, e.g. ``"[T,0,2t1h,*]"``.
+    parameter : str
+        The varied time, one of :data:`PROFILE_TIMES`; must be the ``T`` entry.
+    values : ndarray
+        The varied time's values, s.
+    half_periods : sequence of float
+        t_jh of the modes, s, for the ``k tjh`` entries.
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``t_acc``, ``t_con``, ``t_dec`` and ``t_move`` (s), each of the shape of ``values``.
+
+    Raises
+    ------
+    ResvibError
+        For a malformed notation, times that do not add up, or a time that comes out
+        negative (zero for all but ``t_con``).
     """
     entries = notation.strip().strip("[]").split(",")
     if len(entries) != 4:

@@ -21,14 +21,32 @@ __all__ = ["axes", "plot_move", "plot_profile", "plot_spectrum", "save"]
 
 def save(fig, path: str | Path) -> None:
     """Lay out, write ``fig`` to ``path`` (PNG at 110 dpi, or the extension's format) and
-    close it."""
+    close it.
+
+    Parameters
+    ----------
+    fig : matplotlib Figure
+    path : str or Path
+    """
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
 def plot_profile(path: str | Path, profile, title: str = "", samples: int = 1000) -> None:
-    """Velocity and displacement of a motion profile (as Figures 2.4 and 2.10)."""
+    """Velocity and displacement of a motion profile (as Figures 2.4 and 2.10).
+
+    Parameters
+    ----------
+    path : str or Path
+        Where to write the figure.
+    profile : motion profile
+        The profile (drawn in m/s and m).
+    title : str
+        Figure title.
+    samples : int
+        Number of sample times.
+    """
     t = np.linspace(0.0, profile.start + profile.t_move * 1.1, samples)
     fig, axes = plt.subplots(2, 1, figsize=(6.4, 5.2), sharex=True)
     axes[0].plot(t, profile.velocity(t))
@@ -49,6 +67,24 @@ def plot_move(path: str | Path, responses: Sequence, labels: Sequence[str], t_mo
 
     With ``residual_only`` the rest position is subtracted and only t >= t_m is
     shown (as Figures 2.6, 2.7, 2.9, 2.11); ``profile`` adds the input velocity.
+
+    Parameters
+    ----------
+    path : str or Path
+        Where to write the figure.
+    responses : sequence of Response
+    labels : sequence of str
+        One legend label per response.
+    t_move : float
+        End of the motion t_m, s.
+    output : str, optional
+        The output drawn; default the last.
+    residual_only : bool
+        Draw only t >= t_m, the rest position subtracted.
+    title : str
+        Figure title.
+    profile : motion profile, optional
+        Adds a panel with its velocity.
     """
     rows = 3 if profile is not None else 2
     fig, axes = plt.subplots(rows, 1, figsize=(6.4, 2.4 * rows + 0.6), sharex=True)
@@ -81,7 +117,17 @@ def plot_spectrum(path: str | Path, sweeps: Sequence, labels: Sequence[str],
                   half_period: float | None = None, title: str = "") -> None:
     """RMS of the residual vibration versus the varied time (as Figure 2.12).
 
-    ``half_period`` marks the multiples k t_1h with dotted lines.
+    Parameters
+    ----------
+    path : str or Path
+        Where to write the figure.
+    sweeps : sequence of SweepResult
+    labels : sequence of str
+        One legend label per sweep.
+    half_period : float, optional
+        t_1h, s: marks its multiples k t_1h with dotted lines.
+    title : str
+        Figure title.
     """
     fig, axes = plt.subplots(2, 1, figsize=(6.4, 6), sharex=True)
     for result, label in zip(sweeps, labels, strict=True):
@@ -105,7 +151,16 @@ def plot_spectrum(path: str | Path, sweeps: Sequence, labels: Sequence[str],
 
 
 def axes(ax=None):
-    """``ax`` itself, or the axes of a new figure (for the result objects' ``plot``)."""
+    """``ax`` itself, or the axes of a new figure (for the result objects' ``plot``).
+
+    Parameters
+    ----------
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    matplotlib Axes
+    """
     if ax is not None:
         return ax
     _, ax = plt.subplots(figsize=(6.4, 4))

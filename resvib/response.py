@@ -29,7 +29,7 @@ class Response:
     q, qd, qdd : ndarray, shape (N, n)
         Coordinates, their velocities and accelerations (SI units).
     inputs : ndarray, shape (N, m)
-        Input signals w at the sample times.
+        Input signals w at the sample times (SI units: m, rad or N).
     model : LinearModel
         The simulated model (names of inputs, outputs and coordinates).
     method : str
@@ -50,15 +50,48 @@ class Response:
         return self.model.output_names
 
     def output(self, name: str | None = None) -> np.ndarray:
-        """Output y(t) (default: the last output), shape (N,), its units (m or rad)."""
+        """Output y(t) (default: the last output), shape (N,), its units (m or rad).
+
+        Parameters
+        ----------
+        name : str, optional
+            One of the model's outputs; default the last.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            In the output's unit (m or rad).
+        """
         return self.q @ self._row(name)
 
     def output_velocity(self, name: str | None = None) -> np.ndarray:
-        """Time derivative of the output, shape (N,), per s."""
+        """Time derivative of the output, shape (N,), per s.
+
+        Parameters
+        ----------
+        name : str, optional
+            One of the model's outputs; default the last.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            In the output's unit per s (m/s or rad/s).
+        """
         return self.qd @ self._row(name)
 
     def output_acceleration(self, name: str | None = None) -> np.ndarray:
-        """Second time derivative of the output, shape (N,), per s^2."""
+        """Second time derivative of the output, shape (N,), per s^2.
+
+        Parameters
+        ----------
+        name : str, optional
+            One of the model's outputs; default the last.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            In the output's unit per s^2 (m/s^2 or rad/s^2).
+        """
         return self.qdd @ self._row(name)
 
     def _row(self, name: str | None) -> np.ndarray:
@@ -84,7 +117,21 @@ class Response:
         }
 
     def plot(self, ax=None, output: str | None = None, label: str | None = None):
-        """Draw one output against time on ``ax`` (a new figure without one); return ax."""
+        """Draw one output against time on ``ax`` (a new figure without one); return ax.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Where to draw.
+        output : str, optional
+            One of the model's outputs; default the last.
+        label : str, optional
+            Legend label; default the output's name and the method.
+
+        Returns
+        -------
+        matplotlib Axes
+        """
         from .plot import axes
 
         ax = axes(ax)

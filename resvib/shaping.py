@@ -141,11 +141,15 @@ class Shaper:
     frequency_hz : float
         Design frequency (Hz) > 0: the undamped natural frequency f_n of the mode.
     damping_ratio : float, optional
-        Design damping ratio zeta in [0, 1); default 0.
+        Design damping ratio zeta in [0, 1), dimensionless; default 0.
     tolerance : float or None, optional
-        Vibration tolerance V in (0, 1) of the EI family; ``None`` (default) otherwise.
+        Vibration tolerance V in (0, 1) of the EI family, a fraction of the unshaped
+        vibration (dimensionless); ``None`` (default) otherwise.
 
-    A value breaking these rules (or not finite) raises ResvibError naming it.
+    Raises
+    ------
+    ResvibError
+        For a value breaking these rules (or not finite), naming it.
     """
 
     name: str
@@ -187,9 +191,18 @@ class Shaper:
                  damping_ratio: float | None = None) -> float | np.ndarray:
         """Residual vibration V(f) on a mode, a fraction (1 = unshaped).
 
-        ``frequency_hz``: undamped natural frequencies f (Hz), finite, >= 0, any shape;
-        ``damping_ratio``: in [0, 1), default the design damping. Returns a float for a
-        scalar ``frequency_hz``, else an array of its shape.
+        Parameters
+        ----------
+        frequency_hz : float or array_like
+            Undamped natural frequencies f, Hz; finite, >= 0, any shape.
+        damping_ratio : float, optional
+            In [0, 1), dimensionless; default the design damping.
+
+        Returns
+        -------
+        float or ndarray
+            V, dimensionless; a float for a scalar ``frequency_hz``, else an array of its
+            shape.
         """
         frequency = np.asarray(frequency_hz, dtype=float)
         if not np.all(np.isfinite(frequency)) or np.any(frequency < 0.0):
@@ -205,10 +218,25 @@ class Shaper:
         The band is the contiguous interval around the design frequency where
         ``V(f) <= tolerance`` (humps touching it within a relative 1e-9, as the EI
         designs do, stay inside); its edges are bracketed on a grid of f_n / 1e4 up to
-        10 f_n and refined by ``brentq`` on ``V(f) - tolerance``. ``tolerance`` in (0, 1)
-        defaults to the shaper's, or 0.05; ``damping_ratio`` to the design damping.
-        Returns 0 if V exceeds the tolerance at f_n, ``inf`` if V provably stays below it
-        above 10 f_n; raises ResvibError if no edge lies on the grid.
+        10 f_n and refined by ``brentq`` on ``V(f) - tolerance``.
+
+        Parameters
+        ----------
+        tolerance : float, optional
+            V in (0, 1), dimensionless; default the shaper's, or 0.05.
+        damping_ratio : float, optional
+            In [0, 1), dimensionless; default the design damping.
+
+        Returns
+        -------
+        float
+            The width, dimensionless (a fraction of f_n); 0 if V exceeds the tolerance at
+            f_n, ``inf`` if V provably stays below it above 10 f_n.
+
+        Raises
+        ------
+        ResvibError
+            If no edge lies on the grid.
         """
         if tolerance is None:
             tolerance = _DEFAULT_TOLERANCE if self.tolerance is None else self.tolerance
@@ -249,6 +277,14 @@ class Shaper:
         Impulses at equal times are merged; the residual at any mode is the product of
         the two residuals. The result, named ``"<self>*<other>"``, keeps the design data
         of ``self``: pass the other mode's frequency and damping to :meth:`residual`.
+
+        Parameters
+        ----------
+        other : Shaper
+
+        Returns
+        -------
+        Shaper
         """
         if not isinstance(other, Shaper):
             raise ResvibError(f"other = {other!r}: must be a Shaper")
@@ -267,6 +303,15 @@ class Shaper:
         shifted pieces re-expanded exactly about its start (Taylor shift), ``before``
         kept. A motion profile whose ``as_piecewise()`` is not None gives a
         :class:`ShapedProfile`; anything else (e.g. a cycloid) raises ResvibError.
+
+        Parameters
+        ----------
+        signal : PiecewisePolynomial or motion profile
+            The command.
+
+        Returns
+        -------
+        PiecewisePolynomial or ShapedProfile
         """
         if isinstance(signal, PiecewisePolynomial):
             return self._shape_piecewise(signal)
@@ -293,7 +338,14 @@ class Shaper:
                                    before=signal.before)
 
     def to_dict(self) -> dict:
-        """Plain data: name, times (s), amplitudes, frequency_hz, damping_ratio, tolerance."""
+        """Plain data: name, times (s), amplitudes, frequency_hz, damping_ratio, tolerance.
+
+        Returns
+        -------
+        dict
+            ``name``, ``times`` (s), ``amplitudes`` (dimensionless), ``frequency_hz`` (Hz),
+            ``damping_ratio`` and ``tolerance`` (dimensionless, or None).
+        """
         return {"name": self.name, "times": [float(t) for t in self.times],
                 "amplitudes": [float(a) for a in self.amplitudes],
                 "frequency_hz": float(self.frequency_hz),
@@ -324,6 +376,10 @@ class ShapedProfile:
     ----------
     distance, start, t_move : float
         Those of ``profile`` (m or rad; s), ``t_move`` lengthened by ``shaper.duration``.
+    profile : MotionProfile
+        The shaped profile (it must have an ``as_piecewise()``).
+    shaper : Shaper
+        The shaper.
     breaks : ndarray
         Breaks of the shaped position up to ``start + t_move`` (s).
     v_max, max_acceleration, max_deceleration : float
@@ -370,19 +426,57 @@ class ShapedProfile:
             object.__setattr__(self, key, value)
 
     def position(self, t: ArrayLike) -> float | np.ndarray:
-        """Position (m or rad) at times ``t`` (s); a float for scalar ``t``."""
+        """Position (m or rad) at times ``t`` (s); a float for scalar ``t``.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times, s.
+
+        Returns
+        -------
+        float or ndarray
+            m, or rad for a joint.
+        """
         return self._piecewise(t)
 
     def velocity(self, t: ArrayLike) -> float | np.ndarray:
-        """Velocity (m/s or rad/s) at times ``t`` (s); a float for scalar ``t``."""
+        """Velocity (m/s or rad/s) at times ``t`` (s); a float for scalar ``t``.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times, s.
+
+        Returns
+        -------
+        float or ndarray
+            m/s, or rad/s for a joint.
+        """
         return self._velocity(t)
 
     def acceleration(self, t: ArrayLike) -> float | np.ndarray:
-        """Acceleration (m/s**2 or rad/s**2) at times ``t`` (s), right-continuous."""
+        """Acceleration (m/s**2 or rad/s**2) at times ``t`` (s), right-continuous.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times, s.
+
+        Returns
+        -------
+        float or ndarray
+            m/s^2, or rad/s^2 for a joint.
+        """
         return self._acceleration(t)
 
     def as_piecewise(self) -> PiecewisePolynomial:
-        """The shaped position as a :class:`PiecewisePolynomial`."""
+        """The shaped position as a :class:`PiecewisePolynomial`.
+
+        Returns
+        -------
+        PiecewisePolynomial
+        """
         return self._piecewise
 
 
@@ -409,19 +503,52 @@ def _zv_power(name: str, power: int, frequency_hz, damping_ratio, tolerance) -> 
 def zv(frequency_hz: float, damping_ratio: float = 0.0, tolerance: float = 0.05) -> Shaper:
     """Zero vibration: [1, K] / (1 + K) at [0, T_d/2].
 
-    ``K = exp(-zeta pi / sqrt(1 - zeta**2))``, ``T_d = 1 / (f_n sqrt(1 - zeta**2))`` (s);
-    ``frequency_hz`` is f_n (Hz) > 0, ``damping_ratio`` in [0, 1), ``tolerance`` unused.
+    ``K = exp(-zeta pi / sqrt(1 - zeta**2))``, ``T_d = 1 / (f_n sqrt(1 - zeta**2))`` (s).
+
+    Parameters
+    ----------
+    frequency_hz : float
+        The mode's undamped natural frequency f_n, Hz, > 0.
+    damping_ratio : float
+        zeta in [0, 1), dimensionless.
+    tolerance : float
+        Unused by this family (checked to lie in (0, 1), dimensionless).
+
+    Returns
+    -------
+    Shaper
+        Times in s.
     """
     return _zv_power("zv", 1, frequency_hz, damping_ratio, tolerance)
 
 
 def zvd(frequency_hz: float, damping_ratio: float = 0.0, tolerance: float = 0.05) -> Shaper:
-    """ZV and derivative: [1, 2K, K**2] / (1 + K)**2 at [0, T_d/2, T_d]; see :func:`zv`."""
+    """ZV and derivative: [1, 2K, K**2] / (1 + K)**2 at [0, T_d/2, T_d]; see :func:`zv`.
+
+    Parameters
+    ----------
+    frequency_hz, damping_ratio, tolerance : float
+        As for :func:`zv`.
+
+    Returns
+    -------
+    Shaper
+    """
     return _zv_power("zvd", 2, frequency_hz, damping_ratio, tolerance)
 
 
 def zvdd(frequency_hz: float, damping_ratio: float = 0.0, tolerance: float = 0.05) -> Shaper:
-    """ZVDD: [1, 3K, 3K**2, K**3] / (1 + K)**3 every T_d/2; see :func:`zv`."""
+    """ZVDD: [1, 3K, 3K**2, K**3] / (1 + K)**3 every T_d/2; see :func:`zv`.
+
+    Parameters
+    ----------
+    frequency_hz, damping_ratio, tolerance : float
+        As for :func:`zv`.
+
+    Returns
+    -------
+    Shaper
+    """
     return _zv_power("zvdd", 3, frequency_hz, damping_ratio, tolerance)
 
 
@@ -432,6 +559,15 @@ def mzv(frequency_hz: float, damping_ratio: float = 0.0, tolerance: float = 0.05
     ``[1 - 1/sqrt(2), (sqrt(2) - 1) K, (1 - 1/sqrt(2)) K**2]``, normalised. Exact for
     every zeta: the phasors ``A_i e^{zeta w t_i}`` are ``a1 [1, sqrt(2) e^{i 3pi/4},
     e^{i 3pi/2}]`` and cancel.
+
+    Parameters
+    ----------
+    frequency_hz, damping_ratio, tolerance : float
+        As for :func:`zv`.
+
+    Returns
+    -------
+    Shaper
     """
     frequency, zeta, _, period = _check_design(frequency_hz, damping_ratio, tolerance)
     big_k = math.exp(-0.75 * zeta * math.pi / math.sqrt(1.0 - zeta * zeta))
@@ -540,8 +676,20 @@ def ei(frequency_hz: float, damping_ratio: float = 0.0, tolerance: float = 0.05)
     steps of at most 0.02 (halved on failure) to residuals below 1e-12. Where no
     solution with positive amplitudes, increasing times and distinct zeros and humps
     exists (at large zeta an outer zero escapes to high frequency), ResvibError.
-    ``frequency_hz`` is f_n (Hz) > 0, ``damping_ratio`` in [0, 1), ``tolerance`` V in
-    (0, 1); the Shaper's times are in s.
+
+    Parameters
+    ----------
+    frequency_hz : float
+        f_n, Hz, > 0.
+    damping_ratio : float
+        zeta in [0, 1), dimensionless.
+    tolerance : float
+        V in (0, 1), a fraction of the unshaped vibration (dimensionless).
+
+    Returns
+    -------
+    Shaper
+        Times in s.
     """
     return _ei_family("ei", frequency_hz, damping_ratio, tolerance)
 
@@ -552,7 +700,16 @@ def two_hump_ei(frequency_hz: float, damping_ratio: float = 0.0,
 
     Undamped (Singhose): ``X = (V**2 (sqrt(1 - V**2) + 1))**(1/3)``,
     ``A_1 = A_4 = (3X**2 + 2X + 3V**2) / (16X)``, ``A_2 = A_3 = 1/2 - A_1`` every T/2.
-    Damped designs solved exactly; conditions, parameters and units as :func:`ei`.
+    Damped designs solved exactly; conditions as :func:`ei`.
+
+    Parameters
+    ----------
+    frequency_hz, damping_ratio, tolerance : float
+        As for :func:`ei`.
+
+    Returns
+    -------
+    Shaper
     """
     return _ei_family("2hump-ei", frequency_hz, damping_ratio, tolerance)
 
@@ -563,7 +720,16 @@ def three_hump_ei(frequency_hz: float, damping_ratio: float = 0.0,
 
     Undamped (Singhose): ``A_1 = A_5 = (1 + 3V + 2 sqrt(2V(V + 1))) / 16``,
     ``A_2 = A_4 = (1 - V)/4``, ``A_3 = 1 - 2(A_1 + A_2)`` every T/2. Damped designs
-    solved exactly; conditions, parameters and units as :func:`ei`.
+    solved exactly; conditions as :func:`ei`.
+
+    Parameters
+    ----------
+    frequency_hz, damping_ratio, tolerance : float
+        As for :func:`ei`.
+
+    Returns
+    -------
+    Shaper
     """
     return _ei_family("3hump-ei", frequency_hz, damping_ratio, tolerance)
 
@@ -581,9 +747,25 @@ def shaper(name: str, frequency_hz: float, damping_ratio: float = 0.0,
            tolerance: float = 0.05) -> Shaper:
     """Build the shaper ``name`` (a key of :data:`SHAPERS`) for a mode.
 
-    ``frequency_hz`` is the undamped natural frequency f_n (Hz) > 0, ``damping_ratio`` in
-    [0, 1), ``tolerance`` the EI family's V in (0, 1). An unknown name raises ResvibError
-    listing the known ones.
+    Parameters
+    ----------
+    name : str
+        A key of :data:`SHAPERS`.
+    frequency_hz : float
+        The undamped natural frequency f_n, Hz, > 0.
+    damping_ratio : float
+        zeta in [0, 1), dimensionless.
+    tolerance : float
+        The EI family's V in (0, 1), dimensionless.
+
+    Returns
+    -------
+    Shaper
+
+    Raises
+    ------
+    ResvibError
+        For an unknown name (listing the known ones).
     """
     try:
         build = SHAPERS[name]

@@ -27,7 +27,20 @@ __all__ = ["InputSignal", "PiecewiseBatch", "PiecewisePolynomial", "as_times", "
 
 
 def as_times(t: ArrayLike, name: str = "t") -> np.ndarray:
-    """Return ``t`` as a float ndarray, or raise if it holds non-finite values."""
+    """Return ``t`` as a float ndarray, or raise if it holds non-finite values.
+
+    Parameters
+    ----------
+    t : float or array_like
+        Times, s.
+    name : str
+        The parameter's name, for the message.
+
+    Returns
+    -------
+    ndarray
+        The times, s (0-d for a scalar).
+    """
     try:
         times = np.asarray(t, dtype=float)
     except (TypeError, ValueError):
@@ -38,7 +51,20 @@ def as_times(t: ArrayLike, name: str = "t") -> np.ndarray:
 
 
 def shaped_like(values: np.ndarray, t: ArrayLike) -> float | np.ndarray:
-    """Return a float for a scalar time ``t`` and an ndarray otherwise."""
+    """Return a float for a scalar time ``t`` and an ndarray otherwise.
+
+    Parameters
+    ----------
+    values : ndarray
+        Values computed at ``t``, in any unit.
+    t : float or array_like
+        The times they were computed at, s.
+
+    Returns
+    -------
+    float or ndarray
+        ``values``, in the unit of ``values``.
+    """
     if np.ndim(t) == 0:
         return float(values)
     return values
@@ -76,17 +102,18 @@ class PiecewisePolynomial:
         Coefficients of each piece in ascending powers of local time; units of the
         signal per s**k for column ``k``.
     before : float or None, optional
-        Constant value for ``t < breaks[0]``; ``None`` (default) means
-        ``coefficients[0, 0]``.
+        Constant value for ``t < breaks[0]``, in the unit of the signal; ``None``
+        (default) means ``coefficients[0, 0]``.
 
     Attributes
     ----------
     breaks : ndarray, shape (P + 1,)
         Read-only copy of the break times (s).
     coefficients : ndarray, shape (P, D + 1)
-        Read-only copy of the local coefficients.
+        Read-only copy of the local coefficients (units of the signal per s**k).
     before : float
-        The value held before ``breaks[0]`` (never ``None`` after construction).
+        The value held before ``breaks[0]``, in the unit of the signal (never ``None``
+        after construction).
 
     Raises
     ------
@@ -217,10 +244,10 @@ class PiecewiseBatch:
     breaks : ndarray, shape (B, P + 1)
         Non-decreasing break times of each case, s (zero-length pieces allowed).
     coefficients : ndarray, shape (B, P, D + 1)
-        Ascending coefficients in the local time of each piece; the last piece
-        continues after ``breaks[:, -1]``.
+        Ascending coefficients in the local time of each piece (units of the signal per
+        s**k for column ``k``); the last piece continues after ``breaks[:, -1]``.
     before : ndarray, shape (B,)
-        Value held before ``breaks[:, 0]``.
+        Value held before ``breaks[:, 0]``, in the unit of the signal.
     """
 
     breaks: np.ndarray
@@ -229,7 +256,22 @@ class PiecewiseBatch:
 
     @classmethod
     def from_piecewise(cls, signals) -> PiecewiseBatch:
-        """Stack PiecewisePolynomial objects that have the same number of pieces."""
+        """Stack PiecewisePolynomial objects that have the same number of pieces.
+
+        Parameters
+        ----------
+        signals : iterable of PiecewisePolynomial
+            The cases; lower degrees are padded with zero coefficients.
+
+        Returns
+        -------
+        PiecewiseBatch
+
+        Raises
+        ------
+        ResvibError
+            If the piece counts differ.
+        """
         signals = list(signals)
         pieces = {s.n_pieces for s in signals}
         if len(pieces) != 1:
@@ -252,6 +294,23 @@ class InputSignal:
 
     Built from a motion profile (anything with ``position``, ``velocity`` and
     ``acceleration``), a :class:`PiecewisePolynomial`, or a constant.
+
+    Parameters
+    ----------
+    source : motion profile, PiecewisePolynomial or float
+        The signal; a number is a constant in the unit of the input (m, rad or N).
+
+    Attributes
+    ----------
+    piecewise : PiecewisePolynomial or None
+        The signal as a piecewise polynomial, or None (a cycloidal profile).
+    breaks : ndarray
+        Times where the signal's pieces meet, s.
+
+    Raises
+    ------
+    ResvibError
+        For any other ``source``.
     """
 
     def __init__(self, source) -> None:
@@ -279,11 +338,37 @@ class InputSignal:
         )
 
     def derivative(self, order: int, t) -> np.ndarray:
-        """w^(order)(t) for order 0, 1 or 2, as an array of the shape of ``t``."""
+        """w^(order)(t) for order 0, 1 or 2, as an array of the shape of ``t``.
+
+        Parameters
+        ----------
+        order : int
+            0 (the signal), 1 or 2.
+        t : float or array_like
+            Times, s.
+
+        Returns
+        -------
+        ndarray
+            In the unit of the signal per s^order.
+        """
         return np.asarray(self._functions[order](np.asarray(t, dtype=float)), dtype=float)
 
     def chain(self, t: float, length: int) -> np.ndarray:
-        """[w, w', ..., w^(length-1)] at t, right-continuous at breaks (piecewise only)."""
+        """[w, w', ..., w^(length-1)] at t, right-continuous at breaks (piecewise only).
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        length : int
+            Number of derivatives wanted, the signal itself included.
+
+        Returns
+        -------
+        ndarray, shape (length,)
+            Entry k in the unit of the signal per s^k.
+        """
         assert self.piecewise is not None
         pp = self.piecewise
         out = np.zeros(length)
@@ -304,7 +389,24 @@ class InputSignal:
 
 
 def input_signals(model: LinearModel, inputs: Mapping[str, object] | None) -> list[InputSignal]:
-    """One :class:`InputSignal` per model input (zero for inputs not given)."""
+    """One :class:`InputSignal` per model input (zero for inputs not given).
+
+    Parameters
+    ----------
+    model : LinearModel
+    inputs : mapping of input name to signal, or None
+        Motion profiles, PiecewisePolynomials or constants.
+
+    Returns
+    -------
+    list of InputSignal
+        In the order of ``model.input_names``.
+
+    Raises
+    ------
+    ResvibError
+        For an input name the model does not have.
+    """
     inputs = dict(inputs or {})
     for name in inputs:
         model.input_index(name)  # raises on an unknown name
@@ -312,7 +414,21 @@ def input_signals(model: LinearModel, inputs: Mapping[str, object] | None) -> li
 
 
 def forcing(model: LinearModel, signals: list[InputSignal], t) -> np.ndarray:
-    """u(t) = B0 w + B1 w' + B2 w'' at times t, shape (len(t), n), N or N m."""
+    """u(t) = B0 w + B1 w' + B2 w'' at times t, shape (len(t), n), N or N m.
+
+    Parameters
+    ----------
+    model : LinearModel
+    signals : list of InputSignal
+        One per model input (:func:`input_signals`).
+    t : float or array_like
+        Times, s.
+
+    Returns
+    -------
+    ndarray, shape (len(t), n)
+        Generalised forces, N (or N m for a rotational coordinate).
+    """
     times = np.atleast_1d(np.asarray(t, dtype=float))
     u = np.zeros((times.size, model.n_dof))
     for j, signal in enumerate(signals):
@@ -324,7 +440,27 @@ def forcing(model: LinearModel, signals: list[InputSignal], t) -> np.ndarray:
 
 
 def time_grid(t_end: float, dt: float, t_start: float = 0.0) -> np.ndarray:
-    """Uniform sample times t_start, t_start + dt, ..., up to and including t_end (s)."""
+    """Uniform sample times t_start, t_start + dt, ..., up to and including t_end (s).
+
+    Parameters
+    ----------
+    t_end : float
+        Last time, s (included where it falls on the grid, to 1e-9 of a step).
+    dt : float
+        Step, s.
+    t_start : float
+        First time, s.
+
+    Returns
+    -------
+    ndarray
+        The times, s.
+
+    Raises
+    ------
+    ResvibError
+        If dt is not positive or not smaller than ``t_end - t_start``.
+    """
     dt = check_positive("dt", dt)
     t_end = check_positive("t_end", t_end - t_start) + t_start
     steps = int(np.floor((t_end - t_start) / dt + 1e-9))

@@ -29,6 +29,10 @@ Sign (``feedback``)
 The window RMS of the absolute sensor signal (x_s theta'' + v_s'') is the exact integral
 of :meth:`ClosedLoop.window_energy`. Imports the design room (for the open-loop moves), the
 continuous and sampled loops and the metrics.
+
+This module is long because its public functions and classes document every
+parameter, return and unit (numpydoc), which the house rules in
+``tests/test_docstrings.py`` require.
 """
 
 from __future__ import annotations
@@ -102,16 +106,31 @@ class PControl:
 
     @property
     def signed_gain(self) -> float:
-        """-Kp for negative feedback, +Kp for positive: u = signed_gain * s."""
+        """-Kp for negative feedback, +Kp for positive (rad/m): u = signed_gain * s."""
         return -self.gain if self.feedback == "negative" else self.gain
 
     def with_gain(self, gain: float) -> PControl:
-        """The same controller with another Kp."""
+        """The same controller with another Kp.
+
+        Parameters
+        ----------
+        gain : float
+            Kp >= 0, rad/m.
+
+        Returns
+        -------
+        PControl
+        """
         return PControl(gain, self.actuator, self.sensing, self.feedback, self.bandwidth_hz,
                         self.acceleration_gain)
 
     def label(self) -> str:
-        """A short description for reports."""
+        """A short description for reports.
+
+        Returns
+        -------
+        str
+        """
         extra = {"velocity": "", "velocity_loop": f", f_v = {self.bandwidth_hz:g} Hz",
                  "acceleration": f", k = {self.acceleration_gain:.4g} 1/s"}[self.actuator]
         return (f"{self.actuator} actuator{extra}, {self.sensing} velocity, "
@@ -218,7 +237,16 @@ class ControlledMove:
         return self.move.rms_acceleration
 
     def to_dict(self) -> dict:
-        """JSON-ready summary (the ``resvib control --json`` schema)."""
+        """JSON-ready summary (the ``resvib control --json`` schema).
+
+        Returns
+        -------
+        dict
+            ``profile`` (:meth:`MoveResult.to_dict`), ``control``, ``gain`` (rad/m), the RMS
+            with control off and on (m/s^2) and the reduction (%), ``stable``,
+            ``spectral_abscissa`` (1/s), ``angle_change_deg`` (degrees) and
+            ``final_speed`` (rad/s); None for what is not finite.
+        """
         def finite(value):
             return value if math.isfinite(value) else None
 
@@ -346,8 +374,30 @@ def gain_sweep(link, angle: float, notation: str, gains: Sequence[float],
                t_res: float = 4.0, modes: int = 20) -> list[ControlledMove]:
     """RMS versus Kp for one move (Figures 2.32-2.33): one ControlledMove per gain.
 
-    ``angle`` is theta_m in rad; ``template`` fixes the actuator, sensing and sign (default:
-    the physical velocity-source model with absolute sensing and negative feedback).
+    Parameters
+    ----------
+    link : Link
+        The link.
+    angle : float
+        theta_m, rad.
+    notation : str
+        Thesis notation of the move.
+    gains : sequence of float
+        Kp values, rad/m.
+    template : PControl, optional
+        Fixes the actuator, sensing and sign (default: the physical velocity-source model
+        with absolute sensing and negative feedback).
+    timing_frequency : float, optional
+        f1 for ``t1h`` in the notation, Hz.
+    t_res : float
+        Residual window, s.
+    modes : int
+        Bending modes kept.
+
+    Returns
+    -------
+    list of ControlledMove
+        One per gain.
     """
     template = PControl(0.0) if template is None else template
     controls = [template.with_gain(float(g)) for g in gains]
@@ -433,7 +483,8 @@ class ThesisSchemeResult:
     continuous : Stability
         The continuous loop of the same PID law.
     gains : tuple of float
-        The (Kp, Ki, Kd) of the equivalent PID law on the average displacement.
+        The (Kp, Ki, Kd) of the equivalent PID law on the average displacement (rad/m,
+        rad/(m s), rad s/m).
     """
 
     time: np.ndarray
@@ -445,12 +496,18 @@ class ThesisSchemeResult:
 
     @property
     def spectral_radius(self) -> float:
-        """Of the Newmark + controller one-step map."""
+        """Of the Newmark + controller one-step map, dimensionless."""
         return self.stability.margin
 
     def to_dict(self) -> dict:
         """``{"rms", "spectral_radius", "continuous_stable", "gains"}`` (rms in m/s^2, None
-        for a diverging run)."""
+        for a diverging run).
+
+        Returns
+        -------
+        dict
+            rms (m/s^2), spectral_radius (dimensionless), continuous_stable, gains.
+        """
         return {"rms": self.rms if math.isfinite(self.rms) else None,
                 "spectral_radius": self.spectral_radius,
                 "continuous_stable": self.continuous.stable, "gains": list(self.gains)}
@@ -482,6 +539,23 @@ def thesis_scheme_stability(link, control: PControl, dt: float = 5e-3,
 
     The equivalent PID law on the average displacement (see :func:`thesis_scheme`) at
     step ``dt`` (s) with Newmark's ``gamma``; radius > 1: the scheme diverges.
+
+    Parameters
+    ----------
+    link : Link
+        The link.
+    control : PControl
+        The controller.
+    dt : float
+        Step, s.
+    gamma : float
+        Newmark amplitude decay factor, dimensionless.
+    modes : int
+        Bending modes kept.
+
+    Returns
+    -------
+    Stability
     """
     loop, *_ = _thesis_loop(link, control, dt, gamma, modes)
     return loop.stability()
@@ -508,7 +582,7 @@ def thesis_scheme(link, control: PControl, move_result: MoveResult, dt: float = 
     dt : float
         Step, s (thesis: 5 ms).
     gamma : float
-        Newmark amplitude decay factor (thesis: 0.005).
+        Newmark amplitude decay factor, dimensionless (thesis: 0.005).
     modes : int
         Bending modes kept.
 

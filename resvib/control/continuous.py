@@ -27,6 +27,10 @@ Both give a :class:`ClosedLoop`: its state matrix, output rows, poles, one
 :class:`~resvib.control.stability.Stability`, python-control conversion and free
 responses (step responses: :mod:`resvib.control.step`). This room imports the model, the
 solvers' modal closed form, the PID and the stability verdict.
+
+This module is long because its public functions and classes document every
+parameter, return and unit (numpydoc), which the house rules in
+``tests/test_docstrings.py`` require.
 """
 
 from __future__ import annotations
@@ -61,15 +65,17 @@ class ClosedLoop:
     A : ndarray, shape (s, s)
         Closed-loop state matrix, 1/s.
     b : ndarray, shape (s,)
-        Reference input column (zeros for a regulator).
+        Reference input column, SI (state units per unit of reference and s; zeros for
+        a regulator).
     rows : dict of str to ndarray
-        Output rows, y = row . x + feedthrough[name] r.
+        Output rows, y = row . x + feedthrough[name] r (SI).
     feedthrough : dict of str to float
-        Direct terms of the reference.
+        Direct terms of the reference (output units per unit of reference).
     states : tuple of str
         State names.
     entry : ndarray, shape (s, 2n)
-        Maps the plant state [q, q'] at switch-on to the loop state (jumps included).
+        Maps the plant state [q, q'] at switch-on to the loop state (jumps included), SI
+        (dimensionless where the loop state is the plant state).
     stability : Stability
         The verdict on the poles.
     law : PID
@@ -94,7 +100,20 @@ class ClosedLoop:
         return self.stability.eigenvalues
 
     def to_statespace(self, outputs: Sequence[str] | None = None, name: str = "closed_loop"):
-        """The loop as a python-control ``StateSpace`` from the reference ``r``."""
+        """The loop as a python-control ``StateSpace`` from the reference ``r``.
+
+        Parameters
+        ----------
+        outputs : sequence of str, optional
+            Which rows (default all).
+        name : str
+            The system's name.
+
+        Returns
+        -------
+        control.StateSpace
+            SI units; input ``r``.
+        """
         import control
 
         names = list(self.rows) if outputs is None else list(outputs)
@@ -109,7 +128,7 @@ class ClosedLoop:
         Parameters
         ----------
         plant_state : array_like, shape (2n,)
-            [q, q'] just before switch-on.
+            [q, q'] just before switch-on, SI (m or rad, and per s).
         times : array_like
             Times after switch-on, s.
         outputs : sequence of str, optional
@@ -118,6 +137,7 @@ class ClosedLoop:
         Returns
         -------
         dict of ndarray
+            Output name -> samples at ``times``, in that output's units.
         """
         lam, vec = np.linalg.eig(self.A)
         eta = np.linalg.solve(vec, self.entry @ np.asarray(plant_state, float))
@@ -126,7 +146,22 @@ class ClosedLoop:
         return {key: np.real(decay @ (self.rows[key] @ vec)) for key in names}
 
     def window_energy(self, plant_states, output: str, window: float) -> np.ndarray:
-        """int_0^T y(t)^2 dt of one output for a batch of plant states at switch-on."""
+        """int_0^T y(t)^2 dt of one output for a batch of plant states at switch-on.
+
+        Parameters
+        ----------
+        plant_states : array_like, shape (B, 2n) or (2n,)
+            [q, q'] at switch-on, SI (m or rad, and per s).
+        output : str
+            One of the rows.
+        window : float
+            T, s.
+
+        Returns
+        -------
+        ndarray, shape (B,)
+            The integrals, output units squared times s.
+        """
         from ..solvers.modal import window_energy
 
         states = np.atleast_2d(np.asarray(plant_states, float)) @ self.entry.T
@@ -139,7 +174,27 @@ class LoopParts:
     """Plant pieces of a PID loop on the proper realisation x = [p, r] of the model.
 
     Sensor s = Cs x + ds z, its rate s' = Cv x + dv z + dd z', judged output
-    y = Co x + do z (z the actuator).
+    y = Co x + do z (z the actuator). All SI.
+
+    Attributes
+    ----------
+    A : ndarray, shape (2n, 2n)
+        State matrix of the realisation, SI (1/s and 1/s^2 blocks).
+    b : ndarray, shape (2n,)
+        Column of the actuator signal z, SI (state units per unit of z and s).
+    Cs, Cv : ndarray, shape (2n,)
+        Rows of the sensed signal and of its rate on x (dimensionless weights, and per s).
+    ds, dv, dd : float
+        Sensor feedthroughs of z, of z (in the rate) and of z' (W E2, which must be 0 for a
+        D term); sensor units per unit of z (dv per s).
+    Co : ndarray, shape (2n,)
+        Row of the judged output on x (dimensionless weights).
+    do : float
+        Output feedthrough of z, output units per unit of z.
+    model : LinearModel
+        The plant (B1 and B2 of the actuator removed without input derivatives).
+    output : str
+        The judged output's name.
     """
 
     A: np.ndarray
@@ -178,7 +233,20 @@ def without_input_derivatives(model: LinearModel, column: int) -> LinearModel:
 
 
 def output_row(model: LinearModel, output: str | None) -> tuple[np.ndarray, str]:
-    """The weights of an output on q and its name (default: the model's last output)."""
+    """The weights of an output on q and its name (default: the model's last output).
+
+    Parameters
+    ----------
+    model : LinearModel
+    output : str, optional
+        The output's name.
+
+    Returns
+    -------
+    row : ndarray, shape (n,)
+        Its weights on q (dimensionless for coordinate outputs).
+    name : str
+    """
     index = len(model.output_names) - 1 if output is None else model.output_index(output)
     return np.array(model.output_matrix[index], dtype=float), model.output_names[index]
 
@@ -232,6 +300,28 @@ def closed_loop_expressions(parts: LoopParts, kp, ki, kd, integral: bool, deriva
     X~ = X - G r that absorbs the derivative kick (G r' term), the realisation is
     X~' = A X~ + B r, [y; z_regular] = [C; Lz] X~ + [D; lz] r; ``impulse`` is the
     weight of the Dirac impulse r'(t) in z (kappa Kd for D on the error).
+
+    Parameters
+    ----------
+    parts : LoopParts
+        The plant pieces.
+    kp, ki, kd : float or CasADi SX
+        The gains, in the units of the loop.
+    integral : bool
+        Carry the integrator state xi.
+    derivative : {"error", "measurement"}
+        Where the D term acts.
+
+    Returns
+    -------
+    tuple
+        (A, B, C, D, Lz, lz, impulse) as ndarrays (or CasADi expressions for symbolic
+        gains), SI; ``impulse`` in actuator units per unit of reference and s.
+
+    Raises
+    ------
+    ResvibError
+        For a D term the loop's direct terms make improper, or a singular algebraic loop.
     """
     sx = any(isinstance(v, (ca.SX, ca.MX)) for v in (kp, ki, kd))
     if parts.dd != 0.0 and (sx or kd != 0.0):
@@ -336,6 +426,20 @@ def closed_loop_statespace(model: LinearModel, law, **options):
     """The continuous PID loop as a python-control ``StateSpace`` (see :func:`pid_loop`).
 
     Outputs: the judged output and ``z``; input ``r``.
+
+    Parameters
+    ----------
+    model : LinearModel
+        The plant.
+    law : PID or (Kp, Ki, Kd)
+        The gains.
+    **options
+        ``sensor``, ``actuator``, ``output``, ``input_derivatives`` and ``integral`` of
+        :func:`pid_loop`; others raise TypeError.
+
+    Returns
+    -------
+    control.StateSpace
     """
     return pid_loop(model, law, **options).to_statespace()
 
@@ -357,9 +461,10 @@ def inertial_loop(model: LinearModel, gain: float, *, actuator: str, velocity_we
     actuator : str
         The actuated input (e.g. ``"theta"``).
     velocity_weights : ndarray, shape (n,)
-        w of the sensed velocity w . q'.
+        w of the sensed velocity w . q' (SI: m/s of sensed velocity per unit of q').
     rigid : ndarray, shape (n,)
-        r: the coordinates of a unit rigid motion of the actuator (M r = -B2 column).
+        r: the coordinates of a unit rigid motion of the actuator (M r = -B2 column),
+        SI (units of q per rad of the joint).
     mean_radius : float
         x-bar = w . r of the absolute sensing (m per rad for a joint).
     rows : dict of str to (ndarray, float)

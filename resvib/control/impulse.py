@@ -71,7 +71,8 @@ def beam_plant(beam, modes: int | None = None,
     modes : int, optional
         Keep the ``modes`` lowest bending modes (modal truncation); None keeps all.
     damping_ratio : float, optional
-        Uniform modal damping ratio zeta >= 0 of every mode instead of the beam's C.
+        Uniform modal damping ratio zeta >= 0 (dimensionless) of every mode instead of
+        the beam's C.
 
     Returns
     -------
@@ -98,7 +99,19 @@ def beam_plant(beam, modes: int | None = None,
 
 
 def beam_shapes(beam, modes: int | None) -> np.ndarray:
-    """The mode shapes Phi of :func:`beam_plant` (n x modes), q = Phi eta."""
+    """The mode shapes Phi of :func:`beam_plant` (n x modes), q = Phi eta.
+
+    Parameters
+    ----------
+    beam : Beam
+    modes : int or None
+        The lowest ``modes`` bending modes; None keeps all.
+
+    Returns
+    -------
+    ndarray, shape (n, modes)
+        Mass-normalised shapes (SI, Phi^T M Phi = I).
+    """
     return beam.bending_model().modal(None if modes is None else int(modes))[1]
 
 
@@ -156,12 +169,12 @@ class ImpulseResponse:
 
     @property
     def spectral_radius(self) -> float:
-        """Of the closed-loop one-step map."""
+        """Of the closed-loop one-step map, dimensionless (< 1: stable)."""
         return self.stability.margin
 
     @property
     def worst_eigenvalue(self) -> complex:
-        """The multiplier of largest modulus."""
+        """The multiplier of largest modulus, dimensionless."""
         return self.stability.worst
 
     @property
@@ -202,13 +215,28 @@ class ImpulseResponse:
         return envelope_settling_time(self.time, self.tip, self.band, interpolate=True)
 
     def summary(self) -> dict:
-        """``{"SettlingTime", "RMS", "PeakDisplacement", "stable", "spectral_radius"}``."""
+        """``{"SettlingTime", "RMS", "PeakDisplacement", "stable", "spectral_radius"}``.
+
+        Returns
+        -------
+        dict
+            SettlingTime (s, None if not settled), RMS and PeakDisplacement of y_tip (m),
+            stable, spectral_radius (dimensionless).
+        """
         return {"SettlingTime": self.settling_time, "RMS": self.rms,
                 "PeakDisplacement": self.peak, "stable": self.stable,
                 "spectral_radius": float(self.spectral_radius)}
 
     def to_dict(self) -> dict:
-        """The summary plus the interpolated settling time, peak time, worst pole and setup."""
+        """The summary plus the interpolated settling time, peak time, worst pole and setup.
+
+        Returns
+        -------
+        dict
+            :meth:`summary` plus SettlingTimeInterpolated and PeakTime (s), worst_pole
+            ([re, im], 1/s), worst_mode, position and applied_position (m), gains (N/m,
+            N/(m s), N s/m), method, modes, truncated, dt (s), gamma, stability_modes.
+        """
         pole = self.worst_pole
         return dict(
             self.summary(),
@@ -222,7 +250,19 @@ class ImpulseResponse:
         )
 
     def plot(self, ax=None, label: str | None = None):
-        """y_tip against time, with the settling band; returns ax."""
+        """y_tip against time, with the settling band; returns ax.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Where to draw (default a new figure).
+        label : str, optional
+            Legend label; default the gains and the spectral radius.
+
+        Returns
+        -------
+        matplotlib Axes
+        """
         from ..plot import axes
 
         ax = axes(ax)
@@ -250,6 +290,13 @@ class ImpulseResponse:
 def pulse_settings(beam, gains, method, modes, dt, gamma, t_end, impulse, load, band,
                    stability_modes, damping_ratio):
     """Check the settings of the pulse experiment (see :func:`impulse_response`).
+
+    Parameters
+    ----------
+    beam, gains, method, modes, dt, gamma, t_end, impulse, load, band
+        See :func:`impulse_response`.
+    stability_modes, damping_ratio
+        See :func:`impulse_response`.
 
     Returns
     -------
@@ -280,13 +327,46 @@ def pulse_settings(beam, gains, method, modes, dt, gamma, t_end, impulse, load, 
 
 def pulse_loop(plant, law, rows, method, dt, gamma) -> SampledLoop:
     """The SampledLoop of the experiment: one case per modal load row of the control force
-    (``rows``, shape (cases, modes)), sensor ``tip_y``, disturbance ``F_tip``."""
+    (``rows``, shape (cases, modes)), sensor ``tip_y``, disturbance ``F_tip``.
+
+    Parameters
+    ----------
+    plant : LinearModel
+        The modal plant of :func:`beam_plant`.
+    law : PID
+        The gains, N/m, N/(m s), N s/m.
+    rows : ndarray, shape (cases, modes)
+        Modal loads of a unit control force, SI (per N).
+    method : {'newmark', 'exact'}
+        The scheme.
+    dt : float
+        Step, s.
+    gamma : float
+        Newmark decay factor, dimensionless.
+
+    Returns
+    -------
+    SampledLoop
+    """
     return SampledLoop(plant, law, dt, actuator_loads=rows, sensor="tip_y", scheme=method,
                        gamma=gamma, input_derivatives=False, disturbance="F_tip")
 
 
 def pulse_samples(steps: int, impulse: float) -> np.ndarray:
-    """The tip force samples: ``impulse`` (N) at t = dt, zero elsewhere, shape (steps + 1,)."""
+    """The tip force samples: ``impulse`` (N) at t = dt, zero elsewhere, shape (steps + 1,).
+
+    Parameters
+    ----------
+    steps : int
+        Steps of the run.
+    impulse : float
+        The force sample, N.
+
+    Returns
+    -------
+    ndarray, shape (steps + 1,)
+        Force samples, N.
+    """
     samples = np.zeros(steps + 1)
     samples[1] = impulse
     return samples
@@ -326,7 +406,8 @@ def impulse_response(
     dt : float
         Sample and integration step, s (default 0.02 s: a 50 Hz controller).
     gamma : float
-        Newmark decay factor >= 0 (0: average acceleration, no algorithmic damping).
+        Newmark decay factor >= 0, dimensionless (0: average acceleration, no
+        algorithmic damping).
     t_end : float
         Length of the run, s.
     impulse : float
@@ -334,11 +415,11 @@ def impulse_response(
     load : {'consistent', 'node'}
         How the point force enters the FE model (see :meth:`Beam.load_vectors`).
     band : float
-        Settling band as a fraction of the peak |y_tip|.
+        Settling band as a fraction of the peak |y_tip| (dimensionless).
     stability_modes : int, optional
         Modes in the eigenvalue problem of the stability check; None uses all.
     damping_ratio : float, optional
-        Uniform modal damping ratio instead of the beam's C.
+        Uniform modal damping ratio (dimensionless) instead of the beam's C.
 
     Returns
     -------

@@ -64,7 +64,17 @@ _DENSE_RUN_STATES = 200
 
 
 def default_dt(model: LinearModel) -> float:
-    """Default step: min(1 ms, 1/(20 f_max)) with f_max the highest f_n, s."""
+    """Default step: min(1 ms, 1/(20 f_max)) with f_max the highest f_n, s.
+
+    Parameters
+    ----------
+    model : LinearModel
+
+    Returns
+    -------
+    float
+        The step, s.
+    """
     f_max = float(np.max(model.modes().natural_frequencies_hz))
     return 1e-3 if f_max <= 0 else min(1e-3, 1.0 / (20.0 * f_max))
 
@@ -140,7 +150,7 @@ class LoopResponse(Response):
 
     @property
     def gains(self) -> tuple[float, float, float]:
-        """(Kp, Ki, Kd)."""
+        """(Kp, Ki, Kd), in the units of the loop (see :mod:`resvib.control.pid`)."""
         return self.law.gains
 
 
@@ -160,14 +170,14 @@ class SampledLoop:
         The input the controller drives (default: the only input); ignored for the
         load vector when ``actuator_loads`` is given.
     actuator_loads : array_like, shape (n,) or (cases, n), optional
-        The actuator's load vector B0 per unit signal, one row per case (many actuator
-        positions at once; B1 = B2 = 0).
+        The actuator's load vector B0 per unit signal (N per unit of the actuator
+        signal), one row per case (many actuator positions at once; B1 = B2 = 0).
     sensor : str or sequence of float
         See :meth:`LinearModel.weights`; default ``"average"``.
     scheme : {"newmark", "exact"}
         See the module notes.
     gamma : float
-        Newmark decay factor >= 0 (0: average acceleration).
+        Newmark decay factor >= 0, dimensionless (0: average acceleration).
     hold : {"linear", "zero"}
         Load hold of the exact scheme.
     input_derivatives : bool
@@ -176,7 +186,8 @@ class SampledLoop:
         A plant input driven by an external signal in :meth:`run` (e.g. a tip pulse).
     sensor_feedthrough : float or array_like, optional
         A static term added to the sensed signal per unit actuator signal of the
-        previous sample (the residual flexibility of truncated modes), per case.
+        previous sample (the residual flexibility of truncated modes, sensor units per
+        unit of the actuator signal: m/N for a force), per case.
     """
 
     plant: LinearModel
@@ -266,6 +277,10 @@ class SampledLoop:
         S is left out when Ki = 0 (it accumulates but feeds nothing back: an
         eigenvalue 1 of a mode that no output sees), d when Kd = 0, and the actuator
         history beyond what the loads of the scheme use.
+
+        Returns
+        -------
+        ndarray of int
         """
         plant = self.discretisation
         base = plant.size
@@ -338,11 +353,18 @@ class SampledLoop:
     def one_step_map(self, case: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """(Phi, Gamma) of one case, X_{n+1} = Phi X_n + Gamma r_{n+1} (no disturbance).
 
+        Parameters
+        ----------
+        case : int
+            The actuator case (a row of ``actuator_loads``).
+
         Returns
         -------
         Phi : ndarray, shape (size, size)
+            The one-step map, SI (dimensionless on like-unit entries).
         Gamma : ndarray, shape (size,)
-            On the state [plant state, S, d, z_n, z_{n-1}, z_{n-2}], the plant state
+            The reference's column, SI (state units per unit of reference).
+            Both on the state [plant state, S, d, z_n, z_{n-1}, z_{n-2}], the plant state
             [q, q', q''] for Newmark on a general plant, [q, q'] otherwise.
         """
         b, feed = self._case(case)
@@ -494,13 +516,15 @@ class SampledLoop:
         t_end : float
             Simulated time, s.
         reference : None, number, motion profile, PiecewisePolynomial, callable or array
-            r(t). None: a unit step approximated by a unit-area trapezoidal velocity pulse
-            ``pulse_steps`` steps long (Figure 2.14); a number: that step height.
+            r(t), in the sensor's units (m for the chain). None: a unit step approximated
+            by a unit-area trapezoidal velocity pulse ``pulse_steps`` steps long (Figure
+            2.14); a number: that step height.
         disturbance : array_like, optional
-            Samples of the disturbance input on the grid (its load acts through the
-            plant's B0 column of that input, linear between samples).
+            Samples of the disturbance input on the grid, in that input's unit (N for a
+            force; its load acts through the plant's B0 column of that input, linear
+            between samples).
         initial_state : array_like, shape (2n,), optional
-            [q, q'] at t = 0; default rest.
+            [q, q'] at t = 0, SI (m or rad, and per s); default rest.
         pulse_steps : int
             Length of the default step pulse, steps.
 

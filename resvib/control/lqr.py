@@ -38,15 +38,16 @@ class LQRResult:
     poles : ndarray
         Closed-loop poles, 1/s.
     time, output, actuator : ndarray
-        Unit-step response of the output and the actuator z.
+        Unit-step response: times (s), the output and the actuator z (per unit of
+        reference: m/m for the chain).
     metrics : StepMetrics
         python-control conventions.
     itae : float
-        Over ``horizon`` (the first part of the run).
+        Over ``horizon`` (the first part of the run), output units x s^2.
     peak_actuator : float
         max |z|, m for the chain.
     Q, R : ndarray
-        The weights used.
+        The weights used, SI (inverse squares of the weighted signals' units).
     """
 
     K: np.ndarray
@@ -61,7 +62,14 @@ class LQRResult:
     R: np.ndarray
 
     def to_dict(self) -> dict:
-        """The gain, poles ([re, im], 1/s), step figures, ITAE and peak actuator signal."""
+        """The gain, poles ([re, im], 1/s), step figures, ITAE and peak actuator signal.
+
+        Returns
+        -------
+        dict
+            ``K`` (SI), ``poles`` (1/s), ``metrics`` (:meth:`StepMetrics.to_dict`), ``itae``
+            (output units x s^2) and ``peak_actuator`` (m for the chain).
+        """
         return {"K": self.K.tolist(), "poles": [[p.real, p.imag] for p in self.poles],
                 "metrics": self.metrics.to_dict(), "itae": self.itae,
                 "peak_actuator": self.peak_actuator}
@@ -93,16 +101,17 @@ def lqr_benchmark(
     chain_or_model : LinearModel or a system with linear_model()
         The plant (the physical model: the actuator acts through all its matrices).
     feedback : str or sequence of float
-        The integrated error is r - s with this sensor (zero steady-state error on s).
+        The integrated error is r - s with this sensor (zero steady-state error on s): an
+        output name or dimensionless coordinate weights.
     actuator, output
         See :func:`resvib.control.continuous.loop_parts`.
     Q : ndarray, shape (2n + 1, 2n + 1), optional
-        State weight on [x; xi]; default ``output_weight`` Co^T Co (output position) +
-        ``integral_weight`` on xi + 1e-3 I.
+        State weight on [x; xi], SI (inverse squares of the state units); default
+        ``output_weight`` Co^T Co (output position) + ``integral_weight`` on xi + 1e-3 I.
     R : float or ndarray
         Actuator weight (1/m^2 for the chain).
     output_weight, integral_weight : float
-        Defaults for Q.
+        Defaults for Q, SI (1/m^2 and 1/(m^2 s^2) for the chain).
     t_end, dt : float
         Step-response grid, s.
     horizon : float
@@ -176,7 +185,7 @@ def compare_controllers(
     lqr : LQRResult, optional
         Default: :func:`lqr_benchmark` with its default weights.
     feedback : str or sequence of float
-        The sensor.
+        The sensor: an output name or dimensionless coordinate weights.
     t_end, dt : float
         Run and Newmark step, s.
     horizon : float

@@ -30,8 +30,9 @@ class PID:
     derivative : {"error", "measurement"}
         D on the error (a step reference gives a derivative kick) or on -s.
     feedforward : float
-        Kff: the actuator signal gains Kff r (with zero gains and Kff = 1 the actuator
-        follows the reference: control off on the same grid and load as the loop).
+        Kff: the actuator signal gains Kff r, in actuator units per reference unit
+        (with zero gains and Kff = 1 the actuator follows the reference: control off on
+        the same grid and load as the loop).
 
     Raises
     ------
@@ -61,7 +62,7 @@ class PID:
 
     @property
     def gains(self) -> tuple[float, float, float]:
-        """(Kp, Ki, Kd)."""
+        """(Kp, Ki, Kd), in the units of the loop (see the module)."""
         return (self.kp, self.ki, self.kd)
 
     @property
@@ -70,11 +71,22 @@ class PID:
         return not any(self.gains)
 
     def label(self) -> str:
-        """``Kp=.., Ki=.., Kd=..`` for reports."""
+        """``Kp=.., Ki=.., Kd=..`` for reports.
+
+        Returns
+        -------
+        str
+        """
         return f"Kp={self.kp:g}, Ki={self.ki:g}, Kd={self.kd:g}"
 
     def to_dict(self) -> dict:
-        """``{"Kp", "Ki", "Kd", "derivative", "feedforward"}``."""
+        """``{"Kp", "Ki", "Kd", "derivative", "feedforward"}``.
+
+        Returns
+        -------
+        dict
+            The gains in the units of the loop, the structure and Kff.
+        """
         return {"Kp": self.kp, "Ki": self.ki, "Kd": self.kd, "derivative": self.derivative,
                 "feedforward": self.feedforward}
 
@@ -88,7 +100,8 @@ def as_pid(gains, derivative: str = "error", feedforward: float = 0.0) -> PID:
     Parameters
     ----------
     gains : PID, sequence of 3 float or str
-        The gains; a PID is returned unchanged.
+        The gains, in the units of the loop (see the module); a PID is returned
+        unchanged.
     derivative, feedforward
         See :class:`PID` (ignored for a PID).
 

@@ -58,7 +58,7 @@ class PlacementSweep:
     rms, peak : ndarray
         RMS and peak of y_tip, m.
     spectral_radius : ndarray
-        Of the closed-loop one-step map.
+        Of the closed-loop one-step map, dimensionless.
     stable : ndarray of bool
         Spectral radius < 1.
     worst_mode : ndarray of int
@@ -70,6 +70,7 @@ class PlacementSweep:
     truncated : bool
         Modal-truncation model.
     dt, gamma, t_end, band : float
+        Step and run length (s), Newmark decay factor and settling band (dimensionless).
     load : str
     stability_modes : int
     seconds : float
@@ -139,7 +140,13 @@ class PlacementSweep:
         }
 
     def stable_ranges(self) -> list[tuple[float, float]]:
-        """Runs of consecutive stable positions as (first, last), m."""
+        """Runs of consecutive stable positions as (first, last), m.
+
+        Returns
+        -------
+        list of (float, float)
+            Positions, m.
+        """
         ranges, start = [], None
         for i, ok in enumerate(self.stable):
             if ok and start is None:
@@ -151,7 +158,14 @@ class PlacementSweep:
         return ranges
 
     def rows(self) -> list[dict]:
-        """One dict per position with the :data:`CSV_COLUMNS` keys (None for NaN)."""
+        """One dict per position with the :data:`CSV_COLUMNS` keys (None for NaN).
+
+        Returns
+        -------
+        list of dict
+            Positions (m), settling times (s), RMS and peak (m), stable, spectral radius
+            (dimensionless), worst mode.
+        """
         return [
             {"position": float(self.positions[i]),
              "applied_position": float(self.applied_positions[i]),
@@ -165,7 +179,14 @@ class PlacementSweep:
         ]
 
     def to_dict(self) -> dict:
-        """``resvib place --json``: setup, optima, stable ranges and the rows."""
+        """``resvib place --json``: setup, optima, stable ranges and the rows.
+
+        Returns
+        -------
+        dict
+            Setup (dt and t_end in s), ``optimum_settling``, ``optimum_rms``,
+            ``stable_ranges`` (m), ``stable_count``, :meth:`rows` and ``seconds``.
+        """
         return {
             "gains": list(self.gains), "method": self.method, "modes": self.modes,
             "truncated": self.truncated, "dt": self.dt, "gamma": self.gamma,
@@ -178,7 +199,19 @@ class PlacementSweep:
         }
 
     def plot(self, axes=None, title: str = ""):
-        """Settling time, RMS and spectral radius against the position (three axes)."""
+        """Settling time, RMS and spectral radius against the position (three axes).
+
+        Parameters
+        ----------
+        axes : three matplotlib axes, optional
+            Where to draw (default a new figure).
+        title : str
+            Title; default the method, model and step.
+
+        Returns
+        -------
+        The three axes.
+        """
         from .. import plot
 
         if axes is None:
@@ -256,8 +289,9 @@ def placement_sweep(
 
     Parameters
     ----------
-    beam, gains, method, modes, dt, gamma, t_end, impulse, load, band, stability_modes,
-    damping_ratio
+    beam, gains, method, modes, dt, gamma, t_end, impulse, load, band
+        See :func:`impulse_response`.
+    stability_modes, damping_ratio
         See :func:`impulse_response`.
     positions : sequence of float
         Positions of the control force, m (0 < x <= L).
@@ -316,7 +350,7 @@ class PlacementOptimum:
     criterion : str
         ``settling`` (interpolated settling time, s) or ``rms`` (m).
     value : float
-        The criterion at the optimum.
+        The criterion at the optimum (s for ``settling``, m for ``rms``).
     figures : dict
         :meth:`ImpulseResponse.to_dict` at the optimum.
     grid_position, grid_value : float
@@ -341,7 +375,13 @@ class PlacementOptimum:
     seconds: float
 
     def to_dict(self) -> dict:
-        """JSON-ready form."""
+        """JSON-ready form.
+
+        Returns
+        -------
+        dict
+            The attributes (m, s and the gains' units as in the class).
+        """
         return {"position": self.position, "gains": list(self.gains),
                 "criterion": self.criterion, "value": self.value, "figures": self.figures,
                 "grid_position": self.grid_position, "grid_value": self.grid_value,

@@ -16,7 +16,7 @@ import numpy as np
 
 __all__ = ["TOLERANCE", "Stability", "continuous_stability", "discrete_stability"]
 
-#: Relative tolerance of every stability verdict.
+#: Relative tolerance of every stability verdict (dimensionless).
 TOLERANCE = 1e-9
 
 
@@ -29,7 +29,7 @@ class Stability:
     kind : {"continuous", "discrete"}
         Poles (1/s) or multipliers of a one-step map (dimensionless).
     eigenvalues : ndarray
-        The poles or multipliers.
+        The poles (1/s) or multipliers (dimensionless).
     stable : bool
         Asymptotically stable (neutral poles excepted where allowed).
     worst : complex
@@ -64,7 +64,15 @@ class Stability:
         return complex(np.log(mu) / self.dt) if mu != 0 else complex(-math.inf, 0.0)
 
     def to_dict(self) -> dict:
-        """``{"kind", "stable", "margin", "worst": [re, im], "worst_pole": [re, im], ...}``."""
+        """``{"kind", "stable", "margin", "worst": [re, im], "worst_pole": [re, im], ...}``.
+
+        Returns
+        -------
+        dict
+            ``kind``, ``stable``, ``margin``, ``worst`` and ``worst_pole`` (1/s, the
+            s-plane equivalent of a multiplier), ``neutral``, and ``dt`` (s) and
+            ``worst_mode`` where known.
+        """
         pole = self.equivalent_pole
         out = {"kind": self.kind, "stable": self.stable, "margin": self.margin,
                "worst": [self.worst.real, self.worst.imag],
@@ -113,7 +121,22 @@ def continuous_stability(poles, allow_neutral: bool = False) -> Stability:
 
 
 def discrete_stability(multipliers, dt: float, worst_mode: int | None = None) -> Stability:
-    """The verdict on the eigenvalues of a one-step map at step ``dt`` (s)."""
+    """The verdict on the eigenvalues of a one-step map at step ``dt`` (s).
+
+    Parameters
+    ----------
+    multipliers : array_like of complex
+        Eigenvalues mu of the one-step map, dimensionless.
+    dt : float
+        The step, s.
+    worst_mode : int, optional
+        The plant mode nearest the worst multiplier, where known.
+
+    Returns
+    -------
+    Stability
+        Stable when max |mu| < 1 - :data:`TOLERANCE`.
+    """
     multipliers = np.asarray(multipliers, dtype=complex).reshape(-1)
     index = int(np.argmax(np.abs(multipliers)))
     worst = complex(multipliers[index])

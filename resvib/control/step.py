@@ -40,14 +40,17 @@ class AnalyticStep:
     time : ndarray
         Sample times, s.
     output : ndarray
-        The judged output (x4 for the chain), per unit step.
+        The judged output (x4 for the chain), per unit step (output units per unit of
+        reference).
     actuator : ndarray or None
         The regular part of the actuator signal z (without the derivative-kick
-        impulse), None where computed from a transfer function.
+        impulse), in actuator units per unit of reference (m for the chain); None where
+        computed from a transfer function.
     poles : ndarray
         Closed-loop poles, 1/s.
     dc_gain : float
-        Final value of the output for a unit step (nan if not stable).
+        Final value of the output for a unit step, output units per unit of reference
+        (nan if not stable).
     system : object
         The python-control TransferFunction or StateSpace used.
     """
@@ -165,6 +168,11 @@ class StepResult:
         1/s: the continuous pole of largest real part; for Newmark the s-plane equivalent
         log(mu)/dt of the discrete map's eigenvalue mu of largest modulus, i.e. of what
         really runs), ``SteadyStateValue`` and, for Newmark, ``spectral_radius`` (|mu|).
+
+        Returns
+        -------
+        dict
+            The keys above; times in s, output figures in output units, Overshoot in %.
         """
         figures = self.metrics.to_dict() if self.metrics is not None else {}
         out = {key: figures.get(key) for key in _FIGURES}
@@ -178,7 +186,24 @@ class StepResult:
         return out
 
     def plot(self, ax=None, label: str | None = None):
-        """The step response with the reference; returns ax."""
+        """The step response with the reference; returns ax.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Where to draw (default a new figure).
+        label : str, optional
+            Legend label; default the method and the law.
+
+        Returns
+        -------
+        matplotlib Axes
+
+        Raises
+        ------
+        ResvibError
+            If the loop is not stable (it was not run).
+        """
         from ..plot import axes
 
         ax = axes(ax)
@@ -227,10 +252,11 @@ def step_response(system, law, *, method: str = "analytic", t_end: float = 60.0,
     dt : float, optional
         Sample step (analytic, default 1 ms) or Newmark step (default
         :func:`~resvib.control.loop.default_dt`), s.
-    sensor, actuator, output
-        The sensed signal, the driven input and the judged output.
+    sensor, actuator, output : str or sequence of float
+        The sensed signal (an output name or dimensionless coordinate weights, see
+        :meth:`resvib.LinearModel.weights`), the driven input and the judged output.
     gamma : float
-        Newmark decay factor.
+        Newmark decay factor (dimensionless).
     input_derivatives : bool
         The actuator acts through all its input matrices (True) or B0 only.
     conventions : {"python-control", "thesis"}

@@ -81,11 +81,18 @@ class TuneResult:
 
     @property
     def gains(self) -> tuple[float, float, float]:
-        """(Kp, Ki, Kd)."""
+        """(Kp, Ki, Kd), in the units of the loop (m/m, 1/s, s for the chain)."""
         return (self.Kp, self.Ki, self.Kd)
 
     def to_dict(self) -> dict:
-        """The ``resvib tune --json`` schema."""
+        """The ``resvib tune --json`` schema.
+
+        Returns
+        -------
+        dict
+            ``Kp``, ``Ki``, ``Kd`` (units of the loop), ``criterion_value`` (output units
+            x s^2 for ITAE, s for settling), ``SettlingTime`` (s) and ``Overshoot`` (%).
+        """
         return {"Kp": self.Kp, "Ki": self.Ki, "Kd": self.Kd,
                 "criterion_value": self.criterion_value, "SettlingTime": self.SettlingTime,
                 "Overshoot": self.Overshoot}
@@ -226,7 +233,8 @@ def tune_pid(
     max_overshoot : float, optional
         Overshoot limit, percent of the final value (either criterion).
     feedback : str or sequence of float
-        The sensor (see :func:`sensor_weights`).
+        The sensor: an output name or dimensionless coordinate weights (see
+        :meth:`resvib.LinearModel.weights`).
     actuator, output
         See :func:`pid_newmark`.
     horizon : float

@@ -26,6 +26,7 @@ from .stepping import INTEGRATORS
 
 __all__ = ["METHODS", "exact", "simulate"]
 
+#: The methods of :func:`simulate`: ``exact`` and the integrators.
 METHODS = ("exact", *INTEGRATORS)
 
 
@@ -49,7 +50,7 @@ def simulate(
         End time and output step, s.
     method : {'exact', 'rk4', 'newmark', 'cvodes'}
     initial_state : array_like, shape (2n,), optional
-        [q, q'] at t = 0; default rest at q = 0.
+        [q, q'] at t = 0, SI (m or rad, and per s); default rest at q = 0.
     **options
         Method options, e.g. ``gamma`` for Newmark (amplitude decay factor) or
         ``rtol``/``atol`` for CVODES. Unknown options are rejected.

@@ -29,6 +29,22 @@ def augmented_matrix(model: LinearModel, length: int) -> np.ndarray:
 
     Inside one polynomial piece of degree < ``length`` the input chain obeys
     d/dt [w, w', ..., w^(L-1)] = shift; the coordinates see u = B0 w + B1 w' + B2 w''.
+
+    Parameters
+    ----------
+    model : LinearModel
+    length : int
+        Entries of each input chain (the piece degree + 1, at least 3 where B2 is used).
+
+    Returns
+    -------
+    ndarray, shape (2n + m length, 2n + m length)
+        SI (1/s for the chain shifts and the state matrix's blocks).
+
+    Raises
+    ------
+    ResvibError
+        If ``length`` cannot carry a derivative the model's input matrices use.
     """
     n, m = model.n_dof, model.n_inputs
     size = 2 * n + m * length
@@ -66,9 +82,9 @@ def exact(
     inputs : mapping of input name to profile or PiecewisePolynomial
         Every input must be piecewise polynomial (e.g. a trapezoidal profile).
     timepts : array_like
-        Increasing output times; the solution starts at ``timepts[0]``.
+        Increasing output times, s; the solution starts at ``timepts[0]``.
     initial_state : array_like, shape (2n,), optional
-        [q, q'] at ``timepts[0]``; default rest at q = 0.
+        [q, q'] at ``timepts[0]``, SI (m or rad, and per s); default rest at q = 0.
 
     Returns
     -------

@@ -41,7 +41,7 @@ _MAX_ELEMENTS = 4_000_000  # complex numbers per chunk of (cases, times, modes)
 #: Largest condition number of the state matrix's eigenvector matrix that the modal closed
 #: forms accept (beyond it the modes are nearly defective and the closed form loses digits;
 #: :func:`resvib.solvers.exact` then falls back to the matrix exponential). The thesis
-#: models stay below 5e5.
+#: models stay below 5e5. Dimensionless.
 CONDITION_LIMIT = 1e8
 
 
@@ -50,6 +50,18 @@ def phis(count: int, z: np.ndarray) -> list[np.ndarray]:
 
     For |z| >= 1 the recursion phi_k = (phi_{k-1} - 1/(k-1)!)/z from phi_0 = e^z is
     accurate; for |z| < 1 a Taylor series (24 terms) avoids its cancellation.
+
+    Parameters
+    ----------
+    count : int
+        The highest order.
+    z : array_like
+        Arguments (complex), dimensionless.
+
+    Returns
+    -------
+    list of ndarray
+        phi_1(z) ... phi_count(z), dimensionless, each of the shape of ``z``.
     """
     z = np.asarray(z, dtype=complex)
     small = np.abs(z) < 1.0
@@ -71,7 +83,20 @@ def phis(count: int, z: np.ndarray) -> list[np.ndarray]:
 
 
 def phi(k: int, z: np.ndarray) -> np.ndarray:
-    """phi_k(z) = sum_{i>=0} z^i/(i+k)! (phi_0 = exp), elementwise, stable near z = 0."""
+    """phi_k(z) = sum_{i>=0} z^i/(i+k)! (phi_0 = exp), elementwise, stable near z = 0.
+
+    Parameters
+    ----------
+    k : int
+        The order, >= 0.
+    z : array_like
+        Arguments (complex), dimensionless.
+
+    Returns
+    -------
+    ndarray of complex
+        phi_k(z), dimensionless.
+    """
     if k == 0:
         return np.exp(np.asarray(z, dtype=complex))
     return phis(k, z)[k - 1]
@@ -89,7 +114,7 @@ def modal_decomposition(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Returns
     -------
     (lam, vec) : ndarray
-        ``a = vec diag(lam) vec^-1``.
+        ``a = vec diag(lam) vec^-1``; lam in 1/s, vec in the state's units (SI).
 
     Raises
     ------
@@ -119,11 +144,11 @@ def window_energy(a: np.ndarray, deviation: np.ndarray, rows: np.ndarray,
     Parameters
     ----------
     a : ndarray, shape (s, s)
-        State matrix (diagonalisable).
+        State matrix (diagonalisable), SI (1/s and 1/s^2 blocks).
     deviation : ndarray, shape (B, s)
-        Initial states x0.
+        Initial states x0, SI.
     rows : ndarray, shape (p, s)
-        Output rows c.
+        Output rows c, SI (output units per unit of state).
     window : float
         T > 0, s.
 
@@ -254,9 +279,14 @@ class ModalSolver:
         times : ndarray, shape (N,) or (B, N)
             Output times, s (>= t0).
         initial_state : array_like, shape (2n,), optional
-            State at t0 (default rest at zero).
+            State [q, q'] at t0, SI (m or rad, and per s); default rest at zero.
         t0 : float
             Initial time, s.
+
+        Returns
+        -------
+        ndarray, shape (B, N, 2n)
+            [q, q'] of every case at every time, SI.
         """
         origins, starts, forcing = self._segments(batch, self._initial(initial_state), t0)
         times = np.asarray(times, dtype=float)
@@ -317,13 +347,39 @@ class ModalSolver:
         return np.real(eta @ self.vec.T)
 
     def rest_state(self, value: np.ndarray) -> np.ndarray:
-        """Equilibrium state for a constant input value w, shape (B, 2n)."""
+        """Equilibrium state for a constant input value w, shape (B, 2n).
+
+        Parameters
+        ----------
+        value : float or ndarray, shape (B,)
+            The held input of each case, in the input's unit (m, rad or N).
+
+        Returns
+        -------
+        ndarray, shape (B, 2n)
+            [q, q'] at rest, SI (q' = 0).
+        """
         value = np.atleast_1d(np.asarray(value, dtype=float))
         return -np.linalg.solve(self.a, np.outer(self.g[:, 0], value)).T
 
     def motion_end_state(self, batch: PiecewiseBatch, initial_state=None,
                          t0: float = 0.0) -> np.ndarray:
-        """State at the start of every case's last piece (the end of the motion), (B, 2n)."""
+        """State at the start of every case's last piece (the end of the motion), (B, 2n).
+
+        Parameters
+        ----------
+        batch : PiecewiseBatch
+            The input signal of every case.
+        initial_state : array_like, shape (2n,), optional
+            State [q, q'] at t0, SI (m or rad, and per s); default rest at zero.
+        t0 : float
+            Initial time, s.
+
+        Returns
+        -------
+        ndarray, shape (B, 2n)
+            [q, q'] of every case, SI.
+        """
         _, starts, _ = self._segments(batch, self._initial(initial_state), t0)
         return np.real(starts[:, -1] @ self.vec.T)
 
@@ -341,7 +397,7 @@ class ModalSolver:
         window : float
             Residual window length t_res, s.
         output_row : ndarray, shape (n,)
-            y = output_row @ q.
+            y = output_row @ q (dimensionless weights for a coordinate output).
 
         Returns
         -------

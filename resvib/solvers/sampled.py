@@ -54,7 +54,17 @@ class _Diagonal:
 
 
 class NewmarkSteps:
-    """Newmark on M, C, K with the acceleration carried: state [q, q', q''] (3n)."""
+    """Newmark on M, C, K with the acceleration carried: state [q, q', q''] (3n).
+
+    Parameters
+    ----------
+    model : LinearModel
+        The plant (SI units).
+    dt : float
+        Step, s.
+    gamma : float
+        Newmark decay factor (dimensionless), >= 0.
+    """
 
     uses_previous_load = False
 
@@ -66,11 +76,40 @@ class NewmarkSteps:
         self.size = 3 * self.n
 
     def initial(self, q0, qd0, f0) -> np.ndarray:
+        """The loop state at the first sample: x = [q, q', q''] with q'' from the equation.
+
+        Parameters
+        ----------
+        q0, qd0 : ndarray
+            Initial coordinates and velocities, SI (m or rad, and per s).
+        f0 : ndarray
+            The load at the first sample, SI.
+
+        Returns
+        -------
+        ndarray, shape (3n,)
+            x, SI.
+        """
         m = self.model
         qdd0 = np.linalg.solve(m.M, f0 - m.C @ qd0 - m.K @ q0)
         return np.concatenate([q0, qd0, qdd0])
 
     def advance(self, x, f_prev, f_next):
+        """One Newmark step (:func:`~resvib.solvers.stepping.newmark_update`) to the load f_next.
+
+        Parameters
+        ----------
+        x : ndarray
+            The state [q, q', q''], SI.
+        f_prev, f_next : ndarray
+            Generalised loads at the step's two ends, SI (modal for a modal plant);
+            ``f_prev`` is unused (the acceleration is carried).
+
+        Returns
+        -------
+        ndarray
+            The state one step later, SI.
+        """
         n = self.n
         q_next, qd_next, qdd_next = newmark_update(
             self.coefficients, self.solve, self.model.M, self.model.C, x[:n], x[n: 2 * n],
@@ -78,15 +117,52 @@ class NewmarkSteps:
         return np.concatenate([q_next, qd_next, qdd_next])
 
     def kinematics(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """The coordinates and velocities of a state.
+
+        Parameters
+        ----------
+        x : ndarray
+            The state [q, q', q''], SI.
+
+        Returns
+        -------
+        q, qd : ndarray
+            SI (m or rad, and per s).
+        """
         n = self.n
         return x[:n], x[n: 2 * n]
 
     def accelerations(self, x, loads) -> np.ndarray:
+        """The carried accelerations q'' of a state.
+
+        Parameters
+        ----------
+        x : ndarray
+            The state [q, q', q''], SI.
+        loads : ndarray
+            The generalised loads, SI; unused (the acceleration is part of the state).
+
+        Returns
+        -------
+        ndarray
+            q'', SI (m/s^2 or rad/s^2).
+        """
         return x[2 * self.n:]
 
 
 class MapSteps:
-    """x_{n+1} = A x_n + P f_n + Q f_{n+1} on x = [q, q'], mode by mode or dense."""
+    """x_{n+1} = A x_n + P f_n + Q f_{n+1} on x = [q, q'], mode by mode or dense.
+
+    Parameters
+    ----------
+    model : LinearModel
+        The plant (SI units).
+    maps : (A, P, Q)
+        The one-step maps: per mode (shapes (n, 2, 2), (n, 2), (n, 2)) or dense
+        ((2n, 2n), (2n, n), (2n, n)); SI.
+    modal : bool
+        Whether the maps are per mode (a plant in modal coordinates).
+    """
 
     uses_previous_load = True
 
@@ -96,9 +172,37 @@ class MapSteps:
         self.size = 2 * self.n
 
     def initial(self, q0, qd0, f0) -> np.ndarray:
+        """The loop state at the first sample: x = [q, q'].
+
+        Parameters
+        ----------
+        q0, qd0 : ndarray
+            Initial coordinates and velocities, SI (m or rad, and per s).
+        f0 : ndarray
+            The load at the first sample, SI; unused by this scheme.
+
+        Returns
+        -------
+        ndarray, shape (2n,) or (2n, ...)
+            x, SI.
+        """
         return np.concatenate([q0, qd0])
 
     def advance(self, x, f_prev, f_next):
+        """One step: x_{n+1} = A x_n + P f_n + Q f_{n+1}.
+
+        Parameters
+        ----------
+        x : ndarray
+            The state [q, q'], SI.
+        f_prev, f_next : ndarray
+            Generalised loads at the step's two ends, SI (modal for a modal plant).
+
+        Returns
+        -------
+        ndarray
+            The state one step later, SI.
+        """
         if not self.modal:
             return self.a @ x + self.p @ f_prev + self.q @ f_next
         n, a, p, q = self.n, self.a, self.p, self.q
@@ -110,9 +214,35 @@ class MapSteps:
                                a10 * eta + a11 * vel + p1 * f_prev + q1 * f_next])
 
     def kinematics(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """The coordinates and velocities of a state.
+
+        Parameters
+        ----------
+        x : ndarray
+            The state [q, q'], SI.
+
+        Returns
+        -------
+        q, qd : ndarray
+            SI (m or rad, and per s).
+        """
         return x[: self.n], x[self.n:]
 
     def accelerations(self, x, loads) -> np.ndarray:
+        """q'' = M^-1 (loads - C q' - K q) of a state.
+
+        Parameters
+        ----------
+        x : ndarray
+            The state [q, q'], SI.
+        loads : ndarray
+            The generalised loads at that sample, SI (modal for a modal plant).
+
+        Returns
+        -------
+        ndarray
+            q'', SI (m/s^2 or rad/s^2).
+        """
         m = self.model
         q, qd = x[: self.n], x[self.n:]
         if self.modal:
@@ -120,7 +250,13 @@ class MapSteps:
         return np.linalg.solve(m.M, loads - m.C @ qd - m.K @ q)
 
     def open_loop_eigenvalues(self) -> np.ndarray:
-        """Eigenvalues of each mode's 2 x 2 map, shape (n, 2) (modal plants)."""
+        """Eigenvalues of each mode's 2 x 2 map, shape (n, 2) (modal plants).
+
+        Returns
+        -------
+        ndarray of complex, shape (n, 2)
+            Eigenvalues of the one-step map, dimensionless (|z| < 1 is stable).
+        """
         return np.linalg.eigvals(self.a)
 
 
@@ -129,6 +265,24 @@ def modal_newmark_maps(omega2, damping, dt: float, gamma: float):
 
     x = (eta, eta'); the acceleration at step n is the equilibrium one,
     f_n - c eta'_n - k eta_n, which Newmark's step satisfies at every step end.
+
+    Parameters
+    ----------
+    omega2 : array_like, shape (n,)
+        k = omega_j^2 of each mode, rad^2/s^2.
+    damping : array_like, shape (n,)
+        c = 2 zeta_j omega_j of each mode, 1/s.
+    dt : float
+        Step h, s.
+    gamma : float
+        Newmark decay factor (dimensionless).
+
+    Returns
+    -------
+    A : ndarray, shape (n, 2, 2)
+        Each mode's transition on (eta, eta'), SI.
+    P, Q : ndarray, shape (n, 2)
+        Weights of the modal loads at the step's start and end, SI.
     """
     coefficients = newmark_coefficients(dt, gamma)
     a0, a1 = coefficients[:2]
@@ -159,6 +313,24 @@ def modal_exact_maps(omega2, damping, dt: float, hold: str):
     Lagrange interpolation on the two eigenvalues of F h (the closed form, exact to
     round-off at any omega h); modes with (nearly) coincident eigenvalues by the matrix
     exponential of the augmented matrix.
+
+    Parameters
+    ----------
+    omega2 : array_like, shape (n,)
+        k = omega_j^2 of each mode, rad^2/s^2.
+    damping : array_like, shape (n,)
+        c = 2 zeta_j omega_j of each mode, 1/s.
+    dt : float
+        Step h, s.
+    hold : {"linear", "zero"}
+        How the load is held between samples.
+
+    Returns
+    -------
+    A : ndarray, shape (n, 2, 2)
+        Each mode's transition on (eta, eta'), SI.
+    P, Q : ndarray, shape (n, 2)
+        Weights of the modal loads at the step's start and end, SI.
     """
     h = float(dt)
     k, c = np.asarray(omega2, dtype=float), np.asarray(damping, dtype=float)
@@ -199,7 +371,30 @@ def modal_exact_maps(omega2, damping, dt: float, hold: str):
 
 
 def general_exact_maps(model: LinearModel, dt: float, hold: str):
-    """(A, P, Q) of the exact step of a general plant by one augmented exponential."""
+    """(A, P, Q) of the exact step of a general plant by one augmented exponential.
+
+    Parameters
+    ----------
+    model : LinearModel
+        The plant (at most 200 DOFs), SI units.
+    dt : float
+        Step, s.
+    hold : {"linear", "zero"}
+        How the load is held between samples.
+
+    Returns
+    -------
+    A : ndarray, shape (2n, 2n)
+        State transition over one step, SI.
+    P, Q : ndarray, shape (2n, n)
+        Weights of the loads at the step's start and end, SI (state units per N); Q = 0
+        for a zero hold.
+
+    Raises
+    ------
+    ResvibError
+        For a plant above 200 DOFs.
+    """
     n = model.n_dof
     if n > _EXACT_GENERAL_DOF:
         raise ResvibError(
@@ -231,7 +426,7 @@ def discretise(plant: LinearModel, dt: float, scheme: str = "newmark", gamma: fl
     scheme : {"newmark", "exact"}
         Newmark's method or the exact solution.
     gamma : float
-        Newmark decay factor.
+        Newmark decay factor (dimensionless).
     hold : {"linear", "zero"}
         Load hold of the exact scheme.
 

@@ -209,7 +209,7 @@ def rk4_update(f, x, h: float, inputs=None):
     f : callable
         ``f(x)``, or ``f(x, u)`` when ``inputs`` is given: the state derivative.
     x : array or CasADi expression
-        State at t.
+        State at t, in the state's units (SI).
     h : float
         Step, s.
     inputs : (u0, u_half, u1), optional
@@ -288,15 +288,21 @@ def newmark_update(coefficients, solve, mass, damping, q, qd, qdd, u):
     Parameters
     ----------
     coefficients : tuple of 8 float
-        a0 ... a7 from :func:`newmark_coefficients`.
+        a0 ... a7 from :func:`newmark_coefficients` (SI: powers of s).
     solve : callable
         b -> (a0 M + a1 C + K)^-1 b (e.g. from :func:`factor_spd`).
     mass, damping : matrix-like or None
         Operators for the products M x and C x; ``damping = None`` for C = 0.
     q, qd, qdd : ndarray
-        State at t_n, shape (n,) or (n, k) for k columns at once.
+        State at t_n, shape (n,) or (n, k) for k columns at once; SI (m or rad, per s
+        and per s^2).
     u : ndarray
-        Load u(t_{n+1}), same shape.
+        Load u(t_{n+1}), same shape; SI (N or N m).
+
+    Returns
+    -------
+    q, qd, qdd : ndarray
+        The state at t_{n+1}, SI.
     """
     a0, a1, a2, a3, a4, a5, a6, a7 = coefficients
     rhs = u + mass @ (a0 * q + a2 * qd + a3 * qdd)
@@ -322,6 +328,16 @@ def factor_spd(matrix: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
 
     Banded storage (LAPACK pbtrf/pbtrs) is used when the bandwidth is small compared
     to the size; LU if the matrix is not positive definite.
+
+    Parameters
+    ----------
+    matrix : ndarray, shape (n, n)
+        Symmetric (positive definite for Cholesky).
+
+    Returns
+    -------
+    callable
+        b -> matrix^-1 b.
     """
     n = matrix.shape[0]
     bandwidth = _bandwidth(matrix)
@@ -363,8 +379,8 @@ def newmark(
     timepts : array_like, shape (N,)
         Uniform increasing output times, s; the step is ``timepts[1] - timepts[0]``.
     initial_state : array_like, shape (2n,), optional
-        [q, q'] at ``timepts[0]``; default zeros. The initial acceleration comes from
-        the equation of motion at ``timepts[0]``.
+        [q, q'] at ``timepts[0]``, SI (m or rad, and per s); default zeros. The initial
+        acceleration comes from the equation of motion at ``timepts[0]``.
     gamma : float, optional
         Amplitude decay factor (dimensionless), >= 0; default 0 (average
         acceleration, second order, no numerical damping).
@@ -507,9 +523,9 @@ def cvodes(
     timepts : array_like, shape (N,)
         Uniform increasing output times, s.
     initial_state : array_like, shape (2n,), optional
-        [q, q'] at ``timepts[0]``; default zeros.
+        [q, q'] at ``timepts[0]``, SI (m or rad, and per s); default zeros.
     rtol : float, optional
-        Relative tolerance, > 0 (default 1e-10).
+        Relative tolerance, dimensionless, > 0 (default 1e-10).
     atol : float, optional
         Absolute tolerance in the units of the state, > 0 (default 1e-12).
     **options
