@@ -332,7 +332,7 @@ def factor_spd(matrix: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
     Parameters
     ----------
     matrix : ndarray, shape (n, n)
-        Symmetric (positive definite for Cholesky).
+        Symmetric (positive definite for Cholesky), in any unit.
 
     Returns
     -------

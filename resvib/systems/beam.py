@@ -21,6 +21,10 @@ Inputs (transverse forces +y, N): ``F_tip`` at x = L (unless the end is supporte
 then the named forces of the file and those of ``force_at``. Outputs (m, rad):
 ``y_<input>`` at every non-tip force, ``tip_x`` (with axial DOFs), ``tip_rz`` and
 ``tip_y`` last (the default output of a response).
+
+This module is long because its public functions and classes document every
+parameter, return and unit (numpydoc), which the house rules in
+``tests/test_docstrings.py`` require.
 """
 
 from __future__ import annotations
@@ -59,7 +63,17 @@ SPRING_KINDS = {"translational": ("y", "N/m"), "rotational": ("rz", "N m/rad"),
 
 @dataclass(frozen=True)
 class BeamMass:
-    """A lumped mass at ``position`` (m from x = 0): mass (kg, x and y), rotary inertia (kg m^2)."""
+    """A lumped mass at ``position`` (m from x = 0): mass (kg, x and y), rotary inertia (kg m^2).
+
+    Parameters
+    ----------
+    position : float
+        m from x = 0.
+    mass : float
+        kg, acting in x and y.
+    rotary_inertia : float
+        kg m^2.
+    """
 
     position: float
     mass: float = 0.0
@@ -72,6 +86,15 @@ class BeamSpring:
 
     ``kind = "translational"`` acts on the transverse displacement (N/m),
     ``"rotational"`` on the rotation (N m/rad), ``"axial"`` on the axial displacement (N/m).
+
+    Parameters
+    ----------
+    position : float
+        m from x = 0.
+    stiffness : float
+        N/m, or N m/rad for ``"rotational"``.
+    kind : {"translational", "rotational", "axial"}
+        The DOF the spring acts on (:data:`SPRING_KINDS`).
     """
 
     position: float
@@ -276,13 +299,41 @@ class Beam:
         return points
 
     def node_positions(self, force_at=None) -> np.ndarray:
-        """x of every node (m), ascending: equal divisions plus mass, spring, force points."""
+        """x of every node (m), ascending: equal divisions plus mass, spring, force points.
+
+        Parameters
+        ----------
+        force_at : float, sequence of float or mapping of name to float, optional
+            Force positions, m (see :meth:`frame`).
+
+        Returns
+        -------
+        ndarray
+            m.
+        """
         stations = [m.position for m in self.masses] + [s.position for s in self.springs]
         stations += [x for _, x in self._force_points(force_at)]
         return member_stations(self.length, self.elements, stations)
 
     def node_at(self, position: float, force_at=None) -> int:
-        """Index of the node at ``position`` (m); error if there is none."""
+        """Index of the node at ``position`` (m); error if there is none.
+
+        Parameters
+        ----------
+        position : float
+            m from x = 0.
+        force_at : float, sequence of float or mapping of name to float, optional
+            Force positions, m (see :meth:`frame`).
+
+        Returns
+        -------
+        int
+
+        Raises
+        ------
+        ResvibError
+            If no node lies at ``position`` (to 1e-9 L).
+        """
         xs = self.node_positions(force_at)
         k = int(np.argmin(np.abs(xs - position)))
         if abs(xs[k] - position) > 1e-9 * self.length:
@@ -292,7 +343,18 @@ class Beam:
         return k
 
     def nearest_node_position(self, position: float) -> float:
-        """The division point nearest ``position`` (m), e.g. to apply a load at a node."""
+        """The division point nearest ``position`` (m), e.g. to apply a load at a node.
+
+        Parameters
+        ----------
+        position : float
+            m from x = 0.
+
+        Returns
+        -------
+        float
+            m.
+        """
         xs = member_stations(self.length, self.elements)
         return float(xs[int(np.argmin(np.abs(xs - position)))])
 
@@ -307,6 +369,10 @@ class Beam:
             mapping names them. A node is placed at each.
         axial : bool
             Keep the axial DOFs (True) or fix them (False: bending only).
+
+        Returns
+        -------
+        PlanarFrame
         """
         points = self._force_points(force_at)
         xs = self.node_positions(force_at)
@@ -379,11 +445,26 @@ class Beam:
 
         For a straight beam the axial DOFs decouple exactly from transverse forces and
         the tip displacement.
+
+        Returns
+        -------
+        LinearModel
         """
         return _bending_model(self)
 
     def bending_frequencies(self, count: int = 3) -> np.ndarray:
-        """The ``count`` lowest transverse natural frequencies (Hz), axial DOFs left out."""
+        """The ``count`` lowest transverse natural frequencies (Hz), axial DOFs left out.
+
+        Parameters
+        ----------
+        count : int
+            Number of modes.
+
+        Returns
+        -------
+        ndarray, shape (count,)
+            Hz.
+        """
         return self.bending_model().modes(count).natural_frequencies_hz
 
     def load_vectors(self, positions, load: str = "consistent",
@@ -447,7 +528,20 @@ class Beam:
         return vectors
 
     def applied_positions(self, positions, load: str = "consistent") -> np.ndarray:
-        """Where a force at each position acts: x itself, or the nearest node, m."""
+        """Where a force at each position acts: x itself, or the nearest node, m.
+
+        Parameters
+        ----------
+        positions : float or sequence of float
+            m from x = 0.
+        load : {"consistent", "node"}
+            How the point force enters the FE model.
+
+        Returns
+        -------
+        ndarray
+            m.
+        """
         x = self.check_positions(positions, "positions")
         if load == "consistent":
             return x
@@ -455,7 +549,25 @@ class Beam:
         return nodes[np.argmin(np.abs(nodes[None, :] - x[:, None]), axis=1)]
 
     def check_positions(self, positions, label: str) -> np.ndarray:
-        """Positions of forces on the beam as an array, m, or raise naming ``label``."""
+        """Positions of forces on the beam as an array, m, or raise naming ``label``.
+
+        Parameters
+        ----------
+        positions : float or sequence of float
+            m from x = 0.
+        label : str
+            The parameter's name, for the message.
+
+        Returns
+        -------
+        ndarray
+            m.
+
+        Raises
+        ------
+        ResvibError
+            For a position that is not a finite number on the beam.
+        """
         try:
             x = np.array(positions, dtype=float).reshape(-1)
         except (TypeError, ValueError):
@@ -474,6 +586,21 @@ class Beam:
         """Euler-Bernoulli closed form omega_n = (beta_n L)^2 / L^2 sqrt(EI/(rho A)) (Hz).
 
         Only for a beam without masses and springs; rigid-body modes are not counted.
+
+        Parameters
+        ----------
+        count : int
+            Number of modes.
+
+        Returns
+        -------
+        ndarray, shape (count,)
+            Hz.
+
+        Raises
+        ------
+        ResvibError
+            For a beam with masses or springs.
         """
         if self.masses or self.springs:
             raise ResvibError("analytic_frequencies: only for a beam without masses and springs")

@@ -36,7 +36,22 @@ def _tuple(name: str, values: Sequence[float], check) -> tuple[float, ...]:
 def assemble_chain_matrices(
     masses: Sequence[float], dampers: Sequence[float], springs: Sequence[float]
 ) -> tuple[np.ndarray, ...]:
-    """Plain numeric assembly of M, C, K, B0, B1 (the reference for the generated code)."""
+    """Plain numeric assembly of M, C, K, B0, B1 (the reference for the generated code).
+
+    Parameters
+    ----------
+    masses : sequence of float
+        m_i, kg.
+    dampers : sequence of float
+        c_i, N s/m.
+    springs : sequence of float
+        k_i, N/m.
+
+    Returns
+    -------
+    tuple of ndarray
+        M (kg), C (N s/m), K (N/m), B0 (N/m) and B1 (N s/m); see :meth:`Chain.matrices`.
+    """
     n = len(masses)
     mass = np.diag(np.asarray(masses, dtype=float))
     matrices = []
@@ -109,14 +124,27 @@ class Chain:
         return self.n in generated.OPEN_LOOP
 
     def matrices(self) -> tuple[np.ndarray, ...]:
-        """M, C, K, B0, B1 as arrays (generated code where available)."""
+        """M, C, K, B0, B1 as arrays (generated code where available).
+
+        Returns
+        -------
+        M, C, K : ndarray, shape (n, n)
+            kg, N s/m and N/m.
+        B0, B1 : ndarray, shape (n, 1)
+            The base displacement's columns, N/m and N s/m.
+        """
         if self.uses_generated_matrices:
             parts = generated.MATRICES[self.n](self.masses, self.dampers, self.springs)
             return tuple(np.array(p, dtype=float) for p in parts)
         return assemble_chain_matrices(self.masses, self.dampers, self.springs)
 
     def linear_model(self) -> LinearModel:
-        """The chain as a :class:`LinearModel` with input ``z`` and outputs ``x1 ... xn``."""
+        """The chain as a :class:`LinearModel` with input ``z`` and outputs ``x1 ... xn``.
+
+        Returns
+        -------
+        LinearModel
+        """
         mass, damping, stiffness, b0, b1 = self.matrices()
         names = tuple(f"x{i}" for i in range(1, self.n + 1))
         return LinearModel(
@@ -132,6 +160,11 @@ class Chain:
         ----------
         output : int, optional
             1-based mass index j (default: the last mass).
+
+        Returns
+        -------
+        num, den : ndarray
+            Descending powers of s, den monic; H in m/N (SI coefficients).
         """
         j = self._output(output)
         if self.uses_generated_transfer:
@@ -141,7 +174,18 @@ class Chain:
         return _normalise(nums[j - 1], den)
 
     def base_transfer(self, output: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """X_j(s)/Z(s) = (c1 s + k1) H_j1(s), descending powers of s."""
+        """X_j(s)/Z(s) = (c1 s + k1) H_j1(s), descending powers of s.
+
+        Parameters
+        ----------
+        output : int, optional
+            1-based mass index j (default: the last mass).
+
+        Returns
+        -------
+        num, den : ndarray
+            Descending powers of s, den monic; X_j/Z is dimensionless (m/m).
+        """
         num, den = self.receptance(output)
         return _normalise(np.polymul([self.dampers[0], self.springs[0]], num), den)
 
@@ -159,7 +203,8 @@ class Chain:
         gains : (Kp, Ki, Kd)
             PID gains of G1(s) = Kp + Ki/s + Kd s (base displacement per unit error).
         feedback : str or sequence of float
-            The sensed signal sum_i w_i x_i (see :func:`resvib.model.coordinate_weights`).
+            The sensed signal sum_i w_i x_i, dimensionless weights (see
+            :func:`resvib.model.coordinate_weights`).
         output : int, optional
             1-based mass index j (default: the last mass).
         feedback_damping : bool
@@ -194,7 +239,7 @@ class Chain:
             PID gains; all zero gives the zero transfer function over the open-loop
             denominator.
         feedback : str or sequence of float
-            The sensed signal.
+            The sensed signal (dimensionless weights, see :meth:`closed_loop`).
         output : str, optional
             The output name ``xj`` (default the last mass); another name gives None (the
             symbolic loop is derived for the masses only).

@@ -109,6 +109,10 @@ class Section:
             b > 0, m (along z, out of the bending plane).
         thickness : float
             h > 0, m (in the bending plane).
+
+        Returns
+        -------
+        Section
         """
         b = check_positive("width", width)
         h = check_positive("thickness", thickness)
@@ -127,7 +131,15 @@ class Section:
 
 @dataclass(frozen=True)
 class FrameElement:
-    """An element from node ``start`` to node ``end`` (local x from start to end)."""
+    """An element from node ``start`` to node ``end`` (local x from start to end).
+
+    Parameters
+    ----------
+    start, end : int
+        Node indices.
+    section : Section
+        Its cross-section and material.
+    """
 
     start: int
     end: int
@@ -172,7 +184,18 @@ class FrameMatrices:
 
 
 def transformation(angle: float) -> np.ndarray:
-    """T of eq. 2.52 for an element at ``angle`` (rad, from global x): d_local = T d_global."""
+    """T of eq. 2.52 for an element at ``angle`` (rad, from global x): d_local = T d_global.
+
+    Parameters
+    ----------
+    angle : float
+        rad, from global x.
+
+    Returns
+    -------
+    ndarray, shape (6, 6)
+        Dimensionless rotation.
+    """
     c, s = math.cos(angle), math.sin(angle)
     block = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
     t = np.zeros((6, 6))
@@ -195,7 +218,8 @@ def element_matrices(
     Returns
     -------
     (K, M) : ndarray
-        In the global DOFs (x1, y1, rz1, x2, y2, rz2).
+        In the global DOFs (x1, y1, rz1, x2, y2, rz2), SI (N/m, kg and their
+        rotational counterparts).
     """
     dx, dy = float(end[0]) - float(start[0]), float(end[1]) - float(start[1])
     length = math.hypot(dx, dy)
@@ -244,7 +268,22 @@ def rayleigh_coefficients(
 
 
 def rayleigh_damping_ratios(a: float, b: float, frequencies_hz) -> np.ndarray:
-    """zeta = a / (2 omega) + b omega / 2 of Rayleigh damping at ``frequencies_hz`` (Hz)."""
+    """zeta = a / (2 omega) + b omega / 2 of Rayleigh damping at ``frequencies_hz`` (Hz).
+
+    Parameters
+    ----------
+    a : float
+        1/s.
+    b : float
+        s.
+    frequencies_hz : float or array_like
+        Hz.
+
+    Returns
+    -------
+    ndarray
+        zeta, dimensionless.
+    """
     omega = 2 * np.pi * np.asarray(frequencies_hz, dtype=float)
     with np.errstate(divide="ignore"):
         return a / (2 * omega) + b * omega / 2
@@ -314,12 +353,40 @@ class PlanarFrame:
         return tuple(self._elements)
 
     def add_node(self, x: float, y: float) -> int:
-        """Add a node at (x, y) (m); return its index."""
+        """Add a node at (x, y) (m); return its index.
+
+        Parameters
+        ----------
+        x, y : float
+            Coordinates, m.
+
+        Returns
+        -------
+        int
+            The node's index.
+        """
         self._nodes.append((check_finite("x", x), check_finite("y", y)))
         return len(self._nodes) - 1
 
     def find_node(self, x: float, y: float, tolerance: float = 1e-9) -> int:
-        """Index of the first node within ``tolerance`` (m) of (x, y)."""
+        """Index of the first node within ``tolerance`` (m) of (x, y).
+
+        Parameters
+        ----------
+        x, y : float
+            Coordinates, m.
+        tolerance : float
+            Distance, m.
+
+        Returns
+        -------
+        int
+
+        Raises
+        ------
+        ResvibError
+            If no node lies that close.
+        """
         for i, (xi, yi) in enumerate(self._nodes):
             if math.hypot(xi - x, yi - y) <= tolerance:
                 return i
@@ -335,7 +402,20 @@ class PlanarFrame:
         return int(node)
 
     def add_element(self, start: int, end: int, section: Section) -> int:
-        """Add an element from node ``start`` to node ``end``; return its index."""
+        """Add an element from node ``start`` to node ``end``; return its index.
+
+        Parameters
+        ----------
+        start, end : int
+            Node indices.
+        section : Section
+            Its cross-section and material.
+
+        Returns
+        -------
+        int
+            The element's index.
+        """
         start, end = self._node(start, "start"), self._node(end, "end")
         if not isinstance(section, Section):
             raise ResvibError(f"section = {section!r}: must be a Section")
@@ -403,14 +483,32 @@ class PlanarFrame:
 
     # ------------------------------------------------------------ supports, masses
     def fix(self, node: int, dofs: str | Iterable[str] = "all") -> None:
-        """Fix DOFs of ``node``: ``"all"`` (clamped), ``("x", "y")`` (pinned), or a subset."""
+        """Fix DOFs of ``node``: ``"all"`` (clamped), ``("x", "y")`` (pinned), or a subset.
+
+        Parameters
+        ----------
+        node : int
+            Node index.
+        dofs : str or iterable of str
+            ``"all"`` or DOF names among ``x``, ``y``, ``rz``.
+        """
         node = self._node(node)
         names = DOFS if dofs == "all" else ((dofs,) if isinstance(dofs, str) else tuple(dofs))
         for name in names:
             self._fixed.add((node, _dof(name)))
 
     def add_mass(self, node: int, mass: float = 0.0, rotary_inertia: float = 0.0) -> None:
-        """Lump a mass (kg, in x and y) and a rotary inertia (kg m^2, in rz) at ``node``."""
+        """Lump a mass (kg, in x and y) and a rotary inertia (kg m^2, in rz) at ``node``.
+
+        Parameters
+        ----------
+        node : int
+            Node index.
+        mass : float
+            kg, in x and y.
+        rotary_inertia : float
+            kg m^2, in rz.
+        """
         node = self._node(node)
         m = check_nonnegative("mass", mass)
         j = check_nonnegative("rotary_inertia", rotary_inertia)
@@ -420,7 +518,17 @@ class PlanarFrame:
         entry[2] += j
 
     def add_spring(self, node: int, dof: str, stiffness: float) -> None:
-        """A spring from DOF ``dof`` of ``node`` to ground (N/m, or N m/rad for rz)."""
+        """A spring from DOF ``dof`` of ``node`` to ground (N/m, or N m/rad for rz).
+
+        Parameters
+        ----------
+        node : int
+            Node index.
+        dof : {"x", "y", "rz"}
+            The DOF.
+        stiffness : float
+            N/m, or N m/rad for rz.
+        """
         self._springs.append(
             (self._node(node), _dof(dof), check_nonnegative("stiffness", stiffness))
         )
@@ -431,6 +539,13 @@ class PlanarFrame:
         ``stiffness = inf`` shares the rotation as well (rigid joint); 0 is a hinge.
         A motor joint (thesis Figure 2.26, eq. 2.56) is a joint between a fixed node
         and the first node of the link.
+
+        Parameters
+        ----------
+        node_a, node_b : int
+            Node indices (coincident).
+        stiffness : float
+            k, N m/rad (inf: rigid).
         """
         a, b = self._node(node_a, "node_a"), self._node(node_b, "node_b")
         if a == b:
@@ -451,6 +566,17 @@ class PlanarFrame:
         """Input ``name`` acting as a force (N, x or y) or moment (N m, rz) at ``node``.
 
         Calling again with the same name adds another point to the same input.
+
+        Parameters
+        ----------
+        name : str
+            The input's name.
+        node : int
+            Node index.
+        dof : {"x", "y", "rz"}
+            The DOF it acts on.
+        scale : float
+            Force per unit signal, N (N m for rz).
         """
         key = (self._node(node), _dof(dof))
         column = self._inputs.setdefault(str(name), {})
@@ -469,6 +595,17 @@ class PlanarFrame:
         The equivalent nodal loads come from the generated consistent load vector
         (eq. 2.50, with -q L^2/12 at the far node). ``local`` gives (qx, qy) along the
         element axes; otherwise along the global axes.
+
+        Parameters
+        ----------
+        name : str
+            The input's name.
+        elements : iterable of int
+            Element indices.
+        qx, qy : float
+            Load per unit signal, N/m.
+        local : bool
+            Along the element axes (True) or the global axes.
         """
         qx, qy = check_finite("qx", qx), check_finite("qy", qy)
         items = self._distributed.setdefault(str(name), [])
@@ -479,19 +616,54 @@ class PlanarFrame:
         self._inputs.setdefault(str(name), {})
 
     def add_output(self, name: str, node: int, dof: str, scale: float = 1.0) -> None:
-        """Output ``name`` = scale x DOF ``dof`` of ``node`` (m or rad); repeats add up."""
+        """Output ``name`` = scale x DOF ``dof`` of ``node`` (m or rad); repeats add up.
+
+        Parameters
+        ----------
+        name : str
+            The output's name.
+        node : int
+            Node index.
+        dof : {"x", "y", "rz"}
+            The DOF.
+        scale : float
+            Weight, dimensionless.
+        """
         key = (self._node(node), _dof(dof))
         row = self._outputs.setdefault(str(name), {})
         row[key] = row.get(key, 0.0) + check_finite("scale", scale)
 
     def set_rayleigh(self, a: float, b: float) -> None:
-        """Rayleigh damping C = a M + b K (eq. 2.57): a in 1/s, b in s, both >= 0."""
+        """Rayleigh damping C = a M + b K (eq. 2.57): a in 1/s, b in s, both >= 0.
+
+        Parameters
+        ----------
+        a : float
+            1/s.
+        b : float
+            s.
+        """
         self.rayleigh = (check_nonnegative("a", a), check_nonnegative("b", b))
 
     def set_damping_ratios(
         self, damping_ratios: Sequence[float], frequencies_hz: Sequence[float]
     ) -> tuple[float, float]:
-        """Rayleigh damping with two target ratios at two frequencies; returns (a, b)."""
+        """Rayleigh damping with two target ratios at two frequencies; returns (a, b).
+
+        Parameters
+        ----------
+        damping_ratios : sequence of float
+            Two target ratios zeta, dimensionless.
+        frequencies_hz : sequence of float
+            The two frequencies, Hz.
+
+        Returns
+        -------
+        a : float
+            1/s.
+        b : float
+            s.
+        """
         a, b = rayleigh_coefficients(damping_ratios, frequencies_hz)
         if a < 0 or b < 0:
             raise ResvibError(
@@ -509,6 +681,10 @@ class PlanarFrame:
         ----------
         ordering : {"nodes", "rcm"}
             Node order as added, or reverse Cuthill-McKee of the node graph.
+
+        Returns
+        -------
+        ndarray of int, shape (nodes, 3)
         """
         n_nodes = len(self._nodes)
         if n_nodes == 0:
@@ -563,7 +739,21 @@ class PlanarFrame:
         return tuple(names)
 
     def dof_index(self, node: int, dof: str, ordering: str = "nodes") -> int:
-        """Index in the model coordinates of DOF ``dof`` of ``node`` (error if fixed)."""
+        """Index in the model coordinates of DOF ``dof`` of ``node`` (error if fixed).
+
+        Parameters
+        ----------
+        node : int
+            Node index.
+        dof : {"x", "y", "rz"}
+            The DOF.
+        ordering : {"nodes", "rcm"}
+            See :meth:`dof_numbers`.
+
+        Returns
+        -------
+        int
+        """
         index = int(self.dof_numbers(ordering)[self._node(node), _dof(dof)])
         if index < 0:
             raise ResvibError(f"node {node} dof {dof!r}: is fixed (not a model coordinate)")
@@ -572,6 +762,16 @@ class PlanarFrame:
     # ------------------------------------------------------------------ assembly
     def assemble(self, ordering: str = "nodes") -> FrameMatrices:
         """Sparse M, C, K, B0 and output matrix over the free DOFs.
+
+        Parameters
+        ----------
+        ordering : {"nodes", "rcm"}
+            See :meth:`dof_numbers`.
+
+        Returns
+        -------
+        FrameMatrices
+            SI units.
 
         Raises
         ------
@@ -673,6 +873,15 @@ class PlanarFrame:
         """The frame as a :class:`LinearModel` (dense matrices, named inputs and outputs).
 
         Without outputs, every coordinate is an output (the LinearModel default).
+
+        Parameters
+        ----------
+        ordering : {"nodes", "rcm"}
+            See :meth:`dof_numbers`.
+
+        Returns
+        -------
+        LinearModel
         """
         parts = self.assemble(ordering)
         outputs = parts.output_matrix.toarray() if parts.output_names else None
@@ -684,7 +893,13 @@ class PlanarFrame:
         )
 
     def total_mass(self) -> float:
-        """Mass of all elements plus the lumped masses, kg."""
+        """Mass of all elements plus the lumped masses, kg.
+
+        Returns
+        -------
+        float
+            kg.
+        """
         total = 0.0
         for e in self._elements:
             (x1, y1), (x2, y2) = self._nodes[e.start], self._nodes[e.end]
@@ -696,6 +911,20 @@ def member_stations(length: float, elements: int, stations: Iterable[float] = ()
     """Sorted node positions 0 ... length (m): equal divisions plus ``stations``.
 
     A station closer than 1e-9 length to a division point is merged with it.
+
+    Parameters
+    ----------
+    length : float
+        m.
+    elements : int
+        Equal divisions.
+    stations : iterable of float
+        Extra positions, m.
+
+    Returns
+    -------
+    ndarray
+        m.
     """
     length = check_positive("length", length)
     points = list(np.linspace(0.0, length, check_count("elements", elements) + 1))

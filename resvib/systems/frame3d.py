@@ -72,7 +72,20 @@ _PARALLEL = 1e-6  # sine of the angle below which a direction counts as parallel
 
 
 def rotation_matrix(axis: Sequence[float], angle: float) -> np.ndarray:
-    """Rodrigues' rotation by ``angle`` (rad, right-handed) about the unit ``axis``."""
+    """Rodrigues' rotation by ``angle`` (rad, right-handed) about the unit ``axis``.
+
+    Parameters
+    ----------
+    axis : (float, float, float)
+        The axis, dimensionless (normalised).
+    angle : float
+        rad.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        Dimensionless rotation.
+    """
     a = np.asarray(axis, dtype=float)
     cross = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
     c, s = math.cos(angle), math.sin(angle)
@@ -142,7 +155,19 @@ class Section3D:
 
 @dataclass(frozen=True)
 class Member3D:
-    """A straight member: its nodes start to end and the unit local y axis (current pose)."""
+    """A straight member: its nodes start to end and the unit local y axis (current pose).
+
+    Parameters
+    ----------
+    start, end : str
+        The end nodes.
+    section : Section3D
+        Its cross-section and material.
+    nodes : tuple of str
+        All its nodes, start to end.
+    orientation : (float, float, float)
+        Unit local y axis in global axes, dimensionless.
+    """
 
     start: str
     end: str
@@ -153,7 +178,17 @@ class Member3D:
 
 @dataclass(frozen=True)
 class Joint3D:
-    """A revolute joint: ``moving`` turns about the unit ``axis`` relative to ``base``."""
+    """A revolute joint: ``moving`` turns about the unit ``axis`` relative to ``base``.
+
+    Parameters
+    ----------
+    base, moving : str
+        The nodes (the supports' side and the turning side).
+    axis : (float, float, float)
+        Unit joint axis in global axes, dimensionless.
+    stiffness : float
+        K_m on the relative rotation, N m/rad (inf welds).
+    """
 
     base: str
     moving: str
@@ -214,6 +249,11 @@ def _stack(nested, count: int) -> np.ndarray:
 class Frame3D:
     """A spatial frame of Euler-Bernoulli members and revolute joints, assembled sparse.
 
+    Parameters
+    ----------
+    name : str
+        A label for reports.
+
     Examples
     --------
     A cantilever on a motor joint about z (K_m = 28000 N m/rad):
@@ -269,7 +309,11 @@ class Frame3D:
 
     @property
     def outputs(self) -> dict[str, list[tuple[str, np.ndarray, str]]]:
-        """Outputs: name -> [(node, unit direction in global axes, kind)]."""
+        """Outputs: name -> [(node, unit direction in global axes, kind)].
+
+        The directions are dimensionless unit vectors; the outputs are in m (translation)
+        or rad (rotation).
+        """
         return {name: [(self._names[i], d.copy(), _KINDS[k]) for i, d, k in items]
                 for name, items in self._outputs.items()}
 
@@ -281,7 +325,15 @@ class Frame3D:
                               f"(the frame has {len(self._names)} nodes)") from None
 
     def add_node(self, name: str, xyz: Sequence[float]) -> None:
-        """Add node ``name`` at ``xyz`` = (x, y, z), m (zero pose)."""
+        """Add node ``name`` at ``xyz`` = (x, y, z), m (zero pose).
+
+        Parameters
+        ----------
+        name : str
+            The node's name.
+        xyz : (float, float, float)
+            Position, m.
+        """
         name = str(name)
         if not name or name in self._index:
             raise ResvibError(f"node = {name!r}: names must be non-empty and unique")
@@ -352,7 +404,15 @@ class Frame3D:
         return [self._names[i] for i in nodes]
 
     def add_support(self, node: str, dofs: str | Iterable[str] = "all") -> None:
-        """Fix DOFs of ``node`` in global axes: ``"all"`` (clamped) or a subset of DOFS3D."""
+        """Fix DOFs of ``node`` in global axes: ``"all"`` (clamped) or a subset of DOFS3D.
+
+        Parameters
+        ----------
+        node : str
+            The node.
+        dofs : str or iterable of str
+            ``"all"`` or names of :data:`DOFS3D`.
+        """
         i = self._node(node)
         names = DOFS3D if dofs == "all" else ((dofs,) if isinstance(dofs, str) else tuple(dofs))
         for d in names:
@@ -365,6 +425,15 @@ class Frame3D:
 
         ``inertia`` is (Ixx, Iyy, Izz) about the global axes at the zero pose, or a
         symmetric positive semi-definite 3 x 3 tensor; it turns with the node under poses.
+
+        Parameters
+        ----------
+        node : str
+            The node.
+        mass : float
+            kg.
+        inertia : (float, float, float) or array_like, shape (3, 3)
+            kg m^2.
         """
         i = self._node(node)
         m = check_nonnegative("mass", mass)
@@ -394,6 +463,11 @@ class Frame3D:
             Joint axis (normalised), global axes at the zero pose.
         stiffness : float
             K_m >= 0 (N m/rad) on the relative rotation phi about the axis; inf welds.
+
+        Returns
+        -------
+        int
+            The joint's index j.
         """
         b, m = self._node(base, "base"), self._node(moving, "moving")
         pb, pm = np.array(self._xyz[b]), np.array(self._xyz[m])
@@ -421,6 +495,17 @@ class Frame3D:
         ``direction`` is given at the zero pose in global axes, is fixed to the node's
         member and turns with it under poses; ``kind`` is "translation" or "rotation".
         Repeating a name adds the terms.
+
+        Parameters
+        ----------
+        name : str
+            The output's name.
+        node : str
+            The node.
+        direction : (float, float, float)
+            Direction in global axes, dimensionless (normalised).
+        kind : {"translation", "rotation"}
+            Which displacement.
         """
         i = self._node(node)
         if kind not in _KINDS:
@@ -429,12 +514,35 @@ class Frame3D:
         self._outputs.setdefault(str(name), []).append(entry)
 
     def set_rayleigh(self, a: float, b: float) -> None:
-        """Rayleigh damping C = a M + b K (eq. 4.1, eta = a in 1/s, beta = b in s)."""
+        """Rayleigh damping C = a M + b K (eq. 4.1, eta = a in 1/s, beta = b in s).
+
+        Parameters
+        ----------
+        a : float
+            1/s.
+        b : float
+            s.
+        """
         self.rayleigh = (check_nonnegative("a", a), check_nonnegative("b", b))
 
     def set_damping_ratios(self, damping_ratios: Sequence[float],
                            frequencies_hz: Sequence[float]) -> tuple[float, float]:
-        """Rayleigh damping with two target ratios at two frequencies (Hz); returns (a, b)."""
+        """Rayleigh damping with two target ratios at two frequencies (Hz); returns (a, b).
+
+        Parameters
+        ----------
+        damping_ratios : sequence of float
+            Two target ratios zeta, dimensionless.
+        frequencies_hz : sequence of float
+            The two frequencies, Hz.
+
+        Returns
+        -------
+        a : float
+            1/s.
+        b : float
+            s.
+        """
         a, b = rayleigh_coefficients(damping_ratios, frequencies_hz)
         if a < 0 or b < 0:
             raise ResvibError(f"damping_ratios = {tuple(damping_ratios)!r} at "
@@ -492,7 +600,12 @@ class Frame3D:
         return distal, tuple(order)
 
     def joint_order(self) -> tuple[int, ...]:
-        """Joint indices from the supports outward (ties in the order added)."""
+        """Joint indices from the supports outward (ties in the order added).
+
+        Returns
+        -------
+        tuple of int
+        """
         return self._topology()[1]
 
     def _angles(self, angles) -> np.ndarray:
@@ -509,6 +622,15 @@ class Frame3D:
 
         Product of exponentials of the current (zero-pose) screws, distal-first, joints in
         :meth:`joint_order`; the copy's own pose is its zero pose.
+
+        Parameters
+        ----------
+        angles : sequence of float
+            One angle per joint, rad.
+
+        Returns
+        -------
+        Frame3D
         """
         theta = self._angles(angles)
         distal, order = self._topology()
@@ -633,6 +755,16 @@ class Frame3D:
 
     def assemble(self, angles: Sequence[float] | None = None) -> Frame3DMatrices:
         """Sparse M, C, K, outputs, r_j and B2 at the current pose or at joint ``angles``.
+
+        Parameters
+        ----------
+        angles : sequence of float, optional
+            One angle per joint, rad (see :meth:`posed`); default the current pose.
+
+        Returns
+        -------
+        Frame3DMatrices
+            SI units.
 
         Raises
         ------

@@ -37,7 +37,7 @@ class Ply:
     E1, E2 : float
         Young's moduli along and across the fibres, Pa.
     nu12 : float
-        Major Poisson ratio.
+        Major Poisson ratio, dimensionless.
     G12 : float
         In-plane shear modulus, Pa.
     thickness : float
@@ -68,7 +68,17 @@ class Ply:
 
 
 def reduced_stiffness(ply: Ply) -> np.ndarray:
-    """Q of a ply in its material axes (plane stress), 3x3 [11, 22, 66], Pa."""
+    """Q of a ply in its material axes (plane stress), 3x3 [11, 22, 66], Pa.
+
+    Parameters
+    ----------
+    ply : Ply
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        Pa.
+    """
     nu21 = ply.nu12 * ply.E2 / ply.E1
     denominator = 1.0 - ply.nu12 * nu21
     q11, q22 = ply.E1 / denominator, ply.E2 / denominator
@@ -77,7 +87,17 @@ def reduced_stiffness(ply: Ply) -> np.ndarray:
 
 
 def transformed_stiffness(ply: Ply) -> np.ndarray:
-    """Q-bar of a ply rotated by its angle into the beam axes, 3x3, Pa."""
+    """Q-bar of a ply rotated by its angle into the beam axes, 3x3, Pa.
+
+    Parameters
+    ----------
+    ply : Ply
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        Pa.
+    """
     q = reduced_stiffness(ply)
     c, s = np.cos(np.radians(ply.angle)), np.sin(np.radians(ply.angle))
     # stress transformation T and the engineering-strain Reuter correction
@@ -89,7 +109,13 @@ def transformed_stiffness(ply: Ply) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Laminate:
-    """A stack of plies, listed from the bottom (z = -h/2) to the top."""
+    """A stack of plies, listed from the bottom (z = -h/2) to the top.
+
+    Parameters
+    ----------
+    plies : tuple of Ply
+        Bottom to top.
+    """
 
     plies: tuple[Ply, ...]
 
@@ -100,7 +126,19 @@ class Laminate:
 
     @classmethod
     def from_angles(cls, angles: Sequence[float], ply: Ply) -> Laminate:
-        """Identical plies at the given angles (degrees), bottom to top."""
+        """Identical plies at the given angles (degrees), bottom to top.
+
+        Parameters
+        ----------
+        angles : sequence of float
+            Fibre angles, degrees (°), bottom to top.
+        ply : Ply
+            The ply (its own angle is replaced).
+
+        Returns
+        -------
+        Laminate
+        """
         return cls(tuple(Ply(ply.E1, ply.E2, ply.nu12, ply.G12, ply.thickness, a, ply.density)
                          for a in angles))
 
@@ -115,7 +153,13 @@ class Laminate:
         return float(sum(p.density * p.thickness for p in self.plies) / self.thickness)
 
     def abd(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """A (N/m), B (N), D (N m) of the laminate."""
+        """A (N/m), B (N), D (N m) of the laminate.
+
+        Returns
+        -------
+        A, B, D : ndarray, shape (3, 3)
+            N/m, N and N m.
+        """
         z = np.concatenate([[0.0], np.cumsum([p.thickness for p in self.plies])])
         z -= self.thickness / 2
         a = np.zeros((3, 3))
@@ -129,7 +173,18 @@ class Laminate:
         return a, b, d
 
     def bending_stiffness_per_width(self, model: str = "narrow") -> float:
-        """EI/b of a beam along x, N m: ``"narrow"`` (1/d11) or ``"plate"`` (D11)."""
+        """EI/b of a beam along x, N m: ``"narrow"`` (1/d11) or ``"plate"`` (D11).
+
+        Parameters
+        ----------
+        model : {"narrow", "plate"}
+            The beam model.
+
+        Returns
+        -------
+        float
+            N m.
+        """
         a, b, d = self.abd()
         if model == "plate":
             return float(d[0, 0])
@@ -139,7 +194,18 @@ class Laminate:
         raise ResvibError(f"model = {model!r}: must be 'narrow' or 'plate'")
 
     def effective_modulus(self, model: str = "narrow") -> float:
-        """E_eff = 12 (EI/b) / h^3 of a beam cut from the laminate, Pa."""
+        """E_eff = 12 (EI/b) / h^3 of a beam cut from the laminate, Pa.
+
+        Parameters
+        ----------
+        model : {"narrow", "plate"}
+            See :meth:`bending_stiffness_per_width`.
+
+        Returns
+        -------
+        float
+            Pa.
+        """
         return 12.0 * self.bending_stiffness_per_width(model) / self.thickness**3
 
     def membrane_modulus(self) -> float:
@@ -147,6 +213,11 @@ class Laminate:
 
         ``a = A^-1`` (the in-plane compliance); this is the modulus of a strip bending
         about its strong axis, where the laminate bends in its own plane.
+
+        Returns
+        -------
+        float
+            Pa.
         """
         a, _, _ = self.abd()
         return float(1.0 / (self.thickness * np.linalg.inv(a)[0, 0]))
@@ -158,6 +229,10 @@ class Laminate:
         as 3x3 lists, ``EI_per_width`` {narrow, plate} (N m), ``effective_modulus``
         {narrow, plate, membrane} (Pa), ``plies`` (angle in degrees and thickness in m,
         bottom to top).
+
+        Returns
+        -------
+        dict
         """
         a, b, d = self.abd()
         return {

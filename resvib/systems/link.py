@@ -264,7 +264,12 @@ class Link:
         density : float, optional
             kg/m^3; default the laminate's thickness-averaged ply density.
         **options
-            Further :class:`Link` parameters (elements, joint_stiffness, payloads, ...).
+            Further :class:`Link` parameters (elements, joint_stiffness, payloads, ...);
+            an unknown one raises TypeError.
+
+        Returns
+        -------
+        Link
         """
         if stiffness not in STIFFNESS_MODELS:
             raise ResvibError(
@@ -281,6 +286,22 @@ class Link:
         """A copy with one scalar parameter replaced (e.g. ``youngs_modulus``).
 
         Setting ``youngs_modulus`` marks the stiffness model ``"calibrated"``.
+
+        Parameters
+        ----------
+        parameter : str
+            One of ``SCALAR_PARAMETERS``.
+        value : float
+            The new value, in the parameter's SI unit.
+
+        Returns
+        -------
+        Link
+
+        Raises
+        ------
+        ResvibError
+            For a name that is not a scalar parameter.
         """
         if parameter not in self.SCALAR_PARAMETERS:
             raise ResvibError(
@@ -314,16 +335,34 @@ class Link:
         return lumps
 
     def node_positions(self) -> np.ndarray:
-        """Radius of every link node from the root, m (divisions plus payloads and sensor)."""
+        """Radius of every link node from the root, m (divisions plus payloads and sensor).
+
+        Returns
+        -------
+        ndarray
+            m.
+        """
         stations = [p.position for p in self.payloads] + [self.sensor_position]
         return member_stations(self.length, self.elements, stations)
 
     def total_mass(self) -> float:
-        """rho A L plus the payloads and the sensor, kg."""
+        """rho A L plus the payloads and the sensor, kg.
+
+        Returns
+        -------
+        float
+            kg.
+        """
         return self.density * self.area * self.length + sum(p.mass for p in self._lumps())
 
     def rigid_inertia(self) -> float:
-        """Moment of inertia of the rigid link and its payloads about O, kg m^2."""
+        """Moment of inertia of the rigid link and its payloads about O, kg m^2.
+
+        Returns
+        -------
+        float
+            kg m^2.
+        """
         rod = self.density * self.area * self.length**3 / 3.0
         return rod + sum(p.mass * p.position**2 + p.rotary_inertia for p in self._lumps())
 
@@ -333,6 +372,12 @@ class Link:
 
         Node 0 is the motor (fixed); node 1 (the root) shares its translations and is
         joined to it by the rotational spring K_m (a rigid joint for K_m = inf).
+
+        Returns
+        -------
+        frame : PlanarFrame
+        nodes : list of int
+            The link's nodes, root to end.
         """
         frame = PlanarFrame(self.name)
         motor = frame.add_node(0.0, 0.0)
@@ -444,11 +489,23 @@ class Link:
         )
 
     def rigid_rotation(self) -> np.ndarray:
-        """r: the model coordinates of a unit rigid rotation (y = x, rz = 1), m/rad, rad/rad."""
+        """r: the model coordinates of a unit rigid rotation (y = x, rz = 1), m/rad, rad/rad.
+
+        Returns
+        -------
+        ndarray
+            m/rad for the displacements, rad/rad (dimensionless) for the rotations.
+        """
         return self._parts()["rigid"].copy()
 
     def average_weights(self) -> np.ndarray:
-        """Weights of the average transverse displacement of all link nodes (root included)."""
+        """Weights of the average transverse displacement of all link nodes (root included).
+
+        Returns
+        -------
+        ndarray
+            Dimensionless weights on the model coordinates.
+        """
         return self._parts()["average"].copy()
 
     @property
@@ -462,6 +519,10 @@ class Link:
 
         Axial and transverse motion of the straight link decouple in the linear model,
         so this carries the same sensor signal at a third of the size (cached).
+
+        Returns
+        -------
+        LinearModel
         """
         cached = self.__dict__.get("_cache_bending_model")
         if cached is None:
@@ -473,6 +534,16 @@ class Link:
         """The ``count`` lowest in-plane (transverse) natural frequencies, Hz (eq. 2.65).
 
         Axial modes are left out (they decouple from bending and lie in the kHz range).
+
+        Parameters
+        ----------
+        count : int
+            Number of modes.
+
+        Returns
+        -------
+        ndarray, shape (count,)
+            Hz.
         """
         if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
             raise ResvibError(f"count = {count!r}: must be a whole number >= 1")
@@ -487,11 +558,26 @@ class Link:
 
         For ``resvib modes``: the axial modes of the full model lie in the kHz range and
         decouple; this lists the bending modes in ascending order with their damping.
+
+        Parameters
+        ----------
+        count : int, optional
+            Number of modes; None for all.
+
+        Returns
+        -------
+        ModalResult
         """
         return self.bending_model().modes(count)
 
     def timing_frequency(self) -> float:
-        """f1 (Hz), the undamped first natural frequency the thesis times motions with."""
+        """f1 (Hz), the undamped first natural frequency the thesis times motions with.
+
+        Returns
+        -------
+        float
+            Hz.
+        """
         return float(self.natural_frequencies(1)[0])
 
     def timing_half_periods(self, timing_frequency: float | None = None,
@@ -500,6 +586,18 @@ class Link:
 
         ``timing_frequency`` (Hz) replaces f1 (the thesis timed the composite simulations
         with the experimental f1, DESIGN.md section 5); the higher ones are the link's own.
+
+        Parameters
+        ----------
+        timing_frequency : float, optional
+            f1 to use instead of the link's own, Hz.
+        count : int
+            Number of modes.
+
+        Returns
+        -------
+        ndarray, shape (count,)
+            s.
         """
         frequencies = np.array(self.natural_frequencies(count), dtype=float)
         if timing_frequency is not None:
@@ -514,6 +612,13 @@ class Link:
         link), driven by ``theta`` (rad), judged at the ``sensor`` whose absolute
         acceleration adds x_s theta'', and timed with the undamped f1 (or
         ``timing_frequency``).
+
+        Parameters
+        ----------
+        timing_frequency : float, optional
+            f1 for the notation's ``t1h``, Hz; default the link's own.
+        modes : int
+            Bending modes kept.
 
         Returns
         -------
@@ -534,12 +639,22 @@ class Link:
             (output ``sensor``).
         profile : motion profile
             The joint angle theta(t), rad.
+
+        Returns
+        -------
+        ndarray
+            a_R on the response's times, m/s^2.
         """
         elastic = response.output_acceleration("sensor")
         return elastic + self.sensor_position * np.asarray(profile.acceleration(response.time))
 
     def bending_only(self) -> Link:
-        """This link without axial DOFs (and without gravity): the in-plane bending model."""
+        """This link without axial DOFs (and without gravity): the in-plane bending model.
+
+        Returns
+        -------
+        Link
+        """
         if not self.axial and not self.gravity:
             return self
         cached = self.__dict__.get("_cache_bending")
@@ -558,6 +673,16 @@ class Link:
         for a laminate the membrane modulus :func:`membrane_modulus` (the laminate bends in
         its own plane); for a calibrated laminate link it is scaled by the calibration
         factor E / E_narrow.
+
+        Parameters
+        ----------
+        count : int
+            Number of modes.
+
+        Returns
+        -------
+        ndarray, shape (count,)
+            Hz.
         """
         from .beam import Beam, BeamMass
 
@@ -577,7 +702,17 @@ class Link:
         Rayleigh quotient with the first mode shape phi: the axial tension
         T(x) = omega^2 (int_x^L rho A s ds + sum m_p x_p [x_p > x]) stiffens by
         int T phi'^2 dx, and the rotating frame softens the transverse coordinate by
-        omega^2 (phi^T M_y phi). Returns (f(omega) - f(0))/f(0), dimensionless.
+        omega^2 (phi^T M_y phi).
+
+        Parameters
+        ----------
+        omega : float
+            Joint speed, rad/s.
+
+        Returns
+        -------
+        float
+            (f(omega) - f(0))/f(0), dimensionless.
         """
         omega = check_finite("omega", omega)
         link = self.bending_only()
@@ -651,6 +786,17 @@ class AngleSignal:
     has the components g_transverse = -g cos(phi) and g_axial = -g sin(phi), m/s^2.
     Offers position/velocity/acceleration (chain rule) for the time-stepping integrators;
     not piecewise polynomial (``as_piecewise`` returns None).
+
+    Parameters
+    ----------
+    profile : motion profile
+        The joint angle theta(t), rad.
+    start_angle : float
+        theta_s, rad from the horizontal.
+    component : {"transverse", "axial"}
+        Which component.
+    g : float
+        Gravitational acceleration, m/s^2.
     """
 
     def __init__(self, profile, start_angle: float, component: str, g: float = _G) -> None:
@@ -670,16 +816,49 @@ class AngleSignal:
         return self.g * table[order](phi)
 
     def position(self, t):
-        """The gravity component at times t (s), m/s^2."""
+        """The gravity component at times t (s), m/s^2.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Times, s.
+
+        Returns
+        -------
+        float or ndarray
+            m/s^2.
+        """
         return self._f(self.start + np.asarray(self.profile.position(t)), 0)
 
     def velocity(self, t):
-        """Its time derivative, m/s^3."""
+        """Its time derivative, m/s^3.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Times, s.
+
+        Returns
+        -------
+        float or ndarray
+            m/s^3.
+        """
         phi = self.start + np.asarray(self.profile.position(t))
         return self._f(phi, 1) * np.asarray(self.profile.velocity(t))
 
     def acceleration(self, t):
-        """Its second time derivative, m/s^4."""
+        """Its second time derivative, m/s^4.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Times, s.
+
+        Returns
+        -------
+        float or ndarray
+            m/s^4.
+        """
         phi = self.start + np.asarray(self.profile.position(t))
         w = np.asarray(self.profile.velocity(t))
         a = np.asarray(self.profile.acceleration(t))

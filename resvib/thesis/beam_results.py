@@ -32,7 +32,17 @@ CONVERGENCE_COUNTS = (2, 3, 4, 6, 9, 12, 18, 28, 42, 63, 84, 126, 168, 252, 504,
 
 
 def thesis_cantilever(elements: int | None = None) -> Beam:
-    """The Table 2.6 beam from the built-in model file, optionally re-meshed."""
+    """The Table 2.6 beam from the built-in model file, optionally re-meshed.
+
+    Parameters
+    ----------
+    elements : int, optional
+        Number of elements; default the file's.
+
+    Returns
+    -------
+    Beam
+    """
     beam = load_system("thesis-cantilever")
     assert isinstance(beam, Beam)
     if elements is None:
@@ -48,13 +58,43 @@ def fe_frequencies(elements: int, count: int = 3, axial: bool = True) -> np.ndar
 
     With ``axial=True`` (the thesis' model: three DOFs per node) the lowest modes are
     the bending ones, the first axial mode being near 2.4 kHz.
+
+    Parameters
+    ----------
+    elements : int
+        Number of elements.
+    count : int
+        Number of modes.
+    axial : bool
+        Keep the axial DOFs.
+
+    Returns
+    -------
+    ndarray, shape (count,)
+        Hz.
     """
     model = thesis_cantilever(elements).linear_model(axial=axial)
     return model.modes(count).natural_frequencies_hz
 
 
 def convergence_study(counts=CONVERGENCE_COUNTS, modes: int = 3) -> tuple[np.ndarray, ...]:
-    """(counts, FE frequencies (len(counts), modes), closed-form frequencies), Hz."""
+    """(counts, FE frequencies (len(counts), modes), closed-form frequencies), Hz.
+
+    Parameters
+    ----------
+    counts : sequence of int
+        Element counts.
+    modes : int
+        Number of modes.
+
+    Returns
+    -------
+    counts : ndarray of int
+    fe : ndarray, shape (len(counts), modes)
+        FE frequencies, Hz.
+    exact : ndarray, shape (modes,)
+        Closed-form frequencies, Hz.
+    """
     counts = np.asarray(counts, dtype=int)
     exact = thesis_cantilever().analytic_frequencies(modes)
     fe = np.array([fe_frequencies(int(n), modes, axial=False) for n in counts])

@@ -58,8 +58,9 @@ __all__ = [
 DT = 0.02
 #: Length of the run, s.
 T_END = 3.0
-#: Newmark decay factor of the thesis reading, and the window that reproduces everything.
+#: Newmark decay factor of the thesis reading (dimensionless).
 READING_GAMMA = 0.0185
+#: The window of decay factors that reproduces everything (dimensionless).
 READING_GAMMA_WINDOW = (0.018, 0.019)
 #: Structural damping ratio of the "physical loop with a little damping" variant.
 SMALL_DAMPING = 0.001
@@ -79,7 +80,17 @@ SETTINGS: dict[str, dict] = {
 
 
 def thesis_beam(elements: int) -> Beam:
-    """The Table 2.6 cantilever with ``elements`` equal elements."""
+    """The Table 2.6 cantilever with ``elements`` equal elements.
+
+    Parameters
+    ----------
+    elements : int
+        Number of elements.
+
+    Returns
+    -------
+    Beam
+    """
     return thesis_cantilever(elements)
 
 
@@ -95,6 +106,27 @@ def case(elements: int, position: float, gains: tuple, setting: str,
 
     ``dt`` overrides the setting's step (for the small-step stability check, with a short
     ``t_end``: only its spectral radius is used), ``modes`` truncates its model.
+
+    Parameters
+    ----------
+    elements : int
+        Elements of the Table 2.6 cantilever.
+    position : float
+        Position of the control force, m.
+    gains : tuple
+        (Kp, Ki, Kd), N/m, N/(m s), N s/m.
+    setting : str
+        A key of :data:`SETTINGS`.
+    dt : float, optional
+        Step, s; default the setting's.
+    modes : int, optional
+        Modal truncation; default the setting's.
+    t_end : float
+        Run length, s.
+
+    Returns
+    -------
+    ImpulseResponse
     """
     options = dict(SETTINGS[setting])
     if dt is not None:
@@ -114,6 +146,22 @@ def continuous_poles(elements: int, position: float, gains, modes: int = 10) -> 
 
     The modal model of the beam with inputs F_tip, F_c and output tip_y through
     :func:`resvib.control.pid_loop` (D on the tip displacement).
+
+    Parameters
+    ----------
+    elements : int
+        Elements of the Table 2.6 cantilever.
+    position : float
+        Position of the control force, m.
+    gains : (Kp, Ki, Kd)
+        N/m, N/(m s), N s/m.
+    modes : int
+        Modes kept.
+
+    Returns
+    -------
+    ndarray of complex
+        1/s.
     """
     beam = thesis_beam(elements)
     full = impulse.beam_plant(beam)
@@ -160,12 +208,24 @@ def _table_2_8() -> tuple:
 
 def table_2_7_rows() -> list[dict]:
     """Rows of Table 2.7: ``published`` {ts, rms, peak (m)}, ``runs`` {setting: response},
-    ``small_step`` (dt = 1 ms), ``continuous`` poles (1/s)."""
+    ``small_step`` (dt = 1 ms), ``continuous`` poles (1/s).
+
+    Returns
+    -------
+    list of dict
+        One per printed row; ts in s, rms and peak in m, poles in 1/s.
+    """
     return list(_table_2_7())
 
 
 def table_2_8_rows() -> list[dict]:
-    """Rows of Table 2.8 (same layout as :func:`table_2_7_rows`)."""
+    """Rows of Table 2.8 (same layout as :func:`table_2_7_rows`).
+
+    Returns
+    -------
+    list of dict
+        See :func:`table_2_7_rows`.
+    """
     return list(_table_2_8())
 
 
@@ -421,7 +481,17 @@ def _figure_2_25(rep: Reproduction) -> None:
 # -------------------------------------------------------------------- sweep
 @functools.lru_cache(maxsize=8)
 def sweep(setting: str) -> cv.PlacementSweep:
-    """The 504-point L_c sweep on the 504-element model in a named setting, cached."""
+    """The 504-point L_c sweep on the 504-element model in a named setting, cached.
+
+    Parameters
+    ----------
+    setting : str
+        A key of :data:`SETTINGS`.
+
+    Returns
+    -------
+    PlacementSweep
+    """
     spec = published.LC_SWEEP
     positions = np.linspace(spec["start"], spec["stop"], spec["count"])
     return cv.placement_sweep(thesis_beam(spec["elements"]), published.TABLE_2_8_GAINS,

@@ -15,7 +15,17 @@ __all__ = ["thesis_chain"]
 
 
 def thesis_chain(damped: bool = True) -> Chain:
-    """The chain of Figure 2.1 from the built-in model file (C = 0 if not ``damped``)."""
+    """The chain of Figure 2.1 from the built-in model file (C = 0 if not ``damped``).
+
+    Parameters
+    ----------
+    damped : bool
+        Keep the dampers.
+
+    Returns
+    -------
+    Chain
+    """
     chain = load_system("thesis-chain")
     if damped:
         return chain

@@ -33,8 +33,17 @@ __all__ = ["composite_link", "thesis_laminate"]
 def composite_link(layup: str, stiffness: str) -> Link:
     """The composite link of Table 3.1 for ``layup`` ("0/90", "45/-45").
 
-    ``stiffness``: "narrow" or "plate" (CLT), "simulation" or "experiment" (E calibrated
-    to the thesis' ANSYS or measured f1 of Table 3.2).
+    Parameters
+    ----------
+    layup : {"0/90", "45/-45"}
+        The laminate.
+    stiffness : {"narrow", "plate", "simulation", "experiment"}
+        E from CLT ("narrow" or "plate"), or calibrated to the thesis' ANSYS or measured
+        f1 of Table 3.2.
+
+    Returns
+    -------
+    Link
     """
     file = "composite_0_90.toml" if layup == "0/90" else "composite_45_45.toml"
     table = dict(builtin_table(file))
@@ -267,7 +276,17 @@ def _figure_3_6(rep: Reproduction) -> None:
 
 # a laminate of the thesis, for the CLI's ``resvib laminate`` example and the tests
 def thesis_laminate(layup: str) -> Laminate:
-    """The eight-ply laminate of Table 3.1 for ``layup`` ("0/90" or "45/-45")."""
+    """The eight-ply laminate of Table 3.1 for ``layup`` ("0/90" or "45/-45").
+
+    Parameters
+    ----------
+    layup : {"0/90", "45/-45"}
+        The laminate.
+
+    Returns
+    -------
+    Laminate
+    """
     c = pub.COMPOSITE
     ply = Ply(c["E1"], c["E2"], c["nu12"], c["G12"], c["thickness"] / c["plies"],
               0.0, c["density"])

@@ -22,6 +22,10 @@ Common to both (the thesis' definitions, DESIGN.md section 5): 60 s run, final v
 overshoot = 100 (max - final)/1 relative to the unit step and printed only where x4
 exceeds the step; Newmark gamma = 0, dt = 1 ms, error from the previous step's average
 position, the step as a unit-area trapezoidal velocity pulse of 4 steps.
+
+This module is long because its public functions and classes document every
+parameter, return and unit (numpydoc), which the house rules in
+``tests/test_docstrings.py`` require.
 """
 
 from __future__ import annotations
@@ -50,11 +54,12 @@ T_END = 60.0
 #: Newmark step and analytic sample step, s.
 DT = 1e-3
 
-#: Metric definitions of the thesis text (two-sided band) and of its printed numbers.
+#: Metric definitions of the thesis text (two-sided band).
 TEXT_CONVENTIONS = metrics.Conventions(
     "thesis text", final_value="window", final_window=5.0, settling_side="both",
     overshoot_relative_to="reference",
 )
+#: Metric definitions that reproduce the thesis' printed numbers.
 READING_CONVENTIONS = metrics.CONVENTIONS["thesis"]
 
 _LABELS = {"ts": "t_s (s)", "ess": "e_ss", "rms": "RMS", "overshoot": "overshoot %"}
@@ -83,6 +88,22 @@ def physical_analytic(damped: bool, gains, t_end: float = T_END, dt: float = DT)
     """x4 step response of the physically consistent loop (eq. 2.42 as printed).
 
     Gains (0, 0, 0) mean control off: z follows the reference (open loop).
+
+    Parameters
+    ----------
+    damped : bool
+        The damped chain (Table 2.4) or the undamped one (Table 2.5).
+    gains : (Kp, Ki, Kd)
+        PID gains (m/m, 1/s, s).
+    t_end, dt : float
+        Run length and sample step, s.
+
+    Returns
+    -------
+    times : ndarray
+        s.
+    x4 : ndarray
+        The last mass's displacement for a unit step reference, m per m.
     """
     chain = thesis_chain(damped)
     if not any(gains):
@@ -95,6 +116,16 @@ def thesis_analytic(damped: bool, gains, t_end: float = T_END, dt: float = DT):
 
     (c1 s + k1) H41 G1 / (1 + k1 G1 H_avg) with the damped chain's c1 = 1.5 N s/m in
     the numerator for both tables; H from the damped or undamped matrices.
+
+    Parameters
+    ----------
+    damped, gains, t_end, dt
+        See :func:`physical_analytic`.
+
+    Returns
+    -------
+    times, x4 : ndarray
+        See :func:`physical_analytic`.
     """
     full, chain = thesis_chain(True), thesis_chain(damped)
     c1, k1 = full.dampers[0], full.springs[0]
@@ -117,7 +148,23 @@ def _newmark(model_or_chain, gains, input_derivatives: bool, t_end: float, dt: f
 
 def verdicts(chain, gains, input_derivatives: bool = True, dt: float = DT):
     """(continuous, discrete) :class:`~resvib.control.Stability` of the chain's PID loop:
-    the continuous poles and the Newmark + PID one-step map at ``dt``."""
+    the continuous poles and the Newmark + PID one-step map at ``dt``.
+
+    Parameters
+    ----------
+    chain : Chain
+        The plant.
+    gains : (Kp, Ki, Kd)
+        PID gains (m/m, 1/s, s).
+    input_derivatives : bool
+        The base acts through k1 and c1 (True) or k1 only (the thesis' Newmark load).
+    dt : float
+        Newmark step, s.
+
+    Returns
+    -------
+    continuous, discrete : Stability
+    """
     model = chain.linear_model()
     return (pid_loop(model, gains, input_derivatives=input_derivatives).stability,
             SampledLoop(model, PID(*gains), dt, input_derivatives=input_derivatives)
@@ -125,12 +172,34 @@ def verdicts(chain, gains, input_derivatives: bool = True, dt: float = DT):
 
 
 def physical_newmark(damped: bool, gains, t_end: float = T_END, dt: float = DT):
-    """x4 by Newmark + PID with u = k1 z + c1 z' (eq. 2.25)."""
+    """x4 by Newmark + PID with u = k1 z + c1 z' (eq. 2.25).
+
+    Parameters
+    ----------
+    damped, gains, t_end, dt
+        See :func:`physical_analytic`.
+
+    Returns
+    -------
+    times, x4 : ndarray
+        See :func:`physical_analytic`.
+    """
     return _newmark(thesis_chain(damped), gains, True, t_end, dt)
 
 
 def thesis_newmark(damped: bool, gains, t_end: float = T_END, dt: float = DT):
-    """x4 by Newmark + PID as the thesis ran it: u = [k1 z, 0, 0, 0]."""
+    """x4 by Newmark + PID as the thesis ran it: u = [k1 z, 0, 0, 0].
+
+    Parameters
+    ----------
+    damped, gains, t_end, dt
+        See :func:`physical_analytic`.
+
+    Returns
+    -------
+    times, x4 : ndarray
+        See :func:`physical_analytic`.
+    """
     return _newmark(thesis_chain(damped), gains, False, t_end, dt)
 
 
@@ -143,15 +212,20 @@ def _metrics(times, y, conventions, stable: bool) -> dict[str, float | None]:
 def table_rows(damped: bool) -> list[dict]:
     """Computed rows of Table 2.4 (damped) or 2.5 (undamped), cached per process.
 
+    Parameters
+    ----------
+    damped : bool
+        Table 2.4 (the damped chain) or Table 2.5 (undamped).
+
     Returns
     -------
     list of dict
         Per printed row: ``gains``, ``published`` (the printed pairs), ``computed`` and
-        ``reading``, each {metric: (Newmark, analytic)}, and ``stability`` (physical
-        and thesis-scheme (continuous, discrete) :class:`~resvib.control.Stability` pairs at
-        dt = 1 ms (:func:`verdicts`); for
-        gains 0 those of the plant). t_s and e_ss are None where the loop is not
-        asymptotically stable (the undamped plant without control).
+        ``reading``, each {metric: (Newmark, analytic)} (t_s in s, e_ss and RMS in m,
+        overshoot in %), and ``stability`` (physical and thesis-scheme (continuous,
+        discrete) :class:`~resvib.control.Stability` pairs at dt = 1 ms
+        (:func:`verdicts`); for gains 0 those of the plant). t_s and e_ss are None where
+        the loop is not asymptotically stable (the undamped plant without control).
     """
     return copy.deepcopy(_table_rows(bool(damped)))
 

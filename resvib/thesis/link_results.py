@@ -53,38 +53,85 @@ from .reproduce import Reproduction, register
 __all__ = ["T_RES", "builtin_table", "fitted_acceleration_gain", "physical_control",
            "reading_control", "steel_link"]
 
-T_RES = 4.0  # residual window of the thesis, s
+#: Residual window of the thesis, s.
+T_RES = 4.0
 STEEL_ANGLE = math.radians(pub.STEEL_ANGLE)  # theta_m of Table 2.12, rad (printed in degrees)
 _GAINS = (10.0, 30.0, 45.0, 90.0)
 
 
 def builtin_table(file: str) -> dict:
-    """The ``[link]`` table of a built-in model file."""
+    """The ``[link]`` table of a built-in model file.
+
+    Parameters
+    ----------
+    file : str
+        The file's name in ``resvib/models``.
+
+    Returns
+    -------
+    dict
+        The table as parsed (SI units).
+    """
     text = (resources.files("resvib") / "models" / file).read_text(encoding="utf-8")
     return tomllib.loads(text)["link"]
 
 
 @functools.cache
 def steel_link() -> Link:
-    """The steel link of Table 2.10 from the built-in model file."""
+    """The steel link of Table 2.10 from the built-in model file.
+
+    Returns
+    -------
+    Link
+    """
     return link_from_table(builtin_table("thesis_steel_link.toml"), "thesis_steel_link.toml")
 
 
 def physical_control(gain: float) -> PControl:
-    """The physical model: velocity-mode servo, absolute velocity, u = -Kp s."""
+    """The physical model: velocity-mode servo, absolute velocity, u = -Kp s.
+
+    Parameters
+    ----------
+    gain : float
+        Kp, rad/m.
+
+    Returns
+    -------
+    PControl
+    """
     return PControl(gain, "velocity", "absolute", "negative")
 
 
 @functools.cache
 def fitted_acceleration_gain() -> tuple[float, float]:
-    """k (1/s) of the acceleration reading fitted to Table 2.12, and the RMS misfit (points)."""
+    """k (1/s) of the acceleration reading fitted to Table 2.12, and the RMS misfit (points).
+
+    Returns
+    -------
+    k : float
+        1/s.
+    misfit : float
+        RMS deviation of the reductions, in percentage points (%).
+    """
     cases = [(reading, kp, red) for _, reading, _, gains in pub.TABLE_2_12
              for kp, (_, red) in gains.items()]
     return fit_acceleration_gain(steel_link(), STEEL_ANGLE, cases, t_res=T_RES)
 
 
 def reading_control(gain: float, k: float | None = None) -> PControl:
-    """The reproduction setting: theta'' = k Kp s on the relative velocity (k fitted)."""
+    """The reproduction setting: theta'' = k Kp s on the relative velocity (k fitted).
+
+    Parameters
+    ----------
+    gain : float
+        Kp, rad/m.
+    k : float, optional
+        1/s; default :func:`fitted_acceleration_gain`.
+
+    Returns
+    -------
+    PControl
+    """
     k = fitted_acceleration_gain()[0] if k is None else k
     return PControl(gain, "acceleration", "relative", "positive", acceleration_gain=k)
 

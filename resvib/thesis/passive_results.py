@@ -28,12 +28,36 @@ def _model():
 
 
 def thesis_half_periods() -> np.ndarray:
-    """t_jh from the damped frequencies rounded to 3 decimals, as the thesis computed them."""
+    """t_jh from the damped frequencies rounded to 3 decimals, as the thesis computed them.
+
+    Returns
+    -------
+    ndarray
+        s.
+    """
     return 0.5 / np.round(_model().modes().damped_frequencies_hz, 3)
 
 
 def run_case(notation: str, half_periods, distance: float = pub.DISTANCE):
-    """Profile, exact response on the 1 ms grid, window metrics and the thesis' sample."""
+    """Profile, exact response on the 1 ms grid, window metrics and the thesis' sample.
+
+    Parameters
+    ----------
+    notation : str
+        The thesis notation of the move.
+    half_periods : sequence of float
+        t_jh for the notation, s.
+    distance : float
+        Travel d0, m.
+
+    Returns
+    -------
+    profile : TrapezoidalProfile
+    response : Response
+    metrics : ResidualMetrics
+    sample : (float, float)
+        The thesis' sample reading: displacement (m) and acceleration (m/s^2).
+    """
     model = _model()
     profile = profile_from_notation(notation, distance, half_periods)
     steps = int(round((profile.t_move + T_RES) / SAMPLE))

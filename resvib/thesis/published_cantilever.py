@@ -23,6 +23,7 @@ TABLE_2_7 = [
 ]
 #: The model Table 2.7 is read for (see the module notes).
 TABLE_2_7_ELEMENTS = 3
+#: Position of the control force that Table 2.7 is read for, m.
 TABLE_2_7_POSITION = 0.168
 
 #: Gains of Table 2.8, Figure 2.25 and the L_c sweep.

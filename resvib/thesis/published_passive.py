@@ -11,6 +11,7 @@ __all__ = ["TABLE_2_1", "TABLE_2_2", "TABLE_2_3", "DISTANCE", "TABLES"]
 #: travel d0 of every case, m
 DISTANCE = 0.05
 
+#: Table 2.1 (t_con = 0), rows as in the module notes.
 TABLE_2_1 = {
     "Case1_a": ("[*,0,t1h,2]", 0.05, 0.0078, None, 0.2856),
     "Case1_b": ("[*,0,2t1h,2]", 0.05, 2.6462e-04, 99.66, 0.0336),
@@ -30,6 +31,7 @@ TABLE_2_1 = {
     "Case4_d": ("[*,0,4t4h,2]", 0.05, 0.0085, None, 0.4016),
 }
 
+#: Table 2.2 (t_con = t1h), rows as in the module notes.
 TABLE_2_2 = {
     "Case5_a": ("[*,t1h,t1h,4]", 0.0223, 0.00326, None, 0.0882),
     "Case5_b": ("[*,t1h,2t1h,4]", 0.0223, 3.4567e-04, 86.70, 0.0065),
@@ -37,6 +39,7 @@ TABLE_2_2 = {
     "Case5_d": ("[*,t1h,4t1h,4]", 0.0223, 5.3773e-04, 79.32, 0.0179),
 }
 
+#: Table 2.3 (t_con = 2 t1h), rows as in the module notes.
 TABLE_2_3 = {
     "Case6_a": ("[*,2t1h,t1h,4]", 0.0202, 0.0027, None, 0.1005),
     "Case6_b": ("[*,2t1h,2t1h,4]", 0.0202, 1.4489e-04, 94.63, 0.0153),
@@ -44,4 +47,5 @@ TABLE_2_3 = {
     "Case6_d": ("[*,2t1h,4t1h,4]", 0.0202, 2.106e-04, 92.20, 0.0116),
 }
 
+#: The three tables by reproduction ID.
 TABLES = {"table-2.1": TABLE_2_1, "table-2.2": TABLE_2_2, "table-2.3": TABLE_2_3}

@@ -33,12 +33,15 @@ class Cell:
     row, column : str
         Where the number sits in the thesis table, equation or figure.
     published : float or None
-        The value printed in the thesis (None where it prints none).
+        The value printed in the thesis (None where it prints none), in the unit its
+        table, equation or figure states (SI unless the row or column says otherwise).
     computed : float or None
-        The value resvib computes for the quantity the thesis names.
+        The value resvib computes for the quantity the thesis names, in the unit of
+        ``published``.
     thesis_reading : float or None
         Where the published number was computed differently by the thesis (see
-        the notes), resvib's computation of that reading, for comparison.
+        the notes), resvib's computation of that reading, for comparison; in the unit
+        of ``published``.
     """
 
     row: str
@@ -56,7 +59,9 @@ class Cell:
 
     @property
     def deviation(self) -> float | None:
-        """(computed - published)/|published|, None where either is missing or published = 0."""
+        """(computed - published)/|published|, dimensionless; None where either is missing or
+        published = 0.
+        """
         if self.published is None or self.computed is None or self.published == 0:
             return None
         if not (math.isfinite(self.published) and math.isfinite(self.computed)):
@@ -64,7 +69,13 @@ class Cell:
         return (self.computed - self.published) / abs(self.published)
 
     def to_dict(self) -> dict:
-        """JSON-ready form."""
+        """JSON-ready form.
+
+        Returns
+        -------
+        dict
+            The fields, ``deviation`` (dimensionless) and ``reading_matches``.
+        """
         return {
             "row": self.row,
             "column": self.column,
@@ -90,7 +101,21 @@ def printed_half_unit(value: float) -> float:
 
 @dataclass
 class Reproduction:
-    """A reproduced thesis result: cells, notes and figures to draw."""
+    """A reproduced thesis result: cells, notes and figures to draw.
+
+    Attributes
+    ----------
+    id : str
+        The reproduction's ID (e.g. ``"table-2.1"``).
+    title : str
+        What it reproduces.
+    cells : list of Cell
+        The compared numbers.
+    notes : list of str
+        Remarks for the report.
+    figures : dict of str to Figure
+        Figures to draw, by file stem.
+    """
 
     id: str
     title: str
@@ -99,7 +124,17 @@ class Reproduction:
     figures: dict[str, Figure] = field(default_factory=dict)
 
     def add(self, row: str, column: str, published, computed, thesis_reading=None) -> None:
-        """Append a cell (values converted to float, None kept)."""
+        """Append a cell (values converted to float, None kept).
+
+        Parameters
+        ----------
+        row, column : str
+            Where the number sits in the thesis.
+        published, computed : float or None
+            The printed and the computed value, in the unit the thesis prints.
+        thesis_reading : float, optional
+            resvib's computation of the thesis' own reading, in the same unit.
+        """
         def number(value):
             return None if value is None else float(value)
 
@@ -122,7 +157,13 @@ class Reproduction:
         return "\n".join(lines)
 
     def to_dict(self) -> dict:
-        """The ``resvib reproduce --json`` schema."""
+        """The ``resvib reproduce --json`` schema.
+
+        Returns
+        -------
+        dict
+            ``id``, ``title``, ``cells`` (:meth:`Cell.to_dict`) and ``notes``.
+        """
         return {
             "id": self.id,
             "title": self.title,
@@ -135,7 +176,20 @@ _REGISTRY: dict[str, tuple[str, Callable[[], Reproduction]]] = {}
 
 
 def register(identifier: str, title: str):
-    """Decorator: register a reproduction function under ``identifier``."""
+    """Decorator: register a reproduction function under ``identifier``.
+
+    Parameters
+    ----------
+    identifier : str
+        The reproduction's ID.
+    title : str
+        What it reproduces.
+
+    Returns
+    -------
+    callable
+        The decorator; it returns the decorated function unchanged.
+    """
 
     def decorate(function: Callable[[Reproduction], None]):
         def build() -> Reproduction:
@@ -151,12 +205,32 @@ def register(identifier: str, title: str):
 
 def ids() -> list[tuple[str, str]]:
     """(ID, title) of every registered reproduction, in thesis order (that of the imports
-    in :mod:`resvib.thesis`)."""
+    in :mod:`resvib.thesis`).
+
+    Returns
+    -------
+    list of (str, str)
+    """
     return [(key, value[0]) for key, value in _REGISTRY.items()]
 
 
 def run(identifier: str) -> Reproduction:
-    """Compute one reproduction."""
+    """Compute one reproduction.
+
+    Parameters
+    ----------
+    identifier : str
+        A registered ID (see :func:`ids`).
+
+    Returns
+    -------
+    Reproduction
+
+    Raises
+    ------
+    ResvibError
+        For an unknown ID.
+    """
     if identifier not in _REGISTRY:
         known = ", ".join(_REGISTRY)
         raise ResvibError(f"ID = {identifier!r}: unknown reproduction (known: {known}, all)")
@@ -207,7 +281,16 @@ def _csv(rep: Reproduction) -> str:
 
 
 def summary(reproductions: list[Reproduction]) -> str:
-    """A plain-text count of how much of the thesis is reproduced, per result."""
+    """A plain-text count of how much of the thesis is reproduced, per result.
+
+    Parameters
+    ----------
+    reproductions : list of Reproduction
+
+    Returns
+    -------
+    str
+    """
     lines = [
         "computed vs published: cells within 0.5 %, 2 %, 10 %; thesis' reading vs published: "
         "cells that round to the printed value, and cells within 2 %",
@@ -235,6 +318,17 @@ def write_report(reproductions: list[Reproduction], out_dir: str | Path) -> list
 
     Everything is written into a temporary folder first and moved into ``out_dir``
     only when complete, so a failure leaves no partial report.
+
+    Parameters
+    ----------
+    reproductions : list of Reproduction
+    out_dir : str or Path
+        The report folder.
+
+    Returns
+    -------
+    list of Path
+        The files written.
     """
     out = Path(out_dir)
     out.parent.mkdir(parents=True, exist_ok=True)
