@@ -12,6 +12,7 @@ from resvib import metrics as mt
 from resvib.control import (
     PID,
     SampledLoop,
+    StateFeedback,
     analytic_step,
     closed_loop_statespace,
     pid_loop,
@@ -324,3 +325,21 @@ def test_lqr_benchmark(chain):
     assert result.K.shape == (1, 9)
     assert result.peak_actuator == pytest.approx(np.max(np.abs(result.actuator)))
     assert math.isfinite(result.itae)
+
+
+def test_state_feedback_on_the_sensor_equals_a_p_controller(chain):
+    """z = Kr r - Kq . q with Kq = Kp w and Kr = Kp is the P law on the sensor s = w . q."""
+    model = chain.linear_model()
+    w = model.weights("average")
+    p_loop = _loop(chain, (0.5, 0.0, 0.0), 1e-3)
+    s_loop = SampledLoop(model, StateFeedback(0.5 * w, reference_gain=0.5), 1e-3)
+    np.testing.assert_allclose(s_loop.run(5.0).q, p_loop.run(5.0).q, rtol=1e-12, atol=1e-15)
+    assert s_loop.stability().margin == pytest.approx(p_loop.stability().margin, rel=1e-12)
+    # with velocity gains the actuator signal is Kr r - Kq . q - Kv . q' of the previous sample
+    law = StateFeedback(0.5 * w, [0.01, 0.0, 0.0, 0.02], 0.5)
+    run = SampledLoop(model, law, 1e-3).run(2.0)
+    expected = 0.5 * run.reference[1:] - run.q[:-1] @ law.position_gains \
+        - run.qd[:-1] @ law.velocity_gains
+    np.testing.assert_allclose(run.actuator[1:], expected, rtol=1e-12, atol=1e-15)
+    with pytest.raises(ResvibError, match="one per coordinate"):
+        StateFeedback([1.0, 2.0], [1.0])

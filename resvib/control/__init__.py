@@ -21,11 +21,11 @@ below imports them.
 
 from .continuous import ClosedLoop, closed_loop_statespace, pid_loop
 from .loop import LoopResponse, SampledLoop, default_dt, step_reference
-from .pid import PID, as_pid
+from .pid import PID, StateFeedback, as_pid
 from .stability import Stability, continuous_stability, discrete_stability
 from .step import AnalyticStep, StepResult, analytic_step, step_response
 
 __all__ = ["PID", "AnalyticStep", "ClosedLoop", "LoopResponse", "SampledLoop", "Stability",
-           "StepResult", "analytic_step", "as_pid", "closed_loop_statespace",
+           "StateFeedback", "StepResult", "analytic_step", "as_pid", "closed_loop_statespace",
            "continuous_stability", "default_dt", "discrete_stability", "pid_loop",
            "step_reference", "step_response"]

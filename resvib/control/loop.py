@@ -2,7 +2,8 @@
 
 A :class:`SampledLoop` is a plant (a LinearModel), an actuator (one of its inputs, or a
 load vector per case for many actuator positions at once), a sensor (weights on the
-coordinates), a control law (:class:`~resvib.control.pid.PID`), a sample time and a
+coordinates), a control law (:class:`~resvib.control.pid.PID`, or a state feedback
+:class:`~resvib.control.pid.StateFeedback`), a sample time and a
 scheme, plus optional disturbance inputs. Every sample m the controller reads the sensor
 of the previous sample n = m - 1 (a one-sample delay, thesis Figure 2.13):
 
@@ -49,7 +50,7 @@ from ..motion import step_pulse
 from ..response import Response
 from ..signals import PiecewisePolynomial, time_grid
 from ..solvers.sampled import HOLDS, MapSteps, discretise
-from .pid import PID, as_pid
+from .pid import PID, StateFeedback, as_pid
 from .stability import Stability, discrete_stability
 
 __all__ = ["HOLDS", "PULSE_STEPS", "SCHEMES", "LoopResponse", "SampledLoop", "default_dt",
@@ -135,7 +136,7 @@ class LoopResponse(Response):
     reference, error, actuator, sensor : ndarray, shape (N,)
         r(t_k), e_k = r_k - s_{k-1}, the actuator signal z_k (m for the chain's base, N
         for a force) and s_k, at the sample times.
-    law : PID
+    law : PID or StateFeedback
         The control law.
     dt : float
         Time step, s.
@@ -162,8 +163,8 @@ class SampledLoop:
     ----------
     plant : LinearModel
         The plant (SI units); C = 0 is allowed.
-    law : PID or (Kp, Ki, Kd)
-        The control law.
+    law : PID, StateFeedback or (Kp, Ki, Kd)
+        The control law (a state feedback reads q and q' of the previous sample).
     dt : float, optional
         Sample and integration step, s; default :func:`default_dt`.
     actuator : str, optional
@@ -191,7 +192,7 @@ class SampledLoop:
     """
 
     plant: LinearModel
-    law: PID
+    law: PID | StateFeedback
     dt: float | None = None
     actuator: str | None = None
     actuator_loads: np.ndarray | None = None
@@ -315,7 +316,7 @@ class SampledLoop:
         law, dt = self.law, self.dt
         inner = x[:base]
         integral0, d0, z1, z2, z3 = (x[base + i] for i in range(5))
-        q, _ = plant.kinematics(inner)
+        q, qd = plant.kinematics(inner)
         s_n = self._w @ q
         if np.any(feed):
             s_n = s_n + feed * z1
@@ -327,7 +328,7 @@ class SampledLoop:
         else:
             d_new = s_n
             rate = -(s_n - d0) / dt
-        z = law.kp * e + law.ki * integral + law.kd * rate + law.feedforward * r_next
+        z = law.command(e, integral, rate, r_next, q, qd)
         f_next = self._load(z, z1, z2, *b)
         if dist_next is not None:
             f_next = f_next + dist_next

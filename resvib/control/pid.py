@@ -1,4 +1,4 @@
-"""The PID law: one gains type and its validation, used by every controller in resvib.
+"""The control laws of the loops: PID (one gains type and its validation) and state feedback.
 
 u = Kp e + Ki int(e) dt + Kd de/dt with e = r - s (or, with the derivative on the
 measurement, Kd d(-s)/dt: no derivative kick), plus an optional reference feedforward
@@ -10,10 +10,13 @@ imports the errors only.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
 
 from ..errors import ResvibError, check_finite, check_gains
 
-__all__ = ["DERIVATIVES", "PID", "as_pid"]
+__all__ = ["DERIVATIVES", "PID", "StateFeedback", "as_pid"]
 
 #: Where the D term acts: on the error e (the thesis) or on the measurement -s.
 DERIVATIVES = ("error", "measurement")
@@ -79,6 +82,26 @@ class PID:
         """
         return f"Kp={self.kp:g}, Ki={self.ki:g}, Kd={self.kd:g}"
 
+    def command(self, error, integral, rate, reference, q, qd):
+        """The actuator signal z = Kp e + Ki S + Kd rate + Kff r (units of the actuator).
+
+        Parameters
+        ----------
+        error, integral, rate : float or ndarray
+            e (sensor units), S = sum(e) dt (sensor units x s) and the D term's rate
+            (sensor units per s).
+        reference : float or ndarray
+            r, in units of the sensor.
+        q, qd : ndarray
+            The plant coordinates and velocities (SI; unused by a PID).
+
+        Returns
+        -------
+        float or ndarray
+            z, in units of the actuator.
+        """
+        return self.kp * error + self.ki * integral + self.kd * rate + self.feedforward * reference
+
     def to_dict(self) -> dict:
         """``{"Kp", "Ki", "Kd", "derivative", "feedforward"}``.
 
@@ -92,6 +115,102 @@ class PID:
 
     def __str__(self) -> str:
         return f"PID({self.label()}, D on {self.derivative})"
+
+
+@dataclass(frozen=True, eq=False)
+class StateFeedback:
+    """State feedback on the plant's coordinates and velocities of the previous sample.
+
+    z = Kr r - Kq . q - Kv . q' (a SampledLoop reads the plant one sample late, as for the
+    PID).
+
+    Parameters
+    ----------
+    position_gains : array_like, shape (n,)
+        Kq, actuator units per unit of each coordinate (e.g. m/m, N/m).
+    velocity_gains : array_like, shape (n,), optional
+        Kv, actuator units per unit velocity of each coordinate (e.g. m s/m); default 0.
+    reference_gain : float
+        Kr, actuator units per unit reference (dimensionless for a displacement loop).
+
+    Raises
+    ------
+    ResvibError
+        For gains that are not finite or of different lengths.
+    """
+
+    position_gains: np.ndarray
+    velocity_gains: np.ndarray | None = None
+    reference_gain: float = 0.0
+
+    #: no integral state (dimensionless: a state feedback has no Ki)
+    ki: ClassVar[float] = 0.0
+    #: no derivative state (dimensionless: a state feedback has no Kd)
+    kd: ClassVar[float] = 0.0
+    #: the D term's placement (unused)
+    derivative: ClassVar[str] = "error"
+
+    def __post_init__(self) -> None:
+        kq = np.asarray(self.position_gains, dtype=float).reshape(-1)
+        kv = np.zeros_like(kq) if self.velocity_gains is None else np.asarray(
+            self.velocity_gains, dtype=float).reshape(-1)
+        if kq.shape != kv.shape or not (np.all(np.isfinite(kq)) and np.all(np.isfinite(kv))):
+            raise ResvibError(f"state feedback gains of shapes {kq.shape} and {kv.shape}: must "
+                              "be finite and one per coordinate")
+        object.__setattr__(self, "position_gains", kq)
+        object.__setattr__(self, "velocity_gains", kv)
+        object.__setattr__(self, "reference_gain", check_finite("reference_gain",
+                                                                self.reference_gain))
+
+    @property
+    def gains(self) -> tuple[float, float, float]:
+        """(0, 0, 0): a state feedback has no PID gains (dimensionless)."""
+        return (0.0, 0.0, 0.0)
+
+    def command(self, error, integral, rate, reference, q, qd):
+        """z = Kr r - Kq . q - Kv . q' (actuator units); see :meth:`PID.command`.
+
+        Parameters
+        ----------
+        error, integral, rate : float or ndarray
+            Unused (in units of the sensor, times s, per s).
+        reference : float or ndarray
+            r, in units of the sensor.
+        q, qd : ndarray
+            The plant coordinates (m, rad) and velocities (m/s, rad/s) of the previous
+            sample.
+
+        Returns
+        -------
+        float or ndarray
+            z, in units of the actuator.
+        """
+        return (self.reference_gain * reference - self.position_gains @ q
+                - self.velocity_gains @ qd)
+
+    def label(self) -> str:
+        """A short description for reports.
+
+        Returns
+        -------
+        str
+        """
+        return f"state feedback on {self.position_gains.size} coordinates"
+
+    def to_dict(self) -> dict:
+        """``{"position_gains", "velocity_gains", "reference_gain"}``.
+
+        Returns
+        -------
+        dict
+            Gains in actuator units per unit coordinate, velocity and reference.
+        """
+        return {"position_gains": self.position_gains.tolist(),
+                "velocity_gains": self.velocity_gains.tolist(),
+                "reference_gain": self.reference_gain}
+
+    def __str__(self) -> str:
+        return self.label()
 
 
 def as_pid(gains, derivative: str = "error", feedforward: float = 0.0) -> PID:
@@ -114,6 +233,6 @@ def as_pid(gains, derivative: str = "error", feedforward: float = 0.0) -> PID:
     ResvibError
         Unless ``gains`` is three finite numbers.
     """
-    if isinstance(gains, PID):
+    if isinstance(gains, (PID, StateFeedback)):
         return gains
     return PID(*check_gains(gains), derivative=derivative, feedforward=feedforward)
