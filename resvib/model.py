@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse
 
 from .errors import ResvibError, check_finite
 from .modes import (
@@ -30,7 +31,10 @@ from .modes import (
     state_eigenvalues_near_zero,
 )
 
-__all__ = ["LinearModel", "as_model", "coordinate_weights"]
+__all__ = ["DENSE_LIMIT", "LinearModel", "as_model", "coordinate_weights"]
+
+#: Largest sparse model (DOFs) given a dense state space; beyond it project on modes.
+DENSE_LIMIT = 2000
 
 
 def _as_matrix(name: str, value, shape: tuple[int, int]) -> np.ndarray:
@@ -43,6 +47,41 @@ def _as_matrix(name: str, value, shape: tuple[int, int]) -> np.ndarray:
         raise ResvibError(f"{name} = {array.tolist()}: entries must be finite")
     array.setflags(write=False)
     return array
+
+
+def _as_sparse(name: str, value, shape: tuple[int, int]) -> scipy.sparse.csr_matrix:
+    """A finite sparse CSR matrix of the given shape (read-only use), or raise."""
+    matrix = scipy.sparse.csr_matrix(value, dtype=float)
+    if matrix.shape != shape:
+        raise ResvibError(f"{name} has shape {matrix.shape}: must be {shape}")
+    if not np.all(np.isfinite(matrix.data)):
+        raise ResvibError(f"{name}: entries must be finite")
+    matrix.eliminate_zeros()
+    return matrix
+
+
+def _check_sparse_structure(mass, damping, stiffness) -> None:
+    """Symmetry of M, C, K and positive definiteness of M, without forming dense matrices.
+
+    M is factored as L D L^T (sparse LU with symmetric, diagonal pivoting); by Sylvester's
+    law its pivots are all positive exactly when M is positive definite.
+    """
+    import scipy.sparse.linalg
+
+    for label, matrix in (("M", mass), ("K", stiffness), ("C", damping)):
+        scale = float(abs(matrix).max()) if matrix.nnz else 0.0
+        if matrix.nnz and float(abs(matrix - matrix.T).max()) > 1e-10 * scale:
+            raise ResvibError(
+                f"{label} is not symmetric: M, C and K must equal their transposes")
+    try:
+        lu = scipy.sparse.linalg.splu(mass.tocsc(), permc_spec="MMD_AT_PLUS_A",
+                                      diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+        pivots = lu.U.diagonal()
+        positive = np.array_equal(lu.perm_r, lu.perm_c) and bool(np.all(pivots > 0))
+    except RuntimeError:
+        positive = False
+    if not positive:
+        raise ResvibError("M is not positive definite: every coordinate needs mass")
 
 
 def coordinate_weights(spec: str | Sequence[float], n: int) -> tuple[float, ...]:
@@ -156,14 +195,16 @@ class LinearModel:
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        mass = np.asarray(self.M, dtype=float)
-        if mass.ndim != 2 or mass.shape[0] != mass.shape[1] or mass.shape[0] == 0:
-            raise ResvibError(f"M has shape {mass.shape}: must be a non-empty square matrix")
-        n = mass.shape[0]
+        sparse = any(scipy.sparse.issparse(m) for m in (self.M, self.C, self.K))
+        shape = np.shape(self.M) if not scipy.sparse.issparse(self.M) else self.M.shape
+        if len(shape) != 2 or shape[0] != shape[1] or shape[0] == 0:
+            raise ResvibError(f"M has shape {shape}: must be a non-empty square matrix")
+        n = shape[0]
         set_ = object.__setattr__
-        set_(self, "M", _as_matrix("M", self.M, (n, n)))
-        set_(self, "C", _as_matrix("C", self.C, (n, n)))
-        set_(self, "K", _as_matrix("K", self.K, (n, n)))
+        convert = _as_sparse if sparse else _as_matrix
+        set_(self, "M", convert("M", self.M, (n, n)))
+        set_(self, "C", convert("C", self.C, (n, n)))
+        set_(self, "K", convert("K", self.K, (n, n)))
         m = len(self.input_names)
         for key in ("B0", "B1", "B2"):
             value = getattr(self, key)
@@ -187,6 +228,9 @@ class LinearModel:
             )
         set_(self, "input_names", tuple(self.input_names))
         set_(self, "output_names", tuple(self.output_names))
+        if sparse:
+            _check_sparse_structure(self.M, self.C, self.K)
+            return
         for label, matrix in (("M", self.M), ("K", self.K), ("C", self.C)):
             if not np.allclose(matrix, matrix.T, rtol=1e-10, atol=1e-12 * np.abs(matrix).max()):
                 raise ResvibError(
@@ -253,6 +297,36 @@ class LinearModel:
         return self.output_names.index(name)
 
     # ----------------------------------------------------------- state space
+    @property
+    def is_sparse(self) -> bool:
+        """True when M, C and K are stored sparse (large FE models)."""
+        return scipy.sparse.issparse(self.M)
+
+    def dense_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(M, C, K) as dense arrays (SI units), for the dense state-space operations.
+
+        Returns
+        -------
+        (M, C, K) : ndarray, shape (n, n)
+            Mass (kg), damping (N s/m) and stiffness (N/m) matrices.
+
+        Raises
+        ------
+        ResvibError
+            For a sparse model of more than :data:`DENSE_LIMIT` DOFs: project it on its
+            lowest modes first (:meth:`modal`).
+        """
+        if not self.is_sparse:
+            return self.M, self.C, self.K
+        if self.n_dof > DENSE_LIMIT:
+            raise ResvibError(
+                f"{self.name}: {self.n_dof} DOFs are too many for a dense state space "
+                f"(limit {DENSE_LIMIT}); project the model on its lowest modes with "
+                "LinearModel.modal(count)")
+        if "dense" not in self._cache:
+            self._cache["dense"] = tuple(m.toarray() for m in (self.M, self.C, self.K))
+        return self._cache["dense"]
+
     def state_matrix(self) -> np.ndarray:
         """A of x' = A x + ... with x = [q, q'], shape (2n, 2n), 1/s.
 
@@ -263,8 +337,9 @@ class LinearModel:
         """
         if "A" not in self._cache:
             n = self.n_dof
-            minv_k = np.linalg.solve(self.M, self.K)
-            minv_c = np.linalg.solve(self.M, self.C)
+            mass, damping, stiffness = self.dense_matrices()
+            minv_k = np.linalg.solve(mass, stiffness)
+            minv_c = np.linalg.solve(mass, damping)
             a = np.zeros((2 * n, 2 * n))
             a[:n, n:] = np.eye(n)
             a[n:, :n] = -minv_k
@@ -291,10 +366,11 @@ class LinearModel:
             Feedthrough output_matrix E2, SI (output units per unit of input).
         """
         n = self.n_dof
-        e2 = np.linalg.solve(self.M, self.B2)
-        e1 = np.linalg.solve(self.M, self.B1 - self.C @ e2)
+        mass, damping, stiffness = self.dense_matrices()
+        e2 = np.linalg.solve(mass, self.B2)
+        e1 = np.linalg.solve(mass, self.B1 - damping @ e2)
         a = self.state_matrix()
-        b = np.vstack([e1, np.linalg.solve(self.M, self.B0 - self.K @ e2 - self.C @ e1)])
+        b = np.vstack([e1, np.linalg.solve(mass, self.B0 - stiffness @ e2 - damping @ e1)])
         c = np.hstack([self.output_matrix, np.zeros_like(self.output_matrix)])
         d = self.output_matrix @ e2
         assert a.shape == (2 * n, 2 * n)
@@ -317,9 +393,15 @@ class LinearModel:
         out = np.empty((flat.size, self.output_matrix.shape[0], self.n_inputs), dtype=complex)
         for i, si in enumerate(flat):
             dynamic = si**2 * self.M + si * self.C + self.K
-            out[i] = self.output_matrix @ np.linalg.solve(
-                dynamic, self.B0 + si * self.B1 + si**2 * self.B2
-            )
+            load = self.B0 + si * self.B1 + si**2 * self.B2
+            if self.is_sparse:
+                import scipy.sparse.linalg
+
+                solution = scipy.sparse.linalg.splu(dynamic.tocsc()).solve(
+                    np.asarray(load, dtype=complex))
+            else:
+                solution = np.linalg.solve(dynamic, load)
+            out[i] = self.output_matrix @ solution
         return out.reshape(s_arr.shape + out.shape[1:])
 
     def to_statespace(self):
@@ -440,12 +522,15 @@ class LinearModel:
         key = "modes" if count is None else ("modes", count)
         if key in self._cache:
             return self._cache[key]
+        if count is None and self.is_sparse and n > LARGE_MODEL_DOF:
+            raise ResvibError(f"{self.name}: a sparse model of {n} DOFs: give the number of "
+                              "modes wanted, modes(count)")
         if count is None and n <= LARGE_MODEL_DOF:
-            omega2, shapes = dense_modes(self.K, self.M)
+            omega2, shapes = dense_modes(self.dense_matrices()[2], self.dense_matrices()[0])
         elif count is not None and count < n - 1:
             omega2, shapes = shift_invert_modes(self.K, self.M, count)
         else:
-            omega2, shapes = dense_modes(self.K, self.M)
+            omega2, shapes = dense_modes(self.dense_matrices()[2], self.dense_matrices()[0])
             low = min(n - 2, SPLICED_MODES)
             if low >= 1:
                 omega2_low, shapes_low = shift_invert_modes(self.K, self.M, low)
@@ -531,6 +616,8 @@ class LinearModel:
     @property
     def is_modal(self) -> bool:
         """True when M = I and C, K are diagonal (a model in modal coordinates)."""
+        if "is_modal" not in self._cache and self.is_sparse:
+            self._cache["is_modal"] = False
         if "is_modal" not in self._cache:
             n = self.n_dof
             diagonal = ~np.eye(n, dtype=bool)
@@ -555,7 +642,13 @@ class LinearModel:
             y_rest in the output's units (m or rad).
         """
         row = self.output_matrix[-1 if output is None else self.output_index(output)]
-        q = np.linalg.solve(self.K, self.B0 @ np.atleast_1d(np.asarray(inputs, float)))
+        load = self.B0 @ np.atleast_1d(np.asarray(inputs, float))
+        if self.is_sparse:
+            import scipy.sparse.linalg
+
+            q = scipy.sparse.linalg.spsolve(self.K.tocsc(), load)
+        else:
+            q = np.linalg.solve(self.K, load)
         return float(row @ q)
 
     def weights(self, sensor: str | Sequence[float] = "average") -> np.ndarray:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse
 
 from .errors import ResvibError
 
@@ -189,8 +190,8 @@ def shift_invert_modes(stiffness, mass, count: int) -> tuple[np.ndarray, np.ndar
     elastic omega^2 found. The signs of the (symmetrically pivoted) LU pivots count
     the eigenvalues below the shift (Sylvester), so a statically unstable K is
     reported even when its negative eigenvalues are not among the ``count`` wanted.
-    A computed omega^2 within 64 eps |phi|^T |K| |phi| of zero (its rounding level)
-    is a rigid-body mode and set to 0.
+    A computed omega^2 within 64 eps |phi|^T |K| |phi| of zero (its rounding level) and
+    below 1e-8 of the largest omega^2 found is a rigid-body mode and set to 0.
 
     Parameters
     ----------
@@ -275,8 +276,12 @@ def shift_invert_modes(stiffness, mass, count: int) -> tuple[np.ndarray, np.ndar
     values, vectors = values[order], vectors[:, order]
     norms = np.sqrt(np.einsum("ij,ij->j", vectors, m_sparse @ vectors))
     vectors = vectors / norms
+    # a rigid-body mode is within rounding of zero *and* negligible against the elastic
+    # modes found: on an ill-conditioned fine mesh (cond K ~ 1e16) the rounding bound alone
+    # would call real low modes rigid
     level = 64 * _EPS * _rounding_level(k_sparse, vectors)
-    values = np.where(np.abs(values) <= level, 0.0, values)
+    negligible = np.abs(values) <= 1e-8 * max(float(np.max(np.abs(values))), 0.0)
+    values = np.where((np.abs(values) <= level) & negligible, 0.0, values)
     if np.any(values < 0):
         raise _negative_stiffness(float(values.min()))
     return values, vectors
@@ -301,15 +306,16 @@ def classical_modal_damping(damping, mass, shapes: np.ndarray) -> np.ndarray | N
         c_j = 2 zeta_j omega_j, 1/s (zeros when C = 0); None if the damping is not
         classical.
     """
-    if not np.any(damping):
+    if not np.any(damping.data if scipy.sparse.issparse(damping) else damping):
         return np.zeros(shapes.shape[1])
     c_phi = damping @ shapes
     m_phi = mass @ shapes
     modal = np.einsum("ij,ij->j", shapes, c_phi)
     residual = np.linalg.norm(c_phi - m_phi * modal, axis=0)
     magnitude = np.abs(shapes)
-    scale = np.linalg.norm(np.abs(damping) @ magnitude, axis=0) + np.abs(modal) * np.linalg.norm(
-        np.abs(mass) @ magnitude, axis=0
+    damping, mass = abs(damping), abs(mass)
+    scale = np.linalg.norm(damping @ magnitude, axis=0) + np.abs(modal) * np.linalg.norm(
+        mass @ magnitude, axis=0
     )
     if np.all(residual <= 1e-8 * scale):
         return modal

@@ -366,7 +366,7 @@ def test_output_rows_follow_the_member():
     assert parts.output_names == ("sensor",) and np.count_nonzero(row) <= 3
 
 
-def thesis_sized_robot():
+def thesis_sized_robot(size: float = 0.001):
     """A six-axis robot's positioning axes at chapter 4's size (1 mm elements, Table 4.3).
 
     Sections and densities from Tables 4.1 and 4.3; torsion constants and the geometry
@@ -387,7 +387,6 @@ def thesis_sized_robot():
               "D1": (0.125, 0, 1.113), "D2": (0.244, 0, 1.113), "D5": (0.869, 0, 1.113)}
     for name, p in points.items():
         frame.add_node(name, p)
-    size = 0.001
     frame.add_member("O", "A1", m11, element_size=size)
     frame.add_member("A1", "A2", m12, element_size=size)
     frame.add_member("A2", "A4", m13, element_size=size)
