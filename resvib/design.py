@@ -13,6 +13,14 @@ The residual RMS of many moves is computed by the batched modal closed form of
 :mod:`resvib.solvers.modal` (no time stepping and no Python loop per case), in chunks so
 that memory stays bounded for 10^5 cases and more. This room imports the model,
 motion, solvers and metrics; the systems only through their ``motion_setup``.
+
+A setup may drive several inputs together (a robot's joint angles): one profile timing
+from the notation, each input its own travel, and the closed form drives the combined
+load column sum_j d_j B_j by a unit-distance profile (linearity), so a three-axis move
+costs what a one-axis move does.
+
+This module is long because the move and sweep result objects print, plot and serialise
+themselves beside the functions that compute them, each documented with its units.
 """
 
 from __future__ import annotations
@@ -23,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ResvibError, check_finite, check_positive
+from .errors import ResvibError, check_positive
 from .metrics import residual_metrics
 from .model import LinearModel, as_model
 from .motion import MotionSetup, TrapezoidalProfile, peak_velocity, trapezoidal_batch
@@ -74,9 +82,11 @@ def motion_setup(system, *, input: str | None = None, output: str | None = None,
             setup.model.input_index(input)
         if output is not None:
             setup.model.output_index(output)
+        gain = setup.output_acceleration_gain
+        if input is not None and len(setup.inputs) > 1:
+            gain = setup.gains[setup.inputs.index(input)] if input in setup.inputs else 0.0
         setup = MotionSetup(setup.model, input or setup.input, output or setup.output,
-                            setup.half_periods, setup.rotational,
-                            setup.output_acceleration_gain)
+                            setup.half_periods, setup.rotational, gain)
     return setup
 
 
@@ -120,7 +130,8 @@ class MoveResult:
     notation : str
         The thesis notation of the profile.
     profile : TrapezoidalProfile
-        The profile of the driven input (m or rad, s).
+        The profile of the driven input (m or rad, s); of the first one where several
+        inputs move together (see :attr:`profiles`).
     setup : MotionSetup
         What was moved (model, input, output, half periods).
     t_res : float
@@ -132,6 +143,8 @@ class MoveResult:
         sampled response was integrated by the trapezoidal rule.
     response : Response or None
         The time history on the grid, where computed.
+    travels : tuple of float
+        The travel of every driven input (m or rad), in ``setup.inputs`` order.
     """
 
     notation: str
@@ -142,6 +155,12 @@ class MoveResult:
     rms_acceleration: float
     method: str = "exact"
     response: Response | None = field(default=None, repr=False)
+    travels: tuple[float, ...] = ()
+
+    @property
+    def profiles(self) -> dict[str, TrapezoidalProfile]:
+        """The profile of every driven input: one timing, each input's own travel."""
+        return _profiles(self.setup, self.profile, self.travels or (self.profile.distance,))
 
     @property
     def timing_frequency(self) -> float:
@@ -170,10 +189,10 @@ class MoveResult:
         if self.response is None:
             raise ResvibError("move: no time history was computed (history=True)")
         elastic = self.response.output_acceleration(self.setup.output)
-        gain = self.setup.output_acceleration_gain
-        if not gain:
-            return elastic
-        return elastic + gain * np.asarray(self.profile.acceleration(self.response.time))
+        for gain, profile in zip(self.setup.gains, self.profiles.values(), strict=True):
+            if gain:
+                elastic = elastic + gain * np.asarray(profile.acceleration(self.response.time))
+        return elastic
 
     def to_dict(self) -> dict:
         """The ``resvib move --json`` schema (SI; a joint's angle also in degrees).
@@ -192,6 +211,12 @@ class MoveResult:
             out |= {"omega_max": self.omega_max, "angle_deg": math.degrees(p.distance)}
         else:
             out["distance"] = p.distance
+        if len(self.setup.inputs) > 1:
+            key = "angle_deg" if self.setup.rotational else "distance"
+            out["inputs"] = [
+                {"input": name, key: math.degrees(q.distance) if self.setup.rotational
+                 else q.distance, "omega_max" if self.setup.rotational else "v_max": q.v_max}
+                for name, q in self.profiles.items()]
         out |= {"timing_frequency_hz": self.timing_frequency,
                 "t_1h": float(self.setup.half_periods[0]),
                 "rms_displacement": self.rms_displacement,
@@ -224,7 +249,7 @@ class MoveResult:
         axes[0].set_ylabel(f"{name} (m)")
         axes[1].set_ylabel(f"{name}'' (m/s²)")
         axes[1].set_xlabel("time (s)")
-        travel = f"{self.profile.distance:g} {unit}"
+        travel = ", ".join(f"{q.distance:g}" for q in self.profiles.values()) + f" {unit}"
         axes[0].set_title(f"{self.notation}, travel {travel}")
         for ax in axes:
             ax.axvline(self.profile.t_move, color="grey", ls=":", lw=0.8)
@@ -241,17 +266,38 @@ class MoveResult:
                 f"{self.rms_displacement:.6g}, RMS acceleration {self.rms_acceleration:.6g}")
 
 
-def _closed_form_rms(setup: MotionSetup, profiles, t_res: float):
-    """Residual RMS of many trapezoids on the setup's model (batched closed form)."""
+def _profiles(setup: MotionSetup, profile: TrapezoidalProfile,
+              travels: Sequence[float]) -> dict[str, TrapezoidalProfile]:
+    """One timing, each driven input's own travel."""
+    if len(travels) == 1:
+        return {setup.inputs[0]: profile}
+    return {name: TrapezoidalProfile(d, profile.t_acc, profile.t_con, profile.t_dec,
+                                     profile.start)
+            for name, d in zip(setup.inputs, travels, strict=True)}
+
+
+def _solver(setup: MotionSetup, weights: dict[str, float]) -> tuple[ModalSolver, np.ndarray]:
+    """The closed-form solver driving every input by its travel times a unit profile."""
     model = setup.model
-    batch = trapezoidal_batch([p.distance for p in profiles], [p.t_acc for p in profiles],
-                              [p.t_con for p in profiles], [p.t_dec for p in profiles])
-    solver = ModalSolver(model, setup.input)
-    return solver.residual_rms(batch, t_res, model.output_matrix[model.output_index(
-        setup.output)])
+    drive = setup.input if len(weights) == 1 else weights
+    return ModalSolver(model, drive), model.output_matrix[model.output_index(setup.output)]
 
 
-def moves(system, travel: float, notations: Sequence[str], *, t_res: float = 4.0,
+def _unit_batch(weights: dict[str, float], t_acc, t_con, t_dec):
+    """The batch of profiles: the single input's own travel, or unit ones for several."""
+    distance = next(iter(weights.values())) if len(weights) == 1 else 1.0
+    return trapezoidal_batch(distance, t_acc, t_con, t_dec)
+
+
+def _closed_form_rms(setup: MotionSetup, weights: dict[str, float], profiles, t_res: float):
+    """Residual RMS of many trapezoids on the setup's model (batched closed form)."""
+    solver, row = _solver(setup, weights)
+    batch = _unit_batch(weights, [p.t_acc for p in profiles], [p.t_con for p in profiles],
+                        [p.t_dec for p in profiles])
+    return solver.residual_rms(batch, t_res, row)
+
+
+def moves(system, travel, notations: Sequence[str], *, t_res: float = 4.0,
           input: str | None = None, output: str | None = None,
           timing_frequency: float | None = None, modes: int = 20) -> list[MoveResult]:
     """Residual RMS of many moves at once (batched modal closed form, no time stepping).
@@ -260,8 +306,9 @@ def moves(system, travel: float, notations: Sequence[str], *, t_res: float = 4.0
     ----------
     system : LinearModel or a system
         See :func:`motion_setup`.
-    travel : float
-        Travel d0 of the driven input (m, or rad for a joint).
+    travel : float or sequence of float
+        Travel d0 of the driven input (m, or rad for a joint); one per input where the
+        setup drives several (a robot's joints).
     notations : sequence of str
         Thesis notations ``[t_acc, t_con, t_dec, t_m]`` (``*``, seconds, ``k t1h``).
     t_res : float
@@ -274,16 +321,18 @@ def moves(system, travel: float, notations: Sequence[str], *, t_res: float = 4.0
     list of MoveResult
     """
     t_res = check_positive("t_res", t_res)
-    travel = check_finite("travel", travel)
     setup = motion_setup(system, input=input, output=output,
                          timing_frequency=timing_frequency, modes=modes)
-    profiles = [profile_from_notation(text, travel, setup.half_periods) for text in notations]
-    rms_d, rms_a = _closed_form_rms(setup, profiles, t_res)
-    return [MoveResult(text, p, setup, t_res, float(d), float(a))
+    weights = setup.weights(travel)
+    first = next(iter(weights.values()))
+    profiles = [profile_from_notation(text, first, setup.half_periods) for text in notations]
+    rms_d, rms_a = _closed_form_rms(setup, weights, profiles, t_res)
+    travels = tuple(weights.values())
+    return [MoveResult(text, p, setup, t_res, float(d), float(a), travels=travels)
             for text, p, d, a in zip(notations, profiles, rms_d, rms_a, strict=True)]
 
 
-def move(system, travel: float, notation: str, *, t_res: float = 4.0, method: str = "exact",
+def move(system, travel, notation: str, *, t_res: float = 4.0, method: str = "exact",
          dt: float = 1e-3, input: str | None = None, output: str | None = None,
          timing_frequency: float | None = None, modes: int = 20, history: bool = False,
          **options) -> MoveResult:
@@ -293,8 +342,9 @@ def move(system, travel: float, notation: str, *, t_res: float = 4.0, method: st
     ----------
     system : LinearModel or a system
         See :func:`motion_setup`.
-    travel : float
-        Travel d0 of the driven input (m, or rad for a joint).
+    travel : float or sequence of float
+        Travel d0 of the driven input (m, or rad for a joint); one per input where the
+        setup drives several together (a robot's joints, one profile timing).
     notation : str
         The profile, e.g. ``"[*,0,2t1h,2]"``.
     t_res : float
@@ -331,29 +381,29 @@ def move(system, travel: float, notation: str, *, t_res: float = 4.0, method: st
     t_res = check_positive("t_res", t_res)
     setup = motion_setup(system, input=input, output=output,
                          timing_frequency=timing_frequency, modes=modes)
-    profile = profile_from_notation(notation, check_finite("travel", travel),
-                                    setup.half_periods)
+    weights = setup.weights(travel)
+    profile = profile_from_notation(notation, next(iter(weights.values())), setup.half_periods)
+    signals = _profiles(setup, profile, tuple(weights.values()))
     response = None
     if method != "exact" or history:
         dt = check_positive("dt", dt)
         t_end = dt * math.ceil((profile.t_move + t_res) / dt - 1e-9)
-        response = simulate(setup.model, {setup.input: profile}, t_end, dt, method=method,
-                            **options)
+        response = simulate(setup.model, signals, t_end, dt, method=method, **options)
     if method == "exact":
         try:
-            rms_d, rms_a = _closed_form_rms(setup, [profile], t_res)
+            rms_d, rms_a = _closed_form_rms(setup, weights, [profile], t_res)
             values = float(rms_d[0]), float(rms_a[0])
         except ResvibError:  # defective modes: the sampled exact response instead
             if response is None:
                 t_end = dt * math.ceil((profile.t_move + t_res) / dt - 1e-9)
-                response = simulate(setup.model, {setup.input: profile}, t_end, dt)
+                response = simulate(setup.model, signals, t_end, dt)
             metrics = residual_metrics(response, profile.t_move, t_res, setup.output)
             values = metrics.rms_displacement, metrics.rms_acceleration
     else:
         metrics = residual_metrics(response, profile.t_move, t_res, setup.output)
         values = metrics.rms_displacement, metrics.rms_acceleration
     return MoveResult(notation, profile, setup, t_res, *values, method=method,
-                      response=response)
+                      response=response, travels=tuple(weights.values()))
 
 
 # ====================================================================== sweeps
@@ -370,7 +420,8 @@ class SweepResult:
     times : dict of ndarray
         All four profile times of every case, s.
     v_max : ndarray
-        Maximum velocity of every case (m/s or rad/s).
+        Maximum velocity of every case (m/s or rad/s; of the first input where several
+        move together).
     rms_displacement, rms_acceleration : ndarray
         Window RMS of (y - y_rest) and of y'' (output units: m or rad, and per s^2).
     notation : str
@@ -449,7 +500,7 @@ class SweepResult:
         return "\n".join(lines)
 
 
-def sweep(system, travel: float, notation: str, parameter: str, values, t_res: float = 4.0,
+def sweep(system, travel, notation: str, parameter: str, values, t_res: float = 4.0,
           output: str | None = None, input: str | None = None, *,
           timing_frequency: float | None = None, modes: int = 20) -> SweepResult:
     """Residual RMS versus one profile time (a response spectrum, e.g. Figure 2.12).
@@ -458,8 +509,8 @@ def sweep(system, travel: float, notation: str, parameter: str, values, t_res: f
     ----------
     system : LinearModel or a system
         See :func:`motion_setup`.
-    travel : float
-        Travel d0, m (or rad).
+    travel : float or sequence of float
+        Travel d0, m (or rad); one per input where the setup drives several.
     notation : str
         Thesis notation with ``T`` for the varied time, e.g. ``"[*,t1h,T,4]"``.
     parameter : {'t_acc', 't_con', 't_dec', 't_move'}
@@ -477,25 +528,24 @@ def sweep(system, travel: float, notation: str, parameter: str, values, t_res: f
     """
     values = np.atleast_1d(np.asarray(values, dtype=float))
     t_res = check_positive("t_res", t_res)
-    travel = check_finite("travel", travel)
     setup = motion_setup(system, input=input, output=output,
                          timing_frequency=timing_frequency, modes=modes)
+    weights = setup.weights(travel)
     times = profile_arrays(notation, parameter, values, setup.half_periods)
-    model = setup.model
-    solver = ModalSolver(model, setup.input)
-    row = model.output_matrix[model.output_index(setup.output)]
+    solver, row = _solver(setup, weights)
     rms_d = np.empty(values.size)
     rms_a = np.empty(values.size)
     for lo in range(0, values.size, _CHUNK):
         sl = slice(lo, lo + _CHUNK)
-        batch = trapezoidal_batch(travel, times["t_acc"][sl], times["t_con"][sl],
-                                  times["t_dec"][sl])
+        batch = _unit_batch(weights, times["t_acc"][sl], times["t_con"][sl],
+                            times["t_dec"][sl])
         rms_d[sl], rms_a[sl] = solver.residual_rms(batch, t_res, row)
-    v_max = peak_velocity(travel, times["t_acc"], times["t_con"], times["t_dec"])
+    v_max = peak_velocity(next(iter(weights.values())), times["t_acc"], times["t_con"],
+                          times["t_dec"])
     return SweepResult(parameter, values, times, v_max, rms_d, rms_a, notation, setup)
 
 
-def sweep_histories(system, travel: float, notation: str, parameter: str, values,
+def sweep_histories(system, travel, notation: str, parameter: str, values,
                     timepts: np.ndarray, output: str | None = None,
                     input: str | None = None) -> np.ndarray:
     """Full output histories y(t) of every case of a sweep, shape (cases, len(timepts)).
@@ -507,8 +557,8 @@ def sweep_histories(system, travel: float, notation: str, parameter: str, values
     ----------
     system : LinearModel or a system
         See :func:`motion_setup`.
-    travel : float
-        Travel d0 of the driven input (m, or rad for a joint).
+    travel : float or sequence of float
+        Travel d0 of the driven input (m, or rad for a joint); one per driven input.
     notation : str
         The profile with ``T`` for the varied time, e.g. ``"[*,0,T,2]"``.
     parameter : str
@@ -528,15 +578,15 @@ def sweep_histories(system, travel: float, notation: str, parameter: str, values
     values = np.atleast_1d(np.asarray(values, dtype=float))
     setup = motion_setup(system, input=input, output=output)
     model = setup.model
+    weights = setup.weights(travel)
     times = profile_arrays(notation, parameter, values, setup.half_periods)
-    solver = ModalSolver(model, setup.input)
-    row = model.output_matrix[model.output_index(setup.output)]
+    solver, row = _solver(setup, weights)
     timepts = np.asarray(timepts, dtype=float)
     out = np.empty((values.size, timepts.size))
     chunk = max(1, 2_000_000 // max(1, timepts.size * model.n_dof))
     for lo in range(0, values.size, chunk):
         sl = slice(lo, lo + chunk)
-        batch = trapezoidal_batch(travel, times["t_acc"][sl], times["t_con"][sl],
-                                  times["t_dec"][sl])
+        batch = _unit_batch(weights, times["t_acc"][sl], times["t_con"][sl],
+                            times["t_dec"][sl])
         out[sl] = solver.states(batch, timepts)[:, :, : model.n_dof] @ row
     return out

@@ -1,7 +1,7 @@
 """TOML model files: every table of a model file, with one key and type check.
 
-A model file holds exactly one system table, ``[chain]``, ``[beam]`` or ``[link]`` (or a
-``[laminate]`` for ``resvib laminate``). Each table is checked against its schema
+A model file holds exactly one system table, ``[chain]``, ``[beam]``, ``[link]`` or
+``[frame]`` (or a ``[laminate]`` for ``resvib laminate``). Each table is checked against its schema
 (:data:`SCHEMAS`) in one place, :func:`check_table`: an unknown key, a missing one or a
 value of the wrong type (``axial = "false"``, ``masses = ["1", 2]``, ``masses = [true]``)
 is an error naming the file, the table, the key and the rule; the builders then check
@@ -94,6 +94,56 @@ angles (degrees, bottom to top) or every ply given::
     density = 1780              # kg/m^3 (optional)
     # or [[laminate.plies]] with the same keys plus angle (degrees)
 
+``[frame]`` (a :class:`~resvib.systems.frame3d.Frame3D`: a spatial frame or robot with
+revolute motor joints; positions in m at the zero pose, all joint angles 0)::
+
+    [frame]
+    name = "two-axis arm"
+    nodes = { G = [0, 0, 0], O = [0, 0, 0], A = [0, 0, 0.5], A2 = [0, 0, 0.5],
+              B = [0.4, 0, 0.5] }
+    [[frame.sections]]
+    name = "arm"
+    youngs_modulus = 210e9   # Pa
+    shear_modulus = 80e9     # Pa
+    density = 7850           # kg/m^3
+    area = 8e-4              # m^2; or shape + dimensions instead of area ... torsion:
+    iy = 2.67e-8             # m^4, about the member's local y axis
+    iz = 1.07e-7             # m^4, about the local z axis
+    torsion = 7.3e-8         # m^4, torsion constant J
+    # polar = 1.3e-7         # m^4, optional: rho Ip of the torsional inertia (iy + iz)
+    # shape = "tube", dimensions = [R, r]           outer and inner radius, m
+    # shape = "rectangle", dimensions = [b, h]      b along local y, h along local z, m
+    # shape = "box", dimensions = [b, h, t]         outer sides and wall, m
+    [[frame.members]]
+    from = "O"
+    to = "A"
+    section = "arm"
+    elements = 16            # or element_size = 0.02 (m); exactly one of the two
+    orientation = [1, 0, 0]  # local y axis (its part normal to the member); z = x cross y
+    [[frame.supports]]
+    node = "G"               # all six DOF fixed; dofs = ["ux", "uz"] for some
+    [[frame.masses]]
+    node = "B"
+    mass = 2.0               # kg; optional inertia = [Ixx, Iyy, Izz] in kg m^2
+    [[frame.joints]]         # joint j is the j-th table (theta_j, the j-th pose angle)
+    base = "G"
+    moving = "O"
+    axis = [0, 0, 1]         # through the node, zero pose
+    stiffness = 1e4          # N m/rad (the motor's K_m); "inf" welds
+    [frame.sensor]           # the judged output "sensor" (translation of a node)
+    node = "B"
+    direction = [0, 1, 0]    # zero pose; turns with its member
+    turns_with = "B"         # optional: the node whose member the direction is fixed to
+    [[frame.outputs]]        # optional further outputs, by name
+    name = "tip_z"
+    node = "B"
+    direction = [0, 0, 1]
+    kind = "translation"     # or "rotation" (rad)
+    [frame.damping]          # Rayleigh C = eta M + beta K (eq. 4.1)
+    mass = 0.0               # eta, 1/s
+    stiffness = 0.001        # beta, s
+    # or ratios = [z1, z2] and frequencies = [f1, f2] (Hz)
+
 This room imports the systems and the calibration; nothing below imports it.
 
 This module is long because its public functions and classes document every
@@ -115,10 +165,12 @@ from .errors import ResvibError
 from .systems.beam import Beam
 from .systems.chain import Chain
 from .systems.frame import rayleigh_coefficients
+from .systems.frame3d import Frame3D, Section3D
 from .systems.laminate import STIFFNESS_MODELS, Laminate, Ply
 from .systems.link import BUILTIN_LINKS, Link
 
-__all__ = ["BUILTIN_MODELS", "SCHEMAS", "check_table", "csv_text", "laminate_from_document",
+__all__ = ["BUILTIN_MODELS", "SCHEMAS", "check_table", "csv_text", "frame_from_table",
+           "laminate_from_document",
            "laminate_from_table", "link_from_table", "load_system", "parse_document",
            "parse_system", "resolve_model", "write_csv", "write_text"]
 
@@ -126,6 +178,7 @@ __all__ = ["BUILTIN_MODELS", "SCHEMAS", "check_table", "csv_text", "laminate_fro
 BUILTIN_MODELS = {
     "thesis-chain": "thesis_chain.toml",
     "thesis-cantilever": "thesis_cantilever.toml",
+    "thesis-robot": "thesis_robot.toml",
     **BUILTIN_LINKS,
 }
 
@@ -133,6 +186,7 @@ BUILTIN_MODELS = {
 NUMBER, TEXT, FLAG, NUMBERS, TABLE, TABLES, NUMBER_OR_TEXT = (
     "a number", "a string", "true or false", "a list of numbers", "a table",
     "an array of tables", "a number or a string")
+TEXTS = "a string or a list of strings"
 
 _PLY = {"E1": NUMBER, "E2": NUMBER, "nu12": NUMBER, "G12": NUMBER, "thickness": NUMBER,
         "angle": NUMBER, "density": NUMBER}
@@ -159,6 +213,23 @@ SCHEMAS: dict[str, dict[str, str]] = {
     "link.payloads": _MASS,
     "link.sensor": {"position": NUMBER, "mass": NUMBER},
     "laminate": {"angles": NUMBERS, "ply": TABLE, "plies": TABLES, "stiffness": TEXT},
+    "frame": {"name": TEXT, "nodes": TABLE, "sections": TABLES, "members": TABLES,
+              "supports": TABLES, "masses": TABLES, "joints": TABLES, "sensor": TABLE,
+              "outputs": TABLES, "damping": TABLE},
+    "frame.sections": {"name": TEXT, "youngs_modulus": NUMBER, "shear_modulus": NUMBER,
+                       "density": NUMBER, "area": NUMBER, "iy": NUMBER, "iz": NUMBER,
+                       "torsion": NUMBER, "polar": NUMBER, "shape": TEXT,
+                       "dimensions": NUMBERS},
+    "frame.members": {"from": TEXT, "to": TEXT, "section": TEXT, "elements": NUMBER,
+                      "element_size": NUMBER, "orientation": NUMBERS},
+    "frame.supports": {"node": TEXT, "dofs": TEXTS},
+    "frame.masses": {"node": TEXT, "mass": NUMBER, "inertia": NUMBERS},
+    "frame.joints": {"base": TEXT, "moving": TEXT, "axis": NUMBERS, "stiffness": NUMBER_OR_TEXT},
+    "frame.sensor": {"node": TEXT, "direction": NUMBERS, "turns_with": TEXT},
+    "frame.outputs": {"name": TEXT, "node": TEXT, "direction": NUMBERS, "kind": TEXT,
+                      "turns_with": TEXT},
+    "frame.damping": {"mass": NUMBER, "stiffness": NUMBER, "ratios": NUMBERS,
+                      "frequencies": NUMBERS},
     "laminate.ply": _PLY,
     "laminate.plies": _PLY,
 }
@@ -170,8 +241,16 @@ _REQUIRED = {
     "link": ("length", "width", "elements"),
     "laminate.ply": ("E1", "E2", "nu12", "G12", "thickness"),
     "laminate.plies": ("E1", "E2", "nu12", "G12", "thickness"),
+    "frame": ("nodes", "sections", "members"),
+    "frame.sections": ("name", "youngs_modulus", "shear_modulus", "density"),
+    "frame.members": ("from", "to", "section"),
+    "frame.supports": ("node",),
+    "frame.masses": ("node",),
+    "frame.joints": ("base", "moving", "axis"),
+    "frame.sensor": ("node", "direction"),
+    "frame.outputs": ("name", "node", "direction"),
 }
-_SYSTEM_TABLES = ("chain", "beam", "link")
+_SYSTEM_TABLES = ("chain", "beam", "link", "frame")
 
 
 def _is_number(value) -> bool:
@@ -191,6 +270,9 @@ def _kind_ok(kind: str, value) -> bool:
         return isinstance(value, dict)
     if kind == TABLES:
         return isinstance(value, list) and all(isinstance(v, dict) for v in value)
+    if kind == TEXTS:
+        return isinstance(value, str) or (isinstance(value, list)
+                                          and all(isinstance(v, str) for v in value))
     return _is_number(value) or isinstance(value, str)  # NUMBER_OR_TEXT
 
 
@@ -302,19 +384,20 @@ def parse_document(text: str, source: str = "<string>") -> dict[str, Any]:
         raise ResvibError(f"{source}: malformed TOML ({exc})") from None
 
 
-def parse_system(text: str, source: str = "<string>") -> Chain | Beam | Link:
+def parse_system(text: str, source: str = "<string>") -> Chain | Beam | Link | Frame3D:
     """Build the system described by TOML ``text`` (``source`` names it in errors).
 
     Parameters
     ----------
     text : str
-        TOML text with exactly one ``[chain]``, ``[beam]`` or ``[link]`` table (SI units).
+        TOML text with exactly one ``[chain]``, ``[beam]``, ``[link]`` or ``[frame]`` table
+        (SI units).
     source : str
         Names the document in errors; its stem is a chain's default name.
 
     Returns
     -------
-    Chain, Beam or Link
+    Chain, Beam, Link or Frame3D
 
     Raises
     ------
@@ -324,18 +407,18 @@ def parse_system(text: str, source: str = "<string>") -> Chain | Beam | Link:
     data = parse_document(text, source)
     for key in data:
         if key not in _SYSTEM_TABLES:
-            raise ResvibError(
-                f"{source}: unknown table or key {key!r} (allowed: [chain], [beam], [link])"
-            )
+            raise ResvibError(f"{source}: unknown table or key {key!r} (allowed: [chain], "
+                              "[beam], [link], [frame])")
     if len(data) != 1:
-        raise ResvibError(
-            f"{source}: must hold exactly one system table: [chain], [beam] or [link]"
-        )
+        raise ResvibError(f"{source}: must hold exactly one system table: [chain], [beam], "
+                          "[link] or [frame]")
     kind, table = next(iter(data.items()))
     if kind == "beam":
         return _beam(table, source)
     if kind == "link":
         return link_from_table(table, source)
+    if kind == "frame":
+        return frame_from_table(table, source)
     check_table(table, "chain", source)
     try:
         return Chain(table["masses"], table["dampers"], table["springs"],
@@ -483,9 +566,7 @@ def link_from_table(table: Mapping, source: str = "<string>") -> Link:
     try:
         stiffness = table.get("joint_stiffness", math.inf)
         if isinstance(stiffness, str):
-            if stiffness.strip().lower() not in ("inf", "infinity", "rigid"):
-                raise ResvibError(f"joint_stiffness = {stiffness!r}: must be a number or 'inf'")
-            stiffness = math.inf
+            stiffness = _stiffness(stiffness, "joint_stiffness")
         options = dict(
             elements=table["elements"], joint_stiffness=stiffness,
             payloads=tuple(payloads), sensor_position=sensor.get("position"),
@@ -517,7 +598,135 @@ def link_from_table(table: Mapping, source: str = "<string>") -> Link:
             from None
 
 
-def load_system(model: str | Path) -> Chain | Beam | Link:
+_SHAPES = {"tube": ("outer and inner radius", 2), "rectangle": ("width and height", 2),
+           "box": ("width, height and wall", 3)}
+_SECTION_VALUES = ("area", "iy", "iz", "torsion")
+
+
+def _section(table: Mapping, where: str, source: str) -> Section3D:
+    material = (table["name"], table["youngs_modulus"], table["shear_modulus"],
+                table["density"])
+    if "shape" in table:
+        shape = table["shape"]
+        given = [key for key in (*_SECTION_VALUES, "polar") if key in table]
+        if shape not in _SHAPES:
+            raise ResvibError(f"[{where}] shape = {shape!r}: must be one of "
+                              f"{', '.join(_SHAPES)}")
+        if given or "dimensions" not in table:
+            raise ResvibError(f"[{where}] shape = {shape!r}: give dimensions (m) and none of "
+                              f"{', '.join(given) or 'area, iy, iz, torsion'}")
+        what, count = _SHAPES[shape]
+        dims = table["dimensions"]
+        if len(dims) != count:
+            raise ResvibError(f"[{where}] dimensions = {dims!r}: a {shape} needs {count} "
+                              f"numbers ({what}, m)")
+        return getattr(Section3D, shape)(*material, *dims)
+    missing = [key for key in _SECTION_VALUES if key not in table]
+    if missing or "dimensions" in table:
+        raise ResvibError(f"[{where}] needs area, iy, iz and torsion (missing: "
+                          f"{', '.join(missing) or 'none'}), or shape and dimensions")
+    return Section3D(*material, *(table[key] for key in _SECTION_VALUES),
+                     table.get("polar"))
+
+
+def frame_from_table(table: Mapping, source: str = "<string>",
+                     element_size: float | None = None) -> Frame3D:
+    """Build a :class:`~resvib.systems.frame3d.Frame3D` from a ``[frame]`` table.
+
+    Parameters
+    ----------
+    table : mapping
+        The parsed ``[frame]`` table (see the module notes for its keys; SI units).
+    source : str
+        File name for error messages.
+    element_size : float, optional
+        Mesh every member with elements of at most this length (m) instead of the file's
+        ``elements``/``element_size`` (a mesh study).
+
+    Returns
+    -------
+    Frame3D
+        Its sensor, if any, is the output ``sensor``.
+    """
+    check_table(table, "frame", source)
+    where = "frame"
+    try:
+        frame = Frame3D(str(table.get("name", Path(source).stem)))
+        for name, xyz in table["nodes"].items():
+            where = f"frame.nodes.{name}"
+            if not _kind_ok(NUMBERS, xyz):
+                raise ResvibError(f"= {xyz!r}: must be [x, y, z] in m")
+            frame.add_node(name, xyz)
+        sections = {}
+        for i, item in enumerate(_tables(table, "sections", "frame.sections", source)):
+            where = f"frame.sections #{i + 1}"
+            if item["name"] in sections:
+                raise ResvibError(f"name = {item['name']!r}: used by two sections")
+            sections[item["name"]] = _section(item, where, source)
+        for i, item in enumerate(_tables(table, "members", "frame.members", source)):
+            where = f"frame.members #{i + 1}"
+            if item["section"] not in sections:
+                raise ResvibError(f"section = {item['section']!r}: no such section (the file "
+                                  f"has {', '.join(sections) or 'none'})")
+            mesh = {"element_size": element_size} if element_size is not None else {
+                key: item[key] for key in ("elements", "element_size") if key in item}
+            if "elements" in mesh and mesh["elements"] != int(mesh["elements"]):
+                raise ResvibError(f"elements = {mesh['elements']!r}: must be a whole number")
+            frame.add_member(item["from"], item["to"], sections[item["section"]],
+                             **{k: int(v) if k == "elements" else v for k, v in mesh.items()},
+                             orientation=item.get("orientation"))
+        for i, item in enumerate(_tables(table, "supports", "frame.supports", source)):
+            where = f"frame.supports #{i + 1}"
+            frame.add_support(item["node"], item.get("dofs", "all"))
+        for i, item in enumerate(_tables(table, "masses", "frame.masses", source)):
+            where = f"frame.masses #{i + 1}"
+            frame.add_mass(item["node"], item.get("mass", 0.0), item.get("inertia", (0, 0, 0)))
+        for i, item in enumerate(_tables(table, "joints", "frame.joints", source)):
+            where = f"frame.joints #{i + 1}"
+            frame.add_joint(item["base"], item["moving"], item["axis"],
+                            _stiffness(item.get("stiffness", math.inf)))
+        if "sensor" in table:
+            where = "frame.sensor"
+            sensor = check_table(table["sensor"], "frame.sensor", source)
+            frame.add_output("sensor", sensor["node"], sensor["direction"],
+                             turns_with=sensor.get("turns_with"))
+        for i, item in enumerate(_tables(table, "outputs", "frame.outputs", source)):
+            where = f"frame.outputs #{i + 1}"
+            if item["name"] == "sensor" and "sensor" in table:
+                raise ResvibError("name = 'sensor': is the [frame.sensor] output")
+            frame.add_output(item["name"], item["node"], item["direction"],
+                             item.get("kind", "translation"), item.get("turns_with"))
+        if "damping" in table:
+            where = "frame.damping"
+            damping = check_table(table["damping"], "frame.damping", source)
+            rayleigh = ("mass" in damping or "stiffness" in damping,
+                        "ratios" in damping or "frequencies" in damping)
+            if all(rayleigh):
+                raise ResvibError("give mass/stiffness (eta, beta) or ratios/frequencies, "
+                                  "not both")
+            if rayleigh[1]:
+                frame.set_damping_ratios(damping.get("ratios", ()),
+                                         damping.get("frequencies", ()))
+            else:
+                frame.set_rayleigh(damping.get("mass", 0.0), damping.get("stiffness", 0.0))
+        frame.joint_order()  # the mechanism's topology is checked here, not at first use
+        return frame
+    except ResvibError as exc:
+        text = str(exc)
+        raise ResvibError(text if text.startswith(source) else f"{source}: [{where}] {text}") \
+            from None
+
+
+def _stiffness(value, key: str = "stiffness") -> float:
+    """A joint stiffness: a number (N m/rad) or "inf" (welded)."""
+    if isinstance(value, str):
+        if value.strip().lower() not in ("inf", "infinity", "rigid"):
+            raise ResvibError(f"{key} = {value!r}: must be a number (N m/rad) or 'inf'")
+        return math.inf
+    return value
+
+
+def load_system(model: str | Path) -> Chain | Beam | Link | Frame3D:
     """Load a model file or built-in model name and build its system.
 
     Parameters
@@ -527,7 +736,7 @@ def load_system(model: str | Path) -> Chain | Beam | Link:
 
     Returns
     -------
-    Chain, Beam or Link
+    Chain, Beam, Link or Frame3D
     """
     label, text = resolve_model(model)
     return parse_system(text, label)

@@ -208,25 +208,77 @@ class MotionSetup:
     ----------
     model : LinearModel
         The model a move is computed on (e.g. a link's lowest bending modes).
-    input : str
-        The driven input (a base displacement in m, a joint angle in rad).
+    input : str or tuple of str
+        The driven input (a base displacement in m, a joint angle in rad), or the inputs
+        driven together by one profile timing (a robot's joint angles), each with its own
+        travel.
     output : str
         The judged output.
     half_periods : ndarray
         t_jh of the notation's ``k t<j>h`` entries, s, in mode order.
     rotational : bool
         The travel is an angle (rad; degrees only at the edges), not a distance (m).
-    output_acceleration_gain : float
+    output_acceleration_gain : float or tuple of float
         The judged output's absolute acceleration adds this times the input's
-        acceleration (a sensor at radius x_s on a rotating link: x_s theta''), m/rad.
+        acceleration (a sensor at radius x_s on a rotating link: x_s theta''), m/rad;
+        one gain per input where there are several.
     """
 
     model: LinearModel
-    input: str
+    input: str | tuple[str, ...]
     output: str
     half_periods: np.ndarray
     rotational: bool = False
-    output_acceleration_gain: float = 0.0
+    output_acceleration_gain: float | tuple[float, ...] = 0.0
+
+    def __post_init__(self) -> None:
+        gains = np.atleast_1d(np.asarray(self.output_acceleration_gain, dtype=float))
+        if gains.size not in (1, len(self.inputs)) or (gains.size == 1 and len(self.inputs) > 1
+                                                       and gains[0] != 0.0):
+            raise ResvibError(f"output_acceleration_gain = {self.output_acceleration_gain!r}: "
+                              f"give one gain per input ({len(self.inputs)})")
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """The driven inputs (one name for a single-input move)."""
+        return (self.input,) if isinstance(self.input, str) else tuple(self.input)
+
+    @property
+    def gains(self) -> tuple[float, ...]:
+        """``output_acceleration_gain`` per input (m/rad, or output units per input unit)."""
+        gains = np.atleast_1d(np.asarray(self.output_acceleration_gain, dtype=float))
+        if gains.size == 1:
+            gains = np.full(len(self.inputs), gains[0])
+        return tuple(float(g) for g in gains)
+
+    def weights(self, travel) -> dict[str, float]:
+        """The travel of every driven input, checked: {input: d} (m or rad).
+
+        Parameters
+        ----------
+        travel : float or sequence of float
+            One travel per input (a single number for a single input), m or rad.
+
+        Returns
+        -------
+        dict of str to float
+            m or rad.
+
+        Raises
+        ------
+        ResvibError
+            If the count differs from the inputs' or a travel is not finite.
+        """
+        try:
+            values = np.atleast_1d(np.asarray(travel, dtype=float)).ravel()
+        except (TypeError, ValueError):
+            raise ResvibError(f"travel = {travel!r}: must be a number or one number per "
+                              f"driven input ({', '.join(self.inputs)})") from None
+        if values.size != len(self.inputs):
+            raise ResvibError(f"travel = {travel!r}: expected {len(self.inputs)} value(s), one "
+                              f"per driven input ({', '.join(self.inputs)})")
+        return {name: check_finite(f"travel[{name}]" if values.size > 1 else "travel", v)
+                for name, v in zip(self.inputs, values.tolist(), strict=True)}
 
     @property
     def timing_frequency_hz(self) -> float:

@@ -25,6 +25,7 @@ then falls back to the augmented matrix exponential.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from math import factorial
 
 import numpy as np
@@ -184,15 +185,23 @@ class ModalSolver:
     Parameters
     ----------
     model : LinearModel
-    input : str, optional
-        The driven input (default: the first); other inputs are zero.
+    input : str or mapping of str to float, optional
+        The driven input (default: the first); other inputs are zero. A mapping
+        {input: weight} drives several inputs by one signal, input j by weight_j times
+        it (a robot's joints moved with one profile timing and their own travels).
     """
 
-    def __init__(self, model: LinearModel, input: str | None = None) -> None:
+    def __init__(self, model: LinearModel, input: str | Mapping[str, float] | None = None
+                 ) -> None:
         self.model = model
-        j = 0 if input is None else model.input_index(input)
         if model.n_inputs == 0:
             raise ResvibError("the model has no inputs to drive")
+        mix = np.zeros(model.n_inputs)
+        if isinstance(input, Mapping):
+            for name, weight in input.items():
+                mix[model.input_index(name)] += float(weight)
+        else:
+            mix[0 if input is None else model.input_index(input)] = 1.0
         n = model.n_dof
         a = model.state_matrix()
         lam, vec = modal_decomposition(a)
@@ -207,7 +216,7 @@ class ModalSolver:
         # b(t) = G [w, w', w''] on the state; g[:, k] is the column of w^(k)
         g = np.zeros((2 * n, 3))
         for k, matrix in enumerate((model.B0, model.B1, model.B2)):
-            g[n:, k] = np.linalg.solve(model.M, matrix[:, j])
+            g[n:, k] = np.linalg.solve(model.M, matrix @ mix)
         self.g = g
         self.modal_g = self.vec_inv @ g  # (2n, 3)
 

@@ -60,6 +60,8 @@ from scipy.sparse.csgraph import breadth_first_order
 
 from ..errors import ResvibError, check_count, check_finite, check_nonnegative, check_positive
 from ..generated import beam as generated
+from ..model import LinearModel
+from ..motion import MotionSetup
 from .frame import member_stations, rayleigh_coefficients
 
 __all__ = ["DOFS3D", "Section3D", "Member3D", "Joint3D", "Frame3D", "Frame3DMatrices",
@@ -151,6 +153,96 @@ class Section3D:
     def mass_per_length(self) -> float:
         """rho A, kg/m."""
         return self.density * self.area
+
+    @classmethod
+    def tube(cls, name: str, youngs_modulus: float, shear_modulus: float, density: float,
+             outer_radius: float, inner_radius: float) -> Section3D:
+        """A circular tube: A = pi (R^2 - r^2), I = pi (R^4 - r^4)/4, J = Ip = 2 I.
+
+        Parameters
+        ----------
+        name : str
+        youngs_modulus, shear_modulus : float
+            Pa.
+        density : float
+            kg/m^3.
+        outer_radius, inner_radius : float
+            R > r >= 0, m.
+
+        Returns
+        -------
+        Section3D
+        """
+        big = check_positive("outer_radius", outer_radius)
+        small = check_nonnegative("inner_radius", inner_radius)
+        if not small < big:
+            raise ResvibError(f"inner_radius = {inner_radius!r}: must be below outer_radius "
+                              f"= {outer_radius!r} m")
+        i = math.pi * (big**4 - small**4) / 4.0
+        return cls(name, youngs_modulus, shear_modulus, density,
+                   math.pi * (big**2 - small**2), i, i, 2.0 * i, 2.0 * i)
+
+    @classmethod
+    def rectangle(cls, name: str, youngs_modulus: float, shear_modulus: float,
+                  density: float, width: float, height: float) -> Section3D:
+        """A solid rectangle, ``width`` along the local y axis, ``height`` along z.
+
+        iy = width height^3/12, iz = height width^3/12; the torsion constant is Roark's
+        J = a b^3 (1/3 - 0.21 (b/a)(1 - b^4/(12 a^4))) with a >= b the sides (within 0.5 %).
+
+        Parameters
+        ----------
+        name : str
+        youngs_modulus, shear_modulus : float
+            Pa.
+        density : float
+            kg/m^3.
+        width, height : float
+            m.
+
+        Returns
+        -------
+        Section3D
+        """
+        b = check_positive("width", width)
+        h = check_positive("height", height)
+        long, short = max(b, h), min(b, h)
+        torsion = long * short**3 * (1.0 / 3.0 - 0.21 * short / long
+                                     * (1.0 - short**4 / (12.0 * long**4)))
+        return cls(name, youngs_modulus, shear_modulus, density, b * h, b * h**3 / 12.0,
+                   h * b**3 / 12.0, torsion)
+
+    @classmethod
+    def box(cls, name: str, youngs_modulus: float, shear_modulus: float, density: float,
+            width: float, height: float, wall: float) -> Section3D:
+        """A rectangular tube of outer ``width`` (local y) x ``height`` (local z), ``wall``.
+
+        A and I are exact (outer minus inner rectangle); J is Bredt's thin-walled
+        2 t (b - t)^2 (h - t)^2/(b + h - 2 t).
+
+        Parameters
+        ----------
+        name : str
+        youngs_modulus, shear_modulus : float
+            Pa.
+        density : float
+            kg/m^3.
+        width, height, wall : float
+            m, with 2 wall < width and height.
+
+        Returns
+        -------
+        Section3D
+        """
+        b, h = check_positive("width", width), check_positive("height", height)
+        t = check_positive("wall", wall)
+        if not 2.0 * t < min(b, h):
+            raise ResvibError(f"wall = {wall!r}: must be below half the smaller side "
+                              f"({min(b, h) / 2:.6g} m)")
+        bi, hi = b - 2.0 * t, h - 2.0 * t
+        torsion = 2.0 * t * (b - t) ** 2 * (h - t) ** 2 / (b + h - 2.0 * t)
+        return cls(name, youngs_modulus, shear_modulus, density, b * h - bi * hi,
+                   (b * h**3 - bi * hi**3) / 12.0, (h * b**3 - hi * bi**3) / 12.0, torsion)
 
 
 @dataclass(frozen=True)
@@ -280,8 +372,10 @@ class Frame3D:
         self._supports: dict[int, set[int]] = {}
         self._masses: dict[int, list] = {}  # node -> [mass, 3x3 inertia tensor]
         self._joints: list[list] = []  # [base, moving, axis, stiffness]
-        self._outputs: dict[str, list[tuple[int, np.ndarray, int]]] = {}
+        self._outputs: dict[str, list[tuple[int, np.ndarray, int, int]]] = {}  # node, d, kind,
+        # the node whose rotation the direction follows
         self.rayleigh: tuple[float, float] = (0.0, 0.0)
+        self._models: dict[tuple[float, ...], LinearModel] = {}  # by pose; cleared on change
 
     # ------------------------------------------------------------------ description
     @property
@@ -314,7 +408,7 @@ class Frame3D:
         The directions are dimensionless unit vectors; the outputs are in m (translation)
         or rad (rotation).
         """
-        return {name: [(self._names[i], d.copy(), _KINDS[k]) for i, d, k in items]
+        return {name: [(self._names[i], d.copy(), _KINDS[k]) for i, d, k, _ in items]
                 for name, items in self._outputs.items()}
 
     def _node(self, node, label: str = "node") -> int:
@@ -334,6 +428,7 @@ class Frame3D:
         xyz : (float, float, float)
             Position, m.
         """
+        self._models.clear()
         name = str(name)
         if not name or name in self._index:
             raise ResvibError(f"node = {name!r}: names must be non-empty and unique")
@@ -367,6 +462,7 @@ class Frame3D:
         list of str
             The member's nodes start to end; interior nodes are named ``"{start}-{end}#k"``.
         """
+        self._models.clear()
         a, b = self._node(start, "start"), self._node(end, "end")
         if not isinstance(section, Section3D):
             raise ResvibError(f"section = {section!r}: must be a Section3D")
@@ -413,6 +509,7 @@ class Frame3D:
         dofs : str or iterable of str
             ``"all"`` or names of :data:`DOFS3D`.
         """
+        self._models.clear()
         i = self._node(node)
         names = DOFS3D if dofs == "all" else ((dofs,) if isinstance(dofs, str) else tuple(dofs))
         for d in names:
@@ -435,6 +532,7 @@ class Frame3D:
         inertia : (float, float, float) or array_like, shape (3, 3)
             kg m^2.
         """
+        self._models.clear()
         i = self._node(node)
         m = check_nonnegative("mass", mass)
         tensor = np.asarray(inertia, dtype=float)
@@ -469,6 +567,7 @@ class Frame3D:
         int
             The joint's index j.
         """
+        self._models.clear()
         b, m = self._node(base, "base"), self._node(moving, "moving")
         pb, pm = np.array(self._xyz[b]), np.array(self._xyz[m])
         if b == m or np.linalg.norm(pb - pm) > 1e-9 * max(1.0, np.abs(pb).max()):
@@ -489,12 +588,12 @@ class Frame3D:
         return len(self._joints) - 1
 
     def add_output(self, name: str, node: str, direction: Sequence[float],
-                   kind: str = "translation") -> None:
+                   kind: str = "translation", turns_with: str | None = None) -> None:
         """Output ``name``: the ``direction`` component (m or rad) of ``node``'s displacement.
 
         ``direction`` is given at the zero pose in global axes, is fixed to the node's
-        member and turns with it under poses; ``kind`` is "translation" or "rotation".
-        Repeating a name adds the terms.
+        member (or to ``turns_with``'s) and turns with it under poses; ``kind`` is
+        "translation" or "rotation". Repeating a name adds the terms.
 
         Parameters
         ----------
@@ -506,11 +605,16 @@ class Frame3D:
             Direction in global axes, dimensionless (normalised).
         kind : {"translation", "rotation"}
             Which displacement.
+        turns_with : str, optional
+            The node whose member the direction is fixed to (default ``node``): e.g. the
+            thesis robot's a_R, normal to member BC, measured on member D1D2D5.
         """
+        self._models.clear()
         i = self._node(node)
+        frame = i if turns_with is None else self._node(turns_with, "turns_with")
         if kind not in _KINDS:
             raise ResvibError(f"kind = {kind!r}: must be 'translation' or 'rotation'")
-        entry = (i, _vector("direction", direction, unit=True), _KINDS.index(kind))
+        entry = (i, _vector("direction", direction, unit=True), _KINDS.index(kind), frame)
         self._outputs.setdefault(str(name), []).append(entry)
 
     def set_rayleigh(self, a: float, b: float) -> None:
@@ -523,6 +627,7 @@ class Frame3D:
         b : float
             s.
         """
+        self._models.clear()
         self.rayleigh = (check_nonnegative("a", a), check_nonnegative("b", b))
 
     def set_damping_ratios(self, damping_ratios: Sequence[float],
@@ -646,17 +751,141 @@ class Frame3D:
                     pj = xyz[self._joints[j][0]]
                     t, r = r @ (pj - rj @ pj) + t, r @ rj
             rot[inverse.ravel() == g], shift[inverse.ravel() == g] = r, t
-        new = Frame3D(self.name)
-        new._names, new._index = list(self._names), dict(self._index)
+        new = self._copy(f"{self.name} at "
+                         f"({', '.join(f'{np.degrees(v):.6g}' for v in theta)}) deg")
         new._xyz = [tuple(p) for p in (np.einsum("nij,nj->ni", rot, xyz) + shift).tolist()]
         new._members = [[s, e, sec, nodes, rot[s] @ y] for s, e, sec, nodes, y in self._members]
-        new._supports = {i: set(d) for i, d in self._supports.items()}
         new._masses = {i: [m, rot[i] @ t @ rot[i].T] for i, (m, t) in self._masses.items()}
         new._joints = [[b, m, rot[b] @ a, k] for b, m, a, k in self._joints]
-        new._outputs = {name: [(i, rot[i] @ d, k) for i, d, k in items]
+        new._outputs = {name: [(i, rot[f] @ d, k, f) for i, d, k, f in items]
                         for name, items in self._outputs.items()}
+        return new
+
+    def _copy(self, name: str | None = None) -> Frame3D:
+        new = Frame3D(self.name if name is None else name)
+        new._names, new._index, new._xyz = list(self._names), dict(self._index), list(self._xyz)
+        new._members = [list(m) for m in self._members]
+        new._supports = {i: set(d) for i, d in self._supports.items()}
+        new._masses = {i: [m, t.copy()] for i, (m, t) in self._masses.items()}
+        new._joints = [list(j) for j in self._joints]
+        new._outputs = {name: list(items) for name, items in self._outputs.items()}
         new.rayleigh = self.rayleigh
         return new
+
+    def with_joint_stiffness(self, factor: float) -> Frame3D:
+        """A copy with every finite joint stiffness K_m multiplied by ``factor``.
+
+        The one-number calibration of the motors' compliance (see
+        :func:`resvib.calibrate.calibrate`); welded and free joints stay as they are.
+
+        Parameters
+        ----------
+        factor : float
+            > 0, dimensionless.
+
+        Returns
+        -------
+        Frame3D
+        """
+        factor = check_positive("factor", factor)
+        new = self._copy()
+        new._joints = [[b, m, a, k * factor if math.isfinite(k) else k]
+                       for b, m, a, k in self._joints]
+        return new
+
+    # ------------------------------------------------------------------ the system
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """``theta1 ... thetaN``: the commanded joint angles (rad), in the order added."""
+        return tuple(f"theta{j + 1}" for j in range(len(self._joints)))
+
+    def linear_model(self, angles: Sequence[float] | None = None) -> LinearModel:
+        """The frame at a pose as a sparse :class:`~resvib.model.LinearModel` (cached).
+
+        Parameters
+        ----------
+        angles : sequence of float, optional
+            Joint angles of the pose, rad (default the zero pose).
+
+        Returns
+        -------
+        LinearModel
+            Sparse M, C, K over the reduced coordinates (the elastic displacements in the
+            frames the joints turn to the pose); inputs ``theta1 ...`` through
+            B2 = -T^T M_full u_j (the inertia load of each commanded joint angle, N or N m
+            per rad/s^2); outputs those of :meth:`add_output` (m or rad).
+        """
+        theta = np.zeros(len(self._joints)) if angles is None else self._angles(angles)
+        key = tuple(float(v) for v in theta)
+        if key not in self._models:
+            parts = self.assemble(theta) if len(self._joints) else self.assemble()
+            self._models[key] = LinearModel(
+                parts.M, parts.C, parts.K, B2=parts.B2, input_names=self.input_names,
+                output_matrix=parts.output_matrix.toarray() if parts.output_names else None,
+                output_names=parts.output_names, coordinate_names=parts.coordinate_names,
+                name=self.name if angles is None else f"{self.name} at "
+                f"({', '.join(f'{np.degrees(v):.4g}' for v in theta)}) deg")
+        return self._models[key]
+
+    def natural_frequencies(self, count: int = 3,
+                            angles: Sequence[float] | None = None) -> np.ndarray:
+        """The ``count`` lowest undamped natural frequencies at a pose, Hz.
+
+        Parameters
+        ----------
+        count : int
+            Number of modes (shift-invert about 0, the model stays sparse).
+        angles : sequence of float, optional
+            The pose, rad.
+
+        Returns
+        -------
+        ndarray
+            Hz, ascending.
+        """
+        return self.linear_model(angles).modes(check_count("count", count)) \
+            .natural_frequencies_hz
+
+    def motion_setup(self, timing_frequency: float | None = None, modes: int = 20,
+                     pose: Sequence[float] | None = None) -> MotionSetup:
+        """How a simultaneous move of every joint drives the frame (for :mod:`resvib.design`).
+
+        The move is computed on the ``modes`` lowest modes of the frame frozen at the
+        *stop* pose ``pose`` (rad), driven by all commanded joint angles with one profile
+        timing, judged at the output ``sensor`` (or the last output) whose absolute
+        acceleration adds the rigid part (r_j . c) theta_j''; t_jh from the undamped
+        frequencies at that pose (or ``timing_frequency`` for f1).
+
+        Parameters
+        ----------
+        timing_frequency : float, optional
+            f1 for t_1h, Hz.
+        modes : int
+            Modes kept.
+        pose : sequence of float, optional
+            The stop pose, rad (default the zero pose).
+
+        Returns
+        -------
+        MotionSetup
+        """
+        model = self.linear_model(pose)
+        if not model.output_names:
+            raise ResvibError(f"{self.name}: add an output (the sensor) to judge the move")
+        output = "sensor" if "sensor" in model.output_names else model.output_names[-1]
+        count = min(check_count("modes", modes), model.n_dof - 1)
+        modal, shapes = model.modal(count)
+        frequencies = np.array(modal.modes().natural_frequencies_hz, dtype=float)
+        if timing_frequency is not None:
+            frequencies[0] = check_positive("timing_frequency", timing_frequency)
+        with np.errstate(divide="ignore"):
+            halves = np.where(frequencies > 0, 0.5 / frequencies, np.inf)
+        parts_rigid = self.assemble(self._angles(pose) if pose is not None else None) \
+            .rigid_rotations if len(self._joints) else np.zeros((model.n_dof, 0))
+        row = model.output_matrix[model.output_index(output)]
+        gains = tuple(float(row @ parts_rigid[:, j]) for j in range(parts_rigid.shape[1]))
+        return MotionSetup(modal, model.input_names, output, halves, rotational=True,
+                           output_acceleration_gain=gains)
 
     # ------------------------------------------------------------------ assembly
     def _reduction(self):
@@ -807,7 +1036,7 @@ class Frame3D:
         b2 = -(tt @ (m_full @ field))
         out_r, out_c, out_v = [], [], []
         for row, items in enumerate(self._outputs.values()):
-            for p, direction, kind in items:
+            for p, direction, kind, _ in items:
                 out_r += [row] * 3
                 out_c += [6 * p + 3 * kind + i for i in range(3)]
                 out_v += direction.tolist()
