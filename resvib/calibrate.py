@@ -103,7 +103,8 @@ def calibrate(build, initial: float, target_hz: float, mode: int = 1,
 
     def frequency(log_value: float) -> float:
         count[0] += 1
-        modes = build(float(np.exp(log_value))).modes()
+        model = build(float(np.exp(log_value)))
+        modes = model.modes(mode) if model.is_sparse else model.modes()
         if mode > modes.natural_frequencies_hz.size:
             raise ResvibError(f"mode = {mode}: the model has {modes.natural_frequencies_hz.size}")
         return float(modes.natural_frequencies_hz[mode - 1]) - target_hz

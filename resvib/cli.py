@@ -3,12 +3,17 @@
 Every command takes ``--help``. Bad input prints one line ``resvib: error: ...``
 on stderr and exits with status 2, without a traceback and without writing
 partial output.
+
+This module is long because every command's options, help texts and JSON are declared
+here, at the edge, where degrees become radians once.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import re
 import sys
 from collections.abc import Sequence
 
@@ -20,10 +25,22 @@ __all__ = ["main"]
 
 
 class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose usage errors are one line and a ResvibError."""
+    """An ArgumentParser whose usage errors are one line and a ResvibError.
+
+    A value that starts with a minus sign and is a number, a comma list of numbers or a
+    range (``-1e-3``, ``-30,0,0``, ``-0.3:0.3:61``) is a value, not an option.
+    """
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE
 
     def error(self, message: str):  # noqa: D401 - argparse API
         raise ResvibError(f"{self.prog}: {message}")
+
+
+_NUMBER = r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
+_NEGATIVE = re.compile(rf"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?([,:]{_NUMBER})*$")
 
 
 def _print_json(data) -> None:
@@ -41,16 +58,58 @@ def _finite_list(values) -> list:
 
 
 # ------------------------------------------------------------------ commands
+def _is_frame(system) -> bool:
+    from .systems.frame3d import Frame3D
+
+    return isinstance(system, Frame3D)
+
+
+def _degrees(text: str, option: str) -> list[float]:
+    """A comma list of angles in degrees as given (``60,30,50``)."""
+    try:
+        return [float(v) for v in str(text).split(",")]
+    except ValueError:
+        raise ResvibError(f"{option} = {text!r}: must be angles in degrees, "
+                          "e.g. 60,30,50") from None
+
+
+def _angles(text: str | None, option: str, system) -> np.ndarray | None:
+    """Joint angles given in degrees at the edge (``60,30,50``), in rad; one per joint."""
+    if text is None:
+        return None
+    if not _is_frame(system):
+        raise ResvibError(f"{option}: only for [frame] models (joint angles); "
+                          f"{system.name!r} has no joints to pose")
+    values = _degrees(text, option)
+    if len(values) != len(system.joints):
+        raise ResvibError(f"{option} = {text!r}: expected {len(system.joints)} angles "
+                          f"(degrees, one per joint), got {len(values)}")
+    for value in values:
+        if not math.isfinite(value) or abs(value) > 1e6:
+            raise ResvibError(f"{option} = {text!r}: angles must be finite degrees")
+    return np.radians(values)
+
+
 def _cmd_modes(args) -> int:
     from .io import load_system
 
     system = load_system(args.model)
-    modes = system.linear_model().modes()
+    pose = _angles(args.pose, "--pose", system)
+    if _is_frame(system):
+        model = system.linear_model(pose)
+        modes = model.modes(min(args.count or 10, model.n_dof - 1))
+    else:
+        if args.count is not None:
+            raise ResvibError("--count: only for [frame] models (the others list every mode)")
+        model = system.linear_model()
+        modes = model.modes()
     if args.json:
         data = {key: _finite_list(values) for key, values in modes.to_dict().items()}
+        if pose is not None:
+            data = {"model": args.model, "pose_deg": _degrees(args.pose, "--pose")} | data
         _print_json(data)
         return 0
-    print(f"Modes of {system.name} ({system.linear_model().n_dof} DOF)")
+    print(f"Modes of {model.name} ({model.n_dof} DOF)")
     print(modes)
     return 0
 
@@ -103,29 +162,52 @@ def _gains(text: str):
         raise ResvibError(f"--pid = {text!r}: must be three numbers KP,KI,KD") from None
 
 
-def _travel(system, args) -> float:
-    """The move's travel in SI: --distance (m) for chains, --angle (degrees) for links."""
-    import math
-
+def _travel(system, args):
+    """(system to move, travel in SI): --distance (m) for chains, --angle (degrees) for
+    links, --from/--to (degrees) for frames, moved on the frame frozen at the stop pose."""
     from .design import motion_setup
 
+    if _is_frame(system):
+        for option in ("angle", "distance"):
+            if getattr(args, option) is not None:
+                raise ResvibError(f"--{option}: a [frame] model moves by --from and --to "
+                                  "(joint angles, degrees)")
+        stop = _angles(args.to, "--to", system)
+        if stop is None:
+            raise ResvibError(f"MODEL = {args.model!r} is a frame: give --to (and --from, "
+                              "default all 0) as joint angles in degrees")
+        start = _angles(args.start, "--from", system)
+        start = np.zeros_like(stop) if start is None else start
+        return system.posed(stop), stop - start
+    for option, name in (("start", "--from"), ("to", "--to")):
+        if getattr(args, option) is not None:
+            raise ResvibError(f"{name}: only for [frame] models (joint angles)")
     if motion_setup(system).rotational:
         if args.angle is None:
             raise ResvibError(f"MODEL = {args.model!r} is a rotating link: give --angle DEG")
-        return math.radians(args.angle)
+        return system, math.radians(args.angle)
     if args.distance is None:
         raise ResvibError("--distance: required for this model (travel d0, m)")
     if args.timing_frequency is not None:
         raise ResvibError("--timing-frequency: only for rotating links")
-    return args.distance
+    return system, args.distance
+
+
+def _frame_echo(args, result) -> dict:
+    """The inputs a frame move's JSON echoes: the poses (deg)."""
+    if args.to is None:
+        return {}
+    start = [0.0] * len(result.travels) if args.start is None else \
+        _degrees(args.start, "--from")
+    return {"model": args.model, "from_deg": start, "to_deg": _degrees(args.to, "--to"),
+            "pose_model": "frozen"}
 
 
 def _cmd_move(args) -> int:
     from .design import move
     from .io import load_system
 
-    system = load_system(args.model)
-    travel = _travel(system, args)
+    system, travel = _travel(load_system(args.model), args)
     options = {"gamma": args.gamma} if args.method == "newmark" and args.gamma else {}
     if not args.residual > 0:
         raise ResvibError(f"--residual = {args.residual}: must be positive")
@@ -139,7 +221,7 @@ def _cmd_move(args) -> int:
         axes = result.plot()
         save(axes[0].figure, args.plot)
     if args.json:
-        _print_json(result.to_dict())
+        _print_json(_frame_echo(args, result) | result.to_dict())
         return 0
     print(result)
     return 0
@@ -150,8 +232,7 @@ def _cmd_sweep(args) -> int:
     from .io import load_system, write_csv
     from .notation import parse_range
 
-    system = load_system(args.model)
-    travel = _travel(system, args)
+    system, travel = _travel(load_system(args.model), args)
     parameter, values = parse_range(args.vary)
     result = sweep(system, travel, args.profile, parameter, values, args.residual,
                    args.output, timing_frequency=args.timing_frequency)
@@ -165,6 +246,43 @@ def _cmd_sweep(args) -> int:
     if args.json:
         _print_json(result.to_dict())
         return 0
+    print(result)
+    return 0
+
+
+def _cmd_map(args) -> int:
+    from .design import frequency_map
+    from .io import load_system, write_csv
+    from .notation import parse_grid
+
+    system = load_system(args.model)
+    if not _is_frame(system):
+        raise ResvibError(f"MODEL = {args.model!r}: map needs a [frame] model (joint angles)")
+    pose = _angles(args.pose, "--pose", system)
+    pose = np.zeros(len(system.joints)) if pose is None else pose
+    joints = {}
+    for text in args.joint:
+        name, _, grid = text.partition("=")
+        try:
+            j = int(name) - 1
+        except ValueError:
+            raise ResvibError(f"--joint = {text!r}: must look like J=START:STOP:N "
+                              "(J the 1-based joint, angles in degrees)") from None
+        if not 0 <= j < len(system.joints) or j in joints:
+            raise ResvibError(f"--joint = {text!r}: joint {j + 1} is not one of "
+                              f"1..{len(system.joints)} given once")
+        joints[j] = np.radians(parse_grid(grid, "--joint", "J=START:STOP:N", shown=text))
+    result = frequency_map(system, pose, joints, args.count)
+    if args.csv:
+        write_csv(args.csv, *result.rows())
+    if args.plot:
+        from .plot import save
+
+        save(result.plot().figure, args.plot)
+    if args.json:
+        _print_json(result.to_dict())
+        return 0
+    print(f"Natural frequencies of {system.name} over poses (Hz)")
     print(result)
     return 0
 
@@ -356,6 +474,10 @@ def build_parser() -> argparse.ArgumentParser:
                            description="Undamped and damped modal analysis of a model.")
     modes.add_argument("model", metavar="MODEL", help="model TOML file or built-in name "
                        "(thesis-chain)")
+    modes.add_argument("--pose", metavar="DEG,...", help="joint angles, degrees ([frame] "
+                       "models; default all 0)")
+    modes.add_argument("--count", type=int, default=None,
+                       help="number of modes ([frame] models; default 10)")
     modes.add_argument("--json", action="store_true", help="print JSON")
     modes.set_defaults(run=_cmd_modes)
 
@@ -377,6 +499,11 @@ def build_parser() -> argparse.ArgumentParser:
     move.add_argument("model", metavar="MODEL")
     move.add_argument("--distance", type=float, help="travel d0, m (chains)")
     move.add_argument("--angle", type=float, help="joint rotation, degrees (links)")
+    move.add_argument("--from", dest="start", metavar="DEG,...",
+                      help="start pose, joint angles in degrees ([frame] models; default 0)")
+    move.add_argument("--to", metavar="DEG,...",
+                      help="stop pose, degrees ([frame] models; the move is computed on the "
+                      "frame frozen there, t1h from its f1)")
     move.add_argument("--timing-frequency", type=float, metavar="F",
                       help="frequency (Hz) whose half period times t1h (links; default "
                       "the model's f1)")
@@ -397,6 +524,9 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("model", metavar="MODEL")
     swp.add_argument("--distance", type=float, help="travel d0, m (chains)")
     swp.add_argument("--angle", type=float, help="joint rotation, degrees (links)")
+    swp.add_argument("--from", dest="start", metavar="DEG,...",
+                     help="start pose, degrees ([frame] models)")
+    swp.add_argument("--to", metavar="DEG,...", help="stop pose, degrees ([frame] models)")
     swp.add_argument("--timing-frequency", type=float, metavar="F",
                      help="frequency (Hz) whose half period times t1h (links)")
     swp.add_argument("--profile", required=True, help='e.g. "[*,0,T,2]" (T is varied)')
@@ -407,6 +537,20 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--plot", metavar="FILE", help="write the spectrum as PNG")
     swp.add_argument("--json", action="store_true", help="print JSON")
     swp.set_defaults(run=_cmd_sweep)
+
+    fmap = sub.add_parser("map", help="natural frequencies of a frame over poses",
+                          description="f1 (and more with --count) of a [frame] model over a "
+                          "grid of one or two joint angles; the other joints keep --pose.")
+    fmap.add_argument("model", metavar="MODEL")
+    fmap.add_argument("--pose", metavar="DEG,...", help="angles of all joints, degrees "
+                      "(default 0); the varied joints' entries are replaced")
+    fmap.add_argument("--joint", action="append", required=True, metavar="J=START:STOP:N",
+                      help="vary joint J (1-based) over N angles, degrees; once or twice")
+    fmap.add_argument("--count", type=int, default=1, help="frequencies per pose (1)")
+    fmap.add_argument("--csv", metavar="FILE", help="write the map as CSV")
+    fmap.add_argument("--plot", metavar="FILE", help="write f1 as PNG")
+    fmap.add_argument("--json", action="store_true")
+    fmap.set_defaults(run=_cmd_map)
 
     step = sub.add_parser("step", help="unit-step response of the PID loop on a chain",
                           description="PID on a weighted feedback of the coordinates, output "

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ResvibError, check_positive
+from .errors import ResvibError, check_finite, check_positive
 from .metrics import residual_metrics
 from .model import LinearModel, as_model
 from .motion import MotionSetup, TrapezoidalProfile, peak_velocity, trapezoidal_batch
@@ -40,8 +40,8 @@ from .response import Response
 from .solvers import METHODS, simulate
 from .solvers.modal import ModalSolver
 
-__all__ = ["MoveResult", "SweepResult", "half_period_multiple", "motion_setup", "move", "moves",
-           "sweep", "sweep_histories"]
+__all__ = ["FrequencyMap", "MoveResult", "SweepResult", "frequency_map", "half_period_multiple",
+           "motion_setup", "move", "moves", "sweep", "sweep_histories"]
 
 _CHUNK = 20_000
 
@@ -590,3 +590,157 @@ def sweep_histories(system, travel, notation: str, parameter: str, values,
                             times["t_dec"][sl])
         out[sl] = solver.states(batch, timepts)[:, :, : model.n_dof] @ row
     return out
+
+
+# ====================================================================== pose maps
+@dataclass(frozen=True, eq=False)
+class FrequencyMap:
+    """Natural frequencies over a grid of poses (a workspace map of a posable system).
+
+    Attributes
+    ----------
+    pose : ndarray
+        The angles of the joints not varied, rad (one per joint).
+    joints : tuple of int
+        The varied joints, 0-based, in grid-axis order.
+    values : tuple of ndarray
+        The angles of each varied joint, rad.
+    frequencies_hz : ndarray, shape (len(values[0]), ..., count)
+        The ``count`` lowest undamped natural frequencies at every grid pose, Hz.
+    name : str
+        The system's name.
+    """
+
+    pose: np.ndarray
+    joints: tuple[int, ...]
+    values: tuple[np.ndarray, ...]
+    frequencies_hz: np.ndarray
+    name: str = ""
+
+    @property
+    def f1(self) -> np.ndarray:
+        """The lowest frequency at every grid pose, Hz."""
+        return self.frequencies_hz[..., 0]
+
+    def rows(self) -> tuple[list[str], list[list[float]]]:
+        """(header, rows): the varied angles (deg) and the frequencies (Hz), one row a pose.
+
+        Returns
+        -------
+        header : list of str
+            ``theta{j}_deg`` of the varied joints, then ``f1_hz`` ... ``f{count}_hz``.
+        rows : list of list of float
+            One row per grid pose (degrees and Hz).
+        """
+        count = self.frequencies_hz.shape[-1]
+        header = [f"theta{j + 1}_deg" for j in self.joints] + [f"f{k + 1}_hz"
+                                                                for k in range(count)]
+        grids = np.meshgrid(*[np.degrees(v) for v in self.values], indexing="ij")
+        flat = self.frequencies_hz.reshape(-1, count)
+        rows = [[float(g.ravel()[i]) for g in grids] + flat[i].tolist()
+                for i in range(flat.shape[0])]
+        return header, rows
+
+    def to_dict(self) -> dict:
+        """The ``resvib map --json`` schema.
+
+        Returns
+        -------
+        dict
+            ``pose_deg`` (the fixed angles), ``joints`` (1-based), ``values_deg`` (one list
+            per varied joint) and ``frequencies_hz`` (nested lists, grid shape x count).
+        """
+        return {"model": self.name, "pose_deg": np.degrees(self.pose).tolist(),
+                "joints": [j + 1 for j in self.joints],
+                "values_deg": [np.degrees(v).tolist() for v in self.values],
+                "frequencies_hz": self.frequencies_hz.tolist()}
+
+    def plot(self, ax=None):
+        """f1 against the varied angle (one joint) or as a filled contour map (two).
+
+        Parameters
+        ----------
+        ax : matplotlib axes, optional
+            Where to draw (default a new figure).
+
+        Returns
+        -------
+        The axes.
+        """
+        from . import plot
+
+        ax = plot.axes(ax)
+        names = [f"θ{j + 1} (deg)" for j in self.joints]
+        if len(self.joints) == 1:
+            ax.plot(np.degrees(self.values[0]), self.f1, marker=".")
+            ax.set_xlabel(names[0])
+            ax.set_ylabel("f1 (Hz)")
+        else:
+            x, y = (np.degrees(v) for v in self.values[:2])
+            field = ax.contourf(x, y, self.f1.reshape(x.size, y.size, -1)[..., 0].T, levels=20)
+            ax.figure.colorbar(field, ax=ax, label="f1 (Hz)")
+            ax.set_xlabel(names[0])
+            ax.set_ylabel(names[1])
+        fixed = ", ".join(f"θ{j + 1} = {np.degrees(a):.4g}°" for j, a in enumerate(self.pose)
+                          if j not in self.joints)
+        ax.set_title(f"{self.name}: f1 over poses" + (f" ({fixed})" if fixed else ""))
+        ax.grid(True, alpha=0.3)
+        return ax
+
+    def __str__(self) -> str:
+        header, rows = self.rows()
+        lines = ["".join(f"{h:>14}" for h in header)]
+        lines += ["".join(f"{v:>14.6g}" for v in row) for row in rows]
+        return "\n".join(lines)
+
+
+def frequency_map(system, pose: Sequence[float], joints: dict[int, Sequence[float]],
+                  count: int = 1) -> FrequencyMap:
+    """The ``count`` lowest natural frequencies over a grid of poses.
+
+    Parameters
+    ----------
+    system : a posable system
+        Anything with ``natural_frequencies(count, angles)`` (a
+        :class:`~resvib.systems.frame3d.Frame3D`).
+    pose : sequence of float
+        Angles of every joint, rad; the varied joints' entries are replaced by the grid.
+    joints : dict of int to sequence of float
+        0-based joint -> its angles, rad (one or two joints; the grid is their product).
+    count : int
+        Frequencies kept per pose.
+
+    Returns
+    -------
+    FrequencyMap
+
+    Raises
+    ------
+    ResvibError
+        For a system without poses, a joint it does not have, an empty grid or more than
+        two varied joints.
+    """
+    if not hasattr(system, "joints") or not hasattr(system, "natural_frequencies"):
+        raise ResvibError(f"{getattr(system, 'name', system)!r}: has no joints to pose")
+    base = np.array([check_finite(f"pose[{j}]", a) for j, a in enumerate(pose)])
+    if base.size != len(system.joints):
+        raise ResvibError(f"pose = {tuple(pose)!r}: expected {len(system.joints)} angles")
+    if not 1 <= len(joints) <= 2:
+        raise ResvibError(f"joints = {sorted(joints)!r}: vary one or two joints")
+    order = tuple(joints)
+    values = []
+    for j in order:
+        if not 0 <= j < base.size:
+            raise ResvibError(f"joint = {j + 1}: the system has joints 1..{base.size}")
+        grid = np.atleast_1d(np.asarray(joints[j], dtype=float))
+        if grid.size == 0 or not np.all(np.isfinite(grid)):
+            raise ResvibError(f"joint {j + 1}: give finite angles")
+        values.append(grid)
+    shape = tuple(v.size for v in values)
+    out = np.empty(shape + (count,))
+    for index in np.ndindex(*shape):
+        angles = base.copy()
+        for j, v, i in zip(order, values, index, strict=True):
+            angles[j] = v[i]
+        out[index] = system.natural_frequencies(count, angles, cache=False)
+    return FrequencyMap(base, order, tuple(values), out, getattr(system, "name", ""))

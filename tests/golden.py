@@ -35,8 +35,11 @@ RTOL = 1e-9
 #: - Table 2.12's computed reductions 100 (1 - on/off) of a few percent amplify the
 #:   relative round-off of the RMS ratio by (1 - r)/r ~ 15, and the velocity-source loop's
 #:   eigenvectors have condition numbers up to 5e5 (measured 1.6e-9 after an equivalent
-#:   rewrite of the modal damping, phi^T C phi by columns instead of the full product).
+#:   rewrite of the modal damping, phi^T C phi by columns instead of the full product);
+#: - the robot's f1 on meshes of 12.5 mm and finer carries the round-off of an
+#:   ill-conditioned K (cond ~ 1e12 at 12.5 mm: 1.6e-7 change from 25 mm is round-off).
 LOOSE = {
+    "robot-f1-map": 1e-7,
     "table-2.7": 1e-7,
     "table-2.8": 1e-7,
     "figure-2.25": 1e-7,

@@ -366,48 +366,13 @@ def test_output_rows_follow_the_member():
     assert parts.output_names == ("sensor",) and np.count_nonzero(row) <= 3
 
 
-def thesis_sized_robot(size: float = 0.001):
-    """A six-axis robot's positioning axes at chapter 4's size (1 mm elements, Table 4.3).
-
-    Sections and densities from Tables 4.1 and 4.3; torsion constants and the geometry
-    (members vertical/horizontal, motors 5 and 6 stations) are guesses for the test only.
-    """
-    cm4, cm2 = 1e-8, 1e-4
-    e, g = 210e9, 81e9
-    m11 = Section3D("member-11", e, g, 9217, 155.3 * cm2, 15553 * cm4, 15553 * cm4, 31106 * cm4)
-    m12 = Section3D("member-12", e, g, 1.0, 42 * cm2, 80.64 * cm4, 267.97 * cm4, 200 * cm4)
-    m13 = Section3D("member-13", e, g, 9884, 42 * cm2, 80.64 * cm4, 267.97 * cm4, 200 * cm4)
-    m2 = Section3D("member-2", e, g, 12783, 37.08 * cm2, 389.7 * cm4, 684.76 * cm4, 700 * cm4)
-    m31 = Section3D("member-31", e, g, 7861, 61.3 * cm2, 101.62 * cm4, 965.34 * cm4, 300 * cm4)
-    m32 = Section3D("member-32", e, g, 4556, 22.56 * cm2, 333.59 * cm4, 333.59 * cm4,
-                    500 * cm4)
-    frame = Frame3D("robot")
-    points = {"ground": (0, 0, 0), "O": (0, 0, 0), "A1": (0, 0, 0.267), "A2": (0.125, 0, 0.267),
-              "A4": (0.125, 0, 0.497), "B": (0.125, 0, 0.497), "C": (0.125, 0, 1.113),
-              "D1": (0.125, 0, 1.113), "D2": (0.244, 0, 1.113), "D5": (0.869, 0, 1.113)}
-    for name, p in points.items():
-        frame.add_node(name, p)
-    frame.add_member("O", "A1", m11, element_size=size)
-    frame.add_member("A1", "A2", m12, element_size=size)
-    frame.add_member("A2", "A4", m13, element_size=size)
-    frame.add_member("B", "C", m2, element_size=size)
-    frame.add_member("D1", "D2", m31, element_size=size)
-    d2d5 = frame.add_member("D2", "D5", m32, element_size=size)
-    frame.add_support("ground")
-    for base, moving, axis in (("ground", "O", (0, 0, 1)), ("A4", "B", (0, 1, 0)),
-                               ("C", "D1", (0, 1, 0))):
-        frame.add_joint(base, moving, axis, 28000.0)
-    for node, mass in (("B", 5.34), ("D1", 2.42), ("D2", 3.48), (d2d5[300], 1.53),
-                       (d2d5[500], 3.29)):
-        frame.add_mass(node, mass)
-    frame.add_output("sensor", d2d5[-60], (0, 0, 1))
-    frame.set_rayleigh(0.0, 0.001)
-    return frame
-
-
 def test_thesis_sized_robot_assembles_sparse():
-    # its speed is measured in make bench, not here
-    frame = thesis_sized_robot()
+    # the built-in thesis robot on chapter 4's 1 mm mesh; its speed is measured in make
+    # bench, not here
+    from resvib.io import frame_from_table
+    from resvib.thesis.robot_results import robot_table
+
+    frame = frame_from_table(robot_table(), "thesis_robot.toml", element_size=0.001)
     parts = frame.assemble((math.radians(60), math.radians(30), math.radians(50)))
     assert sum(len(m.nodes) - 1 for m in frame.members) == 1982
     assert 11_800 < parts.n_dof < 12_000

@@ -71,6 +71,7 @@ __all__ = ["DOFS3D", "Section3D", "Member3D", "Joint3D", "Frame3D", "Frame3DMatr
 DOFS3D = ("ux", "uy", "uz", "rx", "ry", "rz")
 _KINDS = ("translation", "rotation")
 _PARALLEL = 1e-6  # sine of the angle below which a direction counts as parallel
+_CACHED_POSES = 8  # models kept by linear_model (one pose's sparse matrices each)
 
 
 def rotation_matrix(axis: Sequence[float], angle: float) -> np.ndarray:
@@ -815,20 +816,29 @@ class Frame3D:
             B2 = -T^T M_full u_j (the inertia load of each commanded joint angle, N or N m
             per rad/s^2); outputs those of :meth:`add_output` (m or rad).
         """
-        theta = np.zeros(len(self._joints)) if angles is None else self._angles(angles)
+        theta = self._pose(angles)
         key = tuple(float(v) for v in theta)
         if key not in self._models:
-            parts = self.assemble(theta) if len(self._joints) else self.assemble()
-            self._models[key] = LinearModel(
-                parts.M, parts.C, parts.K, B2=parts.B2, input_names=self.input_names,
-                output_matrix=parts.output_matrix.toarray() if parts.output_names else None,
-                output_names=parts.output_names, coordinate_names=parts.coordinate_names,
-                name=self.name if angles is None else f"{self.name} at "
-                f"({', '.join(f'{np.degrees(v):.4g}' for v in theta)}) deg")
+            if len(self._models) >= _CACHED_POSES:
+                self._models.pop(next(iter(self._models)))
+            self._models[key] = self._model(theta)
         return self._models[key]
 
-    def natural_frequencies(self, count: int = 3,
-                            angles: Sequence[float] | None = None) -> np.ndarray:
+    def _pose(self, angles) -> np.ndarray:
+        return np.zeros(len(self._joints)) if angles is None else self._angles(angles)
+
+    def _model(self, theta: np.ndarray) -> LinearModel:
+        parts = self.assemble(theta) if len(self._joints) else self.assemble()
+        posed = bool(np.any(theta))
+        return LinearModel(
+            parts.M, parts.C, parts.K, B2=parts.B2, input_names=self.input_names,
+            output_matrix=parts.output_matrix.toarray() if parts.output_names else None,
+            output_names=parts.output_names, coordinate_names=parts.coordinate_names,
+            name=f"{self.name} at ({', '.join(f'{np.degrees(v):.6g}' for v in theta)}) deg"
+            if posed else self.name)
+
+    def natural_frequencies(self, count: int = 3, angles: Sequence[float] | None = None,
+                            cache: bool = True) -> np.ndarray:
         """The ``count`` lowest undamped natural frequencies at a pose, Hz.
 
         Parameters
@@ -837,14 +847,18 @@ class Frame3D:
             Number of modes (shift-invert about 0, the model stays sparse).
         angles : sequence of float, optional
             The pose, rad.
+        cache : bool
+            Keep the pose's model for later calls (a map over many poses does not).
 
         Returns
         -------
         ndarray
             Hz, ascending.
         """
-        return self.linear_model(angles).modes(check_count("count", count)) \
-            .natural_frequencies_hz
+        count = check_count("count", count)
+        if cache:
+            return self.linear_model(angles).modes(count).natural_frequencies_hz
+        return self._model(self._pose(angles)).modes(count).natural_frequencies_hz
 
     def motion_setup(self, timing_frequency: float | None = None, modes: int = 20,
                      pose: Sequence[float] | None = None) -> MotionSetup:

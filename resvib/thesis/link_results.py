@@ -59,13 +59,15 @@ STEEL_ANGLE = math.radians(pub.STEEL_ANGLE)  # theta_m of Table 2.12, rad (print
 _GAINS = (10.0, 30.0, 45.0, 90.0)
 
 
-def builtin_table(file: str) -> dict:
-    """The ``[link]`` table of a built-in model file.
+def builtin_table(file: str, kind: str = "link") -> dict:
+    """The ``[link]`` (or ``[kind]``) table of a built-in model file.
 
     Parameters
     ----------
     file : str
         The file's name in ``resvib/models``.
+    kind : str
+        The system table's name.
 
     Returns
     -------
@@ -73,7 +75,7 @@ def builtin_table(file: str) -> dict:
         The table as parsed (SI units).
     """
     text = (resources.files("resvib") / "models" / file).read_text(encoding="utf-8")
-    return tomllib.loads(text)["link"]
+    return tomllib.loads(text)[kind]
 
 
 @functools.cache

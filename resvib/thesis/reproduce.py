@@ -114,7 +114,8 @@ class Reproduction:
     notes : list of str
         Remarks for the report.
     figures : dict of str to Figure
-        Figures to draw, by file stem.
+        Files to write beside the result by file name: figures (PNG, drawn into the
+        report) and tables (CSV, linked).
     """
 
     id: str
@@ -267,8 +268,9 @@ def _markdown(rep: Reproduction, figure_files: list[str]) -> str:
     if rep.notes:
         out.append("\nNotes:\n\n")
         out += [f"- {note}\n" for note in rep.notes]
-    for name in figure_files:
-        out.append(f"\n![{name}]({name})\n")
+    for name in figure_files:  # figures are drawn, other files (CSV tables) linked
+        image = name.lower().endswith((".png", ".svg", ".jpg"))
+        out.append(f"\n{'!' if image else ''}[{name}]({name})\n")
     return "".join(out)
 
 
