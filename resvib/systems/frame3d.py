@@ -61,6 +61,7 @@ from scipy.sparse.csgraph import breadth_first_order
 from ..errors import ResvibError, check_count, check_finite, check_nonnegative, check_positive
 from ..generated import beam as generated
 from ..model import LinearModel
+from ..modes import shift_invert_modes
 from ..motion import MotionSetup
 from .frame import member_stations, rayleigh_coefficients
 
@@ -858,7 +859,10 @@ class Frame3D:
         count = check_count("count", count)
         if cache:
             return self.linear_model(angles).modes(count).natural_frequencies_hz
-        return self._model(self._pose(angles)).modes(count).natural_frequencies_hz
+        theta = self._pose(angles)
+        parts = self.assemble(theta) if len(self._joints) else self.assemble()
+        omega2, _ = shift_invert_modes(parts.K, parts.M, min(count, parts.n_dof - 1))
+        return np.sqrt(omega2) / (2.0 * math.pi)
 
     def motion_setup(self, timing_frequency: float | None = None, modes: int = 20,
                      pose: Sequence[float] | None = None) -> MotionSetup:

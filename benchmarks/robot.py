@@ -1,0 +1,158 @@
+"""Six-axis robot benchmarks (thesis chapter 4): each a ratio against a baseline.
+
+1. Modal analysis (10 modes) at the thesis' 1 mm mesh (about 12,000 DOF) at the stop pose:
+   assembly and ``LinearModel.modes`` against SciPy's ``eigsh(K, 10, M, sigma=0)`` on the
+   same sparse matrices (what a user holding the matrices would call). Target < 2 s.
+2. A 100-pose f1 map (theta2 x theta3, 10 x 10) on the model file's 25 mm mesh (converged
+   to 1e-8 in f1, ``resvib reproduce robot-f1-map``): :func:`resvib.design.frequency_map`
+   against a loop of assembly + ``eigsh`` per pose. Target < 60 s.
+3. One frozen-pose move M1 with its residual RMS (exact closed form, 20 modes) against
+   ``solve_ivp`` (LSODA for the stiff high modes, plain right-hand side on the same 20-mode
+   model, piece by piece at the profile's breaks, rtol 1e-10) and the trapezoidal RMS of its
+   dense output on a 0.1 ms grid. Target < 1 s.
+
+Run ``python -m benchmarks.robot``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from resvib import design
+from resvib.io import frame_from_table
+from resvib.thesis import robot_results as rr
+
+from .timing import best_of
+
+__all__ = ["main", "bench_modes_1mm", "bench_f1_map", "bench_frozen_move"]
+
+
+def _frame(size: float):
+    return frame_from_table(rr.robot_table(), "thesis_robot.toml", element_size=size)
+
+
+def bench_modes_1mm() -> None:
+    """10 modes of the robot on 1 mm elements at the stop pose."""
+    import scipy.sparse.linalg
+
+    frame = _frame(0.001)
+
+    def candidate():
+        frame._models.clear()
+        return frame.linear_model(rr.STOP).modes(10).natural_frequencies_hz
+
+    t_resvib, f_resvib = best_of(candidate, 3)
+    parts = frame.assemble(rr.STOP)
+
+    def baseline():
+        values = scipy.sparse.linalg.eigsh(parts.K.tocsc(), k=10, M=parts.M.tocsc(), sigma=0.0,
+                                           return_eigenvectors=False)
+        return np.sort(np.sqrt(values)) / (2 * math.pi)
+
+    t_scipy, f_scipy = best_of(baseline, 3)
+    agreement = np.max(np.abs(f_resvib / f_scipy - 1))
+    print(f"robot modes, 1 mm mesh, {parts.n_dof} DOF, 10 modes at the stop pose")
+    print(f"  baseline  scipy eigsh(K, M, sigma=0) (matrices given) {t_scipy * 1e3:9.1f} ms")
+    print(f"  candidate assemble + LinearModel.modes(10)         {t_resvib * 1e3:9.1f} ms   "
+          f"ratio {t_scipy / t_resvib:5.2f}x   target < 2 s: "
+          f"{'PASS' if t_resvib < 2 else 'FAIL'}")
+    print(f"  agreement: {agreement:.1e} relative (f1 {f_resvib[0]:.6f} Hz; on this mesh f1 "
+          "carries ~5e-3 of round-off, see robot-f1-map)")
+
+
+def bench_f1_map() -> None:
+    """f1 over 100 poses on the converged 25 mm mesh."""
+    import scipy.sparse.linalg
+
+    frame = _frame(0.025)
+    grid2 = np.radians(np.linspace(-30, 60, 10))
+    grid3 = np.radians(np.linspace(-30, 80, 10))
+
+    def candidate():
+        return design.frequency_map(frame, rr.STOP, {1: grid2, 2: grid3}).f1
+
+    t_map, f_map = best_of(candidate, 2)
+
+    def baseline():
+        out = np.empty((10, 10))
+        for i, a in enumerate(grid2):
+            for j, b in enumerate(grid3):
+                parts = frame.assemble([rr.STOP[0], a, b])
+                value = scipy.sparse.linalg.eigsh(parts.K.tocsc(), k=1, M=parts.M.tocsc(),
+                                                  sigma=0.0, return_eigenvectors=False)
+                out[i, j] = math.sqrt(value[0]) / (2 * math.pi)
+        return out
+
+    t_loop, f_loop = best_of(baseline, 2)
+    print(f"robot f1 map, 100 poses, 25 mm mesh ({frame.linear_model(rr.STOP).n_dof} DOF)")
+    print(f"  baseline  assemble + scipy eigsh per pose          {t_loop * 1e3:9.1f} ms")
+    print(f"  candidate design.frequency_map                     {t_map * 1e3:9.1f} ms   "
+          f"ratio {t_loop / t_map:5.2f}x   target < 60 s: {'PASS' if t_map < 60 else 'FAIL'}")
+    print(f"  agreement: {np.max(np.abs(f_map / f_loop - 1)):.1e} relative; f1 "
+          f"{f_map.min():.4f} ... {f_map.max():.4f} Hz")
+
+
+def bench_frozen_move() -> None:
+    """Motion M1 [*,0,2t1h,1.5] on the frame frozen at the stop pose, RMS over 1 s."""
+    import scipy.integrate
+
+    frame = _frame(0.025)
+    notation = "[*,0,2t1h,1.5]"
+
+    def candidate():
+        frame._models.clear()
+        return design.move(frame.posed(rr.STOP), rr.TRAVEL, notation, t_res=1.0)
+
+    t_exact, result = best_of(candidate, 3)
+    setup = result.setup
+    model = setup.model
+    m, c, k = (np.asarray(x) for x in (model.M, model.C, model.K))
+    b2 = np.asarray(model.B2) @ rr.TRAVEL
+    row = model.output_matrix[model.output_index("sensor")]
+    p = result.profile
+    accel = p.v_max / p.t_acc
+    decel = p.v_max / p.t_dec
+    n = m.shape[0]
+    minv = np.linalg.inv(m)
+
+    def rhs(t, x):  # the unit profile's theta'' times the combined load column
+        a = accel if t < p.t_acc else (-decel if t < p.t_move else 0.0)
+        q, v = x[:n], x[n:]
+        return np.concatenate([v, minv @ (b2 * a / p.distance - c @ v - k @ q)])
+
+    def baseline():
+        start = time.perf_counter()
+        x = np.zeros(2 * n)
+        pieces = [(0.0, p.t_acc), (p.t_acc, p.t_move), (p.t_move, p.t_move + 1.0)]
+        for lo, hi in pieces:
+            sol = scipy.integrate.solve_ivp(rhs, (lo, hi), x, method="LSODA", rtol=1e-10,
+                                            atol=1e-13, dense_output=True)
+            x = sol.y[:, -1]
+        grid = np.linspace(p.t_move, p.t_move + 1.0, 10001)
+        states = sol.sol(grid)
+        acceleration = row @ (minv @ (-c @ states[n:] - k @ states[:n]))
+        rms = math.sqrt(np.trapezoid(acceleration**2, grid) / 1.0)
+        return rms, time.perf_counter() - start
+
+    t_ivp, (rms_ivp, _) = best_of(baseline, 2)
+    print(f"robot frozen-pose move M1 {notation}, {n} modes, residual RMS over 1 s")
+    print(f"  baseline  solve_ivp LSODA (plain rhs) + trapezoid  {t_ivp * 1e3:9.1f} ms")
+    print(f"  candidate design.move (modes + closed form)        {t_exact * 1e3:9.1f} ms   "
+          f"speed-up {t_ivp / t_exact:6.1f}x   target < 1 s: "
+          f"{'PASS' if t_exact < 1 else 'FAIL'}")
+    print(f"  agreement: RMS a_R {result.rms_acceleration:.6f} vs {rms_ivp:.6f} m/s^2 "
+          f"({abs(result.rms_acceleration / rms_ivp - 1):.1e} relative)")
+
+
+def main() -> None:
+    """Run the robot benchmarks."""
+    bench_modes_1mm()
+    bench_f1_map()
+    bench_frozen_move()
+
+
+if __name__ == "__main__":
+    main()
