@@ -14,12 +14,14 @@ import argparse
 import json
 import math
 import re
+import signal
 import sys
 from collections.abc import Sequence
 
 import numpy as np
 
-from .errors import ResvibError
+from .errors import ResvibError, check_count, check_finite, check_positive
+from .files import Outputs, check_file, check_folder, os_error
 
 __all__ = ["main"]
 
@@ -36,7 +38,8 @@ class _Parser(argparse.ArgumentParser):
         self._negative_number_matcher = _NEGATIVE
 
     def error(self, message: str):  # noqa: D401 - argparse API
-        raise ResvibError(f"{self.prog}: {message}")
+        command = self.prog.removeprefix("resvib").strip()
+        raise ResvibError(f"{command}: {message}" if command else message)
 
 
 _NUMBER = r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
@@ -44,7 +47,21 @@ _NEGATIVE = re.compile(rf"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?([,:]{_NUMBER})*$")
 
 
 def _print_json(data) -> None:
+    _check_finite_result(data)
     print(json.dumps(data, indent=2, allow_nan=False, default=_json_default))
+
+
+def _check_finite_result(data, key: str = "result") -> None:
+    """A non-finite number in a result is an error naming it, never JSON ``NaN``."""
+    if isinstance(data, dict):
+        for name, value in data.items():
+            _check_finite_result(value, f"{key}.{name}" if key != "result" else str(name))
+    elif isinstance(data, (list, tuple)):
+        for i, value in enumerate(data):
+            _check_finite_result(value, f"{key}[{i}]")
+    elif isinstance(data, (float, np.floating)) and not math.isfinite(data):
+        raise ResvibError(f"the computed {key} is {data}: not a finite number (an unstable "
+                          "integration or a degenerate model; check the step and the model)")
 
 
 def _json_default(value):
@@ -153,6 +170,15 @@ def _cmd_tf(args) -> int:
     return 0
 
 
+def _gamma(value: float) -> float:
+    """Newmark's amplitude decay factor: gamma >= 0 keeps the scheme unconditionally stable."""
+    gamma = check_finite("--gamma", value)
+    if not 0.0 <= gamma <= 1.0:
+        raise ResvibError(f"--gamma = {value!r}: must be in [0, 1] (gamma >= 0 keeps Newmark "
+                          "unconditionally stable: delta = 1/2 + gamma, beta = (1 + gamma)^2/4)")
+    return gamma
+
+
 def _gains(text: str):
     from .control import as_pid
 
@@ -182,15 +208,32 @@ def _travel(system, args):
     for option, name in (("start", "--from"), ("to", "--to")):
         if getattr(args, option) is not None:
             raise ResvibError(f"{name}: only for [frame] models (joint angles)")
-    if motion_setup(system).rotational:
+    _check_motion_input(system, args)
+    if motion_setup(system, input=args.input).rotational:
+        if args.distance is not None:
+            raise ResvibError(f"--distance: {args.model!r} is a rotating link; it moves by "
+                              "--angle (degrees)")
         if args.angle is None:
             raise ResvibError(f"MODEL = {args.model!r} is a rotating link: give --angle DEG")
-        return system, math.radians(args.angle)
+        return system, math.radians(check_finite("--angle", args.angle))
+    if args.angle is not None:
+        raise ResvibError(f"--angle: only for rotating links and frames; {args.model!r} moves "
+                          "by --distance (m)")
     if args.distance is None:
         raise ResvibError("--distance: required for this model (travel d0, m)")
     if args.timing_frequency is not None:
         raise ResvibError("--timing-frequency: only for rotating links")
-    return system, args.distance
+    return system, check_finite("--distance", args.distance)
+
+
+def _check_motion_input(system, args) -> None:
+    """A beam is driven by forces: moving it needs the input named (--input)."""
+    from .systems.beam import Beam
+
+    if isinstance(system, Beam) and args.input is None:
+        inputs = ", ".join(system.linear_model().input_names) or "none"
+        raise ResvibError(f"MODEL = {args.model!r} is a beam driven by forces ({inputs}): "
+                          "name the input to move with --input, or use impulse/place")
 
 
 def _frame_echo(args, result) -> dict:
@@ -208,18 +251,23 @@ def _cmd_move(args) -> int:
     from .io import load_system
 
     system, travel = _travel(load_system(args.model), args)
-    options = {"gamma": args.gamma} if args.method == "newmark" and args.gamma else {}
-    if not args.residual > 0:
-        raise ResvibError(f"--residual = {args.residual}: must be positive")
-    result = move(system, travel, args.profile, t_res=args.residual, method=args.method,
-                  dt=args.dt if args.dt is not None else 1e-3, output=args.output,
+    if args.gamma is not None and args.method != "newmark":
+        raise ResvibError(f"--gamma: only for --method newmark (got --method {args.method})")
+    if args.dt is not None and args.method == "exact" and not args.plot:
+        raise ResvibError("--dt: the exact method needs no step; --dt sets the grid of a "
+                          "time-stepping method or of the --plot history")
+    options = {"gamma": _gamma(args.gamma)} if args.gamma is not None else {}
+    dt = check_positive("--dt", args.dt) if args.dt is not None else 1e-3
+    result = move(system, travel, args.profile, t_res=check_positive("--residual",
+                                                                     args.residual),
+                  method=args.method, dt=dt, input=args.input, output=args.output,
                   timing_frequency=args.timing_frequency, history=bool(args.plot),
                   **options)
     if args.plot:
         from .plot import save
 
         axes = result.plot()
-        save(axes[0].figure, args.plot)
+        save(axes[0].figure, args.outputs.stage(args.plot))
     if args.json:
         _print_json(_frame_echo(args, result) | result.to_dict())
         return 0
@@ -229,19 +277,20 @@ def _cmd_move(args) -> int:
 
 def _cmd_sweep(args) -> int:
     from .design import sweep
-    from .io import load_system, write_csv
+    from .io import csv_text, load_system
     from .notation import parse_range
 
     system, travel = _travel(load_system(args.model), args)
     parameter, values = parse_range(args.vary)
-    result = sweep(system, travel, args.profile, parameter, values, args.residual,
-                   args.output, timing_frequency=args.timing_frequency)
+    result = sweep(system, travel, args.profile, parameter, values,
+                   check_positive("--residual", args.residual), args.output, args.input,
+                   timing_frequency=args.timing_frequency)
     if args.csv:
-        write_csv(args.csv, *result.rows())
+        args.outputs.write_text(args.csv, csv_text(*result.rows()))
     if args.plot:
         from .plot import plot_spectrum
 
-        plot_spectrum(args.plot, [result], [args.profile],
+        plot_spectrum(args.outputs.stage(args.plot), [result], [args.profile],
                       float(result.setup.half_periods[0]), f"residual RMS versus {parameter}")
     if args.json:
         _print_json(result.to_dict())
@@ -252,7 +301,7 @@ def _cmd_sweep(args) -> int:
 
 def _cmd_map(args) -> int:
     from .design import frequency_map
-    from .io import load_system, write_csv
+    from .io import csv_text, load_system
     from .notation import parse_grid
 
     system = load_system(args.model)
@@ -272,13 +321,13 @@ def _cmd_map(args) -> int:
             raise ResvibError(f"--joint = {text!r}: joint {j + 1} is not one of "
                               f"1..{len(system.joints)} given once")
         joints[j] = np.radians(parse_grid(grid, "--joint", "J=START:STOP:N", shown=text))
-    result = frequency_map(system, pose, joints, args.count)
+    result = frequency_map(system, pose, joints, check_count("--count", args.count))
     if args.csv:
-        write_csv(args.csv, *result.rows())
+        args.outputs.write_text(args.csv, csv_text(*result.rows()))
     if args.plot:
         from .plot import save
 
-        save(result.plot().figure, args.plot)
+        save(result.plot().figure, args.outputs.stage(args.plot))
     if args.json:
         _print_json(result.to_dict())
         return 0
@@ -330,7 +379,9 @@ def _cmd_calibrate(args) -> int:
     from .io import load_system
 
     system = load_system(args.model)
-    _, result = calibrate_parameter(system, args.parameter, args.frequency, args.mode)
+    _, result = calibrate_parameter(system, args.parameter,
+                                    check_positive("--frequency", args.frequency),
+                                    check_count("--mode", args.mode))
     if args.json:
         _print_json(result.to_dict())
         return 0
@@ -349,7 +400,12 @@ def _beam(args):
 
 
 def _beam_options(args) -> dict:
-    options = {"method": args.method, "modes": args.modes, "dt": args.dt, "gamma": args.gamma,
+    if args.gamma is not None and args.method != "newmark":
+        raise ResvibError(f"--gamma: only for --method newmark (got --method {args.method})")
+    gamma = _gamma(args.gamma) if args.gamma is not None else 0.0
+    if args.modes is not None:
+        check_count("--modes", args.modes)
+    options = {"method": args.method, "modes": args.modes, "dt": args.dt, "gamma": gamma,
                "t_end": args.t_end, "load": args.load}
     if args.damping_ratio is not None:
         options["damping_ratio"] = args.damping_ratio
@@ -370,7 +426,7 @@ def _cmd_impulse(args) -> int:
         on.plot(ax, label=f"control on, PID {args.pid}")
         ax.set_title(f"tip impulse, control force at {args.at * 1e3:g} mm")
         ax.legend(fontsize=8, loc="upper right")
-        save(ax.figure, args.plot)
+        save(ax.figure, args.outputs.stage(args.plot))
     if args.json:
         _print_json(on.summary())
         return 0
@@ -380,7 +436,7 @@ def _cmd_impulse(args) -> int:
 
 def _cmd_place(args) -> int:
     from .control.placement import CSV_COLUMNS, placement_sweep
-    from .io import write_csv
+    from .io import csv_text
     from .notation import parse_grid
 
     beam, law = _beam(args), _gains(args.pid)
@@ -388,13 +444,13 @@ def _cmd_place(args) -> int:
                            increasing=True)
     result = placement_sweep(beam, law, positions, **_beam_options(args))
     if args.csv:
-        write_csv(args.csv, CSV_COLUMNS, [[row[k] for k in CSV_COLUMNS]
-                                          for row in result.rows()])
+        args.outputs.write_text(args.csv, csv_text(CSV_COLUMNS, [[row[k] for k in CSV_COLUMNS]
+                                                                 for row in result.rows()]))
     if args.plot:
         from .plot import save
 
         axes = result.plot(title=f"control-force position, PID {args.pid}")
-        save(axes[0].figure, args.plot)
+        save(axes[0].figure, args.outputs.stage(args.plot))
     if args.json:
         _print_json(result.to_dict())
         return 0
@@ -407,6 +463,9 @@ def _cmd_step(args) -> int:
     from .io import load_system
 
     system = load_system(args.model)
+    if args.dt is not None and args.method != "newmark":
+        raise ResvibError("--dt: only for --method newmark (the analytic response needs no "
+                          "step)")
     result = step_response(
         system, _gains(args.pid), method=args.method, t_end=args.t_end, dt=args.dt,
         sensor=args.feedback, input_derivatives=not args.thesis_variant,
@@ -419,7 +478,7 @@ def _cmd_step(args) -> int:
                          else "analytic (python-control)")
         ax.set_title(f"step, PID {args.pid}")
         ax.legend(fontsize=8)
-        save(ax.figure, args.plot)
+        save(ax.figure, args.outputs.stage(args.plot))
     if args.json:
         _print_json(result.to_dict())
         return 0
@@ -445,12 +504,19 @@ def _cmd_reproduce(args) -> int:
     from .thesis import reproduce
 
     if args.id == "list":
+        if args.out is not None:
+            raise ResvibError("--out: 'list' writes no report")
+        if args.json:
+            _print_json([{"id": i, "title": t} for i, t in reproduce.ids()])
+            return 0
         for identifier, title in reproduce.ids():
             print(f"{identifier:<18} {title}")
         return 0
     targets = [i for i, _ in reproduce.ids()] if args.id == "all" else [args.id]
+    if args.id != "all":
+        reproduce.check_id(args.id)
     results = [reproduce.run(identifier) for identifier in targets]
-    if args.out:
+    if args.out is not None:
         reproduce.write_report(results, args.out)
     if args.json:
         data = [r.to_dict() for r in results]
@@ -460,7 +526,7 @@ def _cmd_reproduce(args) -> int:
         print(rep)
         print()
     print(reproduce.summary(results))
-    if args.out:
+    if args.out is not None:
         print(f"report written to {args.out}/")
     return 0
 
@@ -512,7 +578,11 @@ def build_parser() -> argparse.ArgumentParser:
     move.add_argument("--residual", type=float, default=4.0, help="window t_res, s (4)")
     move.add_argument("--method", default="exact", choices=["exact", "rk4", "newmark", "cvodes"])
     move.add_argument("--dt", type=float, default=None, help="output/integration step, s (1e-3)")
-    move.add_argument("--gamma", type=float, default=0.0, help="Newmark amplitude decay (0)")
+    move.add_argument("--gamma", type=float, default=None,
+                      help="Newmark amplitude decay factor, 0...1 (0; --method newmark only)")
+    move.add_argument("--input", default=None,
+                      help="the input moved (default the model's own: a chain's base, a "
+                      "link's joint; required for a beam, whose inputs are forces)")
     move.add_argument("--output", default=None, help="output name (default: the last)")
     move.add_argument("--json", action="store_true", help="print JSON (SI units)")
     move.add_argument("--plot", metavar="FILE", help="write a PNG of the response")
@@ -533,6 +603,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--vary", required=True, help="NAME=START:STOP:N, e.g. t_dec=0.1:2:100")
     swp.add_argument("--residual", type=float, default=4.0, help="window t_res, s (4)")
     swp.add_argument("--output", default=None, help="output name (default: the last)")
+    swp.add_argument("--input", default=None, help="the input moved (required for a beam)")
     swp.add_argument("--csv", metavar="FILE", help="write the spectrum as CSV")
     swp.add_argument("--plot", metavar="FILE", help="write the spectrum as PNG")
     swp.add_argument("--json", action="store_true", help="print JSON")
@@ -588,7 +659,7 @@ def build_parser() -> argparse.ArgumentParser:
         command.add_argument("--modes", type=int, default=None,
                              help="modal truncation: keep this many bending modes")
         command.add_argument("--dt", type=float, default=0.02, help="control period, s")
-        command.add_argument("--gamma", type=float, default=0.0,
+        command.add_argument("--gamma", type=float, default=None,
                              help="Newmark amplitude decay (the thesis' reading: 0.0185)")
         command.add_argument("--t-end", type=float, default=3.0, help="run length, s (3)")
         command.add_argument("--load", default="consistent", choices=["consistent", "node"],
@@ -658,7 +729,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "ID is one of `resvib reproduce list`, or all.")
     rep.add_argument("id", metavar="ID", help="reproduction ID, 'list' or 'all'")
     rep.add_argument("--json", action="store_true", help="print JSON")
-    rep.add_argument("--out", metavar="DIR", help="write Markdown, CSV and PNG files here")
+    rep.add_argument("--out", metavar="DIR", help="write Markdown, CSV and PNG files here "
+                     "(all or nothing; results already in DIR are kept)")
     rep.set_defaults(run=_cmd_reproduce)
     return parser
 
@@ -676,14 +748,57 @@ def main(argv: Sequence[str] | None = None) -> int:
     int
         The exit status.
     """
+    previous = _on_sigterm()
     try:
         args = build_parser().parse_args(argv)
-        return args.run(args)
+        _check_outputs(args)
+        with Outputs() as outputs:  # every file of the command, renamed in at the end
+            args.outputs = outputs
+            return args.run(args)
     except ResvibError as exc:
         print(f"resvib: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # e.g. `resvib ... | head`
         return 0
+    except OSError as exc:
+        print(f"resvib: error: {os_error(exc)}", file=sys.stderr)
+        return 2
+    except _Terminated:
+        print("resvib: terminated (SIGTERM); no file was written or changed", file=sys.stderr)
+        return 143
+    except KeyboardInterrupt:
+        print("resvib: interrupted (SIGINT); no file was written or changed", file=sys.stderr)
+        return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like SIGINT's KeyboardInterrupt so that the same clean-up runs."""
+
+
+def _on_sigterm():
+    """Turn SIGTERM into :class:`_Terminated` (main thread only); the previous handler."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        raise _Terminated()
+
+    return signal.signal(signal.SIGTERM, handler)
+
+
+def _check_outputs(args) -> None:
+    """Every output path is checked before the computation (not after it)."""
+    for option in ("csv", "plot"):
+        value = getattr(args, option, None)
+        if value is not None:
+            check_file(value, f"--{option}", plot=option == "plot")
+    if getattr(args, "out", None) is not None:
+        check_folder(args.out, "--out")
 
 
 if __name__ == "__main__":

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ResvibError, check_finite, check_positive
+from .errors import ResvibError, check_finite, check_memory, check_positive
 from .metrics import residual_metrics
 from .model import LinearModel, as_model
 from .motion import MotionSetup, TrapezoidalProfile, peak_velocity, trapezoidal_batch
@@ -527,6 +527,10 @@ def sweep(system, travel, notation: str, parameter: str, values, t_res: float = 
     SweepResult
     """
     values = np.atleast_1d(np.asarray(values, dtype=float))
+    # held per case: the value, four profile times, v_max and both RMS
+    check_memory(8.0 * 8 * values.size, f"a sweep of {values.size} cases held in memory")
+    if not np.all(np.isfinite(values)):
+        raise ResvibError(f"values: the {parameter} values must be finite")
     t_res = check_positive("t_res", t_res)
     setup = motion_setup(system, input=input, output=output,
                          timing_frequency=timing_frequency, modes=modes)
@@ -582,6 +586,8 @@ def sweep_histories(system, travel, notation: str, parameter: str, values,
     times = profile_arrays(notation, parameter, values, setup.half_periods)
     solver, row = _solver(setup, weights)
     timepts = np.asarray(timepts, dtype=float)
+    check_memory(8.0 * values.size * timepts.size,
+                 f"{values.size} histories of {timepts.size} samples")
     out = np.empty((values.size, timepts.size))
     chunk = max(1, 2_000_000 // max(1, timepts.size * model.n_dof))
     for lo in range(0, values.size, chunk):

@@ -8,8 +8,17 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ResvibError", "check_count", "check_finite", "check_gains", "check_nonnegative",
-           "check_positive", "check_record"]
+__all__ = ["LARGEST", "MEMORY_FRACTION", "ResvibError", "check_count", "check_finite",
+           "check_gains", "check_memory", "check_nonnegative", "check_positive", "check_record",
+           "memory_limit"]
+
+#: Largest magnitude of an input number: beyond it squares and products overflow
+#: (a distance or an angle of 1e308 is garbage, not a move). Dimensionless.
+LARGEST = 1e100
+
+#: Default share of the machine's physical memory one computation may hold
+#: (``RESVIB_MEMORY_LIMIT`` overrides it: bytes, or with a K/M/G/T suffix). Dimensionless.
+MEMORY_FRACTION = 0.5
 
 
 class ResvibError(ValueError):
@@ -31,13 +40,89 @@ def check_finite(name: str, value: float) -> float:
     float
         As a float, in the unit of ``value``.
     """
+    if isinstance(value, (bool, np.bool_)):
+        raise ResvibError(f"{name} = {value!r}: must be a number, not a boolean")
     try:
         number = float(value)
+    except OverflowError:
+        raise ResvibError(f"{name} = {_short(value)}: is too large (at most {LARGEST:g} in "
+                          "magnitude)") from None
     except (TypeError, ValueError):
-        raise ResvibError(f"{name} = {value!r}: must be a number") from None
+        raise ResvibError(f"{name} = {_short(value)}: must be a number") from None
     if number != number or number in (float("inf"), float("-inf")):
         raise ResvibError(f"{name} = {value!r}: must be finite")
+    if abs(number) > LARGEST:
+        raise ResvibError(f"{name} = {value!r}: is too large (at most {LARGEST:g} in "
+                          "magnitude)")
     return number
+
+
+def _short(value) -> str:
+    """repr of ``value``, shortened (a 400-digit integer prints as its first digits)."""
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} characters)"
+
+
+def memory_limit() -> int:
+    """Bytes one computation may hold: ``RESVIB_MEMORY_LIMIT`` or a share of the RAM.
+
+    Returns
+    -------
+    int
+        Bytes.
+
+    Raises
+    ------
+    ResvibError
+        For an unreadable ``RESVIB_MEMORY_LIMIT``.
+    """
+    import os
+
+    text = os.environ.get("RESVIB_MEMORY_LIMIT", "").strip()
+    if text:
+        scale = {"K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
+        factor = scale.get(text[-1].upper(), 1)
+        try:
+            value = float(text[:-1] if factor > 1 else text) * factor
+        except ValueError:
+            value = -1.0
+        if not value > 0 or value != value or value == float("inf"):
+            raise ResvibError(f"RESVIB_MEMORY_LIMIT = {text!r}: must be a positive number of "
+                              "bytes, optionally with K, M, G or T")
+        return int(value)
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        total = 8 * 2**30
+    return int(MEMORY_FRACTION * total)
+
+
+def check_memory(nbytes: float, what: str) -> None:
+    """Refuse a computation whose peak memory estimate exceeds :func:`memory_limit`.
+
+    Parameters
+    ----------
+    nbytes : float
+        The estimate of what will be held at once, bytes.
+    what : str
+        What is allocated, for the message (e.g. "the time history: 1e9 samples x 8 states").
+
+    Raises
+    ------
+    ResvibError
+        With the estimate and the limit.
+    """
+    limit = memory_limit()
+    if not nbytes <= limit:
+        raise ResvibError(f"{what}: needs about {_bytes(nbytes)}, more than the limit of "
+                          f"{_bytes(limit)} (set RESVIB_MEMORY_LIMIT to change it)")
+
+
+def _bytes(value: float) -> str:
+    for unit, size in (("TB", 2**40), ("GB", 2**30), ("MB", 2**20), ("kB", 2**10)):
+        if value >= size:
+            return f"{value / size:.3g} {unit}"
+    return f"{value:.0f} B"
 
 
 def check_positive(name: str, value: float) -> float:

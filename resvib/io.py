@@ -162,6 +162,7 @@ from typing import Any
 
 from .calibrate import calibrate_parameter
 from .errors import ResvibError
+from .files import Outputs
 from .systems.beam import Beam
 from .systems.chain import Chain
 from .systems.frame import rayleigh_coefficients
@@ -771,8 +772,9 @@ def csv_text(header, rows) -> str:
 
 
 def write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically: a temporary file beside it, renamed when
-    complete, so a failure never leaves a truncated file or loses the previous one.
+    """Write ``text`` to ``path`` atomically (:class:`resvib.files.Outputs`): a temporary
+    file beside it, renamed when complete, so a failure never leaves a truncated file or
+    loses the previous one.
 
     Parameters
     ----------
@@ -787,29 +789,11 @@ def write_text(path: str | Path, text: str) -> Path:
     Raises
     ------
     ResvibError
-        If the file cannot be written.
+        If the file cannot be written (naming the path and the reason).
     """
-    import os
-    import tempfile
-
-    target = Path(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    try:
-        handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.",
-                                             suffix=".tmp")
-    except OSError as exc:
-        raise ResvibError(f"{target}: cannot be written ({exc.strerror or exc})") from None
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8", newline="") as stream:
-            stream.write(text)
-        os.replace(temporary, target)
-    except OSError as exc:
-        Path(temporary).unlink(missing_ok=True)
-        raise ResvibError(f"{target}: cannot be written ({exc.strerror or exc})") from None
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return target
+    with Outputs() as out:
+        out.write_text(path, text)
+    return Path(path)
 
 
 def write_csv(path: str | Path, header, rows) -> Path:

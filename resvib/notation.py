@@ -26,7 +26,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .errors import ResvibError
+from .errors import ResvibError, check_memory
 from .motion import TrapezoidalProfile, trapezoidal
 
 __all__ = ["PROFILE_TIMES", "parse_grid", "parse_profile_times", "parse_range", "profile_arrays",
@@ -220,6 +220,7 @@ def parse_grid(spec: str, label: str = "range", form: str = "START:STOP:N",
         raise ResvibError(f"{where}: N = {n} must be at least {minimum}")
     if increasing and hi < lo:
         raise ResvibError(f"{where}: STOP must not be below START")
+    check_memory(8.0 * n, f"{where}: a grid of {n} values")
     return np.linspace(lo, hi, n)
 
 

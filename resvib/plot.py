@@ -1,8 +1,8 @@
 """Matplotlib figures: the Agg backend, one way to save, and the thesis' figure layouts.
 
-A leaf room: it imports nothing from resvib, so every result object's ``plot`` method can
-use :func:`axes` and :func:`save`; the ``plot_*`` functions draw the layouts of the
-reproduction figures from result objects passed in.
+A leaf room: it imports only :mod:`resvib.files` (atomic writes), so every result
+object's ``plot`` method can use :func:`axes` and :func:`save`; the ``plot_*`` functions
+draw the layouts of the reproduction figures from result objects passed in.
 """
 
 from __future__ import annotations
@@ -16,12 +16,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .files import Outputs  # noqa: E402
+
 __all__ = ["axes", "plot_move", "plot_profile", "plot_spectrum", "save"]
 
 
 def save(fig, path: str | Path) -> None:
     """Lay out, write ``fig`` to ``path`` (PNG at 110 dpi, or the extension's format) and
-    close it.
+    close it; atomically (a temporary file renamed when complete).
 
     Parameters
     ----------
@@ -29,8 +31,13 @@ def save(fig, path: str | Path) -> None:
     path : str or Path
     """
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        with Outputs() as out:
+            temporary = out.stage(path)
+            suffix = Path(path).suffix.lstrip(".").lower() or "png"
+            fig.savefig(temporary, dpi=110, format=suffix)
+    finally:
+        plt.close(fig)
 
 
 def plot_profile(path: str | Path, profile, title: str = "", samples: int = 1000) -> None:

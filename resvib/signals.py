@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import ResvibError, check_finite, check_positive
+from .errors import ResvibError, check_finite, check_memory, check_positive
 
 if TYPE_CHECKING:
     from .model import LinearModel
@@ -439,7 +439,8 @@ def forcing(model: LinearModel, signals: list[InputSignal], t) -> np.ndarray:
     return u
 
 
-def time_grid(t_end: float, dt: float, t_start: float = 0.0) -> np.ndarray:
+def time_grid(t_end: float, dt: float, t_start: float = 0.0,
+              bytes_per_sample: float = 8.0) -> np.ndarray:
     """Uniform sample times t_start, t_start + dt, ..., up to and including t_end (s).
 
     Parameters
@@ -450,6 +451,10 @@ def time_grid(t_end: float, dt: float, t_start: float = 0.0) -> np.ndarray:
         Step, s.
     t_start : float
         First time, s.
+    bytes_per_sample : float
+        What the caller will hold per sample (the time itself, states, inputs), bytes:
+        the grid is refused before it is allocated when the total exceeds the memory
+        limit (:func:`resvib.errors.check_memory`).
 
     Returns
     -------
@@ -459,11 +464,14 @@ def time_grid(t_end: float, dt: float, t_start: float = 0.0) -> np.ndarray:
     Raises
     ------
     ResvibError
-        If dt is not positive or not smaller than ``t_end - t_start``.
+        If dt is not positive or not smaller than ``t_end - t_start``, or the history
+        would not fit in memory.
     """
     dt = check_positive("dt", dt)
     t_end = check_positive("t_end", t_end - t_start) + t_start
-    steps = int(np.floor((t_end - t_start) / dt + 1e-9))
-    if steps < 1:
+    count = np.floor((t_end - t_start) / dt + 1e-9)
+    if count < 1:
         raise ResvibError(f"dt = {dt}: must be smaller than the simulated time {t_end - t_start}")
-    return t_start + dt * np.arange(steps + 1)
+    check_memory((count + 1) * max(8.0, bytes_per_sample),
+                 f"a time history of {count + 1:.4g} samples (t_end = {t_end:g} s, dt = {dt:g} s)")
+    return t_start + dt * np.arange(int(count) + 1)

@@ -70,7 +70,7 @@ UNIT_PHRASES = (
     r"\bin (?:seconds|radians|metres|meters|hertz|newtons|pascals|kilograms|percent)\b",
     r"\bper (?:second|metre|meter|radian)\b", r"\bseconds\b", r"\bradians?\b",
     r"\bhertz\b", r"\bdegrees?\b(?! of freedom)", r"\bper cent\b", r"\bpercent\b",
-    r"\bany units?\b",
+    r"\bany units?\b", r"\bbytes?\b",
     r"\b(?:output|input|signal|state|reference|coordinate|gain|loop)(?:'s)? units?\b",
 )
 _PHRASES = [re.compile(p, re.IGNORECASE) for p in UNIT_PHRASES[:3] + UNIT_PHRASES[4:]]

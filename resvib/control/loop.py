@@ -448,7 +448,9 @@ class SampledLoop:
 
     # ------------------------------------------------------------------ runs
     def _grid(self, t_end: float) -> np.ndarray:
-        return time_grid(check_positive("t_end", t_end), self.dt)
+        n = self.plant.n_dof
+        return time_grid(check_positive("t_end", t_end), self.dt,
+                         bytes_per_sample=8.0 * (4 + 3 * n + self.plant.n_inputs))
 
     def _disturbance_loads(self, disturbance, times):
         if disturbance is None:

@@ -59,7 +59,10 @@ def simulate(
     -------
     Response
     """
-    times = time_grid(t_end, dt)
+    # held per sample: t, q, q', q'' and the inputs (the integrators' own work arrays are
+    # of the same order)
+    per_sample = 8.0 * (1 + 3 * model.n_dof + 3 * model.n_inputs + len(model.output_names))
+    times = time_grid(t_end, dt, bytes_per_sample=per_sample)
     if method == "exact":
         if options:
             raise ResvibError(f"method 'exact' takes no options, got {sorted(options)}")

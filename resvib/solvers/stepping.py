@@ -49,7 +49,8 @@ from ..motion import CycloidalProfile
 from ..response import Response
 from ..signals import InputSignal, PiecewisePolynomial, forcing, input_signals
 
-__all__ = ["INTEGRATORS", "cvodes", "factor_spd", "newmark", "newmark_coefficients",
+__all__ = ["INTEGRATORS", "check_rk4_step", "cvodes", "factor_spd", "newmark",
+           "newmark_coefficients", "rk4_amplification",
            "newmark_update", "rk4", "rk4_update"]
 
 #: Relative tolerance on the spacing of a "uniform" grid (times the step).
@@ -171,6 +172,7 @@ def rk4(
     """
     _check_options("rk4", options, ())
     times, h = _uniform_grid(timepts)
+    check_rk4_step(model, h)
     q0, qd0 = _initial(model, initial_state)
     signals = input_signals(model, inputs)
     n = model.n_dof
@@ -186,6 +188,71 @@ def rk4(
     states = np.asarray(run(x0, u_start[:-1].T, u_mid.T, u_end.T))  # (2n, N-1)
     x = np.vstack([x0, states.T])
     return _response(model, signals, times, x[:, :n], x[:, n:], "rk4", u_start)
+
+
+def rk4_amplification(z: np.ndarray) -> np.ndarray:
+    """|R(z)| of the classical Runge-Kutta method, R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24.
+
+    Parameters
+    ----------
+    z : array_like
+        lambda h (complex), dimensionless.
+
+    Returns
+    -------
+    ndarray
+        |R(z)|, dimensionless; above 1 the step amplifies that mode.
+    """
+    z = np.asarray(z, dtype=complex)
+    return np.abs(1 + z * (1 + z * (1 / 2 + z * (1 / 6 + z / 24))))
+
+
+def check_rk4_step(model: LinearModel, h: float) -> None:
+    """Refuse an RK4 step outside the method's stability region for the model's modes.
+
+    Every state eigenvalue lambda must give |R(lambda h)| <= 1 (for an undamped mode
+    h omega <= 2 sqrt(2) = 2.83; for a real one h |lambda| <= 2.79).
+
+    Parameters
+    ----------
+    model : LinearModel
+    h : float
+        Step, s.
+
+    Raises
+    ------
+    ResvibError
+        Naming the step, the fastest mode and the largest stable step.
+    """
+    lam = (_fastest_undamped(model) if model.is_sparse
+           else np.linalg.eigvals(model.state_matrix()))
+    lam = lam[np.abs(lam) > 0]
+    if lam.size == 0:
+        return
+    growth = rk4_amplification(lam * h)
+    if np.all(growth <= 1.0 + 1e-12):
+        return
+    worst = lam[int(np.argmax(growth))]
+    # the largest stable step along the worst eigenvalue's ray (bisection on h)
+    lo, hi = 0.0, h
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        ok = np.all(rk4_amplification(lam * mid) <= 1.0 + 1e-12)
+        lo, hi = (mid, hi) if ok else (lo, mid)
+    raise ResvibError(
+        f"dt = {h:g} s: outside RK4's stability region for the mode at |lambda| = "
+        f"{abs(worst):.4g} 1/s ({abs(worst) / (2 * np.pi):.4g} Hz; h |lambda| = "
+        f"{h * abs(worst):.3g}, the bound is about 2.8): use dt <= {lo:.3g} s, or "
+        "method newmark (unconditionally stable) or exact")
+
+
+def _fastest_undamped(model: LinearModel) -> np.ndarray:
+    """i omega_max of a sparse model (its fastest undamped mode), 1/s."""
+    import scipy.sparse.linalg
+
+    value = scipy.sparse.linalg.eigsh(model.K, k=1, M=model.M, which="LA",
+                                      return_eigenvectors=False)
+    return np.array([1j * np.sqrt(max(float(value[0]), 0.0))])
 
 
 def _rk4_step(model: LinearModel, h: float) -> ca.Function:

@@ -41,6 +41,7 @@ from ..errors import (
     ResvibError,
     check_count,
     check_finite,
+    check_memory,
     check_nonnegative,
     check_positive,
     check_record,
@@ -209,6 +210,9 @@ class Beam:
         for key in ("youngs_modulus", "density", "length", "width", "thickness"):
             set_(self, key, check_positive(key, getattr(self, key)))
         set_(self, "elements", check_count("elements", self.elements))
+        dofs = 3 * (self.elements + 1)  # dense M, C, K of at most this size
+        check_memory(3 * 8.0 * dofs**2, f"elements = {self.elements}: dense matrices of "
+                     f"{dofs} DOF")
         for key in ("support", "end_support"):
             value = getattr(self, key)
             if value not in SUPPORTS:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ResvibError, check_gains, check_nonnegative, check_positive
+from ..errors import ResvibError, check_gains, check_memory, check_nonnegative, check_positive
 from ..generated import chain as generated
 from ..model import LinearModel, coordinate_weights
 
@@ -98,6 +98,7 @@ class Chain:
         springs = _tuple("springs", self.springs, check_nonnegative)
         if not masses:
             raise ResvibError("masses = []: a chain needs at least one mass")
+        check_memory(3 * 8.0 * len(masses) ** 2, f"masses: dense matrices of {len(masses)} DOF")
         for label, values in (("dampers", dampers), ("springs", springs)):
             if len(values) != len(masses):
                 raise ResvibError(

@@ -58,7 +58,14 @@ import numpy as np
 import scipy.sparse
 from scipy.sparse.csgraph import breadth_first_order
 
-from ..errors import ResvibError, check_count, check_finite, check_nonnegative, check_positive
+from ..errors import (
+    ResvibError,
+    check_count,
+    check_finite,
+    check_memory,
+    check_nonnegative,
+    check_positive,
+)
 from ..generated import beam as generated
 from ..model import LinearModel
 from ..modes import shift_invert_modes
@@ -481,6 +488,10 @@ class Frame3D:
                                      - 1e-9))
         else:
             count = check_count("elements", elements)
+        total = count + sum(len(m[3]) - 1 for m in self._members)
+        # per element: two 12 x 12 matrices, their global copies and the COO triplets
+        check_memory(8.0e3 * total, f"member {self._names[a]!r}-{self._names[b]!r}: "
+                     f"{total} elements in all")
         ex = (p1 - p0) / length
         explicit = orientation is not None
         o = _vector("orientation", orientation if explicit else (0, 0, 1), unit=True)

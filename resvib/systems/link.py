@@ -77,6 +77,7 @@ from ..errors import (
     ResvibError,
     check_count,
     check_finite,
+    check_memory,
     check_nonnegative,
     check_positive,
     check_record,
@@ -203,6 +204,9 @@ class Link:
         for key in ("length", "width", "thickness", "density", "youngs_modulus"):
             set_(self, key, check_positive(key, getattr(self, key)))
         set_(self, "elements", check_count("elements", self.elements))
+        dofs = 3 * (self.elements + 1)  # dense M, C, K of at most this size
+        check_memory(3 * 8.0 * dofs**2, f"elements = {self.elements}: dense matrices of "
+                     f"{dofs} DOF")
         k = self.joint_stiffness
         try:
             k = float(k)

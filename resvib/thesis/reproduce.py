@@ -21,7 +21,8 @@ from pathlib import Path
 
 from ..errors import ResvibError
 
-__all__ = ["Cell", "Reproduction", "register", "ids", "run", "write_report", "summary"]
+__all__ = ["Cell", "Reproduction", "check_id", "register", "ids", "run", "write_report",
+           "summary"]
 
 
 @dataclass(frozen=True)
@@ -172,6 +173,24 @@ class Reproduction:
             "notes": list(self.notes),
         }
 
+    @classmethod
+    def from_dict(cls, data: dict) -> Reproduction:
+        """The result back from its :meth:`to_dict` (as a report folder holds it).
+
+        Parameters
+        ----------
+        data : dict
+            ``id``, ``title``, ``cells`` and ``notes``.
+
+        Returns
+        -------
+        Reproduction
+            Without figures.
+        """
+        cells = [Cell(c["row"], c["column"], c["published"], c["computed"],
+                      c.get("thesis_reading")) for c in data["cells"]]
+        return cls(data["id"], data["title"], cells, list(data.get("notes", ())))
+
 
 _REGISTRY: dict[str, tuple[str, Callable[[], Reproduction]]] = {}
 
@@ -215,6 +234,29 @@ def ids() -> list[tuple[str, str]]:
     return [(key, value[0]) for key, value in _REGISTRY.items()]
 
 
+def check_id(identifier: str) -> str:
+    """``identifier`` if it is registered.
+
+    Parameters
+    ----------
+    identifier : str
+        A reproduction ID.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ResvibError
+        For an unknown ID (the message lists the known ones).
+    """
+    if identifier not in _REGISTRY:
+        known = ", ".join(_REGISTRY)
+        raise ResvibError(f"ID = {identifier!r}: unknown reproduction (known: {known}, all)")
+    return identifier
+
+
 def run(identifier: str) -> Reproduction:
     """Compute one reproduction.
 
@@ -232,10 +274,7 @@ def run(identifier: str) -> Reproduction:
     ResvibError
         For an unknown ID.
     """
-    if identifier not in _REGISTRY:
-        known = ", ".join(_REGISTRY)
-        raise ResvibError(f"ID = {identifier!r}: unknown reproduction (known: {known}, all)")
-    return _REGISTRY[identifier][1]()
+    return _REGISTRY[check_id(identifier)][1]()
 
 
 def _format(value: float | None) -> str:
@@ -315,11 +354,51 @@ def summary(reproductions: list[Reproduction]) -> str:
     return "\n".join(lines)
 
 
-def write_report(reproductions: list[Reproduction], out_dir: str | Path) -> list[Path]:
-    """Write Markdown, CSV and PNG figures for each reproduction, and an index.
+_INDEX = "README.md"
 
-    Everything is written into a temporary folder first and moved into ``out_dir``
-    only when complete, so a failure leaves no partial report.
+
+def _index(reproductions: list[Reproduction]) -> str:
+    order = {key: i for i, key in enumerate(_REGISTRY)}
+    ordered = sorted(reproductions, key=lambda r: order.get(r.id, len(order)))
+    index = ["# resvib reproduction report\n\n",
+             "Published thesis values beside values computed by resvib. ",
+             "Deviation = (computed - published)/|published|. `computed` is always the "
+             "quantity the thesis names, computed the physically right way; where the "
+             "thesis evidently computed something else (a single sample instead of an "
+             "RMS, a different loop, a fitted setting), resvib's computation of that "
+             "`thesis' reading` is shown beside it, and each result's notes say which "
+             "cells match under which reading and why.\n\n```\n",
+             summary(ordered), "\n```\n\n"]
+    index += [f"- [{rep.id}]({rep.id}.md): {rep.title}\n" for rep in ordered]
+    return "".join(index)
+
+
+def _report_files(folder: Path) -> dict[str, tuple[Reproduction, list[str]]]:
+    """The results a report folder holds: id -> (result, its files)."""
+    held = {}
+    for file in sorted(folder.glob("*.json")):
+        try:
+            data = json.loads(file.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if not isinstance(data, dict) or not {"id", "title", "cells"} <= set(data):
+            continue
+        names = data.get("files") or [f.name for f in folder.iterdir()
+                                      if f.name.startswith((f"{data['id']}.",
+                                                            f"{data['id']}-"))]
+        held[data["id"]] = (Reproduction.from_dict(data), list(names))
+    return held
+
+
+def write_report(reproductions: list[Reproduction], out_dir: str | Path) -> list[Path]:
+    """Write Markdown, CSV and PNG files for each reproduction, and an index: all or nothing.
+
+    Every file is written into a staging folder beside ``out_dir`` first. A new folder is
+    then renamed into place in one step; into an existing one the files are renamed one
+    by one with SIGINT and SIGTERM held back, the stale files of the recomputed results
+    removed, and results already there and not recomputed are kept: the index is rebuilt
+    from every result the folder then holds. A failure or an interruption before the
+    renames leaves the previous report as it was.
 
     Parameters
     ----------
@@ -331,39 +410,51 @@ def write_report(reproductions: list[Reproduction], out_dir: str | Path) -> list
     -------
     list of Path
         The files written.
+
+    Raises
+    ------
+    ResvibError
+        If the folder cannot be written (naming it and the reason).
     """
-    out = Path(out_dir)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=".report-", dir=out.parent))
+    from ..files import check_folder, os_error, signals_held
+
+    out = check_folder(out_dir, "out_dir")
     try:
-        index = ["# resvib reproduction report\n\n",
-                 "Published thesis values beside values computed by resvib. ",
-                 "Deviation = (computed - published)/|published|. `computed` is always the "
-                 "quantity the thesis names, computed the physically right way; where the "
-                 "thesis evidently computed something else (a single sample instead of an "
-                 "RMS, a different loop, a fitted setting), resvib's computation of that "
-                 "`thesis' reading` is shown beside it, and each result's notes say which "
-                 "cells match under which reading and why.\n\n```\n",
-                 summary(reproductions), "\n```\n\n"]
+        staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.staging-", dir=out.parent))
+    except OSError as exc:
+        raise os_error(exc, out) from None
+    try:
+        held = _report_files(out) if out.is_dir() else {}
+        fresh = {rep.id for rep in reproductions}
+        new_files = []
         for rep in reproductions:
-            figure_files = []
+            files = []
             for name, draw in rep.figures.items():
                 draw(staging / name)
-                figure_files.append(name)
+                files.append(name)
             stem = rep.id
-            (staging / f"{stem}.md").write_text(_markdown(rep, figure_files), encoding="utf-8")
+            (staging / f"{stem}.md").write_text(_markdown(rep, files), encoding="utf-8")
             (staging / f"{stem}.csv").write_text(_csv(rep), encoding="utf-8")
-            (staging / f"{stem}.json").write_text(
-                json.dumps(rep.to_dict(), indent=2) + "\n", encoding="utf-8"
-            )
-            index.append(f"- [{rep.id}]({stem}.md): {rep.title}\n")
-        (staging / "README.md").write_text("".join(index), encoding="utf-8")
-        out.mkdir(exist_ok=True)
-        written = []
-        for file in sorted(staging.iterdir()):
-            target = out / file.name
-            os.replace(file, target)
-            written.append(target)
-        return written
+            record = rep.to_dict() | {"files": [f"{stem}.md", f"{stem}.csv", f"{stem}.json",
+                                                *files]}
+            (staging / f"{stem}.json").write_text(json.dumps(record, indent=2) + "\n",
+                                                 encoding="utf-8")
+            new_files += record["files"]
+        kept = [rep for key, (rep, _) in held.items() if key not in fresh]
+        (staging / _INDEX).write_text(_index(kept + list(reproductions)), encoding="utf-8")
+        new_files.append(_INDEX)
+        stale = {name for key, (_, names) in held.items() if key in fresh
+                 for name in names} - set(new_files)
+        with signals_held():
+            if not out.exists():
+                os.replace(staging, out)
+            else:
+                for name in new_files:
+                    os.replace(staging / name, out / name)
+                for name in stale:
+                    (out / name).unlink(missing_ok=True)
+    except OSError as exc:
+        raise os_error(exc, out) from None
     finally:
         shutil.rmtree(staging, ignore_errors=True)
+    return [out / name for name in new_files]
