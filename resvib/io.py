@@ -188,6 +188,7 @@ NUMBER, TEXT, FLAG, NUMBERS, TABLE, TABLES, NUMBER_OR_TEXT = (
     "a number", "a string", "true or false", "a list of numbers", "a table",
     "an array of tables", "a number or a string")
 TEXTS = "a string or a list of strings"
+_MAX_TEXT = 10_000_000  # characters of a model file (a 1e5-node frame is ~5e6)
 
 _PLY = {"E1": NUMBER, "E2": NUMBER, "nu12": NUMBER, "G12": NUMBER, "thickness": NUMBER,
         "angle": NUMBER, "density": NUMBER}
@@ -379,10 +380,16 @@ def parse_document(text: str, source: str = "<string>") -> dict[str, Any]:
     ResvibError
         For malformed TOML.
     """
+    if len(text) > _MAX_TEXT:
+        raise ResvibError(f"{source}: {len(text)} characters; a model file holds at most "
+                          f"{_MAX_TEXT}")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ResvibError(f"{source}: malformed TOML ({exc})") from None
+    except RecursionError:
+        raise ResvibError(f"{source}: nested too deeply (arrays or tables inside each other "
+                          "hundreds of levels deep)") from None
 
 
 def parse_system(text: str, source: str = "<string>") -> Chain | Beam | Link | Frame3D:

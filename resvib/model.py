@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg
 import scipy.sparse
 
 from .errors import ResvibError, check_finite
@@ -82,6 +83,38 @@ def _check_sparse_structure(mass, damping, stiffness) -> None:
         positive = False
     if not positive:
         raise ResvibError("M is not positive definite: every coordinate needs mass")
+    shift = _stability_shift(stiffness.diagonal(), mass.diagonal())
+    try:
+        lu = scipy.sparse.linalg.splu((stiffness + shift * mass).tocsc(),
+                                      permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                      options={"SymmetricMode": True})
+        negative = int(np.count_nonzero(lu.U.diagonal() < 0)) \
+            if np.array_equal(lu.perm_r, lu.perm_c) else 0
+    except RuntimeError:
+        negative = 1
+    if negative:
+        raise ResvibError(f"K has {negative} negative eigenvalue(s): the model is statically "
+                          "unstable (a negative spring, or a mechanism loaded into a buckled "
+                          "state); resvib's models need K positive semi-definite")
+
+
+def _stability_shift(diag_k: np.ndarray, diag_m: np.ndarray) -> float:
+    """sigma > 0 below which an eigenvalue of (K, M) counts as rounding of zero, 1/s^2."""
+    ratio = np.abs(diag_k) / np.where(diag_m > 0, diag_m, np.inf)
+    return 1e-9 * max(float(np.max(ratio)) if ratio.size else 0.0, 1e-300)
+
+
+def _check_dense_stability(mass: np.ndarray, stiffness: np.ndarray) -> None:
+    """K positive semi-definite: K + sigma M has a Cholesky factor (sigma: rounding)."""
+    shift = _stability_shift(np.diag(stiffness), np.diag(mass))
+    try:
+        np.linalg.cholesky(stiffness + shift * mass)
+    except np.linalg.LinAlgError:
+        value = float(scipy.linalg.eigh(stiffness, mass, eigvals_only=True)[0])
+        raise ResvibError(f"K has a negative eigenvalue {value:.6g} (omega^2, 1/s^2): the "
+                          "model is statically unstable (a negative spring, or a mechanism "
+                          "loaded into a buckled state); resvib's models need K positive "
+                          "semi-definite") from None
 
 
 def coordinate_weights(spec: str | Sequence[float], n: int) -> tuple[float, ...]:
@@ -240,6 +273,39 @@ class LinearModel:
             np.linalg.cholesky(self.M)
         except np.linalg.LinAlgError:
             raise ResvibError("M is not positive definite: every coordinate needs mass") from None
+        _check_dense_stability(self.M, self.K)
+
+    def state_vector(self, initial_state=None) -> np.ndarray:
+        """An initial state [q, q'] checked against the model (zeros for None).
+
+        Parameters
+        ----------
+        initial_state : array_like, shape (2n,), optional
+            [q, q'], SI (m or rad, and per s).
+
+        Returns
+        -------
+        ndarray, shape (2n,)
+            A copy, SI.
+
+        Raises
+        ------
+        ResvibError
+            For a wrong shape or a value that is not finite.
+        """
+        n = self.n_dof
+        if initial_state is None:
+            return np.zeros(2 * n)
+        try:
+            x = np.array(initial_state, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ResvibError(f"initial_state = {initial_state!r}: must be numbers") from None
+        if x.shape != (2 * n,):
+            raise ResvibError(f"initial_state has shape {np.shape(initial_state)}: must be "
+                              f"({2 * n},) = [q, q']")
+        if not np.all(np.isfinite(x)):
+            raise ResvibError("initial_state: must be finite")
+        return x
 
     # ------------------------------------------------------------------ sizes
     @property

@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import scipy.sparse
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -219,10 +220,15 @@ def test_singular_stiffness_free_free_frame():
     np.testing.assert_allclose(f[3:], beta**2 / 0.504**2 * wave / (2 * math.pi), rtol=1e-6)
 
 
-def test_negative_stiffness_is_reported():
-    model = LinearModel(np.eye(3), np.zeros((3, 3)), np.diag([1.0, -2.0, 3.0]))
-    with pytest.raises(ResvibError, match="statically unstable"):
-        model.modes(1)
+def test_negative_stiffness_is_refused_when_the_model_is_built():
+    # one rule for construction, simulate and modes: no model with an indefinite K exists
+    with pytest.raises(ResvibError, match="negative eigenvalue -2 .*statically unstable"):
+        LinearModel(np.eye(3), np.zeros((3, 3)), np.diag([1.0, -2.0, 3.0]))
+    with pytest.raises(ResvibError, match="1 negative eigenvalue.*statically unstable"):
+        LinearModel(scipy.sparse.eye(3), scipy.sparse.csr_matrix((3, 3)),
+                    scipy.sparse.diags([1.0, -2.0, 3.0]))
+    # a rigid-body mode (K singular, semi-definite) is a valid model
+    LinearModel(np.eye(2), np.zeros((2, 2)), np.array([[1.0, -1.0], [-1.0, 1.0]]))
 
 
 # ------------------------------------------------------------------- assembly

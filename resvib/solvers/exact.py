@@ -101,9 +101,7 @@ def exact(
     if times.ndim != 1 or times.size < 1 or np.any(np.diff(times) <= 0):
         raise ResvibError("timepts: must be a non-empty, strictly increasing 1-D array")
     n, m = model.n_dof, model.n_inputs
-    x = np.zeros(2 * n) if initial_state is None else np.asarray(initial_state, float).copy()
-    if x.shape != (2 * n,):
-        raise ResvibError(f"initial_state has shape {x.shape}: must be ({2 * n},)")
+    x = model.state_vector(initial_state)
     states = _modal_states(model, signals, times, x)
     if states is None:
         states = _expm_states(model, signals, times, x)

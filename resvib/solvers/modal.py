@@ -274,7 +274,7 @@ class ModalSolver:
     def _initial(self, initial_state) -> np.ndarray:
         if initial_state is None:
             return np.zeros(self.lam.size, dtype=complex)
-        return self.vec_inv @ np.asarray(initial_state, dtype=float)
+        return self.vec_inv @ self.model.state_vector(initial_state)
 
     # ------------------------------------------------------------ results
     def states(self, batch: PiecewiseBatch, times: np.ndarray, initial_state=None,

@@ -92,17 +92,8 @@ def _uniform_grid(timepts) -> tuple[np.ndarray, float]:
 
 
 def _initial(model: LinearModel, initial_state) -> tuple[np.ndarray, np.ndarray]:
-    n = model.n_dof
-    if initial_state is None:
-        return np.zeros(n), np.zeros(n)
-    x0 = np.asarray(initial_state, dtype=float).reshape(-1)
-    if x0.shape != (2 * n,):
-        raise ResvibError(
-            f"initial_state has shape {np.shape(initial_state)}: must be ({2 * n},) = [q, q']"
-        )
-    if not np.all(np.isfinite(x0)):
-        raise ResvibError("initial_state: must be finite")
-    return x0[:n].copy(), x0[n:].copy()
+    x0 = model.state_vector(initial_state)
+    return x0[: model.n_dof].copy(), x0[model.n_dof:].copy()
 
 
 def _accelerations(model: LinearModel, u: np.ndarray, q: np.ndarray, qd: np.ndarray) -> np.ndarray:

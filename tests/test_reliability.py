@@ -1,0 +1,458 @@
+"""Reliability at the edges (issue 12): the bad-input catalogue, files that are never lost
+or half-written, signals, full disks, bounded memory and fuzzed inputs.
+
+Every catalogue case runs the CLI in a fresh folder and asserts exit status 2, one stderr
+line starting ``resvib: error:``, no traceback, nothing on stdout, and no new or changed
+file (a snapshot of the folder before and after).
+"""
+
+from __future__ import annotations
+
+import errno
+import hashlib
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from resvib.cli import main
+from resvib.errors import ResvibError
+from resvib.files import Outputs, check_file, check_folder
+from resvib.io import SCHEMAS, parse_system
+from resvib.notation import profile_from_notation
+
+CHAIN = ("[chain]\nmasses = [1, 1, 1, 1]\ndampers = [1.5, 1.2, 0.8, 0.8]\n"
+         "springs = [600, 400, 200, 200]\n")
+FRAME = """[frame]
+nodes = { G = [0, 0, 0], O = [0, 0, 0], A = [0, 0, 0.5] }
+[[frame.sections]]
+name = "s"
+youngs_modulus = 210e9
+shear_modulus = 80e9
+density = 7850
+shape = "tube"
+dimensions = [0.02, 0.015]
+[[frame.members]]
+from = "O"
+to = "A"
+section = "s"
+elements = 4
+[[frame.supports]]
+node = "G"
+[[frame.joints]]
+base = "G"
+moving = "O"
+axis = [0, 0, 1]
+stiffness = 1e4
+"""
+
+#: model files of the catalogue: name -> text
+FILES = {
+    "good.toml": CHAIN,
+    "unknown_table.toml": CHAIN + "[other]\nx = 1\n",
+    "unknown_key.toml": CHAIN.replace("springs", "colour = 1\nsprings"),
+    "malformed.toml": "[chain\nmasses = [1]\n",
+    "string_mass.toml": CHAIN.replace("masses = [1, 1, 1, 1]", 'masses = ["1", 1, 1, 1]'),
+    "bool_mass.toml": CHAIN.replace("masses = [1, 1, 1, 1]", "masses = [true, 1, 1, 1]"),
+    "negative_mass.toml": CHAIN.replace("masses = [1, 1, 1, 1]", "masses = [-1, 1, 1, 1]"),
+    "nan_mass.toml": CHAIN.replace("masses = [1, 1, 1, 1]", "masses = [nan, 1, 1, 1]"),
+    "lengths.toml": CHAIN.replace("masses = [1, 1, 1, 1]", "masses = [1, 1, 1]"),
+    "huge_int.toml": CHAIN.replace("masses = [1, 1, 1, 1]", f"masses = [{'9' * 400}, 1, 1, 1]"),
+    "nested.toml": "[chain]\nname = " + "[" * 3000 + "]" * 3000 + "\n",
+    "two_systems.toml": CHAIN + "[beam]\nlength = 1\n",
+    "bad_axial.toml": "[link]\nlength = 0.5\nwidth = 0.02\nthickness = 0.003\ndensity = 7800\n"
+                      "youngs_modulus = 2e11\nelements = 10\naxial = \"false\"\n",
+    "beam_missing.toml": "[beam]\nyoungs_modulus = 68e9\ndensity = 2800\nlength = 0.5\n",
+    "frame_parallel.toml": FRAME.replace('elements = 4', 'elements = 4\norientation = [0, 0, 2]'),
+    "frame_zero_axis.toml": FRAME.replace("axis = [0, 0, 1]", "axis = [0, 0, 0]"),
+    "frame_joint_apart.toml": FRAME.replace("O = [0, 0, 0]", "O = [0, 0, 0.1]"),
+    "frame_no_support.toml": FRAME.replace('[[frame.supports]]\nnode = "G"\n', ""),
+    "frame_coincident.toml": FRAME.replace("A = [0, 0, 0.5]", "A = [0, 0, 0]"),
+    "frame_section.toml": FRAME.replace('section = "s"', 'section = "t"'),
+    "frame_dims.toml": FRAME.replace("dimensions = [0.02, 0.015]", "dimensions = [0.02]"),
+    "frame_elements.toml": FRAME.replace("elements = 4", "elements = 2.5"),
+}
+
+M = "thesis-chain"
+P = "[*,0,2t1h,2]"
+MOVE = ("move", M, "--distance", "0.05", "--profile")
+SWEEP = ("sweep", M, "--distance", "0.05", "--profile", "[*,0,T,2]", "--vary")
+
+#: (arguments, a fragment of the one-line message)
+CATALOGUE = [
+    # model files
+    (("modes", "unknown_table.toml"), "unknown table or key 'other'"),
+    (("modes", "unknown_key.toml"), "unknown key 'colour' in [chain]"),
+    (("modes", "malformed.toml"), "malformed TOML"),
+    (("modes", "string_mass.toml"), "masses = ['1', 1, 1, 1]: must be a list of numbers"),
+    (("modes", "bool_mass.toml"), "masses = [True, 1, 1, 1]: must be a list of numbers"),
+    (("modes", "negative_mass.toml"), "negative_mass.toml: [chain] masses[0] = -1"),
+    (("modes", "nan_mass.toml"), "must be finite"),
+    (("modes", "lengths.toml"), "must have the same length"),
+    (("modes", "huge_int.toml"), "is too large"),
+    (("modes", "nested.toml"), "nested too deeply"),
+    (("modes", "two_systems.toml"), "exactly one system table"),
+    (("modes", "bad_axial.toml"), "axial = 'false': must be true or false"),
+    (("modes", "beam_missing.toml"), "is missing the key 'width'"),
+    (("modes", "frame_parallel.toml"), "is parallel to member"),
+    (("modes", "frame_zero_axis.toml"), "must be a non-zero vector"),
+    (("modes", "frame_joint_apart.toml"), "two different nodes at the same point"),
+    (("modes", "frame_no_support.toml"), "no supports"),
+    (("modes", "frame_coincident.toml"), "the end nodes coincide"),
+    (("modes", "frame_section.toml"), "section = 't': no such section"),
+    (("modes", "frame_dims.toml"), "a tube needs 2 numbers"),
+    (("modes", "frame_elements.toml"), "elements = 2.5: must be a whole number"),
+    (("modes", "nosuch-model"), "no such file, and not a built-in model"),
+    (("modes", "."), "no such file"),
+    # profiles
+    ((*MOVE, "[1,2]"), "must have 4 entries"),
+    ((*MOVE, "[*,*,1,2]"), "at most one entry may be '*'"),
+    ((*MOVE, "[1,1,1,2]"), "must equal t_acc + t_con + t_dec"),
+    ((*MOVE, "[*,0,-1,2]"), "must not be negative"),
+    ((*MOVE, "[*,0,2t9h,2]"), "refers to t9h"),
+    ((*MOVE, "[*,0,abc,2]"), "cannot be read"),
+    ((*MOVE, ""), "must have 4 entries"),
+    ((*MOVE, "[*,0,1e400,2]"), "must be finite"),
+    ((*MOVE, "[*,0,2,2]"), "t_acc = 0.0: must be positive"),
+    # options that do not apply, or values out of range
+    ((*MOVE, P, "--gamma", "0.1"), "--gamma: only for --method newmark"),
+    ((*MOVE, P, "--method", "newmark", "--gamma", "-0.1"), "--gamma = -0.1: must be in [0, 1]"),
+    ((*MOVE, P, "--method", "newmark", "--dt", "0"), "--dt = 0.0: must be positive"),
+    ((*MOVE, P, "--method", "newmark", "--dt", "-1e-3"), "--dt = -0.001: must be positive"),
+    ((*MOVE, P, "--method", "newmark", "--dt", "nan"), "--dt = nan: must be finite"),
+    ((*MOVE, P, "--dt", "0.01"), "--dt: the exact method needs no step"),
+    ((*MOVE, P, "--residual", "0"), "--residual = 0.0: must be positive"),
+    ((*MOVE, P, "--method", "rk4", "--dt", "1"), "outside RK4's stability region"),
+    ((*MOVE, P, "--method", "heun"), "invalid choice: 'heun'"),
+    (("move", M, "--distance", "nan", "--profile", P), "--distance = nan: must be finite"),
+    (("move", M, "--distance", "1e308", "--profile", P), "is too large"),
+    (("move", M, "--angle", "30", "--profile", P), "--angle: only for rotating links"),
+    (("move", M, "--profile", P), "--distance: required"),
+    (("move", "thesis-steel-link", "--distance", "1", "--profile", P),
+     "--distance: 'thesis-steel-link' is a rotating link"),
+    (("move", "thesis-steel-link", "--angle", "1e308", "--profile", P), "is too large"),
+    (("move", "thesis-cantilever", "--distance", "1", "--profile", P),
+     "is a beam driven by forces"),
+    (("move", M, "--distance", "0.05", "--to", "1,2,3", "--profile", P),
+     "--to: only for [frame] models"),
+    (("move", M, "--distance", "0.05", "--timing-frequency", "1", "--profile", P),
+     "--timing-frequency: only for rotating links"),
+    ((*MOVE, P, "--method", "newmark", "--residual", "1e7"), "needs about"),
+    ((*SWEEP, "t_x=1:2:3"), "t_x"),
+    ((*SWEEP, "t_dec=1:2:0"), "N = 0 must be at least"),
+    ((*SWEEP, "t_dec=0.1:1:100000000000000"), "needs about"),
+    (("sweep", M, "--distance", "0.05", "--profile", "[*,0,T,2]", "--vary", "t_dec=0.1:1:3",
+      "--method", "newmark"), "unrecognized arguments"),
+    (("calibrate", "thesis-steel-link", "--parameter", "youngs_modulus", "--frequency", "3",
+      "--mode", "0"), "--mode = 0: must be at least 1"),
+    (("calibrate", "thesis-steel-link", "--parameter", "youngs_modulus", "--frequency", "3",
+      "--mode", "-1"), "--mode = -1: must be at least 1"),
+    (("calibrate", "thesis-steel-link", "--parameter", "youngs_modulus", "--frequency",
+      "-3"), "--frequency = -3.0: must be positive"),
+    (("tf", M, "--pid", "1,2"), "must be three numbers"),
+    (("tf", M, "--pid", "a,b,c"), "must be three numbers"),
+    (("step", M, "--pid", "1,1,1", "--dt", "0.01"), "--dt: only for --method newmark"),
+    (("impulse", "thesis-cantilever", "--pid", "1,0,0", "--at", "0.1", "--method", "exact",
+      "--gamma", "0.01"), "--gamma: only for --method newmark"),
+    (("map", "thesis-robot", "--joint", "2=0:10:3", "--count", "0"), "--count = 0"),
+    (("modes", "thesis-robot", "--pose", "1,2"), "expected 3 angles"),
+    (("modes", M, "--count", "3"), "--count: only for [frame] models"),
+    (("reproduce", "nosuch"), "unknown reproduction"),
+    (("reproduce", "list", "--out", "rep"), "--out: 'list' writes no report"),
+    # output paths, checked before the computation
+    ((*MOVE, P, "--plot", "figure"), "give the file an extension"),
+    ((*MOVE, P, "--plot", "figure.xyz"), "unknown plot format 'xyz'"),
+    ((*MOVE, P, "--plot", "missing/figure.png"), "the folder 'missing' does not exist"),
+    ((*MOVE, P, "--plot", "folder"), "is a folder; a file is needed"),
+    ((*MOVE, P, "--plot", ""), "give a file name"),
+    ((*SWEEP, "t_dec=0.1:1:3", "--csv", "folder"), "is a folder"),
+    ((*SWEEP, "t_dec=0.1:1:3", "--csv", "missing/a.csv"), "does not exist"),
+    ((*SWEEP, "t_dec=0.1:1:3", "--csv", "new.csv", "--plot", "missing/b.png"),
+     "does not exist"),
+    (("reproduce", "eq-2.41", "--out", "good.toml"), "is a file; a folder is needed"),
+    (("reproduce", "eq-2.41", "--out", ""), "give a folder name"),
+    (("reproduce", "eq-2.41", "--out", "missing/report"), "does not exist"),
+    (("map", "thesis-robot", "--joint", "2=0:10:3", "--csv", "folder"), "is a folder"),
+]
+
+
+def _snapshot(folder: Path) -> dict[str, str]:
+    out = {}
+    for path in sorted(folder.rglob("*")):
+        key = str(path.relative_to(folder))
+        out[key] = "dir" if path.is_dir() else hashlib.sha256(path.read_bytes()).hexdigest()
+    return out
+
+
+@pytest.fixture
+def workdir(tmp_path, monkeypatch):
+    for name, text in FILES.items():
+        (tmp_path / name).write_text(text)
+    (tmp_path / "folder").mkdir()
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def test_the_catalogue_is_large():
+    assert len(CATALOGUE) >= 60
+
+
+@pytest.mark.parametrize(("args", "message"), CATALOGUE,
+                         ids=[" ".join(a)[:60] for a, _ in CATALOGUE])
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(workdir, capsys, args, message):
+    before = _snapshot(workdir)
+    status = main(list(args))
+    out, err = capsys.readouterr()
+    assert status == 2, err
+    assert out == ""
+    assert err.startswith("resvib: error: ") and err.count("\n") == 1, err
+    assert "Traceback" not in err
+    assert message in err, err
+    assert _snapshot(workdir) == before
+
+
+# ---------------------------------------------------------------- files
+def test_outputs_are_all_or_nothing_and_keep_the_old_file(tmp_path):
+    old = tmp_path / "a.csv"
+    old.write_text("old\n")
+    with pytest.raises(RuntimeError):
+        with Outputs() as out:
+            out.write_text(old, "new\n")
+            out.write_text(tmp_path / "b.csv", "b\n")
+            raise RuntimeError("the computation failed after staging")
+    assert old.read_text() == "old\n" and sorted(p.name for p in tmp_path.iterdir()) == ["a.csv"]
+    with Outputs() as out:
+        out.write_text(old, "new\n")
+    assert old.read_text() == "new\n" and sorted(p.name for p in tmp_path.iterdir()) == ["a.csv"]
+
+
+def test_a_full_disk_leaves_the_old_file_and_names_the_path(tmp_path, monkeypatch):
+    old = tmp_path / "a.csv"
+    old.write_text("old\n")
+    real_open = open
+
+    def full(path, *args, **kwargs):
+        if str(path).endswith(".tmp.csv"):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+        return real_open(path, *args, **kwargs)
+
+    monkeypatch.setattr("builtins.open", full)
+    with pytest.raises(ResvibError, match=r"a.csv: No space left on device"):
+        with Outputs() as out:
+            out.write_text(old, "new\n")
+    monkeypatch.undo()
+    assert old.read_text() == "old\n" and [p.name for p in tmp_path.iterdir()] == ["a.csv"]
+
+
+def test_a_failed_rename_is_one_line(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+
+    def denied(source, target):
+        raise OSError(errno.EACCES, os.strerror(errno.EACCES), str(target))
+
+    monkeypatch.setattr(os, "replace", denied)
+    status = main(["sweep", M, "--distance", "0.05", "--profile", "[*,0,T,2]", "--vary",
+                   "t_dec=0.2:1:3", "--csv", "a.csv"])
+    _, err = capsys.readouterr()
+    assert status == 2 and "a.csv: Permission denied" in err and err.count("\n") == 1
+    monkeypatch.undo()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_checks_name_the_rule():
+    with pytest.raises(ResvibError, match="cannot write in"):
+        check_file("/proc/resvib-test.csv", "--csv")
+    with pytest.raises(ResvibError, match="is a file"):
+        check_folder(__file__, "--out")
+
+
+def test_one_result_into_an_existing_report_keeps_the_others(tmp_path, capsys):
+    report = tmp_path / "report"
+    assert main(["reproduce", "eq-2.41", "--out", str(report)]) == 0
+    assert main(["reproduce", "section-2.3", "--out", str(report)]) == 0
+    assert main(["reproduce", "eq-2.41", "--out", str(report)]) == 0
+    capsys.readouterr()
+    index = (report / "README.md").read_text()
+    assert "[eq-2.41](eq-2.41.md)" in index and "[section-2.3](section-2.3.md)" in index
+    assert index.index("section-2.3](") < index.index("eq-2.41](")  # thesis order
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]  # no staging left
+
+
+def test_a_failing_report_leaves_the_previous_one(tmp_path, monkeypatch, capsys):
+    from resvib.thesis import reproduce
+
+    report = tmp_path / "report"
+    assert main(["reproduce", "figure-2.4", "--out", str(report)]) == 0
+    before = _snapshot(report)
+    original = reproduce.run
+
+    def broken(identifier):
+        result = original(identifier)
+        for name in list(result.figures):
+            result.figures[name] = lambda path: (_ for _ in ()).throw(OSError(
+                errno.ENOSPC, os.strerror(errno.ENOSPC), str(path)))
+        return result
+
+    monkeypatch.setattr(reproduce, "run", broken)
+    status = main(["reproduce", "figure-2.4", "--out", str(report)])
+    _, err = capsys.readouterr()
+    assert status == 2 and "No space left on device" in err
+    assert _snapshot(report) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+
+
+@pytest.mark.parametrize(("sig", "status"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_signals_leave_no_partial_output(tmp_path, sig, status):
+    report = tmp_path / "report"
+    report.mkdir()
+    (report / "README.md").write_text("the previous report\n")
+    process = subprocess.Popen(
+        [sys.executable, "-m", "resvib.cli", "reproduce", "all", "--out", str(report)],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "OMP_NUM_THREADS": "1"})
+    time.sleep(4.0)  # past the imports, inside the computation
+    process.send_signal(sig)
+    out, err = process.communicate(timeout=60)
+    assert process.returncode == status, err
+    assert err.startswith("resvib: ") and err.count("\n") == 1 and "Traceback" not in err
+    assert (report / "README.md").read_text() == "the previous report\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+    assert [p.name for p in report.iterdir()] == ["README.md"]
+
+
+# ---------------------------------------------------------------- no silent garbage
+def test_non_finite_results_are_errors_not_nan(capsys, monkeypatch):
+    from resvib import design
+
+    real = design.move
+
+    def nan_move(*args, **kwargs):
+        result = real(*args, **kwargs)
+        object.__setattr__(result, "rms_acceleration", math.nan)
+        return result
+
+    monkeypatch.setattr(design, "move", nan_move)
+    status = main([*MOVE, P, "--json"])
+    out, err = capsys.readouterr()
+    assert status == 2 and out == "" and "rms_acceleration is nan: not a finite number" in err
+
+
+def test_memory_is_refused_fast_and_the_limit_can_be_set(monkeypatch):
+    from resvib import Chain, simulate
+
+    model = Chain([1, 1], [1, 1], [1, 1]).linear_model()
+    start = time.perf_counter()
+    with pytest.raises(ResvibError, match="needs about .* more than the limit"):
+        simulate(model, {}, 1e6, 1e-3)
+    assert time.perf_counter() - start < 0.5
+    monkeypatch.setenv("RESVIB_MEMORY_LIMIT", "1M")
+    with pytest.raises(ResvibError, match=r"limit of 1 MB"):
+        simulate(model, {}, 100.0, 1e-3)
+    monkeypatch.setenv("RESVIB_MEMORY_LIMIT", "lots")
+    with pytest.raises(ResvibError, match="RESVIB_MEMORY_LIMIT = 'lots'"):
+        simulate(model, {}, 1.0, 1e-3)
+
+
+def test_indefinite_stiffness_is_one_rule():
+    from resvib.model import LinearModel
+
+    with pytest.raises(ResvibError, match="statically unstable"):
+        LinearModel(np.eye(2), np.zeros((2, 2)), np.array([[1.0, 2.0], [2.0, 1.0]]))
+
+
+def test_nan_initial_state_and_gains_are_refused():
+    from resvib import Chain, simulate
+    from resvib.errors import check_gains
+
+    model = Chain([1], [1], [1]).linear_model()
+    with pytest.raises(ResvibError, match="initial_state: must be finite"):
+        simulate(model, {}, 1.0, 0.1, initial_state=[math.nan, 0.0])
+    with pytest.raises(ResvibError, match="initial_state: must be finite"):
+        simulate(model, {}, 1.0, 0.1, method="newmark", initial_state=[math.nan, 0.0])
+    with pytest.raises(ResvibError, match="Kp = nan"):
+        check_gains((math.nan, 0, 0))
+
+
+# ---------------------------------------------------------------- fuzzing
+_NOTATION_ALPHABET = "[]*,0123456789.th -e+nai"
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(alphabet=_NOTATION_ALPHABET, max_size=24),
+       st.floats(allow_nan=True, allow_infinity=True))
+def test_fuzzed_notation_gives_a_profile_or_a_resvib_error(text, distance):
+    try:
+        profile = profile_from_notation(text, distance, np.array([0.5, 0.25]))
+    except ResvibError:
+        return
+    assert all(math.isfinite(v) and v >= 0 for v in (profile.t_acc, profile.t_con,
+                                                      profile.t_dec))
+    assert profile.t_acc > 0 and profile.t_dec > 0 and math.isfinite(profile.distance)
+
+
+_VALUES = st.one_of(
+    st.integers(min_value=-10**30, max_value=10**30), st.floats(allow_nan=True),
+    st.booleans(), st.text(max_size=6), st.lists(st.floats(allow_nan=True), max_size=4),
+    st.lists(st.integers(-3, 3), max_size=4), st.dictionaries(st.text(max_size=4),
+                                                              st.integers(), max_size=2))
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return "nan" if value != value else ("inf" if value > 0 else "-inf") \
+            if math.isinf(value) else repr(value)
+    if isinstance(value, (int, str)):
+        return json.dumps(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return "{ " + ", ".join(f"{json.dumps(k)} = {_toml_value(v)}" for k, v in value.items()) \
+        + " }"
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.sampled_from(["chain", "beam", "link", "frame"]), st.data())
+def test_fuzzed_model_files_give_a_system_or_a_resvib_error(kind, data):
+    keys = list(SCHEMAS[kind])
+    chosen = data.draw(st.lists(st.sampled_from(keys + ["unknown"]), max_size=8, unique=True))
+    lines = [f"[{kind}]"] + [f"{key} = {_toml_value(data.draw(_VALUES))}" for key in chosen]
+    text = "\n".join(lines) + "\n"
+    try:
+        system = parse_system(text, "fuzz.toml")
+    except ResvibError:
+        return
+    assert system.linear_model().n_dof >= 1
+
+
+_VALID = {
+    "chain": {"masses": [1, 1], "dampers": [0.5, 0.5], "springs": [100, 100]},
+    "beam": {"youngs_modulus": 68e9, "density": 2800, "length": 0.5, "width": 0.02,
+             "thickness": 0.001, "elements": 4},
+    "link": {"length": 0.5, "width": 0.02, "thickness": 0.003, "density": 7800,
+             "youngs_modulus": 2e11, "elements": 4, "joint_stiffness": 16000},
+}
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.sampled_from(sorted(_VALID)), st.data())
+def test_one_fuzzed_value_in_a_valid_file_gives_a_system_or_a_resvib_error(kind, data):
+    table = dict(_VALID[kind])
+    key = data.draw(st.sampled_from(sorted(SCHEMAS[kind])))
+    table[key] = data.draw(_VALUES)
+    text = f"[{kind}]\n" + "".join(f"{k} = {_toml_value(v)}\n" for k, v in table.items())
+    try:
+        model = parse_system(text, "fuzz.toml").linear_model()
+        frequencies = model.modes(1).natural_frequencies_hz
+    except ResvibError:
+        return
+    assert model.n_dof >= 1 and np.all(np.isfinite(frequencies))
