@@ -456,3 +456,10 @@ def test_one_fuzzed_value_in_a_valid_file_gives_a_system_or_a_resvib_error(kind,
     except ResvibError:
         return
     assert model.n_dof >= 1 and np.all(np.isfinite(frequencies))
+
+
+def test_negative_option_values_parse(capsys):
+    assert main(["tf", M, "--pid", "-5,3,0.2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["den"][0] == 1.0
+    assert main(["move", M, "--distance", "-0.05", "--profile", P, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["distance"] == -0.05
