@@ -22,6 +22,7 @@ import numpy as np
 
 from .errors import ResvibError, check_count, check_finite, check_positive
 from .files import Outputs, check_file, check_folder, os_error
+from .progress import announce, configure
 
 __all__ = ["main"]
 
@@ -336,6 +337,30 @@ def _cmd_map(args) -> int:
     return 0
 
 
+def _cmd_models(args) -> int:
+    from .io import BUILTIN_MODELS, builtin_models, resolve_model
+
+    if args.words[:1] == ["show"] and len(args.words) == 2:
+        name = args.words[1]
+        if name not in BUILTIN_MODELS:
+            raise ResvibError(f"NAME = {name!r}: not a built-in model "
+                              f"({', '.join(BUILTIN_MODELS)})")
+        print(resolve_model(name)[1], end="")
+        return 0
+    if args.words:
+        raise ResvibError(f"models {' '.join(args.words)!r}: use 'resvib models' or "
+                          "'resvib models show NAME'")
+    models = builtin_models()
+    if args.json:
+        _print_json(models)
+        return 0
+    width = max(len(m["name"]) for m in models)
+    for m in models:
+        print(f"{m['name']:<{width}}  {m['kind']:<6} {m['description']}")
+    print("\n'resvib models show NAME' prints a model file, ready to copy and edit.")
+    return 0
+
+
 def _cmd_control(args) -> int:
     import math
 
@@ -515,7 +540,11 @@ def _cmd_reproduce(args) -> int:
     targets = [i for i, _ in reproduce.ids()] if args.id == "all" else [args.id]
     if args.id != "all":
         reproduce.check_id(args.id)
-    results = [reproduce.run(identifier) for identifier in targets]
+    results = []
+    for step, identifier in enumerate(targets, start=1):
+        if len(targets) > 1:
+            announce(step, len(targets), identifier)
+        results.append(reproduce.run(identifier))
     if args.out is not None:
         reproduce.write_report(results, args.out)
     if args.json:
@@ -531,15 +560,32 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
+_MODEL_HELP = "a TOML model file or a built-in model name (see: resvib models)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``resvib`` command."""
-    parser = _Parser(prog="resvib", description=__doc__.splitlines()[0])
+    from . import __version__
+
+    parser = _Parser(prog="resvib", description="Residual vibration of flexible machines "
+                     "moved by velocity profiles: models, moves, sweeps, control and the "
+                     "thesis reproductions. MODEL is a TOML model file or a built-in model "
+                     "name (resvib models).")
+    parser.add_argument("--version", action="version", version=f"resvib {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    models = sub.add_parser("models", help="list the built-in models, or print one's file",
+                            description="List the built-in models with one line each, or "
+                            "print a model file ready to copy and edit (models show NAME).")
+    models.add_argument("words", nargs="*", metavar="show NAME",
+                        help="'show NAME' prints that model's TOML file")
+    models.add_argument("--json", action="store_true",
+                        help='print [{"name", "kind", "file", "description"}]')
+    models.set_defaults(run=_cmd_models)
 
     modes = sub.add_parser("modes", help="modal table: frequencies, damping, half periods",
                            description="Undamped and damped modal analysis of a model.")
-    modes.add_argument("model", metavar="MODEL", help="model TOML file or built-in name "
-                       "(thesis-chain)")
+    modes.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     modes.add_argument("--pose", metavar="DEG,...", help="joint angles, degrees ([frame] "
                        "models; default all 0)")
     modes.add_argument("--count", type=int, default=None,
@@ -549,7 +595,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     tf = sub.add_parser("tf", help="open- or closed-loop transfer function of a chain",
                         description="H_n1(s) without --pid; X_n(s)/X_r(s) under a PID with it.")
-    tf.add_argument("model", metavar="MODEL")
+    tf.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     tf.add_argument("--pid", metavar="KP,KI,KD", help="PID gains (closed loop)")
     tf.add_argument("--feedback", default="average",
                     help="sensed signal: average | last | W1,W2,... (default average)")
@@ -562,7 +608,7 @@ def build_parser() -> argparse.ArgumentParser:
     move = sub.add_parser("move", help="residual vibration after one velocity-profile move",
                           description="Move the model's first input along a trapezoidal "
                           "profile and report the residual vibration of an output.")
-    move.add_argument("model", metavar="MODEL")
+    move.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     move.add_argument("--distance", type=float, help="travel d0, m (chains)")
     move.add_argument("--angle", type=float, help="joint rotation, degrees (links)")
     move.add_argument("--from", dest="start", metavar="DEG,...",
@@ -591,7 +637,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp = sub.add_parser("sweep", help="residual RMS versus one profile time (a spectrum)",
                          description="Vary one profile time (marked T in --profile) and "
                          "compute the residual RMS of every case in closed form.")
-    swp.add_argument("model", metavar="MODEL")
+    swp.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     swp.add_argument("--distance", type=float, help="travel d0, m (chains)")
     swp.add_argument("--angle", type=float, help="joint rotation, degrees (links)")
     swp.add_argument("--from", dest="start", metavar="DEG,...",
@@ -612,7 +658,7 @@ def build_parser() -> argparse.ArgumentParser:
     fmap = sub.add_parser("map", help="natural frequencies of a frame over poses",
                           description="f1 (and more with --count) of a [frame] model over a "
                           "grid of one or two joint angles; the other joints keep --pose.")
-    fmap.add_argument("model", metavar="MODEL")
+    fmap.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     fmap.add_argument("--pose", metavar="DEG,...", help="angles of all joints, degrees "
                       "(default 0); the varied joints' entries are replaced")
     fmap.add_argument("--joint", action="append", required=True, metavar="J=START:STOP:N",
@@ -627,7 +673,7 @@ def build_parser() -> argparse.ArgumentParser:
                           description="PID on a weighted feedback of the coordinates, output "
                           "the base motion; analytic (python-control) or Newmark with the PID "
                           "inside the time stepping.")
-    step.add_argument("model", metavar="MODEL")
+    step.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     step.add_argument("--pid", metavar="KP,KI,KD", required=True)
     step.add_argument("--feedback", default="average", help="average | last | W1,W2,...")
     step.add_argument("--method", default="analytic", choices=["analytic", "newmark"])
@@ -645,7 +691,7 @@ def build_parser() -> argparse.ArgumentParser:
     tune = sub.add_parser("tune", help="optimal PID gains (CasADi/IPOPT, multi-start)",
                           description="PID gains Kp, Ki, Kd >= 0 that minimise ITAE, or the "
                           "settling time under an overshoot limit, subject to stability.")
-    tune.add_argument("model", metavar="MODEL")
+    tune.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     tune.add_argument("--criterion", default="itae", choices=["itae", "settling"])
     tune.add_argument("--max-overshoot", type=float, default=None, metavar="PCT")
     tune.add_argument("--feedback", default="average")
@@ -653,7 +699,7 @@ def build_parser() -> argparse.ArgumentParser:
     tune.set_defaults(run=_cmd_tune)
 
     def beam_options(command) -> None:
-        command.add_argument("model", metavar="MODEL")
+        command.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
         command.add_argument("--pid", metavar="KP,KI,KD", required=True)
         command.add_argument("--method", default="newmark", choices=["newmark", "exact"])
         command.add_argument("--modes", type=int, default=None,
@@ -688,7 +734,7 @@ def build_parser() -> argparse.ArgumentParser:
                          description="A P controller on the average transverse velocity of "
                          "the link, switched on at t_m, acting on the motor. The default "
                          "actuator is a servo in velocity mode (a velocity source).")
-    ctl.add_argument("model", metavar="MODEL")
+    ctl.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     ctl.add_argument("--p", type=float, required=True, metavar="KP", help="gain, rad/m")
     ctl.add_argument("--angle", type=float, required=True, help="joint rotation, degrees")
     ctl.add_argument("--profile", required=True, help='thesis notation, e.g. "[*,0,t1h,1]"')
@@ -717,7 +763,7 @@ def build_parser() -> argparse.ArgumentParser:
     cal = sub.add_parser("calibrate", help="fit one parameter to a measured frequency",
                          description="Find the value of one scalar parameter (e.g. "
                          "youngs_modulus) that gives a measured natural frequency.")
-    cal.add_argument("model", metavar="MODEL")
+    cal.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     cal.add_argument("--parameter", required=True)
     cal.add_argument("--frequency", type=float, required=True, help="measured, Hz")
     cal.add_argument("--mode", type=int, default=1, help="1-based mode number (1)")
@@ -732,6 +778,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", metavar="DIR", help="write Markdown, CSV and PNG files here "
                      "(all or nothing; results already in DIR are kept)")
     rep.set_defaults(run=_cmd_reproduce)
+    for command in sub.choices.values():
+        command.add_argument("--quiet", action="store_true",
+                             help="no progress on stderr (bars are drawn only on a terminal)")
     return parser
 
 
@@ -751,6 +800,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = _on_sigterm()
     try:
         args = build_parser().parse_args(argv)
+        quiet = getattr(args, "quiet", False)
+        configure(bar=sys.stderr.isatty() and not quiet, lines=not quiet)
         _check_outputs(args)
         with Outputs() as outputs:  # every file of the command, renamed in at the end
             args.outputs = outputs

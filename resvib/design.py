@@ -36,6 +36,7 @@ from .metrics import residual_metrics
 from .model import LinearModel, as_model
 from .motion import MotionSetup, TrapezoidalProfile, peak_velocity, trapezoidal_batch
 from .notation import profile_arrays, profile_from_notation
+from .progress import track
 from .response import Response
 from .solvers import METHODS, simulate
 from .solvers.modal import ModalSolver
@@ -539,7 +540,7 @@ def sweep(system, travel, notation: str, parameter: str, values, t_res: float = 
     solver, row = _solver(setup, weights)
     rms_d = np.empty(values.size)
     rms_a = np.empty(values.size)
-    for lo in range(0, values.size, _CHUNK):
+    for lo in track(range(0, values.size, _CHUNK), desc="cases (chunks)"):
         sl = slice(lo, lo + _CHUNK)
         batch = _unit_batch(weights, times["t_acc"][sl], times["t_con"][sl],
                             times["t_dec"][sl])
@@ -744,7 +745,7 @@ def frequency_map(system, pose: Sequence[float], joints: dict[int, Sequence[floa
         values.append(grid)
     shape = tuple(v.size for v in values)
     out = np.empty(shape + (count,))
-    for index in np.ndindex(*shape):
+    for index in track(np.ndindex(*shape), total=int(np.prod(shape)), desc="poses"):
         angles = base.copy()
         for j, v, i in zip(order, values, index, strict=True):
             angles[j] = v[i]

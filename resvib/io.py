@@ -170,7 +170,8 @@ from .systems.frame3d import Frame3D, Section3D
 from .systems.laminate import STIFFNESS_MODELS, Laminate, Ply
 from .systems.link import BUILTIN_LINKS, Link
 
-__all__ = ["BUILTIN_MODELS", "SCHEMAS", "check_table", "csv_text", "frame_from_table",
+__all__ = ["BUILTIN_MODELS", "SCHEMAS", "builtin_models", "check_table", "csv_text",
+           "frame_from_table",
            "laminate_from_document",
            "laminate_from_table", "link_from_table", "load_system", "parse_document",
            "parse_system", "resolve_model", "write_csv", "write_text"]
@@ -323,6 +324,25 @@ def check_table(table, schema: str, source: str, where: str | None = None) -> di
 def _tables(table: Mapping, key: str, schema: str, source: str) -> list[dict]:
     return [check_table(item, schema, source, f"{schema} #{i + 1}")
             for i, item in enumerate(table.get(key, []))]
+
+
+def builtin_models() -> list[dict[str, str]]:
+    """The built-in models: name, system kind, file and the first line of its comment.
+
+    Returns
+    -------
+    list of dict
+        ``name``, ``kind`` (chain, beam, link, frame), ``file`` and ``description``.
+    """
+    out = []
+    for name, file in BUILTIN_MODELS.items():
+        text = (resources.files("resvib") / "models" / file).read_text(encoding="utf-8")
+        comment = next((line.lstrip("# ").strip() for line in text.splitlines()
+                        if line.startswith("#") and line.lstrip("# ").strip()), "")
+        kind = next(iter(tomllib.loads(text)))
+        out.append({"name": name, "kind": kind, "file": f"resvib/models/{file}",
+                    "description": comment})
+    return out
 
 
 def resolve_model(model: str | Path) -> tuple[str, str]:

@@ -3,8 +3,8 @@
 import math
 
 import numpy as np
-import scipy.sparse
 import pytest
+import scipy.sparse
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -316,7 +316,8 @@ def test_signals_leave_no_partial_output(tmp_path, sig, status):
     report.mkdir()
     (report / "README.md").write_text("the previous report\n")
     process = subprocess.Popen(
-        [sys.executable, "-m", "resvib.cli", "reproduce", "all", "--out", str(report)],
+        [sys.executable, "-m", "resvib.cli", "reproduce", "all", "--out", str(report),
+         "--quiet"],
         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         env={**os.environ, "OMP_NUM_THREADS": "1"})
     time.sleep(4.0)  # past the imports, inside the computation

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import ResvibError, check_positive
 from ..metrics import envelope_settling_time
+from ..progress import track
 from .impulse import (
     STABILITY_MODES,
     ImpulseResponse,
@@ -319,7 +320,7 @@ def placement_sweep(
     stable = np.array([v.stable for v in verdicts])
     worst_mode = np.array([int(v.worst_mode or 0) for v in verdicts])
     parts = []
-    for start in range(0, x.size, int(chunk)):
+    for start in track(range(0, x.size, int(chunk)), desc="positions (chunks)"):
         loop = pulse_loop(plant, law, rows[start: start + chunk], method, dt, gamma)
         time, y, _ = loop.histories(steps * dt, output="tip_y", reference=0.0,
                                     disturbance=pulse)

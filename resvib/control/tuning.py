@@ -23,6 +23,7 @@ import scipy.linalg
 from ..errors import ResvibError, check_nonnegative, check_positive
 from ..metrics import itae, settling_time, step_metrics
 from ..model import as_model
+from ..progress import track
 from ..solvers.stepping import rk4_update
 from .continuous import LoopParts, closed_loop_expressions, loop_parts
 from .pid import DERIVATIVES, as_pid
@@ -353,7 +354,7 @@ def tune_pid(
         )
     solver, bounds_g = _itae_solver(parts, horizon, 1e-2, max_overshoot, derivative)
     candidates, record = [], []
-    for start in chosen:
+    for start in track(chosen, desc="IPOPT starts"):
         x0, limit = start["gains"], max_overshoot
         for _ in range(4):  # re-solve with a tighter limit if the 10 ms grid missed the peak
             args = {"x0": x0, "lbx": lbx, "ubx": ubx}
