@@ -47,7 +47,53 @@ _NUMBER = r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
 _NEGATIVE = re.compile(rf"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?([,:]{_NUMBER})*$")
 
 
-def _print_json(data) -> None:
+#: CLI option -> (JSON key, conversion): the inputs every ``--json`` echoes, in the units
+#: of the JSON rule (SI bare, other units suffixed; angles stay the degrees given)
+_ECHO = {
+    "model": ("model", str), "profile": ("profile", str), "distance": ("distance", float),
+    "angle": ("angle_deg", float), "start": ("from_deg", "degrees"),
+    "to": ("to_deg", "degrees"), "pose": ("pose_deg", "degrees"),
+    "residual": ("t_res", float), "method": ("method", str), "dt": ("dt", float),
+    "gamma": ("gamma", float), "input": ("input", str), "output": ("output", str),
+    "timing_frequency": ("timing_frequency_hz", float), "vary": ("vary", str),
+    "pid": ("pid", "gains"), "feedback": ("feedback", str), "count": ("count", int),
+    "joint": ("joints", list), "p": ("kp", float), "actuator": ("actuator", str),
+    "sensing": ("sensing", str), "sign": ("sign", str), "bandwidth": ("bandwidth_hz", float),
+    "k": ("k", float), "parameter": ("parameter", str), "frequency": ("frequency_hz", float),
+    "mode": ("mode", int), "modes": ("modes", int), "t_end": ("t_end", float),
+    "at": ("at", float), "load": ("load", str), "damping_ratio": ("damping_ratio", float),
+    "range": ("range", str), "criterion": ("criterion", str),
+    "max_overshoot": ("max_overshoot_percent", float), "thesis_variant": ("thesis_variant",
+                                                                          bool),
+    "thesis_conventions": ("thesis_conventions", bool), "id": ("id", str),
+    "file": ("file", str),
+}
+
+
+def _inputs(args) -> dict:
+    """The command's inputs as given (the ``inputs`` of every ``--json``)."""
+    out = {"command": args.command}
+    for option, (key, kind) in _ECHO.items():
+        value = getattr(args, option, None)
+        if value is None or value is False:
+            continue
+        if kind == "degrees":
+            value = _degrees(value, option)
+        elif kind == "gains":
+            value = list(_gains(value).gains)
+        elif kind is list:
+            value = list(value)
+        else:
+            value = kind(value)
+        out[key] = value
+    return out
+
+
+def _print_json(data, args=None) -> None:
+    """Print a result as JSON, with the command's inputs first (a result file stands alone)."""
+    if args is not None:
+        data = {"inputs": _inputs(args)} | (data if isinstance(data, dict)
+                                            else {"results": data})
     _check_finite_result(data)
     print(json.dumps(data, indent=2, allow_nan=False, default=_json_default))
 
@@ -123,9 +169,7 @@ def _cmd_modes(args) -> int:
         modes = model.modes()
     if args.json:
         data = {key: _finite_list(values) for key, values in modes.to_dict().items()}
-        if pose is not None:
-            data = {"model": args.model, "pose_deg": _degrees(args.pose, "--pose")} | data
-        _print_json(data)
+        _print_json(data, args)
         return 0
     print(f"Modes of {model.name} ({model.n_dof} DOF)")
     print(modes)
@@ -163,7 +207,7 @@ def _cmd_tf(args) -> int:
         )
         label = f"X_{args.output or system.n}(s)/X_r(s)"
     if args.json:
-        _print_json({"num": [float(v) for v in num], "den": [float(v) for v in den]})
+        _print_json({"num": [float(v) for v in num], "den": [float(v) for v in den]}, args)
         return 0
     print(label)
     print(f"  num: {_polynomial_text(num)}")
@@ -237,16 +281,6 @@ def _check_motion_input(system, args) -> None:
                           "name the input to move with --input, or use impulse/place")
 
 
-def _frame_echo(args, result) -> dict:
-    """The inputs a frame move's JSON echoes: the poses (deg)."""
-    if args.to is None:
-        return {}
-    start = [0.0] * len(result.travels) if args.start is None else \
-        _degrees(args.start, "--from")
-    return {"model": args.model, "from_deg": start, "to_deg": _degrees(args.to, "--to"),
-            "pose_model": "frozen"}
-
-
 def _cmd_move(args) -> int:
     from .design import move
     from .io import load_system
@@ -270,7 +304,7 @@ def _cmd_move(args) -> int:
         axes = result.plot()
         save(axes[0].figure, args.outputs.stage(args.plot))
     if args.json:
-        _print_json(_frame_echo(args, result) | result.to_dict())
+        _print_json(result.to_dict() | ({"pose_model": "frozen"} if args.to else {}), args)
         return 0
     print(result)
     return 0
@@ -294,7 +328,7 @@ def _cmd_sweep(args) -> int:
         plot_spectrum(args.outputs.stage(args.plot), [result], [args.profile],
                       float(result.setup.half_periods[0]), f"residual RMS versus {parameter}")
     if args.json:
-        _print_json(result.to_dict())
+        _print_json(result.to_dict(), args)
         return 0
     print(result)
     return 0
@@ -330,7 +364,7 @@ def _cmd_map(args) -> int:
 
         save(result.plot().figure, args.outputs.stage(args.plot))
     if args.json:
-        _print_json(result.to_dict())
+        _print_json(result.to_dict(), args)
         return 0
     print(f"Natural frequencies of {system.name} over poses (Hz)")
     print(result)
@@ -379,7 +413,7 @@ def _cmd_control(args) -> int:
                               args.timing_frequency, args.residual)[0][0]
     data = result.to_dict() | {"stability": verdict.to_dict()}
     if args.json:
-        _print_json(data)
+        _print_json(data, args)
         return 0
     print(result)
     print(f"  stability            {verdict}")
@@ -392,7 +426,7 @@ def _cmd_laminate(args) -> int:
     label, text = resolve_model(args.file)
     data = laminate_from_document(parse_document(text, label), label).to_dict()
     if args.json:
-        _print_json(data)
+        _print_json(data, args)
         return 0
     for key, value in data.items():
         print(f"  {key:<28} {value}")
@@ -408,7 +442,7 @@ def _cmd_calibrate(args) -> int:
                                     check_positive("--frequency", args.frequency),
                                     check_count("--mode", args.mode))
     if args.json:
-        _print_json(result.to_dict())
+        _print_json(result.to_dict(), args)
         return 0
     print(result)
     return 0
@@ -453,7 +487,7 @@ def _cmd_impulse(args) -> int:
         ax.legend(fontsize=8, loc="upper right")
         save(ax.figure, args.outputs.stage(args.plot))
     if args.json:
-        _print_json(on.summary())
+        _print_json(on.summary(), args)
         return 0
     print(on)
     return 0
@@ -477,7 +511,7 @@ def _cmd_place(args) -> int:
         axes = result.plot(title=f"control-force position, PID {args.pid}")
         save(axes[0].figure, args.outputs.stage(args.plot))
     if args.json:
-        _print_json(result.to_dict())
+        _print_json(result.to_dict(), args)
         return 0
     print(result)
     return 0
@@ -505,7 +539,7 @@ def _cmd_step(args) -> int:
         ax.legend(fontsize=8)
         save(ax.figure, args.outputs.stage(args.plot))
     if args.json:
-        _print_json(result.to_dict())
+        _print_json(result.to_dict(), args)
         return 0
     print(result)
     return 0
@@ -519,7 +553,7 @@ def _cmd_tune(args) -> int:
     result = tune_pid(system, criterion=args.criterion, max_overshoot=args.max_overshoot,
                       feedback=args.feedback)
     if args.json:
-        _print_json(result.to_dict())
+        _print_json(result.to_dict(), args)
         return 0
     print(result)
     return 0
@@ -549,7 +583,7 @@ def _cmd_reproduce(args) -> int:
         reproduce.write_report(results, args.out)
     if args.json:
         data = [r.to_dict() for r in results]
-        _print_json(data if args.id == "all" else data[0])
+        _print_json(data if args.id == "all" else data[0], args)
         return 0
     for rep in results:
         print(rep)

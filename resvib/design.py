@@ -201,20 +201,19 @@ class MoveResult:
         Returns
         -------
         dict
-            Profile times (s), ``v_max`` (m/s or rad/s), the distance (m) or ``omega_max``
-            and ``angle_deg``, ``timing_frequency_hz`` (Hz), ``t_1h`` (s), both RMS (output
-            units), ``t_res`` (s), ``output`` and ``method``.
+            Profile times (s), ``v_max`` (m/s) and ``distance`` (m), or ``omega_max``
+            (rad/s) and ``angle_deg`` for a joint, ``timing_frequency_hz`` (Hz), ``t_1h``
+            (s), both RMS (output units), ``t_res`` (s), ``output`` and ``method``.
         """
         p = self.profile
-        out = {"t_acc": p.t_acc, "t_con": p.t_con, "t_dec": p.t_dec, "t_move": p.t_move,
-               "v_max": p.v_max}
+        out = {"t_acc": p.t_acc, "t_con": p.t_con, "t_dec": p.t_dec, "t_move": p.t_move}
         if self.setup.rotational:
             out |= {"omega_max": self.omega_max, "angle_deg": math.degrees(p.distance)}
         else:
-            out["distance"] = p.distance
+            out |= {"v_max": p.v_max, "distance": p.distance}
         if len(self.setup.inputs) > 1:
             key = "angle_deg" if self.setup.rotational else "distance"
-            out["inputs"] = [
+            out["joints"] = [
                 {"input": name, key: math.degrees(q.distance) if self.setup.rotational
                  else q.distance, "omega_max" if self.setup.rotational else "v_max": q.v_max}
                 for name, q in self.profiles.items()]
@@ -446,9 +445,13 @@ class SweepResult:
         Returns
         -------
         dict
-            ``parameter``, ``values`` (s) and both RMS lists (output units, and per s^2).
+            ``parameter``, ``values`` (s), the four profile times of every case (s),
+            ``v_max`` (m/s or rad/s) and both RMS lists (output units, and per s^2).
         """
         return {"parameter": self.parameter, "values": self.values.tolist(),
+                **{key: np.asarray(self.times[key]).tolist()
+                   for key in ("t_acc", "t_con", "t_dec", "t_move") if key in self.times},
+                "v_max": self.v_max.tolist(),
                 "rms_displacement": self.rms_displacement.tolist(),
                 "rms_acceleration": self.rms_acceleration.tolist()}
 

@@ -26,10 +26,16 @@ import numpy as np
 from .errors import ResvibError, check_positive
 from .response import Response
 
-__all__ = ["ResidualMetrics", "residual_metrics", "reduction",
+__all__ = ["JSON_NAMES", "ResidualMetrics", "residual_metrics", "reduction",
            "thesis_sample_reading", "window_rms", "CONVENTIONS", "Conventions",
            "StepMetrics", "itae", "overshoot", "peak_time", "rise_time", "rms",
            "settling_time", "steady_state_value", "step_metrics", "envelope_settling_time"]
+
+#: JSON keys of the figures python-control's ``step_info`` does not define (those keep
+#: python-control's names, for interop: SettlingTime, Overshoot, RiseTime, PeakTime,
+#: SteadyStateValue, Peak)
+JSON_NAMES = {"SteadyStateError": "steady_state_error", "RMS": "rms",
+              "PeakDisplacement": "peak_displacement"}
 
 
 @dataclass(frozen=True)
@@ -482,7 +488,7 @@ class StepMetrics:
         dict of str to float or None
             The figures in the units of :class:`StepMetrics` (s, output units, percent).
         """
-        return {k: getattr(self, k) for k in (
+        return {JSON_NAMES.get(k, k): getattr(self, k) for k in (
             "SettlingTime", "SteadyStateError", "RMS", "Overshoot", "RiseTime", "PeakTime",
             "SteadyStateValue", "Peak")}
 

@@ -76,13 +76,13 @@ class ModalResult:
         -------
         dict of str to list of float
             ``natural_frequencies_hz`` and ``damped_frequencies_hz`` (Hz), ``damping_ratios``
-            (dimensionless) and ``half_periods_s`` (s).
+            (dimensionless) and ``half_periods`` (s).
         """
         return {
             "natural_frequencies_hz": self.natural_frequencies_hz.tolist(),
             "damping_ratios": self.damping_ratios.tolist(),
             "damped_frequencies_hz": self.damped_frequencies_hz.tolist(),
-            "half_periods_s": self.half_periods_s.tolist(),
+            "half_periods": self.half_periods_s.tolist(),
         }
 
 

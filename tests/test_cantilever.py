@@ -214,7 +214,7 @@ def test_sweep_equals_single_runs_and_serialises(tmp_path):
 def test_impulse_summary_schema_and_control_off():
     b = beam(3)
     summary = impulse.impulse_response(b, GAINS, 0.168, gamma=0.0185, load="node").summary()
-    assert set(summary) == {"SettlingTime", "RMS", "PeakDisplacement", "stable",
+    assert set(summary) == {"SettlingTime", "rms", "peak_displacement", "stable",
                             "spectral_radius"}
     assert summary["stable"] is True and summary["SettlingTime"] == pytest.approx(1.0)
     json.dumps(impulse.impulse_response(b, GAINS, 0.168).to_dict())

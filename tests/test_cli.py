@@ -30,11 +30,12 @@ def test_modes_json_schema_and_values(capsys, tmp_path):
     status, out, _ = run(capsys, "modes", str(path), "--json")
     assert status == 0
     data = json.loads(out)
-    assert list(data) == ["natural_frequencies_hz", "damping_ratios", "damped_frequencies_hz",
-                          "half_periods_s"]
+    assert list(data) == ["inputs", "natural_frequencies_hz", "damping_ratios",
+                          "damped_frequencies_hz", "half_periods"]
+    assert data["inputs"] == {"command": "modes", "model": str(path)}
     np.testing.assert_allclose(data["natural_frequencies_hz"], [1.042, 2.738, 3.899, 5.652],
                                rtol=1e-3)
-    np.testing.assert_allclose(data["half_periods_s"],
+    np.testing.assert_allclose(data["half_periods"],
                                0.5 / np.array(data["damped_frequencies_hz"]))
 
 
@@ -115,9 +116,10 @@ def test_console_script_help():
 def test_step_and_tune_commands(capsys):
     status, out, _ = run(capsys, "step", "thesis-chain", "--pid", "0.5,3,0.2", "--json")
     data = json.loads(out)
-    assert status == 0 and list(data)[:8] == ["SettlingTime", "SteadyStateError", "RMS",
-                                              "Overshoot", "RiseTime", "PeakTime", "stable",
-                                              "poles"]
+    assert status == 0 and list(data)[:9] == ["inputs", "SettlingTime", "steady_state_error",
+                                              "rms", "Overshoot", "RiseTime", "PeakTime",
+                                              "stable", "poles"]
+    assert data["inputs"]["pid"] == [0.5, 3.0, 0.2]
     assert data["stable"] and 1.0 < data["SettlingTime"] < 2.5
     status, out, _ = run(capsys, "step", "thesis-chain", "--pid", "0.5,3,5", "--method",
                          "newmark", "--json")
@@ -126,8 +128,8 @@ def test_step_and_tune_commands(capsys):
     assert data["spectral_radius"] > 1
     status, out, _ = run(capsys, "tune", "thesis-chain", "--json")
     data = json.loads(out)
-    assert status == 0 and set(data) == {"Kp", "Ki", "Kd", "criterion_value", "SettlingTime",
-                                         "Overshoot"}
+    assert status == 0 and set(data) == {"inputs", "Kp", "Ki", "Kd", "criterion_value",
+                                         "SettlingTime", "Overshoot"}
 
 
 def test_link_commands(capsys):
@@ -172,8 +174,8 @@ def test_impulse_and_place_commands(capsys, tmp_path):
     status, out, _ = run(capsys, "impulse", "thesis-cantilever", "--pid", "8,0.5,0.5", "--at",
                          "0.168", "--json")
     data = json.loads(out)
-    assert status == 0 and set(data) == {"SettlingTime", "RMS", "PeakDisplacement", "stable",
-                                         "spectral_radius"}
+    assert status == 0 and set(data) == {"inputs", "SettlingTime", "rms", "peak_displacement",
+                                         "stable", "spectral_radius"}
     # the physical (gamma = 0) 50 Hz loop is unstable, so it never settles
     assert data["stable"] is False and data["SettlingTime"] is None
     status, out, _ = run(capsys, "impulse", "thesis-cantilever", "--pid", "8,0.5,0.5", "--at",

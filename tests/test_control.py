@@ -235,19 +235,19 @@ def test_marginal_undamped_p_control_is_not_stable(undamped):
 
 def test_step_summary_keys_and_values(chain):
     summary = step_response(chain, THESIS_GAINS, t_end=20.0).to_dict()
-    assert {"SettlingTime", "SteadyStateError", "RMS", "Overshoot", "RiseTime", "PeakTime",
+    assert {"SettlingTime", "steady_state_error", "rms", "Overshoot", "RiseTime", "PeakTime",
             "stable", "poles"} <= set(summary)
     assert summary["stable"] is True
     assert summary["SettlingTime"] == pytest.approx(1.628, abs=2e-3)
     assert summary["Overshoot"] == pytest.approx(81.85, abs=0.05)  # % of the final value
-    assert abs(summary["SteadyStateError"]) < 1e-9
+    assert abs(summary["steady_state_error"]) < 1e-9
     thesis = step_response(chain, THESIS_GAINS, t_end=60.0, conventions="thesis",
                            input_derivatives=False).to_dict()
     newmark = step_response(chain, THESIS_GAINS, method="newmark", t_end=60.0,
                             conventions="thesis", input_derivatives=False).to_dict()
     assert newmark["SettlingTime"] == pytest.approx(1.63, rel=0.005)  # Table 2.4
     assert newmark["Overshoot"] == pytest.approx(82.80, rel=0.005)
-    assert thesis["RMS"] == pytest.approx(0.9973, rel=0.005)
+    assert thesis["rms"] == pytest.approx(0.9973, rel=0.005)
     assert 0.99 < newmark["spectral_radius"] < 1.0
 
 

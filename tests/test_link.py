@@ -158,7 +158,8 @@ def test_timing_frequency_is_an_explicit_input():
     assert own.timing_frequency == pytest.approx(link.timing_frequency())
     assert own.omega_max != pytest.approx(timed.omega_max, abs=1e-5)
     data = timed.to_dict()
-    assert data["omega_max"] == data["v_max"] and data["timing_frequency_hz"] == 3.2386
+    assert "v_max" not in data and data["timing_frequency_hz"] == 3.2386
+    assert data["omega_max"] == pytest.approx(timed.omega_max)
     with pytest.raises(ResvibError, match="timing_frequency"):
         move(link, RIGHT, "[*,0,t1h,2]", timing_frequency=-1.0)
 
@@ -212,7 +213,7 @@ def test_laminate_tables():
     assert a == b and a.thickness == pytest.approx(1e-3)
     summary = a.to_dict()
     assert summary["effective_modulus"]["narrow"] < summary["effective_modulus"]["plate"]
-    np.testing.assert_allclose(summary["B"], 0.0, atol=1e-6)
+    np.testing.assert_allclose(summary["coupling_stiffness"], 0.0, atol=1e-6)
     with pytest.raises(ResvibError, match="unknown key 'E3'"):
         laminate_from_table({"angles": [0], "ply": dict(ply, E3=1.0)}, "plies.toml")
     with pytest.raises(ResvibError, match="either"):

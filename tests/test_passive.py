@@ -98,9 +98,12 @@ def test_move_and_sweep_commands(thesis_model, capsys, tmp_path):
                    "--json"])
     data = json.loads(capsys.readouterr().out)
     assert status == 0
-    assert list(data) == ["t_acc", "t_con", "t_dec", "t_move", "v_max", "distance",
+    assert list(data) == ["inputs", "t_acc", "t_con", "t_dec", "t_move", "v_max", "distance",
                           "timing_frequency_hz", "t_1h", "rms_displacement",
                           "rms_acceleration", "t_res", "output", "method"]
+    assert data["inputs"] == {"command": "move", "model": "thesis-chain",
+                              "profile": "[*,0,2t1h,2]", "distance": 0.05, "t_res": 4.0,
+                              "method": "exact"}
     assert data["t_dec"] == pytest.approx(2 * thesis_model.half_periods()[0])
     csv_file, png = tmp_path / "s.csv", tmp_path / "s.png"
     status = main(["sweep", "thesis-chain", "--distance", "0.05", "--profile", "[*,0,T,2]",

@@ -206,7 +206,7 @@ def test_a_three_axis_move_is_the_sum_of_one_axis_moves(robot):
                                rtol=1e-9)
     assert [p.distance for p in together.profiles.values()] == pytest.approx(travel)
     data = together.to_dict()
-    assert [entry["angle_deg"] for entry in data["inputs"]] == pytest.approx([60, 60, 80])
+    assert [entry["angle_deg"] for entry in data["joints"]] == pytest.approx([60, 60, 80])
     assert data["timing_frequency_hz"] == pytest.approx(
         robot.natural_frequencies(1, STOP)[0], rel=1e-9)
 
@@ -255,15 +255,16 @@ def test_cli_modes_move_sweep_and_map(capsys, tmp_path):
     status, out, _ = run(capsys, "modes", "thesis-robot", "--pose", "60,30,50", "--count", "3",
                          "--json")
     data = json.loads(out)
-    assert status == 0 and data["pose_deg"] == [60, 30, 50]
+    assert status == 0 and data["inputs"]["pose_deg"] == [60, 30, 50]
     assert len(data["natural_frequencies_hz"]) == 3
     status, out, _ = run(capsys, "move", "thesis-robot", "--from", "0,-30,-30", "--to",
                          "60,30,50", "--profile", "[*,0,2t1h,1.5]", "--residual", "1",
                          "--json")
     data = json.loads(out)
-    assert status == 0 and data["from_deg"] == [0, -30, -30] and data["to_deg"] == [60, 30, 50]
+    assert status == 0 and data["inputs"]["from_deg"] == [0, -30, -30]
+    assert data["inputs"]["to_deg"] == [60, 30, 50] and data["pose_model"] == "frozen"
     assert data["t_1h"] == pytest.approx(0.5 / data["timing_frequency_hz"])
-    assert [d["angle_deg"] for d in data["inputs"]] == pytest.approx([60, 60, 80])
+    assert [d["angle_deg"] for d in data["joints"]] == pytest.approx([60, 60, 80])
     csv = tmp_path / "map.csv"
     status, out, _ = run(capsys, "map", "thesis-robot", "--pose", "60,30,50", "--joint",
                          "2=-30:60:4", "--csv", str(csv), "--json")
@@ -302,7 +303,7 @@ def test_cli_robot_errors_are_one_line_and_exit_2(capsys, args, message):
 def test_negative_angle_lists_are_values_not_options(capsys):
     status, out, _ = run(capsys, "modes", "thesis-robot", "--pose", "-30,-10,5", "--count", "1",
                          "--json")
-    assert status == 0 and json.loads(out)["pose_deg"] == [-30, -10, 5]
+    assert status == 0 and json.loads(out)["inputs"]["pose_deg"] == [-30, -10, 5]
 
 
 def test_time_grid_of_the_thesis_step_is_exact():

@@ -253,7 +253,7 @@ class ControlledMove:
         return {
             "profile": self.move.to_dict(), "control": self.control.label(),
             "gain": self.control.gain, "rms_off": self.rms_off,
-            "rms_on": finite(self.rms_on), "reduction": finite(self.reduction),
+            "rms_on": finite(self.rms_on), "reduction_percent": finite(self.reduction),
             "stable": self.stable, "spectral_abscissa": self.spectral_abscissa,
             "angle_change_deg": finite(math.degrees(self.angle_change))
             if math.isfinite(self.angle_change) else None,

@@ -215,16 +215,16 @@ class ImpulseResponse:
         return envelope_settling_time(self.time, self.tip, self.band, interpolate=True)
 
     def summary(self) -> dict:
-        """``{"SettlingTime", "RMS", "PeakDisplacement", "stable", "spectral_radius"}``.
+        """``{"SettlingTime", "rms", "peak_displacement", "stable", "spectral_radius"}``.
 
         Returns
         -------
         dict
-            SettlingTime (s, None if not settled), RMS and PeakDisplacement of y_tip (m),
+            SettlingTime (s, None if not settled), rms and peak_displacement of y_tip (m),
             stable, spectral_radius (dimensionless).
         """
-        return {"SettlingTime": self.settling_time, "RMS": self.rms,
-                "PeakDisplacement": self.peak, "stable": self.stable,
+        return {"SettlingTime": self.settling_time, "rms": self.rms,
+                "peak_displacement": self.peak, "stable": self.stable,
                 "spectral_radius": float(self.spectral_radius)}
 
     def to_dict(self) -> dict:

@@ -38,8 +38,8 @@ __all__ = ["CRITERIA", "CSV_COLUMNS", "PlacementOptimum", "PlacementSweep",
 #: Placement criteria.
 CRITERIA = ("settling", "rms")
 #: Columns of :meth:`PlacementSweep.rows`.
-CSV_COLUMNS = ("position", "applied_position", "SettlingTime", "SettlingTimeInterpolated",
-               "RMS", "PeakDisplacement", "stable", "spectral_radius", "worst_mode")
+CSV_COLUMNS = ("position", "applied_position", "SettlingTime", "settling_time_interpolated",
+               "rms", "peak_displacement", "stable", "spectral_radius", "worst_mode")
 
 
 def _none(value) -> float | None:
@@ -135,8 +135,8 @@ class PlacementSweep:
             "applied_position": float(self.applied_positions[i]),
             "criterion": criterion, "value": float(best),
             "SettlingTime": _none(self.settling_time[i]),
-            "SettlingTimeInterpolated": _none(self.settling_time_interpolated[i]),
-            "RMS": float(self.rms[i]), "PeakDisplacement": float(self.peak[i]),
+            "settling_time_interpolated": _none(self.settling_time_interpolated[i]),
+            "rms": float(self.rms[i]), "peak_displacement": float(self.peak[i]),
             "spectral_radius": float(self.spectral_radius[i]), "tied": tied,
         }
 
@@ -171,8 +171,8 @@ class PlacementSweep:
             {"position": float(self.positions[i]),
              "applied_position": float(self.applied_positions[i]),
              "SettlingTime": _none(self.settling_time[i]),
-             "SettlingTimeInterpolated": _none(self.settling_time_interpolated[i]),
-             "RMS": float(self.rms[i]), "PeakDisplacement": float(self.peak[i]),
+             "settling_time_interpolated": _none(self.settling_time_interpolated[i]),
+             "rms": float(self.rms[i]), "peak_displacement": float(self.peak[i]),
              "stable": bool(self.stable[i]),
              "spectral_radius": float(self.spectral_radius[i]),
              "worst_mode": int(self.worst_mode[i])}

@@ -28,7 +28,7 @@ __all__ = ["METHODS", "AnalyticStep", "StepResult", "analytic_step", "step_respo
 #: How the step response is computed.
 METHODS = ("analytic", "newmark")
 
-_FIGURES = ("SettlingTime", "SteadyStateError", "RMS", "Overshoot", "RiseTime", "PeakTime")
+_FIGURES = ("SettlingTime", "steady_state_error", "rms", "Overshoot", "RiseTime", "PeakTime")
 
 
 @dataclass(frozen=True)

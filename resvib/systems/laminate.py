@@ -225,9 +225,10 @@ class Laminate:
     def to_dict(self) -> dict:
         """The ``resvib laminate --json`` schema: A, B, D and the beam stiffnesses (SI).
 
-        Keys: ``thickness`` (m), ``density`` (kg/m^3), ``A`` (N/m), ``B`` (N), ``D`` (N m)
-        as 3x3 lists, ``EI_per_width`` {narrow, plate} (N m), ``effective_modulus``
-        {narrow, plate, membrane} (Pa), ``plies`` (angle in degrees and thickness in m,
+        Keys: ``thickness`` (m), ``density`` (kg/m^3), ``extensional_stiffness`` A (N/m),
+        ``coupling_stiffness`` B (N), ``bending_stiffness`` D (N m) as 3x3 lists,
+        ``bending_stiffness_per_width`` {narrow, plate} (N m), ``effective_modulus``
+        {narrow, plate, membrane} (Pa), ``plies`` (``angle_deg`` and ``thickness`` in m,
         bottom to top).
 
         Returns
@@ -237,9 +238,11 @@ class Laminate:
         a, b, d = self.abd()
         return {
             "thickness": self.thickness, "density": self.density,
-            "A": a.tolist(), "B": b.tolist(), "D": d.tolist(),
-            "EI_per_width": {m: self.bending_stiffness_per_width(m) for m in STIFFNESS_MODELS},
+            "extensional_stiffness": a.tolist(), "coupling_stiffness": b.tolist(),
+            "bending_stiffness": d.tolist(),
+            "bending_stiffness_per_width": {m: self.bending_stiffness_per_width(m)
+                                            for m in STIFFNESS_MODELS},
             "effective_modulus": {**{m: self.effective_modulus(m) for m in STIFFNESS_MODELS},
                                   "membrane": self.membrane_modulus()},
-            "plies": [{"angle": p.angle, "thickness": p.thickness} for p in self.plies],
+            "plies": [{"angle_deg": p.angle, "thickness": p.thickness} for p in self.plies],
         }

@@ -544,8 +544,8 @@ def _lc_sweep(rep: Reproduction) -> None:
             field("computed", "value"), field("reading", "value"))
     rep.add("optimum (t_s criterion)", "t_s (s, on the 20 ms grid)", spec["settling_time"],
             field("computed", "SettlingTime"), field("reading", "SettlingTime"))
-    rep.add("optimum (t_s criterion)", "RMS (m)", None, field("computed", "RMS"),
-            field("reading", "RMS"))
+    rep.add("optimum (t_s criterion)", "RMS (m)", None, field("computed", "rms"),
+            field("reading", "rms"))
     rep.add("optimum (RMS criterion)", "L_c (mm)", None,
             _mm(None if best_rms["computed"] is None else best_rms["computed"]["position"]),
             _mm(None if best_rms["reading"] is None else best_rms["reading"]["position"]))
