@@ -415,8 +415,10 @@ def _cmd_control(args) -> int:
     if args.json:
         _print_json(data, args)
         return 0
+    from .text import fields
+
     print(result)
-    print(f"  stability            {verdict}")
+    print(fields([("stability", str(verdict))]))
     return 0
 
 
@@ -428,8 +430,15 @@ def _cmd_laminate(args) -> int:
     if args.json:
         _print_json(data, args)
         return 0
-    for key, value in data.items():
-        print(f"  {key:<28} {value}")
+    from .text import fields
+
+    units = {"thickness": "m", "density": "kg/m^3", "extensional_stiffness": "N/m",
+             "coupling_stiffness": "N", "bending_stiffness": "N m",
+             "bending_stiffness_per_width": "N m", "effective_modulus": "Pa"}
+    plies = data.pop("plies")
+    angles = ", ".join(f"{p['angle_deg']:g}" for p in plies)
+    print(f"laminate of {len(plies)} plies at {angles} deg (bottom to top)")
+    print(fields((key, value, units.get(key, "")) for key, value in data.items()))
     return 0
 
 

@@ -40,6 +40,7 @@ from .progress import track
 from .response import Response
 from .solvers import METHODS, simulate
 from .solvers.modal import ModalSolver
+from .text import fields
 
 __all__ = ["FrequencyMap", "MoveResult", "SweepResult", "frequency_map", "half_period_multiple",
            "motion_setup", "move", "moves", "sweep", "sweep_histories"]
@@ -258,12 +259,24 @@ class MoveResult:
 
     def __str__(self) -> str:
         p = self.profile
-        unit = "rad" if self.setup.rotational else "m"
-        return (f"{self.notation}: t_acc {p.t_acc:.6g} s, t_con {p.t_con:.6g} s, t_dec "
-                f"{p.t_dec:.6g} s, t_m {p.t_move:.6g} s, v_max {p.v_max:.6g} {unit}/s\n"
-                f"residual window [{p.t_move:.6g}, {p.t_move + self.t_res:.6g}] s of "
-                f"{self.setup.output} ({self.method}): RMS displacement "
-                f"{self.rms_displacement:.6g}, RMS acceleration {self.rms_acceleration:.6g}")
+        rows = [("t_acc", p.t_acc, "s"), ("t_con", p.t_con, "s"), ("t_dec", p.t_dec, "s"),
+                ("t_m", p.t_move, "s")]
+        for name, q in self.profiles.items():
+            label = "" if len(self.profiles) == 1 else f" {name}"
+            if self.setup.rotational:
+                rows += [(f"angle{label}", math.degrees(q.distance), "deg"),
+                         (f"omega_max{label}", q.v_max, "rad/s")]
+            else:
+                rows += [(f"distance{label}", q.distance, "m"),
+                         (f"v_max{label}", q.v_max, "m/s")]
+        rows += [("t_1h", float(self.setup.half_periods[0]),
+                  f"s (f1 {self.timing_frequency:.6g} Hz)"),
+                 ("residual window", f"[{p.t_move:.6g}, {p.t_move + self.t_res:.6g}] s of "
+                  f"{self.setup.output}"),
+                 ("RMS displacement", self.rms_displacement, "m"),
+                 ("RMS acceleration", self.rms_acceleration, "m/s²")]
+        return f"move {self.notation} of {self.setup.model.name} ({self.method})\n" + \
+            fields(rows)
 
 
 def _profiles(setup: MotionSetup, profile: TrapezoidalProfile,
@@ -499,8 +512,11 @@ class SweepResult:
 
     def __str__(self) -> str:
         header, rows = self.rows()
-        lines = ["".join(f"{h:>18}" for h in header)]
-        lines += ["".join(f"{v:>18.6g}" for v in row) for row in rows]
+        rotational = self.setup is not None and self.setup.rotational
+        units = ["(s)", "(rad/s)" if rotational else "(m/s)", "(m)", "(m/s²)"]
+        names = [f"{h.removesuffix('_s')} {u}" for h, u in zip(header, units, strict=True)]
+        lines = ["".join(f"{h:>24}" for h in names)]
+        lines += ["".join(f"{v:>24.6g}" for v in row) for row in rows]
         return "\n".join(lines)
 
 

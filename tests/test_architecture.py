@@ -16,7 +16,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "resvib"
 #: The rooms from the bottom up; a module may import its own layer or those below, never
 #: above (the README's module map). Subpackages are named by a prefix.
 LAYERS = (
-    ("resvib.errors", "resvib.files", "resvib.plot", "resvib.progress"),
+    ("resvib.errors", "resvib.files", "resvib.plot", "resvib.progress", "resvib.text"),
     ("resvib.signals", "resvib.modes", "resvib.generated"),
     ("resvib.model",),
     ("resvib.response", "resvib.motion"),

@@ -49,6 +49,7 @@ from ..errors import ResvibError, check_finite, check_nonnegative, check_positiv
 from ..metrics import reduction, window_rms
 from ..solvers import exact
 from ..solvers.modal import ModalSolver
+from ..text import fields
 from .continuous import ACTUATORS, SENSINGS, ClosedLoop, inertial_loop, pid_loop
 from .loop import SampledLoop
 from .pid import PID
@@ -262,8 +263,11 @@ class ControlledMove:
 
     def __str__(self) -> str:
         lines = [f"P control after the move: {self.control.label()}"]
-        lines += [f"  {key:<20} {value}" for key, value in self.to_dict().items()
-                  if key != "profile"]
+        units = {"gain": "rad/m", "rms_off": "m/s²", "rms_on": "m/s²",
+                 "reduction_percent": "%", "spectral_abscissa": "1/s", "angle_change_deg": "deg",
+                 "final_speed": "rad/s"}
+        lines.append(fields((key, value, units.get(key, "")) for key, value in
+                            self.to_dict().items() if key not in ("profile", "control")))
         return "\n".join(lines)
 
 

@@ -47,6 +47,7 @@ import numpy as np
 from ..errors import ResvibError, check_finite, check_nonnegative, check_positive
 from ..metrics import envelope_settling_time, rms
 from ..model import LinearModel
+from ..text import fields
 from .loop import SampledLoop
 from .pid import as_pid
 from .stability import Stability
@@ -279,7 +280,9 @@ class ImpulseResponse:
     def __str__(self) -> str:
         lines = [f"impulse at the tip, PID {tuple(self.gains)} at Lc = "
                  f"{self.position * 1e3:g} mm ({self.method})"]
-        lines += [f"  {key:<18} {value}" for key, value in self.summary().items()]
+        units = {"SettlingTime": "s", "rms": "m", "peak_displacement": "m"}
+        lines.append(fields((key, value, units.get(key, ""))
+                            for key, value in self.summary().items()))
         if not self.stable:
             lines.append(f"  UNSTABLE: the discrete loop's spectral radius is "
                          f"{self.spectral_radius:.6g} > 1, so it never settles")

@@ -18,6 +18,7 @@ from ..errors import ResvibError, check_positive
 from ..metrics import StepMetrics, step_metrics
 from ..model import as_model
 from ..signals import time_grid
+from ..text import fields, number
 from .continuous import output_row, pid_loop
 from .loop import SampledLoop, default_dt
 from .pid import PID, as_pid
@@ -218,12 +219,16 @@ class StepResult:
     def __str__(self) -> str:
         lines = [f"unit step of the PID loop {self.law.label()} ({self.method}, "
                  f"{self.conventions} conventions)"]
-        for key, value in self.to_dict().items():
-            if key != "poles":
-                lines.append(f"  {key:<18} {value}")
-        poles = self.to_dict()["poles"]
+        data = self.to_dict()
+        units = {"SettlingTime": "s", "RiseTime": "s", "PeakTime": "s", "Overshoot": "%",
+                 "steady_state_error": "m", "rms": "m", "SteadyStateValue": "m",
+                 "worst_pole": "1/s"}
+        rows = [(key, value, units.get(key, "")) for key, value in data.items()
+                if key != "poles"]
+        poles = data["poles"]
         worst = max(poles, key=lambda p: p[0]) if poles else None
-        lines.append(f"  {'poles':<18} {len(poles)}, slowest {worst}")
+        rows.append(("poles", f"{len(poles)}, slowest {number(worst)} 1/s"))
+        lines.append(fields(rows))
         if not self.stable:
             radius = None if self.discrete is None else self.discrete.margin
             lines.append("  UNSTABLE: no step metrics" + (
