@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: all derive check-generated test run bench lint clean
+.PHONY: all derive check-generated test run bench lint docs clean
 
 all: test
 
@@ -40,6 +40,13 @@ run: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks.run
+
+## the HTML API reference and user guide in docs/_build/html (warnings are errors)
+docs: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[docs]"
+	rm -rf docs/api docs/_build
+	$(BIN)/python -m sphinx -W --keep-going -b html -q docs docs/_build/html
+	@echo "docs: docs/_build/html/index.html"
 
 clean:
 	rm -rf $(VENV) report .pytest_cache

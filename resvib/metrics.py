@@ -183,9 +183,9 @@ def thesis_sample_reading(
     Returns
     -------
     displacement : float
-        |y(t*) - y_rest|, output units (m or rad).
+        abs(y(t*) - y_rest), output units (m or rad).
     acceleration : float
-        |y''(t*)|, output units per s^2.
+        abs(y''(t*)), output units per s^2.
 
     Raises
     ------

@@ -182,7 +182,7 @@ def rk4(
 
 
 def rk4_amplification(z: np.ndarray) -> np.ndarray:
-    """|R(z)| of the classical Runge-Kutta method, R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24.
+    """The amplification abs(R(z)) of classical Runge-Kutta, R = 1 + z + z^2/2 + z^3/6 + z^4/24.
 
     Parameters
     ----------
@@ -192,7 +192,7 @@ def rk4_amplification(z: np.ndarray) -> np.ndarray:
     Returns
     -------
     ndarray
-        |R(z)|, dimensionless; above 1 the step amplifies that mode.
+        abs(R(z)), dimensionless; above 1 the step amplifies that mode.
     """
     z = np.asarray(z, dtype=complex)
     return np.abs(1 + z * (1 + z * (1 / 2 + z * (1 / 6 + z / 24))))
