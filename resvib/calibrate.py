@@ -1,11 +1,14 @@
-"""Calibration: one scalar parameter of a system to a measured natural frequency.
+"""Calibration: one scalar parameter of a system to a measured natural frequency, or to
+a published result that holds over an interval of the parameter.
 
 :func:`calibrate` brackets and solves f_mode(value) = target for any ``build(value)``
 returning a LinearModel; :func:`calibrate_parameter` does it for a named field of a
-system dataclass (a Link's ``youngs_modulus`` or ``joint_stiffness``, a Beam's ...). This
-room imports the model and the errors; systems are used through their fields,
-``with_parameter`` (where a system marks the calibration) and ``bending_model`` (where
-only bending modes count).
+system dataclass (a Link's ``youngs_modulus`` or ``joint_stiffness``, a Beam's ...).
+:func:`interval_where` finds the interval of a parameter around a start where a condition
+holds (a published optimum reproduced, say): an outward scan on a grid and its two ends
+bisected. This room imports the model and the errors; systems are used through their
+fields, ``with_parameter`` (where a system marks the calibration) and ``bending_model``
+(where only bending modes count).
 """
 
 from __future__ import annotations
@@ -19,7 +22,8 @@ import numpy as np
 from .errors import ResvibError, check_positive
 from .model import LinearModel
 
-__all__ = ["Calibration", "calibrate", "calibrate_parameter"]
+__all__ = ["Calibration", "ParameterInterval", "calibrate", "calibrate_parameter",
+           "interval_where"]
 
 
 @dataclass(frozen=True)
@@ -184,3 +188,147 @@ def calibrate_parameter(system, parameter: str, frequency_hz: float, mode: int =
 
     result = calibrate(build, float(initial), frequency_hz, mode)
     return replace(result.value), dataclasses.replace(result, parameter=parameter)
+
+
+@dataclass(frozen=True)
+class ParameterInterval:
+    """Result of :func:`interval_where`: where a condition on one scalar parameter holds.
+
+    Attributes
+    ----------
+    low, high : float
+        The lowest and the highest value found where the condition holds (in the unit of
+        the parameter).
+    below, above : float or None
+        The values next to ``low`` and ``high`` where it was found to fail (None where the
+        search reached its bound still holding), in the unit of the parameter: each end
+        lies between ``below`` and ``low`` (``high`` and ``above``), an interval no wider
+        than ``tolerance``.
+    start, step, tolerance : float
+        Where the scan started, its grid step and the bisection tolerance of the ends, in
+        the unit of the parameter.
+    evaluations : int
+        Times the condition was evaluated.
+    parameter : str
+        The parameter's name ("" where not named).
+    """
+
+    low: float
+    high: float
+    below: float | None
+    above: float | None
+    start: float
+    step: float
+    tolerance: float
+    evaluations: int
+    parameter: str = ""
+
+    @property
+    def midpoint(self) -> float:
+        """(low + high)/2, in the unit of the parameter: the point farthest from both ends."""
+        return 0.5 * (self.low + self.high)
+
+    def to_dict(self) -> dict:
+        """JSON-ready form.
+
+        Returns
+        -------
+        dict
+            The attributes and ``midpoint`` (in the unit of the parameter).
+        """
+        return {"parameter": self.parameter, "low": self.low, "high": self.high,
+                "below": self.below, "above": self.above, "midpoint": self.midpoint,
+                "start": self.start, "step": self.step, "tolerance": self.tolerance,
+                "evaluations": self.evaluations}
+
+    def __str__(self) -> str:
+        return (f"{self.parameter or 'parameter'} in [{self.low:.6g}, {self.high:.6g}] "
+                f"(fails at {self.below if self.below is None else f'{self.below:.6g}'} and "
+                f"{self.above if self.above is None else f'{self.above:.6g}'}; "
+                f"{self.evaluations} evaluations)")
+
+
+def interval_where(holds, start: float, step: float, tolerance: float,
+                   bounds: tuple[float, float] = (-math.inf, math.inf),
+                   parameter: str = "", max_steps: int = 1000) -> ParameterInterval:
+    """The interval around ``start`` where ``holds(value)`` is true.
+
+    Scans outward on the grid ``start + k step`` (k = +-1, +-2, ...) until the condition
+    fails or a bound is reached, then bisects each end between its last holding and first
+    failing grid point until they are no more than ``tolerance`` apart.
+
+    Parameters
+    ----------
+    holds : callable
+        ``holds(value) -> bool``.
+    start : float
+        A value where the condition holds (in the unit of the parameter).
+    step : float
+        Grid step of the scan (> 0), in the unit of the parameter: the set where the
+        condition holds must be one interval at this scale (a gap narrower than the step
+        can be missed).
+    tolerance : float
+        Largest distance between an end's holding and failing values (0 < tolerance <=
+        step), in the unit of the parameter.
+    bounds : (float, float)
+        The parameter's admissible range, in the unit of the parameter; the scan stops
+        there.
+    parameter : str
+        The parameter's name, for the record and the messages.
+    max_steps : int
+        Grid steps scanned at most on either side.
+
+    Returns
+    -------
+    ParameterInterval
+
+    Raises
+    ------
+    ResvibError
+        For a bad step, tolerance or bounds, when the condition fails at ``start``, or when
+        it still holds ``max_steps`` steps away.
+    """
+    name = parameter or "parameter"
+    step = check_positive("step", step)
+    tolerance = check_positive("tolerance", tolerance)
+    if tolerance > step:
+        raise ResvibError(f"tolerance = {tolerance}: must not exceed step = {step}")
+    lo_bound, hi_bound = (float(b) for b in bounds)
+    if not lo_bound <= start <= hi_bound:
+        raise ResvibError(f"start = {start}: outside bounds = {bounds}")
+    count = 0
+
+    def check(value: float) -> bool:
+        nonlocal count
+        count += 1
+        return bool(holds(value))
+
+    if not check(float(start)):
+        raise ResvibError(f"{name} = {start}: the condition does not hold at the start")
+    ends = []
+    for side, bound in ((-1.0, lo_bound), (1.0, hi_bound)):
+        inside, outside = float(start), None
+        for k in range(1, int(max_steps) + 1):
+            value = start + side * k * step
+            if side * (value - bound) >= 0:
+                value = bound
+            if check(value):
+                inside = value
+                if value == bound:
+                    break
+            else:
+                outside = value
+                break
+        else:
+            raise ResvibError(f"{name}: the condition still holds {max_steps} steps of "
+                              f"{step} from {start}")
+        while outside is not None and abs(outside - inside) > tolerance:
+            middle = 0.5 * (inside + outside)
+            if check(middle):
+                inside = middle
+            else:
+                outside = middle
+        ends.append((inside, outside))
+    (low, below), (high, above) = ends
+    return ParameterInterval(low, high, below, above, float(start), step, tolerance, count,
+                             parameter)

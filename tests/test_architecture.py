@@ -143,6 +143,7 @@ RESULTS = (
     "resvib.modes.ModalResult", "resvib.response.Response", "resvib.design.MoveResult",
     "resvib.design.SweepResult", "resvib.metrics.ResidualMetrics",
     "resvib.metrics.StepMetrics", "resvib.calibrate.Calibration",
+    "resvib.calibrate.ParameterInterval",
     "resvib.control.stability.Stability", "resvib.control.step.StepResult",
     "resvib.control.tuning.TuneResult", "resvib.control.lqr.LQRResult",
     "resvib.control.impulse.ImpulseResponse", "resvib.control.placement.PlacementSweep",

@@ -17,12 +17,14 @@ Each cell carries two computations beside the printed number:
     force at L_c by its consistent nodal loads (L_c is a node in every case). This loop
     is unstable in every case: spillover of the undamped modes >= 3.
 ``thesis_reading``
-    the full FE model by Newmark at dt = 0.02 s with decay factor gamma = 0.0185, the
-    force at the node nearest L_c, t_s interpolated between samples at the band
-    crossing (MATLAB's lsiminfo reports it so). Every gamma in [0.018, 0.019] reproduces
-    all 33 printed cells of Tables 2.7-2.8 (t_s within 0.5 %, RMS within 1.4 %, peak
-    within 0.5 %) *and* the L_c sweep's unique optimum at 197 mm with t_s = 0.72 s; the
-    algorithmic damping of that gamma is what keeps modes >= 3 stable at this step.
+    the full FE model by Newmark at dt = 0.02 s, the force at the node nearest L_c, t_s
+    interpolated between samples at the band crossing (MATLAB's lsiminfo reports it so),
+    with the Newmark decay factor gamma fitted at run time (:func:`reading_gamma_fit`):
+    the printed cells of Tables 2.7-2.8 fit a wide range of gamma, and only the L_c
+    sweep's optimum (197 mm, 0.72 s) narrows it to an interval, whose midpoint the
+    reading uses; the algorithmic damping of that gamma is what keeps modes >= 3 stable
+    at this step. The notes print the interval, the cells that fixed it and how the
+    tables' cells fare at its ends.
 
 The notes also report the readings of DESIGN.md section 5 (gamma = 0.005: the full model
 slowly unstable; a two-bending-mode model), the literal scheme at gamma = 0 and at dt =
@@ -37,46 +39,80 @@ from __future__ import annotations
 
 import functools
 import math
+import time
 
 import numpy as np
 
 from .. import plot
+from ..calibrate import interval_where
 from ..control import impulse, pid_loop
 from ..control import placement as cv
 from ..model import LinearModel
 from ..systems.beam import Beam
 from . import published_cantilever as published
 from .beam_results import thesis_cantilever
-from .reproduce import Reproduction, register
+from .reproduce import Cell, Reproduction, register
 
 __all__ = [
-    "DT", "READING_GAMMA", "READING_GAMMA_WINDOW", "SETTINGS", "T_END", "case",
-    "continuous_poles", "sweep", "table_2_7_rows", "table_2_8_rows", "thesis_beam",
+    "CANDIDATE_MARGIN", "DT", "GAMMA_START", "GAMMA_STEP", "GAMMA_TOLERANCE", "SETTINGS",
+    "T_END", "case", "continuous_poles", "reading_gamma", "reading_gamma_fit",
+    "setting_options", "sweep", "table_2_7_rows", "table_2_8_rows", "thesis_beam",
 ]
 
 #: Sample and integration step of the loop, s (1/(20 x 2.5 Hz), at the stated bound).
 DT = 0.02
 #: Length of the run, s.
 T_END = 3.0
-#: Newmark decay factor of the thesis reading (dimensionless).
-READING_GAMMA = 0.0185
-#: The window of decay factors that reproduces everything (dimensionless).
-READING_GAMMA_WINDOW = (0.018, 0.019)
+#: Where the search for the thesis reading's Newmark decay factor starts: DESIGN.md
+#: section 5's reading (dimensionless). The interval found does not depend on it as long as
+#: it lies inside; the reading uses the interval's midpoint (:func:`reading_gamma`).
+GAMMA_START = 0.0185
+#: Grid step of the outward scan of gamma (dimensionless).
+GAMMA_STEP = 4e-4
+#: Bisection tolerance of the interval's ends (dimensionless).
+GAMMA_TOLERANCE = 5e-5
+#: The search steps only the sweep positions whose interpolated t_s at ``GAMMA_START``
+#: lies within this of the optimum, s: as gamma changes, t_s(L_c) moves in jumps of half
+#: a period of the closed-loop first mode (about 0.07 s) when a peak crosses the band, so
+#: a position further off would need two such jumps within the interval to compete (the
+#: tests check the interval's ends on all positions).
+CANDIDATE_MARGIN = 0.15
+#: The tip force of the pulse, N, for one sample.
+PULSE_FORCE = 1.0
 #: Structural damping ratio of the "physical loop with a little damping" variant.
 SMALL_DAMPING = 0.001
 
-#: Named settings of :func:`resvib.control.placement.impulse_response`.
+#: Named settings of :func:`resvib.control.placement.impulse_response`; the thesis
+#: reading's gamma is fitted at run time (:func:`setting_options` adds it).
 SETTINGS: dict[str, dict] = {
     "computed": {"method": "exact", "dt": DT, "load": "consistent"},
-    "reading": {"method": "newmark", "dt": DT, "gamma": READING_GAMMA, "load": "node"},
+    "reading": {"method": "newmark", "dt": DT, "load": "node"},
     "gamma-0.005": {"method": "newmark", "dt": DT, "gamma": 0.005, "load": "node"},
     "two-mode": {"method": "newmark", "dt": DT, "gamma": 0.005, "load": "node", "modes": 2},
     "literal": {"method": "newmark", "dt": DT, "gamma": 0.0, "load": "node"},
     "damped": {"method": "exact", "dt": DT, "load": "consistent",
                "damping_ratio": SMALL_DAMPING},
-    "reading-low": {"method": "newmark", "dt": DT, "gamma": 0.0175, "load": "node"},
-    "reading-high": {"method": "newmark", "dt": DT, "gamma": 0.02, "load": "node"},
 }
+
+
+def setting_options(name: str) -> dict:
+    """The options of a named setting of :data:`SETTINGS`, with the thesis reading's
+    fitted gamma (:func:`reading_gamma`).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`SETTINGS`.
+
+    Returns
+    -------
+    dict
+        Keyword arguments of :func:`resvib.control.impulse.impulse_response` (dt in s).
+    """
+    options = dict(SETTINGS[name])
+    if name == "reading":
+        options["gamma"] = reading_gamma()
+    return options
 
 
 def thesis_beam(elements: int) -> Beam:
@@ -101,11 +137,12 @@ _TABLE_SETTINGS = ("computed", "reading", "gamma-0.005", "two-mode", "literal", 
 @functools.lru_cache(maxsize=256)
 def case(elements: int, position: float, gains: tuple, setting: str,
          dt: float | None = None, modes: int | None = None,
-         t_end: float = T_END) -> impulse.ImpulseResponse:
+         t_end: float = T_END, gamma: float | None = None) -> impulse.ImpulseResponse:
     """The impulse response of one case in a named setting (:data:`SETTINGS`), cached.
 
     ``dt`` overrides the setting's step (for the small-step stability check, with a short
-    ``t_end``: only its spectral radius is used), ``modes`` truncates its model.
+    ``t_end``: only its spectral radius is used), ``modes`` truncates its model, ``gamma``
+    replaces its decay factor (the ends of the reading's interval).
 
     Parameters
     ----------
@@ -123,17 +160,22 @@ def case(elements: int, position: float, gains: tuple, setting: str,
         Modal truncation; default the setting's.
     t_end : float
         Run length, s.
+    gamma : float, optional
+        Newmark decay factor (dimensionless); default the setting's.
 
     Returns
     -------
     ImpulseResponse
     """
-    options = dict(SETTINGS[setting])
+    options = setting_options(setting)
     if dt is not None:
         options["dt"] = dt
     if modes is not None:
         options["modes"] = modes
-    return impulse.impulse_response(thesis_beam(elements), gains, position, t_end=t_end, **options)
+    if gamma is not None:
+        options["gamma"] = gamma
+    return impulse.impulse_response(thesis_beam(elements), gains, position, t_end=t_end,
+                                    impulse=PULSE_FORCE, **options)
 
 
 def _ts(response: impulse.ImpulseResponse, interpolated: bool) -> float | None:
@@ -280,34 +322,52 @@ def _continuous_modes(elements: int, poles: np.ndarray) -> list[int]:
 
 
 def _table_notes(rows, label) -> list[str]:
+    first = rows[0]["runs"]["reading"]
+    fit = reading_gamma_fit()
     notes = [
-        "Loop: Table 2.6 beam, 1 N tip force for one sample (t = dt = 0.02 s), then the PID "
-        "on e_m = -y_tip(t_{m-1}) (reference 0, one-sample delay, D on the error) sets a "
-        "transverse force at L_c; 3 s; t_s = last exit from the band |y_tip| < 2 % of the "
-        "peak; RMS of y_tip over the run; the thesis' 'overshoot' is the peak |y_tip|. "
-        "Gains in N/m, N/(m s), N s/m. All FE bending modes (axial DOFs decouple exactly).",
+        f"Loop: Table 2.6 beam, {PULSE_FORCE:g} N tip force for one sample (t = dt = "
+        f"{DT:g} s), then the PID on e_m = -y_tip(t_{{m-1}}) (reference 0, one-sample "
+        f"delay, D on the error) sets a transverse force at L_c; {T_END:g} s; t_s = last "
+        f"exit from the band |y_tip| < {100 * first.band:g} % of the peak; RMS of y_tip "
+        "over the run; the thesis' 'overshoot' is the peak |y_tip|. Gains in N/m, N/(m s), "
+        "N s/m. All FE bending modes (axial DOFs decouple exactly).",
         "computed = the physically faithful loop: the same digital controller, the loads "
         "linear between samples, the undamped FE model (C = 0 as the thesis states) "
-        "integrated exactly. thesis reading = Newmark at dt = 0.02 s with gamma = "
-        f"{READING_GAMMA} (any gamma in [{READING_GAMMA_WINDOW[0]}, "
-        f"{READING_GAMMA_WINDOW[1]}] reproduces the cells and the 197 mm optimum of the "
-        "L_c sweep; gamma is fitted, not stated), force at the node nearest L_c, t_s "
-        "interpolated between samples at the band crossing (as MATLAB's lsiminfo reports "
-        "it). The thesis states neither dt nor gamma for section 2.5.",
+        f"integrated exactly. thesis reading = Newmark at dt = {DT:g} s with gamma = "
+        f"{reading_gamma():.5f}, "
+        + ("fitted at run time to the L_c sweep's optimum (the midpoint of the interval "
+           f"[{fit['interval'].low:.5f}, {fit['interval'].high:.5f}] of gamma that "
+           "reproduces it; see lc-sweep)" if fit["interval"] is not None else
+           "unfitted (no gamma near it reproduces the L_c sweep's optimum; see lc-sweep)")
+        + ", force at the node nearest L_c, t_s interpolated between samples at the band "
+        "crossing (as MATLAB's lsiminfo reports it). The thesis states neither dt nor "
+        "gamma for section 2.5.",
     ]
 
-    def deviations(setting: str, interpolated: bool) -> dict:
+    def deviations(setting: str, interpolated: bool, gamma: float | None = None) -> dict:
         worst = {key: 0.0 for key in ("ts", "rms", "peak")}
         for row in rows:
-            run = row["runs"][setting]
+            run = row["runs"][setting] if gamma is None else case(
+                row["elements"], row["position"], row["gains"], setting, gamma=gamma)
             for key, value in (("ts", _ts(run, interpolated)), ("rms", run.rms),
                                ("peak", run.peak)):
                 worst[key] = max(worst[key], _deviation(value, row["published"][key]))
         return worst
 
+    if fit["interval"] is not None:
+        ends = [(g, deviations("reading", True, g)) for g in (fit["interval"].low,
+                                                              fit["interval"].high)]
+        notes.append(
+            "At the ends of gamma's interval the reading's cells of this table stay close "
+            "to the printed ones ("
+            + "; ".join(f"gamma = {g:.5f}: t_s within {100 * d['ts']:.2f} %, RMS within "
+                        f"{100 * d['rms']:.2f} %, peak within {100 * d['peak']:.2f} %"
+                        for g, d in ends)
+            + "): the table's cells do not narrow gamma, only the L_c sweep's optimum does."
+        )
     reading, grid = deviations("reading", True), deviations("reading", False)
     notes.append(
-        f"Thesis reading: t_s within {100 * reading['ts']:.2f} % (on the 20 ms grid "
+        f"Thesis reading: t_s within {100 * reading['ts']:.2f} % (on the {1e3 * DT:g} ms grid "
         f"{100 * grid['ts']:.2f} %), RMS within {100 * reading['rms']:.2f} %, peak within "
         f"{100 * reading['peak']:.2f} % of every printed cell, and the loop is stable in "
         "every case: "
@@ -362,7 +422,7 @@ def _table_notes(rows, label) -> list[str]:
         "Literal Newmark (gamma = 0, no algorithmic damping) at dt = 0.02 s: unstable ("
         + "; ".join(f"rho = {r['runs']['literal'].spectral_radius:.5f}" for r in rows)
         + "). At dt = 1 ms every case is unstable, by Newmark (gamma = "
-        f"{READING_GAMMA}) and exactly alike ("
+        f"{reading_gamma():.5f}) and exactly alike ("
         + "; ".join(f"{r['small_step']['reading'].spectral_radius:.4f} / "
                     f"{r['small_step']['computed'].spectral_radius:.4f}" for r in rows)
         + "), because the continuous loop (no sampling, 10 modes) is: its worst poles are "
@@ -435,7 +495,7 @@ def _impulse_figure(position: float, gains, elements: int):
         computed = case(elements, position, tuple(gains), "computed")
         damped = case(elements, position, tuple(gains), "damped")
         labels = ["control off (Newmark, thesis reading)",
-                  f"control on, thesis reading (Newmark gamma={READING_GAMMA}), "
+                  f"control on, thesis reading (Newmark gamma={reading_gamma():.5f}), "
                   f"rho={reading.spectral_radius:.4f}",
                   f"control on, exact (C = 0), rho={computed.spectral_radius:.4f}",
                   f"control on, exact, {100 * SMALL_DAMPING:g} % damping, "
@@ -472,14 +532,13 @@ def _figure_2_25(rep: Reproduction) -> None:
         "off is the undamped beam: it rings at 2.5 Hz for ever (no t_s); the 3 s RMS "
         "compares the two runs.",
         "Thesis reading: Newmark at dt = 0.02 s, gamma = "
-        f"{READING_GAMMA} (see table-2.7). Exact, C = 0: the same digital loop integrated "
+        f"{reading_gamma():.5f} (see table-2.7). Exact, C = 0: the same digital loop integrated "
         "exactly, which grows slowly (spillover of modes >= 3). Exact with "
         f"{100 * SMALL_DAMPING:g} % modal damping: stable.",
     ]
 
 
 # -------------------------------------------------------------------- sweep
-@functools.lru_cache(maxsize=8)
 def sweep(setting: str) -> cv.PlacementSweep:
     """The 504-point L_c sweep on the 504-element model in a named setting, cached.
 
@@ -492,10 +551,110 @@ def sweep(setting: str) -> cv.PlacementSweep:
     -------
     PlacementSweep
     """
+    return _sweep(tuple(sorted(setting_options(setting).items())))
+
+
+def _lc_positions() -> np.ndarray:
+    """The positions of the L_c sweep, m."""
     spec = published.LC_SWEEP
-    positions = np.linspace(spec["start"], spec["stop"], spec["count"])
-    return cv.placement_sweep(thesis_beam(spec["elements"]), published.TABLE_2_8_GAINS,
-                              positions, t_end=T_END, **SETTINGS[setting])
+    return np.linspace(spec["start"], spec["stop"], spec["count"])
+
+
+@functools.lru_cache(maxsize=32)
+def _sweep(options: tuple, indices: tuple | None = None) -> cv.PlacementSweep:
+    """The L_c sweep with these options (sorted items), on the positions ``indices`` of
+    the grid (all by default)."""
+    positions = _lc_positions()
+    if indices is not None:
+        positions = positions[list(indices)]
+    return cv.placement_sweep(thesis_beam(published.LC_SWEEP["elements"]),
+                              published.TABLE_2_8_GAINS, positions, t_end=T_END,
+                              impulse=PULSE_FORCE, **dict(options))
+
+
+def _optimum_cells(result: cv.PlacementSweep) -> dict[str, tuple[float, float | None]]:
+    """The cells of a sweep's t_s optimum by lc-sweep column: (printed, value)."""
+    spec = published.LC_SWEEP
+    best = result.optimum("settling")
+
+    def field(name, scale=1.0):
+        return None if best is None or best[name] is None else scale * best[name]
+
+    return {
+        "L_c (mm)": (1e3 * spec["optimum"], field("position", 1e3)),
+        "t_s (s, interpolated)": (spec["settling_time"], field("value")),
+        f"t_s (s, on the {1e3 * DT:g} ms grid)": (spec["settling_time"],
+                                                   field("SettlingTime")),
+    }
+
+
+def _reproduces_optimum(result: cv.PlacementSweep) -> bool:
+    """Whether a sweep's t_s optimum is the printed one: each of its cells rounds to the
+    printed value (:attr:`Cell.reading_matches`)."""
+    return all(Cell("optimum", column, printed, None, value).reading_matches
+               for column, (printed, value) in _optimum_cells(result).items())
+
+
+@functools.cache
+def reading_gamma_fit() -> dict:
+    """The thesis reading's Newmark decay factor, fitted at run time to the L_c sweep.
+
+    The cells that fix it are the sweep's t_s optimum (L_c = 197 mm, t_s = 0.72 s
+    interpolated and on the 20 ms grid, each rounding to the printed value): from
+    :data:`GAMMA_START` the scan steps outward by :data:`GAMMA_STEP` until the optimum
+    moves, and both ends are bisected to :data:`GAMMA_TOLERANCE`
+    (:func:`resvib.calibrate.interval_where`), each trial a sweep of the positions whose t_s
+    at the start lies within :data:`CANDIDATE_MARGIN` of the optimum. The reading uses the
+    interval's midpoint, whose sweep is the reading's full sweep.
+
+    Returns
+    -------
+    dict
+        ``gamma`` (the midpoint, dimensionless), ``interval``
+        (:class:`~resvib.calibrate.ParameterInterval`, None if the optimum is not
+        reproduced at the start: then ``gamma`` is the start, unfitted), ``candidates``
+        (positions searched, m), ``below`` and ``above`` (the candidate sweeps just outside
+        the ends, or None), ``seed`` (the full sweep at the start) and ``seconds`` (wall
+        clock of the fit, s).
+    """
+    started = time.perf_counter()
+    base = dict(SETTINGS["reading"])
+
+    def options(gamma: float) -> tuple:
+        return tuple(sorted(dict(base, gamma=float(gamma)).items()))
+
+    seed = _sweep(options(GAMMA_START))
+    settled = np.where(seed.stable, seed.settling_time_interpolated, np.nan)
+    indices = ()
+    if np.any(np.isfinite(settled)):
+        indices = tuple(int(i) for i in
+                        np.flatnonzero(settled <= np.nanmin(settled) + CANDIDATE_MARGIN))
+    fit = {"gamma": GAMMA_START, "interval": None, "candidates": _lc_positions()[list(indices)],
+           "below": None, "above": None, "seed": seed}
+    if indices and _reproduces_optimum(seed):
+        def trial(gamma: float) -> cv.PlacementSweep:
+            return _sweep(options(gamma), indices)
+
+        interval = interval_where(lambda g: _reproduces_optimum(trial(g)), GAMMA_START,
+                                  GAMMA_STEP, GAMMA_TOLERANCE, bounds=(0.0, math.inf),
+                                  parameter="gamma")
+        fit.update(gamma=interval.midpoint, interval=interval,
+                   below=None if interval.below is None else trial(interval.below),
+                   above=None if interval.above is None else trial(interval.above))
+    fit["seconds"] = time.perf_counter() - started
+    return fit
+
+
+def reading_gamma() -> float:
+    """The thesis reading's Newmark decay factor (dimensionless): the midpoint of the
+    interval fitted by :func:`reading_gamma_fit`.
+
+    Returns
+    -------
+    float
+        Dimensionless.
+    """
+    return reading_gamma_fit()["gamma"]
 
 
 def _sweep_figure(setting: str, title: str):
@@ -521,6 +680,45 @@ def _mm_ranges(positions) -> str:
     return ", ".join(groups) + " mm"
 
 
+def _where(opt) -> str:
+    """Where a sweep's t_s optimum lies: the positions tied on the grid and its grid t_s."""
+    if opt is None:
+        return "no stable position"
+    span = _mm_ranges(opt["tied"] or [opt["position"]])
+    return f"{span} ({_fmt(opt['SettlingTime'], 3)} s on the grid)"
+
+
+def _gamma_note() -> str:
+    """The fit of the reading's gamma: the interval, the cells that fixed it, the search."""
+    fit = reading_gamma_fit()
+    interval, spec = fit["interval"], published.LC_SWEEP
+    cells = (f"L_c = {1e3 * spec['optimum']:g} mm and t_s = {spec['settling_time']:g} s "
+             f"(interpolated and on the {1e3 * DT:g} ms grid)")
+    if interval is None:
+        return (f"gamma is NOT fitted: at the start gamma = {GAMMA_START} the sweep's "
+                f"optimum ({_where(fit['seed'].optimum('settling'))}) is not the printed "
+                f"{cells}, so the reading uses that start unfitted.")
+
+    def outside(value, result) -> str:
+        if value is None:
+            return "the search bound"
+        return f"gamma = {value:.5f} puts the optimum at {_where(result.optimum('settling'))}"
+
+    return (
+        f"gamma is fitted at run time, like the steel link's k: the cells that fix it are "
+        f"this sweep's t_s optimum, {cells}, each rounding to the printed value. Every "
+        f"gamma in [{interval.low:.5f}, {interval.high:.5f}] reproduces them; just below, "
+        f"{outside(interval.below, fit['below'])}, just above, "
+        f"{outside(interval.above, fit['above'])}. The reading uses the midpoint, gamma = "
+        f"{interval.midpoint:.5f}. Search: an outward scan from gamma = {GAMMA_START} in "
+        f"steps of {GAMMA_STEP:g}, both ends bisected to {GAMMA_TOLERANCE:g} "
+        f"({interval.evaluations} sweeps of the {fit['candidates'].size} positions "
+        f"{_mm_ranges(fit['candidates'])} whose t_s at the start lies within "
+        f"{CANDIDATE_MARGIN:g} s of the optimum), {fit['seconds']:.1f} s with the full "
+        "sweep at the start."
+    )
+
+
 def _edge(result: cv.PlacementSweep) -> float | None:
     """Largest stable position of a sweep, mm (None if none is stable)."""
     ranges = result.stable_ranges()
@@ -538,12 +736,9 @@ def _lc_sweep(rep: Reproduction) -> None:
     def field(key, name):
         return None if best[key] is None else best[key][name]
 
-    rep.add("optimum (t_s criterion)", "L_c (mm)", 1e3 * spec["optimum"],
-            _mm(field("computed", "position")), _mm(field("reading", "position")))
-    rep.add("optimum (t_s criterion)", "t_s (s, interpolated)", spec["settling_time"],
-            field("computed", "value"), field("reading", "value"))
-    rep.add("optimum (t_s criterion)", "t_s (s, on the 20 ms grid)", spec["settling_time"],
-            field("computed", "SettlingTime"), field("reading", "SettlingTime"))
+    exact, fitted = _optimum_cells(results["computed"]), _optimum_cells(results["reading"])
+    for column, (printed, value) in fitted.items():
+        rep.add("optimum (t_s criterion)", column, printed, exact[column][1], value)
     rep.add("optimum (t_s criterion)", "RMS (m)", None, field("computed", "RMS"),
             field("reading", "RMS"))
     rep.add("optimum (RMS criterion)", "L_c (mm)", None,
@@ -557,7 +752,8 @@ def _lc_sweep(rep: Reproduction) -> None:
     continuous = cv.optimise_placement(
         thesis_beam(spec["elements"]), published.TABLE_2_8_GAINS, criterion="settling",
         sweep=results["reading"], t_end=T_END,
-        **{k: v for k, v in SETTINGS["reading"].items() if k != "load"})
+        impulse=PULSE_FORCE,
+        **{k: v for k, v in setting_options("reading").items() if k != "load"})
     rep.add("continuous optimum (thesis reading, scipy bounded)", "L_c (mm)",
             1e3 * spec["optimum"], None, 1e3 * continuous.position)
     rep.add("continuous optimum (thesis reading, scipy bounded)", "t_s (s, interpolated)",
@@ -568,12 +764,12 @@ def _lc_sweep(rep: Reproduction) -> None:
     rep.add(f"optimum, exact with {100 * SMALL_DAMPING:g} % damping", "t_s (s, interpolated)",
             spec["settling_time"], None if damped is None else damped["value"])
     rep.figures["lc-sweep.png"] = _sweep_figure(
-        "reading", f"L_c sweep, thesis reading (Newmark dt = {DT} s, gamma = {READING_GAMMA})")
+        "reading", f"L_c sweep, thesis reading (Newmark dt = {DT} s, gamma = "
+                   f"{reading_gamma():.5f})")
     rep.figures["lc-sweep-damped.png"] = _sweep_figure(
         "damped", f"L_c sweep, exact, {100 * SMALL_DAMPING:g} % modal damping")
     two, five = best["two-mode"], best["gamma-0.005"]
     reading = results["reading"]
-    neighbours = {key: sweep(key).optimum("settling") for key in ("reading-low", "reading-high")}
     edge = _edge(reading)
     beyond = None if edge is None else round(edge + 1.0) / 1e3
     truncations = {}
@@ -581,13 +777,7 @@ def _lc_sweep(rep: Reproduction) -> None:
         for count in (1, 2):
             truncations[count] = case(spec["elements"], beyond, published.TABLE_2_8_GAINS,
                                       "reading", modes=count).spectral_radius
-
-    def where(opt) -> str:
-        if opt is None:
-            return "no stable position"
-        span = _mm_ranges(opt["tied"] or [opt["position"]])
-        return f"{span} ({_fmt(opt['SettlingTime'], 3)} s on the grid)"
-
+    where = _where
     rep.notes += [
         "Sweep: L_c = 1, 2, ..., 504 mm on the 504-element model (every L_c a node), Kp = 8, "
         "Ki = 0.5, Kd = 0.5, the loop of table-2.7; the optimum is the stable position with "
@@ -595,13 +785,12 @@ def _lc_sweep(rep: Reproduction) -> None:
         "the closed-loop one-step map at every position. The FE model is decomposed once "
         f"and the positions stepped together: the reading's sweep took "
         f"{reading.seconds:.2f} s here.",
-        "Thesis reading (Newmark gamma = "
-        f"{READING_GAMMA}): the optimum is {where(best['reading'])}, interpolated "
-        f"{_fmt(field('reading', 'value'))} s; printed 197 mm and 0.72 s. t_s(L_c) is "
-        "jagged — it jumps by whole oscillation periods as the last band exit moves from "
-        "one peak to another — so the optimum is fragile in gamma: gamma = "
-        f"{SETTINGS['reading-low']['gamma']} puts it at {where(neighbours['reading-low'])}, "
-        f"gamma = {SETTINGS['reading-high']['gamma']} at {where(neighbours['reading-high'])}.",
+        f"Thesis reading (Newmark gamma = {reading_gamma():.5f}): the optimum is "
+        f"{where(best['reading'])}, interpolated {_fmt(field('reading', 'value'))} s; "
+        f"printed {1e3 * spec['optimum']:g} mm and {spec['settling_time']:g} s. t_s(L_c) is "
+        "jagged — it jumps by half oscillation periods as the last band exit moves from "
+        "one peak to another — so the optimum is fragile in gamma.",
+        _gamma_note(),
         "Computed (exact, C = 0): "
         + (f"{int(np.count_nonzero(results['computed'].stable))} stable positions"
            if np.any(results["computed"].stable) else "no position gives a stable loop")
