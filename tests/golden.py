@@ -12,6 +12,7 @@ says why::
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import sys
@@ -55,17 +56,26 @@ def tolerance(identifier: str, name: str) -> float:
     return LOOSE.get((identifier, name), LOOSE.get(identifier, RTOL))
 
 
+@functools.cache
+def reproduction(identifier: str):
+    """One reproduction, computed once per process with one BLAS thread: shared by the
+    golden comparison and the pins of ``tests/test_reproductions.py`` (read, never edit)."""
+    from resvib.thesis import reproduce
+
+    with threadpool_limits(limits=1):
+        return reproduce.run(identifier)
+
+
 def current_cells(ids: list[str] | None = None) -> dict[str, list[list]]:
     """The cells of the reproductions (all of them by default), with one BLAS thread."""
     from resvib.thesis import reproduce
 
     wanted = [i for i, _ in reproduce.ids()] if ids is None else ids
     out = {}
-    with threadpool_limits(limits=1):
-        for identifier in wanted:
-            rep = reproduce.run(identifier)
-            out[identifier] = [[c.row, c.column, c.published, c.computed, c.thesis_reading]
-                               for c in rep.cells]
+    for identifier in wanted:
+        rep = reproduction(identifier)
+        out[identifier] = [[c.row, c.column, c.published, c.computed, c.thesis_reading]
+                           for c in rep.cells]
     return out
 
 

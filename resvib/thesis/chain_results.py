@@ -7,6 +7,7 @@ import numpy as np
 from ..generated import chain as generated
 from ..io import load_system
 from ..model import coordinate_weights
+from ..notation import profile_from_notation
 from ..systems.chain import Chain
 from . import published
 from .reproduce import Reproduction, register
@@ -51,21 +52,27 @@ def _section_2_3(rep: Reproduction) -> None:
         rep.add(f"mode {j + 1}", "f_d (Hz)", ref["damped_frequencies_hz"][j],
                 modes.damped_frequencies_hz[j])
     rounded_f1d = round(float(modes.damped_frequencies_hz[0]), 3)
+    thesis_t1h = 0.5 / rounded_f1d
     rep.add("mode 1", "t_1h = 1/(2 f_1d) (s)", ref["t1h_s"], modes.half_periods_s[0],
-            thesis_reading=0.5 / rounded_f1d)
+            thesis_reading=thesis_t1h)
+    # the captions' t_acc of [*,0,t1h,2] and [*,t1h,t1h,4] with that t_1h
+    captions = [profile_from_notation(n, 1.0, [thesis_t1h]).t_acc
+                for n in ("[*,0,t1h,2]", "[*,t1h,t1h,4]")]
     # Which damping ratio would the printed f_3d imply?  |lambda_3| is computed.
     omega3 = abs(modes.eigenvalues[2])
     f3d_from_printed_zeta = omega3 * np.sqrt(1 - ref["damping_ratios"][2] ** 2) / (2 * np.pi)
     rep.notes += [
         "zeta_j = -Re(lambda_j)/|lambda_j| and f_jd = Im(lambda_j)/(2 pi) from the complex "
         "eigenvalues of the state matrix (the damping is not proportional).",
-        f"The printed zeta_3 = 0.041 does not fit the printed f_3d = 3.894 Hz: with the "
+        f"The printed zeta_3 = {ref['damping_ratios'][2]:g} does not fit the printed f_3d = "
+        f"{ref['damped_frequencies_hz'][2]:g} Hz: with the "
         f"computed |lambda_3|/(2 pi) = {omega3 / (2 * np.pi):.5f} Hz it would give "
         f"f_3d = {f3d_from_printed_zeta:.4f} Hz; the computed zeta_3 = "
         f"{modes.damping_ratios[2]:.4f} gives {modes.damped_frequencies_hz[2]:.4f} Hz.",
         f"t_1h: the thesis' reading divides by the rounded f_1d = {rounded_f1d} Hz "
-        f"({0.5 / rounded_f1d:.6f} s, which gives its t_a = 1.5202 s and 3.0403 s); resvib "
-        "uses the unrounded f_1d.",
+        f"({thesis_t1h:.6f} s, which gives its t_a = {captions[0]:.4f} s and "
+        f"{captions[1]:.4f} s of [*,0,t1h,2] and [*,t1h,t1h,4]); resvib uses the unrounded "
+        "f_1d.",
     ]
 
 
@@ -79,7 +86,8 @@ def _eq_2_41(rep: Reproduction) -> None:
             if power in terms or computed != 0:
                 rep.add(f"H{i}1 numerator", f"s^{power}", terms.get(power, 0.0), computed)
     rep.notes.append("Coefficients of the generated (SymPy-derived) polynomials, "
-                     "denominator D(s) = det(s^2 M + K) with m_i = 1 kg.")
+                     "denominator D(s) = det(s^2 M + K) with m_i = "
+                     f"{', '.join(f'{m:g}' for m in chain.masses)} kg.")
 
 
 def _gain_parts(polynomial_of_gains, power: int) -> dict[str, float]:
@@ -139,7 +147,8 @@ def _eq_2_44(rep: Reproduction) -> None:
                 scale * _coefficient(den, power))
     rep.notes.append(
         f"The printed polynomials are {scale} x N_i(s) and {scale} x det(s^2 M + s C + K) "
-        "(m_i = 1 kg); eq. 2.45 is printed to four significant figures."
+        f"(m_i = {', '.join(f'{m:g}' for m in chain.masses)} kg); eq. 2.45 is printed to four "
+        "significant figures."
     )
 
 
@@ -148,7 +157,7 @@ def _eq_2_46(rep: Reproduction) -> None:
     chain = thesis_chain()
     weights = coordinate_weights("average", chain.n)
     scale = published.EQ_2_44_SCALE
-    gains = (0.5, 0.0, 0.0)  # what the printed coefficients are (the text says 10, 5, 0.5)
+    gains = (0.5, 0.0, 0.0)  # what the printed coefficients are (not the caption's gains)
 
     def loop(feedback_damping: bool):
         nums, den = generated.CLOSED_LOOP[4](chain.masses, chain.dampers, chain.springs, gains,
@@ -157,18 +166,27 @@ def _eq_2_46(rep: Reproduction) -> None:
         return nums[3][:-1], den[:-1]
 
     physical, variant = loop(True), loop(False)
+    # the numerator's leading coefficient is linear in Kp: the printed one fixes Kp
+    top = max(published.EQ_2_46_NUMERATOR)
+    per_kp = scale * _coefficient(physical[0], top) / gains[0]
+    implied_kp = published.EQ_2_46_NUMERATOR[top] / per_kp
     for label, table, index in (("numerator", published.EQ_2_46_NUMERATOR, 0),
                                 ("denominator / s", published.EQ_2_46_DENOMINATOR, 1)):
         for power in sorted(table, reverse=True):
             rep.add(f"X4(s) {label}", f"s^{power}", table[power],
                     scale * _coefficient(physical[index], power),
                     thesis_reading=scale * _coefficient(variant[index], power))
+    caption = published.EQ_2_46_CAPTION_GAINS
+    constant = published.EQ_2_46_DENOMINATOR[0]
     rep.notes += [
-        "The printed polynomials are not those of Kp = 10, Ki = 5, Kd = 0.5 (the caption): "
-        "they are a P-only loop with Kp = 0.5 (the numerator 144 = 250 x 1.5 x 0.768 x Kp fixes "
-        "Kp), scaled by 250 like eq. 2.44-2.45.",
+        f"The printed polynomials are not those of Kp = {caption[0]:g}, Ki = {caption[1]:g}, "
+        f"Kd = {caption[2]:g} (the caption): they are a P-only loop with Kp = {gains[0]:g} "
+        f"(the numerator's s^{top} coefficient, printed {published.EQ_2_46_NUMERATOR[top]:g},"
+        f" is {per_kp:.6g} x Kp, which fixes Kp = {implied_kp:.6g}), scaled by {scale} like "
+        "eq. 2.44-2.45.",
         "computed: eq. 2.42 as printed (c1 s + k1 in the numerator and the feedback path); "
         "thesis' reading: c1 s + k1 in the numerator only, which matches every printed "
-        "coefficient except the constant term, printed 3.6e10 for 3.6e12 (a typo: 250 x "
-        "(k1 k2 k3 k4 + k1 Kp k2 k3 k4) = 3.6e12).",
+        f"coefficient except the constant term, printed {constant:.2g} for "
+        f"{scale * _coefficient(variant[1], 0):.2g} (a typo: {scale} x (k1 k2 k3 k4 + k1 Kp "
+        f"k2 k3 k4) = {scale * _coefficient(variant[1], 0):.2g}).",
     ]

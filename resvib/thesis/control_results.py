@@ -32,17 +32,19 @@ from __future__ import annotations
 
 import copy
 import functools
+import math
 from collections.abc import Callable
 
 import numpy as np
 
 from .. import metrics
 from ..control import PID, SampledLoop, pid_loop
+from ..control.loop import PULSE_STEPS
 from ..control.lqr import compare_controllers, lqr_benchmark
 from ..control.tuning import tune_pid
 from . import published_control as published
 from .chain_results import thesis_chain
-from .reproduce import Reproduction, register
+from .reproduce import Reproduction, printed_half_unit, register
 
 __all__ = [
     "DT", "READING_CONVENTIONS", "TEXT_CONVENTIONS", "T_END", "physical_analytic",
@@ -127,15 +129,31 @@ def thesis_analytic(damped: bool, gains, t_end: float = T_END, dt: float = DT):
     times, x4 : ndarray
         See :func:`physical_analytic`.
     """
+    return _tf_step(*_thesis_transfer(damped, gains), t_end, dt)
+
+
+def _thesis_transfer(damped: bool, gains) -> tuple[np.ndarray, np.ndarray]:
+    """(numerator, denominator) of the thesis' analytic column (see thesis_analytic)."""
     full, chain = thesis_chain(True), thesis_chain(damped)
     c1, k1 = full.dampers[0], full.springs[0]
     if not any(gains):
         num, den = chain.receptance()
-        return _tf_step(np.polymul([c1, k1], num), den, t_end, dt)
+        return np.polymul([c1, k1], num), den
     num, den = chain.closed_loop(gains, feedback_damping=False)
     if not damped:  # the undamped chain's numerator carries k1 only
         num = np.polymul([c1 / k1, 1.0], num)
-    return _tf_step(num, den, t_end, dt)
+    return num, den
+
+
+def _dc_settling(damped: bool, gains) -> float | None:
+    """t_s (s) of the thesis' analytic column with the DC gain as the final value."""
+    import dataclasses
+
+    num, den = _thesis_transfer(damped, gains)
+    gain = float(np.polyval(num, 0.0) / np.polyval(den, 0.0))
+    conventions = dataclasses.replace(READING_CONVENTIONS, final_value="dcgain")
+    return metrics.step_metrics(*thesis_analytic(damped, gains), conventions=conventions,
+                                final_value=gain).SettlingTime
 
 
 def _newmark(model_or_chain, gains, input_derivatives: bool, t_end: float, dt: float):
@@ -278,6 +296,11 @@ def _fmt(value) -> str:
     return "-" if value is None else f"{value:.4g}"
 
 
+def _row_of(table, gains) -> dict:
+    """The printed row of a table with these gains."""
+    return next(entry for entry in table if tuple(entry["gains"]) == tuple(gains))
+
+
 def _agreement(rows, key: str) -> tuple[int, int, float]:
     """(cells within 0.5 %, cells compared, worst |deviation|) of one column kind."""
     within, total, worst = 0, 0, 0.0
@@ -296,71 +319,142 @@ def _agreement(rows, key: str) -> tuple[int, int, float]:
     return within, total, worst
 
 
+def _band_minima(times, y, t_s: float) -> tuple[float, float]:
+    """y/final at the local minimum where the lower band is last left (t_s) and the lowest
+    local minimum after it: how near the band edge the response grazes."""
+    final = metrics.steady_state_value(times, y, READING_CONVENTIONS.final_window)
+    ratio = np.asarray(y) / final
+    inner = np.flatnonzero((ratio[1:-1] < ratio[:-2]) & (ratio[1:-1] <= ratio[2:])) + 1
+    before = inner[times[inner] <= t_s + DT]
+    after = inner[times[inner] > t_s + DT]
+    if not (before.size and after.size):
+        return math.nan, math.nan
+    return float(ratio[before[-1]]), float(ratio[after].min())
+
+
 def _table_notes(rows, damped: bool, roundoff) -> list[str]:
     within_r, total_r, worst_r = _agreement(rows, "reading")
     within_c, total_c, worst_c = _agreement(rows, "computed")
     system = "damped" if damped else "undamped (C = 0)"
+    band = 100 * READING_CONVENTIONS.settling_threshold
+    by_gains = {row["gains"]: row for row in rows}
     notes = [
         f"Chain of Figure 2.1, {system}, PID on the average of x1..x4 driving the base "
         "z, x4 judged, unit step. 'computed' = the physically consistent loop (z acts "
         "through k1 z + c1 z' in the loop as in eq. 2.25/2.42) with the thesis' stated "
-        "definitions (two-sided 2 % band); 'thesis reading' = the variant that "
-        "reproduces the printed numbers: analytic with c1 in the numerator of eq. 2.42 "
-        "only, Newmark with u = [k1 z, 0, 0, 0], t_s = last time below 98 % of the final "
-        "value. Both: 60 s, final value = mean over the last 5 s, e_ss = 1 - final, RMS "
-        "over the run, overshoot = 100 (max - final)/1 and '-' where x4 never exceeds "
-        "the step; Newmark gamma = 0, dt = 1 ms, unit-area 4-step velocity pulse.",
+        f"definitions (two-sided {100 * TEXT_CONVENTIONS.settling_threshold:g} % band); "
+        "'thesis reading' = the variant that reproduces the printed numbers: analytic "
+        "with c1 in the numerator of eq. 2.42 only, Newmark with u = [k1 z, 0, 0, 0], t_s "
+        f"= last time below {100 - band:g} % of the final value. Both: {T_END:g} s, final "
+        f"value = mean over the last {READING_CONVENTIONS.final_window:g} s, e_ss = 1 - "
+        "final, RMS over the run, overshoot = 100 (max - final)/1 and '-' where x4 never "
+        f"exceeds the step; Newmark gamma = {SampledLoop.gamma:g}, dt = {1e3 * DT:g} ms, "
+        f"unit-area {PULSE_STEPS}-step velocity pulse.",
         f"Thesis reading: {within_r} of {total_r} compared cells within 0.5 % "
         f"(worst {100 * worst_r:.2f} %). Physically consistent computation: {within_c} "
         f"of {total_c} (worst {100 * worst_c:.2f} %).",
-        "t_s: DESIGN.md section 5 reads the thesis as the last exit from the two-sided "
-        "+-2 % band. That fails two undamped cells (Kp=0.5, Kd=0.2: 3.589 s against "
-        "3.465 s; Kp=0.5, Ki=3, Kd=0.2: 2.766 s against 2.636 s): a late peak above "
-        "+2 % is ignored by the thesis. The last time below -2 % fits every cell but "
-        "those named below.",
     ]
+    two_sided = []
+    for gains in ((0.5, 0.0, 0.2), (0.5, 3.0, 0.2)):
+        t_two = metrics.step_metrics(*thesis_analytic(False, gains),
+                                     conventions=TEXT_CONVENTIONS).SettlingTime
+        printed = _row_of(published.TABLE_2_5, gains)["ts"][1]
+        two_sided.append(f"{_row_label(gains)}: {_fmt(t_two)} s against {printed:g} s")
+    notes.append(
+        "t_s: DESIGN.md section 5 reads the thesis as the last exit from the two-sided "
+        f"+-{band:g} % band. That fails two undamped cells of the analytic column ("
+        + "; ".join(two_sided) + f"): a late peak above +{band:g} % is ignored by the "
+        f"thesis. The last time below -{band:g} % fits every cell but those named below."
+    )
     if damped:
+        slow = [row for row in rows if row["gains"][0] > 0.05 and row["gains"][1] == 0
+                and row["gains"][2] < 0.1]
+        drops = [1 - row["computed"]["ts"][i] / row["published"]["ts"][i]
+                 for row in slow for i in range(2)]
+        p_row = by_gains[(0.5, 0.0, 0.0)]
+        pid = [row["published"]["overshoot"][i] - row["computed"]["overshoot"][i]
+               for row in rows if row["gains"][1] > 0 for i in range(2)]
         notes.append(
             "The thesis variant of eq. 2.42 (c1 in the numerator only) is needed for the "
             "P and PD rows and the overshoots: with c1 s + k1 in the feedback path too "
-            "(physical), t_s of the P rows drops by 6-17 % (Kp = 0.5: 42.35 s analytic, "
-            "45.25 s Newmark, against 50.64 and 54.78 s printed) and the PID overshoots "
-            "by about 0.5 points, while e_ss and RMS barely move. The thesis' Newmark "
-            "matches its analytic variant because both leave c1 z' out of the loop."
+            f"(physical), t_s of the P rows drops by {100 * min(drops):.0f}-"
+            f"{100 * max(drops):.0f} % ({_row_label(p_row['gains'])}: "
+            f"{p_row['computed']['ts'][1]:.2f} s analytic, {p_row['computed']['ts'][0]:.2f}"
+            f" s Newmark, against {p_row['published']['ts'][1]:g} and "
+            f"{p_row['published']['ts'][0]:g} s printed) and the PID overshoots by "
+            f"{min(pid):.2f}-{max(pid):.2f} points, while e_ss and RMS barely move. The "
+            "thesis' Newmark matches its analytic variant because both leave c1 z' out of "
+            "the loop."
         )
+        weak, off = by_gains[(0.05, 0.0, 0.0)], by_gains[(0.0, 0.0, 0.0)]
         notes.append(
-            "Unresolved: the analytic t_s of Kp = 0.05 prints 56.58 s; resvib gives 57.475 "
-            "s (two-sided and lower band alike), the thesis' own Newmark column 57.51 s. "
-            "With the DC gain as the final value instead of the 5 s mean it would be "
-            "56.55 s, but then the control-off row would not match (56.68 s against "
-            "57.62 s), so this cell alone seems to have used another final value."
+            f"Unresolved: the analytic t_s of {_row_label(weak['gains'])} prints "
+            f"{weak['published']['ts'][1]:g} s; resvib gives {weak['reading']['ts'][1]:g} s "
+            f"(two-sided {weak['computed']['ts'][1]:g} s on the physical loop), the thesis' "
+            f"own Newmark column {weak['published']['ts'][0]:g} s. With the DC gain as the "
+            f"final value instead of the {READING_CONVENTIONS.final_window:g} s mean it would "
+            f"be {_fmt(_dc_settling(True, weak['gains']))} s, but then the control-off row "
+            f"would not match ({_fmt(_dc_settling(True, off['gains']))} s against "
+            f"{off['published']['ts'][1]:g} s), so this cell alone seems to have used "
+            "another final value."
         )
     else:
+        full = thesis_chain(True)
+        bare, kept, printed_ts = [], [], []
+        for row in rows:
+            if not any(row["gains"]):
+                continue
+            m = metrics.step_metrics(*physical_analytic(False, row["gains"]),
+                                     conventions=READING_CONVENTIONS)
+            if row["published"]["overshoot"][1] is not None:
+                bare.append((row["published"]["overshoot"][1] - m.Overshoot,
+                             m.Overshoot, row["published"]["overshoot"][1]))
+                kept.append(row["reading"]["overshoot"][1])
+            printed_ts.append((row["reading"]["ts"][1], row["published"]["ts"][1]))
+        low = max(bare)
+        off_row = by_gains[(0.0, 0.0, 0.0)]
+        kept = [off_row["reading"]["overshoot"][1]] + kept
         notes.append(
             "Undamped analytic column: with c1 = 0 in the numerator (C = 0 everywhere) the "
-            "overshoots come out 0.04-0.13 points low (e.g. 101.68 % against 101.81 %); "
-            "keeping the damped chain's c1 = 1.5 N s/m in (c1 s + k1) reproduces all of "
-            "them to the printed digits (184.06, 69.21, 162.02, 97.49, 101.81) and t_s "
-            "36.60, 34.82, 3.465, 5.097, 2.637 (printed 2.636): the thesis set C = 0 in "
-            "the matrices but not in the numerator factor."
+            f"overshoots come out {min(b[0] for b in bare):.2f}-{max(b[0] for b in bare):.2f}"
+            f" points low (e.g. {low[1]:.2f} % against {low[2]:g} %); keeping the damped "
+            f"chain's c1 = {full.dampers[0]:g} N s/m in (c1 s + k1) reproduces all of them "
+            "to the printed digits (" + ", ".join(f"{v:.2f}" for v in kept) + ") and t_s "
+            + ", ".join(f"{v:.4g}" + ("" if abs(v - p) <= printed_half_unit(p)
+                                      else f" (printed {p:g})") for v, p in printed_ts)
+            + ": the thesis set C = 0 in the matrices but not in the numerator factor."
         )
+        pd = [row for row in rows if row["gains"][1] == 0 and 0 < row["gains"][2] < 0.1]
+        grazing = []
+        for row in pd:
+            times, y = thesis_newmark(False, row["gains"])
+            grazing.append(_band_minima(times, y, row["reading"]["ts"][0]))
         notes.append(
             "Unresolved (undamped Newmark column): the open-loop row (control off, no "
-            "settling) prints RMS 1.3959 and overshoot 182.88 %, against 1.3996 and "
-            "184.0 % by Newmark at 1 ms and 1.3999/184.06 analytically; an undamped "
-            "response's maximum over 60 s depends on the phase alignment of the four "
-            "modes, and no step, pulse length or gamma tried (0.5-10 ms, 1-200 steps) "
-            "gives both printed numbers. The two lightly damped PD rows print t_s 35.59 "
-            "and 35.24 s against 36.61 and 35.61 s by Newmark (the thesis' own analytic "
-            "column gives 36.60 and 34.82 s, as resvib's does): the response grazes the "
-            "band edge for tens of seconds there (minima at 0.979-0.98 of the final "
-            "value), so t_s hops between peaks for a 0.05 % change of the signal."
+            f"settling) prints RMS {off_row['published']['rms'][0]:g} and overshoot "
+            f"{off_row['published']['overshoot'][0]:g} %, against "
+            f"{off_row['reading']['rms'][0]:.5g} and {off_row['reading']['overshoot'][0]:.4g}"
+            f" % by Newmark at {1e3 * DT:g} ms and {off_row['reading']['rms'][1]:.5g}/"
+            f"{off_row['reading']['overshoot'][1]:.2f} analytically; an undamped response's "
+            f"maximum over {T_END:g} s depends on the phase alignment of the four modes, and "
+            "no step, pulse length or gamma tried offline (0.5-10 ms, 1-200 steps) gives "
+            "both printed numbers. The two lightly damped PD rows print t_s "
+            + " and ".join(f"{row['published']['ts'][0]:g}" for row in pd) + " s against "
+            + " and ".join(f"{row['reading']['ts'][0]:.2f}" for row in pd) + " s by "
+            "Newmark (the thesis' own analytic column gives "
+            + " and ".join(f"{row['published']['ts'][1]:.2f}" for row in pd) + " s, resvib's "
+            + " and ".join(f"{row['reading']['ts'][1]:.2f}" for row in pd) + " s): the "
+            "response grazes the band edge there (the minimum at t_s and the lowest one after "
+            "it lie at " + " and ".join(f"{a:.4f} / {b:.4f}" for a, b in grazing)
+            + f" of the final value, the edge at {1 - band / 100:g}), so t_s hops between "
+            "peaks for a change of the signal of a few tenths of a percent."
         )
     if roundoff:
         printed = ", ".join(f"{p:.3g}" for _, _, p, _ in roundoff)
+        largest = max(abs(r) for _, _, _, r in roundoff if r is not None)
         notes.append(
             "e_ss of the PI(D) rows is round-off on both sides (printed " + printed +
-            "; resvib |e_ss| < 1e-11): not compared cell by cell."
+            f"; resvib |e_ss| <= {largest:.1e}): not compared cell by cell."
         )
     stability = []
     for row in rows:
@@ -492,9 +586,10 @@ def _figure_cells(rep: Reproduction, damped: bool, gains, t_end: float = 10.0) -
         f"{discrete.margin:.6f} at dt = 1 ms. Curves use the thesis reading (c1 in "
         "the numerator only; Newmark load u = [k1 z, 0, 0, 0]); the thesis prints no "
         "numbers for the figure, so the cells are computed only. Time axis cut at "
-        f"{t_end:g} s. The Newmark curve lags the analytic one by about 3 ms (the "
-        "one-step control delay plus half the 4-step pulse), so the largest gap is where "
-        "x4 moves fastest, in the first second; it shrinks in proportion to dt."
+        f"{t_end:g} s. The Newmark curve lags the analytic one by about "
+        f"{1e3 * DT * (1 + PULSE_STEPS / 2):g} ms (the one-step control delay plus half the "
+        f"{PULSE_STEPS}-step pulse), so the largest gap is where x4 moves fastest, in the "
+        "first second; it shrinks in proportion to dt."
     )
 
 

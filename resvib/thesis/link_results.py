@@ -372,12 +372,12 @@ def _history_figure(rep: Reproduction, case: int) -> None:
 
 @register("figure-2.30", "Steel link: sensor signal for [*,0,0.1,1], control off and on")
 def _figure_2_30(rep: Reproduction) -> None:
-    _history_figure(rep, 0)
+    _history_figure(rep, pub.FIGURE_CASES["figure-2.30"])
 
 
 @register("figure-2.31", "Steel link: sensor signal for [*,0.1,0.1,1], control off and on")
 def _figure_2_31(rep: Reproduction) -> None:
-    _history_figure(rep, 2)
+    _history_figure(rep, pub.FIGURE_CASES["figure-2.31"])
 
 
 def _gain_figure(rep: Reproduction, case: int) -> None:

@@ -93,11 +93,12 @@ def _table(rep: Reproduction, table: dict) -> None:
                     thesis_reading=reduction(printed_sample, baseline[group][1]))
         rep.add(case, "RMS (m/s^2)", acc_pub, metrics.rms_acceleration, thesis_reading=sample[1])
     rep.notes += [
-        "computed: the true RMS over the residual window [t_m, t_m + 4 s] (continuous-time, "
-        "exact solution); this is resvib's metric, and its reductions.",
+        f"computed: the true RMS over the residual window [t_m, t_m + {T_RES:g} s] "
+        "(continuous-time, exact solution); this is resvib's metric, and its reductions.",
         "thesis' reading: the published 'RMS' columns are one sample, |x4(t*) - d0| and "
-        "|x4''(t*)| at t* = t_m + 1 ms (the first sample after the motion on a 1 ms grid, an "
-        "RMS of a one-element vector), with t_jh from the rounded f_jd (DESIGN.md section 5); "
+        f"|x4''(t*)| at t* = t_m + {1e3 * SAMPLE:g} ms (the first sample after the motion on "
+        f"a {1e3 * SAMPLE:g} ms grid, an RMS of a one-element vector), with t_jh from the "
+        "rounded f_jd (DESIGN.md section 5); "
         "its reductions are computed from those samples rounded as printed. Compare the "
         "published column with this reading; the window RMS is a different quantity.",
         f"t_1h: true {true_halves[0]:.6f} s; the thesis' {thesis_halves[0]:.6f} s.",
@@ -124,17 +125,26 @@ def _table_2_1(rep: Reproduction) -> None:
     _table(rep, pub.TABLE_2_1)
     _deviation_note(rep)
     cells = {(c.row, c.column): c for c in rep.cells}
-    a = cells[("Case1_a", "RMS (m)")].thesis_reading
+
+    def printed_sample(case: str) -> float:
+        """The sample reading rounded as the thesis prints it."""
+        cell = cells[(case, "RMS (m)")]
+        return _round_like(cell.thesis_reading, cell.published)
+
+    a = printed_sample("Case1_a")
     for case in ("Case1_b", "Case1_d"):
-        sample = cells[(case, "RMS (m)")].thesis_reading
+        sample, printed = printed_sample(case), cells[(case, "reduction (%)")].published
         rep.notes.append(
-            f"{case} reduction: the printed value is reproduced only against a baseline ten "
-            f"times the printed Case1_a value: 100(1 - {sample:.4g}/(10 x {a:.4g})) = "
-            f"{100 * (1 - sample / (10 * a)):.2f} %."
+            f"{case} reduction: the printed {printed:g} % is reproduced only against a "
+            f"baseline ten times the printed Case1_a value: 100(1 - {sample:g}/(10 x {a:g})) "
+            f"= {reduction(sample, 10 * a):.2f} %."
         )
+    slip, odd = cells[("Case1_c", "RMS (m/s^2)")], cells[("Case1_d", "RMS (m/s^2)")]
     rep.notes += [
-        "Case1_c acceleration: the printed 0.2081 reads as 0.3081 (a digit slip).",
-        "Case1_d acceleration: the printed 0.06 stays unexplained.",
+        f"Case1_c acceleration: the printed {slip.published:g} reads as "
+        f"{_round_like(slip.thesis_reading, slip.published):g} (a digit slip).",
+        f"Case1_d acceleration: the printed {odd.published:g} stays unexplained (the sample "
+        f"reading is {odd.thesis_reading:.2g}).",
     ]
 
 
@@ -143,13 +153,16 @@ def _table_2_2(rep: Reproduction) -> None:
     _table(rep, pub.TABLE_2_2)
     _deviation_note(rep)
     cells = {(c.row, c.column): c for c in rep.cells}
-    sample_a = cells[("Case5_a", "RMS (m)")].thesis_reading
-    fixed = [f"{reduction(cells[(c, 'RMS (m)')].thesis_reading, round(sample_a, 4)):.2f}"
-             for c in ("Case5_b", "Case5_c", "Case5_d")]
+    typo = cells[("Case5_a", "RMS (m)")]
+    sample_a = typo.thesis_reading
+    meant = round(sample_a, 4)
+    others = ("Case5_b", "Case5_c", "Case5_d")
+    fixed = [f"{reduction(cells[(c, 'RMS (m)')].thesis_reading, meant):.2f}" for c in others]
+    printed = [f"{cells[(c, 'reduction (%)')].published:.2f}" for c in others]
     rep.notes.append(
-        f"Case5_a: the printed 0.00326 is a typo for 0.0026: the sample reading is "
-        f"{sample_a:.4g} m, and against 0.0026 the reductions are {', '.join(fixed)} % "
-        "(published 86.70, 72.17, 79.32)."
+        f"Case5_a: the printed {typo.published:g} is a typo for {meant:g}: the sample "
+        f"reading is {sample_a:.4g} m, and against {meant:g} the reductions are "
+        f"{', '.join(fixed)} % (published {', '.join(printed)})."
     )
 
 
@@ -171,14 +184,18 @@ def _profile_figure(rep: Reproduction, notation: str, published_times) -> None:
         path, profile, f"{notation}, d0 = {pub.DISTANCE} m")
 
 
-@register("figure-2.4", "Triangular velocity profile t_i = [1.5202, 0, 0.4798, 2]")
+def _caption(identifier: str) -> str:
+    return "[" + ", ".join(f"{t:g}" for t in pub.FIGURE_PROFILES[identifier][1]) + "]"
+
+
+@register("figure-2.4", f"Triangular velocity profile t_i = {_caption('figure-2.4')}")
 def _figure_2_4(rep: Reproduction) -> None:
-    _profile_figure(rep, "[*,0,t1h,2]", (1.5202, 0.0, 0.4798, 2.0))
+    _profile_figure(rep, *pub.FIGURE_PROFILES["figure-2.4"])
 
 
-@register("figure-2.10", "Trapezoidal velocity profile t_i = [3.0403, 0.4798, 0.4798, 4]")
+@register("figure-2.10", f"Trapezoidal velocity profile t_i = {_caption('figure-2.10')}")
 def _figure_2_10(rep: Reproduction) -> None:
-    _profile_figure(rep, "[*,t1h,t1h,4]", (3.0403, 0.4798, 0.4798, 4.0))
+    _profile_figure(rep, *pub.FIGURE_PROFILES["figure-2.10"])
 
 
 def _response_figure(rep: Reproduction, notations, residual_only: bool, title: str,
@@ -222,7 +239,7 @@ def _figure_2_11(rep: Reproduction) -> None:
 def _integrator_figure(rep: Reproduction, residual_only: bool) -> None:
     model = _model()
     profile = profile_from_notation("[*,0,t1h,2]", pub.DISTANCE, model.half_periods())
-    dt = 0.0088  # the thesis' step
+    dt = pub.INTEGRATOR_STEP
     t_end = dt * np.floor((profile.t_move + T_RES) / dt)
     runs = {m: simulate(model, {"z": profile}, t_end, dt, method=m)
             for m in ("exact", "rk4", "newmark")}
@@ -278,7 +295,7 @@ def _figure_2_12(rep: Reproduction) -> None:
         "multiples of t_1h: " + "; ".join(sample_minima) + ".",
         "The thesis finds that even multiples of t_1h cancel best; the published cells are "
         "those multiples (2, 4) and the computed ones the local minima of the window-RMS "
-        "spectrum (400 points, closed form).",
+        f"spectrum ({values.size} points, closed form).",
         "The caption says Case-3 and Case-4, the text Case-5 and Case-6; the curves are "
         "those of Tables 2.2-2.3.",
     ]

@@ -7,7 +7,8 @@ printed value is kept here and the reproduction says so.
 from __future__ import annotations
 
 __all__ = ["SECTION_2_3", "EQ_2_41", "EQ_2_43_NUMERATOR", "EQ_2_43_DENOMINATOR", "EQ_2_44",
-           "EQ_2_44_SCALE", "EQ_2_45", "EQ_2_46_NUMERATOR", "EQ_2_46_DENOMINATOR"]
+           "EQ_2_44_SCALE", "EQ_2_45", "EQ_2_46_NUMERATOR", "EQ_2_46_DENOMINATOR",
+           "EQ_2_46_CAPTION_GAINS"]
 
 #: Section 2.2.3 / 2.3: modal properties of the 4-DOF chain.
 SECTION_2_3 = {
@@ -61,6 +62,8 @@ EQ_2_45 = {
 #: Eq. 2.46 as printed ("Kp = 10, Ki = 5, Kd = 0.5", damped chain): X_4(s) =
 #: numerator / (s * denominator); the constant term of the denominator prints 3.6e10.
 EQ_2_46_NUMERATOR = {4: 144, 3: 177600, 2: 8.1e7, 1: 1.62e10, 0: 1.2e12}
+#: Eq. 2.46: the gains its caption names (Kp, Ki, Kd); the printed polynomials are not theirs.
+EQ_2_46_CAPTION_GAINS = (10.0, 5.0, 0.5)
 #: Eq. 2.46: the printed denominator, as {power of s: coefficient} (SI).
 EQ_2_46_DENOMINATOR = {
     8: 250, 7: 1775, 6: 572560, 5: 2.438e6, 4: 3.825e8, 3: 7.989e8, 2: 8.296e10, 1: 4.56e10,

@@ -7,7 +7,7 @@ degrees and times in seconds, as printed; ``None`` where the thesis prints "-".
 from __future__ import annotations
 
 __all__ = [
-    "STEEL", "TABLE_2_11", "TABLE_2_12", "TABLE_2_12_TEXT_CASE_4", "STEEL_ANGLE",
+    "STEEL", "TABLE_2_11", "TABLE_2_12", "TABLE_2_12_TEXT_CASE_4", "STEEL_ANGLE", "FIGURE_CASES",
     "COMPOSITE", "LAYUPS", "TABLE_3_2", "TABLE_3_3", "MOTION_TABLES", "FIGURE_GAINS",
 ]
 
@@ -41,6 +41,9 @@ TABLE_2_12 = [
 
 #: the text's version of the fourth case, [*,0.1,0.05,1] (read as [0.1,*,0.05,1])
 TABLE_2_12_TEXT_CASE_4 = ("[*,0.1,0.05,1]", "[0.1,*,0.05,1]")
+
+#: Figures 2.30-2.31: the cases (rows of TABLE_2_12) whose sensor signal is drawn
+FIGURE_CASES = {"figure-2.30": 0, "figure-2.31": 2}
 
 #: Figures 2.32-2.33: the cases whose RMS versus Kp is drawn
 FIGURE_GAINS = {"figure-2.32": 0, "figure-2.33": 2}

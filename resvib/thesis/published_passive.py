@@ -6,7 +6,8 @@ the thesis prints "-". The "RMS" columns are single samples (DESIGN.md section 5
 
 from __future__ import annotations
 
-__all__ = ["TABLE_2_1", "TABLE_2_2", "TABLE_2_3", "DISTANCE", "TABLES"]
+__all__ = ["TABLE_2_1", "TABLE_2_2", "TABLE_2_3", "DISTANCE", "TABLES", "FIGURE_PROFILES",
+           "INTEGRATOR_STEP"]
 
 #: travel d0 of every case, m
 DISTANCE = 0.05
@@ -49,3 +50,13 @@ TABLE_2_3 = {
 
 #: The three tables by reproduction ID.
 TABLES = {"table-2.1": TABLE_2_1, "table-2.2": TABLE_2_2, "table-2.3": TABLE_2_3}
+
+#: Figures 2.4 and 2.10: the profile of the caption and its printed t_i = [t_acc, t_con,
+#: t_dec, t_m], s (timed with the thesis' t_1h from the rounded f_1d).
+FIGURE_PROFILES = {
+    "figure-2.4": ("[*,0,t1h,2]", (1.5202, 0.0, 0.4798, 2.0)),
+    "figure-2.10": ("[*,t1h,t1h,4]", (3.0403, 0.4798, 0.4798, 4.0)),
+}
+
+#: Figures 2.8-2.9: the step of the thesis' Newmark and Runge-Kutta runs, s.
+INTEGRATOR_STEP = 0.0088
