@@ -79,6 +79,10 @@ GAMMA_TOLERANCE = 5e-5
 CANDIDATE_MARGIN = 0.15
 #: The tip force of the pulse, N, for one sample.
 PULSE_FORCE = 1.0
+#: The small step of the stability check at which every case diverges, s.
+SMALL_STEP = 1e-3
+#: Modes of the continuous (unsampled) loop whose poles the notes report.
+CONTINUOUS_MODES = 10
 #: Structural damping ratio of the "physical loop with a little damping" variant.
 SMALL_DAMPING = 0.001
 
@@ -222,11 +226,11 @@ def continuous_poles(elements: int, position: float, gains, modes: int = 10) -> 
 def _row(elements: int, position: float, gains, printed: dict) -> dict:
     gains = tuple(float(g) for g in gains)
     runs = {key: case(elements, position, gains, key) for key in _TABLE_SETTINGS}
-    small = {key: case(elements, position, gains, key, dt=1e-3, t_end=0.01)
+    small = {key: case(elements, position, gains, key, dt=SMALL_STEP, t_end=10 * SMALL_STEP)
              for key in ("reading", "computed")}
     return {"elements": elements, "position": position, "gains": gains, "published": printed,
             "runs": runs, "small_step": small,
-            "continuous": continuous_poles(elements, position, gains)}
+            "continuous": continuous_poles(elements, position, gains, CONTINUOUS_MODES)}
 
 
 @functools.lru_cache(maxsize=1)
@@ -378,16 +382,18 @@ def _table_notes(rows, label) -> list[str]:
     computed = [r["runs"]["computed"] for r in rows]
     ratio = [c.peak / r["runs"]["reading"].peak - 1.0 for c, r in zip(computed, rows,
                                                                       strict=True)]
+    bending = thesis_beam(rows[-1]["elements"]).analytic_frequencies(4)
     notes.append(
         "Computed (physical) verdict: not asymptotically stable in any case — "
         + "; ".join(f"{label(r)}: rho = {c.spectral_radius:.5f} ({_verdict(c, r['gains'][1])})"
                     for r, c in zip(rows, computed, strict=True))
-        + ". The growing modes lie above the 25 Hz Nyquist frequency of the 50 Hz loop "
-        "(mode 3 is 44 Hz, mode 4 86 Hz) and are seen aliased: spillover of undamped modes "
-        "through the one-sample delay, which Newmark's algorithmic damping hides. So t_s "
-        "does not exist (None) and RMS and peak are those of the 3 s run; the exact peaks "
-        f"are {100 * min(ratio):.0f}-{100 * max(ratio):.0f} % above the reading's (Newmark's "
-        "period elongation and damping at 20 ms are in the printed numbers)."
+        + f". The growing modes lie above the {0.5 / DT:g} Hz Nyquist frequency of the "
+        f"{1 / DT:g} Hz loop (mode 3 is {bending[2]:.0f} Hz, mode 4 {bending[3]:.0f} Hz) and "
+        "are seen aliased: spillover of undamped modes through the one-sample delay, which "
+        "Newmark's algorithmic damping hides. So t_s does not exist (None) and RMS and peak "
+        f"are those of the {T_END:g} s run; the exact peaks are {100 * min(ratio):.0f}-"
+        f"{100 * max(ratio):.0f} % above the reading's (Newmark's period elongation and "
+        f"damping at {1e3 * DT:g} ms are in the printed numbers)."
     )
     damped = [r["runs"]["damped"] for r in rows]
     notes.append(
@@ -402,8 +408,8 @@ def _table_notes(rows, label) -> list[str]:
     )
     design, two = deviations("gamma-0.005", True), deviations("two-mode", False)
     notes.append(
-        "DESIGN.md section 5 reading (Newmark gamma = 0.005, the decay factor section 2.6 "
-        "uses): the full model is unstable ("
+        f"DESIGN.md section 5 reading (Newmark gamma = {SETTINGS['gamma-0.005']['gamma']:g}, "
+        "the decay factor section 2.6 uses): the full model is unstable ("
         + "; ".join(f"rho = {r['runs']['gamma-0.005'].spectral_radius:.5f}" for r in rows)
         + f"), so its t_s never settles although the peaks (within {100 * design['peak']:.2f}"
         f" %) and RMS (within {100 * design['rms']:.2f} %) match; its two-bending-mode "
@@ -419,18 +425,20 @@ def _table_notes(rows, label) -> list[str]:
     omega2 = float(np.sqrt(np.diag(impulse.beam_plant(thesis_beam(rows[-1]["elements"])).K)[1]))
     phase = math.degrees(1.5 * DT * omega2)
     notes.append(
-        "Literal Newmark (gamma = 0, no algorithmic damping) at dt = 0.02 s: unstable ("
+        f"Literal Newmark (gamma = {SETTINGS['literal']['gamma']:g}, no algorithmic damping) "
+        f"at dt = {DT:g} s: unstable ("
         + "; ".join(f"rho = {r['runs']['literal'].spectral_radius:.5f}" for r in rows)
-        + "). At dt = 1 ms every case is unstable, by Newmark (gamma = "
+        + f"). At dt = {1e3 * SMALL_STEP:g} ms every case is unstable, by Newmark (gamma = "
         f"{reading_gamma():.5f}) and exactly alike ("
         + "; ".join(f"{r['small_step']['reading'].spectral_radius:.4f} / "
                     f"{r['small_step']['computed'].spectral_radius:.4f}" for r in rows)
-        + "), because the continuous loop (no sampling, 10 modes) is: its worst poles are "
+        + f"), because the continuous loop (no sampling, {CONTINUOUS_MODES} modes) is: its "
+        "worst poles are "
         + "; ".join(f"{_pole(r['continuous'])}" for r in rows)
         + " 1/s, and it has unstable poles near modes "
         + ", ".join(str(m) for m in continuous)
         + " — the non-collocated D action on the tip gives the second and higher modes "
-        "negative damping. Sampled at 20 ms, one sample plus the half sample of the "
+        f"negative damping. Sampled at {1e3 * DT:g} ms, one sample plus the half sample of the "
         f"backward difference (1.5 dt = {1.5 * DT:g} s) is about {phase:.0f} degrees of "
         f"phase at the second mode's {omega2:.1f} rad/s, which turns that negative damping "
         "positive: the thesis' loop works because it is slow."
@@ -453,10 +461,12 @@ def _table_2_7_rep(rep: Reproduction) -> None:
     _add_cells(rep, rows, label, 100.0, "overshoot % (= 100 x peak tip displacement, m)")
     rep.notes += _table_notes(rows, label)
     rep.notes.append(
-        "Table 2.7 prints no L_c or element count: read as 3 elements and L_c = 168 mm (its "
-        "third row is Table 2.8's first and Figure 2.25's caption names 168 mm). Its "
-        "'Overshoot %' is 100 x the peak tip displacement in m, not a percentage of "
-        "anything (a 1 N, 20 ms pulse has no reference amplitude)."
+        f"Table 2.7 prints no L_c or element count: read as {published.TABLE_2_7_ELEMENTS} "
+        f"elements and L_c = {1e3 * published.TABLE_2_7_POSITION:g} mm (its third row is "
+        "Table 2.8's first and Figure 2.25's caption names "
+        f"{1e3 * published.FIGURE_2_25['position']:g} mm). Its 'Overshoot %' is 100 x the "
+        "peak tip displacement in m, not a percentage of anything (a "
+        f"{PULSE_FORCE:g} N, {1e3 * DT:g} ms pulse has no reference amplitude)."
     )
 
 
@@ -479,9 +489,13 @@ def _table_2_8_rep(rep: Reproduction) -> None:
             worst = max(worst, _spread([x.settling_time_interpolated for x in same]))
         spreads[setting] = worst
     rep.notes.append(
-        "Rows with equal L_c are printed equal for 3/84/504 and 4/84/504 elements; resvib's "
+        "Rows with equal L_c are printed equal for "
+        + " and ".join("/".join(str(r["elements"]) for r in rows if r["position"] == x)
+                       for x in sorted({r["position"] for r in rows}, reverse=True)
+                       if sum(r["position"] == x for r in rows) > 1)
+        + " elements; resvib's "
         f"differ by at most {100 * spreads['reading']:.2f} % in the thesis reading and "
-        f"{100 * spreads['computed']:.2f} % in the exact computation: at dt = 0.02 s the "
+        f"{100 * spreads['computed']:.2f} % in the exact computation: at dt = {DT:g} s the "
         "modes in which the meshes differ lie far above the loop's bandwidth, so the "
         "thesis' claim that the element count does not matter holds."
     )
@@ -527,11 +541,12 @@ def _figure_2_25(rep: Reproduction) -> None:
         rep.add(title, "t_s control on (s)", None, on.settling_time_interpolated)
         rep.add(title, "spectral radius control on", None, on.spectral_radius)
     rep.figures["figure-2.25.png"] = _impulse_figure(position, gains, elements)
+    f1 = thesis_beam(elements).analytic_frequencies(1)[0]
     rep.notes += [
         "The thesis prints no numbers for Figure 2.25; the cells are computed only. Control "
-        "off is the undamped beam: it rings at 2.5 Hz for ever (no t_s); the 3 s RMS "
-        "compares the two runs.",
-        "Thesis reading: Newmark at dt = 0.02 s, gamma = "
+        f"off is the undamped beam: it rings at {f1:.2f} Hz for ever (no t_s); the "
+        f"{T_END:g} s RMS compares the two runs.",
+        f"Thesis reading: Newmark at dt = {DT:g} s, gamma = "
         f"{reading_gamma():.5f} (see table-2.7). Exact, C = 0: the same digital loop integrated "
         "exactly, which grows slowly (spillover of modes >= 3). Exact with "
         f"{100 * SMALL_DAMPING:g} % modal damping: stable.",
@@ -769,18 +784,24 @@ def _lc_sweep(rep: Reproduction) -> None:
     rep.figures["lc-sweep-damped.png"] = _sweep_figure(
         "damped", f"L_c sweep, exact, {100 * SMALL_DAMPING:g} % modal damping")
     two, five = best["two-mode"], best["gamma-0.005"]
+    five_gamma = SETTINGS["gamma-0.005"]["gamma"]
     reading = results["reading"]
     edge = _edge(reading)
     beyond = None if edge is None else round(edge + 1.0) / 1e3
-    truncations = {}
+    truncations, pair = {}, math.nan
     if beyond is not None:
         for count in (1, 2):
-            truncations[count] = case(spec["elements"], beyond, published.TABLE_2_8_GAINS,
-                                      "reading", modes=count).spectral_radius
+            run = case(spec["elements"], beyond, published.TABLE_2_8_GAINS, "reading",
+                       modes=count)
+            truncations[count] = run.spectral_radius
+        pair = abs(run.worst_pole.imag)  # the two-mode model's growing pair, rad/s
     where = _where
+    step = (spec["stop"] - spec["start"]) / (spec["count"] - 1)
     rep.notes += [
-        "Sweep: L_c = 1, 2, ..., 504 mm on the 504-element model (every L_c a node), Kp = 8, "
-        "Ki = 0.5, Kd = 0.5, the loop of table-2.7; the optimum is the stable position with "
+        f"Sweep: L_c = {1e3 * spec['start']:g}, {1e3 * (spec['start'] + step):g}, ..., "
+        f"{1e3 * spec['stop']:g} mm on the {spec['elements']}-element model (every L_c a "
+        f"node), {_gains_label(published.TABLE_2_8_GAINS)}, the loop of table-2.7; the "
+        "optimum is the stable position with "
         "the smallest interpolated t_s (ties by RMS); stability is the spectral radius of "
         "the closed-loop one-step map at every position. The FE model is decomposed once "
         f"and the positions stepped together: the reading's sweep took "
@@ -802,9 +823,11 @@ def _lc_sweep(rep: Reproduction) -> None:
         f"{where(damped)}; the RMS optimum lies further out ("
         + (f"{1e3 * best_rms['damped']['position']:.0f} mm" if best_rms["damped"] else "-")
         + ").",
-        "DESIGN.md section 5 readings: the two-bending-mode model (gamma = 0.005) gives "
-        f"{where(two)}, not 197 mm; the full model at gamma = 0.005 is stable at only "
-        f"{int(np.count_nonzero(results['gamma-0.005'].stable))} of 504 positions "
+        "DESIGN.md section 5 readings: the two-bending-mode model (gamma = "
+        f"{SETTINGS['two-mode']['gamma']:g}) "
+        f"gives {where(two)}, not {1e3 * spec['optimum']:g} mm; the full model at gamma = "
+        f"{five_gamma:g} is stable at only "
+        f"{int(np.count_nonzero(results['gamma-0.005'].stable))} of {spec['count']} positions "
         f"(optimum {where(five)}).",
         f"Stability boundary (thesis reading): stable up to L_c = {_fmt(edge, 4)} mm. Just "
         f"beyond, at {_fmt(_mm(beyond), 4)} mm, the one-mode model is "
@@ -812,7 +835,8 @@ def _lc_sweep(rep: Reproduction) -> None:
         f"{_fmt(truncations.get(1))}) and the two-mode model "
         f"{'stable' if truncations.get(2, 2.0) < 1 else 'unstable'} (rho = "
         f"{_fmt(truncations.get(2))}): the pair that goes unstable is the closed-loop first "
-        "mode, stiffened by Kp to about 43 rad/s, destabilised through its coupling with the "
+        f"mode, stiffened by Kp to about {pair:.0f} rad/s, destabilised through its coupling "
+        "with the "
         "second mode by the delayed, non-collocated D term (DESIGN.md calls it mode 2; it "
         "is a pole of no single mode).",
         f"Continuous optimisation (scipy bounded Brent between the neighbours of the best "
