@@ -46,7 +46,7 @@ from ..control.after_move import closed_loop as link_loop
 from ..design import move, moves
 from ..io import link_from_table
 from ..metrics import reduction
-from ..systems.link import Link, Payload
+from ..systems.link import Link
 from . import published_link as pub
 from .reproduce import Reproduction, register
 
@@ -57,6 +57,10 @@ __all__ = ["T_RES", "builtin_table", "fitted_acceleration_gain", "physical_contr
 T_RES = 4.0
 STEEL_ANGLE = math.radians(pub.STEEL_ANGLE)  # theta_m of Table 2.12, rad (printed in degrees)
 _GAINS = (10.0, 30.0, 45.0, 90.0)
+#: The thesis' own scheme for the link (Table 2.10): Newmark step (s) and decay factor.
+_SCHEME = {"dt": pub.STEEL["dt"], "gamma": pub.STEEL["gamma"]}
+#: Bending modes of the closed-form RMS (converged; the library's default).
+_MODES = 20
 
 
 def builtin_table(file: str, kind: str = "link") -> dict:
@@ -155,19 +159,25 @@ def _table_2_11(rep: Reproduction) -> None:
         rep.add(label, "FEM (Hz)", fem, computed[mode])
         rep.add(label, "experiment (Hz)", experiment, computed[mode])
     model = link.linear_model()
-    tip_payload = dataclasses.replace(link, payloads=(Payload(0.5, 0.62),),
-                                      sensor_position=0.445)
+    payload = link.payloads[0]
+    tip_payload = dataclasses.replace(
+        link, payloads=(dataclasses.replace(payload, position=link.length),),
+        sensor_position=link.length - pub.STEEL["sensor_from_payload"])
     rep.notes += [
         f"FE model: {link.elements} elements, {model.n_dof} DOF (axial DOFs kept, the "
-        "thesis' 301), motor joint K_m = 16000 N m/rad, payload 0.62 kg lumped 15 mm from "
-        "the end (r = 0.485 m), sensor 0.054 kg 55 mm inboard of it (r = 0.430 m), payload "
-        "rotary inertia 0 (DESIGN.md section 5).",
+        f"thesis' 301), motor joint K_m = {link.joint_stiffness:g} N m/rad, payload "
+        f"{payload.mass:g} kg lumped {1e3 * (link.length - payload.position):.0f} mm from the "
+        f"end (r = {payload.position:.3f} m), sensor {link.sensor_mass:g} kg "
+        f"{1e3 * (payload.position - link.sensor_position):.0f} mm inboard of it (r = "
+        f"{link.sensor_position:.3f} m), payload rotary inertia {payload.rotary_inertia:g} "
+        "(DESIGN.md section 5).",
         "Mode 2 is out of the motion plane, which the planar FE (thesis and resvib) does not "
         "contain; resvib's value is a clamped Euler-Bernoulli estimate about the strong axis "
         "(I = h b^3/12, the joint rigid out of plane) with the same masses.",
         "Other placements miss the FEM values: the sensor mass at the payload gives "
-        f"{_pair(dataclasses.replace(link, sensor_position=0.485))}, the payload at the tip "
-        f"(sensor 55 mm inboard) {_pair(tip_payload)}.",
+        f"{_pair(dataclasses.replace(link, sensor_position=payload.position))}, the payload "
+        f"at the tip (sensor {1e3 * pub.STEEL['sensor_from_payload']:.0f} mm inboard) "
+        f"{_pair(tip_payload)}.",
     ]
 
 
@@ -188,7 +198,7 @@ def _stability_rows(rep: Reproduction, link: Link, gains) -> list[str]:
                               ("literal, other sign",
                                PControl(kp, "velocity", "relative", "positive")),
                               ("reading", reading_control(kp))):
-            schemes[name] = thesis_scheme_stability(link, control).margin
+            schemes[name] = thesis_scheme_stability(link, control, **_SCHEME).margin
         rep.add(row, "spectral radius, thesis Newmark scheme, literal", None,
                 schemes["literal"])
         rep.add(row, "spectral radius, thesis Newmark scheme, reading", None,
@@ -239,10 +249,17 @@ def _table_2_12(rep: Reproduction) -> None:
                 f"Kp = {kp:g}: {math.degrees(row[_GAINS.index(kp)].angle_change):+.2f} deg"
                 for kp in gains) + f"; the reading's motor keeps turning at "
             f"{row[len(_GAINS)].final_speed:+.2e} rad/s (Kp = 10)")
-    printed_rows = moves(link, STEEL_ANGLE, ["[*,0.1,0.1,1]", "[*,0.05,0.1,1]",
-                                            pub.TABLE_2_12_TEXT_CASE_4[1]], t_res=T_RES)
+    trapezoids = [printed for printed, reading, _, _ in pub.TABLE_2_12 if printed != reading]
+    printed_rows = moves(link, STEEL_ANGLE, trapezoids + [pub.TABLE_2_12_TEXT_CASE_4[1]],
+                         t_res=T_RES)
+    printed_off = [off for printed, reading, off, _ in pub.TABLE_2_12 if printed != reading]
+    times = printed_rows[0].profile
+    scheme = (f"Newmark, dt = {1e3 * _SCHEME['dt']:g} ms, gamma = {_SCHEME['gamma']:g}, "
+              "one-step delay")
+    f1 = float(link.natural_frequencies(1)[0])
+    fourth = pub.TABLE_2_12[3]
     schemes = _stability_rows(rep, link, _GAINS)
-    bandwidths = {kp: _minimum_bandwidth(link, kp) for kp in (10.0, 90.0)}
+    bandwidths = {kp: _minimum_bandwidth(link, kp) for kp in (min(_GAINS), max(_GAINS))}
     one_over_2pi = controlled_moves(link, STEEL_ANGLE, notations,
                                     [reading_control(g, 1 / (2 * math.pi)) for g in _GAINS],
                                     t_res=T_RES)
@@ -252,7 +269,7 @@ def _table_2_12(rep: Reproduction) -> None:
     scheme_reductions = []
     for (_, _, _, gains), row in zip(pub.TABLE_2_12, results, strict=True):
         for kp in gains:
-            run = thesis_scheme(link, reading_control(kp), row[0].move)
+            run = thesis_scheme(link, reading_control(kp), row[0].move, **_SCHEME)
             scheme_reductions.append(f"{reduction(run.rms, row[0].rms_off):.1f}")
 
     def reductions(table) -> str:
@@ -262,14 +279,18 @@ def _table_2_12(rep: Reproduction) -> None:
         return ", ".join(parts)
 
     rep.notes += [
-        "Control-OFF: true RMS of the absolute sensor acceleration over [t_m, t_m + 4 s] "
-        "(exact modal closed form, 20 bending modes, converged). The trapezoidal rows are "
-        "read with the * on t_con: as printed ([*,0.1,0.1,1] = [0.8,0.1,0.1,1] and "
-        f"[*,0.05,0.1,1]) they give {printed_rows[0].rms_acceleration:.4g} and "
-        f"{printed_rows[1].rms_acceleration:.4g} m/s^2, 2-4 times the published 6.2974 and "
-        "3.4. The text's fourth case [*,0.1,0.05,1] read as [0.1,*,0.05,1] gives "
-        f"{printed_rows[2].rms_acceleration:.4g} m/s^2 (the table's [0.05,*,0.1,1] fits "
-        "3.4 about as well).",
+        "Control-OFF: true RMS of the absolute sensor acceleration over [t_m, t_m + "
+        f"{T_RES:g} s] (exact modal closed form, {_MODES} bending modes, converged). The "
+        "trapezoidal rows are read with the * on t_con: as printed ("
+        f"{trapezoids[0]} = [{times.t_acc:g},{times.t_con:g},{times.t_dec:g},"
+        f"{times.t_move:g}] and {trapezoids[1]}) they give "
+        f"{printed_rows[0].rms_acceleration:.4g} and {printed_rows[1].rms_acceleration:.4g} "
+        f"m/s^2, {printed_rows[0].rms_acceleration / printed_off[0]:.1f} and "
+        f"{printed_rows[1].rms_acceleration / printed_off[1]:.1f} times the published "
+        f"{printed_off[0]:g} and {printed_off[1]:g}. The text's fourth case "
+        f"{pub.TABLE_2_12_TEXT_CASE_4[0]} read as {pub.TABLE_2_12_TEXT_CASE_4[1]} gives "
+        f"{printed_rows[2].rms_acceleration:.4g} m/s^2 (the table's {fourth[1]} gives "
+        f"{results[3][0].rms_off:.4g} for the printed {fourth[2]:g}).",
         "Actuator model (computed column): the servo runs in velocity mode, so its velocity "
         "loop makes the motor speed follow the command, theta' = u, with u = Kp (0 - s) and "
         "s the average absolute transverse velocity of all nodes (transverse positive in the "
@@ -278,36 +299,40 @@ def _table_2_12(rep: Reproduction) -> None:
         "switching the loop on makes the commanded speed jump (the resulting impulse in "
         "theta'' is taken exactly: the elastic velocities jump, the absolute ones do not). "
         "This is the physically right model for a velocity-mode servo whose velocity loop is "
-        "far faster than the 3.2 Hz mode; its reductions are small and partly negative.",
+        f"far faster than the {f1:.2f} Hz mode; its reductions are small and partly "
+        "negative.",
         "Literal reading (relative velocities of the FE nodes, u = -Kp s): the effective "
-        "mass I - Kp r w^T is singular at Kp x-bar = 1 (x-bar = 0.25 m, Kp = 4 rad/m), so "
-        "every published gain is unstable in continuous time; the thesis' own scheme "
-        "(Newmark, dt = 5 ms, gamma = 0.005, one-step delay, a resvib.control.SampledLoop) "
-        "diverges "
-        "for either sign. Spectral radii of that scheme: " + "; ".join(schemes) + ".",
+        f"mass I - Kp r w^T is singular at Kp x-bar = 1 (x-bar = {link.mean_radius:.4g} m, "
+        f"Kp = {1 / link.mean_radius:.4g} rad/m), so every published gain (from "
+        f"{min(_GAINS):g} rad/m) is unstable in continuous time; the thesis' own scheme ("
+        f"{scheme}, a resvib.control.SampledLoop) diverges for either sign. Spectral radii "
+        "of that scheme: " + "; ".join(schemes) + ".",
         f"Thesis reading (the thesis_reading column): an angular-acceleration command "
         f"theta'' = k Kp s on the relative average velocity (the sign that damps), k fitted "
-        f"to the twelve published reductions: k = {k:.4f} 1/s (RMS misfit "
-        f"{misfit:.2f} percentage points). Fitted, not derived: with k = 1/(2 pi) = 0.1592 "
-        f"the reductions are {reductions(one_over_2pi)} %; with k = 1 they are "
-        f"{reductions(unit_k)} %. Run in the thesis' own scheme (Newmark, dt = 5 ms, "
-        f"gamma = 0.005, one-step delay) the fitted reading gives "
-        f"{', '.join(scheme_reductions)} %, as in continuous time. Such a command equals "
-        f"a velocity loop of bandwidth "
-        f"k/(2 pi) = {k / (2 * math.pi):.3f} Hz, more than two orders of magnitude below "
-        "the link's first mode and four below a servo's velocity loop; it also leaves the "
-        "motor turning at a constant speed after the vibration has died out (a pole at 0).",
+        f"to the {len(scheme_reductions)} published reductions: k = {k:.4f} 1/s (RMS "
+        f"misfit {misfit:.2f} percentage points). Fitted, not derived: with k = 1/(2 pi) = "
+        f"{1 / (2 * math.pi):.4f} the reductions are {reductions(one_over_2pi)} %; with "
+        f"k = 1 they are {reductions(unit_k)} %. Run in the thesis' own scheme ({scheme}) "
+        f"the fitted reading gives {', '.join(scheme_reductions)} %, as in continuous time. "
+        f"Such a command equals a velocity loop of bandwidth k/(2 pi) = "
+        f"{k / (2 * math.pi):.3f} Hz, {f1 / (k / (2 * math.pi)):.0f} times below the link's "
+        "first mode and far below a servo's velocity loop; it also leaves the motor turning "
+        "at a constant speed after the vibration has died out (a pole at 0).",
         "With a finite velocity-loop bandwidth f_v (theta'' = 2 pi f_v (u - theta')) the "
-        "absolute-velocity loop of the computed column is stable only for f_v >= "
-        f"{bandwidths[10.0]:.0f} Hz at Kp = 10 and f_v >= {bandwidths[90.0]:.0f} Hz at "
-        "Kp = 90: the velocity-source idealisation matters.",
+        "absolute-velocity loop of the computed column is stable only for "
+        + " and ".join(f"f_v >= {bandwidths[kp]:.0f} Hz at Kp = {kp:g}" for kp in bandwidths)
+        + ": the velocity-source idealisation matters.",
         "Positioning error theta(inf) - theta(t_m) that the velocity loop (no position "
         "loop) leaves: " + "; ".join(angle_notes) + ".",
     ]
 
 
 # ====================================================================== Figures 2.30-2.33
-def _history(link: Link, notation: str, controls, dt: float = 1e-3):
+#: Sampling of the drawn sensor signals, s.
+_HISTORY_DT = 1e-3
+
+
+def _history(link: Link, notation: str, controls, dt: float = _HISTORY_DT):
     """Sensor signal for t in [0, t_m + 4]: open loop, then each closed loop after t_m."""
     result = move(link, STEEL_ANGLE, notation, t_res=T_RES)
     t_move = result.profile.t_move
@@ -343,9 +368,11 @@ def _history_figure(rep: Reproduction, case: int) -> None:
         rep.add(reading, f"RMS Kp={kp:g} (m/s^2)", gains[kp][0], results[i].rms_on,
                 thesis_reading=results[len(kps) + i].rms_on)
     rep.notes += [
-        f"Sensor signal (absolute acceleration at r = 0.43 m) for theta_m = 90 deg and "
+        f"Sensor signal (absolute acceleration at r = {link.sensor_position:g} m) for "
+        f"theta_m = {pub.STEEL_ANGLE:g} deg and "
         f"{printed}" + (f" (read {reading})" if printed != reading else "") + "; the "
-        "controller is switched on at t_m. Exact solution on a 1 ms grid (modal model).",
+        f"controller is switched on at t_m. Exact solution on a {1e3 * _HISTORY_DT:g} ms grid "
+        "(modal model).",
         "Top: the physical velocity-mode servo (absolute velocity feedback); bottom: the "
         "fitted acceleration reading that reproduces the published reductions.",
     ]
@@ -362,7 +389,7 @@ def _history_figure(rep: Reproduction, case: int) -> None:
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=7)
         axes[-1].set_xlabel("time (s)")
-        fig.suptitle(f"theta_m = 90°, {printed}", fontsize=10)
+        fig.suptitle(f"theta_m = {pub.STEEL_ANGLE:g}°, {printed}", fontsize=10)
         fig.tight_layout()
         fig.savefig(path, dpi=110)
         plt.close(fig)
@@ -399,8 +426,8 @@ def _gain_figure(rep: Reproduction, case: int) -> None:
                 thesis_reading=fitted[i].rms_on)
     best = int(np.argmin([r.rms_on for r in physical]))
     rep.notes += [
-        f"RMS of the residual sensor signal versus Kp (0 ... 100 rad/m, {kps.size} gains, "
-        "exact) for "
+        f"RMS of the residual sensor signal versus Kp ({kps[0]:g} ... {kps[-1]:g} rad/m, "
+        f"{kps.size} gains, exact) for "
         f"{printed}" + (f" read {reading}" if printed != reading else "") + ".",
         f"Physical velocity-mode servo: RMS {physical[0].rms_on:.4g} at Kp = 0, lowest "
         f"{physical[best].rms_on:.4g} m/s^2 at Kp = {kps[best]:g}; fitted reading: "
@@ -415,7 +442,7 @@ def _gain_figure(rep: Reproduction, case: int) -> None:
                 label="published (Table 2.12)")
         ax.set_xlabel("Kp (rad/m)")
         ax.set_ylabel("RMS a_R (m/s²)")
-        ax.set_title(f"theta_m = 90°, {printed}", fontsize=10)
+        ax.set_title(f"theta_m = {pub.STEEL_ANGLE:g}°, {printed}", fontsize=10)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
         fig.tight_layout()
