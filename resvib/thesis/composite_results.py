@@ -89,11 +89,16 @@ def _table_3_2(rep: Reproduction) -> None:
             f"simulation {links['simulation'].youngs_modulus / 1e9:.3f} GPa and to the "
             f"experiment {links['experiment'].youngs_modulus / 1e9:.3f} GPa; membrane "
             f"E_x = {laminate.membrane_modulus() / 1e9:.3f} GPa")
+    link = composite_link(next(iter(pub.LAYUPS)), "narrow")
+    plies = link.laminate.plies
     rep.notes += [
-        "Beam model: 40 Euler-Bernoulli elements, L = 400 mm, b = 20 mm, h = 2 mm (eight "
-        "0.25 mm plies of Table 3.1, symmetric lay-ups [0/90]_2s and [45/-45]_2s), "
-        "rho = 1780 kg/m^3, K_m = 16000 N m/rad, the 54 g sensor at 320 mm. The thesis' "
-        "ANSYS shell model has 80 elements.",
+        f"Beam model: {link.elements} Euler-Bernoulli elements, L = {1e3 * link.length:g} mm, "
+        f"b = {1e3 * link.width:g} mm, h = {1e3 * link.thickness:g} mm ({len(plies)} plies "
+        f"of {1e3 * plies[0].thickness:g} mm of Table 3.1, symmetric lay-ups "
+        + " and ".join(f"{label}_2s" for label, _ in pub.LAYUPS.values())
+        + f"), rho = {link.density:.0f} kg/m^3, K_m = {link.joint_stiffness:g} N m/rad, the "
+        f"{1e3 * link.sensor_mass:g} g sensor at {1e3 * link.sensor_position:g} mm. The "
+        "thesis' ANSYS shell model has 80 elements.",
         "Effective moduli: " + "; ".join(moduli) + ".",
         "CLT against the ANSYS f1: " + "; ".join(brackets) + ". For [45/-45] the ANSYS "
         "shell lies between the narrow beam (the other curvatures free) and the plate "
@@ -103,8 +108,10 @@ def _table_3_2(rep: Reproduction) -> None:
         "Mode 2 is the first bending mode out of the motion plane (strong axis, "
         "I = h b^3/12) where the laminate bends in its own plane: its modulus is the membrane "
         "E_x = 1/(h a11), scaled by the same calibration factor for the calibrated columns. "
-        "The thesis' third experimental value for [45/-45], 57.3 Hz, cannot be the second "
-        "in-plane bending mode (the ANSYS value is 35.0 Hz); it is probably another mode.",
+        f"The thesis' third experimental value for {pub.LAYUPS['45/-45'][0]}, "
+        f"{pub.TABLE_3_2['45/-45'][3][1]:.1f} Hz, cannot be the second in-plane bending mode "
+        f"(the ANSYS value is {pub.TABLE_3_2['45/-45'][3][0]:.1f} Hz); it is probably "
+        "another mode.",
     ]
 
 
@@ -132,7 +139,8 @@ def _table_3_3(rep: Reproduction) -> None:
         "T_1h = 1/f1/2 with f1 of Table 3.2; computed from the links calibrated to each "
         "frequency (equal by construction) and from the uncalibrated CLT narrow-beam link.",
         "The printed omega_max of the triangular rows gives back theta_m = 2 omega t_m / 2 "
-        "for every case (Case-3 is 30 deg although the text says 60 deg).",
+        f"for every case (Case-3 is {pub.TABLE_3_3['Case-3'][0]:g} deg although the text "
+        f"says {pub.TABLE_3_3_TEXT_CASE_3_ANGLE:g} deg).",
     ]
 
 
@@ -170,12 +178,15 @@ def _motion_table(rep: Reproduction, table_id: str) -> None:
             if red_exp is not None:
                 rep.add(row, "reduction experiment (%)", red_exp,
                         reduction(measured[i].rms_acceleration, measured[b].rms_acceleration))
+    f1 = {column: ", ".join(f"{pub.TABLE_3_2[layup][1][column]:g}" for layup in pub.LAYUPS)
+          for column in (0, 1)}
     rep.notes += [
         f"{case}: theta_m = {angle:g} deg. Window RMS of the absolute sensor acceleration "
-        "(54 g sensor at 320 mm) over [t_m, t_m + 4 s], batched modal closed form.",
-        "Simulation columns: the link calibrated to the ANSYS f1 (3.2283, 2.6351 Hz). "
+        f"({1e3 * sim.sensor_mass:g} g sensor at {1e3 * sim.sensor_position:g} mm) over "
+        f"[t_m, t_m + {T_RES:g} s], batched modal closed form.",
+        f"Simulation columns: the link calibrated to the ANSYS f1 ({f1[0]} Hz). "
         "computed = motion timed with that model's own f1 (Table 3.3's T_1h of the "
-        "simulation); thesis_reading = timed with the experimental f1 (3.2386, 2.5608 Hz), "
+        f"simulation); thesis_reading = timed with the experimental f1 ({f1[1]} Hz), "
         "which alone reproduces the printed omega_max. Reductions are against the row with "
         "t_dec = t_1h and the same t_con.",
         "Experiment columns: the link calibrated to the measured f1, timed with it "
@@ -186,10 +197,17 @@ def _motion_table(rep: Reproduction, table_id: str) -> None:
 @register("table-3.4", "Composite link Case-1 (90 deg, 2 s): omega_max, RMS, reductions")
 def _table_3_4(rep: Reproduction) -> None:
     _motion_table(rep, "table-3.4")
+    cells = {(c.row, c.column): c for c in rep.cells}
+    label = pub.LAYUPS["0/90"][0]
+    tri, trap = (cells[(f"{label} {n}", "RMS simulation (m/s^2)")]
+                 for n in ("[*,0,t1h,2]", "[*,2t1h,t1h,2]"))
+    omega = [cells[(c.row, "omega_max (rad/s)")].published for c in (tri, trap)]
     rep.notes.append(
-        "[0/90] [*,0,t1h,2] (3.4070) is almost equal to [*,2t1h,t1h,2] (3.4082) although its "
-        "deceleration is 1.155 times larger; a linear model gives about that ratio between "
-        "the two, so the published triangular cell looks inconsistent.")
+        f"{label} [*,0,t1h,2] ({tri.published:.4f}) is almost equal to [*,2t1h,t1h,2] "
+        f"({trap.published:.4f}) although its deceleration (omega_max / t_dec, the same "
+        f"t_dec) is {omega[0] / omega[1]:.3f} times larger; the linear model gives "
+        f"{tri.thesis_reading / trap.thesis_reading:.3f} between the two, so the published "
+        "triangular cell looks inconsistent.")
 
 
 @register("table-3.5", "Composite link Case-2 (60 deg, 2 s): omega_max, RMS, reductions")
@@ -210,9 +228,11 @@ def _table_3_7(rep: Reproduction) -> None:
 @register("table-3.8", "Composite link Case-5 (60 deg, 4 s): omega_max, RMS, reductions")
 def _table_3_8(rep: Reproduction) -> None:
     _motion_table(rep, "table-3.8")
+    cell = next(c for c in rep.cells if c.row.startswith(pub.LAYUPS["0/90"][0] + " [*,2t1h,")
+                and c.column == "omega_max (rad/s)")
     rep.notes.append(
-        "[0/90] trapezoidal omega_max: printed 0.4681, computed 0.4861 rad/s "
-        "(= 1.0472/(2 + T_1h)): transposed digits.")
+        f"{pub.LAYUPS['0/90'][0]} trapezoidal omega_max: printed {cell.published:g}, "
+        f"computed {cell.thesis_reading:.4f} rad/s: transposed digits.")
 
 
 # ====================================================================== Figure 3.6
@@ -242,11 +262,13 @@ def _figure_3_6(rep: Reproduction) -> None:
             rep.notes.append(f"{label} {name}: local minima at t_dec/T_1h = "
                              + ", ".join(f"{k_values[i]:.3f}" for i in minima) + ".")
     rep.notes += [
-        "Sweep of t_dec = k T_1h, k = 0.5 ... 6.5 (241 moves per curve, batched modal closed "
-        "form), the link calibrated to the ANSYS f1 and the motions timed with the "
-        "experimental f1 as in Table 3.4; published points are the Table 3.4 cells.",
+        f"Sweep of t_dec = k T_1h, k = {k_values[0]:g} ... {k_values[-1]:g} ({k_values.size} "
+        "moves per curve, batched modal closed form), the link calibrated to the ANSYS f1 "
+        "and the motions timed with the experimental f1 as in Table 3.4; published points "
+        "are the Table 3.4 cells.",
         "The thesis: t_dec = 2 T_1h is the most effective; the computed cells are the "
-        "deceleration times of the lowest RMS on each curve (grid step 0.025 T_1h).",
+        "deceleration times of the lowest RMS on each curve (grid step "
+        f"{k_values[1] - k_values[0]:g} T_1h).",
     ]
 
     def draw(path) -> None:

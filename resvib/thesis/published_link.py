@@ -8,7 +8,8 @@ from __future__ import annotations
 
 __all__ = [
     "STEEL", "TABLE_2_11", "TABLE_2_12", "TABLE_2_12_TEXT_CASE_4", "STEEL_ANGLE", "FIGURE_CASES",
-    "COMPOSITE", "LAYUPS", "TABLE_3_2", "TABLE_3_3", "MOTION_TABLES", "FIGURE_GAINS",
+    "COMPOSITE", "LAYUPS", "TABLE_3_2", "TABLE_3_3", "TABLE_3_3_TEXT_CASE_3_ANGLE",
+    "MOTION_TABLES", "FIGURE_GAINS",
 ]
 
 #: Table 2.10 (SI): the steel link
@@ -67,6 +68,9 @@ TABLE_3_2 = {
     "0/90": {1: (3.2283, 3.2386), 2: (32.08, 30.88), 3: (45.27, 43.68)},
     "45/-45": {1: (2.6351, 2.5608), 2: (24.812, 23.5743), 3: (34.997, 57.3165)},
 }
+
+#: The text's stopping angle of Case-3, degrees (Table 3.3 prints 30)
+TABLE_3_3_TEXT_CASE_3_ANGLE = 60.0
 
 #: Table 3.3: case -> (theta_m degrees, t_m s); T_1h = 1/f/2 with f of Table 3.2
 TABLE_3_3 = {"Case-1": (90.0, 2.0), "Case-2": (60.0, 2.0), "Case-3": (30.0, 2.0),
