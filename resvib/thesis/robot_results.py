@@ -247,6 +247,7 @@ def _table_4_4(rep: Reproduction) -> None:
     rows_ok = {column: [m for i, m in enumerate(pub.TABLE_4_4) if i and abs(
         published_from[column][i] - pub.TABLE_4_4[m][_COLUMNS[column][2]]) <= 0.05]
         for column in _COLUMNS}
+    beta = pub.TABLE_4_3["beta"]
     freqs, alone = _mode_rms(robot(), 1)
     top = np.argsort(alone)[::-1][:3]
     alternative = _variant(_axes_reversed)
@@ -259,11 +260,15 @@ def _table_4_4(rep: Reproduction) -> None:
         + ", ".join(f"{v:.1f}" for v in reduction(base_rms[1:], base_rms[0])) + " %.",
         "What the printed numbers say (thesis' reading column: the reduction implied by the "
         "printed RMS column, 1 - RMS_k/RMS_a): the ANSYS reductions follow from its RMS "
-        f"column for {', '.join(rows_ok['ANSYS']) or 'no row'} (M1_c's printed 79.78 % is "
-        f"{published_from['ANSYS'][2]:.2f} % by its RMS); the experiment reductions do for "
-        f"{', '.join(rows_ok['experiment']) or 'no row'} (M1_b: 1 - 0.69/6.2764 = "
-        f"{published_from['experiment'][1]:.1f} %, printed 79.18 %). The text's 94.16 % / "
-        "90.33 % (2t1h) and 86.32 % / 83.33 % (4t1h) match neither column.",
+        f"column for {', '.join(rows_ok['ANSYS']) or 'no row'} (M1_c's printed "
+        f"{pub.TABLE_4_4['M1_c'][4]:g} % is {published_from['ANSYS'][2]:.2f} % by its RMS); "
+        f"the experiment reductions do for {', '.join(rows_ok['experiment']) or 'no row'} "
+        f"(M1_b: 1 - {pub.TABLE_4_4['M1_b'][1]:g}/{pub.TABLE_4_4['M1_a'][1]:g} = "
+        f"{published_from['experiment'][1]:.1f} %, printed {pub.TABLE_4_4['M1_b'][2]:g} %). "
+        "The text's "
+        + " and ".join(f"{a:g} % / {b:g} % ({k}t1h)" for k, (a, b) in
+                       pub.TEXT_REDUCTIONS.items())
+        + " match neither column.",
         f"Figure 4.7 gives t_dec = {pub.FIGURE_4_7['t_dec']} s, one period at "
         f"{1 / pub.FIGURE_4_7['t_dec']:.4g} Hz (t_acc + t_dec = "
         f"{pub.FIGURE_4_7['t_acc'] + pub.FIGURE_4_7['t_dec']:.4g} s = t_m): a 2t1h case "
@@ -275,17 +280,18 @@ def _table_4_4(rep: Reproduction) -> None:
         + ", ".join(f"{freqs_alt[i]:.4g} Hz {alone_alt[i]:.3g} m/s²" for i in top_alt)
         + ". The thesis' strong reductions at even k need an a_R dominated by the first "
         "mode, which is why the model file takes the first convention.",
-        "Table 4.4's heading says F_1d (damped); with beta = 0.001 s, zeta_1 = beta omega_1/2 "
-        f"= {0.001 * math.pi * f_model:.4f} and f_1d differs from f_1 by "
-        f"{100 * (1 - math.sqrt(1 - (0.001 * math.pi * f_model) ** 2)):.3f} %.",
+        f"Table 4.4's heading says F_1d (damped); with beta = {beta:g} s, zeta_1 = beta "
+        f"omega_1/2 = {beta * math.pi * f_model:.4f} and f_1d differs from f_1 by "
+        f"{100 * (1 - math.sqrt(1 - (beta * math.pi * f_model) ** 2)):.3f} %.",
     ]
 
 
 # ====================================================================== Figures 4.9-4.11
 def _example(rep: Reproduction, k: int, caption_tm: int) -> None:
     frame, fit = calibrated_robot(pub.TABLE_4_4_F1[1])
+    step = pub.TABLE_4_3["dt"] / 5
     result = design_move(frame.posed(STOP), TRAVEL, f"[*,0,{k}t1h,{pub.T_MOVE:g}]",
-                         t_res=pub.T_RES, history=True, dt=pub.TABLE_4_3["dt"] / 5)
+                         t_res=pub.T_RES, history=True, dt=step)
     printed = [row for row in pub.TABLE_4_4.values() if row[0] == k][0]
     rep.add(f"[*,0,{k}t1h,1.5]", "RMS ANSYS (m/s²)", printed[3], result.rms_acceleration)
     rep.add(f"[*,0,{k}t1h,1.5]", "RMS experiment (m/s²)", printed[1],
@@ -295,10 +301,10 @@ def _example(rep: Reproduction, k: int, caption_tm: int) -> None:
     rep.add(f"[*,0,{k}t1h,1.5]", "peak |a_R| after t_m (m/s²)", None,
             float(np.max(np.abs(accel[after]))))
     rep.notes += [
-        f"The caption says t_m = {caption_tm} s; Table 4.4 and Figure 4.7 use t_m = 1.5 s, "
-        "which is drawn here.",
+        f"The caption says t_m = {caption_tm} s; Table 4.4 and Figure 4.7 use t_m = "
+        f"{pub.T_MOVE:g} s, which is drawn here.",
         f"The model with K_m scaled by {fit.value:.4f} (f1 = {fit.frequency_hz:.4g} Hz), "
-        "frozen at the stop pose; a_R sampled every 0.5 ms (exact).",
+        f"frozen at the stop pose; a_R sampled every {1e3 * step:g} ms (exact).",
     ]
 
     def draw(path) -> None:
@@ -349,9 +355,10 @@ def _figure_4_11(rep: Reproduction) -> None:
                     / pub.TABLE_4_4[f"M1_{'abcdef'[odd - 1]}"][rms_field],
                     float(np.interp(even, k, rms) / np.interp(odd, k, rms)))
     rep.notes += [
-        "Sweep of t_dec = k T_1h, k = 0.5 ... 6.5 (241 moves per curve, batched modal closed "
-        "form) on the frozen stop pose; the ANSYS curve on the model calibrated to 9.20 Hz, "
-        "the experiment curve on the one calibrated to 9.03 Hz, each timed with its f1.",
+        f"Sweep of t_dec = k T_1h, k = {k[0]:g} ... {k[-1]:g} ({k.size} moves per curve, "
+        "batched modal closed form) on the frozen stop pose; the ANSYS curve on the model "
+        f"calibrated to {pub.TABLE_4_4_F1[1]:.2f} Hz, the experiment curve on the one "
+        f"calibrated to {pub.TABLE_4_4_F1[0]:.2f} Hz, each timed with its f1.",
         "The thesis: the RMS is lowest where 1/t_dec = f1 (even k) and highest at t_dec = "
         "T_1h; the ratio cells compare the even-to-odd steps of the printed and computed "
         "curves.",
@@ -366,7 +373,8 @@ def _figure_4_11(rep: Reproduction) -> None:
                     label=f"published {column}")
         ax.set_xlabel("t_dec / T_1h")
         ax.set_ylabel("RMS a_R (m/s²)")
-        ax.set_title("M1: [0,-30,-30] -> [60,30,50] deg in 1.5 s, t_res = 1 s")
+        ax.set_title(f"M1: {_degrees(pub.START_DEG)} -> {_degrees(pub.STOP_DEG)} deg in "
+                     f"{pub.T_MOVE:g} s, t_res = {pub.T_RES:g} s")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
         fig.tight_layout()
@@ -377,6 +385,11 @@ def _figure_4_11(rep: Reproduction) -> None:
 
 
 # ====================================================================== sensitivity
+def _degrees(angles) -> str:
+    """'[60, 30, 50]' for a pose in degrees."""
+    return "[" + ", ".join(f"{a:g}" for a in angles) + "]"
+
+
 def _variant(edit) -> Frame3D:
     table = robot_table()
     edit(table)
@@ -493,13 +506,15 @@ def _sensitivity(rep: Reproduction) -> None:
         rep.add(label, "f3 (Hz)", None, f[2])
         rep.add(label, "RMS a_R [*,0,t1h,1.5] (m/s²)", None, rms[0])
         rep.add(label, "reduction at 2t1h (%)", None, reduction(rms[1], rms[0]))
+    forearm = _VARIANTS["zero pose with the forearm along BC"][1]
     rep.notes += [
         "Each row changes one assumption of the thesis-robot model file and recomputes f1 "
-        "at the stop pose [60, 30, 50] deg and motion M1 (frozen pose, t_1h from the row's "
-        "own f1). The published 9.20 Hz (ANSYS) stands beside the first row only.",
+        f"at the stop pose {_degrees(pub.STOP_DEG)} deg and motion M1 (frozen pose, t_1h "
+        f"from the row's own f1). The published {pub.TABLE_4_4_F1[1]:.2f} Hz (ANSYS) stands "
+        "beside the first row only.",
         "'zero pose with the forearm along BC' reads the angles from a zero pose with "
-        "Member-3 in line with BC: the stop pose is then theta3 = 50 + 90 deg in this "
-        "model's convention.",
+        f"Member-3 in line with BC: the stop pose is then theta3 = {pub.STOP_DEG[2]:g} + "
+        f"{forearm[2]:g} deg in this model's convention.",
         "Sensor rows move node S along D4D5 (the thesis' d_sensor is not given); f1 does not "
         "depend on it, the RMS does.",
     ]
@@ -538,15 +553,18 @@ def _f1_map(rep: Reproduction) -> None:
     rep.add("stop pose [60, 30, 50]", "f1 (Hz)", pub.TABLE_4_4_F1[1], stop)
     rotated = float(frame.natural_frequencies(1, STOP * np.array([0, 1, 1]))[0])
     rep.add("stop pose with theta1 = 0", "f1 (Hz)", None, rotated)
+    mesh = max(member["element_size"] for member in _table()["members"])  # the file's
+    coarser = sizes[sizes.index(mesh) - 1]
+    fine, finest = sizes[-2], sizes[-1]
     rep.notes += [
         f"Mesh study at the stop pose: f1 changes from the next coarser mesh: {changes}; "
-        f"f1 = {study[0.00625]:.7g} Hz at 6.25 mm and {study[0.001]:.7g} Hz at 1 mm. f1 "
-        f"changes by {abs(study[0.025] / study[0.05] - 1):.1e} from 50 to 25 mm (the "
-        "model file's and the map's mesh: converged far below 0.1 %, the joint springs and "
-        "motor masses set f1); below about 10 mm the changes are round-off, not "
-        "discretisation: Euler-Bernoulli elements much shorter than their section make K "
-        f"ill-conditioned (the thesis' 1 mm mesh, {dofs} DOF, moves f1 by "
-        f"{abs(study[0.001] / study[0.025] - 1):.1e}).",
+        f"f1 = {study[fine]:.7g} Hz at {1e3 * fine:g} mm and {study[finest]:.7g} Hz at "
+        f"{1e3 * finest:g} mm. f1 changes by {abs(study[mesh] / study[coarser] - 1):.1e} "
+        f"from {1e3 * coarser:g} to {1e3 * mesh:g} mm (the model file's and the map's mesh: "
+        "converged, the joint springs and motor masses set f1); on the finer meshes the "
+        "changes are round-off, not discretisation: Euler-Bernoulli elements much shorter "
+        f"than their section make K ill-conditioned (the thesis' {1e3 * finest:g} mm mesh, "
+        f"{dofs} DOF, moves f1 by {abs(study[finest] / study[mesh] - 1):.1e}).",
         f"Map: theta2 from {_MAP_AXES[1][0]:g} to {_MAP_AXES[1][1]:g} deg ({_MAP_AXES[1][2]} "
         f"values), theta3 from {_MAP_AXES[2][0]:g} to {_MAP_AXES[2][1]:g} deg "
         f"({_MAP_AXES[2][2]}), theta1 = {pub.STOP_DEG[0]:g} deg (f1 does not depend on "
