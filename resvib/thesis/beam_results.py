@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -164,20 +165,26 @@ def _eq_2_48(rep: Reproduction) -> None:
     for j in range(3):
         rep.add("convergence", f"order of the f_{j + 1} error", None, orders[j])
     rep.figures["eq-2.48-convergence.png"] = _figure(counts, fe, exact3)
-    fine = fe[list(counts).index(504)]
+    fine_count = max(ELEMENT_COUNTS)
+    fine = fe[list(counts).index(fine_count)]
+    # the first axial mode of a clamped-free bar: c/(4 L), c = sqrt(E/rho)
+    axial = math.sqrt(beam.youngs_modulus / beam.density) / (4 * beam.length)
     rep.notes += [
-        "Table 2.6 beam: E = 68 GPa, rho = 2800 kg/m^3, L = 504 mm, b = 25.4 mm, "
-        "h = 0.8 mm (A = b h, I = b h^3/12). FE: Euler-Bernoulli frame elements with "
-        "consistent mass (eq. 2.47, the textbook stiffness), axial and bending DOFs (three "
-        "per node, as the thesis), clamped at x = 0; the three lowest modes are the bending "
-        "modes (the first axial one is near 2.4 kHz).",
+        f"Table 2.6 beam: E = {beam.youngs_modulus / 1e9:g} GPa, rho = {beam.density:g} "
+        f"kg/m^3, L = {1e3 * beam.length:g} mm, b = {1e3 * beam.width:g} mm, "
+        f"h = {1e3 * beam.thickness:g} mm (A = b h, I = b h^3/12). FE: Euler-Bernoulli frame "
+        "elements with consistent mass (eq. 2.47, the textbook stiffness), axial and bending "
+        "DOFs (three per node, as the thesis), clamped at x = 0; the three lowest modes are "
+        f"the bending modes (the first axial one is near {axial / 1e3:.1f} kHz).",
         f"Closed form: omega_n = (beta_n L)^2/L^2 sqrt(EI/(rho A)) with the roots of "
         f"cos(beta L) cosh(beta L) = -1, beta_n L = {beta[0]:.5f}, {beta[1]:.5f}, "
-        f"{beta[2]:.5f}. The thesis' 'frequency parameters' 3.516, 22.03, 61.7 are "
-        "(beta_n L)^2, not beta_n.",
-        "Thesis' reading: eq. 2.48 with the printed, rounded parameters. 61.7 gives "
-        f"f_3 = {with_printed_parameters[2]:.4f} Hz, which rounds to 44.00, not the printed "
-        "43.99: the printed frequencies were computed from the unrounded roots.",
+        f"{beta[2]:.5f}. The thesis' 'frequency parameters' "
+        f"{', '.join(f'{v:g}' for v in EQ_2_48_PARAMETERS)} are (beta_n L)^2, not beta_n.",
+        f"Thesis' reading: eq. 2.48 with the printed, rounded parameters. "
+        f"{EQ_2_48_PARAMETERS[2]:g} gives f_3 = {with_printed_parameters[2]:.4f} Hz, which "
+        f"rounds to {with_printed_parameters[2]:.2f}, not the printed "
+        f"{EQ_2_48_FREQUENCIES_HZ[2]:.2f}: the printed frequencies were computed from the "
+        "unrounded roots.",
         "The FE frequencies converge from above at the rate of the Hermite cubic element, "
         f"error ~ N^-4 (fitted orders {orders[0]:.2f}, {orders[1]:.2f}, {orders[2]:.2f} for "
         f"modes 1-3 over {ORDER_FIT_RANGE[0]}-{ORDER_FIT_RANGE[1]} elements, bending-only "
@@ -185,8 +192,9 @@ def _eq_2_48(rep: Reproduction) -> None:
         f"{100 * (fe[list(counts).index(3), 0] / exact3[0] - 1):.3f} %.",
         "Round-off floor: above about a hundred elements the assembled stiffness carries "
         "rounding of eps K_ii, which grows like N^4 relative to the lowest eigenvalue, so "
-        f"the 504-element f_1 = {fine[0]:.9f} Hz differs from the closed form by "
-        f"{fine[0] / exact3[0] - 1:.1e} (and more at 1008 elements): numerical, not "
+        f"the {fine_count}-element f_1 = {fine[0]:.9f} Hz differs from the closed form by "
+        f"{fine[0] / exact3[0] - 1:.1e} (and "
+        f"{fe[-1, 0] / exact3[0] - 1:.1e} at {counts[-1]} elements): numerical, not "
         "discretisation, error. The modes come from shift-invert eigsh, which stays about "
         "two orders of magnitude more accurate here than dense eigh.",
     ]
