@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import copy
 import functools
+import inspect
 import math
 from collections.abc import Callable
 
@@ -652,6 +653,11 @@ def _tuning(rep: Reproduction) -> None:
     settling_rows = compare_controllers(chain, tuned=tuned_settling, lqr=lqr)
     rows.insert(2, dict(settling_rows[1], controller="tuned PID (settling)"))
     rows[1]["controller"] = "tuned PID (ITAE)"
+    thesis_row, thesis_gains = rows[0], tuple(tuned_itae.baseline["gains"])
+    run_length = float(lqr.time[-1])
+    margin = inspect.signature(tune_pid).parameters["margin"].default
+    weights = {name: inspect.signature(lqr_benchmark).parameters[name].default
+               for name in ("output_weight", "integral_weight")}
     for row in rows:
         label = row["controller"]
         if row["gains"] is not None:
@@ -662,27 +668,32 @@ def _tuning(rep: Reproduction) -> None:
     rep.notes += [
         "Not in the thesis: the damped chain, PID on the average position driving the "
         "base (physically consistent loop, D on the error as in the thesis), unit step. "
-        "ITAE = int_0^10 t |1 - x4| dt; SettlingTime (2 % band, last exit) and "
-        "Overshoot (% of the final value) in python-control conventions from the exact "
-        "step response over 20 s; RMS of x4 over 20 s.",
+        f"ITAE = int_0^{tuned_itae.horizon:g} t |1 - x4| dt; SettlingTime "
+        f"({100 * metrics.CONVENTIONS['python-control'].settling_threshold:g} % band, last "
+        "exit) and Overshoot (% of the final value) in python-control conventions from the "
+        f"exact step response over {run_length:g} s; RMS of x4 over {run_length:g} s.",
         f"Tuned by CasADi/IPOPT (multi-start from a 6x6x6 bracketing grid plus the thesis "
-        f"gains, Nelder-Mead polish on the exact criterion, poles left of -0.5 1/s): ITAE "
-        f"{tuned_itae.criterion_value:.4f} against {tuned_itae.baseline['itae']:.4f} for "
-        f"(0.5, 3, 0.2) in {tuned_itae.seconds:.1f} s; settling "
+        f"gains, Nelder-Mead polish on the exact criterion, poles left of -{margin:g} 1/s): "
+        f"ITAE {tuned_itae.criterion_value:.4f} against {tuned_itae.baseline['itae']:.4f} "
+        f"for ({', '.join(f'{g:g}' for g in thesis_gains)}) in {tuned_itae.seconds:.1f} s; "
+        "settling "
         f"{tuned_settling.criterion_value:.3f} s against "
         f"{tuned_settling.baseline['SettlingTime']:.3f} s in "
         f"{tuned_settling.seconds:.1f} s. The thesis' hand-picked gains are close to the "
         "ITAE optimum of this loop structure ("
         f"{100 * (tuned_itae.baseline['itae'] / tuned_itae.criterion_value - 1):.0f} % "
-        "worse); an overshoot limit is what they miss (82 % of the final value: with "
-        "tune_pid(max_overshoot=20) the best settling time is about 2.8 s).",
-        "PeakActuator is max |z| in the Newmark+PID scheme at 1 ms with the thesis' 4-step "
-        "pulse: with D on the error the base jumps by Kd de/dt (66 m for Kd = 0.2), the "
-        "derivative kick, which grows as the pulse shortens. PeakActuatorNoKick is the "
-        "same gains with D on the measurement (same poles, other zeros).",
+        "worse); an overshoot limit is what they miss "
+        f"({tuned_itae.baseline['Overshoot']:.0f} % of the final value; "
+        "tune_pid(max_overshoot=...) imposes one).",
+        f"PeakActuator is max |z| in the Newmark+PID scheme at {1e3 * DT:g} ms with the "
+        f"thesis' {PULSE_STEPS}-step pulse: with D on the error the base jumps by Kd de/dt "
+        f"({thesis_row['PeakActuator']:.0f} m for Kd = {thesis_gains[2]:g}), the derivative "
+        "kick, which grows as the pulse shortens. PeakActuatorNoKick is the same gains with "
+        "D on the measurement (same poles, other zeros).",
         "LQR: control.lqr on the proper realisation of the chain with the integral of "
-        "r - (average position) as an extra state, Q = 100 x4^2 + 1000 xi^2 + 1e-3 |x|^2, "
-        "R = 1 (1/m^2): full-state feedback settles in "
+        f"r - (average position) as an extra state, Q = {weights['output_weight']:g} x4^2 + "
+        f"{weights['integral_weight']:g} xi^2 + {float(np.min(np.diag(lqr.Q))):g} |x|^2, "
+        f"R = {float(np.asarray(lqr.R).ravel()[0]):g} (1/m^2): full-state feedback settles in "
         f"{lqr.metrics.SettlingTime:.3f} s without overshoot and with z never beyond "
         f"{lqr.peak_actuator:.3f} m, which no PID on the average position approaches.",
     ]
