@@ -816,8 +816,8 @@ def _lc_sweep(rep: Reproduction) -> None:
         + (f"{int(np.count_nonzero(results['computed'].stable))} stable positions"
            if np.any(results["computed"].stable) else "no position gives a stable loop")
         + ", so " + ("the optimum is " + where(best["computed"]) if best["computed"] else
-                     "there is no optimum: the thesis' 197 mm cannot be reproduced "
-                     "physically without damping")
+                     f"there is no optimum: the thesis' {1e3 * spec['optimum']:g} mm cannot "
+                     "be reproduced physically without damping")
         + f". With {100 * SMALL_DAMPING:g} % modal damping the loop is stable for L_c <= "
         f"{_fmt(_edge(results['damped']), 4)} mm and the best position is "
         f"{where(damped)}; the RMS optimum lies further out ("

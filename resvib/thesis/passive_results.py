@@ -291,8 +291,8 @@ def _figure_2_12(rep: Reproduction) -> None:
         lows = np.flatnonzero((sample[1:-1] < sample[:-2]) & (sample[1:-1] < sample[2:])) + 1
         sample_minima.append(f"{label}: " + ", ".join(f"{values[i] / t1h:.2f}" for i in lows))
     rep.notes += [
-        "Minima of the thesis' single-sample reading |x4(t_m + 1 ms) - d0| versus t_dec, in "
-        "multiples of t_1h: " + "; ".join(sample_minima) + ".",
+        f"Minima of the thesis' single-sample reading |x4(t_m + {1e3 * SAMPLE:g} ms) - d0| "
+        "versus t_dec, in multiples of t_1h: " + "; ".join(sample_minima) + ".",
         "The thesis finds that even multiples of t_1h cancel best; the published cells are "
         "those multiples (2, 4) and the computed ones the local minima of the window-RMS "
         f"spectrum ({values.size} points, closed form).",
