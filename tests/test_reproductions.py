@@ -37,7 +37,10 @@ from . import golden
 
 # ------------------------------------------------------------------ helpers
 def half_unit(printed: float) -> float:
-    """Half a unit of the last printed digit (its shortest repr), plus round-off."""
+    """Half a unit of the last printed digit (its shortest repr), plus round-off (a printed
+    0 is exact: 1e-12)."""
+    if printed == 0:
+        return 1e-12
     exponent = Decimal(repr(float(printed))).normalize().as_tuple().exponent
     return 0.5 * 10.0 ** int(exponent) * (1 + 1e-9)
 
