@@ -146,17 +146,6 @@ def _thesis_transfer(damped: bool, gains) -> tuple[np.ndarray, np.ndarray]:
     return num, den
 
 
-def _dc_settling(damped: bool, gains) -> float | None:
-    """t_s (s) of the thesis' analytic column with the DC gain as the final value."""
-    import dataclasses
-
-    num, den = _thesis_transfer(damped, gains)
-    gain = float(np.polyval(num, 0.0) / np.polyval(den, 0.0))
-    conventions = dataclasses.replace(READING_CONVENTIONS, final_value="dcgain")
-    return metrics.step_metrics(*thesis_analytic(damped, gains), conventions=conventions,
-                                final_value=gain).SettlingTime
-
-
 def _newmark(model_or_chain, gains, input_derivatives: bool, t_end: float, dt: float):
     """x4 by Newmark with the PID inside (gains 0: control off, z = the reference)."""
     law = PID(*gains, feedforward=0.0 if any(gains) else 1.0)
@@ -245,6 +234,12 @@ def table_rows(damped: bool) -> list[dict]:
         discrete) :class:`~resvib.control.Stability` pairs at dt = 1 ms
         (:func:`verdicts`); for gains 0 those of the plant). t_s and e_ss are None where
         the loop is not asymptotically stable (the undamped plant without control).
+        ``variants``: figures of the same runs under other conventions that the notes
+        quote: ``two_sided_ts`` (s, the reading's analytic run with the two-sided band),
+        ``dc_gain_ts`` (s, with the DC gain as the final value), ``bare_overshoot`` (%,
+        the physical analytic run under the reading's conventions) and ``grazing`` (y/final
+        at the lower-band minimum at t_s of the reading's Newmark run and the lowest one
+        after it, dimensionless).
     """
     return copy.deepcopy(_table_rows(bool(damped)))
 
@@ -270,8 +265,29 @@ def _table_rows(damped: bool) -> list[dict]:
             first = _metrics(*newmark, conventions, continuous.stable and discrete.stable)
             second = _metrics(*analytic, conventions, continuous.stable)
             row[key] = {m: (first[m], second[m]) for m in published.TABLE_METRICS}
+        row["variants"] = _variants(damped, gains, runs, row["reading"]["ts"][0])
         rows.append(row)
     return rows
+
+
+def _variants(damped: bool, gains, runs: dict, newmark_ts) -> dict:
+    """The figures of one row's runs under other conventions (see :func:`table_rows`)."""
+    import dataclasses
+
+    (newmark, analytic, _, _), physical = runs["reading"], runs["computed"][1]
+    num, den = _thesis_transfer(damped, gains)
+    gain = float(np.polyval(num, 0.0) / np.polyval(den, 0.0))
+    dc = dataclasses.replace(READING_CONVENTIONS, final_value="dcgain")
+    return {
+        "two_sided_ts": metrics.step_metrics(*analytic,
+                                             conventions=TEXT_CONVENTIONS).SettlingTime,
+        "dc_gain_ts": metrics.step_metrics(*analytic, conventions=dc,
+                                           final_value=gain).SettlingTime,
+        "bare_overshoot": metrics.step_metrics(*physical,
+                                               conventions=READING_CONVENTIONS).Overshoot,
+        "grazing": (math.nan, math.nan) if newmark_ts is None
+        else _band_minima(*newmark, newmark_ts),
+    }
 
 
 def _add_table(rep: Reproduction, damped: bool) -> list[dict]:
@@ -297,9 +313,6 @@ def _fmt(value) -> str:
     return "-" if value is None else f"{value:.4g}"
 
 
-def _row_of(table, gains) -> dict:
-    """The printed row of a table with these gains."""
-    return next(entry for entry in table if tuple(entry["gains"]) == tuple(gains))
 
 
 def _agreement(rows, key: str) -> tuple[int, int, float]:
@@ -355,17 +368,18 @@ def _table_notes(rows, damped: bool, roundoff) -> list[str]:
         f"(worst {100 * worst_r:.2f} %). Physically consistent computation: {within_c} "
         f"of {total_c} (worst {100 * worst_c:.2f} %).",
     ]
-    two_sided = []
-    for gains in ((0.5, 0.0, 0.2), (0.5, 3.0, 0.2)):
-        t_two = metrics.step_metrics(*thesis_analytic(False, gains),
-                                     conventions=TEXT_CONVENTIONS).SettlingTime
-        printed = _row_of(published.TABLE_2_5, gains)["ts"][1]
-        two_sided.append(f"{_row_label(gains)}: {_fmt(t_two)} s against {printed:g} s")
+    if damped:
+        failing = "(see table-2.5)"
+    else:
+        failing = "(" + "; ".join(
+            f"{_row_label(g)}: {_fmt(by_gains[g]['variants']['two_sided_ts'])} s against "
+            f"{by_gains[g]['published']['ts'][1]:g} s" for g in ((0.5, 0.0, 0.2), (0.5, 3.0, 0.2))
+        ) + ")"
     notes.append(
         "t_s: DESIGN.md section 5 reads the thesis as the last exit from the two-sided "
-        f"+-{band:g} % band. That fails two undamped cells of the analytic column ("
-        + "; ".join(two_sided) + f"): a late peak above +{band:g} % is ignored by the "
-        f"thesis. The last time below -{band:g} % fits every cell but those named below."
+        f"+-{band:g} % band. That fails two undamped cells of the analytic column "
+        f"{failing}: a late peak above +{band:g} % is ignored by the thesis. The last time "
+        f"below -{band:g} % fits every cell but those named below."
     )
     if damped:
         slow = [row for row in rows if row["gains"][0] > 0.05 and row["gains"][1] == 0
@@ -394,8 +408,8 @@ def _table_notes(rows, damped: bool, roundoff) -> list[str]:
             f"(two-sided {weak['computed']['ts'][1]:g} s on the physical loop), the thesis' "
             f"own Newmark column {weak['published']['ts'][0]:g} s. With the DC gain as the "
             f"final value instead of the {READING_CONVENTIONS.final_window:g} s mean it would "
-            f"be {_fmt(_dc_settling(True, weak['gains']))} s, but then the control-off row "
-            f"would not match ({_fmt(_dc_settling(True, off['gains']))} s against "
+            f"be {_fmt(weak['variants']['dc_gain_ts'])} s, but then the control-off row "
+            f"would not match ({_fmt(off['variants']['dc_gain_ts'])} s against "
             f"{off['published']['ts'][1]:g} s), so this cell alone seems to have used "
             "another final value."
         )
@@ -405,11 +419,10 @@ def _table_notes(rows, damped: bool, roundoff) -> list[str]:
         for row in rows:
             if not any(row["gains"]):
                 continue
-            m = metrics.step_metrics(*physical_analytic(False, row["gains"]),
-                                     conventions=READING_CONVENTIONS)
+            bare_overshoot = row["variants"]["bare_overshoot"]
             if row["published"]["overshoot"][1] is not None:
-                bare.append((row["published"]["overshoot"][1] - m.Overshoot,
-                             m.Overshoot, row["published"]["overshoot"][1]))
+                bare.append((row["published"]["overshoot"][1] - bare_overshoot,
+                             bare_overshoot, row["published"]["overshoot"][1]))
                 kept.append(row["reading"]["overshoot"][1])
             printed_ts.append((row["reading"]["ts"][1], row["published"]["ts"][1]))
         low = max(bare)
@@ -426,10 +439,7 @@ def _table_notes(rows, damped: bool, roundoff) -> list[str]:
             + ": the thesis set C = 0 in the matrices but not in the numerator factor."
         )
         pd = [row for row in rows if row["gains"][1] == 0 and 0 < row["gains"][2] < 0.1]
-        grazing = []
-        for row in pd:
-            times, y = thesis_newmark(False, row["gains"])
-            grazing.append(_band_minima(times, y, row["reading"]["ts"][0]))
+        grazing = [row["variants"]["grazing"] for row in pd]
         notes.append(
             "Unresolved (undamped Newmark column): the open-loop row (control off, no "
             f"settling) prints RMS {off_row['published']['rms'][0]:g} and overshoot "
