@@ -243,9 +243,14 @@ def shift_invert_modes(stiffness, mass, count: int) -> tuple[np.ndarray, np.ndar
 
     def solve(sigma: float, lu) -> tuple[np.ndarray, np.ndarray]:
         operator = scipy.sparse.linalg.LinearOperator((n, n), matvec=lu.solve, dtype=float)
-        return scipy.sparse.linalg.eigsh(
-            k_sparse, k=count, M=m_sparse, sigma=sigma, which="LM", OPinv=operator, v0=start
-        )
+        try:
+            return scipy.sparse.linalg.eigsh(
+                k_sparse, k=count, M=m_sparse, sigma=sigma, which="LM", OPinv=operator,
+                v0=start)
+        except (scipy.sparse.linalg.ArpackError, scipy.sparse.linalg.ArpackNoConvergence):
+            raise ResvibError(
+                "the modal analysis did not converge (ARPACK); check the model's values "
+                "(lengths, moduli, masses) for absurd magnitudes") from None
 
     def unstable(negative: int, sigma: float) -> ResvibError:
         return ResvibError(
