@@ -45,6 +45,7 @@ __all__ = [
     "CycloidalProfile",
     "MotionProfile",
     "MotionSetup",
+    "SCurveProfile",
     "TrapezoidalProfile",
     "cycloidal",
     "peak_velocity",
@@ -817,3 +818,176 @@ def step_pulse(
         raise ResvibError(f"ramp_fraction = {ramp_fraction!r}: must be at most 0.5")
     ramp = ramp_fraction * duration
     return TrapezoidalProfile(1.0, ramp, duration - 2.0 * ramp, ramp, start=start)
+
+
+@dataclass(frozen=True)
+class SCurveProfile:
+    """Jerk-limited ("S-curve") velocity profile: a trapezoid with jerk ramps.
+
+    The acceleration rises at constant jerk for ``t_jerk_acc``, stays at its peak, and
+    falls back to zero over another ``t_jerk_acc`` within the acceleration phase
+    ``t_acc``; the deceleration phase ``t_dec`` mirrors it with ``t_jerk_dec``. With both
+    jerk times zero it is the :class:`TrapezoidalProfile` of the same times; it is the
+    seven-phase profile of jerk-limited time-optimal planners (Ruckig) when the times are
+    theirs. Because each phase's acceleration is symmetric in time, the peak velocity is
+    that of the trapezoid, ``d0 / (0.5 t_acc + t_con + 0.5 t_dec)``.
+
+    Parameters
+    ----------
+    distance : float
+        Travel d0 (m, or rad for a joint); finite.
+    t_acc, t_dec : float
+        Acceleration and deceleration phases, s, > 0.
+    t_con : float
+        Constant-velocity time, s, >= 0.
+    t_jerk_acc, t_jerk_dec : float
+        Jerk ramp times, s, in [0, t_acc/2] and [0, t_dec/2].
+    start : float, optional
+        Start time of the motion, s (default 0).
+
+    Raises
+    ------
+    ResvibError
+        For a time outside these rules or not finite.
+
+    Examples
+    --------
+    >>> p = SCurveProfile(1.0, 1.0, 0.0, 1.0, 0.25, 0.25)
+    >>> p.v_max, p.max_acceleration, p.jerk, p.position(2.0)
+    (1.0, 1.3333333333333333, 5.333333333333333, 1.0)
+    """
+
+    distance: float
+    t_acc: float
+    t_con: float
+    t_dec: float
+    t_jerk_acc: float = 0.0
+    t_jerk_dec: float = 0.0
+    start: float = 0.0
+    _piecewise: PiecewisePolynomial = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "distance", check_finite("distance", self.distance))
+        for name in ("t_acc", "t_dec"):
+            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+        for name in ("t_con", "t_jerk_acc", "t_jerk_dec"):
+            object.__setattr__(self, name, check_nonnegative(name, getattr(self, name)))
+        object.__setattr__(self, "start", check_finite("start", self.start))
+        for jerk, phase in (("t_jerk_acc", "t_acc"), ("t_jerk_dec", "t_dec")):
+            if getattr(self, jerk) > 0.5 * getattr(self, phase) * (1 + _SUM_TOLERANCE):
+                raise ResvibError(f"{jerk} = {getattr(self, jerk)!r}: must be at most "
+                                  f"{phase}/2 = {0.5 * getattr(self, phase)!r}")
+        object.__setattr__(self, "_piecewise", self._build())
+
+    @property
+    def t_move(self) -> float:
+        """float: Motion time t_acc + t_con + t_dec, s."""
+        return self.t_acc + self.t_con + self.t_dec
+
+    @property
+    def v_max(self) -> float:
+        """float: Peak velocity d0 / (0.5 t_acc + t_con + 0.5 t_dec), m/s (signed)."""
+        return peak_velocity(self.distance, self.t_acc, self.t_con, self.t_dec)
+
+    @property
+    def max_acceleration(self) -> float:
+        """float: Peak acceleration v_max / (t_acc - t_jerk_acc), m/s^2 (signed)."""
+        return self.v_max / (self.t_acc - self.t_jerk_acc)
+
+    @property
+    def max_deceleration(self) -> float:
+        """float: Peak deceleration v_max / (t_dec - t_jerk_dec), m/s^2 (signed)."""
+        return self.v_max / (self.t_dec - self.t_jerk_dec)
+
+    @property
+    def jerk(self) -> float:
+        """float: Largest |jerk| of the two phases, m/s^3 (inf for a zero jerk time)."""
+        values = [abs(peak) / t if t > 0 else math.inf for peak, t in (
+            (self.max_acceleration, self.t_jerk_acc), (self.max_deceleration, self.t_jerk_dec))]
+        return max(values)
+
+    @property
+    def breaks(self) -> np.ndarray:
+        """ndarray: Times where the jerk jumps (pieces of zero length dropped), s."""
+        return self._piecewise.breaks[:-1].copy()
+
+    def _build(self) -> PiecewisePolynomial:
+        """Position as up to seven cubic pieces and the final hold."""
+        a, d = self.max_acceleration, self.max_deceleration
+        ja = a / self.t_jerk_acc if self.t_jerk_acc > 0 else 0.0
+        jd = d / self.t_jerk_dec if self.t_jerk_dec > 0 else 0.0
+        phases = [(self.t_jerk_acc, ja, None), (self.t_acc - 2 * self.t_jerk_acc, 0.0, a),
+                  (self.t_jerk_acc, -ja, None), (self.t_con, 0.0, 0.0),
+                  (self.t_jerk_dec, -jd, None), (self.t_dec - 2 * self.t_jerk_dec, 0.0, -d),
+                  (self.t_jerk_dec, jd, None)]
+        t, p, v, acc = self.start, 0.0, 0.0, 0.0
+        breaks, coefficients = [t], []
+        for duration, jerk, level in phases:
+            if level is not None:  # a ramp-free phase holds the acceleration exactly
+                acc = level
+            end = t + duration
+            if not end > t:  # a phase too short to resolve in floating point
+                continue
+            coefficients.append([p, v, 0.5 * acc, jerk / 6.0])
+            p += v * duration + 0.5 * acc * duration**2 + jerk * duration**3 / 6.0
+            v += acc * duration + 0.5 * jerk * duration**2
+            acc += jerk * duration
+            t = end
+            breaks.append(t)
+        breaks.append(max(t + self.t_move, float(np.nextafter(t, np.inf))))
+        coefficients.append([self.distance, 0.0, 0.0, 0.0])
+        return PiecewisePolynomial(np.array(breaks), np.array(coefficients), before=0.0)
+
+    def as_piecewise(self) -> PiecewisePolynomial:
+        """The position as a :class:`PiecewisePolynomial` (degree 3, then a hold).
+
+        Returns
+        -------
+        PiecewisePolynomial
+        """
+        return self._piecewise
+
+    def position(self, t: ArrayLike) -> float | np.ndarray:
+        """Position (m or rad) at times ``t`` (s); a float for scalar ``t``.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times, s.
+
+        Returns
+        -------
+        float or ndarray
+            m, or rad for a joint.
+        """
+        return self._piecewise(t)
+
+    def velocity(self, t: ArrayLike) -> float | np.ndarray:
+        """Velocity (m/s or rad/s) at times ``t`` (s).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times, s.
+
+        Returns
+        -------
+        float or ndarray
+            m/s, or rad/s for a joint.
+        """
+        return self._piecewise.derivative(1)(t)
+
+    def acceleration(self, t: ArrayLike) -> float | np.ndarray:
+        """Acceleration (m/s^2 or rad/s^2) at times ``t`` (s), continuous.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times, s.
+
+        Returns
+        -------
+        float or ndarray
+            m/s^2, or rad/s^2 for a joint.
+        """
+        return self._piecewise.derivative(2)(t)

@@ -1,0 +1,656 @@
+"""The motion-design tool: a profile table for a motion controller, one row per method.
+
+For a system driven by a motion (any :func:`~resvib.design.motion_setup`), a travel and
+the drive's limits, :func:`design` computes a move per method and judges each the same
+way, in closed form (:mod:`resvib.robustness`):
+
+- ``rigid``: the time-optimal move under the limits alone (bang-coast-bang; with a jerk
+  limit the seven-phase S-curve that Ruckig plans), the move a controller makes
+  without a model of the structure, and the reference of ``added_time``;
+- ``rule``, ``rule-next``: the thesis' rule, the shortest move with t_dec = 2k t_1h, k the
+  smallest whole number (>= 1) whose t_dec is not shorter than the rigid move's (so the
+  rule does not force a slower move), and the next multiple 2(k + 1) t_1h;
+- ``zero``: the shortest move that leaves the target modes exactly at rest (damped);
+- ``zv``, ``zvd``, ``ei``: the rigid move convolved with the shapers of the target modes
+  (:mod:`resvib.shaping`), which keeps every limit (positive amplitudes summing to 1);
+- ``optimal``: with ``max_residual`` (epsilon): the shortest move whose residual RMS
+  stays <= epsilon at the nominal frequencies and at +-``robust``; without it, the
+  move of the smallest worst residual over 1 + [-robust, robust] (every mode scaled)
+  that is no longer than ``max_time`` (default: the rule's t_m), i.e. as short as the
+  thesis rule and never louder than it within the band. CasADi/IPOPT, multi-start.
+
+Each row reports the residual RMS (displacement and acceleration) at the model's
+frequencies, the worst over +-``band`` frequency error, mode 1's residual vibration
+(a fraction of a step's) and its insensitivity band at ``tolerance``, and the time added
+to the rigid move; :func:`verify` re-simulates a row by the sampled exact solution and by
+Newmark at a fine step. :func:`ruckig_profile` reads a Ruckig trajectory (the optional
+``ruckig`` package) as a profile, so that Ruckig's moves are judged the same way.
+
+This module is long because the result objects print, plot and serialise the table
+beside the functions that compute it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .design import motion_setup
+from .errors import ResvibError, check_positive
+from .metrics import residual_metrics
+from .motion import SCurveProfile, TrapezoidalProfile
+from .optimal import Limits, _ROBUST_POINTS, residual_energy, shortest_move
+from .robustness import ModalResidual
+from .shaping import ShapedProfile, shaper
+from .signals import PiecewisePolynomial
+from .solvers import simulate
+
+__all__ = ["DESIGN_METHODS", "DesignResult", "DesignRow", "design", "ruckig_profile",
+           "verify"]
+
+#: The design methods of :func:`design`, in the order of its table.
+DESIGN_METHODS = ("rigid", "rule", "rule-next", "zero", "zv", "zvd", "ei", "optimal")
+
+_BAND_POINTS = 41  # frequency errors on which the worst residual within +-band is taken
+
+
+@dataclass(frozen=True, eq=False)
+class DesignRow:
+    """One designed move and how it behaves.
+
+    Attributes
+    ----------
+    method : str
+        A name of :data:`DESIGN_METHODS` (or ``ruckig``, ``ruckig+zv`` ...).
+    profile : motion profile
+        The commanded move of the first driven input (m or rad, s).
+    base : TrapezoidalProfile or SCurveProfile
+        The profile before shaping (``profile`` itself when unshaped).
+    rms_displacement, rms_acceleration : float
+        Residual window RMS at the model's frequencies: output units (m or rad) and per
+        s^2.
+    rms_worst : float
+        Largest residual RMS displacement over frequency errors within +-``band``
+        (every mode scaled), output units.
+    residual_vibration : float
+        Mode 1's |J| / |d0| at its frequency, dimensionless.
+    insensitivity : tuple of float
+        Frequency errors (low, high), dimensionless, between which mode 1's residual
+        vibration stays <= the tolerance (+-inf where open).
+    added_time : float
+        t_m minus the rigid move's, s.
+    note : str
+        How the row was designed.
+    verification : dict or None
+        See :func:`verify` (RMS in output units, relative differences dimensionless).
+    """
+
+    method: str
+    profile: object
+    base: object
+    rms_displacement: float
+    rms_acceleration: float
+    rms_worst: float
+    residual_vibration: float
+    insensitivity: tuple[float, float]
+    added_time: float
+    note: str = ""
+    verification: dict | None = None
+
+    @property
+    def shaper(self):
+        """The Shaper convolved with :attr:`base`, or None."""
+        return self.profile.shaper if isinstance(self.profile, ShapedProfile) else None
+
+    def to_dict(self) -> dict:
+        """One row of ``resvib design --json`` (SI: s, m or rad, m/s or rad/s, ...).
+
+        Returns
+        -------
+        dict
+            ``method``, the base times ``t_acc``, ``t_con``, ``t_dec`` and jerk times
+            (s), ``t_move`` (s, shaped), ``v_max`` (m/s or rad/s), ``a_max`` (per s^2),
+            ``jerk`` (per s^3, None for a trapezoid), ``impulse_times`` (s) and
+            ``impulse_amplitudes`` (dimensionless) where shaped, the residual numbers
+            (output units; ``residual_vibration`` and ``insensitivity`` dimensionless,
+            None where open) and ``added_time`` (s).
+        """
+        base, shaped = self.base, self.shaper
+        jerk = base.jerk if isinstance(base, SCurveProfile) else None
+        out = {"method": self.method, "t_acc": base.t_acc, "t_con": base.t_con,
+               "t_dec": base.t_dec,
+               "t_jerk_acc": getattr(base, "t_jerk_acc", 0.0),
+               "t_jerk_dec": getattr(base, "t_jerk_dec", 0.0),
+               "t_move": float(self.profile.t_move), "v_max": abs(float(self.profile.v_max)),
+               "a_max": max(abs(float(self.profile.max_acceleration)),
+                            abs(float(self.profile.max_deceleration))),
+               "jerk": None if jerk is None or not math.isfinite(jerk) else jerk,
+               "impulse_times": None if shaped is None else shaped.times.tolist(),
+               "impulse_amplitudes": None if shaped is None else shaped.amplitudes.tolist(),
+               "rms_displacement": self.rms_displacement,
+               "rms_acceleration": self.rms_acceleration, "rms_worst": self.rms_worst,
+               "residual_vibration": self.residual_vibration,
+               "insensitivity": [_finite(v) for v in self.insensitivity],
+               "insensitivity_width": _finite(self.insensitivity[1] - self.insensitivity[0]),
+               "added_time": self.added_time, "note": self.note}
+        if self.verification is not None:
+            out["verification"] = self.verification
+        return out
+
+
+def _finite(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
+
+
+@dataclass(frozen=True, eq=False)
+class DesignResult:
+    """The profile table of :func:`design` with the inputs that produced it.
+
+    Attributes
+    ----------
+    rows : list of DesignRow
+        One per method, in the order asked.
+    inputs : dict
+        The echoed inputs (model, travel, limits, target modes, robust, tolerance, ...;
+        SI units, angles also in degrees).
+    band : float
+        The frequency error (fraction, dimensionless) of ``rms_worst``.
+    curves : dict of str to ndarray
+        ``errors`` (dimensionless) and each method's residual RMS displacement
+        against them (output units), for plots and CSV.
+    """
+
+    rows: list[DesignRow]
+    inputs: dict
+    band: float
+    curves: dict = field(default_factory=dict, repr=False)
+
+    def row(self, method: str) -> DesignRow:
+        """The row of one method.
+
+        Parameters
+        ----------
+        method : str
+            Its name.
+
+        Returns
+        -------
+        DesignRow
+        """
+        for row in self.rows:
+            if row.method == method:
+                return row
+        raise ResvibError(f"method = {method!r}: not in this table "
+                          f"({', '.join(r.method for r in self.rows)})")
+
+    def to_dict(self) -> dict:
+        """The ``resvib design --json`` schema: ``{"rows": [...], **inputs}``.
+
+        Returns
+        -------
+        dict
+            ``rows`` (:meth:`DesignRow.to_dict`), ``band`` (dimensionless) and the echoed
+            inputs.
+        """
+        return {"rows": [row.to_dict() for row in self.rows], **self.inputs,
+                "band": self.band}
+
+    def table(self) -> tuple[list[str], list[list]]:
+        """(header, rows) of the CSV: the scalar columns of every row.
+
+        Returns
+        -------
+        header : list of str
+            Column names (SI units as in :meth:`DesignRow.to_dict`).
+        rows : list of list
+            One per method.
+        """
+        header = ["method", "t_acc", "t_con", "t_dec", "t_jerk_acc", "t_jerk_dec", "t_move",
+                  "v_max", "a_max", "jerk", "rms_displacement", "rms_acceleration",
+                  "rms_worst", "residual_vibration", "insensitivity_low",
+                  "insensitivity_high", "added_time"]
+        out = []
+        for row in self.rows:
+            data = row.to_dict()
+            data["insensitivity_low"], data["insensitivity_high"] = data["insensitivity"]
+            out.append([data[key] for key in header])
+        return header, out
+
+    def plot(self, axes=None):
+        """Velocity of each move (top) and residual RMS against frequency error (bottom).
+
+        Parameters
+        ----------
+        axes : two matplotlib axes, optional
+            Where to draw.
+
+        Returns
+        -------
+        The two axes.
+        """
+        from . import plot
+
+        if axes is None:
+            _, axes = plot.plt.subplots(2, 1, figsize=(7.0, 7.2))
+        t_end = max(float(row.profile.t_move) for row in self.rows)
+        time = np.linspace(0.0, t_end, 1200)
+        for row in self.rows:
+            axes[0].plot(time, row.profile.velocity(time), lw=1.2,
+                         label=f"{row.method} ({float(row.profile.t_move):.3g} s)")
+            axes[1].semilogy(100 * self.curves["errors"],
+                             np.maximum(self.curves[row.method], 1e-300), lw=1.2,
+                             label=row.method)
+        unit = "rad" if self.inputs.get("rotational") else "m"
+        axes[0].set_xlabel("time (s)")
+        axes[0].set_ylabel(f"velocity ({unit}/s)")
+        axes[1].set_xlabel("frequency error of every mode (%)")
+        axes[1].set_ylabel(f"residual RMS of {self.inputs['output']} ({unit})")
+        for ax in axes:
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend(fontsize=7)
+        axes[1].axvspan(-100 * self.band, 100 * self.band, color="grey", alpha=0.1)
+        return axes
+
+    def __str__(self) -> str:
+        unit = "rad" if self.inputs.get("rotational") else "m"
+        lines = [f"design for {self.inputs['model']}: limits v_max {self.inputs['v_max']:g} "
+                 f"{unit}/s, a_max {self.inputs['a_max']:g} {unit}/s^2"
+                 + (f", jerk {self.inputs['jerk']:g} {unit}/s^3" if self.inputs["jerk"]
+                    else "") + f"; residual of {self.inputs['output']} over "
+                 f"{self.inputs['t_res']:g} s; worst within +-{100 * self.band:g} % "
+                 f"frequency error",
+                 f"{'method':<10}{'t_acc s':>9}{'t_con s':>9}{'t_dec s':>9}{'t_m s':>9}"
+                 f"{'+t s':>8}{'v_max':>9}{'a_max':>9}{'rms':>11}{'rms_worst':>11}"
+                 f"{'V1 %':>8}{'band (V1<=tol)':>18}"]
+        for row in self.rows:
+            d = row.to_dict()
+            low, high = (f"{100 * v:+.0f}" if v is not None else "open"
+                         for v in d["insensitivity"])
+            lines.append(f"{row.method:<10}{d['t_acc']:>9.4f}{d['t_con']:>9.4f}"
+                         f"{d['t_dec']:>9.4f}{d['t_move']:>9.4f}{d['added_time']:>8.3f}"
+                         f"{d['v_max']:>9.4g}{d['a_max']:>9.4g}{d['rms_displacement']:>11.3e}"
+                         f"{d['rms_worst']:>11.3e}{100 * d['residual_vibration']:>8.2f}"
+                         f"{low + '..' + high + ' %':>18}")
+            if row.shaper is not None:
+                times = ", ".join(f"{t:.5g}" for t in row.shaper.times)
+                amplitudes = ", ".join(f"{a:.5g}" for a in row.shaper.amplitudes)
+                lines.append(f"{'':<10}impulses at [{times}] s, amplitudes [{amplitudes}]")
+            if row.verification is not None:
+                v = row.verification
+                lines.append(f"{'':<10}verified: exact sampled {v['exact_rms']:.6g} "
+                             f"({100 * v['exact_difference']:+.3f} %), Newmark dt "
+                             f"{v['dt']:.3g} s {v['newmark_rms']:.6g} "
+                             f"({100 * v['newmark_difference']:+.3f} %)")
+        return "\n".join(lines)
+
+
+def _check_methods(methods) -> tuple[str, ...]:
+    if isinstance(methods, str):
+        methods = DESIGN_METHODS if methods == "all" else (methods,)
+    out = []
+    for method in methods:
+        if method not in DESIGN_METHODS:
+            raise ResvibError(f"method = {method!r}: must be one of "
+                              f"{', '.join(DESIGN_METHODS)} or all")
+        out.append(method)
+    return tuple(dict.fromkeys(out))
+
+
+def ruckig_profile(travel: float, limits: Limits) -> SCurveProfile:
+    """Ruckig's time-optimal rest-to-rest move as a profile (needs ``ruckig``).
+
+    Ruckig plans a seven-phase jerk-limited move (a trapezoid when the jerk is
+    unlimited); its phase durations become an :class:`~resvib.motion.SCurveProfile`,
+    checked against Ruckig's own positions at 200 times (to 1e-9 of the travel).
+
+    Parameters
+    ----------
+    travel : float
+        Travel, m or rad (nonzero).
+    limits : Limits
+        v_max, a_max and the jerk (infinite when None), SI units of the travel.
+
+    Returns
+    -------
+    SCurveProfile
+
+    Raises
+    ------
+    ResvibError
+        If ruckig is not installed, or its trajectory is not of the seven-phase form.
+    """
+    try:
+        from ruckig import InputParameter, Result, Ruckig, Trajectory
+    except ImportError:
+        raise ResvibError("ruckig is not installed (pip install ruckig, or the bench "
+                          "extra: pip install -e '.[bench]')") from None
+    if not travel:
+        raise ResvibError("travel = 0: nothing to move")
+    data = InputParameter(1)
+    data.current_position, data.current_velocity, data.current_acceleration = [0.0], [0.0], \
+        [0.0]
+    data.target_position, data.target_velocity, data.target_acceleration = [float(travel)], \
+        [0.0], [0.0]
+    data.max_velocity, data.max_acceleration = [limits.v_max], [limits.a_max]
+    data.max_jerk = [math.inf if limits.jerk is None else limits.jerk]
+    trajectory = Trajectory(1)
+    if Ruckig(1).calculate(data, trajectory) not in (Result.Working, Result.Finished):
+        raise ResvibError("ruckig found no trajectory for these limits")
+    t = list(trajectory.profiles[0][0].t)
+    profile = SCurveProfile(travel, t[0] + t[1] + t[2], t[3], t[4] + t[5] + t[6], t[0], t[4])
+    times = np.linspace(0.0, trajectory.duration, 200)
+    theirs = np.array([trajectory.at_time(v)[0][0] for v in times])
+    if np.max(np.abs(theirs - profile.position(times))) > 1e-9 * abs(travel):
+        raise ResvibError("ruckig's trajectory is not a seven-phase S-curve here")
+    return profile
+
+
+def verify(setup, travel, profile, t_res: float = 4.0, dt: float | None = None) -> dict:
+    """Re-simulate a move by the sampled exact solution and by Newmark at a fine step.
+
+    Parameters
+    ----------
+    setup : MotionSetup
+        What is moved.
+    travel : float or sequence of float
+        Travel of every driven input, m or rad.
+    profile : motion profile
+        The move of the first input (m or rad), with ``as_piecewise()``; the other inputs
+        follow it scaled to their travels.
+    t_res : float
+        Residual window, s.
+    dt : float, optional
+        Step, s (default 1/(1000 f_1)).
+
+    Returns
+    -------
+    dict
+        ``closed_form_rms``, ``exact_rms``, ``newmark_rms`` (output units), the relative
+        differences of the last two from the first (dimensionless) and ``dt`` (s).
+    """
+    engine = ModalResidual(setup, travel, t_res)
+    _, signal = engine.signal(profile)
+    closed = float(engine.curve(signal, [0.0])["rms_displacement"][0])
+    dt = 1.0 / (1000.0 * engine.frequency_hz(1)) if dt is None else check_positive("dt", dt)
+    weights = engine.weights
+    scale = engine.distance
+    signals = {name: PiecewisePolynomial(signal.breaks, signal.coefficients * d / scale,
+                                         before=signal.before * d / scale)
+               for name, d in weights.items()} if len(weights) > 1 else {
+        setup.input if isinstance(setup.input, str) else setup.inputs[0]: signal}
+    t_move = float(profile.t_move)
+    t_end = dt * math.ceil((t_move + t_res) / dt + 1)
+    out = {"closed_form_rms": closed, "dt": dt}
+    for method in ("exact", "newmark"):
+        response = simulate(setup.model, signals, t_end, dt, method=method)
+        value = residual_metrics(response, t_move, t_res, setup.output).rms_displacement
+        out[f"{method}_rms"] = float(value)
+        out[f"{method}_difference"] = float(value / closed - 1.0) if closed else 0.0
+    return out
+
+
+def design(system, travel, limits: Limits, *, methods="all",
+           target_modes: Sequence[int] | None = None, robust: float | None = None,
+           band: float = 0.1, tolerance: float = 0.05, max_residual: float | None = None,
+           max_time: float | None = None, t_res: float = 4.0, check: bool = False,
+           model_name: str | None = None, input: str | None = None,
+           output: str | None = None, timing_frequency: float | None = None,
+           modes: int = 20) -> DesignResult:
+    """Design a move per method and judge each in closed form (see the module notes).
+
+    Parameters
+    ----------
+    system : LinearModel or a system
+        See :func:`resvib.design.motion_setup` (e.g. a Chain, a Link, a Frame3D posed at
+        its stop pose).
+    travel : float or sequence of float
+        Travel of every driven input, m or rad.
+    limits : Limits
+        v_max, a_max (and jerk) of every input, SI units of the travel.
+    methods : str or sequence of str
+        Names of :data:`DESIGN_METHODS`, or ``"all"``.
+    target_modes : sequence of int, optional
+        The modes the shapers and the zero design cancel (default mode 1) and whose
+        residual the optimal design bounds (default every mode).
+    robust : float, optional
+        delta: the optimal design bounds the residual within +-delta frequency error
+        (dimensionless); default ``band``.
+    band : float
+        Frequency error (fraction, dimensionless) within which ``rms_worst`` is taken.
+    tolerance : float
+        V in (0, 1) of the insensitivity band of mode 1, dimensionless.
+    max_residual : float, optional
+        epsilon, output units (m or rad): the optimal design is then the shortest with
+        residual RMS <= epsilon within +-robust.
+    max_time : float, optional
+        The optimal design's longest t_m when ``max_residual`` is not given, s (default
+        the rule's).
+    t_res : float
+        Residual window, s.
+    check : bool
+        Re-simulate every row (:func:`verify`).
+    model_name : str, optional
+        The name echoed as ``model`` (default the setup model's name).
+    input, output, timing_frequency, modes
+        See :func:`resvib.design.motion_setup`.
+
+    Returns
+    -------
+    DesignResult
+
+    Raises
+    ------
+    ResvibError
+        For bad limits, modes the model does not have, an unknown method or no feasible
+        optimal design.
+    """
+    if not isinstance(limits, Limits):
+        raise ResvibError(f"limits = {limits!r}: must be a Limits(v_max, a_max, jerk)")
+    chosen = _check_methods(methods)
+    band = check_positive("band", band)
+    if not band < 1:
+        raise ResvibError(f"band = {band!r}: must be below 1 (a fraction)")
+    if robust is not None and not 0 < robust < 1:
+        raise ResvibError(f"robust = {robust!r}: must be in (0, 1) (a fraction, 0.1 = 10 %)")
+    if not 0 < tolerance < 1:
+        raise ResvibError(f"tolerance = {tolerance!r}: must be in (0, 1)")
+    setup = motion_setup(system, input=input, output=output,
+                         timing_frequency=timing_frequency, modes=modes)
+    engine = ModalResidual(setup, travel, t_res)
+    targets = engine.check_modes(target_modes) if target_modes is not None else None
+    cancel = targets or (1,)
+    first = next(iter(engine.weights.values()))
+    if not first:
+        raise ResvibError("travel: the first driven input must move (a nonzero travel)")
+    half = float(setup.half_periods[0])
+    designs: dict[str, tuple[object, object, str]] = {}
+    rigid = shortest_move(engine, limits)
+    designs["rigid"] = (rigid, rigid, "time-optimal under the limits alone")
+    # the rule under limits: the smallest even multiple 2k t_1h that does not force a
+    # slower deceleration than the rigid move's (k >= 1), and the next one
+    k_rule = max(1, math.ceil(rigid.t_dec / (2 * half) - 1e-9))
+    rule = None
+    for name, k in (("rule", k_rule), ("rule-next", k_rule + 1)):
+        if name in chosen or (name == "rule" and "optimal" in chosen):
+            profile = shortest_move(engine, limits, t_dec=2 * k * half)
+            designs[name] = (profile, profile, f"shortest with t_dec = {2 * k} t_1h = "
+                             f"{2 * k * half:.6g} s")
+            if name == "rule":
+                rule = profile
+    if "zero" in chosen:
+        profile = shortest_move(engine, limits, zero_modes=cancel)
+        designs["zero"] = (profile, profile, f"shortest with modes {list(cancel)} exactly "
+                           "at rest")
+    for name in ("zv", "zvd", "ei"):
+        if name in chosen:
+            total = None
+            for mode in cancel:
+                one = shaper(name, engine.frequency_hz(mode), engine.damping_ratio(mode),
+                             tolerance)
+                total = one if total is None else total.convolve(one)
+            designs[name] = (total.shape(rigid), rigid, f"rigid move shaped for modes "
+                             f"{list(cancel)}")
+    if "optimal" in chosen:
+        delta = band if robust is None else robust
+        residual_modes = targets or engine.check_modes(None)
+        if max_residual is not None:
+            profile = shortest_move(engine, limits, residual_modes=residual_modes,
+                                    max_residual=check_positive("max_residual", max_residual),
+                                    robust=delta)
+            note = (f"shortest with residual RMS <= {max_residual:.3g} within "
+                    f"+-{100 * delta:g} %")
+        else:
+            budget = rule.t_move if max_time is None else check_positive("max_time", max_time)
+            profile = _quietest(engine, limits, residual_modes, delta, budget,
+                                [designs[k][0] for k in ("rule", "rigid")],
+                                np.linspace(-delta, delta, _BAND_POINTS))
+            note = (f"smallest worst residual within +-{100 * delta:g} % with t_m <= "
+                    f"{budget:.6g} s" + (" (the rule's)" if max_time is None else ""))
+        designs["optimal"] = (profile, profile, note)
+    errors = np.linspace(-band, band, _BAND_POINTS)
+    curves = {"errors": errors}
+    rows = []
+    for name in chosen:
+        profile, base, note = designs[name]
+        _, signal = engine.signal(profile)
+        values = engine.curve(signal, errors)
+        nominal = engine.curve(signal, [0.0])
+        curves[name] = values["rms_displacement"]
+        rows.append(DesignRow(
+            name, profile, base, float(nominal["rms_displacement"][0]),
+            float(nominal["rms_acceleration"][0]), float(values["rms_displacement"].max()),
+            float(nominal["residual_vibration"][0, 0]), engine.band(signal, tolerance, 1),
+            float(profile.t_move - rigid.t_move), note,
+            verify(setup, travel, profile, t_res) if check else None))
+    travels = list(engine.weights.values())
+    inputs = {"model": model_name or setup.model.name, "output": setup.output,
+              "inputs": list(engine.weights), "rotational": setup.rotational,
+              "v_max": limits.v_max, "a_max": limits.a_max, "jerk": limits.jerk,
+              "method": "all" if chosen == DESIGN_METHODS else list(chosen),
+              "target_modes": None if targets is None else list(targets),
+              "robust": robust, "tolerance": tolerance, "max_residual": max_residual,
+              "max_time": max_time, "t_res": t_res,
+              "frequencies_hz": [engine.frequency_hz(j) for j in range(1, min(
+                  engine.n_modes, 4) + 1)],
+              "damping_ratios": [engine.damping_ratio(j) for j in range(1, min(
+                  engine.n_modes, 4) + 1)], "t_1h": half}
+    if setup.rotational:
+        inputs["angle"] = travels if len(travels) > 1 else travels[0]
+        inputs["angle_deg"] = [math.degrees(v) for v in travels] if len(travels) > 1 \
+            else math.degrees(travels[0])
+    else:
+        inputs["distance"] = travels if len(travels) > 1 else travels[0]
+    return DesignResult(rows, inputs, band, curves)
+
+
+def _quietest(engine: ModalResidual, limits: Limits, modes: Sequence[int], delta: float,
+              budget: float, seeds: list, grid: np.ndarray
+              ) -> TrapezoidalProfile | SCurveProfile:
+    """The move of the smallest worst residual within +-delta with t_m <= budget.
+
+    The epigraph form: minimise r subject to E(s) / E_ref <= r at s = 1 and at
+    1 + f delta (f = +-1/4 ... +-1), the limits and t_m <= budget; CasADi/IPOPT from
+    the seeds (the rule, the rigid move) and shortened copies. Candidates are ranked by
+    the worst residual on the 41 frequency errors of the table (``grid``), where the seeds
+    compete too, so the result is never worse there than the best of them.
+    """
+    import casadi as ca
+
+    family = "scurve"  # jerk ramps are free smoothing even without a jerk limit
+    size = 5
+    factors = [1.0] + [1.0 + f * delta for f in _ROBUST_POINTS]
+
+    tiny = 1e-4 / engine.frequency_hz(1)
+
+    def params(p):
+        return [p.t_acc, p.t_con, p.t_dec, max(getattr(p, "t_jerk_acc", 0.0), tiny),
+                max(getattr(p, "t_jerk_dec", 0.0), tiny)]
+
+    def worst(x):
+        return max(residual_energy(engine, x, family, modes, f) for f in factors)
+
+    reference = max(worst(params(s)) for s in seeds) or 1.0
+    first = next(iter(engine.weights.values()))
+
+    def ranked(x) -> float:
+        _, signal = engine.signal(_build(x, family, first))
+        return float(np.max(engine.curve(signal, grid, modes=modes)["rms_displacement"]))
+
+    x = ca.SX.sym("x", size + 1)
+    times = [x[i] for i in range(size)]
+    ta, tc, td = times[0], times[1], times[2]
+    length = 0.5 * ta + tc + 0.5 * td
+    scale = float(np.max(np.abs(list(engine.weights.values()))))
+    g, lbg, ubg = [], [], []
+    g.append(limits.v_max * length / scale)
+    lbg.append(1.0)
+    ubg.append(ca.inf)
+    phases = ((ta, None), (td, None)) if family == "trapezoid" else ((ta, times[3]),
+                                                                     (td, times[4]))
+    for phase, jerk_time in phases:
+        if jerk_time is None:
+            g.append(limits.a_max * phase * length / scale)
+            lbg.append(1.0)
+            ubg.append(ca.inf)
+        else:
+            g += [limits.a_max * (phase - jerk_time) * length / scale, phase - 2 * jerk_time]
+            lbg += [1.0, 0.0]
+            ubg += [ca.inf, ca.inf]
+            if limits.jerk is not None:
+                g.append(limits.jerk * jerk_time * (phase - jerk_time) * length / scale)
+                lbg.append(1.0)
+                ubg.append(ca.inf)
+    g.append(ta + tc + td)
+    lbg.append(0.0)
+    ubg.append(budget)
+    for f in factors:
+        g.append(residual_energy(engine, times, family, modes, f, ca) / reference - x[size])
+        lbg.append(-ca.inf)
+        ubg.append(0.0)
+    lbx = [tiny, 0.0, tiny] + [tiny] * (size - 3) + [0.0]
+    options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+               "ipopt.max_iter": 400, "ipopt.tol": 1e-12, "ipopt.bound_push": 1e-9,
+               "ipopt.bound_frac": 1e-9, "ipopt.mu_init": 1e-6}
+    solver = ca.nlpsol("quietest_move", "ipopt", {"x": x, "f": x[size], "g": ca.vertcat(*g)},
+                       options)
+    check = ca.Function("check", [x], [ca.vertcat(*g)])
+    candidates = [params(s) for s in seeds]
+    for s in list(candidates):
+        for fraction in (0.1, 0.25, 0.45):  # the same phases with jerk ramps
+            candidates.append(s[:3] + [fraction * s[0], fraction * s[2]])
+    best, best_value = None, math.inf
+    for start in candidates:
+        start = [max(v, lo) for v, lo in zip(start, lbx, strict=False)]
+        result = solver(x0=start + [worst(start) / reference], lbx=lbx, ubx=[ca.inf] * (size + 1),
+                        lbg=lbg, ubg=ubg)
+        xs = np.maximum(np.array(result["x"]).ravel(), lbx)
+        values = np.array(check(xs)).ravel()
+        lo, hi = np.array(lbg), np.array(ubg)
+        violation = np.max(np.concatenate([np.maximum(lo[:-len(factors)] - values[:-len(factors)],
+                                                      0.0),
+                                           np.maximum(values[:-len(factors)]
+                                                      - hi[:-len(factors)], 0.0)
+                                           / np.maximum(1.0, np.abs(hi[:-len(factors)]))]))
+        if violation <= 1e-7:
+            value = ranked(list(xs[:size]))
+            if value < best_value:
+                best, best_value = list(xs[:size]), value
+    for s in seeds:  # a seed within the budget competes as it is
+        if s.t_move <= budget * (1 + 1e-12) and ranked(params(s)) < best_value:
+            best, best_value = params(s), ranked(params(s))
+    if best is not None and best[3] <= tiny * (1 + 1e-9) and best[4] <= tiny * (1 + 1e-9):
+        best = best[:3]  # no jerk ramps: the trapezoid
+    if best is None:
+        raise ResvibError(f"no feasible design found with t_m <= {budget:.6g} s under "
+                          f"v_max = {limits.v_max:g}, a_max = {limits.a_max:g}")
+    return _build(best, "trapezoid" if len(best) == 3 else family, first)
+
+
+def _build(x, family: str, distance: float) -> TrapezoidalProfile | SCurveProfile:
+    if family == "trapezoid" or len(x) == 3:
+        return TrapezoidalProfile(distance, x[0], max(x[1], 0.0), x[2])
+    return SCurveProfile(distance, x[0], max(x[1], 0.0), x[2], min(x[3], 0.5 * x[0]),
+                         min(x[4], 0.5 * x[2]))

@@ -1,0 +1,660 @@
+"""Moves designed against residual vibration: exact zeros, shortest moves under limits.
+
+Every rest-to-rest profile of this room is a trapezoid (times ``t_acc, t_con, t_dec``) or
+its jerk-limited S-curve (jerk ramps ``t_jerk_acc, t_jerk_dec``). Their spectrum
+``J(lambda) = int v(tau) e^{lambda (t_m - tau)} d tau`` (see :mod:`resvib.robustness`:
+mode k's modal deviation after the move is ``P_k J(lambda_k)``) follows from integrating
+by parts: for a velocity whose m-th derivative jumps by ``Delta_b`` at the breaks b,
+
+    J(lambda) = sum_b Delta_b lambda^-(m+1) e^{lambda (t_m - b)}
+
+(m = 1, acceleration jumps, for a trapezoid; m = 2, jerk jumps, for an S-curve). It is
+smooth in the times, so it is written once for NumPy and for CasADi symbols alike, and
+:mod:`resvib.solvers.modal` checks it (the tests compare both). The residual energy of
+modes 1..m over the window, at a frequency factor s, is then a fixed quadratic form in
+``[Re J, Im J]`` at the scaled eigenvalues s lambda_k.
+
+- :func:`zero_residual_trapezoid`: t_m fixed, t_acc and t_dec solved so that mode j's
+  residual is exactly zero, with damping (the whole-period rule t_dec = 2k t_jh cancels
+  only the deceleration phase, and only undamped; :func:`rule_residual_ratio` shows what
+  it leaves against zeta and f t_m);
+- :func:`shortest_move`: the shortest profile under v <= v_max, a <= a_max (jerk <= j_max
+  for an S-curve) with optional conditions: t_dec fixed (the thesis rule), mode j's
+  residual exactly zero, or the residual RMS of modes 1..m at most epsilon at the nominal
+  frequencies and at s = 1 +- delta (robustness), solved by CasADi ``nlpsol``/IPOPT from
+  several starts; no feasible design found is an error that says so;
+- :func:`residual_map`: the residual over a (t_acc, t_dec) grid at fixed t_m with the
+  zero-residual curves Re J = 0 and Im J = 0 of a mode.
+
+This module is long because each design documents its conditions beside the NLP that
+states them and the result objects print, plot and serialise themselves.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .errors import ResvibError, check_positive
+from .motion import SCurveProfile, TrapezoidalProfile
+from .robustness import ModalResidual
+from .solvers.modal import phi
+
+__all__ = ["Limits", "ResidualMap", "rule_residual_ratio", "residual_map", "shortest_move",
+           "spectrum", "trapezoid_spectrum", "zero_residual_trapezoid"]
+
+_FEASIBLE = 1e-6  # largest relative constraint violation of an accepted design
+_ZERO = 1e-10  # |J| / d of an accepted zero-residual design
+_ROBUST_POINTS = (-1.0, -0.75, -0.5, -0.25, 0.25, 0.5, 0.75, 1.0)  # fractions of delta
+# where the residual is bounded
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Drive limits of a move; every driven input must respect them.
+
+    Parameters
+    ----------
+    v_max : float
+        Largest speed, m/s (rad/s for a joint), > 0.
+    a_max : float
+        Largest acceleration and deceleration, m/s^2 (rad/s^2), > 0.
+    jerk : float or None
+        Largest jerk, m/s^3 (rad/s^3), > 0; None: unlimited (trapezoids).
+    """
+
+    v_max: float
+    a_max: float
+    jerk: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "v_max", check_positive("v_max", self.v_max))
+        object.__setattr__(self, "a_max", check_positive("a_max", self.a_max))
+        if self.jerk is not None:
+            object.__setattr__(self, "jerk", check_positive("jerk", self.jerk))
+
+    @property
+    def family(self) -> str:
+        """``"scurve"`` with a jerk limit, else ``"trapezoid"``."""
+        return "trapezoid" if self.jerk is None else "scurve"
+
+
+# ---------------------------------------------------------------- spectrum (one formula)
+def _jumps(x, family: str):
+    """Order m, [(break, jump of v^(m))] and t_m of the unit-distance profile x."""
+    if family == "trapezoid":
+        ta, tc, td = x[0], x[1], x[2]
+        vp = 1.0 / (0.5 * ta + tc + 0.5 * td)
+        a1, a2, tm = vp / ta, vp / td, ta + tc + td
+        return 1, [(0.0, a1), (ta, -a1), (ta + tc, -a2), (tm, a2)], tm
+    ta, tc, td, ja_t, jd_t = x[0], x[1], x[2], x[3], x[4]
+    vp = 1.0 / (0.5 * ta + tc + 0.5 * td)
+    ja, jd = vp / (ta - ja_t) / ja_t, vp / (td - jd_t) / jd_t
+    tm = ta + tc + td
+    return 2, [(0.0, ja), (ja_t, -ja), (ta - ja_t, -ja), (ta, ja), (ta + tc, -jd),
+               (ta + tc + jd_t, jd), (tm - jd_t, jd), (tm, -jd)], tm
+
+
+def spectrum(lam, x, family: str = "trapezoid", backend=np):
+    """Re and Im of J(lambda) / d0 of a unit-distance trapezoid or S-curve.
+
+    Parameters
+    ----------
+    lam : array_like of complex
+        Eigenvalues lambda, 1/s (numbers, never symbols).
+    x : sequence
+        ``[t_acc, t_con, t_dec]`` (trapezoid) or ``[t_acc, t_con, t_dec, t_jerk_acc,
+        t_jerk_dec]`` (S-curve), s; numbers or CasADi symbols.
+    family : {"trapezoid", "scurve"}
+        The profile family.
+    backend : module
+        ``numpy`` or ``casadi`` (the functions exp, cos and sin).
+
+    Returns
+    -------
+    (re, im)
+        Arrays (or CasADi column vectors) of one entry per eigenvalue, s (J / d0 is the
+        percentage residual vibration phasor, dimensionless, times nothing else: J has the
+        unit of the travel).
+    """
+    lam = np.atleast_1d(np.asarray(lam, dtype=complex))
+    order, jumps, tm = _jumps(x, family)
+    coef = lam ** -(order + 1)
+    if backend is np:
+        def const(v):
+            return v
+    else:
+        const = backend.DM
+    a, b = const(lam.real), const(lam.imag)
+    cr, ci = const(coef.real), const(coef.imag)
+    re = im = 0.0
+    for time, jump in jumps:
+        tau = tm - time
+        decay = backend.exp(a * tau)
+        c, s = backend.cos(b * tau), backend.sin(b * tau)
+        re = re + jump * decay * (cr * c - ci * s)
+        im = im + jump * decay * (cr * s + ci * c)
+    return re, im
+
+
+def trapezoid_spectrum(lam, t_acc, t_con, t_dec) -> np.ndarray:
+    """J(lambda) / d0 of trapezoids, complex: the residual vibration phasor of a mode.
+
+    ``|J| / |d0|`` is the mode's residual relative to that of a step of the same travel
+    (the percentage residual vibration); zero means the move leaves the mode at rest.
+
+    Parameters
+    ----------
+    lam : complex
+        The mode's eigenvalue -zeta w + i w sqrt(1 - zeta^2), 1/s.
+    t_acc, t_con, t_dec : float or array_like
+        Profile times, s (broadcast).
+
+    Returns
+    -------
+    ndarray of complex
+        Dimensionless.
+    """
+    ta, tc, td = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (t_acc, t_con,
+                                                                               t_dec)))
+    re, im = spectrum(np.array([lam]), [ta[..., None], tc[..., None], td[..., None]])
+    return (re + 1j * im)[..., 0]
+
+
+def _lambda(frequency_hz: float, zeta: float) -> complex:
+    omega = 2 * math.pi * frequency_hz
+    return complex(-zeta * omega, omega * math.sqrt(1 - zeta * zeta))
+
+
+# ---------------------------------------------------------------- item 3: exact zeros
+def rule_residual_ratio(damping_ratio, f_t_move, k: int = 1) -> np.ndarray:
+    """What the rule t_dec = 2k t_1h leaves, as a fraction of the t_dec = t_1h residual.
+
+    Both are triangular-free trapezoids with t_con = 0 and t_acc = t_m - t_dec of a mode
+    of frequency f (Hz) and damping zeta, t_1h = 1/(2 f_d); the ratio
+    ``|J(rule)| / |J(t_dec = t_1h)|`` depends only on zeta and f t_m. Undamped with
+    f t_m = 2.25 it is 25 %: the acceleration phase's own residual.
+
+    Parameters
+    ----------
+    damping_ratio : float or array_like
+        zeta in [0, 1), dimensionless.
+    f_t_move : float or array_like
+        f t_m, dimensionless (the move in periods of the undamped mode).
+    k : int
+        The rule's multiple (t_dec = 2k t_1h).
+
+    Returns
+    -------
+    ndarray
+        Dimensionless, of the broadcast shape.
+    """
+    zeta, ft = np.broadcast_arrays(np.asarray(damping_ratio, float), np.asarray(f_t_move,
+                                                                               float))
+    out = np.empty(zeta.shape)
+    for index in np.ndindex(zeta.shape):
+        z = float(zeta[index])
+        if not 0 <= z < 1:
+            raise ResvibError(f"damping_ratio = {z!r}: must be in [0, 1)")
+        lam = _lambda(1.0, z)
+        half = 0.5 / math.sqrt(1 - z * z)
+        if ft[index] <= 2 * k * half:
+            raise ResvibError(f"f t_m = {ft[index]!r}: must exceed 2k f t_1h = "
+                              f"{2 * k * half:.6g} (room for the deceleration)")
+        rule = trapezoid_spectrum(lam, ft[index] - 2 * k * half, 0.0, 2 * k * half)
+        worst = trapezoid_spectrum(lam, ft[index] - half, 0.0, half)
+        out[index] = abs(rule) / abs(worst)
+    return out
+
+
+def zero_residual_trapezoid(frequency_hz: float, damping_ratio: float, distance: float,
+                            t_move: float) -> TrapezoidalProfile:
+    """The trapezoid of motion time t_m that leaves one (damped) mode exactly at rest.
+
+    One mode's residual vanishes where its spectrum ``J(lambda)`` does, a complex
+    condition: with t_m fixed, two times are solved, t_acc and t_dec (t_con = t_m -
+    t_acc - t_dec >= 0), by ``scipy.optimize.least_squares`` from several starts
+    near whole damped periods; the solution nearest the thesis rule (t_dec one damped
+    period, t_con = 0) is returned. The condition depends on the mode's eigenvalue only,
+    not on the model around it.
+
+    Parameters
+    ----------
+    frequency_hz : float
+        Undamped natural frequency f of the mode, Hz.
+    damping_ratio : float
+        zeta in [0, 1), dimensionless.
+    distance : float
+        Travel d0, m or rad.
+    t_move : float
+        Motion time t_m, s.
+
+    Returns
+    -------
+    TrapezoidalProfile
+        |J| / d0 below 1e-10 at the mode.
+
+    Raises
+    ------
+    ResvibError
+        If no such trapezoid exists for this t_m (t_m too short: below about one period).
+    """
+    frequency = check_positive("frequency_hz", frequency_hz)
+    if not 0 <= damping_ratio < 1:
+        raise ResvibError(f"damping_ratio = {damping_ratio!r}: must be in [0, 1)")
+    t_move = check_positive("t_move", t_move)
+    lam = _lambda(frequency, damping_ratio)
+    period = 1.0 / (frequency * math.sqrt(1 - damping_ratio**2))
+
+    def residual(x):
+        j = trapezoid_spectrum(lam, x[0], t_move - x[0] - x[1], x[1])
+        return [j.real, j.imag, 0.0]
+
+    def penalised(x):
+        r = residual(x)
+        r[2] = max(0.0, x[0] + x[1] - t_move) * 10.0
+        return r
+
+    rule = (max(t_move - period, 1e-6 * t_move), min(period, t_move * (1 - 1e-6)))
+    starts = [rule]
+    for n in np.arange(0.5, t_move / period + 0.5, 0.5):
+        for m in np.arange(0.5, t_move / period + 0.5, 0.5):
+            if (n + m) * period < t_move:
+                starts.append((n * period, m * period))
+    lo, hi = 1e-6 * t_move, t_move * (1 - 1e-6)
+    found = []
+    for start in starts:
+        fit = least_squares(penalised, start, bounds=([lo, lo], [hi, hi]), xtol=1e-15,
+                            ftol=1e-15, gtol=1e-15, max_nfev=200)
+        ta, td = fit.x
+        if ta + td <= t_move * (1 + 1e-12) and math.hypot(*residual(fit.x)[:2]) < _ZERO:
+            found.append((math.hypot(ta - rule[0], td - rule[1]), ta, td))
+    if not found:
+        raise ResvibError(f"t_move = {t_move!r}: no trapezoid of this motion time leaves the "
+                          f"{frequency:g} Hz mode at rest (t_m must exceed about one period "
+                          f"{period:.6g} s)")
+    _, ta, td = min(found)
+    return TrapezoidalProfile(distance, ta, max(t_move - ta - td, 0.0), td)
+
+
+# ---------------------------------------------------------------- maps
+@dataclass(frozen=True, eq=False)
+class ResidualMap:
+    """Residual RMS over a grid of (t_acc, t_dec) at a fixed motion time.
+
+    Attributes
+    ----------
+    t_acc, t_dec : ndarray
+        The grid axes, s.
+    t_move : float
+        The motion time, s (t_con = t_m - t_acc - t_dec; NaN where negative).
+    rms_displacement : ndarray, shape (len(t_dec), len(t_acc))
+        Residual window RMS of the judged output (output units: m or rad), NaN outside
+        t_acc + t_dec <= t_m.
+    spectrum : ndarray of complex, shape (len(t_dec), len(t_acc))
+        J / d0 of mode :attr:`mode` (dimensionless): its zero curves Re = 0 and Im = 0
+        cross where that mode's residual is exactly zero.
+    mode : int
+        The mode of :attr:`spectrum`.
+    output : str
+        The judged output.
+    """
+
+    t_acc: np.ndarray
+    t_dec: np.ndarray
+    t_move: float
+    rms_displacement: np.ndarray
+    spectrum: np.ndarray
+    mode: int
+    output: str
+
+    def to_dict(self) -> dict:
+        """Plain data: axes (s), ``t_move`` (s), RMS (output units, None outside), mode.
+
+        Returns
+        -------
+        dict
+            ``t_acc``, ``t_dec``, ``t_move`` (s), ``rms_displacement`` (rows per t_dec,
+            output units; None outside the triangle), ``mode`` and ``output``.
+        """
+        rms = [[None if not np.isfinite(v) else float(v) for v in row]
+               for row in self.rms_displacement]
+        return {"t_acc": self.t_acc.tolist(), "t_dec": self.t_dec.tolist(),
+                "t_move": self.t_move, "rms_displacement": rms, "mode": self.mode,
+                "output": self.output}
+
+    def plot(self, ax=None, marks: dict | None = None):
+        """log10 RMS as filled contours, the zero curves of mode j's spectrum on top.
+
+        Parameters
+        ----------
+        ax : matplotlib axes, optional
+            Where to draw.
+        marks : dict of str to (t_acc, t_dec), optional
+            Designs to mark (s).
+
+        Returns
+        -------
+        The axes.
+        """
+        from . import plot
+
+        if ax is None:
+            _, ax = plot.plt.subplots(figsize=(6.4, 5.2))
+        level = np.log10(np.where(self.rms_displacement > 0, self.rms_displacement, np.nan))
+        filled = ax.contourf(self.t_acc, self.t_dec, level, 30, cmap="viridis")
+        ax.figure.colorbar(filled, ax=ax, label=f"log10 residual RMS of {self.output}")
+        inside = np.isfinite(self.rms_displacement)
+        for part, style in ((self.spectrum.real, "-"), (self.spectrum.imag, "--")):
+            ax.contour(self.t_acc, self.t_dec, np.where(inside, part, np.nan), [0.0],
+                       colors="white", linestyles=style, linewidths=1.0)
+        for name, (ta, td) in (marks or {}).items():
+            ax.plot(ta, td, "o", ms=6, label=name)
+        ax.set_xlabel("t_acc (s)")
+        ax.set_ylabel("t_dec (s)")
+        ax.set_title(f"t_m = {self.t_move:g} s; white: Re J = 0 (solid), Im J = 0 (dashed), "
+                     f"mode {self.mode}", fontsize=9)
+        if marks:
+            ax.legend(fontsize=8)
+        return ax
+
+    def __str__(self) -> str:
+        best = np.nanargmin(self.rms_displacement)
+        row, col = np.unravel_index(best, self.rms_displacement.shape)
+        return (f"residual map at t_m = {self.t_move:g} s over {self.t_acc.size} x "
+                f"{self.t_dec.size} (t_acc, t_dec): smallest RMS "
+                f"{self.rms_displacement[row, col]:.6g} at t_acc {self.t_acc[col]:.6g} s, "
+                f"t_dec {self.t_dec[row]:.6g} s")
+
+
+def residual_map(engine: ModalResidual, t_move: float, t_acc, t_dec, mode: int = 1
+                 ) -> ResidualMap:
+    """Residual RMS over (t_acc, t_dec) at fixed t_m, with mode j's zero curves.
+
+    Parameters
+    ----------
+    engine : ModalResidual
+        The setup, travel and window.
+    t_move : float
+        Motion time, s.
+    t_acc, t_dec : array_like
+        Grid axes, s (> 0).
+    mode : int
+        The mode whose spectrum's zero curves are drawn.
+
+    Returns
+    -------
+    ResidualMap
+    """
+    from .design import _unit_batch
+
+    t_move = check_positive("t_move", t_move)
+    ta = np.asarray(t_acc, dtype=float)
+    td = np.asarray(t_dec, dtype=float)
+    if np.any(ta <= 0) or np.any(td <= 0):
+        raise ResvibError("t_acc and t_dec must be positive")
+    mode = engine.check_modes([mode])[0]
+    grid_a, grid_d = np.meshgrid(ta, td)
+    tc = t_move - grid_a - grid_d
+    inside = tc >= 0
+    rms = np.full(grid_a.shape, np.nan)
+    batch = _unit_batch(engine.weights, grid_a[inside], tc[inside], grid_d[inside])
+    rms[inside] = engine.solver.residual_rms(batch, engine.t_res, engine.output_row)[0]
+    lam = engine.eigenvalues[engine.first_index(mode)]
+    return ResidualMap(ta, td, t_move, rms, trapezoid_spectrum(lam, grid_a, np.maximum(tc, 0),
+                                                               grid_d), mode,
+                       engine.setup.output)
+
+
+# ---------------------------------------------------------------- the NLP
+def _energy_matrix(engine: ModalResidual, modes: Sequence[int], factor: float
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (scaled) of the modes and Q with E = z^T Q z, z = [Re J; Im J]."""
+    index = np.flatnonzero(np.isin(engine.mode_numbers, modes))
+    lam = factor * engine.eigenvalues[index]
+    w = engine.output_coefficients[index] * engine.participation[index] * engine.distance
+    window = engine.t_res
+    kernel = window * phi(1, (lam.conj()[:, None] + lam[None, :]) * window)
+    h = w.conj()[:, None] * kernel * w[None, :]
+    return lam, np.block([[h.real, -h.imag], [h.imag, h.real]])
+
+
+def residual_energy(engine: ModalResidual, x, family: str, modes: Sequence[int],
+                    factor: float = 1.0, backend=np):
+    """Window energy int (y - y_rest)^2 dt of modes ``modes`` after profile x, at s.
+
+    Parameters
+    ----------
+    engine : ModalResidual
+        The setup, travel and window.
+    x : sequence
+        Profile times (see :func:`spectrum`), s; numbers or CasADi symbols.
+    family : {"trapezoid", "scurve"}
+        The profile family.
+    modes : sequence of int
+        1-based modes that count.
+    factor : float
+        Frequency factor s of every mode, dimensionless.
+    backend : module
+        ``numpy`` or ``casadi``.
+
+    Returns
+    -------
+    float or CasADi expression
+        Output units squared times s.
+    """
+    lam, q = _energy_matrix(engine, modes, factor)
+    re, im = spectrum(lam, x, family, backend)
+    if backend is np:
+        z = np.concatenate([re, im])
+        return float(z @ q @ z)
+    z = backend.vertcat(re, im)
+    return backend.bilin(backend.DM(q), z, z)
+
+
+@dataclass(frozen=True)
+class _Problem:
+    """What the shortest move must satisfy (see :func:`shortest_move`)."""
+
+    limits: Limits
+    scale: float
+    t_dec: float | None = None
+    zero_modes: tuple[int, ...] = ()
+    residual_modes: tuple[int, ...] = ()
+    max_residual: float | None = None
+    robust: float | None = None
+
+
+def _profile(x, family: str, distance: float):
+    if family == "trapezoid":
+        return TrapezoidalProfile(distance, x[0], max(x[1], 0.0), x[2])
+    return SCurveProfile(distance, x[0], max(x[1], 0.0), x[2], min(x[3], 0.5 * x[0]),
+                         min(x[4], 0.5 * x[2]))
+
+
+def _rigid_trapezoid(limits: Limits, scale: float) -> list[float]:
+    vp = min(limits.v_max, math.sqrt(limits.a_max * scale))
+    t = vp / limits.a_max
+    return [t, max(scale / vp - t, 0.0), t]
+
+
+def _rule_trapezoid(limits: Limits, scale: float, t_dec: float) -> list[float]:
+    """The shortest trapezoid with a given t_dec (closed form, see the module notes)."""
+    a = limits.a_max
+    vp_flat = (-0.5 * t_dec + math.sqrt(0.25 * t_dec**2 + 2 * scale / a)) * a
+    vp = min(limits.v_max, a * t_dec, vp_flat)
+    ta = vp / a
+    return [ta, max(scale / vp - 0.5 * (ta + t_dec), 0.0), t_dec]
+
+
+def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None = None,
+                  t_dec: float | None = None, zero_modes: Sequence[int] = (),
+                  residual_modes: Sequence[int] = (), max_residual: float | None = None,
+                  robust: float | None = None, starts: int = 8
+                  ) -> TrapezoidalProfile | SCurveProfile:
+    """The shortest move under the limits that meets the given residual conditions.
+
+    Minimises t_m = t_acc + t_con + t_dec over trapezoids (S-curves with a jerk limit)
+    subject to, for the largest travel |d| of the driven inputs,
+
+    - v_max(0.5 t_acc + t_con + 0.5 t_dec) >= |d| (peak speed), a_max t_a (0.5 t_acc +
+      t_con + 0.5 t_dec) >= |d| with t_a = t_acc - t_jerk_acc (and likewise for the
+      deceleration), jerk: j_max t_jerk (t_acc - t_jerk) (...) >= |d|; 2 t_jerk <= t_acc;
+    - t_dec fixed (``t_dec``, the thesis rule);
+    - Re J = Im J = 0 at each mode of ``zero_modes`` (its residual exactly zero);
+    - residual RMS of the modes ``residual_modes`` at most ``max_residual`` at the model's
+      frequencies and, with ``robust`` = delta, at s = 1 + f delta, f = +-1/4, +-1/2,
+      +-3/4, +-1 (every mode scaled).
+
+    CasADi ``nlpsol`` with IPOPT runs from ``starts`` starting points (the rigid
+    time-optimal move, the rule, moves stretched by half periods); the shortest feasible
+    result wins. The jump form of J is exact, so the design's residual is that of the
+    closed form that :class:`~resvib.solvers.modal.ModalSolver` computes.
+
+    Parameters
+    ----------
+    engine : ModalResidual
+        The setup, travel and window.
+    limits : Limits
+        v_max (m/s or rad/s), a_max (per s^2) and the jerk limit (per s^3).
+    scale : float, optional
+        The travel the limits bind, m or rad (default the largest |travel|).
+    t_dec : float, optional
+        A fixed deceleration time, s.
+    zero_modes : sequence of int
+        Modes whose residual must vanish.
+    residual_modes : sequence of int
+        Modes whose residual RMS is bounded by ``max_residual``.
+    max_residual : float, optional
+        epsilon, in the output's units (m or rad).
+    robust : float, optional
+        delta, dimensionless (0.1 for +-10 %).
+    starts : int
+        Number of starting points.
+
+    Returns
+    -------
+    TrapezoidalProfile or SCurveProfile
+        Of the first input's travel (m or rad).
+
+    Raises
+    ------
+    ResvibError
+        If no start converges to a feasible design (naming the conditions).
+    """
+    import casadi as ca
+
+    travels = np.array(list(engine.weights.values()))
+    scale = float(np.max(np.abs(travels))) if scale is None else check_positive("scale",
+                                                                               scale)
+    family = limits.family
+    problem = _Problem(limits, scale, t_dec, tuple(engine.check_modes(zero_modes)
+                                                   if zero_modes else ()),
+                       tuple(engine.check_modes(residual_modes) if residual_modes else ()),
+                       max_residual, robust)
+    if problem.residual_modes and problem.max_residual is None:
+        raise ResvibError("max_residual: required with residual_modes (epsilon, output units)")
+    if max_residual is not None:
+        check_positive("max_residual", max_residual)
+    if robust is not None and not 0 < robust < 1:
+        raise ResvibError(f"robust = {robust!r}: must be in (0, 1) (a fraction, 0.1 = 10 %)")
+    size = 3 if family == "trapezoid" else 5
+    x = ca.SX.sym("x", size)
+    ta, tc, td = x[0], x[1], x[2]
+    length = 0.5 * ta + tc + 0.5 * td
+    g, lbg, ubg = [], [], []
+
+    def at_least_one(expression):
+        g.append(expression)
+        lbg.append(1.0)
+        ubg.append(ca.inf)
+
+    at_least_one(limits.v_max * length / scale)
+    if family == "trapezoid":
+        at_least_one(limits.a_max * ta * length / scale)
+        at_least_one(limits.a_max * td * length / scale)
+    else:
+        for phase, jerk_time in ((ta, x[3]), (td, x[4])):
+            at_least_one(limits.a_max * (phase - jerk_time) * length / scale)
+            at_least_one(limits.jerk * jerk_time * (phase - jerk_time) * length / scale)
+            g.append(phase - 2 * jerk_time)
+            lbg.append(0.0)
+            ubg.append(ca.inf)
+    for mode in problem.zero_modes:
+        lam = engine.eigenvalues[engine.first_index(mode)]
+        re, im = spectrum([lam], [x[i] for i in range(size)], family, ca)
+        g += [re, im]
+        lbg += [0.0, 0.0]
+        ubg += [0.0, 0.0]
+    factors = [1.0]
+    if robust:
+        factors += [1.0 + f * robust for f in _ROBUST_POINTS]
+    if problem.residual_modes:
+        bound = problem.max_residual**2 * engine.t_res
+        for factor in factors:
+            g.append(residual_energy(engine, [x[i] for i in range(size)], family,
+                                     problem.residual_modes, factor, ca) / bound)
+            lbg.append(-ca.inf)
+            ubg.append(1.0)
+    first_period = 1.0 / engine.frequency_hz(1)
+    tiny = 1e-4 * first_period
+    lbx = [tiny, 0.0, tiny] + [tiny, tiny][: size - 3]
+    ubx = [ca.inf] * size
+    if t_dec is not None:
+        lbx[2] = ubx[2] = check_positive("t_dec", t_dec)
+    nlp = {"x": x, "f": ta + tc + td, "g": ca.vertcat(*g)}
+    options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+               "ipopt.max_iter": 300, "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10}
+    solver = ca.nlpsol("shortest_move", "ipopt", nlp, options)
+    check = ca.Function("check", [x], [ca.vertcat(*g)])
+    best = None
+    for start in _starts(limits, scale, t_dec, first_period, starts):
+        start = start[:size]
+        start[0] = max(start[0], lbx[0])
+        start[2] = lbx[2] if t_dec is not None else max(start[2], lbx[2])
+        result = solver(x0=start, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        xs = np.minimum(np.maximum(np.array(result["x"]).ravel(), lbx), ubx)
+        values = np.array(check(xs)).ravel()
+        violation = np.max(np.concatenate([np.maximum(np.array(lbg) - values, 0.0)
+                                           / np.maximum(1.0, np.abs(lbg)),
+                                           np.maximum(values - np.array(ubg), 0.0)
+                                           / np.maximum(1.0, np.abs(ubg))]))
+        if violation <= _FEASIBLE and (
+                best is None or xs[:3].sum() < best[:3].sum()):
+            best = xs
+    if best is None:
+        wanted = [f"mode {j} residual zero" for j in problem.zero_modes]
+        if problem.residual_modes:
+            wanted.append(f"residual RMS of modes {list(problem.residual_modes)} <= "
+                          f"{problem.max_residual:.3g}" + (f" within +-{100 * robust:g} %"
+                                                           if robust else ""))
+        raise ResvibError(f"no feasible design found from {starts} starts for v_max = "
+                          f"{limits.v_max:g}, a_max = {limits.a_max:g}"
+                          + (f", jerk = {limits.jerk:g}" if limits.jerk else "")
+                          + (f", t_dec = {t_dec:g} s" if t_dec is not None else "")
+                          + (": " + ", ".join(wanted) if wanted else ""))
+    first = float(travels[0])
+    profile = _profile(best, family, first)
+    return profile
+
+
+def _starts(limits: Limits, scale: float, t_dec: float | None, period: float,
+            count: int) -> list[list[float]]:
+    """Starting points: rigid, the rule, and moves stretched by whole half periods."""
+    rigid = _rigid_trapezoid(limits, scale)
+    jerk_time = 0.0 if limits.jerk is None else limits.a_max / limits.jerk
+    out = []
+    base = _rule_trapezoid(limits, scale, t_dec) if t_dec is not None else rigid
+    for n in range(count):
+        stretch = 0.5 * period * (n // 2)
+        ta = base[0] + stretch * (n % 2 == 0)
+        td = base[2] + stretch
+        tc = base[1] + (0.25 * period * (n % 3))
+        jt = min(max(jerk_time, 0.05 * ta), 0.45 * ta)
+        jd = min(max(jerk_time, 0.05 * td), 0.45 * td)
+        out.append([ta + 2 * jt, tc, td + 2 * jd if t_dec is None else td, jt, jd])
+    return out
