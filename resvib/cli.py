@@ -347,6 +347,254 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
+# ------------------------------------------------------------------ motion design
+def _numbers(text: str, option: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise ResvibError(f"{option} = {text!r}: must be numbers separated by commas") from None
+    if not values or not all(np.isfinite(values)):
+        raise ResvibError(f"{option} = {text!r}: must be finite numbers")
+    return values
+
+
+def _design_system(args):
+    """The system to move and the travel (SI) from --distance, --angle or --from/--to."""
+    import math
+
+    from .design import motion_setup
+    from .io import load_system
+
+    system = load_system(args.model)
+    given = [name for name in ("distance", "angle") if getattr(args, name) is not None]
+    if (args.start is None) != (args.stop is None):
+        raise ResvibError("--from and --to: give both (start and stop positions)")
+    if args.start is not None:
+        given.append("from/to")
+    if len(given) != 1:
+        raise ResvibError("give one of --distance D (m), --angle A (degrees) or --from and "
+                          f"--to (got {', '.join(given) or 'none'})")
+    posed = getattr(system, "posed", None)
+    if posed is not None:
+        if args.start is None:
+            raise ResvibError(f"MODEL = {args.model!r} moves several joints: give --from and "
+                              "--to, one angle per joint in degrees")
+        start, stop = _numbers(args.start, "--from"), _numbers(args.stop, "--to")
+        if len(start) != len(stop):
+            raise ResvibError(f"--from has {len(start)} angles, --to {len(stop)}: give one per "
+                              "joint")
+        system = posed([math.radians(v) for v in stop])
+        return system, [math.radians(b - a) for a, b in zip(start, stop, strict=True)]
+    rotational = motion_setup(system).rotational
+    if args.start is not None:
+        start, stop = _numbers(args.start, "--from"), _numbers(args.stop, "--to")
+        if len(start) != 1 or len(stop) != 1:
+            raise ResvibError("--from and --to: one position each for this model")
+        travel = stop[0] - start[0]
+        return system, math.radians(travel) if rotational else travel
+    if rotational:
+        if args.angle is None:
+            raise ResvibError(f"MODEL = {args.model!r} is a rotating link: give --angle DEG")
+        return system, math.radians(args.angle)
+    if args.distance is None:
+        raise ResvibError(f"MODEL = {args.model!r}: give --distance D (travel, m)")
+    return system, args.distance
+
+
+def _modes_option(text: str | None):
+    if text is None:
+        return None
+    values = _numbers(text, "--target-modes")
+    if not all(v == int(v) for v in values):
+        raise ResvibError(f"--target-modes = {text!r}: must be whole mode numbers, e.g. 1,2")
+    return [int(v) for v in values]
+
+
+def _cmd_design(args) -> int:
+    from .motion_design import design
+    from .optimal import Limits
+
+    system, travel = _design_system(args)
+    limits = Limits(args.vmax, args.amax, args.jerk)
+    methods = "all" if args.method == "all" else args.method.split(",")
+    result = design(system, travel, limits, methods=methods,
+                    target_modes=_modes_option(args.target_modes), robust=args.robust,
+                    tolerance=args.tolerance, max_residual=args.max_residual,
+                    max_time=args.max_time, t_res=args.residual, check=args.verify,
+                    model_name=args.model)
+    if args.csv:
+        from .io import write_csv
+
+        write_csv(args.csv, *result.table())
+    if args.plot:
+        from .plot import save
+
+        axes = result.plot()
+        save(axes[0].figure, args.plot)
+    if args.json:
+        data = result.to_dict()
+        if args.start is not None:
+            data |= {"from": _numbers(args.start, "--from"), "to": _numbers(args.stop, "--to")}
+        _print_json(data)
+        return 0
+    print(result)
+    return 0
+
+
+def _cmd_shaper(args) -> int:
+    from .shaping import shaper
+
+    result = shaper(args.name, args.frequency, args.damping, args.tolerance)
+    data = result.to_dict() | {"duration": result.duration,
+                               "insensitivity": result.insensitivity(args.tolerance)}
+    if args.json:
+        _print_json(data)
+        return 0
+    print(result)
+    print(f"insensitivity width at V = {args.tolerance:g}: {data['insensitivity']:.6g} of "
+          "the design frequency")
+    return 0
+
+
+def _cmd_robustness(args) -> int:
+    from .notation import parse_grid
+    from .robustness import robustness
+
+    system, travel = _design_system(args)
+    errors = parse_grid(args.errors, "--errors", "START:STOP:N, e.g. -0.3:0.3:61", minimum=2,
+                        increasing=True)
+    profile = args.profile
+    if args.shaper is not None:
+        from .design import motion_setup
+        from .robustness import ModalResidual
+        from .shaping import shaper
+
+        engine = ModalResidual(motion_setup(system), travel)
+        base, _ = engine.signal(profile)
+        mode = 1 if args.mode is None else args.mode
+        profile = shaper(args.shaper, engine.frequency_hz(mode), engine.damping_ratio(mode),
+                         args.tolerance).shape(base)
+    curve = robustness(system, travel, profile, errors, mode=args.mode, t_res=args.residual,
+                       tolerance=args.tolerance,
+                       label=args.profile + (f" * {args.shaper}" if args.shaper else ""))
+    if args.csv:
+        from .io import write_csv
+
+        write_csv(args.csv, ["error", "rms_displacement", "rms_acceleration"],
+                  [[float(e), float(d), float(a)] for e, d, a in zip(
+                      curve.errors, curve.rms_displacement, curve.rms_acceleration,
+                      strict=True)])
+    if args.plot:
+        from .plot import save
+
+        ax = curve.plot()
+        ax.legend(fontsize=8)
+        save(ax.figure, args.plot)
+    if args.json:
+        data = curve.to_dict() | {"model": args.model, "profile": args.profile,
+                                  "shaper": args.shaper, "t_res": args.residual}
+        _print_json(data)
+        return 0
+    print(curve)
+    return 0
+
+
+def _allow_negative_values(parser: argparse.ArgumentParser) -> None:
+    """Let option values such as ``-0.3:0.3:61`` or ``-30,20,40`` start with a minus."""
+    import re
+
+    parser._negative_number_matcher = re.compile(r"^-\.?\d")
+
+
+def _add_design_commands(sub) -> None:
+    """The ``design``, ``shaper`` and ``robustness`` commands (motion design)."""
+    from .motion_design import DESIGN_METHODS
+    from .shaping import SHAPERS
+
+    def travel_options(command) -> None:
+        command.add_argument("model", metavar="MODEL", help="model TOML file or built-in name "
+                             "(thesis-chain, thesis-steel-link, composite-0-90, "
+                             "composite-45-45, thesis-robot)")
+        command.add_argument("--distance", type=float, help="travel, m (chains)")
+        command.add_argument("--angle", type=float, help="joint rotation, degrees (links)")
+        command.add_argument("--from", dest="start", metavar="A[,B,...]",
+                             help="start position(s): degrees per joint for a robot (whose "
+                             "model is posed at --to), m or degrees otherwise")
+        command.add_argument("--to", dest="stop", metavar="A[,B,...]", help="stop position(s)")
+        command.add_argument("--residual", type=float, default=4.0,
+                             help="residual window t_res, s (4)")
+        command.add_argument("--tolerance", type=float, default=0.05,
+                             help="residual vibration V of the insensitivity band, a fraction "
+                             "of a step's (0.05)")
+
+    des = sub.add_parser("design", help="a move per method: limits, residual, robustness",
+                         description="Design a move under the drive's limits by every method "
+                         "(rigid, thesis rule, zero-residual, shapers, optimal) and judge "
+                         "each in closed form: residual RMS, worst within the frequency "
+                         "band, insensitivity, added time.")
+    travel_options(des)
+    des.add_argument("--vmax", type=float, required=True, help="speed limit, m/s or rad/s")
+    des.add_argument("--amax", type=float, required=True,
+                     help="acceleration limit, m/s^2 or rad/s^2")
+    des.add_argument("--jerk", type=float, default=None,
+                     help="jerk limit, m/s^3 or rad/s^3 (S-curves; default none: trapezoids)")
+    des.add_argument("--target-modes", default=None, metavar="1,2",
+                     help="modes the shapers and the zero design cancel (default 1) and "
+                     "whose residual the optimal design bounds (default all)")
+    des.add_argument("--robust", type=float, default=None, metavar="DELTA",
+                     help="frequency error the optimal design must tolerate, a fraction "
+                     "(default 0.1)")
+    des.add_argument("--method", default="all",
+                     help=f"{' | '.join(DESIGN_METHODS)} | all, or a comma list (all)")
+    des.add_argument("--max-residual", type=float, default=None, metavar="EPS",
+                     help="optimal: the shortest move with residual RMS <= EPS (output "
+                     "units) within +-DELTA; default: the quietest move as short as the rule")
+    des.add_argument("--max-time", type=float, default=None, metavar="T",
+                     help="optimal without --max-residual: longest t_m, s (the rule's)")
+    des.add_argument("--verify", action="store_true",
+                     help="re-simulate every move (sampled exact and Newmark)")
+    des.add_argument("--json", action="store_true", help="print JSON (SI units)")
+    des.add_argument("--csv", metavar="FILE", help="write the table as CSV")
+    des.add_argument("--plot", metavar="FILE",
+                     help="write the velocities and robustness curves as PNG")
+    des.set_defaults(run=_cmd_design)
+    _allow_negative_values(des)
+
+    shp = sub.add_parser("shaper", help="input-shaper impulses for a mode",
+                         description="Impulse times (s) and amplitudes of an input shaper "
+                         "for a mode of frequency F and damping ratio Z.")
+    shp.add_argument("name", metavar="NAME", choices=list(SHAPERS),
+                     help=" | ".join(SHAPERS))
+    shp.add_argument("--frequency", type=float, required=True,
+                     help="the mode's undamped natural frequency, Hz")
+    shp.add_argument("--damping", type=float, default=0.0, help="damping ratio (0)")
+    shp.add_argument("--tolerance", type=float, default=0.05,
+                     help="vibration tolerance V of the EI shapers and of the insensitivity "
+                     "width, a fraction (0.05)")
+    shp.add_argument("--json", action="store_true", help='print {"times", "amplitudes", ...}')
+    shp.set_defaults(run=_cmd_shaper)
+    _allow_negative_values(shp)
+
+    rob = sub.add_parser("robustness", help="residual RMS against frequency error",
+                         description="Residual RMS of a move against the error of the "
+                         "model's frequencies (every mode, or --mode J alone), in closed "
+                         "form.")
+    travel_options(rob)
+    rob.add_argument("--profile", required=True,
+                     help='thesis notation [t_acc,t_con,t_dec,t_m], e.g. "[*,0,2t1h,2]"')
+    rob.add_argument("--errors", default="-0.3:0.3:61", metavar="START:STOP:N",
+                     help="frequency errors, fractions (-0.3:0.3:61)")
+    rob.add_argument("--mode", type=int, default=None,
+                     help="only this mode's frequency is in error (default all modes)")
+    rob.add_argument("--shaper", choices=list(SHAPERS), default=None,
+                     help="shape the profile for mode 1 (or --mode)")
+    rob.add_argument("--json", action="store_true", help="print JSON")
+    rob.add_argument("--csv", metavar="FILE", help="write the curve as CSV")
+    rob.add_argument("--plot", metavar="FILE", help="write the curve as PNG")
+    rob.set_defaults(run=_cmd_robustness)
+    _allow_negative_values(rob)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``resvib`` command."""
     parser = _Parser(prog="resvib", description=__doc__.splitlines()[0])
@@ -516,6 +764,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--json", action="store_true", help="print JSON")
     rep.add_argument("--out", metavar="DIR", help="write Markdown, CSV and PNG files here")
     rep.set_defaults(run=_cmd_reproduce)
+    _add_design_commands(sub)
     return parser
 
 

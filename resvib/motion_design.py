@@ -42,7 +42,7 @@ from .design import motion_setup
 from .errors import ResvibError, check_positive
 from .metrics import residual_metrics
 from .motion import SCurveProfile, TrapezoidalProfile
-from .optimal import Limits, _ROBUST_POINTS, residual_energy, shortest_move
+from .optimal import Limits, quietest_move, shortest_move
 from .robustness import ModalResidual
 from .shaping import ShapedProfile, shaper
 from .signals import PiecewisePolynomial
@@ -86,6 +86,10 @@ class DesignRow:
         How the row was designed.
     verification : dict or None
         See :func:`verify` (RMS in output units, relative differences dimensionless).
+    scale : float
+        Largest |travel| of the driven inputs over the first input's, dimensionless: the
+        reported speed, acceleration and jerk are those of that input (the one the limits
+        bind).
     """
 
     method: str
@@ -99,6 +103,7 @@ class DesignRow:
     added_time: float
     note: str = ""
     verification: dict | None = None
+    scale: float = 1.0
 
     @property
     def shaper(self):
@@ -113,7 +118,7 @@ class DesignRow:
         dict
             ``method``, the base times ``t_acc``, ``t_con``, ``t_dec`` and jerk times
             (s), ``t_move`` (s, shaped), ``v_max`` (m/s or rad/s), ``a_max`` (per s^2),
-            ``jerk`` (per s^3, None for a trapezoid), ``impulse_times`` (s) and
+            ``jerk`` (per s^3, None for a trapezoid) of the input the limits bind, ``impulse_times`` (s) and
             ``impulse_amplitudes`` (dimensionless) where shaped, the residual numbers
             (output units; ``residual_vibration`` and ``insensitivity`` dimensionless,
             None where open) and ``added_time`` (s).
@@ -124,10 +129,11 @@ class DesignRow:
                "t_dec": base.t_dec,
                "t_jerk_acc": getattr(base, "t_jerk_acc", 0.0),
                "t_jerk_dec": getattr(base, "t_jerk_dec", 0.0),
-               "t_move": float(self.profile.t_move), "v_max": abs(float(self.profile.v_max)),
-               "a_max": max(abs(float(self.profile.max_acceleration)),
-                            abs(float(self.profile.max_deceleration))),
-               "jerk": None if jerk is None or not math.isfinite(jerk) else jerk,
+               "t_move": float(self.profile.t_move),
+               "v_max": self.scale * abs(float(self.profile.v_max)),
+               "a_max": self.scale * max(abs(float(self.profile.max_acceleration)),
+                                         abs(float(self.profile.max_deceleration))),
+               "jerk": None if jerk is None or not math.isfinite(jerk) else self.scale * jerk,
                "impulse_times": None if shaped is None else shaped.times.tolist(),
                "impulse_amplitudes": None if shaped is None else shaped.amplitudes.tolist(),
                "rms_displacement": self.rms_displacement,
@@ -299,7 +305,7 @@ def _check_methods(methods) -> tuple[str, ...]:
     return tuple(dict.fromkeys(out))
 
 
-def ruckig_profile(travel: float, limits: Limits) -> SCurveProfile:
+def ruckig_profile(travel: float, limits: Limits) -> SCurveProfile | TrapezoidalProfile:
     """Ruckig's time-optimal rest-to-rest move as a profile (needs ``ruckig``).
 
     Ruckig plans a seven-phase jerk-limited move (a trapezoid when the jerk is
@@ -315,7 +321,8 @@ def ruckig_profile(travel: float, limits: Limits) -> SCurveProfile:
 
     Returns
     -------
-    SCurveProfile
+    SCurveProfile or TrapezoidalProfile
+        The latter without a jerk limit.
 
     Raises
     ------
@@ -339,8 +346,13 @@ def ruckig_profile(travel: float, limits: Limits) -> SCurveProfile:
     trajectory = Trajectory(1)
     if Ruckig(1).calculate(data, trajectory) not in (Result.Working, Result.Finished):
         raise ResvibError("ruckig found no trajectory for these limits")
-    t = list(trajectory.profiles[0][0].t)
-    profile = SCurveProfile(travel, t[0] + t[1] + t[2], t[3], t[4] + t[5] + t[6], t[0], t[4])
+    phases = trajectory.profiles[0][0]
+    t = list(phases.t)
+    if not any(phases.j):  # unlimited jerk: Ruckig's second-order profile, three phases
+        profile = TrapezoidalProfile(travel, t[0], t[1], t[2])
+    else:
+        profile = SCurveProfile(travel, t[0] + t[1] + t[2], t[3], t[4] + t[5] + t[6], t[0],
+                                t[4])
     times = np.linspace(0.0, trajectory.duration, 200)
     theirs = np.array([trajectory.at_time(v)[0][0] for v in times])
     if np.max(np.abs(theirs - profile.position(times))) > 1e-9 * abs(travel):
@@ -495,7 +507,8 @@ def design(system, travel, limits: Limits, *, methods="all",
                              f"{list(cancel)}")
     if "optimal" in chosen:
         delta = band if robust is None else robust
-        residual_modes = targets or engine.check_modes(None)
+        residual_modes = targets or _relevant_modes(
+            engine, [designs[k][0] for k in ("rule", "rigid")], np.linspace(-delta, delta, 9))
         if max_residual is not None:
             profile = shortest_move(engine, limits, residual_modes=residual_modes,
                                     max_residual=check_positive("max_residual", max_residual),
@@ -504,14 +517,15 @@ def design(system, travel, limits: Limits, *, methods="all",
                     f"+-{100 * delta:g} %")
         else:
             budget = rule.t_move if max_time is None else check_positive("max_time", max_time)
-            profile = _quietest(engine, limits, residual_modes, delta, budget,
-                                [designs[k][0] for k in ("rule", "rigid")],
-                                np.linspace(-delta, delta, _BAND_POINTS))
+            profile = quietest_move(engine, limits, residual_modes, delta, budget,
+                                    [designs[k][0] for k in ("rule", "rigid")],
+                                    np.linspace(-delta, delta, _BAND_POINTS))
             note = (f"smallest worst residual within +-{100 * delta:g} % with t_m <= "
                     f"{budget:.6g} s" + (" (the rule's)" if max_time is None else ""))
         designs["optimal"] = (profile, profile, note)
     errors = np.linspace(-band, band, _BAND_POINTS)
     curves = {"errors": errors}
+    ratio = float(np.max(np.abs(list(engine.weights.values())))) / abs(first)
     rows = []
     for name in chosen:
         profile, base, note = designs[name]
@@ -524,7 +538,7 @@ def design(system, travel, limits: Limits, *, methods="all",
             float(nominal["rms_acceleration"][0]), float(values["rms_displacement"].max()),
             float(nominal["residual_vibration"][0, 0]), engine.band(signal, tolerance, 1),
             float(profile.t_move - rigid.t_move), note,
-            verify(setup, travel, profile, t_res) if check else None))
+            verify(setup, travel, profile, t_res) if check else None, ratio))
     travels = list(engine.weights.values())
     inputs = {"model": model_name or setup.model.name, "output": setup.output,
               "inputs": list(engine.weights), "rotational": setup.rotational,
@@ -546,111 +560,18 @@ def design(system, travel, limits: Limits, *, methods="all",
     return DesignResult(rows, inputs, band, curves)
 
 
-def _quietest(engine: ModalResidual, limits: Limits, modes: Sequence[int], delta: float,
-              budget: float, seeds: list, grid: np.ndarray
-              ) -> TrapezoidalProfile | SCurveProfile:
-    """The move of the smallest worst residual within +-delta with t_m <= budget.
+def _relevant_modes(engine: ModalResidual, seeds: list, errors: np.ndarray) -> tuple[int, ...]:
+    """The modes whose residual RMS reaches 1e-3 of the total for a seed on the errors.
 
-    The epigraph form: minimise r subject to E(s) / E_ref <= r at s = 1 and at
-    1 + f delta (f = +-1/4 ... +-1), the limits and t_m <= budget; CasADi/IPOPT from
-    the seeds (the rule, the rigid move) and shortened copies. Candidates are ranked by
-    the worst residual on the 41 frequency errors of the table (``grid``), where the seeds
-    compete too, so the result is never worse there than the best of them.
+    The others change the optimal design's residual by less than about 1e-6 relative
+    and only make its NLP larger.
     """
-    import casadi as ca
-
-    family = "scurve"  # jerk ramps are free smoothing even without a jerk limit
-    size = 5
-    factors = [1.0] + [1.0 + f * delta for f in _ROBUST_POINTS]
-
-    tiny = 1e-4 / engine.frequency_hz(1)
-
-    def params(p):
-        return [p.t_acc, p.t_con, p.t_dec, max(getattr(p, "t_jerk_acc", 0.0), tiny),
-                max(getattr(p, "t_jerk_dec", 0.0), tiny)]
-
-    def worst(x):
-        return max(residual_energy(engine, x, family, modes, f) for f in factors)
-
-    reference = max(worst(params(s)) for s in seeds) or 1.0
-    first = next(iter(engine.weights.values()))
-
-    def ranked(x) -> float:
-        _, signal = engine.signal(_build(x, family, first))
-        return float(np.max(engine.curve(signal, grid, modes=modes)["rms_displacement"]))
-
-    x = ca.SX.sym("x", size + 1)
-    times = [x[i] for i in range(size)]
-    ta, tc, td = times[0], times[1], times[2]
-    length = 0.5 * ta + tc + 0.5 * td
-    scale = float(np.max(np.abs(list(engine.weights.values()))))
-    g, lbg, ubg = [], [], []
-    g.append(limits.v_max * length / scale)
-    lbg.append(1.0)
-    ubg.append(ca.inf)
-    phases = ((ta, None), (td, None)) if family == "trapezoid" else ((ta, times[3]),
-                                                                     (td, times[4]))
-    for phase, jerk_time in phases:
-        if jerk_time is None:
-            g.append(limits.a_max * phase * length / scale)
-            lbg.append(1.0)
-            ubg.append(ca.inf)
-        else:
-            g += [limits.a_max * (phase - jerk_time) * length / scale, phase - 2 * jerk_time]
-            lbg += [1.0, 0.0]
-            ubg += [ca.inf, ca.inf]
-            if limits.jerk is not None:
-                g.append(limits.jerk * jerk_time * (phase - jerk_time) * length / scale)
-                lbg.append(1.0)
-                ubg.append(ca.inf)
-    g.append(ta + tc + td)
-    lbg.append(0.0)
-    ubg.append(budget)
-    for f in factors:
-        g.append(residual_energy(engine, times, family, modes, f, ca) / reference - x[size])
-        lbg.append(-ca.inf)
-        ubg.append(0.0)
-    lbx = [tiny, 0.0, tiny] + [tiny] * (size - 3) + [0.0]
-    options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-               "ipopt.max_iter": 400, "ipopt.tol": 1e-12, "ipopt.bound_push": 1e-9,
-               "ipopt.bound_frac": 1e-9, "ipopt.mu_init": 1e-6}
-    solver = ca.nlpsol("quietest_move", "ipopt", {"x": x, "f": x[size], "g": ca.vertcat(*g)},
-                       options)
-    check = ca.Function("check", [x], [ca.vertcat(*g)])
-    candidates = [params(s) for s in seeds]
-    for s in list(candidates):
-        for fraction in (0.1, 0.25, 0.45):  # the same phases with jerk ramps
-            candidates.append(s[:3] + [fraction * s[0], fraction * s[2]])
-    best, best_value = None, math.inf
-    for start in candidates:
-        start = [max(v, lo) for v, lo in zip(start, lbx, strict=False)]
-        result = solver(x0=start + [worst(start) / reference], lbx=lbx, ubx=[ca.inf] * (size + 1),
-                        lbg=lbg, ubg=ubg)
-        xs = np.maximum(np.array(result["x"]).ravel(), lbx)
-        values = np.array(check(xs)).ravel()
-        lo, hi = np.array(lbg), np.array(ubg)
-        violation = np.max(np.concatenate([np.maximum(lo[:-len(factors)] - values[:-len(factors)],
-                                                      0.0),
-                                           np.maximum(values[:-len(factors)]
-                                                      - hi[:-len(factors)], 0.0)
-                                           / np.maximum(1.0, np.abs(hi[:-len(factors)]))]))
-        if violation <= 1e-7:
-            value = ranked(list(xs[:size]))
-            if value < best_value:
-                best, best_value = list(xs[:size]), value
-    for s in seeds:  # a seed within the budget competes as it is
-        if s.t_move <= budget * (1 + 1e-12) and ranked(params(s)) < best_value:
-            best, best_value = params(s), ranked(params(s))
-    if best is not None and best[3] <= tiny * (1 + 1e-9) and best[4] <= tiny * (1 + 1e-9):
-        best = best[:3]  # no jerk ramps: the trapezoid
-    if best is None:
-        raise ResvibError(f"no feasible design found with t_m <= {budget:.6g} s under "
-                          f"v_max = {limits.v_max:g}, a_max = {limits.a_max:g}")
-    return _build(best, "trapezoid" if len(best) == 3 else family, first)
-
-
-def _build(x, family: str, distance: float) -> TrapezoidalProfile | SCurveProfile:
-    if family == "trapezoid" or len(x) == 3:
-        return TrapezoidalProfile(distance, x[0], max(x[1], 0.0), x[2])
-    return SCurveProfile(distance, x[0], max(x[1], 0.0), x[2], min(x[3], 0.5 * x[0]),
-                         min(x[4], 0.5 * x[2]))
+    keep = set()
+    for seed in seeds:
+        _, signal = engine.signal(seed)
+        total = np.max(engine.curve(signal, errors)["rms_displacement"])
+        for mode in range(1, engine.n_modes + 1):
+            part = np.max(engine.curve(signal, errors, modes=[mode])["rms_displacement"])
+            if part >= 1e-3 * total:
+                keep.add(mode)
+    return tuple(sorted(keep)) or (1,)

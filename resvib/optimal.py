@@ -44,8 +44,9 @@ from .motion import SCurveProfile, TrapezoidalProfile
 from .robustness import ModalResidual
 from .solvers.modal import phi
 
-__all__ = ["Limits", "ResidualMap", "rule_residual_ratio", "residual_map", "shortest_move",
-           "spectrum", "trapezoid_spectrum", "zero_residual_trapezoid"]
+__all__ = ["Limits", "ResidualMap", "quietest_move", "residual_energy", "residual_map",
+           "rule_residual_ratio", "shortest_move", "spectrum", "trapezoid_spectrum",
+           "zero_residual_trapezoid"]
 
 _FEASIBLE = 1e-6  # largest relative constraint violation of an accepted design
 _ZERO = 1e-10  # |J| / d of an accepted zero-residual design
@@ -469,11 +470,58 @@ class _Problem:
     robust: float | None = None
 
 
-def _profile(x, family: str, distance: float):
-    if family == "trapezoid":
+def _profile(x, family: str, distance: float) -> TrapezoidalProfile | SCurveProfile:
+    """The profile of times x (3 for a trapezoid, 5 for an S-curve) and a travel."""
+    if family == "trapezoid" or len(x) == 3:
         return TrapezoidalProfile(distance, x[0], max(x[1], 0.0), x[2])
     return SCurveProfile(distance, x[0], max(x[1], 0.0), x[2], min(x[3], 0.5 * x[0]),
                          min(x[4], 0.5 * x[2]))
+
+
+def _limit_rows(times, limits: Limits, scale: float):
+    """Constraints g >= lbg of the limits on profile times (trapezoid: 3, S-curve: 5).
+
+    v_max (0.5 t_acc + t_con + 0.5 t_dec) >= |d|, a_max (t_phase - t_jerk) (...) >= |d|,
+    j_max t_jerk (t_phase - t_jerk) (...) >= |d| with a jerk limit, t_phase >= 2 t_jerk;
+    each scaled to be 1 at the limit.
+    """
+    import casadi as ca
+
+    ta, tc, td = times[0], times[1], times[2]
+    length = 0.5 * ta + tc + 0.5 * td
+    g, lbg = [limits.v_max * length / scale], [1.0]
+    jerks = (0.0, 0.0) if len(times) == 3 else (times[3], times[4])
+    for phase, jerk_time in zip((ta, td), jerks, strict=True):
+        g.append(limits.a_max * (phase - jerk_time) * length / scale)
+        lbg.append(1.0)
+        if len(times) > 3:
+            g.append(phase - 2 * jerk_time)
+            lbg.append(0.0)
+            if limits.jerk is not None:
+                g.append(limits.jerk * jerk_time * (phase - jerk_time) * length / scale)
+                lbg.append(1.0)
+    return g, lbg, [ca.inf] * len(g)
+
+
+def _within(x, limits: Limits, scale: float) -> list[float]:
+    """x with its times stretched by the smallest factor >= 1 that puts the peak speed,
+    acceleration and jerk within the limits (an NLP's last 1e-10 of excess)."""
+    x = [float(v) for v in x]
+    speed = scale / (0.5 * x[0] + x[1] + 0.5 * x[2])
+    jerks = (0.0, 0.0) if len(x) == 3 else (x[3], x[4])
+    factor = max(1.0, speed / limits.v_max)
+    for phase, jerk_time in zip((x[0], x[2]), jerks, strict=True):
+        peak = speed / (phase - jerk_time)
+        factor = max(factor, math.sqrt(peak / limits.a_max))
+        if limits.jerk is not None and jerk_time > 0:
+            factor = max(factor, (peak / jerk_time / limits.jerk) ** (1 / 3))
+    return [v * factor for v in x]
+
+
+def _violation(values, lbg, ubg) -> float:
+    lo, hi = np.array(lbg, dtype=float), np.array(ubg, dtype=float)
+    return float(np.max(np.concatenate([np.maximum(lo - values, 0.0) / np.maximum(1.0, np.abs(
+        lo)), np.maximum(values - hi, 0.0) / np.maximum(1.0, np.abs(hi))]), initial=0.0))
 
 
 def _rigid_trapezoid(limits: Limits, scale: float) -> list[float]:
@@ -563,69 +611,31 @@ def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None 
     if robust is not None and not 0 < robust < 1:
         raise ResvibError(f"robust = {robust!r}: must be in (0, 1) (a fraction, 0.1 = 10 %)")
     size = 3 if family == "trapezoid" else 5
-    x = ca.SX.sym("x", size)
-    ta, tc, td = x[0], x[1], x[2]
-    length = 0.5 * ta + tc + 0.5 * td
-    g, lbg, ubg = [], [], []
-
-    def at_least_one(expression):
-        g.append(expression)
-        lbg.append(1.0)
-        ubg.append(ca.inf)
-
-    at_least_one(limits.v_max * length / scale)
-    if family == "trapezoid":
-        at_least_one(limits.a_max * ta * length / scale)
-        at_least_one(limits.a_max * td * length / scale)
-    else:
-        for phase, jerk_time in ((ta, x[3]), (td, x[4])):
-            at_least_one(limits.a_max * (phase - jerk_time) * length / scale)
-            at_least_one(limits.jerk * jerk_time * (phase - jerk_time) * length / scale)
-            g.append(phase - 2 * jerk_time)
-            lbg.append(0.0)
-            ubg.append(ca.inf)
-    for mode in problem.zero_modes:
-        lam = engine.eigenvalues[engine.first_index(mode)]
-        re, im = spectrum([lam], [x[i] for i in range(size)], family, ca)
-        g += [re, im]
-        lbg += [0.0, 0.0]
-        ubg += [0.0, 0.0]
-    factors = [1.0]
-    if robust:
-        factors += [1.0 + f * robust for f in _ROBUST_POINTS]
-    if problem.residual_modes:
-        bound = problem.max_residual**2 * engine.t_res
-        for factor in factors:
-            g.append(residual_energy(engine, [x[i] for i in range(size)], family,
-                                     problem.residual_modes, factor, ca) / bound)
-            lbg.append(-ca.inf)
-            ubg.append(1.0)
+    first = float(travels[0])
+    if family == "trapezoid" and not (problem.zero_modes or problem.residual_modes):
+        x = _rigid_trapezoid(limits, scale) if t_dec is None else _rule_trapezoid(
+            limits, scale, check_positive("t_dec", t_dec))
+        return _profile(x, family, first)  # closed forms
     first_period = 1.0 / engine.frequency_hz(1)
     tiny = 1e-4 * first_period
     lbx = [tiny, 0.0, tiny] + [tiny, tiny][: size - 3]
     ubx = [ca.inf] * size
     if t_dec is not None:
         lbx[2] = ubx[2] = check_positive("t_dec", t_dec)
-    nlp = {"x": x, "f": ta + tc + td, "g": ca.vertcat(*g)}
-    options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-               "ipopt.max_iter": 300, "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10}
-    solver = ca.nlpsol("shortest_move", "ipopt", nlp, options)
-    check = ca.Function("check", [x], [ca.vertcat(*g)])
-    best = None
-    for start in _starts(limits, scale, t_dec, first_period, starts):
-        start = start[:size]
-        start[0] = max(start[0], lbx[0])
-        start[2] = lbx[2] if t_dec is not None else max(start[2], lbx[2])
-        result = solver(x0=start, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        xs = np.minimum(np.maximum(np.array(result["x"]).ravel(), lbx), ubx)
-        values = np.array(check(xs)).ravel()
-        violation = np.max(np.concatenate([np.maximum(np.array(lbg) - values, 0.0)
-                                           / np.maximum(1.0, np.abs(lbg)),
-                                           np.maximum(values - np.array(ubg), 0.0)
-                                           / np.maximum(1.0, np.abs(ubg))]))
-        if violation <= _FEASIBLE and (
-                best is None or xs[:3].sum() < best[:3].sum()):
-            best = xs
+    factors = [1.0]
+    if robust:
+        factors += [1.0 + f * robust for f in _ROBUST_POINTS]
+    grid = np.linspace(-robust, robust, 41) if robust else np.zeros(1)
+    for _ in range(4):  # cutting planes: the worst error of the grid joins the points
+        best = _solve_shortest(engine, limits, problem, family, size, factors, lbx, ubx,
+                               _starts(limits, scale, t_dec, first_period, starts))
+        if best is None or not problem.residual_modes:
+            break
+        _, signal = engine.signal(_profile(best, family, first))
+        rms = engine.curve(signal, grid, modes=problem.residual_modes)["rms_displacement"]
+        if rms.max() <= problem.max_residual * (1 + 1e-6):
+            break
+        factors.append(1.0 + float(grid[np.argmax(rms)]))
     if best is None:
         wanted = [f"mode {j} residual zero" for j in problem.zero_modes]
         if problem.residual_modes:
@@ -637,9 +647,46 @@ def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None 
                           + (f", jerk = {limits.jerk:g}" if limits.jerk else "")
                           + (f", t_dec = {t_dec:g} s" if t_dec is not None else "")
                           + (": " + ", ".join(wanted) if wanted else ""))
-    first = float(travels[0])
-    profile = _profile(best, family, first)
-    return profile
+    return _profile(_within(best, limits, scale), family, first)
+
+
+def _solve_shortest(engine, limits, problem, family, size, factors, lbx, ubx, starts):
+    """The shortest feasible x over the starts, or None (see :func:`shortest_move`)."""
+    import casadi as ca
+
+    x = ca.SX.sym("x", size)
+    times = [x[i] for i in range(size)]
+    g, lbg, ubg = _limit_rows(times, limits, problem.scale)
+    for mode in problem.zero_modes:
+        lam = engine.eigenvalues[engine.first_index(mode)]
+        re, im = spectrum([lam], times, family, ca)
+        g += [re, im]
+        lbg += [0.0, 0.0]
+        ubg += [0.0, 0.0]
+    if problem.residual_modes:
+        bound = problem.max_residual**2 * engine.t_res
+        for factor in factors:
+            g.append(residual_energy(engine, times, family, problem.residual_modes, factor,
+                                     ca) / bound)
+            lbg.append(-ca.inf)
+            ubg.append(1.0)
+    options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+               "ipopt.max_iter": 300, "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10}
+    solver = ca.nlpsol("shortest_move", "ipopt",
+                       {"x": x, "f": times[0] + times[1] + times[2], "g": ca.vertcat(*g)},
+                       options)
+    check = ca.Function("check", [x], [ca.vertcat(*g)])
+    best = None
+    for start in starts:
+        start = start[:size]
+        start[0] = max(start[0], lbx[0])
+        start[2] = lbx[2] if lbx[2] == ubx[2] else max(start[2], lbx[2])
+        result = solver(x0=start, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        xs = np.minimum(np.maximum(np.array(result["x"]).ravel(), lbx), ubx)
+        if _violation(np.array(check(xs)).ravel(), lbg, ubg) <= _FEASIBLE and (
+                best is None or xs[:3].sum() < best[:3].sum()):
+            best = xs
+    return best
 
 
 def _starts(limits: Limits, scale: float, t_dec: float | None, period: float,
@@ -658,3 +705,119 @@ def _starts(limits: Limits, scale: float, t_dec: float | None, period: float,
         jd = min(max(jerk_time, 0.05 * td), 0.45 * td)
         out.append([ta + 2 * jt, tc, td + 2 * jd if t_dec is None else td, jt, jd])
     return out
+
+
+def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], robust: float,
+                  max_time: float, seeds: Sequence, errors: np.ndarray
+                  ) -> TrapezoidalProfile | SCurveProfile:
+    """The move of the smallest worst residual within +-robust with t_m <= max_time.
+
+    The epigraph form: minimise r subject to E(s) / E_ref <= r at s = 1 and at
+    1 + f delta (f = +-1/4, +-1/2, +-3/4, +-1), the limits (as :func:`shortest_move`) and
+    t_m <= max_time, over trapezoids and over S-curves (jerk ramps are free smoothing even
+    without a jerk limit), with CasADi ``nlpsol``/IPOPT from the seeds and the seeds given
+    jerk ramps. Candidates, the seeds among them, are ranked by the worst residual RMS on
+    ``errors`` (every mode scaled), so the result is never worse there than the best seed
+    that fits the time.
+
+    Parameters
+    ----------
+    engine : ModalResidual
+        The setup, travel and window.
+    limits : Limits
+        v_max (m/s or rad/s), a_max (per s^2) and the jerk limit (per s^3).
+    modes : sequence of int
+        1-based modes whose residual counts.
+    robust : float
+        delta in (0, 1), dimensionless.
+    max_time : float
+        Longest t_m, s.
+    seeds : sequence of TrapezoidalProfile or SCurveProfile
+        Starting designs (e.g. the thesis rule and the rigid move), travel of the first
+        input (m or rad).
+    errors : ndarray
+        Frequency errors of the ranking, dimensionless.
+
+    Returns
+    -------
+    TrapezoidalProfile or SCurveProfile
+        Of the first input's travel (m or rad).
+
+    Raises
+    ------
+    ResvibError
+        If no candidate meets the limits within ``max_time``.
+    """
+    import casadi as ca
+
+    max_time = check_positive("max_time", max_time)
+    if not 0 < robust < 1:
+        raise ResvibError(f"robust = {robust!r}: must be in (0, 1) (a fraction, 0.1 = 10 %)")
+    modes = engine.check_modes(modes)
+    factors = [1.0] + [1.0 + f * robust for f in _ROBUST_POINTS]
+    tiny = 1e-4 / engine.frequency_hz(1)
+    first = next(iter(engine.weights.values()))
+    scale = float(np.max(np.abs(list(engine.weights.values()))))
+
+    def params(p, size):
+        out = [p.t_acc, p.t_con, p.t_dec]
+        return out if size == 3 else out + [max(getattr(p, "t_jerk_acc", 0.0), tiny),
+                                             max(getattr(p, "t_jerk_dec", 0.0), tiny)]
+
+    def family(size):
+        return "trapezoid" if size == 3 else "scurve"
+
+    def worst(x):
+        return max(residual_energy(engine, x, family(len(x)), modes, f) for f in factors)
+
+    def ranked(x) -> float:
+        _, signal = engine.signal(_profile(x, family(len(x)), first))
+        return float(np.max(engine.curve(signal, errors, modes=modes)["rms_displacement"]))
+
+    reference = max(worst(params(s, 3)) for s in seeds) or 1.0
+    options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+               "ipopt.max_iter": 400, "ipopt.tol": 1e-12, "ipopt.bound_push": 1e-9,
+               "ipopt.bound_frac": 1e-9, "ipopt.mu_init": 1e-6}
+    best, best_value = None, math.inf
+    allowed = [s for s in seeds if s.t_move <= max_time * (1 + 1e-12)]
+    for size in ((3, 5) if limits.jerk is None else (5,)):
+        x = ca.SX.sym("x", size + 1)
+        times = [x[i] for i in range(size)]
+        g, lbg, ubg = _limit_rows(times, limits, scale)
+        g.append(times[0] + times[1] + times[2])
+        lbg.append(0.0)
+        ubg.append(max_time)
+        count = len(g)
+        for f in factors:
+            g.append(residual_energy(engine, times, family(size), modes, f, ca) / reference
+                     - x[size])
+            lbg.append(-ca.inf)
+            ubg.append(0.0)
+        solver = ca.nlpsol("quietest_move", "ipopt",
+                           {"x": x, "f": x[size], "g": ca.vertcat(*g)}, options)
+        check = ca.Function("check", [x], [ca.vertcat(*g[:count])])
+        lbx = [tiny, 0.0, tiny] + [tiny] * (size - 3) + [0.0]
+        starts = [params(s, size) for s in seeds]
+        if size == 5:
+            starts += [params(s, 3) + [f * s.t_acc, f * s.t_dec] for s in seeds
+                       for f in (0.1, 0.25, 0.45)]
+        elif limits.jerk is None:
+            for s in allowed:  # a seed within the time competes as it is
+                value = ranked(params(s, 3))
+                if value < best_value:
+                    best, best_value = params(s, 3), value
+        for start in starts:
+            start = [max(v, lo) for v, lo in zip(start, lbx, strict=False)]
+            result = solver(x0=start + [worst(start) / reference], lbx=lbx,
+                            ubx=[ca.inf] * (size + 1), lbg=lbg, ubg=ubg)
+            xs = np.maximum(np.array(result["x"]).ravel(), lbx)[:size]
+            if _violation(np.array(check(np.append(xs, 0.0))).ravel(), lbg[:count],
+                          ubg[:count]) <= _FEASIBLE:
+                value = ranked(list(xs))
+                if value < best_value:
+                    best, best_value = list(xs), value
+    if best is None:
+        raise ResvibError(f"no feasible design found with t_m <= {max_time:.6g} s under "
+                          f"v_max = {limits.v_max:g}, a_max = {limits.a_max:g}"
+                          + (f", jerk = {limits.jerk:g}" if limits.jerk else ""))
+    return _profile(_within(best, limits, scale), family(len(best)), first)

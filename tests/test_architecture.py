@@ -23,7 +23,8 @@ LAYERS = (
     ("resvib.notation", "resvib.solvers", "resvib.shaping"),
     ("resvib.metrics",),
     ("resvib.systems",),
-    ("resvib.calibrate", "resvib.design"),
+    ("resvib.calibrate", "resvib.design", "resvib.robustness", "resvib.optimal",
+     "resvib.motion_design"),
     ("resvib.control",),
     ("resvib.io",),
     ("resvib.thesis", "resvib.cli", "resvib"),
@@ -148,7 +149,8 @@ RESULTS = (
     "resvib.control.impulse.ImpulseResponse", "resvib.control.placement.PlacementSweep",
     "resvib.control.placement.PlacementOptimum", "resvib.control.after_move.ControlledMove",
     "resvib.control.after_move.ThesisSchemeResult", "resvib.thesis.reproduce.Reproduction",
-    "resvib.shaping.Shaper",
+    "resvib.shaping.Shaper", "resvib.robustness.RobustnessCurve",
+    "resvib.optimal.ResidualMap", "resvib.motion_design.DesignResult",
 )
 
 
