@@ -3,6 +3,9 @@
 Every command takes ``--help``. Bad input prints one line ``resvib: error: ...``
 on stderr and exits with status 2, without a traceback and without writing
 partial output.
+
+This module is long because every command's options and help sit beside the few lines
+that call the library and print.
 """
 
 from __future__ import annotations

@@ -118,8 +118,8 @@ class DesignRow:
         dict
             ``method``, the base times ``t_acc``, ``t_con``, ``t_dec`` and jerk times
             (s), ``t_move`` (s, shaped), ``v_max`` (m/s or rad/s), ``a_max`` (per s^2),
-            ``jerk`` (per s^3, None for a trapezoid) of the input the limits bind, ``impulse_times`` (s) and
-            ``impulse_amplitudes`` (dimensionless) where shaped, the residual numbers
+            ``jerk`` (per s^3, None for a trapezoid) of the input the limits bind,
+            ``impulse_times`` (s) and ``impulse_amplitudes`` (dimensionless) where shaped, the residual numbers
             (output units; ``residual_vibration`` and ``insensitivity`` dimensionless,
             None where open) and ``added_time`` (s).
         """
@@ -163,7 +163,7 @@ class DesignResult:
         The echoed inputs (model, travel, limits, target modes, robust, tolerance, ...;
         SI units, angles also in degrees).
     band : float
-        The frequency error (fraction, dimensionless) of ``rms_worst``.
+        The frequency error of ``rms_worst``, a fraction (dimensionless).
     curves : dict of str to ndarray
         ``errors`` (dimensionless) and each method's residual RMS displacement
         against them (output units), for plots and CSV.
@@ -431,7 +431,7 @@ def design(system, travel, limits: Limits, *, methods="all",
         delta: the optimal design bounds the residual within +-delta frequency error
         (dimensionless); default ``band``.
     band : float
-        Frequency error (fraction, dimensionless) within which ``rms_worst`` is taken.
+        Frequency error within which ``rms_worst`` is taken, a fraction (dimensionless).
     tolerance : float
         V in (0, 1) of the insensitivity band of mode 1, dimensionless.
     max_residual : float, optional

@@ -29,6 +29,8 @@ of :func:`~resvib.solvers.modal.window_energy` with the scaled eigenvalues. No t
 stepping anywhere: a 61-point curve of a 4-mode model costs about a millisecond.
 
 This room of the design layer imports the motion, the solvers and :mod:`resvib.design`.
+This module is long because the curve and the engine behind it document every quantity
+with its unit and the result prints, plots and serialises itself.
 """
 
 from __future__ import annotations
@@ -485,6 +487,8 @@ class RobustnessCurve:
         The mode of :attr:`band`.
     output : str
         The judged output.
+    frequencies_hz : tuple of float
+        Undamped natural frequencies of the modes, Hz.
     """
 
     label: str
