@@ -119,9 +119,9 @@ class DesignRow:
             ``method``, the base times ``t_acc``, ``t_con``, ``t_dec`` and jerk times
             (s), ``t_move`` (s, shaped), ``v_max`` (m/s or rad/s), ``a_max`` (per s^2),
             ``jerk`` (per s^3, None for a trapezoid) of the input the limits bind,
-            ``impulse_times`` (s) and ``impulse_amplitudes`` (dimensionless) where shaped, the residual numbers
-            (output units; ``residual_vibration`` and ``insensitivity`` dimensionless,
-            None where open) and ``added_time`` (s).
+            ``impulse_times`` (s) and ``impulse_amplitudes`` (dimensionless) where shaped,
+            the residual numbers (output units; ``residual_vibration`` and
+            ``insensitivity`` dimensionless, None where open) and ``added_time`` (s).
         """
         base, shaped = self.base, self.shaper
         jerk = base.jerk if isinstance(base, SCurveProfile) else None
