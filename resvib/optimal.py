@@ -14,7 +14,7 @@ smooth in the times, so it is written once for NumPy and for CasADi symbols alik
 modes 1..m over the window, at a frequency factor s, is then a fixed quadratic form in
 ``[Re J, Im J]`` at the scaled eigenvalues s lambda_k.
 
-- :func:`zero_residual_trapezoid`: t_m fixed, t_acc and t_dec solved so that mode j's
+- :func:`zero_residual_move`: t_m fixed, t_acc and t_dec solved so that mode j's
   residual is exactly zero, with damping (the whole-period rule t_dec = 2k t_jh cancels
   only the deceleration phase, and only undamped; :func:`rule_residual_ratio` shows what
   it leaves against zeta and f t_m);
@@ -46,9 +46,10 @@ from .solvers.modal import phi
 
 __all__ = ["Limits", "ResidualMap", "quietest_move", "residual_energy", "residual_map",
            "rule_residual_ratio", "shortest_move", "spectrum", "trapezoid_spectrum",
-           "zero_residual_trapezoid"]
+           "zero_residual_move"]
 
 _FEASIBLE = 1e-6  # largest relative constraint violation of an accepted design
+_MARGIN = 1e-9  # the NLPs keep this relative margin from the limits and the time budget
 _ZERO = 1e-10  # |J| / d of an accepted zero-residual design
 _ROBUST_POINTS = (-1.0, -0.75, -0.5, -0.25, 0.25, 0.5, 0.75, 1.0)  # fractions of delta
 # where the residual is bounded
@@ -212,16 +213,20 @@ def rule_residual_ratio(damping_ratio, f_t_move, k: int = 1) -> np.ndarray:
     return out
 
 
-def zero_residual_trapezoid(frequency_hz: float, damping_ratio: float, distance: float,
-                            t_move: float) -> TrapezoidalProfile:
-    """The trapezoid of motion time t_m that leaves one (damped) mode exactly at rest.
+def zero_residual_move(frequency_hz: float, damping_ratio: float, distance: float,
+                       t_move: float) -> TrapezoidalProfile | SCurveProfile:
+    """A move of motion time t_m that leaves one (damped) mode exactly at rest.
 
     One mode's residual vanishes where its spectrum ``J(lambda)`` does, a complex
-    condition: with t_m fixed, two times are solved, t_acc and t_dec (t_con = t_m -
-    t_acc - t_dec >= 0), by ``scipy.optimize.least_squares`` from several starts
-    near whole damped periods; the solution nearest the thesis rule (t_dec one damped
-    period, t_con = 0) is returned. The condition depends on the mode's eigenvalue only,
-    not on the model around it.
+    condition (two real equations) that depends on the mode's eigenvalue only, not on the
+    model around it. With t_m fixed:
+
+    1. a trapezoid: t_acc and t_dec are solved (t_con = t_m - t_acc - t_dec >= 0) by
+       ``scipy.optimize.least_squares`` from starts at whole and half damped periods; of
+       the zeros found, the one nearest the thesis rule (t_dec one damped period) wins;
+    2. where no trapezoid of this t_m has a zero (with damping the two zero curves need
+       not cross inside t_acc + t_dec <= t_m), an asymmetric S-curve: t_acc, t_dec and the
+       jerk ramps of each phase are solved, and the zero with the shortest ramps wins.
 
     Parameters
     ----------
@@ -236,13 +241,14 @@ def zero_residual_trapezoid(frequency_hz: float, damping_ratio: float, distance:
 
     Returns
     -------
-    TrapezoidalProfile
+    TrapezoidalProfile or SCurveProfile
         |J| / d0 below 1e-10 at the mode.
 
     Raises
     ------
     ResvibError
-        If no such trapezoid exists for this t_m (t_m too short: below about one period).
+        If neither family has a zero for this t_m (say so, with the advice to free t_m:
+        :func:`shortest_move` with ``zero_modes``).
     """
     frequency = check_positive("frequency_hz", frequency_hz)
     if not 0 <= damping_ratio < 1:
@@ -250,36 +256,49 @@ def zero_residual_trapezoid(frequency_hz: float, damping_ratio: float, distance:
     t_move = check_positive("t_move", t_move)
     lam = _lambda(frequency, damping_ratio)
     period = 1.0 / (frequency * math.sqrt(1 - damping_ratio**2))
-
-    def residual(x):
-        j = trapezoid_spectrum(lam, x[0], t_move - x[0] - x[1], x[1])
-        return [j.real, j.imag, 0.0]
-
-    def penalised(x):
-        r = residual(x)
-        r[2] = max(0.0, x[0] + x[1] - t_move) * 10.0
-        return r
-
     rule = (max(t_move - period, 1e-6 * t_move), min(period, t_move * (1 - 1e-6)))
-    starts = [rule]
-    for n in np.arange(0.5, t_move / period + 0.5, 0.5):
-        for m in np.arange(0.5, t_move / period + 0.5, 0.5):
-            if (n + m) * period < t_move:
-                starts.append((n * period, m * period))
+    grid = np.arange(0.5, t_move / period + 0.5, 0.5) * period
+    starts = [rule] + [(a, b) for a in grid for b in grid if a + b < t_move]
+
+    starts = [(a, b) for a, b in starts if min(a, b) > 0.01 * period]
+
+    def equations(x, family):
+        if family == "scurve" and min(x[0] - x[2], x[1] - x[3]) <= 0:
+            return [1e3] * 5  # no constant-acceleration part is left: outside the family
+        times = [x[0], t_move - x[0] - x[1], x[1], *x[2:]]
+        re, im = spectrum([lam], times, family)
+        out = [float(re[0]), float(im[0]), 10 * max(0.0, x[0] + x[1] - t_move)]
+        if family == "scurve":
+            out += [10 * max(0.0, 2 * x[2] - x[0]), 10 * max(0.0, 2 * x[3] - x[1])]
+        return out
+
     lo, hi = 1e-6 * t_move, t_move * (1 - 1e-6)
-    found = []
-    for start in starts:
-        fit = least_squares(penalised, start, bounds=([lo, lo], [hi, hi]), xtol=1e-15,
-                            ftol=1e-15, gtol=1e-15, max_nfev=200)
-        ta, td = fit.x
-        if ta + td <= t_move * (1 + 1e-12) and math.hypot(*residual(fit.x)[:2]) < _ZERO:
-            found.append((math.hypot(ta - rule[0], td - rule[1]), ta, td))
-    if not found:
-        raise ResvibError(f"t_move = {t_move!r}: no trapezoid of this motion time leaves the "
-                          f"{frequency:g} Hz mode at rest (t_m must exceed about one period "
-                          f"{period:.6g} s)")
-    _, ta, td = min(found)
-    return TrapezoidalProfile(distance, ta, max(t_move - ta - td, 0.0), td)
+    for family in ("trapezoid", "scurve"):
+        found = []
+        for start in starts:
+            for fraction in ((None,) if family == "trapezoid" else (0.1, 0.3, 0.45)):
+                x0 = list(start) if fraction is None else [start[0], start[1],
+                                                           fraction * start[0],
+                                                           fraction * start[1]]
+                size = len(x0)
+                upper = [hi] * 2 + [0.5 * hi] * (size - 2)
+                x0 = np.clip(x0, lo * (1 + 1e-9), np.array(upper) * (1 - 1e-9))
+                fit = least_squares(equations, x0, args=(family,), bounds=([lo] * size, upper),
+                                    xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=200)
+                x = fit.x
+                feasible = x[0] + x[1] <= t_move * (1 + 1e-12) and (
+                    family == "trapezoid" or (2 * x[2] <= x[0] and 2 * x[3] <= x[1]))
+                if feasible and math.hypot(*equations(x, family)[:2]) < _ZERO:
+                    key = (math.hypot(x[0] - rule[0], x[1] - rule[1]) if family == "trapezoid"
+                           else x[2] + x[3])
+                    found.append((key, list(x)))
+        if found:
+            x = min(found)[1]
+            times = [x[0], max(t_move - x[0] - x[1], 0.0), x[1], *x[2:]]
+            return _profile(times, family, distance)
+    raise ResvibError(f"t_move = {t_move!r}: no trapezoid or S-curve of this motion time leaves "
+                      f"the {frequency:g} Hz mode (zeta = {damping_ratio:g}) exactly at rest; "
+                      "free the motion time (shortest_move with zero_modes) or try another")
 
 
 # ---------------------------------------------------------------- maps
@@ -489,17 +508,18 @@ def _limit_rows(times, limits: Limits, scale: float):
 
     ta, tc, td = times[0], times[1], times[2]
     length = 0.5 * ta + tc + 0.5 * td
-    g, lbg = [limits.v_max * length / scale], [1.0]
+    one = 1.0 + _MARGIN
+    g, lbg = [limits.v_max * length / scale], [one]
     jerks = (0.0, 0.0) if len(times) == 3 else (times[3], times[4])
     for phase, jerk_time in zip((ta, td), jerks, strict=True):
         g.append(limits.a_max * (phase - jerk_time) * length / scale)
-        lbg.append(1.0)
+        lbg.append(one)
         if len(times) > 3:
             g.append(phase - 2 * jerk_time)
             lbg.append(0.0)
             if limits.jerk is not None:
                 g.append(limits.jerk * jerk_time * (phase - jerk_time) * length / scale)
-                lbg.append(1.0)
+                lbg.append(one)
     return g, lbg, [ca.inf] * len(g)
 
 
@@ -606,8 +626,10 @@ def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None 
                        max_residual, robust)
     if problem.residual_modes and problem.max_residual is None:
         raise ResvibError("max_residual: required with residual_modes (epsilon, output units)")
-    if max_residual is not None:
-        check_positive("max_residual", max_residual)
+    if max_residual is not None and not check_positive("max_residual", max_residual) ** 2 \
+            * engine.t_res > 1e-280:
+        raise ResvibError(f"max_residual = {max_residual!r}: too small to bound (its square "
+                          "underflows); no feasible design exists so near zero")
     if robust is not None and not 0 < robust < 1:
         raise ResvibError(f"robust = {robust!r}: must be in (0, 1) (a fraction, 0.1 = 10 %)")
     size = 3 if family == "trapezoid" else 5
@@ -671,7 +693,7 @@ def _solve_shortest(engine, limits, problem, family, size, factors, lbx, ubx, st
             lbg.append(-ca.inf)
             ubg.append(1.0)
     options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-               "ipopt.max_iter": 300, "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10}
+               "show_eval_warnings": False, "ipopt.max_iter": 300, "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10}
     solver = ca.nlpsol("shortest_move", "ipopt",
                        {"x": x, "f": times[0] + times[1] + times[2], "g": ca.vertcat(*g)},
                        options)
@@ -691,20 +713,23 @@ def _solve_shortest(engine, limits, problem, family, size, factors, lbx, ubx, st
 
 def _starts(limits: Limits, scale: float, t_dec: float | None, period: float,
             count: int) -> list[list[float]]:
-    """Starting points: rigid, the rule, and moves stretched by whole half periods."""
-    rigid = _rigid_trapezoid(limits, scale)
+    """Starting points: the rigid move (or the rule), then phases of whole and half
+    periods with the cruise the speed limit needs, and jerk ramps for S-curves."""
+    rigid = _rigid_trapezoid(limits, scale) if t_dec is None else _rule_trapezoid(
+        limits, scale, t_dec)
     jerk_time = 0.0 if limits.jerk is None else limits.a_max / limits.jerk
-    out = []
-    base = _rule_trapezoid(limits, scale, t_dec) if t_dec is not None else rigid
-    for n in range(count):
-        stretch = 0.5 * period * (n // 2)
-        ta = base[0] + stretch * (n % 2 == 0)
-        td = base[2] + stretch
-        tc = base[1] + (0.25 * period * (n % 3))
+    out = [rigid]
+    for k in (0.5, 1.0, 1.5, 2.0, 3.0, 0.75, 2.5, 4.0):
+        ta = max(rigid[0], k * period)
+        td = rigid[2] if t_dec is not None else max(rigid[2], k * period)
+        tc = max(scale / limits.v_max - 0.5 * (ta + td), 0.0)
+        out.append([ta, tc, td])
+    result = []
+    for ta, tc, td in out[:max(count, 1)]:
         jt = min(max(jerk_time, 0.05 * ta), 0.45 * ta)
         jd = min(max(jerk_time, 0.05 * td), 0.45 * td)
-        out.append([ta + 2 * jt, tc, td + 2 * jd if t_dec is None else td, jt, jd])
-    return out
+        result.append([ta + 2 * jt, tc, td + 2 * jd if t_dec is None else td, jt, jd])
+    return result
 
 
 def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], robust: float,
@@ -776,7 +801,8 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
 
     reference = max(worst(params(s, 3)) for s in seeds) or 1.0
     options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-               "ipopt.max_iter": 400, "ipopt.tol": 1e-12, "ipopt.bound_push": 1e-9,
+               "show_eval_warnings": False, "ipopt.max_iter": 400, "ipopt.tol": 1e-12,
+               "ipopt.constr_viol_tol": 1e-12, "ipopt.bound_push": 1e-9,
                "ipopt.bound_frac": 1e-9, "ipopt.mu_init": 1e-6}
     best, best_value = None, math.inf
     allowed = [s for s in seeds if s.t_move <= max_time * (1 + 1e-12)]
@@ -786,7 +812,7 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
         g, lbg, ubg = _limit_rows(times, limits, scale)
         g.append(times[0] + times[1] + times[2])
         lbg.append(0.0)
-        ubg.append(max_time)
+        ubg.append(max_time * (1 - _MARGIN))
         count = len(g)
         for f in factors:
             g.append(residual_energy(engine, times, family(size), modes, f, ca) / reference
@@ -820,4 +846,8 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
         raise ResvibError(f"no feasible design found with t_m <= {max_time:.6g} s under "
                           f"v_max = {limits.v_max:g}, a_max = {limits.a_max:g}"
                           + (f", jerk = {limits.jerk:g}" if limits.jerk else ""))
+    if len(best) == 5 and limits.jerk is None:  # ramps at their lower bound are none
+        best[3:] = [0.0 if v <= tiny * (1 + 1e-6) else v for v in best[3:]]
+        if best[3] == best[4] == 0.0:
+            best = best[:3]
     return _profile(_within(best, limits, scale), family(len(best)), first)
