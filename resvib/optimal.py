@@ -693,7 +693,8 @@ def _solve_shortest(engine, limits, problem, family, size, factors, lbx, ubx, st
             lbg.append(-ca.inf)
             ubg.append(1.0)
     options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-               "show_eval_warnings": False, "ipopt.max_iter": 300, "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10}
+               "show_eval_warnings": False, "ipopt.max_iter": 300, "ipopt.tol": 1e-10,
+               "ipopt.constr_viol_tol": 1e-10}
     solver = ca.nlpsol("shortest_move", "ipopt",
                        {"x": x, "f": times[0] + times[1] + times[2], "g": ca.vertcat(*g)},
                        options)
