@@ -360,7 +360,8 @@ def ruckig_profile(travel: float, limits: Limits) -> SCurveProfile | Trapezoidal
     return profile
 
 
-def verify(setup, travel, profile, t_res: float = 4.0, dt: float | None = None) -> dict:
+def verify(setup, travel, profile, t_res: float = 4.0, dt: float | None = None,
+           reference: float = 0.0) -> dict:
     """Re-simulate a move by the sampled exact solution and by Newmark at a fine step.
 
     Parameters
@@ -375,18 +376,23 @@ def verify(setup, travel, profile, t_res: float = 4.0, dt: float | None = None) 
     t_res : float
         Residual window, s.
     dt : float, optional
-        Step, s (default 1/(1000 f_1)).
+        Step, s (default 1/(250 f_1): 250 steps per period of mode 1).
+    reference : float
+        A residual RMS of the same output (output units, e.g. the rigid move's) below
+        which differences are measured against it: a move designed to leave nothing is
+        judged against what there was to cancel, not against its own rounding.
 
     Returns
     -------
     dict
-        ``closed_form_rms``, ``exact_rms``, ``newmark_rms`` (output units), the relative
-        differences of the last two from the first (dimensionless) and ``dt`` (s).
+        ``closed_form_rms``, ``exact_rms``, ``newmark_rms`` (output units), the
+        differences of the last two from the first divided by max(closed form,
+        ``reference``) (``*_difference``, dimensionless), and ``dt`` (s).
     """
     engine = ModalResidual(setup, travel, t_res)
     _, signal = engine.signal(profile)
     closed = float(engine.curve(signal, [0.0])["rms_displacement"][0])
-    dt = 1.0 / (1000.0 * engine.frequency_hz(1)) if dt is None else check_positive("dt", dt)
+    dt = 1.0 / (250.0 * engine.frequency_hz(1)) if dt is None else check_positive("dt", dt)
     weights = engine.weights
     scale = engine.distance
     signals = {name: PiecewisePolynomial(signal.breaks, signal.coefficients * d / scale,
@@ -400,7 +406,8 @@ def verify(setup, travel, profile, t_res: float = 4.0, dt: float | None = None) 
         response = simulate(setup.model, signals, t_end, dt, method=method)
         value = residual_metrics(response, t_move, t_res, setup.output).rms_displacement
         out[f"{method}_rms"] = float(value)
-        out[f"{method}_difference"] = float(value / closed - 1.0) if closed else 0.0
+        scale = max(closed, float(reference))
+        out[f"{method}_difference"] = float((value - closed) / scale) if scale else 0.0
     return out
 
 
@@ -526,6 +533,8 @@ def design(system, travel, limits: Limits, *, methods="all",
     errors = np.linspace(-band, band, _BAND_POINTS)
     curves = {"errors": errors}
     ratio = float(np.max(np.abs(list(engine.weights.values())))) / abs(first)
+    _, rigid_signal = engine.signal(rigid)
+    reference = float(engine.curve(rigid_signal, [0.0])["rms_displacement"][0])
     rows = []
     for name in chosen:
         profile, base, note = designs[name]
@@ -538,7 +547,8 @@ def design(system, travel, limits: Limits, *, methods="all",
             float(nominal["rms_acceleration"][0]), float(values["rms_displacement"].max()),
             float(nominal["residual_vibration"][0, 0]), engine.band(signal, tolerance, 1),
             float(profile.t_move - rigid.t_move), note,
-            verify(setup, travel, profile, t_res) if check else None, ratio))
+            verify(setup, travel, profile, t_res, reference=reference) if check else None,
+            ratio))
     travels = list(engine.weights.values())
     inputs = {"model": model_name or setup.model.name, "output": setup.output,
               "inputs": list(engine.weights), "rotational": setup.rotational,

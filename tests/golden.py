@@ -35,8 +35,12 @@ RTOL = 1e-9
 #: - Table 2.12's computed reductions 100 (1 - on/off) of a few percent amplify the
 #:   relative round-off of the RMS ratio by (1 - r)/r ~ 15, and the velocity-source loop's
 #:   eigenvectors have condition numbers up to 5e5 (measured 1.6e-9 after an equivalent
-#:   rewrite of the modal damping, phi^T C phi by columns instead of the full product).
+#:   rewrite of the modal damping, phi^T C phi by columns instead of the full product);
+#: - the design study's cells come out of IPOPT (converged to 1e-12, so its designs move
+#:   with the round-off of the eigenvectors it starts from) and include differences of two
+#:   RMS values that agree to 1e-3 ... 1e-6, whose relative round-off is that much larger.
 LOOSE = {
+    "design-study": 1e-6,
     "table-2.7": 1e-7,
     "table-2.8": 1e-7,
     "figure-2.25": 1e-7,

@@ -15,6 +15,7 @@ from . import beam_results  # noqa: F401
 from . import cantilever_results  # noqa: F401
 from . import link_results  # noqa: F401
 from . import composite_results  # noqa: F401
+from . import design_results  # noqa: F401
 # isort: on
 
 __all__: list[str] = []

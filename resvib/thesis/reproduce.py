@@ -267,8 +267,9 @@ def _markdown(rep: Reproduction, figure_files: list[str]) -> str:
     if rep.notes:
         out.append("\nNotes:\n\n")
         out += [f"- {note}\n" for note in rep.notes]
-    for name in figure_files:
-        out.append(f"\n![{name}]({name})\n")
+    for name in figure_files:  # a figure's file may be a table too (CSV): linked, not shown
+        image = name.lower().endswith((".png", ".svg", ".jpg"))
+        out.append(f"\n{'!' if image else ''}[{name}]({name})\n")
     return "".join(out)
 
 
