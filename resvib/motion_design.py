@@ -505,31 +505,40 @@ def design(system, travel, limits: Limits, *, methods="all",
                            "at rest")
     for name in ("zv", "zvd", "ei"):
         if name in chosen:
-            total = None
-            for mode in cancel:
-                one = shaper(name, engine.frequency_hz(mode), engine.damping_ratio(mode),
-                             tolerance)
-                total = one if total is None else total.convolve(one)
-            designs[name] = (total.shape(rigid), rigid, f"rigid move shaped for modes "
-                             f"{list(cancel)}")
+            designs[name] = (_shaper_for(name, engine, cancel, tolerance).shape(rigid), rigid,
+                             f"rigid move shaped for modes {list(cancel)}")
     if "optimal" in chosen:
         delta = band if robust is None else robust
+        seeds = [designs[k][0] for k in ("rule", "rigid")]
         residual_modes = targets or _relevant_modes(
-            engine, [designs[k][0] for k in ("rule", "rigid")], np.linspace(-delta, delta, 9))
+            engine, seeds, np.linspace(-delta, delta, 9), max_residual)
+        families = [None] + [_shaper_for(kind, engine, cancel, tolerance)
+                             for kind in ("zv", "zvd")]
         if max_residual is not None:
-            profile = shortest_move(engine, limits, residual_modes=residual_modes,
-                                    max_residual=check_positive("max_residual", max_residual),
-                                    robust=delta)
+            found, failure = [], None
+            for family in families:
+                try:
+                    found.append(shortest_move(
+                        engine, limits, residual_modes=residual_modes,
+                        max_residual=check_positive("max_residual", max_residual),
+                        robust=delta, shaper=family))
+                except ResvibError as error:
+                    failure = error
+            if not found:
+                raise failure
+            profile = min(found, key=lambda p: p.t_move)
             note = (f"shortest with residual RMS <= {max_residual:.3g} within "
                     f"+-{100 * delta:g} %")
         else:
             budget = rule.t_move if max_time is None else check_positive("max_time", max_time)
-            profile = quietest_move(engine, limits, residual_modes, delta, budget,
-                                    [designs[k][0] for k in ("rule", "rigid")],
-                                    np.linspace(-delta, delta, _BAND_POINTS))
+            profile = quietest_move(engine, limits, residual_modes, delta, budget, seeds,
+                                    np.linspace(-delta, delta, _BAND_POINTS), families)
             note = (f"smallest worst residual within +-{100 * delta:g} % with t_m <= "
                     f"{budget:.6g} s" + (" (the rule's)" if max_time is None else ""))
-        designs["optimal"] = (profile, profile, note)
+        if isinstance(profile, ShapedProfile):
+            note += f", a {profile.shaper.name}-shaped profile"
+        designs["optimal"] = (profile, profile.profile if isinstance(profile, ShapedProfile)
+                              else profile, note)
     errors = np.linspace(-band, band, _BAND_POINTS)
     curves = {"errors": errors}
     ratio = float(np.max(np.abs(list(engine.weights.values())))) / abs(first)
@@ -570,18 +579,29 @@ def design(system, travel, limits: Limits, *, methods="all",
     return DesignResult(rows, inputs, band, curves)
 
 
-def _relevant_modes(engine: ModalResidual, seeds: list, errors: np.ndarray) -> tuple[int, ...]:
-    """The modes whose residual RMS reaches 1e-3 of the total for a seed on the errors.
+def _shaper_for(kind: str, engine: ModalResidual, modes: Sequence[int], tolerance: float):
+    """The shaper ``kind`` for every mode of ``modes``, convolved."""
+    total = None
+    for mode in modes:
+        one = shaper(kind, engine.frequency_hz(mode), engine.damping_ratio(mode), tolerance)
+        total = one if total is None else total.convolve(one)
+    return total
 
-    The others change the optimal design's residual by less than about 1e-6 relative
-    and only make its NLP larger.
+
+def _relevant_modes(engine: ModalResidual, seeds: list, errors: np.ndarray,
+                    bound: float | None = None) -> tuple[int, ...]:
+    """The modes whose residual RMS, for a seed on the errors, reaches 1e-4 of the smaller
+    of the seeds' total and ``bound``.
+
+    The others leave the optimal design's residual unchanged to about 1e-8 relative and
+    only make its NLP larger (20 modes of a link, of which 2 or 3 matter).
     """
-    keep = set()
+    parts, totals = [], []
     for seed in seeds:
         _, signal = engine.signal(seed)
-        total = np.max(engine.curve(signal, errors)["rms_displacement"])
-        for mode in range(1, engine.n_modes + 1):
-            part = np.max(engine.curve(signal, errors, modes=[mode])["rms_displacement"])
-            if part >= 1e-3 * total:
-                keep.add(mode)
+        totals.append(np.max(engine.curve(signal, errors)["rms_displacement"]))
+        parts.append([np.max(engine.curve(signal, errors, modes=[mode])["rms_displacement"])
+                      for mode in range(1, engine.n_modes + 1)])
+    floor = 1e-4 * min(totals + ([bound] if bound is not None else []))
+    keep = {mode for values in parts for mode, part in enumerate(values, 1) if part >= floor}
     return tuple(sorted(keep)) or (1,)

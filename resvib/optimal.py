@@ -42,6 +42,7 @@ from scipy.optimize import least_squares
 from .errors import ResvibError, check_positive
 from .motion import SCurveProfile, TrapezoidalProfile
 from .robustness import ModalResidual
+from .shaping import ShapedProfile, Shaper
 from .solvers.modal import phi
 
 __all__ = ["Limits", "ResidualMap", "quietest_move", "residual_energy", "residual_map",
@@ -431,12 +432,19 @@ def residual_map(engine: ModalResidual, t_move: float, t_acc, t_dec, mode: int =
 
 
 # ---------------------------------------------------------------- the NLP
-def _energy_matrix(engine: ModalResidual, modes: Sequence[int], factor: float
-                   ) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues (scaled) of the modes and Q with E = z^T Q z, z = [Re J; Im J]."""
+def _energy_matrix(engine: ModalResidual, modes: Sequence[int], factor: float,
+                   shaper: Shaper | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (scaled) of the modes and Q with E = z^T Q z, z = [Re J; Im J].
+
+    A shaper multiplies the spectrum by sum_i A_i e^{lambda (t_N - t_i)}: a constant of
+    each eigenvalue, folded into Q.
+    """
     index = np.flatnonzero(np.isin(engine.mode_numbers, modes))
     lam = factor * engine.eigenvalues[index]
     w = engine.output_coefficients[index] * engine.participation[index] * engine.distance
+    if shaper is not None:
+        w = w * (np.exp(np.multiply.outer(lam, shaper.duration - shaper.times))
+                 @ shaper.amplitudes)
     window = engine.t_res
     kernel = window * phi(1, (lam.conj()[:, None] + lam[None, :]) * window)
     h = w.conj()[:, None] * kernel * w[None, :]
@@ -444,7 +452,7 @@ def _energy_matrix(engine: ModalResidual, modes: Sequence[int], factor: float
 
 
 def residual_energy(engine: ModalResidual, x, family: str, modes: Sequence[int],
-                    factor: float = 1.0, backend=np):
+                    factor: float = 1.0, backend=np, shaper: Shaper | None = None):
     """Window energy int (y - y_rest)^2 dt of modes ``modes`` after profile x, at s.
 
     Parameters
@@ -461,13 +469,15 @@ def residual_energy(engine: ModalResidual, x, family: str, modes: Sequence[int],
         Frequency factor s of every mode, dimensionless.
     backend : module
         ``numpy`` or ``casadi``.
+    shaper : Shaper, optional
+        The profile convolved with this shaper (its impulse times in s).
 
     Returns
     -------
     float or CasADi expression
         Output units squared times s.
     """
-    lam, q = _energy_matrix(engine, modes, factor)
+    lam, q = _energy_matrix(engine, modes, factor, shaper)
     re, im = spectrum(lam, x, family, backend)
     if backend is np:
         z = np.concatenate([re, im])
@@ -562,8 +572,8 @@ def _rule_trapezoid(limits: Limits, scale: float, t_dec: float) -> list[float]:
 def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None = None,
                   t_dec: float | None = None, zero_modes: Sequence[int] = (),
                   residual_modes: Sequence[int] = (), max_residual: float | None = None,
-                  robust: float | None = None, starts: int = 8
-                  ) -> TrapezoidalProfile | SCurveProfile:
+                  robust: float | None = None, starts: int = 8, shaper: Shaper | None = None
+                  ) -> TrapezoidalProfile | SCurveProfile | ShapedProfile:
     """The shortest move under the limits that meets the given residual conditions.
 
     Minimises t_m = t_acc + t_con + t_dec over trapezoids (S-curves with a jerk limit)
@@ -603,11 +613,15 @@ def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None 
         delta, dimensionless (0.1 for +-10 %).
     starts : int
         Number of starting points.
+    shaper : Shaper, optional
+        Design the profile that this shaper then shapes (its spectrum multiplies J; the
+        shaped move keeps the limits of the base since the amplitudes are positive and
+        sum to 1); t_m then includes the shaper's duration (s).
 
     Returns
     -------
-    TrapezoidalProfile or SCurveProfile
-        Of the first input's travel (m or rad).
+    TrapezoidalProfile or SCurveProfile or ShapedProfile
+        Of the first input's travel (m or rad); shaped with ``shaper``.
 
     Raises
     ------
@@ -624,6 +638,8 @@ def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None 
                                                    if zero_modes else ()),
                        tuple(engine.check_modes(residual_modes) if residual_modes else ()),
                        max_residual, robust)
+    if shaper is not None and (problem.zero_modes or not problem.residual_modes):
+        raise ResvibError("shaper: only with a residual bound (residual_modes, max_residual)")
     if problem.residual_modes and problem.max_residual is None:
         raise ResvibError("max_residual: required with residual_modes (epsilon, output units)")
     if max_residual is not None and not check_positive("max_residual", max_residual) ** 2 \
@@ -640,24 +656,34 @@ def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None 
         return _profile(x, family, first)  # closed forms
     first_period = 1.0 / engine.frequency_hz(1)
     tiny = 1e-4 * first_period
-    lbx = [tiny, 0.0, tiny] + [tiny, tiny][: size - 3]
-    ubx = [ca.inf] * size
-    if t_dec is not None:
-        lbx[2] = ubx[2] = check_positive("t_dec", t_dec)
-    factors = [1.0]
-    if robust:
-        factors += [1.0 + f * robust for f in _ROBUST_POINTS]
     grid = np.linspace(-robust, robust, 41) if robust else np.zeros(1)
-    for _ in range(4):  # cutting planes: the worst error of the grid joins the points
-        best = _solve_shortest(engine, limits, problem, family, size, factors, lbx, ubx,
-                               _starts(limits, scale, t_dec, first_period, starts))
-        if best is None or not problem.residual_modes:
-            break
-        _, signal = engine.signal(_profile(best, family, first))
-        rms = engine.curve(signal, grid, modes=problem.residual_modes)["rms_displacement"]
-        if rms.max() <= problem.max_residual * (1 + 1e-6):
-            break
-        factors.append(1.0 + float(grid[np.argmax(rms)]))
+    best = None
+    # the family of the limits; without a jerk limit S-curves compete too when a residual
+    # bound asks for more shapes than a trapezoid has (jerk ramps are free smoothing)
+    sizes = [size] + ([5] if size == 3 and problem.residual_modes else [])
+    for size in sizes:
+        kind = "trapezoid" if size == 3 else "scurve"
+        lbx = [tiny, 0.0, tiny] + [tiny, tiny][: size - 3]
+        ubx = [ca.inf] * size
+        if t_dec is not None:
+            lbx[2] = ubx[2] = check_positive("t_dec", t_dec)
+        factors = [1.0]
+        if robust:
+            factors += [1.0 + f * robust for f in _ROBUST_POINTS]
+        for _ in range(4):  # cutting planes: the worst error of the grid joins the points
+            found = _solve_shortest(engine, limits, problem, kind, size, factors, lbx, ubx,
+                                    _starts(limits, scale, t_dec, first_period, starts),
+                                    shaper)
+            if found is None or not problem.residual_modes:
+                break
+            _, signal = engine.signal(_shaped(_profile(found, kind, first), shaper))
+            rms = engine.curve(signal, grid, modes=problem.residual_modes)["rms_displacement"]
+            if rms.max() <= problem.max_residual * (1 + 1e-6):
+                break
+            factors.append(1.0 + float(grid[np.argmax(rms)]))
+            found = None
+        if found is not None and (best is None or sum(found[:3]) < sum(best[:3])):
+            best = list(found)
     if best is None:
         wanted = [f"mode {j} residual zero" for j in problem.zero_modes]
         if problem.residual_modes:
@@ -669,10 +695,16 @@ def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None 
                           + (f", jerk = {limits.jerk:g}" if limits.jerk else "")
                           + (f", t_dec = {t_dec:g} s" if t_dec is not None else "")
                           + (": " + ", ".join(wanted) if wanted else ""))
-    return _profile(_within(best, limits, scale), family, first)
+    return _shaped(_profile(_within(best, limits, scale), "trapezoid" if len(best) == 3
+                            else "scurve", first), shaper)
 
 
-def _solve_shortest(engine, limits, problem, family, size, factors, lbx, ubx, starts):
+def _shaped(profile, shaper: Shaper | None):
+    return profile if shaper is None else ShapedProfile(profile, shaper)
+
+
+def _solve_shortest(engine, limits, problem, family, size, factors, lbx, ubx, starts,
+                    shaper=None):
     """The shortest feasible x over the starts, or None (see :func:`shortest_move`)."""
     import casadi as ca
 
@@ -689,7 +721,7 @@ def _solve_shortest(engine, limits, problem, family, size, factors, lbx, ubx, st
         bound = problem.max_residual**2 * engine.t_res
         for factor in factors:
             g.append(residual_energy(engine, times, family, problem.residual_modes, factor,
-                                     ca) / bound)
+                                     ca, shaper) / bound)
             lbg.append(-ca.inf)
             ubg.append(1.0)
     options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
@@ -724,9 +756,12 @@ def _starts(limits: Limits, scale: float, t_dec: float | None, period: float,
         ta = max(rigid[0], k * period)
         td = rigid[2] if t_dec is not None else max(rigid[2], k * period)
         tc = max(scale / limits.v_max - 0.5 * (ta + td), 0.0)
+        if k in (1.0, 2.0):  # phases of whole periods whose midpoints are whole periods
+            spacing = period * math.ceil((0.5 * (ta + td) + tc) / period - 1e-9)
+            out.append([ta, spacing - 0.5 * (ta + td), td])
         out.append([ta, tc, td])
     result = []
-    for ta, tc, td in out[:max(count, 1)]:
+    for ta, tc, td in out[:max(count, 1) + 2]:
         jt = min(max(jerk_time, 0.05 * ta), 0.45 * ta)
         jd = min(max(jerk_time, 0.05 * td), 0.45 * td)
         result.append([ta + 2 * jt, tc, td + 2 * jd if t_dec is None else td, jt, jd])
@@ -734,14 +769,16 @@ def _starts(limits: Limits, scale: float, t_dec: float | None, period: float,
 
 
 def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], robust: float,
-                  max_time: float, seeds: Sequence, errors: np.ndarray
-                  ) -> TrapezoidalProfile | SCurveProfile:
+                  max_time: float, seeds: Sequence, errors: np.ndarray,
+                  shapers: Sequence[Shaper | None] = (None,)
+                  ) -> TrapezoidalProfile | SCurveProfile | ShapedProfile:
     """The move of the smallest worst residual within +-robust with t_m <= max_time.
 
     The epigraph form: minimise r subject to E(s) / E_ref <= r at s = 1 and at
     1 + f delta (f = +-1/4, +-1/2, +-3/4, +-1), the limits (as :func:`shortest_move`) and
-    t_m <= max_time, over trapezoids and over S-curves (jerk ramps are free smoothing even
-    without a jerk limit), with CasADi ``nlpsol``/IPOPT from the seeds and the seeds given
+    t_m <= max_time, over trapezoids and S-curves (jerk ramps are free smoothing even
+    without a jerk limit), each also followed by each of ``shapers`` (its duration then
+    comes off the time), with CasADi ``nlpsol``/IPOPT from the seeds and the seeds given
     jerk ramps. Candidates, the seeds among them, are ranked by the worst residual RMS on
     ``errors`` (every mode scaled), so the result is never worse there than the best seed
     that fits the time.
@@ -763,10 +800,13 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
         input (m or rad).
     errors : ndarray
         Frequency errors of the ranking, dimensionless.
+    shapers : sequence of Shaper or None
+        Families to try: None for the plain profiles, a Shaper for the profiles it shapes
+        (impulse times in s).
 
     Returns
     -------
-    TrapezoidalProfile or SCurveProfile
+    TrapezoidalProfile or SCurveProfile or ShapedProfile
         Of the first input's travel (m or rad).
 
     Raises
@@ -784,6 +824,7 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
     tiny = 1e-4 / engine.frequency_hz(1)
     first = next(iter(engine.weights.values()))
     scale = float(np.max(np.abs(list(engine.weights.values()))))
+    rigid = _rigid_trapezoid(limits, scale)
 
     def params(p, size):
         out = [p.t_acc, p.t_con, p.t_dec]
@@ -793,11 +834,12 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
     def family(size):
         return "trapezoid" if size == 3 else "scurve"
 
-    def worst(x):
-        return max(residual_energy(engine, x, family(len(x)), modes, f) for f in factors)
+    def worst(x, shaper=None):
+        return max(residual_energy(engine, x, family(len(x)), modes, f, np, shaper)
+                   for f in factors)
 
-    def ranked(x) -> float:
-        _, signal = engine.signal(_profile(x, family(len(x)), first))
+    def ranked(x, shaper) -> float:
+        _, signal = engine.signal(_shaped(_profile(x, family(len(x)), first), shaper))
         return float(np.max(engine.curve(signal, errors, modes=modes)["rms_displacement"]))
 
     reference = max(worst(params(s, 3)) for s in seeds) or 1.0
@@ -805,44 +847,46 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
                "show_eval_warnings": False, "ipopt.max_iter": 400, "ipopt.tol": 1e-12,
                "ipopt.constr_viol_tol": 1e-12, "ipopt.bound_push": 1e-9,
                "ipopt.bound_frac": 1e-9, "ipopt.mu_init": 1e-6}
-    best, best_value = None, math.inf
-    allowed = [s for s in seeds if s.t_move <= max_time * (1 + 1e-12)]
-    for size in ((3, 5) if limits.jerk is None else (5,)):
-        x = ca.SX.sym("x", size + 1)
-        times = [x[i] for i in range(size)]
-        g, lbg, ubg = _limit_rows(times, limits, scale)
-        g.append(times[0] + times[1] + times[2])
-        lbg.append(0.0)
-        ubg.append(max_time * (1 - _MARGIN))
-        count = len(g)
-        for f in factors:
-            g.append(residual_energy(engine, times, family(size), modes, f, ca) / reference
-                     - x[size])
-            lbg.append(-ca.inf)
-            ubg.append(0.0)
-        solver = ca.nlpsol("quietest_move", "ipopt",
-                           {"x": x, "f": x[size], "g": ca.vertcat(*g)}, options)
-        check = ca.Function("check", [x], [ca.vertcat(*g[:count])])
-        lbx = [tiny, 0.0, tiny] + [tiny] * (size - 3) + [0.0]
-        starts = [params(s, size) for s in seeds]
-        if size == 5:
-            starts += [params(s, 3) + [f * s.t_acc, f * s.t_dec] for s in seeds
-                       for f in (0.1, 0.25, 0.45)]
-        elif limits.jerk is None:
-            for s in allowed:  # a seed within the time competes as it is
-                value = ranked(params(s, 3))
-                if value < best_value:
-                    best, best_value = params(s, 3), value
-        for start in starts:
-            start = [max(v, lo) for v, lo in zip(start, lbx, strict=False)]
-            result = solver(x0=start + [worst(start) / reference], lbx=lbx,
-                            ubx=[ca.inf] * (size + 1), lbg=lbg, ubg=ubg)
-            xs = np.maximum(np.array(result["x"]).ravel(), lbx)[:size]
-            if _violation(np.array(check(np.append(xs, 0.0))).ravel(), lbg[:count],
-                          ubg[:count]) <= _FEASIBLE:
-                value = ranked(list(xs))
-                if value < best_value:
-                    best, best_value = list(xs), value
+    best, best_value, best_shaper = None, math.inf, None
+    for s in seeds:  # a seed within the time competes as it is
+        if s.t_move <= max_time * (1 + 1e-12) and ranked(params(s, 3), None) < best_value:
+            best, best_value = params(s, 3), ranked(params(s, 3), None)
+    for shaper in shapers:
+        budget = max_time - (0.0 if shaper is None else shaper.duration)
+        if budget <= sum(rigid) * (1 + 1e-9):
+            continue  # the shaper leaves no time for a move within the limits
+        for size in ((3, 5) if limits.jerk is None else (5,)):
+            x = ca.SX.sym("x", size + 1)
+            times = [x[i] for i in range(size)]
+            g, lbg, ubg = _limit_rows(times, limits, scale)
+            g.append(times[0] + times[1] + times[2])
+            lbg.append(0.0)
+            ubg.append(budget * (1 - _MARGIN))
+            count = len(g)
+            for f in factors:
+                g.append(residual_energy(engine, times, family(size), modes, f, ca, shaper)
+                         / reference - x[size])
+                lbg.append(-ca.inf)
+                ubg.append(0.0)
+            solver = ca.nlpsol("quietest_move", "ipopt",
+                               {"x": x, "f": x[size], "g": ca.vertcat(*g)}, options)
+            check = ca.Function("check", [x], [ca.vertcat(*g[:count])])
+            lbx = [tiny, 0.0, tiny] + [tiny] * (size - 3) + [0.0]
+            bases = list(seeds) if shaper is None else [_profile(rigid, "trapezoid", first)]
+            starts = [params(b, size) for b in bases]
+            if size == 5:
+                starts += [params(b, 3) + [f * b.t_acc, f * b.t_dec] for b in bases
+                           for f in (0.1, 0.25, 0.45)]
+            for start in starts:
+                start = [max(v, lo) for v, lo in zip(start, lbx, strict=False)]
+                result = solver(x0=start + [worst(start, shaper) / reference], lbx=lbx,
+                                ubx=[ca.inf] * (size + 1), lbg=lbg, ubg=ubg)
+                xs = np.maximum(np.array(result["x"]).ravel(), lbx)[:size]
+                if _violation(np.array(check(np.append(xs, 0.0))).ravel(), lbg[:count],
+                              ubg[:count]) <= _FEASIBLE:
+                    value = ranked(list(xs), shaper)
+                    if value < best_value:
+                        best, best_value, best_shaper = list(xs), value, shaper
     if best is None:
         raise ResvibError(f"no feasible design found with t_m <= {max_time:.6g} s under "
                           f"v_max = {limits.v_max:g}, a_max = {limits.a_max:g}"
@@ -851,4 +895,5 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
         best[3:] = [0.0 if v <= tiny * (1 + 1e-6) else v for v in best[3:]]
         if best[3] == best[4] == 0.0:
             best = best[:3]
-    return _profile(_within(best, limits, scale), family(len(best)), first)
+    return _shaped(_profile(_within(best, limits, scale), family(len(best)), first),
+                   best_shaper)

@@ -52,7 +52,7 @@ from .solvers.modal import phi
 __all__ = ["ModalResidual", "RobustnessCurve", "as_profile", "check_errors", "robustness",
            "stretch"]
 
-_BAND_GRID = np.geomspace(0.02, 10.0, 1201)  # frequency ratios s searched for band edges
+_BAND_GRID = np.geomspace(0.02, 10.0, 601)  # frequency ratios s searched for band edges
 _WORST_POINTS = 41  # points of the +-delta band on which the worst residual is taken
 
 
@@ -362,7 +362,7 @@ class ModalResidual:
         return out[0], out[1]
 
     def curve(self, signal: PiecewisePolynomial, errors, mode: int | None = None,
-              modes: Sequence[int] | None = None) -> dict[str, np.ndarray]:
+              modes: Sequence[int] | None = None, rms: bool = True) -> dict[str, np.ndarray]:
         """Residual RMS and residual vibration against frequency error.
 
         Parameters
@@ -375,13 +375,17 @@ class ModalResidual:
             Scale only this mode (default all).
         modes : sequence of int, optional
             Modes whose residual counts (default all).
+        rms : bool
+            Compute the RMS (False: the residual vibration alone, which needs no window
+            energy).
 
         Returns
         -------
         dict of ndarray
             ``rms_displacement`` (output units), ``rms_acceleration`` (output units per
-            s^2) and ``residual_vibration`` (B, modes): |J(s lambda_k)| / |d0| of every
-            mode at its (scaled or not) frequency, dimensionless.
+            s^2) (where ``rms``) and ``residual_vibration`` (B, modes):
+            |J(s lambda_k)| / |d0| of every mode at its (scaled or not) frequency,
+            dimensionless.
         """
         s = 1.0 + check_errors(errors)
         eta = self.deviation(signal, s)
@@ -391,10 +395,12 @@ class ModalResidual:
             nominal = self.deviation(signal, [1.0])
             eta = np.where(target, eta, nominal)
             scales = np.where(target, scales, 1.0)
-        energy_d, energy_a = self.energy(eta, scales, modes)
         upper = [self._first[j] for j in range(1, self.n_modes + 1)]
         vibration = np.abs(eta[:, upper]) / (np.abs(self.participation[upper])
                                              * abs(self.distance))
+        if not rms:
+            return {"residual_vibration": vibration}
+        energy_d, energy_a = self.energy(eta, scales, modes)
         return {"rms_displacement": np.sqrt(energy_d / self.t_res),
                 "rms_acceleration": np.sqrt(energy_a / self.t_res),
                 "residual_vibration": vibration}
@@ -438,7 +444,8 @@ class ModalResidual:
         column = self.check_modes([mode])[0] - 1 if measure == "residual_vibration" else None
 
         def value(ratios: np.ndarray) -> np.ndarray:
-            result = self.curve(signal, ratios - 1.0, scaled, modes)[measure]
+            result = self.curve(signal, ratios - 1.0, scaled, modes,
+                                rms=measure != "residual_vibration")[measure]
             return result[:, column] if column is not None else result
 
         grid = np.unique(np.concatenate([_BAND_GRID, [1.0]]))

@@ -233,7 +233,7 @@ def test_jerk_limited_design_agrees_with_ruckig():
 
 def test_no_feasible_design_is_reported(engine):
     with pytest.raises(ResvibError, match="no feasible design"):
-        shortest_move(engine, CHAIN_LIMITS, residual_modes=[1], max_residual=1e-300,
+        shortest_move(engine, CHAIN_LIMITS, residual_modes=[1], max_residual=1e-12,
                       robust=0.1, starts=2)
 
 
@@ -323,8 +323,12 @@ def test_robustness_command_takes_negative_ranges(capsys, tmp_path):
      "v_max = 0.0"),
     (["design", "thesis-chain", "--distance", "0.05", "--vmax", "0.05", "--amax", "0.1",
       "--target-modes", "1,7"], "mode = 7"),
+    (["design", "thesis-chain", "--distance", "0.05", "--vmax", "-1", "--amax", "0.1"],
+     "v_max = -1.0"),
     (["design", "thesis-chain", "--distance", "0.05", "--vmax", "0.05", "--amax", "0.1",
-      "--method", "optimal", "--max-residual", "1e-12"], "no feasible design"),
+      "--method", "optimal", "--max-time", "1.2"], "no feasible design"),
+    (["design", "thesis-chain", "--distance", "0.05", "--vmax", "0.05", "--amax", "0.1",
+      "--method", "optimal", "--max-residual", "1e-300"], "too small"),
     (["robustness", "thesis-chain", "--distance", "0.05", "--profile", "[*,0,2t1h,2]",
       "--errors", "-1:0.3:5"], "frequency error = -1"),
     (["robustness", "thesis-chain", "--distance", "0.05", "--profile", "[*,0,2t1h,2]",

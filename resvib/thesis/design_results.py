@@ -172,26 +172,38 @@ def _ruckig(rep: Reproduction, tables: dict) -> str:
     except ImportError:
         return ("Ruckig comparison skipped: the optional ruckig package is not installed "
                 "(pip install -e '.[bench]'); `make bench` shows it too.")
-    lines = []
+    lines, faster = [], []
     for name in _RUCKIG_CASES:
         system, travel = _system(name)
         engine = ModalResidual(motion_setup(system), travel)
         errors = tables[name].curves["errors"]
         rigid = tables[name].row("rigid").profile.t_move
+        worst = {}
         for method, profile in _ruckig_rows(name):
             _, signal = engine.signal(profile)
             values = engine.curve(signal, errors)["rms_displacement"]
-            nominal = float(values[errors.size // 2])
+            worst[method] = (float(profile.t_move), float(values.max()))
             label = f"{name}: {method}"
             rep.add(label, "t_m (s)", None, profile.t_move)
-            rep.add(label, "residual RMS", None, nominal)
+            rep.add(label, "residual RMS", None, float(values[errors.size // 2]))
             rep.add(label, "worst RMS within +-10 %", None, float(values.max()))
             if method == "ruckig":
                 lines.append(f"{name}: Ruckig's time-optimal t_m {profile.t_move:.4f} s, the "
                              f"rigid row's {rigid:.4f} s")
+        for method in ("ruckig+zv", "ruckig+zvd"):  # as quiet, as soon as possible
+            row = design(system, travel, STUDY_CASES[name][3], methods=["optimal"],
+                         max_residual=worst[method][1]).rows[0]
+            label = f"{name}: resvib <= {method}"
+            rep.add(label, "t_m (s)", None, row.profile.t_move)
+            rep.add(label, "residual RMS", None, row.rms_displacement)
+            rep.add(label, "worst RMS within +-10 %", None, row.rms_worst)
+            faster.append(f"{name} {method} {worst[method][0]:.4f} s -> "
+                          f"{row.profile.t_move:.4f} s")
     return ("Ruckig (time-optimal without a model of the structure, then ZV/ZVD): "
             + "; ".join(lines) + "; its moves are the rigid row's, so its residual is too, "
-            "and Ruckig+ZV/ZVD are the zv/zvd rows.")
+            "and Ruckig+ZV/ZVD are the zv/zvd rows. The shortest resvib design as quiet "
+            "within +-10 % as Ruckig+ZV or Ruckig+ZVD (rows 'resvib <= ...'): "
+            + "; ".join(faster) + ".")
 
 
 def _draw_rule(path) -> None:

@@ -1,0 +1,177 @@
+"""Motion-design benchmarks (issue 11): speed targets and the comparison with Ruckig.
+
+1. A robustness curve of 61 frequency errors for the 4-mode thesis chain in closed form
+   (:func:`resvib.robustness.robustness`), against building the stiffened model and
+   computing the move for every error. Target < 50 ms.
+2. An optimal two-mode design (the shortest move with the residual RMS of modes 1 and 2
+   <= epsilon within +-10 %, CasADi/IPOPT, multi-start) against a brute-force grid of
+   trapezoids judged by the batched closed form. Target < 5 s.
+3. Shaper coefficients: microseconds for the closed forms (ZV ... MZV); the damped EI
+   family solves its design equations once (then cached).
+4. Ruckig (the ``ruckig`` package, optional: ``pip install -e '.[bench]'``) time-optimal
+   moves, alone and followed by ZV and ZVD, against ``resvib design`` (the thesis rule
+   and the optimal design) on the thesis chain, the steel link and a composite link, at
+   the limits of the design study: move time and residual RMS side by side.
+
+Run ``python -m benchmarks.design``. Timings are wall-clock on this machine.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from resvib.design import motion_setup, move
+from resvib.io import load_system
+from resvib.model import LinearModel
+from resvib.motion import trapezoidal_batch
+from resvib.optimal import Limits, shortest_move
+from resvib.robustness import ModalResidual, robustness
+from resvib.shaping import SHAPERS, shaper
+from resvib.signals import PiecewiseBatch
+
+from .timing import best_of
+
+__all__ = ["main"]
+
+_PROFILE = "[1.0403,0,0.9597,2]"
+
+
+def bench_robustness() -> None:
+    """61-point robustness curve of the thesis chain: closed form vs a model per point."""
+    chain = load_system("thesis-chain")
+    model = chain.linear_model()
+    errors = np.linspace(-0.3, 0.3, 61)
+
+    def per_point():
+        out = []
+        for e in errors:
+            s = 1 + e
+            scaled = LinearModel(model.M, s * model.C, s**2 * model.K, s**2 * model.B0,
+                                 s * model.B1, model.B2, model.input_names, model.output_matrix,
+                                 model.output_names)
+            out.append(move(scaled, 0.05, _PROFILE).rms_displacement)
+        return np.array(out)
+
+    slow, reference = best_of(per_point, 3)
+    fast, curve = best_of(lambda: robustness(chain, 0.05, _PROFILE, errors), 5)
+    agree = np.max(np.abs(curve.rms_displacement / reference - 1))
+    print(f"robustness curve, 61 errors, 4-mode chain (target < 50 ms)\n"
+          f"  baseline  a stiffened model and a move per error   {slow * 1e3:10.3f} ms\n"
+          f"  candidate closed form (time-stretched, batched)    {fast * 1e3:10.3f} ms   "
+          f"speed-up {slow / fast:7.1f}x, agree to {agree:.1e}, "
+          f"{'met' if fast < 0.05 else 'MISSED'}")
+
+
+def bench_optimal() -> None:
+    """Optimal two-mode design vs a brute-force grid of trapezoids (batched closed form)."""
+    chain = load_system("thesis-chain")
+    engine = ModalResidual(motion_setup(chain), 0.05)
+    limits = Limits(0.05, 0.1)
+    epsilon = 2e-4
+    errors = np.linspace(-0.1, 0.1, 9)
+
+    def optimal():
+        return shortest_move(engine, limits, residual_modes=[1, 2], max_residual=epsilon,
+                             robust=0.1)
+
+    def grid():
+        axis = np.linspace(0.3, 2.0, 35)
+        ta, tc, td = (v.ravel() for v in np.meshgrid(axis, np.linspace(0, 1.0, 21), axis))
+        vp = 0.05 / (0.5 * ta + tc + 0.5 * td)
+        ok = (vp <= limits.v_max) & (vp / ta <= limits.a_max) & (vp / td <= limits.a_max)
+        ta, tc, td = ta[ok], tc[ok], td[ok]
+        worst = np.zeros(ta.size)
+        batch = trapezoidal_batch(0.05, ta, tc, td)
+        for e in errors:  # all modes scaled: the stretched batch on a stretched window
+            s = 1 + e
+            stretched = PiecewiseBatch(batch.breaks * s, batch.coefficients
+                                       * s ** -np.arange(3), batch.before)
+            energy = engine.solver.residual_rms(stretched, 4.0 * s, engine.output_row)[0]
+            worst = np.maximum(worst, energy)  # RMS over s T equals RMS over T (y ~ Q(st))
+        feasible = worst <= epsilon
+        best = np.argmin(np.where(feasible, ta + tc + td, np.inf))
+        return ta[best] + tc[best] + td[best]
+
+    slow, t_grid = best_of(grid, 1)
+    fast, profile = best_of(optimal, 2)
+    print(f"optimal two-mode design, residual <= {epsilon:g} m within +-10 % (target < 5 s)\n"
+          f"  baseline  grid of {35 * 21 * 35} trapezoids, batched      {slow:10.3f} s    "
+          f"t_m {t_grid:.4f} s (all modes counted)\n"
+          f"  candidate CasADi/IPOPT, multi-start                {fast:10.3f} s    "
+          f"t_m {profile.t_move:.4f} s, speed-up {slow / fast:.1f}x, "
+          f"{'met' if fast < 5 else 'MISSED'}")
+
+
+def bench_shapers() -> None:
+    """Time to build each shaper (closed forms; EI family after its one design solve)."""
+    print("shaper coefficients, f = 2 Hz, zeta = 0.05 (target: microseconds)")
+    for name in SHAPERS:
+        first, _ = best_of(lambda n=name: shaper(n, 2.0, 0.05), 1)
+        calls = 2000
+        later, _ = best_of(lambda n=name, c=calls: [shaper(n, 2.0, 0.05) for _ in range(c)],
+                           3)
+        print(f"  {name:<9} first call {first * 1e6:10.1f} us   then {later / calls * 1e6:8.1f} "
+              "us per call")
+
+
+def bench_ruckig() -> None:
+    """Ruckig alone and shaped against resvib's rule and optimal design."""
+    try:
+        import ruckig  # noqa: F401
+    except ImportError:
+        print("Ruckig comparison skipped: the optional ruckig package is not installed "
+              "(pip install -e '.[bench]')")
+        return
+    from resvib.motion_design import design, ruckig_profile
+    from resvib.thesis.design_results import STUDY_CASES
+
+    print("Ruckig (time-optimal, no model of the structure) vs resvib design, same limits;"
+          " RMS of the judged output (m or rad), worst within +-10 % frequency error")
+    for name in ("chain", "steel link", "composite [0/90]"):
+        model, _, travel, limits = STUDY_CASES[name]
+        system = load_system(model)
+        travel = math.radians(travel) if motion_setup(system).rotational else travel
+        for jerk in (None, "jerk"):
+            lim = limits if jerk is None else Limits(limits.v_max, limits.a_max,
+                                                     10 * limits.a_max)
+            table = design(system, travel, lim, methods=["rule", "optimal"])
+            engine = ModalResidual(motion_setup(system), travel)
+            errors = table.curves["errors"]
+            base = ruckig_profile(travel, lim)
+            f1, z1 = engine.frequency_hz(1), engine.damping_ratio(1)
+            rows = [("ruckig", base)] + [(f"ruckig+{k}", shaper(k, f1, z1).shape(base))
+                                         for k in ("zv", "zvd")]
+            head = f"  {name}, v_max {lim.v_max:g}, a_max {lim.a_max:g}" + (
+                f", jerk {lim.jerk:g}" if lim.jerk else "")
+            print(head)
+            worst = {}
+            for method, profile in rows:
+                _, signal = engine.signal(profile)
+                values = engine.curve(signal, errors)["rms_displacement"]
+                worst[method] = float(values.max())
+                print(f"    {method:<22} t_m {profile.t_move:8.4f} s  RMS "
+                      f"{values[errors.size // 2]:10.3e}  worst {values.max():10.3e}")
+            for row in table.rows:
+                label = "resvib " + ("rule" if row.method == "rule" else
+                                     "optimal (as the rule)")
+                print(f"    {label:<22} t_m {row.profile.t_move:8.4f} s  RMS "
+                      f"{row.rms_displacement:10.3e}  worst {row.rms_worst:10.3e}")
+            for method in ("ruckig+zv", "ruckig+zvd"):  # as quiet as Ruckig shaped, sooner
+                row = design(system, travel, lim, methods=["optimal"],
+                             max_residual=worst[method]).rows[0]
+                print(f"    {'resvib <= ' + method:<22} t_m {row.profile.t_move:8.4f} s  RMS "
+                      f"{row.rms_displacement:10.3e}  worst {row.rms_worst:10.3e}")
+
+
+def main() -> None:
+    """Run the design benchmarks."""
+    bench_robustness()
+    bench_optimal()
+    bench_shapers()
+    bench_ruckig()
+
+
+if __name__ == "__main__":
+    main()
