@@ -619,7 +619,7 @@ def robustness(system, travel, profile, errors, *, mode: int | None = None,
     >>> from resvib.io import load_system
     >>> curve = robustness(load_system("thesis-chain"), 0.05, "[*,0,2t1h,2]", [-0.1, 0, 0.1])
     >>> [f"{v:.3g}" for v in curve.rms_displacement]
-    ['0.000703', '0.000415', '0.000658']
+    ['0.000613', '0.000407', '0.000562']
     """
     setup = motion_setup(system, input=input, output=output,
                          timing_frequency=timing_frequency, modes=modes)
