@@ -449,7 +449,8 @@ def _cmd_shaper(args) -> int:
 
     result = shaper(args.name, args.frequency, args.damping, args.tolerance)
     data = result.to_dict() | {"duration": result.duration,
-                               "insensitivity": result.insensitivity(args.tolerance)}
+                               "insensitivity": result.insensitivity(args.tolerance),
+                               "insensitivity_tolerance": args.tolerance}
     if args.json:
         _print_json(data)
         return 0
@@ -494,8 +495,18 @@ def _cmd_robustness(args) -> int:
         ax.legend(fontsize=8)
         save(ax.figure, args.plot)
     if args.json:
+        import math
+
+        from .design import motion_setup
+
+        values = list(np.atleast_1d(travel).astype(float))
+        one = values if len(values) > 1 else values[0]
+        moved = ({"angle": one, "angle_deg": [math.degrees(v) for v in values]
+                  if len(values) > 1 else math.degrees(values[0])}
+                 if motion_setup(system).rotational else {"distance": one})
         data = curve.to_dict() | {"model": args.model, "profile": args.profile,
-                                  "shaper": args.shaper, "t_res": args.residual}
+                                  "shaper": args.shaper, "t_res": args.residual,
+                                  "errors_spec": args.errors} | moved
         _print_json(data)
         return 0
     print(curve)
