@@ -84,12 +84,16 @@ def bench_optimal() -> None:
         ta, tc, td = ta[ok], tc[ok], td[ok]
         worst = np.zeros(ta.size)
         batch = trapezoidal_batch(0.05, ta, tc, td)
-        for e in errors:  # all modes scaled: the stretched batch on a stretched window
+        solver = engine.solver
+        for e in errors:  # every mode scaled: the stretched batch, modes 1 and 2 counted
             s = 1 + e
             stretched = PiecewiseBatch(batch.breaks * s, batch.coefficients
                                        * s ** -np.arange(3), batch.before)
-            energy = engine.solver.residual_rms(stretched, 4.0 * s, engine.output_row)[0]
-            worst = np.maximum(worst, energy)  # RMS over s T equals RMS over T (y ~ Q(st))
+            state = solver.motion_end_state(stretched) - solver.rest_state(
+                stretched.coefficients[:, -1, 0])
+            eta = state @ np.linalg.inv(solver.full[1]).T
+            energy, _ = engine.energy(eta, np.full(eta.shape, s), modes=[1, 2])
+            worst = np.maximum(worst, np.sqrt(energy / engine.t_res))
         feasible = worst <= epsilon
         best = np.argmin(np.where(feasible, ta + tc + td, np.inf))
         return ta[best] + tc[best] + td[best]
@@ -97,11 +101,11 @@ def bench_optimal() -> None:
     slow, t_grid = best_of(grid, 1)
     fast, profile = best_of(optimal, 2)
     print(f"optimal two-mode design, residual <= {epsilon:g} m within +-10 % (target < 5 s)\n"
-          f"  baseline  grid of {35 * 21 * 35} trapezoids, batched      {slow:10.3f} s    "
-          f"t_m {t_grid:.4f} s (all modes counted)\n"
-          f"  candidate CasADi/IPOPT, multi-start                {fast:10.3f} s    "
-          f"t_m {profile.t_move:.4f} s, speed-up {slow / fast:.1f}x, "
-          f"{'met' if fast < 5 else 'MISSED'}")
+          f"  baseline  grid of {35 * 21 * 35} trapezoids (0.05 s steps), batched "
+          f"{slow:8.3f} s    shortest t_m {t_grid:.4f} s\n"
+          f"  candidate CasADi/IPOPT, multi-start, trapezoids and S-curves   "
+          f"{fast:8.3f} s    t_m {profile.t_move:.4f} s ({t_grid - profile.t_move:.3f} s "
+          f"shorter), {'met' if fast < 5 else 'MISSED'}")
 
 
 def bench_shapers() -> None:
