@@ -275,11 +275,12 @@ class DesignResult:
             d = row.to_dict()
             low, high = (f"{100 * v:+.0f}" if v is not None else "open"
                          for v in d["insensitivity"])
+            band = "none" if d["insensitivity"] == [0.0, 0.0] else f"{low}..{high} %"
             lines.append(f"{row.method:<10}{d['t_acc']:>9.4f}{d['t_con']:>9.4f}"
                          f"{d['t_dec']:>9.4f}{d['t_move']:>9.4f}{d['added_time']:>8.3f}"
                          f"{d['v_max']:>9.4g}{d['a_max']:>9.4g}{d['rms_displacement']:>11.3e}"
                          f"{d['rms_worst']:>11.3e}{100 * d['residual_vibration']:>8.2f}"
-                         f"{low + '..' + high + ' %':>18}")
+                         f"{band:>18}")
             if row.shaper is not None:
                 times = ", ".join(f"{t:.5g}" for t in row.shaper.times)
                 amplitudes = ", ".join(f"{a:.5g}" for a in row.shaper.amplitudes)
@@ -290,6 +291,8 @@ class DesignResult:
                              f"({100 * v['exact_difference']:+.3f} %), Newmark dt "
                              f"{v['dt']:.3g} s {v['newmark_rms']:.6g} "
                              f"({100 * v['newmark_difference']:+.3f} %)")
+        for method, reason in self.inputs.get("unavailable", {}).items():
+            lines.append(f"{method:<10}not available: {reason}")
         return "\n".join(lines)
 
 
@@ -499,46 +502,30 @@ def design(system, travel, limits: Limits, *, methods="all",
                              f"{2 * k * half:.6g} s")
             if name == "rule":
                 rule = profile
+    unavailable: dict[str, str] = {}
     if "zero" in chosen:
-        profile = shortest_move(engine, limits, zero_modes=cancel)
-        designs["zero"] = (profile, profile, f"shortest with modes {list(cancel)} exactly "
-                           "at rest")
+        try:
+            profile = shortest_move(engine, limits, zero_modes=cancel)
+            designs["zero"] = (profile, profile, f"shortest with modes {list(cancel)} "
+                               "exactly at rest")
+        except ResvibError as error:
+            if len(chosen) == 1:
+                raise
+            unavailable["zero"] = str(error)
     for name in ("zv", "zvd", "ei"):
         if name in chosen:
             designs[name] = (_shaper_for(name, engine, cancel, tolerance).shape(rigid), rigid,
                              f"rigid move shaped for modes {list(cancel)}")
     if "optimal" in chosen:
-        delta = band if robust is None else robust
-        seeds = [designs[k][0] for k in ("rule", "rigid")]
-        residual_modes = targets or _relevant_modes(
-            engine, seeds, np.linspace(-delta, delta, 9), max_residual)
-        families = [None] + [_shaper_for(kind, engine, cancel, tolerance)
-                             for kind in ("zv", "zvd")]
-        if max_residual is not None:
-            found, failure = [], None
-            for family in families:
-                try:
-                    found.append(shortest_move(
-                        engine, limits, residual_modes=residual_modes,
-                        max_residual=check_positive("max_residual", max_residual),
-                        robust=delta, shaper=family))
-                except ResvibError as error:
-                    failure = error
-            if not found:
-                raise failure
-            profile = min(found, key=lambda p: p.t_move)
-            note = (f"shortest with residual RMS <= {max_residual:.3g} within "
-                    f"+-{100 * delta:g} %")
-        else:
-            budget = rule.t_move if max_time is None else check_positive("max_time", max_time)
-            profile = quietest_move(engine, limits, residual_modes, delta, budget, seeds,
-                                    np.linspace(-delta, delta, _BAND_POINTS), families)
-            note = (f"smallest worst residual within +-{100 * delta:g} % with t_m <= "
-                    f"{budget:.6g} s" + (" (the rule's)" if max_time is None else ""))
-        if isinstance(profile, ShapedProfile):
-            note += f", a {profile.shaper.name}-shaped profile"
-        designs["optimal"] = (profile, profile.profile if isinstance(profile, ShapedProfile)
-                              else profile, note)
+        try:
+            designs["optimal"] = _optimal(engine, limits, designs, rule, targets, cancel,
+                                          band if robust is None else robust, tolerance,
+                                          max_residual, max_time)
+        except ResvibError as error:
+            if len(chosen) == 1:
+                raise
+            unavailable["optimal"] = str(error)
+    chosen = tuple(name for name in chosen if name not in unavailable)
     errors = np.linspace(-band, band, _BAND_POINTS)
     curves = {"errors": errors}
     ratio = float(np.max(np.abs(list(engine.weights.values())))) / abs(first)
@@ -565,7 +552,7 @@ def design(system, travel, limits: Limits, *, methods="all",
               "method": "all" if chosen == DESIGN_METHODS else list(chosen),
               "target_modes": None if targets is None else list(targets),
               "robust": robust, "tolerance": tolerance, "max_residual": max_residual,
-              "max_time": max_time, "t_res": t_res,
+              "max_time": max_time, "t_res": t_res, "unavailable": unavailable,
               "frequencies_hz": [engine.frequency_hz(j) for j in range(1, min(
                   engine.n_modes, 4) + 1)],
               "damping_ratios": [engine.damping_ratio(j) for j in range(1, min(
@@ -577,6 +564,41 @@ def design(system, travel, limits: Limits, *, methods="all",
     else:
         inputs["distance"] = travels if len(travels) > 1 else travels[0]
     return DesignResult(rows, inputs, band, curves)
+
+
+def _optimal(engine, limits, designs, rule, targets, cancel, delta, tolerance, max_residual,
+             max_time):
+    """The optimal row: (profile, base, note); see :func:`design`."""
+    seeds = [designs[k][0] for k in ("rule", "rigid")]
+    residual_modes = targets or _relevant_modes(
+        engine, seeds, np.linspace(-delta, delta, 9), max_residual)
+    families = [None] + [_shaper_for(kind, engine, cancel, tolerance)
+                         for kind in ("zv", "zvd")]
+    if max_residual is not None:
+        found, failure = [], None
+        for family in families:
+            try:
+                found.append(shortest_move(
+                    engine, limits, residual_modes=residual_modes,
+                    max_residual=check_positive("max_residual", max_residual),
+                    robust=delta, shaper=family))
+            except ResvibError as error:
+                failure = error
+        if not found:
+            raise failure
+        profile = min(found, key=lambda p: p.t_move)
+        note = (f"shortest with residual RMS <= {max_residual:.3g} within "
+                f"+-{100 * delta:g} %")
+    else:
+        budget = rule.t_move if max_time is None else check_positive("max_time", max_time)
+        profile = quietest_move(engine, limits, residual_modes, delta, budget, seeds,
+                                np.linspace(-delta, delta, _BAND_POINTS), families)
+        note = (f"smallest worst residual within +-{100 * delta:g} % with t_m <= "
+                f"{budget:.6g} s" + (" (the rule's)" if max_time is None else ""))
+    if isinstance(profile, ShapedProfile):
+        note += f", a {profile.shaper.name}-shaped profile"
+    return (profile, profile.profile if isinstance(profile, ShapedProfile) else profile,
+            note)
 
 
 def _shaper_for(kind: str, engine: ModalResidual, modes: Sequence[int], tolerance: float):

@@ -660,8 +660,12 @@ def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None 
     best = None
     # the family of the limits; without a jerk limit S-curves compete too when a residual
     # bound asks for more shapes than a trapezoid has (jerk ramps are free smoothing)
-    sizes = [size] + ([5] if size == 3 and problem.residual_modes else [])
+    sizes = [size] + ([5] if size == 3 and (problem.residual_modes
+                                           or len(problem.zero_modes) > 1) else [])
     for size in sizes:
+        found = None
+        if 2 * len(problem.zero_modes) > size - (t_dec is not None):
+            continue  # more equations than times: no trapezoid zeroes two modes
         kind = "trapezoid" if size == 3 else "scurve"
         lbx = [tiny, 0.0, tiny] + [tiny, tiny][: size - 3]
         ubx = [ca.inf] * size

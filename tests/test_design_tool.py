@@ -339,3 +339,20 @@ def test_design_errors_are_one_line(capsys, args, message):
     status, out, err = run(capsys, *args)
     assert status == 2 and out == ""
     assert err.startswith("resvib: error:") and message in err and err.count("\n") == 1
+
+
+def test_two_modes_at_rest_need_an_s_curve(engine):
+    """Four real conditions: a trapezoid (three times) cannot, an S-curve (five) can."""
+    profile = shortest_move(engine, CHAIN_LIMITS, zero_modes=[1, 2])
+    assert isinstance(profile, SCurveProfile)
+    _, signal = engine.signal(profile)
+    rigid = engine.curve(engine.signal(shortest_move(engine, CHAIN_LIMITS))[1], [0.0],
+                         modes=[1, 2])["rms_displacement"][0]
+    assert engine.curve(signal, [0.0], modes=[1, 2])["rms_displacement"][0] < 1e-8 * rigid
+
+
+def test_a_method_without_a_design_is_listed_not_fatal(chain):
+    table = design(chain, D0, CHAIN_LIMITS, methods=["rigid", "optimal"], max_time=1.2)
+    assert [row.method for row in table.rows] == ["rigid"]
+    assert "no feasible design" in table.inputs["unavailable"]["optimal"]
+    assert "not available" in str(table)
