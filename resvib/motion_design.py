@@ -471,7 +471,7 @@ def design(system, travel, limits: Limits, *, methods="all",
     """
     if not isinstance(limits, Limits):
         raise ResvibError(f"limits = {limits!r}: must be a Limits(v_max, a_max, jerk)")
-    chosen = _check_methods(methods)
+    chosen = requested = _check_methods(methods)
     band = check_positive("band", band)
     if not band < 1:
         raise ResvibError(f"band = {band!r}: must be below 1 (a fraction)")
@@ -549,9 +549,10 @@ def design(system, travel, limits: Limits, *, methods="all",
     inputs = {"model": model_name or setup.model.name, "output": setup.output,
               "inputs": list(engine.weights), "rotational": setup.rotational,
               "v_max": limits.v_max, "a_max": limits.a_max, "jerk": limits.jerk,
-              "method": "all" if chosen == DESIGN_METHODS else list(chosen),
+              "method": "all" if requested == DESIGN_METHODS else list(requested),
               "target_modes": None if targets is None else list(targets),
-              "robust": robust, "tolerance": tolerance, "max_residual": max_residual,
+              "robust": band if robust is None else robust, "tolerance": tolerance,
+              "max_residual": max_residual,
               "max_time": max_time, "t_res": t_res, "unavailable": unavailable,
               "frequencies_hz": [engine.frequency_hz(j) for j in range(1, min(
                   engine.n_modes, 4) + 1)],
