@@ -356,3 +356,18 @@ def test_a_method_without_a_design_is_listed_not_fatal(chain):
     assert [row.method for row in table.rows] == ["rigid"]
     assert "no feasible design" in table.inputs["unavailable"]["optimal"]
     assert "not available" in str(table)
+
+
+def test_s_curve_profile():
+    t = np.linspace(-0.5, 3.0, 3501)
+    plain = SCurveProfile(0.05, 0.7, 0.3, 0.9)
+    np.testing.assert_allclose(plain.position(t), TrapezoidalProfile(0.05, 0.7, 0.3, 0.9)
+                               .position(t), atol=1e-15)
+    smooth = SCurveProfile(0.05, 0.7, 0.3, 0.9, 0.2, 0.3)
+    acceleration = smooth.acceleration(t)
+    assert smooth.position(3.0) == pytest.approx(0.05, abs=1e-15)
+    assert np.max(np.abs(np.diff(acceleration))) < 2 * smooth.jerk * (t[1] - t[0])  # no jump
+    assert np.max(acceleration) == pytest.approx(smooth.max_acceleration, rel=1e-6)
+    assert np.max(smooth.velocity(t)) == pytest.approx(smooth.v_max, rel=1e-9)
+    with pytest.raises(ResvibError, match="t_jerk_acc"):
+        SCurveProfile(0.05, 0.7, 0.3, 0.9, 0.4, 0.1)
