@@ -251,9 +251,9 @@ class DesignResult:
                              label=row.method)
         unit = "rad" if self.inputs.get("rotational") else "m"
         axes[0].set_xlabel("time (s)")
-        axes[0].set_ylabel(f"velocity ({unit}/s)")
+        axes[0].set_ylabel(f"velocity of {self.inputs['inputs'][0]} ({unit}/s)")
         axes[1].set_xlabel("frequency error of every mode (%)")
-        axes[1].set_ylabel(f"residual RMS of {self.inputs['output']} ({unit})")
+        axes[1].set_ylabel(f"residual RMS of {self.inputs['output']} (output unit)")
         for ax in axes:
             ax.grid(True, which="both", alpha=0.3)
             ax.legend(fontsize=7)
@@ -265,7 +265,7 @@ class DesignResult:
         lines = [f"design for {self.inputs['model']}: limits v_max {self.inputs['v_max']:g} "
                  f"{unit}/s, a_max {self.inputs['a_max']:g} {unit}/s^2"
                  + (f", jerk {self.inputs['jerk']:g} {unit}/s^3" if self.inputs["jerk"]
-                    else "") + f"; residual of {self.inputs['output']} over "
+                    else "") + f"; residual RMS of {self.inputs['output']} (its unit) over "
                  f"{self.inputs['t_res']:g} s; worst within +-{100 * self.band:g} % "
                  f"frequency error",
                  f"{'method':<10}{'t_acc s':>9}{'t_con s':>9}{'t_dec s':>9}{'t_m s':>9}"

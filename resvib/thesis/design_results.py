@@ -88,7 +88,7 @@ def _design_study(rep: Reproduction) -> None:
     for name in STUDY_CASES:
         result = study(name)
         tables[name] = result
-        unit = "rad" if result.inputs["rotational"] else "m"
+        unit = "m"  # every judged output here is a displacement (x4, the sensor's)
         for row in result.rows:
             label = f"{name}: {row.method}"
             rep.add(label, "t_m (s)", None, row.profile.t_move)
@@ -117,8 +117,9 @@ def _design_study(rep: Reproduction) -> None:
                        f"{'rad' if tables[name].inputs['rotational'] else 'm'}/s, /s^2"
                        for name, case in STUDY_CASES.items())
     rep.notes += [
-        "Computed only: the thesis prints no such study. Limits (v_max, a_max): " + limits
-        + "; the travels are the thesis' (0.05 m, 90 deg, the robot from (0, -30, -30) to "
+        "Computed only: the thesis prints no such study. The judged outputs are "
+        "displacements (m): x4 of the chain, the sensor's transverse deflection on the links "
+        "and on the robot. Limits (v_max, a_max): " + limits + "; the travels are the thesis' (0.05 m, 90 deg, the robot from (0, -30, -30) to "
         "(60, 30, 50) deg, its model posed at the stop pose, limits on each joint).",
         "Methods: rigid = time-optimal under the limits alone; rule = the shortest move "
         "with t_dec = 2k t_1h, k the smallest whole number not shorter than the rigid "
