@@ -119,8 +119,9 @@ def _design_study(rep: Reproduction) -> None:
     rep.notes += [
         "Computed only: the thesis prints no such study. The judged outputs are "
         "displacements (m): x4 of the chain, the sensor's transverse deflection on the links "
-        "and on the robot. Limits (v_max, a_max): " + limits + "; the travels are the thesis' (0.05 m, 90 deg, the robot from (0, -30, -30) to "
-        "(60, 30, 50) deg, its model posed at the stop pose, limits on each joint).",
+        "and on the robot. Limits (v_max, a_max): " + limits + "; the travels are the "
+        "thesis' (0.05 m, 90 deg, the robot from (0, -30, -30) to (60, 30, 50) deg, its "
+        "model posed at the stop pose, limits on each joint).",
         "Methods: rigid = time-optimal under the limits alone; rule = the shortest move "
         "with t_dec = 2k t_1h, k the smallest whole number not shorter than the rigid "
         "deceleration (rule-next: 2(k+1) t_1h); zero = the shortest move with mode 1 exactly "
