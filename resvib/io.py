@@ -162,6 +162,7 @@ from typing import Any
 
 from .calibrate import calibrate_parameter
 from .errors import ResvibError
+from .files import Outputs
 from .systems.beam import Beam
 from .systems.chain import Chain
 from .systems.frame import rayleigh_coefficients
@@ -169,7 +170,8 @@ from .systems.frame3d import Frame3D, Section3D
 from .systems.laminate import STIFFNESS_MODELS, Laminate, Ply
 from .systems.link import BUILTIN_LINKS, Link
 
-__all__ = ["BUILTIN_MODELS", "SCHEMAS", "check_table", "csv_text", "frame_from_table",
+__all__ = ["BUILTIN_MODELS", "SCHEMAS", "builtin_models", "check_table", "csv_text",
+           "frame_from_table",
            "laminate_from_document",
            "laminate_from_table", "link_from_table", "load_system", "parse_document",
            "parse_system", "resolve_model", "write_csv", "write_text"]
@@ -187,6 +189,7 @@ NUMBER, TEXT, FLAG, NUMBERS, TABLE, TABLES, NUMBER_OR_TEXT = (
     "a number", "a string", "true or false", "a list of numbers", "a table",
     "an array of tables", "a number or a string")
 TEXTS = "a string or a list of strings"
+_MAX_TEXT = 10_000_000  # characters of a model file (a 1e5-node frame is ~5e6)
 
 _PLY = {"E1": NUMBER, "E2": NUMBER, "nu12": NUMBER, "G12": NUMBER, "thickness": NUMBER,
         "angle": NUMBER, "density": NUMBER}
@@ -323,6 +326,25 @@ def _tables(table: Mapping, key: str, schema: str, source: str) -> list[dict]:
             for i, item in enumerate(table.get(key, []))]
 
 
+def builtin_models() -> list[dict[str, str]]:
+    """The built-in models: name, system kind, file and the first line of its comment.
+
+    Returns
+    -------
+    list of dict
+        ``name``, ``kind`` (chain, beam, link, frame), ``file`` and ``description``.
+    """
+    out = []
+    for name, file in BUILTIN_MODELS.items():
+        text = (resources.files("resvib") / "models" / file).read_text(encoding="utf-8")
+        comment = next((line.lstrip("# ").strip() for line in text.splitlines()
+                        if line.startswith("#") and line.lstrip("# ").strip()), "")
+        kind = next(iter(tomllib.loads(text)))
+        out.append({"name": name, "kind": kind, "file": f"resvib/models/{file}",
+                    "description": comment})
+    return out
+
+
 def resolve_model(model: str | Path) -> tuple[str, str]:
     """Return (label, TOML text) for a path or a built-in model name.
 
@@ -378,10 +400,16 @@ def parse_document(text: str, source: str = "<string>") -> dict[str, Any]:
     ResvibError
         For malformed TOML.
     """
+    if len(text) > _MAX_TEXT:
+        raise ResvibError(f"{source}: {len(text)} characters; a model file holds at most "
+                          f"{_MAX_TEXT}")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ResvibError(f"{source}: malformed TOML ({exc})") from None
+    except RecursionError:
+        raise ResvibError(f"{source}: nested too deeply (arrays or tables inside each other "
+                          "hundreds of levels deep)") from None
 
 
 def parse_system(text: str, source: str = "<string>") -> Chain | Beam | Link | Frame3D:
@@ -771,8 +799,9 @@ def csv_text(header, rows) -> str:
 
 
 def write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically: a temporary file beside it, renamed when
-    complete, so a failure never leaves a truncated file or loses the previous one.
+    """Write ``text`` to ``path`` atomically (:class:`resvib.files.Outputs`): a temporary
+    file beside it, renamed when complete, so a failure never leaves a truncated file or
+    loses the previous one.
 
     Parameters
     ----------
@@ -787,29 +816,11 @@ def write_text(path: str | Path, text: str) -> Path:
     Raises
     ------
     ResvibError
-        If the file cannot be written.
+        If the file cannot be written (naming the path and the reason).
     """
-    import os
-    import tempfile
-
-    target = Path(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    try:
-        handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.",
-                                             suffix=".tmp")
-    except OSError as exc:
-        raise ResvibError(f"{target}: cannot be written ({exc.strerror or exc})") from None
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8", newline="") as stream:
-            stream.write(text)
-        os.replace(temporary, target)
-    except OSError as exc:
-        Path(temporary).unlink(missing_ok=True)
-        raise ResvibError(f"{target}: cannot be written ({exc.strerror or exc})") from None
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return target
+    with Outputs() as out:
+        out.write_text(path, text)
+    return Path(path)
 
 
 def write_csv(path: str | Path, header, rows) -> Path:

@@ -274,12 +274,13 @@ def test_shaped_and_zero_rows_cancel_mode_1(chain_table):
 
 def test_robot_design_at_its_stop_pose():
     robot = load_system("thesis-robot").posed(np.radians([60, 30, 50]))
-    table = design(robot, np.radians([60, 60, 80]), Limits(3.0, 20.0),
+    table = design(robot, np.radians([60, 60, 80]), Limits(6.0, 20.0),
                    methods=["rigid", "rule", "optimal"])
     rule, optimal = table.row("rule"), table.row("optimal")
     assert optimal.profile.t_move <= rule.profile.t_move * (1 + 1e-9)
-    assert optimal.rms_worst < rule.rms_worst
-    assert table.to_dict()["rows"][0]["v_max"] == pytest.approx(3.0)  # the 80-degree joint
+    assert optimal.rms_worst < 0.5 * rule.rms_worst
+    # the rigid move is a triangle on the 80-degree joint, the one the limits bind
+    assert table.to_dict()["rows"][0]["v_max"] == pytest.approx(math.sqrt(20 * math.radians(80)))
     check = verify(motion_setup(robot), np.radians([60, 60, 80]), optimal.profile, dt=2e-4)
     assert abs(check["exact_difference"]) < 2e-3
 

@@ -49,6 +49,7 @@ from ..errors import ResvibError, check_finite, check_nonnegative, check_positiv
 from ..metrics import reduction, window_rms
 from ..solvers import exact
 from ..solvers.modal import ModalSolver
+from ..text import fields
 from .continuous import ACTUATORS, SENSINGS, ClosedLoop, inertial_loop, pid_loop
 from .loop import SampledLoop
 from .pid import PID
@@ -253,7 +254,7 @@ class ControlledMove:
         return {
             "profile": self.move.to_dict(), "control": self.control.label(),
             "gain": self.control.gain, "rms_off": self.rms_off,
-            "rms_on": finite(self.rms_on), "reduction": finite(self.reduction),
+            "rms_on": finite(self.rms_on), "reduction_percent": finite(self.reduction),
             "stable": self.stable, "spectral_abscissa": self.spectral_abscissa,
             "angle_change_deg": finite(math.degrees(self.angle_change))
             if math.isfinite(self.angle_change) else None,
@@ -262,8 +263,11 @@ class ControlledMove:
 
     def __str__(self) -> str:
         lines = [f"P control after the move: {self.control.label()}"]
-        lines += [f"  {key:<20} {value}" for key, value in self.to_dict().items()
-                  if key != "profile"]
+        units = {"gain": "rad/m", "rms_off": "m/s²", "rms_on": "m/s²",
+                 "reduction_percent": "%", "spectral_abscissa": "1/s", "angle_change_deg": "deg",
+                 "final_speed": "rad/s"}
+        lines.append(fields((key, value, units.get(key, "")) for key, value in
+                            self.to_dict().items() if key not in ("profile", "control")))
         return "\n".join(lines)
 
 

@@ -47,6 +47,7 @@ import numpy as np
 from ..errors import ResvibError, check_finite, check_nonnegative, check_positive
 from ..metrics import envelope_settling_time, rms
 from ..model import LinearModel
+from ..text import fields
 from .loop import SampledLoop
 from .pid import as_pid
 from .stability import Stability
@@ -215,16 +216,16 @@ class ImpulseResponse:
         return envelope_settling_time(self.time, self.tip, self.band, interpolate=True)
 
     def summary(self) -> dict:
-        """``{"SettlingTime", "RMS", "PeakDisplacement", "stable", "spectral_radius"}``.
+        """``{"SettlingTime", "rms", "peak_displacement", "stable", "spectral_radius"}``.
 
         Returns
         -------
         dict
-            SettlingTime (s, None if not settled), RMS and PeakDisplacement of y_tip (m),
+            SettlingTime (s, None if not settled), rms and peak_displacement of y_tip (m),
             stable, spectral_radius (dimensionless).
         """
-        return {"SettlingTime": self.settling_time, "RMS": self.rms,
-                "PeakDisplacement": self.peak, "stable": self.stable,
+        return {"SettlingTime": self.settling_time, "rms": self.rms,
+                "peak_displacement": self.peak, "stable": self.stable,
                 "spectral_radius": float(self.spectral_radius)}
 
     def to_dict(self) -> dict:
@@ -279,7 +280,9 @@ class ImpulseResponse:
     def __str__(self) -> str:
         lines = [f"impulse at the tip, PID {tuple(self.gains)} at Lc = "
                  f"{self.position * 1e3:g} mm ({self.method})"]
-        lines += [f"  {key:<18} {value}" for key, value in self.summary().items()]
+        units = {"SettlingTime": "s", "rms": "m", "peak_displacement": "m"}
+        lines.append(fields((key, value, units.get(key, ""))
+                            for key, value in self.summary().items()))
         if not self.stable:
             lines.append(f"  UNSTABLE: the discrete loop's spectral radius is "
                          f"{self.spectral_radius:.6g} > 1, so it never settles")

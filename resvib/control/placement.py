@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import ResvibError, check_positive
 from ..metrics import envelope_settling_time
+from ..progress import track
 from .impulse import (
     STABILITY_MODES,
     ImpulseResponse,
@@ -37,8 +38,8 @@ __all__ = ["CRITERIA", "CSV_COLUMNS", "PlacementOptimum", "PlacementSweep",
 #: Placement criteria.
 CRITERIA = ("settling", "rms")
 #: Columns of :meth:`PlacementSweep.rows`.
-CSV_COLUMNS = ("position", "applied_position", "SettlingTime", "SettlingTimeInterpolated",
-               "RMS", "PeakDisplacement", "stable", "spectral_radius", "worst_mode")
+CSV_COLUMNS = ("position", "applied_position", "SettlingTime", "settling_time_interpolated",
+               "rms", "peak_displacement", "stable", "spectral_radius", "worst_mode")
 
 
 def _none(value) -> float | None:
@@ -134,8 +135,8 @@ class PlacementSweep:
             "applied_position": float(self.applied_positions[i]),
             "criterion": criterion, "value": float(best),
             "SettlingTime": _none(self.settling_time[i]),
-            "SettlingTimeInterpolated": _none(self.settling_time_interpolated[i]),
-            "RMS": float(self.rms[i]), "PeakDisplacement": float(self.peak[i]),
+            "settling_time_interpolated": _none(self.settling_time_interpolated[i]),
+            "rms": float(self.rms[i]), "peak_displacement": float(self.peak[i]),
             "spectral_radius": float(self.spectral_radius[i]), "tied": tied,
         }
 
@@ -170,8 +171,8 @@ class PlacementSweep:
             {"position": float(self.positions[i]),
              "applied_position": float(self.applied_positions[i]),
              "SettlingTime": _none(self.settling_time[i]),
-             "SettlingTimeInterpolated": _none(self.settling_time_interpolated[i]),
-             "RMS": float(self.rms[i]), "PeakDisplacement": float(self.peak[i]),
+             "settling_time_interpolated": _none(self.settling_time_interpolated[i]),
+             "rms": float(self.rms[i]), "peak_displacement": float(self.peak[i]),
              "stable": bool(self.stable[i]),
              "spectral_radius": float(self.spectral_radius[i]),
              "worst_mode": int(self.worst_mode[i])}
@@ -319,7 +320,7 @@ def placement_sweep(
     stable = np.array([v.stable for v in verdicts])
     worst_mode = np.array([int(v.worst_mode or 0) for v in verdicts])
     parts = []
-    for start in range(0, x.size, int(chunk)):
+    for start in track(range(0, x.size, int(chunk)), desc="positions (chunks)"):
         loop = pulse_loop(plant, law, rows[start: start + chunk], method, dt, gamma)
         time, y, _ = loop.histories(steps * dt, output="tip_y", reference=0.0,
                                     disturbance=pulse)

@@ -58,9 +58,17 @@ import numpy as np
 import scipy.sparse
 from scipy.sparse.csgraph import breadth_first_order
 
-from ..errors import ResvibError, check_count, check_finite, check_nonnegative, check_positive
+from ..errors import (
+    ResvibError,
+    check_count,
+    check_finite,
+    check_memory,
+    check_nonnegative,
+    check_positive,
+)
 from ..generated import beam as generated
 from ..model import LinearModel
+from ..modes import shift_invert_modes
 from ..motion import MotionSetup
 from .frame import member_stations, rayleigh_coefficients
 
@@ -71,6 +79,7 @@ __all__ = ["DOFS3D", "Section3D", "Member3D", "Joint3D", "Frame3D", "Frame3DMatr
 DOFS3D = ("ux", "uy", "uz", "rx", "ry", "rz")
 _KINDS = ("translation", "rotation")
 _PARALLEL = 1e-6  # sine of the angle below which a direction counts as parallel
+_CACHED_POSES = 8  # models kept by linear_model (one pose's sparse matrices each)
 
 
 def rotation_matrix(axis: Sequence[float], angle: float) -> np.ndarray:
@@ -479,6 +488,10 @@ class Frame3D:
                                      - 1e-9))
         else:
             count = check_count("elements", elements)
+        total = count + sum(len(m[3]) - 1 for m in self._members)
+        # per element: two 12 x 12 matrices, their global copies and the COO triplets
+        check_memory(8.0e3 * total, f"member {self._names[a]!r}-{self._names[b]!r}: "
+                     f"{total} elements in all")
         ex = (p1 - p0) / length
         explicit = orientation is not None
         o = _vector("orientation", orientation if explicit else (0, 0, 1), unit=True)
@@ -815,20 +828,29 @@ class Frame3D:
             B2 = -T^T M_full u_j (the inertia load of each commanded joint angle, N or N m
             per rad/s^2); outputs those of :meth:`add_output` (m or rad).
         """
-        theta = np.zeros(len(self._joints)) if angles is None else self._angles(angles)
+        theta = self._pose(angles)
         key = tuple(float(v) for v in theta)
         if key not in self._models:
-            parts = self.assemble(theta) if len(self._joints) else self.assemble()
-            self._models[key] = LinearModel(
-                parts.M, parts.C, parts.K, B2=parts.B2, input_names=self.input_names,
-                output_matrix=parts.output_matrix.toarray() if parts.output_names else None,
-                output_names=parts.output_names, coordinate_names=parts.coordinate_names,
-                name=self.name if angles is None else f"{self.name} at "
-                f"({', '.join(f'{np.degrees(v):.4g}' for v in theta)}) deg")
+            if len(self._models) >= _CACHED_POSES:
+                self._models.pop(next(iter(self._models)))
+            self._models[key] = self._model(theta)
         return self._models[key]
 
-    def natural_frequencies(self, count: int = 3,
-                            angles: Sequence[float] | None = None) -> np.ndarray:
+    def _pose(self, angles) -> np.ndarray:
+        return np.zeros(len(self._joints)) if angles is None else self._angles(angles)
+
+    def _model(self, theta: np.ndarray) -> LinearModel:
+        parts = self.assemble(theta) if len(self._joints) else self.assemble()
+        posed = bool(np.any(theta))
+        return LinearModel(
+            parts.M, parts.C, parts.K, B2=parts.B2, input_names=self.input_names,
+            output_matrix=parts.output_matrix.toarray() if parts.output_names else None,
+            output_names=parts.output_names, coordinate_names=parts.coordinate_names,
+            name=f"{self.name} at ({', '.join(f'{np.degrees(v):.6g}' for v in theta)}) deg"
+            if posed else self.name)
+
+    def natural_frequencies(self, count: int = 3, angles: Sequence[float] | None = None,
+                            cache: bool = True) -> np.ndarray:
         """The ``count`` lowest undamped natural frequencies at a pose, Hz.
 
         Parameters
@@ -837,14 +859,21 @@ class Frame3D:
             Number of modes (shift-invert about 0, the model stays sparse).
         angles : sequence of float, optional
             The pose, rad.
+        cache : bool
+            Keep the pose's model for later calls (a map over many poses does not).
 
         Returns
         -------
         ndarray
             Hz, ascending.
         """
-        return self.linear_model(angles).modes(check_count("count", count)) \
-            .natural_frequencies_hz
+        count = check_count("count", count)
+        if cache:
+            return self.linear_model(angles).modes(count).natural_frequencies_hz
+        theta = self._pose(angles)
+        parts = self.assemble(theta) if len(self._joints) else self.assemble()
+        omega2, _ = shift_invert_modes(parts.K, parts.M, min(count, parts.n_dof - 1))
+        return np.sqrt(omega2) / (2.0 * math.pi)
 
     def motion_setup(self, timing_frequency: float | None = None, modes: int = 20,
                      pose: Sequence[float] | None = None) -> MotionSetup:

@@ -37,7 +37,7 @@ STUDY_CASES = {
     "steel link": ("thesis-steel-link", None, 90.0, Limits(3.0, 30.0)),
     "composite [0/90]": ("composite-0-90", None, 90.0, Limits(3.0, 30.0)),
     "composite [45/-45]": ("composite-45-45", None, 90.0, Limits(3.0, 30.0)),
-    "robot": ("thesis-robot", (60.0, 30.0, 50.0), (60.0, 60.0, 80.0), Limits(3.0, 20.0)),
+    "robot": ("thesis-robot", (60.0, 30.0, 50.0), (60.0, 60.0, 80.0), Limits(6.0, 20.0)),
 }
 
 _RUCKIG_CASES = ("chain", "steel link", "composite [0/90]")  # the comparison
