@@ -251,7 +251,7 @@ class DesignResult:
                              label=row.method)
         unit = "rad" if self.inputs.get("rotational") else "m"
         axes[0].set_xlabel("time (s)")
-        axes[0].set_ylabel(f"velocity of {self.inputs['inputs'][0]} ({unit}/s)")
+        axes[0].set_ylabel(f"velocity of {self.inputs['driven_inputs'][0]} ({unit}/s)")
         axes[1].set_xlabel("frequency error of every mode (%)")
         axes[1].set_ylabel(f"residual RMS of {self.inputs['output']} (output unit)")
         for ax in axes:
@@ -547,7 +547,7 @@ def design(system, travel, limits: Limits, *, methods="all",
             ratio))
     travels = list(engine.weights.values())
     inputs = {"model": model_name or setup.model.name, "output": setup.output,
-              "inputs": list(engine.weights), "rotational": setup.rotational,
+              "driven_inputs": list(engine.weights), "rotational": setup.rotational,
               "v_max": limits.v_max, "a_max": limits.a_max, "jerk": limits.jerk,
               "method": "all" if requested == DESIGN_METHODS else list(requested),
               "target_modes": None if targets is None else list(targets),

@@ -372,3 +372,15 @@ def test_s_curve_profile():
     assert np.max(smooth.velocity(t)) == pytest.approx(smooth.v_max, rel=1e-9)
     with pytest.raises(ResvibError, match="t_jerk_acc"):
         SCurveProfile(0.05, 0.7, 0.3, 0.9, 0.4, 0.1)
+
+
+def test_design_json_starts_with_the_command_inputs(capsys):
+    status, out, _ = run(capsys, "design", "thesis-robot", "--from", "0,-30,-30", "--to",
+                         "60,30,50", "--vmax", "6", "--amax", "20", "--method", "rigid",
+                         "--json")
+    data = json.loads(out)
+    assert status == 0 and list(data)[:2] == ["inputs", "rows"]
+    assert data["inputs"]["command"] == "design" and data["inputs"]["v_max"] == 6.0
+    assert data["inputs"]["to_deg"] == [60.0, 30.0, 50.0]
+    assert data["driven_inputs"] == ["theta1", "theta2", "theta3"]
+    assert data["angle_deg"] == pytest.approx([60.0, 60.0, 80.0])
