@@ -11,7 +11,7 @@ import numpy as np
 
 from resvib import Chain
 
-from . import beam, cantilever, link, passive, robot
+from . import beam, cantilever, design, link, passive, robot
 from .timing import best_of
 
 __all__ = ["main"]
@@ -73,6 +73,7 @@ def main() -> None:
     cantilever.main()
     link.main()
     robot.main()
+    design.main()
 
 
 if __name__ == "__main__":

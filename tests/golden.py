@@ -38,9 +38,13 @@ RTOL = 1e-9
 #:   eigenvectors have condition numbers up to 5e5 (measured 1.6e-9 after an equivalent
 #:   rewrite of the modal damping, phi^T C phi by columns instead of the full product);
 #: - the robot's f1 on meshes of 12.5 mm and finer carries the round-off of an
-#:   ill-conditioned K (cond ~ 1e12 at 12.5 mm: 1.6e-7 change from 25 mm is round-off).
+#:   ill-conditioned K (cond ~ 1e12 at 12.5 mm: 1.6e-7 change from 25 mm is round-off);
+#: - the design study's cells come out of IPOPT (converged to 1e-12, so its designs move
+#:   with the round-off of the eigenvectors it starts from) and include differences of two
+#:   RMS values that agree to 1e-3 ... 1e-6, whose relative round-off is that much larger.
 LOOSE = {
     "robot-f1-map": 1e-7,
+    "design-study": 1e-6,
     "table-2.7": 1e-7,
     "table-2.8": 1e-7,
     "figure-2.25": 1e-7,

@@ -1,0 +1,903 @@
+"""Moves designed against residual vibration: exact zeros, shortest moves under limits.
+
+Every rest-to-rest profile of this room is a trapezoid (times ``t_acc, t_con, t_dec``) or
+its jerk-limited S-curve (jerk ramps ``t_jerk_acc, t_jerk_dec``). Their spectrum
+``J(lambda) = int v(tau) e^{lambda (t_m - tau)} d tau`` (see :mod:`resvib.robustness`:
+mode k's modal deviation after the move is ``P_k J(lambda_k)``) follows from integrating
+by parts: for a velocity whose m-th derivative jumps by ``Delta_b`` at the breaks b,
+
+    J(lambda) = sum_b Delta_b lambda^-(m+1) e^{lambda (t_m - b)}
+
+(m = 1, acceleration jumps, for a trapezoid; m = 2, jerk jumps, for an S-curve). It is
+smooth in the times, so it is written once for NumPy and for CasADi symbols alike, and
+:mod:`resvib.solvers.modal` checks it (the tests compare both). The residual energy of
+modes 1..m over the window, at a frequency factor s, is then a fixed quadratic form in
+``[Re J, Im J]`` at the scaled eigenvalues s lambda_k.
+
+- :func:`zero_residual_move`: t_m fixed, t_acc and t_dec solved so that mode j's
+  residual is exactly zero, with damping (the whole-period rule t_dec = 2k t_jh cancels
+  only the deceleration phase, and only undamped; :func:`rule_residual_ratio` shows what
+  it leaves against zeta and f t_m);
+- :func:`shortest_move`: the shortest profile under v <= v_max, a <= a_max (jerk <= j_max
+  for an S-curve) with optional conditions: t_dec fixed (the thesis rule), mode j's
+  residual exactly zero, or the residual RMS of modes 1..m at most epsilon at the nominal
+  frequencies and at s = 1 +- delta (robustness), solved by CasADi ``nlpsol``/IPOPT from
+  several starts; no feasible design found is an error that says so;
+- :func:`residual_map`: the residual over a (t_acc, t_dec) grid at fixed t_m with the
+  zero-residual curves Re J = 0 and Im J = 0 of a mode.
+
+This module is long because each design documents its conditions beside the NLP that
+states them and the result objects print, plot and serialise themselves.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .errors import ResvibError, check_positive
+from .motion import SCurveProfile, TrapezoidalProfile
+from .robustness import ModalResidual
+from .shaping import ShapedProfile, Shaper
+from .solvers.modal import phi
+
+__all__ = ["Limits", "ResidualMap", "quietest_move", "residual_energy", "residual_map",
+           "rule_residual_ratio", "shortest_move", "spectrum", "trapezoid_spectrum",
+           "zero_residual_move"]
+
+_FEASIBLE = 1e-6  # largest relative constraint violation of an accepted design
+_MARGIN = 1e-9  # the NLPs keep this relative margin from the limits and the time budget
+_ZERO = 1e-10  # |J| / d of an accepted zero-residual design
+_ROBUST_POINTS = (-1.0, -0.75, -0.5, -0.25, 0.25, 0.5, 0.75, 1.0)  # fractions of delta
+# where the residual is bounded
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Drive limits of a move; every driven input must respect them.
+
+    Parameters
+    ----------
+    v_max : float
+        Largest speed, m/s (rad/s for a joint), > 0.
+    a_max : float
+        Largest acceleration and deceleration, m/s^2 (rad/s^2), > 0.
+    jerk : float or None
+        Largest jerk, m/s^3 (rad/s^3), > 0; None: unlimited (trapezoids).
+    """
+
+    v_max: float
+    a_max: float
+    jerk: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "v_max", check_positive("v_max", self.v_max))
+        object.__setattr__(self, "a_max", check_positive("a_max", self.a_max))
+        if self.jerk is not None:
+            object.__setattr__(self, "jerk", check_positive("jerk", self.jerk))
+
+    @property
+    def family(self) -> str:
+        """``"scurve"`` with a jerk limit, else ``"trapezoid"``."""
+        return "trapezoid" if self.jerk is None else "scurve"
+
+
+# ---------------------------------------------------------------- spectrum (one formula)
+def _jumps(x, family: str):
+    """Order m, [(break, jump of v^(m))] and t_m of the unit-distance profile x."""
+    if family == "trapezoid":
+        ta, tc, td = x[0], x[1], x[2]
+        vp = 1.0 / (0.5 * ta + tc + 0.5 * td)
+        a1, a2, tm = vp / ta, vp / td, ta + tc + td
+        return 1, [(0.0, a1), (ta, -a1), (ta + tc, -a2), (tm, a2)], tm
+    ta, tc, td, ja_t, jd_t = x[0], x[1], x[2], x[3], x[4]
+    vp = 1.0 / (0.5 * ta + tc + 0.5 * td)
+    ja, jd = vp / (ta - ja_t) / ja_t, vp / (td - jd_t) / jd_t
+    tm = ta + tc + td
+    return 2, [(0.0, ja), (ja_t, -ja), (ta - ja_t, -ja), (ta, ja), (ta + tc, -jd),
+               (ta + tc + jd_t, jd), (tm - jd_t, jd), (tm, -jd)], tm
+
+
+def spectrum(lam, x, family: str = "trapezoid", backend=np):
+    """Re and Im of J(lambda) / d0 of a unit-distance trapezoid or S-curve.
+
+    Parameters
+    ----------
+    lam : array_like of complex
+        Eigenvalues lambda, 1/s (numbers, never symbols).
+    x : sequence
+        ``[t_acc, t_con, t_dec]`` (trapezoid) or ``[t_acc, t_con, t_dec, t_jerk_acc,
+        t_jerk_dec]`` (S-curve), s; numbers or CasADi symbols.
+    family : {"trapezoid", "scurve"}
+        The profile family.
+    backend : module
+        ``numpy`` or ``casadi`` (the functions exp, cos and sin).
+
+    Returns
+    -------
+    (re, im)
+        Arrays (or CasADi column vectors) of one entry per eigenvalue, s (J / d0 is the
+        percentage residual vibration phasor, dimensionless, times nothing else: J has the
+        unit of the travel).
+    """
+    lam = np.atleast_1d(np.asarray(lam, dtype=complex))
+    order, jumps, tm = _jumps(x, family)
+    coef = lam ** -(order + 1)
+    if backend is np:
+        def const(v):
+            return v
+    else:
+        const = backend.DM
+    a, b = const(lam.real), const(lam.imag)
+    cr, ci = const(coef.real), const(coef.imag)
+    re = im = 0.0
+    for time, jump in jumps:
+        tau = tm - time
+        decay = backend.exp(a * tau)
+        c, s = backend.cos(b * tau), backend.sin(b * tau)
+        re = re + jump * decay * (cr * c - ci * s)
+        im = im + jump * decay * (cr * s + ci * c)
+    return re, im
+
+
+def trapezoid_spectrum(lam, t_acc, t_con, t_dec) -> np.ndarray:
+    """J(lambda) / d0 of trapezoids, complex: the residual vibration phasor of a mode.
+
+    ``|J| / |d0|`` is the mode's residual relative to that of a step of the same travel
+    (the percentage residual vibration); zero means the move leaves the mode at rest.
+
+    Parameters
+    ----------
+    lam : complex
+        The mode's eigenvalue -zeta w + i w sqrt(1 - zeta^2), 1/s.
+    t_acc, t_con, t_dec : float or array_like
+        Profile times, s (broadcast).
+
+    Returns
+    -------
+    ndarray of complex
+        Dimensionless.
+    """
+    ta, tc, td = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (t_acc, t_con,
+                                                                               t_dec)))
+    re, im = spectrum(np.array([lam]), [ta[..., None], tc[..., None], td[..., None]])
+    return (re + 1j * im)[..., 0]
+
+
+def _lambda(frequency_hz: float, zeta: float) -> complex:
+    omega = 2 * math.pi * frequency_hz
+    return complex(-zeta * omega, omega * math.sqrt(1 - zeta * zeta))
+
+
+# ---------------------------------------------------------------- item 3: exact zeros
+def rule_residual_ratio(damping_ratio, f_t_move, k: int = 1) -> np.ndarray:
+    """What the rule t_dec = 2k t_1h leaves, as a fraction of the t_dec = t_1h residual.
+
+    Both are triangular-free trapezoids with t_con = 0 and t_acc = t_m - t_dec of a mode
+    of frequency f (Hz) and damping zeta, t_1h = 1/(2 f_d); the ratio
+    ``|J(rule)| / |J(t_dec = t_1h)|`` depends only on zeta and f t_m. Undamped with
+    f t_m = 2.25 it is 25 %: the acceleration phase's own residual.
+
+    Parameters
+    ----------
+    damping_ratio : float or array_like
+        zeta in [0, 1), dimensionless.
+    f_t_move : float or array_like
+        f t_m, dimensionless (the move in periods of the undamped mode).
+    k : int
+        The rule's multiple (t_dec = 2k t_1h).
+
+    Returns
+    -------
+    ndarray
+        Dimensionless, of the broadcast shape.
+    """
+    zeta, ft = np.broadcast_arrays(np.asarray(damping_ratio, float), np.asarray(f_t_move,
+                                                                               float))
+    out = np.empty(zeta.shape)
+    for index in np.ndindex(zeta.shape):
+        z = float(zeta[index])
+        if not 0 <= z < 1:
+            raise ResvibError(f"damping_ratio = {z!r}: must be in [0, 1)")
+        lam = _lambda(1.0, z)
+        half = 0.5 / math.sqrt(1 - z * z)
+        if ft[index] <= 2 * k * half:
+            raise ResvibError(f"f t_m = {ft[index]!r}: must exceed 2k f t_1h = "
+                              f"{2 * k * half:.6g} (room for the deceleration)")
+        rule = trapezoid_spectrum(lam, ft[index] - 2 * k * half, 0.0, 2 * k * half)
+        worst = trapezoid_spectrum(lam, ft[index] - half, 0.0, half)
+        out[index] = abs(rule) / abs(worst)
+    return out
+
+
+def zero_residual_move(frequency_hz: float, damping_ratio: float, distance: float,
+                       t_move: float) -> TrapezoidalProfile | SCurveProfile:
+    """A move of motion time t_m that leaves one (damped) mode exactly at rest.
+
+    One mode's residual vanishes where its spectrum ``J(lambda)`` does, a complex
+    condition (two real equations) that depends on the mode's eigenvalue only, not on the
+    model around it. With t_m fixed:
+
+    1. a trapezoid: t_acc and t_dec are solved (t_con = t_m - t_acc - t_dec >= 0) by
+       ``scipy.optimize.least_squares`` from starts at whole and half damped periods; of
+       the zeros found, the one nearest the thesis rule (t_dec one damped period) wins;
+    2. where no trapezoid of this t_m has a zero (with damping the two zero curves need
+       not cross inside t_acc + t_dec <= t_m), an asymmetric S-curve: t_acc, t_dec and the
+       jerk ramps of each phase are solved, and the zero with the shortest ramps wins.
+
+    Parameters
+    ----------
+    frequency_hz : float
+        Undamped natural frequency f of the mode, Hz.
+    damping_ratio : float
+        zeta in [0, 1), dimensionless.
+    distance : float
+        Travel d0, m or rad.
+    t_move : float
+        Motion time t_m, s.
+
+    Returns
+    -------
+    TrapezoidalProfile or SCurveProfile
+        |J| / d0 below 1e-10 at the mode.
+
+    Raises
+    ------
+    ResvibError
+        If neither family has a zero for this t_m (say so, with the advice to free t_m:
+        :func:`shortest_move` with ``zero_modes``).
+    """
+    frequency = check_positive("frequency_hz", frequency_hz)
+    if not 0 <= damping_ratio < 1:
+        raise ResvibError(f"damping_ratio = {damping_ratio!r}: must be in [0, 1)")
+    t_move = check_positive("t_move", t_move)
+    lam = _lambda(frequency, damping_ratio)
+    period = 1.0 / (frequency * math.sqrt(1 - damping_ratio**2))
+    rule = (max(t_move - period, 1e-6 * t_move), min(period, t_move * (1 - 1e-6)))
+    grid = np.arange(0.5, t_move / period + 0.5, 0.5) * period
+    starts = [rule] + [(a, b) for a in grid for b in grid if a + b < t_move]
+
+    starts = [(a, b) for a, b in starts if min(a, b) > 0.01 * period]
+
+    def equations(x, family):
+        if family == "scurve" and min(x[0] - x[2], x[1] - x[3]) <= 0:
+            return [1e3] * 5  # no constant-acceleration part is left: outside the family
+        times = [x[0], t_move - x[0] - x[1], x[1], *x[2:]]
+        re, im = spectrum([lam], times, family)
+        out = [float(re[0]), float(im[0]), 10 * max(0.0, x[0] + x[1] - t_move)]
+        if family == "scurve":
+            out += [10 * max(0.0, 2 * x[2] - x[0]), 10 * max(0.0, 2 * x[3] - x[1])]
+        return out
+
+    lo, hi = 1e-6 * t_move, t_move * (1 - 1e-6)
+    for family in ("trapezoid", "scurve"):
+        found = []
+        for start in starts:
+            for fraction in ((None,) if family == "trapezoid" else (0.1, 0.3, 0.45)):
+                x0 = list(start) if fraction is None else [start[0], start[1],
+                                                           fraction * start[0],
+                                                           fraction * start[1]]
+                size = len(x0)
+                upper = [hi] * 2 + [0.5 * hi] * (size - 2)
+                x0 = np.clip(x0, lo * (1 + 1e-9), np.array(upper) * (1 - 1e-9))
+                fit = least_squares(equations, x0, args=(family,), bounds=([lo] * size, upper),
+                                    xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=200)
+                x = fit.x
+                feasible = x[0] + x[1] <= t_move * (1 + 1e-12) and (
+                    family == "trapezoid" or (2 * x[2] <= x[0] and 2 * x[3] <= x[1]))
+                if feasible and math.hypot(*equations(x, family)[:2]) < _ZERO:
+                    key = (math.hypot(x[0] - rule[0], x[1] - rule[1]) if family == "trapezoid"
+                           else x[2] + x[3])
+                    found.append((key, list(x)))
+        if found:
+            x = min(found)[1]
+            times = [x[0], max(t_move - x[0] - x[1], 0.0), x[1], *x[2:]]
+            return _profile(times, family, distance)
+    raise ResvibError(f"t_move = {t_move!r}: no trapezoid or S-curve of this motion time leaves "
+                      f"the {frequency:g} Hz mode (zeta = {damping_ratio:g}) exactly at rest; "
+                      "free the motion time (shortest_move with zero_modes) or try another")
+
+
+# ---------------------------------------------------------------- maps
+@dataclass(frozen=True, eq=False)
+class ResidualMap:
+    """Residual RMS over a grid of (t_acc, t_dec) at a fixed motion time.
+
+    Attributes
+    ----------
+    t_acc, t_dec : ndarray
+        The grid axes, s.
+    t_move : float
+        The motion time, s (t_con = t_m - t_acc - t_dec; NaN where negative).
+    rms_displacement : ndarray, shape (len(t_dec), len(t_acc))
+        Residual window RMS of the judged output (output units: m or rad), NaN outside
+        t_acc + t_dec <= t_m.
+    spectrum : ndarray of complex, shape (len(t_dec), len(t_acc))
+        J / d0 of mode :attr:`mode` (dimensionless): its zero curves Re = 0 and Im = 0
+        cross where that mode's residual is exactly zero.
+    mode : int
+        The mode of :attr:`spectrum`.
+    output : str
+        The judged output.
+    """
+
+    t_acc: np.ndarray
+    t_dec: np.ndarray
+    t_move: float
+    rms_displacement: np.ndarray
+    spectrum: np.ndarray
+    mode: int
+    output: str
+
+    def to_dict(self) -> dict:
+        """Plain data: axes (s), ``t_move`` (s), RMS (output units, None outside), mode.
+
+        Returns
+        -------
+        dict
+            ``t_acc``, ``t_dec``, ``t_move`` (s), ``rms_displacement`` (rows per t_dec,
+            output units; None outside the triangle), ``mode`` and ``output``.
+        """
+        rms = [[None if not np.isfinite(v) else float(v) for v in row]
+               for row in self.rms_displacement]
+        return {"t_acc": self.t_acc.tolist(), "t_dec": self.t_dec.tolist(),
+                "t_move": self.t_move, "rms_displacement": rms, "mode": self.mode,
+                "output": self.output}
+
+    def plot(self, ax=None, marks: dict | None = None):
+        """log10 RMS as filled contours, the zero curves of mode j's spectrum on top.
+
+        Parameters
+        ----------
+        ax : matplotlib axes, optional
+            Where to draw.
+        marks : dict of str to (t_acc, t_dec), optional
+            Designs to mark (s).
+
+        Returns
+        -------
+        The axes.
+        """
+        from . import plot
+
+        if ax is None:
+            _, ax = plot.plt.subplots(figsize=(6.4, 5.2))
+        level = np.log10(np.where(self.rms_displacement > 0, self.rms_displacement, np.nan))
+        filled = ax.contourf(self.t_acc, self.t_dec, level, 30, cmap="viridis")
+        ax.figure.colorbar(filled, ax=ax, label=f"log10 residual RMS of {self.output}")
+        inside = np.isfinite(self.rms_displacement)
+        for part, style in ((self.spectrum.real, "-"), (self.spectrum.imag, "--")):
+            ax.contour(self.t_acc, self.t_dec, np.where(inside, part, np.nan), [0.0],
+                       colors="white", linestyles=style, linewidths=1.0)
+        for name, (ta, td) in (marks or {}).items():
+            ax.plot(ta, td, "o", ms=6, label=name)
+        ax.set_xlabel("t_acc (s)")
+        ax.set_ylabel("t_dec (s)")
+        ax.set_title(f"t_m = {self.t_move:g} s; white: Re J = 0 (solid), Im J = 0 (dashed), "
+                     f"mode {self.mode}", fontsize=9)
+        if marks:
+            ax.legend(fontsize=8)
+        return ax
+
+    def __str__(self) -> str:
+        best = np.nanargmin(self.rms_displacement)
+        row, col = np.unravel_index(best, self.rms_displacement.shape)
+        return (f"residual map at t_m = {self.t_move:g} s over {self.t_acc.size} x "
+                f"{self.t_dec.size} (t_acc, t_dec): smallest RMS "
+                f"{self.rms_displacement[row, col]:.6g} at t_acc {self.t_acc[col]:.6g} s, "
+                f"t_dec {self.t_dec[row]:.6g} s")
+
+
+def residual_map(engine: ModalResidual, t_move: float, t_acc, t_dec, mode: int = 1
+                 ) -> ResidualMap:
+    """Residual RMS over (t_acc, t_dec) at fixed t_m, with mode j's zero curves.
+
+    Parameters
+    ----------
+    engine : ModalResidual
+        The setup, travel and window.
+    t_move : float
+        Motion time, s.
+    t_acc, t_dec : array_like
+        Grid axes, s (> 0).
+    mode : int
+        The mode whose spectrum's zero curves are drawn.
+
+    Returns
+    -------
+    ResidualMap
+    """
+    from .design import _unit_batch
+
+    t_move = check_positive("t_move", t_move)
+    ta = np.asarray(t_acc, dtype=float)
+    td = np.asarray(t_dec, dtype=float)
+    if np.any(ta <= 0) or np.any(td <= 0):
+        raise ResvibError("t_acc and t_dec must be positive")
+    mode = engine.check_modes([mode])[0]
+    grid_a, grid_d = np.meshgrid(ta, td)
+    tc = t_move - grid_a - grid_d
+    inside = tc >= 0
+    rms = np.full(grid_a.shape, np.nan)
+    batch = _unit_batch(engine.weights, grid_a[inside], tc[inside], grid_d[inside])
+    rms[inside] = engine.solver.residual_rms(batch, engine.t_res, engine.output_row)[0]
+    lam = engine.eigenvalues[engine.first_index(mode)]
+    return ResidualMap(ta, td, t_move, rms, trapezoid_spectrum(lam, grid_a, np.maximum(tc, 0),
+                                                               grid_d), mode,
+                       engine.setup.output)
+
+
+# ---------------------------------------------------------------- the NLP
+def _energy_matrix(engine: ModalResidual, modes: Sequence[int], factor: float,
+                   shaper: Shaper | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (scaled) of the modes and Q with E = z^T Q z, z = [Re J; Im J].
+
+    A shaper multiplies the spectrum by sum_i A_i e^{lambda (t_N - t_i)}: a constant of
+    each eigenvalue, folded into Q.
+    """
+    index = np.flatnonzero(np.isin(engine.mode_numbers, modes))
+    lam = factor * engine.eigenvalues[index]
+    w = engine.output_coefficients[index] * engine.participation[index] * engine.distance
+    if shaper is not None:
+        w = w * (np.exp(np.multiply.outer(lam, shaper.duration - shaper.times))
+                 @ shaper.amplitudes)
+    window = engine.t_res
+    kernel = window * phi(1, (lam.conj()[:, None] + lam[None, :]) * window)
+    h = w.conj()[:, None] * kernel * w[None, :]
+    return lam, np.block([[h.real, -h.imag], [h.imag, h.real]])
+
+
+def residual_energy(engine: ModalResidual, x, family: str, modes: Sequence[int],
+                    factor: float = 1.0, backend=np, shaper: Shaper | None = None):
+    """Window energy int (y - y_rest)^2 dt of modes ``modes`` after profile x, at s.
+
+    Parameters
+    ----------
+    engine : ModalResidual
+        The setup, travel and window.
+    x : sequence
+        Profile times (see :func:`spectrum`), s; numbers or CasADi symbols.
+    family : {"trapezoid", "scurve"}
+        The profile family.
+    modes : sequence of int
+        1-based modes that count.
+    factor : float
+        Frequency factor s of every mode, dimensionless.
+    backend : module
+        ``numpy`` or ``casadi``.
+    shaper : Shaper, optional
+        The profile convolved with this shaper (its impulse times in s).
+
+    Returns
+    -------
+    float or CasADi expression
+        Output units squared times s.
+    """
+    lam, q = _energy_matrix(engine, modes, factor, shaper)
+    re, im = spectrum(lam, x, family, backend)
+    if backend is np:
+        z = np.concatenate([re, im])
+        return float(z @ q @ z)
+    z = backend.vertcat(re, im)
+    return backend.bilin(backend.DM(q), z, z)
+
+
+@dataclass(frozen=True)
+class _Problem:
+    """What the shortest move must satisfy (see :func:`shortest_move`)."""
+
+    limits: Limits
+    scale: float
+    t_dec: float | None = None
+    zero_modes: tuple[int, ...] = ()
+    residual_modes: tuple[int, ...] = ()
+    max_residual: float | None = None
+    robust: float | None = None
+
+
+def _profile(x, family: str, distance: float) -> TrapezoidalProfile | SCurveProfile:
+    """The profile of times x (3 for a trapezoid, 5 for an S-curve) and a travel."""
+    if family == "trapezoid" or len(x) == 3:
+        return TrapezoidalProfile(distance, x[0], max(x[1], 0.0), x[2])
+    return SCurveProfile(distance, x[0], max(x[1], 0.0), x[2], min(x[3], 0.5 * x[0]),
+                         min(x[4], 0.5 * x[2]))
+
+
+def _limit_rows(times, limits: Limits, scale: float):
+    """Constraints g >= lbg of the limits on profile times (trapezoid: 3, S-curve: 5).
+
+    v_max (0.5 t_acc + t_con + 0.5 t_dec) >= |d|, a_max (t_phase - t_jerk) (...) >= |d|,
+    j_max t_jerk (t_phase - t_jerk) (...) >= |d| with a jerk limit, t_phase >= 2 t_jerk;
+    each scaled to be 1 at the limit.
+    """
+    import casadi as ca
+
+    ta, tc, td = times[0], times[1], times[2]
+    length = 0.5 * ta + tc + 0.5 * td
+    one = 1.0 + _MARGIN
+    g, lbg = [limits.v_max * length / scale], [one]
+    jerks = (0.0, 0.0) if len(times) == 3 else (times[3], times[4])
+    for phase, jerk_time in zip((ta, td), jerks, strict=True):
+        g.append(limits.a_max * (phase - jerk_time) * length / scale)
+        lbg.append(one)
+        if len(times) > 3:
+            g.append(phase - 2 * jerk_time)
+            lbg.append(0.0)
+            if limits.jerk is not None:
+                g.append(limits.jerk * jerk_time * (phase - jerk_time) * length / scale)
+                lbg.append(one)
+    return g, lbg, [ca.inf] * len(g)
+
+
+def _within(x, limits: Limits, scale: float) -> list[float]:
+    """x with its times stretched by the smallest factor >= 1 that puts the peak speed,
+    acceleration and jerk within the limits (an NLP's last 1e-10 of excess)."""
+    x = [float(v) for v in x]
+    speed = scale / (0.5 * x[0] + x[1] + 0.5 * x[2])
+    jerks = (0.0, 0.0) if len(x) == 3 else (x[3], x[4])
+    factor = max(1.0, speed / limits.v_max)
+    for phase, jerk_time in zip((x[0], x[2]), jerks, strict=True):
+        peak = speed / (phase - jerk_time)
+        factor = max(factor, math.sqrt(peak / limits.a_max))
+        if limits.jerk is not None and jerk_time > 0:
+            factor = max(factor, (peak / jerk_time / limits.jerk) ** (1 / 3))
+    return [v * factor for v in x]
+
+
+def _violation(values, lbg, ubg) -> float:
+    lo, hi = np.array(lbg, dtype=float), np.array(ubg, dtype=float)
+    return float(np.max(np.concatenate([np.maximum(lo - values, 0.0) / np.maximum(1.0, np.abs(
+        lo)), np.maximum(values - hi, 0.0) / np.maximum(1.0, np.abs(hi))]), initial=0.0))
+
+
+def _rigid_trapezoid(limits: Limits, scale: float) -> list[float]:
+    vp = min(limits.v_max, math.sqrt(limits.a_max * scale))
+    t = vp / limits.a_max
+    return [t, max(scale / vp - t, 0.0), t]
+
+
+def _rule_trapezoid(limits: Limits, scale: float, t_dec: float) -> list[float]:
+    """The shortest trapezoid with a given t_dec (closed form, see the module notes)."""
+    a = limits.a_max
+    vp_flat = (-0.5 * t_dec + math.sqrt(0.25 * t_dec**2 + 2 * scale / a)) * a
+    vp = min(limits.v_max, a * t_dec, vp_flat)
+    ta = vp / a
+    return [ta, max(scale / vp - 0.5 * (ta + t_dec), 0.0), t_dec]
+
+
+def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None = None,
+                  t_dec: float | None = None, zero_modes: Sequence[int] = (),
+                  residual_modes: Sequence[int] = (), max_residual: float | None = None,
+                  robust: float | None = None, starts: int = 8, shaper: Shaper | None = None
+                  ) -> TrapezoidalProfile | SCurveProfile | ShapedProfile:
+    """The shortest move under the limits that meets the given residual conditions.
+
+    Minimises t_m = t_acc + t_con + t_dec over trapezoids (S-curves with a jerk limit)
+    subject to, for the largest travel |d| of the driven inputs,
+
+    - v_max(0.5 t_acc + t_con + 0.5 t_dec) >= |d| (peak speed), a_max t_a (0.5 t_acc +
+      t_con + 0.5 t_dec) >= |d| with t_a = t_acc - t_jerk_acc (and likewise for the
+      deceleration), jerk: j_max t_jerk (t_acc - t_jerk) (...) >= |d|; 2 t_jerk <= t_acc;
+    - t_dec fixed (``t_dec``, the thesis rule);
+    - Re J = Im J = 0 at each mode of ``zero_modes`` (its residual exactly zero);
+    - residual RMS of the modes ``residual_modes`` at most ``max_residual`` at the model's
+      frequencies and, with ``robust`` = delta, at s = 1 + f delta, f = +-1/4, +-1/2,
+      +-3/4, +-1 (every mode scaled).
+
+    CasADi ``nlpsol`` with IPOPT runs from ``starts`` starting points (the rigid
+    time-optimal move, the rule, moves stretched by half periods); the shortest feasible
+    result wins. The jump form of J is exact, so the design's residual is that of the
+    closed form that :class:`~resvib.solvers.modal.ModalSolver` computes.
+
+    Parameters
+    ----------
+    engine : ModalResidual
+        The setup, travel and window.
+    limits : Limits
+        v_max (m/s or rad/s), a_max (per s^2) and the jerk limit (per s^3).
+    scale : float, optional
+        The travel the limits bind, m or rad (default the largest |travel|).
+    t_dec : float, optional
+        A fixed deceleration time, s.
+    zero_modes : sequence of int
+        Modes whose residual must vanish.
+    residual_modes : sequence of int
+        Modes whose residual RMS is bounded by ``max_residual``.
+    max_residual : float, optional
+        epsilon, in the output's units (m or rad).
+    robust : float, optional
+        delta, dimensionless (0.1 for +-10 %).
+    starts : int
+        Number of starting points.
+    shaper : Shaper, optional
+        Design the profile that this shaper then shapes (its spectrum multiplies J; the
+        shaped move keeps the limits of the base since the amplitudes are positive and
+        sum to 1); t_m then includes the shaper's duration (s).
+
+    Returns
+    -------
+    TrapezoidalProfile or SCurveProfile or ShapedProfile
+        Of the first input's travel (m or rad); shaped with ``shaper``.
+
+    Raises
+    ------
+    ResvibError
+        If no start converges to a feasible design (naming the conditions).
+    """
+    import casadi as ca
+
+    travels = np.array(list(engine.weights.values()))
+    scale = float(np.max(np.abs(travels))) if scale is None else check_positive("scale",
+                                                                               scale)
+    family = limits.family
+    problem = _Problem(limits, scale, t_dec, tuple(engine.check_modes(zero_modes)
+                                                   if zero_modes else ()),
+                       tuple(engine.check_modes(residual_modes) if residual_modes else ()),
+                       max_residual, robust)
+    if shaper is not None and (problem.zero_modes or not problem.residual_modes):
+        raise ResvibError("shaper: only with a residual bound (residual_modes, max_residual)")
+    if problem.residual_modes and problem.max_residual is None:
+        raise ResvibError("max_residual: required with residual_modes (epsilon, output units)")
+    if max_residual is not None and not check_positive("max_residual", max_residual) ** 2 \
+            * engine.t_res > 1e-280:
+        raise ResvibError(f"max_residual = {max_residual!r}: too small to bound (its square "
+                          "underflows); no feasible design exists so near zero")
+    if robust is not None and not 0 < robust < 1:
+        raise ResvibError(f"robust = {robust!r}: must be in (0, 1) (a fraction, 0.1 = 10 %)")
+    size = 3 if family == "trapezoid" else 5
+    first = float(travels[0])
+    if family == "trapezoid" and not (problem.zero_modes or problem.residual_modes):
+        x = _rigid_trapezoid(limits, scale) if t_dec is None else _rule_trapezoid(
+            limits, scale, check_positive("t_dec", t_dec))
+        return _profile(x, family, first)  # closed forms
+    first_period = 1.0 / engine.frequency_hz(1)
+    tiny = 1e-4 * first_period
+    grid = np.linspace(-robust, robust, 41) if robust else np.zeros(1)
+    best = None
+    # the family of the limits; without a jerk limit S-curves compete too when a residual
+    # bound asks for more shapes than a trapezoid has (jerk ramps are free smoothing)
+    sizes = [size] + ([5] if size == 3 and (problem.residual_modes
+                                           or len(problem.zero_modes) > 1) else [])
+    for size in sizes:
+        found = None
+        if 2 * len(problem.zero_modes) > size - (t_dec is not None):
+            continue  # more equations than times: no trapezoid zeroes two modes
+        kind = "trapezoid" if size == 3 else "scurve"
+        lbx = [tiny, 0.0, tiny] + [tiny, tiny][: size - 3]
+        ubx = [ca.inf] * size
+        if t_dec is not None:
+            lbx[2] = ubx[2] = check_positive("t_dec", t_dec)
+        factors = [1.0]
+        if robust:
+            factors += [1.0 + f * robust for f in _ROBUST_POINTS]
+        for _ in range(4):  # cutting planes: the worst error of the grid joins the points
+            found = _solve_shortest(engine, limits, problem, kind, size, factors, lbx, ubx,
+                                    _starts(limits, scale, t_dec, first_period, starts),
+                                    shaper)
+            if found is None or not problem.residual_modes:
+                break
+            _, signal = engine.signal(_shaped(_profile(found, kind, first), shaper))
+            rms = engine.curve(signal, grid, modes=problem.residual_modes)["rms_displacement"]
+            if rms.max() <= problem.max_residual * (1 + 1e-6):
+                break
+            factors.append(1.0 + float(grid[np.argmax(rms)]))
+            found = None
+        if found is not None and (best is None or sum(found[:3]) < sum(best[:3])):
+            best = list(found)
+    if best is None:
+        wanted = [f"mode {j} residual zero" for j in problem.zero_modes]
+        if problem.residual_modes:
+            wanted.append(f"residual RMS of modes {list(problem.residual_modes)} <= "
+                          f"{problem.max_residual:.3g}" + (f" within +-{100 * robust:g} %"
+                                                           if robust else ""))
+        raise ResvibError(f"no feasible design found from {starts} starts for v_max = "
+                          f"{limits.v_max:g}, a_max = {limits.a_max:g}"
+                          + (f", jerk = {limits.jerk:g}" if limits.jerk else "")
+                          + (f", t_dec = {t_dec:g} s" if t_dec is not None else "")
+                          + (": " + ", ".join(wanted) if wanted else ""))
+    return _shaped(_profile(_within(best, limits, scale), "trapezoid" if len(best) == 3
+                            else "scurve", first), shaper)
+
+
+def _shaped(profile, shaper: Shaper | None):
+    return profile if shaper is None else ShapedProfile(profile, shaper)
+
+
+def _solve_shortest(engine, limits, problem, family, size, factors, lbx, ubx, starts,
+                    shaper=None):
+    """The shortest feasible x over the starts, or None (see :func:`shortest_move`)."""
+    import casadi as ca
+
+    x = ca.SX.sym("x", size)
+    times = [x[i] for i in range(size)]
+    g, lbg, ubg = _limit_rows(times, limits, problem.scale)
+    for mode in problem.zero_modes:
+        lam = engine.eigenvalues[engine.first_index(mode)]
+        re, im = spectrum([lam], times, family, ca)
+        g += [re, im]
+        lbg += [0.0, 0.0]
+        ubg += [0.0, 0.0]
+    if problem.residual_modes:
+        bound = problem.max_residual**2 * engine.t_res
+        for factor in factors:
+            g.append(residual_energy(engine, times, family, problem.residual_modes, factor,
+                                     ca, shaper) / bound)
+            lbg.append(-ca.inf)
+            ubg.append(1.0)
+    options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+               "show_eval_warnings": False, "ipopt.max_iter": 300, "ipopt.tol": 1e-10,
+               "ipopt.constr_viol_tol": 1e-10}
+    solver = ca.nlpsol("shortest_move", "ipopt",
+                       {"x": x, "f": times[0] + times[1] + times[2], "g": ca.vertcat(*g)},
+                       options)
+    check = ca.Function("check", [x], [ca.vertcat(*g)])
+    best = None
+    for start in starts:
+        start = start[:size]
+        start[0] = max(start[0], lbx[0])
+        start[2] = lbx[2] if lbx[2] == ubx[2] else max(start[2], lbx[2])
+        result = solver(x0=start, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+        xs = np.minimum(np.maximum(np.array(result["x"]).ravel(), lbx), ubx)
+        if _violation(np.array(check(xs)).ravel(), lbg, ubg) <= _FEASIBLE and (
+                best is None or xs[:3].sum() < best[:3].sum()):
+            best = xs
+    return best
+
+
+def _starts(limits: Limits, scale: float, t_dec: float | None, period: float,
+            count: int) -> list[list[float]]:
+    """Starting points: the rigid move (or the rule), then phases of whole and half
+    periods with the cruise the speed limit needs, and jerk ramps for S-curves."""
+    rigid = _rigid_trapezoid(limits, scale) if t_dec is None else _rule_trapezoid(
+        limits, scale, t_dec)
+    jerk_time = 0.0 if limits.jerk is None else limits.a_max / limits.jerk
+    out = [rigid]
+    for k in (0.5, 1.0, 1.5, 2.0, 3.0, 0.75, 2.5, 4.0):
+        ta = max(rigid[0], k * period)
+        td = rigid[2] if t_dec is not None else max(rigid[2], k * period)
+        tc = max(scale / limits.v_max - 0.5 * (ta + td), 0.0)
+        if k in (1.0, 2.0):  # phases of whole periods whose midpoints are whole periods
+            spacing = period * math.ceil((0.5 * (ta + td) + tc) / period - 1e-9)
+            out.append([ta, spacing - 0.5 * (ta + td), td])
+        out.append([ta, tc, td])
+    result = []
+    for ta, tc, td in out[:max(count, 1) + 2]:
+        jt = min(max(jerk_time, 0.05 * ta), 0.45 * ta)
+        jd = min(max(jerk_time, 0.05 * td), 0.45 * td)
+        result.append([ta + 2 * jt, tc, td + 2 * jd if t_dec is None else td, jt, jd])
+    return result
+
+
+def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], robust: float,
+                  max_time: float, seeds: Sequence, errors: np.ndarray,
+                  shapers: Sequence[Shaper | None] = (None,)
+                  ) -> TrapezoidalProfile | SCurveProfile | ShapedProfile:
+    """The move of the smallest worst residual within +-robust with t_m <= max_time.
+
+    The epigraph form: minimise r subject to E(s) / E_ref <= r at s = 1 and at
+    1 + f delta (f = +-1/4, +-1/2, +-3/4, +-1), the limits (as :func:`shortest_move`) and
+    t_m <= max_time, over trapezoids and S-curves (jerk ramps are free smoothing even
+    without a jerk limit), each also followed by each of ``shapers`` (its duration then
+    comes off the time), with CasADi ``nlpsol``/IPOPT from the seeds and the seeds given
+    jerk ramps. Candidates, the seeds among them, are ranked by the worst residual RMS on
+    ``errors`` (every mode scaled), so the result is never worse there than the best seed
+    that fits the time.
+
+    Parameters
+    ----------
+    engine : ModalResidual
+        The setup, travel and window.
+    limits : Limits
+        v_max (m/s or rad/s), a_max (per s^2) and the jerk limit (per s^3).
+    modes : sequence of int
+        1-based modes whose residual counts.
+    robust : float
+        delta in (0, 1), dimensionless.
+    max_time : float
+        Longest t_m, s.
+    seeds : sequence of TrapezoidalProfile or SCurveProfile
+        Starting designs (e.g. the thesis rule and the rigid move), travel of the first
+        input (m or rad).
+    errors : ndarray
+        Frequency errors of the ranking, dimensionless.
+    shapers : sequence of Shaper or None
+        Families to try: None for the plain profiles, a Shaper for the profiles it shapes
+        (impulse times in s).
+
+    Returns
+    -------
+    TrapezoidalProfile or SCurveProfile or ShapedProfile
+        Of the first input's travel (m or rad).
+
+    Raises
+    ------
+    ResvibError
+        If no candidate meets the limits within ``max_time``.
+    """
+    import casadi as ca
+
+    max_time = check_positive("max_time", max_time)
+    if not 0 < robust < 1:
+        raise ResvibError(f"robust = {robust!r}: must be in (0, 1) (a fraction, 0.1 = 10 %)")
+    modes = engine.check_modes(modes)
+    factors = [1.0] + [1.0 + f * robust for f in _ROBUST_POINTS]
+    tiny = 1e-4 / engine.frequency_hz(1)
+    first = next(iter(engine.weights.values()))
+    scale = float(np.max(np.abs(list(engine.weights.values()))))
+    rigid = _rigid_trapezoid(limits, scale)
+
+    def params(p, size):
+        out = [p.t_acc, p.t_con, p.t_dec]
+        return out if size == 3 else out + [max(getattr(p, "t_jerk_acc", 0.0), tiny),
+                                             max(getattr(p, "t_jerk_dec", 0.0), tiny)]
+
+    def family(size):
+        return "trapezoid" if size == 3 else "scurve"
+
+    def worst(x, shaper=None):
+        return max(residual_energy(engine, x, family(len(x)), modes, f, np, shaper)
+                   for f in factors)
+
+    def ranked(x, shaper) -> float:
+        _, signal = engine.signal(_shaped(_profile(x, family(len(x)), first), shaper))
+        return float(np.max(engine.curve(signal, errors, modes=modes)["rms_displacement"]))
+
+    reference = max(worst(params(s, 3)) for s in seeds) or 1.0
+    options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+               "show_eval_warnings": False, "ipopt.max_iter": 400, "ipopt.tol": 1e-12,
+               "ipopt.constr_viol_tol": 1e-12, "ipopt.bound_push": 1e-9,
+               "ipopt.bound_frac": 1e-9, "ipopt.mu_init": 1e-6}
+    best, best_value, best_shaper = None, math.inf, None
+    for s in seeds:  # a seed within the time competes as it is
+        if s.t_move <= max_time * (1 + 1e-12) and ranked(params(s, 3), None) < best_value:
+            best, best_value = params(s, 3), ranked(params(s, 3), None)
+    for shaper in shapers:
+        budget = max_time - (0.0 if shaper is None else shaper.duration)
+        if budget <= sum(rigid) * (1 + 1e-9):
+            continue  # the shaper leaves no time for a move within the limits
+        for size in ((3, 5) if limits.jerk is None else (5,)):
+            x = ca.SX.sym("x", size + 1)
+            times = [x[i] for i in range(size)]
+            g, lbg, ubg = _limit_rows(times, limits, scale)
+            g.append(times[0] + times[1] + times[2])
+            lbg.append(0.0)
+            ubg.append(budget * (1 - _MARGIN))
+            count = len(g)
+            for f in factors:
+                g.append(residual_energy(engine, times, family(size), modes, f, ca, shaper)
+                         / reference - x[size])
+                lbg.append(-ca.inf)
+                ubg.append(0.0)
+            solver = ca.nlpsol("quietest_move", "ipopt",
+                               {"x": x, "f": x[size], "g": ca.vertcat(*g)}, options)
+            check = ca.Function("check", [x], [ca.vertcat(*g[:count])])
+            lbx = [tiny, 0.0, tiny] + [tiny] * (size - 3) + [0.0]
+            bases = list(seeds) if shaper is None else [_profile(rigid, "trapezoid", first)]
+            starts = [params(b, size) for b in bases]
+            if size == 5:
+                starts += [params(b, 3) + [f * b.t_acc, f * b.t_dec] for b in bases
+                           for f in (0.1, 0.25, 0.45)]
+            for start in starts:
+                start = [max(v, lo) for v, lo in zip(start, lbx, strict=False)]
+                result = solver(x0=start + [worst(start, shaper) / reference], lbx=lbx,
+                                ubx=[ca.inf] * (size + 1), lbg=lbg, ubg=ubg)
+                xs = np.maximum(np.array(result["x"]).ravel(), lbx)[:size]
+                if _violation(np.array(check(np.append(xs, 0.0))).ravel(), lbg[:count],
+                              ubg[:count]) <= _FEASIBLE:
+                    value = ranked(list(xs), shaper)
+                    if value < best_value:
+                        best, best_value, best_shaper = list(xs), value, shaper
+    if best is None:
+        raise ResvibError(f"no feasible design found with t_m <= {max_time:.6g} s under "
+                          f"v_max = {limits.v_max:g}, a_max = {limits.a_max:g}"
+                          + (f", jerk = {limits.jerk:g}" if limits.jerk else ""))
+    if len(best) == 5 and limits.jerk is None:  # ramps at their lower bound are none
+        best[3:] = [0.0 if v <= tiny * (1 + 1e-6) else v for v in best[3:]]
+        if best[3] == best[4] == 0.0:
+            best = best[:3]
+    return _shaped(_profile(_within(best, limits, scale), family(len(best)), first),
+                   best_shaper)
