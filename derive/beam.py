@@ -38,6 +38,10 @@ __all__ = [
     "planar_symbols",
     "derive_planar",
     "derive_frame3d",
+    "derive_frame3d_motion",
+    "textbook_geometric_stiffness",
+    "verify_frame3d_motion",
+    "FrameMotionIntegrals",
     "textbook_planar",
     "textbook_frame3d",
     "verify",
@@ -169,6 +173,113 @@ def derive_frame3d() -> ElementMatrices:
     )
     f = _load_integral(qx * n_u, L) + _load_integral(qy * n_v, L) + _load_integral(qz * n_w, L)
     return ElementMatrices(K, M, f)
+
+
+@dataclass(frozen=True)
+class FrameMotionIntegrals:
+    """Shape integrals of the 3-D element for a moving reference frame (local axes).
+
+    ``products[(a, b)] = rho A L int_0^1 n_a^T n_b d(xi)`` for a, b in "xyz" (a <= b),
+    with n_x = n_u, n_y = n_v, n_z = n_w the rows of the centreline displacement field;
+    ``linear_load`` (12 x 6) is ``rho A L int_0^1 [n_u; n_v; n_w]^T [N1 I, N2 I] d(xi)``,
+    the consistent load of an acceleration field that varies linearly from end 1 to
+    end 2; ``geometric`` is the geometric stiffness per unit axial force N (tension
+    positive), ``(1/L) int (n_v,xi^T n_v,xi + n_w,xi^T n_w,xi) d(xi) + (Ip/A)(1/L) int
+    n_t,xi^T n_t,xi d(xi)`` (the axial u'^2 term is left out, as in Przemieniecki).
+    """
+
+    products: dict
+    linear_load: sp.Matrix
+    geometric: sp.Matrix
+
+
+def _frame3d_rows(length: sp.Symbol) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix, sp.Matrix]:
+    """Rows n_u, n_v, n_w, n_t of the 3-D element's shape functions (FRAME3D_DOFS)."""
+    n1, n2 = _linear()
+    h1, h2, h3, h4 = _hermite(length)
+    return (_row(12, {0: n1, 6: n2}), _row(12, {1: h1, 5: h2, 7: h3, 11: h4}),
+            _row(12, {2: h1, 4: -h2, 8: h3, 10: -h4}), _row(12, {3: n1, 9: n2}))
+
+
+def derive_frame3d_motion() -> FrameMotionIntegrals:
+    """The shape integrals of a frame element in a rotating body frame.
+
+    A body turning with angular velocity w (local components) adds to the element's
+    equations ``2 G(w) u' + (G(w') + S(w)) u`` with ``G(w) = sum_ab [w]_ab P_ab`` and
+    ``S(w) = sum_ab ([w]^2)_ab P_ab``, P_ab the ``products``, and the rigid-body
+    acceleration field, affine along the element, loads it through ``linear_load``.
+    """
+    s = planar_symbols()
+    A, Ip, rho, L = s["A"], s["Ip"], s["rho"], s["L"]
+    n1, n2 = _linear()
+    n_u, n_v, n_w, n_t = _frame3d_rows(L)
+    rows = {"x": n_u, "y": n_v, "z": n_w}
+    products = {(a, b): _outer_integral(rows[a], rows[b], rho * A * L)
+                for a in "xyz" for b in "xyz" if a <= b}
+    field = sp.Matrix.vstack(n_u, n_v, n_w)  # 3 x 12
+    ends = sp.Matrix.hstack(n1 * sp.eye(3), n2 * sp.eye(3))  # 3 x 6
+    integrand = field.T * ends
+    linear_load = integrand.applyfunc(lambda e: sp.expand(rho * A * L * _integrate01(e)))
+    d_v, d_w, d_t = (r.diff(xi) for r in (n_v, n_w, n_t))
+    geometric = (_outer_integral(d_v, d_v, 1 / L) + _outer_integral(d_w, d_w, 1 / L)
+                 + _outer_integral(d_t, d_t, Ip / (A * L)))
+    return FrameMotionIntegrals(products, linear_load, geometric)
+
+
+def textbook_geometric_stiffness() -> sp.Matrix:
+    """Przemieniecki's geometric stiffness of the space frame for N = 1 (no axial term)."""
+    s = planar_symbols()
+    A, Ip, L = s["A"], s["Ip"], s["L"]
+    K = sp.zeros(12, 12)
+
+    def put(i, j, value):
+        K[i, j] = value
+        K[j, i] = value
+
+    g = 1 / (30 * L)
+    for (i, j), value in {  # x-y plane: v1, tz1, v2, tz2
+        (1, 1): 36, (1, 5): 3 * L, (1, 7): -36, (1, 11): 3 * L,
+        (5, 5): 4 * L**2, (5, 7): -3 * L, (5, 11): -L**2,
+        (7, 7): 36, (7, 11): -3 * L, (11, 11): 4 * L**2,
+    }.items():
+        put(i, j, g * value)
+    for (i, j), value in {  # x-z plane: w1, ty1, w2, ty2 (ty = -dw/dx)
+        (2, 2): 36, (2, 4): -3 * L, (2, 8): -36, (2, 10): -3 * L,
+        (4, 4): 4 * L**2, (4, 8): 3 * L, (4, 10): -L**2,
+        (8, 8): 36, (8, 10): 3 * L, (10, 10): 4 * L**2,
+    }.items():
+        put(i, j, g * value)
+    put(3, 3, Ip / (A * L)), put(9, 9, Ip / (A * L)), put(3, 9, -Ip / (A * L))
+    return K
+
+
+def verify_frame3d_motion(integrals: FrameMotionIntegrals, element: ElementMatrices) -> None:
+    """Stop unless the motion integrals agree with the element they belong to.
+
+    sum_a P_aa plus the torsional inertia is the consistent mass; a uniform acceleration
+    field loads like the uniform distributed load rho A a; the geometric stiffness is
+    Przemieniecki's, annihilates rigid translations and is symmetric; P_ba = P_ab^T.
+    """
+    s = planar_symbols()
+    rho, A, Ip, L = s["rho"], s["A"], s["Ip"], s["L"]
+    p = integrals.products
+    n_t = _frame3d_rows(L)[3]
+    mass = p[("x", "x")] + p[("y", "y")] + p[("z", "z")] + _outer_integral(n_t, n_t, rho * Ip * L)
+    _check_equal("motion integrals: sum of P_aa + torsion", mass, element.M, FRAME3D_DOFS)
+    for axis, q in zip("xyz", (s["qx"], s["qy"], s["qz"]), strict=True):
+        column = integrals.linear_load[:, "xyz".index(axis)] \
+            + integrals.linear_load[:, 3 + "xyz".index(axis)]
+        expected = element.f.subs({s["qx"]: 0, s["qy"]: 0, s["qz"]: 0, q: rho * A})
+        _check_equal(f"uniform acceleration along local {axis}", column,
+                     expected.applyfunc(sp.expand), FRAME3D_DOFS)
+    _check_equal("geometric stiffness", integrals.geometric, textbook_geometric_stiffness(),
+                 FRAME3D_DOFS)
+    modes = []
+    for d in ("u", "v", "w"):
+        mode = [sp.Integer(0)] * 12
+        mode[FRAME3D_DOFS.index(f"{d}1")] = mode[FRAME3D_DOFS.index(f"{d}2")] = 1
+        modes.append(mode)
+    _check_rigid_body("geometric stiffness", integrals.geometric, modes, FRAME3D_DOFS)
 
 
 def derive_planar_point_loads() -> sp.Matrix:

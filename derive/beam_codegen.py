@@ -17,12 +17,14 @@ from .beam import (
     PLANAR_DOFS,
     BeamDerivationError,
     derive_frame3d,
+    derive_frame3d_motion,
     derive_planar,
     derive_planar_point_loads,
     planar_symbols,
     textbook_frame3d,
     textbook_planar,
     verify,
+    verify_frame3d_motion,
     verify_point_loads,
 )
 from .emit import header
@@ -46,6 +48,14 @@ second moment of area for the torsional inertia rho*Ip, m^4), L (m), qx, qy, qz 
 along the local axes), Px, Py (N, point forces at the local coordinate xi = x/L, the
 work-equivalent loads of the same shape functions). Only arithmetic is used, so floats,
 NumPy arrays or CasADi symbols are accepted. Results are nested lists.
+
+For a frame element in a moving body frame: ``frame3d_product_ab`` = rho A L int n_a^T
+n_b d(xi) (kg, kg m, kg m^2; a, b in x, y, z, the rows n_u, n_v, n_w of the centreline
+displacement field), from which the gyroscopic matrix sum [w]_ab P_ab and the centrifugal
+one sum ([w]^2)_ab P_ab of an angular velocity w follow; ``frame3d_linear_load`` (12 x 6,
+kg, kg m) turns the accelerations (m/s^2, local axes) of the two ends of an affine
+acceleration field into the consistent nodal loads; ``frame3d_geometric_stiffness`` is
+the geometric stiffness per newton of axial force (1/m, 1, m).
 """
 
 
@@ -157,6 +167,8 @@ def module_source() -> str:
     verify(space, textbook_frame3d(), "3-D element", FRAME3D_DOFS)
     point = derive_planar_point_loads()
     verify_point_loads(point, planar.f)
+    motion = derive_frame3d_motion()
+    verify_frame3d_motion(motion, space)
 
     specs = [
         ("planar_stiffness", ("E", "A", "I", "L"), planar.K, "K",
@@ -173,6 +185,13 @@ def module_source() -> str:
          "3-D element consistent mass (12 x 12), torsional inertia rho*Ip*L."),
         ("frame3d_loads", ("qx", "qy", "qz", "L"), space.f, "f",
          "Equivalent nodal loads (12) of uniform loads qx, qy, qz (N/m, local axes)."),
+        *[(f"frame3d_product_{a}{b}", ("rho", "A", "L"), matrix, "P",
+           f"Shape product rho A L int n_{a}^T n_{b} d(xi) (12 x 12) of the 3-D element.")
+          for (a, b), matrix in sorted(motion.products.items())],
+        ("frame3d_linear_load", ("rho", "A", "L"), motion.linear_load, "F",
+         "Consistent loads (12 x 6) of an acceleration varying linearly from end 1 to 2."),
+        ("frame3d_geometric_stiffness", ("A", "Ip", "L"), motion.geometric, "K",
+         "3-D element geometric stiffness (12 x 12) per unit axial force (tension > 0)."),
     ]
     parts = [header("derive/beam.py", SUMMARY), "\n"]
     names = sorted([s[0] for s in specs] + ["planar_matrices", "frame3d_matrices"])

@@ -65,7 +65,7 @@ from ..motion import MotionSetup
 from .frame import member_stations, rayleigh_coefficients
 
 __all__ = ["DOFS3D", "Section3D", "Member3D", "Joint3D", "Frame3D", "Frame3DMatrices",
-           "rotation_matrix"]
+           "Frame3DMechanism", "rotation_matrix"]
 
 #: DOF names of a node: translations (m) and rotations (rad) about the global axes.
 DOFS3D = ("ux", "uy", "uz", "rx", "ry", "rz")
@@ -327,6 +327,83 @@ class Frame3DMatrices:
     def n_dof(self) -> int:
         """Number of model coordinates."""
         return self.M.shape[0]
+
+
+@dataclass(frozen=True, eq=False)
+class Frame3DMechanism:
+    """A frame at its current pose as arrays, for solvers that move it along a path (SI).
+
+    The frame is a tree of rigid *bodies* carried by its joints: body 0 is the ground
+    (the supports' side of every joint), body b > 0 turns about joint ``body_joint[b]``
+    relative to body ``body_parent[b]``; parents come before their children. Positions,
+    axes and directions are those of the current pose, the reference of the bodies'
+    frames (:meth:`Frame3D.mechanism`).
+
+    Attributes
+    ----------
+    xyz : ndarray, shape (N, 3)
+        Node positions, m.
+    body : ndarray of int, shape (N,)
+        The body each node rides on.
+    body_parent, body_joint : ndarray of int, shape (B,)
+        Parent body and carrying joint of every body (-1 for the ground).
+    joint_base, joint_moving : ndarray of int, shape (J,)
+        The joints' node indices.
+    joint_axes : ndarray, shape (J, 3)
+        Unit joint axes, dimensionless.
+    joint_stiffness : ndarray, shape (J,)
+        K_m, N m/rad (inf for a welded joint).
+    element_nodes : ndarray of int, shape (E, 2)
+        Start and end node of every element.
+    element_axes : ndarray, shape (E, 3, 3)
+        Rows: the local x, y, z axes of every element, dimensionless.
+    element_length : ndarray, shape (E,)
+        m.
+    element_sections : dict of str to ndarray, shape (E,)
+        Per element: ``youngs_modulus`` (Pa), ``density`` (kg/m^3), ``area`` (m^2), ``iy``,
+        ``iz``, ``polar`` (m^4).
+    lumped_mass : ndarray, shape (N,)
+        kg.
+    lumped_inertia : ndarray, shape (N, 3, 3)
+        kg m^2, global axes.
+    mass_full, stiffness_full : scipy.sparse.csr_matrix, shape (6N, 6N)
+        M_full and K_full over the six global DOFs of every node (SI).
+    transformation : scipy.sparse.csr_matrix, shape (6N, n)
+        T: q_full = T q (see :class:`Frame3DMatrices`).
+    coordinate_names : tuple of str
+    source : ndarray of int, shape (n,)
+        The full DOF of every coordinate (6 node + dof), -1 for a joint's phi.
+    phi : dict of int to int
+        Joint -> its ``joint{j}_phi`` coordinate (joints with finite K_m).
+    outputs : dict of str to list
+        Name -> [(node, unit direction (dimensionless, global axes), kind 0 translation
+        or 1 rotation, node whose body the direction turns with)].
+    rayleigh : (float, float)
+        (a in 1/s, b in s) of C = a M + b K.
+    """
+
+    xyz: np.ndarray
+    body: np.ndarray
+    body_parent: np.ndarray
+    body_joint: np.ndarray
+    joint_base: np.ndarray
+    joint_moving: np.ndarray
+    joint_axes: np.ndarray
+    joint_stiffness: np.ndarray
+    element_nodes: np.ndarray
+    element_axes: np.ndarray
+    element_length: np.ndarray
+    element_sections: dict
+    lumped_mass: np.ndarray
+    lumped_inertia: np.ndarray
+    mass_full: scipy.sparse.csr_matrix
+    stiffness_full: scipy.sparse.csr_matrix
+    transformation: scipy.sparse.csr_matrix
+    coordinate_names: tuple[str, ...]
+    source: np.ndarray
+    phi: dict
+    outputs: dict
+    rayleigh: tuple[float, float]
 
 
 def _stack(nested, count: int) -> np.ndarray:
@@ -937,8 +1014,8 @@ class Frame3D:
         t = scipy.sparse.csr_matrix((v, (r, c)), shape=(6 * len(self._names), len(names)))
         return t, tuple(names), np.array(source, dtype=int), phi
 
-    def _full_matrices(self, xyz: np.ndarray) -> tuple[scipy.sparse.csr_matrix, ...]:
-        """Element and lumped K_full, M_full over the 6 global DOFs of every node."""
+    def _element_geometry(self, xyz: np.ndarray):
+        """Element end nodes, local triads (rows x, y, z), lengths and a section lookup."""
         starts, ends = self._element_nodes()
         counts = [len(m[3]) - 1 for m in self._members]
         sec = [m[2] for m in self._members]
@@ -953,6 +1030,11 @@ class Frame3D:
         ey = y - np.einsum("ei,ei->e", y, ex)[:, None] * ex
         ey /= np.linalg.norm(ey, axis=1)[:, None]
         lam = np.stack([ex, ey, np.cross(ex, ey)], axis=1)  # rows: local x, y, z
+        return starts, ends, lam, length, per_element
+
+    def _full_matrices(self, xyz: np.ndarray) -> tuple[scipy.sparse.csr_matrix, ...]:
+        """Element and lumped K_full, M_full over the 6 global DOFs of every node."""
+        starts, ends, lam, length, per_element = self._element_geometry(xyz)
         k_local, m_local = generated.frame3d_matrices(
             per_element("youngs_modulus"), per_element("shear_modulus"), per_element("area"),
             per_element("iy"), per_element("iz"), per_element("torsion"),
@@ -981,6 +1063,59 @@ class Frame3D:
              (np.concatenate([rows, lumped_r]).astype(int),
               np.concatenate([cols, lumped_c]).astype(int))), shape=(n_full,) * 2)
         return stiffness, mass
+
+    def mechanism(self) -> Frame3DMechanism:
+        """The frame at its current pose as arrays: bodies, elements, full matrices, T.
+
+        For solvers that move the frame along a path of joint angles (the pose-updated
+        moves of :mod:`resvib.systems.frame3d_motion`); :meth:`assemble` is the frame at
+        one pose.
+
+        Returns
+        -------
+        Frame3DMechanism
+            SI units.
+        """
+        if not self._members:
+            raise ResvibError("the frame has no members")
+        distal, order = self._topology()
+        xyz = np.array(self._xyz, dtype=float)
+        patterns, inverse = np.unique(distal.T, axis=0, return_inverse=True)
+        rank = {j: k for k, j in enumerate(order)}
+        # bodies sorted by the number of joints that carry them: parents come first
+        sort = sorted(range(len(patterns)), key=lambda g: (int(patterns[g].sum()),
+                                                           tuple(patterns[g])))
+        renumber = np.empty(len(patterns), dtype=int)
+        renumber[sort] = np.arange(len(patterns))
+        patterns = patterns[sort]
+        keys = {tuple(p): b for b, p in enumerate(patterns)}
+        parent = np.full(len(patterns), -1)
+        joint = np.full(len(patterns), -1)
+        for b, pattern in enumerate(patterns):
+            if pattern.any():
+                joint[b] = max(np.flatnonzero(pattern), key=lambda j: rank[j])
+                up = pattern.copy()
+                up[joint[b]] = False
+                parent[b] = keys[tuple(up)]
+        starts, ends, lam, length, per_element = self._element_geometry(xyz)
+        sections = {key: per_element(key) for key in ("youngs_modulus", "density", "area",
+                                                       "iy", "iz", "polar")}
+        mass = np.zeros(len(xyz))
+        inertia = np.zeros((len(xyz), 3, 3))
+        for i, (m, tensor) in self._masses.items():
+            mass[i], inertia[i] = m, tensor
+        k_full, m_full = self._full_matrices(xyz)
+        t, names, source, phi = self._reduction()
+        return Frame3DMechanism(
+            xyz, renumber[inverse.ravel()], parent, joint,
+            np.array([j[0] for j in self._joints], dtype=int),
+            np.array([j[1] for j in self._joints], dtype=int),
+            np.array([j[2] for j in self._joints], dtype=float).reshape(-1, 3),
+            np.array([j[3] for j in self._joints], dtype=float),
+            np.stack([starts, ends], axis=1), lam, length, sections, mass, inertia,
+            m_full, k_full, t, names, source, dict(phi),
+            {name: [(i, d.copy(), k, f) for i, d, k, f in items]
+             for name, items in self._outputs.items()}, self.rayleigh)
 
     def assemble(self, angles: Sequence[float] | None = None) -> Frame3DMatrices:
         """Sparse M, C, K, outputs, r_j and B2 at the current pose or at joint ``angles``.

@@ -1,0 +1,254 @@
+"""Newmark's method for a linear system whose matrices change along the run.
+
+M(t) q'' + C(t) q' + K(t) q = f(t), as a flexible machine moving along a commanded path
+has it (:mod:`resvib.systems.frame3d_motion`). The system is anything with ``n_dof``,
+``matrices(time, side) -> (M, C, K)`` and ``load(time, side) -> f`` (sparse or dense, SI);
+``side`` is -1 for the left limit at ``time`` and +1 for the right limit, which differ
+only at the breaks of the commanded motion (where an acceleration jumps).
+
+Each step is the step of :func:`resvib.solvers.stepping.newmark_update` (thesis eq.
+2.36-2.38) with the matrices and the load of its end time t_{n+1}: equilibrium at
+every sample with the Newmark kinematics between them, i.e. the trapezoidal rule on the
+first-order form, second order for smooth coefficients. The effective stiffness
+a0 M + a1 C + K is LU-factored (SuperLU) whenever the matrices are re-evaluated.
+
+Breaks. With ``breaks=None`` the load and the matrices are sampled right-continuously on
+the grid, the convention of :func:`resvib.solvers.stepping.newmark` (a jump of the
+acceleration inside a step then costs first order). With ``breaks`` given, the grid is
+split at every break inside the run (a break within 1e-9 steps of a grid time moves that
+time onto the break), each step takes the left limits at its end, and at a break the
+acceleration is re-equilibrated with the right limits (q and q' are continuous, q''
+jumps): second order through the breaks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+import scipy.sparse
+import scipy.sparse.linalg
+
+from ..errors import ResvibError, check_count
+from .stepping import newmark_coefficients, newmark_update
+
+__all__ = ["SteppedResponse", "TimeVaryingSystem", "newmark_varying", "split_grid"]
+
+#: A break closer than this many steps to a grid time moves that time onto the break.
+_SNAP = 1e-9
+
+
+class TimeVaryingSystem(Protocol):
+    """What :func:`newmark_varying` steps: M(t) q'' + C(t) q' + K(t) q = f(t) (SI)."""
+
+    n_dof: int
+
+    def matrices(self, time: float, side: int):
+        """(M, C, K) at ``time`` (s), the left (-1) or right (+1) limit.
+
+        Parameters
+        ----------
+        time : float
+            s.
+        side : int
+            -1 or +1.
+
+        Returns
+        -------
+        (M, C, K)
+            Sparse or dense (n, n) matrices, SI. Returning the very same objects as at
+            the previous call tells the solver that nothing changed (no refactoring).
+        """
+
+    def load(self, time: float, side: int) -> np.ndarray:
+        """f at ``time`` (s), the left (-1) or right (+1) limit.
+
+        Parameters
+        ----------
+        time : float
+            s.
+        side : int
+            -1 or +1.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            N or N m.
+        """
+
+
+@dataclass(frozen=True, eq=False)
+class SteppedResponse:
+    """The samples of a time-varying Newmark run.
+
+    Attributes
+    ----------
+    time : ndarray, shape (N,)
+        Sample times, s: the grid, plus the breaks where it was split.
+    q, qd, qdd : ndarray, shape (N, n)
+        Coordinates, velocities and accelerations (SI); at a break the right limit of q''.
+    on_grid : ndarray of bool, shape (N,)
+        The samples of the uniform grid (the others are inserted breaks).
+    at_break : ndarray of bool, shape (N,)
+        The samples that are breaks.
+    factorizations : int
+        How often the effective stiffness was factored.
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    on_grid: np.ndarray
+    at_break: np.ndarray
+    factorizations: int
+
+    def to_dict(self) -> dict:
+        """The samples as lists (SI).
+
+        Returns
+        -------
+        dict
+            ``time`` (s), ``q``, ``qd``, ``qdd`` (SI) and ``factorizations``.
+        """
+        return {"time": self.time.tolist(), "q": self.q.tolist(), "qd": self.qd.tolist(),
+                "qdd": self.qdd.tolist(), "factorizations": self.factorizations}
+
+    def __str__(self) -> str:
+        return (f"time-varying Newmark: {self.time.size} samples on [{self.time[0]:.6g}, "
+                f"{self.time[-1]:.6g}] s, {self.q.shape[1]} coordinates, "
+                f"{int(self.at_break.sum())} breaks, {self.factorizations} factorizations")
+
+
+def split_grid(timepts, breaks: Sequence[float] | None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The uniform grid with every break inside it added (or a grid time moved onto it).
+
+    Parameters
+    ----------
+    timepts : array_like, shape (N,)
+        Uniform increasing times, s.
+    breaks : sequence of float or None
+        Break times, s; those outside (t_0, t_end) are ignored.
+
+    Returns
+    -------
+    times : ndarray
+        s.
+    on_grid, at_break : ndarray of bool
+        Which samples are grid times and which are breaks.
+    """
+    times = np.asarray(timepts, dtype=float)
+    if times.ndim != 1 or times.size < 2 or not np.all(np.isfinite(times)):
+        raise ResvibError(f"timepts has shape {times.shape}: must be a finite 1-D grid of "
+                          "at least two times")
+    steps = np.diff(times)
+    h = float(steps[0])
+    if not h > 0.0 or np.max(np.abs(steps - h)) > 1e-9 * h + 8 * np.finfo(float).eps \
+            * float(np.max(np.abs(times))):
+        raise ResvibError("timepts: must be a uniform increasing grid")
+    on_grid = np.ones(times.size, dtype=bool)
+    at_break = np.zeros(times.size, dtype=bool)
+    if breaks is None:
+        return times, on_grid, at_break
+    times = times.copy()
+    extra = []
+    for b in np.unique(np.asarray(breaks, dtype=float)):
+        if not times[0] < b < times[-1] + _SNAP * h:
+            continue
+        k = int(np.argmin(np.abs(times - b)))
+        if abs(times[k] - b) <= _SNAP * h:
+            times[k], at_break[k] = b, True
+        else:
+            extra.append(b)
+    if extra:
+        times = np.concatenate([times, extra])
+        on_grid = np.concatenate([on_grid, np.zeros(len(extra), dtype=bool)])
+        at_break = np.concatenate([at_break, np.ones(len(extra), dtype=bool)])
+        order = np.argsort(times, kind="stable")
+        times, on_grid, at_break = times[order], on_grid[order], at_break[order]
+    return times, on_grid, at_break
+
+
+def _factor(matrix):
+    """LU factors of a square (sparse or dense) matrix; the solve b -> matrix^-1 b."""
+    lu = scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(matrix))
+    return lu.solve
+
+
+def newmark_varying(system: TimeVaryingSystem, timepts, initial_state=None, *,
+                    breaks: Sequence[float] | None = None, update_every: int = 1,
+                    gamma: float = 0.0) -> SteppedResponse:
+    """Newmark's method on M(t) q'' + C(t) q' + K(t) q = f(t) (see the module notes).
+
+    Parameters
+    ----------
+    system : TimeVaryingSystem
+        ``n_dof``, ``matrices(time, side)`` and ``load(time, side)`` (SI).
+    timepts : array_like, shape (N,)
+        Uniform increasing times, s; the step is ``timepts[1] - timepts[0]``.
+    initial_state : array_like, shape (2n,), optional
+        [q, q'] at ``timepts[0]``, SI; default rest. The initial q'' comes from the
+        equation of motion.
+    breaks : sequence of float, optional
+        Times where the load or the matrices jump (s): the grid is split there (see the
+        module notes). ``None`` samples right-continuously on the grid.
+    update_every : int
+        Re-evaluate (and refactor) the matrices every this many steps (>= 1), and always
+        after a break; the load is evaluated at every step.
+    gamma : float
+        Newmark's amplitude decay factor (dimensionless), >= 0; 0 is the average
+        acceleration rule (second order, no numerical damping).
+
+    Returns
+    -------
+    SteppedResponse
+    """
+    times, on_grid, at_break = split_grid(timepts, breaks)
+    every = check_count("update_every", update_every)
+    n = int(system.n_dof)
+    if initial_state is None:
+        q, qd = np.zeros(n), np.zeros(n)
+    else:
+        x0 = np.asarray(initial_state, dtype=float).reshape(-1)
+        if x0.shape != (2 * n,) or not np.all(np.isfinite(x0)):
+            raise ResvibError(f"initial_state has shape {np.shape(initial_state)}: must be "
+                              f"({2 * n},) finite values [q, q']")
+        q, qd = x0[:n].copy(), x0[n:].copy()
+    split = breaks is not None
+    side = -1 if split else 1
+
+    def equilibrium(t, q, qd):
+        mass, damping, stiffness = system.matrices(t, 1)
+        f = np.asarray(system.load(t, 1), dtype=float)
+        return _factor(mass)(f - damping @ qd - stiffness @ q)
+
+    qdd = equilibrium(times[0], q, qd)
+    out_q, out_qd, out_qdd = (np.empty((times.size, n)) for _ in range(3))
+    out_q[0], out_qd[0], out_qdd[0] = q, qd, qdd
+    current, solve, key, factorizations, since = None, None, None, 0, every
+    coefficients = newmark_coefficients(float(times[1] - times[0]), gamma)
+    for k in range(1, times.size):
+        h = float(times[k] - times[k - 1])
+        if since >= every or current is None:
+            matrices = system.matrices(times[k], side)
+            since = 0
+            if current is None or any(a is not b for a, b in zip(matrices, current,
+                                                                  strict=True)):
+                current, key = matrices, None
+        if key is None or abs(h - key) > _SNAP * key:  # new matrices or a new step length
+            key = h
+            coefficients = newmark_coefficients(h, gamma)
+            mass, damping, stiffness = current
+            solve = _factor(coefficients[0] * mass + coefficients[1] * damping + stiffness)
+            factorizations += 1
+        q, qd, qdd = newmark_update(coefficients, solve, current[0], current[1], q, qd, qdd,
+                                    np.asarray(system.load(times[k], side), dtype=float))
+        since += 1
+        if split and at_break[k]:
+            qdd = equilibrium(times[k], q, qd)
+            since = every  # the matrices after the break
+        out_q[k], out_qd[k], out_qdd[k] = q, qd, qdd
+    return SteppedResponse(times, out_q, out_qd, out_qdd, on_grid, at_break, factorizations)

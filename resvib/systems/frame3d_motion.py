@@ -1,0 +1,982 @@
+"""Pose-updated moves of a spatial frame: the elastic frame carried along its joint path.
+
+The frozen-pose solution (:func:`resvib.design.move` on ``frame.posed(stop)``) solves the
+linear model of the stop pose under the tangential inertia loads of the commanded
+joint accelerations. Here the frame moves: linear elastic deformation rides on the
+commanded rigid motion theta(t) (every joint a trapezoidal profile, one timing), and the
+equations are re-evaluated along the path and stepped in time.
+
+Formulation (floating frame of reference, linear in the elastic coordinates)
+----------------------------------------------------------------------------
+Every node rides on one rigid body of the mechanism (:class:`Frame3DMechanism`) and its
+six elastic DOFs u are measured in that body's frame (the reference pose turned with the
+body: R_b, angular velocity Omega_b, components w_b = R_b^T Omega_b). A material point of
+an element is at x = X_b + R_b (p0 + S u) with S the element's displacement field (the
+centreline's linear axial and Hermite bending shapes, and the section twist). The exact
+kinetic energy of that field, 1/2 int rho |V + w x (p0 + S u) + S u'|^2, gives per body
+
+    M0 u'' + 2 G(w) u' + (G(w') + Z(w)) u + K0 u + C0 u' = -int rho S^T a_r,
+
+with the shape integrals G(w) = int rho S^T [w] S (gyroscopic, skew) and
+Z(w) = int rho S^T [w]^2 S (centrifugal softening), built per element from the
+SymPy-derived products int rho A n_a^T n_b (``generated.beam.frame3d_product_*``), and
+the consistent load of the rigid acceleration field a_r, affine along every element
+(``frame3d_linear_load``; its centripetal part is not a rigid field, so it is not M0
+times nodal values). The twist field adds no gyroscopic term and the softening
+-rho (|w|^2 Ip - Iy w_y^2 - Iz w_z^2) on the twist; the bending rotary inertia is left
+out as in the elements' consistent mass. Lumped masses are exact (m [w], m [w]^2); a
+lumped inertia J uses the rotation-vector expansion of its kinetic energy to second
+order: gyroscopic J[w] + [w]J - [Jw], stiffness J[w'] - [Jw']/2 + [w]J[w] - S(w) with
+S = (h w^T + w h^T)/2 - (h . w) I, h = J w, load J w' + w x J w.
+
+Joints: q_full = T(theta) q as in :class:`Frame3D`, but each node in its own body's frame,
+so the rows of a joint's moving node turn with the joint: they are R_m^T R_o times those
+of the node o whose coordinates it shares, and the phi column is R_m^T a_j. Its time
+derivatives T' and T'' (from the bodies' angular velocities and accelerations) are kept:
+u' = T q' + T' q and u'' = T q'' + 2 T' q' + T'' q, so that the reduced equations are
+
+    M = T^T M0 T,   C = T^T [(Gy + C0) T + 2 M0 T'] + b K_m,
+    K = T^T [M0 T'' + (Gy + C0) T' + (G(w') + Z(w) + K0 [+ K_geo]) T] + K_m,
+    f = -T^T int rho S^T a_r,
+
+with Gy = 2 G(w) (plus the lumped inertias' gyroscopic matrix), Rayleigh C0 = a M0 +
+b K0 acting on the rates relative to the body frames, and the motor spring K_m (and
+b K_m) on phi. M, C, K and f are re-evaluated at theta(t) (every ``update_every`` steps;
+the load at every step) and stepped with :func:`resvib.solvers.varying.newmark_varying`
+(average acceleration, the grid split at the profile breaks).
+
+The terms, each switchable (``terms``), grouped by the rates they carry:
+
+``centripetal``
+    the theta_i' theta_j' part of the rigid inertia load (centripetal and Coriolis
+    accelerations of the rigid motion, the Euler term w x J w of lumped inertias and the
+    centrifugal twisting moment rho (Iz - Iy) w_y w_z of the sections);
+``gyroscopic``
+    the elastic-velocity coupling linear in theta': 2 G(w) T q', 2 M0 T' q' and
+    C0 T' q (damping of the frames' relative rate);
+``euler``
+    the theta'' part of M0 T'' and of G(w') (the angular acceleration acting on the
+    elastic displacement);
+``centrifugal``
+    the theta_i' theta_j' stiffness terms: Z(w) (softening), Gy T', the rest of
+    M0 T'' and G(w');
+
+``stiffening`` (an option) adds the geometric stiffness K_geo of the axial forces that
+the centrifugal (``centripetal``) load alone would cause statically, K q_c = f_c,
+N = EA/L (axial elongation of every element), re-evaluated with the matrices; Przemieniecki's
+element without the axial u'^2 term, with the Wagner term N Ip/A on the twist. The
+tangential (theta'') load is always kept: it is the drive of the frozen-pose model too.
+Gravity is not modelled (the thesis keeps it out of the vibration direction).
+
+The sensor's absolute acceleration along its turning direction d (fixed to the body of
+``turns_with``) is d . (rigid acceleration) + c . (u'' + 2 w x u' + w' x u + w x (w x u)),
+c = R_node^T d, each part kept with the term it belongs to; after t_m every rate is zero
+and a_R = c . u''. With every term off and the geometry held at the stop pose the run is
+resvib's frozen-pose Newmark to round-off.
+
+This module is long because the floating-frame formulation (kinematics of the bodies,
+element shape integrals, the moving joint constraint and its derivatives, the loads, the
+sensor) and the move's result object with its frozen comparison belong together.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse
+import scipy.sparse.linalg
+
+from ..errors import ResvibError, check_positive
+from ..generated import beam as generated
+from ..metrics import window_rms
+from ..motion import TrapezoidalProfile, trapezoidal_batch
+from ..notation import profile_from_notation
+from ..signals import time_grid
+from ..solvers.modal import ModalSolver
+from ..solvers.varying import SteppedResponse, newmark_varying, split_grid
+from .frame3d import Frame3D, rotation_matrix
+
+__all__ = ["TERMS", "FramePath", "SensorHistory", "PoseUpdatedMove", "pose_updated_move"]
+
+#: The loads and couplings of the rigid-body motion that a pose-updated run keeps by
+#: default (see the module notes); ``stiffening`` is a separate option.
+TERMS = ("centripetal", "gyroscopic", "euler", "centrifugal")
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    """[v]: the cross-product matrices of the last axis, shape (..., 3, 3)."""
+    v = np.asarray(v, dtype=float)
+    out = np.zeros(v.shape[:-1] + (3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (np.cross without its per-call overhead)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
+def _stack(nested, count: int) -> np.ndarray:
+    """Nested lists of scalars and length-``count`` arrays -> array (count, r, c)."""
+    rows, cols = len(nested), len(nested[0])
+    out = np.empty((rows, cols, count))
+    for i, row in enumerate(nested):
+        for j, value in enumerate(row):
+            out[i, j] = value
+    return np.moveaxis(out, 2, 0)
+
+
+def _blockdiag(lam: np.ndarray, copies: int) -> np.ndarray:
+    """(E, 3c, 3c) block-diagonal matrices of ``copies`` copies of lam (E, 3, 3)."""
+    out = np.zeros((lam.shape[0], 3 * copies, 3 * copies))
+    for c in range(copies):
+        out[:, 3 * c:3 * c + 3, 3 * c:3 * c + 3] = lam
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class _Kinematics:
+    """Rigid motion of the bodies and nodes at one instant (global axes unless noted)."""
+
+    rotation: np.ndarray        # (B, 3, 3) R_b
+    omega: np.ndarray           # (B, 3) Omega_b, rad/s
+    omega_dot: tuple            # (tangential, velocity) parts of Omega_b', (B, 3) each
+    w: np.ndarray               # (B, 3) body components R^T Omega
+    w_dot: tuple                # body components of the two parts of Omega'
+    axes: np.ndarray            # (J, 3) current joint axes
+    axes_dot: np.ndarray        # (J, 3)
+    position: np.ndarray        # (N, 3) m
+    acceleration: tuple         # (tangential, velocity) parts, (N, 3) m/s^2 each
+
+
+class FramePath:
+    """A :class:`Frame3D` carried by commanded joint angles: its equations at any instant.
+
+    The frame's current pose is the reference: ``angles`` are measured from it (rad) and
+    every body's frame is the reference pose turned with the body (module notes).
+
+    Parameters
+    ----------
+    frame : Frame3D
+        The frame at the reference pose (for a move, its stop pose keeps the
+        coordinates comparable with the frozen-pose model).
+    terms : sequence of str
+        The rigid-motion terms kept, a subset of :data:`TERMS`.
+    stiffening : bool
+        Add the geometric stiffness of the centrifugal axial forces.
+    output : str, optional
+        The judged output (default ``sensor``, or the last output).
+    """
+
+    def __init__(self, frame: Frame3D, terms: Sequence[str] = TERMS, stiffening: bool = False,
+                 output: str | None = None) -> None:
+        unknown = sorted(set(terms) - set(TERMS))
+        if unknown:
+            raise ResvibError(f"terms = {tuple(terms)!r}: unknown {', '.join(unknown)}; "
+                              f"choose among {', '.join(TERMS)}")
+        self.terms = tuple(t for t in TERMS if t in terms)
+        self.stiffening = bool(stiffening)
+        self.frame = frame
+        mech = frame.mechanism()
+        self.mechanism = mech
+        self.n_joints = len(mech.joint_base)
+        self.n_dof = mech.transformation.shape[1]
+        if not mech.outputs:
+            raise ResvibError(f"{frame.name}: add an output (the sensor) to judge the move")
+        names = tuple(mech.outputs)
+        self.output = output or ("sensor" if "sensor" in names else names[-1])
+        if self.output not in mech.outputs:
+            raise ResvibError(f"output = {output!r}: the frame has outputs {', '.join(names)}")
+        self._prepare_elements()
+        self._prepare_pattern()
+        self._prepare_constraint()
+        a, b = mech.rayleigh
+        self._m0, self._k0 = mech.mass_full, mech.stiffness_full
+        self._c0 = (a * self._m0 + b * self._k0).tocsr()
+        springs = np.zeros(self.n_dof)
+        for j, column in mech.phi.items():
+            springs[column] = mech.joint_stiffness[j]
+        self._springs = scipy.sparse.diags(springs).tocsr()
+        self._spring_damping = scipy.sparse.diags(b * springs).tocsr()
+        self._cache: dict = {}
+
+    # ---------------------------------------------------------------- preparation
+    def _prepare_elements(self) -> None:
+        mech = self.mechanism
+        lam, length = mech.element_axes, mech.element_length
+        sec = mech.element_sections
+        rho, area = sec["density"], sec["area"]
+        count = len(length)
+        local = {}
+        for a, b in ("xx", "xy", "xz", "yy", "yz", "zz"):
+            block = _stack(getattr(generated, f"frame3d_product_{a}{b}")(rho, area, length),
+                           count)
+            local[a, b] = block
+            local[b, a] = np.transpose(block, (0, 2, 1))
+        i_local = np.stack([np.stack([local[a, b] for b in "xyz"], 1) for a in "xyz"], 1)
+        lam12 = _blockdiag(lam, 4)
+        turned = np.einsum("eji,eabjk,ekl->eabil", lam12, i_local, lam12, optimize=True)
+        p = np.einsum("eam,ebn,eabij->emnij", lam, lam, turned, optimize=True)
+        self._gyro = np.stack([p[:, 2, 1] - p[:, 1, 2], p[:, 0, 2] - p[:, 2, 0],
+                               p[:, 1, 0] - p[:, 0, 1]], axis=1)  # (E, 3, 12, 12)
+        twist = np.zeros((count, 12, 12))
+        twist[:, 3, 3] = twist[:, 9, 9] = length / 3.0
+        twist[:, 3, 9] = twist[:, 9, 3] = length / 6.0
+        twist = np.einsum("eji,ejk,ekl->eil", lam12, twist, lam12, optimize=True)
+        eye = np.eye(3)
+        ly, lz = lam[:, 1], lam[:, 2]  # local y and z axes, body components
+        q = rho[:, None, None] * (sec["polar"][:, None, None] * eye
+                                  - sec["iy"][:, None, None] * np.einsum("em,en->emn", ly, ly)
+                                  - sec["iz"][:, None, None] * np.einsum("em,en->emn", lz, lz))
+        trace = p[:, 0, 0] + p[:, 1, 1] + p[:, 2, 2]
+        self._centrifugal = (p - eye[None, :, :, None, None] * trace[:, None, None]
+                             - q[:, :, :, None, None] * twist[:, None, None])
+        load = _stack(generated.frame3d_linear_load(rho, area, length), count)  # (E, 12, 6)
+        self._linear_load = np.einsum("eji,ejk,ekl->eil", lam12, load, _blockdiag(lam, 2),
+                                      optimize=True)
+        self._twist_factor = rho * length / 2.0  # per end: (rho L / 2) * section terms
+        kg = _stack(generated.frame3d_geometric_stiffness(area, sec["polar"], length), count)
+        self._geometric = np.einsum("eji,ejk,ekl->eil", lam12, kg, lam12, optimize=True)
+        self._axial = sec["youngs_modulus"] * area / length
+        self._element_body = mech.body[mech.element_nodes[:, 0]]
+        self._lumped = np.flatnonzero(mech.lumped_mass > 0)
+        self._inertial = np.flatnonzero(np.abs(mech.lumped_inertia).reshape(-1, 9).max(1) > 0)
+
+    def _prepare_pattern(self) -> None:
+        """One CSR pattern holding every element block and every node's 6 x 6 block."""
+        mech = self.mechanism
+        nodes = len(mech.xyz)
+        ends = mech.element_nodes
+        element_dofs = np.concatenate([6 * ends[:, :1] + np.arange(6),
+                                       6 * ends[:, 1:] + np.arange(6)], axis=1)  # (E, 12)
+        node_dofs = 6 * np.arange(nodes)[:, None] + np.arange(6)  # (N, 6)
+        rows = np.concatenate([np.repeat(element_dofs, 12, axis=1).ravel(),
+                               np.repeat(node_dofs, 6, axis=1).ravel()])
+        cols = np.concatenate([np.tile(element_dofs, (1, 12)).ravel(),
+                               np.tile(node_dofs, (1, 6)).ravel()])
+        size = 6 * nodes
+        keys = rows.astype(np.int64) * size + cols
+        unique = np.unique(keys)
+        self._positions = np.searchsorted(unique, keys)
+        self._split = ends.shape[0] * 144
+        pattern = scipy.sparse.csr_matrix(
+            (np.ones(unique.size), (unique // size, unique % size)), shape=(size, size))
+        pattern.sort_indices()
+        self._pattern = pattern
+        self._element_dofs = element_dofs
+        # sorted row-major keys are the canonical CSR order: a key's rank is its slot
+        if not np.array_equal(pattern.indices, unique % size):
+            raise ResvibError("internal: the CSR pattern is not in canonical order")
+
+    def _assemble(self, element_blocks=None, node_blocks=None) -> scipy.sparse.csr_matrix:
+        """Sum element (E, 12, 12) and node (N, 6, 6) blocks into one sparse matrix."""
+        parts, weights = [], []
+        if element_blocks is not None:
+            parts.append(self._positions[:self._split])
+            weights.append(np.asarray(element_blocks).ravel())
+        if node_blocks is not None:
+            parts.append(self._positions[self._split:])
+            weights.append(np.asarray(node_blocks).ravel())
+        data = np.bincount(np.concatenate(parts), weights=np.concatenate(weights),
+                           minlength=self._pattern.nnz)
+        p = self._pattern
+        return scipy.sparse.csr_matrix((data, p.indices, p.indptr), shape=p.shape)
+
+    def _prepare_constraint(self) -> None:
+        """The rows of every joint's moving node: R_m^T R_o on the owner's columns, phi."""
+        mech = self.mechanism
+        t0 = mech.transformation.tocsr()
+        moving_of = {int(m): j for j, m in enumerate(mech.joint_moving)}
+        column = {int(s): c for c, s in enumerate(mech.source) if s >= 0}
+        keep = np.ones(t0.shape[0])
+        rows, cols, where = [], [], []  # where: flat index into [blocks (J*9), vectors]
+        owners, pairs = [], []  # the node sharing each joint's coordinates; (joint, k, phi)
+        for j, m in enumerate(mech.joint_moving):
+            chain, node = [j], int(mech.joint_base[j])
+            while node in moving_of:
+                chain.append(moving_of[node])
+                node = int(mech.joint_base[moving_of[node]])
+            owners.append(node)
+            for part in (0, 3):
+                for d in range(3):
+                    for e in range(3):
+                        c = column.get(6 * node + part + e)
+                        if c is not None:
+                            rows.append(6 * int(m) + part + d)
+                            cols.append(c)
+                            where.append(9 * j + 3 * d + e)
+            for k in chain:
+                if k in mech.phi:
+                    pairs.append((j, k))
+                    for d in range(3):
+                        rows.append(6 * int(m) + 3 + d)
+                        cols.append(mech.phi[k])
+                        where.append(-(3 * (len(pairs) - 1) + d) - 1)  # vectors: negative
+            keep[6 * int(m):6 * int(m) + 6] = 0.0
+        where = np.array(where, dtype=int)
+        blocks = 9 * len(mech.joint_moving)
+        self._t_where = np.where(where >= 0, where, blocks - where - 1)
+        body = mech.body
+        self._t_bodies = (body[mech.joint_moving], body[np.array(owners, dtype=int)])
+        pairs = np.array(pairs, dtype=int).reshape(-1, 2)
+        self._t_pairs = (pairs[:, 0], pairs[:, 1], body[mech.joint_base[pairs[:, 1]]])
+        static = (scipy.sparse.diags(keep) @ t0).tocoo()
+        size = t0.shape[1]
+        moving = np.array(rows, dtype=np.int64) * size + np.array(cols, dtype=np.int64)
+        fixed = static.row.astype(np.int64) * size + static.col
+        self._t_shape = t0.shape
+        # T: the fixed rows and the moving nodes' slots in one CSR pattern (disjoint rows)
+        keys = np.concatenate([fixed, moving])
+        order = np.argsort(keys, kind="stable")
+        sorted_keys = keys[order]
+        self._t_pattern = (sorted_keys % size).astype(np.int32), np.searchsorted(
+            sorted_keys // size, np.arange(t0.shape[0] + 1)).astype(np.int32)
+        self._t_base = np.concatenate([static.data, np.zeros(moving.size)])[order]
+        self._t_slots = np.searchsorted(sorted_keys, moving)
+        # T', T'': the moving slots only
+        order_m = np.argsort(moving, kind="stable")
+        self._d_pattern = (moving[order_m] % size).astype(np.int32), np.searchsorted(
+            moving[order_m] // size, np.arange(t0.shape[0] + 1)).astype(np.int32)
+        self._d_order = order_m
+
+    # ---------------------------------------------------------------- kinematics
+    def _kinematics(self, angles, rates, accelerations) -> _Kinematics:
+        key = (tuple(angles), tuple(rates), tuple(accelerations))
+        if self._cache.get("key") == key:
+            return self._cache["kinematics"]
+        mech = self.mechanism
+        count = len(mech.body_parent)
+        rot = np.zeros((count, 3, 3))
+        shift = np.zeros((count, 3))
+        omega, vel = np.zeros((count, 3)), np.zeros((count, 3))
+        om_t, om_v = np.zeros((count, 3)), np.zeros((count, 3))
+        vd_t, vd_v = np.zeros((count, 3)), np.zeros((count, 3))
+        rot[0] = np.eye(3)
+        axes = np.zeros((self.n_joints, 3))
+        axes_dot = np.zeros((self.n_joints, 3))
+        for b in range(1, count):
+            p, j = mech.body_parent[b], mech.body_joint[b]
+            a0, p0 = mech.joint_axes[j], mech.xyz[mech.joint_base[j]]
+            rj = rotation_matrix(a0, angles[j])
+            rot[b] = rot[p] @ rj
+            shift[b] = rot[p] @ (p0 - rj @ p0) + shift[p]
+            a = rot[p] @ a0
+            point = rot[p] @ p0 + shift[p]
+            a_dot = _cross(omega[p], a)
+            point_dot = _cross(omega[p], point) + vel[p]
+            axes[j], axes_dot[j] = a, a_dot
+            omega[b] = omega[p] + rates[j] * a
+            vel[b] = vel[p] + rates[j] * _cross(point, a)
+            om_t[b] = om_t[p] + accelerations[j] * a
+            om_v[b] = om_v[p] + rates[j] * a_dot
+            vd_t[b] = vd_t[p] + accelerations[j] * _cross(point, a)
+            vd_v[b] = vd_v[p] + rates[j] * (_cross(point_dot, a) + _cross(point, a_dot))
+        body = mech.body
+        x = np.einsum("nij,nj->ni", rot[body], mech.xyz) + shift[body]
+        v = _cross(omega[body], x) + vel[body]
+        acc_t = _cross(om_t[body], x) + vd_t[body]
+        acc_v = _cross(om_v[body], x) + vd_v[body] + _cross(omega[body], v)
+
+        def local(vectors):
+            return np.einsum("bji,bj->bi", rot, vectors)
+
+        kin = _Kinematics(rot, omega, (om_t, om_v), local(omega), (local(om_t), local(om_v)),
+                          axes, axes_dot, x, (acc_t, acc_v))
+        self._cache = {"key": key, "kinematics": kin}
+        return kin
+
+    def _transformation(self, kin: _Kinematics):
+        """T, T' and the tangential and velocity parts of T'' (sparse, 6N x n)."""
+        if self._cache.get("kinematics") is kin and "transformation" in self._cache:
+            return self._cache["transformation"]
+        out = self._build_transformation(kin)
+        if self._cache.get("kinematics") is kin:
+            self._cache["transformation"] = out
+        return out
+
+    def _build_transformation(self, kin: _Kinematics):
+        rot, omega = kin.rotation, kin.omega
+        om_t, om_v = kin.omega_dot
+        bm, bo = self._t_bodies
+        rm, ro = rot[bm], rot[bo]
+        x = _skew(omega[bo] - omega[bm])
+
+        def turn(middle):  # R_m^T middle R_o, (J, 3, 3)
+            return np.einsum("jki,jkl,jlm->jim", rm, middle, ro)
+
+        blocks = (np.einsum("jki,jkl->jil", rm, ro), turn(x),
+                  turn(_skew(om_t[bo] - om_t[bm])),
+                  turn(_skew(om_v[bo] - om_v[bm]) + x @ _skew(omega[bo])
+                       - _skew(omega[bm]) @ x))
+        pj, pk, pb = self._t_pairs
+        a, a_dot = kin.axes[pk], kin.axes_dot[pk]
+        wm, back = omega[bm[pj]], rm[pj]
+        vectors = (a, a_dot - _cross(wm, a),
+                   _cross(om_t[pb], a) - _cross(om_t[bm[pj]], a),
+                   _cross(om_v[pb], a) + _cross(omega[pb], a_dot) - 2.0 * _cross(wm, a_dot)
+                   - _cross(om_v[bm[pj]], a) + _cross(wm, _cross(wm, a)))
+        values = [np.concatenate([b.ravel(), np.einsum("pji,pj->pi", back, v).ravel()]
+                                 )[self._t_where] for b, v in zip(blocks, vectors, strict=True)]
+        out = []
+        for i in range(4):
+            data = values[i]
+            if i == 0:
+                full = self._t_base.copy()
+                full[self._t_slots] = data
+                out.append(scipy.sparse.csr_matrix((full, *self._t_pattern),
+                                                   shape=self._t_shape))
+            else:
+                out.append(scipy.sparse.csr_matrix((data[self._d_order], *self._d_pattern),
+                                                   shape=self._t_shape))
+        return tuple(out)
+
+    # ---------------------------------------------------------------- operators
+    def _rate_blocks(self, kin: _Kinematics, gyro: bool, euler: bool, centrifugal: bool):
+        """Gy and the rate stiffness G(w') + Z(w) (+ lumped terms) as sparse matrices."""
+        mech = self.mechanism
+        eb = self._element_body
+        w = kin.w
+        wd = (kin.w_dot[0] if euler else 0.0) + (kin.w_dot[1] if centrifugal else 0.0)
+        wd = np.broadcast_to(np.asarray(wd, dtype=float), w.shape)
+        nodes = len(mech.xyz)
+        node_g = np.zeros((nodes, 6, 6))
+        node_k = np.zeros((nodes, 6, 6))
+        body = mech.body
+        for i in self._lumped:
+            m = mech.lumped_mass[i]
+            node_g[i, :3, :3] = 2.0 * m * _skew(w[body[i]])
+            node_k[i, :3, :3] = m * _skew(wd[body[i]])
+            if centrifugal:
+                node_k[i, :3, :3] += m * _skew(w[body[i]]) @ _skew(w[body[i]])
+        for i in self._inertial:
+            j0, om, omd = mech.lumped_inertia[i], w[body[i]], wd[body[i]]
+            h, s_om = j0 @ om, _skew(w[body[i]])
+            node_g[i, 3:, 3:] = j0 @ s_om + s_om @ j0 - _skew(h)
+            node_k[i, 3:, 3:] = j0 @ _skew(omd) - 0.5 * _skew(j0 @ omd)
+            if centrifugal:
+                sym = 0.5 * (np.outer(h, om) + np.outer(om, h)) - (h @ om) * np.eye(3)
+                node_k[i, 3:, 3:] += s_om @ j0 @ s_om - sym
+        gy = None
+        if gyro or centrifugal:
+            g_el = 2.0 * np.einsum("ek,ekij->eij", w[eb], self._gyro, optimize=True)
+            gy = self._assemble(g_el, node_g)
+        k_el = np.einsum("ek,ekij->eij", wd[eb], self._gyro, optimize=True)
+        if centrifugal:
+            k_el = k_el + np.einsum("em,en,emnij->eij", w[eb], w[eb], self._centrifugal,
+                                    optimize=True)
+        return gy, self._assemble(k_el, node_k)
+
+    def _rigid_load(self, kin: _Kinematics, centripetal: bool, tangential: bool = True):
+        """int rho S^T a_r (N, N m) over the full DOFs, in the bodies' frames."""
+        mech = self.mechanism
+        body, rot = mech.body, kin.rotation
+        acc = np.zeros_like(kin.position)
+        w_dot = np.zeros_like(kin.w)
+        if tangential:
+            acc, w_dot = acc + kin.acceleration[0], w_dot + kin.w_dot[0]
+        if centripetal:
+            acc, w_dot = acc + kin.acceleration[1], w_dot + kin.w_dot[1]
+        local = np.einsum("nji,nj->ni", rot[body], acc)  # body components per node
+        ends = mech.element_nodes
+        f_el = np.einsum("eij,ej->ei", self._linear_load,
+                         np.concatenate([local[ends[:, 0]], local[ends[:, 1]]], axis=1))
+        lam, sec = mech.element_axes, mech.element_sections
+        eb = self._element_body
+        w_l = np.einsum("eij,ej->ei", lam, kin.w[eb])
+        twist = sec["polar"] * np.einsum("ej,ej->e", lam[:, 0], w_dot[eb])
+        if centripetal:
+            twist = twist + (sec["iz"] - sec["iy"]) * w_l[:, 1] * w_l[:, 2]
+        moment = (self._twist_factor * twist)[:, None] * lam[:, 0]
+        f_el[:, 3:6] += moment
+        f_el[:, 9:12] += moment
+        full = np.bincount(self._element_dofs.ravel(), weights=f_el.ravel(),
+                           minlength=6 * len(mech.xyz))
+        for i in self._lumped:
+            full[6 * i:6 * i + 3] += mech.lumped_mass[i] * local[i]
+        for i in self._inertial:
+            j0, om = mech.lumped_inertia[i], kin.w[body[i]]
+            moment = j0 @ w_dot[body[i]] + (_cross(om, j0 @ om) if centripetal else 0.0)
+            full[6 * i + 3:6 * i + 6] += moment
+        return full
+
+    def _operators(self, angles, rates, accelerations):
+        kin = self._kinematics(angles, rates, accelerations)
+        g, e, c = ("gyroscopic" in self.terms, "euler" in self.terms,
+                   "centrifugal" in self.terms)
+        t, t1, t2t, t2v = self._transformation(kin)
+        gy, k_rate = self._rate_blocks(kin, g, e, c)
+        tt = t.T.tocsr()
+        m0, c0, k0 = self._m0, self._c0, self._k0
+        mass = tt @ (m0 @ t)
+        damping_full = (gy + c0) if (g and gy is not None) else c0
+        ct = damping_full @ t
+        if g:
+            ct = ct + 2.0 * (m0 @ t1)
+        damping = tt @ ct + self._spring_damping
+        stiff_full = k0 + k_rate
+        if self.stiffening:
+            stiff_full = stiff_full + self._geometric_stiffness(kin, t, tt)
+        kt = stiff_full @ t
+        if e:
+            kt = kt + m0 @ t2t
+        if c:
+            kt = kt + m0 @ t2v + gy @ t1
+        if g:
+            kt = kt + c0 @ t1
+        stiffness = tt @ kt + self._springs
+        return kin, t, t1, t2t, t2v, mass, damping, stiffness
+
+    def _geometric_stiffness(self, kin, t, tt) -> scipy.sparse.csr_matrix:
+        """K_geo of the axial forces that the centrifugal load alone causes statically."""
+        force = -(tt @ self._rigid_load(kin, centripetal=True, tangential=False))
+        if not np.any(force):
+            return self._assemble(np.zeros_like(self._geometric))
+        stiffness = (tt @ (self._k0 @ t) + self._springs).tocsc()
+        static = t @ scipy.sparse.linalg.spsolve(stiffness, force)
+        ends = self.mechanism.element_nodes
+        stretch = np.einsum("ej,ej->e", self.mechanism.element_axes[:, 0],
+                            static.reshape(-1, 6)[ends[:, 1], :3]
+                            - static.reshape(-1, 6)[ends[:, 0], :3])
+        return self._assemble((self._axial * stretch)[:, None, None] * self._geometric)
+
+    def matrices(self, angles: Sequence[float], rates: Sequence[float],
+                 accelerations: Sequence[float]):
+        """Reduced M, C, K of the frame moving through ``angles`` (module notes).
+
+        Parameters
+        ----------
+        angles : sequence of float
+            Joint angles from the reference pose, rad.
+        rates : sequence of float
+            theta', rad/s.
+        accelerations : sequence of float
+            theta'', rad/s^2.
+
+        Returns
+        -------
+        (M, C, K) : scipy.sparse.csr_matrix, shape (n, n)
+            SI (kg, N s/m, N/m and their rotational counterparts).
+        """
+        return self._operators(*self._check(angles, rates, accelerations))[5:]
+
+    def load(self, angles: Sequence[float], rates: Sequence[float],
+             accelerations: Sequence[float]) -> np.ndarray:
+        """The generalised load -T^T int rho S^T a_r of the rigid motion (module notes).
+
+        Parameters
+        ----------
+        angles : sequence of float
+            rad.
+        rates : sequence of float
+            rad/s.
+        accelerations : sequence of float
+            rad/s^2.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            N or N m.
+        """
+        angles, rates, accelerations = self._check(angles, rates, accelerations)
+        kin = self._kinematics(angles, rates, accelerations)
+        t = self._transformation(kin)[0]
+        return -(t.T @ self._rigid_load(kin, "centripetal" in self.terms))
+
+    def sensor(self, angles, rates, accelerations, q, qd, qdd) -> tuple[float, float]:
+        """The judged output's elastic displacement and absolute acceleration.
+
+        Parameters
+        ----------
+        angles : sequence of float
+            rad.
+        rates : sequence of float
+            rad/s.
+        accelerations : sequence of float
+            rad/s^2.
+        q, qd, qdd : ndarray, shape (n,)
+            The reduced coordinates and their rates, SI.
+
+        Returns
+        -------
+        displacement : float
+            Elastic displacement along the turning direction, m (rad for a rotation).
+        acceleration : float
+            Absolute acceleration along it, m/s^2 (rad/s^2).
+        """
+        angles, rates, accelerations = self._check(angles, rates, accelerations)
+        kin = self._kinematics(angles, rates, accelerations)
+        g, e, c = ("gyroscopic" in self.terms, "euler" in self.terms,
+                   "centrifugal" in self.terms)
+        t, t1, t2t, t2v = self._transformation(kin)
+        u = (t @ q).reshape(-1, 6)
+        rate = np.zeros_like(u)  # the transported rates: 2 w x (T q') and 2 w x (T' q)
+        if g:
+            rate = rate + (t @ qd).reshape(-1, 6)
+        if c:
+            rate = rate + (t1 @ q).reshape(-1, 6)
+        u2 = t @ qdd
+        if g:
+            u2 = u2 + 2.0 * (t1 @ qd)
+        if e:
+            u2 = u2 + t2t @ q
+        if c:
+            u2 = u2 + t2v @ q
+        u2 = u2.reshape(-1, 6)
+        mech, body = self.mechanism, self.mechanism.body
+        centripetal = "centripetal" in self.terms
+        rigid_acc = kin.acceleration[0] + (kin.acceleration[1] if centripetal else 0.0)
+        rigid_rot = kin.omega_dot[0] + (kin.omega_dot[1] if centripetal else 0.0)
+        y = a = 0.0
+        for node, direction, kind, frame in mech.outputs[self.output]:
+            b = body[node]
+            d_global = kin.rotation[body[frame]] @ direction
+            cvec = kin.rotation[b].T @ d_global
+            w, wd_t, wd_v = kin.w[b], kin.w_dot[0][b], kin.w_dot[1][b]
+            part = slice(0, 3) if kind == 0 else slice(3, 6)
+            y += cvec @ u[node, part]
+            elastic = u2[node, part].copy()
+            if kind == 0:
+                a += d_global @ rigid_acc[node]
+                elastic += 2.0 * _cross(w, rate[node, part])
+                if e:
+                    elastic += _cross(wd_t, u[node, part])
+                if c:
+                    elastic += _cross(wd_v, u[node, part]) + _cross(
+                        w, _cross(w, u[node, part]))
+            else:  # the angular acceleration Omega' + R (psi'' + w x psi')
+                a += d_global @ rigid_rot[b]
+                elastic += _cross(w, rate[node, part])
+            a += cvec @ elastic
+        return float(y), float(a)
+
+    def _check(self, angles, rates, accelerations):
+        out = []
+        for name, values in (("angles", angles), ("rates", rates),
+                             ("accelerations", accelerations)):
+            v = np.atleast_1d(np.asarray(values, dtype=float)).ravel()
+            if v.size != self.n_joints or not np.all(np.isfinite(v)):
+                raise ResvibError(f"{name} = {values!r}: expected {self.n_joints} finite "
+                                  "values, one per joint in the order added")
+            out.append(tuple(v.tolist()))
+        return out
+
+
+class _PathSystem:
+    """A FramePath along trapezoidal joint profiles: what newmark_varying steps."""
+
+    def __init__(self, path: FramePath, profiles: Sequence[TrapezoidalProfile],
+                 offsets: np.ndarray, geometry: np.ndarray | None = None) -> None:
+        self.path, self.profiles, self.offsets = path, tuple(profiles), offsets
+        self.geometry = geometry  # fixed angles (frozen pose) or None (along the path)
+        self.n_dof = path.n_dof
+        self._constant = (geometry is not None and not path.terms and not path.stiffening)
+        self._held = None
+        self._states: dict = {}
+
+    def prepare(self, times: np.ndarray) -> None:
+        """Evaluate the profiles at all ``times`` (s), both limits, at once."""
+        times = np.asarray(times, dtype=float)
+        left = np.nextafter(times, -np.inf)
+        angles = np.array([p.position(times) for p in self.profiles]).T + self.offsets
+        rates = np.array([p.velocity(times) for p in self.profiles]).T
+        for side, at in ((-1, left), (1, times)):
+            acc = np.array([p.acceleration(at) for p in self.profiles]).T
+            for k, t in enumerate(times.tolist()):
+                self._states[t, side] = (angles[k], rates[k], acc[k])
+
+    def state(self, time: float, side: int):
+        """Angles of the geometry, rates and accelerations at ``time`` (side -1: left)."""
+        if (time, side) not in self._states:
+            self.prepare(np.array([time]))
+        angles, rates, accelerations = self._states[time, side]
+        return (angles if self.geometry is None else self.geometry), rates, accelerations
+
+    def matrices(self, time: float, side: int):
+        if self._constant:
+            if self._held is None:
+                self._held = self.path.matrices(*self.state(time, side))
+            return self._held
+        return self.path.matrices(*self.state(time, side))
+
+    def load(self, time: float, side: int) -> np.ndarray:
+        return self.path.load(*self.state(time, side))
+
+
+@dataclass(frozen=True, eq=False)
+class SensorHistory:
+    """One solution of a move at the judged output.
+
+    Attributes
+    ----------
+    label : str
+        ``pose-updated`` or ``frozen``.
+    time : ndarray
+        Sample times, s.
+    displacement : ndarray
+        Elastic displacement of the output along its turning direction, m.
+    acceleration : ndarray
+        Its absolute acceleration a_R, m/s^2.
+    rms_displacement : float
+        Residual-window RMS of the displacement, m.
+    rms_acceleration : float
+        Residual-window RMS of a_R (trapezoidal rule on the samples), m/s^2.
+    elapsed : float
+        Wall-clock time of the run, s.
+    response : SteppedResponse
+        The coordinates (in the bodies' frames of the stop pose at the end).
+    """
+
+    label: str
+    time: np.ndarray
+    displacement: np.ndarray
+    acceleration: np.ndarray
+    rms_displacement: float
+    rms_acceleration: float
+    elapsed: float
+    response: SteppedResponse = field(repr=False)
+
+    def to_dict(self) -> dict:
+        """RMS values and the run time (SI).
+
+        Returns
+        -------
+        dict
+            ``rms_displacement`` (m), ``rms_acceleration`` (m/s^2), ``elapsed_s`` (s),
+            ``factorizations``.
+        """
+        return {"rms_displacement": self.rms_displacement,
+                "rms_acceleration": self.rms_acceleration, "elapsed_s": self.elapsed,
+                "factorizations": self.response.factorizations}
+
+    def __str__(self) -> str:
+        return (f"{self.label}: RMS a_R {self.rms_acceleration:.6g} m/s^2, RMS d_R "
+                f"{self.rms_displacement:.6g} m ({self.elapsed:.3g} s)")
+
+
+@dataclass(frozen=True, eq=False)
+class PoseUpdatedMove:
+    """A simultaneous multi-axis move solved pose-updated and frozen, and their residuals.
+
+    Attributes
+    ----------
+    notation : str
+        The thesis notation of the profile timing.
+    profile : TrapezoidalProfile
+        The first joint's profile (rad, s); every joint shares its timing.
+    travels : tuple of float
+        Travel of every joint, rad.
+    start, stop : tuple of float
+        Start and stop pose, rad (joint angles of the frame given).
+    t_res : float
+        Residual window length, s.
+    dt : float
+        Time step, s.
+    terms : tuple of str
+        The rigid-motion terms kept (:data:`TERMS`).
+    stiffening : bool
+        Whether the centrifugal geometric stiffness was added.
+    update_every : int
+        Steps between re-evaluations of the matrices.
+    timing_frequency : float
+        f1 at the stop pose (undamped) whose half period t_1h timed the profile, Hz.
+    updated : SensorHistory
+        The pose-updated solution.
+    frozen : SensorHistory
+        The frozen-pose solution on the same grid (stop-pose matrices, tangential
+        loads only: resvib's frozen Newmark).
+    frozen_exact : tuple of float
+        (RMS displacement m, RMS acceleration m/s^2) of the frozen pose in closed form
+        (the modal engine of :func:`resvib.design.move`).
+    """
+
+    notation: str
+    profile: TrapezoidalProfile
+    travels: tuple[float, ...]
+    start: tuple[float, ...]
+    stop: tuple[float, ...]
+    t_res: float
+    dt: float
+    terms: tuple[str, ...]
+    stiffening: bool
+    update_every: int
+    timing_frequency: float
+    updated: SensorHistory
+    frozen: SensorHistory
+    frozen_exact: tuple[float, float]
+
+    @property
+    def rms_acceleration(self) -> float:
+        """Residual RMS of a_R of the pose-updated solution, m/s^2."""
+        return self.updated.rms_acceleration
+
+    @property
+    def difference(self) -> float:
+        """Pose-updated minus frozen (same grid) residual RMS of a_R, m/s^2."""
+        return self.updated.rms_acceleration - self.frozen.rms_acceleration
+
+    @property
+    def relative_difference(self) -> float:
+        """:attr:`difference` relative to the frozen RMS, dimensionless."""
+        return self.difference / self.frozen.rms_acceleration
+
+    def to_dict(self) -> dict:
+        """The move and both solutions (SI; angles also in degrees).
+
+        Returns
+        -------
+        dict
+            Profile times (s), travels (rad and deg), f1 (Hz), t_1h (s), both RMS of each
+            solution (m, m/s^2), the closed-form frozen RMS, the difference (m/s^2) and
+            relative difference (dimensionless), the terms and the run times (s).
+        """
+        p = self.profile
+        return {
+            "notation": self.notation, "t_acc": p.t_acc, "t_con": p.t_con,
+            "t_dec": p.t_dec, "t_move": p.t_move, "t_res": self.t_res, "dt": self.dt,
+            "travels_rad": list(self.travels),
+            "travels_deg": [math.degrees(v) for v in self.travels],
+            "start_deg": [math.degrees(v) for v in self.start],
+            "stop_deg": [math.degrees(v) for v in self.stop],
+            "timing_frequency_hz": self.timing_frequency,
+            "t_1h": 0.5 / self.timing_frequency,
+            "terms": list(self.terms), "stiffening": self.stiffening,
+            "update_every": self.update_every,
+            "updated": self.updated.to_dict(), "frozen": self.frozen.to_dict(),
+            "frozen_exact": {"rms_displacement": self.frozen_exact[0],
+                             "rms_acceleration": self.frozen_exact[1]},
+            "difference": self.difference, "relative_difference": self.relative_difference,
+        }
+
+    def plot(self, axes=None):
+        """The sensor's absolute acceleration a_R of both solutions over the run.
+
+        Parameters
+        ----------
+        axes : matplotlib axes, optional
+            Where to draw (default a new figure).
+
+        Returns
+        -------
+        The axes.
+        """
+        from .. import plot
+
+        if axes is None:
+            _, axes = plot.plt.subplots(figsize=(6.4, 3.6))
+        for history in (self.frozen, self.updated):
+            axes.plot(history.time, history.acceleration, lw=1, label=history.label)
+        axes.axvline(self.profile.t_move, color="grey", ls=":", lw=0.8)
+        axes.set_xlabel("time (s)")
+        axes.set_ylabel("a_R (m/s²)")
+        axes.set_title(f"{self.notation}: residual RMS {self.updated.rms_acceleration:.4g} "
+                       f"(updated) vs {self.frozen.rms_acceleration:.4g} m/s² (frozen)")
+        axes.grid(True, alpha=0.3)
+        axes.legend()
+        return axes
+
+    def __str__(self) -> str:
+        p = self.profile
+        return (f"{self.notation}: t_acc {p.t_acc:.6g} s, t_dec {p.t_dec:.6g} s, t_m "
+                f"{p.t_move:.6g} s, f1 {self.timing_frequency:.6g} Hz, dt {self.dt:.6g} s\n"
+                f"  {self.updated}\n  {self.frozen}\n"
+                f"  frozen closed form: RMS a_R {self.frozen_exact[1]:.6g} m/s^2\n"
+                f"  updated - frozen: {self.difference:+.6g} m/s^2 "
+                f"({100 * self.relative_difference:+.3f} %); terms "
+                f"{', '.join(self.terms) or 'none'}"
+                f"{' + stiffening' if self.stiffening else ''}")
+
+
+def _run(system: _PathSystem, times, breaks, update_every: int, t_move: float, t_res: float,
+         label: str) -> SensorHistory:
+    started = _time.perf_counter()
+    system.prepare(split_grid(times, breaks)[0])
+    response = newmark_varying(system, times, breaks=breaks, update_every=update_every)
+    y, a = np.empty(response.time.size), np.empty(response.time.size)
+    for k, t in enumerate(response.time):
+        y[k], a[k] = system.path.sensor(*system.state(t, 1), response.q[k], response.qd[k],
+                                        response.qdd[k])
+    elapsed = _time.perf_counter() - started
+    return SensorHistory(label, response.time, y, a, window_rms(response.time, y, t_move, t_res),
+                         window_rms(response.time, a, t_move, t_res), elapsed, response)
+
+
+def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[float],
+                      notation: str, *, t_res: float = 1.0, dt: float = 0.0025,
+                      terms: Sequence[str] = TERMS, stiffening: bool = False,
+                      update_every: int = 1, split_breaks: bool = True,
+                      modes: int = 20) -> PoseUpdatedMove:
+    """A simultaneous move of every joint from ``start`` to ``stop``, pose-updated.
+
+    Every joint follows the notation's trapezoidal profile (one timing, t_jh from the
+    undamped modes at the stop pose as in :meth:`Frame3D.motion_setup`) with its own
+    travel ``stop - start``. The frame is carried along the path in the frames of its
+    stop pose (module notes) and stepped at ``dt``; the frozen-pose solution is
+    computed on the same grid and in closed form for the comparison.
+
+    Parameters
+    ----------
+    frame : Frame3D
+        The frame at its zero pose (the angles are measured from it).
+    start, stop : sequence of float
+        Joint angles of the start and stop pose, rad.
+    notation : str
+        The profile timing, e.g. ``"[*,0,2t1h,1.5]"``.
+    t_res : float
+        Residual window, s.
+    dt : float
+        Time step, s (the thesis' 2.5 ms by default).
+    terms : sequence of str
+        Rigid-motion terms kept (:data:`TERMS`, all by default).
+    stiffening : bool
+        Add the centrifugal geometric stiffness.
+    update_every : int
+        Re-evaluate the matrices every this many steps (the load every step).
+    split_breaks : bool
+        Split the grid at the profile breaks (second order through them); ``False``
+        samples right-continuously on the grid like :func:`resvib.solvers.stepping.newmark`.
+    modes : int
+        Modes of the frozen closed form.
+
+    Returns
+    -------
+    PoseUpdatedMove
+    """
+    t_res = check_positive("t_res", t_res)
+    dt = check_positive("dt", dt)
+    theta0 = np.atleast_1d(np.asarray(start, dtype=float)).ravel()
+    theta1 = np.atleast_1d(np.asarray(stop, dtype=float)).ravel()
+    posed = frame.posed(theta1)
+    frame.posed(theta0)  # checks the start pose too
+    travels = theta1 - theta0
+    setup = posed.motion_setup(modes=modes)
+    profile = profile_from_notation(notation, float(travels[0]), setup.half_periods)
+    profiles = [TrapezoidalProfile(float(d), profile.t_acc, profile.t_con, profile.t_dec)
+                for d in travels]
+    t_end = dt * math.ceil((profile.t_move + t_res) / dt - 1e-9)
+    times = time_grid(t_end, dt)
+    breaks = profile.breaks.tolist() + [profile.t_move] if split_breaks else None
+    histories = []
+    for label, kept, stiff, geometry in (
+            ("pose-updated", terms, stiffening, None),
+            ("frozen", (), False, np.zeros(len(travels)))):
+        path = FramePath(posed, kept, stiff)
+        system = _PathSystem(path, profiles, -travels, geometry)
+        histories.append(_run(system, times, breaks, update_every, profile.t_move, t_res, label))
+    solver = ModalSolver(setup.model, dict(zip(setup.inputs, travels.tolist(), strict=True)))
+    row = setup.model.output_matrix[setup.model.output_index(setup.output)]
+    batch = trapezoidal_batch(1.0, [profile.t_acc], [profile.t_con], [profile.t_dec])
+    rms_d, rms_a = solver.residual_rms(batch, t_res, row)
+    return PoseUpdatedMove(notation, profile, tuple(travels.tolist()), tuple(theta0.tolist()),
+                           tuple(theta1.tolist()), t_res, dt,
+                           tuple(t for t in TERMS if t in terms), bool(stiffening),
+                           int(update_every), setup.timing_frequency_hz, histories[0],
+                           histories[1], (float(rms_d[0]), float(rms_a[0])))
