@@ -17,14 +17,18 @@ kinetic energy of that field, 1/2 int rho |V + w x (p0 + S u) + S u'|^2, gives p
 
     M0 u'' + 2 G(w) u' + (G(w') + Z(w)) u + K0 u + C0 u' = -int rho S^T a_r,
 
-with the shape integrals G(w) = int rho S^T [w] S (gyroscopic, skew) and
-Z(w) = int rho S^T [w]^2 S (centrifugal softening), built per element from the
-SymPy-derived products int rho A n_a^T n_b (``generated.beam.frame3d_product_*``), and
-the consistent load of the rigid acceleration field a_r, affine along every element
-(``frame3d_linear_load``; its centripetal part is not a rigid field, so it is not M0
-times nodal values). The twist field adds no gyroscopic term and the softening
--rho (|w|^2 Ip - Iy w_y^2 - Iz w_z^2) on the twist; the bending rotary inertia is left
-out as in the elements' consistent mass. Lumped masses are exact (m [w], m [w]^2); a
+with the shape integrals G(w) = int rho A S^T [w] S (gyroscopic, skew) and
+Z(w) = int rho A S^T [w]^2 S (centrifugal softening) of the centreline field, built per
+element from the SymPy-derived products int rho A n_a^T n_b
+(``generated.beam.frame3d_product_*``), and the consistent load of the rigid
+acceleration field a_r, affine along every element (``frame3d_linear_load``; its
+centripetal part is not a rigid field, so it is not M0 times nodal values). The twist
+is a rotation of the section about the member axis: its inertia rho Ip carries the
+rigid angular acceleration e . w' and no rate coupling (taken as the rotation it is, the
+twist of a section with inertia rho Ip e e^T has none; the couplings with the bending
+rotations and the centrifugal twisting moment belong to the sections' bending rotary
+inertia, which the Euler-Bernoulli mass leaves out). Lumped masses are exact (m [w],
+m [w]^2); a
 lumped inertia J uses the rotation-vector expansion of its kinetic energy to second
 order: gyroscopic J[w] + [w]J - [Jw], stiffness J[w'] - [Jw']/2 + [w]J[w] - S(w) with
 S = (h w^T + w h^T)/2 - (h . w) I, h = J w, load J w' + w x J w.
@@ -49,8 +53,7 @@ The terms, each switchable (``terms``), grouped by the rates they carry:
 
 ``centripetal``
     the theta_i' theta_j' part of the rigid inertia load (centripetal and Coriolis
-    accelerations of the rigid motion, the Euler term w x J w of lumped inertias and the
-    centrifugal twisting moment rho (Iz - Iy) w_y w_z of the sections);
+    accelerations of the rigid motion, and the Euler term w x J w of lumped inertias);
 ``gyroscopic``
     the elastic-velocity coupling linear in theta': 2 G(w) T q', 2 M0 T' q' and
     C0 T' q (damping of the frames' relative rate);
@@ -120,6 +123,9 @@ def _skew(v: np.ndarray) -> np.ndarray:
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a x b over the last axis (np.cross without its per-call overhead)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.ndim == 1 and b.ndim == 1:
+        (a0, a1, a2), (b0, b1, b2) = a.tolist(), b.tolist()
+        return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
     return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
                      a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
                      a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
@@ -202,6 +208,7 @@ class FramePath:
         a, b = mech.rayleigh
         self._m0, self._k0 = mech.mass_full, mech.stiffness_full
         self._c0 = (a * self._m0 + b * self._k0).tocsr()
+        self._k0_data, self._c0_data = (self._in_pattern(x) for x in (self._k0, self._c0))
         springs = np.zeros(self.n_dof)
         for j, column in mech.phi.items():
             springs[column] = mech.joint_stiffness[j]
@@ -228,18 +235,9 @@ class FramePath:
         p = np.einsum("eam,ebn,eabij->emnij", lam, lam, turned, optimize=True)
         self._gyro = np.stack([p[:, 2, 1] - p[:, 1, 2], p[:, 0, 2] - p[:, 2, 0],
                                p[:, 1, 0] - p[:, 0, 1]], axis=1)  # (E, 3, 12, 12)
-        twist = np.zeros((count, 12, 12))
-        twist[:, 3, 3] = twist[:, 9, 9] = length / 3.0
-        twist[:, 3, 9] = twist[:, 9, 3] = length / 6.0
-        twist = np.einsum("eji,ejk,ekl->eil", lam12, twist, lam12, optimize=True)
         eye = np.eye(3)
-        ly, lz = lam[:, 1], lam[:, 2]  # local y and z axes, body components
-        q = rho[:, None, None] * (sec["polar"][:, None, None] * eye
-                                  - sec["iy"][:, None, None] * np.einsum("em,en->emn", ly, ly)
-                                  - sec["iz"][:, None, None] * np.einsum("em,en->emn", lz, lz))
         trace = p[:, 0, 0] + p[:, 1, 1] + p[:, 2, 2]
-        self._centrifugal = (p - eye[None, :, :, None, None] * trace[:, None, None]
-                             - q[:, :, :, None, None] * twist[:, None, None])
+        self._centrifugal = p - eye[None, :, :, None, None] * trace[:, None, None]
         load = _stack(generated.frame3d_linear_load(rho, area, length), count)  # (E, 12, 6)
         self._linear_load = np.einsum("eji,ejk,ekl->eil", lam12, load, _blockdiag(lam, 2),
                                       optimize=True)
@@ -272,14 +270,28 @@ class FramePath:
             (np.ones(unique.size), (unique // size, unique % size)), shape=(size, size))
         pattern.sort_indices()
         self._pattern = pattern
+        self._keys = unique
         self._element_dofs = element_dofs
         # sorted row-major keys are the canonical CSR order: a key's rank is its slot
         if not np.array_equal(pattern.indices, unique % size):
             raise ResvibError("internal: the CSR pattern is not in canonical order")
 
-    def _assemble(self, element_blocks=None, node_blocks=None) -> scipy.sparse.csr_matrix:
+    def _in_pattern(self, matrix) -> np.ndarray:
+        """The entries of a full matrix as a data vector of the common pattern."""
+        coo = matrix.tocoo()
+        slots = np.searchsorted(self._keys, coo.row.astype(np.int64) * matrix.shape[1] + coo.col)
+        if not np.array_equal(self._keys[slots], coo.row.astype(np.int64) * matrix.shape[1]
+                              + coo.col):
+            raise ResvibError("internal: a full matrix has entries outside the pattern")
+        return np.bincount(slots, weights=coo.data, minlength=self._keys.size)
+
+    def _matrix(self, data: np.ndarray) -> scipy.sparse.csr_matrix:
+        p = self._pattern
+        return scipy.sparse.csr_matrix((data, p.indices, p.indptr), shape=p.shape)
+
+    def _assemble(self, element_blocks=None, node_blocks=None, matrix=True):
         """Sum element (E, 12, 12) and node (N, 6, 6) blocks into one sparse matrix."""
-        parts, weights = [], []
+        parts, weights = [], []  # a sparse matrix, or its data vector (matrix=False)
         if element_blocks is not None:
             parts.append(self._positions[:self._split])
             weights.append(np.asarray(element_blocks).ravel())
@@ -288,8 +300,7 @@ class FramePath:
             weights.append(np.asarray(node_blocks).ravel())
         data = np.bincount(np.concatenate(parts), weights=np.concatenate(weights),
                            minlength=self._pattern.nnz)
-        p = self._pattern
-        return scipy.sparse.csr_matrix((data, p.indices, p.indptr), shape=p.shape)
+        return self._matrix(data) if matrix else data
 
     def _prepare_constraint(self) -> None:
         """The rows of every joint's moving node: R_m^T R_o on the owner's columns, phi."""
@@ -441,7 +452,7 @@ class FramePath:
 
     # ---------------------------------------------------------------- operators
     def _rate_blocks(self, kin: _Kinematics, gyro: bool, euler: bool, centrifugal: bool):
-        """Gy and the rate stiffness G(w') + Z(w) (+ lumped terms) as sparse matrices."""
+        """Gy and the rate stiffness G(w') + Z(w) (+ lumped terms), as pattern data."""
         mech = self.mechanism
         eb = self._element_body
         w = kin.w
@@ -468,12 +479,12 @@ class FramePath:
         gy = None
         if gyro or centrifugal:
             g_el = 2.0 * np.einsum("ek,ekij->eij", w[eb], self._gyro, optimize=True)
-            gy = self._assemble(g_el, node_g)
+            gy = self._assemble(g_el, node_g, matrix=False)
         k_el = np.einsum("ek,ekij->eij", wd[eb], self._gyro, optimize=True)
         if centrifugal:
             k_el = k_el + np.einsum("em,en,emnij->eij", w[eb], w[eb], self._centrifugal,
                                     optimize=True)
-        return gy, self._assemble(k_el, node_k)
+        return gy, self._assemble(k_el, node_k, matrix=False)
 
     def _rigid_load(self, kin: _Kinematics, centripetal: bool, tangential: bool = True):
         """int rho S^T a_r (N, N m) over the full DOFs, in the bodies' frames."""
@@ -490,11 +501,7 @@ class FramePath:
         f_el = np.einsum("eij,ej->ei", self._linear_load,
                          np.concatenate([local[ends[:, 0]], local[ends[:, 1]]], axis=1))
         lam, sec = mech.element_axes, mech.element_sections
-        eb = self._element_body
-        w_l = np.einsum("eij,ej->ei", lam, kin.w[eb])
-        twist = sec["polar"] * np.einsum("ej,ej->e", lam[:, 0], w_dot[eb])
-        if centripetal:
-            twist = twist + (sec["iz"] - sec["iy"]) * w_l[:, 1] * w_l[:, 2]
+        twist = sec["polar"] * np.einsum("ej,ej->e", lam[:, 0], w_dot[self._element_body])
         moment = (self._twist_factor * twist)[:, None] * lam[:, 0]
         f_el[:, 3:6] += moment
         f_el[:, 9:12] += moment
@@ -515,38 +522,39 @@ class FramePath:
         t, t1, t2t, t2v = self._transformation(kin)
         gy, k_rate = self._rate_blocks(kin, g, e, c)
         tt = t.T.tocsr()
-        m0, c0, k0 = self._m0, self._c0, self._k0
+        m0 = self._m0
         mass = tt @ (m0 @ t)
-        damping_full = (gy + c0) if (g and gy is not None) else c0
-        ct = damping_full @ t
-        if g:
-            ct = ct + 2.0 * (m0 @ t1)
-        damping = tt @ ct + self._spring_damping
-        stiff_full = k0 + k_rate
+        rate = self._matrix(self._c0_data + gy) if gy is not None else None  # Gy + C0
+        ct = (rate if g else self._c0) @ t
+        stiff = self._k0_data + k_rate
         if self.stiffening:
-            stiff_full = stiff_full + self._geometric_stiffness(kin, t, tt)
-        kt = stiff_full @ t
-        if e:
-            kt = kt + m0 @ t2t
-        if c:
-            kt = kt + m0 @ t2v + gy @ t1
+            stiff = stiff + self._geometric_stiffness(kin, t, tt)
+        kt = self._matrix(stiff) @ t
+        frame_rates = (2.0 * t1 if g else None), ((t2t if e else 0) + (t2v if c else 0))
         if g:
-            kt = kt + c0 @ t1
+            ct = ct + m0 @ frame_rates[0]
+        if e or c:
+            kt = kt + m0 @ frame_rates[1]
+        if c or g:  # (Gy + C0) T' with Gy only for centrifugal, C0 only for gyroscopic
+            full = (self._c0_data if g else 0.0) + (gy if c else 0.0)
+            kt = kt + self._matrix(full) @ t1
+        damping = tt @ ct + self._spring_damping
         stiffness = tt @ kt + self._springs
         return kin, t, t1, t2t, t2v, mass, damping, stiffness
 
-    def _geometric_stiffness(self, kin, t, tt) -> scipy.sparse.csr_matrix:
+    def _geometric_stiffness(self, kin, t, tt) -> np.ndarray:
         """K_geo of the axial forces that the centrifugal load alone causes statically."""
         force = -(tt @ self._rigid_load(kin, centripetal=True, tangential=False))
         if not np.any(force):
-            return self._assemble(np.zeros_like(self._geometric))
+            return np.zeros(self._keys.size)
         stiffness = (tt @ (self._k0 @ t) + self._springs).tocsc()
         static = t @ scipy.sparse.linalg.spsolve(stiffness, force)
         ends = self.mechanism.element_nodes
         stretch = np.einsum("ej,ej->e", self.mechanism.element_axes[:, 0],
                             static.reshape(-1, 6)[ends[:, 1], :3]
                             - static.reshape(-1, 6)[ends[:, 0], :3])
-        return self._assemble((self._axial * stretch)[:, None, None] * self._geometric)
+        return self._assemble((self._axial * stretch)[:, None, None] * self._geometric,
+                              matrix=False)
 
     def matrices(self, angles: Sequence[float], rates: Sequence[float],
                  accelerations: Sequence[float]):
