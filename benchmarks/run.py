@@ -11,7 +11,7 @@ import numpy as np
 
 from resvib import Chain
 
-from . import beam, cantilever, link, passive
+from . import beam, cantilever, link, passive, pose_updated
 from .timing import best_of
 
 __all__ = ["main"]
@@ -72,6 +72,7 @@ def main() -> None:
     beam.main()
     cantilever.main()
     link.main()
+    pose_updated.main()
 
 
 if __name__ == "__main__":

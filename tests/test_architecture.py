@@ -148,7 +148,9 @@ RESULTS = (
     "resvib.control.impulse.ImpulseResponse", "resvib.control.placement.PlacementSweep",
     "resvib.control.placement.PlacementOptimum", "resvib.control.after_move.ControlledMove",
     "resvib.control.after_move.ThesisSchemeResult", "resvib.thesis.reproduce.Reproduction",
-    "resvib.shaping.Shaper",
+    "resvib.shaping.Shaper", "resvib.solvers.varying.SteppedResponse",
+    "resvib.systems.frame3d_motion.SensorHistory",
+    "resvib.systems.frame3d_motion.PoseUpdatedMove",
 )
 
 

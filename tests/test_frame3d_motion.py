@@ -155,7 +155,7 @@ def test_kinematics_and_constraint_derivatives_match_finite_differences():
                                tuple(rate + acc * t), tuple(acc))
         return kin, path._transformation(kin)
 
-    (kin, (t0, t1, t2t, t2v)), h = at(0.0), 1e-5
+    (kin, (t0, t1, t2t, t2v, _)), h = at(0.0), 1e-5
     (kp, tp), (km, tm) = at(h), at(-h)
     velocity = (kp.position - km.position) / (2 * h)
     acceleration = (kp.position - 2 * kin.position + km.position) / h**2
@@ -421,7 +421,9 @@ def test_pose_updated_move_reports_both_solutions():
     assert out["travels_deg"] == pytest.approx([10.0, 10.0, 40 / 3])
     assert out["relative_difference"] == pytest.approx(result.difference
                                                        / result.frozen.rms_acceleration)
-    assert result.updated.response.factorizations < 0.6 * result.updated.time.size
+    every = pose_updated_move(frame, start, STOP, "[*,0,2t1h,0.4]", t_res=0.2, dt=0.005)
+    # the rate operators every 2nd step, interpolated: second order in the interval
+    assert abs(result.rms_acceleration / every.rms_acceleration - 1) < 1e-3
     assert "updated - frozen" in str(result) and "pose-updated" in str(result)
     assert result.plot() is not None
     rms = window_rms(result.updated.time, result.updated.acceleration, 0.4, 0.2)

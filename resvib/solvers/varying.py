@@ -12,6 +12,10 @@ every sample with the Newmark kinematics between them, i.e. the trapezoidal rule
 first-order form, second order for smooth coefficients. The effective stiffness
 a0 M + a1 C + K is LU-factored (SuperLU) whenever the matrices are re-evaluated.
 
+``update_every = k`` evaluates the matrices every k steps and interpolates them
+linearly in time in between (the load at every step), which saves the evaluations,
+not the factorizations.
+
 Breaks. With ``breaks=None`` the load and the matrices are sampled right-continuously on
 the grid, the convention of :func:`resvib.solvers.stepping.newmark` (a jump of the
 acceleration inside a step then costs first order). With ``breaks`` given, the grid is
@@ -196,8 +200,11 @@ def newmark_varying(system: TimeVaryingSystem, timepts, initial_state=None, *,
         Times where the load or the matrices jump (s): the grid is split there (see the
         module notes). ``None`` samples right-continuously on the grid.
     update_every : int
-        Re-evaluate (and refactor) the matrices every this many steps (>= 1), and always
-        after a break; the load is evaluated at every step.
+        Evaluate the matrices every this many steps (>= 1) and at every break, and
+        interpolate them linearly in time in between (a matrix held for several steps
+        and then changed at once makes the undamped stiff modes of the average
+        acceleration rule ring in q''); the load is evaluated at every step and the
+        effective stiffness is refactored whenever the matrices change.
     gamma : float
         Newmark's amplitude decay factor (dimensionless), >= 0; 0 is the average
         acceleration rule (second order, no numerical damping).
@@ -221,34 +228,48 @@ def newmark_varying(system: TimeVaryingSystem, timepts, initial_state=None, *,
     side = -1 if split else 1
 
     def equilibrium(t, q, qd):
-        mass, damping, stiffness = system.matrices(t, 1)
+        matrices = system.matrices(t, 1)
         f = np.asarray(system.load(t, 1), dtype=float)
-        return _factor(mass)(f - damping @ qd - stiffness @ q)
+        return matrices, _factor(matrices[0])(f - matrices[1] @ qd - matrices[2] @ q)
 
-    qdd = equilibrium(times[0], q, qd)
+    start, qdd = equilibrium(times[0], q, qd)
     out_q, out_qd, out_qdd = (np.empty((times.size, n)) for _ in range(3))
     out_q[0], out_qd[0], out_qdd[0] = q, qd, qdd
-    current, solve, key, factorizations, since = None, None, None, 0, every
+    current, solve, key, factorizations = None, None, None, 0
     coefficients = newmark_coefficients(float(times[1] - times[0]), gamma)
-    for k in range(1, times.size):
-        h = float(times[k] - times[k - 1])
-        if since >= every or current is None:
-            matrices = system.matrices(times[k], side)
-            since = 0
+    ends = np.flatnonzero(at_break) if split else np.zeros(0, dtype=int)
+    k = 1
+    while k < times.size:  # one block of steps k ... last between two evaluations
+        last = min(k - 1 + every, times.size - 1)
+        later = ends[ends >= k]
+        if later.size:
+            last = min(last, int(later[0]))
+        end = system.matrices(times[last], side)
+        same = all(a is b for a, b in zip(start, end, strict=True))
+        span = float(times[last] - times[k - 1])
+        for i in range(k, last + 1):
+            if i == last or same:
+                matrices = end
+            else:  # linear in time between the evaluations: no jumps every few steps
+                w = float(times[i] - times[k - 1]) / span
+                matrices = tuple((1.0 - w) * a + w * b for a, b in zip(start, end, strict=True))
+            h = float(times[i] - times[i - 1])
             if current is None or any(a is not b for a, b in zip(matrices, current,
                                                                   strict=True)):
                 current, key = matrices, None
-        if key is None or abs(h - key) > _SNAP * key:  # new matrices or a new step length
-            key = h
-            coefficients = newmark_coefficients(h, gamma)
-            mass, damping, stiffness = current
-            solve = _factor(coefficients[0] * mass + coefficients[1] * damping + stiffness)
-            factorizations += 1
-        q, qd, qdd = newmark_update(coefficients, solve, current[0], current[1], q, qd, qdd,
-                                    np.asarray(system.load(times[k], side), dtype=float))
-        since += 1
-        if split and at_break[k]:
-            qdd = equilibrium(times[k], q, qd)
-            since = every  # the matrices after the break
-        out_q[k], out_qd[k], out_qdd[k] = q, qd, qdd
+            if key is None or abs(h - key) > _SNAP * key:  # new matrices or step length
+                key = h
+                coefficients = newmark_coefficients(h, gamma)
+                solve = _factor(coefficients[0] * current[0] + coefficients[1] * current[1]
+                                + current[2])
+                factorizations += 1
+            q, qd, qdd = newmark_update(coefficients, solve, current[0], current[1], q, qd,
+                                        qdd, np.asarray(system.load(times[i], side),
+                                                        dtype=float))
+            out_q[i], out_qd[i], out_qdd[i] = q, qd, qdd
+        start = end
+        if split and at_break[last]:  # q'' jumps: equilibrium with the right limits
+            start, qdd = equilibrium(times[last], q, qd)
+            out_qdd[last] = qdd
+        k = last + 1
     return SteppedResponse(times, out_q, out_qd, out_qdd, on_grid, at_break, factorizations)

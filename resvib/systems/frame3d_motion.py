@@ -8,30 +8,31 @@ equations are re-evaluated along the path and stepped in time.
 
 Formulation (floating frame of reference, linear in the elastic coordinates)
 ----------------------------------------------------------------------------
-Every node rides on one rigid body of the mechanism (:class:`Frame3DMechanism`) and its
-six elastic DOFs u are measured in that body's frame (the reference pose turned with the
-body: R_b, angular velocity Omega_b, components w_b = R_b^T Omega_b). A material point of
-an element is at x = X_b + R_b (p0 + S u) with S the element's displacement field (the
-centreline's linear axial and Hermite bending shapes, and the section twist). The exact
-kinetic energy of that field, 1/2 int rho |V + w x (p0 + S u) + S u'|^2, gives per body
+Every node rides on one rigid body of the mechanism (:class:`Frame3DMechanism`): the
+commanded angles theta_j are the motor angles, the spring deflections phi_j of K_m stay
+elastic coordinates. A node's six elastic DOFs u are measured in its body's frame (the
+reference pose turned with the body: R_b, angular velocity Omega_b, components
+w_b = R_b^T Omega_b). A point of an element's centreline is at x = X_b + R_b (p0 + S u),
+S the element's shape functions (linear axial, Hermite bending). The kinetic energy of
+that field, 1/2 int rho A |V + w x (p0 + S u) + S u'|^2, gives per body
 
     M0 u'' + 2 G(w) u' + (G(w') + Z(w)) u + K0 u + C0 u' = -int rho S^T a_r,
 
 with the shape integrals G(w) = int rho A S^T [w] S (gyroscopic, skew) and
-Z(w) = int rho A S^T [w]^2 S (centrifugal softening) of the centreline field, built per
-element from the SymPy-derived products int rho A n_a^T n_b
-(``generated.beam.frame3d_product_*``), and the consistent load of the rigid
-acceleration field a_r, affine along every element (``frame3d_linear_load``; its
-centripetal part is not a rigid field, so it is not M0 times nodal values). The twist
-is a rotation of the section about the member axis: its inertia rho Ip carries the
-rigid angular acceleration e . w' and no rate coupling (taken as the rotation it is, the
-twist of a section with inertia rho Ip e e^T has none; the couplings with the bending
-rotations and the centrifugal twisting moment belong to the sections' bending rotary
-inertia, which the Euler-Bernoulli mass leaves out). Lumped masses are exact (m [w],
-m [w]^2); a
-lumped inertia J uses the rotation-vector expansion of its kinetic energy to second
-order: gyroscopic J[w] + [w]J - [Jw], stiffness J[w'] - [Jw']/2 + [w]J[w] - S(w) with
-S = (h w^T + w h^T)/2 - (h . w) I, h = J w, load J w' + w x J w.
+Z(w) = int rho A S^T [w]^2 S (centrifugal softening), built per element from the
+SymPy-derived products int rho A n_a^T n_b (``generated.beam.frame3d_product_*``), and
+the consistent load of the rigid acceleration field a_r, which is affine along every
+element (``frame3d_linear_load``; its centripetal part is not a rigid field, so it is not
+M0 times nodal values). Both are exact for the element's field, where the common
+shortcut of rotating every nodal triplet (M W + W M, W M W) is not. The twist is a
+rotation of the section about the member axis: its inertia rho Ip carries the rigid
+angular acceleration e . w' and no rate coupling (as a rotation, a section inertia
+rho Ip e e^T has none; its couplings with the bending rotations and the centrifugal
+twisting moment belong to the bending rotary inertia, which the Euler-Bernoulli mass
+leaves out). Lumped masses are exact (m [w], m [w]^2); a lumped inertia J uses the
+rotation-vector expansion of its kinetic energy to second order: gyroscopic
+J[w] + [w]J - [Jw], stiffness J[w'] - [Jw']/2 + [w]J[w] - S(w) with
+S = (h w^T + w h^T)/2 - (h . w) I, h = J w, and load J w' + w x J w.
 
 Joints: q_full = T(theta) q as in :class:`Frame3D`, but each node in its own body's frame,
 so the rows of a joint's moving node turn with the joint: they are R_m^T R_o times those
@@ -45,9 +46,15 @@ u' = T q' + T' q and u'' = T q'' + 2 T' q' + T'' q, so that the reduced equation
 
 with Gy = 2 G(w) (plus the lumped inertias' gyroscopic matrix), Rayleigh C0 = a M0 +
 b K0 acting on the rates relative to the body frames, and the motor spring K_m (and
-b K_m) on phi. M, C, K and f are re-evaluated at theta(t) (every ``update_every`` steps;
-the load at every step) and stepped with :func:`resvib.solvers.varying.newmark_varying`
-(average acceleration, the grid split at the profile breaks).
+b K_m) on phi. M, C, K and f are re-evaluated at theta(t) at every step and stepped with
+:func:`resvib.solvers.varying.newmark_varying` (average acceleration, the grid split at
+the profile breaks). T must be exact at every step: the moving nodes' rows carry the
+joints' rotation into T^T K0 T, whose axial entries (EA/L ~ 1e10 N/m) turn a stale rotation
+of a few mrad into large spurious axial forces, so holding or interpolating whole
+matrices fails. ``update_every = k`` therefore holds only the rate operators (those with
+G, Z, K_geo): evaluated every k steps and at the breaks, linear in time between; the
+pose part (T^T X T of the constant M0, C0, K0 from the constant T_s and the few rows of
+T_m = T - T_s, and the frame-rate terms with T', T'') stays exact.
 
 The terms, each switchable (``terms``), grouped by the rates they carry:
 
@@ -66,8 +73,9 @@ The terms, each switchable (``terms``), grouped by the rates they carry:
 
 ``stiffening`` (an option) adds the geometric stiffness K_geo of the axial forces that
 the centrifugal (``centripetal``) load alone would cause statically, K q_c = f_c,
-N = EA/L (axial elongation of every element), re-evaluated with the matrices; Przemieniecki's
-element without the axial u'^2 term, with the Wagner term N Ip/A on the twist. The
+N = EA/L (axial elongation of every element), re-evaluated with the matrices
+(Przemieniecki's element without the axial u'^2 term, with the Wagner term N Ip/A on the
+twist). The
 tangential (theta'') load is always kept: it is the drive of the frozen-pose model too.
 Gravity is not modelled (the thesis keeps it out of the vibration direction).
 
@@ -75,7 +83,9 @@ The sensor's absolute acceleration along its turning direction d (fixed to the b
 ``turns_with``) is d . (rigid acceleration) + c . (u'' + 2 w x u' + w' x u + w x (w x u)),
 c = R_node^T d, each part kept with the term it belongs to; after t_m every rate is zero
 and a_R = c . u''. With every term off and the geometry held at the stop pose the run is
-resvib's frozen-pose Newmark to round-off.
+resvib's frozen-pose Newmark to round-off. ``tests/test_frame3d_motion.py`` checks the
+equations against a Lagrangian built independently by quadrature (Jacobi's integral),
+Southwell's rotating cantilever, a spinning shaft and a rotor's gyroscopics.
 
 This module is long because the floating-frame formulation (kinematics of the bodies,
 element shape integrals, the moving joint constraint and its derivatives, the loads, the
@@ -93,7 +103,7 @@ import numpy as np
 import scipy.sparse
 import scipy.sparse.linalg
 
-from ..errors import ResvibError, check_positive
+from ..errors import ResvibError, check_count, check_positive
 from ..generated import beam as generated
 from ..metrics import window_rms
 from ..motion import TrapezoidalProfile, trapezoidal_batch
@@ -103,7 +113,8 @@ from ..solvers.modal import ModalSolver
 from ..solvers.varying import SteppedResponse, newmark_varying, split_grid
 from .frame3d import Frame3D, rotation_matrix
 
-__all__ = ["TERMS", "FramePath", "SensorHistory", "PoseUpdatedMove", "pose_updated_move"]
+__all__ = ["TERMS", "FramePath", "SensorHistory", "PoseUpdatedMove", "path_history",
+           "pose_updated_move"]
 
 #: The loads and couplings of the rigid-body motion that a pose-updated run keeps by
 #: default (see the module notes); ``stiffening`` is a separate option.
@@ -209,6 +220,11 @@ class FramePath:
         self._m0, self._k0 = mech.mass_full, mech.stiffness_full
         self._c0 = (a * self._m0 + b * self._k0).tocsr()
         self._k0_data, self._c0_data = (self._in_pattern(x) for x in (self._k0, self._c0))
+        # T = T_s + T_m, T_s constant (every row but the joints' moving nodes): the constant
+        # parts of T^T X T are computed once, T_m's (a few rows) at every step
+        self._static = {key: (self._tst @ x @ self._ts, (x @ self._ts).tocsr(),
+                              (self._tst @ x).tocsr(), x)
+                        for key, x in (("m", self._m0), ("k", self._k0))}
         springs = np.zeros(self.n_dof)
         for j, column in mech.phi.items():
             springs[column] = mech.joint_stiffness[j]
@@ -340,7 +356,9 @@ class FramePath:
         self._t_bodies = (body[mech.joint_moving], body[np.array(owners, dtype=int)])
         pairs = np.array(pairs, dtype=int).reshape(-1, 2)
         self._t_pairs = (pairs[:, 0], pairs[:, 1], body[mech.joint_base[pairs[:, 1]]])
-        static = (scipy.sparse.diags(keep) @ t0).tocoo()
+        static = (scipy.sparse.diags(keep) @ t0).tocsr()
+        self._ts, self._tst = static, static.T.tocsr()
+        static = static.tocoo()
         size = t0.shape[1]
         moving = np.array(rows, dtype=np.int64) * size + np.array(cols, dtype=np.int64)
         fixed = static.row.astype(np.int64) * size + static.col
@@ -406,7 +424,7 @@ class FramePath:
         return kin
 
     def _transformation(self, kin: _Kinematics):
-        """T, T' and the tangential and velocity parts of T'' (sparse, 6N x n)."""
+        """T, T', the tangential and velocity parts of T'', and T_m (sparse, 6N x n)."""
         if self._cache.get("kinematics") is kin and "transformation" in self._cache:
             return self._cache["transformation"]
         out = self._build_transformation(kin)
@@ -448,6 +466,8 @@ class FramePath:
             else:
                 out.append(scipy.sparse.csr_matrix((data[self._d_order], *self._d_pattern),
                                                    shape=self._t_shape))
+        out.append(scipy.sparse.csr_matrix((values[0][self._d_order], *self._d_pattern),
+                                           shape=self._t_shape))  # T_m = T - T_s
         return tuple(out)
 
     # ---------------------------------------------------------------- operators
@@ -515,32 +535,55 @@ class FramePath:
             full[6 * i + 3:6 * i + 6] += moment
         return full
 
-    def _operators(self, angles, rates, accelerations):
-        kin = self._kinematics(angles, rates, accelerations)
-        g, e, c = ("gyroscopic" in self.terms, "euler" in self.terms,
-                   "centrifugal" in self.terms)
-        t, t1, t2t, t2v = self._transformation(kin)
+    def _flags(self) -> tuple[bool, bool, bool]:
+        return ("gyroscopic" in self.terms, "euler" in self.terms,
+                "centrifugal" in self.terms)
+
+    def _pose_matrices(self, kin: _Kinematics):
+        """M, and the parts of C and K without the rate operators (exact, cheap).
+
+        T^T X T for the constant M0, C0, K0 from the sandwiches of T_s and the few rows
+        of T_m, and the frame-rate terms 2 M0 T', M0 T'', C0 T'.
+        """
+        g, e, c = self._flags()
+        t, t1, t2t, t2v, tm = self._transformation(kin)
+        tmt = tm.T.tocsr()
+
+        def sandwich(key):  # the small corrections first, one add of the large part
+            a, xts, tsx, x = self._static[key]
+            return a + ((tsx @ tm + tmt @ xts) + tmt @ (x @ tm))
+
+        def left(key, y):  # T^T X Y for a Y of a few rows
+            _, _, tsx, x = self._static[key]
+            return tsx @ y + tmt @ (x @ y)
+
+        a, b = self.mechanism.rayleigh
+        mass, elastic = sandwich("m"), sandwich("k")
+        extra_c, extra_k = self._spring_damping, self._springs
+        if g:
+            frame_rate = left("m", t1)
+            extra_c = extra_c + 2.0 * frame_rate
+            extra_k = extra_k + (a * frame_rate + b * left("k", t1))
+        if e or c:
+            extra_k = extra_k + left("m", (t2t if e else 0) + (t2v if c else 0))
+        damping = (a * mass + b * elastic if a else b * elastic) + extra_c  # C0 = a M0 + b K0
+        return mass, damping, elastic + extra_k
+
+    def _rate_matrices(self, kin: _Kinematics):
+        """T^T Gy T (C) and T^T [(G(w') + Z(w) [+ K_geo]) T + Gy T'] (K), or None."""
+        g, e, c = self._flags()
+        if not (g or e or c or self.stiffening):
+            return None
+        t, t1 = self._transformation(kin)[:2]
         gy, k_rate = self._rate_blocks(kin, g, e, c)
         tt = t.T.tocsr()
-        m0 = self._m0
-        mass = tt @ (m0 @ t)
-        rate = self._matrix(self._c0_data + gy) if gy is not None else None  # Gy + C0
-        ct = (rate if g else self._c0) @ t
-        stiff = self._k0_data + k_rate
         if self.stiffening:
-            stiff = stiff + self._geometric_stiffness(kin, t, tt)
-        kt = self._matrix(stiff) @ t
-        frame_rates = (2.0 * t1 if g else None), ((t2t if e else 0) + (t2v if c else 0))
-        if g:
-            ct = ct + m0 @ frame_rates[0]
-        if e or c:
-            kt = kt + m0 @ frame_rates[1]
-        if c or g:  # (Gy + C0) T' with Gy only for centrifugal, C0 only for gyroscopic
-            full = (self._c0_data if g else 0.0) + (gy if c else 0.0)
-            kt = kt + self._matrix(full) @ t1
-        damping = tt @ ct + self._spring_damping
-        stiffness = tt @ kt + self._springs
-        return kin, t, t1, t2t, t2v, mass, damping, stiffness
+            k_rate = k_rate + self._geometric_stiffness(kin, t, tt)
+        stiffness = tt @ (self._matrix(k_rate) @ t)
+        damping = tt @ (self._matrix(gy) @ t) if g else 0.0 * stiffness
+        if c:
+            stiffness = stiffness + tt @ (self._matrix(gy) @ t1)
+        return damping, stiffness
 
     def _geometric_stiffness(self, kin, t, tt) -> np.ndarray:
         """K_geo of the axial forces that the centrifugal load alone causes statically."""
@@ -574,7 +617,12 @@ class FramePath:
         (M, C, K) : scipy.sparse.csr_matrix, shape (n, n)
             SI (kg, N s/m, N/m and their rotational counterparts).
         """
-        return self._operators(*self._check(angles, rates, accelerations))[5:]
+        kin = self._kinematics(*self._check(angles, rates, accelerations))
+        mass, damping, stiffness = self._pose_matrices(kin)
+        rate = self._rate_matrices(kin)
+        if rate is not None:
+            damping, stiffness = damping + rate[0], stiffness + rate[1]
+        return mass, damping, stiffness
 
     def load(self, angles: Sequence[float], rates: Sequence[float],
              accelerations: Sequence[float]) -> np.ndarray:
@@ -624,7 +672,7 @@ class FramePath:
         kin = self._kinematics(angles, rates, accelerations)
         g, e, c = ("gyroscopic" in self.terms, "euler" in self.terms,
                    "centrifugal" in self.terms)
-        t, t1, t2t, t2v = self._transformation(kin)
+        t, t1, t2t, t2v = self._transformation(kin)[:4]
         u = (t @ q).reshape(-1, 6)
         rate = np.zeros_like(u)  # the transported rates: 2 w x (T q') and 2 w x (T' q)
         if g:
@@ -679,19 +727,30 @@ class FramePath:
 
 
 class _PathSystem:
-    """A FramePath along trapezoidal joint profiles: what newmark_varying steps."""
+    """A FramePath along trapezoidal joint profiles: what newmark_varying steps.
+
+    The pose part of the matrices (M, and T^T X T of the constant M0, C0, K0 with the
+    frame-rate terms) is exact at every call; the rate operators (gyroscopic, Euler,
+    centrifugal, stiffening) are evaluated at every ``update_every``-th grid time and at
+    the breaks (the anchors) and interpolated linearly in time between them.
+    """
 
     def __init__(self, path: FramePath, profiles: Sequence[TrapezoidalProfile],
-                 offsets: np.ndarray, geometry: np.ndarray | None = None) -> None:
+                 offsets: np.ndarray, geometry: np.ndarray | None = None,
+                 update_every: int = 1) -> None:
         self.path, self.profiles, self.offsets = path, tuple(profiles), offsets
         self.geometry = geometry  # fixed angles (frozen pose) or None (along the path)
         self.n_dof = path.n_dof
+        self.update_every = check_count("update_every", update_every)
         self._constant = (geometry is not None and not path.terms and not path.stiffening)
         self._held = None
         self._states: dict = {}
+        self._anchors = np.zeros(0)
+        self._rates: dict = {}
 
-    def prepare(self, times: np.ndarray) -> None:
-        """Evaluate the profiles at all ``times`` (s), both limits, at once."""
+    def prepare(self, times: np.ndarray, breaks=()) -> None:
+        """Evaluate the profiles at all ``times`` (s), both limits, at once; the anchors
+        of the rate operators are every ``update_every``-th time and the ``breaks`` (s)."""
         times = np.asarray(times, dtype=float)
         left = np.nextafter(times, -np.inf)
         angles = np.array([p.position(times) for p in self.profiles]).T + self.offsets
@@ -700,6 +759,11 @@ class _PathSystem:
             acc = np.array([p.acceleration(at) for p in self.profiles]).T
             for k, t in enumerate(times.tolist()):
                 self._states[t, side] = (angles[k], rates[k], acc[k])
+        if times.size > 1:
+            marks = [times[::self.update_every], times[-1:]]
+            inside = [b for b in breaks if times[0] <= b <= times[-1]]
+            marks.append(times[np.isin(times, inside)])
+            self._anchors = np.unique(np.concatenate(marks))
 
     def state(self, time: float, side: int):
         """Angles of the geometry, rates and accelerations at ``time`` (side -1: left)."""
@@ -708,12 +772,35 @@ class _PathSystem:
         angles, rates, accelerations = self._states[time, side]
         return (angles if self.geometry is None else self.geometry), rates, accelerations
 
+    def _rate_at(self, time: float, side: int):
+        key = (time, side)
+        if key not in self._rates:
+            if len(self._rates) > 4:
+                self._rates.clear()
+            kin = self.path._kinematics(*map(tuple, self.state(time, side)))
+            self._rates[key] = self.path._rate_matrices(kin)
+        return self._rates[key]
+
     def matrices(self, time: float, side: int):
         if self._constant:
             if self._held is None:
                 self._held = self.path.matrices(*self.state(time, side))
             return self._held
-        return self.path.matrices(*self.state(time, side))
+        kin = self.path._kinematics(*map(tuple, self.state(time, side)))
+        mass, damping, stiffness = self.path._pose_matrices(kin)
+        anchors = self._anchors
+        if self.update_every == 1 or anchors.size == 0 or time in anchors:
+            rate = self._rate_at(time, side)
+        else:  # between two anchors: linear in time
+            i = int(np.searchsorted(anchors, time))
+            t0, t1 = float(anchors[max(i - 1, 0)]), float(anchors[min(i, anchors.size - 1)])
+            r0, r1 = self._rate_at(t0, 1), self._rate_at(t1, -1)
+            w = (time - t0) / (t1 - t0) if t1 > t0 else 1.0
+            rate = None if r0 is None else tuple((1 - w) * a + w * b for a, b in zip(r0, r1,
+                                                                                  strict=True))
+        if rate is not None:
+            damping, stiffness = damping + rate[0], stiffness + rate[1]
+        return mass, damping, stiffness
 
     def load(self, time: float, side: int) -> np.ndarray:
         return self.path.load(*self.state(time, side))
@@ -903,17 +990,62 @@ class PoseUpdatedMove:
                 f"{' + stiffening' if self.stiffening else ''}")
 
 
-def _run(system: _PathSystem, times, breaks, update_every: int, t_move: float, t_res: float,
-         label: str) -> SensorHistory:
+def path_history(path: FramePath, travels: Sequence[float], profile: TrapezoidalProfile, *,
+                 t_res: float = 1.0, dt: float = 0.0025, update_every: int = 1,
+                 split_breaks: bool = True, frozen: bool = False,
+                 label: str | None = None) -> SensorHistory:
+    """One time-stepped solution of a move ending at ``path``'s reference pose.
+
+    Joint j travels ``travels[j]`` with ``profile``'s timing and arrives at the reference
+    pose of ``path`` (its frame is the frame at the stop pose); the judged output is
+    sampled at every step and its residual RMS taken over [t_m, t_m + t_res].
+
+    Parameters
+    ----------
+    path : FramePath
+        The frame at the stop pose, with the terms it keeps.
+    travels : sequence of float
+        Travel of every joint, rad.
+    profile : TrapezoidalProfile
+        The timing (its own travel is not used), s.
+    t_res : float
+        Residual window, s.
+    dt : float
+        Time step, s.
+    update_every : int
+        Evaluate the rate operators every this many steps and interpolate them between;
+        the pose (T and the constant matrices' T^T X T) is exact at every step.
+    split_breaks : bool
+        Split the grid at the profile breaks (see :func:`pose_updated_move`).
+    frozen : bool
+        Hold the geometry at the stop pose (the rates still come from the path; with no
+        terms kept this is the frozen-pose model).
+    label : str, optional
+        Default ``frozen`` or ``pose-updated``.
+
+    Returns
+    -------
+    SensorHistory
+    """
+    t_res, dt = check_positive("t_res", t_res), check_positive("dt", dt)
+    travels = np.atleast_1d(np.asarray(travels, dtype=float)).ravel()
+    profiles = [TrapezoidalProfile(float(d), profile.t_acc, profile.t_con, profile.t_dec)
+                for d in travels]
+    system = _PathSystem(path, profiles, -travels, np.zeros(travels.size) if frozen else None,
+                         update_every)
+    times = time_grid(dt * math.ceil((profile.t_move + t_res) / dt - 1e-9), dt)
+    breaks = profile.breaks.tolist() + [profile.t_move] if split_breaks else None
     started = _time.perf_counter()
-    system.prepare(split_grid(times, breaks)[0])
-    response = newmark_varying(system, times, breaks=breaks, update_every=update_every)
+    system.prepare(split_grid(times, breaks)[0], breaks or ())
+    response = newmark_varying(system, times, breaks=breaks)
     y, a = np.empty(response.time.size), np.empty(response.time.size)
     for k, t in enumerate(response.time):
-        y[k], a[k] = system.path.sensor(*system.state(t, 1), response.q[k], response.qd[k],
-                                        response.qdd[k])
+        y[k], a[k] = path.sensor(*system.state(t, 1), response.q[k], response.qd[k],
+                                 response.qdd[k])
     elapsed = _time.perf_counter() - started
-    return SensorHistory(label, response.time, y, a, window_rms(response.time, y, t_move, t_res),
+    t_move = profile.t_move
+    return SensorHistory(label or ("frozen" if frozen else "pose-updated"), response.time, y, a,
+                         window_rms(response.time, y, t_move, t_res),
                          window_rms(response.time, a, t_move, t_res), elapsed, response)
 
 
@@ -947,7 +1079,9 @@ def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[flo
     stiffening : bool
         Add the centrifugal geometric stiffness.
     update_every : int
-        Re-evaluate the matrices every this many steps (the load every step).
+        Evaluate the rate operators (gyroscopic, Euler, centrifugal, stiffening) every
+        this many steps and interpolate them linearly between; the pose part of the
+        matrices and the load are exact at every step.
     split_breaks : bool
         Split the grid at the profile breaks (second order through them); ``False``
         samples right-continuously on the grid like :func:`resvib.solvers.stepping.newmark`.
@@ -967,18 +1101,10 @@ def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[flo
     travels = theta1 - theta0
     setup = posed.motion_setup(modes=modes)
     profile = profile_from_notation(notation, float(travels[0]), setup.half_periods)
-    profiles = [TrapezoidalProfile(float(d), profile.t_acc, profile.t_con, profile.t_dec)
-                for d in travels]
-    t_end = dt * math.ceil((profile.t_move + t_res) / dt - 1e-9)
-    times = time_grid(t_end, dt)
-    breaks = profile.breaks.tolist() + [profile.t_move] if split_breaks else None
-    histories = []
-    for label, kept, stiff, geometry in (
-            ("pose-updated", terms, stiffening, None),
-            ("frozen", (), False, np.zeros(len(travels)))):
-        path = FramePath(posed, kept, stiff)
-        system = _PathSystem(path, profiles, -travels, geometry)
-        histories.append(_run(system, times, breaks, update_every, profile.t_move, t_res, label))
+    options = {"t_res": t_res, "dt": dt, "update_every": update_every,
+               "split_breaks": split_breaks}
+    updated = path_history(FramePath(posed, terms, stiffening), travels, profile, **options)
+    frozen = path_history(FramePath(posed, ()), travels, profile, frozen=True, **options)
     solver = ModalSolver(setup.model, dict(zip(setup.inputs, travels.tolist(), strict=True)))
     row = setup.model.output_matrix[setup.model.output_index(setup.output)]
     batch = trapezoidal_batch(1.0, [profile.t_acc], [profile.t_con], [profile.t_dec])
@@ -986,5 +1112,5 @@ def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[flo
     return PoseUpdatedMove(notation, profile, tuple(travels.tolist()), tuple(theta0.tolist()),
                            tuple(theta1.tolist()), t_res, dt,
                            tuple(t for t in TERMS if t in terms), bool(stiffening),
-                           int(update_every), setup.timing_frequency_hz, histories[0],
-                           histories[1], (float(rms_d[0]), float(rms_a[0])))
+                           int(update_every), setup.timing_frequency_hz, updated, frozen,
+                           (float(rms_d[0]), float(rms_a[0])))
