@@ -36,7 +36,9 @@ phi_j = 1). In coordinates relative to the joint frames, M q'' + C q' + K q = B2
 with ``B2 = -T^T M_full u_j`` (u_j the full rigid field), which equals -M r_j for a joint
 with finite K_m (T r_j = u_j); a welded joint has no phi, T r_j differs from u_j at its
 moving node and only ``B2`` is the consistent load. Gravity, centrifugal and Coriolis
-terms are not modelled (chapter 4 keeps gravity out of the vibration direction).
+terms are not modelled here (chapter 4 keeps gravity out of the vibration direction); the
+pose-updated moves of :mod:`resvib.systems.frame3d_motion` add the rigid-motion terms,
+from the arrays of :meth:`Frame3D.mechanism`.
 
 Mesh size: K of Euler-Bernoulli elements much shorter than their section is badly
 conditioned (12 E I / h^3 against the soft joint modes). Chapter 4's 1 mm elements on
