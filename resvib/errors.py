@@ -143,6 +143,9 @@ def check_positive(name: str, value: float) -> float:
     number = check_finite(name, value)
     if number <= 0.0:
         raise ResvibError(f"{name} = {value!r}: must be positive")
+    if number < 1.0 / LARGEST:
+        raise ResvibError(f"{name} = {value!r}: is too small (at least {1.0 / LARGEST:g}; "
+                          "its powers underflow)")
     return number
 
 

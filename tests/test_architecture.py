@@ -152,6 +152,8 @@ RESULTS = (
     "resvib.control.after_move.ThesisSchemeResult", "resvib.thesis.reproduce.Reproduction",
     "resvib.shaping.Shaper", "resvib.robustness.RobustnessCurve",
     "resvib.optimal.ResidualMap", "resvib.motion_design.DesignResult",
+    "resvib.solvers.varying.SteppedResponse", "resvib.systems.frame3d_motion.SensorHistory",
+    "resvib.systems.frame3d_motion.PoseUpdatedMove",
 )
 
 
