@@ -18,6 +18,14 @@ from .model import LinearModel
 __all__ = ["Response"]
 
 
+def _weighted(values: np.ndarray, row: np.ndarray) -> np.ndarray:
+    """values @ row over the non-zero weights only (an output of a large model is sparse)."""
+    nonzero = np.flatnonzero(row)
+    if nonzero.size * 4 < row.size:
+        return values[:, nonzero] @ row[nonzero]
+    return values @ row
+
+
 @dataclass(frozen=True, eq=False)
 class Response:
     """Time response of a LinearModel.
@@ -27,7 +35,10 @@ class Response:
     time : ndarray, shape (N,)
         Sample times, s.
     q, qd, qdd : ndarray, shape (N, n)
-        Coordinates, their velocities and accelerations (SI units).
+        Coordinates, their velocities and accelerations (SI units). A solver may pass
+        for ``qdd`` a callable that computes the accelerations: they are then computed
+        on first access of ``qdd`` (and kept), and :meth:`output_acceleration` asks the
+        callable's ``along(row)`` for one output without forming them all.
     inputs : ndarray, shape (N, m)
         Input signals w at the sample times (SI units: m, rad or N).
     model : LinearModel
@@ -39,10 +50,23 @@ class Response:
     time: np.ndarray
     q: np.ndarray
     qd: np.ndarray
-    qdd: np.ndarray
+    qdd: np.ndarray = field(repr=False)
     inputs: np.ndarray
     model: LinearModel = field(repr=False)
     method: str = "exact"
+
+    def __post_init__(self) -> None:
+        if callable(self.qdd):  # computed on first access (see __getattr__)
+            object.__setattr__(self, "_qdd_source", self.qdd)
+            object.__delattr__(self, "qdd")
+
+    def __getattr__(self, name: str):
+        source = self.__dict__.get("_qdd_source") if name == "qdd" else None
+        if source is None:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        value = np.asarray(source())
+        object.__setattr__(self, "qdd", value)
+        return value
 
     @property
     def output_names(self) -> tuple[str, ...]:
@@ -62,7 +86,7 @@ class Response:
         ndarray, shape (N,)
             In the output's unit (m or rad).
         """
-        return self.q @ self._row(name)
+        return _weighted(self.q, self._row(name))
 
     def output_velocity(self, name: str | None = None) -> np.ndarray:
         """Time derivative of the output, shape (N,), per s.
@@ -77,7 +101,7 @@ class Response:
         ndarray, shape (N,)
             In the output's unit per s (m/s or rad/s).
         """
-        return self.qd @ self._row(name)
+        return _weighted(self.qd, self._row(name))
 
     def output_acceleration(self, name: str | None = None) -> np.ndarray:
         """Second time derivative of the output, shape (N,), per s^2.
@@ -92,7 +116,11 @@ class Response:
         ndarray, shape (N,)
             In the output's unit per s^2 (m/s^2 or rad/s^2).
         """
-        return self.qdd @ self._row(name)
+        row = self._row(name)
+        source = self.__dict__.get("_qdd_source")
+        if "qdd" not in self.__dict__ and hasattr(source, "along"):
+            return source.along(row)
+        return self.qdd @ row
 
     def _row(self, name: str | None) -> np.ndarray:
         index = len(self.output_names) - 1 if name is None else self.model.output_index(name)

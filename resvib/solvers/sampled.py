@@ -4,9 +4,9 @@ Every step maps the plant state over one sample period dt given the generalised 
 the two ends of the step, f_n and f_{n+1} (the load of a sampled controller):
 
 :class:`NewmarkSteps`
-    Newmark's method (eq. 2.36-2.38, eq. 2.37 corrected) with decay factor ``gamma``, the
-    load at the step end, the effective stiffness factored once; the state
-    [q, q', q''] carries the acceleration.
+    Newmark's method (eq. 2.36-2.38, eq. 2.37 corrected) with decay factor ``gamma`` in
+    incremental form, the load at the step end, the effective stiffness factored once;
+    the state [q, q', q''] carries the acceleration.
 :class:`MapSteps`
     x_{n+1} = A x_n + P f_n + Q f_{n+1} on x = [q, q']: Newmark or the exact solution with
     the loads held linearly (first-order hold) or constant (zero-order hold) between
@@ -113,7 +113,7 @@ class NewmarkSteps:
         n = self.n
         q_next, qd_next, qdd_next = newmark_update(
             self.coefficients, self.solve, self.model.M, self.model.C, x[:n], x[n: 2 * n],
-            x[2 * n:], f_next)
+            x[2 * n:], f_next, stiffness=self.model.K)
         return np.concatenate([q_next, qd_next, qdd_next])
 
     def kinematics(self, x) -> tuple[np.ndarray, np.ndarray]:
@@ -287,14 +287,15 @@ def modal_newmark_maps(omega2, damping, dt: float, gamma: float):
     coefficients = newmark_coefficients(dt, gamma)
     a0, a1 = coefficients[:2]
     k, c = np.asarray(omega2, dtype=float), np.asarray(damping, dtype=float)
-    mass, damper = _Diagonal(np.ones_like(k)), _Diagonal(c)
+    mass, damper, spring = _Diagonal(np.ones_like(k)), _Diagonal(c), _Diagonal(k)
 
     def solve(b):
         return b / (a0 + a1 * c + k)
 
     def step(eta, vel, f_n, f_m):
         acc = f_n - c * vel - k * eta
-        eta_m, vel_m, _ = newmark_update(coefficients, solve, mass, damper, eta, vel, acc, f_m)
+        eta_m, vel_m, _ = newmark_update(coefficients, solve, mass, damper, eta, vel, acc, f_m,
+                                         stiffness=spring)
         return eta_m, vel_m
 
     one, zero = np.ones_like(k), np.zeros_like(k)

@@ -6,8 +6,8 @@ Every integrator has the signature ``(model, inputs, timepts, initial_state=None
 (s); the step is ``timepts[1] - timepts[0]``. ``initial_state`` is ``[q, q']`` at
 ``timepts[0]`` (default rest at q = 0). The returned :class:`~resvib.response.Response`
 carries q, q', the accelerations q'' = M^-1 (u - C q' - K q) from the equation of
-motion at every sample (u from :func:`resvib.signals.forcing`), and the input
-signals w at the samples.
+motion at every sample (u from :func:`resvib.signals.forcing`), computed when first asked for
+(:class:`~resvib.solvers.common.Accelerations`), and the input signals w at the samples.
 
 ``rk4``
     Classical fourth-order Runge-Kutta (thesis eq. 2.32-2.33) on x = [q, q'],
@@ -21,17 +21,18 @@ signals w at the samples.
     corrected to q'_{n+1} = q'_n + a6 q''_n + a7 q''_{n+1}) with amplitude decay factor
     ``gamma``: alpha = (1 + gamma)^2 / 4, delta = 1/2 + gamma. ``gamma = 0`` (the
     default) is the average-acceleration rule, second order and non-dissipative;
-    ``gamma > 0`` damps the high frequencies and is first order. The effective
-    stiffness a0 M + a1 C + K is Cholesky-factored once (banded when the matrices
-    have a small bandwidth), then each step is one solve.
+    ``gamma > 0`` damps the high frequencies and is first order. Solved for the
+    displacement increment with the effective stiffness factored once (banded
+    Cholesky), in :mod:`resvib.solvers.newmark`, which also explains its round-off.
 ``cvodes``
     SUNDIALS CVODES (BDF, through CasADi) with tight tolerances, the forcing an
     explicit CasADi expression of time built from the inputs' piecewise polynomials
     (or the cycloid formulas). The run is split at the input breaks so that no step
     straddles a discontinuity of the forcing or its derivatives.
 
-This module is long because it holds the three time-stepping integrators with their
-shared grid and state checks and the CasADi forcing expressions CVODES needs.
+This module is long because it holds the RK4 and CVODES integrators with the CasADi
+forcing expressions CVODES needs; Newmark lives in :mod:`resvib.solvers.newmark` and the
+shared checks and operators in :mod:`resvib.solvers.common`.
 """
 
 from __future__ import annotations
@@ -40,14 +41,21 @@ from collections.abc import Callable, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
-import scipy.linalg
-import scipy.sparse
 
-from ..errors import ResvibError, check_finite, check_positive
+from ..errors import ResvibError, check_positive
 from ..model import LinearModel
 from ..motion import CycloidalProfile
 from ..response import Response
 from ..signals import InputSignal, PiecewisePolynomial, forcing, input_signals
+from .common import (
+    bandwidth,
+    check_options,
+    factor_spd,
+    initial_state_of,
+    lazy_accelerations,
+    uniform_grid,
+)
+from .newmark import newmark, newmark_coefficients, newmark_update
 
 __all__ = ["INTEGRATORS", "cvodes", "factor_spd", "newmark", "newmark_coefficients",
            "newmark_update", "rk4", "rk4_update"]
@@ -57,57 +65,10 @@ _UNIFORM_RTOL = 1e-9
 
 
 # --------------------------------------------------------------------------- helpers
-def _check_options(method: str, options: Mapping[str, object], allowed: Sequence[str]) -> None:
-    unknown = sorted(set(options) - set(allowed))
-    if unknown:
-        takes = f"takes {', '.join(allowed)}" if allowed else "takes no options"
-        raise ResvibError(f"method {method!r}: unknown option(s) {', '.join(unknown)}; it {takes}")
-
-
-def _uniform_grid(timepts) -> tuple[np.ndarray, float]:
-    """The times as a float array and the step h (s); raise unless uniform and increasing."""
-    try:
-        times = np.asarray(timepts, dtype=float)
-    except (TypeError, ValueError):
-        raise ResvibError(f"timepts = {timepts!r}: must be an array of times") from None
-    if times.ndim != 1 or times.size < 2:
-        raise ResvibError(
-            f"timepts has shape {times.shape}: must be a 1-D array of at least two times"
-        )
-    if not np.all(np.isfinite(times)):
-        raise ResvibError("timepts: must be finite")
-    h = float(times[1] - times[0])
-    if not h > 0.0:
-        raise ResvibError(f"timepts: step timepts[1] - timepts[0] = {h!r} must be positive")
-    # rounding of t0 + k h is ~eps |t|; allow that plus a relative slack on h
-    slack = _UNIFORM_RTOL * h + 8.0 * np.finfo(float).eps * float(np.max(np.abs(times)))
-    deviation = float(np.max(np.abs(np.diff(times) - h)))
-    if deviation > slack:
-        raise ResvibError(
-            f"timepts: must be a uniform grid (spacing deviates from the step {h!r} s "
-            f"by up to {deviation:.3g} s); fixed-step methods need a constant step"
-        )
-    return times, h
-
-
-def _initial(model: LinearModel, initial_state) -> tuple[np.ndarray, np.ndarray]:
-    n = model.n_dof
-    if initial_state is None:
-        return np.zeros(n), np.zeros(n)
-    x0 = np.asarray(initial_state, dtype=float).reshape(-1)
-    if x0.shape != (2 * n,):
-        raise ResvibError(
-            f"initial_state has shape {np.shape(initial_state)}: must be ({2 * n},) = [q, q']"
-        )
-    if not np.all(np.isfinite(x0)):
-        raise ResvibError("initial_state: must be finite")
-    return x0[:n].copy(), x0[n:].copy()
-
-
-def _accelerations(model: LinearModel, u: np.ndarray, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-    """q'' = M^-1 (u - C q' - K q) row by row, shape (N, n)."""
-    rhs = u - qd @ model.C.T - q @ model.K.T
-    return scipy.linalg.cho_solve(scipy.linalg.cho_factor(model.M), rhs.T).T
+_check_options = check_options
+_uniform_grid = uniform_grid
+_initial = initial_state_of
+_bandwidth = bandwidth
 
 
 def _response(
@@ -117,16 +78,14 @@ def _response(
     q: np.ndarray,
     qd: np.ndarray,
     method: str,
-    u: np.ndarray | None = None,
 ) -> Response:
-    if u is None:
-        u = forcing(model, signals, times)
-    qdd = _accelerations(model, u, q, qd)
+    """The Response, its accelerations computed when asked (sparse, extended K q)."""
     if signals:
         w = np.column_stack([s.derivative(0, times) for s in signals])
     else:
         w = np.zeros((times.size, 0))
-    return Response(times, q, qd, qdd, w, model, method)
+    return Response(times, q, qd, lazy_accelerations(model, signals, times, q, qd), w, model,
+                    method)
 
 
 # ------------------------------------------------------------------------------ RK4
@@ -185,14 +144,14 @@ def rk4(
     x0 = np.concatenate([q0, qd0])
     states = np.asarray(run(x0, u_start[:-1].T, u_mid.T, u_end.T))  # (2n, N-1)
     x = np.vstack([x0, states.T])
-    return _response(model, signals, times, x[:, :n], x[:, n:], "rk4", u_start)
+    return _response(model, signals, times, x[:, :n], x[:, n:], "rk4")
 
 
 def _rk4_step(model: LinearModel, h: float) -> ca.Function:
     """CasADi function x_{n+1} = step(x_n, u_n, u_{n+1/2}, u_{n+1}) for step h (s)."""
     n = model.n_dof
     a = ca.DM(model.state_matrix())
-    minv = ca.DM(np.linalg.inv(model.M))
+    minv = ca.DM(np.linalg.inv(model.dense_matrices()[0]))
     x = ca.SX.sym("x", 2 * n)
     u = ca.SX.sym("u", n)
     f = ca.Function("f", [x, u], [a @ x + ca.vertcat(ca.SX.zeros(n), minv @ u)])
@@ -230,202 +189,6 @@ def rk4_update(f, x, h: float, inputs=None):
     k3 = g(x + 0.5 * h * k2, um)
     k4 = g(x + h * k3, u1)
     return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-
-
-# -------------------------------------------------------------------------- Newmark
-def newmark_coefficients(h: float, gamma: float = 0.0) -> tuple[float, ...]:
-    """Newmark constants a0 ... a7 of eq. 2.38 for step h (s) and decay factor gamma.
-
-    Parameters
-    ----------
-    h : float
-        Time step, s, > 0.
-    gamma : float, optional
-        Amplitude decay factor (dimensionless), >= 0; alpha = (1 + gamma)^2/4,
-        delta = 1/2 + gamma.
-
-    Returns
-    -------
-    tuple of 8 float
-        a0 (1/s^2), a1 (1/s), a2 (1/s), a3 (-), a4 (-), a5 (s), a6 (s), a7 (s).
-
-    Raises
-    ------
-    ResvibError
-        If h is not positive or gamma is negative or not finite.
-    """
-    h = check_positive("dt", h)
-    gamma = check_finite("gamma", gamma)
-    if gamma < 0.0:
-        raise ResvibError(
-            f"gamma = {gamma!r}: must be >= 0; Newmark with delta = 1/2 + gamma and "
-            "alpha = (1 + gamma)^2/4 is unconditionally stable only if delta >= 1/2 and "
-            "alpha >= (delta + 1/2)^2/4, i.e. gamma >= 0 (gamma < 0 grows the amplitude)"
-        )
-    alpha = 0.25 * (1.0 + gamma) ** 2
-    delta = 0.5 + gamma
-    return (
-        1.0 / (alpha * h * h),
-        delta / (alpha * h),
-        1.0 / (alpha * h),
-        1.0 / (2.0 * alpha) - 1.0,
-        delta / alpha - 1.0,
-        0.5 * h * (delta / alpha - 2.0),
-        h * (1.0 - delta),
-        delta * h,
-    )
-
-
-def _bandwidth(*matrices: np.ndarray) -> int:
-    """Largest |i - j| of a non-zero entry of any of the (square) matrices."""
-    rows, cols = np.nonzero(np.any([m != 0.0 for m in matrices], axis=0))
-    return int(np.max(np.abs(rows - cols))) if rows.size else 0
-
-
-def newmark_update(coefficients, solve, mass, damping, q, qd, qdd, u):
-    """One Newmark step (eq. 2.36-2.38, eq. 2.37 corrected): (q, q', q'') at t_{n+1}.
-
-    Parameters
-    ----------
-    coefficients : tuple of 8 float
-        a0 ... a7 from :func:`newmark_coefficients` (SI: powers of s).
-    solve : callable
-        b -> (a0 M + a1 C + K)^-1 b (e.g. from :func:`factor_spd`).
-    mass, damping : matrix-like or None
-        Operators for the products M x and C x; ``damping = None`` for C = 0.
-    q, qd, qdd : ndarray
-        State at t_n, shape (n,) or (n, k) for k columns at once; SI (m or rad, per s
-        and per s^2).
-    u : ndarray
-        Load u(t_{n+1}), same shape; SI (N or N m).
-
-    Returns
-    -------
-    q, qd, qdd : ndarray
-        The state at t_{n+1}, SI.
-    """
-    a0, a1, a2, a3, a4, a5, a6, a7 = coefficients
-    rhs = u + mass @ (a0 * q + a2 * qd + a3 * qdd)
-    if damping is not None:
-        rhs = rhs + damping @ (a1 * q + a4 * qd + a5 * qdd)
-    q_next = solve(rhs)
-    qdd_next = a0 * (q_next - q) - a2 * qd - a3 * qdd
-    return q_next, qd + a6 * qdd + a7 * qdd_next, qdd_next
-
-
-def _operator(matrix: np.ndarray):
-    """The matrix for products in the time loop: None if zero, CSR if large and sparse."""
-    if not np.any(matrix):
-        return None
-    n = matrix.shape[0]
-    if n >= 64 and np.count_nonzero(matrix) <= 0.1 * n * n:
-        return scipy.sparse.csr_matrix(matrix)
-    return matrix
-
-
-def factor_spd(matrix: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
-    """A solve x = matrix^-1 b with the Cholesky factor computed once.
-
-    Banded storage (LAPACK pbtrf/pbtrs) is used when the bandwidth is small compared
-    to the size; LU if the matrix is not positive definite.
-
-    Parameters
-    ----------
-    matrix : ndarray, shape (n, n)
-        Symmetric (positive definite for Cholesky), in any unit.
-
-    Returns
-    -------
-    callable
-        b -> matrix^-1 b.
-    """
-    n = matrix.shape[0]
-    bandwidth = _bandwidth(matrix)
-    try:
-        if 4 * (bandwidth + 1) <= n:
-            banded = np.zeros((bandwidth + 1, n))  # upper form: banded[b + i - j, j] = A[i, j]
-            for k in range(bandwidth + 1):
-                banded[bandwidth - k, k:] = np.diagonal(matrix, k)
-            factor = scipy.linalg.cholesky_banded(banded, lower=False)
-
-            def solve(b: np.ndarray) -> np.ndarray:
-                return scipy.linalg.cho_solve_banded((factor, False), b, check_finite=False)
-
-            return solve
-        dense = scipy.linalg.cho_factor(matrix)
-    except np.linalg.LinAlgError:
-        lu = scipy.linalg.lu_factor(matrix)
-        return lambda b: scipy.linalg.lu_solve(lu, b, check_finite=False)
-    return lambda b: scipy.linalg.cho_solve(dense, b, check_finite=False)
-
-
-def newmark(
-    model: LinearModel,
-    inputs: Mapping[str, object] | None,
-    timepts,
-    initial_state=None,
-    *,
-    gamma: float = 0.0,
-    **options,
-) -> Response:
-    """Newmark's method on a uniform grid (thesis eq. 2.36-2.38, eq. 2.37 corrected).
-
-    Parameters
-    ----------
-    model : LinearModel
-        M q'' + C q' + K q = B0 w + B1 w' + B2 w'' (SI units).
-    inputs : mapping of input name to signal, or None
-        Motion profiles, PiecewisePolynomials or constants; missing inputs are 0.
-    timepts : array_like, shape (N,)
-        Uniform increasing output times, s; the step is ``timepts[1] - timepts[0]``.
-    initial_state : array_like, shape (2n,), optional
-        [q, q'] at ``timepts[0]``, SI (m or rad, and per s); default zeros. The initial
-        acceleration comes from the equation of motion at ``timepts[0]``.
-    gamma : float, optional
-        Amplitude decay factor (dimensionless), >= 0; default 0 (average
-        acceleration, second order, no numerical damping).
-    **options
-        No others accepted.
-
-    Returns
-    -------
-    Response
-        ``method = "newmark"``.
-
-    Raises
-    ------
-    ResvibError
-        For gamma < 0 (only conditionally stable), an unknown option, a non-uniform
-        grid, a bad initial state or an unknown input.
-
-    Notes
-    -----
-    (a0 M + a1 C + K) q_{n+1} = u_{n+1} + M (a0 q_n + a2 q'_n + a3 q''_n)
-    + C (a1 q_n + a4 q'_n + a5 q''_n);
-    q''_{n+1} = a0 (q_{n+1} - q_n) - a2 q'_n - a3 q''_n;
-    q'_{n+1} = q'_n + a6 q''_n + a7 q''_{n+1}. The load u_{n+1} is u(t_{n+1}).
-    """
-    _check_options("newmark", options, ("gamma",))
-    times, h = _uniform_grid(timepts)
-    coefficients = newmark_coefficients(h, gamma)
-    a0, a1 = coefficients[:2]
-    q_n, qd_n = _initial(model, initial_state)
-    signals = input_signals(model, inputs)
-    mass, damping, stiffness = model.M, model.C, model.K
-    u = forcing(model, signals, times)
-    solve = factor_spd(a0 * mass + a1 * damping + stiffness)
-
-    n_samples, n = times.size, model.n_dof
-    q = np.empty((n_samples, n))
-    qd = np.empty((n_samples, n))
-    q[0], qd[0] = q_n, qd_n
-    qdd_n = _accelerations(model, u[:1], q[:1], qd[:1])[0]
-    mass_op, damping_op = _operator(mass), _operator(damping)
-    for k in range(1, n_samples):
-        q_n, qd_n, qdd_n = newmark_update(coefficients, solve, mass_op, damping_op,
-                                          q_n, qd_n, qdd_n, u[k])
-        q[k], qd[k] = q_n, qd_n
-    return _response(model, signals, times, q, qd, "newmark", u)
 
 
 # --------------------------------------------------------------------------- CVODES
@@ -561,7 +324,7 @@ def cvodes(
     s = ca.SX.sym("s")  # piece selector: a time inside the current interval
     x = ca.SX.sym("x", 2 * n)
     u, breaks = _forcing_expression(model, inputs, signals, t, s)
-    minv = ca.DM(np.linalg.inv(model.M))
+    minv = ca.DM(np.linalg.inv(model.dense_matrices()[0]))
     ode = ca.DM(model.state_matrix()) @ x + ca.vertcat(ca.SX.zeros(n), minv @ u)
     dae = {"x": x, "t": t, "p": s, "ode": ode}
     opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 100000}
