@@ -31,10 +31,17 @@ from .modes import (
     state_eigenvalues_near_zero,
 )
 
-__all__ = ["DENSE_LIMIT", "LinearModel", "as_model", "coordinate_weights"]
+__all__ = ["DENSE_LIMIT", "SPARSE_CHECK_DOF", "LinearModel", "as_model", "coordinate_weights"]
 
 #: Largest sparse model (DOFs) given a dense state space; beyond it project on modes.
 DENSE_LIMIT = 2000
+#: Dense models of at least this many DOFs, mostly zeros, get the sparse structural checks.
+SPARSE_CHECK_DOF = 500
+
+
+def _mostly_zero(*matrices: np.ndarray) -> bool:
+    """True when every matrix has at most 5 % non-zero entries."""
+    return all(np.count_nonzero(m) <= 0.05 * m.size for m in matrices)
 
 
 def _as_matrix(name: str, value, shape: tuple[int, int]) -> np.ndarray:
@@ -230,6 +237,12 @@ class LinearModel:
         set_(self, "output_names", tuple(self.output_names))
         if sparse:
             _check_sparse_structure(self.M, self.C, self.K)
+            return
+        if n >= SPARSE_CHECK_DOF and _mostly_zero(self.M, self.K):
+            # a large FE model stored dense: the same checks on its sparse pattern
+            matrices = tuple(scipy.sparse.csr_matrix(m) for m in (self.M, self.C, self.K))
+            _check_sparse_structure(*matrices)
+            self._cache["sparse_mck"] = matrices
             return
         for label, matrix in (("M", self.M), ("K", self.K), ("C", self.C)):
             if not np.allclose(matrix, matrix.T, rtol=1e-10, atol=1e-12 * np.abs(matrix).max()):

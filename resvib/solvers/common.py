@@ -124,7 +124,8 @@ def model_csr(model: LinearModel) -> tuple[scipy.sparse.csr_matrix, ...]:
     key = "_csr"
     if key not in model._cache:
         loads = np.hstack([np.asarray(model.B0), np.asarray(model.B1), np.asarray(model.B2)])
-        model._cache[key] = tuple(as_csr(m) for m in (model.M, model.C, model.K, loads))
+        structure = model._cache.get("sparse_mck", (model.M, model.C, model.K))
+        model._cache[key] = tuple(as_csr(m) for m in (*structure, loads))
     return model._cache[key]
 
 
