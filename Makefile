@@ -38,8 +38,9 @@ test: $(STAMP) check-generated lint
 run: $(STAMP)
 	$(BIN)/resvib reproduce all --out report
 
+## every figure against a fair baseline; writes benchmarks/results.json (bench extra optional)
 bench: $(STAMP)
-	$(BIN)/python -m benchmarks.run
+	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 $(BIN)/python -m benchmarks.run
 
 clean:
 	rm -rf $(VENV) report .pytest_cache

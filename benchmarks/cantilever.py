@@ -24,6 +24,8 @@ from resvib import Beam
 from resvib.control import impulse
 from resvib.control import placement as cv
 
+from .timing import record
+
 __all__ = ["main", "rebuild_per_point", "BEAM", "GAINS", "POSITIONS", "SUBSET"]
 
 BEAM = Beam(68e9, 2800, 0.504, 0.0254, 0.0008, 504, name="thesis cantilever, 504 elements")
@@ -91,6 +93,10 @@ def main() -> None:
     print(f"  stable positions {int(np.count_nonzero(sweep.stable))}/{POSITIONS.size}, "
           f"optimum {1e3 * best['position']:.0f} mm, t_s {best['SettlingTime']:.2f} s "
           f"(interpolated {best['value']:.4f} s)")
+    record("cantilever", "L_c sweep vs rebuild per point", baseline_s=baseline,
+           candidate_s=total, ratio=baseline / total, agreement={"sweep vs rebuilt": worst},
+           spectral_radius_checks=[{"position_m": x, "truncated": cut, "dense": dense}
+                                   for x, cut, dense, _ in checks])
     if total > 30.0:
         print("  WARNING: the sweep took more than 30 s")
 

@@ -2,7 +2,7 @@
 
 1. The thesis' 100-element steel link (301 DOF), 5 s of motion at dt = 5 ms: resvib's
    Newmark (effective stiffness factored once, banded Cholesky) on the full FE model,
-   built from its model file, against the same recursion with a dense solve per step;
+   built from its model file, against the minimal NumPy/SciPy loop of the same recursion;
    and the exact modal solution (:func:`resvib.systems.link.move_response`). Target
    < 0.5 s.
 2. The whole of Tables 3.4-3.8 (both lay-ups, all cases, the three move sets per row,
@@ -24,10 +24,11 @@ import numpy as np
 from resvib.design import move
 from resvib.io import load_system
 from resvib.metrics import residual_metrics
+from resvib.signals import forcing, input_signals
 from resvib.solvers import simulate
 
-from .beam import dense_newmark
-from .timing import best_of
+from .beam import minimal_newmark
+from .timing import best_of, record
 
 __all__ = ["main", "bench_steel_link", "bench_composite_tables"]
 
@@ -50,19 +51,25 @@ def bench_steel_link() -> None:
     model = link.linear_model()
     times = response.time
     inputs = link.inputs(result.profile)
-    t_dense, q_dense = best_of(lambda: dense_newmark(model, inputs, times, gamma=0.005), 2)
+    loads = forcing(model, input_signals(model, inputs), times)
+    t_dense, (q_dense, _) = best_of(lambda: minimal_newmark(model, loads, times, gamma=0.005), 2)
     t_exact, _ = best_of(lambda: move(link, math.radians(90.0), "[*,0,0.1,1]", dt=5e-3,
                                       history=True))
     error = np.max(np.abs(q_dense - response.q)) / np.max(np.abs(response.q))
     rms = residual_metrics(response, 1.0, 4.0, "sensor").rms_acceleration
     print(f"steel link, {model.n_dof} DOF, 5 s at dt = 5 ms ({times.size - 1} Newmark steps)")
-    print(f"  baseline  dense solve per step                 {t_dense * 1e3:9.1f} ms")
+    print(f"  baseline  minimal NumPy/SciPy Newmark loop     {t_dense * 1e3:9.1f} ms")
     print(f"  candidate build + banded Newmark (gamma 0.005) {t_newmark * 1e3:9.1f} ms   "
           f"speed-up {t_dense / t_newmark:6.1f}x   target < 500 ms: "
           f"{'PASS' if t_newmark < 0.5 else 'FAIL'}")
     print(f"  candidate exact modal response (20 modes)      {t_exact * 1e3:9.1f} ms   "
           f"speed-up {t_dense / t_exact:6.1f}x")
-    print(f"  agreement dense vs banded: {error:.1e} relative; window RMS of the sensor "
+    record("link", "steel link newmark vs minimal loop", baseline_s=t_dense,
+           candidate_s=t_newmark, ratio=t_dense / t_newmark, target="< 0.5 s",
+           agreement={"resvib vs minimal loop": float(error)})
+    record("link", "steel link exact modal vs minimal Newmark loop", baseline_s=t_dense,
+           candidate_s=t_exact, ratio=t_dense / t_exact)
+    print(f"  agreement minimal loop vs resvib: {error:.1e} relative; window RMS of the sensor "
           f"{rms:.4f} m/s^2 (Newmark 5 ms) vs {result.rms_acceleration:.4f} (closed form)")
 
 
@@ -102,6 +109,8 @@ def bench_composite_tables() -> None:
     print(f"  candidate batched modal closed form              {t_closed:9.2f} s   "
           f"speed-up {t_stepping / t_closed:6.1f}x   target < 20 s: "
           f"{'PASS' if t_closed < 20 else 'FAIL'}")
+    record("link", "tables 3.4-3.8 closed form vs Newmark per move", baseline_s=t_stepping,
+           candidate_s=t_closed, ratio=t_stepping / t_closed, target="< 20 s")
 
 
 def main() -> None:

@@ -1,4 +1,12 @@
-"""Passive-control benchmarks (issue: motion profiles, integrators, spectra)."""
+"""Passive-control benchmarks: each figure against what a user would write.
+
+Baselines timed in the same run: ``scipy.integrate.solve_ivp`` with a plain right-hand
+side (z and z' of the trapezoid written by hand, no resvib call inside), python-control's
+``forced_response`` on the same state space, and the plain NumPy complex-modal closed
+form (:class:`PlainClosedForm`, exact like resvib's); agreements against a CVODES run at
+rtol 1e-12 or between the exact pairs (limit 1e-7), and bounds (memory for histories,
+flops for the metric-only spectrum).
+"""
 
 from __future__ import annotations
 
@@ -11,79 +19,211 @@ import scipy.integrate
 from resvib import Chain
 from resvib.design import sweep, sweep_histories
 from resvib.notation import profile_from_notation
-from resvib.signals import forcing, input_signals
 from resvib.solvers import simulate
 
-from .timing import best_of
+from .timing import best_of, record
 
 __all__ = ["main"]
 
 MODEL = Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200]).linear_model()
 TIMES = np.arange(6001) * 1e-3
+T_RES = 4.0  # s, the residual window of the sweeps
 
 
-def _solve_ivp(profile, rtol=1e-8):
+def trapezoid_pieces(profile) -> tuple[np.ndarray, np.ndarray]:
+    """Breaks (s) and ascending local coefficients of z(t) of a trapezoidal move, by hand."""
+    d, ta, tc, td = profile.distance, profile.t_acc, profile.t_con, profile.t_dec
+    v = d / (0.5 * ta + tc + 0.5 * td)
+    za, zc = 0.5 * v * ta, 0.5 * v * ta + v * tc
+    breaks = np.array([0.0, ta, ta + tc, ta + tc + td])
+    coefficients = np.array([[0.0, 0.0, 0.5 * v / ta], [za, v, 0.0],
+                             [zc, v, -0.5 * v / td], [d, 0.0, 0.0]])
+    return breaks, coefficients
+
+
+def plain_rhs_solve_ivp(profile, rtol=1e-8):
+    """What a user writes: solve_ivp with a plain right-hand side (z, z' by hand)."""
     a = MODEL.state_matrix()
     n = MODEL.n_dof
-    signals = input_signals(MODEL, {"z": profile})
     minv = np.linalg.inv(MODEL.M)
+    g0, g1 = minv @ MODEL.B0[:, 0], minv @ MODEL.B1[:, 0]
+    breaks, c = trapezoid_pieces(profile)
 
     def rhs(t, x):
+        p = min(int(np.searchsorted(breaks, t, side="right")) - 1, 3)
+        tau = t - breaks[p]
+        z = c[p, 0] + tau * (c[p, 1] + tau * c[p, 2])
+        zd = c[p, 1] + 2.0 * tau * c[p, 2]
         dx = a @ x
-        dx[n:] += minv @ forcing(MODEL, signals, t)[0]
+        dx[n:] += g0 * z + g1 * zd
         return dx
 
     return scipy.integrate.solve_ivp(rhs, (0, TIMES[-1]), np.zeros(2 * n), t_eval=TIMES,
-                                     rtol=rtol, atol=1e-12, method="RK45")
+                                     rtol=rtol, atol=1e-12, method="RK45").y[3]
 
 
+class PlainClosedForm:
+    """What a user writes with NumPy: the complex-modal closed form of x' = A x + B z.
+
+    Set up once (eigen-decomposition of the proper realisation); each call is exact
+    for the piecewise-quadratic z of a trapezoidal move: on a piece,
+    eta(tau) = e^{lam tau} eta_p + beta sum_k c_k I_k, I_k = int_0^tau e^{lam (tau - s)} s^k ds
+    (I_0 = (e^{lam tau} - 1)/lam, I_k = (k I_{k-1} - tau^k)/lam).
+    """
+
+    def __init__(self, model) -> None:
+        a, b, c, d = model.state_space_matrices()
+        self.lam, vectors = np.linalg.eig(a)
+        self.beta = np.linalg.solve(vectors, b[:, 0])
+        self.row = c[model.output_index("x4")] @ vectors
+        self.d = float(d[model.output_index("x4"), 0])
+
+    def __call__(self, profile, times) -> np.ndarray:
+        lam, beta = self.lam, self.beta
+        breaks, c = trapezoid_pieces(profile)
+        eta = np.zeros(lam.size, dtype=complex)
+        y = np.empty(times.size)
+        ends = np.append(breaks[1:], np.inf)
+        for p, (start, end) in enumerate(zip(breaks, ends, strict=True)):
+            inside = (times >= start) & (times < end)
+            tau = np.append(times[inside] - start, end - start if np.isfinite(end) else 0.0)
+            e = np.exp(np.outer(tau, lam))
+            i0 = (e - 1.0) / lam
+            i1 = (i0 - tau[:, None]) / lam
+            i2 = (2.0 * i1 - tau[:, None] ** 2) / lam
+            states = e * eta + beta * (c[p, 0] * i0 + c[p, 1] * i1 + c[p, 2] * i2)
+            z = c[p, 0] + tau * (c[p, 1] + tau * c[p, 2])
+            y[inside] = (states[:-1] @ self.row).real + self.d * z[:-1]
+            eta = states[-1]
+        return y
+
+
+def plain_forced_response(profile):
+    """python-control's forced_response on the proper realisation, z sampled at 1 ms."""
+    import control
+
+    system = MODEL.to_statespace()
+    breaks, c = trapezoid_pieces(profile)
+    p = np.minimum(np.searchsorted(breaks, TIMES, side="right") - 1, 3)
+    tau = TIMES - breaks[p]
+    z = c[p, 0] + tau * (c[p, 1] + tau * c[p, 2])
+    return control.forced_response(system, TIMES, z).outputs[MODEL.output_index("x4")]
+
+
+def _relative(a, b) -> float:
+    return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
 
 
 def bench_single_case() -> None:
-    """One Table 2.1 case, full 6 s response at 1 ms: exact vs solve_ivp RK45 (rtol 1e-8)."""
+    """One Table 2.1 case, 6 s at 1 ms: resvib exact against what a user would write."""
     profile = profile_from_notation("[*,0,t1h,2]", 0.05, MODEL.half_periods())
-    t_ivp, ivp = best_of(lambda: _solve_ivp(profile), 2)
-    t_exact, ex = best_of(lambda: simulate(MODEL, {"z": profile}, 6.0, 1e-3))
+    closed = PlainClosedForm(MODEL)
     reference = simulate(MODEL, {"z": profile}, 6.0, 1e-3, method="cvodes", rtol=1e-12,
                          atol=1e-15).output()
-    err_ivp = np.max(np.abs(ivp.y[3] - reference))
-    err_exact = np.max(np.abs(ex.output() - reference))
-    print("one Table 2.1 case, 6001 samples of the full state")
-    print(f"  baseline  solve_ivp RK45 rtol 1e-8   {t_ivp * 1e3:9.2f} ms  "
-          f"max error {err_ivp:.2e} m")
-    print(f"  candidate resvib exact (modal)       {t_exact * 1e3:9.2f} ms  max error "
-          f"{err_exact:.2e} m   speed-up {t_ivp / t_exact:7.1f}x (target >= 20x)")
+    t_exact, ex = best_of(lambda: simulate(MODEL, {"z": profile}, 6.0, 1e-3).output(), 5)
+    runs = {
+        "solve_ivp RK45 rtol 1e-8, plain rhs": best_of(lambda: plain_rhs_solve_ivp(profile), 3),
+        "control.forced_response": best_of(lambda: plain_forced_response(profile), 5),
+        "plain NumPy modal closed form": best_of(lambda: closed(profile, TIMES), 5),
+    }
+    err_exact = _relative(ex, reference)
+    print("one Table 2.1 case, x4 at 6001 samples (reference: CVODES rtol 1e-12)")
+    print(f"  candidate resvib exact (modal)              {t_exact * 1e3:9.3f} ms   "
+          f"error {err_exact:.1e} (relative to the peak)")
+    for name, (seconds, y) in runs.items():
+        error = _relative(y, reference)
+        print(f"  baseline  {name:<36} {seconds * 1e3:9.3f} ms   error {error:.1e}   "
+              f"resvib {seconds / t_exact:6.2f}x faster")
+        record("passive", f"single case vs {name}", baseline_s=seconds, candidate_s=t_exact,
+               ratio=seconds / t_exact, agreement={"baseline vs reference": error,
+                                                   "resvib vs reference": err_exact})
+    pair = _relative(ex, runs["plain NumPy modal closed form"][1])
+    print(f"  agreement resvib exact vs plain closed form (both exact): {pair:.1e} "
+          "(limit 1e-7)")
+    assert pair < 1e-7 and err_exact < 1e-7, (pair, err_exact)
 
 
 def bench_sweep_histories() -> None:
-    """1000-case t_dec sweep with full histories vs a loop of solve_ivp (timed on 10 cases)."""
+    """1000-case t_dec sweep with full histories against loops of the baselines."""
     values = np.linspace(0.1, 1.9, 1000)
-    sample = values[:: 100]
-    start = time.perf_counter()
-    for value in sample:
-        _solve_ivp(profile_from_notation(f"[*,0,{float(value)!r},2]", 0.05,
-                                         MODEL.half_periods()))
-    per_case = (time.perf_counter() - start) / sample.size
+    profiles = [profile_from_notation(f"[*,0,{float(v)!r},2]", 0.05, MODEL.half_periods())
+                for v in values]
+    closed = PlainClosedForm(MODEL)
+    ivp_sample = range(0, 1000, 100)
+    started = time.perf_counter()
+    for i in ivp_sample:
+        plain_rhs_solve_ivp(profiles[i])
+    per_ivp = (time.perf_counter() - started) / len(ivp_sample)
+    sample = range(0, 1000, 10)
+    t_plain, plain = best_of(lambda: [closed(profiles[i], TIMES) for i in sample], 2)
+    per_plain = t_plain / len(sample)
     t_batch, histories = best_of(lambda: sweep_histories(MODEL, 0.05, "[*,0,T,2]", "t_dec",
                                                        values, TIMES), 2)
     assert histories.shape == (1000, TIMES.size)
+    pair = max(_relative(histories[i], y) for i, y in zip(sample, plain, strict=True))
+    t_write, _ = best_of(lambda: np.full((1000, TIMES.size), 1.0), 3)
     print("1000-case t_dec sweep with full histories (6001 samples each)")
-    print(f"  baseline  loop of solve_ivp          {per_case * 1000:9.2f} s   (10 cases timed, "
-          "scaled to 1000)")
-    print(f"  candidate batched modal histories    {t_batch:9.3f} s   speed-up "
-          f"{per_case * 1000 / t_batch:7.1f}x (target >= 100x)")
+    print(f"  baseline  loop of solve_ivp (plain rhs)    {per_ivp * 1000:9.3f} s   "
+          f"(10 cases timed, scaled)   resvib {per_ivp * 1000 / t_batch:7.1f}x faster")
+    print(f"  baseline  loop of the plain closed form    {per_plain * 1000:9.3f} s   "
+          f"(100 cases timed, scaled)  resvib {per_plain * 1000 / t_batch:7.2f}x faster")
+    print(f"  candidate resvib sweep_histories           {t_batch:9.3f} s   agreement with "
+          f"the plain closed form {pair:.1e} (limit 1e-7)")
+    print(f"  bound     writing the 48 MB result         {t_write:9.3f} s   (memory; "
+          f"resvib at {t_batch / t_write:.0f}x it)")
+    record("passive", "sweep_histories vs loop of solve_ivp", baseline_s=per_ivp * 1000,
+           candidate_s=t_batch, ratio=per_ivp * 1000 / t_batch)
+    record("passive", "sweep_histories vs loop of plain closed form",
+           baseline_s=per_plain * 1000, candidate_s=t_batch, ratio=per_plain * 1000 / t_batch,
+           agreement={"resvib vs plain closed form": pair},
+           bound={"write result s": t_write, "candidate / bound": t_batch / t_write})
+    assert pair < 1e-7, pair
+
+
+def _gflops() -> float:
+    """Measured double-precision rate of one core (dgemm 1000^3), GFLOP/s."""
+    a = np.random.default_rng(0).standard_normal((1000, 1000))
+    seconds, _ = best_of(lambda: a @ a, 3)
+    return 2e9 / seconds / 1e9
 
 
 def bench_metric_spectrum() -> None:
     """Metric-only spectrum: cases per second of the closed-form residual RMS."""
     values = np.linspace(0.05, 1.95, 100_000)
-    t_metric, _ = best_of(lambda: sweep(MODEL, 0.05, "[*,0,T,2]", "t_dec", values))
-    single = profile_from_notation("[*,0,t1h,2]", 0.05, MODEL.half_periods())
-    t_one, _ = best_of(lambda: simulate(MODEL, {"z": single}, 6.0, 1e-3))
-    print("metric-only spectrum, 10^5 cases")
-    print(f"  baseline  one exact history + RMS     {1 / t_one:12.0f} cases/s")
-    print(f"  candidate closed-form residual RMS    {values.size / t_metric:12.0f} cases/s   "
-          f"speed-up {t_one * values.size / t_metric:9.0f}x (target >= 1e5 cases/s)")
+    t_metric, result = best_of(lambda: sweep(MODEL, 0.05, "[*,0,T,2]", "t_dec", values), 3)
+    closed = PlainClosedForm(MODEL)
+    sample = values[::1000]
+    fine = np.arange(0, 12001) * 5e-4  # 0.5 ms to 6 s: every move (2 s) and its window
+
+    def plain_metric():
+        out = []
+        for v in sample:
+            profile = profile_from_notation(f"[*,0,{float(v)!r},2]", 0.05, MODEL.half_periods())
+            y = closed(profile, fine)
+            t_m = profile.t_acc + profile.t_con + profile.t_dec
+            inside = (fine >= t_m) & (fine <= t_m + T_RES)
+            deviation = y[inside] - 0.05
+            out.append(np.sqrt(np.trapezoid(deviation**2, fine[inside]) / T_RES))
+        return np.array(out)
+
+    t_plain, plain = best_of(plain_metric, 2)
+    resvib_rms = result.rms_displacement[::1000]
+    agreement = _relative(resvib_rms, plain)
+    rate, plain_rate = values.size / t_metric, sample.size / t_plain
+    gflops = _gflops()
+    bound = gflops * 1e9 / 3e3  # about 3e3 flops a case (4 modes, closed-form window energy)
+    print("metric-only spectrum, 10^5 cases (residual RMS of x4 over 4 s after the move)")
+    print(f"  baseline  plain closed-form history + RMS {plain_rate:12.0f} cases/s")
+    print(f"  candidate resvib closed-form residual RMS {rate:12.0f} cases/s   "
+          f"{rate / plain_rate:7.0f}x the baseline; agreement with the sampled (0.5 ms "
+          f"trapezoid) RMS {agreement:.1e}")
+    print(f"  bound     ~3e3 flops a case at {gflops:.0f} GFLOP/s   {bound:12.0f} cases/s   "
+          f"(resvib at {bound / rate:.0f}x below it)")
+    record("passive", "metric spectrum", baseline_cases_per_s=plain_rate,
+           candidate_cases_per_s=rate, ratio=rate / plain_rate,
+           agreement={"closed-form RMS vs sampled RMS": agreement},
+           bound={"cases_per_s": bound, "gflops": gflops, "bound / candidate": bound / rate})
+    assert agreement < 1e-4, agreement
 
 
 def bench_memory() -> None:
@@ -102,6 +242,8 @@ def bench_memory() -> None:
     print(f"  baseline  2 cases                   {peaks[2]:9.2f} MB")
     print(f"  candidate 10^5 cases                {peaks[100_000]:9.2f} MB   ratio "
           f"{peaks[100_000] / peaks[2]:7.1f} (target < 1024 MB)")
+    record("passive", "metric sweep peak memory", baseline_mb=peaks[2],
+           candidate_mb=peaks[100_000], target="< 1024 MB")
 
 
 def main() -> None:

@@ -2,17 +2,29 @@
 
 Run with ``make bench`` (``python -m benchmarks.run``). Timings are best-of-N wall-clock
 times on this machine (:func:`benchmarks.timing.best_of`); only the ratios are meant to
-be compared between machines.
+be compared between machines. Every baseline is what a user would write (a plain
+right-hand side for ``solve_ivp``, ``control.forced_response``, a plain NumPy closed
+form, the minimal NumPy/SciPy Newmark loop, OpenSeesPy with ``-factorOnce`` on the
+identical problem), each pair's agreement is printed and required, and the figures with
+the machine, the versions and the thread settings are written to
+``benchmarks/results.json``. OpenSeesPy and ruckig come with the ``bench`` extra
+(``pip install -e ".[bench]"``); without them those rows print a note and are skipped.
 """
 
 from __future__ import annotations
+
+import os
+from pathlib import Path
 
 import numpy as np
 
 from resvib import Chain
 
 from . import beam, cantilever, link, passive
-from .timing import best_of
+from .timing import best_of, record, write_results
+
+#: Where the figures are written.
+RESULTS_PATH = Path(__file__).parent / "results.json"
 
 __all__ = ["main"]
 
@@ -32,6 +44,8 @@ def _report(name: str, baseline: tuple[str, float], candidate: tuple[str, float]
     (bname, btime), (cname, ctime) = baseline, candidate
     print(f"{name}\n  baseline  {bname:<44} {btime * 1e3:10.3f} ms"
           f"\n  candidate {cname:<44} {ctime * 1e3:10.3f} ms   speed-up {btime / ctime:7.2f}x")
+    record("misc", name, baseline=bname, candidate=cname, baseline_s=btime, candidate_s=ctime,
+           ratio=btime / ctime)
 
 
 def bench_transfer_functions() -> None:
@@ -65,13 +79,18 @@ def bench_modes() -> None:
 
 
 def main() -> None:
-    """Run every benchmark."""
+    """Run every benchmark and write ``benchmarks/results.json``."""
+    for variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        if os.environ.get(variable) != "1":
+            print(f"note: {variable} is not 1; the figures are meant for one BLAS thread")
     for bench in (bench_transfer_functions, bench_modes):
         bench()
     passive.main()
     beam.main()
     cantilever.main()
     link.main()
+    write_results(RESULTS_PATH)
+    print(f"wrote {RESULTS_PATH}")
 
 
 if __name__ == "__main__":

@@ -1,11 +1,20 @@
-"""The one timer the benchmarks share."""
+"""The one timer the benchmarks share, and the record that becomes ``results.json``."""
 
 from __future__ import annotations
 
+import json
+import os
+import platform
+import subprocess
 import time
 from collections.abc import Callable
+from importlib import metadata
+from pathlib import Path
 
-__all__ = ["best_of"]
+__all__ = ["RESULTS", "best_of", "environment", "record", "write_results"]
+
+#: Every recorded figure, in the order measured (see :func:`record`).
+RESULTS: list[dict] = []
 
 
 def best_of(function: Callable[[], object], repeat: int = 3) -> tuple[float, object]:
@@ -16,3 +25,54 @@ def best_of(function: Callable[[], object], repeat: int = 3) -> tuple[float, obj
         result = function()
         best = min(best, time.perf_counter() - start)
     return best, result
+
+
+def record(section: str, name: str, **fields) -> None:
+    """Keep one figure for ``results.json``: times in s, ratios, agreements, bounds."""
+    RESULTS.append({"section": section, "name": name, **fields})
+
+
+def environment() -> dict:
+    """The machine, the versions and the threads the figures were measured with."""
+    versions = {}
+    for package in ("resvib", "numpy", "scipy", "control", "casadi", "openseespy", "ruckig"):
+        try:
+            versions[package] = metadata.version(package)
+        except metadata.PackageNotFoundError:
+            versions[package] = None
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, check=False, cwd=Path(__file__).parent
+                                ).stdout.strip() or None
+    except OSError:
+        commit = None
+    cpu = platform.processor() or None
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        from threadpoolctl import threadpool_info
+
+        pools = [{k: p.get(k) for k in ("internal_api", "num_threads", "version")}
+                 for p in threadpool_info()]
+    except Exception:  # noqa: BLE001 - informative only
+        pools = []
+    return {
+        "machine": {"platform": platform.platform(), "cpu": cpu, "cores": os.cpu_count(),
+                    "python": platform.python_version()},
+        "versions": versions, "commit": commit,
+        "threads": {"OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS"),
+                    "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS"),
+                    "pools": pools},
+        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+    }
+
+
+def write_results(path: Path) -> None:
+    """Write the environment and every recorded figure to ``path`` (JSON)."""
+    path.write_text(json.dumps({"environment": environment(), "results": RESULTS}, indent=1,
+                               default=float) + "\n", encoding="utf-8")
