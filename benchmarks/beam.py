@@ -248,11 +248,16 @@ def bench_size(elements: int, times, force, fine: np.ndarray) -> np.ndarray:
     model = beam.linear_model()
     n = model.n_dof
     row = _tip(model)
-    newmark(model, {"F_tip": PULSE}, times[:10])  # factor and corrections, cached per model
-    t_resvib, response = best_of(lambda: newmark(model, {"F_tip": PULSE}, times), 3)
+    t_setup, _ = best_of(lambda: newmark(model, {"F_tip": PULSE}, times[:2]), 1)
+    # interleaved rounds, best of each: the machine is shared, its load drifts
+    t_resvib = t_minimal = float("inf")
+    for _ in range(3):
+        seconds, response = best_of(lambda: newmark(model, {"F_tip": PULSE}, times), 1)
+        t_resvib = min(t_resvib, seconds)
+        seconds, (q_min, _) = best_of(
+            lambda: minimal_newmark(model, TipLoad(model, force), times), 1)
+        t_minimal = min(t_minimal, seconds)
     tip = response.output("tip_y")
-    t_minimal, (q_min, _) = best_of(
-        lambda: minimal_newmark(model, TipLoad(model, force), times), 2)
     t_bound = bound_seconds(model, STEPS)
     reference = extended_newmark(model, force, times, row)
     scale = np.max(np.abs(reference))
@@ -270,7 +275,7 @@ def bench_size(elements: int, times, force, fine: np.ndarray) -> np.ndarray:
           f"({t_minimal * us:6.1f} us/step)   vs extended precision {err_minimal:.1e}")
     print(f"  candidate resvib newmark                     {t_resvib:8.3f} s "
           f"({t_resvib * us:6.1f} us/step)   vs extended precision {err_resvib:.1e} "
-          f"(limit 3e-8)")
+          f"(limit 3e-8); set-up once per model and step {t_setup:.3f} s")
     print(f"  resvib: {t_minimal / t_resvib:5.2f}x the speed of the minimal loop (target >= "
           f"1/1.5), {t_resvib / t_bound:4.1f}x the time of the dpbtrs bound")
     print(f"  discretisation in time: the scheme's tip history vs the exact response of "
@@ -284,7 +289,7 @@ def bench_size(elements: int, times, force, fine: np.ndarray) -> np.ndarray:
                       "minimal loop vs extended precision": err_minimal,
                       "limit": 3e-8},
            bound={"dpbtrs alone s": t_bound, "candidate / bound": t_resvib / t_bound},
-           us_per_step=t_resvib * us, dof=n)
+           us_per_step=t_resvib * us, dof=n, setup_s=t_setup)
     record("beam", f"newmark {n} DOF discretisation", agreement={
         "Newmark vs exact time response of the mesh (96 modes)": in_time,
         f"exact response of the mesh vs of {FINE} elements (96 modes)": mesh,
@@ -299,13 +304,14 @@ def bench_size(elements: int, times, force, fine: np.ndarray) -> np.ndarray:
     err_ops = float(np.max(np.abs(tip_ops - reference)) / scale)
     pair = float(np.max(np.abs(tip_ops - tip)) / scale)
     target = 5.0 if elements == 100 else 3.0
-    ratio = t_ops / t_resvib
+    ratio = t_ops / (t_resvib + t_setup)  # OpenSees' time includes its model and factor
     print(f"  baseline  OpenSeesPy factorOnce             {t_ops:8.3f} s "
           f"({t_ops * us:6.1f} us/step)   vs extended precision {err_ops:.1e}")
-    print(f"  resvib vs OpenSeesPy: {ratio:5.2f}x faster (target >= {target:g}x: "
+    print(f"  resvib (with its set-up) vs OpenSeesPy: {ratio:5.2f}x faster (target >= {target:g}x: "
           f"{'PASS' if ratio >= target else 'FAIL'}), histories differ {pair:.1e} "
           f"(= OpenSees' own round-off {err_ops:.1e}; limit max(1e-7, 3x that))")
-    record("beam", f"newmark {n} DOF vs OpenSeesPy", baseline_s=t_ops, candidate_s=t_resvib,
+    record("beam", f"newmark {n} DOF vs OpenSeesPy", baseline_s=t_ops,
+           candidate_s=t_resvib + t_setup,
            ratio=ratio, target=f">= {target:g}",
            agreement={"resvib vs OpenSeesPy": pair,
                       "OpenSeesPy vs extended precision": err_ops,

@@ -52,21 +52,30 @@ def bench_steel_link() -> None:
     times = response.time
     inputs = link.inputs(result.profile)
     loads = forcing(model, input_signals(model, inputs), times)
-    t_dense, (q_dense, _) = best_of(lambda: minimal_newmark(model, loads, times, gamma=0.005), 2)
+    t_dense, (q_dense, _) = best_of(lambda: minimal_newmark(model, loads, times, gamma=0.005), 3)
+
+    def newmark_only():  # the stepping alone, its factor and corrections set up afresh
+        model._cache.clear()
+        return simulate(model, inputs, 5.0, 5e-3, method="newmark", gamma=0.005)
+
+    t_step, _ = best_of(newmark_only, 3)
     t_exact, _ = best_of(lambda: move(link, math.radians(90.0), "[*,0,0.1,1]", dt=5e-3,
                                       history=True))
     error = np.max(np.abs(q_dense - response.q)) / np.max(np.abs(response.q))
     rms = residual_metrics(response, 1.0, 4.0, "sensor").rms_acceleration
     print(f"steel link, {model.n_dof} DOF, 5 s at dt = 5 ms ({times.size - 1} Newmark steps)")
     print(f"  baseline  minimal NumPy/SciPy Newmark loop     {t_dense * 1e3:9.1f} ms")
-    print(f"  candidate build + banded Newmark (gamma 0.005) {t_newmark * 1e3:9.1f} ms   "
-          f"speed-up {t_dense / t_newmark:6.1f}x   target < 500 ms: "
-          f"{'PASS' if t_newmark < 0.5 else 'FAIL'}")
+    print(f"  candidate resvib newmark (with its set-up)     {t_step * 1e3:9.1f} ms   "
+          f"speed-up {t_dense / t_step:6.1f}x")
+    print(f"  candidate build + move + Newmark (gamma 0.005) {t_newmark * 1e3:9.1f} ms   "
+          f"target < 500 ms: {'PASS' if t_newmark < 0.5 else 'FAIL'}")
     print(f"  candidate exact modal response (20 modes)      {t_exact * 1e3:9.1f} ms   "
           f"speed-up {t_dense / t_exact:6.1f}x")
     record("link", "steel link newmark vs minimal loop", baseline_s=t_dense,
-           candidate_s=t_newmark, ratio=t_dense / t_newmark, target="< 0.5 s",
+           candidate_s=t_step, ratio=t_dense / t_step,
            agreement={"resvib vs minimal loop": float(error)})
+    record("link", "steel link build + move + newmark", candidate_s=t_newmark,
+           target="< 0.5 s")
     record("link", "steel link exact modal vs minimal Newmark loop", baseline_s=t_dense,
            candidate_s=t_exact, ratio=t_dense / t_exact)
     print(f"  agreement minimal loop vs resvib: {error:.1e} relative; window RMS of the sensor "

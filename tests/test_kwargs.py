@@ -55,7 +55,7 @@ CALLS = {
         (_chain_model(), {"z": 0.01}, 0.05, 0.01), {"method": "newmark", "gamma": 0.1})),
     "resvib.solvers.stepping.rk4": (stepping.rk4, lambda: (
         (_chain_model(), {"z": 0.01}, _grid()), {})),
-    "resvib.solvers.stepping.newmark": (stepping.newmark, lambda: (
+    "resvib.solvers.newmark.newmark": (stepping.newmark, lambda: (
         (_chain_model(), {"z": 0.01}, _grid()), {"gamma": 0.1})),
     "resvib.solvers.stepping.cvodes": (stepping.cvodes, lambda: (
         (_chain_model(), {"z": 0.01}, _grid()), {"rtol": 1e-6})),

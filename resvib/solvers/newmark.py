@@ -223,7 +223,13 @@ class _Recursion:
             values -= effective.diagonal(d)
             diagonals.append(np.asarray(values, dtype=float))
         offsets = list(range(width + 1)) + [-d for d in range(1, width + 1)]
-        return scipy.sparse.diags(diagonals + diagonals[1:], offsets, format="csr")
+        defect = scipy.sparse.diags(diagonals + diagonals[1:], offsets, format="csr")
+        # kept on the pattern of a0 M + a1 C + K only: the fill-in entries of R^T R are as
+        # small and cost as many products again (3,000-DOF beam: 1.20e-8 instead of
+        # 1.16e-8 from the extended-precision history)
+        pattern = effective.astype(float)
+        pattern.data[:] = 1.0
+        return defect.multiply(pattern).tocsr()
 
     def _advance_matrix(self) -> np.ndarray:
         """P with [state rows at n+1] = P @ [state rows at n, dq] (every row but r)."""

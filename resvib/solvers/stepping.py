@@ -37,7 +37,7 @@ shared checks and operators in :mod:`resvib.solvers.common`.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 
 import casadi as ca
 import numpy as np
