@@ -15,23 +15,29 @@ two displacements multiplied by a0 = 1/(alpha h^2) (4e8 at h = 0.1 ms): on a fin
 (axial far stiffer than bending) its tip history drifted 8.9e-4 from the same scheme in
 extended precision over 10,000 steps; (N1) needs no such difference.
 
-Two round-off sources remain on such a mesh, both removed here at the cost of one sparse
-product per step (measured on a 1000-element cantilever, 3,000 DOF, 10,000 steps):
+Two round-off sources remain on such a mesh, both removed here at no extra product per
+step (measured on a 1000-element cantilever, 3,000 DOF, 10,000 steps):
 
 * the **factored matrix** is not a0 M + a1 C + K but R^T R = a0 M + a1 C + K + E, E the
   rounding of the sum and of the Cholesky factorisation; E dq acts as a spurious damping
-  force every step (1.4e-6 drift). E is computed once in extended precision and its
-  effect on the step removed, up to second order, by adding E (2 dq_n - dq_{n-1}) to the
-  right-hand side of (N1);
+  force every step (1.4e-6 drift). E is computed once in extended precision. Since
+  dq = (w_n + q''_{n+1})/a0 exactly and |q''| << |w| ~ 4 |q'|/h for the low modes, E dq is
+  E w_n / a0 to within h omega / 4, and the right-hand side of (N1) becomes
+
+      u_{n+1} - f_n + (M + E/a0) w_n + C w'_n,                                  (N2)
+
+  the defect riding on the mass product (the same sparsity, kept on the pattern of
+  a0 M + a1 C + K);
 * the **elastic force** K q_n of a smooth displacement is a difference of terms ~1e10
   times larger than itself; its float64 rounding is a fresh random force every step
   (1.7e-7). The force f_n = K q_n is carried with the state, f_{n+1} = f_n + K dq (the
   increment is small, so is its rounding), and re-evaluated in extended precision every
   :data:`ANCHOR_STEPS` steps.
 
-Together: 5e-9 from the same scheme in extended precision (both corrections are zero in
-exact arithmetic, so the recursion is algebraically Newmark's). Where ``np.longdouble`` is
-float64 (some platforms) neither correction can be computed and the step is plain (N1).
+Together: 9e-9 from the same scheme in extended precision (5e-12 at 300 DOF; both
+corrections are zero in exact arithmetic, so the recursion is algebraically Newmark's).
+Where ``np.longdouble`` is float64 (some platforms) neither correction can be computed
+and the step is plain (N1).
 
 Each step is then one sparse product into the right-hand side, one LAPACK banded
 Cholesky solve (``dpbtrs``, in place), one sparse product for the force and one small
@@ -190,11 +196,14 @@ class _Recursion:
         self.corrected = banded and EXTENDED
         self.mass_solve = factor_spd(mass if sparse else mass.toarray())
         self.stiffness_extended = stiffness.astype(np.longdouble) if EXTENDED else None
-        blocks = [mass] + ([damping] if self.damped else [])
+        rhs_mass = mass
         if self.corrected:
             exact = (a0 * mass.astype(np.longdouble) + a1 * damping.astype(np.longdouble)
                      + stiffness.astype(np.longdouble)).tocsr()
-            blocks.append(self._defect(exact))
+            # E dq = E (w_n + q''_{n+1}) / a0 exactly; with E w_n / a0 (the low modes have
+            # |q''| << |w| ~ 4 |q'| / h) the defect rides on the mass product (N2)
+            rhs_mass = (mass + self._defect(exact) / a0).tocsr()
+        blocks = [rhs_mass] + ([damping] if self.damped else [])
         if sparse:
             self.rhs_operator = scipy.sparse.hstack(blocks, format="csr")
             self.rhs_operator.sort_indices()
@@ -203,9 +212,9 @@ class _Recursion:
             self.rhs_operator = np.hstack([b.toarray() for b in blocks])
             self.stiffness, self.loads = stiffness.toarray(), loads.toarray()
         # row layout of the state block: the right-hand side rows first (contiguous)
-        names = ["w"] + (["wc"] if self.damped else []) + (["p"] if self.corrected else [])
+        names = ["w"] + (["wc"] if self.damped else [])
         self.n_rhs = len(names)
-        names += ["q", "v", "a"] + (["dprev"] if self.corrected else []) + ["r"]
+        names += ["q", "v", "a", "r"]
         self.rows = {name: i for i, name in enumerate(names)}
         self.advance = self._advance_matrix()
 
@@ -244,9 +253,7 @@ class _Recursion:
         acc = a0 * unit("r") - unit("w")                        # q''_{n+1} = a0 dq - w_n
         vel = unit("v") + a6 * unit("a") + a7 * acc             # eq. 2.37 corrected
         new = {"q": unit("q") + unit("r"), "v": vel, "a": acc, "w": a2 * vel + a3 * acc,
-               "wc": a4 * vel + a5 * acc, "dprev": unit("r")}
-        if "p" in rows:  # the increment extrapolated: 2 dq_n - dq_{n-1}
-            new["p"] = 2.0 * unit("r") - unit("dprev")
+               "wc": a4 * vel + a5 * acc}
         out = np.zeros((size - 1, size))
         for name, index in rows.items():
             if name != "r":
@@ -301,7 +308,7 @@ class _Recursion:
                 force = stiffness @ this[i_q]
             np.negative(force, out=r)
             load_product(samples[k], r)        # r = u_{n+1} - f_n
-            rhs_product(rhs_rows, r)           # r += M w + C w' + E p
+            rhs_product(rhs_rows, r)           # r += (M + E/a0) w + C w'
             if banded_factor is not None:
                 pbtrs(banded_factor, r, overwrite_b=1)
             else:
@@ -395,6 +402,10 @@ def newmark(
     n_samples, n = times.size, model.n_dof
     q = np.empty((n_samples, n))
     qd = np.empty((n_samples, n))
+    # fault the pages in in one pass: faulting them from inside the time loop measured
+    # up to twice the loop's own time on a 3,000-DOF history (480 MB)
+    q.fill(0.0)
+    qd.fill(0.0)
     recursion.run(input_samples(signals, times), q0, qd0, q, qd)
     if signals:
         w = np.column_stack([s.derivative(0, times) for s in signals])
