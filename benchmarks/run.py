@@ -20,7 +20,7 @@ import numpy as np
 
 from resvib import Chain
 
-from . import beam, cantilever, link, passive
+from . import beam, cantilever, link, passive, robot
 from .timing import best_of, record, write_results
 
 #: Where the figures are written.
@@ -89,6 +89,7 @@ def main() -> None:
     beam.main()
     cantilever.main()
     link.main()
+    robot.main()
     write_results(RESULTS_PATH)
     print(f"wrote {RESULTS_PATH}")
 

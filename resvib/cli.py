@@ -3,31 +3,112 @@
 Every command takes ``--help``. Bad input prints one line ``resvib: error: ...``
 on stderr and exits with status 2, without a traceback and without writing
 partial output.
+
+This module is long because every command's options, help texts and JSON are declared
+here, at the edge, where degrees become radians once.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import re
+import signal
 import sys
 from collections.abc import Sequence
 
 import numpy as np
 
-from .errors import ResvibError
+from .errors import ResvibError, check_count, check_finite, check_positive
+from .files import Outputs, check_file, check_folder, os_error
+from .progress import announce, configure
 
 __all__ = ["main"]
 
 
 class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose usage errors are one line and a ResvibError."""
+    """An ArgumentParser whose usage errors are one line and a ResvibError.
+
+    A value that starts with a minus sign and is a number, a comma list of numbers or a
+    range (``-1e-3``, ``-30,0,0``, ``-0.3:0.3:61``) is a value, not an option.
+    """
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE
 
     def error(self, message: str):  # noqa: D401 - argparse API
-        raise ResvibError(f"{self.prog}: {message}")
+        command = self.prog.removeprefix("resvib").strip()
+        raise ResvibError(f"{command}: {message}" if command else message)
 
 
-def _print_json(data) -> None:
+_NUMBER = r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
+_NEGATIVE = re.compile(rf"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?([,:]{_NUMBER})*$")
+
+
+#: CLI option -> (JSON key, conversion): the inputs every ``--json`` echoes, in the units
+#: of the JSON rule (SI bare, other units suffixed; angles stay the degrees given)
+_ECHO = {
+    "model": ("model", str), "profile": ("profile", str), "distance": ("distance", float),
+    "angle": ("angle_deg", float), "start": ("from_deg", "degrees"),
+    "to": ("to_deg", "degrees"), "pose": ("pose_deg", "degrees"),
+    "residual": ("t_res", float), "method": ("method", str), "dt": ("dt", float),
+    "gamma": ("gamma", float), "input": ("input", str), "output": ("output", str),
+    "timing_frequency": ("timing_frequency_hz", float), "vary": ("vary", str),
+    "pid": ("pid", "gains"), "feedback": ("feedback", str), "count": ("count", int),
+    "joint": ("joints", list), "p": ("kp", float), "actuator": ("actuator", str),
+    "sensing": ("sensing", str), "sign": ("sign", str), "bandwidth": ("bandwidth_hz", float),
+    "k": ("k", float), "parameter": ("parameter", str), "frequency": ("frequency_hz", float),
+    "mode": ("mode", int), "modes": ("modes", int), "t_end": ("t_end", float),
+    "at": ("at", float), "load": ("load", str), "damping_ratio": ("damping_ratio", float),
+    "range": ("range", str), "criterion": ("criterion", str),
+    "max_overshoot": ("max_overshoot_percent", float), "thesis_variant": ("thesis_variant",
+                                                                          bool),
+    "thesis_conventions": ("thesis_conventions", bool), "id": ("id", str),
+    "file": ("file", str),
+}
+
+
+def _inputs(args) -> dict:
+    """The command's inputs as given (the ``inputs`` of every ``--json``)."""
+    out = {"command": args.command}
+    for option, (key, kind) in _ECHO.items():
+        value = getattr(args, option, None)
+        if value is None or value is False:
+            continue
+        if kind == "degrees":
+            value = _degrees(value, option)
+        elif kind == "gains":
+            value = list(_gains(value).gains)
+        elif kind is list:
+            value = list(value)
+        else:
+            value = kind(value)
+        out[key] = value
+    return out
+
+
+def _print_json(data, args=None) -> None:
+    """Print a result as JSON, with the command's inputs first (a result file stands alone)."""
+    if args is not None:
+        data = {"inputs": _inputs(args)} | (data if isinstance(data, dict)
+                                            else {"results": data})
+    _check_finite_result(data)
     print(json.dumps(data, indent=2, allow_nan=False, default=_json_default))
+
+
+def _check_finite_result(data, key: str = "result") -> None:
+    """A non-finite number in a result is an error naming it, never JSON ``NaN``."""
+    if isinstance(data, dict):
+        for name, value in data.items():
+            _check_finite_result(value, f"{key}.{name}" if key != "result" else str(name))
+    elif isinstance(data, (list, tuple)):
+        for i, value in enumerate(data):
+            _check_finite_result(value, f"{key}[{i}]")
+    elif isinstance(data, (float, np.floating)) and not math.isfinite(data):
+        raise ResvibError(f"the computed {key} is {data}: not a finite number (an unstable "
+                          "integration or a degenerate model; check the step and the model)")
 
 
 def _json_default(value):
@@ -41,16 +122,56 @@ def _finite_list(values) -> list:
 
 
 # ------------------------------------------------------------------ commands
+def _is_frame(system) -> bool:
+    from .systems.frame3d import Frame3D
+
+    return isinstance(system, Frame3D)
+
+
+def _degrees(text: str, option: str) -> list[float]:
+    """A comma list of angles in degrees as given (``60,30,50``)."""
+    try:
+        return [float(v) for v in str(text).split(",")]
+    except ValueError:
+        raise ResvibError(f"{option} = {text!r}: must be angles in degrees, "
+                          "e.g. 60,30,50") from None
+
+
+def _angles(text: str | None, option: str, system) -> np.ndarray | None:
+    """Joint angles given in degrees at the edge (``60,30,50``), in rad; one per joint."""
+    if text is None:
+        return None
+    if not _is_frame(system):
+        raise ResvibError(f"{option}: only for [frame] models (joint angles); "
+                          f"{system.name!r} has no joints to pose")
+    values = _degrees(text, option)
+    if len(values) != len(system.joints):
+        raise ResvibError(f"{option} = {text!r}: expected {len(system.joints)} angles "
+                          f"(degrees, one per joint), got {len(values)}")
+    for value in values:
+        if not math.isfinite(value) or abs(value) > 1e6:
+            raise ResvibError(f"{option} = {text!r}: angles must be finite degrees")
+    return np.radians(values)
+
+
 def _cmd_modes(args) -> int:
     from .io import load_system
 
     system = load_system(args.model)
-    modes = system.linear_model().modes()
+    pose = _angles(args.pose, "--pose", system)
+    if _is_frame(system):
+        model = system.linear_model(pose)
+        modes = model.modes(min(args.count or 10, model.n_dof - 1))
+    else:
+        if args.count is not None:
+            raise ResvibError("--count: only for [frame] models (the others list every mode)")
+        model = system.linear_model()
+        modes = model.modes()
     if args.json:
         data = {key: _finite_list(values) for key, values in modes.to_dict().items()}
-        _print_json(data)
+        _print_json(data, args)
         return 0
-    print(f"Modes of {system.name} ({system.linear_model().n_dof} DOF)")
+    print(f"Modes of {model.name} ({model.n_dof} DOF)")
     print(modes)
     return 0
 
@@ -86,12 +207,21 @@ def _cmd_tf(args) -> int:
         )
         label = f"X_{args.output or system.n}(s)/X_r(s)"
     if args.json:
-        _print_json({"num": [float(v) for v in num], "den": [float(v) for v in den]})
+        _print_json({"num": [float(v) for v in num], "den": [float(v) for v in den]}, args)
         return 0
     print(label)
     print(f"  num: {_polynomial_text(num)}")
     print(f"  den: {_polynomial_text(den)}")
     return 0
+
+
+def _gamma(value: float) -> float:
+    """Newmark's amplitude decay factor: gamma >= 0 keeps the scheme unconditionally stable."""
+    gamma = check_finite("--gamma", value)
+    if not 0.0 <= gamma <= 1.0:
+        raise ResvibError(f"--gamma = {value!r}: must be in [0, 1] (gamma >= 0 keeps Newmark "
+                          "unconditionally stable: delta = 1/2 + gamma, beta = (1 + gamma)^2/4)")
+    return gamma
 
 
 def _gains(text: str):
@@ -103,43 +233,78 @@ def _gains(text: str):
         raise ResvibError(f"--pid = {text!r}: must be three numbers KP,KI,KD") from None
 
 
-def _travel(system, args) -> float:
-    """The move's travel in SI: --distance (m) for chains, --angle (degrees) for links."""
-    import math
-
+def _travel(system, args):
+    """(system to move, travel in SI): --distance (m) for chains, --angle (degrees) for
+    links, --from/--to (degrees) for frames, moved on the frame frozen at the stop pose."""
     from .design import motion_setup
 
-    if motion_setup(system).rotational:
+    if _is_frame(system):
+        for option in ("angle", "distance"):
+            if getattr(args, option) is not None:
+                raise ResvibError(f"--{option}: a [frame] model moves by --from and --to "
+                                  "(joint angles, degrees)")
+        stop = _angles(args.to, "--to", system)
+        if stop is None:
+            raise ResvibError(f"MODEL = {args.model!r} is a frame: give --to (and --from, "
+                              "default all 0) as joint angles in degrees")
+        start = _angles(args.start, "--from", system)
+        start = np.zeros_like(stop) if start is None else start
+        return system.posed(stop), stop - start
+    for option, name in (("start", "--from"), ("to", "--to")):
+        if getattr(args, option) is not None:
+            raise ResvibError(f"{name}: only for [frame] models (joint angles)")
+    _check_motion_input(system, args)
+    if motion_setup(system, input=args.input).rotational:
+        if args.distance is not None:
+            raise ResvibError(f"--distance: {args.model!r} is a rotating link; it moves by "
+                              "--angle (degrees)")
         if args.angle is None:
             raise ResvibError(f"MODEL = {args.model!r} is a rotating link: give --angle DEG")
-        return math.radians(args.angle)
+        return system, math.radians(check_finite("--angle", args.angle))
+    if args.angle is not None:
+        raise ResvibError(f"--angle: only for rotating links and frames; {args.model!r} moves "
+                          "by --distance (m)")
     if args.distance is None:
         raise ResvibError("--distance: required for this model (travel d0, m)")
     if args.timing_frequency is not None:
         raise ResvibError("--timing-frequency: only for rotating links")
-    return args.distance
+    return system, check_finite("--distance", args.distance)
+
+
+def _check_motion_input(system, args) -> None:
+    """A beam is driven by forces: moving it needs the input named (--input)."""
+    from .systems.beam import Beam
+
+    if isinstance(system, Beam) and args.input is None:
+        inputs = ", ".join(system.linear_model().input_names) or "none"
+        raise ResvibError(f"MODEL = {args.model!r} is a beam driven by forces ({inputs}): "
+                          "name the input to move with --input, or use impulse/place")
 
 
 def _cmd_move(args) -> int:
     from .design import move
     from .io import load_system
 
-    system = load_system(args.model)
-    travel = _travel(system, args)
-    options = {"gamma": args.gamma} if args.method == "newmark" and args.gamma else {}
-    if not args.residual > 0:
-        raise ResvibError(f"--residual = {args.residual}: must be positive")
-    result = move(system, travel, args.profile, t_res=args.residual, method=args.method,
-                  dt=args.dt if args.dt is not None else 1e-3, output=args.output,
+    system, travel = _travel(load_system(args.model), args)
+    if args.gamma is not None and args.method != "newmark":
+        raise ResvibError(f"--gamma: only for --method newmark (got --method {args.method})")
+    if args.dt is not None and args.method == "exact" and not args.plot:
+        raise ResvibError("--dt: the exact method needs no step; --dt sets the grid of a "
+                          "time-stepping method or of the --plot history")
+    options = {"gamma": _gamma(args.gamma)} if args.gamma is not None else {}
+    dt = check_positive("--dt", args.dt) if args.dt is not None else 1e-3
+    result = move(system, travel, args.profile, t_res=check_positive("--residual",
+                                                                     args.residual),
+                  method=args.method, dt=dt, input=args.input, output=args.output,
                   timing_frequency=args.timing_frequency, history=bool(args.plot),
                   **options)
     if args.plot:
         from .plot import save
 
         axes = result.plot()
-        save(axes[0].figure, args.plot)
+        save(axes[0].figure, args.outputs.stage(args.plot))
     if args.json:
-        _print_json(result.to_dict())
+        _print_json(result.to_dict() | ({"pose_model": "frozen"} if args.to else {}), args)
         return 0
     print(result)
     return 0
@@ -147,25 +312,86 @@ def _cmd_move(args) -> int:
 
 def _cmd_sweep(args) -> int:
     from .design import sweep
-    from .io import load_system, write_csv
+    from .io import csv_text, load_system
     from .notation import parse_range
 
-    system = load_system(args.model)
-    travel = _travel(system, args)
+    system, travel = _travel(load_system(args.model), args)
     parameter, values = parse_range(args.vary)
-    result = sweep(system, travel, args.profile, parameter, values, args.residual,
-                   args.output, timing_frequency=args.timing_frequency)
+    result = sweep(system, travel, args.profile, parameter, values,
+                   check_positive("--residual", args.residual), args.output, args.input,
+                   timing_frequency=args.timing_frequency)
     if args.csv:
-        write_csv(args.csv, *result.rows())
+        args.outputs.write_text(args.csv, csv_text(*result.rows()))
     if args.plot:
         from .plot import plot_spectrum
 
-        plot_spectrum(args.plot, [result], [args.profile],
+        plot_spectrum(args.outputs.stage(args.plot), [result], [args.profile],
                       float(result.setup.half_periods[0]), f"residual RMS versus {parameter}")
     if args.json:
-        _print_json(result.to_dict())
+        _print_json(result.to_dict(), args)
         return 0
     print(result)
+    return 0
+
+
+def _cmd_map(args) -> int:
+    from .design import frequency_map
+    from .io import csv_text, load_system
+    from .notation import parse_grid
+
+    system = load_system(args.model)
+    if not _is_frame(system):
+        raise ResvibError(f"MODEL = {args.model!r}: map needs a [frame] model (joint angles)")
+    pose = _angles(args.pose, "--pose", system)
+    pose = np.zeros(len(system.joints)) if pose is None else pose
+    joints = {}
+    for text in args.joint:
+        name, _, grid = text.partition("=")
+        try:
+            j = int(name) - 1
+        except ValueError:
+            raise ResvibError(f"--joint = {text!r}: must look like J=START:STOP:N "
+                              "(J the 1-based joint, angles in degrees)") from None
+        if not 0 <= j < len(system.joints) or j in joints:
+            raise ResvibError(f"--joint = {text!r}: joint {j + 1} is not one of "
+                              f"1..{len(system.joints)} given once")
+        joints[j] = np.radians(parse_grid(grid, "--joint", "J=START:STOP:N", shown=text))
+    result = frequency_map(system, pose, joints, check_count("--count", args.count))
+    if args.csv:
+        args.outputs.write_text(args.csv, csv_text(*result.rows()))
+    if args.plot:
+        from .plot import save
+
+        save(result.plot().figure, args.outputs.stage(args.plot))
+    if args.json:
+        _print_json(result.to_dict(), args)
+        return 0
+    print(f"Natural frequencies of {system.name} over poses (Hz)")
+    print(result)
+    return 0
+
+
+def _cmd_models(args) -> int:
+    from .io import BUILTIN_MODELS, builtin_models, resolve_model
+
+    if args.words[:1] == ["show"] and len(args.words) == 2:
+        name = args.words[1]
+        if name not in BUILTIN_MODELS:
+            raise ResvibError(f"NAME = {name!r}: not a built-in model "
+                              f"({', '.join(BUILTIN_MODELS)})")
+        print(resolve_model(name)[1], end="")
+        return 0
+    if args.words:
+        raise ResvibError(f"models {' '.join(args.words)!r}: use 'resvib models' or "
+                          "'resvib models show NAME'")
+    models = builtin_models()
+    if args.json:
+        _print_json(models)
+        return 0
+    width = max(len(m["name"]) for m in models)
+    for m in models:
+        print(f"{m['name']:<{width}}  {m['kind']:<6} {m['description']}")
+    print("\n'resvib models show NAME' prints a model file, ready to copy and edit.")
     return 0
 
 
@@ -187,10 +413,12 @@ def _cmd_control(args) -> int:
                               args.timing_frequency, args.residual)[0][0]
     data = result.to_dict() | {"stability": verdict.to_dict()}
     if args.json:
-        _print_json(data)
+        _print_json(data, args)
         return 0
+    from .text import fields
+
     print(result)
-    print(f"  stability            {verdict}")
+    print(fields([("stability", str(verdict))]))
     return 0
 
 
@@ -200,10 +428,17 @@ def _cmd_laminate(args) -> int:
     label, text = resolve_model(args.file)
     data = laminate_from_document(parse_document(text, label), label).to_dict()
     if args.json:
-        _print_json(data)
+        _print_json(data, args)
         return 0
-    for key, value in data.items():
-        print(f"  {key:<28} {value}")
+    from .text import fields
+
+    units = {"thickness": "m", "density": "kg/m^3", "extensional_stiffness": "N/m",
+             "coupling_stiffness": "N", "bending_stiffness": "N m",
+             "bending_stiffness_per_width": "N m", "effective_modulus": "Pa"}
+    plies = data.pop("plies")
+    angles = ", ".join(f"{p['angle_deg']:g}" for p in plies)
+    print(f"laminate of {len(plies)} plies at {angles} deg (bottom to top)")
+    print(fields((key, value, units.get(key, "")) for key, value in data.items()))
     return 0
 
 
@@ -212,9 +447,11 @@ def _cmd_calibrate(args) -> int:
     from .io import load_system
 
     system = load_system(args.model)
-    _, result = calibrate_parameter(system, args.parameter, args.frequency, args.mode)
+    _, result = calibrate_parameter(system, args.parameter,
+                                    check_positive("--frequency", args.frequency),
+                                    check_count("--mode", args.mode))
     if args.json:
-        _print_json(result.to_dict())
+        _print_json(result.to_dict(), args)
         return 0
     print(result)
     return 0
@@ -231,7 +468,12 @@ def _beam(args):
 
 
 def _beam_options(args) -> dict:
-    options = {"method": args.method, "modes": args.modes, "dt": args.dt, "gamma": args.gamma,
+    if args.gamma is not None and args.method != "newmark":
+        raise ResvibError(f"--gamma: only for --method newmark (got --method {args.method})")
+    gamma = _gamma(args.gamma) if args.gamma is not None else 0.0
+    if args.modes is not None:
+        check_count("--modes", args.modes)
+    options = {"method": args.method, "modes": args.modes, "dt": args.dt, "gamma": gamma,
                "t_end": args.t_end, "load": args.load}
     if args.damping_ratio is not None:
         options["damping_ratio"] = args.damping_ratio
@@ -252,9 +494,9 @@ def _cmd_impulse(args) -> int:
         on.plot(ax, label=f"control on, PID {args.pid}")
         ax.set_title(f"tip impulse, control force at {args.at * 1e3:g} mm")
         ax.legend(fontsize=8, loc="upper right")
-        save(ax.figure, args.plot)
+        save(ax.figure, args.outputs.stage(args.plot))
     if args.json:
-        _print_json(on.summary())
+        _print_json(on.summary(), args)
         return 0
     print(on)
     return 0
@@ -262,7 +504,7 @@ def _cmd_impulse(args) -> int:
 
 def _cmd_place(args) -> int:
     from .control.placement import CSV_COLUMNS, placement_sweep
-    from .io import write_csv
+    from .io import csv_text
     from .notation import parse_grid
 
     beam, law = _beam(args), _gains(args.pid)
@@ -270,15 +512,15 @@ def _cmd_place(args) -> int:
                            increasing=True)
     result = placement_sweep(beam, law, positions, **_beam_options(args))
     if args.csv:
-        write_csv(args.csv, CSV_COLUMNS, [[row[k] for k in CSV_COLUMNS]
-                                          for row in result.rows()])
+        args.outputs.write_text(args.csv, csv_text(CSV_COLUMNS, [[row[k] for k in CSV_COLUMNS]
+                                                                 for row in result.rows()]))
     if args.plot:
         from .plot import save
 
         axes = result.plot(title=f"control-force position, PID {args.pid}")
-        save(axes[0].figure, args.plot)
+        save(axes[0].figure, args.outputs.stage(args.plot))
     if args.json:
-        _print_json(result.to_dict())
+        _print_json(result.to_dict(), args)
         return 0
     print(result)
     return 0
@@ -289,6 +531,9 @@ def _cmd_step(args) -> int:
     from .io import load_system
 
     system = load_system(args.model)
+    if args.dt is not None and args.method != "newmark":
+        raise ResvibError("--dt: only for --method newmark (the analytic response needs no "
+                          "step)")
     result = step_response(
         system, _gains(args.pid), method=args.method, t_end=args.t_end, dt=args.dt,
         sensor=args.feedback, input_derivatives=not args.thesis_variant,
@@ -301,9 +546,9 @@ def _cmd_step(args) -> int:
                          else "analytic (python-control)")
         ax.set_title(f"step, PID {args.pid}")
         ax.legend(fontsize=8)
-        save(ax.figure, args.plot)
+        save(ax.figure, args.outputs.stage(args.plot))
     if args.json:
-        _print_json(result.to_dict())
+        _print_json(result.to_dict(), args)
         return 0
     print(result)
     return 0
@@ -317,7 +562,7 @@ def _cmd_tune(args) -> int:
     result = tune_pid(system, criterion=args.criterion, max_overshoot=args.max_overshoot,
                       feedback=args.feedback)
     if args.json:
-        _print_json(result.to_dict())
+        _print_json(result.to_dict(), args)
         return 0
     print(result)
     return 0
@@ -327,41 +572,73 @@ def _cmd_reproduce(args) -> int:
     from .thesis import reproduce
 
     if args.id == "list":
+        if args.out is not None:
+            raise ResvibError("--out: 'list' writes no report")
+        if args.json:
+            _print_json([{"id": i, "title": t} for i, t in reproduce.ids()])
+            return 0
         for identifier, title in reproduce.ids():
             print(f"{identifier:<18} {title}")
         return 0
     targets = [i for i, _ in reproduce.ids()] if args.id == "all" else [args.id]
-    results = [reproduce.run(identifier) for identifier in targets]
-    if args.out:
+    if args.id != "all":
+        reproduce.check_id(args.id)
+    results = []
+    for step, identifier in enumerate(targets, start=1):
+        if len(targets) > 1:
+            announce(step, len(targets), identifier)
+        results.append(reproduce.run(identifier))
+    if args.out is not None:
         reproduce.write_report(results, args.out)
     if args.json:
         data = [r.to_dict() for r in results]
-        _print_json(data if args.id == "all" else data[0])
+        _print_json(data if args.id == "all" else data[0], args)
         return 0
     for rep in results:
         print(rep)
         print()
     print(reproduce.summary(results))
-    if args.out:
+    if args.out is not None:
         print(f"report written to {args.out}/")
     return 0
 
 
+_MODEL_HELP = "a TOML model file or a built-in model name (see: resvib models)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``resvib`` command."""
-    parser = _Parser(prog="resvib", description=__doc__.splitlines()[0])
+    from . import __version__
+
+    parser = _Parser(prog="resvib", description="Residual vibration of flexible machines "
+                     "moved by velocity profiles: models, moves, sweeps, control and the "
+                     "thesis reproductions. MODEL is a TOML model file or a built-in model "
+                     "name (resvib models).")
+    parser.add_argument("--version", action="version", version=f"resvib {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    models = sub.add_parser("models", help="list the built-in models, or print one's file",
+                            description="List the built-in models with one line each, or "
+                            "print a model file ready to copy and edit (models show NAME).")
+    models.add_argument("words", nargs="*", metavar="show NAME",
+                        help="'show NAME' prints that model's TOML file")
+    models.add_argument("--json", action="store_true",
+                        help='print [{"name", "kind", "file", "description"}]')
+    models.set_defaults(run=_cmd_models)
 
     modes = sub.add_parser("modes", help="modal table: frequencies, damping, half periods",
                            description="Undamped and damped modal analysis of a model.")
-    modes.add_argument("model", metavar="MODEL", help="model TOML file or built-in name "
-                       "(thesis-chain)")
+    modes.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
+    modes.add_argument("--pose", metavar="DEG,...", help="joint angles, degrees ([frame] "
+                       "models; default all 0)")
+    modes.add_argument("--count", type=int, default=None,
+                       help="number of modes ([frame] models; default 10)")
     modes.add_argument("--json", action="store_true", help="print JSON")
     modes.set_defaults(run=_cmd_modes)
 
     tf = sub.add_parser("tf", help="open- or closed-loop transfer function of a chain",
                         description="H_n1(s) without --pid; X_n(s)/X_r(s) under a PID with it.")
-    tf.add_argument("model", metavar="MODEL")
+    tf.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     tf.add_argument("--pid", metavar="KP,KI,KD", help="PID gains (closed loop)")
     tf.add_argument("--feedback", default="average",
                     help="sensed signal: average | last | W1,W2,... (default average)")
@@ -374,9 +651,14 @@ def build_parser() -> argparse.ArgumentParser:
     move = sub.add_parser("move", help="residual vibration after one velocity-profile move",
                           description="Move the model's first input along a trapezoidal "
                           "profile and report the residual vibration of an output.")
-    move.add_argument("model", metavar="MODEL")
+    move.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     move.add_argument("--distance", type=float, help="travel d0, m (chains)")
     move.add_argument("--angle", type=float, help="joint rotation, degrees (links)")
+    move.add_argument("--from", dest="start", metavar="DEG,...",
+                      help="start pose, joint angles in degrees ([frame] models; default 0)")
+    move.add_argument("--to", metavar="DEG,...",
+                      help="stop pose, degrees ([frame] models; the move is computed on the "
+                      "frame frozen there, t1h from its f1)")
     move.add_argument("--timing-frequency", type=float, metavar="F",
                       help="frequency (Hz) whose half period times t1h (links; default "
                       "the model's f1)")
@@ -385,7 +667,11 @@ def build_parser() -> argparse.ArgumentParser:
     move.add_argument("--residual", type=float, default=4.0, help="window t_res, s (4)")
     move.add_argument("--method", default="exact", choices=["exact", "rk4", "newmark", "cvodes"])
     move.add_argument("--dt", type=float, default=None, help="output/integration step, s (1e-3)")
-    move.add_argument("--gamma", type=float, default=0.0, help="Newmark amplitude decay (0)")
+    move.add_argument("--gamma", type=float, default=None,
+                      help="Newmark amplitude decay factor, 0...1 (0; --method newmark only)")
+    move.add_argument("--input", default=None,
+                      help="the input moved (default the model's own: a chain's base, a "
+                      "link's joint; required for a beam, whose inputs are forces)")
     move.add_argument("--output", default=None, help="output name (default: the last)")
     move.add_argument("--json", action="store_true", help="print JSON (SI units)")
     move.add_argument("--plot", metavar="FILE", help="write a PNG of the response")
@@ -394,25 +680,43 @@ def build_parser() -> argparse.ArgumentParser:
     swp = sub.add_parser("sweep", help="residual RMS versus one profile time (a spectrum)",
                          description="Vary one profile time (marked T in --profile) and "
                          "compute the residual RMS of every case in closed form.")
-    swp.add_argument("model", metavar="MODEL")
+    swp.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     swp.add_argument("--distance", type=float, help="travel d0, m (chains)")
     swp.add_argument("--angle", type=float, help="joint rotation, degrees (links)")
+    swp.add_argument("--from", dest="start", metavar="DEG,...",
+                     help="start pose, degrees ([frame] models)")
+    swp.add_argument("--to", metavar="DEG,...", help="stop pose, degrees ([frame] models)")
     swp.add_argument("--timing-frequency", type=float, metavar="F",
                      help="frequency (Hz) whose half period times t1h (links)")
     swp.add_argument("--profile", required=True, help='e.g. "[*,0,T,2]" (T is varied)')
     swp.add_argument("--vary", required=True, help="NAME=START:STOP:N, e.g. t_dec=0.1:2:100")
     swp.add_argument("--residual", type=float, default=4.0, help="window t_res, s (4)")
     swp.add_argument("--output", default=None, help="output name (default: the last)")
+    swp.add_argument("--input", default=None, help="the input moved (required for a beam)")
     swp.add_argument("--csv", metavar="FILE", help="write the spectrum as CSV")
     swp.add_argument("--plot", metavar="FILE", help="write the spectrum as PNG")
     swp.add_argument("--json", action="store_true", help="print JSON")
     swp.set_defaults(run=_cmd_sweep)
 
+    fmap = sub.add_parser("map", help="natural frequencies of a frame over poses",
+                          description="f1 (and more with --count) of a [frame] model over a "
+                          "grid of one or two joint angles; the other joints keep --pose.")
+    fmap.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
+    fmap.add_argument("--pose", metavar="DEG,...", help="angles of all joints, degrees "
+                      "(default 0); the varied joints' entries are replaced")
+    fmap.add_argument("--joint", action="append", required=True, metavar="J=START:STOP:N",
+                      help="vary joint J (1-based) over N angles, degrees; once or twice")
+    fmap.add_argument("--count", type=int, default=1, help="frequencies per pose (1)")
+    fmap.add_argument("--csv", metavar="FILE", help="write the map as CSV")
+    fmap.add_argument("--plot", metavar="FILE", help="write f1 as PNG")
+    fmap.add_argument("--json", action="store_true")
+    fmap.set_defaults(run=_cmd_map)
+
     step = sub.add_parser("step", help="unit-step response of the PID loop on a chain",
                           description="PID on a weighted feedback of the coordinates, output "
                           "the base motion; analytic (python-control) or Newmark with the PID "
                           "inside the time stepping.")
-    step.add_argument("model", metavar="MODEL")
+    step.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     step.add_argument("--pid", metavar="KP,KI,KD", required=True)
     step.add_argument("--feedback", default="average", help="average | last | W1,W2,...")
     step.add_argument("--method", default="analytic", choices=["analytic", "newmark"])
@@ -430,7 +734,7 @@ def build_parser() -> argparse.ArgumentParser:
     tune = sub.add_parser("tune", help="optimal PID gains (CasADi/IPOPT, multi-start)",
                           description="PID gains Kp, Ki, Kd >= 0 that minimise ITAE, or the "
                           "settling time under an overshoot limit, subject to stability.")
-    tune.add_argument("model", metavar="MODEL")
+    tune.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     tune.add_argument("--criterion", default="itae", choices=["itae", "settling"])
     tune.add_argument("--max-overshoot", type=float, default=None, metavar="PCT")
     tune.add_argument("--feedback", default="average")
@@ -438,13 +742,13 @@ def build_parser() -> argparse.ArgumentParser:
     tune.set_defaults(run=_cmd_tune)
 
     def beam_options(command) -> None:
-        command.add_argument("model", metavar="MODEL")
+        command.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
         command.add_argument("--pid", metavar="KP,KI,KD", required=True)
         command.add_argument("--method", default="newmark", choices=["newmark", "exact"])
         command.add_argument("--modes", type=int, default=None,
                              help="modal truncation: keep this many bending modes")
         command.add_argument("--dt", type=float, default=0.02, help="control period, s")
-        command.add_argument("--gamma", type=float, default=0.0,
+        command.add_argument("--gamma", type=float, default=None,
                              help="Newmark amplitude decay (the thesis' reading: 0.0185)")
         command.add_argument("--t-end", type=float, default=3.0, help="run length, s (3)")
         command.add_argument("--load", default="consistent", choices=["consistent", "node"],
@@ -473,7 +777,7 @@ def build_parser() -> argparse.ArgumentParser:
                          description="A P controller on the average transverse velocity of "
                          "the link, switched on at t_m, acting on the motor. The default "
                          "actuator is a servo in velocity mode (a velocity source).")
-    ctl.add_argument("model", metavar="MODEL")
+    ctl.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     ctl.add_argument("--p", type=float, required=True, metavar="KP", help="gain, rad/m")
     ctl.add_argument("--angle", type=float, required=True, help="joint rotation, degrees")
     ctl.add_argument("--profile", required=True, help='thesis notation, e.g. "[*,0,t1h,1]"')
@@ -502,7 +806,7 @@ def build_parser() -> argparse.ArgumentParser:
     cal = sub.add_parser("calibrate", help="fit one parameter to a measured frequency",
                          description="Find the value of one scalar parameter (e.g. "
                          "youngs_modulus) that gives a measured natural frequency.")
-    cal.add_argument("model", metavar="MODEL")
+    cal.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
     cal.add_argument("--parameter", required=True)
     cal.add_argument("--frequency", type=float, required=True, help="measured, Hz")
     cal.add_argument("--mode", type=int, default=1, help="1-based mode number (1)")
@@ -514,8 +818,12 @@ def build_parser() -> argparse.ArgumentParser:
                          "ID is one of `resvib reproduce list`, or all.")
     rep.add_argument("id", metavar="ID", help="reproduction ID, 'list' or 'all'")
     rep.add_argument("--json", action="store_true", help="print JSON")
-    rep.add_argument("--out", metavar="DIR", help="write Markdown, CSV and PNG files here")
+    rep.add_argument("--out", metavar="DIR", help="write Markdown, CSV and PNG files here "
+                     "(all or nothing; results already in DIR are kept)")
     rep.set_defaults(run=_cmd_reproduce)
+    for command in sub.choices.values():
+        command.add_argument("--quiet", action="store_true",
+                             help="no progress on stderr (bars are drawn only on a terminal)")
     return parser
 
 
@@ -532,14 +840,59 @@ def main(argv: Sequence[str] | None = None) -> int:
     int
         The exit status.
     """
+    previous = _on_sigterm()
     try:
         args = build_parser().parse_args(argv)
-        return args.run(args)
+        quiet = getattr(args, "quiet", False)
+        configure(bar=sys.stderr.isatty() and not quiet, lines=not quiet)
+        _check_outputs(args)
+        with Outputs() as outputs:  # every file of the command, renamed in at the end
+            args.outputs = outputs
+            return args.run(args)
     except ResvibError as exc:
         print(f"resvib: error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # e.g. `resvib ... | head`
         return 0
+    except OSError as exc:
+        print(f"resvib: error: {os_error(exc)}", file=sys.stderr)
+        return 2
+    except _Terminated:
+        print("resvib: terminated (SIGTERM); no file was written or changed", file=sys.stderr)
+        return 143
+    except KeyboardInterrupt:
+        print("resvib: interrupted (SIGINT); no file was written or changed", file=sys.stderr)
+        return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like SIGINT's KeyboardInterrupt so that the same clean-up runs."""
+
+
+def _on_sigterm():
+    """Turn SIGTERM into :class:`_Terminated` (main thread only); the previous handler."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        raise _Terminated()
+
+    return signal.signal(signal.SIGTERM, handler)
+
+
+def _check_outputs(args) -> None:
+    """Every output path is checked before the computation (not after it)."""
+    for option in ("csv", "plot"):
+        value = getattr(args, option, None)
+        if value is not None:
+            check_file(value, f"--{option}", plot=option == "plot")
+    if getattr(args, "out", None) is not None:
+        check_folder(args.out, "--out")
 
 
 if __name__ == "__main__":

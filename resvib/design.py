@@ -31,17 +31,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ResvibError, check_positive
+from .errors import ResvibError, check_finite, check_memory, check_positive
 from .metrics import residual_metrics
 from .model import LinearModel, as_model
 from .motion import MotionSetup, TrapezoidalProfile, peak_velocity, trapezoidal_batch
 from .notation import profile_arrays, profile_from_notation
+from .progress import track
 from .response import Response
 from .solvers import METHODS, simulate
 from .solvers.modal import ModalSolver
+from .text import fields
 
-__all__ = ["MoveResult", "SweepResult", "half_period_multiple", "motion_setup", "move", "moves",
-           "sweep", "sweep_histories"]
+__all__ = ["FrequencyMap", "MoveResult", "SweepResult", "frequency_map", "half_period_multiple",
+           "motion_setup", "move", "moves", "sweep", "sweep_histories"]
 
 _CHUNK = 20_000
 
@@ -200,20 +202,19 @@ class MoveResult:
         Returns
         -------
         dict
-            Profile times (s), ``v_max`` (m/s or rad/s), the distance (m) or ``omega_max``
-            and ``angle_deg``, ``timing_frequency_hz`` (Hz), ``t_1h`` (s), both RMS (output
-            units), ``t_res`` (s), ``output`` and ``method``.
+            Profile times (s), ``v_max`` (m/s) and ``distance`` (m), or ``omega_max``
+            (rad/s) and ``angle_deg`` for a joint, ``timing_frequency_hz`` (Hz), ``t_1h``
+            (s), both RMS (output units), ``t_res`` (s), ``output`` and ``method``.
         """
         p = self.profile
-        out = {"t_acc": p.t_acc, "t_con": p.t_con, "t_dec": p.t_dec, "t_move": p.t_move,
-               "v_max": p.v_max}
+        out = {"t_acc": p.t_acc, "t_con": p.t_con, "t_dec": p.t_dec, "t_move": p.t_move}
         if self.setup.rotational:
             out |= {"omega_max": self.omega_max, "angle_deg": math.degrees(p.distance)}
         else:
-            out["distance"] = p.distance
+            out |= {"v_max": p.v_max, "distance": p.distance}
         if len(self.setup.inputs) > 1:
             key = "angle_deg" if self.setup.rotational else "distance"
-            out["inputs"] = [
+            out["joints"] = [
                 {"input": name, key: math.degrees(q.distance) if self.setup.rotational
                  else q.distance, "omega_max" if self.setup.rotational else "v_max": q.v_max}
                 for name, q in self.profiles.items()]
@@ -258,12 +259,24 @@ class MoveResult:
 
     def __str__(self) -> str:
         p = self.profile
-        unit = "rad" if self.setup.rotational else "m"
-        return (f"{self.notation}: t_acc {p.t_acc:.6g} s, t_con {p.t_con:.6g} s, t_dec "
-                f"{p.t_dec:.6g} s, t_m {p.t_move:.6g} s, v_max {p.v_max:.6g} {unit}/s\n"
-                f"residual window [{p.t_move:.6g}, {p.t_move + self.t_res:.6g}] s of "
-                f"{self.setup.output} ({self.method}): RMS displacement "
-                f"{self.rms_displacement:.6g}, RMS acceleration {self.rms_acceleration:.6g}")
+        rows = [("t_acc", p.t_acc, "s"), ("t_con", p.t_con, "s"), ("t_dec", p.t_dec, "s"),
+                ("t_m", p.t_move, "s")]
+        for name, q in self.profiles.items():
+            label = "" if len(self.profiles) == 1 else f" {name}"
+            if self.setup.rotational:
+                rows += [(f"angle{label}", math.degrees(q.distance), "deg"),
+                         (f"omega_max{label}", q.v_max, "rad/s")]
+            else:
+                rows += [(f"distance{label}", q.distance, "m"),
+                         (f"v_max{label}", q.v_max, "m/s")]
+        rows += [("t_1h", float(self.setup.half_periods[0]),
+                  f"s (f1 {self.timing_frequency:.6g} Hz)"),
+                 ("residual window", f"[{p.t_move:.6g}, {p.t_move + self.t_res:.6g}] s of "
+                  f"{self.setup.output}"),
+                 ("RMS displacement", self.rms_displacement, "m"),
+                 ("RMS acceleration", self.rms_acceleration, "m/s²")]
+        return f"move {self.notation} of {self.setup.model.name} ({self.method})\n" + \
+            fields(rows)
 
 
 def _profiles(setup: MotionSetup, profile: TrapezoidalProfile,
@@ -445,9 +458,13 @@ class SweepResult:
         Returns
         -------
         dict
-            ``parameter``, ``values`` (s) and both RMS lists (output units, and per s^2).
+            ``parameter``, ``values`` (s), the four profile times of every case (s),
+            ``v_max`` (m/s or rad/s) and both RMS lists (output units, and per s^2).
         """
         return {"parameter": self.parameter, "values": self.values.tolist(),
+                **{key: np.asarray(self.times[key]).tolist()
+                   for key in ("t_acc", "t_con", "t_dec", "t_move") if key in self.times},
+                "v_max": self.v_max.tolist(),
                 "rms_displacement": self.rms_displacement.tolist(),
                 "rms_acceleration": self.rms_acceleration.tolist()}
 
@@ -495,8 +512,11 @@ class SweepResult:
 
     def __str__(self) -> str:
         header, rows = self.rows()
-        lines = ["".join(f"{h:>18}" for h in header)]
-        lines += ["".join(f"{v:>18.6g}" for v in row) for row in rows]
+        rotational = self.setup is not None and self.setup.rotational
+        units = ["(s)", "(rad/s)" if rotational else "(m/s)", "(m)", "(m/s²)"]
+        names = [f"{h.removesuffix('_s')} {u}" for h, u in zip(header, units, strict=True)]
+        lines = ["".join(f"{h:>24}" for h in names)]
+        lines += ["".join(f"{v:>24.6g}" for v in row) for row in rows]
         return "\n".join(lines)
 
 
@@ -527,6 +547,10 @@ def sweep(system, travel, notation: str, parameter: str, values, t_res: float = 
     SweepResult
     """
     values = np.atleast_1d(np.asarray(values, dtype=float))
+    # held per case: the value, four profile times, v_max and both RMS
+    check_memory(8.0 * 8 * values.size, f"a sweep of {values.size} cases held in memory")
+    if not np.all(np.isfinite(values)):
+        raise ResvibError(f"values: the {parameter} values must be finite")
     t_res = check_positive("t_res", t_res)
     setup = motion_setup(system, input=input, output=output,
                          timing_frequency=timing_frequency, modes=modes)
@@ -535,7 +559,7 @@ def sweep(system, travel, notation: str, parameter: str, values, t_res: float = 
     solver, row = _solver(setup, weights)
     rms_d = np.empty(values.size)
     rms_a = np.empty(values.size)
-    for lo in range(0, values.size, _CHUNK):
+    for lo in track(range(0, values.size, _CHUNK), desc="cases (chunks)"):
         sl = slice(lo, lo + _CHUNK)
         batch = _unit_batch(weights, times["t_acc"][sl], times["t_con"][sl],
                             times["t_dec"][sl])
@@ -582,6 +606,8 @@ def sweep_histories(system, travel, notation: str, parameter: str, values,
     times = profile_arrays(notation, parameter, values, setup.half_periods)
     solver, row = _solver(setup, weights)
     timepts = np.asarray(timepts, dtype=float)
+    check_memory(8.0 * values.size * timepts.size,
+                 f"{values.size} histories of {timepts.size} samples")
     out = np.empty((values.size, timepts.size))
     chunk = max(1, 2_000_000 // max(1, timepts.size * model.n_dof))
     for lo in range(0, values.size, chunk):
@@ -590,3 +616,157 @@ def sweep_histories(system, travel, notation: str, parameter: str, values,
                             times["t_dec"][sl])
         out[sl] = solver.states(batch, timepts)[:, :, : model.n_dof] @ row
     return out
+
+
+# ====================================================================== pose maps
+@dataclass(frozen=True, eq=False)
+class FrequencyMap:
+    """Natural frequencies over a grid of poses (a workspace map of a posable system).
+
+    Attributes
+    ----------
+    pose : ndarray
+        The angles of the joints not varied, rad (one per joint).
+    joints : tuple of int
+        The varied joints, 0-based, in grid-axis order.
+    values : tuple of ndarray
+        The angles of each varied joint, rad.
+    frequencies_hz : ndarray, shape (len(values[0]), ..., count)
+        The ``count`` lowest undamped natural frequencies at every grid pose, Hz.
+    name : str
+        The system's name.
+    """
+
+    pose: np.ndarray
+    joints: tuple[int, ...]
+    values: tuple[np.ndarray, ...]
+    frequencies_hz: np.ndarray
+    name: str = ""
+
+    @property
+    def f1(self) -> np.ndarray:
+        """The lowest frequency at every grid pose, Hz."""
+        return self.frequencies_hz[..., 0]
+
+    def rows(self) -> tuple[list[str], list[list[float]]]:
+        """(header, rows): the varied angles (deg) and the frequencies (Hz), one row a pose.
+
+        Returns
+        -------
+        header : list of str
+            ``theta{j}_deg`` of the varied joints, then ``f1_hz`` ... ``f{count}_hz``.
+        rows : list of list of float
+            One row per grid pose (degrees and Hz).
+        """
+        count = self.frequencies_hz.shape[-1]
+        header = [f"theta{j + 1}_deg" for j in self.joints] + [f"f{k + 1}_hz"
+                                                                for k in range(count)]
+        grids = np.meshgrid(*[np.degrees(v) for v in self.values], indexing="ij")
+        flat = self.frequencies_hz.reshape(-1, count)
+        rows = [[float(g.ravel()[i]) for g in grids] + flat[i].tolist()
+                for i in range(flat.shape[0])]
+        return header, rows
+
+    def to_dict(self) -> dict:
+        """The ``resvib map --json`` schema.
+
+        Returns
+        -------
+        dict
+            ``pose_deg`` (the fixed angles), ``joints`` (1-based), ``values_deg`` (one list
+            per varied joint) and ``frequencies_hz`` (nested lists, grid shape x count).
+        """
+        return {"model": self.name, "pose_deg": np.degrees(self.pose).tolist(),
+                "joints": [j + 1 for j in self.joints],
+                "values_deg": [np.degrees(v).tolist() for v in self.values],
+                "frequencies_hz": self.frequencies_hz.tolist()}
+
+    def plot(self, ax=None):
+        """f1 against the varied angle (one joint) or as a filled contour map (two).
+
+        Parameters
+        ----------
+        ax : matplotlib axes, optional
+            Where to draw (default a new figure).
+
+        Returns
+        -------
+        The axes.
+        """
+        from . import plot
+
+        ax = plot.axes(ax)
+        names = [f"θ{j + 1} (deg)" for j in self.joints]
+        if len(self.joints) == 1:
+            ax.plot(np.degrees(self.values[0]), self.f1, marker=".")
+            ax.set_xlabel(names[0])
+            ax.set_ylabel("f1 (Hz)")
+        else:
+            x, y = (np.degrees(v) for v in self.values[:2])
+            field = ax.contourf(x, y, self.f1.reshape(x.size, y.size, -1)[..., 0].T, levels=20)
+            ax.figure.colorbar(field, ax=ax, label="f1 (Hz)")
+            ax.set_xlabel(names[0])
+            ax.set_ylabel(names[1])
+        fixed = ", ".join(f"θ{j + 1} = {np.degrees(a):.4g}°" for j, a in enumerate(self.pose)
+                          if j not in self.joints)
+        ax.set_title(f"{self.name}: f1 over poses" + (f" ({fixed})" if fixed else ""))
+        ax.grid(True, alpha=0.3)
+        return ax
+
+    def __str__(self) -> str:
+        header, rows = self.rows()
+        lines = ["".join(f"{h:>14}" for h in header)]
+        lines += ["".join(f"{v:>14.6g}" for v in row) for row in rows]
+        return "\n".join(lines)
+
+
+def frequency_map(system, pose: Sequence[float], joints: dict[int, Sequence[float]],
+                  count: int = 1) -> FrequencyMap:
+    """The ``count`` lowest natural frequencies over a grid of poses.
+
+    Parameters
+    ----------
+    system : a posable system
+        Anything with ``natural_frequencies(count, angles)`` (a
+        :class:`~resvib.systems.frame3d.Frame3D`).
+    pose : sequence of float
+        Angles of every joint, rad; the varied joints' entries are replaced by the grid.
+    joints : dict of int to sequence of float
+        0-based joint -> its angles, rad (one or two joints; the grid is their product).
+    count : int
+        Frequencies kept per pose.
+
+    Returns
+    -------
+    FrequencyMap
+
+    Raises
+    ------
+    ResvibError
+        For a system without poses, a joint it does not have, an empty grid or more than
+        two varied joints.
+    """
+    if not hasattr(system, "joints") or not hasattr(system, "natural_frequencies"):
+        raise ResvibError(f"{getattr(system, 'name', system)!r}: has no joints to pose")
+    base = np.array([check_finite(f"pose[{j}]", a) for j, a in enumerate(pose)])
+    if base.size != len(system.joints):
+        raise ResvibError(f"pose = {tuple(pose)!r}: expected {len(system.joints)} angles")
+    if not 1 <= len(joints) <= 2:
+        raise ResvibError(f"joints = {sorted(joints)!r}: vary one or two joints")
+    order = tuple(joints)
+    values = []
+    for j in order:
+        if not 0 <= j < base.size:
+            raise ResvibError(f"joint = {j + 1}: the system has joints 1..{base.size}")
+        grid = np.atleast_1d(np.asarray(joints[j], dtype=float))
+        if grid.size == 0 or not np.all(np.isfinite(grid)):
+            raise ResvibError(f"joint {j + 1}: give finite angles")
+        values.append(grid)
+    shape = tuple(v.size for v in values)
+    out = np.empty(shape + (count,))
+    for index in track(np.ndindex(*shape), total=int(np.prod(shape)), desc="poses"):
+        angles = base.copy()
+        for j, v, i in zip(order, values, index, strict=True):
+            angles[j] = v[i]
+        out[index] = system.natural_frequencies(count, angles, cache=False)
+    return FrequencyMap(base, order, tuple(values), out, getattr(system, "name", ""))
