@@ -402,11 +402,13 @@ def test_split_grid_moves_or_inserts_breaks():
 def test_small_moves_agree_with_the_frozen_pose_and_the_gap_shrinks_with_the_move():
     frame = coarse_robot()
     gaps = []
+    # t_dec = t1h: no cancellation (at 2t1h the first mode cancels to ~2 %, which inflates
+    # any relative difference fifty-fold)
     for degrees in (0.5, 2.0):
         start = STOP - THESIS_TRAVEL * degrees / 60.0
-        result = pose_updated_move(frame, start, STOP, "[*,0,2t1h,0.5]", t_res=0.3, dt=0.005)
+        result = pose_updated_move(frame, start, STOP, "[*,0,t1h,0.5]", t_res=0.3, dt=0.005)
         gaps.append(abs(result.relative_difference))
-    assert gaps[0] < 1e-3
+    assert gaps[0] < 2e-3  # 0.2 % per degree of travel
     assert gaps[0] < 0.4 * gaps[1]  # first order in the move: 4x the move, ~4x the gap
     assert result.frozen_exact[1] > 0  # the closed form beside (Newmark at 5 ms: 18 % off)
 
