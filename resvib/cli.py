@@ -66,6 +66,7 @@ _ECHO = {
     "max_overshoot": ("max_overshoot_percent", float), "thesis_variant": ("thesis_variant",
                                                                           bool),
     "thesis_conventions": ("thesis_conventions", bool), "id": ("id", str),
+    "pose_model": ("pose_model", str),
     "file": ("file", str), "vmax": ("v_max", float), "amax": ("a_max", float),
     "jerk": ("jerk", float), "target_modes": ("target_modes", str),
     "robust": ("robust", float), "max_residual": ("max_residual", float),
@@ -290,7 +291,12 @@ def _cmd_move(args) -> int:
     from .design import move
     from .io import load_system
 
-    system, travel = _travel(load_system(args.model), args)
+    model = load_system(args.model)
+    if args.pose_model is not None and not _is_frame(model):
+        raise ResvibError("--pose-model: only for [frame] models (joint angles)")
+    if args.pose_model == "updated":
+        return _pose_updated_move(model, args)
+    system, travel = _travel(model, args)
     if args.gamma is not None and args.method != "newmark":
         raise ResvibError(f"--gamma: only for --method newmark (got --method {args.method})")
     if args.dt is not None and args.method == "exact" and not args.plot:
@@ -310,6 +316,32 @@ def _cmd_move(args) -> int:
         save(axes[0].figure, args.outputs.stage(args.plot))
     if args.json:
         _print_json(result.to_dict() | ({"pose_model": "frozen"} if args.to else {}), args)
+        return 0
+    print(result)
+    return 0
+
+
+def _pose_updated_move(frame, args) -> int:
+    """``move --pose-model updated``: the frame carried along the joint path, time-stepped."""
+    from .systems.frame3d_motion import pose_updated_move
+
+    _, travel = _travel(frame, args)
+    if args.method != "exact" or args.gamma is not None:
+        raise ResvibError("--method/--gamma: the pose-updated solution is its own Newmark "
+                          "(average acceleration, split at the profile breaks); give --dt")
+    stop = _angles(args.to, "--to", frame)
+    result = pose_updated_move(frame, stop - travel, stop, args.profile,
+                               t_res=check_positive("--residual", args.residual),
+                               dt=check_positive("--dt", args.dt) if args.dt is not None
+                               else 0.0025)
+    if args.plot:
+        from .plot import save
+
+        axes = result.plot()
+        figure = axes[0].figure if hasattr(axes, "__len__") else axes.figure
+        save(figure, args.outputs.stage(args.plot))
+    if args.json:
+        _print_json(result.to_dict() | {"pose_model": "updated"}, args)
         return 0
     print(result)
     return 0
@@ -887,6 +919,10 @@ def build_parser() -> argparse.ArgumentParser:
     move.add_argument("--dt", type=float, default=None, help="output/integration step, s (1e-3)")
     move.add_argument("--gamma", type=float, default=None,
                       help="Newmark amplitude decay factor, 0...1 (0; --method newmark only)")
+    move.add_argument("--pose-model", choices=["frozen", "updated"], default=None,
+                      help="[frame] models: frozen (the stop pose's linear model, closed "
+                      "form; the default) or updated (matrices and the rigid-body loads "
+                      "along the joint path, Newmark at --dt, default 0.0025 s)")
     move.add_argument("--input", default=None,
                       help="the input moved (default the model's own: a chain's base, a "
                       "link's joint; required for a beam, whose inputs are forces)")

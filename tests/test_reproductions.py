@@ -101,7 +101,7 @@ PINNED = {
     "table-2.12", "figure-2.30", "figure-2.31", "figure-2.32", "figure-2.33", "table-3.2",
     "table-3.3", "table-3.4", "table-3.5", "table-3.6", "table-3.7", "table-3.8",
     "figure-3.6", "table-4.1", "table-4.4", "figure-4.9", "figure-4.10", "figure-4.11",
-    "robot-sensitivity", "robot-f1-map",
+    "robot-sensitivity", "robot-f1-map", "robot-pose-updated",
 }
 
 
@@ -707,6 +707,29 @@ def test_figure_4_11_even_multiples_cancel():
             ratio = rows[even - 1][rms_field] / rows[odd - 1][rms_field]
             c = t.cell(column, f"RMS({even}t1h)/RMS({odd}t1h)", ratio)
             t.check(c.computed < ratio / 3, c, "computed ratio < a third of the printed")
+    t.done()
+
+
+def test_robot_pose_updated_against_the_frozen_pose():
+    """Time-stepped at 2.5 ms: the frozen Newmark within 2.5 % of the frozen closed form;
+    the pose-updated within 5 % of the frozen where the residual is large (odd k) and
+    above it where the first mode cancels (even k, the pose change uncancels it); the
+    published ANSYS column stands beside: even k within 70 %, odd k more than 3 times."""
+    t = Table("robot-pose-updated")
+    for _, row, printed in _m1_rows():
+        exact = t.cell(row, "frozen pose, closed form", printed[3])
+        frozen = t.cell(row, "frozen pose, Newmark", printed[3])
+        updated = t.cell(row, "pose-updated, Newmark", printed[3])
+        gap = t.cell(row, "pose-updated - frozen")
+        t.check(within(frozen.computed, exact.computed, 0.025), frozen, "Newmark converged")
+        t.check(gap.computed == pytest.approx(
+            100 * (updated.computed / frozen.computed - 1), rel=1e-9), gap, "the gap")
+        if printed[0] % 2:
+            t.check(abs(gap.computed) < 5.0, gap, "odd k: within 5 %")
+            t.check(updated.computed > 3 * printed[3], updated, "odd k far above")
+        else:
+            t.check(gap.computed > 0.0, gap, "even k: above the frozen")
+            t.check(within(updated.computed, printed[3], 0.7), updated, "even k within 70 %")
     t.done()
 
 

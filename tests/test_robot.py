@@ -310,3 +310,19 @@ def test_time_grid_of_the_thesis_step_is_exact():
     # the thesis' 2.5 ms over t_m + t_res = 2.5 s: 1001 samples
     assert time_grid(2.5, 0.0025).size == 1001
     assert math.isclose(time_grid(2.5, 0.0025)[-1], 2.5)
+
+
+def test_cli_pose_updated_move(capsys):
+    status, out, _ = run(capsys, "move", "thesis-robot", "--from", "50,20,40", "--to",
+                         "60,30,50", "--profile", "[*,0,t1h,0.4]", "--residual", "0.2",
+                         "--pose-model", "updated", "--dt", "0.005", "--json")
+    data = json.loads(out)
+    assert status == 0 and data["pose_model"] == "updated"
+    assert data["inputs"]["pose_model"] == "updated"
+    assert abs(data["relative_difference"]) < 0.05  # a 10 degree move: nearly frozen
+    status, _, err = run(capsys, "move", "thesis-chain", "--distance", "0.05", "--profile",
+                         "[*,0,2t1h,2]", "--pose-model", "updated")
+    assert status == 2 and "--pose-model: only for [frame] models" in err
+    status, _, err = run(capsys, "move", "thesis-robot", "--to", "60,30,50", "--profile",
+                         "[*,0,2t1h,1.5]", "--pose-model", "updated", "--method", "rk4")
+    assert status == 2 and "the pose-updated solution is its own Newmark" in err

@@ -593,3 +593,47 @@ def _f1_map(rep: Reproduction) -> None:
 
     rep.figures[f"{rep.id}.png"] = draw
     rep.figures[f"{rep.id}-grid.csv"] = table
+
+
+# ====================================================================== pose-updated
+#: the mesh of the pose-updated runs, m: f1 converged to 1e-8 already (robot-f1-map), and
+#: a time-stepped run costs per step what the 25 mm mesh costs
+_POSE_MESH = 0.1
+
+
+@register("robot-pose-updated", "Robot motion M1: frozen pose against pose-updated, "
+          "time-stepped at the thesis' 2.5 ms")
+def _pose_updated(rep: Reproduction) -> None:
+    from ..systems.frame3d_motion import TERMS, pose_updated_move
+
+    dt = pub.TABLE_4_3["dt"]
+    base, fit = calibrated_robot(pub.TABLE_4_4_F1[1])
+    frame = frame_from_table(_table(), _MODEL, _POSE_MESH).with_joint_stiffness(fit.value)
+    gaps = []
+    for motion, row in pub.TABLE_4_4.items():
+        k = row[0]
+        result = pose_updated_move(frame, START, STOP, f"[*,0,{k}t1h,{pub.T_MOVE:g}]",
+                                   t_res=pub.T_RES, dt=dt)
+        label = f"{motion} [*,0,{k}t1h,1.5]"
+        rep.add(label, "frozen pose, closed form (m/s²)", row[3], result.frozen_exact[1])
+        rep.add(label, f"frozen pose, Newmark {dt * 1e3:g} ms (m/s²)", row[3],
+                result.frozen.rms_acceleration)
+        rep.add(label, f"pose-updated, Newmark {dt * 1e3:g} ms (m/s²)", row[3],
+                result.rms_acceleration)
+        rep.add(label, "pose-updated - frozen, same grid (%)", None,
+                100 * result.relative_difference)
+        gaps.append(100 * result.relative_difference)
+    rep.notes += [
+        f"Both time-stepped on the same {dt * 1e3:g} ms grid (Table 4.3's step), split at the "
+        "profile breaks (second order); the published column beside each is Table 4.4's "
+        f"ANSYS RMS. Model: K_m scaled by {fit.value:.5f} to f1 = {fit.frequency_hz:.4g} Hz "
+        f"(as Table 4.4's ANSYS column), on {_POSE_MESH * 1e3:g} mm elements.",
+        "Pose-updated: the elastic frame carried along the commanded joint path (floating "
+        "frame of reference, linear in the elastic coordinates), M, C, K and the rigid-motion "
+        "loads re-evaluated at every step, the joint constraint T(theta) with T' and T''; "
+        f"terms kept: {', '.join(TERMS)} (centrifugal stiffening and gravity not modelled).",
+        "The pose-updated residual differs from the frozen one by "
+        + ", ".join(f"{g:+.1f}" for g in gaps) + " % (k = 1 ... 6): little where the "
+        "residual is large (odd k), much where the first mode cancels (even k), since a "
+        "small change of the response then is a large part of what is left.",
+    ]
