@@ -47,8 +47,9 @@ def _plain_text(app, what, name, obj, options, lines) -> None:
 
     for i, line in enumerate(lines):
         stripped = line.lstrip()
-        if stripped.startswith(("|", "+-", "+=")):  # a grid table
-            continue
+        row = stripped.rstrip()
+        if row.startswith(("+-", "+=")) or (len(row) > 1 and row[0] == row[-1] == "|"):
+            continue  # a grid table's border or row
         line = line.replace("|", r"\|")
         line = re.sub(r"(?<=[\[,(])\*|\*(?=[,\]])", r"\\*", line)
         lines[i] = line
