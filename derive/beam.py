@@ -20,7 +20,7 @@ E Iy), torsion tx with linear shape functions (G J stiffness, rho Ip polar mass)
 Each result is compared with the textbook closed form written out below (Przemieniecki
 1968; Logan, *A First Course in the Finite Element Method*; Bathe 2014). The thesis'
 eq. 2.47 prints the mass matrix correctly but garbles the last two stiffness rows
-(DESIGN.md section 5); the textbook stiffness is used. The thesis' eq. 2.50 load
+(docs/design.md section 5); the textbook stiffness is used. The thesis' eq. 2.50 load
 vector prints +q L^2/12 at the far node: the integral gives -q L^2/12.
 """
 

@@ -16,7 +16,7 @@ chain through (c1 s + k1). Multiplying through by s D(s):
               / (s D + (cf s + k1)(Kd s^2 + Kp s + Ki) sum_i w_i N_i)
 
 with cf = c1 for the physically consistent loop; cf is a separate symbol so that
-the thesis variant (damper term in the numerator only, DESIGN.md section 5) can
+the thesis variant (damper term in the numerator only, docs/design.md section 5) can
 be evaluated with cf = 0 from the same generated code.
 """
 

@@ -166,7 +166,7 @@ def thesis_sample_reading(
 ) -> tuple[float, float]:
     """The thesis' published "RMS": |y(t*) - y_rest| and |y''(t*)| at t* = t_m + delay.
 
-    DESIGN.md section 5: the RMS columns of Tables 2.1-2.3 are one sample taken 1 ms
+    docs/design.md section 5: the RMS columns of Tables 2.1-2.3 are one sample taken 1 ms
     after the motion (an RMS of a one-element vector). ``response`` must contain t*.
 
     Parameters

@@ -157,7 +157,7 @@ def test_thesis_reading_reproduces_tables_2_7_and_2_8():
 
 
 def test_design_md_claims():
-    """DESIGN.md section 5: gamma = 0.005 full model unstable; two modes reproduce t_s;
+    """docs/design.md section 5: gamma = 0.005 full model unstable; two modes reproduce t_s;
     the literal scheme at 1 ms is unstable; the continuous loop has mode 2 unstable."""
     row = results.table_2_8_rows()[0]  # 3 elements, 168 mm
     assert 1.01 < row["runs"]["gamma-0.005"].spectral_radius < 1.013

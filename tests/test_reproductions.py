@@ -127,7 +127,7 @@ def test_section_2_3_modal_data():
             t.check(abs(c.computed - c.published) <= 1e-3, c, "within one printed unit")
         c = t.cell(f"mode {j + 1}", "zeta", ref["damping_ratios"][j])
         if j == 2:
-            # the printed 0.041 does not fit the printed f_3d (DESIGN.md section 5): the
+            # the printed 0.041 does not fit the printed f_3d (docs/design.md section 5): the
             # complex eigenvalue gives 0.046
             t.check(rounds(c.computed, 0.046) and not rounds(c.computed, c.published), c,
                     "zeta_3 = 0.046, not the printed 0.041")
@@ -543,7 +543,7 @@ def test_table_3_3_motion_cases():
 #: Chapter 3 motion tables: (RMS simulation reading, relative; reduction simulation
 #: reading, points; reduction experiment, points), the measured worst cell rounded up.
 #: The reading is the model calibrated to the ANSYS f1 with the moves timed by the
-#: measured f1 (DESIGN.md: Case-1 RMS within about 10-15 %, reductions within 2-5 points);
+#: measured f1 (docs/design.md: Case-1 RMS within about 10-15 %, reductions within 2-5 points);
 #: the experiment columns are a prediction of a measurement, no factor fitted.
 CHAPTER_3 = {
     "table-3.4": (0.18, 5.5, 6.0),
@@ -769,7 +769,7 @@ def test_interval_where_scans_and_bisects():
 
 
 def test_cantilever_gamma_is_fitted_to_the_optimum_on_every_position():
-    """The fitted interval brackets DESIGN.md's 0.018-0.019 reading within a tolerance,
+    """The fitted interval brackets docs/design.md's 0.018-0.019 reading within a tolerance,
     the reading uses its midpoint, and its ends, found on the candidate positions, hold on
     all 504: the full sweeps at both ends reproduce the printed optimum (just outside, the
     candidate sweeps already fail, and a failure among candidates fails on all). The
@@ -815,7 +815,7 @@ def test_cantilever_tables_do_not_narrow_gamma(identifier):
 
 def test_link_gain_is_fitted_at_run_time():
     """The steel link's k: fitted by least squares to the twelve printed reductions, near
-    0.156 1/s (DESIGN.md), and printed in the notes with its misfit."""
+    0.156 1/s (docs/design.md), and printed in the notes with its misfit."""
     from resvib.thesis import link_results
 
     k, misfit = link_results.fitted_acceleration_gain()

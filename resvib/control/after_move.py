@@ -18,7 +18,7 @@ Actuator models (``actuator``)
     inertia term, not a damper); ``"velocity_loop"``: the same with the drive's velocity
     loop as a first-order lag of bandwidth f_v; ``"acceleration"``: theta'' = k u with a
     gain k (1/s) — with a fitted k the reading that reproduces the thesis' Table 2.12
-    (DESIGN.md section 5), offered only as a labelled reproduction setting.
+    (docs/design.md section 5), offered only as a labelled reproduction setting.
 Sensed velocity (``sensing``)
     ``"absolute"``: the average absolute transverse velocity of the nodes,
     s = w^T q' + x-bar theta' (an inertial sensor); ``"relative"``: the elastic velocities

@@ -210,7 +210,7 @@ class Chain:
             1-based mass index j (default: the last mass).
         feedback_damping : bool
             True (physical): z acts through c1 s + k1 in the loop as well. False: the
-            thesis variant with c1 in the numerator only (DESIGN.md section 5).
+            thesis variant with c1 in the numerator only (docs/design.md section 5).
 
         Returns
         -------

@@ -24,7 +24,7 @@ at every node), so the linearised equations of motion are
 i.e. the joint angle is the input ``theta`` and acts through ``B2 = -M r``: the
 tangential inertia load -rho A x theta'' of every element, in its consistent nodal form,
 plus -m_p x_p theta'' and -I_p theta'' at every payload. This is the corrected
-eq. 2.63-2.64 (DESIGN.md section 5: the printed equations multiply by h twice and
+eq. 2.63-2.64 (docs/design.md section 5: the printed equations multiply by h twice and
 repeat q2y for q3y); the thesis' element-midpoint load is the same load lumped at the
 element centre and converges to it. Damping acts on the elastic velocities (material
 damping), so B1 = 0, and the motor angle itself does not load the link (B0 = 0): a
@@ -589,7 +589,7 @@ class Link:
         """Half periods t_jh = 1/(2 f_j) of the undamped bending modes for the notation, s.
 
         ``timing_frequency`` (Hz) replaces f1 (the thesis timed the composite simulations
-        with the experimental f1, DESIGN.md section 5); the higher ones are the link's own.
+        with the experimental f1, docs/design.md section 5); the higher ones are the link's own.
 
         Parameters
         ----------

@@ -26,12 +26,12 @@ Each cell carries two computations beside the printed number:
     at this step. The notes print the interval, the cells that fixed it and how the
     tables' cells fare at its ends.
 
-The notes also report the readings of DESIGN.md section 5 (gamma = 0.005: the full model
+The notes also report the readings of docs/design.md section 5 (gamma = 0.005: the full model
 slowly unstable; a two-bending-mode model), the literal scheme at gamma = 0 and at dt =
 1 ms, the continuous loop, and the physical loop with a little structural damping.
 
 This module is long because its notes compute and explain eight readings of the same
-loop (the physical one, the fitted reading, DESIGN.md's, the literal, the damped ...)
+loop (the physical one, the fitted reading, docs/design.md's, the literal, the damped ...)
 for three reproductions.
 """
 
@@ -63,7 +63,7 @@ __all__ = [
 DT = 0.02
 #: Length of the run, s.
 T_END = 3.0
-#: Where the search for the thesis reading's Newmark decay factor starts: DESIGN.md
+#: Where the search for the thesis reading's Newmark decay factor starts: docs/design.md
 #: section 5's reading (dimensionless). The interval found does not depend on it as long as
 #: it lies inside; the reading uses the interval's midpoint (:func:`reading_gamma`).
 GAMMA_START = 0.0185
@@ -408,7 +408,7 @@ def _table_notes(rows, label) -> list[str]:
     )
     design, two = deviations("gamma-0.005", True), deviations("two-mode", False)
     notes.append(
-        f"DESIGN.md section 5 reading (Newmark gamma = {SETTINGS['gamma-0.005']['gamma']:g}, "
+        f"docs/design.md section 5 reading (Newmark gamma = {SETTINGS['gamma-0.005']['gamma']:g}, "
         "the decay factor section 2.6 uses): the full model is unstable ("
         + "; ".join(f"rho = {r['runs']['gamma-0.005'].spectral_radius:.5f}" for r in rows)
         + f"), so its t_s never settles although the peaks (within {100 * design['peak']:.2f}"
@@ -823,7 +823,7 @@ def _lc_sweep(rep: Reproduction) -> None:
         f"{where(damped)}; the RMS optimum lies further out ("
         + (f"{1e3 * best_rms['damped']['position']:.0f} mm" if best_rms["damped"] else "-")
         + ").",
-        "DESIGN.md section 5 readings: the two-bending-mode model (gamma = "
+        "docs/design.md section 5 readings: the two-bending-mode model (gamma = "
         f"{SETTINGS['two-mode']['gamma']:g}) "
         f"gives {where(two)}, not {1e3 * spec['optimum']:g} mm; the full model at gamma = "
         f"{five_gamma:g} is stable at only "
@@ -837,7 +837,7 @@ def _lc_sweep(rep: Reproduction) -> None:
         f"{_fmt(truncations.get(2))}): the pair that goes unstable is the closed-loop first "
         f"mode, stiffened by Kp to about {pair:.0f} rad/s, destabilised through its coupling "
         "with the "
-        "second mode by the delayed, non-collocated D term (DESIGN.md calls it mode 2; it "
+        "second mode by the delayed, non-collocated D term (docs/design.md calls it mode 2; it "
         "is a pole of no single mode).",
         f"Continuous optimisation (scipy bounded Brent between the neighbours of the best "
         f"grid point, consistent loads so that L_c is continuous): L_c = "

@@ -129,7 +129,7 @@ def _eq_2_43(rep: Reproduction) -> None:
         "Each coefficient is linear in the gains; [1] is the gain-free part, [Kp] the "
         "factor of Kp, and so on.",
         "The printed eq. 2.43 is the closed-loop transfer function H_CL(s) = X_4(s)/X_r(s) "
-        "itself: X_4(s) for a step needs a further factor 1/s (DESIGN.md section 5).",
+        "itself: X_4(s) for a step needs a further factor 1/s (docs/design.md section 5).",
     ]
 
 

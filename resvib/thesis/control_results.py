@@ -17,7 +17,7 @@ Each table cell carries two computations beside the published number:
     loads u = [k1 z, 0, 0, 0] (no c1 z'); t_s is the last time x4 is *below*
     (1 - 2 %) of the final value.
 
-Common to both (the thesis' definitions, DESIGN.md section 5): 60 s run, final value
+Common to both (the thesis' definitions, docs/design.md section 5): 60 s run, final value
 = mean of x4 over the last 5 s, e_ss = 1 - final value, RMS of x4 over the whole run,
 overshoot = 100 (max - final)/1 relative to the unit step and printed only where x4
 exceeds the step; Newmark gamma = 0, dt = 1 ms, error from the previous step's average
@@ -376,7 +376,7 @@ def _table_notes(rows, damped: bool, roundoff) -> list[str]:
             f"{by_gains[g]['published']['ts'][1]:g} s" for g in ((0.5, 0.0, 0.2), (0.5, 3.0, 0.2))
         ) + ")"
     notes.append(
-        "t_s: DESIGN.md section 5 reads the thesis as the last exit from the two-sided "
+        "t_s: docs/design.md section 5 reads the thesis as the last exit from the two-sided "
         f"+-{band:g} % band. That fails two undamped cells of the analytic column "
         f"{failing}: a late peak above +{band:g} % is ignored by the thesis. The last time "
         f"below -{band:g} % fits every cell but those named below."

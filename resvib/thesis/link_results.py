@@ -3,7 +3,7 @@
 Table 2.11 (modes), Table 2.12 (residual RMS with and without P control after the move)
 and Figures 2.30-2.33 (the composite link of chapter 3: :mod:`.composite_results`).
 
-Conventions (DESIGN.md section 5, checked here):
+Conventions (docs/design.md section 5, checked here):
 
 - the steel link has its payload lumped 15 mm from the end and the sensor mass 55 mm
   inboard of it, payload rotary inertia 0; 100 elements, 301 DOF with the axial DOFs;
@@ -170,7 +170,7 @@ def _table_2_11(rep: Reproduction) -> None:
         f"end (r = {payload.position:.3f} m), sensor {link.sensor_mass:g} kg "
         f"{1e3 * (payload.position - link.sensor_position):.0f} mm inboard of it (r = "
         f"{link.sensor_position:.3f} m), payload rotary inertia {payload.rotary_inertia:g} "
-        "(DESIGN.md section 5).",
+        "(docs/design.md section 5).",
         "Mode 2 is out of the motion plane, which the planar FE (thesis and resvib) does not "
         "contain; resvib's value is a clamped Euler-Bernoulli estimate about the strong axis "
         "(I = h b^3/12, the joint rigid out of plane) with the same masses.",

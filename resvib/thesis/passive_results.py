@@ -98,7 +98,7 @@ def _table(rep: Reproduction, table: dict) -> None:
         "thesis' reading: the published 'RMS' columns are one sample, |x4(t*) - d0| and "
         f"|x4''(t*)| at t* = t_m + {1e3 * SAMPLE:g} ms (the first sample after the motion on "
         f"a {1e3 * SAMPLE:g} ms grid, an RMS of a one-element vector), with t_jh from the "
-        "rounded f_jd (DESIGN.md section 5); "
+        "rounded f_jd (docs/design.md section 5); "
         "its reductions are computed from those samples rounded as printed. Compare the "
         "published column with this reading; the window RMS is a different quantity.",
         f"t_1h: true {true_halves[0]:.6f} s; the thesis' {thesis_halves[0]:.6f} s.",

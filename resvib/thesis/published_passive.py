@@ -1,7 +1,7 @@
 """Tables 2.1-2.3 of the thesis (passive control by motion profiles), as printed.
 
 Rows: case -> (notation, v_max m/s, "RMS" m, reduction %, "RMS" m/s^2); None where
-the thesis prints "-". The "RMS" columns are single samples (DESIGN.md section 5).
+the thesis prints "-". The "RMS" columns are single samples (docs/design.md section 5).
 """
 
 from __future__ import annotations
