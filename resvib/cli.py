@@ -57,7 +57,7 @@ _ECHO = {
     "gamma": ("gamma", float), "input": ("input", str), "output": ("output", str),
     "timing_frequency": ("timing_frequency_hz", float), "vary": ("vary", str),
     "pid": ("pid", "gains"), "feedback": ("feedback", str), "count": ("count", int),
-    "joint": ("joints", list), "p": ("kp", float), "actuator": ("actuator", str),
+    "joint": ("joints", list), "actuator": ("actuator", str),
     "sensing": ("sensing", str), "sign": ("sign", str), "bandwidth": ("bandwidth_hz", float),
     "k": ("k", float), "parameter": ("parameter", str), "frequency": ("frequency_hz", float),
     "mode": ("mode", int), "modes": ("modes", int), "t_end": ("t_end", float),
@@ -86,7 +86,8 @@ def _inputs(args) -> dict:
         if kind == "degrees":
             value = _degrees(value, option)
         elif kind == "gains":
-            value = list(_gains(value).gains)
+            value = (list(_gains(value).gains) if "," in value  # a P controller: KP
+                     else [_proportional_gain(value), 0.0, 0.0])
         elif kind is list:
             value = list(value)
         else:
@@ -237,6 +238,17 @@ def _gains(text: str):
         return as_pid(text)
     except ResvibError:
         raise ResvibError(f"--pid = {text!r}: must be three numbers KP,KI,KD") from None
+
+
+def _proportional_gain(text: str) -> float:
+    """``--pid`` of a P controller: one gain KP, or KP,0,0 (KI and KD must be zero)."""
+    if "," not in text:
+        return check_finite("--pid", _numbers(text, "--pid")[0])
+    kp, ki, kd = _gains(text).gains
+    if ki or kd:
+        raise ResvibError(f"--pid = {text!r}: the control after the move is proportional "
+                          "only; give KP, or KP,0,0")
+    return kp
 
 
 def _travel(system, args):
@@ -442,7 +454,7 @@ def _cmd_control(args) -> int:
     system = load_system(args.model)
     if not isinstance(system, Link):
         raise ResvibError(f"MODEL = {args.model!r}: control needs a [link] model")
-    control = PControl(args.p, actuator=args.actuator, sensing=args.sensing,
+    control = PControl(_proportional_gain(args.pid), actuator=args.actuator, sensing=args.sensing,
                        feedback=args.sign, bandwidth_hz=args.bandwidth,
                        acceleration_gain=args.k)
     verdict = closed_loop(system, control).stability
@@ -1032,7 +1044,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "the link, switched on at t_m, acting on the motor. The default "
                          "actuator is a servo in velocity mode (a velocity source).")
     ctl.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
-    ctl.add_argument("--p", type=float, required=True, metavar="KP", help="gain, rad/m")
+    ctl.add_argument("--pid", required=True, metavar="KP[,0,0]",
+                     help="the P gain, rad/m (the controller after the move is "
+                     "proportional: KP, or KP,0,0 as on the other controller commands)")
     ctl.add_argument("--angle", type=float, required=True, help="joint rotation, degrees")
     ctl.add_argument("--profile", required=True, help='thesis notation, e.g. "[*,0,t1h,1]"')
     ctl.add_argument("--actuator", default="velocity",

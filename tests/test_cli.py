@@ -141,7 +141,7 @@ def test_link_commands(capsys):
     status, out, _ = run(capsys, "move", "composite-0-90", "--angle", "90", "--profile",
                          "[*,0,2t1h,2]", "--timing-frequency", "3.2386", "--json")
     assert json.loads(out)["t_dec"] == pytest.approx(1 / 3.2386)
-    status, out, _ = run(capsys, "control", "thesis-steel-link", "--p", "0.5", "--angle", "90",
+    status, out, _ = run(capsys, "control", "thesis-steel-link", "--pid", "0.5", "--angle", "90",
                          "--profile", "[*,0,t1h,1]", "--json")
     data = json.loads(out)
     assert status == 0 and data["stability"]["stable"] and data["rms_on"] < data["rms_off"]
@@ -159,7 +159,7 @@ def test_link_commands(capsys):
     [
         (["move", "thesis-steel-link", "--profile", "[*,0,t1h,1]"], "give --angle DEG"),
         (["move", "thesis-chain", "--profile", "[*,0,t1h,1]"], "--distance: required"),
-        (["control", "thesis-chain", "--p", "1", "--angle", "9", "--profile", "[*,0,t1h,1]"],
+        (["control", "thesis-chain", "--pid", "1", "--angle", "9", "--profile", "[*,0,t1h,1]"],
          "control needs a [link] model"),
         (["calibrate", "thesis-cantilever", "--parameter", "colour", "--frequency", "2"],
          "parameter = 'colour'"),
