@@ -653,6 +653,7 @@ def _cmd_reproduce(args) -> int:
 
 
 _MODEL_HELP = "a TOML model file or a built-in model name (see: resvib models)"
+_JSON_HELP = "print JSON (SI units; the README lists each command's keys)"
 
 
 # ------------------------------------------------------------------ motion design
@@ -927,7 +928,8 @@ def build_parser() -> argparse.ArgumentParser:
     move.add_argument("--profile", required=True,
                       help='thesis notation [t_acc,t_con,t_dec,t_m], e.g. "[*,0,2t1h,2]"')
     move.add_argument("--residual", type=float, default=4.0, help="window t_res, s (4)")
-    move.add_argument("--method", default="exact", choices=["exact", "rk4", "newmark", "cvodes"])
+    move.add_argument("--method", default="exact", choices=["exact", "rk4", "newmark", "cvodes"],
+                      help="exact (modal closed form), rk4, newmark or cvodes (exact)")
     move.add_argument("--dt", type=float, default=None, help="output/integration step, s (1e-3)")
     move.add_argument("--gamma", type=float, default=None,
                       help="Newmark amplitude decay factor, 0...1 (0; --method newmark only)")
@@ -975,7 +977,7 @@ def build_parser() -> argparse.ArgumentParser:
     fmap.add_argument("--count", type=int, default=1, help="frequencies per pose (1)")
     fmap.add_argument("--csv", metavar="FILE", help="write the map as CSV")
     fmap.add_argument("--plot", metavar="FILE", help="write f1 as PNG")
-    fmap.add_argument("--json", action="store_true")
+    fmap.add_argument("--json", action="store_true", help=_JSON_HELP)
     fmap.set_defaults(run=_cmd_map)
 
     step = sub.add_parser("step", help="unit-step response of the PID loop on a chain",
@@ -983,9 +985,11 @@ def build_parser() -> argparse.ArgumentParser:
                           "the base motion; analytic (python-control) or Newmark with the PID "
                           "inside the time stepping.")
     step.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
-    step.add_argument("--pid", metavar="KP,KI,KD", required=True)
+    step.add_argument("--pid", metavar="KP,KI,KD", required=True,
+                      help="PID gains Kp, Ki, Kd on the base displacement (m/m, 1/s, s)")
     step.add_argument("--feedback", default="average", help="average | last | W1,W2,...")
-    step.add_argument("--method", default="analytic", choices=["analytic", "newmark"])
+    step.add_argument("--method", default="analytic", choices=["analytic", "newmark"],
+                      help="analytic (python-control) or newmark (PID in the time step)")
     step.add_argument("--t-end", type=float, default=60.0, help="simulated time, s (60)")
     step.add_argument("--dt", type=float, default=None, help="Newmark step, s (1e-3)")
     step.add_argument("--thesis-conventions", action="store_true",
@@ -993,7 +997,7 @@ def build_parser() -> argparse.ArgumentParser:
                       "overshoot relative to the unit step, RMS over the run")
     step.add_argument("--thesis-variant", action="store_true",
                       help="Newmark load u = [k1 z, 0, ...] without c1 z' (as the thesis)")
-    step.add_argument("--json", action="store_true")
+    step.add_argument("--json", action="store_true", help=_JSON_HELP)
     step.add_argument("--plot", metavar="FILE", help="write a PNG of the response")
     step.set_defaults(run=_cmd_step)
 
@@ -1001,16 +1005,22 @@ def build_parser() -> argparse.ArgumentParser:
                           description="PID gains Kp, Ki, Kd >= 0 that minimise ITAE, or the "
                           "settling time under an overshoot limit, subject to stability.")
     tune.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
-    tune.add_argument("--criterion", default="itae", choices=["itae", "settling"])
-    tune.add_argument("--max-overshoot", type=float, default=None, metavar="PCT")
-    tune.add_argument("--feedback", default="average")
-    tune.add_argument("--json", action="store_true")
+    tune.add_argument("--criterion", default="itae", choices=["itae", "settling"],
+                      help="minimise ITAE, or the settling time (itae)")
+    tune.add_argument("--max-overshoot", type=float, default=None, metavar="PCT",
+                      help="overshoot limit, %% of the final value (settling)")
+    tune.add_argument("--feedback", default="average",
+                      help="sensed signal: average | last | W1,W2,... (average)")
+    tune.add_argument("--json", action="store_true", help=_JSON_HELP)
     tune.set_defaults(run=_cmd_tune)
 
     def beam_options(command) -> None:
         command.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
-        command.add_argument("--pid", metavar="KP,KI,KD", required=True)
-        command.add_argument("--method", default="newmark", choices=["newmark", "exact"])
+        command.add_argument("--pid", metavar="KP,KI,KD", required=True,
+                             help="PID gains Kp, Ki, Kd on the tip displacement "
+                             "(N/m, N/(m s), N s/m)")
+        command.add_argument("--method", default="newmark", choices=["newmark", "exact"],
+                             help="newmark (the thesis' scheme) or exact (zero-order hold)")
         command.add_argument("--modes", type=int, default=None,
                              help="modal truncation: keep this many bending modes")
         command.add_argument("--dt", type=float, default=0.02, help="control period, s")
@@ -1021,7 +1031,7 @@ def build_parser() -> argparse.ArgumentParser:
                              help="force at Lc: consistent nodal load, or the nearest node")
         command.add_argument("--damping-ratio", type=float, default=None,
                              help="modal damping ratio added to every mode")
-        command.add_argument("--json", action="store_true")
+        command.add_argument("--json", action="store_true", help=_JSON_HELP)
 
     imp = sub.add_parser("impulse", help="tip impulse of a beam under PID control at Lc",
                          description="A 1 N tip force for one sample, then a PID on the tip "
@@ -1035,8 +1045,8 @@ def build_parser() -> argparse.ArgumentParser:
                          description="Settling time, RMS and stability for every Lc.")
     beam_options(plc)
     plc.add_argument("--range", required=True, help="START:STOP:N in m, e.g. 0.001:0.504:504")
-    plc.add_argument("--csv", metavar="FILE")
-    plc.add_argument("--plot", metavar="FILE")
+    plc.add_argument("--csv", metavar="FILE", help="write one row per Lc as CSV")
+    plc.add_argument("--plot", metavar="FILE", help="plot settling time and RMS against Lc")
     plc.set_defaults(run=_cmd_place)
 
     ctl = sub.add_parser("control", help="P control after the move of a rotating link",
@@ -1050,8 +1060,11 @@ def build_parser() -> argparse.ArgumentParser:
     ctl.add_argument("--angle", type=float, required=True, help="joint rotation, degrees")
     ctl.add_argument("--profile", required=True, help='thesis notation, e.g. "[*,0,t1h,1]"')
     ctl.add_argument("--actuator", default="velocity",
-                     choices=["velocity", "velocity_loop", "acceleration"])
-    ctl.add_argument("--sensing", default="absolute", choices=["absolute", "relative"])
+                     choices=["velocity", "velocity_loop", "acceleration"],
+                     help="the motor as a velocity source, a velocity loop of finite "
+                     "bandwidth, or an acceleration source (velocity)")
+    ctl.add_argument("--sensing", default="absolute", choices=["absolute", "relative"],
+                     help="sense the absolute or the relative transverse velocity (absolute)")
     ctl.add_argument("--sign", default="negative", choices=["negative", "positive"],
                      help="u = -Kp s (negative) or +Kp s")
     ctl.add_argument("--bandwidth", type=float, default=100.0,
@@ -1059,26 +1072,28 @@ def build_parser() -> argparse.ArgumentParser:
     ctl.add_argument("--k", type=float, default=1.0,
                      help="acceleration gain, 1/s (acceleration; the thesis' fitted "
                      "reading is 0.1566 with --sensing relative --sign positive)")
-    ctl.add_argument("--timing-frequency", type=float, metavar="F")
+    ctl.add_argument("--timing-frequency", type=float, metavar="F",
+                     help="frequency that times t_jh, Hz (default the model's f1)")
     ctl.add_argument("--residual", type=float, default=4.0, help="window t_res, s (4)")
-    ctl.add_argument("--json", action="store_true")
+    ctl.add_argument("--json", action="store_true", help=_JSON_HELP)
     ctl.set_defaults(run=_cmd_control)
 
     lam = sub.add_parser("laminate", help="classical lamination theory of a ply stack",
                          description="A, B, D matrices and the narrow-beam and plate "
                          "bending stiffnesses of a laminate ([laminate] or [link.laminate]).")
     lam.add_argument("file", metavar="FILE", help="TOML file or built-in link model")
-    lam.add_argument("--json", action="store_true")
+    lam.add_argument("--json", action="store_true", help=_JSON_HELP)
     lam.set_defaults(run=_cmd_laminate)
 
     cal = sub.add_parser("calibrate", help="fit one parameter to a measured frequency",
                          description="Find the value of one scalar parameter (e.g. "
                          "youngs_modulus) that gives a measured natural frequency.")
     cal.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
-    cal.add_argument("--parameter", required=True)
+    cal.add_argument("--parameter", required=True,
+                     help="the scalar model key to fit, e.g. youngs_modulus or joint_stiffness")
     cal.add_argument("--frequency", type=float, required=True, help="measured, Hz")
     cal.add_argument("--mode", type=int, default=1, help="1-based mode number (1)")
-    cal.add_argument("--json", action="store_true")
+    cal.add_argument("--json", action="store_true", help=_JSON_HELP)
     cal.set_defaults(run=_cmd_calibrate)
 
     rep = sub.add_parser("reproduce", help="a thesis result: published vs computed",

@@ -1,6 +1,7 @@
 """The resvib command line: JSON schemas, errors, no partial output."""
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -193,3 +194,29 @@ def test_impulse_and_place_commands(capsys, tmp_path):
     assert status == 0 and len(csv_file.read_text().splitlines()) == 17
     status, _, err = run(capsys, "impulse", "thesis-chain", "--pid", "1,1,1", "--at", "0.1")
     assert status == 2 and "needs a [beam] model" in err
+
+
+def _subcommands():
+    import argparse
+
+    from resvib.cli import build_parser
+
+    parser = build_parser()
+    (choices,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    return sorted(choices.choices.items())
+
+
+@pytest.mark.parametrize(("name", "command"), _subcommands(), ids=lambda v: str(v)[:12])
+def test_every_option_has_help_without_markup(name, command):
+    """The CLI's rules as reflection: each option and argument explains itself, MODEL is
+    documented where it is taken, and help text is plain (no reStructuredText)."""
+    for action in command._actions:
+        if action.dest == "help":
+            continue
+        assert action.help and action.help.strip(), f"{name} {action.option_strings or action.dest}"
+    text = command.format_help()
+    for markup in ("``", ":func:", ":class:", ":mod:", ":math:"):
+        assert markup not in text, (name, markup)
+    assert not re.search(r"^\s*\.\. \w+::", text, re.M), name  # a directive
+    if any(a.metavar == "MODEL" for a in command._actions):
+        assert "built-in model" in text
