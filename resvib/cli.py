@@ -299,16 +299,17 @@ def _cmd_move(args) -> int:
     system, travel = _travel(model, args)
     if args.gamma is not None and args.method != "newmark":
         raise ResvibError(f"--gamma: only for --method newmark (got --method {args.method})")
-    if args.dt is not None and args.method == "exact" and not args.plot:
+    if args.dt is not None and args.method == "exact" and not (args.plot or args.csv):
         raise ResvibError("--dt: the exact method needs no step; --dt sets the grid of a "
-                          "time-stepping method or of the --plot history")
+                          "time-stepping method or of the --plot/--csv history")
     options = {"gamma": _gamma(args.gamma)} if args.gamma is not None else {}
     dt = check_positive("--dt", args.dt) if args.dt is not None else 1e-3
     result = move(system, travel, args.profile, t_res=check_positive("--residual",
                                                                      args.residual),
                   method=args.method, dt=dt, input=args.input, output=args.output,
-                  timing_frequency=args.timing_frequency, history=bool(args.plot),
-                  **options)
+                  timing_frequency=args.timing_frequency,
+                  history=bool(args.plot or args.csv), **options)
+    _write_history(args, result)
     if args.plot:
         from .plot import save
 
@@ -334,6 +335,7 @@ def _pose_updated_move(frame, args) -> int:
                                t_res=check_positive("--residual", args.residual),
                                dt=check_positive("--dt", args.dt) if args.dt is not None
                                else 0.0025)
+    _write_history(args, result)
     if args.plot:
         from .plot import save
 
@@ -345,6 +347,14 @@ def _pose_updated_move(frame, args) -> int:
         return 0
     print(result)
     return 0
+
+
+def _write_history(args, result) -> None:
+    """``--csv FILE``: the result's time history (``t_s`` and each column with its unit)."""
+    if getattr(args, "csv", None):
+        from .io import csv_text
+
+        args.outputs.write_text(args.csv, csv_text(*result.history()))
 
 
 def _cmd_sweep(args) -> int:
@@ -523,11 +533,12 @@ def _cmd_impulse(args) -> int:
     beam, law = _beam(args), _gains(args.pid)
     options = _beam_options(args)
     on = impulse_response(beam, law, args.at, **options)
+    _write_history(args, on)
     if args.plot:
         from .plot import axes, save
 
         off = impulse_response(beam, (0.0, 0.0, 0.0), args.at, **options)
-        ax = off.plot(axes(), label="control off")
+        ax = off.plot(axes(), label="control off", band=False)
         on.plot(ax, label=f"control on, PID {args.pid}")
         ax.set_title(f"tip impulse, control force at {args.at * 1e3:g} mm")
         ax.legend(fontsize=8, loc="upper right")
@@ -576,13 +587,13 @@ def _cmd_step(args) -> int:
         sensor=args.feedback, input_derivatives=not args.thesis_variant,
         conventions="thesis" if args.thesis_conventions else "python-control",
     )
+    _write_history(args, result)
     if args.plot:
-        from .plot import axes, save
+        from .plot import save
 
-        ax = result.plot(axes(), label="Newmark + PID" if args.method == "newmark"
-                         else "analytic (python-control)")
-        ax.set_title(f"step, PID {args.pid}")
-        ax.legend(fontsize=8)
+        unit = f" ({result.output_unit})" if result.output_unit else ""
+        ax = result.plot(label=f"{result.output_name}{unit}, " + (
+            "Newmark + PID" if args.method == "newmark" else "analytic (python-control)"))
         save(ax.figure, args.outputs.stage(args.plot))
     if args.json:
         _print_json(result.to_dict(), args)
@@ -929,6 +940,9 @@ def build_parser() -> argparse.ArgumentParser:
     move.add_argument("--output", default=None, help="output name (default: the last)")
     move.add_argument("--json", action="store_true", help="print JSON (SI units)")
     move.add_argument("--plot", metavar="FILE", help="write a PNG of the response")
+    move.add_argument("--csv", metavar="FILE", help="write the time history as CSV: t_s, "
+                      "every output with its unit (x4_m, ...), the judged output's "
+                      "absolute acceleration (x4_acc_m_s2)")
     move.set_defaults(run=_cmd_move)
 
     swp = sub.add_parser("sweep", help="residual RMS versus one profile time (a spectrum)",
@@ -983,6 +997,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="Newmark load u = [k1 z, 0, ...] without c1 z' (as the thesis)")
     step.add_argument("--json", action="store_true")
     step.add_argument("--plot", metavar="FILE", help="write a PNG of the response")
+    step.add_argument("--csv", metavar="FILE",
+                      help="write the response as CSV: t_s and the output (x4_m)")
     step.set_defaults(run=_cmd_step)
 
     tune = sub.add_parser("tune", help="optimal PID gains (CasADi/IPOPT, multi-start)",
@@ -1017,6 +1033,8 @@ def build_parser() -> argparse.ArgumentParser:
     beam_options(imp)
     imp.add_argument("--at", type=float, required=True, help="control position Lc, m")
     imp.add_argument("--plot", metavar="FILE", help="write a PNG, control off and on")
+    imp.add_argument("--csv", metavar="FILE", help="write the controlled run as CSV: t_s, "
+                     "y_tip_m, u_N (the control force)")
     imp.set_defaults(run=_cmd_impulse)
 
     plc = sub.add_parser("place", help="sweep the control-force position along a beam",

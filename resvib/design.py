@@ -225,8 +225,41 @@ class MoveResult:
                 "output": self.setup.output, "method": self.method}
         return out
 
+    def history(self) -> tuple[list[str], list[list[float]]]:
+        """(header, rows) of the time history: what ``resvib move --csv`` writes.
+
+        Returns
+        -------
+        header : list of str
+            ``t_s``, every output of the model with its unit (``x1_m`` ... ``x4_m``,
+            ``root_rz_rad``; a link's outputs are elastic, relative to the moving joint),
+            then the judged output's absolute acceleration (``x4_acc_m_s2``: the x_s
+            theta'' of a rotating link added).
+        rows : list of list of float
+            One row per sample, in the header's units.
+
+        Raises
+        ------
+        ResvibError
+            If no time history was kept (``history=False`` with the exact method).
+        """
+        if self.response is None:
+            raise ResvibError("move: no time history was computed (history=True)")
+        model = self.response.model
+        columns = {"t_s": self.response.time}
+        for name in model.output_names:
+            unit = model.output_unit(name)
+            columns[f"{name}_{unit}" if unit else name] = self.response.output(name)
+        unit = model.output_unit(self.setup.output)
+        columns[f"{self.setup.output}_acc" + (f"_{unit}_s2" if unit else "")] = \
+            self.output_acceleration()
+        return list(columns), np.column_stack(list(columns.values())).tolist()
+
     def plot(self, axes=None):
         """The judged output's displacement and absolute acceleration over the run.
+
+        The axes name the output and its unit; the dotted line (in the legend) marks the
+        end of the move t_m, where the residual window starts.
 
         Parameters
         ----------
@@ -244,17 +277,23 @@ class MoveResult:
         if axes is None:
             _, axes = plot.plt.subplots(2, 1, figsize=(6.4, 5.4), sharex=True)
         name, unit = self.setup.output, "rad" if self.setup.rotational else "m"
+        out = self.setup.model.output_unit(name) or "output unit"
         time = self.response.time
-        axes[0].plot(time, self.response.output(name), lw=1, label=self.method)
-        axes[1].plot(time, self.output_acceleration(), lw=1, label=self.method)
-        axes[0].set_ylabel(f"{name} (m)")
-        axes[1].set_ylabel(f"{name}'' (m/s²)")
+        method = f"{self.method} solution"
+        axes[0].plot(time, self.response.output(name), lw=1, label=f"{name}, {method}")
+        axes[1].plot(time, self.output_acceleration(), lw=1,
+                     label=f"absolute acceleration of {name}, {method}")
+        axes[0].set_ylabel(f"{name} ({out})")
+        axes[1].set_ylabel(f"{name}'' ({out}/s²)")
         axes[1].set_xlabel("time (s)")
         travel = ", ".join(f"{q.distance:g}" for q in self.profiles.values()) + f" {unit}"
         axes[0].set_title(f"{self.notation}, travel {travel}")
         for ax in axes:
-            ax.axvline(self.profile.t_move, color="grey", ls=":", lw=0.8)
+            ax.axvline(self.profile.t_move, color="grey", ls=":", lw=0.8,
+                       label=f"end of the move t_m = {self.profile.t_move:.4g} s "
+                             f"(residual window {self.t_res:g} s after it)")
             ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=7, loc="best")
         return axes
 
     def __str__(self) -> str:
@@ -505,10 +544,23 @@ class SweepResult:
             _, axes = plot.plt.subplots(2, 1, figsize=(6.4, 6), sharex=True)
         axes[0].plot(self.values, self.rms_displacement, label=label or self.notation)
         axes[1].plot(self.values, self.rms_acceleration, label=label or self.notation)
-        axes[0].set_ylabel("RMS displacement (m)")
-        axes[1].set_ylabel("RMS acceleration (m/s²)")
+        name, unit = self.output_label()
+        axes[0].set_ylabel(f"residual RMS of {name} - rest ({unit})")
+        axes[1].set_ylabel(f"residual RMS of {name}'' ({unit}/s²)")
         axes[1].set_xlabel(f"{self.parameter} (s)")
         return axes
+
+    def output_label(self) -> tuple[str, str]:
+        """(name, unit) of the judged output, for axis labels (``("x4", "m")``).
+
+        Returns
+        -------
+        (str, str)
+            The output's name (``"output"`` without a setup) and unit (``m`` or ``rad``).
+        """
+        if self.setup is None:
+            return "output", "m"
+        return self.setup.output, self.setup.model.output_unit(self.setup.output) or "m"
 
     def __str__(self) -> str:
         header, rows = self.rows()

@@ -219,6 +219,9 @@ class LinearModel:
         Names of the generalised coordinates q; default ``q1 ... qn``.
     name : str
         A label for reports.
+    output_units : sequence of str, optional
+        The SI unit of each output (``"m"``, ``"rad"``); default read from the coordinate
+        names (see :meth:`output_unit`). A modal projection keeps its parent's.
     """
 
     M: np.ndarray
@@ -232,6 +235,7 @@ class LinearModel:
     output_names: tuple[str, ...] = ()
     coordinate_names: tuple[str, ...] = ()
     name: str = "model"
+    output_units: tuple[str, ...] = ()
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -268,6 +272,10 @@ class LinearModel:
             )
         set_(self, "input_names", tuple(self.input_names))
         set_(self, "output_names", tuple(self.output_names))
+        set_(self, "output_units", tuple(str(u) for u in self.output_units))
+        if self.output_units and len(self.output_units) != len(self.output_names):
+            raise ResvibError(f"output_units has {len(self.output_units)} units: must have "
+                              f"{len(self.output_names)} (one per output)")
         if sparse:
             _check_sparse_structure(self.M, self.C, self.K)
             return
@@ -374,6 +382,42 @@ class LinearModel:
                 f"output = {name!r}: unknown; this model has {list(self.output_names)}"
             )
         return self.output_names.index(name)
+
+    def output_unit(self, name: str | None = None) -> str:
+        """SI unit of an output: ``"m"`` or ``"rad"``.
+
+        The model's ``output_units`` where given; otherwise read from the coordinates the
+        output combines: resvib's builders name rotational coordinates ``..._rx``,
+        ``..._ry`` and ``..._rz`` (``n3_rz``); every other coordinate is a translation in m
+        (``x4``, ``n87_y``, ``nS_ux``). An output made of rotations only is in rad, one of
+        translations only in m; a mixture has no single unit (``""``).
+
+        Parameters
+        ----------
+        name : str, optional
+            One of ``output_names``; default the last.
+
+        Returns
+        -------
+        str
+            ``"m"``, ``"rad"`` or ``""``.
+
+        Examples
+        --------
+        >>> import resvib
+        >>> model = resvib.Chain([1, 1], [0.5, 0.5], [100, 100]).linear_model()
+        >>> model.output_unit("x2")
+        'm'
+        """
+        index = len(self.output_names) - 1 if name is None else self.output_index(name)
+        if self.output_units:
+            return self.output_units[index]
+        row = np.asarray(self.output_matrix[index])
+        used = [self.coordinate_names[i] for i in np.flatnonzero(row.reshape(-1))]
+        rotations = [c.rsplit("_", 1)[-1] in ("rx", "ry", "rz") for c in used]
+        if rotations and all(rotations):
+            return "rad"
+        return "" if any(rotations) else "m"
 
     # ----------------------------------------------------------- state space
     @property
@@ -688,6 +732,7 @@ class LinearModel:
             output_names=self.output_names,
             coordinate_names=tuple(f"mode{j + 1}" for j in range(k)),
             name=f"{self.name} ({k} modes)",
+            output_units=tuple(self.output_unit(name) for name in self.output_names),
         )
         self._cache[key] = (projected, shapes)
         return projected, shapes

@@ -167,12 +167,15 @@ class DesignResult:
     curves : dict of str to ndarray
         ``errors`` (dimensionless) and each method's residual RMS displacement
         against them (output units), for plots and CSV.
+    output_unit : str
+        The judged output's unit (``m`` or ``rad``; ``""`` where not known).
     """
 
     rows: list[DesignRow]
     inputs: dict
     band: float
     curves: dict = field(default_factory=dict, repr=False)
+    output_unit: str = ""
 
     def row(self, method: str) -> DesignRow:
         """The row of one method.
@@ -253,11 +256,13 @@ class DesignResult:
         axes[0].set_xlabel("time (s)")
         axes[0].set_ylabel(f"velocity of {self.inputs['driven_inputs'][0]} ({unit}/s)")
         axes[1].set_xlabel("frequency error of every mode (%)")
-        axes[1].set_ylabel(f"residual RMS of {self.inputs['output']} (output unit)")
+        axes[1].set_ylabel(f"residual RMS of {self.inputs['output']} - rest "
+                           f"({self.output_unit or 'output unit'})")
+        axes[1].axvspan(-100 * self.band, 100 * self.band, color="grey", alpha=0.1,
+                        label=f"±{100 * self.band:g} % band of the worst-case RMS")
         for ax in axes:
             ax.grid(True, which="both", alpha=0.3)
             ax.legend(fontsize=7)
-        axes[1].axvspan(-100 * self.band, 100 * self.band, color="grey", alpha=0.1)
         return axes
 
     def __str__(self) -> str:
@@ -564,7 +569,7 @@ def design(system, travel, limits: Limits, *, methods="all",
             else math.degrees(travels[0])
     else:
         inputs["distance"] = travels if len(travels) > 1 else travels[0]
-    return DesignResult(rows, inputs, band, curves)
+    return DesignResult(rows, inputs, band, curves, setup.model.output_unit(setup.output))
 
 
 def _optimal(engine, limits, designs, rule, targets, cancel, delta, tolerance, max_residual,

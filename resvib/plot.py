@@ -106,8 +106,9 @@ def plot_move(path: str | Path, responses: Sequence, labels: Sequence[str], t_mo
         axes[0].plot(t, y, label=label, lw=1)
         axes[1].plot(t, a, label=label, lw=1)
     name = output or responses[0].output_names[-1]
-    axes[0].set_ylabel(f"{name}{' - rest' if residual_only else ''} (m)")
-    axes[1].set_ylabel(f"{name}'' (m/s²)")
+    unit = responses[0].model.output_unit(name) or "output unit"
+    axes[0].set_ylabel(f"{name}{' - rest' if residual_only else ''} ({unit})")
+    axes[1].set_ylabel(f"{name}'' ({unit}/s²)")
     if profile is not None:
         t = np.linspace(0, responses[0].time[-1], 2000)
         axes[2].plot(t, profile.velocity(t), color="k", lw=1)
@@ -147,8 +148,12 @@ def plot_spectrum(path: str | Path, sweeps: Sequence, labels: Sequence[str],
                 ax.axvline(k * half_period, color="grey", ls=":", lw=0.8)
             axes[0].annotate(f"{k}t1h", (k * half_period, 1), xycoords=("data", "axes fraction"),
                              fontsize=7, ha="center", va="bottom")
-    axes[0].set_ylabel("RMS displacement (m)")
-    axes[1].set_ylabel("RMS acceleration (m/s²)")
+        axes[0].plot([], [], color="grey", ls=":", lw=0.8,
+                     label=f"multiples k t1h of the half period t1h = {half_period:.4g} s")
+    label = getattr(sweeps[0], "output_label", None)
+    name, unit = label() if label is not None else ("output", "m")
+    axes[0].set_ylabel(f"residual RMS of {name} - rest ({unit})")
+    axes[1].set_ylabel(f"residual RMS of {name}'' ({unit}/s²)")
     axes[1].set_xlabel(f"{sweeps[0].parameter} (s)")
     axes[0].set_title(title, pad=14)
     axes[0].legend(fontsize=8)

@@ -250,15 +250,34 @@ class ImpulseResponse:
             stability_modes=self.stability_modes,
         )
 
-    def plot(self, ax=None, label: str | None = None):
-        """y_tip against time, with the settling band; returns ax.
+    def history(self) -> tuple[list[str], list[list[float]]]:
+        """(header, rows) of the run: what ``resvib impulse --csv`` writes.
+
+        Returns
+        -------
+        header : list of str
+            ``t_s``, ``y_tip_m`` (the tip displacement) and ``u_N`` (the control force).
+        rows : list of list of float
+            One row per sample (s, m, N).
+        """
+        return ["t_s", "y_tip_m", "u_N"], np.column_stack(
+            [self.time, self.tip, self.control]).tolist()
+
+    def plot(self, ax=None, label: str | None = None, band: bool = True):
+        """y_tip against time, with the settling band about 0; returns ax.
+
+        The legend says whether the response settled (its settling time) or not within
+        the run ("not settled within the ... s window"; an unstable loop never settles).
 
         Parameters
         ----------
         ax : matplotlib Axes, optional
             Where to draw (default a new figure).
         label : str, optional
-            Legend label; default the gains and the spectral radius.
+            Legend label; default the gains and the spectral radius. The settling time,
+            or "not settled ...", is appended.
+        band : bool
+            Draw this response's +-band (a fraction of its own peak |y_tip|) as well.
 
         Returns
         -------
@@ -269,11 +288,17 @@ class ImpulseResponse:
         ax = axes(ax)
         label = label or (f"Kp={self.gains[0]:g}, Ki={self.gains[1]:g}, Kd={self.gains[2]:g} "
                           f"(rho={self.spectral_radius:.4f})")
-        ax.plot(self.time, self.tip, label=label, lw=1.2)
-        limit = self.band * self.peak
-        ax.axhline(limit, color="0.5", lw=0.6, ls=":")
-        ax.axhline(-limit, color="0.5", lw=0.6, ls=":")
-        ax.set(xlabel="t (s)", ylabel="tip displacement y_tip (m)")
+        t_s = self.settling_time
+        status = (f"t_s = {t_s:.4g} s" if t_s is not None else
+                  f"not settled within the {float(self.time[-1]):g} s window")
+        (line,) = ax.plot(self.time, self.tip, label=f"{label}: {status}", lw=1.2)
+        if band:
+            limit = self.band * self.peak
+            ax.axhspan(-limit, limit, facecolor=line.get_color(), alpha=0.3, lw=0.6,
+                       edgecolor=line.get_color(),
+                       label=f"settling band of the line above: ±{100 * self.band:g} % of "
+                             f"its peak |y_tip| (±{limit:.3g} m)")
+        ax.set(xlabel="time (s)", ylabel="tip displacement y_tip (m)")
         ax.grid(alpha=0.3)
         return ax
 

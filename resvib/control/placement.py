@@ -218,8 +218,9 @@ class PlacementSweep:
         if axes is None:
             _, axes = plot.plt.subplots(3, 1, figsize=(7.0, 7.2), sharex=True)
         x = 1e3 * self.positions
-        axes[0].plot(x, self.settling_time, ".", ms=2, label="grid")
-        axes[0].plot(x, self.settling_time_interpolated, lw=0.8, label="interpolated")
+        axes[0].plot(x, self.settling_time, ".", ms=2, label="t_s on the sample grid")
+        axes[0].plot(x, self.settling_time_interpolated, lw=0.8,
+                     label="t_s interpolated between samples")
         best = self.optimum("settling")
         if best is not None:
             axes[0].plot(1e3 * best["position"], best["value"], "r*", ms=9,
@@ -233,8 +234,9 @@ class PlacementSweep:
         axes[1].set_ylabel("RMS of y_tip (m)")
         axes[1].legend(fontsize=8)
         axes[2].plot(x, self.spectral_radius, lw=0.9)
-        axes[2].axhline(1.0, color="r", lw=0.6)
-        axes[2].set_ylabel("spectral radius")
+        axes[2].axhline(1.0, color="r", lw=0.6, label="1: the stability limit")
+        axes[2].set_ylabel("spectral radius (-)")
+        axes[2].legend(fontsize=8)
         axes[2].set_xlabel("position of the control force L_c (mm)")
         for ax in axes:
             ax.grid(alpha=0.3)

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ResvibError, check_positive
-from ..metrics import StepMetrics, step_metrics
+from ..metrics import CONVENTIONS, Conventions, StepMetrics, step_metrics
 from ..model import as_model
 from ..signals import time_grid
 from ..text import fields, number
@@ -143,6 +143,8 @@ class StepResult:
         Verdict on the sampled scheme's one-step map (newmark).
     output_name : str
         The judged output.
+    output_unit : str
+        Its unit (``m`` or ``rad``; ``""`` where not known).
     """
 
     method: str
@@ -154,6 +156,7 @@ class StepResult:
     continuous: Stability = field(repr=False)
     discrete: Stability | None = field(default=None, repr=False)
     output_name: str = ""
+    output_unit: str = ""
 
     @property
     def stable(self) -> bool:
@@ -186,15 +189,103 @@ class StepResult:
             out["spectral_radius"] = self.discrete.margin
         return out
 
-    def plot(self, ax=None, label: str | None = None):
-        """The step response with the reference; returns ax.
+    @property
+    def settled(self) -> bool:
+        """The output settled in the band within the run (a settling time was found)."""
+        return self.metrics is not None and self.metrics.SettlingTime is not None
+
+    def _check_run(self) -> None:
+        if self.time is None or not self.stable:
+            raise ResvibError("step: the loop is not stable, so its response never settles; "
+                              "no response is drawn or written")
+
+    def _threshold(self) -> float:
+        """The settling band's half-width relative to the final value (0.02)."""
+        conventions = self.conventions
+        if not isinstance(conventions, Conventions):
+            conventions = CONVENTIONS[conventions]
+        return conventions.settling_threshold
+
+    def band(self) -> tuple[float, float]:
+        """The settling band about the final value, (lower, upper) in output units.
+
+        Returns
+        -------
+        (float, float)
+            SteadyStateValue (1 -+ the conventions' threshold, 2 %).
+
+        Raises
+        ------
+        ResvibError
+            If the loop is not stable (no final value).
+        """
+        if self.metrics is None or self.metrics.SteadyStateValue is None:
+            raise ResvibError("step: the loop is not stable, so it has no final value")
+        final = self.metrics.SteadyStateValue
+        width = self._threshold() * abs(final)
+        return final - width, final + width
+
+    def time_limit(self) -> float:
+        """End of the plotted time axis, s: the response's active part, not its flat tail.
+
+        1.5 times the settling time (at least 1.5 times the peak time and 50 samples),
+        capped at the run; the whole run when the output did not settle within it.
+
+        Returns
+        -------
+        float
+            s.
+
+        Raises
+        ------
+        ResvibError
+            If the loop is not stable (not run, or run analytically and growing).
+        """
+        self._check_run()
+        end = float(self.time[-1])
+        if not self.settled:
+            return end
+        active = max(float(self.metrics.SettlingTime), float(self.metrics.PeakTime or 0.0))
+        floor = 50 * float(self.time[1] - self.time[0]) if self.time.size > 1 else end
+        return min(end, max(1.5 * active, floor))
+
+    def history(self) -> tuple[list[str], list[list[float]]]:
+        """(header, rows) of the response: what ``resvib step --csv`` writes.
+
+        Returns
+        -------
+        header : list of str
+            ``t_s`` and the output with its unit (``x4_m``), per unit step.
+        rows : list of list of float
+            One row per sample.
+
+        Raises
+        ------
+        ResvibError
+            If the loop is not stable (not run, or run analytically and growing).
+        """
+        self._check_run()
+        name = f"{self.output_name}_{self.output_unit}" if self.output_unit else \
+            self.output_name
+        return ["t_s", name], np.column_stack([self.time, self.output]).tolist()
+
+    def plot(self, ax=None, label: str | None = None, title: str | None = None):
+        """The step response zoomed to its active part, with the reference, the settling
+        band and the settling time; returns ax.
+
+        Every legend entry says what it is: the output (named, with its unit), the unit
+        step reference, the +-2 % band about the final value and the settling time t_s,
+        or "not settled within the ... s window" (also in the title) when the output
+        never stays in the band; the time axis then shows the whole run.
 
         Parameters
         ----------
         ax : matplotlib Axes, optional
             Where to draw (default a new figure).
         label : str, optional
-            Legend label; default the method and the law.
+            Legend label of the response; default the output, the method and the law.
+        title : str, optional
+            Title; default the law (and "not settled ..." where it applies).
 
         Returns
         -------
@@ -203,17 +294,34 @@ class StepResult:
         Raises
         ------
         ResvibError
-            If the loop is not stable (it was not run).
+            If the loop is not stable (not run, or run analytically and growing).
         """
         from ..plot import axes
 
         ax = axes(ax)
-        if self.time is None:
-            raise ResvibError("step: the loop is not stable, so it was not run")
-        ax.plot(self.time, self.output, lw=1, label=label or f"{self.method} ({self.law})")
-        ax.axhline(1.0, color="k", lw=0.6, ls="--", label="reference")
-        ax.set(xlabel="time (s)", ylabel=f"{self.output_name} (m)")
+        self._check_run()
+        unit = f" ({self.output_unit})" if self.output_unit else ""
+        ax.plot(self.time, self.output, lw=1, label=label or (
+            f"{self.output_name}{unit}, {self.method} ({self.law.label()})"))
+        ax.axhline(1.0, color="k", lw=0.6, ls="--", label=f"reference: unit step{unit}")
+        low, high = self.band()
+        percent = 100 * self._threshold()
+        ax.axhspan(low, high, facecolor="tab:green", alpha=0.3, edgecolor="tab:green",
+                   lw=0.6, label=f"±{percent:g} % band about the final value "
+                                 f"{self.metrics.SteadyStateValue:.4g} {self.output_unit}")
+        window = f"not settled within the {float(self.time[-1]):g} s window"
+        if self.settled:
+            t_s = float(self.metrics.SettlingTime)
+            ax.axvline(t_s, color="tab:red", lw=0.8, ls=":",
+                       label=f"settling time t_s = {t_s:.4g} s")
+        else:
+            ax.plot([], [], " ", label=window)
+        ax.set_xlim(0.0, self.time_limit())
+        ax.set(xlabel="time (s)", ylabel=f"{self.output_name}{unit}")
+        ax.set_title(title or f"unit step, PID {self.law.label()}"
+                     + ("" if self.settled else f": {window}"), fontsize=10)
         ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="lower right")
         return ax
 
     def __str__(self) -> str:
@@ -301,5 +409,7 @@ def step_response(system, law, *, method: str = "analytic", t_end: float = 60.0,
         final = float(np.real(np.asarray(control.dcgain(loop.to_statespace())).reshape(-1)[0]))
         metrics = step_metrics(times, y, conventions=conventions, final_value=final,
                                stable=True)
+    name = list(loop.rows)[0]
+    unit = model.output_unit(name) if name in model.output_names else ""
     return StepResult(method, law, conventions, times, y, metrics, loop.stability, discrete,
-                      list(loop.rows)[0])
+                      name, unit)

@@ -951,6 +951,23 @@ class PoseUpdatedMove:
             "difference": self.difference, "relative_difference": self.relative_difference,
         }
 
+    def history(self) -> tuple[list[str], list[list[float]]]:
+        """(header, rows) of both solutions on their common grid (``move --csv``).
+
+        Returns
+        -------
+        header : list of str
+            ``t_s``, then ``updated_m`` and ``updated_acc_m_s2`` (the pose-updated elastic
+            displacement of the judged output and its absolute acceleration a_R), and
+            ``frozen_m``, ``frozen_acc_m_s2`` (the frozen pose, same grid).
+        rows : list of list of float
+            One row per sample (s, m, m/s^2).
+        """
+        return (["t_s", "updated_m", "updated_acc_m_s2", "frozen_m", "frozen_acc_m_s2"],
+                np.column_stack([self.updated.time, self.updated.displacement,
+                                 self.updated.acceleration, self.frozen.displacement,
+                                 self.frozen.acceleration]).tolist())
+
     def plot(self, axes=None):
         """The sensor's absolute acceleration a_R of both solutions over the run.
 

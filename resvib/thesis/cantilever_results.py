@@ -516,7 +516,7 @@ def _impulse_figure(position: float, gains, elements: int):
                   f"rho={damped.spectral_radius:.4f}"]
         fig, ax = plot.plt.subplots(figsize=(7.0, 4.0))
         for response, label in zip([off, reading, computed, damped], labels, strict=True):
-            response.plot(ax, label=label)
+            response.plot(ax, label=label, band=response is reading)
         ax.set_title(f"Figure 2.25: L_c = {1e3 * position:g} mm, {_gains_label(gains)}")
         ax.legend(fontsize=8, loc="upper right")
         plot.save(fig, path)

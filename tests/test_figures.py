@@ -1,0 +1,263 @@
+"""Figures an engineer accepts and the time histories as CSV (issue 13, item 7).
+
+The figures are judged by what they draw (axis limits, the band's data, legend and label
+texts), never by pixels; the CSV files by reading them back against the result objects.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import resvib
+from resvib.cli import main
+from resvib.control import step_response
+from resvib.control.placement import impulse_response
+from resvib.io import load_system
+from resvib.plot import plt
+
+PROFILE = "[*,0,2t1h,2]"
+MOVE = ("move", "thesis-chain", "--distance", "0.05", "--profile", PROFILE)
+STEP = ("step", "thesis-chain", "--pid", "0.5,3,0.2", "--t-end", "10")
+IMPULSE = ("impulse", "thesis-cantilever", "--pid", "8,0.5,0.5", "--at", "0.168",
+           "--gamma", "0.0185")
+
+
+def _read(path: Path) -> tuple[list[str], np.ndarray]:
+    with open(path, newline="", encoding="utf-8") as stream:
+        rows = list(csv.reader(stream))
+    return rows[0], np.array(rows[1:], dtype=float)
+
+
+def _run(capsys, *args) -> tuple[int, str]:
+    status = main(list(args))
+    return status, capsys.readouterr().err
+
+
+def _span(patch) -> tuple[float, float]:
+    """The y extent (data units) of an axhspan, a Polygon or a Rectangle by version."""
+    y = patch.get_path().transformed(patch.get_patch_transform()).vertices[:, 1]
+    return float(y.min()), float(y.max())
+
+
+def _legend(ax) -> list[str]:
+    return [text.get_text() for text in ax.get_legend().get_texts()]
+
+
+# ---------------------------------------------------------------- CSV round trips
+def test_move_csv_round_trips(capsys, tmp_path, thesis_chain):
+    path = tmp_path / "move.csv"
+    status, _ = _run(capsys, *MOVE, "--csv", str(path))
+    assert status == 0
+    header, data = _read(path)
+    assert header == ["t_s", "x1_m", "x2_m", "x3_m", "x4_m", "x4_acc_m_s2"]
+    result = resvib.move(thesis_chain, 0.05, PROFILE, history=True)
+    response = result.response
+    np.testing.assert_array_equal(data[:, 0], response.time)
+    for j, name in enumerate(("x1", "x2", "x3", "x4"), start=1):
+        np.testing.assert_array_equal(data[:, j], response.output(name))
+    np.testing.assert_array_equal(data[:, 5], result.output_acceleration())
+    assert result.history()[0] == header
+
+
+def test_move_csv_of_a_link_names_rad_and_m(capsys, tmp_path):
+    path = tmp_path / "link.csv"
+    status, _ = _run(capsys, "move", "thesis-steel-link", "--angle", "30", "--profile",
+                     "[*,0,t1h,1]", "--residual", "0.5", "--csv", str(path))
+    assert status == 0
+    header, data = _read(path)
+    assert header == ["t_s", "root_rz_rad", "tip_y_m", "sensor_m", "sensor_acc_m_s2"]
+    assert data.shape[1] == 5 and np.all(np.isfinite(data))
+
+
+def test_step_csv_round_trips(capsys, tmp_path, thesis_chain):
+    path = tmp_path / "step.csv"
+    status, _ = _run(capsys, *STEP, "--csv", str(path))
+    assert status == 0
+    header, data = _read(path)
+    assert header == ["t_s", "x4_m"]
+    result = step_response(thesis_chain, (0.5, 3, 0.2), t_end=10)
+    np.testing.assert_array_equal(data[:, 0], result.time)
+    np.testing.assert_array_equal(data[:, 1], result.output)
+
+
+def test_impulse_csv_round_trips(capsys, tmp_path, thesis_beam):
+    path = tmp_path / "impulse.csv"
+    status, _ = _run(capsys, *IMPULSE, "--csv", str(path))
+    assert status == 0
+    header, data = _read(path)
+    assert header == ["t_s", "y_tip_m", "u_N"]
+    on = impulse_response(thesis_beam, (8, 0.5, 0.5), 0.168, gamma=0.0185)
+    np.testing.assert_array_equal(data, np.column_stack([on.time, on.tip, on.control]))
+
+
+@pytest.mark.parametrize("command", [MOVE, STEP, IMPULSE])
+@pytest.mark.parametrize(("target", "message"), [
+    ("missing/a.csv", "the folder 'missing' does not exist"),
+    ("folder", "is a folder; a file is needed"),
+    ("", "give a file name"),
+])
+def test_csv_path_errors(capsys, tmp_path, monkeypatch, command, target, message):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "folder").mkdir()
+    status, err = _run(capsys, *command, "--csv", target)
+    assert status == 2
+    assert err.startswith("resvib: error: --csv") and message in err
+    assert err.count("\n") == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["folder"]
+    assert not any((tmp_path / "folder").iterdir())
+
+
+def test_step_csv_of_an_unstable_loop_is_an_error_and_no_file(capsys, tmp_path):
+    path = tmp_path / "step.csv"
+    status, err = _run(capsys, "step", "thesis-chain", "--pid", "1,100,0", "--csv",
+                       str(path))
+    assert status == 2 and "not stable" in err and err.count("\n") == 1
+    assert not path.exists() and not list(tmp_path.iterdir())
+
+
+def test_dt_with_the_exact_method_sets_the_csv_grid(capsys, tmp_path):
+    path = tmp_path / "move.csv"
+    status, _ = _run(capsys, *MOVE, "--dt", "0.01", "--csv", str(path))
+    assert status == 0
+    _, data = _read(path)
+    np.testing.assert_allclose(np.diff(data[:, 0]), 0.01, rtol=1e-9)
+
+
+def test_pose_updated_move_csv(capsys, tmp_path):
+    path = tmp_path / "robot.csv"
+    status, _ = _run(capsys, "move", "thesis-robot", "--from", "0,0,0", "--to", "2,1,1",
+                     "--profile", "[*,0,2t1h,0.3]", "--residual", "0.05",
+                     "--pose-model", "updated", "--dt", "0.005", "--csv", str(path))
+    assert status == 0
+    header, data = _read(path)
+    assert header == ["t_s", "updated_m", "updated_acc_m_s2", "frozen_m", "frozen_acc_m_s2"]
+    assert data.shape[1] == 5 and np.all(np.isfinite(data))
+
+
+# ---------------------------------------------------------------- step figure
+def test_step_figure_zooms_to_the_action_with_reference_and_band(thesis_chain):
+    result = step_response(thesis_chain, (0.5, 3, 0.2), t_end=60)
+    t_s = result.metrics.SettlingTime
+    ax = result.plot()
+    try:
+        assert ax.get_xlim() == pytest.approx((0.0, 1.5 * t_s))
+        assert 1.5 * t_s < 5.0 < 60.0  # the flat tail is not shown
+        final = result.metrics.SteadyStateValue
+        assert result.band() == pytest.approx((0.98 * final, 1.02 * final))
+        (band,) = ax.patches
+        assert _span(band) == pytest.approx(result.band())
+        reference = [line for line in ax.lines if line.get_label().startswith("reference")]
+        assert np.all(np.asarray(reference[0].get_ydata()) == 1.0)
+        marker = [line for line in ax.lines if line.get_label().startswith("settling")]
+        assert np.all(np.asarray(marker[0].get_xdata()) == t_s)
+        labels = _legend(ax)
+        assert labels[0].startswith("x4 (m)")
+        assert any("±2 % band about the final value" in text for text in labels)
+        assert f"settling time t_s = {t_s:.4g} s" in labels
+        assert ax.get_ylabel() == "x4 (m)" and ax.get_xlabel() == "time (s)"
+    finally:
+        plt.close(ax.figure)
+
+
+def test_unsettled_step_is_marked_and_shows_the_whole_window(thesis_chain):
+    result = step_response(thesis_chain, (0.5, 3, 0.2), t_end=1.0)
+    assert result.stable and not result.settled
+    ax = result.plot()
+    try:
+        assert ax.get_xlim() == pytest.approx((0.0, 1.0))
+        assert "not settled within the 1 s window" in _legend(ax)
+        assert "not settled within the 1 s window" in ax.get_title()
+        assert not [line for line in ax.lines if line.get_label().startswith("settling")]
+    finally:
+        plt.close(ax.figure)
+
+
+def test_step_figure_in_thesis_conventions_draws_their_final_value(thesis_chain):
+    result = step_response(thesis_chain, (0.5, 3, 0.2), t_end=30, conventions="thesis")
+    low, high = result.band()
+    assert (low + high) / 2 == pytest.approx(result.metrics.SteadyStateValue)
+    assert high - low == pytest.approx(0.04 * abs(result.metrics.SteadyStateValue))
+
+
+def test_step_cli_plot_writes_the_zoomed_figure(capsys, tmp_path):
+    path = tmp_path / "step.png"
+    status, _ = _run(capsys, *STEP, "--plot", str(path))
+    assert status == 0 and path.stat().st_size > 0
+
+
+# ---------------------------------------------------------------- other figures
+def test_impulse_figure_marks_settled_and_unsettled(thesis_beam):
+    on = impulse_response(thesis_beam, (8, 0.5, 0.5), 0.168, gamma=0.0185)
+    off = impulse_response(thesis_beam, (0, 0, 0), 0.168, gamma=0.0185)
+    ax = off.plot(label="control off", band=False)
+    on.plot(ax, label="control on")
+    try:
+        ax.legend()
+        labels = _legend(ax)
+        assert labels[0] == "control off: not settled within the 3 s window"
+        assert labels[1] == f"control on: t_s = {on.settling_time:.4g} s"
+        (band,) = ax.patches
+        limit = on.band * on.peak
+        assert _span(band) == pytest.approx((-limit, limit))
+        assert ax.get_ylabel() == "tip displacement y_tip (m)"
+    finally:
+        plt.close(ax.figure)
+
+
+def test_output_units_follow_the_coordinates(thesis_beam, thesis_model):
+    beam = thesis_beam.linear_model()
+    assert beam.output_unit("tip_rz") == "rad" and beam.output_unit("tip_y") == "m"
+    assert thesis_model.output_unit() == "m"
+    link = load_system("thesis-steel-link").linear_model()
+    assert link.output_unit("root_rz") == "rad" and link.output_unit("sensor") == "m"
+    mixed = resvib.LinearModel(np.eye(2), np.zeros((2, 2)), np.eye(2),
+                               output_matrix=[[1.0, 1.0]], output_names=("sum",),
+                               coordinate_names=("a_y", "a_rz"))
+    assert mixed.output_unit("sum") == ""
+
+
+def test_move_figure_names_output_units_and_t_m(thesis_chain):
+    result = resvib.move(thesis_chain, 0.05, PROFILE, history=True)
+    axes = result.plot()
+    try:
+        assert axes[0].get_ylabel() == "x4 (m)" and axes[1].get_ylabel() == "x4'' (m/s²)"
+        labels = _legend(axes[0])
+        assert labels[0] == "x4, exact solution"
+        assert labels[1].startswith("end of the move t_m = 2 s")
+    finally:
+        plt.close(axes[0].figure)
+
+
+def test_sweep_figure_names_the_output(thesis_chain, tmp_path):
+    from resvib.plot import plot_spectrum
+
+    result = resvib.sweep(thesis_chain, 0.05, "[*,0,T,2]", "t_dec", np.linspace(0.2, 1.5, 5))
+    assert result.output_label() == ("x4", "m")
+    axes = result.plot()
+    try:
+        assert axes[0].get_ylabel() == "residual RMS of x4 - rest (m)"
+        assert axes[1].get_ylabel() == "residual RMS of x4'' (m/s²)"
+        assert axes[1].get_xlabel() == "t_dec (s)"
+    finally:
+        plt.close(axes[0].figure)
+    plot_spectrum(tmp_path / "s.png", [result], ["case"], 0.48, "title")
+    assert (tmp_path / "s.png").stat().st_size > 0
+
+
+def test_design_figure_names_the_output_unit(thesis_chain):
+    from resvib.motion_design import design
+    from resvib.optimal import Limits
+
+    result = design(thesis_chain, 0.05, Limits(0.1, 0.5), methods=["rigid", "rule"])
+    assert result.output_unit == "m"
+    axes = result.plot()
+    try:
+        assert axes[1].get_ylabel() == "residual RMS of x4 - rest (m)"
+        assert any("band of the worst-case RMS" in text for text in _legend(axes[1]))
+        assert axes[0].get_ylabel() == "velocity of z (m/s)"
+    finally:
+        plt.close(axes[0].figure)
