@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: all derive check-generated test run bench lint docs clean
+.PHONY: all derive check-generated test run bench lint docs clean check-oldest check-package
 
 all: test
 
@@ -48,6 +48,28 @@ docs: $(STAMP)
 	rm -rf docs/api docs/_build
 	$(BIN)/python -m sphinx -W --keep-going -b html -q docs docs/_build/html
 	@echo "docs: docs/_build/html/index.html"
+
+## the oldest allowed set: every runtime floor of pyproject.toml exactly
+## (.ci/oldest-constraints.txt) in a temporary venv, then a fast subset of the tests;
+## not part of `make test` or CI (it downloads the old releases)
+OLDEST_TESTS ?= tests/test_model.py tests/test_chain.py tests/test_motion.py \
+	tests/test_simulate.py tests/test_control.py tests/test_shaping.py tests/test_cli.py \
+	tests/test_packaging.py
+check-oldest:
+	@tmp=$$(mktemp -d); trap 'rm -rf "$$tmp"' EXIT; \
+	$(PYTHON) -m venv "$$tmp/venv" && \
+	"$$tmp/venv/bin/python" -m pip install --quiet --upgrade pip && \
+	"$$tmp/venv/bin/python" -m pip install --quiet --constraint .ci/oldest-constraints.txt \
+		-e . pytest hypothesis sympy==1.14.0 && \
+	echo "check-oldest: installed" $$("$$tmp/venv/bin/python" -m pip freeze | \
+		grep -iE '^(numpy|scipy|control|casadi|matplotlib|threadpoolctl|tqdm)==' | tr '\n' ' ') && \
+	"$$tmp/venv/bin/python" -m pytest -q -p no:cacheprovider $(OLDEST_TESTS) && \
+	echo "check-oldest: passed with the oldest allowed dependencies"
+
+## build the wheel and the sdist; check that both carry the built-in models and the sdist
+## what its tests need (tests/test_packaging.py's slow part)
+check-package: $(STAMP)
+	RESVIB_PACKAGE_BUILD=1 $(BIN)/python -m pytest -q -p no:cacheprovider tests/test_packaging.py
 
 clean:
 	rm -rf $(VENV) report .pytest_cache

@@ -29,7 +29,7 @@ D0 = 0.05
 
 
 def trapezoid(y: np.ndarray, t: np.ndarray) -> float:
-    """Trapezoid rule (np.trapezoid is numpy >= 2 only; pyproject allows 1.26)."""
+    """Trapezoid rule (independent of np.trapezoid, which needs NumPy >= 2.0)."""
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
 
 
