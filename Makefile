@@ -63,13 +63,13 @@ check-oldest:
 		-e . pytest hypothesis sympy==1.14.0 && \
 	echo "check-oldest: installed" $$("$$tmp/venv/bin/python" -m pip freeze | \
 		grep -iE '^(numpy|scipy|control|casadi|matplotlib|threadpoolctl|tqdm)==' | tr '\n' ' ') && \
-	"$$tmp/venv/bin/python" -m pytest -q -p no:cacheprovider $(OLDEST_TESTS) && \
+	"$$tmp/venv/bin/python" -m pytest -p no:cacheprovider $(OLDEST_TESTS) && \
 	echo "check-oldest: passed with the oldest allowed dependencies"
 
 ## build the wheel and the sdist; check that both carry the built-in models and the sdist
 ## what its tests need (tests/test_packaging.py's slow part)
 check-package: $(STAMP)
-	RESVIB_PACKAGE_BUILD=1 $(BIN)/python -m pytest -q -p no:cacheprovider tests/test_packaging.py
+	RESVIB_PACKAGE_BUILD=1 $(BIN)/python -m pytest -p no:cacheprovider tests/test_packaging.py
 
 clean:
 	rm -rf $(VENV) report .pytest_cache

@@ -236,7 +236,8 @@ class MoveResult:
             then the judged output's absolute acceleration (``x4_acc_m_s2``: the x_s
             theta'' of a rotating link added).
         rows : list of list of float
-            One row per sample, in the header's units.
+            One row per sample: t in s, the outputs in m or rad, the acceleration in
+            m/s^2 or rad/s^2.
 
         Raises
         ------

@@ -258,7 +258,7 @@ class ImpulseResponse:
         header : list of str
             ``t_s``, ``y_tip_m`` (the tip displacement) and ``u_N`` (the control force).
         rows : list of list of float
-            One row per sample (s, m, N).
+            One row per sample: t in s, y_tip in m, u in N.
         """
         return ["t_s", "y_tip_m", "u_N"], np.column_stack(
             [self.time, self.tip, self.control]).tolist()

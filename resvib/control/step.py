@@ -257,7 +257,7 @@ class StepResult:
         header : list of str
             ``t_s`` and the output with its unit (``x4_m``), per unit step.
         rows : list of list of float
-            One row per sample.
+            One row per sample: t in s, the output in its unit (m or rad).
 
         Raises
         ------

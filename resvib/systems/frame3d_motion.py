@@ -961,7 +961,7 @@ class PoseUpdatedMove:
             displacement of the judged output and its absolute acceleration a_R), and
             ``frozen_m``, ``frozen_acc_m_s2`` (the frozen pose, same grid).
         rows : list of list of float
-            One row per sample (s, m, m/s^2).
+            One row per sample: t in s, displacements in m, accelerations in m/s^2.
         """
         return (["t_s", "updated_m", "updated_acc_m_s2", "frozen_m", "frozen_acc_m_s2"],
                 np.column_stack([self.updated.time, self.updated.displacement,

@@ -508,6 +508,11 @@ def _axes(rows: int, path, draw: Callable) -> None:
         plt.close(fig)
 
 
+def _reference(ax) -> None:
+    """The unit-step reference, named in the legend (the figures keep the thesis' 10 s)."""
+    ax.axhline(1.0, color="k", lw=0.6, ls="--", label="reference: unit step (1 m)")
+
+
 def _window(times, y, t_max):
     keep = times <= t_max
     return times[keep], y[keep]
@@ -521,7 +526,8 @@ def _figure_newmark(damped: bool, gains, title: str, t_max: float = 10.0):
                     label="control off", color="0.6")
             ax.plot(*_window(*thesis_newmark(damped, gains, t_max), t_max),
                     label=f"Newmark, {_row_label(gains)}")
-            ax.set(xlabel="t (s)", ylabel="x4 (m per m of step)", title=title)
+            _reference(ax)
+            ax.set(xlabel="time (s)", ylabel="x4 (m per m of step)", title=title)
             ax.legend(loc="upper right", fontsize=8)
             ax.grid(alpha=0.3)
 
@@ -542,7 +548,8 @@ def _figure_analytic(damped: bool, gains, title: str, t_max: float = 10.0,
             if newmark:
                 ax.plot(*_window(*thesis_newmark(damped, gains, t_max), t_max), "--",
                         label="Newmark")
-            ax.set(xlabel="t (s)", ylabel="x4 (m per m of step)", title=title)
+            _reference(ax)
+            ax.set(xlabel="time (s)", ylabel="x4 (m per m of step)", title=title)
             ax.legend(loc="upper right", fontsize=8)
             ax.grid(alpha=0.3)
 
@@ -566,7 +573,9 @@ def _figure_2_20_21(damped: bool):
                         label="closed loop, analytic")
                 ax.plot(*_window(*thesis_newmark(damped, gains, t_max), t_max), "--",
                         label="closed loop, Newmark")
-                ax.set(xlabel="t (s)", ylabel="x4", title=f"{letter}) {_row_label(gains)}")
+                _reference(ax)
+                ax.set(xlabel="time (s)", ylabel="x4 (m per m of step)",
+                       title=f"{letter}) {_row_label(gains)}")
                 ax.grid(alpha=0.3)
                 ax.legend(loc="upper right", fontsize=7)
             number = key.split("-")[1]
