@@ -296,8 +296,8 @@ class ImpulseResponse:
             limit = self.band * self.peak
             ax.axhspan(-limit, limit, facecolor=line.get_color(), alpha=0.3, lw=0.6,
                        edgecolor=line.get_color(),
-                       label=f"settling band of the line above: ±{100 * self.band:g} % of "
-                             f"its peak |y_tip| (±{limit:.3g} m)")
+                       label=f"{label}: settling band, ±{100 * self.band:g} % of its "
+                             f"peak |y_tip| (±{limit:.3g} m)")
         ax.set(xlabel="time (s)", ylabel="tip displacement y_tip (m)")
         ax.grid(alpha=0.3)
         return ax
