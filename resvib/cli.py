@@ -11,6 +11,7 @@ here, at the edge, where degrees become radians once.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import re
@@ -22,7 +23,7 @@ import numpy as np
 
 from .errors import ResvibError, check_count, check_finite, check_positive
 from .files import Outputs, check_file, check_folder, os_error
-from .progress import announce, configure
+from .progress import configure
 
 __all__ = ["main"]
 
@@ -347,16 +348,46 @@ def _pose_updated_move(frame, args) -> int:
     return 0
 
 
+#: A sweep of more cases than this with ``--csv`` is streamed to the file by the chunk
+#: (bounded memory) and summarised on stdout instead of printed.
+STREAM_CASES = 100_000
+
+
+def _executor(args):
+    """The executor of ``--workers`` / ``--scheduler`` (a context; None: serial)."""
+    from .parallel import executor
+
+    return executor(getattr(args, "workers", None), getattr(args, "scheduler", None))
+
+
 def _cmd_sweep(args) -> int:
-    from .design import sweep
+    from .design import sweep, sweep_to_file
     from .io import csv_text, load_system
-    from .notation import parse_range
+    from .notation import parse_range_spec
 
     system, travel = _travel(load_system(args.model), args)
-    parameter, values = parse_range(args.vary)
-    result = sweep(system, travel, args.profile, parameter, values,
-                   check_positive("--residual", args.residual), args.output, args.input,
-                   timing_frequency=args.timing_frequency)
+    parameter, grid = parse_range_spec(args.vary)
+    residual = check_positive("--residual", args.residual)
+    if args.csv and len(grid) > STREAM_CASES:
+        if args.plot:
+            raise ResvibError(f"--plot: a sweep of {len(grid)} cases (more than "
+                              f"{STREAM_CASES}) is streamed to --csv, not plotted; plot a "
+                              "coarser --vary")
+        with _executor(args) as executor:
+            streamed = sweep_to_file(system, travel, args.profile, parameter, grid,
+                                     args.outputs.stage(args.csv), residual, args.output,
+                                     args.input, timing_frequency=args.timing_frequency,
+                                     executor=executor)
+        streamed = dataclasses.replace(streamed, path=str(args.csv))
+        if args.json:
+            _print_json(streamed.to_dict(), args)
+            return 0
+        print(streamed)
+        return 0
+    with _executor(args) as executor:
+        result = sweep(system, travel, args.profile, parameter, grid.values(), residual,
+                       args.output, args.input, timing_frequency=args.timing_frequency,
+                       executor=executor)
     if args.csv:
         args.outputs.write_text(args.csv, csv_text(*result.rows()))
     if args.plot:
@@ -393,7 +424,9 @@ def _cmd_map(args) -> int:
             raise ResvibError(f"--joint = {text!r}: joint {j + 1} is not one of "
                               f"1..{len(system.joints)} given once")
         joints[j] = np.radians(parse_grid(grid, "--joint", "J=START:STOP:N", shown=text))
-    result = frequency_map(system, pose, joints, check_count("--count", args.count))
+    count = check_count("--count", args.count)
+    with _executor(args) as executor:
+        result = frequency_map(system, pose, joints, count, executor=executor)
     if args.csv:
         args.outputs.write_text(args.csv, csv_text(*result.rows()))
     if args.plot:
@@ -547,7 +580,9 @@ def _cmd_place(args) -> int:
     beam, law = _beam(args), _gains(args.pid)
     positions = parse_grid(args.range, "range", "start:stop:count, e.g. 0.001:0.504:504",
                            increasing=True)
-    result = placement_sweep(beam, law, positions, **_beam_options(args))
+    options = _beam_options(args)
+    with _executor(args) as executor:
+        result = placement_sweep(beam, law, positions, **options, executor=executor)
     if args.csv:
         args.outputs.write_text(args.csv, csv_text(CSV_COLUMNS, [[row[k] for k in CSV_COLUMNS]
                                                                  for row in result.rows()]))
@@ -596,8 +631,9 @@ def _cmd_tune(args) -> int:
     from .io import load_system
 
     system = load_system(args.model)
-    result = tune_pid(system, criterion=args.criterion, max_overshoot=args.max_overshoot,
-                      feedback=args.feedback)
+    with _executor(args) as executor:
+        result = tune_pid(system, criterion=args.criterion, max_overshoot=args.max_overshoot,
+                          feedback=args.feedback, executor=executor)
     if args.json:
         _print_json(result.to_dict(), args)
         return 0
@@ -620,11 +656,8 @@ def _cmd_reproduce(args) -> int:
     targets = [i for i, _ in reproduce.ids()] if args.id == "all" else [args.id]
     if args.id != "all":
         reproduce.check_id(args.id)
-    results = []
-    for step, identifier in enumerate(targets, start=1):
-        if len(targets) > 1:
-            announce(step, len(targets), identifier)
-        results.append(reproduce.run(identifier))
+    with _executor(args) as executor:
+        results = reproduce.run_many(targets, executor, figures=args.out is not None)
     if args.out is not None:
         reproduce.write_report(results, args.out)
     if args.json:
@@ -856,6 +889,16 @@ def _add_design_commands(sub) -> None:
     rob.set_defaults(run=_cmd_robustness)
 
 
+def parallel_options(command, what: str) -> None:
+    """``--workers N`` and ``--scheduler ADDRESS``: where the command's work runs."""
+    command.add_argument("--workers", type=int, metavar="N", default=None,
+                         help=f"compute the {what} in N local processes (1: serially, the "
+                         "default); the numbers are those of the serial run")
+    command.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                         help=f"compute the {what} on a dask.distributed cluster, e.g. "
+                         'tcp://127.0.0.1:8786 (pip install "resvib[dask]")')
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``resvib`` command."""
     from . import __version__
@@ -950,6 +993,7 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--csv", metavar="FILE", help="write the spectrum as CSV")
     swp.add_argument("--plot", metavar="FILE", help="write the spectrum as PNG")
     swp.add_argument("--json", action="store_true", help="print JSON")
+    parallel_options(swp, "chunks of cases")
     swp.set_defaults(run=_cmd_sweep)
 
     fmap = sub.add_parser("map", help="natural frequencies of a frame over poses",
@@ -964,6 +1008,7 @@ def build_parser() -> argparse.ArgumentParser:
     fmap.add_argument("--csv", metavar="FILE", help="write the map as CSV")
     fmap.add_argument("--plot", metavar="FILE", help="write f1 as PNG")
     fmap.add_argument("--json", action="store_true")
+    parallel_options(fmap, "chunks of poses")
     fmap.set_defaults(run=_cmd_map)
 
     step = sub.add_parser("step", help="unit-step response of the PID loop on a chain",
@@ -993,6 +1038,7 @@ def build_parser() -> argparse.ArgumentParser:
     tune.add_argument("--max-overshoot", type=float, default=None, metavar="PCT")
     tune.add_argument("--feedback", default="average")
     tune.add_argument("--json", action="store_true")
+    parallel_options(tune, "starts")
     tune.set_defaults(run=_cmd_tune)
 
     def beam_options(command) -> None:
@@ -1025,6 +1071,7 @@ def build_parser() -> argparse.ArgumentParser:
     plc.add_argument("--range", required=True, help="START:STOP:N in m, e.g. 0.001:0.504:504")
     plc.add_argument("--csv", metavar="FILE")
     plc.add_argument("--plot", metavar="FILE")
+    parallel_options(plc, "chunks of positions")
     plc.set_defaults(run=_cmd_place)
 
     ctl = sub.add_parser("control", help="P control after the move of a rotating link",
@@ -1071,6 +1118,7 @@ def build_parser() -> argparse.ArgumentParser:
                          description="Reproduce a thesis table, figure or equation. "
                          "ID is one of `resvib reproduce list`, or all.")
     rep.add_argument("id", metavar="ID", help="reproduction ID, 'list' or 'all'")
+    parallel_options(rep, "reproductions")
     rep.add_argument("--json", action="store_true", help="print JSON")
     rep.add_argument("--out", metavar="DIR", help="write Markdown, CSV and PNG files here "
                      "(all or nothing; results already in DIR are kept)")

@@ -25,25 +25,29 @@ themselves beside the functions that compute them, each documented with its unit
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import math
+import time as _time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ResvibError, check_finite, check_memory, check_positive
+from .errors import ResvibError, check_count, check_finite, check_memory, check_positive
 from .metrics import residual_metrics
 from .model import LinearModel, as_model
 from .motion import MotionSetup, TrapezoidalProfile, peak_velocity, trapezoidal_batch
 from .notation import profile_arrays, profile_from_notation
-from .progress import track
+from .parallel import chunk_slices, map_chunks, worker_count
 from .response import Response
 from .solvers import METHODS, simulate
 from .solvers.modal import ModalSolver
 from .text import fields
 
-__all__ = ["FrequencyMap", "MoveResult", "SweepResult", "frequency_map", "half_period_multiple",
-           "motion_setup", "move", "moves", "sweep", "sweep_histories"]
+__all__ = ["FrequencyMap", "MoveResult", "StreamedSweep", "SweepResult", "frequency_map",
+           "half_period_multiple", "motion_setup", "move", "moves", "sweep", "sweep_histories",
+           "sweep_to_file"]
 
 _CHUNK = 20_000
 
@@ -522,7 +526,8 @@ class SweepResult:
 
 def sweep(system, travel, notation: str, parameter: str, values, t_res: float = 4.0,
           output: str | None = None, input: str | None = None, *,
-          timing_frequency: float | None = None, modes: int = 20) -> SweepResult:
+          timing_frequency: float | None = None, modes: int = 20,
+          executor=None, chunk: int = _CHUNK) -> SweepResult:
     """Residual RMS versus one profile time (a response spectrum, e.g. Figure 2.12).
 
     Parameters
@@ -541,10 +546,21 @@ def sweep(system, travel, notation: str, parameter: str, values, t_res: float = 
         Residual window, s.
     output, input, timing_frequency, modes
         See :func:`motion_setup`.
+    executor : concurrent.futures.Executor, optional
+        Where the chunks of cases are computed (None: here); the numbers are those of
+        the serial run (see :func:`resvib.parallel.map_chunks`).
+    chunk : int
+        Cases per chunk (>= 1): the batch of the closed form. The last digit of a case
+        can depend on the batch it is computed in (BLAS kernels), so runs to be
+        compared bit for bit use the same chunk.
 
     Returns
     -------
     SweepResult
+
+    See Also
+    --------
+    sweep_to_file : the same sweep streamed to a file, for more cases than memory holds.
     """
     values = np.atleast_1d(np.asarray(values, dtype=float))
     # held per case: the value, four profile times, v_max and both RMS
@@ -559,19 +575,240 @@ def sweep(system, travel, notation: str, parameter: str, values, t_res: float = 
     solver, row = _solver(setup, weights)
     rms_d = np.empty(values.size)
     rms_a = np.empty(values.size)
-    for lo in track(range(0, values.size, _CHUNK), desc="cases (chunks)"):
-        sl = slice(lo, lo + _CHUNK)
-        batch = _unit_batch(weights, times["t_acc"][sl], times["t_con"][sl],
-                            times["t_dec"][sl])
-        rms_d[sl], rms_a[sl] = solver.residual_rms(batch, t_res, row)
+    slices = chunk_slices(values.size, check_count("chunk", chunk))
+    work = functools.partial(_rms_chunk, solver, row, weights, t_res)
+    chunks = ((times["t_acc"][sl], times["t_con"][sl], times["t_dec"][sl]) for sl in slices)
+    for sl, (d, a) in zip(slices, map_chunks(work, chunks, executor=executor,
+                                             total=len(slices), desc="cases (chunks)"),
+                          strict=True):
+        rms_d[sl], rms_a[sl] = d, a
     v_max = peak_velocity(next(iter(weights.values())), times["t_acc"], times["t_con"],
                           times["t_dec"])
     return SweepResult(parameter, values, times, v_max, rms_d, rms_a, notation, setup)
 
 
+def _rms_chunk(solver: ModalSolver, row: np.ndarray, weights: dict[str, float], t_res: float,
+               chunk: tuple[np.ndarray, np.ndarray, np.ndarray]
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Residual RMS of one chunk of trapezoids (t_acc, t_con, t_dec in s): the work of a
+    sweep or a residual map, computed here or on an executor's worker."""
+    batch = _unit_batch(weights, *chunk)
+    return solver.residual_rms(batch, t_res, row)
+
+
+#: The columns of a streamed sweep file (those of :meth:`SweepResult.rows`).
+def _header(parameter: str) -> list[str]:
+    return [f"{parameter}_s", "v_max", "rms_displacement", "rms_acceleration"]
+
+
+@dataclass(frozen=True)
+class _Stream:
+    """What every chunk of a streamed sweep needs (pickled to the workers)."""
+
+    solver: ModalSolver
+    row: np.ndarray
+    weights: dict
+    t_res: float
+    notation: str
+    parameter: str
+    half_periods: np.ndarray
+    form: str
+
+
+def _stream_chunk(context: _Stream, values) -> tuple[object, float, float, float, float, int]:
+    """One chunk of a streamed sweep: its rows (CSV text or columns) and the chunk's least
+    RMS displacement and acceleration with the varied value where they occur."""
+    if isinstance(values, tuple):  # (grid, lo, hi): the values computed here
+        grid, lo, hi = values
+        values = grid.values(lo, hi)
+    times = profile_arrays(context.notation, context.parameter, values, context.half_periods)
+    rms_d, rms_a = _rms_chunk(context.solver, context.row, context.weights, context.t_res,
+                              (times["t_acc"], times["t_con"], times["t_dec"]))
+    v_max = peak_velocity(next(iter(context.weights.values())), times["t_acc"],
+                          times["t_con"], times["t_dec"])
+    columns = (values, v_max, rms_d, rms_a)
+    if context.form == "csv":
+        rows = "".join([f"{a!r},{b!r},{c!r},{d!r}\n" for a, b, c, d in
+                        zip(*(c.tolist() for c in columns), strict=True)])
+    else:
+        rows = columns
+    i, j = _nanargmin(rms_d), _nanargmin(rms_a)
+    return (rows, float(values[i]), float(rms_d[i]), float(values[j]), float(rms_a[j]),
+            int(values.size))
+
+
+def _nanargmin(values: np.ndarray) -> int:
+    return 0 if np.all(np.isnan(values)) else int(np.nanargmin(values))
+
+
+@dataclass(frozen=True)
+class StreamedSweep:
+    """A sweep written to a file by the chunk: where it went and its best cases.
+
+    Attributes
+    ----------
+    path : str
+        The file written (CSV or Parquet), the columns of :meth:`SweepResult.rows`.
+    parameter : str
+        The varied time.
+    cases : int
+        Rows written.
+    chunks : int
+        Chunks computed (each one step of the progress bar).
+    best_displacement, best_acceleration : tuple of float
+        (value of the varied time (s), least RMS displacement (output units)) and the same
+        for the RMS acceleration (output units per s^2).
+    seconds : float
+        Wall time, s.
+    """
+
+    path: str
+    parameter: str
+    cases: int
+    chunks: int
+    best_displacement: tuple[float, float]
+    best_acceleration: tuple[float, float]
+    seconds: float
+
+    def to_dict(self) -> dict:
+        """The ``resvib sweep --csv FILE --stream --json`` schema.
+
+        Returns
+        -------
+        dict
+            ``file``, ``parameter``, ``cases``, ``chunks``, the best cases (s and output
+            units) and ``seconds`` (s).
+        """
+        return {"file": self.path, "parameter": self.parameter, "cases": self.cases,
+                "chunks": self.chunks,
+                "best_displacement": {f"{self.parameter}_s": self.best_displacement[0],
+                                      "rms_displacement": self.best_displacement[1]},
+                "best_acceleration": {f"{self.parameter}_s": self.best_acceleration[0],
+                                      "rms_acceleration": self.best_acceleration[1]},
+                "seconds": self.seconds}
+
+    def __str__(self) -> str:
+        p = self.parameter
+        return (f"sweep of {self.cases} cases ({self.chunks} chunks) written to {self.path}\n"
+                + fields([("least RMS displacement", f"{self.best_displacement[1]:.6g} at "
+                           f"{p} = {self.best_displacement[0]:.6g} s"),
+                          ("least RMS acceleration", f"{self.best_acceleration[1]:.6g} at "
+                           f"{p} = {self.best_acceleration[0]:.6g} s"),
+                          ("wall time", self.seconds, "s")]))
+
+
+def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
+                  t_res: float = 4.0, output: str | None = None, input: str | None = None, *,
+                  timing_frequency: float | None = None, modes: int = 20,
+                  executor=None, chunk: int = _CHUNK, format: str | None = None
+                  ) -> StreamedSweep:
+    """A sweep streamed to a file by the chunk: bounded memory for 10^7 cases and more.
+
+    The same cases, numbers and columns as :func:`sweep` and :meth:`SweepResult.rows`
+    (the CSV equals ``csv_text(*sweep(...).rows())`` byte for byte), but no chunk is
+    held after it is written: memory is a few chunks (about 1 kB per case of a chunk
+    in flight), whatever the number of cases. The file is written all or nothing (a
+    temporary file beside ``path``, renamed when complete; an error or an interruption
+    leaves no partial file).
+
+    Parameters
+    ----------
+    system, travel, notation, parameter, t_res, output, input, timing_frequency, modes
+        See :func:`sweep`.
+    values : array_like or Grid
+        The varied time's values, s; a :class:`~resvib.notation.Grid` (``START:STOP:N``)
+        is computed by the chunk, never held whole.
+    path : str or Path
+        The file: ``.parquet`` writes Parquet (needs pyarrow), anything else CSV.
+    executor : concurrent.futures.Executor, optional
+        Where the chunks are computed (see :func:`resvib.parallel.map_chunks`); the
+        rows are written in order as they arrive.
+    chunk : int
+        Cases per chunk (>= 1).
+    format : {'csv', 'parquet'}, optional
+        Default by the file's extension.
+
+    Returns
+    -------
+    StreamedSweep
+    """
+    from .files import Outputs, os_error
+    from .notation import Grid
+
+    started = _time.perf_counter()
+    chunk = check_count("chunk", chunk)
+    form = format or ("parquet" if str(path).lower().endswith(".parquet") else "csv")
+    if form not in ("csv", "parquet"):
+        raise ResvibError(f"format = {format!r}: must be 'csv' or 'parquet'")
+    if form == "parquet":
+        try:
+            import pyarrow  # noqa: F401
+        except ImportError:
+            raise ResvibError(f"path = {str(path)!r}: Parquet needs pyarrow "
+                              "(pip install pyarrow), or write CSV") from None
+    if isinstance(values, Grid):
+        count = len(values)
+        ends = np.array([values.start, values.stop])
+        chunks = [(values, sl.start, sl.stop) for sl in chunk_slices(count, chunk)]
+    else:
+        values = np.atleast_1d(np.asarray(values, dtype=float))
+        count = values.size
+        ends = np.array([np.min(values), np.max(values)]) if count else values
+        chunks = [values[sl] for sl in chunk_slices(count, chunk)]
+    if count == 0 or not np.all(np.isfinite(ends)):
+        raise ResvibError(f"values: the {parameter} values must be finite, at least one")
+    # memory: per case of a chunk in flight, the profile batch, modal states and rows
+    check_memory(1024.0 * chunk * 2 * max(2, worker_count(executor)),
+                 f"a streamed sweep in chunks of {chunk} cases")
+    t_res = check_positive("t_res", t_res)
+    setup = motion_setup(system, input=input, output=output,
+                         timing_frequency=timing_frequency, modes=modes)
+    weights = setup.weights(travel)
+    profile_arrays(notation, parameter, ends, setup.half_periods)  # affine: the ends decide
+    solver, row = _solver(setup, weights)
+    context = _Stream(solver, row, weights, t_res, notation, parameter,
+                      np.asarray(setup.half_periods, dtype=float), form)
+    best_d, best_a = (math.nan, math.inf), (math.nan, math.inf)
+    written = 0
+    with Outputs() as outputs:
+        temporary = outputs.stage(path)
+        results = map_chunks(functools.partial(_stream_chunk, context), chunks,
+                             executor=executor, total=len(chunks), desc="cases (chunks)")
+        try:
+            with _writer(temporary, form, _header(parameter)) as write:
+                for rows, vd, d, va, a, size in results:
+                    write(rows)
+                    written += size
+                    if d < best_d[1]:
+                        best_d = (vd, d)
+                    if a < best_a[1]:
+                        best_a = (va, a)
+        except OSError as exc:
+            raise os_error(exc, path) from None
+    return StreamedSweep(str(path), parameter, written, len(chunks), best_d, best_a,
+                         _time.perf_counter() - started)
+
+
+@contextlib.contextmanager
+def _writer(path, form: str, header: list[str]):
+    """A function writing one chunk's rows to ``path`` (CSV text, or Parquet columns)."""
+    if form == "csv":
+        with open(path, "w", encoding="utf-8", newline="") as stream:
+            stream.write(",".join(header) + "\n")
+            yield stream.write
+        return
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    schema = pa.schema([(name, pa.float64()) for name in header])
+    with pq.ParquetWriter(str(path), schema) as parquet:
+        yield lambda columns: parquet.write_table(
+            pa.table(dict(zip(header, columns, strict=True)), schema=schema))
+
+
 def sweep_histories(system, travel, notation: str, parameter: str, values,
                     timepts: np.ndarray, output: str | None = None,
-                    input: str | None = None) -> np.ndarray:
+                    input: str | None = None, *, executor=None) -> np.ndarray:
     """Full output histories y(t) of every case of a sweep, shape (cases, len(timepts)).
 
     Same cases as :func:`sweep`; the exact modal solution on the given times (s),
@@ -593,6 +830,8 @@ def sweep_histories(system, travel, notation: str, parameter: str, values,
         Output times, s.
     output, input : str, optional
         See :func:`motion_setup`.
+    executor : concurrent.futures.Executor, optional
+        Where the chunks of cases are computed (None: here).
 
     Returns
     -------
@@ -610,12 +849,21 @@ def sweep_histories(system, travel, notation: str, parameter: str, values,
                  f"{values.size} histories of {timepts.size} samples")
     out = np.empty((values.size, timepts.size))
     chunk = max(1, 2_000_000 // max(1, timepts.size * model.n_dof))
-    for lo in range(0, values.size, chunk):
-        sl = slice(lo, lo + chunk)
-        batch = _unit_batch(weights, times["t_acc"][sl], times["t_con"][sl],
-                            times["t_dec"][sl])
-        out[sl] = solver.states(batch, timepts)[:, :, : model.n_dof] @ row
+    slices = chunk_slices(values.size, chunk)
+    work = functools.partial(_history_chunk, solver, row, weights, timepts, model.n_dof)
+    chunks = ((times["t_acc"][sl], times["t_con"][sl], times["t_dec"][sl]) for sl in slices)
+    for sl, part in zip(slices, map_chunks(work, chunks, executor=executor, total=len(slices),
+                                           desc="histories (chunks)"), strict=True):
+        out[sl] = part
     return out
+
+
+def _history_chunk(solver: ModalSolver, row: np.ndarray, weights: dict[str, float],
+                   timepts: np.ndarray, n_dof: int,
+                   chunk: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+    """The output histories of one chunk of trapezoids, shape (cases, len(timepts))."""
+    batch = _unit_batch(weights, *chunk)
+    return solver.states(batch, timepts)[:, :, :n_dof] @ row
 
 
 # ====================================================================== pose maps
@@ -721,7 +969,7 @@ class FrequencyMap:
 
 
 def frequency_map(system, pose: Sequence[float], joints: dict[int, Sequence[float]],
-                  count: int = 1) -> FrequencyMap:
+                  count: int = 1, *, executor=None) -> FrequencyMap:
     """The ``count`` lowest natural frequencies over a grid of poses.
 
     Parameters
@@ -735,6 +983,9 @@ def frequency_map(system, pose: Sequence[float], joints: dict[int, Sequence[floa
         0-based joint -> its angles, rad (one or two joints; the grid is their product).
     count : int
         Frequencies kept per pose.
+    executor : concurrent.futures.Executor, optional
+        Where the poses are computed, a few at a time (None: here); the system must
+        pickle.
 
     Returns
     -------
@@ -763,10 +1014,22 @@ def frequency_map(system, pose: Sequence[float], joints: dict[int, Sequence[floa
             raise ResvibError(f"joint {j + 1}: give finite angles")
         values.append(grid)
     shape = tuple(v.size for v in values)
-    out = np.empty(shape + (count,))
-    for index in track(np.ndindex(*shape), total=int(np.prod(shape)), desc="poses"):
-        angles = base.copy()
-        for j, v, i in zip(order, values, index, strict=True):
-            angles[j] = v[i]
-        out[index] = system.natural_frequencies(count, angles, cache=False)
+    poses = np.repeat(base[None, :], int(np.prod(shape)), axis=0)
+    for j, grid in zip(order, np.meshgrid(*values, indexing="ij"), strict=True):
+        poses[:, j] = grid.ravel()
+    slices = chunk_slices(poses.shape[0], _POSES)
+    work = functools.partial(_pose_chunk, system, int(count))
+    parts = map_chunks(work, (poses[sl] for sl in slices), executor=executor,
+                       total=len(slices), desc=f"poses (chunks of {_POSES})")
+    out = np.concatenate(list(parts)).reshape(shape + (count,))
     return FrequencyMap(base, order, tuple(values), out, getattr(system, "name", ""))
+
+
+#: Poses per chunk of a frequency map (each pose is one eigenproblem).
+_POSES = 8
+
+
+def _pose_chunk(system, count: int, poses: np.ndarray) -> np.ndarray:
+    """The ``count`` lowest frequencies (Hz) at each pose (rad) of one chunk."""
+    return np.array([system.natural_frequencies(count, angles, cache=False)
+                     for angles in poses]).reshape(len(poses), count)

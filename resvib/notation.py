@@ -23,14 +23,15 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 
 from .errors import ResvibError, check_memory
 from .motion import TrapezoidalProfile, trapezoidal
 
-__all__ = ["PROFILE_TIMES", "parse_grid", "parse_profile_times", "parse_range", "profile_arrays",
-           "profile_from_notation"]
+__all__ = ["PROFILE_TIMES", "Grid", "parse_grid", "parse_grid_spec", "parse_profile_times",
+           "parse_range", "parse_range_spec", "profile_arrays", "profile_from_notation"]
 
 #: names of the four entries of the thesis notation [t_acc, t_con, t_dec, t_m]
 PROFILE_TIMES = ("t_acc", "t_con", "t_dec", "t_move")
@@ -173,10 +174,74 @@ def profile_from_notation(
         raise ResvibError(f"text = {text!r}: {error}") from None
 
 
+class Grid(NamedTuple):
+    """N equally spaced values from START to STOP, both included, computed by the slice.
+
+    ``Grid(a, b, n).values()`` is ``numpy.linspace(a, b, n)`` bit for bit, and
+    ``values(lo, hi)`` its slice ``[lo:hi]`` without the rest: a grid of 10^7 values is
+    streamed in chunks.
+
+    Attributes
+    ----------
+    start, stop : float
+        The ends, in the unit of the quantity gridded.
+    count : int
+        N.
+
+    Examples
+    --------
+    >>> grid = Grid(0.1, 2.0, 7)
+    >>> bool((grid.values(2, 5) == np.linspace(0.1, 2.0, 7)[2:5]).all())
+    True
+    """
+
+    start: float
+    stop: float
+    count: int
+
+    def __len__(self) -> int:  # noqa: D105
+        return int(self.count)
+
+    def values(self, lo: int = 0, hi: int | None = None) -> np.ndarray:
+        """Values ``lo`` to ``hi - 1`` (default all), as numpy.linspace computes them.
+
+        Parameters
+        ----------
+        lo, hi : int
+            The slice of the grid, 0-based, ``hi`` excluded.
+
+        Returns
+        -------
+        ndarray
+            In the unit of START and STOP.
+        """
+        n = int(self.count)
+        hi = n if hi is None else min(int(hi), n)
+        lo = max(0, int(lo))
+        y = np.arange(lo, max(lo, hi), dtype=float)
+        div = n - 1
+        delta = np.subtract(self.stop, self.start, dtype=float)
+        if div > 0:
+            step = delta / div
+            if step == 0:
+                y /= div
+                y *= delta
+            else:
+                y *= step
+        else:
+            y = y * delta
+        y += self.start
+        if n > 1 and hi == n and y.size:
+            y[-1] = self.stop
+        return y
+
+
 def parse_grid(spec: str, label: str = "range", form: str = "START:STOP:N",
                minimum: int = 1, increasing: bool = False, shown: str | None = None
                ) -> np.ndarray:
     """``"START:STOP:N"`` -> N equally spaced values from START to STOP, both included.
+
+    N may be written as a whole number in any float notation (``1e7``).
 
     Parameters
     ----------
@@ -201,6 +266,15 @@ def parse_grid(spec: str, label: str = "range", form: str = "START:STOP:N",
     ResvibError
         For a malformed text, non-finite bounds or N below ``minimum``.
     """
+    lo, hi, n = _grid_parts(spec, label, form, minimum, increasing, shown)
+    check_memory(8.0 * n, f"{label} = {(spec if shown is None else shown)!r}: a grid of {n} "
+                 "values")
+    return np.linspace(lo, hi, n)
+
+
+def _grid_parts(spec: str, label: str, form: str, minimum: int, increasing: bool,
+                shown: str | None) -> tuple[float, float, int]:
+    """START, STOP and N of a grid text, checked."""
     shown = spec if shown is None else shown
     where = f"{label} = {shown!r}"
     parts = str(spec).split(":")
@@ -212,16 +286,47 @@ def parse_grid(spec: str, label: str = "range", form: str = "START:STOP:N",
         raise ResvibError(f"{where}: START and STOP must be numbers") from None
     if not (np.isfinite(lo) and np.isfinite(hi)):
         raise ResvibError(f"{where}: START and STOP must be finite")
-    try:
-        n = int(parts[2])
-    except ValueError:
+    n = _whole(parts[2])
+    if n is None:
         raise ResvibError(f"{where}: N = {parts[2]!r} must be a whole number") from None
     if n < minimum:
         raise ResvibError(f"{where}: N = {n} must be at least {minimum}")
     if increasing and hi < lo:
         raise ResvibError(f"{where}: STOP must not be below START")
-    check_memory(8.0 * n, f"{where}: a grid of {n} values")
-    return np.linspace(lo, hi, n)
+    return lo, hi, n
+
+
+def _whole(text: str) -> int | None:
+    """A whole number written as an integer or a float (``10000000``, ``1e7``), or None."""
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        value = float(text)
+    except ValueError:
+        return None
+    return int(value) if math.isfinite(value) and value.is_integer() else None
+
+
+def parse_grid_spec(spec: str, label: str = "range", form: str = "START:STOP:N",
+                    minimum: int = 1, increasing: bool = False, shown: str | None = None
+                    ) -> Grid:
+    """``"START:STOP:N"`` -> its :class:`Grid`, checked as :func:`parse_grid` checks it
+    but not computed (a streamed sweep computes it by the chunk).
+
+    Parameters
+    ----------
+    spec, label, form, minimum, increasing, shown
+        See :func:`parse_grid`.
+
+    Returns
+    -------
+    Grid
+        START and STOP in the unit of the quantity gridded.
+    """
+    lo, hi, n = _grid_parts(spec, label, form, minimum, increasing, shown)
+    return Grid(lo, hi, n)
 
 
 def parse_range(text: str) -> tuple[str, np.ndarray]:
@@ -244,13 +349,38 @@ def parse_range(text: str) -> tuple[str, np.ndarray]:
     ResvibError
         For a malformed text or an unknown name.
     """
+    name, spec = _range_parts(text)
+    return name, parse_grid(spec, "--vary", "t_dec=START:STOP:N", minimum=2, shown=text)
+
+
+def parse_range_spec(text: str) -> tuple[str, Grid]:
+    """``"t_dec=0.1:2:1e7"`` -> ("t_dec", its :class:`Grid`), checked as
+    :func:`parse_range` checks it, not computed.
+
+    Parameters
+    ----------
+    text : str
+        ``NAME=START:STOP:N`` with NAME one of :data:`PROFILE_TIMES`, times in s.
+
+    Returns
+    -------
+    name : str
+        The varied profile time.
+    grid : Grid
+        Its values, s (N >= 2).
+    """
+    name, spec = _range_parts(text)
+    return name, parse_grid_spec(spec, "--vary", "t_dec=START:STOP:N", minimum=2, shown=text)
+
+
+def _range_parts(text: str) -> tuple[str, str]:
     match = re.fullmatch(r"\s*(\w+)\s*=\s*(\S+)\s*", text)
     if not match:
         raise ResvibError(f"--vary = {text!r}: must look like t_dec=START:STOP:N")
     name, spec = match.groups()
     if name not in PROFILE_TIMES:
         raise ResvibError(f"--vary = {text!r}: {name!r} is not one of {', '.join(PROFILE_TIMES)}")
-    return name, parse_grid(spec, "--vary", "t_dec=START:STOP:N", minimum=2, shown=text)
+    return name, spec
 
 
 def profile_arrays(notation: str, parameter: str, values: np.ndarray,

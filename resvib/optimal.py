@@ -32,6 +32,7 @@ states them and the result objects print, plot and serialise themselves.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -39,8 +40,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from .errors import ResvibError, check_positive
+from .errors import ResvibError, check_count, check_positive
 from .motion import SCurveProfile, TrapezoidalProfile
+from .parallel import chunk_slices, map_chunks
 from .robustness import ModalResidual
 from .shaping import ShapedProfile, Shaper
 from .solvers.modal import phi
@@ -392,8 +394,8 @@ class ResidualMap:
                 f"t_dec {self.t_dec[row]:.6g} s")
 
 
-def residual_map(engine: ModalResidual, t_move: float, t_acc, t_dec, mode: int = 1
-                 ) -> ResidualMap:
+def residual_map(engine: ModalResidual, t_move: float, t_acc, t_dec, mode: int = 1, *,
+                 executor=None, chunk: int | None = None) -> ResidualMap:
     """Residual RMS over (t_acc, t_dec) at fixed t_m, with mode j's zero curves.
 
     Parameters
@@ -406,12 +408,17 @@ def residual_map(engine: ModalResidual, t_move: float, t_acc, t_dec, mode: int =
         Grid axes, s (> 0).
     mode : int
         The mode whose spectrum's zero curves are drawn.
+    executor : concurrent.futures.Executor, optional
+        Where the chunks of grid cells are computed (None: here); the numbers are those
+        of the serial run with the same chunk (see :func:`resvib.parallel.map_chunks`).
+    chunk : int, optional
+        Cells per chunk (default that of :func:`resvib.design.sweep`).
 
     Returns
     -------
     ResidualMap
     """
-    from .design import _unit_batch
+    from .design import _CHUNK, _rms_chunk
 
     t_move = check_positive("t_move", t_move)
     ta = np.asarray(t_acc, dtype=float)
@@ -423,8 +430,14 @@ def residual_map(engine: ModalResidual, t_move: float, t_acc, t_dec, mode: int =
     tc = t_move - grid_a - grid_d
     inside = tc >= 0
     rms = np.full(grid_a.shape, np.nan)
-    batch = _unit_batch(engine.weights, grid_a[inside], tc[inside], grid_d[inside])
-    rms[inside] = engine.solver.residual_rms(batch, engine.t_res, engine.output_row)[0]
+    cells = grid_a[inside], tc[inside], grid_d[inside]
+    slices = chunk_slices(cells[0].size, _CHUNK if chunk is None else check_count("chunk", chunk))
+    work = functools.partial(_rms_chunk, engine.solver, engine.output_row, engine.weights,
+                             engine.t_res)
+    parts = map_chunks(work, (tuple(c[sl] for c in cells) for sl in slices), executor=executor,
+                       total=len(slices), desc="map cells (chunks)")
+    values = [part[0] for part in parts]
+    rms[inside] = np.concatenate(values) if values else np.empty(0)
     lam = engine.eigenvalues[engine.first_index(mode)]
     return ResidualMap(ta, td, t_move, rms, trapezoid_spectrum(lam, grid_a, np.maximum(tc, 0),
                                                                grid_d), mode,

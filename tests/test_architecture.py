@@ -16,7 +16,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "resvib"
 #: The rooms from the bottom up; a module may import its own layer or those below, never
 #: above (the README's module map). Subpackages are named by a prefix.
 LAYERS = (
-    ("resvib.errors", "resvib.files", "resvib.plot", "resvib.progress", "resvib.text"),
+    ("resvib.errors", "resvib.files", "resvib.plot", "resvib.progress", "resvib.text",
+     "resvib.parallel"),
     ("resvib.signals", "resvib.modes", "resvib.generated"),
     ("resvib.model",),
     ("resvib.response", "resvib.motion"),

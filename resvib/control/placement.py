@@ -11,6 +11,7 @@ experiment and the metrics.
 
 from __future__ import annotations
 
+import functools
 import math
 import time as _time
 from collections.abc import Sequence
@@ -20,7 +21,7 @@ import numpy as np
 
 from ..errors import ResvibError, check_positive
 from ..metrics import envelope_settling_time
-from ..progress import track
+from ..parallel import chunk_slices, map_chunks
 from .impulse import (
     STABILITY_MODES,
     ImpulseResponse,
@@ -267,6 +268,16 @@ def _figures(time, y, stable, band):
     return ts, tsi, np.sqrt(np.mean(y**2, axis=1)), np.max(np.abs(y), axis=1)
 
 
+def _positions_chunk(plant, law, method: str, dt: float, gamma: float, steps: int,
+                     pulse: np.ndarray, band: float, chunk: tuple[np.ndarray, np.ndarray]):
+    """Settling times (s), RMS and peak (m) of one chunk of positions (their modal load
+    rows and stability verdicts), stepped together."""
+    rows, stable = chunk
+    loop = pulse_loop(plant, law, rows, method, dt, gamma)
+    time, y, _ = loop.histories(steps * dt, output="tip_y", reference=0.0, disturbance=pulse)
+    return _figures(time, y, stable, band)
+
+
 def placement_sweep(
     beam,
     gains: Sequence[float],
@@ -283,6 +294,7 @@ def placement_sweep(
     stability_modes: int | None = STABILITY_MODES,
     damping_ratio: float | None = None,
     chunk: int = 128,
+    executor=None,
 ) -> PlacementSweep:
     """Settling time, RMS, peak and stability for every position of the control force.
 
@@ -298,6 +310,9 @@ def placement_sweep(
         Positions of the control force, m (0 < x <= L).
     chunk : int
         Positions stepped together (memory: about 5 chunk x modes floats).
+    executor : concurrent.futures.Executor, optional
+        Where the chunks of positions are stepped (None: here); the numbers are those
+        of the serial run (see :func:`resvib.parallel.map_chunks`).
 
     Returns
     -------
@@ -319,12 +334,11 @@ def placement_sweep(
     radius = np.array([v.margin for v in verdicts])
     stable = np.array([v.stable for v in verdicts])
     worst_mode = np.array([int(v.worst_mode or 0) for v in verdicts])
-    parts = []
-    for start in track(range(0, x.size, int(chunk)), desc="positions (chunks)"):
-        loop = pulse_loop(plant, law, rows[start: start + chunk], method, dt, gamma)
-        time, y, _ = loop.histories(steps * dt, output="tip_y", reference=0.0,
-                                    disturbance=pulse)
-        parts.append(_figures(time, y, stable[start: start + chunk], band))
+    slices = chunk_slices(x.size, int(chunk))
+    work = functools.partial(_positions_chunk, plant, law, method, dt, gamma, steps, pulse,
+                             band)
+    parts = list(map_chunks(work, ((rows[sl], stable[sl]) for sl in slices),
+                            executor=executor, total=len(slices), desc="positions (chunks)"))
     ts, tsi, rms_values, peak = (np.concatenate([p[i] for p in parts]) for i in range(4))
     kept = plant.n_dof if stability_modes is None else min(int(stability_modes), plant.n_dof)
     return PlacementSweep(

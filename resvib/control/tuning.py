@@ -11,6 +11,7 @@ step.
 
 from __future__ import annotations
 
+import functools
 import math
 import time as _time
 from collections.abc import Sequence
@@ -23,7 +24,7 @@ import scipy.linalg
 from ..errors import ResvibError, check_nonnegative, check_positive
 from ..metrics import itae, settling_time, step_metrics
 from ..model import as_model
-from ..progress import track
+from ..parallel import chunk_slices, map_chunks
 from ..solvers.stepping import rk4_update
 from .continuous import LoopParts, closed_loop_expressions, loop_parts
 from .pid import DERIVATIVES, as_pid
@@ -197,6 +198,58 @@ def _itae_solver(parts, horizon, h, max_overshoot, derivative):
     return ca.nlpsol("tune_itae", "ipopt", nlp, opts), bounds_g
 
 
+def _score(key: str, margin: float, fig: dict) -> float:
+    """The criterion of a candidate's figures, infinite without the stability margin."""
+    return fig[key] if fig["abscissa"] <= -margin else math.inf
+
+
+def _grid_figures(evaluator: _Evaluator, max_overshoot: float | None,
+                  points: list[tuple[float, float, float]]) -> list[dict]:
+    """The figures of a chunk of (Kp, Ki, Kd) gain sets (the bracketing grid)."""
+    return [evaluator.figures(gains, max_overshoot) for gains in points]
+
+
+def _polish(exact: _Evaluator, score, max_overshoot: float | None, lbx: np.ndarray,
+            ubx: np.ndarray, horizon: float, gains: list[float]) -> dict:
+    """Nelder-Mead on the exact criterion from ``gains``; the figures of its result."""
+    import scipy.optimize
+
+    def objective(g):
+        value = score(exact.figures(np.clip(g, lbx, ubx), max_overshoot))
+        return value if math.isfinite(value) else 1e3 * horizon
+
+    found = scipy.optimize.minimize(objective, gains, method="Nelder-Mead",
+                                    options={"maxfev": 120, "xatol": 1e-4, "fatol": 1e-4})
+    return exact.figures(np.clip(found.x, lbx, ubx), max_overshoot)
+
+
+def _ipopt_start(parts, horizon: float, max_overshoot: float | None, derivative: str,
+                 lbx: np.ndarray, ubx: np.ndarray, exact: _Evaluator, start: dict
+                 ) -> tuple[dict, dict, str]:
+    """One start of the multi-start: IPOPT from ``start`` (re-solved with a tighter limit
+    if the 10 ms grid missed the peak); the exact figures of the start and the solution,
+    and IPOPT's status. Builds its own solver (50 ms), so that it runs on any worker."""
+    solver, bounds_g = _itae_solver(parts, horizon, 1e-2, max_overshoot, derivative)
+    x0, limit = start["gains"], max_overshoot
+    for _ in range(4):
+        args = {"x0": x0, "lbx": lbx, "ubx": ubx}
+        if bounds_g is not None:
+            args.update(lbg=bounds_g[0], ubg=(1.0 + limit / 100.0) * np.ones_like(bounds_g[1]))
+        try:
+            solution = np.asarray(solver(**args)["x"], dtype=float).reshape(-1)
+            status = solver.stats()["return_status"]
+        except RuntimeError as error:  # IPOPT failure: keep the start
+            solution, status = np.asarray(start["gains"], dtype=float), str(error)
+        solution = np.clip(solution, lbx, ubx)
+        fig_solution = exact.figures(solution, max_overshoot)
+        if (max_overshoot is None or fig_solution["Overshoot"] is None
+                or fig_solution["Overshoot"] <= max_overshoot):
+            break
+        limit -= fig_solution["Overshoot"] - max_overshoot + 0.02
+        x0 = solution
+    return exact.figures(start["gains"], max_overshoot), fig_solution, status
+
+
 def _axis(lo: float, hi: float, points: int, include_zero: bool) -> np.ndarray:
     """Geometric grid over [max(lo, hi/100), hi], with 0 in front where lo = 0."""
     low = max(lo, hi / 100.0)
@@ -220,6 +273,7 @@ def tune_pid(
     input_derivatives: bool = True,
     reference_gains: Sequence[float] = (0.5, 3.0, 0.2),
     settling_safety: float = 0.9,
+    executor=None,
 ) -> TuneResult:
     """PID gains (Kp, Ki, Kd >= 0) minimising ITAE or settling time, by CasADi/IPOPT.
 
@@ -264,6 +318,9 @@ def tune_pid(
         discretisation or a 0.1 % model change moves the last exit to a later peak
         (measured: 1.58 s exact, 1.68 s by Newmark at 0.5 ms). ``criterion_value`` and
         ``SettlingTime`` are the 2 % settling time of the result.
+    executor : concurrent.futures.Executor, optional
+        Where the IPOPT starts run, one per task (None: here, one after the other); the
+        result is that of the serial run.
 
     Returns
     -------
@@ -292,7 +349,6 @@ def tune_pid(
     criterion and the best wins, so the result is never worse than
     ``reference_gains`` when they lie in the box.
     """
-    import scipy.optimize
 
     started = _time.perf_counter()
     if criterion not in ("itae", "settling"):
@@ -326,14 +382,16 @@ def tune_pid(
     lbx = np.array([lo for lo, _ in box])
     ubx = np.array([hi for _, hi in box])
 
-    def score(fig: dict) -> float:
-        return fig[key] if fig["abscissa"] <= -margin else math.inf
+    score = functools.partial(_score, key, margin)
 
     # bracketing pass: a coarse geometric grid over the box
     coarse = _Evaluator(parts, horizon, 1e-2, derivative, safety)
     axes = (_axis(*box[0], 6, True), _axis(*box[1], 6, False), _axis(*box[2], 6, True))
-    grid = [coarse.figures((kp, ki, kd), max_overshoot)
-            for kp in axes[0] for ki in axes[1] for kd in axes[2]]
+    points = [(kp, ki, kd) for kp in axes[0] for ki in axes[1] for kd in axes[2]]
+    work = functools.partial(_grid_figures, coarse, max_overshoot)
+    grid = [fig for part in map_chunks(work, [points[sl] for sl in chunk_slices(len(points), 36)],
+                                       executor=executor, desc="bracketing grid (chunks)")
+            for fig in part]
     # diverse starts: the best grid point of each Kd level, the best levels first
     best_per_level: dict[float, dict] = {}
     for g in grid:
@@ -352,49 +410,24 @@ def tune_pid(
             f"{margin} 1/s" + ("" if max_overshoot is None
                                else f" and overshoot <= {max_overshoot} %")
         )
-    solver, bounds_g = _itae_solver(parts, horizon, 1e-2, max_overshoot, derivative)
+    work = functools.partial(_ipopt_start, parts, horizon, max_overshoot, derivative, lbx,
+                             ubx, exact)
     candidates, record = [], []
-    for start in track(chosen, desc="IPOPT starts"):
-        x0, limit = start["gains"], max_overshoot
-        for _ in range(4):  # re-solve with a tighter limit if the 10 ms grid missed the peak
-            args = {"x0": x0, "lbx": lbx, "ubx": ubx}
-            if bounds_g is not None:
-                args.update(lbg=bounds_g[0], ubg=(1.0 + limit / 100.0) * np.ones_like(bounds_g[1]))
-            try:
-                solution = np.asarray(solver(**args)["x"], dtype=float).reshape(-1)
-                status = solver.stats()["return_status"]
-            except RuntimeError as error:  # IPOPT failure: keep the start
-                solution, status = np.asarray(start["gains"], dtype=float), str(error)
-            solution = np.clip(solution, lbx, ubx)
-            fig_solution = exact.figures(solution, max_overshoot)
-            if (max_overshoot is None or fig_solution["Overshoot"] is None
-                    or fig_solution["Overshoot"] <= max_overshoot):
-                break
-            limit -= fig_solution["Overshoot"] - max_overshoot + 0.02
-            x0 = solution
-        fig_start = exact.figures(start["gains"], max_overshoot)
+    for fig_start, fig_solution, status in map_chunks(work, chosen, executor=executor,
+                                                      desc="IPOPT starts"):
         candidates += [fig_start, fig_solution]
-        record.append({"start": start["gains"], "solution": fig_solution["gains"],
+        record.append({"start": fig_start["gains"], "solution": fig_solution["gains"],
                        "status": status, "exact": score(fig_solution)})
-    def objective(g):
-        value = score(exact.figures(np.clip(g, lbx, ubx), max_overshoot))
-        return value if math.isfinite(value) else 1e3 * horizon
-
     # local polish of the exact criterion (stability margin and overshoot as hard
     # limits) from the two best candidates: settling time is not smooth enough for
     # IPOPT, and an IPOPT solution outside the margin is rejected, not repaired
-    polished = []
-    for candidate in sorted(candidates, key=score)[:2]:
-        if not math.isfinite(score(candidate)):
-            continue
-        found = scipy.optimize.minimize(
-            objective, candidate["gains"], method="Nelder-Mead",
-            options={"maxfev": 120, "xatol": 1e-4, "fatol": 1e-4},
-        )
-        polished.append(exact.figures(np.clip(found.x, lbx, ubx), max_overshoot))
-        record.append({"start": candidate["gains"], "solution": polished[-1]["gains"],
-                       "status": "Nelder-Mead on the exact criterion",
-                       "exact": score(polished[-1])})
+    seeds = [c for c in sorted(candidates, key=score)[:2] if math.isfinite(score(c))]
+    work = functools.partial(_polish, exact, score, max_overshoot, lbx, ubx, horizon)
+    polished = list(map_chunks(work, [c["gains"] for c in seeds], executor=executor,
+                               desc="Nelder-Mead polish"))
+    for candidate, fig in zip(seeds, polished, strict=True):
+        record.append({"start": candidate["gains"], "solution": fig["gains"],
+                       "status": "Nelder-Mead on the exact criterion", "exact": score(fig)})
     candidates += polished
     best = min(candidates, key=score)
     if not math.isfinite(score(best)):

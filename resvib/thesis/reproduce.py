@@ -9,6 +9,7 @@ reading of it, labelled as such.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -21,8 +22,8 @@ from pathlib import Path
 
 from ..errors import ResvibError
 
-__all__ = ["Cell", "Reproduction", "check_id", "register", "ids", "run", "write_report",
-           "summary"]
+__all__ = ["Cell", "Reproduction", "check_id", "register", "ids", "run", "run_many",
+           "write_report", "summary"]
 
 
 @dataclass(frozen=True)
@@ -275,6 +276,68 @@ def run(identifier: str) -> Reproduction:
         For an unknown ID.
     """
     return _REGISTRY[check_id(identifier)][1]()
+
+
+def run_many(identifiers: list[str], executor=None, figures: bool = True,
+             progress: bool = True) -> list[Reproduction]:
+    """Compute several reproductions, in order, here or on an executor's workers.
+
+    Parameters
+    ----------
+    identifiers : list of str
+        Registered IDs (see :func:`ids`).
+    executor : concurrent.futures.Executor, optional
+        Where each reproduction runs, one per task (None: here, one after the other);
+        the cells are those of the serial run.
+    figures : bool
+        On an executor, draw every result's figures on its worker (they come back as
+        the files' bytes, written by :func:`write_report`); without, they are dropped.
+        Serially they stay drawn on demand.
+    progress : bool
+        A step line ``[k/n] ID`` per reproduction (before it starts, serially; when it
+        has finished, on an executor).
+
+    Returns
+    -------
+    list of Reproduction
+
+    Raises
+    ------
+    ResvibError
+        For an unknown ID (before any is computed).
+    """
+    from ..parallel import map_chunks
+
+    for identifier in identifiers:
+        check_id(identifier)
+    function = run if executor is None else functools.partial(_run_drawn, figures)
+    label = (lambda identifier: identifier) if progress and len(identifiers) > 1 else None
+    return list(map_chunks(function, list(identifiers), executor=executor,
+                           desc="reproductions", label=label))
+
+
+@dataclass(frozen=True)
+class _Drawn:
+    """A figure drawn on a worker: its file's bytes, written where the report wants it."""
+
+    content: bytes
+
+    def __call__(self, path: Path) -> None:
+        Path(path).write_bytes(self.content)
+
+
+def _run_drawn(figures: bool, identifier: str) -> Reproduction:
+    """:func:`run` with the figures drawn here into bytes (a result that pickles)."""
+    rep = run(identifier)
+    drawn = {}
+    if figures:
+        with tempfile.TemporaryDirectory(prefix="resvib-figures-") as folder:
+            for name, draw in rep.figures.items():
+                target = Path(folder) / name
+                draw(target)
+                drawn[name] = _Drawn(target.read_bytes())
+    rep.figures = drawn
+    return rep
 
 
 def _format(value: float | None) -> str:
