@@ -706,7 +706,7 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
 
     The same cases, numbers and columns as :func:`sweep` and :meth:`SweepResult.rows`
     (the CSV equals ``csv_text(*sweep(...).rows())`` byte for byte), but no chunk is
-    held after it is written: memory is a few chunks (about 1 kB per case of a chunk
+    held after it is written: memory is a few chunks (about 2 kB per case of a chunk
     in flight), whatever the number of cases. The file is written all or nothing (a
     temporary file beside ``path``, renamed when complete; an error or an interruption
     leaves no partial file).
@@ -758,7 +758,8 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
     if count == 0 or not np.all(np.isfinite(ends)):
         raise ResvibError(f"values: the {parameter} values must be finite, at least one")
     # memory: per case of a chunk in flight, the profile batch, modal states and rows
-    check_memory(1024.0 * chunk * 2 * max(2, worker_count(executor)),
+    # (measured 2 kB a case, whatever the number of cases)
+    check_memory(2048.0 * chunk * max(2, worker_count(executor)),
                  f"a streamed sweep in chunks of {chunk} cases")
     t_res = check_positive("t_res", t_res)
     setup = motion_setup(system, input=input, output=output,
