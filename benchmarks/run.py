@@ -20,7 +20,7 @@ import numpy as np
 
 from resvib import Chain
 
-from . import beam, cantilever, design, link, passive, pose_updated, robot
+from . import beam, cantilever, design, link, passive, pose_updated, robot, scale
 from .timing import best_of, record, write_results
 
 #: Where the figures are written.
@@ -92,6 +92,7 @@ def main() -> None:
     robot.main()
     pose_updated.main()
     design.main()
+    scale.main()
     write_results(RESULTS_PATH)
     print(f"wrote {RESULTS_PATH}")
 

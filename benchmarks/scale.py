@@ -1,0 +1,172 @@
+"""Scale benchmarks (issue 14, item 4): a 10^7-case sweep streamed to CSV, and dask.
+
+1. ``resvib sweep thesis-chain ... --vary t_dec=0.1:1.9:1e7 --csv FILE`` in a child
+   process, serially and with ``--workers 2``: wall time, the peak resident memory of the
+   command (``getrusage(RUSAGE_SELF).ru_maxrss``) and of its largest worker process
+   (``RUSAGE_CHILDREN``), and the SHA-256 of the file (the two must be equal).
+2. The same 10^7 cases on a dask ``LocalCluster`` of two worker processes
+   (:func:`resvib.design.sweep_to_file` with ``Client.get_executor()``): the file's
+   SHA-256 must equal the serial one.
+3. A 2-D design map (:func:`resvib.optimal.residual_map`, 1000 x 1000 cells of
+   (t_acc, t_dec) at t_m = 2.25 s) serially and on the same cluster: equal bit for bit.
+
+Run ``python -m benchmarks.scale`` (about five minutes on two cores; it needs
+``pip install "resvib[dask]"`` for 2 and 3, skipped with a note otherwise). On its own
+it replaces its own rows of ``benchmarks/results.json`` and keeps the others.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .timing import record
+
+__all__ = ["main"]
+
+CASES = 10_000_000
+ARGS = ["sweep", "thesis-chain", "--distance", "0.05", "--profile", "[*,0,T,2]",
+        "--vary", f"t_dec=0.1:1.9:{CASES:.0e}", "--quiet", "--json"]
+
+_CHILD = """
+import json, resource, sys, time
+from resvib.cli import main
+start = time.perf_counter()
+status = main(sys.argv[1:])
+wall = time.perf_counter() - start
+own = resource.getrusage(resource.RUSAGE_SELF)
+workers = resource.getrusage(resource.RUSAGE_CHILDREN)
+print(json.dumps({"status": status, "wall_s": wall, "self_kb": own.ru_maxrss,
+                  "children_kb": workers.ru_maxrss,
+                  "self_cpu_s": own.ru_utime + own.ru_stime,
+                  "children_cpu_s": workers.ru_utime + workers.ru_stime}), file=sys.stderr)
+"""
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as stream:
+        for block in iter(lambda: stream.read(1 << 24), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _cli_sweep(folder: Path, workers: int | None) -> dict:
+    """The 10^7-case CLI sweep in a child process: its figures and the file's hash."""
+    target = folder / f"sweep-{workers or 1}.csv"
+    extra = [] if workers is None else ["--workers", str(workers)]
+    done = subprocess.run([sys.executable, "-c", _CHILD, *ARGS, "--csv", str(target), *extra],
+                          capture_output=True, text=True, check=False,
+                          env=os.environ | {"PYTHONPATH": str(Path(__file__).parents[1])})
+    figures = json.loads(done.stderr.strip().splitlines()[-1])
+    if figures["status"] != 0:
+        raise RuntimeError(done.stderr)
+    summary = json.loads(done.stdout)
+    figures |= {"sha256": _sha256(target), "bytes": target.stat().st_size,
+                "cases": summary["cases"], "chunks": summary["chunks"]}
+    target.unlink()
+    return figures
+
+
+def _dask(folder: Path, serial_sha: str) -> None:
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        print('note: dask.distributed is not installed (pip install "resvib[dask]"); the '
+              "dask rows are skipped")
+        return
+    from resvib.design import motion_setup, sweep_to_file
+    from resvib.io import load_system
+    from resvib.notation import Grid
+    from resvib.optimal import residual_map
+    from resvib.robustness import ModalResidual
+
+    chain = load_system("thesis-chain")
+    engine = ModalResidual(motion_setup(chain), 0.05)
+    axis = np.linspace(0.05, 2.2, 1000)
+    start = time.perf_counter()
+    serial_map = residual_map(engine, 2.25, axis, axis)
+    serial_map_s = time.perf_counter() - start
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        pool = client.get_executor()
+        target = folder / "sweep-dask.csv"
+        start = time.perf_counter()
+        streamed = sweep_to_file(chain, 0.05, "[*,0,T,2]", "t_dec", Grid(0.1, 1.9, CASES),
+                                 target, executor=pool)
+        wall = time.perf_counter() - start
+        sha = _sha256(target)
+        target.unlink()
+        start = time.perf_counter()
+        remote_map = residual_map(engine, 2.25, axis, axis, executor=pool)
+        remote_map_s = time.perf_counter() - start
+    same = sha == serial_sha
+    print(f"10^7-case sweep on a dask LocalCluster (2 processes): {wall:.1f} s, file "
+          f"{'identical to' if same else 'DIFFERENT from'} the serial one")
+    record("scale", "10^7-case sweep on a dask LocalCluster", cases=streamed.cases,
+           workers=2, wall_s=wall, sha256=sha, identical_to_serial=same)
+    equal = bool(np.array_equal(serial_map.rms_displacement, remote_map.rms_displacement,
+                                equal_nan=True))
+    cells = int(np.isfinite(serial_map.rms_displacement).sum())
+    print(f"2-D design map 1000 x 1000 ({cells} cells inside t_m): serial {serial_map_s:.2f} s,"
+          f" dask {remote_map_s:.2f} s, {'equal' if equal else 'DIFFERENT'} bit for bit")
+    record("scale", "2-D design map (residual_map 1000 x 1000) on a dask LocalCluster",
+           cells=cells, serial_s=serial_map_s, dask_s=remote_map_s, bitwise_equal=equal)
+    if not (same and equal):
+        raise AssertionError("dask results differ from the serial run")
+
+
+def main() -> None:
+    """Measure and print the scale figures (and record them for results.json)."""
+    with tempfile.TemporaryDirectory(prefix="resvib-scale-") as name:
+        folder = Path(name)
+        serial = _cli_sweep(folder, None)
+        parallel = _cli_sweep(folder, 2)
+        for label, fig in (("serial", serial), ("--workers 2", parallel)):
+            print(f"10^7-case sweep --csv ({label}): {fig['wall_s']:.1f} s, peak RSS "
+                  f"{fig['self_kb'] / 1024:.0f} MB (command), {fig['children_kb'] / 1024:.0f}"
+                  f" MB (largest worker), {fig['bytes'] / 1e6:.0f} MB of CSV; CPU "
+                  f"{fig['self_cpu_s']:.1f} s (command) + {fig['children_cpu_s']:.1f} s "
+                  f"(workers); load average {os.getloadavg()[0]:.1f} on "
+                  f"{os.cpu_count()} cores")
+        same = serial["sha256"] == parallel["sha256"]
+        print(f"  the two files are {'identical' if same else 'DIFFERENT'}; speed-up "
+              f"{serial['wall_s'] / parallel['wall_s']:.2f}x")
+        for label, fig in (("serial", serial), ("workers 2", parallel)):
+            record("scale", f"10^7-case sweep streamed to CSV ({label})",
+                   cases=fig["cases"], chunks=fig["chunks"], wall_s=fig["wall_s"],
+                   peak_rss_mb=fig["self_kb"] / 1024,
+                   largest_worker_rss_mb=fig["children_kb"] / 1024 if label != "serial"
+                   else None, cpu_command_s=fig["self_cpu_s"],
+                   cpu_workers_s=fig["children_cpu_s"], load_average=os.getloadavg()[0],
+                   csv_bytes=fig["bytes"], sha256=fig["sha256"])
+        record("scale", "10^7-case sweep: workers 2 against serial",
+               speedup=serial["wall_s"] / parallel["wall_s"], identical_files=same)
+        if not same:
+            raise AssertionError("the parallel file differs from the serial one")
+        _dask(folder, serial["sha256"])
+
+
+def _merge(path: Path) -> None:
+    """Replace this section's rows of ``results.json``, keep the others."""
+    from .timing import RESULTS, environment
+
+    data = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {"results": []}
+    rows = [r for r in data.get("results", []) if r.get("section") != "scale"] + RESULTS
+    data["results"] = rows
+    data.setdefault("environment", environment())
+    data["scale_environment"] = environment()
+    path.write_text(json.dumps(data, indent=1, default=float) + "\n", encoding="utf-8")
+
+
+if __name__ == "__main__":
+    main()
+    _merge(Path(__file__).parent / "results.json")
