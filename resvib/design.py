@@ -749,12 +749,14 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
     if isinstance(values, Grid):
         count = len(values)
         ends = np.array([values.start, values.stop])
-        chunks = [(values, sl.start, sl.stop) for sl in chunk_slices(count, chunk)]
+        grid = values
+        chunks = ((grid, lo, min(lo + chunk, count)) for lo in range(0, count, chunk))
     else:
         values = np.atleast_1d(np.asarray(values, dtype=float))
         count = values.size
         ends = np.array([np.min(values), np.max(values)]) if count else values
-        chunks = [values[sl] for sl in chunk_slices(count, chunk)]
+        chunks = (values[sl] for sl in chunk_slices(count, chunk))
+    total = -(-count // chunk)
     if count == 0 or not np.all(np.isfinite(ends)):
         raise ResvibError(f"values: the {parameter} values must be finite, at least one")
     # memory: per case of a chunk in flight, the profile batch, modal states and rows
@@ -774,7 +776,7 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
     with Outputs() as outputs:
         temporary = outputs.stage(path)
         results = map_chunks(functools.partial(_stream_chunk, context), chunks,
-                             executor=executor, total=len(chunks), desc="cases (chunks)")
+                             executor=executor, total=total, desc="cases (chunks)")
         try:
             with _writer(temporary, form, _header(parameter)) as write:
                 for rows, vd, d, va, a, size in results:
@@ -786,7 +788,7 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
                         best_a = (va, a)
         except OSError as exc:
             raise os_error(exc, path) from None
-    return StreamedSweep(str(path), parameter, written, len(chunks), best_d, best_a,
+    return StreamedSweep(str(path), parameter, written, total, best_d, best_a,
                          _time.perf_counter() - started)
 
 

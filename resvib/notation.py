@@ -218,6 +218,7 @@ class Grid(NamedTuple):
         n = int(self.count)
         hi = n if hi is None else min(int(hi), n)
         lo = max(0, int(lo))
+        check_memory(8.0 * max(0, hi - lo), f"a grid of {hi - lo} values")
         y = np.arange(lo, max(lo, hi), dtype=float)
         div = n - 1
         delta = np.subtract(self.stop, self.start, dtype=float)
