@@ -98,6 +98,46 @@ class PlainClosedForm:
         return y
 
 
+class SharedBasisClosedForm(PlainClosedForm):
+    """What a user writes with NumPy for many cases on one grid: the same closed form with
+    the basis e^{lam t} computed once and shared by every case and piece.
+
+    On a piece that starts at s, I_0 = (e^{lam tau} - 1)/lam, I_1 = (I_0 - tau)/lam and
+    I_2 = (2 I_1 - tau^2)/lam make eta(t) = e^{lam tau} a + (a polynomial in tau), and
+    e^{lam tau} = E(t) e^{-lam s} with E = exp(outer(times, lam)) shared: each case and
+    piece costs one matrix-vector product on its slice of samples and a quadratic.
+    """
+
+    def histories(self, profiles, times) -> np.ndarray:
+        """x4 of every profile at ``times`` (increasing), shape (len(profiles), N)."""
+        lam, beta, row = self.lam, self.beta, self.row
+        inv = 1.0 / lam
+        basis = np.exp(np.outer(times, lam))  # shared by all cases
+        out = np.empty((len(profiles), times.size))
+        for i, profile in enumerate(profiles):
+            breaks, c = trapezoid_pieces(profile)
+            c0, c1, c2 = c[:, :1], c[:, 1:2], c[:, 2:3]
+            q = np.stack([c0 * inv + c1 * inv**2 + 2 * c2 * inv**3,
+                          c1 * inv + 2 * c2 * inv**2, c2 * inv], axis=1)  # (P, 3, modes)
+            # y = Re(row E(t) e^{-lam s} a) + k0 + k1 tau + k2 tau^2 on every piece
+            k = self.d * c - (q @ (row * beta)).real
+            starts = np.searchsorted(times, breaks, side="left")
+            ends = np.append(starts[1:], times.size)
+            eta = np.zeros(lam.size, dtype=complex)
+            for p, start in enumerate(breaks):
+                amplitude = eta + beta * q[p, 0]
+                lo, hi = starts[p], ends[p]
+                if hi > lo:
+                    tau = times[lo:hi] - start
+                    y = (basis[lo:hi] @ (row * amplitude * np.exp(-lam * start))).real
+                    out[i, lo:hi] = y + (k[p, 0] + tau * (k[p, 1] + tau * k[p, 2]))
+                if p + 1 < breaks.size:
+                    length = breaks[p + 1] - start
+                    eta = np.exp(lam * length) * amplitude - beta * (
+                        q[p, 0] + length * (q[p, 1] + length * q[p, 2]))
+        return out
+
+
 def plain_forced_response(profile):
     """python-control's forced_response on the proper realisation, z sampled at 1 ms."""
     import control

@@ -39,7 +39,7 @@ from .notation import profile_arrays, profile_from_notation
 from .progress import track
 from .response import Response
 from .solvers import METHODS, simulate
-from .solvers.modal import ModalSolver
+from .solvers.modal import ModalSolver, modal_solver
 from .text import fields
 
 __all__ = ["FrequencyMap", "MoveResult", "SweepResult", "frequency_map", "half_period_multiple",
@@ -293,7 +293,7 @@ def _solver(setup: MotionSetup, weights: dict[str, float]) -> tuple[ModalSolver,
     """The closed-form solver driving every input by its travel times a unit profile."""
     model = setup.model
     drive = setup.input if len(weights) == 1 else weights
-    return ModalSolver(model, drive), model.output_matrix[model.output_index(setup.output)]
+    return modal_solver(model, drive), model.output_matrix[model.output_index(setup.output)]
 
 
 def _unit_batch(weights: dict[str, float], t_acc, t_con, t_dec):
@@ -610,11 +610,12 @@ def sweep_histories(system, travel, notation: str, parameter: str, values,
                  f"{values.size} histories of {timepts.size} samples")
     out = np.empty((values.size, timepts.size))
     chunk = max(1, 2_000_000 // max(1, timepts.size * model.n_dof))
+    state_row = np.concatenate([row, np.zeros(model.n_dof)])  # y = row . q on x = [q, q']
     for lo in range(0, values.size, chunk):
         sl = slice(lo, lo + chunk)
         batch = _unit_batch(weights, times["t_acc"][sl], times["t_con"][sl],
                             times["t_dec"][sl])
-        out[sl] = solver.states(batch, timepts)[:, :, : model.n_dof] @ row
+        out[sl] = solver.outputs(batch, timepts, state_row)[:, :, 0]
     return out
 
 

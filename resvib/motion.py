@@ -612,15 +612,19 @@ def trapezoidal_batch(distance: ArrayLike, t_acc: ArrayLike, t_con: ArrayLike, t
     a, dec = v / ta, v / td
     w1 = 0.5 * a * ta**2
     w2 = w1 + v * tc
-    zeros = np.zeros_like(d)
-    coefficients = np.stack([
-        np.stack([zeros, zeros, 0.5 * a], -1),
-        np.stack([w1, v, zeros], -1),
-        np.stack([w2, v, -0.5 * dec], -1),
-        np.stack([d, zeros, zeros], -1),
-    ], axis=1)
-    breaks = np.stack([t0, t0 + ta, t0 + ta + tc, t0 + ta + tc + td, t0 + 2 * (ta + tc + td)], -1)
-    return PiecewiseBatch(breaks, coefficients, zeros.copy())
+    coefficients = np.zeros(d.shape + (4, 3))  # filled column by column (no stacking)
+    coefficients[..., 0, 2] = 0.5 * a
+    coefficients[..., 1, 0], coefficients[..., 1, 1] = w1, v
+    coefficients[..., 2, 0], coefficients[..., 2, 1] = w2, v
+    coefficients[..., 2, 2] = -0.5 * dec
+    coefficients[..., 3, 0] = d
+    breaks = np.empty(d.shape + (5,))
+    breaks[..., 0] = t0
+    breaks[..., 1] = t0 + ta
+    breaks[..., 2] = t0 + ta + tc
+    breaks[..., 3] = t0 + ta + tc + td
+    breaks[..., 4] = t0 + 2 * (ta + tc + td)
+    return PiecewiseBatch(breaks, coefficients, np.zeros_like(d))
 
 
 @dataclass(frozen=True)

@@ -18,8 +18,9 @@ import scipy.linalg
 from ..errors import ResvibError
 from ..model import LinearModel
 from ..response import Response
-from ..signals import InputSignal, PiecewiseBatch, forcing, input_signals
-from .modal import ModalSolver
+from ..signals import InputSignal, PiecewiseBatch, input_signals
+from .common import lazy_accelerations
+from .modal import modal_solver
 
 __all__ = ["augmented_matrix", "exact"]
 
@@ -106,11 +107,10 @@ def exact(
     if states is None:
         states = _expm_states(model, signals, times, x)
     q, qd = states[:, :n], states[:, n:]
-    u = forcing(model, signals, times)
-    qdd = np.linalg.solve(model.M, (u - qd @ model.C.T - q @ model.K.T).T).T
     w = np.column_stack([s.derivative(0, times) for s in signals]) if m else np.zeros(
         (times.size, 0))
-    return Response(times, q, qd, qdd, w, model, "exact")
+    return Response(times, q, qd, lazy_accelerations(model, signals, times, q, qd), w, model,
+                    "exact")
 
 
 def _modal_states(model, signals, times, x0) -> np.ndarray | None:
@@ -118,7 +118,7 @@ def _modal_states(model, signals, times, x0) -> np.ndarray | None:
     if model.n_inputs == 0:
         return None
     try:
-        solver = ModalSolver(model, model.input_names[0])
+        solver = modal_solver(model, model.input_names[0])
     except ResvibError:
         return None
     total = np.zeros((times.size, 2 * model.n_dof))
@@ -130,7 +130,7 @@ def _modal_states(model, signals, times, x0) -> np.ndarray | None:
         if pp.breaks[0] < times[0]:
             return None  # the input started before the first output time
         if j > 0:
-            solver = ModalSolver(model, model.input_names[j])
+            solver = modal_solver(model, model.input_names[j])
         batch = PiecewiseBatch.from_piecewise([pp])
         total += solver.states(batch, times, None if initial_used else x0, t0=times[0])[0]
         initial_used = True

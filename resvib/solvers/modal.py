@@ -15,7 +15,20 @@ length T has the closed form sqrt(x~^T W x~ / T) with the finite-horizon Gramian
 W = int_0^T e^(A^T tau) c^T c e^(A tau) d tau and x~ = x(t_m) - x_rest, evaluated in
 modal coordinates (:func:`window_energy`).
 
+Faster still, and what the solver does by default: on a piece the quasi-static
+solution eta_p = sum_r p_r w^(r) (p_0 = -beta_0/lambda, p_r = (p_(r-1) - beta_r)/lambda)
+follows the polynomial exactly, so eta = eta_p + e with a free decay e' = lambda e that
+only jumps where a derivative of w jumps (by -sum_r p_r [w^(r)]). The deviation from
+rest at the hold is then sum_k e^(lambda (t_h - s_k)) J_k (a few exponentials a case,
+shared between cases where the break offsets repeat or step evenly, :func:`exp_table`),
+and a history is eta_p plus one shared basis e^(lambda t) times a coefficient per piece.
+This is the phi-function recursion written out, so it loses digits where the jumps are
+large against the result (|lambda tau| << 1 with a large jump): every case is checked
+(:data:`JUMP_LIMIT`) and such cases take the phi-function path above.
+
 This room of the solver layer imports the model and the signals only.
+This module is long because the two closed forms (phi-functions and jumps) and the
+window energy share one eigensystem and must agree to rounding: they live side by side.
 
 This engine needs a diagonalisable state matrix with a well-conditioned
 eigenvector matrix (distinct modes, no rigid-body or critically damped mode);
@@ -25,6 +38,7 @@ then falls back to the augmented matrix exponential.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from math import factorial
 
@@ -34,10 +48,18 @@ from ..errors import ResvibError, check_positive
 from ..model import LinearModel
 from ..signals import PiecewiseBatch
 
-__all__ = ["CONDITION_LIMIT", "ModalSolver", "modal_decomposition", "phi", "phis",
-           "window_energy"]
+__all__ = ["CONDITION_LIMIT", "JUMP_LIMIT", "ModalSolver", "exp_table", "modal_decomposition",
+           "modal_solver", "phi", "phis", "window_energy"]
 
 _MAX_ELEMENTS = 4_000_000  # complex numbers per chunk of (cases, times, modes)
+_METRIC_CHUNK = 2048  # cases per block of the window-energy path (its arrays stay in cache)
+_EXP_RANGE = 600.0  # largest |Re(lambda) t| of a separated e^(lambda t) (e^600 ~ 1e260)
+
+#: A case takes the phi-function path when, for some mode, the sum of the magnitudes of
+#: its jumps exceeds this multiple of |free part| + |quasi-static part| at the start of
+#: its last piece: the jump form would lose up to log10(JUMP_LIMIT) more digits there
+#: than the phi-functions. Dimensionless.
+JUMP_LIMIT = 32.0
 
 #: Largest condition number of the state matrix's eigenvector matrix that the modal closed
 #: forms accept (beyond it the modes are nearly defective and the closed form loses digits;
@@ -102,6 +124,48 @@ def phi(k: int, z: np.ndarray) -> np.ndarray:
         return np.exp(np.asarray(z, dtype=complex))
     return phis(k, z)[k - 1]
 
+
+
+def exp_table(lam: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """e^(lam_j tau_i) for rates lam (m,) and a 1-D array tau (N,), shape (m, N).
+
+    Where tau steps evenly (a uniform time grid, a linspace of a swept time, a constant
+    column) the table is the product of two short tables, e^(lam (tau_0 + q L h)) e^(lam
+    r h) for i = q L + r (block powers, L ~ sqrt(N)), times 1 + lam (tau_i - tau_0 - i h)
+    for the rounding of tau: about 2 sqrt(N) m exponentials instead of N m, within a few
+    ulp of the direct ones. Otherwise the exponentials are taken directly. The modes run
+    along the first axis so that every elementwise loop runs along the long one.
+
+    Parameters
+    ----------
+    lam : ndarray, shape (m,)
+        Rates (complex), 1/s.
+    tau : array_like, shape (N,)
+        Times, s.
+
+    Returns
+    -------
+    ndarray of complex, shape (m, N)
+        Dimensionless.
+    """
+    lam = np.asarray(lam, dtype=complex)[:, None]
+    tau = np.asarray(tau, dtype=float)
+    n = tau.size
+    if n < 16:
+        return np.exp(lam * tau)
+    step = (tau[-1] - tau[0]) / (n - 1)
+    error = tau - (tau[0] + np.arange(n) * step)
+    rate = float(np.max(np.abs(lam), initial=0.0))
+    reach = float(np.max(np.abs(lam.real), initial=0.0)) * float(np.max(np.abs(tau)))
+    if not (rate * float(np.max(np.abs(error))) <= 1e-8 and reach < _EXP_RANGE):
+        return np.exp(lam * tau)
+    block = math.isqrt(n - 1) + 1
+    fine = np.exp(lam * (np.arange(block) * step))
+    coarse = np.exp(lam * (tau[0] + np.arange(0, n, block) * step))
+    out = (coarse[:, :, None] * fine[:, None, :]).reshape(lam.size, -1)[:, :n]
+    if np.any(error):
+        return out + out * (lam * error.astype(complex))
+    return np.ascontiguousarray(out)
 
 
 def modal_decomposition(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -179,6 +243,37 @@ def _window_kernel(lam: np.ndarray, window: float) -> np.ndarray:
     return window * phi(1, (lam.conj()[:, None] + lam[None, :]) * window)
 
 
+def modal_solver(model: LinearModel, input: str | Mapping[str, float] | None = None
+                 ) -> ModalSolver:
+    """The :class:`ModalSolver` of ``model`` and ``input``, built once and kept with the model.
+
+    A LinearModel is immutable, so its eigensystem, quasi-static coefficients and window
+    kernels are computed once for every sweep, move and history that drives it the same way.
+
+    Parameters
+    ----------
+    model : LinearModel
+    input : str or mapping of str to float, optional
+        As for :class:`ModalSolver`.
+
+    Returns
+    -------
+    ModalSolver
+
+    Raises
+    ------
+    ResvibError
+        As :class:`ModalSolver` does (no inputs, nearly defective modes).
+    """
+    drive = tuple(sorted((str(k), float(v)) for k, v in input.items())) \
+        if isinstance(input, Mapping) else input
+    key = ("modal_solver", drive)
+    solver = model._cache.get(key)
+    if solver is None:
+        solver = model._cache[key] = ModalSolver(model, input)
+    return solver
+
+
 class ModalSolver:
     """Closed-form responses of one LinearModel to one driven input.
 
@@ -212,15 +307,18 @@ class ModalSolver:
         weight = np.where(lam.imag > 0, 2.0, 1.0)[keep]
         self.a, self.lam = a, lam[keep]
         self.vec = vec[:, keep] * weight
-        self.vec_inv = np.linalg.inv(vec)[keep]
+        self.vec_inv = self.full[2][keep]
         # b(t) = G [w, w', w''] on the state; g[:, k] is the column of w^(k)
         g = np.zeros((2 * n, 3))
         for k, matrix in enumerate((model.B0, model.B1, model.B2)):
             g[n:, k] = np.linalg.solve(model.M, matrix @ mix)
         self.g = g
         self.modal_g = self.vec_inv @ g  # (2n, 3)
+        self._pairs = self.lam.imag > 0  # kept modes that stand for a conjugate pair
+        self._jumps_apply = bool(np.all(self.lam != 0))
+        self._cached: dict = {}
 
-    # ------------------------------------------------------------ forcing
+    # ------------------------------------------------------------ phi-function path
     def _modal_forcing(self, coefficients: np.ndarray) -> np.ndarray:
         """Polynomial coefficients of beta on each piece: (B, P, K, 2n), K = D + 1.
 
@@ -254,14 +352,12 @@ class ModalSolver:
         (B, P + 1, 2n) and the modal forcing polynomial of each segment
         (B, P + 1, K, 2n); segment 0 holds the input at its ``before`` value.
         """
-        if np.any(batch.breaks[:, 0] < t0 - 1e-12):
-            raise ResvibError("the profiles must start at or after the initial time")
         shape = batch.coefficients.shape
         coefficients = np.zeros((shape[0], shape[1] + 1, shape[2]))
         coefficients[:, 0, 0] = batch.before  # segment 0 holds the input before the motion
         coefficients[:, 1:] = batch.coefficients
         forcing = self._modal_forcing(coefficients)
-        origins = np.concatenate([np.full((batch.size, 1), t0), batch.breaks[:, :-1]], axis=1)
+        origins = _origins(batch, t0)
         eta = np.broadcast_to(initial, (batch.size, self.lam.size)).astype(complex)
         starts = [eta]
         for p in range(origins.shape[1] - 1):
@@ -271,12 +367,216 @@ class ModalSolver:
             starts.append(eta)
         return origins, np.stack(starts, axis=1), forcing
 
+    def _phi_states(self, batch, times, initial, t0):
+        """States (B, N, 2n) on the phi-function path, in chunks of cases."""
+        origins, starts, forcing = self._segments(batch, initial, t0)
+        times = np.broadcast_to(times, (batch.size, times.shape[-1]))
+        out = np.empty(times.shape + (self.vec.shape[0],))
+        chunk = max(1, _MAX_ELEMENTS // max(1, times.shape[1] * self.lam.size))
+        for lo in range(0, batch.size, chunk):
+            sl = slice(lo, lo + chunk)
+            out[sl] = self._states_chunk(origins[sl], starts[sl], forcing[sl], times[sl])
+        return out
+
+    def _states_chunk(self, origins, starts, forcing, times):
+        # segment of every (case, time): the last origin <= t (origins are non-decreasing)
+        index = (times[:, :, None] >= origins[:, None, :]).sum(axis=2) - 1
+        index = np.clip(index, 0, origins.shape[1] - 1)
+        rows = np.arange(times.shape[0])[:, None]
+        eta = self._advance(starts[rows, index], forcing[rows, index],
+                            times - origins[rows, index])
+        return np.real(eta @ self.vec.T)
+
     def _initial(self, initial_state) -> np.ndarray:
         if initial_state is None:
             return np.zeros(self.lam.size, dtype=complex)
         return self.vec_inv @ self.model.state_vector(initial_state)
 
+    # ------------------------------------------------------------ jump path
+    def _quasi_static(self, orders: int) -> np.ndarray:
+        """p_r of the quasi-static eta_p = sum_r p_r w^(r), shape (orders, m).
+
+        p_0 = -beta_0/lambda and p_r = (p_(r-1) - beta_r)/lambda solve eta_p' = lambda
+        eta_p + sum_r beta_r w^(r) on a piece whose polynomial has degree < ``orders``.
+        """
+        key = ("quasi", orders)
+        if key not in self._cached:
+            p = np.zeros((orders, self.lam.size), dtype=complex)
+            previous = np.zeros(self.lam.size, dtype=complex)
+            for r in range(orders):
+                beta = self.modal_g[:, r] if r < 3 else 0.0
+                previous = (previous - beta) / self.lam
+                p[r] = previous
+            self._cached[key] = p
+        return self._cached[key]
+
+    def _free_decay(self, batch: PiecewiseBatch, initial: np.ndarray, t0: float):
+        """The free part e of eta = eta_p + e at every segment origin, and the cases to redo.
+
+        Returns the origins (P + 1, B) of the segments [t0, s_0), [s_0, s_1), ...,
+        [s_(P-1), inf), e at each origin just after its jump (a list of P + 1 arrays
+        (m, B): the modes along the first axis), eta_p at the last origin (m, B), and a
+        mask (B,) of the cases whose jumps are too large against their result for this
+        form (:data:`JUMP_LIMIT`).
+        """
+        width = batch.coefficients.shape[-1]
+        breaks = np.ascontiguousarray(batch.breaks.T)  # (P + 1, B)
+        origins = np.concatenate([np.full((1, batch.size), float(t0)), breaks[:-1]])
+        m = self.lam.size
+        if not self._jumps_apply:  # a zero eigenvalue has no quasi-static part
+            free = [np.zeros((m, batch.size), dtype=complex)] * origins.shape[0]
+            return origins, free, free[0], np.ones(batch.size, dtype=bool)
+        fact = np.array([float(factorial(k)) for k in range(width)])
+        p = self._quasi_static(width).T  # (m, R)
+        delta, last = _derivative_jumps(batch, breaks, fact)  # (R, P, B), (R, B)
+        pieces = delta.shape[1]
+        # the jumps of e: J = -sum_r p_r [w^(r)], (m, P, B), one real product
+        parts = np.concatenate([-p.real, -p.imag]) @ delta.reshape(width, -1)
+        jumps = np.empty((m, pieces, batch.size), dtype=complex)
+        jumps.real = parts[:m].reshape(m, pieces, -1)
+        jumps.imag = parts[m:].reshape(m, pieces, -1)
+        first = np.zeros((m, batch.size), dtype=complex)
+        if np.any(initial):
+            first += initial[:, None] if initial.ndim == 1 else initial.T
+        if np.any(batch.before):
+            first -= p[:, :1] * batch.before
+        free = [first]
+        durations = np.diff(origins, axis=0)
+        for k in range(pieces):
+            if np.any(durations[k]):
+                free.append(exp_table(self.lam, durations[k]) * free[k] + jumps[:, k])
+            else:  # a piece of zero length in every case: its jumps add
+                free.append(free[k] + jumps[:, k])
+        quasi_last = (p[:, :1] * last[0]) if not np.any(last[1:]) else p @ last
+        # sum_k |J_k| <= sum_r |p_r| (sum_k |[w^(r)]_k|), against |e| + |eta_p| at the end
+        modulus = np.abs(p)
+        size = modulus @ np.abs(delta).sum(axis=1)
+        if np.any(first):
+            size += np.abs(free[0])
+        held = modulus[:, :1] * np.abs(last[0]) if not np.any(last[1:]) else np.abs(quasi_last)
+        scale = np.abs(free[-1]) + held
+        redo = np.any(size > JUMP_LIMIT * scale, axis=0)
+        return origins, free, quasi_last, redo
+
+    def _end_deviation(self, batch: PiecewiseBatch, initial: np.ndarray, t0: float):
+        """(eta - eta_p, eta_p) at the start of every case's last piece, modal (m, B) each."""
+        _check_start(batch, t0)
+        _, free, quasi_last, redo = self._free_decay(batch, initial, t0)
+        deviation = np.array(free[-1])
+        if np.any(redo):
+            index = np.flatnonzero(redo)
+            start = np.broadcast_to(initial, (batch.size, self.lam.size))[index]
+            _, starts, _ = self._segments(_subset(batch, index), start, t0)
+            deviation[:, index] = starts[:, -1].T - quasi_last[:, index]
+        return deviation, quasi_last
+
     # ------------------------------------------------------------ results
+    def outputs(self, batch: PiecewiseBatch, times: np.ndarray, rows: np.ndarray,
+                initial_state=None, t0: float = 0.0) -> np.ndarray:
+        """Outputs y = rows @ x of every case at the given times, shape (B, N, p).
+
+        Only the requested outputs are formed. For one increasing time grid shared by
+        the cases, y is the quasi-static part (a polynomial per piece) plus one shared
+        basis e^(lambda t) times a coefficient per case and piece; cases that the jump
+        form would not carry to rounding (:data:`JUMP_LIMIT`), and times given per case,
+        take the phi-function path.
+
+        Parameters
+        ----------
+        batch : PiecewiseBatch
+            The input signal of every case.
+        times : ndarray, shape (N,) or (B, N)
+            Output times, s (>= t0).
+        rows : ndarray, shape (p, 2n)
+            Output rows on the state x = [q, q'] (SI: output units per unit of state).
+        initial_state : array_like, shape (2n,), optional
+            State [q, q'] at t0, SI (m or rad, and per s); default rest at zero.
+        t0 : float
+            Initial time, s.
+
+        Returns
+        -------
+        ndarray, shape (B, N, p)
+            The outputs of every case at every time, in their units (SI: m, rad, or
+            their rates for rows on q').
+        """
+        _check_start(batch, t0)
+        rows = np.atleast_2d(np.asarray(rows, dtype=float))
+        times = np.asarray(times, dtype=float)
+        if np.any(times < t0 - 1e-12):
+            raise ResvibError(f"times: must not be earlier than the initial time {t0}")
+        initial = self._initial(initial_state)
+        shared = times.ndim == 1 and bool(np.all(np.diff(times) >= 0))
+        if not shared:
+            return self._phi_states(batch, times, initial, t0) @ rows.T
+        out = np.empty((batch.size, times.size, rows.shape[0]))
+        redo = self._jump_outputs(batch, times, rows, initial, t0, out)
+        if np.any(redo):
+            index = np.flatnonzero(redo)
+            start = np.broadcast_to(initial, (batch.size, self.lam.size))[index]
+            out[index] = self._phi_states(_subset(batch, index), times, start, t0) @ rows.T
+        return out
+
+    def _jump_outputs(self, batch, times, rows, initial, t0, out) -> np.ndarray:
+        """Write the jump-form outputs into ``out``; return the mask of cases to redo."""
+        origins, free, _, redo = self._free_decay(batch, initial, t0)
+        origins = origins.T  # (B, P + 1)
+        free = np.stack(free).transpose(2, 0, 1)  # (B, P + 1, m)
+        width = batch.coefficients.shape[-1]
+        weights = rows @ self.vec  # (p, m): y = Re(weights eta)
+        p = self._quasi_static(width)
+        alpha = np.real(p @ weights.T)  # (R, p): y_p = sum_r alpha_r w^(r)
+        # polynomial of y_p on every segment in its local time: Gamma_i = sum_r alpha_r
+        # (i + r)!/i! a_(i + r), with segment 0 holding the value before the motion
+        local = np.zeros((batch.size, origins.shape[1], width))
+        local[:, 0, 0] = batch.before
+        local[:, 1:] = batch.coefficients
+        mixing = np.zeros((width, width, rows.shape[0]))
+        for j in range(width):
+            for i in range(j + 1):
+                mixing[j, i] = factorial(j) / factorial(i) * alpha[j - i]
+        gamma = np.einsum("bkj,jip->bkip", local, mixing)
+        constant = not np.any(gamma[:, :, 1:])
+        bounds = np.searchsorted(times, origins, side="left")
+        bounds = np.concatenate([bounds, np.full((batch.size, 1), times.size)], axis=1)
+        span = times[-1] - min(t0, times[0])
+        separable = float(np.max(np.abs(self.lam.real))) * span < _EXP_RANGE
+        if separable:
+            # e^(lambda (t - o)) e = [e^(lambda (t - t_ref))] [e^(-lambda (o - t_ref)) e]
+            ref = times[0]
+            basis = exp_table(self.lam, times - ref)
+            basis = np.ascontiguousarray(np.concatenate([basis.real, basis.imag]).T)  # (N, 2m)
+            shift = np.stack([exp_table(-self.lam, np.minimum(column, times[-1]) - ref)
+                              for column in origins.T]).transpose(2, 0, 1)  # (B, K, m)
+            coefficient = (shift * free)[:, :, None, :] * weights  # (B, K, p, m)
+            coefficient = np.concatenate([coefficient.real, -coefficient.imag], axis=-1)
+            coefficient = np.ascontiguousarray(np.swapaxes(coefficient, -1, -2))
+        else:
+            coefficient = free[:, :, :, None] * weights.T  # (B, K, m, p)
+        for b in np.flatnonzero(~redo):
+            for k in range(origins.shape[1]):
+                lo, hi = bounds[b, k], bounds[b, k + 1]
+                if hi <= lo:
+                    continue
+                target = out[b, lo:hi]
+                tau = times[lo:hi] - origins[b, k]
+                if separable:
+                    np.matmul(basis[lo:hi], coefficient[b, k], out=target)
+                else:
+                    target[:] = np.real(np.exp(np.multiply.outer(tau, self.lam))
+                                        @ coefficient[b, k])
+                g = gamma[b, k]
+                if constant or not np.any(g[1:]):
+                    target += g[0]
+                    continue
+                value = g[-1] * tau[:, None]
+                for i in range(width - 2, 0, -1):
+                    value += g[i]
+                    value *= tau[:, None]
+                target += value
+                target += g[0]
+        return redo
+
     def states(self, batch: PiecewiseBatch, times: np.ndarray, initial_state=None,
                t0: float = 0.0) -> np.ndarray:
         """State x = [q, q'] of every case at the given times, shape (B, N, 2n).
@@ -297,63 +597,7 @@ class ModalSolver:
         ndarray, shape (B, N, 2n)
             [q, q'] of every case at every time, SI.
         """
-        origins, starts, forcing = self._segments(batch, self._initial(initial_state), t0)
-        times = np.asarray(times, dtype=float)
-        if np.any(times < t0 - 1e-12):
-            raise ResvibError(f"times: must not be earlier than the initial time {t0}")
-        shared = times.ndim == 1
-        times = np.broadcast_to(times, (batch.size, times.shape[-1]))
-        out = np.empty(times.shape + (self.vec.shape[0],))
-        chunk = max(1, _MAX_ELEMENTS // max(1, times.shape[1] * self.lam.size))
-        for lo in range(0, batch.size, chunk):
-            sl = slice(lo, lo + chunk)
-            if shared and self._hold_applies(forcing[sl], times[0, -1] - origins[sl, -1].min()):
-                out[sl] = self._states_with_hold(origins[sl], starts[sl], forcing[sl], times[0])
-            else:
-                out[sl] = self._states_chunk(origins[sl], starts[sl], forcing[sl], times[sl])
-        return out
-
-    def _hold_applies(self, forcing, horizon: float) -> bool:
-        """The last segment is a constant hold and e^(lambda t) separates without overflow."""
-        return (not np.any(forcing[:, -1, 1:]) and bool(np.all(self.lam != 0))
-                and float(np.max(-self.lam.real, initial=0.0)) * max(horizon, 0.0) < 500.0)
-
-    def _states_with_hold(self, origins, starts, forcing, times):
-        """General path before each case's hold, and the separable free decay after it.
-
-        On the hold (constant forcing beta0 from t_h on) eta = eta_rest +
-        e^(lambda (t - t_h)) (eta_h - eta_rest) with eta_rest = -beta0/lambda, so the
-        states are one matrix product over the modes instead of phi-functions.
-        """
-        hold_start = origins[:, -1]
-        first = int(np.searchsorted(times, hold_start.min(), side="left"))
-        last = int(np.searchsorted(times, hold_start.max(), side="left"))
-        out = np.empty((origins.shape[0], times.size, self.vec.shape[0]))
-        if last > 0:
-            early = np.broadcast_to(times[:last], (origins.shape[0], last))
-            out[:, :last] = self._states_chunk(origins, starts, forcing, early)
-        if first < times.size:
-            late = times[first:]
-            rest = -forcing[:, -1, 0, :] / self.lam  # (B, modes)
-            shift = np.min(hold_start)
-            amplitude = (starts[:, -1] - rest) * np.exp(-np.outer(hold_start - shift, self.lam))
-            # x = Re(V eta): the rest part is constant, the decay separates in t and case
-            decay = np.exp(np.outer(late - shift, self.lam))  # (N_late, modes)
-            values = np.real(np.einsum("bj,tj,kj->btk", amplitude, decay, self.vec,
-                                       optimize=True) + (rest @ self.vec.T)[:, None, :])
-            in_hold = late[None, :] >= hold_start[:, None]
-            out[:, first:] = np.where(in_hold[..., None], values, out[:, first:]
-                                      if last > first else values)
-        return out
-
-    def _states_chunk(self, origins, starts, forcing, times):
-        # segment of every (case, time): the last origin <= t (origins are non-decreasing)
-        index = (times[:, :, None] >= origins[:, None, :]).sum(axis=2) - 1
-        index = np.clip(index, 0, origins.shape[1] - 1)
-        rows = np.arange(times.shape[0])[:, None]
-        eta = self._advance(starts[rows, index], forcing[rows, index],
-                            times - origins[rows, index])
-        return np.real(eta @ self.vec.T)
+        return self.outputs(batch, times, np.eye(self.vec.shape[0]), initial_state, t0)
 
     def rest_state(self, value: np.ndarray) -> np.ndarray:
         """Equilibrium state for a constant input value w, shape (B, 2n).
@@ -389,15 +633,17 @@ class ModalSolver:
         ndarray, shape (B, 2n)
             [q, q'] of every case, SI.
         """
-        _, starts, _ = self._segments(batch, self._initial(initial_state), t0)
-        return np.real(starts[:, -1] @ self.vec.T)
+        deviation, quasi = self._end_deviation(batch, self._initial(initial_state), t0)
+        return np.real(self.vec @ (deviation + quasi)).T
 
     def residual_rms(self, batch: PiecewiseBatch, window: float,
                      output_row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Continuous-time RMS of (y - y_rest) and of y'' over the residual window.
 
         The window is [t_m, t_m + window] with t_m the start of each case's last
-        piece, on which the input must be constant (the hold after the move).
+        piece, on which the input must be constant (the hold after the move). The
+        deviation from rest there is the free part of the jump form (no state is formed),
+        and its energy a quadratic form on its real and imaginary parts.
 
         Parameters
         ----------
@@ -415,13 +661,88 @@ class ModalSolver:
         """
         if np.any(batch.coefficients[:, -1, 1:]):
             raise ResvibError("the last piece of every profile must be a constant hold")
+        if not self._jumps_apply:
+            raise ResvibError("the state matrix has a zero eigenvalue: no rest to deviate from")
         n = self.model.n_dof
-        deviation = self.motion_end_state(batch) - self.rest_state(batch.coefficients[:, -1, 0])
         rows = np.vstack([np.concatenate([output_row, np.zeros(n)]), output_row @ self.a[n:, :]])
-        lam, vec, vec_inv = self.full
-        cache = self.__dict__.setdefault("_kernels", {})
-        if window not in cache:
-            cache[window] = _window_kernel(lam, check_positive("window", window))
-        energy = _energy(lam, vec, deviation @ vec_inv.T, rows, window, cache[window])
-        rms = np.sqrt(energy / window)
+        form = self._energy_form(check_positive("window", window), rows)
+        energy = np.empty((rows.shape[0], batch.size))
+        initial = self._initial(None)
+        for lo in range(0, batch.size, _METRIC_CHUNK):
+            index = slice(lo, lo + _METRIC_CHUNK)
+            deviation, _ = self._end_deviation(_subset(batch, index), initial, 0.0)
+            parts = np.concatenate([deviation.real, deviation.imag])  # (2m, B)
+            values = (form @ parts).reshape(rows.shape[0], parts.shape[0], -1)
+            energy[:, index] = (values * parts).sum(axis=1)
+        rms = np.sqrt(np.maximum(energy, 0.0) / window)
         return rms[0], rms[1]
+
+    def _energy_form(self, window: float, rows: np.ndarray) -> np.ndarray:
+        """Q (p 2m, 2m) with int_0^T (c_r e^(A t) x~)^2 dt = X^T Q_r X, X = [Re e; Im e].
+
+        The kept modes stand for the whole eigensystem: a pair's partner carries the
+        conjugate e, a real mode its real part, so eta = T X and Q_r = Re(T^H D_r^H K D_r T)
+        with K the window kernel (:func:`_window_kernel`) and D_r = diag(c_r V).
+        """
+        key = ("energy", window, rows.tobytes())
+        if key in self._cached:
+            return self._cached[key]
+        pairs = np.flatnonzero(self._pairs)
+        m = self.lam.size
+        lam = np.concatenate([self.lam, self.lam[pairs].conj()])
+        unit = self.vec / np.where(self._pairs, 2.0, 1.0)
+        vec = np.concatenate([unit, unit[:, pairs].conj()], axis=1)
+        t = np.zeros((lam.size, 2 * m), dtype=complex)
+        t[np.arange(m), np.arange(m)] = 1.0
+        t[pairs, m + pairs] = 1j
+        t[m + np.arange(pairs.size), pairs] = 1.0
+        t[m + np.arange(pairs.size), m + pairs] = -1j
+        kernel = _window_kernel(lam, window)
+        forms = []
+        for c in rows:
+            g = c @ vec
+            q = np.real(t.conj().T @ (g.conj()[:, None] * kernel * g[None, :]) @ t)
+            forms.append(0.5 * (q + q.T))
+        form = np.concatenate(forms, axis=0)
+        self._cached[key] = form
+        return form
+
+
+def _modulus(z: np.ndarray) -> np.ndarray:
+    """|Re z| + |Im z| of a complex array (..., m), real (..., m): within sqrt(2) of |z|."""
+    parts = np.abs(np.ascontiguousarray(z).view(float))
+    return parts[..., 0::2] + parts[..., 1::2]
+
+
+def _origins(batch: PiecewiseBatch, t0: float) -> np.ndarray:
+    """Segment origins t0, s_0, ..., s_(P-1) of every case, (B, P + 1), s."""
+    return np.concatenate([np.full((batch.size, 1), float(t0)), batch.breaks[:, :-1]], axis=1)
+
+
+def _check_start(batch: PiecewiseBatch, t0: float) -> None:
+    if np.any(batch.breaks[:, 0] < t0 - 1e-12):
+        raise ResvibError("the profiles must start at or after the initial time")
+
+
+def _subset(batch: PiecewiseBatch, index) -> PiecewiseBatch:
+    return PiecewiseBatch(batch.breaks[index], batch.coefficients[index], batch.before[index])
+
+
+def _derivative_jumps(batch: PiecewiseBatch, breaks: np.ndarray, fact: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """[w^(r)] = w^(r)(s_k+) - w^(r)(s_k-) at every piece start s_k, shape (D + 1, P, B),
+    and w^(r) at the start of the last piece, (D + 1, B); ``breaks`` is (P + 1, B)."""
+    c = np.ascontiguousarray(np.transpose(batch.coefficients, (2, 1, 0)))  # (R, P, B)
+    width = c.shape[0]
+    delta = c * fact[:, None, None]
+    last = delta[:, -1].copy()
+    delta[0, 0] -= batch.before
+    if c.shape[1] > 1:
+        tau = breaks[1:-1] - breaks[:-2]  # pieces 0 .. P-2
+        left = c[:, :-1]
+        for r in range(width):  # w^(r) at the end of the previous piece, by Horner
+            value = left[-1] * (fact[-1] / fact[width - 1 - r])
+            for j in range(width - 2, r - 1, -1):
+                value = value * tau + left[j] * (fact[j] / fact[j - r])
+            delta[r, 1:] -= value
+    return delta, last
