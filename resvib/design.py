@@ -615,7 +615,7 @@ def sweep_histories(system, travel, notation: str, parameter: str, values,
         sl = slice(lo, lo + chunk)
         batch = _unit_batch(weights, times["t_acc"][sl], times["t_con"][sl],
                             times["t_dec"][sl])
-        out[sl] = solver.outputs(batch, timepts, state_row)[:, :, 0]
+        solver.outputs(batch, timepts, state_row, out=out[sl, :, None])
     return out
 
 

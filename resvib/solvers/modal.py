@@ -472,7 +472,8 @@ class ModalSolver:
 
     # ------------------------------------------------------------ results
     def outputs(self, batch: PiecewiseBatch, times: np.ndarray, rows: np.ndarray,
-                initial_state=None, t0: float = 0.0) -> np.ndarray:
+                initial_state=None, t0: float = 0.0, out: np.ndarray | None = None
+                ) -> np.ndarray:
         """Outputs y = rows @ x of every case at the given times, shape (B, N, p).
 
         Only the requested outputs are formed. For one increasing time grid shared by
@@ -493,12 +494,14 @@ class ModalSolver:
             State [q, q'] at t0, SI (m or rad, and per s); default rest at zero.
         t0 : float
             Initial time, s.
+        out : ndarray, shape (B, N, p), optional
+            Where to write the outputs (a view into a larger result: no copy).
 
         Returns
         -------
         ndarray, shape (B, N, p)
             The outputs of every case at every time, in their units (SI: m, rad, or
-            their rates for rows on q').
+            their rates for rows on q'); ``out`` where given.
         """
         _check_start(batch, t0)
         rows = np.atleast_2d(np.asarray(rows, dtype=float))
@@ -507,9 +510,11 @@ class ModalSolver:
             raise ResvibError(f"times: must not be earlier than the initial time {t0}")
         initial = self._initial(initial_state)
         shared = times.ndim == 1 and bool(np.all(np.diff(times) >= 0))
+        if out is None:
+            out = np.empty((batch.size, times.shape[-1], rows.shape[0]))
         if not shared:
-            return self._phi_states(batch, times, initial, t0) @ rows.T
-        out = np.empty((batch.size, times.size, rows.shape[0]))
+            out[:] = self._phi_states(batch, times, initial, t0) @ rows.T
+            return out
         redo = self._jump_outputs(batch, times, rows, initial, t0, out)
         if np.any(redo):
             index = np.flatnonzero(redo)
@@ -520,6 +525,8 @@ class ModalSolver:
     def _jump_outputs(self, batch, times, rows, initial, t0, out) -> np.ndarray:
         """Write the jump-form outputs into ``out``; return the mask of cases to redo."""
         origins, free, _, redo = self._free_decay(batch, initial, t0)
+        if np.all(redo):
+            return redo
         origins = origins.T  # (B, P + 1)
         free = np.stack(free).transpose(2, 0, 1)  # (B, P + 1, m)
         width = batch.coefficients.shape[-1]
@@ -536,7 +543,6 @@ class ModalSolver:
             for i in range(j + 1):
                 mixing[j, i] = factorial(j) / factorial(i) * alpha[j - i]
         gamma = np.einsum("bkj,jip->bkip", local, mixing)
-        constant = not np.any(gamma[:, :, 1:])
         bounds = np.searchsorted(times, origins, side="left")
         bounds = np.concatenate([bounds, np.full((batch.size, 1), times.size)], axis=1)
         span = times[-1] - min(t0, times[0])
@@ -544,8 +550,7 @@ class ModalSolver:
         if separable:
             # e^(lambda (t - o)) e = [e^(lambda (t - t_ref))] [e^(-lambda (o - t_ref)) e]
             ref = times[0]
-            basis = exp_table(self.lam, times - ref)
-            basis = np.ascontiguousarray(np.concatenate([basis.real, basis.imag]).T)  # (N, 2m)
+            basis = self._time_basis(times)
             shift = np.stack([exp_table(-self.lam, np.minimum(column, times[-1]) - ref)
                               for column in origins.T]).transpose(2, 0, 1)  # (B, K, m)
             coefficient = (shift * free)[:, :, None, :] * weights  # (B, K, p, m)
@@ -553,29 +558,55 @@ class ModalSolver:
             coefficient = np.ascontiguousarray(np.swapaxes(coefficient, -1, -2))
         else:
             coefficient = free[:, :, :, None] * weights.T  # (B, K, m, p)
-        for b in np.flatnonzero(~redo):
-            for k in range(origins.shape[1]):
-                lo, hi = bounds[b, k], bounds[b, k + 1]
+        segments = origins.shape[1]
+        if separable and not np.any(gamma[:, -1, 1:]):
+            # the last piece is a hold in every case: one product for all of them from the
+            # earliest hold on; the loop below overwrites what precedes each case's hold
+            first = int(bounds[:, -2].min())
+            for r in range(rows.shape[0]):
+                np.matmul(coefficient[:, -1, :, r], basis[first:].T, out=out[:, first:, r])
+                out[:, first:, r] += gamma[:, -1, 0, r][:, None]
+            segments -= 1
+        single = rows.shape[0] == 1  # one output: 1-D slices throughout
+        polynomial = np.any(gamma[:, :, 1:], axis=(2, 3)).tolist()
+        starts, bounds = origins.tolist(), bounds.tolist()
+        for b in np.flatnonzero(~redo).tolist():
+            for k in range(segments):
+                lo, hi = bounds[b][k], bounds[b][k + 1]
                 if hi <= lo:
                     continue
-                target = out[b, lo:hi]
-                tau = times[lo:hi] - origins[b, k]
+                target = out[b, lo:hi, 0] if single else out[b, lo:hi]
+                c, g = coefficient[b, k], gamma[b, k]
+                if single:
+                    c, g = c[:, 0], g[:, 0]
                 if separable:
-                    np.matmul(basis[lo:hi], coefficient[b, k], out=target)
+                    np.matmul(basis[lo:hi], c, out=target)
                 else:
-                    target[:] = np.real(np.exp(np.multiply.outer(tau, self.lam))
-                                        @ coefficient[b, k])
-                g = gamma[b, k]
-                if constant or not np.any(g[1:]):
+                    target[:] = np.real(np.exp(np.multiply.outer(times[lo:hi] - starts[b][k],
+                                                                 self.lam)) @ c)
+                if not polynomial[b][k]:
                     target += g[0]
                     continue
-                value = g[-1] * tau[:, None]
+                tau = times[lo:hi] - starts[b][k]
+                if not single:
+                    tau = tau[:, None]
+                value = g[-1] * tau
                 for i in range(width - 2, 0, -1):
                     value += g[i]
-                    value *= tau[:, None]
+                    value *= tau
+                value += g[0]
                 target += value
-                target += g[0]
         return redo
+
+    def _time_basis(self, times: np.ndarray) -> np.ndarray:
+        """[Re, Im] of e^(lambda (t - t_0)) on a grid, (N, 2m); the last grid's is kept."""
+        kept = self._cached.get("basis")
+        if kept is None or kept[0].shape != times.shape or not np.array_equal(kept[0], times):
+            table = exp_table(self.lam, times - times[0])
+            kept = (times.copy(), np.ascontiguousarray(np.concatenate([table.real,
+                                                                       table.imag]).T))
+            self._cached["basis"] = kept
+        return kept[1]
 
     def states(self, batch: PiecewiseBatch, times: np.ndarray, initial_state=None,
                t0: float = 0.0) -> np.ndarray:
