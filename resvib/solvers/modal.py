@@ -495,8 +495,8 @@ class ModalSolver:
         t0 : float
             Initial time, s.
         out : ndarray, shape (B, N, p), optional
-            Where to write the outputs, in their units (a view into a larger result: no
-            copy).
+            Where to write the outputs (SI: m, rad, or their rates), e.g. a view into
+            a larger result (no copy).
 
         Returns
         -------
