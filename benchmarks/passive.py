@@ -2,10 +2,12 @@
 
 Baselines timed in the same run: ``scipy.integrate.solve_ivp`` with a plain right-hand
 side (z and z' of the trapezoid written by hand, no resvib call inside), python-control's
-``forced_response`` on the same state space, and the plain NumPy complex-modal closed
-form (:class:`PlainClosedForm`, exact like resvib's); agreements against a CVODES run at
-rtol 1e-12 or between the exact pairs (limit 1e-7), and bounds (memory for histories,
-flops for the metric-only spectrum).
+``forced_response`` on the same state space, the plain NumPy complex-modal closed form
+(:class:`PlainClosedForm`, exact like resvib's) and, for many cases on one grid, the
+same closed form on a basis e^{lam t} shared by every case (:class:`SharedBasisClosedForm`);
+agreements against a CVODES run at rtol 1e-12 or between the exact pairs (limit 1e-7),
+bounds (memory for histories, flops for the metric-only spectrum) and the targets of
+issue 14 ("closed forms near the bound"), each printed as met or not.
 """
 
 from __future__ import annotations
@@ -160,35 +162,50 @@ def bench_single_case() -> None:
     closed = PlainClosedForm(MODEL)
     reference = simulate(MODEL, {"z": profile}, 6.0, 1e-3, method="cvodes", rtol=1e-12,
                          atol=1e-15).output()
-    t_exact, ex = best_of(lambda: simulate(MODEL, {"z": profile}, 6.0, 1e-3).output(), 5)
+    t_exact, ex = best_of(lambda: simulate(MODEL, {"z": profile}, 6.0, 1e-3).output(), 20)
     runs = {
         "solve_ivp RK45 rtol 1e-8, plain rhs": best_of(lambda: plain_rhs_solve_ivp(profile), 3),
         "control.forced_response": best_of(lambda: plain_forced_response(profile), 5),
-        "plain NumPy modal closed form": best_of(lambda: closed(profile, TIMES), 5),
+        "plain NumPy modal closed form": best_of(lambda: closed(profile, TIMES), 20),
     }
     err_exact = _relative(ex, reference)
+    # bound: writing what the Response holds (t, q, q' of 4 coordinates, the input)
+    t_write, _ = best_of(lambda: np.full((TIMES.size, 10), 1.0), 20)
     print("one Table 2.1 case, x4 at 6001 samples (reference: CVODES rtol 1e-12)")
     print(f"  candidate resvib exact (modal)              {t_exact * 1e3:9.3f} ms   "
           f"error {err_exact:.1e} (relative to the peak)")
     for name, (seconds, y) in runs.items():
         error = _relative(y, reference)
         print(f"  baseline  {name:<36} {seconds * 1e3:9.3f} ms   error {error:.1e}   "
-              f"resvib {seconds / t_exact:6.2f}x faster")
+              f"ratio {seconds / t_exact:6.2f} (baseline / resvib)")
+        fields = {}
+        if name == "plain NumPy modal closed form":
+            pair = _relative(ex, y)
+            fields = {"target": "ratio >= 0.667 (resvib within 1.5x of the closed form)",
+                      "bound": {"write the Response's arrays s": t_write,
+                                "candidate / bound": t_exact / t_write}}
+            print(f"  agreement resvib exact vs plain closed form (both exact): {pair:.1e} "
+                  "(limit 1e-7)")
+            print(f"  bound     writing the Response's 0.5 MB     {t_write * 1e3:9.3f} ms   "
+                  f"(memory; resvib at {t_exact / t_write:.0f}x it)")
+            print(f"  target    ratio >= 0.667 (within 1.5x)      ratio {seconds / t_exact:.2f}"
+                  f"   {'met' if seconds / t_exact >= 1 / 1.5 else 'NOT met'}")
+            assert pair < 1e-7, pair
         record("passive", f"single case vs {name}", baseline_s=seconds, candidate_s=t_exact,
                ratio=seconds / t_exact, agreement={"baseline vs reference": error,
-                                                   "resvib vs reference": err_exact})
-    pair = _relative(ex, runs["plain NumPy modal closed form"][1])
-    print(f"  agreement resvib exact vs plain closed form (both exact): {pair:.1e} "
-          "(limit 1e-7)")
-    assert pair < 1e-7 and err_exact < 1e-7, (pair, err_exact)
+                                                   "resvib vs reference": err_exact,
+                                                   **({"resvib vs plain closed form": pair}
+                                                      if fields else {})}, **fields)
+    assert err_exact < 1e-7, err_exact
 
 
 def bench_sweep_histories() -> None:
-    """1000-case t_dec sweep with full histories against loops of the baselines."""
+    """1000-case t_dec sweep with full histories against the baselines."""
     values = np.linspace(0.1, 1.9, 1000)
     profiles = [profile_from_notation(f"[*,0,{float(v)!r},2]", 0.05, MODEL.half_periods())
                 for v in values]
     closed = PlainClosedForm(MODEL)
+    shared = SharedBasisClosedForm(MODEL)
     ivp_sample = range(0, 1000, 100)
     started = time.perf_counter()
     for i in ivp_sample:
@@ -197,27 +214,38 @@ def bench_sweep_histories() -> None:
     sample = range(0, 1000, 10)
     t_plain, plain = best_of(lambda: [closed(profiles[i], TIMES) for i in sample], 2)
     per_plain = t_plain / len(sample)
+    t_shared, basis = best_of(lambda: shared.histories(profiles, TIMES), 5)
     t_batch, histories = best_of(lambda: sweep_histories(MODEL, 0.05, "[*,0,T,2]", "t_dec",
-                                                       values, TIMES), 2)
+                                                       values, TIMES), 5)
     assert histories.shape == (1000, TIMES.size)
     pair = max(_relative(histories[i], y) for i, y in zip(sample, plain, strict=True))
-    t_write, _ = best_of(lambda: np.full((1000, TIMES.size), 1.0), 3)
+    pair_shared = max(_relative(histories[i], basis[i]) for i in range(values.size))
+    t_write, _ = best_of(lambda: np.full((1000, TIMES.size), 1.0), 5)
+    ratio = t_shared / t_batch
     print("1000-case t_dec sweep with full histories (6001 samples each)")
     print(f"  baseline  loop of solve_ivp (plain rhs)    {per_ivp * 1000:9.3f} s   "
-          f"(10 cases timed, scaled)   resvib {per_ivp * 1000 / t_batch:7.1f}x faster")
+          f"(10 cases timed, scaled)   ratio {per_ivp * 1000 / t_batch:7.1f}")
     print(f"  baseline  loop of the plain closed form    {per_plain * 1000:9.3f} s   "
-          f"(100 cases timed, scaled)  resvib {per_plain * 1000 / t_batch:7.2f}x faster")
+          f"(100 cases timed, scaled)  ratio {per_plain * 1000 / t_batch:7.2f}")
+    print(f"  baseline  shared-basis NumPy closed form   {t_shared:9.3f} s   "
+          f"(all 1000 cases)           ratio {ratio:7.2f}")
     print(f"  candidate resvib sweep_histories           {t_batch:9.3f} s   agreement with "
-          f"the plain closed form {pair:.1e} (limit 1e-7)")
+          f"the plain closed form {pair:.1e}, the shared basis {pair_shared:.1e} (limit 1e-7)")
     print(f"  bound     writing the 48 MB result         {t_write:9.3f} s   (memory; "
-          f"resvib at {t_batch / t_write:.0f}x it)")
+          f"resvib at {t_batch / t_write:.1f}x it)")
+    print(f"  target    ratio >= 0.5 against the shared basis (within 2x)   ratio {ratio:.2f}"
+          f"   {'met' if ratio >= 0.5 else 'NOT met'}")
+    bound = {"write result s": t_write, "candidate / bound": t_batch / t_write}
     record("passive", "sweep_histories vs loop of solve_ivp", baseline_s=per_ivp * 1000,
-           candidate_s=t_batch, ratio=per_ivp * 1000 / t_batch)
+           candidate_s=t_batch, ratio=per_ivp * 1000 / t_batch, bound=bound)
     record("passive", "sweep_histories vs loop of plain closed form",
            baseline_s=per_plain * 1000, candidate_s=t_batch, ratio=per_plain * 1000 / t_batch,
-           agreement={"resvib vs plain closed form": pair},
-           bound={"write result s": t_write, "candidate / bound": t_batch / t_write})
-    assert pair < 1e-7, pair
+           agreement={"resvib vs plain closed form": pair}, bound=bound)
+    record("passive", "sweep_histories vs shared-basis closed form", baseline_s=t_shared,
+           candidate_s=t_batch, ratio=ratio,
+           agreement={"resvib vs shared-basis closed form": pair_shared}, bound=bound,
+           target="ratio >= 0.5 (resvib within 2x of the shared-basis closed form)")
+    assert pair < 1e-7 and pair_shared < 1e-7, (pair, pair_shared)
 
 
 def _gflops() -> float:
@@ -230,7 +258,9 @@ def _gflops() -> float:
 def bench_metric_spectrum() -> None:
     """Metric-only spectrum: cases per second of the closed-form residual RMS."""
     values = np.linspace(0.05, 1.95, 100_000)
-    t_metric, result = best_of(lambda: sweep(MODEL, 0.05, "[*,0,T,2]", "t_dec", values), 3)
+    t_metric, result = best_of(lambda: sweep(MODEL, 0.05, "[*,0,T,2]", "t_dec", values), 5)
+    few = values[::100]  # 1000 cases: the fixed cost of a call shows
+    t_few, _ = best_of(lambda: sweep(MODEL, 0.05, "[*,0,T,2]", "t_dec", few), 50)
     closed = PlainClosedForm(MODEL)
     sample = values[::1000]
     fine = np.arange(0, 12001) * 5e-4  # 0.5 ms to 6 s: every move (2 s) and its window
@@ -249,20 +279,30 @@ def bench_metric_spectrum() -> None:
     t_plain, plain = best_of(plain_metric, 2)
     resvib_rms = result.rms_displacement[::1000]
     agreement = _relative(resvib_rms, plain)
-    rate, plain_rate = values.size / t_metric, sample.size / t_plain
+    rate, plain_rate, few_rate = values.size / t_metric, sample.size / t_plain, few.size / t_few
     gflops = _gflops()
     bound = gflops * 1e9 / 3e3  # about 3e3 flops a case (4 modes, closed-form window energy)
-    print("metric-only spectrum, 10^5 cases (residual RMS of x4 over 4 s after the move)")
+    print("metric-only spectrum (residual RMS of x4 over 4 s after the move)")
     print(f"  baseline  plain closed-form history + RMS {plain_rate:12.0f} cases/s")
-    print(f"  candidate resvib closed-form residual RMS {rate:12.0f} cases/s   "
-          f"{rate / plain_rate:7.0f}x the baseline; agreement with the sampled (0.5 ms "
-          f"trapezoid) RMS {agreement:.1e}")
+    print(f"  candidate resvib, 10^5 cases              {rate:12.0f} cases/s   ratio "
+          f"{rate / plain_rate:7.0f}; agreement with the sampled (0.5 ms trapezoid) RMS "
+          f"{agreement:.1e} (limit 1e-4: the trapezoid rule's own error)")
+    print(f"  candidate resvib, 10^3 cases (one call)   {few_rate:12.0f} cases/s   ratio "
+          f"{few_rate / plain_rate:7.0f}")
     print(f"  bound     ~3e3 flops a case at {gflops:.0f} GFLOP/s   {bound:12.0f} cases/s   "
-          f"(resvib at {bound / rate:.0f}x below it)")
+          f"(resvib at {bound / rate:.1f}x below it)")
+    print(f"  target    >= 2e6 cases/s on one core        {rate:12.0f} cases/s   "
+          f"{'met' if rate >= 2e6 else 'NOT met'} (10^3 cases: "
+          f"{'met' if few_rate >= 2e6 else 'not met'})")
     record("passive", "metric spectrum", baseline_cases_per_s=plain_rate,
            candidate_cases_per_s=rate, ratio=rate / plain_rate,
            agreement={"closed-form RMS vs sampled RMS": agreement},
-           bound={"cases_per_s": bound, "gflops": gflops, "bound / candidate": bound / rate})
+           bound={"cases_per_s": bound, "gflops": gflops, "bound / candidate": bound / rate},
+           target=">= 2e6 cases/s on one core")
+    record("passive", "metric spectrum, 1000 cases a call", baseline_cases_per_s=plain_rate,
+           candidate_cases_per_s=few_rate, ratio=few_rate / plain_rate,
+           bound={"cases_per_s": bound, "bound / candidate": bound / few_rate},
+           target=">= 2e6 cases/s on one core")
     assert agreement < 1e-4, agreement
 
 

@@ -53,6 +53,7 @@ __all__ = ["CONDITION_LIMIT", "JUMP_LIMIT", "ModalSolver", "exp_table", "modal_d
 
 _MAX_ELEMENTS = 4_000_000  # complex numbers per chunk of (cases, times, modes)
 _METRIC_CHUNK = 2048  # cases per block of the window-energy path (its arrays stay in cache)
+_FACTORIALS = np.array([float(factorial(k)) for k in range(171)])  # 0! ... 170! (float max)
 _EXP_RANGE = 600.0  # largest |Re(lambda) t| of a separated e^(lambda t) (e^600 ~ 1e260)
 
 #: A case takes the phi-function path when, for some mode, the sum of the magnitudes of
@@ -426,7 +427,7 @@ class ModalSolver:
         if not self._jumps_apply:  # a zero eigenvalue has no quasi-static part
             free = [np.zeros((m, batch.size), dtype=complex)] * origins.shape[0]
             return origins, free, free[0], np.ones(batch.size, dtype=bool)
-        fact = np.array([float(factorial(k)) for k in range(width)])
+        fact = _FACTORIALS[:width]
         p = self._quasi_static(width).T  # (m, R)
         delta, last = _derivative_jumps(batch, breaks, fact)  # (R, P, B), (R, B)
         pieces = delta.shape[1]
@@ -702,7 +703,8 @@ class ModalSolver:
         initial = self._initial(None)
         for lo in range(0, batch.size, _METRIC_CHUNK):
             index = slice(lo, lo + _METRIC_CHUNK)
-            deviation, _ = self._end_deviation(_subset(batch, index), initial, 0.0)
+            part = batch if batch.size <= _METRIC_CHUNK else _subset(batch, index)
+            deviation, _ = self._end_deviation(part, initial, 0.0)
             parts = np.concatenate([deviation.real, deviation.imag])  # (2m, B)
             values = (form @ parts).reshape(rows.shape[0], parts.shape[0], -1)
             energy[:, index] = (values * parts).sum(axis=1)
