@@ -128,44 +128,48 @@ def phi(k: int, z: np.ndarray) -> np.ndarray:
 
 
 def exp_table(lam: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """e^(lam_j tau_i) for rates lam (m,) and a 1-D array tau (N,), shape (m, N).
+    """e^(lam_j tau_i) for rates lam (m,) and times tau (N,) or columns of them (C, N).
 
-    Where tau steps evenly (a uniform time grid, a linspace of a swept time, a constant
-    column) the table is the product of two short tables, e^(lam (tau_0 + q L h)) e^(lam
-    r h) for i = q L + r (block powers, L ~ sqrt(N)), times 1 + lam (tau_i - tau_0 - i h)
-    for the rounding of tau: about 2 sqrt(N) m exponentials instead of N m, within a few
-    ulp of the direct ones. Otherwise the exponentials are taken directly. The modes run
-    along the first axis so that every elementwise loop runs along the long one.
+    Where every column of tau steps evenly (a uniform time grid, a linspace of a swept
+    time, a constant column) the table is the product of two short tables,
+    e^(lam (tau_0 + q L h)) e^(lam r h) for i = q L + r (block powers, L ~ sqrt(N)), times
+    1 + lam (tau_i - tau_0 - i h) for the rounding of tau: about 2 sqrt(N) m exponentials
+    a column instead of N m, within a few ulp of the direct ones (to the rounding of the
+    argument lam tau, which those carry too). Otherwise the exponentials are taken
+    directly. The modes run along the first axis so that every elementwise loop runs
+    along the long one.
 
     Parameters
     ----------
     lam : ndarray, shape (m,)
         Rates (complex), 1/s.
-    tau : array_like, shape (N,)
+    tau : array_like, shape (N,) or (C, N)
         Times, s.
 
     Returns
     -------
-    ndarray of complex, shape (m, N)
+    ndarray of complex, shape (m, N) or (m, C, N)
         Dimensionless.
     """
-    lam = np.asarray(lam, dtype=complex)[:, None]
+    lam = np.asarray(lam, dtype=complex)
     tau = np.asarray(tau, dtype=float)
-    n = tau.size
+    n = tau.shape[-1]
+    scale = lam.reshape((-1,) + (1,) * tau.ndim)
     if n < 16:
-        return np.exp(lam * tau)
-    step = (tau[-1] - tau[0]) / (n - 1)
-    error = tau - (tau[0] + np.arange(n) * step)
+        return np.exp(scale * tau)
+    step = (tau[..., -1:] - tau[..., :1]) / (n - 1)
+    error = tau - (tau[..., :1] + np.arange(n) * step)
     rate = float(np.max(np.abs(lam), initial=0.0))
     reach = float(np.max(np.abs(lam.real), initial=0.0)) * float(np.max(np.abs(tau)))
     if not (rate * float(np.max(np.abs(error))) <= 1e-8 and reach < _EXP_RANGE):
-        return np.exp(lam * tau)
+        return np.exp(scale * tau)
     block = math.isqrt(n - 1) + 1
-    fine = np.exp(lam * (np.arange(block) * step))
-    coarse = np.exp(lam * (tau[0] + np.arange(0, n, block) * step))
-    out = (coarse[:, :, None] * fine[:, None, :]).reshape(lam.size, -1)[:, :n]
+    fine = np.exp(scale * (np.arange(block) * step))  # (m, ..., L)
+    coarse = np.exp(scale * (tau[..., :1] + np.arange(0, n, block) * step))  # (m, ..., Q)
+    out = (coarse[..., :, None] * fine[..., None, :]).reshape(coarse.shape[:-1] + (-1,))
+    out = out[..., :n]
     if np.any(error):
-        return out + out * (lam * error.astype(complex))
+        return out + out * (scale * error.astype(complex))
     return np.ascontiguousarray(out)
 
 
@@ -443,9 +447,11 @@ class ModalSolver:
             first -= p[:, :1] * batch.before
         free = [first]
         durations = np.diff(origins, axis=0)
+        moving = np.flatnonzero(np.any(durations, axis=1)).tolist()  # pieces of some length
+        decay = exp_table(self.lam, durations[moving]) if moving else None  # (m, C, B)
         for k in range(pieces):
-            if np.any(durations[k]):
-                free.append(exp_table(self.lam, durations[k]) * free[k] + jumps[:, k])
+            if k in moving:
+                free.append(decay[:, moving.index(k)] * free[k] + jumps[:, k])
             else:  # a piece of zero length in every case: its jumps add
                 free.append(free[k] + jumps[:, k])
         quasi_last = (p[:, :1] * last[0]) if not np.any(last[1:]) else p @ last
@@ -553,8 +559,8 @@ class ModalSolver:
             # e^(lambda (t - o)) e = [e^(lambda (t - t_ref))] [e^(-lambda (o - t_ref)) e]
             ref = times[0]
             basis = self._time_basis(times)
-            shift = np.stack([exp_table(-self.lam, np.minimum(column, times[-1]) - ref)
-                              for column in origins.T]).transpose(2, 0, 1)  # (B, K, m)
+            shift = exp_table(-self.lam, np.minimum(origins.T, times[-1]) - ref)
+            shift = shift.transpose(2, 1, 0)  # (B, K, m)
             coefficient = (shift * free)[:, :, None, :] * weights  # (B, K, p, m)
             coefficient = np.concatenate([coefficient.real, -coefficient.imag], axis=-1)
             coefficient = np.ascontiguousarray(np.swapaxes(coefficient, -1, -2))
