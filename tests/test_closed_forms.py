@@ -146,6 +146,10 @@ def test_exp_table_equals_the_direct_exponentials():
         direct = np.exp(argument)
         bound = 64 * np.finfo(float).eps * (1 + np.abs(argument)) * np.abs(direct)
         assert np.all(np.abs(exp_table(lam, tau) - direct) <= bound)
+    columns = np.stack([np.linspace(0.05, 1.95, 500), np.full(500, 0.7), np.arange(500) * 1e-3])
+    argument = lam[:, None, None] * columns
+    bound = 64 * np.finfo(float).eps * (1 + np.abs(argument)) * np.abs(np.exp(argument))
+    assert np.all(np.abs(exp_table(lam, columns) - np.exp(argument)) <= bound)
 
 
 def test_sampled_rms_equals_the_window_energy_rms(thesis_model):
