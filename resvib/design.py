@@ -42,7 +42,7 @@ from .notation import profile_arrays, profile_from_notation
 from .parallel import chunk_slices, map_chunks, worker_count
 from .response import Response
 from .solvers import METHODS, simulate
-from .solvers.modal import ModalSolver
+from .solvers.modal import ModalSolver, modal_solver
 from .text import fields
 
 __all__ = ["FrequencyMap", "MoveResult", "StreamedSweep", "SweepResult", "frequency_map",
@@ -337,7 +337,7 @@ def _solver(setup: MotionSetup, weights: dict[str, float]) -> tuple[ModalSolver,
     """The closed-form solver driving every input by its travel times a unit profile."""
     model = setup.model
     drive = setup.input if len(weights) == 1 else weights
-    return ModalSolver(model, drive), model.output_matrix[model.output_index(setup.output)]
+    return modal_solver(model, drive), model.output_matrix[model.output_index(setup.output)]
 
 
 def _unit_batch(weights: dict[str, float], t_acc, t_con, t_dec):
@@ -905,8 +905,9 @@ def sweep_histories(system, travel, notation: str, parameter: str, values,
                  f"{values.size} histories of {timepts.size} samples")
     out = np.empty((values.size, timepts.size))
     chunk = max(1, 2_000_000 // max(1, timepts.size * model.n_dof))
+    state_row = np.concatenate([row, np.zeros(model.n_dof)])  # y = row . q on x = [q, q']
     slices = chunk_slices(values.size, chunk)
-    work = functools.partial(_history_chunk, solver, row, weights, timepts, model.n_dof)
+    work = functools.partial(_history_chunk, solver, state_row, weights, timepts)
     chunks = ((times["t_acc"][sl], times["t_con"][sl], times["t_dec"][sl]) for sl in slices)
     for sl, part in zip(slices, map_chunks(work, chunks, executor=executor, total=len(slices),
                                            desc="histories (chunks)"), strict=True):
@@ -914,12 +915,13 @@ def sweep_histories(system, travel, notation: str, parameter: str, values,
     return out
 
 
-def _history_chunk(solver: ModalSolver, row: np.ndarray, weights: dict[str, float],
-                   timepts: np.ndarray, n_dof: int,
+def _history_chunk(solver: ModalSolver, state_row: np.ndarray, weights: dict[str, float],
+                   timepts: np.ndarray,
                    chunk: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
-    """The output histories of one chunk of trapezoids, shape (cases, len(timepts))."""
+    """The output histories of one chunk of trapezoids, shape (cases, len(timepts)), in
+    the output's unit (m or rad): only the requested row is formed."""
     batch = _unit_batch(weights, *chunk)
-    return solver.states(batch, timepts)[:, :, :n_dof] @ row
+    return solver.outputs(batch, timepts, state_row)[:, :, 0]
 
 
 # ====================================================================== pose maps
