@@ -40,12 +40,13 @@ def measure(function, repeat: int = 5) -> float:
     return best_of(batch(calls), repeat)[0] / calls
 
 
-def _report(name: str, baseline: tuple[str, float], candidate: tuple[str, float]) -> None:
+def _report(name: str, baseline: tuple[str, float], candidate: tuple[str, float],
+            **fields) -> None:
     (bname, btime), (cname, ctime) = baseline, candidate
     print(f"{name}\n  baseline  {bname:<44} {btime * 1e3:10.3f} ms"
           f"\n  candidate {cname:<44} {ctime * 1e3:10.3f} ms   speed-up {btime / ctime:7.2f}x")
     record("misc", name, baseline=bname, candidate=cname, baseline_s=btime, candidate_s=ctime,
-           ratio=btime / ctime)
+           ratio=btime / ctime, **fields)
 
 
 def bench_transfer_functions() -> None:
@@ -60,22 +61,40 @@ def bench_transfer_functions() -> None:
 
 
 def bench_modes() -> None:
-    """Modal analysis of a 200-mass chain: state eigenvalues vs undamped eigh only."""
+    """Modal analysis of a 200-mass chain with non-proportional damping: what a user writes
+    (``eigh(K, M)`` for the undamped modes and shapes, ``eig`` of the state matrix for the
+    damped ones) against ``LinearModel.modes``, which computes both."""
     rng = np.random.default_rng(0)
     chain = Chain(rng.uniform(1, 2, 200), rng.uniform(0, 1, 200), rng.uniform(100, 900, 200))
     model = chain.linear_model()
+
+    import scipy.linalg
+
+    def plain():
+        omega2, shapes = scipy.linalg.eigh(model.K, model.M)
+        n = model.n_dof
+        minv = np.linalg.inv(model.M)
+        state = np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ model.K, -minv @ model.C]])
+        lam = scipy.linalg.eigvals(state)
+        lam = lam[lam.imag > 0]
+        lam = lam[np.argsort(np.abs(lam))]
+        return np.sqrt(omega2) / (2 * np.pi), -lam.real / np.abs(lam), lam.imag / (2 * np.pi)
 
     def full():
         model._cache.clear()
         return model.modes()
 
-    import scipy.linalg
-
-    undamped = measure(lambda: scipy.linalg.eigh(model.K, model.M), repeat=3)
-    damped = measure(full, repeat=3)
+    f_n, zeta, f_d = plain()
+    result = full()
+    agreement = max(float(np.max(np.abs(result.natural_frequencies_hz / f_n - 1))),
+                    float(np.max(np.abs(result.damped_frequencies_hz / f_d - 1))),
+                    float(np.max(np.abs(result.damping_ratios - zeta))))
+    baseline = measure(plain, repeat=3)
+    candidate = measure(full, repeat=3)
     _report("modes of a 200-mass chain",
-            ("scipy eigh(K, M) (undamped only)", undamped),
-            ("LinearModel.modes (adds state eigenvalues)", damped))
+            ("eigh(K, M) + eig of the state matrix", baseline),
+            ("LinearModel.modes (the same, checked)", candidate), agreement=agreement)
+    print(f"  agreement (f_n, f_d relative; zeta absolute) {agreement:.1e}")
 
 
 def main() -> None:
