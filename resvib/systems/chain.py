@@ -14,7 +14,7 @@ come from the generated polynomials; longer chains use the numeric path
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -91,6 +91,7 @@ class Chain:
     dampers: tuple[float, ...]
     springs: tuple[float, ...]
     name: str = "chain"
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         masses = _tuple("masses", self.masses, check_positive)
@@ -142,16 +143,21 @@ class Chain:
     def linear_model(self) -> LinearModel:
         """The chain as a :class:`LinearModel` with input ``z`` and outputs ``x1 ... xn``.
 
+        Built once and kept: the chain and the model are both immutable, so every move,
+        sweep and loop of this chain shares the model's eigensystem and solvers.
+
         Returns
         -------
         LinearModel
         """
-        mass, damping, stiffness, b0, b1 = self.matrices()
-        names = tuple(f"x{i}" for i in range(1, self.n + 1))
-        return LinearModel(
-            mass, damping, stiffness, B0=b0, B1=b1, input_names=("z",),
-            coordinate_names=names, name=self.name,
-        )
+        if "model" not in self._cache:
+            mass, damping, stiffness, b0, b1 = self.matrices()
+            names = tuple(f"x{i}" for i in range(1, self.n + 1))
+            self._cache["model"] = LinearModel(
+                mass, damping, stiffness, B0=b0, B1=b1, input_names=("z",),
+                coordinate_names=names, name=self.name,
+            )
+        return self._cache["model"]
 
     # ---------------------------------------------------------- transfer functions
     def receptance(self, output: int | None = None) -> tuple[np.ndarray, np.ndarray]:
