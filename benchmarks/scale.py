@@ -2,7 +2,8 @@
 
 1. ``resvib sweep thesis-chain ... --vary t_dec=0.1:1.9:1e7 --csv FILE`` in a child
    process, serially and with ``--workers 2``: wall time, the peak resident memory of the
-   command (``getrusage(RUSAGE_SELF).ru_maxrss``) and of its largest worker process
+   command (``VmHWM`` of ``/proc/self/status``; ``ru_maxrss`` would keep the benchmark
+   parent's peak across the exec) and of its largest worker process
    (``RUSAGE_CHILDREN``), and the SHA-256 of the file (the two must be equal).
 2. The same 10^7 cases on a dask ``LocalCluster`` of two worker processes
    (:func:`resvib.design.sweep_to_file` with ``Client.get_executor()``): the file's
@@ -44,7 +45,11 @@ status = main(sys.argv[1:])
 wall = time.perf_counter() - start
 own = resource.getrusage(resource.RUSAGE_SELF)
 workers = resource.getrusage(resource.RUSAGE_CHILDREN)
-print(json.dumps({"status": status, "wall_s": wall, "self_kb": own.ru_maxrss,
+# The peak of this process' own memory: VmHWM starts afresh at exec, while ru_maxrss keeps
+# the high-water mark of the process that started us (preserved across execve).
+peak = [line for line in open("/proc/self/status") if line.startswith("VmHWM")]
+self_kb = int(peak[0].split()[1]) if peak else own.ru_maxrss
+print(json.dumps({"status": status, "wall_s": wall, "self_kb": self_kb,
                   "children_kb": workers.ru_maxrss,
                   "self_cpu_s": own.ru_utime + own.ru_stime,
                   "children_cpu_s": workers.ru_utime + workers.ru_stime}), file=sys.stderr)
