@@ -6,6 +6,8 @@ whose message names the parameter, its value and the rule that it broke.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 __all__ = ["LARGEST", "MEMORY_FRACTION", "ResvibError", "check_count", "check_finite",
@@ -90,11 +92,18 @@ def memory_limit() -> int:
             raise ResvibError(f"RESVIB_MEMORY_LIMIT = {text!r}: must be a positive number of "
                               "bytes, optionally with K, M, G or T")
         return int(value)
+    return int(MEMORY_FRACTION * _physical_memory())
+
+
+@functools.lru_cache(maxsize=1)
+def _physical_memory() -> int:
+    """The machine's RAM, bytes (8 GB where it cannot be read); read once, it is fixed."""
+    import os
+
     try:
-        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (ValueError, OSError, AttributeError):
-        total = 8 * 2**30
-    return int(MEMORY_FRACTION * total)
+        return 8 * 2**30
 
 
 def check_memory(nbytes: float, what: str) -> None:

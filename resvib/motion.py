@@ -604,27 +604,29 @@ def trapezoidal_batch(distance: ArrayLike, t_acc: ArrayLike, t_con: ArrayLike, t
         Pieces: acceleration, constant velocity (possibly of zero length),
         deceleration, hold.
     """
-    d, ta, tc, td, t0 = np.broadcast_arrays(*(np.atleast_1d(np.asarray(v, dtype=float))
-                                              for v in (distance, t_acc, t_con, t_dec, start)))
-    if np.any(ta <= 0) or np.any(td <= 0) or np.any(tc < 0):
+    # no broadcast copies: the arithmetic broadcasts, and the arrays written have the shape
+    d, ta, tc, td, t0 = (np.asarray(v, dtype=float)
+                         for v in (distance, t_acc, t_con, t_dec, start))
+    shape = np.broadcast_shapes(d.shape, ta.shape, tc.shape, td.shape, t0.shape) or (1,)
+    if (ta <= 0).any() or (td <= 0).any() or (tc < 0).any():
         raise ResvibError("t_acc and t_dec must be positive and t_con non-negative")
     v = peak_velocity(d, ta, tc, td)
     a, dec = v / ta, v / td
     w1 = 0.5 * a * ta**2
     w2 = w1 + v * tc
-    coefficients = np.zeros(d.shape + (4, 3))  # filled column by column (no stacking)
+    coefficients = np.zeros(shape + (4, 3))  # filled column by column (no stacking)
     coefficients[..., 0, 2] = 0.5 * a
     coefficients[..., 1, 0], coefficients[..., 1, 1] = w1, v
     coefficients[..., 2, 0], coefficients[..., 2, 1] = w2, v
     coefficients[..., 2, 2] = -0.5 * dec
     coefficients[..., 3, 0] = d
-    breaks = np.empty(d.shape + (5,))
+    breaks = np.empty(shape + (5,))
     breaks[..., 0] = t0
     breaks[..., 1] = t0 + ta
     breaks[..., 2] = t0 + ta + tc
     breaks[..., 3] = t0 + ta + tc + td
     breaks[..., 4] = t0 + 2 * (ta + tc + td)
-    return PiecewiseBatch(breaks, coefficients, np.zeros_like(d))
+    return PiecewiseBatch(breaks, coefficients, np.zeros(shape))
 
 
 @dataclass(frozen=True)

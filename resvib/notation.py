@@ -426,22 +426,25 @@ def profile_arrays(notation: str, parameter: str, values: np.ndarray,
         )
     entries[index] = "0"
     fixed = parse_profile_times("[" + ",".join(entries) + "]", half_periods)
-    times = {name: np.full(values.shape, np.nan if v is None else float(v))
-             for name, v in zip(PROFILE_TIMES, fixed, strict=True)}
-    times[parameter] = np.asarray(values, dtype=float)
+    values = np.asarray(values, dtype=float)
     missing = [name for name, v in zip(PROFILE_TIMES, fixed, strict=True)
                if v is None and name != parameter]
+    # the fixed times as full arrays; the varied one is ``values``, the missing one is
+    # computed below (neither is filled first)
+    times = {name: values if name == parameter else None if name in missing[:1]
+             else np.full(values.shape, np.nan if v is None else float(v))
+             for name, v in zip(PROFILE_TIMES, fixed, strict=True)}
     if missing:
         name = missing[0]
         others = [times[n] for n in PROFILE_TIMES[:3] if n != name]
         times[name] = (times["t_move"] - sum(others)) if name != "t_move" else sum(
             times[n] for n in PROFILE_TIMES[:3])
     total = times["t_acc"] + times["t_con"] + times["t_dec"]
-    if np.any(np.abs(total - times["t_move"]) > 1e-9 * np.maximum(1, times["t_move"])):
+    if (np.abs(total - times["t_move"]) > 1e-9 * np.maximum(1, times["t_move"])).any():
         raise ResvibError(f"--profile = {notation!r}: the times do not add up to t_m")
     for name in PROFILE_TIMES:
         bad = times[name] < 0 if name == "t_con" else times[name] <= 0
-        if np.any(bad):
+        if bad.any():
             value = times[parameter][np.argmax(bad)]
             rule = "must not be negative" if name == "t_con" else "must be positive"
             raise ResvibError(f"{name} {rule}: it is {times[name][np.argmax(bad)]:.6g} s for "

@@ -157,19 +157,23 @@ def exp_table(lam: np.ndarray, tau: np.ndarray) -> np.ndarray:
     scale = lam.reshape((-1,) + (1,) * tau.ndim)
     if n < 16:
         return np.exp(scale * tau)
-    step = (tau[..., -1:] - tau[..., :1]) / (n - 1)
-    error = tau - (tau[..., :1] + np.arange(n) * step)
-    rate = float(np.max(np.abs(lam), initial=0.0))
-    reach = float(np.max(np.abs(lam.real), initial=0.0)) * float(np.max(np.abs(tau)))
-    if not (rate * float(np.max(np.abs(error))) <= 1e-8 and reach < _EXP_RANGE):
+    start = tau[..., :1]
+    step = (tau[..., -1:] - start) / (n - 1)
+    error = tau - (start + np.arange(n) * step)
+    rate = float(np.abs(lam).max(initial=0.0))
+    reach = float(np.abs(lam.real).max(initial=0.0)) * float(np.abs(tau).max())
+    if not (rate * float(np.abs(error).max()) <= 1e-8 and reach < _EXP_RANGE):
         return np.exp(scale * tau)
     block = math.isqrt(n - 1) + 1
     fine = np.exp(scale * (np.arange(block) * step))  # (m, ..., L)
-    coarse = np.exp(scale * (tau[..., :1] + np.arange(0, n, block) * step))  # (m, ..., Q)
+    coarse = np.exp(scale * (start + np.arange(0, n, block) * step))  # (m, ..., Q)
     out = (coarse[..., :, None] * fine[..., None, :]).reshape(coarse.shape[:-1] + (-1,))
     out = out[..., :n]
-    if np.any(error):
-        return out + out * (scale * error.astype(complex))
+    if error.any():  # out + out (lam error), in one temporary
+        correction = scale * error
+        np.multiply(out, correction, out=correction)
+        correction += out
+        return correction
     return np.ascontiguousarray(out)
 
 
@@ -415,6 +419,15 @@ class ModalSolver:
             self._cached[key] = p
         return self._cached[key]
 
+    def _jump_constants(self, width: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """p (m, R), the real stack [-Re p; -Im p] (2m, R) and |p| (m, R), kept per width."""
+        key = ("jump", width)
+        kept = self._cached.get(key)
+        if kept is None:
+            p = self._quasi_static(width).T
+            kept = self._cached[key] = (p, np.concatenate([-p.real, -p.imag]), np.abs(p))
+        return kept
+
     def _free_decay(self, batch: PiecewiseBatch, initial: np.ndarray, t0: float):
         """The free part e of eta = eta_p + e at every segment origin, and the cases to redo.
 
@@ -425,52 +438,61 @@ class ModalSolver:
         form (:data:`JUMP_LIMIT`).
         """
         width = batch.coefficients.shape[-1]
-        breaks = np.ascontiguousarray(batch.breaks.T)  # (P + 1, B)
-        origins = np.concatenate([np.full((1, batch.size), float(t0)), breaks[:-1]])
+        cases = batch.size
+        pieces = batch.breaks.shape[1] - 1
+        origins = np.empty((pieces + 1, cases))
+        origins[0] = float(t0)
+        origins[1:] = batch.breaks[:, :-1].T
         m = self.lam.size
         if not self._jumps_apply:  # a zero eigenvalue has no quasi-static part
-            free = [np.zeros((m, batch.size), dtype=complex)] * origins.shape[0]
-            return origins, free, free[0], np.ones(batch.size, dtype=bool)
-        fact = _FACTORIALS[:width]
-        p = self._quasi_static(width).T  # (m, R)
-        delta, last = _derivative_jumps(batch, breaks, fact)  # (R, P, B), (R, B)
-        pieces = delta.shape[1]
+            free = [np.zeros((m, cases), dtype=complex)] * origins.shape[0]
+            return origins, free, free[0], np.ones(cases, dtype=bool)
+        p, stacked, modulus = self._jump_constants(width)
+        durations = origins[1:] - origins[:-1]  # (P, B): piece k - 1 for k >= 1
+        delta, last = _derivative_jumps(batch, durations[1:], _FACTORIALS[:width])
         # the jumps of e: J = -sum_r p_r [w^(r)], (m, P, B), one real product
-        parts = np.concatenate([-p.real, -p.imag]) @ delta.reshape(width, -1)
-        jumps = np.empty((m, pieces, batch.size), dtype=complex)
+        parts = stacked @ delta.reshape(width, -1)
+        jumps = np.empty((m, pieces, cases), dtype=complex)
         jumps.real = parts[:m].reshape(m, pieces, -1)
         jumps.imag = parts[m:].reshape(m, pieces, -1)
-        first = np.zeros((m, batch.size), dtype=complex)
-        if np.any(initial):
+        first = np.zeros((m, cases), dtype=complex)
+        started = bool(initial.any())
+        if started:
             first += initial[:, None] if initial.ndim == 1 else initial.T
-        if np.any(batch.before):
+        if batch.before.any():
             first -= p[:, :1] * batch.before
+            started = True
         free = [first]
-        durations = np.diff(origins, axis=0)
-        moving = np.flatnonzero(np.any(durations, axis=1)).tolist()  # pieces of some length
+        moving = np.flatnonzero(durations.any(axis=1)).tolist()  # pieces of some length
         decay = exp_table(self.lam, durations[moving]) if moving else None  # (m, C, B)
+        column = {k: i for i, k in enumerate(moving)}
         for k in range(pieces):
-            if k in moving:
-                free.append(decay[:, moving.index(k)] * free[k] + jumps[:, k])
+            if k in column:
+                value = decay[:, column[k]] * free[k]
+                value += jumps[:, k]
+                free.append(value)
             else:  # a piece of zero length in every case: its jumps add
                 free.append(free[k] + jumps[:, k])
-        quasi_last = (p[:, :1] * last[0]) if not np.any(last[1:]) else p @ last
+        hold = not last[1:].any()  # the last piece is a constant in every case
+        quasi_last = (p[:, :1] * last[0]) if hold else p @ last
         # sum_k |J_k| <= sum_r |p_r| (sum_k |[w^(r)]_k|), against |e| + |eta_p| at the end
-        modulus = np.abs(p)
         size = modulus @ np.abs(delta).sum(axis=1)
-        if np.any(first):
-            size += np.abs(free[0])
-        held = modulus[:, :1] * np.abs(last[0]) if not np.any(last[1:]) else np.abs(quasi_last)
-        scale = np.abs(free[-1]) + held
-        redo = np.any(size > JUMP_LIMIT * scale, axis=0)
+        if started:
+            size += np.abs(first)
+        held = modulus[:, :1] * np.abs(last[0]) if hold else np.abs(quasi_last)
+        scale = np.abs(free[-1])
+        scale += held
+        scale *= JUMP_LIMIT
+        redo = (size > scale).any(axis=0)
         return origins, free, quasi_last, redo
 
     def _end_deviation(self, batch: PiecewiseBatch, initial: np.ndarray, t0: float):
         """(eta - eta_p, eta_p) at the start of every case's last piece, modal (m, B) each."""
         _check_start(batch, t0)
         _, free, quasi_last, redo = self._free_decay(batch, initial, t0)
-        deviation = np.array(free[-1])
-        if np.any(redo):
+        deviation = free[-1]
+        if redo.any():
+            deviation = np.array(deviation)
             index = np.flatnonzero(redo)
             start = np.broadcast_to(initial, (batch.size, self.lam.size))[index]
             _, starts, _ = self._segments(_subset(batch, index), start, t0)
@@ -698,21 +720,28 @@ class ModalSolver:
         (rms_displacement, rms_acceleration) : ndarrays of shape (B,)
             In the output's units and per s^2.
         """
-        if np.any(batch.coefficients[:, -1, 1:]):
+        if batch.coefficients[:, -1, 1:].any():
             raise ResvibError("the last piece of every profile must be a constant hold")
         if not self._jumps_apply:
             raise ResvibError("the state matrix has a zero eigenvalue: no rest to deviate from")
-        n = self.model.n_dof
-        rows = np.vstack([np.concatenate([output_row, np.zeros(n)]), output_row @ self.a[n:, :]])
-        form = self._energy_form(check_positive("window", window), rows)
-        energy = np.empty((rows.shape[0], batch.size))
+        window = check_positive("window", window)
+        output_row = np.asarray(output_row, dtype=float)
+        key = ("rms form", window, output_row.shape, output_row.tobytes())
+        form = self._cached.get(key)
+        if form is None:
+            n = self.model.n_dof
+            rows = np.vstack([np.concatenate([output_row, np.zeros(n)]),
+                              output_row @ self.a[n:, :]])
+            form = self._cached[key] = self._energy_form(window, rows)
+        count = form.shape[0] // form.shape[1]  # the rows: displacement and acceleration
+        energy = np.empty((count, batch.size))
         initial = self._initial(None)
         for lo in range(0, batch.size, _METRIC_CHUNK):
             index = slice(lo, lo + _METRIC_CHUNK)
             part = batch if batch.size <= _METRIC_CHUNK else _subset(batch, index)
             deviation, _ = self._end_deviation(part, initial, 0.0)
             parts = np.concatenate([deviation.real, deviation.imag])  # (2m, B)
-            values = (form @ parts).reshape(rows.shape[0], parts.shape[0], -1)
+            values = (form @ parts).reshape(count, parts.shape[0], -1)
             energy[:, index] = (values * parts).sum(axis=1)
         rms = np.sqrt(np.maximum(energy, 0.0) / window)
         return rms[0], rms[1]
@@ -768,21 +797,25 @@ def _subset(batch: PiecewiseBatch, index) -> PiecewiseBatch:
     return PiecewiseBatch(batch.breaks[index], batch.coefficients[index], batch.before[index])
 
 
-def _derivative_jumps(batch: PiecewiseBatch, breaks: np.ndarray, fact: np.ndarray
+def _derivative_jumps(batch: PiecewiseBatch, tau: np.ndarray, fact: np.ndarray
                       ) -> tuple[np.ndarray, np.ndarray]:
     """[w^(r)] = w^(r)(s_k+) - w^(r)(s_k-) at every piece start s_k, shape (D + 1, P, B),
-    and w^(r) at the start of the last piece, (D + 1, B); ``breaks`` is (P + 1, B)."""
+    and w^(r) at the start of the last piece, (D + 1, B); ``tau`` (P - 1, B) holds the
+    lengths s_(k+1) - s_k of the pieces 0 .. P-2 (s)."""
     c = np.ascontiguousarray(np.transpose(batch.coefficients, (2, 1, 0)))  # (R, P, B)
     width = c.shape[0]
     delta = c * fact[:, None, None]
     last = delta[:, -1].copy()
     delta[0, 0] -= batch.before
     if c.shape[1] > 1:
-        tau = breaks[1:-1] - breaks[:-2]  # pieces 0 .. P-2
         left = c[:, :-1]
+        fl = fact.tolist()
         for r in range(width):  # w^(r) at the end of the previous piece, by Horner
-            value = left[-1] * (fact[-1] / fact[width - 1 - r])
+            factor = fl[-1] / fl[width - 1 - r]
+            value = left[-1] * factor if factor != 1.0 else left[-1]  # x * 1 is x
             for j in range(width - 2, r - 1, -1):
-                value = value * tau + left[j] * (fact[j] / fact[j - r])
+                value = value * tau  # a new array: ``left`` is never written
+                factor = fl[j] / fl[j - r]
+                value += left[j] * factor if factor != 1.0 else left[j]
             delta[r, 1:] -= value
     return delta, last
