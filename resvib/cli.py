@@ -106,6 +106,16 @@ def _print_json(data, args=None) -> None:
     print(json.dumps(data, indent=2, allow_nan=False, default=_json_default))
 
 
+def _report(args, result, data=None) -> int:
+    """Print a command's result: JSON of ``data`` (default ``result.to_dict()``) with
+    ``--json``, else the result's text; the exit status 0."""
+    if args.json:
+        _print_json(result.to_dict() if data is None else data, args)
+    else:
+        print(result)
+    return 0
+
+
 def _check_finite_result(data, key: str = "result") -> None:
     """A non-finite number in a result is an error naming it, never JSON ``NaN``."""
     if isinstance(data, dict):
@@ -328,11 +338,7 @@ def _cmd_move(args) -> int:
 
         axes = result.plot()
         save(axes[0].figure, args.outputs.stage(args.plot))
-    if args.json:
-        _print_json(result.to_dict() | ({"pose_model": "frozen"} if args.to else {}), args)
-        return 0
-    print(result)
-    return 0
+    return _report(args, result, result.to_dict() | ({"pose_model": "frozen"} if args.to else {}))
 
 
 def _pose_updated_move(frame, args) -> int:
@@ -355,11 +361,7 @@ def _pose_updated_move(frame, args) -> int:
         axes = result.plot()
         figure = axes[0].figure if hasattr(axes, "__len__") else axes.figure
         save(figure, args.outputs.stage(args.plot))
-    if args.json:
-        _print_json(result.to_dict() | {"pose_model": "updated"}, args)
-        return 0
-    print(result)
-    return 0
+    return _report(args, result, result.to_dict() | {"pose_model": "updated"})
 
 
 def _write_history(args, result) -> None:
@@ -401,11 +403,7 @@ def _cmd_sweep(args) -> int:
                                      args.input, timing_frequency=args.timing_frequency,
                                      executor=executor)
         streamed = dataclasses.replace(streamed, path=str(args.csv))
-        if args.json:
-            _print_json(streamed.to_dict(), args)
-            return 0
-        print(streamed)
-        return 0
+        return _report(args, streamed)
     with _executor(args) as executor:
         result = sweep(system, travel, args.profile, parameter, grid.values(), residual,
                        args.output, args.input, timing_frequency=args.timing_frequency,
@@ -417,11 +415,7 @@ def _cmd_sweep(args) -> int:
 
         plot_spectrum(args.outputs.stage(args.plot), [result], [args.profile],
                       float(result.setup.half_periods[0]), f"residual RMS versus {parameter}")
-    if args.json:
-        _print_json(result.to_dict(), args)
-        return 0
-    print(result)
-    return 0
+    return _report(args, result)
 
 
 def _cmd_map(args) -> int:
@@ -542,11 +536,7 @@ def _cmd_calibrate(args) -> int:
     _, result = calibrate_parameter(system, args.parameter,
                                     check_positive("--frequency", args.frequency),
                                     check_count("--mode", args.mode))
-    if args.json:
-        _print_json(result.to_dict(), args)
-        return 0
-    print(result)
-    return 0
+    return _report(args, result)
 
 
 def _beam(args):
@@ -588,11 +578,7 @@ def _cmd_impulse(args) -> int:
         ax.set_title(f"tip impulse, control force at {args.at * 1e3:g} mm")
         ax.legend(fontsize=8, loc="upper right")
         save(ax.figure, args.outputs.stage(args.plot))
-    if args.json:
-        _print_json(on.summary(), args)
-        return 0
-    print(on)
-    return 0
+    return _report(args, on, on.summary())
 
 
 def _cmd_place(args) -> int:
@@ -614,11 +600,7 @@ def _cmd_place(args) -> int:
 
         axes = result.plot(title=f"control-force position, PID {args.pid}")
         save(axes[0].figure, args.outputs.stage(args.plot))
-    if args.json:
-        _print_json(result.to_dict(), args)
-        return 0
-    print(result)
-    return 0
+    return _report(args, result)
 
 
 def _cmd_step(args) -> int:
@@ -642,11 +624,7 @@ def _cmd_step(args) -> int:
         ax = result.plot(label=f"{result.output_name}{unit}, " + (
             "Newmark + PID" if args.method == "newmark" else "analytic (python-control)"))
         save(ax.figure, args.outputs.stage(args.plot))
-    if args.json:
-        _print_json(result.to_dict(), args)
-        return 0
-    print(result)
-    return 0
+    return _report(args, result)
 
 
 def _cmd_tune(args) -> int:
@@ -657,11 +635,7 @@ def _cmd_tune(args) -> int:
     with _executor(args) as executor:
         result = tune_pid(system, criterion=args.criterion, max_overshoot=args.max_overshoot,
                           feedback=args.feedback, executor=executor)
-    if args.json:
-        _print_json(result.to_dict(), args)
-        return 0
-    print(result)
-    return 0
+    return _report(args, result)
 
 
 def _cmd_reproduce(args) -> int:
@@ -748,11 +722,7 @@ def _cmd_design(args) -> int:
 
         axes = result.plot()
         save(axes[0].figure, args.outputs.stage(args.plot))
-    if args.json:
-        _print_json(result.to_dict(), args)
-        return 0
-    print(result)
-    return 0
+    return _report(args, result)
 
 
 def _cmd_shaper(args) -> int:
