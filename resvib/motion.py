@@ -45,6 +45,7 @@ __all__ = [
     "CycloidalProfile",
     "MotionProfile",
     "MotionSetup",
+    "PiecewiseMotion",
     "SCurveProfile",
     "TrapezoidalProfile",
     "cycloidal",
@@ -287,14 +288,86 @@ class MotionSetup:
         return float(0.5 / self.half_periods[0])
 
 
+class PiecewiseMotion:
+    """The kinematics of a profile whose position is a piecewise polynomial.
+
+    A profile class stores its position in ``_piecewise`` and the derivatives in
+    ``_velocity`` and ``_acceleration`` (:class:`~resvib.signals.PiecewisePolynomial`,
+    built once); this base evaluates them. The units are the travel's: m (or rad for a
+    joint), per s and per s^2.
+    """
+
+    _piecewise: PiecewisePolynomial
+    _velocity: PiecewisePolynomial
+    _acceleration: PiecewisePolynomial
+
+    def as_piecewise(self) -> PiecewisePolynomial:
+        """The position as a :class:`PiecewisePolynomial` (0 before ``start``, then the
+        pieces of the motion and a final hold at ``distance``).
+
+        Returns
+        -------
+        PiecewisePolynomial
+        """
+        return self._piecewise
+
+    def position(self, t: ArrayLike) -> float | np.ndarray:
+        """Position (m or rad) at times ``t`` (s); 0 before ``start``, d0 after the motion.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times, s.
+
+        Returns
+        -------
+        float or ndarray
+            Float for scalar ``t``, else an array of the shape of ``t``; m, or rad for a joint.
+        """
+        return self._piecewise(t)
+
+    def velocity(self, t: ArrayLike) -> float | np.ndarray:
+        """Velocity (m/s or rad/s) at times ``t`` (s); zero outside the motion.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times, s.
+
+        Returns
+        -------
+        float or ndarray
+            Float for scalar ``t``, else an array of the shape of ``t``; m/s, or rad/s for
+            a joint.
+        """
+        return self._velocity(t)
+
+    def acceleration(self, t: ArrayLike) -> float | np.ndarray:
+        """Acceleration (m/s**2 or rad/s**2) at times ``t`` (s), right-continuous.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Finite times, s.
+
+        Returns
+        -------
+        float or ndarray
+            Float for scalar ``t``, else an array of the shape of ``t``; m/s^2, or rad/s^2
+            for a joint.
+        """
+        return self._acceleration(t)
+
+
 @dataclass(frozen=True)
-class TrapezoidalProfile:
+class TrapezoidalProfile(PiecewiseMotion):
     """Trapezoidal velocity profile (thesis eq. 2.27-2.30).
 
     The velocity rises linearly during ``t_acc``, stays at ``v_max`` during ``t_con``
     and falls linearly to zero during ``t_dec``; with ``t_con = 0`` it is the triangular
     profile. The position starts at 0 at ``start`` and ends at ``distance`` at
-    ``start + t_move``, where it stays.
+    ``start + t_move``, where it stays; :meth:`as_piecewise` gives it as pieces of degree
+    2 (acceleration, constant velocity unless ``t_con = 0``, deceleration) and the hold.
 
     Parameters
     ----------
@@ -416,64 +489,6 @@ class TrapezoidalProfile:
         breaks.append(max(end + self.t_move, float(np.nextafter(end, np.inf))))
         coefficients.append([self.distance, 0.0, 0.0])
         return PiecewisePolynomial(np.array(breaks), np.array(coefficients), before=0.0)
-
-    def as_piecewise(self) -> PiecewisePolynomial:
-        """Return the position as a :class:`PiecewisePolynomial` (degree 2).
-
-        Returns
-        -------
-        PiecewisePolynomial
-            Pieces: acceleration, constant velocity (omitted if ``t_con = 0``),
-            deceleration and a final hold at ``distance`` whose nominal length is
-            ``t_move``. Before ``start`` the position is 0.
-        """
-        return self._piecewise
-
-    def position(self, t: ArrayLike) -> float | np.ndarray:
-        """Position (m) at times ``t`` (s); 0 before ``start``, d0 after the motion.
-
-        Parameters
-        ----------
-        t : float or array_like
-            Finite times (s).
-
-        Returns
-        -------
-        float or ndarray
-            Float for scalar ``t``, else an array of the shape of ``t``; m, or rad for a joint.
-        """
-        return self._piecewise(t)
-
-    def velocity(self, t: ArrayLike) -> float | np.ndarray:
-        """Velocity (m/s) at times ``t`` (s); piecewise linear, zero outside the motion.
-
-        Parameters
-        ----------
-        t : float or array_like
-            Finite times (s).
-
-        Returns
-        -------
-        float or ndarray
-            Float for scalar ``t``, else an array of the shape of ``t``; m/s, or rad/s for a joint.
-        """
-        return self._velocity(t)
-
-    def acceleration(self, t: ArrayLike) -> float | np.ndarray:
-        """Acceleration (m/s**2) at times ``t`` (s); piecewise constant, right-continuous.
-
-        Parameters
-        ----------
-        t : float or array_like
-            Finite times (s).
-
-        Returns
-        -------
-        float or ndarray
-            Float for scalar ``t``, else an array of the shape of ``t``; m/s^2, or rad/s^2
-            for a joint.
-        """
-        return self._acceleration(t)
 
 
 def _resolve_time(name: str, value: float | None) -> float | None:
@@ -827,7 +842,7 @@ def step_pulse(
 
 
 @dataclass(frozen=True)
-class SCurveProfile:
+class SCurveProfile(PiecewiseMotion):
     """Jerk-limited ("S-curve") velocity profile: a trapezoid with jerk ramps.
 
     The acceleration rises at constant jerk for ``t_jerk_acc``, stays at its peak, and
@@ -871,6 +886,8 @@ class SCurveProfile:
     t_jerk_dec: float = 0.0
     start: float = 0.0
     _piecewise: PiecewisePolynomial = field(init=False, repr=False, compare=False)
+    _velocity: PiecewisePolynomial = field(init=False, repr=False, compare=False)
+    _acceleration: PiecewisePolynomial = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "distance", check_finite("distance", self.distance))
@@ -883,7 +900,10 @@ class SCurveProfile:
             if getattr(self, jerk) > 0.5 * getattr(self, phase) * (1 + _SUM_TOLERANCE):
                 raise ResvibError(f"{jerk} = {getattr(self, jerk)!r}: must be at most "
                                   f"{phase}/2 = {0.5 * getattr(self, phase)!r}")
-        object.__setattr__(self, "_piecewise", self._build())
+        piecewise = self._build()
+        object.__setattr__(self, "_piecewise", piecewise)
+        object.__setattr__(self, "_velocity", piecewise.derivative(1))
+        object.__setattr__(self, "_acceleration", piecewise.derivative(2))
 
     @property
     def t_move(self) -> float:
@@ -943,57 +963,3 @@ class SCurveProfile:
         breaks.append(max(t + self.t_move, float(np.nextafter(t, np.inf))))
         coefficients.append([self.distance, 0.0, 0.0, 0.0])
         return PiecewisePolynomial(np.array(breaks), np.array(coefficients), before=0.0)
-
-    def as_piecewise(self) -> PiecewisePolynomial:
-        """The position as a :class:`PiecewisePolynomial` (degree 3, then a hold).
-
-        Returns
-        -------
-        PiecewisePolynomial
-        """
-        return self._piecewise
-
-    def position(self, t: ArrayLike) -> float | np.ndarray:
-        """Position (m or rad) at times ``t`` (s); a float for scalar ``t``.
-
-        Parameters
-        ----------
-        t : float or array_like
-            Finite times, s.
-
-        Returns
-        -------
-        float or ndarray
-            m, or rad for a joint.
-        """
-        return self._piecewise(t)
-
-    def velocity(self, t: ArrayLike) -> float | np.ndarray:
-        """Velocity (m/s or rad/s) at times ``t`` (s).
-
-        Parameters
-        ----------
-        t : float or array_like
-            Finite times, s.
-
-        Returns
-        -------
-        float or ndarray
-            m/s, or rad/s for a joint.
-        """
-        return self._piecewise.derivative(1)(t)
-
-    def acceleration(self, t: ArrayLike) -> float | np.ndarray:
-        """Acceleration (m/s^2 or rad/s^2) at times ``t`` (s), continuous.
-
-        Parameters
-        ----------
-        t : float or array_like
-            Finite times, s.
-
-        Returns
-        -------
-        float or ndarray
-            m/s^2, or rad/s^2 for a joint.
-        """
-        return self._piecewise.derivative(2)(t)

@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike
 from scipy.optimize import brentq, least_squares, minimize_scalar
 
 from .errors import ResvibError, check_nonnegative, check_positive
-from .motion import MotionProfile
+from .motion import MotionProfile, PiecewiseMotion
 from .signals import PiecewisePolynomial
 
 __all__ = ["SHAPERS", "ShapedProfile", "Shaper", "ei", "mzv", "shaper", "three_hump_ei",
@@ -366,7 +366,7 @@ class Shaper:
 
 
 @dataclass(frozen=True, eq=False)
-class ShapedProfile:
+class ShapedProfile(PiecewiseMotion):
     """A motion profile convolved with a shaper; a ``MotionProfile``.
 
     Position, velocity and acceleration are ``sum(A_i p(t - t_i))`` and its derivatives,
@@ -424,60 +424,6 @@ class ShapedProfile:
             "_piecewise": piecewise, "_velocity": velocity, "_acceleration": acceleration,
         }.items():
             object.__setattr__(self, key, value)
-
-    def position(self, t: ArrayLike) -> float | np.ndarray:
-        """Position (m or rad) at times ``t`` (s); a float for scalar ``t``.
-
-        Parameters
-        ----------
-        t : float or array_like
-            Finite times, s.
-
-        Returns
-        -------
-        float or ndarray
-            m, or rad for a joint.
-        """
-        return self._piecewise(t)
-
-    def velocity(self, t: ArrayLike) -> float | np.ndarray:
-        """Velocity (m/s or rad/s) at times ``t`` (s); a float for scalar ``t``.
-
-        Parameters
-        ----------
-        t : float or array_like
-            Finite times, s.
-
-        Returns
-        -------
-        float or ndarray
-            m/s, or rad/s for a joint.
-        """
-        return self._velocity(t)
-
-    def acceleration(self, t: ArrayLike) -> float | np.ndarray:
-        """Acceleration (m/s**2 or rad/s**2) at times ``t`` (s), right-continuous.
-
-        Parameters
-        ----------
-        t : float or array_like
-            Finite times, s.
-
-        Returns
-        -------
-        float or ndarray
-            m/s^2, or rad/s^2 for a joint.
-        """
-        return self._acceleration(t)
-
-    def as_piecewise(self) -> PiecewisePolynomial:
-        """The shaped position as a :class:`PiecewisePolynomial`.
-
-        Returns
-        -------
-        PiecewisePolynomial
-        """
-        return self._piecewise
 
 
 # --- Zero-vibration shapers (closed forms) --------------------------------------------------
