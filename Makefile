@@ -4,7 +4,8 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: all derive check-generated test run bench lint docs clean check-oldest check-package
+.PHONY: all derive check-generated test run bench lint docs clean check-oldest check-package \
+	check-platforms
 
 all: test
 
@@ -34,6 +35,11 @@ lint: $(STAMP)
 test: $(STAMP) check-generated lint
 	$(BIN)/python -m pytest
 
+## the golden and reproduction tests under three other OpenBLAS kernels and NumPy's SIMD
+## dispatch lowered to its baseline (other round-off; tests/platforms.py), two at a time
+check-platforms: $(STAMP)
+	$(BIN)/python -m tests.platforms
+
 ## reproduce every implemented thesis result into report/
 run: $(STAMP)
 	$(BIN)/resvib reproduce all --out report
@@ -50,11 +56,11 @@ docs: $(STAMP)
 	@echo "docs: docs/_build/html/index.html"
 
 ## the oldest allowed set: every runtime floor of pyproject.toml exactly
-## (.ci/oldest-constraints.txt) in a temporary venv, then a fast subset of the tests;
-## not part of `make test` or CI (it downloads the old releases)
+## (.ci/oldest-constraints.txt) in a temporary venv, then a subset of the tests with the
+## golden copy; not part of `make test` or CI (it downloads the old releases)
 OLDEST_TESTS ?= tests/test_model.py tests/test_chain.py tests/test_motion.py \
 	tests/test_simulate.py tests/test_control.py tests/test_shaping.py tests/test_cli.py \
-	tests/test_packaging.py
+	tests/test_packaging.py tests/test_golden.py tests/test_reproductions.py
 check-oldest:
 	@tmp=$$(mktemp -d); trap 'rm -rf "$$tmp"' EXIT; \
 	$(PYTHON) -m venv "$$tmp/venv" && \

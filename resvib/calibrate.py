@@ -73,7 +73,7 @@ class Calibration:
 
 
 def calibrate(build, initial: float, target_hz: float, mode: int = 1,
-              rtol: float = 1e-10) -> Calibration:
+              rtol: float = 4 * np.finfo(float).eps) -> Calibration:
     """Find the value of one scalar parameter that gives a measured natural frequency.
 
     Parameters
@@ -88,7 +88,9 @@ def calibrate(build, initial: float, target_hz: float, mode: int = 1,
     mode : int
         1-based mode number (in ascending undamped frequency).
     rtol : float
-        Relative tolerance on the parameter (dimensionless).
+        Relative tolerance on log(parameter) (dimensionless); the default, the smallest
+        Brent's method takes, solves to the round-off of the frequency itself, so that the
+        result does not depend on where a looser search happened to stop.
 
     Returns
     -------
@@ -129,7 +131,7 @@ def calibrate(build, initial: float, target_hz: float, mode: int = 1,
             f"frequency = {target_hz} Hz: cannot be reached by varying the parameter "
             f"within a factor of 1e12 of {initial:g}"
         )
-    root = scipy.optimize.brentq(frequency, lo, hi, xtol=rtol, rtol=rtol)
+    root = scipy.optimize.brentq(frequency, lo, hi, xtol=1e-300, rtol=rtol, maxiter=200)
     value = float(np.exp(root))
     return Calibration(value, frequency(root) + target_hz, target_hz, count[0], mode=mode)
 

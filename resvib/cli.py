@@ -639,7 +639,7 @@ def _cmd_tune(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    from .thesis import reproduce
+    from .thesis import report, reproduce
 
     if args.id == "list":
         if args.out is not None:
@@ -656,7 +656,7 @@ def _cmd_reproduce(args) -> int:
     with _executor(args) as executor:
         results = reproduce.run_many(targets, executor, figures=args.out is not None)
     if args.out is not None:
-        reproduce.write_report(results, args.out)
+        report.write_report(results, args.out)
     if args.json:
         data = [r.to_dict() for r in results]
         _print_json(data if args.id == "all" else data[0], args)
@@ -664,7 +664,7 @@ def _cmd_reproduce(args) -> int:
     for rep in results:
         print(rep)
         print()
-    print(reproduce.summary(results))
+    print(report.summary(results))
     if args.out is not None:
         print(f"report written to {args.out}/")
     return 0

@@ -22,6 +22,7 @@ import scipy.sparse
 from .errors import ResvibError, check_finite
 from .modes import (
     LARGE_MODEL_DOF,
+    SPLICE_SPAN,
     SPLICED_MODES,
     ModalResult,
     classical_modal_damping,
@@ -648,14 +649,16 @@ class LinearModel:
         if count is None and self.is_sparse and n > LARGE_MODEL_DOF:
             raise ResvibError(f"{self.name}: a sparse model of {n} DOFs: give the number of "
                               "modes wanted, modes(count)")
-        if count is None and n <= LARGE_MODEL_DOF:
-            omega2, shapes = dense_modes(self.dense_matrices()[2], self.dense_matrices()[0])
-        elif count is not None and count < n - 1:
+        if count is not None and count < n - 1:
             omega2, shapes = shift_invert_modes(self.K, self.M, count)
         else:
             omega2, shapes = dense_modes(self.dense_matrices()[2], self.dense_matrices()[0])
+            elastic = omega2[omega2 > 0]
             low = min(n - 2, SPLICED_MODES)
-            if low >= 1:
+            # dense eigh resolves omega^2 to ~eps max(omega^2): where the spectrum spans
+            # more than SPLICE_SPAN the lowest modes come from shift-invert instead
+            if low >= 1 and (n > LARGE_MODEL_DOF or (
+                    elastic.size and elastic[-1] > SPLICE_SPAN * elastic[0])):
                 omega2_low, shapes_low = shift_invert_modes(self.K, self.M, low)
                 omega2[:low], shapes[:, :low] = omega2_low, shapes_low
             if count is not None:

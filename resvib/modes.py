@@ -18,9 +18,9 @@ import scipy.sparse
 
 from .errors import ResvibError
 
-__all__ = ["LARGE_MODEL_DOF", "SPLICED_MODES", "ModalResult", "classical_modal_damping",
-           "dense_modes", "modal_from_classical", "modal_from_state_eigenvalues",
-           "shift_invert_modes", "state_eigenvalues_near_zero"]
+__all__ = ["LARGE_MODEL_DOF", "SPLICED_MODES", "SPLICE_SPAN", "ModalResult",
+           "classical_modal_damping", "dense_modes", "modal_from_classical",
+           "modal_from_state_eigenvalues", "shift_invert_modes", "state_eigenvalues_near_zero"]
 
 
 @dataclass(frozen=True)
@@ -137,6 +137,12 @@ def modal_from_state_eigenvalues(
 LARGE_MODEL_DOF = 400
 #: Lowest modes recomputed by shift-invert when a large model's full spectrum is wanted.
 SPLICED_MODES = 24
+#: A small model's full spectrum also takes its lowest modes from shift-invert where
+#: max(omega^2) / min(omega^2 > 0) exceeds this (dimensionless): dense eigh resolves omega^2
+#: only to about
+#: eps max(omega^2), i.e. 2e-10 of the lowest one at this span (on a 40-element composite
+#: link, span 1e11: 3.4e-9 by dense eigh, 8e-11 by shift-invert, against 32 digits).
+SPLICE_SPAN = 1e6
 _EPS = float(np.finfo(float).eps)
 
 

@@ -21,7 +21,8 @@ from resvib.solvers import exact
 from resvib.solvers.sampled import modal_exact_maps
 from resvib.solvers.stepping import newmark_coefficients
 from resvib.thesis import cantilever_results as results
-from resvib.thesis import reproduce
+
+from . import golden
 
 GAINS = (8.0, 0.5, 0.5)
 DT = 0.02
@@ -290,7 +291,7 @@ def test_bad_input_names_parameter_value_and_rule():
 
 # ----------------------------------------------------------- reproductions
 def test_reproductions_run_and_draw(tmp_path):
-    reps = {rid: reproduce.run(rid) for rid in ("table-2.7", "table-2.8", "figure-2.25",
+    reps = {rid: golden.reproduction(rid) for rid in ("table-2.7", "table-2.8", "figure-2.25",
                                                 "lc-sweep")}
     cells = {(c.row, c.column): c for c in reps["lc-sweep"].cells}
     optimum = cells[("optimum (t_s criterion)", "L_c (mm)")]

@@ -9,6 +9,8 @@ from hypothesis import strategies as st
 from resvib import Chain, ResvibError
 from resvib import coordinate_weights as feedback_weights
 
+from . import golden
+
 
 def random_chain(rng, n):
     return Chain(rng.uniform(0.5, 3, n), rng.uniform(0.0, 2, n), rng.uniform(50, 900, n))
@@ -157,9 +159,7 @@ def test_random_chains_are_well_posed(params):
 
 
 def test_eq_2_46_is_a_p_only_loop_of_the_thesis_variant():
-    from resvib.thesis import reproduce
-
-    rep = reproduce.run("eq-2.46")
+    rep = golden.reproduction("eq-2.46")
     off = [c.column for c in rep.cells if not c.reading_matches]
     assert off == ["s^0"]  # the printed 3.6e10 for 3.6e12
     assert any(c.reading_matches and c.deviation and abs(c.deviation) > 0.02

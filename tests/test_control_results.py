@@ -9,6 +9,8 @@ from resvib.control import PID, SampledLoop
 from resvib.thesis import control_results, published_control, reproduce
 from resvib.thesis.chain_results import thesis_chain
 
+from . import golden
+
 #: Cells the thesis reading does not reproduce within 0.5 %, each explained in the notes:
 #: (table, gains, metric, column index 0 = Newmark / 1 = analytic) -> measured deviation.
 UNRESOLVED = {
@@ -96,7 +98,7 @@ def test_reproductions_are_registered_and_draw(tmp_path):
                 "figure-2.19", "figure-2.20", "figure-2.21", "section-2.4-tuning"):
         assert key in identifiers
     for key in ("figure-2.15", "figure-2.20"):
-        rep = reproduce.run(key)
+        rep = golden.reproduction(key)
         assert rep.cells and rep.notes
         for name, draw in rep.figures.items():
             path = tmp_path / name
@@ -106,7 +108,7 @@ def test_reproductions_are_registered_and_draw(tmp_path):
 
 
 def test_table_reproduction_cells(tables):
-    rep = reproduce.run("table-2.4")
+    rep = golden.reproduction("table-2.4")
     columns = {cell.column for cell in rep.cells}
     assert {"t_s (s) Newmark", "t_s (s) analytic", "RMS Newmark", "overshoot % analytic"} \
         <= columns

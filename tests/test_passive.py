@@ -11,7 +11,8 @@ from resvib.design import half_period_multiple, sweep
 from resvib.metrics import reduction, residual_metrics, thesis_sample_reading
 from resvib.notation import parse_range, profile_arrays, profile_from_notation
 from resvib.solvers import simulate
-from resvib.thesis import reproduce
+
+from . import golden
 
 
 def test_window_rms_of_a_sampled_response_matches_the_closed_form(thesis_model):
@@ -75,7 +76,7 @@ def test_bad_sweep_profiles(thesis_model):
 
 
 def test_table_2_1_reading_reproduces_the_published_samples():
-    rep = reproduce.run("table-2.1")
+    rep = golden.reproduction("table-2.1")
     cells = {(c.row, c.column): c for c in rep.cells}
     for case, value in [("Case1_a", 0.0078), ("Case1_b", 2.6462e-4), ("Case2_b", 0.0085),
                         ("Case4_d", 0.0085)]:
@@ -87,7 +88,7 @@ def test_table_2_1_reading_reproduces_the_published_samples():
 
 
 def test_table_2_2_typo_and_reductions():
-    rep = reproduce.run("table-2.2")
+    rep = golden.reproduction("table-2.2")
     a = next(c for c in rep.cells if c.row == "Case5_a" and c.column == "RMS (m)")
     assert a.thesis_reading == pytest.approx(0.0026, abs=5e-5) and not a.reading_matches
     assert any("86.71, 72.17, 79.32" in note for note in rep.notes)

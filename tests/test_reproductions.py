@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from decimal import Decimal
 
 import numpy as np
@@ -30,7 +31,7 @@ from resvib.thesis import published_control as pub_control
 from resvib.thesis import published_link as pub_link
 from resvib.thesis import published_passive as pub_passive
 from resvib.thesis import published_robot as pub_robot
-from resvib.thesis import reproduce
+from resvib.thesis import report, reproduce
 
 from . import golden
 
@@ -108,7 +109,7 @@ PINNED = {
 def test_every_result_with_published_numbers_is_pinned():
     """A new reproduction that prints published numbers needs a pin here (read from the
     golden copy, which test_golden keeps equal to the computed cells)."""
-    published = {key for key, cells in golden.load().items()
+    published = {key for key, cells in golden.load()["results"].items()
                  if any(c[2] is not None for c in cells)}
     registered = {key for key, _ in reproduce.ids()}
     assert published <= PINNED, f"not pinned: {sorted(published - PINNED)}"
@@ -540,35 +541,22 @@ def test_table_3_3_motion_cases():
     t.done()
 
 
-#: Chapter 3 motion tables: (RMS simulation reading, relative; reduction simulation
-#: reading, points; reduction experiment, points), the measured worst cell rounded up.
-#: The reading is the model calibrated to the ANSYS f1 with the moves timed by the
-#: measured f1 (docs/design.md: Case-1 RMS within about 10-15 %, reductions within 2-5 points);
-#: the experiment columns are a prediction of a measurement, no factor fitted.
-CHAPTER_3 = {
-    "table-3.4": (0.18, 5.5, 6.0),
-    "table-3.5": (0.18, 2.0, 6.0),
-    "table-3.6": (0.17, 2.0, 6.5),
-    "table-3.7": (0.25, 5.0, 9.5),
-    "table-3.8": (0.19, 2.0, 6.0),
-}
-
-
-@pytest.mark.parametrize("identifier", sorted(CHAPTER_3))
+@pytest.mark.parametrize("identifier", sorted(pub_link.MOTION_TABLES))
 def test_composite_motion_tables(identifier):
     """omega_max: the reading (timed with the measured f1) rounds to every printed value
     but Table 3.8's [0/90] trapezoidal rows (0.4681 printed for 0.4861, transposed digits),
     and the model's own f1 (computed) misses the [45/-45] trapezoidal ones by > 0.2 %.
-    RMS, reductions: the tolerances of CHAPTER_3, the experiment RMS within 35 %; the rows
-    of Table 3.8 that cancel the residual (t_dec = 2 t1h of the 4 s move, RMS a few % of
-    the t1h row's, a small difference of large terms) are pinned by their reductions, their
-    RMS only by its side (simulation at most 20 % above the printed, experiment below)."""
-    rms_bound, red_bound, exp_bound = CHAPTER_3[identifier]
+    The RMS and reduction cells are not judged by bands here: the golden copy pins every
+    one of them, the reproduction's notes state every deviation from the printed value
+    column by column (test_chapter_3_deviations_are_stated), and docs/thesis.md states
+    their ranges (test_docs_state_the_chapter_3_deviations). What is a claim is checked:
+    t_dec = 2 t_1h leaves the least RMS in every group, by the model and by the thesis."""
     t = Table(identifier)
     case, layups = pub_link.MOTION_TABLES[identifier]
     for layup, rows in layups.items():
         label = pub_link.LAYUPS[layup][0]
-        for notation, omega, rms_exp, red_exp, rms_sim, red_sim in rows:
+        groups: dict[str, list] = {}
+        for notation, omega, rms_exp, _red_exp, rms_sim, _red_sim in rows:
             row = f"{label} {notation}"
             c = t.cell(row, "omega_max (rad/s)", omega)
             if identifier == "table-3.8" and layup == "0/90" and notation.startswith(
@@ -578,27 +566,58 @@ def test_composite_motion_tables(identifier):
                 t.check(rounds(c.thesis_reading, omega), c, "reading rounds")
             if layup == "45/-45" and notation.startswith("[*,2t1h"):
                 t.check(not within(c.computed, omega, 0.002), c, "own f1 misses omega_max")
-            cancelled = identifier == "table-3.8" and notation.split(",")[2] == "2t1h"
-            c = t.cell(row, "RMS simulation (m/s^2)", rms_sim)
-            if cancelled:
-                t.check(c.thesis_reading < 1.2 * rms_sim, c, "cancelled residual")
-            else:
-                t.check(within(c.thesis_reading, rms_sim, rms_bound), c,
-                        f"RMS within {rms_bound:.0%}")
-            if red_sim is not None:
-                c = t.cell(row, "reduction simulation (%)", red_sim)
-                t.check(points(c.thesis_reading, red_sim, red_bound), c,
-                        f"reduction within {red_bound} points")
-            c = t.cell(row, "RMS experiment (m/s^2)", rms_exp)
-            if cancelled:
-                t.check(c.computed < rms_exp, c, "the model cancels more than the test")
-            else:
-                t.check(within(c.computed, rms_exp, 0.35), c, "prediction within 35 %")
-            if red_exp is not None:
-                c = t.cell(row, "reduction experiment (%)", red_exp)
-                t.check(points(c.computed, red_exp, exp_bound), c,
-                        f"prediction within {exp_bound} points")
+            sim = t.cell(row, "RMS simulation (m/s^2)", rms_sim)
+            exp = t.cell(row, "RMS experiment (m/s^2)", rms_exp)
+            groups.setdefault(notation.split(",")[1], []).append((notation, sim, exp))
+        for members in groups.values():
+            if len(members) < 2:
+                continue
+            for field in ("published", "thesis_reading", "computed"):
+                best = min(members, key=lambda m, f=field: getattr(m[1], f))
+                t.check(best[0].split(",")[2] == "2t1h", best[1],
+                        f"least simulation RMS ({field}) at 2t1h")
+            best = min(members, key=lambda m: m[2].computed)
+            t.check(best[0].split(",")[2] == "2t1h", best[2], "least predicted RMS at 2t1h")
     t.done()
+
+
+def _chapter_3_ranges() -> dict[str, tuple[float, float]]:
+    """The deviation ranges over Tables 3.4-3.8 by the notes' column names, and the
+    cancelling rows' range as "cancelling"."""
+    from resvib.thesis import composite_results as composite
+
+    ranges: dict[str, list[float]] = {}
+    for identifier in pub_link.MOTION_TABLES:
+        cells = golden.reproduction(identifier).cells
+        for column, field, name, unit in composite._SUMMARISED:
+            for value, row in composite.deviations(cells, column, field, unit):
+                key = "cancelling" if unit == "%" and composite.cancelled(row) else name
+                ranges.setdefault(key, []).append(value)
+    return {key: (min(v), max(v)) for key, v in ranges.items()}
+
+
+def test_chapter_3_deviations_are_stated():
+    """Each motion table's notes state the range of every column's deviation, computed."""
+    from resvib.thesis import composite_results as composite
+
+    for identifier in pub_link.MOTION_TABLES:
+        rep = golden.reproduction(identifier)
+        assert composite.deviation_summary(rep.cells) in rep.notes
+        for _, _, name, _ in composite._SUMMARISED:
+            assert name in composite.deviation_summary(rep.cells), (identifier, name)
+
+
+def test_docs_state_the_chapter_3_deviations():
+    """docs/thesis.md states the deviations of Tables 3.4-3.8 as they are computed (the
+    ranges over the five tables, rounded as printed there), so it cannot drift."""
+    from pathlib import Path
+
+    text = " ".join((Path(__file__).parents[1] / "docs" / "thesis.md").read_text(
+        encoding="utf-8").split())
+    for name, (low, high) in _chapter_3_ranges().items():
+        unit = "points" if "reduction" in name else "%"
+        stated = f"{name} {low:+.1f} to {high:+.1f} {unit}"
+        assert stated in text, f"docs/thesis.md does not state: {stated}"
 
 
 def test_figure_3_6_lowest_rms_at_two_half_periods():
@@ -662,6 +681,8 @@ def test_table_4_4_robot():
                 t.check(c.computed > 3 * c.published, c, "odd k more than 3 times")
             if i:
                 c = t.cell(row, f"reduction {column}", printed[red_field])
+                # the reading is arithmetic on the printed RMS column, labelled so
+                t.check(c.reading_source == "printed", c, "printed arithmetic")
                 if column == "ANSYS" and not row.startswith("M1_c"):
                     t.check(points(c.thesis_reading, c.published, 0.01), c, "implied")
                 elif column == "ANSYS":
@@ -676,7 +697,21 @@ def test_table_4_4_robot():
         for column, value in zip(("ANSYS", "experiment"), texts, strict=True):
             c = t.cell(f"text: {k}t1h", f"reduction {column}", value)
             t.check(not points(c.thesis_reading, value, 0.3), c, "the text matches neither")
+            t.check(c.reading_source == "printed", c, "printed arithmetic")
     t.done()
+
+
+def test_printed_arithmetic_is_not_counted_as_a_model_match():
+    """The summary counts a reading as a model match only where the model computed it;
+    Table 4.4's readings (arithmetic on the printed RMS column) stand in their own column."""
+    rep = golden.reproduction("table-4.4")
+    printed = [c for c in rep.cells if c.reading_source == "printed"]
+    assert printed and all(c.thesis_reading is not None for c in printed)
+    line = report.summary([rep]).splitlines()[-1].split()
+    reading, near, arithmetic = line[-4], line[-3], line[-2]
+    assert reading == near == "–"
+    assert arithmetic == f"{sum(c.reading_matches for c in printed)}/{len(printed)}"
+    assert "printed arithmetic" in report._markdown(rep, [])
 
 
 @pytest.mark.parametrize("identifier, k", [("figure-4.9", 1), ("figure-4.10", 2)])
@@ -789,9 +824,11 @@ def test_cantilever_gamma_is_fitted_to_the_optimum_on_every_position():
         assert cantilever._reproduces_optimum(full), gamma
     for outside in (fit["below"], fit["above"]):
         assert not cantilever._reproduces_optimum(outside)
-    notes = " ".join(golden.reproduction("lc-sweep").notes)
-    assert f"[{interval.low:.5f}, {interval.high:.5f}]" in notes
-    assert "the cells that fix it" in notes and "L_c = 197 mm" in notes
+    fitted = " ".join(golden.reproduction("lc-sweep").fitted)
+    assert f"[{interval.low:.5f}, {interval.high:.5f}]" in fitted
+    assert "the cells that fix it" in fitted and "L_c = 197 mm" in fitted
+    for identifier in ("table-2.7", "table-2.8", "figure-2.25"):
+        assert golden.reproduction(identifier).fitted == golden.reproduction("lc-sweep").fitted
     table_notes = " ".join(golden.reproduction("table-2.7").notes)
     assert f"{interval.midpoint:.5f}" in table_notes
 
@@ -833,3 +870,102 @@ def test_pins_can_fail():
     with pytest.raises(AssertionError, match="deliberate"):
         t.done()
     assert np.isfinite(c.thesis_reading)
+
+
+def test_every_reproduction_named_in_the_documents_exists():
+    """A reproduction ID in backticks in the README, docs/ or a built-in model file (the
+    robot's file once named a `table-4.1-sensitivity` that does not exist) is registered."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).parents[1]
+    files = [root / "README.md", *sorted((root / "docs").glob("*.md")),
+             *sorted((root / "resvib" / "models").glob("*.toml"))]
+    pattern = re.compile(r"`(?:resvib reproduce )?((?:table|figure|eq|section|robot|design|lc)"
+                         r"-[a-z0-9.-]*[a-z0-9])`")
+    registered = {key for key, _ in reproduce.ids()}
+    # a TOML comment may break a name in backticks over two lines: join them first
+    named = {(path.name, m) for path in files
+             for m in pattern.findall(re.sub(r"\n#?\s*", " ", path.read_text(encoding="utf-8")))}
+    assert named, "no reproduction named anywhere: the pattern is wrong"
+    missing = sorted(f"{name}: {key}" for name, key in named if key not in registered)
+    assert not missing, missing
+
+
+# ================================================================ the README's summary
+def _cells(identifier: str, column: str, row_prefix: str = ""):
+    return [c for c in golden.reproduction(identifier).cells
+            if c.column.startswith(column) and c.row.startswith(row_prefix)]
+
+
+def summary_facts() -> dict[str, str]:
+    """Every number of the README's reproduction summary, computed from the reproductions
+    and formatted as the README prints it."""
+    facts = {}
+    devs = [abs(c.deviation) for c in _cells("section-2.3", "f_") if c.deviation is not None]
+    facts["chain f"] = f"frequencies within {100 * max(devs):.2f} %"
+    judged = [c for i in ("table-2.1", "table-2.2", "table-2.3")
+              for c in golden.reproduction(i).cells if c.reading_matches is not None]
+    facts["samples"] = (f"{sum(c.reading_matches for c in judged)} of {len(judged)} cells "
+                        "round to that sample")
+    delays = golden.reproduction("table-2.1").fitted[0]
+    facts["delay"] = delays[delays.index("(from "):delays.index(" ms)") + 4]
+    for identifier in ("table-2.4", "table-2.5"):
+        judged = [c for c in golden.reproduction(identifier).cells
+                  if c.thesis_reading is not None and c.published]
+        close = [c for c in judged
+                 if abs(c.thesis_reading - c.published) <= 0.005 * abs(c.published)]
+        facts[identifier] = f"{len(close)}/{len(judged)}"
+    off = _cells("table-2.12", "RMS control-off")
+    facts["link off"] = (f"{100 * min(c.deviation for c in off):+.1f} to "
+                         f"{100 * max(c.deviation for c in off):+.1f} %")
+    physical = [c.computed for c in _cells("table-2.12", "reduction")]
+    facts["link physical"] = f"{min(physical):+.0f} to {max(physical):+.0f} %"
+    from resvib.thesis.link_results import fitted_acceleration_gain
+
+    k, misfit = fitted_acceleration_gain()
+    facts["link k"] = f"k = {k:.4f} 1/s (misfit {misfit:.2f} points)"
+    f1 = _cells("table-4.4", "", "f1 at the stop pose")
+    facts["robot f1"] = (f"f1 {f1[0].computed:.2f} Hz against {f1[0].published:.2f} Hz "
+                         f"({100 * f1[0].deviation:+.1f} %)")
+    for column in ("ANSYS", "experiment"):
+        rms = _cells("table-4.4", f"RMS {column}")
+        factor = rms[0].column.split(" x ")[1]
+        even = [c.deviation for c, k in zip(rms, range(1, 7), strict=True) if k % 2 == 0]
+        odd = [1 + c.deviation for c, k in zip(rms, range(1, 7), strict=True) if k % 2]
+        facts[f"robot {column}"] = (
+            f"K_m x {factor}: even k {100 * min(even):+.1f} to {100 * max(even):+.1f} %, "
+            f"odd k {min(odd):.1f} to {max(odd):.1f} times")
+    clt = [_cells("table-3.2", "simulation (Hz), CLT narrow", f"{label} mode 1")[0].deviation
+           for label, _ in pub_link.LAYUPS.values()]
+    facts["clt"] = f"CLT alone: {100 * clt[0]:+.1f} % and {100 * clt[1]:+.1f} %"
+    published = [c.published for c in _cells("table-2.12", "reduction")]
+    facts["link printed"] = f"printed {min(published):.0f}–{max(published):.0f} %"
+    ranges = _chapter_3_ranges()
+    sim, exp = ranges["RMS simulation, thesis' timing"], ranges["RMS experiment (prediction)"]
+    facts["chapter 3"] = (
+        f"simulation RMS {sim[0]:+.1f} to {sim[1]:+.1f} % with the thesis' timing, predicted "
+        f"experiment RMS {exp[0]:+.1f} to {exp[1]:+.1f} %, cancelling rows up to "
+        f"{ranges['cancelling'][0]:.0f} %")
+    notes = " ".join(golden.reproduction("design-study").notes)
+    less = [int(x) for x in re.findall(r"\((\d+) % less\)", notes)]
+    facts["design"] = f"{min(less)}–{max(less)} % quieter"
+    printed = [c for c in golden.reproduction("table-4.4").cells
+               if c.reading_source == "printed"]
+    facts["robot printed"] = (f"{sum(c.reading_matches for c in printed)} of {len(printed)} "
+                              "printed reductions")
+    return facts
+
+
+def test_readme_summary_states_what_is_computed():
+    """The README's reproduction summary says what is short as well as what matches, with
+    numbers computed here from the reproductions (so it cannot drift)."""
+    from pathlib import Path
+
+    text = " ".join((Path(__file__).parents[1] / "README.md").read_text(
+        encoding="utf-8").split())
+    start = text.index("## The thesis, reproduced")
+    section = text[start:text.index("## For contributors", start)]
+    missing = [f"{key}: {value}" for key, value in summary_facts().items()
+               if value not in section]
+    assert not missing, "the README's summary does not state:\n" + "\n".join(missing)

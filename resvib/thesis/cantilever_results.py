@@ -453,6 +453,7 @@ def _pole(poles: np.ndarray) -> str:
 
 @register("table-2.7", "Cantilever, PID at L_c = 168 mm: t_s, RMS and peak for three gain sets")
 def _table_2_7_rep(rep: Reproduction) -> None:
+    rep.fitted.append(_gamma_note())
     rows = table_2_7_rows()
 
     def label(row):
@@ -472,6 +473,7 @@ def _table_2_7_rep(rep: Reproduction) -> None:
 
 @register("table-2.8", "Cantilever, Kp=8, Ki=0.5, Kd=0.5: element count and L_c")
 def _table_2_8_rep(rep: Reproduction) -> None:
+    rep.fitted.append(_gamma_note())
     rows = table_2_8_rows()
 
     def label(row):
@@ -527,6 +529,7 @@ def _impulse_figure(position: float, gains, elements: int):
 @register("figure-2.25", "Cantilever tip response, control off and on (L_c = 168 mm, Kp=8, "
                          "Ki=0.5, Kd=0.5)")
 def _figure_2_25(rep: Reproduction) -> None:
+    rep.fitted.append(_gamma_note())
     position, gains = published.FIGURE_2_25["position"], published.FIGURE_2_25["gains"]
     elements = published.TABLE_2_7_ELEMENTS
     for setting, title in (("reading", "thesis reading"), ("computed", "exact, C = 0"),
@@ -742,6 +745,7 @@ def _edge(result: cv.PlacementSweep) -> float | None:
 
 @register("lc-sweep", "Best position of the control force: L_c = 1 ... 504 mm on 504 elements")
 def _lc_sweep(rep: Reproduction) -> None:
+    rep.fitted.append(_gamma_note())
     spec = published.LC_SWEEP
     results = {key: sweep(key) for key in ("computed", "reading", "damped", "two-mode",
                                            "gamma-0.005")}
@@ -811,7 +815,6 @@ def _lc_sweep(rep: Reproduction) -> None:
         f"printed {1e3 * spec['optimum']:g} mm and {spec['settling_time']:g} s. t_s(L_c) is "
         "jagged — it jumps by half oscillation periods as the last band exit moves from "
         "one peak to another — so the optimum is fragile in gamma.",
-        _gamma_note(),
         "Computed (exact, C = 0): "
         + (f"{int(np.count_nonzero(results['computed'].stable))} stable positions"
            if np.any(results["computed"].stable) else "no position gives a stable loop")

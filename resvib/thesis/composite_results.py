@@ -26,7 +26,8 @@ from . import published_link as pub
 from .link_results import T_RES, builtin_table
 from .reproduce import Reproduction, register
 
-__all__ = ["composite_link", "thesis_laminate"]
+__all__ = ["cancelled", "composite_link", "deviation_summary", "deviations", "fitted_moduli",
+           "thesis_laminate"]
 
 
 @functools.cache
@@ -59,8 +60,28 @@ def composite_link(layup: str, stiffness: str) -> Link:
 
 
 # ====================================================================== Table 3.2
+def fitted_moduli() -> str:
+    """The statement of the moduli calibrated to the thesis' frequencies (for ``fitted``).
+
+    Returns
+    -------
+    str
+    """
+    parts = []
+    for layup, (label, _) in pub.LAYUPS.items():
+        sim, exp = pub.TABLE_3_2[layup][1]
+        parts.append(f"{label} {composite_link(layup, 'simulation').youngs_modulus / 1e9:.4f} "
+                     f"GPa to the ANSYS f1 {sim:g} Hz and "
+                     f"{composite_link(layup, 'experiment').youngs_modulus / 1e9:.4f} GPa to "
+                     f"the measured {exp:g} Hz")
+    return ("The links' effective Young's modulus is calibrated (fitted) to the thesis' "
+            "first frequencies of Table 3.2: " + "; ".join(parts) + ". Every 'E calibrated', "
+            "simulation and experiment cell depends on it.")
+
+
 @register("table-3.2", "Composite link natural frequencies: CLT narrow, CLT plate, calibrated")
 def _table_3_2(rep: Reproduction) -> None:
+    rep.fitted.append(fitted_moduli())
     moduli, brackets = [], []
     for layup, (label, _) in pub.LAYUPS.items():
         links = {s: composite_link(layup, s)
@@ -118,6 +139,7 @@ def _table_3_2(rep: Reproduction) -> None:
 # ====================================================================== Table 3.3
 @register("table-3.3", "Composite link motion cases: stopping angle, motion time, T_1h")
 def _table_3_3(rep: Reproduction) -> None:
+    rep.fitted.append(fitted_moduli())
     for case, (angle, t_m) in pub.TABLE_3_3.items():
         tables = [t for t, (c, _) in pub.MOTION_TABLES.items() if c == case]
         rows = pub.MOTION_TABLES[tables[0]][1]["0/90"]
@@ -146,6 +168,7 @@ def _table_3_3(rep: Reproduction) -> None:
 
 # ====================================================================== Tables 3.4-3.8
 def _motion_table(rep: Reproduction, table_id: str) -> None:
+    rep.fitted.append(fitted_moduli())
     case, layups = pub.MOTION_TABLES[table_id]
     angle, _ = pub.TABLE_3_3[case]
     for layup, rows in layups.items():
@@ -191,7 +214,92 @@ def _motion_table(rep: Reproduction, table_id: str) -> None:
         "t_dec = t_1h and the same t_con.",
         "Experiment columns: the link calibrated to the measured f1, timed with it "
         "(a prediction of the measurement, no fitted factor).",
+        deviation_summary(rep.cells),
     ]
+
+
+#: The columns of Tables 3.4-3.8 whose deviations :func:`deviation_summary` states:
+#: (column, field, name, unit of the deviation).
+_SUMMARISED = (
+    ("RMS simulation (m/s^2)", "computed", "RMS simulation, own-f1 timing", "%"),
+    ("RMS simulation (m/s^2)", "thesis_reading", "RMS simulation, thesis' timing", "%"),
+    ("reduction simulation (%)", "computed", "reduction simulation, own-f1 timing", "points"),
+    ("reduction simulation (%)", "thesis_reading", "reduction simulation, thesis' timing",
+     "points"),
+    ("RMS experiment (m/s^2)", "computed", "RMS experiment (prediction)", "%"),
+    ("reduction experiment (%)", "computed", "reduction experiment (prediction)", "points"),
+)
+
+
+def cancelled(row: str) -> bool:
+    """Whether a Tables 3.4-3.8 row cancels its residual (t_dec = 2 t_1h, a whole period):
+    its RMS is a small difference of large terms and is stated apart.
+
+    Parameters
+    ----------
+    row : str
+        The cell's row (lay-up and notation).
+
+    Returns
+    -------
+    bool
+    """
+    return row.rsplit("[", 1)[1].split(",")[2] == "2t1h"
+
+
+def deviations(cells, column: str, field: str, unit: str) -> list[tuple[float, str]]:
+    """(deviation, row) of one column of a motion table: relative in % for an RMS,
+    percentage points for a reduction.
+
+    Parameters
+    ----------
+    cells : list of Cell
+    column : str
+        The column's name.
+    field : {"computed", "thesis_reading"}
+    unit : {"%", "points"}
+
+    Returns
+    -------
+    list of (float, str)
+        The deviation (% for an RMS, percentage points for a reduction) and the row.
+    """
+    out = []
+    for cell in cells:
+        value = getattr(cell, field)
+        if cell.column != column or value is None or cell.published is None:
+            continue
+        out.append((100 * (value / cell.published - 1) if unit == "%" else
+                    value - cell.published, cell.row))
+    return out
+
+
+def deviation_summary(cells) -> str:
+    """Every deviation of a motion table from the printed values, column by column: the
+    range over the rows that do not cancel, and the cancelling rows apart.
+
+    Parameters
+    ----------
+    cells : list of Cell
+
+    Returns
+    -------
+    str
+    """
+    parts = []
+    for column, field, name, unit in _SUMMARISED:
+        found = deviations(cells, column, field, unit)
+        # a cancelled RMS is a small difference of large terms; its reduction is not
+        plain = [d for d in found if unit == "points" or not cancelled(d[1])]
+        text = f"{name} {min(plain)[0]:+.1f} to {max(plain)[0]:+.1f} {unit}" if plain else ""
+        apart = [f"{row} {value:+.1f}" for value, row in found
+                 if unit == "%" and cancelled(row)]
+        if apart:
+            text += f" (rows with t_dec = 2 t_1h, cancelling: {', '.join(apart)} %)"
+        parts.append(text)
+    return ("Deviations from the printed values (relative for RMS, in points for "
+            "reductions; a reduction against the row with t_dec = t_1h): "
+            + "; ".join(p for p in parts if p) + ".")
 
 
 @register("table-3.4", "Composite link Case-1 (90 deg, 2 s): omega_max, RMS, reductions")
@@ -238,6 +346,7 @@ def _table_3_8(rep: Reproduction) -> None:
 # ====================================================================== Figure 3.6
 @register("figure-3.6", "Composite link Case-1: residual RMS versus deceleration time")
 def _figure_3_6(rep: Reproduction) -> None:
+    rep.fitted.append(fitted_moduli())
     import matplotlib
 
     matplotlib.use("Agg")

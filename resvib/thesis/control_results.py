@@ -683,7 +683,9 @@ def _tuning(rep: Reproduction) -> None:
             label += " " + _row_label(row["gains"])
         for key in ("ITAE", "SettlingTime", "Overshoot", "RMS", "PeakActuator",
                     "PeakActuatorNoKick"):
-            rep.add(label, key, None, row[key])
+            # an overshoot (% of the final value) can be zero but for round-off: its
+            # round-off is relative to the whole step, 100 %
+            rep.add(label, key, None, row[key], scale=100.0 if key == "Overshoot" else None)
     rep.notes += [
         "Not in the thesis: the damped chain, PID on the average position driving the "
         "base (physically consistent loop, D on the error as in the thesis), unit step. "

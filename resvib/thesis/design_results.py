@@ -94,10 +94,13 @@ def _design_study(rep: Reproduction) -> None:
             rep.add(label, "t_m (s)", None, row.profile.t_move)
             rep.add(label, f"residual RMS ({unit})", None, row.rms_displacement)
             rep.add(label, f"worst RMS within +-10 % ({unit})", None, row.rms_worst)
-            rep.add(label, "exact simulation vs closed form", None,
-                    row.verification["exact_difference"])
-            rep.add(label, "Newmark vs closed form", None,
-                    row.verification["newmark_difference"])
+            # the differences are of near-equal RMS values, relative to the closed form:
+            # their operands are cells of their own, their round-off relative to 1
+            for method, name in (("exact", "exact simulation"), ("newmark", "Newmark")):
+                rep.add(label, f"{name} RMS ({unit})", None,
+                        row.verification[f"{method}_rms"])
+                rep.add(label, f"{name} vs closed form", None,
+                        row.verification[f"{method}_difference"], scale=1.0)
             worst_check = max(worst_check, abs(row.verification["exact_difference"]),
                               abs(row.verification["newmark_difference"]))
         rule, optimal = result.row("rule"), result.row("optimal")

@@ -50,8 +50,8 @@ from ..systems.link import Link
 from . import published_link as pub
 from .reproduce import Reproduction, register
 
-__all__ = ["T_RES", "builtin_table", "fitted_acceleration_gain", "physical_control",
-           "reading_control", "steel_link"]
+__all__ = ["T_RES", "builtin_table", "fitted_acceleration_gain", "fitted_gain_statement",
+           "physical_control", "reading_control", "steel_link"]
 
 #: Residual window of the thesis, s.
 T_RES = 4.0
@@ -122,6 +122,21 @@ def fitted_acceleration_gain() -> tuple[float, float]:
     cases = [(reading, kp, red) for _, reading, _, gains in pub.TABLE_2_12
              for kp, (_, red) in gains.items()]
     return fit_acceleration_gain(steel_link(), STEEL_ANGLE, cases, t_res=T_RES)
+
+
+def fitted_gain_statement() -> str:
+    """The statement of the fitted gain factor k of the reading (for ``fitted``).
+
+    Returns
+    -------
+    str
+    """
+    k, misfit = fitted_acceleration_gain()
+    count = sum(len(gains) for *_, gains in pub.TABLE_2_12)
+    return (f"k = {k:.6g} 1/s, the factor of the acceleration reading theta'' = -k Kp s (a "
+            f"reproduction setting, not a derived law), fitted by least squares to the "
+            f"{count} published reductions of Table 2.12 (RMS misfit {misfit:.2f} points). "
+            "Every thesis' reading of this result depends on it.")
 
 
 def reading_control(gain: float, k: float | None = None) -> PControl:
@@ -228,6 +243,7 @@ def _minimum_bandwidth(link: Link, kp: float) -> float:
 @register("table-2.12", "Steel link, theta_m = 90 deg: residual RMS with P control off and on")
 def _table_2_12(rep: Reproduction) -> None:
     link = steel_link()
+    rep.fitted.append(fitted_gain_statement())
     k, misfit = fitted_acceleration_gain()
     notations = [reading for _, reading, _, _ in pub.TABLE_2_12]
     controls = [physical_control(g) for g in _GAINS] + [reading_control(g) for g in _GAINS]
@@ -346,6 +362,7 @@ def _history(link: Link, notation: str, controls, dt: float = _HISTORY_DT):
 
 
 def _history_figure(rep: Reproduction, case: int) -> None:
+    rep.fitted.append(fitted_gain_statement())
     import matplotlib
 
     matplotlib.use("Agg")
@@ -408,6 +425,7 @@ def _figure_2_31(rep: Reproduction) -> None:
 
 
 def _gain_figure(rep: Reproduction, case: int) -> None:
+    rep.fitted.append(fitted_gain_statement())
     import matplotlib
 
     matplotlib.use("Agg")

@@ -17,7 +17,7 @@ from . import published_passive as pub
 from .chain_results import thesis_chain
 from .reproduce import Reproduction, register
 
-__all__ = ["thesis_half_periods", "run_case"]
+__all__ = ["fitted_sample_delay", "thesis_half_periods", "run_case"]
 
 T_RES = 4.0  # residual window of the thesis, s
 SAMPLE = 1e-3  # the thesis' 1 ms grid
@@ -68,6 +68,54 @@ def run_case(notation: str, half_periods, distance: float = pub.DISTANCE):
     return profile, response, metrics, sample
 
 
+def fitted_sample_delay() -> tuple[np.ndarray, list[str]]:
+    """t* - t_m solved from each printed 'RMS' (m) value with four or five significant
+    digits: the delay at which |x4(t_m + delay) - d0| equals it (t_jh as the thesis
+    computed them, the nearest root to 1 ms).
+
+    Returns
+    -------
+    delays : ndarray
+        One per such value, s.
+    cases : list of str
+        The cases they come from.
+    """
+    import scipy.optimize
+
+    model, halves = _model(), thesis_half_periods()
+    delays, cases = [], []
+    for table in pub.TABLES.values():
+        for case, (notation, _, printed, _, _) in table.items():
+            if len(Decimal(repr(printed)).normalize().as_tuple().digits) < 4:
+                continue
+            profile = profile_from_notation(notation, pub.DISTANCE, halves)
+
+            def misfit(delay, profile=profile, printed=printed):
+                times = np.array([0.0, profile.t_move + delay])
+                x4 = exact(model, {"z": profile}, times).output(model.output_names[-1])[-1]
+                return abs(x4 - pub.DISTANCE) - printed
+
+            grid = np.linspace(0.5 * SAMPLE, 1.5 * SAMPLE, 21)
+            values = np.array([misfit(d) for d in grid])
+            roots = [scipy.optimize.brentq(misfit, a, b, xtol=1e-12)
+                     for a, b, fa, fb in zip(grid[:-1], grid[1:], values[:-1], values[1:],
+                                             strict=True) if fa * fb <= 0]
+            if roots:
+                delays.append(min(roots, key=lambda d: abs(d - SAMPLE)))
+                cases.append(case)
+    return np.array(delays), cases
+
+
+def _sample_fit_statement() -> str:
+    delays, cases = fitted_sample_delay()
+    return (f"t* - t_m = {1e3 * SAMPLE:g} ms, the instant of the single sample the published "
+            f"'RMS' columns hold, is inferred from the thesis' numbers, not stated by it: the "
+            f"{len(delays)} printed values with four or five significant digits "
+            f"({', '.join(cases)}) solve for {1e3 * delays.mean():.3f} ms (from "
+            f"{1e3 * delays.min():.3f} to {1e3 * delays.max():.3f} ms); every thesis' reading "
+            "of this table depends on it.")
+
+
 def _round_like(value: float, printed: float) -> float:
     """``value`` rounded to as many significant digits as ``printed`` shows."""
     digits = len(Decimal(repr(float(printed))).normalize().as_tuple().digits)
@@ -75,6 +123,7 @@ def _round_like(value: float, printed: float) -> float:
 
 
 def _table(rep: Reproduction, table: dict) -> None:
+    rep.fitted.append(_sample_fit_statement())
     true_halves = _model().half_periods()
     thesis_halves = thesis_half_periods()
     baseline = {}
@@ -246,8 +295,9 @@ def _integrator_figure(rep: Reproduction, residual_only: bool) -> None:
     ref = runs["exact"].output()
     peak = np.max(np.abs(ref))
     for method in ("rk4", "newmark"):
+        # a difference of near-equal responses, relative to the peak: round-off relative 1
         rep.add(f"{method} vs exact, dt = {dt} s", "max |error| / peak x4", None,
-                np.max(np.abs(runs[method].output() - ref)) / peak)
+                np.max(np.abs(runs[method].output() - ref)) / peak, scale=1.0)
     rep.notes.append("The thesis compares Newmark and RK4 visually; resvib adds the exact "
                      "solution and reports each integrator's error at the thesis' step.")
     rep.figures[f"{rep.id}.png"] = lambda path: plot_move(

@@ -10,10 +10,7 @@ reading of it, labelled as such.
 from __future__ import annotations
 
 import functools
-import json
 import math
-import os
-import shutil
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -22,8 +19,11 @@ from pathlib import Path
 
 from ..errors import ResvibError
 
-__all__ = ["Cell", "Reproduction", "check_id", "register", "ids", "run", "run_many",
-           "write_report", "summary"]
+__all__ = ["Cell", "Reproduction", "check_id", "register", "ids", "run", "run_many"]
+
+
+#: What a thesis reading can be (:attr:`Cell.reading_source`).
+READING_SOURCES = ("model", "printed")
 
 
 @dataclass(frozen=True)
@@ -44,6 +44,17 @@ class Cell:
         Where the published number was computed differently by the thesis (see
         the notes), resvib's computation of that reading, for comparison; in the unit
         of ``published``.
+    scale : float or None
+        The magnitude that round-off in ``computed`` and ``thesis_reading`` is relative
+        to, where that is not the value itself (None): the operands of a difference of
+        near-equal numbers, the un-cancelled residual of a near-cancelled one, the whole
+        step of an overshoot that is zero but for round-off; in the unit of ``published``.
+        Only the golden comparison of the tests reads it.
+    reading_source : {"model", "printed"}
+        What ``thesis_reading`` is: ``"model"``, resvib's computation with its model of
+        the quantity the thesis computed by a slip (a match is a model result); or
+        ``"printed"``, arithmetic on the thesis' own printed numbers (a check of the
+        thesis' consistency with itself, never counted as a model match).
     """
 
     row: str
@@ -51,6 +62,13 @@ class Cell:
     published: float | None
     computed: float | None
     thesis_reading: float | None = None
+    scale: float | None = None
+    reading_source: str = "model"
+
+    def __post_init__(self) -> None:
+        if self.reading_source not in READING_SOURCES:
+            raise ResvibError(f"reading_source = {self.reading_source!r}: must be one of "
+                              f"{', '.join(READING_SOURCES)}")
 
     @property
     def reading_matches(self) -> bool | None:
@@ -76,7 +94,8 @@ class Cell:
         Returns
         -------
         dict
-            The fields, ``deviation`` (dimensionless) and ``reading_matches``.
+            The fields, ``deviation`` (dimensionless), ``reading_matches`` and
+            ``reading_source``.
         """
         return {
             "row": self.row,
@@ -86,6 +105,7 @@ class Cell:
             "deviation": self.deviation,
             "thesis_reading": self.thesis_reading,
             "reading_matches": self.reading_matches,
+            "reading_source": self.reading_source,
         }
 
 
@@ -118,6 +138,10 @@ class Reproduction:
     figures : dict of str to Figure
         Files to write beside the result by file name: figures (PNG, drawn into the
         report) and tables (CSV, linked).
+    fitted : list of str
+        Every parameter fitted to the thesis' own numbers that some cell of this result
+        depends on, each a sentence naming it, its value and what it was fitted to; shown
+        first wherever the result appears (text, Markdown report, JSON).
     """
 
     id: str
@@ -125,8 +149,10 @@ class Reproduction:
     cells: list[Cell] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     figures: dict[str, Figure] = field(default_factory=dict)
+    fitted: list[str] = field(default_factory=list)
 
-    def add(self, row: str, column: str, published, computed, thesis_reading=None) -> None:
+    def add(self, row: str, column: str, published, computed, thesis_reading=None,
+            scale=None, reading_source: str = "model") -> None:
         """Append a cell (values converted to float, None kept).
 
         Parameters
@@ -137,24 +163,34 @@ class Reproduction:
             The printed and the computed value, in the unit the thesis prints.
         thesis_reading : float, optional
             resvib's computation of the thesis' own reading, in the same unit.
+        scale : float, optional
+            The magnitude round-off in this cell is relative to (:attr:`Cell.scale`), in
+            the same unit.
+        reading_source : {"model", "printed"}
+            What the reading is (:attr:`Cell.reading_source`).
         """
         def number(value):
             return None if value is None else float(value)
 
         self.cells.append(
-            Cell(row, column, number(published), number(computed), number(thesis_reading))
+            Cell(row, column, number(published), number(computed), number(thesis_reading),
+                 number(scale), reading_source)
         )
 
     def __str__(self) -> str:
-        lines = [f"{self.id}: {self.title}",
-                 f"  {'row':<22} {'column':<24} {'published':>12} {'computed':>12} {'dev':>9}"]
+        lines = [f"{self.id}: {self.title}"]
+        lines += [f"  fitted: {text}" for text in self.fitted]
+        lines.append(
+            f"  {'row':<22} {'column':<24} {'published':>12} {'computed':>12} {'dev':>9}")
         for cell in self.cells:
             dev = "" if cell.deviation is None else f"{100 * cell.deviation:+.2f}%"
             pub = "" if cell.published is None else f"{cell.published:.6g}"
             com = "" if cell.computed is None else f"{cell.computed:.6g}"
             line = f"  {cell.row:<22} {cell.column:<24} {pub:>12} {com:>12} {dev:>9}"
             if cell.thesis_reading is not None:
-                line += f"   thesis' reading {cell.thesis_reading:.6g}"
+                what = ("the printed numbers' own arithmetic" if cell.reading_source ==
+                        "printed" else "thesis' reading")
+                line += f"   {what} {cell.thesis_reading:.6g}"
             lines.append(line)
         lines += [f"  note: {note}" for note in self.notes]
         return "\n".join(lines)
@@ -165,11 +201,13 @@ class Reproduction:
         Returns
         -------
         dict
-            ``id``, ``title``, ``cells`` (:meth:`Cell.to_dict`) and ``notes``.
+            ``id``, ``title``, ``fitted`` (the parameters fitted to the thesis' numbers),
+            ``cells`` (:meth:`Cell.to_dict`) and ``notes``.
         """
         return {
             "id": self.id,
             "title": self.title,
+            "fitted": list(self.fitted),
             "cells": [cell.to_dict() for cell in self.cells],
             "notes": list(self.notes),
         }
@@ -189,8 +227,10 @@ class Reproduction:
             Without figures.
         """
         cells = [Cell(c["row"], c["column"], c["published"], c["computed"],
-                      c.get("thesis_reading")) for c in data["cells"]]
-        return cls(data["id"], data["title"], cells, list(data.get("notes", ())))
+                      c.get("thesis_reading"),
+                      reading_source=c.get("reading_source", "model")) for c in data["cells"]]
+        return cls(data["id"], data["title"], cells, list(data.get("notes", ())),
+                   fitted=list(data.get("fitted", ())))
 
 
 _REGISTRY: dict[str, tuple[str, Callable[[], Reproduction]]] = {}
@@ -338,186 +378,3 @@ def _run_drawn(figures: bool, identifier: str) -> Reproduction:
                 drawn[name] = _Drawn(target.read_bytes())
     rep.figures = drawn
     return rep
-
-
-def _format(value: float | None) -> str:
-    if value is None:
-        return "–"
-    if value == 0:
-        return "0"
-    return f"{value:.6g}"
-
-
-def _markdown(rep: Reproduction, figure_files: list[str]) -> str:
-    out = [f"# {rep.id}: {rep.title}\n\n"]
-    readings = any(cell.thesis_reading is not None for cell in rep.cells)
-    header = "| row | column | published | computed | deviation |"
-    rule = "|---|---|---|---|---|"
-    if readings:
-        header += " thesis' reading | reading rounds to published |"
-        rule += "---|---|"
-    out += [header + "\n", rule + "\n"]
-    for cell in rep.cells:
-        dev = "–" if cell.deviation is None else f"{100 * cell.deviation:+.2f} %"
-        line = (
-            f"| {cell.row} | {cell.column} | {_format(cell.published)} | "
-            f"{_format(cell.computed)} | {dev} |"
-        )
-        if readings:
-            match = {None: "–", True: "yes", False: "**no**"}[cell.reading_matches]
-            line += f" {_format(cell.thesis_reading)} | {match} |"
-        out.append(line + "\n")
-    if rep.notes:
-        out.append("\nNotes:\n\n")
-        out += [f"- {note}\n" for note in rep.notes]
-    for name in figure_files:  # figures are drawn, other files (CSV tables) linked
-        image = name.lower().endswith((".png", ".svg", ".jpg"))
-        out.append(f"\n{'!' if image else ''}[{name}]({name})\n")
-    return "".join(out)
-
-
-def _csv(rep: Reproduction) -> str:
-    from ..io import csv_text
-
-    keys = ("row", "column", "published", "computed", "deviation", "thesis_reading",
-            "reading_matches")
-    return csv_text(keys, [[cell.to_dict()[k] for k in keys] for cell in rep.cells])
-
-
-def summary(reproductions: list[Reproduction]) -> str:
-    """A plain-text count of how much of the thesis is reproduced, per result.
-
-    Parameters
-    ----------
-    reproductions : list of Reproduction
-
-    Returns
-    -------
-    str
-    """
-    lines = [
-        "computed vs published: cells within 0.5 %, 2 %, 10 %; thesis' reading vs published: "
-        "cells that round to the printed value, and cells within 2 %",
-        f"{'ID':<18} {'cells':>5} {'<=0.5%':>7} {'<=2%':>6} {'<=10%':>6} {'worst':>10} "
-        f"{'reading':>9} {'read<=2%':>9}",
-    ]
-    for rep in reproductions:
-        devs = [abs(c.deviation) for c in rep.cells if c.deviation is not None]
-        worst = f"{100 * max(devs):.2f}%" if devs else "–"
-        judged = [c for c in rep.cells if c.reading_matches is not None]
-        reading = f"{sum(c.reading_matches for c in judged)}/{len(judged)}" if judged else "–"
-        close = [c for c in judged if c.published and
-                 abs(c.thesis_reading - c.published) <= 0.02 * abs(c.published)]
-        near = f"{len(close)}/{len(judged)}" if judged else "–"
-        lines.append(
-            f"{rep.id:<18} {len(rep.cells):>5} {sum(d <= 0.005 for d in devs):>7} "
-            f"{sum(d <= 0.02 for d in devs):>6} {sum(d <= 0.10 for d in devs):>6} {worst:>10} "
-            f"{reading:>9} {near:>9}"
-        )
-    return "\n".join(lines)
-
-
-_INDEX = "README.md"
-
-
-def _index(reproductions: list[Reproduction]) -> str:
-    order = {key: i for i, key in enumerate(_REGISTRY)}
-    ordered = sorted(reproductions, key=lambda r: order.get(r.id, len(order)))
-    index = ["# resvib reproduction report\n\n",
-             "Published thesis values beside values computed by resvib. ",
-             "Deviation = (computed - published)/|published|. `computed` is always the "
-             "quantity the thesis names, computed the physically right way; where the "
-             "thesis evidently computed something else (a single sample instead of an "
-             "RMS, a different loop, a fitted setting), resvib's computation of that "
-             "`thesis' reading` is shown beside it, and each result's notes say which "
-             "cells match under which reading and why.\n\n```\n",
-             summary(ordered), "\n```\n\n"]
-    index += [f"- [{rep.id}]({rep.id}.md): {rep.title}\n" for rep in ordered]
-    return "".join(index)
-
-
-def _report_files(folder: Path) -> dict[str, tuple[Reproduction, list[str]]]:
-    """The results a report folder holds: id -> (result, its files)."""
-    held = {}
-    for file in sorted(folder.glob("*.json")):
-        try:
-            data = json.loads(file.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            continue
-        if not isinstance(data, dict) or not {"id", "title", "cells"} <= set(data):
-            continue
-        names = data.get("files") or [f.name for f in folder.iterdir()
-                                      if f.name.startswith((f"{data['id']}.",
-                                                            f"{data['id']}-"))]
-        held[data["id"]] = (Reproduction.from_dict(data), list(names))
-    return held
-
-
-def write_report(reproductions: list[Reproduction], out_dir: str | Path) -> list[Path]:
-    """Write Markdown, CSV and PNG files for each reproduction, and an index: all or nothing.
-
-    Every file is written into a staging folder beside ``out_dir`` first. A new folder is
-    then renamed into place in one step; into an existing one the files are renamed one
-    by one with SIGINT and SIGTERM held back, the stale files of the recomputed results
-    removed, and results already there and not recomputed are kept: the index is rebuilt
-    from every result the folder then holds. A failure or an interruption before the
-    renames leaves the previous report as it was.
-
-    Parameters
-    ----------
-    reproductions : list of Reproduction
-    out_dir : str or Path
-        The report folder.
-
-    Returns
-    -------
-    list of Path
-        The files written.
-
-    Raises
-    ------
-    ResvibError
-        If the folder cannot be written (naming it and the reason).
-    """
-    from ..files import check_folder, os_error, signals_held
-
-    out = check_folder(out_dir, "out_dir")
-    try:
-        staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.staging-", dir=out.parent))
-    except OSError as exc:
-        raise os_error(exc, out) from None
-    try:
-        held = _report_files(out) if out.is_dir() else {}
-        fresh = {rep.id for rep in reproductions}
-        new_files = []
-        for rep in reproductions:
-            files = []
-            for name, draw in rep.figures.items():
-                draw(staging / name)
-                files.append(name)
-            stem = rep.id
-            (staging / f"{stem}.md").write_text(_markdown(rep, files), encoding="utf-8")
-            (staging / f"{stem}.csv").write_text(_csv(rep), encoding="utf-8")
-            record = rep.to_dict() | {"files": [f"{stem}.md", f"{stem}.csv", f"{stem}.json",
-                                                *files]}
-            (staging / f"{stem}.json").write_text(json.dumps(record, indent=2) + "\n",
-                                                 encoding="utf-8")
-            new_files += record["files"]
-        kept = [rep for key, (rep, _) in held.items() if key not in fresh]
-        (staging / _INDEX).write_text(_index(kept + list(reproductions)), encoding="utf-8")
-        new_files.append(_INDEX)
-        stale = {name for key, (_, names) in held.items() if key in fresh
-                 for name in names} - set(new_files)
-        with signals_held():
-            if not out.exists():
-                os.replace(staging, out)
-            else:
-                for name in new_files:
-                    os.replace(staging / name, out / name)
-                for name in stale:
-                    (out / name).unlink(missing_ok=True)
-    except OSError as exc:
-        raise os_error(exc, out) from None
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
-    return [out / name for name in new_files]

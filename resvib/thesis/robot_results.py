@@ -46,7 +46,7 @@ from . import published_robot as pub
 from .link_results import builtin_table
 from .reproduce import Reproduction, register
 
-__all__ = ["START", "STOP", "TRAVEL", "calibrated_robot", "robot", "robot_table"]
+__all__ = ["START", "STOP", "TRAVEL", "calibrated_robot", "fitted_joints", "robot", "robot_table"]
 
 #: start pose of motion M1, rad
 START = np.radians(pub.START_DEG)
@@ -210,9 +210,33 @@ def _total_mass(frame: Frame3D) -> float:
     return members + sum(m for m, _ in frame.masses.values())
 
 
+def fitted_joints(columns: tuple[str, ...] = ("ANSYS", "experiment")) -> str:
+    """The statement of the joint-stiffness calibration to the thesis' f1 (for ``fitted``).
+
+    Parameters
+    ----------
+    columns : tuple of str
+        The Table 4.4 columns whose calibration the result uses.
+
+    Returns
+    -------
+    str
+    """
+    f_model = float(robot().natural_frequencies(1, STOP)[0])
+    parts = []
+    for column in columns:
+        target = pub.TABLE_4_4_F1[_COLUMNS[column][0]]
+        parts.append(f"x {calibrated_robot(target)[1].value:.5f} to the {column} f1 "
+                     f"{target:g} Hz")
+    return (f"K_m of joints 1-3 scaled by one factor fitted to the thesis' f1 at the stop "
+            f"pose (the model as assumed gives {f_model:.4f} Hz): " + ", ".join(parts)
+            + ". Every cell of the calibrated model depends on it.")
+
+
 # ====================================================================== Table 4.4
 @register("table-4.4", "Robot motion M1: residual RMS of a_R and reductions for t_dec = k t1h")
 def _table_4_4(rep: Reproduction) -> None:
+    rep.fitted.append(fitted_joints())
     f_model = float(robot().natural_frequencies(3, STOP)[0])
     for column, (index, *_) in _COLUMNS.items():
         rep.add("f1 at the stop pose (Hz)", f"{column}, model as assumed",
@@ -231,7 +255,8 @@ def _table_4_4(rep: Reproduction) -> None:
                     rms[i])
             if i:
                 rep.add(label, f"reduction {column} (%), K_m x {fit.value:.4f}",
-                        row[red_field], reduction(rms[i], rms[0]), implied[i])
+                        row[red_field], reduction(rms[i], rms[0]), implied[i],
+                        reading_source="printed")
         rep.notes.append(
             f"{column}: K_m1 = K_m2 = K_m3 scaled by {fit.value:.5f} (to "
             f"{fit.value * pub.TABLE_4_3['joint_stiffness']:.6g} N m/rad) brings f1 at the "
@@ -243,7 +268,8 @@ def _table_4_4(rep: Reproduction) -> None:
             frame, fit = calibrated_robot(pub.TABLE_4_4_F1[_COLUMNS[column][0]])
             rms = _rms(frame, (1, k))
             rep.add(f"text: {k}t1h", f"reduction {column} (%)", value,
-                    reduction(rms[1], rms[0]), published_from[column][index])
+                    reduction(rms[1], rms[0]), published_from[column][index],
+                    reading_source="printed")
     rows_ok = {column: [m for i, m in enumerate(pub.TABLE_4_4) if i and abs(
         published_from[column][i] - pub.TABLE_4_4[m][_COLUMNS[column][2]]) <= 0.05]
         for column in _COLUMNS}
@@ -258,8 +284,9 @@ def _table_4_4(rep: Reproduction) -> None:
         + ", ".join(f"{k}t1h {v:.4g}" for k, v in zip(_KS, base_rms, strict=True))
         + " m/s²; reductions "
         + ", ".join(f"{v:.1f}" for v in reduction(base_rms[1:], base_rms[0])) + " %.",
-        "What the printed numbers say (thesis' reading column: the reduction implied by the "
-        "printed RMS column, 1 - RMS_k/RMS_a): the ANSYS reductions follow from its RMS "
+        "What the printed numbers say (the reading column here is arithmetic on the "
+        "thesis' printed RMS column, 1 - RMS_k/RMS_a, not a model result, and is not counted "
+        "as a model match): the ANSYS reductions follow from its RMS "
         f"column for {', '.join(rows_ok['ANSYS']) or 'no row'} (M1_c's printed "
         f"{pub.TABLE_4_4['M1_c'][4]:g} % is {published_from['ANSYS'][2]:.2f} % by its RMS); "
         f"the experiment reductions do for {', '.join(rows_ok['experiment']) or 'no row'} "
@@ -288,6 +315,7 @@ def _table_4_4(rep: Reproduction) -> None:
 
 # ====================================================================== Figures 4.9-4.11
 def _example(rep: Reproduction, k: int, caption_tm: int) -> None:
+    rep.fitted.append(fitted_joints(("ANSYS",)))
     frame, fit = calibrated_robot(pub.TABLE_4_4_F1[1])
     step = pub.TABLE_4_3["dt"] / 5
     result = design_move(frame.posed(STOP), TRAVEL, f"[*,0,{k}t1h,{pub.T_MOVE:g}]",
@@ -335,6 +363,7 @@ def _figure_4_10(rep: Reproduction) -> None:
 
 @register("figure-4.11", "Robot residual RMS versus the deceleration time (M1)")
 def _figure_4_11(rep: Reproduction) -> None:
+    rep.fitted.append(fitted_joints())
     curves = {}
     for column, (index, rms_field, _) in _COLUMNS.items():
         frame, fit = calibrated_robot(pub.TABLE_4_4_F1[index])
@@ -501,7 +530,9 @@ def _sensitivity(rep: Reproduction) -> None:
             base = f[0]
         rep.add(label, "f1 at the stop pose (Hz)", pub.TABLE_4_4_F1[1] if base == f[0]
                 and label.startswith("as assumed") else None, f[0])
-        rep.add(label, "f1 change (%)", None, 100 * (f[0] / base - 1))
+        # a difference of near-equal frequencies (zero for what f1 does not depend on):
+        # its round-off is that of f1 itself, 100 % of it
+        rep.add(label, "f1 change (%)", None, 100 * (f[0] / base - 1), scale=100.0)
         rep.add(label, "f2 (Hz)", None, f[1])
         rep.add(label, "f3 (Hz)", None, f[2])
         rep.add(label, "RMS a_R [*,0,t1h,1.5] (m/s²)", None, rms[0])
@@ -606,6 +637,7 @@ _POSE_MESH = 0.1
 def _pose_updated(rep: Reproduction) -> None:
     from ..systems.frame3d_motion import TERMS, pose_updated_move
 
+    rep.fitted.append(fitted_joints(("ANSYS",)))
     dt = pub.TABLE_4_3["dt"]
     base, fit = calibrated_robot(pub.TABLE_4_4_F1[1])
     frame = frame_from_table(_table(), _MODEL, _POSE_MESH).with_joint_stiffness(fit.value)
