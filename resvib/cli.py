@@ -208,6 +208,7 @@ def _polynomial_text(coefficients: Sequence[float]) -> str:
 
 def _cmd_tf(args) -> int:
     from .io import load_system
+    from .model import polynomial_condition
 
     system = load_system(args.model)
     if not hasattr(system, "closed_loop"):
@@ -215,21 +216,50 @@ def _cmd_tf(args) -> int:
             f"MODEL = {args.model!r}: tf needs a [chain] model (its transfer functions are "
             "derived symbolically); use LinearModel.to_transfer_function for others"
         )
+    frequencies = None
+    if args.frequencies is not None:
+        frequencies = _numbers(args.frequencies, "--frequencies")
+        if min(frequencies) <= 0:
+            raise ResvibError(f"--frequencies = {args.frequencies!r}: must be positive (Hz)")
+    j = args.output or system.n
     if args.pid is None:
         num, den = system.receptance(args.output)
-        label = f"H_{args.output or system.n}1(s) = X_{args.output or system.n}(s)/F_1(s)"
+        label, unit = f"H_{j}1(s) = X_{j}(s)/F_1(s)", "m/N"
+
+        def evaluate(s):
+            return system.receptance_response(s, args.output)
     else:
-        num, den = system.closed_loop(
-            _gains(args.pid).gains, feedback=args.feedback, output=args.output,
-            feedback_damping=not args.thesis_variant,
-        )
-        label = f"X_{args.output or system.n}(s)/X_r(s)"
+        gains = _gains(args.pid).gains
+        options = dict(feedback=args.feedback, output=args.output,
+                       feedback_damping=not args.thesis_variant)
+        num, den = system.closed_loop(gains, **options)
+        label, unit = f"X_{j}(s)/X_r(s)", "m/m"
+
+        def evaluate(s):
+            return system.closed_loop_response(s, gains, **options)
+    condition = polynomial_condition(num, den)
+    values = None if frequencies is None else evaluate(2j * np.pi * np.asarray(frequencies))
     if args.json:
-        _print_json({"num": [float(v) for v in num], "den": [float(v) for v in den]}, args)
+        data = {"num": [float(v) for v in num], "den": [float(v) for v in den],
+                "condition": condition.to_dict()}
+        if values is not None:
+            data["inputs"] = _inputs(args) | {"frequencies_hz": frequencies}
+            data["response"] = {"frequency_hz": frequencies,
+                                "magnitude": [float(v) for v in np.abs(values)],
+                                "phase_deg": [float(v) for v in np.degrees(np.angle(values))]}
+        _print_json(data, args)
         return 0
     print(label)
     print(f"  num: {_polynomial_text(num)}")
     print(f"  den: {_polynomial_text(den)}")
+    print(f"  {condition}")
+    if condition.warning:
+        print(condition.warning)
+    if values is not None:
+        print("  frequency response from direct solves of (s^2 M + s C + K) x = e_1:")
+        print(f"  {'f (Hz)':>12} {'|H| (' + unit + ')':>14} {'phase (deg)':>12}")
+        for f, v in zip(frequencies, values, strict=True):
+            print(f"  {f:12.6g} {abs(v):14.6g} {math.degrees(np.angle(v)):12.2f}")
     return 0
 
 
@@ -932,7 +962,11 @@ def build_parser() -> argparse.ArgumentParser:
     tf.add_argument("--output", type=int, default=None, help="1-based mass index (default last)")
     tf.add_argument("--thesis-variant", action="store_true",
                     help="c1 s + k1 in the numerator only, as the thesis' analytic column")
-    tf.add_argument("--json", action="store_true", help='print {"num": [...], "den": [...]}')
+    tf.add_argument("--frequencies", metavar="HZ,...",
+                    help="also print the frequency response at these frequencies (Hz), from "
+                    "direct solves, never from the polynomials")
+    tf.add_argument("--json", action="store_true",
+                    help='print {"num": [...], "den": [...], "condition": {...}}')
     tf.set_defaults(run=_cmd_tf)
 
     move = sub.add_parser("move", help="residual vibration after one velocity-profile move",

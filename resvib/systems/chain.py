@@ -7,22 +7,27 @@ u = [k1 z + c1 z', 0, ..., 0] (eq. 2.24-2.25).
 Chains of up to eight masses take their matrices from the SymPy-derived code in
 ``resvib.generated.chain``; longer chains are assembled numerically (the two are
 proved equal in the tests). Transfer functions of chains of up to five masses
-come from the generated polynomials; longer chains use the numeric path
-(python-control on M, C, K).
+come from the generated polynomials; longer chains from the subtraction-free
+continuant recurrence of :func:`chain_polynomials` (the two agree to round-off, and
+both to exact rational arithmetic, in tests/test_transfer.py). Frequency responses
+come from direct solves of the tridiagonal (s^2 M + s C + K) x = e_1, never from the
+polynomials (:meth:`Chain.receptance_response`, :meth:`Chain.closed_loop_response`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from fractions import Fraction
+from functools import partial
 
 import numpy as np
 
 from ..errors import ResvibError, check_gains, check_memory, check_nonnegative, check_positive
 from ..generated import chain as generated
-from ..model import LinearModel, coordinate_weights
+from ..model import LinearModel, accurate_transfer_function, coordinate_weights
 
-__all__ = ["Chain", "assemble_chain_matrices"]
+__all__ = ["Chain", "assemble_chain_matrices", "chain_polynomials"]
 
 
 def _tuple(name: str, values: Sequence[float], check) -> tuple[float, ...]:
@@ -69,6 +74,72 @@ def assemble_chain_matrices(
     b0[0, 0] = springs[0]
     b1[0, 0] = dampers[0]
     return mass, matrices[0], matrices[1], b0, b1
+
+
+def _add(a: list, b: list) -> list:
+    """a + b, coefficient lists in ascending powers of s."""
+    if len(a) < len(b):
+        a, b = b, a
+    return [x + y for x, y in zip(a, b, strict=False)] + a[len(b):]
+
+
+def _mul(a: list, b: list) -> list:
+    """a b, coefficient lists in ascending powers of s (plain sums of products)."""
+    out = [type(a[0] * b[0])(0)] * (len(a) + len(b) - 1)
+    for i, x in enumerate(a):
+        for j, y in enumerate(b):
+            out[i + j] = out[i + j] + x * y
+    return out
+
+
+def chain_polynomials(masses: Sequence, dampers: Sequence, springs: Sequence
+                      ) -> tuple[list[list], list]:
+    """N_j and D of H_j1(s) = [(s^2 M + s C + K)^-1]_j1 = N_j(s)/D(s), subtraction-free.
+
+    With e_i(s) = c_i s + k_i (element i joins mass i-1, the base for i = 1, to mass i),
+    e_{n+1} = 0 and P_i the determinant of the trailing block i..n of
+    A(s) = s^2 M + s C + K, the three-term continuant P_i = A_ii P_{i+1} - e_{i+1}^2
+    P_{i+2} subtracts; with Q_i = P_i - e_i P_{i+1} it becomes
+
+        P_{n+1} = Q_{n+1} = 1,   Q_i = m_i s^2 P_{i+1} + e_{i+1} Q_{i+1},
+        P_i = Q_i + e_i P_{i+1},
+
+    and D = det A = P_1, N_j = e_2 e_3 ... e_j P_{j+1}. For m, c, k >= 0 every step
+    adds products of polynomials with non-negative coefficients, and a sum of
+    non-negative terms keeps the relative errors of its terms: counting the roundings
+    on the longest path, each coefficient of D and of every N_j is within (3 n + 1) u
+    of its exact value (u = 2^-53, the unit round-off), whatever the spread of the
+    parameters. The same code runs on :class:`fractions.Fraction` inputs for exact
+    results.
+
+    Parameters
+    ----------
+    masses, dampers, springs : sequence of float or Fraction
+        m_i (kg), c_i (N s/m) and k_i (N/m), i = 1..n.
+
+    Returns
+    -------
+    numerators : list of list
+        N_1 ... N_n, ascending powers of s (SI: N_j in (N/m)^(j-1) times the units of
+        P_{j+1}).
+    denominator : list
+        D = det(s^2 M + s C + K), ascending powers of s (SI).
+    """
+    n = len(masses)
+    one = masses[0] / masses[0]
+    zero = one - one
+    e = [[springs[i], dampers[i]] for i in range(n)] + [[zero]]
+    trailing = [[one]] * (n + 2)  # P_i at index i - 1; P_{n+1} = 1
+    q = [one]  # Q_{n+1}
+    for i in range(n - 1, -1, -1):
+        q = _add([zero, zero] + [masses[i] * v for v in trailing[i + 1]], _mul(e[i + 1], q))
+        trailing[i] = _add(q, _mul(e[i], trailing[i + 1]))
+    numerators, couplings = [], [one]
+    for j in range(n):
+        if j > 0:
+            couplings = _mul(couplings, e[j])
+        numerators.append(_mul(couplings, trailing[j + 1]))
+    return numerators, trailing[0]
 
 
 @dataclass(frozen=True)
@@ -153,11 +224,18 @@ class Chain:
         if "model" not in self._cache:
             mass, damping, stiffness, b0, b1 = self.matrices()
             names = tuple(f"x{i}" for i in range(1, self.n + 1))
-            self._cache["model"] = LinearModel(
+            model = LinearModel(
                 mass, damping, stiffness, B0=b0, B1=b1, input_names=("z",),
                 coordinate_names=names, name=self.name,
             )
+            model.set_exact_transfer(self._model_transfer)
+            self._cache["model"] = model
         return self._cache["model"]
+
+    def _model_transfer(self, input_index: int, output_index: int):
+        """(num, den) of the linear model's x_j/z: :meth:`base_transfer` (input 0 is z)."""
+        assert input_index == 0
+        return self.base_transfer(output_index + 1)
 
     # ---------------------------------------------------------- transfer functions
     def receptance(self, output: int | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -171,13 +249,15 @@ class Chain:
         Returns
         -------
         num, den : ndarray
-            Descending powers of s, den monic; H in m/N (SI coefficients).
+            Descending powers of s, den monic; H in m/N (SI coefficients). Every
+            coefficient is a sum of products of non-negative numbers, within
+            (6 n + 3) u of the exact rational value for the subtraction-free
+            :func:`chain_polynomials` (n > 5; 1.7e-14 at n = 12) and within 600 u
+            (1.3e-13; at most 166 monomials of 10 factors) for the generated polynomials
+            (n <= 5).
         """
         j = self._output(output)
-        if self.uses_generated_transfer:
-            nums, den = generated.OPEN_LOOP[self.n](self.masses, self.dampers, self.springs)
-            return _normalise(nums[j - 1], den)
-        nums, den = self._numeric_receptances()
+        nums, den = self._receptances()
         return _normalise(nums[j - 1], den)
 
     def base_transfer(self, output: int | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -193,8 +273,9 @@ class Chain:
         num, den : ndarray
             Descending powers of s, den monic; X_j/Z is dimensionless (m/m).
         """
-        num, den = self.receptance(output)
-        return _normalise(np.polymul([self.dampers[0], self.springs[0]], num), den)
+        j = self._output(output)
+        nums, den = self._receptances()
+        return _normalise(_mul([self.springs[0], self.dampers[0]], nums[j - 1]), den)
 
     def closed_loop(
         self,
@@ -222,17 +303,93 @@ class Chain:
         -------
         (num, den) : ndarray
             Descending powers of s, den monic.
+
+        Notes
+        -----
+        With non-negative gains and weights, eq. 2.42 multiplied through by s D(s) only
+        adds products of non-negative polynomials: each coefficient is within
+        (8 n + 18) u of the exact value (2.5e-14 at n = 12; 600 u for the generated
+        sums of up to 574 monomials at n <= 5). A negative gain or
+        weight makes the sums cancel, with no useful bound in floating point; such loops
+        are computed in exact rational arithmetic (:class:`fractions.Fraction`, from the
+        same recurrence) and rounded once, so every coefficient is the correctly rounded
+        exact value.
         """
         j = self._output(output)
         kp, ki, kd = check_gains(gains)
         weights = coordinate_weights(feedback, self.n)
-        if self.uses_generated_transfer:
+        signed = min(kp, ki, kd, *weights) < 0
+        if self.uses_generated_transfer and not signed:
             nums, den = generated.CLOSED_LOOP[self.n](
                 self.masses, self.dampers, self.springs, (kp, ki, kd), weights,
                 None if feedback_damping else 0.0,
             )
-            return _normalise(nums[j - 1], den)
-        return self._numeric_closed_loop((kp, ki, kd), weights, j, feedback_damping)
+            return _normalise(list(nums[j - 1])[::-1], list(den)[::-1])
+        return self._numeric_closed_loop((kp, ki, kd), weights, j, feedback_damping,
+                                         exact=signed)
+
+    def receptance_response(self, s, output: int | None = None) -> np.ndarray:
+        """H_j1(s) from direct solves of (s^2 M + s C + K) x = e_1 (no polynomials).
+
+        Parameters
+        ----------
+        s : complex or array of complex
+            Laplace variable(s), 1/s (s = 2 π j f for a frequency response).
+        output : int, optional
+            1-based mass index j (default: the last mass).
+
+        Returns
+        -------
+        ndarray of complex
+            H_j1, m/N, shaped like s. Within 1e-10 relative of an extended-precision
+            solve from 0.01 Hz to 10 kHz for chains of up to 12 masses
+            (tests/test_transfer.py).
+        """
+        j = self._output(output)
+        s_arr = np.asarray(s, dtype=complex)
+        return self._columns(s_arr.reshape(-1))[:, j - 1].reshape(s_arr.shape)
+
+    def closed_loop_response(
+        self,
+        s,
+        gains: Sequence[float],
+        feedback: str | Sequence[float] = "average",
+        output: int | None = None,
+        feedback_damping: bool = True,
+    ) -> np.ndarray:
+        """X_j(s)/X_r(s) of :meth:`closed_loop` from direct solves (no polynomials).
+
+        With x = (s^2 M + s C + K)^-1 e_1, G~ = Kd s^2 + Kp s + Ki and w the weights,
+        X_j/X_r = (c1 s + k1) G~ x_j / (s + (cf s + k1) G~ w.x) (cf = c1, or 0 for the
+        thesis variant); for Ki = 0 the factor s is divided out.
+
+        Parameters
+        ----------
+        s : complex or array of complex
+            Laplace variable(s), 1/s.
+        gains, feedback, output, feedback_damping
+            See :meth:`closed_loop`.
+
+        Returns
+        -------
+        ndarray of complex
+            X_j/X_r, dimensionless (m/m), shaped like s.
+        """
+        j = self._output(output)
+        kp, ki, kd = check_gains(gains)
+        weights = np.asarray(coordinate_weights(feedback, self.n))
+        s_arr = np.asarray(s, dtype=complex)
+        flat = s_arr.reshape(-1)
+        x = self._columns(flat)
+        c1, k1 = self.dampers[0], self.springs[0]
+        cf = c1 if feedback_damping else 0.0
+        if ki == 0:  # G = Kp + Kd s: no integrator to multiply through
+            pid, lead = kd * flat + kp, np.ones_like(flat)
+        else:
+            pid, lead = (kd * flat + kp) * flat + ki, flat
+        value = (c1 * flat + k1) * pid * x[:, j - 1] / (lead + (cf * flat + k1) * pid
+                                                          * (x @ weights))
+        return value.reshape(s_arr.shape)
 
     def closed_loop_transfer_function(self, gains: Sequence[float],
                                       feedback: str | Sequence[float] = "average",
@@ -256,40 +413,73 @@ class Chain:
         Returns
         -------
         control.TransferFunction or None
+            Its coefficients are :meth:`closed_loop`'s; calling it (and Bode data)
+            evaluates :meth:`closed_loop_response`.
         """
-        import control
-
         name = f"x{self.n}" if output is None else output
         if not (name.startswith("x") and name[1:].isdigit() and 1 <= int(name[1:]) <= self.n):
             return None
         mass = int(name[1:])
         if not any(gains):
             _, den = self.receptance(mass)
-            return control.tf([0.0], den)
+            return accurate_transfer_function([0.0], den, lambda s: np.zeros(s.shape))
         num, den = self.closed_loop(gains, feedback, mass, feedback_damping=feedback_damping)
-        return control.tf(num, den)
+        evaluate = partial(self.closed_loop_response, gains=gains, feedback=feedback,
+                           output=mass, feedback_damping=feedback_damping)
+        return accurate_transfer_function(num, den, evaluate)
+
+    def _columns(self, s: np.ndarray) -> np.ndarray:
+        """x = (s^2 M + s C + K)^-1 e_1 for each s, shape (len(s), n), m/N."""
+        mass, damping, stiffness, _, _ = self.matrices()
+        unit = np.zeros(self.n, dtype=complex)
+        unit[0] = 1.0
+        out = np.empty((s.size, self.n), dtype=complex)
+        for i, si in enumerate(s):
+            try:
+                out[i] = np.linalg.solve(si * si * mass + si * damping + stiffness, unit)
+            except np.linalg.LinAlgError:  # s is a pole (s = 0 of a chain free at the base)
+                out[i] = complex(np.inf, np.nan)
+        return out
+
+    def _receptances(self) -> tuple[list, list]:
+        """N_1..N_n and D of H_j1 (generated code for n <= 5, else the recurrence), cached.
+
+        The generated lists are descending powers of s; they are returned ascending, as
+        :func:`chain_polynomials` gives them.
+        """
+        if "receptances" not in self._cache:
+            if self.uses_generated_transfer:
+                nums, den = generated.OPEN_LOOP[self.n](self.masses, self.dampers,
+                                                        self.springs)
+                nums, den = [list(num)[::-1] for num in nums], list(den)[::-1]
+            else:
+                nums, den = chain_polynomials(self.masses, self.dampers, self.springs)
+            self._cache["receptances"] = (nums, den)
+        return self._cache["receptances"]
 
     def _numeric_receptances(self) -> tuple[list[np.ndarray], np.ndarray]:
-        """N_i and D of H_i1 = N_i/D from M, C, K numerically (scipy ss2tf), D monic."""
-        mass, damping, stiffness, _, _ = self.matrices()
-        unit = np.eye(self.n)[:, :1]
-        model = LinearModel(mass, damping, stiffness, B0=unit, input_names=("f1",))
-        tf = model.to_transfer_function(input="f1")
-        den = np.asarray(tf.den[0][0], dtype=float)
-        return [np.asarray(tf.num[i][0], dtype=float) for i in range(self.n)], den
+        """N_i and D of H_i1 = N_i/D from :func:`chain_polynomials`, descending, D monic."""
+        nums, den = chain_polynomials(self.masses, self.dampers, self.springs)
+        lead = den[-1]
+        return ([np.array(num[::-1]) / lead for num in nums], np.array(den[::-1]) / lead)
 
-    def _numeric_closed_loop(self, gains, weights, j, feedback_damping):
-        """Eq. 2.42 multiplied through by s D(s), with numeric N_i and D."""
-        kp, ki, kd = gains
-        nums, den = self._numeric_receptances()
-        pid = np.array([kd, kp, ki])
-        c1, k1 = self.dampers[0], self.springs[0]
-        sensed = np.zeros(1)
+    def _numeric_closed_loop(self, gains, weights, j, feedback_damping, exact=False):
+        """Eq. 2.42 multiplied through by s D(s) on :func:`chain_polynomials`' N_i and D
+        (floats, or exact Fractions rounded once)."""
+        convert = Fraction if exact else float
+        m, c, k = ([convert(v) for v in values]
+                   for values in (self.masses, self.dampers, self.springs))
+        kp, ki, kd = (convert(g) for g in gains)
+        nums, den = chain_polynomials(m, c, k)
+        pid = [ki, kp, kd]
+        sensed = [convert(0)]
         for w, num in zip(weights, nums, strict=True):
-            sensed = np.polyadd(sensed, w * num)
-        loop = np.polymul(np.polymul([c1 if feedback_damping else 0.0, k1], pid), sensed)
-        closed_den = np.polyadd(np.polymul([1.0, 0.0], den), loop)
-        closed_num = np.polymul(np.polymul([c1, k1], pid), nums[j - 1])
+            sensed = _add(sensed, [convert(w) * v for v in num])
+        cf = c[0] if feedback_damping else convert(0)
+        closed_den = _add([convert(0)] + den, _mul(_mul([k[0], cf], pid), sensed))
+        closed_num = _mul(_mul([k[0], c[0]], pid), nums[j - 1])
+        if exact:
+            return _normalise_exact(closed_num, closed_den)
         return _normalise(closed_num, closed_den)
 
     def _output(self, output: int | None) -> int:
@@ -299,13 +489,30 @@ class Chain:
         return j
 
 
-def _normalise(num: Sequence[float], den: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
-    """Trim leading zeros and scale so that the leading denominator coefficient is 1."""
-    num = np.trim_zeros(np.atleast_1d(np.asarray(num, dtype=float)), "f")
-    den = np.trim_zeros(np.atleast_1d(np.asarray(den, dtype=float)), "f")
-    if num.size == 0:
-        num = np.zeros(1)
+def _trim(num: list, den: list) -> tuple[list, list]:
+    """Ascending lists without high-order zeros, and a common factor s^k cancelled."""
+    num, den = list(num), list(den)
+    while len(num) > 1 and num[-1] == 0:
+        num.pop()
+    while len(den) > 1 and den[-1] == 0:
+        den.pop()
     # cancel an explicit common factor s^k (e.g. Ki = 0 in a loop multiplied through by s)
-    while num.size > 1 and den.size > 1 and num[-1] == 0.0 and den[-1] == 0.0:
-        num, den = num[:-1], den[:-1]
-    return num / den[0], den / den[0]
+    while len(num) > 1 and len(den) > 1 and num[0] == 0 and den[0] == 0:
+        num, den = num[1:], den[1:]
+    return num, den
+
+
+def _normalise(num: Sequence[float], den: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    """Ascending lists to descending arrays, trimmed, the denominator made monic."""
+    num, den = _trim(num, den)
+    lead = float(den[-1])
+    return (np.array([float(v) for v in num[::-1]]) / lead,
+            np.array([float(v) for v in den[::-1]]) / lead)
+
+
+def _normalise_exact(num: list, den: list) -> tuple[np.ndarray, np.ndarray]:
+    """As :func:`_normalise` for exact Fractions: divided exactly, rounded once."""
+    num, den = _trim(num, den)
+    lead = den[-1]
+    return (np.array([float(v / lead) for v in num[::-1]]),
+            np.array([float(v / lead) for v in den[::-1]]))
