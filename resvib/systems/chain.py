@@ -506,13 +506,26 @@ def _normalise(num: Sequence[float], den: Sequence[float]) -> tuple[np.ndarray, 
     """Ascending lists to descending arrays, trimmed, the denominator made monic."""
     num, den = _trim(num, den)
     lead = float(den[-1])
-    return (np.array([float(v) for v in num[::-1]]) / lead,
-            np.array([float(v) for v in den[::-1]]) / lead)
+    with np.errstate(all="ignore"):
+        out = (np.array([float(v) for v in num[::-1]]) / lead,
+               np.array([float(v) for v in den[::-1]]) / lead)
+    return _finite(out, len(den) - 1)
 
 
 def _normalise_exact(num: list, den: list) -> tuple[np.ndarray, np.ndarray]:
     """As :func:`_normalise` for exact Fractions: divided exactly, rounded once."""
     num, den = _trim(num, den)
     lead = den[-1]
-    return (np.array([float(v / lead) for v in num[::-1]]),
-            np.array([float(v / lead) for v in den[::-1]]))
+    try:
+        return (np.array([float(v / lead) for v in num[::-1]]),
+                np.array([float(v / lead) for v in den[::-1]]))
+    except OverflowError:
+        return _finite((np.array([np.inf]), np.ones(1)), len(den) - 1)
+
+
+def _finite(polynomials: tuple[np.ndarray, np.ndarray], degree: int):
+    if not all(np.all(np.isfinite(p)) for p in polynomials):
+        raise ResvibError(f"masses: the chain's transfer function of degree {degree} has "
+                          "coefficients beyond double range (1e308); use its frequency "
+                          "responses (receptance_response, closed_loop_response)")
+    return polynomials
