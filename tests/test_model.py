@@ -36,7 +36,7 @@ def test_python_control_objects_match_the_model(thesis_chain):
     for s in [0.5j, 6j, 1 + 2j]:
         want = model.frequency_response(s)[3, 0]
         np.testing.assert_allclose(sys(s)[3, 0], want, rtol=1e-10)
-        np.testing.assert_allclose(tf(s), want, rtol=1e-9)
+        np.testing.assert_allclose(tf(s), want, rtol=1e-13)  # evaluated by direct solves
     # X4/Z = (c1 s + k1) H41 from the generated polynomials
     num, den = thesis_chain.base_transfer()
     np.testing.assert_allclose(np.polyval(num, 2j) / np.polyval(den, 2j),
@@ -48,7 +48,13 @@ def test_mimo_transfer_function_with_b2():
     model = random_model(rng)
     tf = model.to_transfer_function()
     for s in [1j, 3 + 4j]:
-        np.testing.assert_allclose(tf(s), model.frequency_response(s), rtol=1e-8)
+        np.testing.assert_allclose(tf(s), model.frequency_response(s), rtol=1e-13)
+        # the pencil's polynomials themselves (Horner's rule)
+        for i in range(2):
+            for j in range(2):
+                np.testing.assert_allclose(
+                    np.polyval(tf.num[i][j], s) / np.polyval(tf.den[i][j], s),
+                    model.frequency_response(s)[i, j], rtol=1e-8)
 
 
 def test_modes_for_proportional_damping_match_the_closed_form():

@@ -228,6 +228,13 @@ def test_a_long_chain_has_the_right_degrees():
         assert len(den) == 13 and len(num) == 2 * (6 - j) + (j - 1) + 1
 
 
+def test_coefficients_beyond_double_range_are_refused():
+    chain = Chain([1.0] * 80, [1.0] * 80, [1e4] * 80)  # det K = 1e320
+    with pytest.raises(ResvibError, match="degree 160 has coefficients beyond double range"):
+        chain.receptance()
+    assert np.isfinite(chain.receptance_response(2j * np.pi * 3.0))
+
+
 # ------------------------------------------------------------------ (b) responses
 def mp_columns(chain, frequencies_hz, dps=40):
     """x = A(jω)^-1 e_1 by an mpmath LU at ``dps`` digits (the reference): the mpmath

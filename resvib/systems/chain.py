@@ -252,8 +252,8 @@ class Chain:
             Descending powers of s, den monic; H in m/N (SI coefficients). Every
             coefficient is a sum of products of non-negative numbers, within
             (6 n + 3) u of the exact rational value for the subtraction-free
-            :func:`chain_polynomials` (n > 5; 1.7e-14 at n = 12) and within 600 u
-            (1.3e-13; at most 166 monomials of 10 factors) for the generated polynomials
+            :func:`chain_polynomials` (n > 5; 8.3e-15 at n = 12) and within 600 u
+            (6.7e-14; at most 166 monomials of 10 factors) for the generated polynomials
             (n <= 5).
         """
         j = self._output(output)
@@ -308,7 +308,7 @@ class Chain:
         -----
         With non-negative gains and weights, eq. 2.42 multiplied through by s D(s) only
         adds products of non-negative polynomials: each coefficient is within
-        (8 n + 18) u of the exact value (2.5e-14 at n = 12; 600 u for the generated
+        (8 n + 18) u of the exact value (1.3e-14 at n = 12; 600 u for the generated
         sums of up to 574 monomials at n <= 5). A negative gain or
         weight makes the sums cancel, with no useful bound in floating point; such loops
         are computed in exact rational arithmetic (:class:`fractions.Fraction`, from the
