@@ -21,6 +21,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from _resvib_launcher import interrupted, on_sigterm
+
 from .errors import ResvibError, check_count, check_finite, check_positive
 from .files import Outputs, check_file, check_folder, os_error
 from .progress import configure
@@ -75,6 +77,40 @@ _ECHO = {
     "errors": ("errors", str), "shaper": ("shaper", str), "name": ("name", str),
     "damping": ("damping_ratio", float), "verify": ("verify", bool),
 }
+
+
+#: A library parameter -> the options (their argparse dests) that give it, where the names
+#: differ: an error names what the user typed (:func:`_user_terms` translates the leading
+#: parameter of every error message, in one place), e.g. ``a_max = -1`` -> ``--amax = -1``.
+_PARAMETER_OPTIONS = {
+    "text": ("profile",), "a_max": ("amax",), "v_max": ("vmax",),
+    "frequency_hz": ("frequency",), "damping_ratio": ("damping",), "t_res": ("residual",),
+    "bandwidth_hz": ("bandwidth",), "positions": ("range",), "travel": ("distance", "angle"),
+    "gains": ("pid",), "law": ("pid",), "mode": ("target_modes",), "sensor": ("feedback",),
+    "values": ("vary",), "acceleration_gain": ("k",),
+}
+_LEAD = re.compile(r"(?P<name>[A-Za-z_]\w*)(?:\[(?P<index>\d+)\])?(?P<rest> = |: )")
+
+
+def _user_terms(message: str, args) -> str:
+    """An error message naming the option the user typed instead of the library's
+    parameter: ``a_max = -0.2: ...`` -> ``--amax = -0.2: ...``, ``positions[5] = 0.6``
+    -> ``--range value 6 = 0.6`` (messages that already name an option, a file or a key
+    of a model file are left as they are)."""
+    options = getattr(args, "option_names", None)
+    match = _LEAD.match(message)
+    if not options or match is None:
+        return message
+    name = match["name"]
+    for dest in (name, *_PARAMETER_OPTIONS.get(name, ())):
+        if dest in options and (dest == name or getattr(args, dest, None) is not None):
+            break
+    else:
+        return message
+    rest = message[match.end("name"):]
+    if match["index"] is not None:
+        rest = f" value {int(match['index']) + 1}{message[match.start('rest'):]}"
+    return options[dest] + rest
 
 
 def _inputs(args) -> dict:
@@ -334,10 +370,7 @@ def _cmd_move(args) -> int:
                   history=bool(args.plot or args.csv), **options)
     _write_history(args, result)
     if args.plot:
-        from .plot import save
-
-        axes = result.plot()
-        save(axes[0].figure, args.outputs.stage(args.plot))
+        result.plot(path=args.outputs.stage(args.plot))
     return _report(args, result, result.to_dict() | ({"pose_model": "frozen"} if args.to else {}))
 
 
@@ -356,11 +389,7 @@ def _pose_updated_move(frame, args) -> int:
                                else 0.0025)
     _write_history(args, result)
     if args.plot:
-        from .plot import save
-
-        axes = result.plot()
-        figure = axes[0].figure if hasattr(axes, "__len__") else axes.figure
-        save(figure, args.outputs.stage(args.plot))
+        result.plot(path=args.outputs.stage(args.plot))
     return _report(args, result, result.to_dict() | {"pose_model": "updated"})
 
 
@@ -385,12 +414,15 @@ def _executor(args):
 
 
 def _cmd_sweep(args) -> int:
-    from .design import sweep, sweep_to_file
+    from .design import motion_setup, sweep, sweep_to_file
     from .io import csv_text, load_system
     from .notation import parse_range_spec
 
     system, travel = _travel(load_system(args.model), args)
-    parameter, grid = parse_range_spec(args.vary)
+    # the setup first: its half periods give the <k>t<j>h ends of --vary (0.5t1h:4t1h:50)
+    setup = motion_setup(system, input=args.input, output=args.output,
+                         timing_frequency=args.timing_frequency)
+    parameter, grid = parse_range_spec(args.vary, setup.half_periods)
     residual = check_positive("--residual", args.residual)
     if args.csv and len(grid) > STREAM_CASES:
         if args.plot:
@@ -398,15 +430,13 @@ def _cmd_sweep(args) -> int:
                               f"{STREAM_CASES}) is streamed to --csv, not plotted; plot a "
                               "coarser --vary")
         with _executor(args) as executor:
-            streamed = sweep_to_file(system, travel, args.profile, parameter, grid,
-                                     args.outputs.stage(args.csv), residual, args.output,
-                                     args.input, timing_frequency=args.timing_frequency,
+            streamed = sweep_to_file(setup, travel, args.profile, parameter, grid,
+                                     args.outputs.stage(args.csv), residual,
                                      executor=executor)
         streamed = dataclasses.replace(streamed, path=str(args.csv))
         return _report(args, streamed)
     with _executor(args) as executor:
-        result = sweep(system, travel, args.profile, parameter, grid.values(), residual,
-                       args.output, args.input, timing_frequency=args.timing_frequency,
+        result = sweep(setup, travel, args.profile, parameter, grid.values(), residual,
                        executor=executor)
     if args.csv:
         args.outputs.write_text(args.csv, csv_text(*result.rows()))
@@ -446,9 +476,7 @@ def _cmd_map(args) -> int:
     if args.csv:
         args.outputs.write_text(args.csv, csv_text(*result.rows()))
     if args.plot:
-        from .plot import save
-
-        save(result.plot().figure, args.outputs.stage(args.plot))
+        result.plot(path=args.outputs.stage(args.plot))
     if args.json:
         _print_json(result.to_dict(), args)
         return 0
@@ -472,7 +500,7 @@ def _cmd_models(args) -> int:
                           "'resvib models show NAME'")
     models = builtin_models()
     if args.json:
-        _print_json(models)
+        _print_json(models, args)
         return 0
     width = max(len(m["name"]) for m in models)
     for m in models:
@@ -570,19 +598,19 @@ def _cmd_impulse(args) -> int:
     on = impulse_response(beam, law, args.at, **options)
     _write_history(args, on)
     if args.plot:
-        from .plot import axes, save
-
         off = impulse_response(beam, (0.0, 0.0, 0.0), args.at, **options)
-        ax = off.plot(axes(), label="control off", band=False)
-        on.plot(ax, label=f"control on, PID {args.pid}")
+        ax = off.plot(label="control off", band=False)
         ax.set_title(f"tip impulse, control force at {args.at * 1e3:g} mm")
+        on.plot(ax, label=f"control on, PID {args.pid}")
         ax.legend(fontsize=8, loc="upper right")
+        from .plot import save
+
         save(ax.figure, args.outputs.stage(args.plot))
     return _report(args, on, on.summary())
 
 
 def _cmd_place(args) -> int:
-    from .control.placement import CSV_COLUMNS, placement_sweep
+    from .control.placement import placement_sweep
     from .io import csv_text
     from .notation import parse_grid
 
@@ -593,13 +621,10 @@ def _cmd_place(args) -> int:
     with _executor(args) as executor:
         result = placement_sweep(beam, law, positions, **options, executor=executor)
     if args.csv:
-        args.outputs.write_text(args.csv, csv_text(CSV_COLUMNS, [[row[k] for k in CSV_COLUMNS]
-                                                                 for row in result.rows()]))
+        args.outputs.write_text(args.csv, csv_text(*result.table()))
     if args.plot:
-        from .plot import save
-
-        axes = result.plot(title=f"control-force position, PID {args.pid}")
-        save(axes[0].figure, args.outputs.stage(args.plot))
+        result.plot(path=args.outputs.stage(args.plot),
+                    title=f"control-force position, PID {args.pid}")
     return _report(args, result)
 
 
@@ -618,12 +643,10 @@ def _cmd_step(args) -> int:
     )
     _write_history(args, result)
     if args.plot:
-        from .plot import save
-
         unit = f" ({result.output_unit})" if result.output_unit else ""
-        ax = result.plot(label=f"{result.output_name}{unit}, " + (
-            "Newmark + PID" if args.method == "newmark" else "analytic (python-control)"))
-        save(ax.figure, args.outputs.stage(args.plot))
+        result.plot(path=args.outputs.stage(args.plot), label=f"{result.output_name}{unit}, "
+                    + ("Newmark + PID" if args.method == "newmark"
+                       else "analytic (python-control)"))
     return _report(args, result)
 
 
@@ -645,7 +668,7 @@ def _cmd_reproduce(args) -> int:
         if args.out is not None:
             raise ResvibError("--out: 'list' writes no report")
         if args.json:
-            _print_json([{"id": i, "title": t} for i, t in reproduce.ids()])
+            _print_json([{"id": i, "title": t} for i, t in reproduce.ids()], args)
             return 0
         for identifier, title in reproduce.ids():
             print(f"{identifier:<18} {title}")
@@ -718,10 +741,7 @@ def _cmd_design(args) -> int:
 
         args.outputs.write_text(args.csv, csv_text(*result.table()))
     if args.plot:
-        from .plot import save
-
-        axes = result.plot()
-        save(axes[0].figure, args.outputs.stage(args.plot))
+        result.plot(path=args.outputs.stage(args.plot))
     return _report(args, result)
 
 
@@ -765,16 +785,9 @@ def _cmd_robustness(args) -> int:
     if args.csv:
         from .io import csv_text
 
-        args.outputs.write_text(args.csv, csv_text(
-            ["error", "rms_displacement", "rms_acceleration"],
-            [[float(e), float(d), float(a)] for e, d, a in zip(
-                curve.errors, curve.rms_displacement, curve.rms_acceleration, strict=True)]))
+        args.outputs.write_text(args.csv, csv_text(*curve.table()))
     if args.plot:
-        from .plot import save
-
-        ax = curve.plot()
-        ax.legend(fontsize=8)
-        save(ax.figure, args.outputs.stage(args.plot))
+        curve.plot(path=args.outputs.stage(args.plot))
     if args.json:
         import math
 
@@ -797,7 +810,15 @@ def _cmd_robustness(args) -> int:
 def _add_design_commands(sub) -> None:
     """The ``design``, ``shaper`` and ``robustness`` commands (motion design)."""
     from .motion_design import DESIGN_METHODS
-    from .shaping import SHAPERS
+    from .shaping import SHAPER_ALIASES, SHAPERS
+
+    def shaper_choice(text: str) -> str:
+        """A shaper name in any case or Klipper's spelling, as its SHAPERS key (argparse
+        then checks the choice and lists them)."""
+        key = text.strip().lower()
+        return SHAPER_ALIASES.get(key, key)
+
+    names = " | ".join(SHAPERS) + f" (any case; also Klipper's {', '.join(SHAPER_ALIASES)})"
 
     def travel_options(command) -> None:
         command.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
@@ -853,8 +874,8 @@ def _add_design_commands(sub) -> None:
     shp = sub.add_parser("shaper", help="input-shaper impulses for a mode",
                          description="Impulse times (s) and amplitudes of an input shaper "
                          "for a mode of frequency F and damping ratio Z.")
-    shp.add_argument("name", metavar="NAME", choices=list(SHAPERS),
-                     help=" | ".join(SHAPERS))
+    shp.add_argument("name", metavar="NAME", choices=list(SHAPERS), type=shaper_choice,
+                     help=names)
     shp.add_argument("--frequency", type=float, required=True,
                      help="the mode's undamped natural frequency, Hz")
     shp.add_argument("--damping", type=float, default=0.0, help="damping ratio (0)")
@@ -875,8 +896,8 @@ def _add_design_commands(sub) -> None:
                      help="frequency errors, fractions (-0.3:0.3:61)")
     rob.add_argument("--mode", type=int, default=None,
                      help="only this mode's frequency is in error (default all modes)")
-    rob.add_argument("--shaper", choices=list(SHAPERS), default=None,
-                     help="shape the profile for mode 1 (or --mode)")
+    rob.add_argument("--shaper", choices=list(SHAPERS), default=None, type=shaper_choice,
+                     metavar="NAME", help=f"shape the profile for mode 1 (or --mode): {names}")
     rob.add_argument("--json", action="store_true", help="print JSON")
     rob.add_argument("--csv", metavar="FILE", help="write the curve as CSV")
     rob.add_argument("--plot", metavar="FILE", help="write the curve as PNG")
@@ -1055,7 +1076,9 @@ def build_parser() -> argparse.ArgumentParser:
                              help="newmark (the thesis' scheme) or exact (zero-order hold)")
         command.add_argument("--modes", type=int, default=None,
                              help="modal truncation: keep this many bending modes")
-        command.add_argument("--dt", type=float, default=0.02, help="control period, s")
+        command.add_argument("--dt", type=float, default=0.02,
+                             help="control period: the PID's sample step and the Newmark "
+                             "step, s (0.02, the thesis' reading: 1/(20 x 2.5 Hz))")
         command.add_argument("--gamma", type=float, default=None,
                              help="Newmark amplitude decay (the thesis' reading: 0.0185)")
         command.add_argument("--t-end", type=float, default=3.0, help="run length, s (3)")
@@ -1144,6 +1167,10 @@ def build_parser() -> argparse.ArgumentParser:
     for command in sub.choices.values():
         command.add_argument("--quiet", action="store_true",
                              help="no progress on stderr (bars are drawn only on a terminal)")
+        command.set_defaults(option_names={  # dest -> what the user types, for the errors
+            action.dest: action.option_strings[-1] if action.option_strings
+            else action.metavar or action.dest.upper()
+            for action in command._actions if action.dest != "help"})
     return parser
 
 
@@ -1160,7 +1187,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     int
         The exit status.
     """
-    previous = _on_sigterm()
+    previous = on_sigterm()
+    args = None
     try:
         args = build_parser().parse_args(argv)
         quiet = getattr(args, "quiet", False)
@@ -1170,39 +1198,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.outputs = outputs
             return args.run(args)
     except ResvibError as exc:
-        print(f"resvib: error: {exc}", file=sys.stderr)
+        print(f"resvib: error: {_user_terms(str(exc), args)}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # e.g. `resvib ... | head`
         return 0
     except OSError as exc:
         print(f"resvib: error: {os_error(exc)}", file=sys.stderr)
         return 2
-    except _Terminated:
-        print("resvib: terminated (SIGTERM); no file was written or changed", file=sys.stderr)
-        return 143
-    except KeyboardInterrupt:
-        print("resvib: interrupted (SIGINT); no file was written or changed", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:  # SIGINT, or SIGTERM as Terminated: one line
+        return interrupted(exc)
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
-
-
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM, raised like SIGINT's KeyboardInterrupt so that the same clean-up runs."""
-
-
-def _on_sigterm():
-    """Turn SIGTERM into :class:`_Terminated` (main thread only); the previous handler."""
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        return None
-
-    def handler(signum, frame):
-        raise _Terminated()
-
-    return signal.signal(signal.SIGTERM, handler)
 
 
 def _check_outputs(args) -> None:

@@ -43,11 +43,11 @@ from .parallel import chunk_slices, map_chunks, worker_count
 from .response import Response
 from .solvers import METHODS, simulate
 from .solvers.modal import ModalSolver, modal_solver
-from .text import fields
+from .text import column, fields, rate_unit
 
 __all__ = ["FrequencyMap", "MoveResult", "StreamedSweep", "SweepResult", "frequency_map",
-           "half_period_multiple", "motion_setup", "move", "moves", "sweep", "sweep_histories",
-           "sweep_to_file"]
+           "half_period_multiple", "motion_setup", "move", "moves", "sweep", "sweep_columns",
+           "sweep_histories", "sweep_to_file"]
 
 _CHUNK = 20_000
 
@@ -58,8 +58,9 @@ def motion_setup(system, *, input: str | None = None, output: str | None = None,
 
     Parameters
     ----------
-    system : LinearModel or a system
-        A system with ``motion_setup`` supplies its own; otherwise its LinearModel.
+    system : LinearModel, a system or a MotionSetup
+        A system with ``motion_setup`` supplies its own; otherwise its LinearModel; a
+        MotionSetup is used as it is (without ``timing_frequency``).
     input, output : str, optional
         The driven input and the judged output (defaults: the setup's, or the first
         input and the last output).
@@ -73,7 +74,11 @@ def motion_setup(system, *, input: str | None = None, output: str | None = None,
     MotionSetup
     """
     own = getattr(system, "motion_setup", None)
-    if own is not None:
+    if isinstance(system, MotionSetup):
+        if timing_frequency is not None:
+            raise ResvibError("timing_frequency: a MotionSetup already has its half periods")
+        setup = system
+    elif own is not None:
         setup = own(timing_frequency=timing_frequency, modes=modes)
     else:
         model = as_model(system)
@@ -207,15 +212,20 @@ class MoveResult:
         -------
         dict
             Profile times (s), ``v_max`` (m/s) and ``distance`` (m), or ``omega_max``
-            (rad/s) and ``angle_deg`` for a joint, ``timing_frequency_hz`` (Hz), ``t_1h``
-            (s), both RMS (output units), ``t_res`` (s), ``output`` and ``method``.
+            (rad/s) and ``angle_deg`` for a joint, or for an input of another unit (a
+            force: N) ``rate_max`` (its unit per s), ``travel`` and ``input_unit``;
+            ``timing_frequency_hz`` (Hz), ``t_1h`` (s), both RMS (output units), ``t_res``
+            (s), ``output`` and ``method``.
         """
         p = self.profile
         out = {"t_acc": p.t_acc, "t_con": p.t_con, "t_dec": p.t_dec, "t_move": p.t_move}
         if self.setup.rotational:
             out |= {"omega_max": self.omega_max, "angle_deg": math.degrees(p.distance)}
-        else:
+        elif self.setup.input_unit == "m":
             out |= {"v_max": p.v_max, "distance": p.distance}
+        else:  # a force, a moment or a signal of another unit: named as it is
+            out |= {"rate_max": p.v_max, "travel": p.distance,
+                    "input_unit": self.setup.input_unit}
         if len(self.setup.inputs) > 1:
             key = "angle_deg" if self.setup.rotational else "distance"
             out["joints"] = [
@@ -253,14 +263,13 @@ class MoveResult:
         model = self.response.model
         columns = {"t_s": self.response.time}
         for name in model.output_names:
-            unit = model.output_unit(name)
-            columns[f"{name}_{unit}" if unit else name] = self.response.output(name)
+            columns[column(name, model.output_unit(name))] = self.response.output(name)
         unit = model.output_unit(self.setup.output)
-        columns[f"{self.setup.output}_acc" + (f"_{unit}_s2" if unit else "")] = \
+        columns[column(f"{self.setup.output}_acc", rate_unit(unit, 2))] = \
             self.output_acceleration()
         return list(columns), np.column_stack(list(columns.values())).tolist()
 
-    def plot(self, axes=None):
+    def plot(self, ax=None, path=None):
         """The judged output's displacement and absolute acceleration over the run.
 
         The axes name the output and its unit; the dotted line (in the legend) marks the
@@ -268,8 +277,10 @@ class MoveResult:
 
         Parameters
         ----------
-        axes : two matplotlib axes, optional
-            Where to draw (default a new figure).
+        ax : two matplotlib axes, optional
+            Where to draw (default a new figure); a file name here is taken as ``path``.
+        path : str or Path, optional
+            Write the figure there (the extension gives the format), atomically.
 
         Returns
         -------
@@ -279,9 +290,11 @@ class MoveResult:
 
         if self.response is None:
             raise ResvibError("move: no time history was computed (history=True)")
-        if axes is None:
+        axes, path = plot.target(ax, path)
+        created = axes is None
+        if created:
             _, axes = plot.plt.subplots(2, 1, figsize=(6.4, 5.4), sharex=True)
-        name, unit = self.setup.output, "rad" if self.setup.rotational else "m"
+        name, unit = self.setup.output, self.setup.input_unit
         out = self.setup.model.output_unit(name) or "output unit"
         time = self.response.time
         method = f"{self.method} solution"
@@ -293,32 +306,36 @@ class MoveResult:
         axes[1].set_xlabel("time (s)")
         travel = ", ".join(f"{q.distance:g}" for q in self.profiles.values()) + f" {unit}"
         axes[0].set_title(f"{self.notation}, travel {travel}")
-        for ax in axes:
-            ax.axvline(self.profile.t_move, color="grey", ls=":", lw=0.8,
-                       label=f"end of the move t_m = {self.profile.t_move:.4g} s "
-                             f"(residual window {self.t_res:g} s after it)")
-            ax.grid(True, alpha=0.3)
-            ax.legend(fontsize=7, loc="best")
-        return axes
+        for one in axes:
+            one.axvline(self.profile.t_move, color="grey", ls=":", lw=0.8,
+                        label=f"end of the move t_m = {self.profile.t_move:.4g} s "
+                              f"(residual window {self.t_res:g} s after it)")
+            one.grid(True, alpha=0.3)
+            one.legend(fontsize=7, loc="best")
+        return plot.finish(axes, path, created)
 
     def __str__(self) -> str:
         p = self.profile
         rows = [("t_acc", p.t_acc, "s"), ("t_con", p.t_con, "s"), ("t_dec", p.t_dec, "s"),
                 ("t_m", p.t_move, "s")]
+        word, rate = self.setup.travel_names
+        unit = self.setup.input_unit
         for name, q in self.profiles.items():
             label = "" if len(self.profiles) == 1 else f" {name}"
             if self.setup.rotational:
                 rows += [(f"angle{label}", math.degrees(q.distance), "deg"),
                          (f"omega_max{label}", q.v_max, "rad/s")]
             else:
-                rows += [(f"distance{label}", q.distance, "m"),
-                         (f"v_max{label}", q.v_max, "m/s")]
+                rows += [(f"{word}{label}", q.distance, unit),
+                         (f"{rate}{label}", q.v_max, rate_unit(unit))]
+        out = self.setup.model.output_unit(self.setup.output)
         rows += [("t_1h", float(self.setup.half_periods[0]),
                   f"s (f1 {self.timing_frequency:.6g} Hz)"),
                  ("residual window", f"[{p.t_move:.6g}, {p.t_move + self.t_res:.6g}] s of "
                   f"{self.setup.output}"),
-                 ("RMS displacement", self.rms_displacement, "m"),
-                 ("RMS acceleration", self.rms_acceleration, "m/s²")]
+                 ("RMS displacement", self.rms_displacement, out),
+                 ("RMS acceleration", self.rms_acceleration, rate_unit(out, 2).replace(
+                     "^2", "²"))]
         return f"move {self.notation} of {self.setup.model.name} ({self.method})\n" + \
             fields(rows)
 
@@ -518,24 +535,27 @@ class SweepResult:
         Returns
         -------
         header : list of str
-            Column names.
+            Column names with their units (:func:`sweep_columns`: ``t_dec_s``,
+            ``v_max_m_s``, ``rms_displacement_m``, ``rms_acceleration_m_s2``).
         rows : list of list of float
             One row per case: the varied time (s), v_max (m/s or rad/s), RMS displacement
             (output units) and RMS acceleration (output units per s^2).
         """
-        header = [f"{self.parameter}_s", "v_max", "rms_displacement", "rms_acceleration"]
+        header = _header(self.parameter, self.setup)
         rows = [list(map(float, row)) for row in zip(
             self.values, self.v_max, self.rms_displacement, self.rms_acceleration,
             strict=True)]
         return header, rows
 
-    def plot(self, axes=None, label: str | None = None):
+    def plot(self, ax=None, path=None, label: str | None = None):
         """RMS displacement and acceleration against the varied time on two axes.
 
         Parameters
         ----------
-        axes : two matplotlib axes, optional
-            Where to draw (default a new figure).
+        ax : two matplotlib axes, optional
+            Where to draw (default a new figure); a file name here is taken as ``path``.
+        path : str or Path, optional
+            Write the figure there (the extension gives the format), atomically.
         label : str, optional
             Legend label; default the notation.
 
@@ -545,7 +565,9 @@ class SweepResult:
         """
         from . import plot
 
-        if axes is None:
+        axes, path = plot.target(ax, path)
+        created = axes is None
+        if created:
             _, axes = plot.plt.subplots(2, 1, figsize=(6.4, 6), sharex=True)
         axes[0].plot(self.values, self.rms_displacement, label=label or self.notation)
         axes[1].plot(self.values, self.rms_acceleration, label=label or self.notation)
@@ -553,7 +575,7 @@ class SweepResult:
         axes[0].set_ylabel(f"residual RMS of {name} - rest ({unit})")
         axes[1].set_ylabel(f"residual RMS of {name}'' ({unit}/s²)")
         axes[1].set_xlabel(f"{self.parameter} (s)")
-        return axes
+        return plot.finish(axes, path, created)
 
     def output_label(self) -> tuple[str, str]:
         """(name, unit) of the judged output, for axis labels (``("x4", "m")``).
@@ -568,10 +590,9 @@ class SweepResult:
         return self.setup.output, self.setup.model.output_unit(self.setup.output) or "m"
 
     def __str__(self) -> str:
-        header, rows = self.rows()
-        rotational = self.setup is not None and self.setup.rotational
-        units = ["(s)", "(rad/s)" if rotational else "(m/s)", "(m)", "(m/s²)"]
-        names = [f"{h.removesuffix('_s')} {u}" for h, u in zip(header, units, strict=True)]
+        _, rows = self.rows()
+        names = [f"{name} ({unit.replace('^2', '²')})"
+                 for name, unit in sweep_columns(self.parameter, self.setup)]
         lines = ["".join(f"{h:>24}" for h in names)]
         lines += ["".join(f"{v:>24.6g}" for v in row) for row in rows]
         return "\n".join(lines)
@@ -593,8 +614,10 @@ def sweep(system, travel, notation: str, parameter: str, values, t_res: float = 
         Thesis notation with ``T`` for the varied time, e.g. ``"[*,t1h,T,4]"``.
     parameter : {'t_acc', 't_con', 't_dec', 't_move'}
         The varied time.
-    values : array_like
-        Values of the varied time, s.
+    values : array_like, Grid or str
+        Values of the varied time, s; or ``"START:STOP:N"`` with ends in s or as
+        multiples of the setup's half periods (``"0.5t1h:4t1h:50"``,
+        :func:`~resvib.notation.parse_grid`).
     t_res : float
         Residual window, s.
     output, input, timing_frequency, modes
@@ -615,14 +638,19 @@ def sweep(system, travel, notation: str, parameter: str, values, t_res: float = 
     --------
     sweep_to_file : the same sweep streamed to a file, for more cases than memory holds.
     """
+    from .notation import Grid
+
+    setup = motion_setup(system, input=input, output=output,
+                         timing_frequency=timing_frequency, modes=modes)
+    values = _grid_values(values, setup)
+    if isinstance(values, Grid):
+        values = values.values()
     values = np.atleast_1d(np.asarray(values, dtype=float))
     # held per case: the value, four profile times, v_max and both RMS
     check_memory(8.0 * 8 * values.size, f"a sweep of {values.size} cases held in memory")
     if not np.all(np.isfinite(values)):
         raise ResvibError(f"values: the {parameter} values must be finite")
     t_res = check_positive("t_res", t_res)
-    setup = motion_setup(system, input=input, output=output,
-                         timing_frequency=timing_frequency, modes=modes)
     weights = setup.weights(travel)
     times = profile_arrays(notation, parameter, values, setup.half_periods)
     solver, row = _solver(setup, weights)
@@ -640,6 +668,17 @@ def sweep(system, travel, notation: str, parameter: str, values, t_res: float = 
     return SweepResult(parameter, values, times, v_max, rms_d, rms_a, notation, setup)
 
 
+def _grid_values(values, setup: MotionSetup):
+    """``values`` as given, or the :class:`~resvib.notation.Grid` of a ``"START:STOP:N"``
+    text whose ends may be multiples of the setup's half periods."""
+    if isinstance(values, str):
+        from .notation import parse_grid_spec
+
+        return parse_grid_spec(values, "values", minimum=1,
+                               half_periods=np.asarray(setup.half_periods, dtype=float))
+    return values
+
+
 def _rms_chunk(solver: ModalSolver, row: np.ndarray, weights: dict[str, float], t_res: float,
                chunk: tuple[np.ndarray, np.ndarray, np.ndarray]
                ) -> tuple[np.ndarray, np.ndarray]:
@@ -649,9 +688,31 @@ def _rms_chunk(solver: ModalSolver, row: np.ndarray, weights: dict[str, float], 
     return solver.residual_rms(batch, t_res, row)
 
 
-#: The columns of a streamed sweep file (those of :meth:`SweepResult.rows`).
-def _header(parameter: str) -> list[str]:
-    return [f"{parameter}_s", "v_max", "rms_displacement", "rms_acceleration"]
+def sweep_columns(parameter: str, setup: MotionSetup | None) -> list[tuple[str, str]]:
+    """The quantities of a sweep's table and their units: (name, unit) per column.
+
+    Parameters
+    ----------
+    parameter : str
+        The varied time.
+    setup : MotionSetup or None
+        What is moved (its input's and output's units; None: m).
+
+    Returns
+    -------
+    list of (str, str)
+        The varied time (s), ``v_max`` (the input's unit per s: m/s, rad/s, N/s), and
+        both RMS (the output's unit, and per s^2).
+    """
+    travel = "m" if setup is None else setup.input_unit
+    out = "m" if setup is None else setup.model.output_unit(setup.output)
+    return [(parameter, "s"), ("v_max", rate_unit(travel)), ("rms_displacement", out),
+            ("rms_acceleration", rate_unit(out, 2))]
+
+
+#: The columns of a sweep file, streamed or not (those of :meth:`SweepResult.rows`).
+def _header(parameter: str, setup: MotionSetup | None) -> list[str]:
+    return [column(name, unit) for name, unit in sweep_columns(parameter, setup)]
 
 
 @dataclass(frozen=True)
@@ -734,9 +795,9 @@ class StreamedSweep:
         """
         return {"file": self.path, "parameter": self.parameter, "cases": self.cases,
                 "chunks": self.chunks,
-                "best_displacement": {f"{self.parameter}_s": self.best_displacement[0],
+                "best_displacement": {self.parameter: self.best_displacement[0],
                                       "rms_displacement": self.best_displacement[1]},
-                "best_acceleration": {f"{self.parameter}_s": self.best_acceleration[0],
+                "best_acceleration": {self.parameter: self.best_acceleration[0],
                                       "rms_acceleration": self.best_acceleration[1]},
                 "seconds": self.seconds}
 
@@ -768,9 +829,10 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
     ----------
     system, travel, notation, parameter, t_res, output, input, timing_frequency, modes
         See :func:`sweep`.
-    values : array_like or Grid
-        The varied time's values, s; a :class:`~resvib.notation.Grid` (``START:STOP:N``)
-        is computed by the chunk, never held whole.
+    values : array_like, Grid or str
+        The varied time's values, s; a :class:`~resvib.notation.Grid` (``START:STOP:N``,
+        or its text as :func:`sweep` reads it) is computed by the chunk, never held
+        whole.
     path : str or Path
         The file: ``.parquet`` writes Parquet (needs pyarrow), anything else CSV.
     executor : concurrent.futures.Executor, optional
@@ -799,6 +861,9 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
         except ImportError:
             raise ResvibError(f"path = {str(path)!r}: Parquet needs pyarrow "
                               "(pip install pyarrow), or write CSV") from None
+    setup = motion_setup(system, input=input, output=output,
+                         timing_frequency=timing_frequency, modes=modes)
+    values = _grid_values(values, setup)
     if isinstance(values, Grid):
         count = len(values)
         ends = np.array([values.start, values.stop])
@@ -817,8 +882,6 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
     check_memory(2048.0 * chunk * max(2, worker_count(executor)),
                  f"a streamed sweep in chunks of {chunk} cases")
     t_res = check_positive("t_res", t_res)
-    setup = motion_setup(system, input=input, output=output,
-                         timing_frequency=timing_frequency, modes=modes)
     weights = setup.weights(travel)
     profile_arrays(notation, parameter, ends, setup.half_periods)  # affine: the ends decide
     solver, row = _solver(setup, weights)
@@ -831,7 +894,7 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
         results = map_chunks(functools.partial(_stream_chunk, context), chunks,
                              executor=executor, total=total, desc="cases (chunks)")
         try:
-            with _writer(temporary, form, _header(parameter)) as write:
+            with _writer(temporary, form, _header(parameter, setup)) as write:
                 for rows, vd, d, va, a, size in results:
                     write(rows)
                     written += size
@@ -987,13 +1050,15 @@ class FrequencyMap:
                 "values_deg": [np.degrees(v).tolist() for v in self.values],
                 "frequencies_hz": self.frequencies_hz.tolist()}
 
-    def plot(self, ax=None):
+    def plot(self, ax=None, path=None):
         """f1 against the varied angle (one joint) or as a filled contour map (two).
 
         Parameters
         ----------
         ax : matplotlib axes, optional
-            Where to draw (default a new figure).
+            Where to draw (default a new figure); a file name here is taken as ``path``.
+        path : str or Path, optional
+            Write the figure there (the extension gives the format), atomically.
 
         Returns
         -------
@@ -1001,6 +1066,8 @@ class FrequencyMap:
         """
         from . import plot
 
+        ax, path = plot.target(ax, path)
+        created = ax is None
         ax = plot.axes(ax)
         names = [f"θ{j + 1} (deg)" for j in self.joints]
         if len(self.joints) == 1:
@@ -1017,7 +1084,7 @@ class FrequencyMap:
                           if j not in self.joints)
         ax.set_title(f"{self.name}: f1 over poses" + (f" ({fixed})" if fixed else ""))
         ax.grid(True, alpha=0.3)
-        return ax
+        return plot.finish(ax, path, created)
 
     def __str__(self) -> str:
         header, rows = self.rows()

@@ -154,6 +154,7 @@ parameter, return and unit (numpydoc), which the house rules in
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from collections.abc import Mapping
 from importlib import resources
@@ -277,6 +278,44 @@ def _kind_ok(kind: str, value) -> bool:
         return isinstance(value, str) or (isinstance(value, list)
                                           and all(isinstance(v, str) for v in value))
     return _is_number(value) or isinstance(value, str)  # NUMBER_OR_TEXT
+
+
+#: What a builder calls a value -> the key the model file gives it, per table: every error
+#: a file causes names the file's own key (translated here, in one place). A key of
+#: another table is written with that table (``[link.sensor] position``).
+_FILE_KEYS: dict[str, dict[str, str]] = {
+    "frame.members": {"start": "from", "end": "to"},
+    "frame.damping": {"a": "mass", "b": "stiffness"},
+    "frame.sections": {"width": "dimensions[0]", "height": "dimensions[1]",
+                       "wall": "dimensions[2]", "outer_radius": "dimensions[0]",
+                       "inner_radius": "dimensions[1]"},
+    "link": {"sensor_position": "[link.sensor] position", "sensor_mass": "[link.sensor] mass"},
+}
+_LEADING = re.compile(r"(?P<name>[A-Za-z_]\w*)(?:\[(?P<index>\d+)\]\.(?P<key>\w+))?"
+                      r"(?= = |: | )")
+
+
+def _file_error(source: str, where: str, exc: Exception) -> ResvibError:
+    """A builder's error as the file's: ``FILE: [table] key = value: rule``.
+
+    The leading parameter of the message becomes the file's key (:data:`_FILE_KEYS`), and
+    an entry of a list of tables (``masses[0].position``) its table
+    (``[beam.masses #1] position``).
+    """
+    text = str(exc)
+    if text.startswith(source):
+        return ResvibError(text)
+    table = where.split(" #", 1)[0]
+    match = _LEADING.match(text)
+    if match is not None and match["key"] is not None:
+        return ResvibError(f"{source}: [{table}.{match['name']} #{int(match['index']) + 1}] "
+                           f"{match['key']}{text[match.end():]}")
+    key = None if match is None else _FILE_KEYS.get(table, {}).get(match["name"])
+    if key is None:
+        return ResvibError(f"{source}: [{where}] {text}")
+    if key.startswith("["):
+        return ResvibError(f"{source}: {key}{text[match.end():]}")
+    return ResvibError(f"{source}: [{where}] {key}{text[match.end():]}")
 
 
 def check_table(table, schema: str, source: str, where: str | None = None) -> dict[str, Any]:
@@ -452,7 +491,7 @@ def parse_system(text: str, source: str = "<string>") -> Chain | Beam | Link | F
         return Chain(table["masses"], table["dampers"], table["springs"],
                      name=str(table.get("name", Path(source).stem)))
     except ResvibError as exc:
-        raise ResvibError(f"{source}: [chain] {exc}") from None
+        raise _file_error(source, "chain", exc) from None
 
 
 def _rayleigh(table: Mapping, where: str, source: str) -> tuple[float, float]:
@@ -484,7 +523,7 @@ def _beam(table, source: str) -> Beam:
             name=str(table.get("name", Path(source).stem)),
         )
     except ResvibError as exc:
-        raise ResvibError(f"{source}: [beam] {exc}") from None
+        raise _file_error(source, "beam", exc) from None
 
 
 def _ply(table, schema: str, where: str, source: str, angle: float | None = None) -> Ply:
@@ -497,7 +536,7 @@ def _ply(table, schema: str, where: str, source: str, angle: float | None = None
     try:
         return Ply(**values)
     except ResvibError as exc:
-        raise ResvibError(f"{source}: [{where}] {exc}") from None
+        raise _file_error(source, where, exc) from None
 
 
 def laminate_from_table(table: Mapping, source: str = "<string>") -> Laminate:
@@ -621,9 +660,7 @@ def link_from_table(table: Mapping, source: str = "<string>") -> Link:
             link, _ = calibrate_parameter(link, "youngs_modulus", table["calibrate_frequency"])
         return link
     except ResvibError as exc:
-        text = str(exc)
-        raise ResvibError(text if text.startswith(source) else f"{source}: [link] {text}") \
-            from None
+        raise _file_error(source, "link", exc) from None
 
 
 _SHAPES = {"tube": ("outer and inner radius", 2), "rectangle": ("width and height", 2),
@@ -740,9 +777,7 @@ def frame_from_table(table: Mapping, source: str = "<string>",
         frame.joint_order()  # the mechanism's topology is checked here, not at first use
         return frame
     except ResvibError as exc:
-        text = str(exc)
-        raise ResvibError(text if text.startswith(source) else f"{source}: [{where}] {text}") \
-            from None
+        raise _file_error(source, where, exc) from None
 
 
 def _stiffness(value, key: str = "stiffness") -> float:

@@ -29,11 +29,12 @@ from .response import Response
 __all__ = ["JSON_NAMES", "ResidualMetrics", "residual_metrics", "reduction",
            "thesis_sample_reading", "window_rms", "CONVENTIONS", "Conventions",
            "StepMetrics", "itae", "overshoot", "peak_time", "rise_time", "rms",
-           "settling_time", "steady_state_value", "step_metrics", "envelope_settling_time"]
+           "settling_range", "settling_time", "steady_state_value", "step_metrics",
+           "undershoot", "envelope_settling_time"]
 
 #: JSON keys of the figures python-control's ``step_info`` does not define (those keep
-#: python-control's names, for interop: SettlingTime, Overshoot, RiseTime, PeakTime,
-#: SteadyStateValue, Peak)
+#: python-control's names, for interop: RiseTime, SettlingTime, SettlingMin, SettlingMax,
+#: Overshoot, Undershoot, Peak, PeakTime, SteadyStateValue)
 JSON_NAMES = {"SteadyStateError": "steady_state_error", "RMS": "rms",
               "PeakDisplacement": "peak_displacement"}
 
@@ -468,6 +469,24 @@ class StepMetrics:
         max |y| (output units).
     conventions : str
         Name of the conventions used.
+    SettlingMin, SettlingMax : float or None
+        The least and the largest output after the rise (from the first sample at the
+        upper rise-time limit on), each bounded by SteadyStateValue as python-control
+        bounds them (output units); None where the output never rises that far.
+    Undershoot : float or None
+        Percent of the final value by which the output goes the other way, 0 if it never
+        does (python-control).
+
+    Notes
+    -----
+    python-control's ``step_info`` gives these nine names (RiseTime, SettlingTime,
+    SettlingMin, SettlingMax, Overshoot, Undershoot, Peak, PeakTime, SteadyStateValue);
+    SteadyStateError and RMS are resvib's own. The thesis' conventions
+    (:data:`CONVENTIONS` ``"thesis"``) differ in three: SteadyStateValue is the mean of the
+    last 5 s (not the DC gain), Overshoot is relative to the unit step (not to the final
+    value) and None where the output stays below the step, and SettlingTime is the last
+    time below the band (the band above is not applied). The others are computed as
+    python-control computes them, about that final value.
     """
 
     SettlingTime: float | None
@@ -479,6 +498,9 @@ class StepMetrics:
     SteadyStateValue: float | None
     Peak: float | None
     conventions: str
+    SettlingMin: float | None = None
+    SettlingMax: float | None = None
+    Undershoot: float | None = None
 
     def to_dict(self) -> dict:
         """The metrics as a plain dict (python-control key names).
@@ -490,7 +512,7 @@ class StepMetrics:
         """
         return {JSON_NAMES.get(k, k): getattr(self, k) for k in (
             "SettlingTime", "SteadyStateError", "RMS", "Overshoot", "RiseTime", "PeakTime",
-            "SteadyStateValue", "Peak")}
+            "SteadyStateValue", "Peak", "SettlingMin", "SettlingMax", "Undershoot")}
 
     def __str__(self) -> str:
         return "\n".join(f"  {key:<18} {'-' if value is None else f'{value:.6g}'}"
@@ -545,6 +567,7 @@ def step_metrics(
         ts = None
     os_ = overshoot(values, final,
                     reference if conv.overshoot_relative_to == "reference" else None)
+    low, high = settling_range(values, final, conv.rise_time_limits[1])
     return StepMetrics(
         SettlingTime=ts,
         SteadyStateError=float(reference - final) if stable else None,
@@ -555,7 +578,62 @@ def step_metrics(
         SteadyStateValue=final,
         Peak=float(np.max(np.abs(values))),
         conventions=conv.name,
+        SettlingMin=low,
+        SettlingMax=high,
+        Undershoot=undershoot(values, final),
     )
+
+
+def settling_range(y, final: float, limit: float = 0.9) -> tuple[float | None, float | None]:
+    """python-control's SettlingMin and SettlingMax: the output's range after the rise.
+
+    Parameters
+    ----------
+    y : array_like
+        Output samples (output units).
+    final : float
+        Final value (output units).
+    limit : float
+        The upper rise-time limit, a fraction of ``final`` (dimensionless, 0.9).
+
+    Returns
+    -------
+    (float or None, float or None)
+        min and max of y from the first sample at ``limit * final`` on, bounded by
+        ``final`` (output units); (None, None) if ``final`` is 0 or not finite or the
+        output never gets there.
+    """
+    values = np.asarray(y, dtype=float).reshape(-1)
+    if final is None or not math.isfinite(final) or final == 0.0:
+        return None, None
+    reached = np.nonzero(np.sign(final) * (values - limit * final) >= 0)[0]
+    if reached.size == 0:
+        return None, None
+    after = values[int(reached[0]):]
+    return float(min(after.min(), final)), float(max(after.max(), final))
+
+
+def undershoot(y, final: float) -> float | None:
+    """Percent undershoot: how far the output goes against the final value (python-control).
+
+    Parameters
+    ----------
+    y : array_like
+        Output samples (output units).
+    final : float
+        Final value (output units).
+
+    Returns
+    -------
+    float or None
+        -100 y_us / final for the sample y_us of least sign(final) y when that is
+        negative, else 0, percent; None if ``final`` is 0 or not finite.
+    """
+    values = np.asarray(y, dtype=float).reshape(-1)
+    if final is None or not math.isfinite(final) or final == 0.0:
+        return None
+    lowest = float(values[int(np.argmin(np.sign(final) * values))])
+    return float(-100.0 * lowest / final) if np.sign(final) * lowest < 0 else 0.0
 
 
 def envelope_settling_time(time, y, band: float = 0.02,

@@ -222,6 +222,10 @@ class LinearModel:
     output_units : sequence of str, optional
         The SI unit of each output (``"m"``, ``"rad"``); default read from the coordinate
         names (see :meth:`output_unit`). A modal projection keeps its parent's.
+    input_units : sequence of str, optional
+        The SI unit of each input signal w (``"m"`` for a base displacement, ``"rad"`` for
+        a joint angle, ``"N"`` for a force); default unknown (``""``). A modal projection
+        keeps its parent's.
     """
 
     M: np.ndarray
@@ -236,6 +240,7 @@ class LinearModel:
     coordinate_names: tuple[str, ...] = ()
     name: str = "model"
     output_units: tuple[str, ...] = ()
+    input_units: tuple[str, ...] = ()
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -276,6 +281,10 @@ class LinearModel:
         if self.output_units and len(self.output_units) != len(self.output_names):
             raise ResvibError(f"output_units has {len(self.output_units)} units: must have "
                               f"{len(self.output_names)} (one per output)")
+        set_(self, "input_units", tuple(str(u) for u in self.input_units))
+        if self.input_units and len(self.input_units) != m:
+            raise ResvibError(f"input_units has {len(self.input_units)} units: must have "
+                              f"{m} (one per input)")
         if sparse:
             _check_sparse_structure(self.M, self.C, self.K)
             return
@@ -418,6 +427,29 @@ class LinearModel:
         if rotations and all(rotations):
             return "rad"
         return "" if any(rotations) else "m"
+
+    def input_unit(self, name: str | None = None) -> str:
+        """SI unit of an input signal: the model's ``input_units`` entry, else ``""``.
+
+        Parameters
+        ----------
+        name : str, optional
+            One of ``input_names``; default the first.
+
+        Returns
+        -------
+        str
+            E.g. ``"m"`` (a base displacement), ``"rad"`` (a joint angle), ``"N"`` (a
+            force); ``""`` where the model does not say.
+
+        Examples
+        --------
+        >>> import resvib
+        >>> resvib.Chain([1, 1], [0.5, 0.5], [100, 100]).linear_model().input_unit("z")
+        'm'
+        """
+        index = 0 if name is None else self.input_index(name)
+        return self.input_units[index] if self.input_units else ""
 
     # ----------------------------------------------------------- state space
     @property
@@ -733,6 +765,7 @@ class LinearModel:
             coordinate_names=tuple(f"mode{j + 1}" for j in range(k)),
             name=f"{self.name} ({k} modes)",
             output_units=tuple(self.output_unit(name) for name in self.output_names),
+            input_units=self.input_units,
         )
         self._cache[key] = (projected, shapes)
         return projected, shapes
@@ -822,4 +855,5 @@ class LinearModel:
         return LinearModel(
             self.M, C, self.K, self.B0, self.B1, self.B2, self.input_names,
             self.output_matrix, self.output_names, self.coordinate_names, self.name,
+            self.output_units, self.input_units,
         )

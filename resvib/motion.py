@@ -287,6 +287,25 @@ class MotionSetup:
         """f of the first half period, 1/(2 t_1h), Hz."""
         return float(0.5 / self.half_periods[0])
 
+    @property
+    def input_unit(self) -> str:
+        """The unit of the travel: ``rad`` for a rotation, else the model's input unit
+        (``m`` for a base displacement, ``N`` for a force; ``""`` where not known)."""
+        return "rad" if self.rotational else self.model.input_unit(self.inputs[0])
+
+    @property
+    def travel_names(self) -> tuple[str, str]:
+        """The words of the travel and its peak rate, as results name them.
+
+        ``("distance", "v_max")`` for a displacement (m), ``("angle", "omega_max")`` for
+        a rotation (rad), ``("force", "rate_max")`` for a force (N), ``("moment",
+        "rate_max")`` for a moment (N m) and ``("travel", "rate_max")`` otherwise.
+        """
+        if self.rotational:
+            return "angle", "omega_max"
+        return {"m": ("distance", "v_max"), "N": ("force", "rate_max"),
+                "N m": ("moment", "rate_max")}.get(self.input_unit, ("travel", "rate_max"))
+
 
 class PiecewiseMotion:
     """The kinematics of a profile whose position is a piecewise polynomial.

@@ -47,6 +47,7 @@ from .robustness import ModalResidual
 from .shaping import ShapedProfile, shaper
 from .signals import PiecewisePolynomial
 from .solvers import simulate
+from .text import column, rate_unit
 
 __all__ = ["DESIGN_METHODS", "DesignResult", "DesignRow", "design", "ruckig_profile",
            "verify"]
@@ -169,6 +170,9 @@ class DesignResult:
         against them (output units), for plots and CSV.
     output_unit : str
         The judged output's unit (``m`` or ``rad``; ``""`` where not known).
+    input_unit : str
+        The unit of the travel the limits bind (``m``, ``rad``, ``N``; ``""`` where not
+        known).
     """
 
     rows: list[DesignRow]
@@ -176,6 +180,7 @@ class DesignResult:
     band: float
     curves: dict = field(default_factory=dict, repr=False)
     output_unit: str = ""
+    input_unit: str = ""
 
     def row(self, method: str) -> DesignRow:
         """The row of one method.
@@ -196,15 +201,15 @@ class DesignResult:
                           f"({', '.join(r.method for r in self.rows)})")
 
     def to_dict(self) -> dict:
-        """The ``resvib design --json`` schema: ``{"rows": [...], **inputs}``.
+        """The ``resvib design --json`` schema: ``{"results": [...], **inputs}``.
 
         Returns
         -------
         dict
-            ``rows`` (:meth:`DesignRow.to_dict`), ``band`` (dimensionless) and the echoed
-            inputs.
+            ``results`` (one :meth:`DesignRow.to_dict` per method), ``band``
+            (dimensionless) and the echoed inputs.
         """
-        return {"rows": [row.to_dict() for row in self.rows], **self.inputs,
+        return {"results": [row.to_dict() for row in self.rows], **self.inputs,
                 "band": self.band}
 
     def table(self) -> tuple[list[str], list[list]]:
@@ -213,28 +218,35 @@ class DesignResult:
         Returns
         -------
         header : list of str
-            Column names (SI units as in :meth:`DesignRow.to_dict`).
+            Column names with their units (the keys of :meth:`DesignRow.to_dict`, SI:
+            ``t_acc_s``, ``v_max_m_s``, ``rms_displacement_m``, ...; the dimensionless
+            ``residual_vibration`` and ``insensitivity_low``/``_high`` bare).
         rows : list of list
             One per method.
         """
-        header = ["method", "t_acc", "t_con", "t_dec", "t_jerk_acc", "t_jerk_dec", "t_move",
-                  "v_max", "a_max", "jerk", "rms_displacement", "rms_acceleration",
-                  "rms_worst", "residual_vibration", "insensitivity_low",
-                  "insensitivity_high", "added_time"]
-        out = []
+        travel, out = self.input_unit, self.output_unit
+        units = {"method": "", "t_acc": "s", "t_con": "s", "t_dec": "s", "t_jerk_acc": "s",
+                 "t_jerk_dec": "s", "t_move": "s", "v_max": rate_unit(travel),
+                 "a_max": rate_unit(travel, 2), "jerk": rate_unit(travel, 3),
+                 "rms_displacement": out, "rms_acceleration": rate_unit(out, 2),
+                 "rms_worst": out, "residual_vibration": "", "insensitivity_low": "",
+                 "insensitivity_high": "", "added_time": "s"}
+        rows = []
         for row in self.rows:
             data = row.to_dict()
             data["insensitivity_low"], data["insensitivity_high"] = data["insensitivity"]
-            out.append([data[key] for key in header])
-        return header, out
+            rows.append([data[key] for key in units])
+        return [column(key, unit) for key, unit in units.items()], rows
 
-    def plot(self, axes=None):
+    def plot(self, ax=None, path=None):
         """Velocity of each move (top) and residual RMS against frequency error (bottom).
 
         Parameters
         ----------
-        axes : two matplotlib axes, optional
-            Where to draw.
+        ax : two matplotlib axes, optional
+            Where to draw (default a new figure); a file name here is taken as ``path``.
+        path : str or Path, optional
+            Write the figure there (the extension gives the format), atomically.
 
         Returns
         -------
@@ -242,7 +254,9 @@ class DesignResult:
         """
         from . import plot
 
-        if axes is None:
+        axes, path = plot.target(ax, path)
+        created = axes is None
+        if created:
             _, axes = plot.plt.subplots(2, 1, figsize=(7.0, 7.2))
         t_end = max(float(row.profile.t_move) for row in self.rows)
         time = np.linspace(0.0, t_end, 1200)
@@ -252,7 +266,7 @@ class DesignResult:
             axes[1].semilogy(100 * self.curves["errors"],
                              np.maximum(self.curves[row.method], 1e-300), lw=1.2,
                              label=row.method)
-        unit = "rad" if self.inputs.get("rotational") else "m"
+        unit = self.input_unit or ("rad" if self.inputs.get("rotational") else "m")
         axes[0].set_xlabel("time (s)")
         axes[0].set_ylabel(f"velocity of {self.inputs['driven_inputs'][0]} ({unit}/s)")
         axes[1].set_xlabel("frequency error of every mode (%)")
@@ -260,17 +274,18 @@ class DesignResult:
                            f"({self.output_unit or 'output unit'})")
         axes[1].axvspan(-100 * self.band, 100 * self.band, color="grey", alpha=0.1,
                         label=f"±{100 * self.band:g} % band of the worst-case RMS")
-        for ax in axes:
-            ax.grid(True, which="both", alpha=0.3)
-            ax.legend(fontsize=7)
-        return axes
+        for one in axes:
+            one.grid(True, which="both", alpha=0.3)
+            one.legend(fontsize=7)
+        return plot.finish(axes, path, created)
 
     def __str__(self) -> str:
-        unit = "rad" if self.inputs.get("rotational") else "m"
+        unit = self.input_unit or ("rad" if self.inputs.get("rotational") else "m")
+        out = self.output_unit or "its unit"
         lines = [f"design for {self.inputs['model']}: limits v_max {self.inputs['v_max']:g} "
-                 f"{unit}/s, a_max {self.inputs['a_max']:g} {unit}/s^2"
-                 + (f", jerk {self.inputs['jerk']:g} {unit}/s^3" if self.inputs["jerk"]
-                    else "") + f"; residual RMS of {self.inputs['output']} (its unit) over "
+                 f"{rate_unit(unit)}, a_max {self.inputs['a_max']:g} {rate_unit(unit, 2)}"
+                 + (f", jerk {self.inputs['jerk']:g} {rate_unit(unit, 3)}" if self.inputs["jerk"]
+                    else "") + f"; residual RMS of {self.inputs['output']} ({out}) over "
                  f"{self.inputs['t_res']:g} s; worst within +-{100 * self.band:g} % "
                  f"frequency error",
                  f"{'method':<10}{'t_acc s':>9}{'t_con s':>9}{'t_dec s':>9}{'t_m s':>9}"
@@ -569,7 +584,8 @@ def design(system, travel, limits: Limits, *, methods="all",
             else math.degrees(travels[0])
     else:
         inputs["distance"] = travels if len(travels) > 1 else travels[0]
-    return DesignResult(rows, inputs, band, curves, setup.model.output_unit(setup.output))
+    return DesignResult(rows, inputs, band, curves, setup.model.output_unit(setup.output),
+                        setup.input_unit)
 
 
 def _optimal(engine, limits, designs, rule, targets, cancel, delta, tolerance, max_residual,

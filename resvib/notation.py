@@ -109,8 +109,21 @@ def parse_profile_times(
 
 
 def _parse_entry(text: str, name: str, entry: str, periods: list[float]) -> float:
-    """Read one entry that is not ``*``: a number or ``<k>t<j>h``."""
+    """Read one entry that is not ``*``: a number or ``<k>t<j>h``, not negative."""
     where = f"text = {text!r}: {name} entry {entry!r}"
+    value = _time_value(entry, periods, where)
+    if value is None:
+        raise ResvibError(f"{where}: cannot be read; use '*', a number of seconds or '<k>t<j>h'")
+    if value < 0.0:
+        raise ResvibError(f"{where}: must not be negative")
+    return value
+
+
+def _time_value(entry: str, periods: Sequence[float], where: str) -> float | None:
+    """A number (s) or ``<k>t<j>h`` (k times the j-th half period, s); None if neither.
+
+    The one reader of a time in the notation, for profile entries and grid ends alike.
+    """
     if _PLAIN.match(entry):
         value = float(entry)
     elif match := _HALF_PERIOD.match(entry):
@@ -122,16 +135,14 @@ def _parse_entry(text: str, name: str, entry: str, periods: list[float]) -> floa
             raise ResvibError(
                 f"{where}: refers to t{j}h but only {len(periods)} half period(s) given"
             )
-        value = k * periods[j - 1]
         if math.isinf(periods[j - 1]):
             raise ResvibError(f"{where}: mode {j} does not oscillate (overdamped or rigid), "
                               "so it has no half period")
+        value = k * periods[j - 1]
     else:
-        raise ResvibError(f"{where}: cannot be read; use '*', a number of seconds or '<k>t<j>h'")
+        return None
     if not math.isfinite(value):
         raise ResvibError(f"{where}: must be finite")
-    if value < 0.0:
-        raise ResvibError(f"{where}: must not be negative")
     return value
 
 
@@ -238,11 +249,14 @@ class Grid(NamedTuple):
 
 
 def parse_grid(spec: str, label: str = "range", form: str = "START:STOP:N",
-               minimum: int = 1, increasing: bool = False, shown: str | None = None
-               ) -> np.ndarray:
+               minimum: int = 1, increasing: bool = False, shown: str | None = None,
+               half_periods: Sequence[float] | None = None) -> np.ndarray:
     """``"START:STOP:N"`` -> N equally spaced values from START to STOP, both included.
 
-    N may be written as a whole number in any float notation (``1e7``).
+    N may be written as a whole number in any float notation (``1e7``). A grid of times
+    (``half_periods`` given) may write START and STOP as the profile notation writes a
+    time: a number of seconds or ``<k>t<j>h``, k times the half period t_jh
+    (``0.5t1h:4t1h:50``).
 
     Parameters
     ----------
@@ -256,35 +270,53 @@ def parse_grid(spec: str, label: str = "range", form: str = "START:STOP:N",
         Reject STOP < START.
     shown : str, optional
         The text quoted in the error messages; default ``spec``.
+    half_periods : sequence of float, optional
+        t_1h, t_2h, ... (s): START and STOP may then be ``<k>t<j>h`` (a grid of times);
+        None: numbers only.
 
     Returns
     -------
     ndarray, shape (N,)
-        The values, in the unit of START and STOP.
+        The values, in the unit of START and STOP (s for ``<k>t<j>h`` ends).
 
     Raises
     ------
     ResvibError
         For a malformed text, non-finite bounds or N below ``minimum``.
+
+    Examples
+    --------
+    >>> parse_grid("0.5t1h:2t1h:4", half_periods=[0.4]).tolist()
+    [0.2, 0.4, 0.6000000000000001, 0.8]
     """
-    lo, hi, n = _grid_parts(spec, label, form, minimum, increasing, shown)
+    lo, hi, n = _grid_parts(spec, label, form, minimum, increasing, shown, half_periods)
     check_memory(8.0 * n, f"{label} = {(spec if shown is None else shown)!r}: a grid of {n} "
                  "values")
     return np.linspace(lo, hi, n)
 
 
 def _grid_parts(spec: str, label: str, form: str, minimum: int, increasing: bool,
-                shown: str | None) -> tuple[float, float, int]:
-    """START, STOP and N of a grid text, checked."""
+                shown: str | None, half_periods: Sequence[float] | None = None
+                ) -> tuple[float, float, int]:
+    """START, STOP and N of a grid text, checked (ends ``<k>t<j>h`` with half_periods)."""
     shown = spec if shown is None else shown
     where = f"{label} = {shown!r}"
     parts = str(spec).split(":")
     if len(parts) != 3:
         raise ResvibError(f"{where}: must look like {form}")
-    try:
-        lo, hi = float(parts[0]), float(parts[1])
-    except ValueError:
-        raise ResvibError(f"{where}: START and STOP must be numbers") from None
+    if half_periods is None:
+        try:
+            lo, hi = float(parts[0]), float(parts[1])
+        except ValueError:
+            raise ResvibError(f"{where}: START and STOP must be numbers") from None
+    else:
+        periods = [float(h) for h in half_periods]
+        ends = [_time_value(part.strip(), periods, f"{where}: {end} {part.strip()!r}")
+                for end, part in zip(("START", "STOP"), parts[:2], strict=True)]
+        if None in ends:
+            raise ResvibError(f"{where}: START and STOP must be numbers of seconds or "
+                              "multiples of a half period (<k>t<j>h, e.g. 0.5t1h)")
+        lo, hi = ends
     if not (np.isfinite(lo) and np.isfinite(hi)):
         raise ResvibError(f"{where}: START and STOP must be finite")
     n = _whole(parts[2])
@@ -311,32 +343,35 @@ def _whole(text: str) -> int | None:
 
 
 def parse_grid_spec(spec: str, label: str = "range", form: str = "START:STOP:N",
-                    minimum: int = 1, increasing: bool = False, shown: str | None = None
-                    ) -> Grid:
+                    minimum: int = 1, increasing: bool = False, shown: str | None = None,
+                    half_periods: Sequence[float] | None = None) -> Grid:
     """``"START:STOP:N"`` -> its :class:`Grid`, checked as :func:`parse_grid` checks it
     but not computed (a streamed sweep computes it by the chunk).
 
     Parameters
     ----------
-    spec, label, form, minimum, increasing, shown
+    spec, label, form, minimum, increasing, shown, half_periods
         See :func:`parse_grid`.
 
     Returns
     -------
     Grid
-        START and STOP in the unit of the quantity gridded.
+        START and STOP in the unit of the quantity gridded (s for ``<k>t<j>h`` ends).
     """
-    lo, hi, n = _grid_parts(spec, label, form, minimum, increasing, shown)
+    lo, hi, n = _grid_parts(spec, label, form, minimum, increasing, shown, half_periods)
     return Grid(lo, hi, n)
 
 
-def parse_range(text: str) -> tuple[str, np.ndarray]:
+def parse_range(text: str, half_periods: Sequence[float] = ()) -> tuple[str, np.ndarray]:
     """``"t_dec=0.1:2:50"`` -> ("t_dec", 50 values from 0.1 to 2 including both ends).
 
     Parameters
     ----------
     text : str
-        ``NAME=START:STOP:N`` with NAME one of :data:`PROFILE_TIMES`, times in s.
+        ``NAME=START:STOP:N`` with NAME one of :data:`PROFILE_TIMES`; START and STOP in s
+        or as multiples of a half period (``t_dec=0.5t1h:4t1h:50``).
+    half_periods : sequence of float, optional
+        t_1h, t_2h, ... (s) for ``<k>t<j>h`` ends.
 
     Returns
     -------
@@ -351,17 +386,21 @@ def parse_range(text: str) -> tuple[str, np.ndarray]:
         For a malformed text or an unknown name.
     """
     name, spec = _range_parts(text)
-    return name, parse_grid(spec, "--vary", "t_dec=START:STOP:N", minimum=2, shown=text)
+    return name, parse_grid(spec, "--vary", "t_dec=START:STOP:N", minimum=2, shown=text,
+                            half_periods=half_periods)
 
 
-def parse_range_spec(text: str) -> tuple[str, Grid]:
+def parse_range_spec(text: str, half_periods: Sequence[float] = ()) -> tuple[str, Grid]:
     """``"t_dec=0.1:2:1e7"`` -> ("t_dec", its :class:`Grid`), checked as
     :func:`parse_range` checks it, not computed.
 
     Parameters
     ----------
     text : str
-        ``NAME=START:STOP:N`` with NAME one of :data:`PROFILE_TIMES`, times in s.
+        ``NAME=START:STOP:N`` with NAME one of :data:`PROFILE_TIMES`; START and STOP in s
+        or as multiples of a half period.
+    half_periods : sequence of float, optional
+        t_1h, t_2h, ... (s) for ``<k>t<j>h`` ends.
 
     Returns
     -------
@@ -371,7 +410,8 @@ def parse_range_spec(text: str) -> tuple[str, Grid]:
         Its values, s (N >= 2).
     """
     name, spec = _range_parts(text)
-    return name, parse_grid_spec(spec, "--vary", "t_dec=START:STOP:N", minimum=2, shown=text)
+    return name, parse_grid_spec(spec, "--vary", "t_dec=START:STOP:N", minimum=2, shown=text,
+                                 half_periods=half_periods)
 
 
 def _range_parts(text: str) -> tuple[str, str]:

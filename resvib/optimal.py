@@ -350,13 +350,15 @@ class ResidualMap:
                 "t_move": self.t_move, "rms_displacement": rms, "mode": self.mode,
                 "output": self.output}
 
-    def plot(self, ax=None, marks: dict | None = None):
+    def plot(self, ax=None, path=None, marks: dict | None = None):
         """log10 RMS as filled contours, the zero curves of mode j's spectrum on top.
 
         Parameters
         ----------
         ax : matplotlib axes, optional
-            Where to draw.
+            Where to draw (default a new figure); a file name here is taken as ``path``.
+        path : str or Path, optional
+            Write the figure there (the extension gives the format), atomically.
         marks : dict of str to (t_acc, t_dec), optional
             Designs to mark (s).
 
@@ -366,7 +368,9 @@ class ResidualMap:
         """
         from . import plot
 
-        if ax is None:
+        ax, path = plot.target(ax, path)
+        created = ax is None
+        if created:
             _, ax = plot.plt.subplots(figsize=(6.4, 5.2))
         level = np.log10(np.where(self.rms_displacement > 0, self.rms_displacement, np.nan))
         filled = ax.contourf(self.t_acc, self.t_dec, level, 30, cmap="viridis")
@@ -383,7 +387,7 @@ class ResidualMap:
                      f"mode {self.mode}", fontsize=9)
         if marks:
             ax.legend(fontsize=8)
-        return ax
+        return plot.finish(ax, path, created)
 
     def __str__(self) -> str:
         best = np.nanargmin(self.rms_displacement)

@@ -1,12 +1,20 @@
 """Matplotlib figures: the Agg backend, one way to save, and the thesis' figure layouts.
 
-A leaf room: it imports only :mod:`resvib.files` (atomic writes), so every result
-object's ``plot`` method can use :func:`axes` and :func:`save`; the ``plot_*`` functions
-draw the layouts of the reproduction figures from result objects passed in.
+A leaf room: it imports only :mod:`resvib.files` (atomic writes) and the errors, so every
+result object's ``plot`` method can use :func:`axes` and :func:`save`; the ``plot_*``
+functions draw the layouts of the reproduction figures from result objects passed in.
+
+Every result that draws has the signature of python-control's ``TimeResponseData.plot``
+with a file added: ``plot(ax=None, path=None, ...)``. ``ax`` is where to draw (an Axes, or
+a sequence of Axes for a figure of several panels; default a new figure), ``path`` a file
+to write the figure to, atomically, in the format its extension names (a file name
+given as ``ax`` is taken as ``path``: ``result.plot("x.png")``); the result returns what
+it drew on. :func:`target` and :func:`finish` are those two steps, in one place.
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -18,10 +26,11 @@ import numpy as np  # noqa: E402
 
 from .files import Outputs  # noqa: E402
 
-__all__ = ["axes", "plot_move", "plot_profile", "plot_spectrum", "save"]
+__all__ = ["axes", "figure_of", "finish", "plot_move", "plot_profile", "plot_spectrum",
+           "save", "target"]
 
 
-def save(fig, path: str | Path) -> None:
+def save(fig, path: str | Path, close: bool = True) -> None:
     """Lay out, write ``fig`` to ``path`` (PNG at 110 dpi, or the extension's format) and
     close it; atomically (a temporary file renamed when complete).
 
@@ -29,6 +38,8 @@ def save(fig, path: str | Path) -> None:
     ----------
     fig : matplotlib Figure
     path : str or Path
+    close : bool
+        Close the figure afterwards (a figure the caller made and still draws on stays).
     """
     fig.tight_layout()
     try:
@@ -37,7 +48,76 @@ def save(fig, path: str | Path) -> None:
             suffix = Path(path).suffix.lstrip(".").lower() or "png"
             fig.savefig(temporary, dpi=110, format=suffix)
     finally:
-        plt.close(fig)
+        if close:
+            plt.close(fig)
+
+
+def target(ax, path):
+    """``(ax, path)`` of a result's ``plot(ax=None, path=None)``: a file name given as
+    ``ax`` is the path; the path is checked before anything is drawn.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes, sequence of Axes, str, Path or None
+        Where to draw, or the file.
+    path : str or Path, optional
+        The file.
+
+    Returns
+    -------
+    (Axes or None, Path or None)
+
+    Raises
+    ------
+    ResvibError
+        For a file given twice, or one that cannot be written in a format matplotlib
+        writes (see :func:`resvib.files.check_file`).
+    """
+    from .errors import ResvibError
+    from .files import check_file
+
+    if isinstance(ax, (str, os.PathLike)):
+        if path is not None:
+            raise ResvibError(f"ax = {str(ax)!r}: a file name; give the file once, as path")
+        ax, path = None, ax
+    return ax, (None if path is None else check_file(path, "path", plot=True))
+
+
+def figure_of(drawn):
+    """The figure of what a plot drew on: an Axes or a sequence of Axes.
+
+    Parameters
+    ----------
+    drawn : matplotlib Axes or sequence of Axes
+
+    Returns
+    -------
+    matplotlib Figure
+    """
+    first = drawn if hasattr(drawn, "figure") else np.ravel(drawn)[0]
+    return first.figure
+
+
+def finish(drawn, path, created: bool = True):
+    """Write the figure of ``drawn`` to ``path`` if one is given; return ``drawn``.
+
+    Parameters
+    ----------
+    drawn : matplotlib Axes or sequence of Axes
+        What the plot drew on.
+    path : str or Path, optional
+        The file (from :func:`target`); None writes nothing.
+    created : bool
+        The plot made the figure itself: it is closed once written.
+
+    Returns
+    -------
+    matplotlib Axes or sequence of Axes
+        ``drawn``.
+    """
+    if path is not None:
+        save(figure_of(drawn), path, close=created)
+    return drawn
 
 
 def plot_profile(path: str | Path, profile, title: str = "", samples: int = 1000) -> None:

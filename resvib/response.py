@@ -144,13 +144,18 @@ class Response:
                        for j, name in enumerate(self.model.input_names)},
         }
 
-    def plot(self, ax=None, output: str | None = None, label: str | None = None):
+    def plot(self, ax=None, path=None, output: str | None = None, label: str | None = None):
         """Draw one output against time on ``ax`` (a new figure without one); return ax.
+
+        As python-control's ``TimeResponseData.plot``, with a file: ``path`` writes the
+        figure (``response.plot(path="x.png")``, or ``response.plot("x.png")``).
 
         Parameters
         ----------
         ax : matplotlib Axes, optional
-            Where to draw.
+            Where to draw (default a new figure); a file name here is taken as ``path``.
+        path : str or Path, optional
+            Write the figure there (the extension gives the format), atomically.
         output : str, optional
             One of the model's outputs; default the last.
         label : str, optional
@@ -160,15 +165,19 @@ class Response:
         -------
         matplotlib Axes
         """
-        from .plot import axes
+        from .plot import axes, finish, target
 
+        ax, path = target(ax, path)
+        created = ax is None
         ax = axes(ax)
         name = output or self.output_names[-1]
+        unit = self.model.output_unit(name)
         ax.plot(self.time, self.output(output), label=label or f"{name} ({self.method})",
                 lw=1)
-        ax.set(xlabel="time (s)", ylabel=name)
+        ax.set(xlabel="time (s)", ylabel=f"{name} ({unit})" if unit else name)
         ax.grid(True, alpha=0.3)
-        return ax
+        ax.legend(fontsize=8)
+        return finish(ax, path, created)
 
     def __str__(self) -> str:
         span = f"{self.time[0]:.6g} ... {self.time[-1]:.6g} s" if self.time.size else "empty"

@@ -48,6 +48,7 @@ from .motion import MotionProfile, MotionSetup
 from .notation import profile_from_notation
 from .signals import PiecewiseBatch, PiecewisePolynomial
 from .solvers.modal import phi
+from .text import column, rate_unit
 
 __all__ = ["ModalResidual", "RobustnessCurve", "as_profile", "check_errors", "robustness",
            "stretch"]
@@ -496,6 +497,8 @@ class RobustnessCurve:
         The judged output.
     frequencies_hz : tuple of float
         Undamped natural frequencies of the modes, Hz.
+    output_unit : str
+        The judged output's unit (``m`` or ``rad``; ``""`` where not known).
     """
 
     label: str
@@ -510,6 +513,7 @@ class RobustnessCurve:
     band_mode: int = 1
     output: str = ""
     frequencies_hz: tuple[float, ...] = field(default=(), repr=False)
+    output_unit: str = ""
 
     @property
     def width(self) -> float:
@@ -538,13 +542,33 @@ class RobustnessCurve:
                 "tolerance": self.tolerance, "band_mode": self.band_mode,
                 "band": [finite(v) for v in self.band], "width": finite(self.width)}
 
-    def plot(self, ax=None, label: str | None = None):
+    def table(self) -> tuple[list[str], list[list[float]]]:
+        """(header, rows) of ``resvib robustness --csv``: one row per frequency error.
+
+        Returns
+        -------
+        header : list of str
+            ``error`` (a fraction, dimensionless), ``rms_displacement_m`` and
+            ``rms_acceleration_m_s2`` (the output's unit, and per s^2).
+        rows : list of list of float
+            One row per error: the error (dimensionless), the RMS in the output's unit
+            and in that unit per s^2.
+        """
+        unit = self.output_unit
+        header = ["error", column("rms_displacement", unit),
+                  column("rms_acceleration", rate_unit(unit, 2))]
+        return header, [[float(e), float(d), float(a)] for e, d, a in zip(
+            self.errors, self.rms_displacement, self.rms_acceleration, strict=True)]
+
+    def plot(self, ax=None, path=None, label: str | None = None):
         """Residual RMS displacement against frequency error (%) on one axes.
 
         Parameters
         ----------
         ax : matplotlib axes, optional
-            Where to draw (default a new figure).
+            Where to draw (default a new figure); a file name here is taken as ``path``.
+        path : str or Path, optional
+            Write the figure there (the extension gives the format), atomically.
         label : str, optional
             Legend label (default :attr:`label`).
 
@@ -554,15 +578,19 @@ class RobustnessCurve:
         """
         from . import plot
 
-        if ax is None:
+        ax, path = plot.target(ax, path)
+        created = ax is None
+        if created:
             _, ax = plot.plt.subplots(figsize=(6.4, 4.2))
         ax.semilogy(100 * self.errors, np.maximum(self.rms_displacement, 1e-300),
                     label=label or self.label)
         ax.set_xlabel("frequency error (%)" + ("" if self.mode is None else
                                                f", mode {self.mode}"))
-        ax.set_ylabel(f"residual RMS of {self.output}")
+        ax.set_ylabel(f"residual RMS of {self.output}"
+                      + (f" ({self.output_unit})" if self.output_unit else ""))
         ax.grid(True, which="both", alpha=0.3)
-        return ax
+        ax.legend(fontsize=8)
+        return plot.finish(ax, path, created)
 
     def __str__(self) -> str:
         low, high = (f"{100 * v:+.1f} %" if math.isfinite(v) else "open" for v in self.band)
@@ -635,4 +663,5 @@ def robustness(system, travel, profile, errors, *, mode: int | None = None,
         label or (profile if isinstance(profile, str) else type(profile).__name__), errors,
         values["rms_displacement"], values["rms_acceleration"], values["residual_vibration"],
         mode, float(move.t_move), float(tolerance), band, band_mode, setup.output,
-        tuple(engine.frequency_hz(j) for j in range(1, engine.n_modes + 1)))
+        tuple(engine.frequency_hz(j) for j in range(1, engine.n_modes + 1)),
+        setup.model.output_unit(setup.output))

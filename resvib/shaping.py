@@ -41,8 +41,8 @@ from .errors import ResvibError, check_nonnegative, check_positive
 from .motion import MotionProfile, PiecewiseMotion
 from .signals import PiecewisePolynomial
 
-__all__ = ["SHAPERS", "ShapedProfile", "Shaper", "ei", "mzv", "shaper", "three_hump_ei",
-           "two_hump_ei", "zv", "zvd", "zvdd"]
+__all__ = ["SHAPERS", "SHAPER_ALIASES", "ShapedProfile", "Shaper", "ei", "mzv", "shaper",
+           "shaper_name", "three_hump_ei", "two_hump_ei", "zv", "zvd", "zvdd"]
 
 _SUM_TOLERANCE = 1e-12  # how far the amplitudes may sum away from 1
 _MERGE = 1e-12  # times closer than this times max(1 s, |t|) are merged
@@ -689,14 +689,54 @@ SHAPERS: dict[str, Callable[..., Shaper]] = {
 }
 
 
-def shaper(name: str, frequency_hz: float, damping_ratio: float = 0.0,
-           tolerance: float = 0.05) -> Shaper:
-    """Build the shaper ``name`` (a key of :data:`SHAPERS`) for a mode.
+#: Other spellings of the shaper names, read case-insensitively: Klipper's
+#: ``[input_shaper] shaper_type`` names (``klippy/extras/shaper_defs.py``: ``zv``, ``mzv``,
+#: ``zvd``, ``ei``, ``2hump_ei``, ``3hump_ei``; the first four are resvib's own names). At
+#: zero damping each gives Klipper's impulses exactly; for a damped mode resvib designs
+#: the EI family exactly for that damping, where Klipper uses fitted approximations.
+SHAPER_ALIASES: dict[str, str] = {"2hump_ei": "2hump-ei", "3hump_ei": "3hump-ei"}
+
+
+def shaper_name(name: str) -> str:
+    """The :data:`SHAPERS` key of a shaper name, in any case or Klipper's spelling.
 
     Parameters
     ----------
     name : str
+        ``"zvd"``, ``"MZV"``, ``"2hump_ei"``, ...
+
+    Returns
+    -------
+    str
         A key of :data:`SHAPERS`.
+
+    Raises
+    ------
+    ResvibError
+        For a name that is neither a key nor an alias (listing the known ones).
+
+    Examples
+    --------
+    >>> shaper_name("MZV"), shaper_name("2hump_EI")
+    ('mzv', '2hump-ei')
+    """
+    key = name.strip().lower() if isinstance(name, str) else name
+    key = SHAPER_ALIASES.get(key, key)
+    if key not in SHAPERS:
+        raise ResvibError(f"name = {name!r}: unknown shaper; known: {', '.join(SHAPERS)} "
+                          f"(also Klipper's {', '.join(SHAPER_ALIASES)}; any case)")
+    return key
+
+
+def shaper(name: str, frequency_hz: float, damping_ratio: float = 0.0,
+           tolerance: float = 0.05) -> Shaper:
+    """Build the shaper ``name`` (a key of :data:`SHAPERS`, any case, or an alias of
+    :data:`SHAPER_ALIASES`) for a mode.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`SHAPERS` or an alias (see :func:`shaper_name`).
     frequency_hz : float
         The undamped natural frequency f_n, Hz, > 0.
     damping_ratio : float
@@ -713,8 +753,4 @@ def shaper(name: str, frequency_hz: float, damping_ratio: float = 0.0,
     ResvibError
         For an unknown name (listing the known ones).
     """
-    try:
-        build = SHAPERS[name]
-    except (KeyError, TypeError):
-        raise ResvibError(f"name = {name!r}: unknown shaper; known: {', '.join(SHAPERS)}") from None
-    return build(frequency_hz, damping_ratio, tolerance)
+    return SHAPERS[shaper_name(name)](frequency_hz, damping_ratio, tolerance)

@@ -3,7 +3,9 @@
 Every result's ``__str__`` lays out its fields with :func:`fields` (one ``label value unit``
 line each, labels aligned, long values wrapped under their column) and formats numbers
 with :func:`number` (six significant digits, no ``np.float64(...)`` reprs, no
-``1.6280000000000001``; lists and matrices element by element).
+``1.6280000000000001``; lists and matrices element by element). Every CSV column is named
+by :func:`column`: the quantity and its unit (``t_s``, ``x4_m``, ``x4_acc_m_s2``, ``u_N``,
+``f1_hz``).
 
 A leaf room beside :mod:`resvib.errors`: it imports nothing from resvib.
 """
@@ -16,9 +18,66 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-__all__ = ["fields", "number"]
+__all__ = ["column", "fields", "number", "rate_unit"]
 
 _WIDTH = 92  # characters of a line before a value wraps
+
+
+_UNIT_WORDS = {"Hz": "hz", "%": "percent", "²": "2", "³": "3", "^": "", "/": "_", " ": "_",
+               "·": "_"}
+
+
+def column(name: str, unit: str) -> str:
+    """A CSV column name: the quantity, then its unit (none for a dimensionless column).
+
+    Parameters
+    ----------
+    name : str
+        The quantity (its JSON key), e.g. ``"rms_acceleration"``.
+    unit : str
+        Its unit as text (``"m/s^2"``, ``"m/s²"``, ``"rad"``, ``"Hz"``, ``"%"``, ``"N"``);
+        ``""`` for a dimensionless number, a count, a flag or a label.
+
+    Returns
+    -------
+    str
+        ``name_unit`` with ``/`` and spaces as ``_``, powers as digits, ``Hz`` as ``hz``
+        and ``%`` as ``percent``.
+
+    Examples
+    --------
+    >>> column("x4_acc", "m/s^2"), column("f1", "Hz"), column("u", "N"), column("stable", "")
+    ('x4_acc_m_s2', 'f1_hz', 'u_N', 'stable')
+    """
+    text = str(unit).strip()
+    for word, replacement in _UNIT_WORDS.items():
+        text = text.replace(word, replacement)
+    return f"{name}_{text}" if text else name
+
+
+def rate_unit(unit: str, order: int = 1) -> str:
+    """The unit of a quantity's ``order``-th time derivative: ``m`` -> ``m/s``, ``m/s^2``.
+
+    Parameters
+    ----------
+    unit : str
+        The quantity's unit (``""`` when not known).
+    order : int
+        1 or more.
+
+    Returns
+    -------
+    str
+        ``""`` when ``unit`` is ``""``.
+
+    Examples
+    --------
+    >>> rate_unit("m"), rate_unit("rad", 2), rate_unit("N")
+    ('m/s', 'rad/s^2', 'N/s')
+    """
+    if not unit:
+        return ""
+    return f"{unit}/s" if order == 1 else f"{unit}/s^{order}"
 
 
 def number(value, digits: int = 6) -> str:

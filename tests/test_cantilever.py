@@ -15,7 +15,6 @@ from resvib.control import PID, SampledLoop, impulse
 from resvib.control import placement as cv
 from resvib.io import csv_text, load_system
 from resvib.notation import parse_grid
-from resvib.plot import save
 from resvib.signals import PiecewisePolynomial
 from resvib.solvers import exact
 from resvib.solvers.sampled import modal_exact_maps
@@ -203,11 +202,14 @@ def test_sweep_equals_single_runs_and_serialises(tmp_path):
         else:
             assert sweep.settling_time[i] == one.settling_time
     data = json.loads(json.dumps(sweep.to_dict()))
-    assert len(data["rows"]) == 5 and data["optimum_settling"]["position"] in positions
-    text = csv_text(cv.CSV_COLUMNS, [[row[k] for k in cv.CSV_COLUMNS] for row in sweep.rows()])
+    assert len(data["results"]) == 5 and data["optimum_settling"]["position"] in positions
+    text = csv_text(*sweep.table())
     lines = text.strip().splitlines()
-    assert lines[0].split(",") == list(cv.CSV_COLUMNS) and len(lines) == 6
-    save(sweep.plot()[0].figure, tmp_path / "sweep.png")
+    assert [name.removesuffix(f"_{cv.CSV_UNITS[key]}") for name, key in zip(
+        lines[0].split(","), cv.CSV_COLUMNS, strict=True)] == list(cv.CSV_COLUMNS)
+    assert lines[0].startswith("position_m,applied_position_m,SettlingTime_s,")
+    assert len(lines) == 6
+    sweep.plot(path=tmp_path / "sweep.png")
     assert (tmp_path / "sweep.png").stat().st_size > 1000
 
 

@@ -117,9 +117,10 @@ def test_console_script_help():
 def test_step_and_tune_commands(capsys):
     status, out, _ = run(capsys, "step", "thesis-chain", "--pid", "0.5,3,0.2", "--json")
     data = json.loads(out)
-    assert status == 0 and list(data)[:9] == ["inputs", "SettlingTime", "steady_state_error",
-                                              "rms", "Overshoot", "RiseTime", "PeakTime",
-                                              "stable", "poles"]
+    assert status == 0 and list(data)[:14] == [
+        "inputs", "RiseTime", "SettlingTime", "SettlingMin", "SettlingMax", "Overshoot",
+        "Undershoot", "Peak", "PeakTime", "SteadyStateValue", "steady_state_error", "rms",
+        "stable", "poles"]
     assert data["inputs"]["pid"] == [0.5, 3.0, 0.2]
     assert data["stable"] and 1.0 < data["SettlingTime"] < 2.5
     status, out, _ = run(capsys, "step", "thesis-chain", "--pid", "0.5,3,5", "--method",

@@ -280,7 +280,7 @@ def test_robot_design_at_its_stop_pose():
     assert optimal.profile.t_move <= rule.profile.t_move * (1 + 1e-9)
     assert optimal.rms_worst < 0.5 * rule.rms_worst
     # the rigid move is a triangle on the 80-degree joint, the one the limits bind
-    assert table.to_dict()["rows"][0]["v_max"] == pytest.approx(math.sqrt(20 * math.radians(80)))
+    assert table.to_dict()["results"][0]["v_max"] == pytest.approx(math.sqrt(20 * math.radians(80)))
     check = verify(motion_setup(robot), np.radians([60, 60, 80]), optimal.profile, dt=2e-4)
     assert abs(check["exact_difference"]) < 2e-3
 
@@ -291,13 +291,13 @@ def test_design_json_schema(capsys):
                          "0.05", "--amax", "0.1", "--method", "rigid,zv", "--json")
     assert status == 0
     data = json.loads(out)
-    assert [row["method"] for row in data["rows"]] == ["rigid", "zv"]
+    assert [row["method"] for row in data["results"]] == ["rigid", "zv"]
     for key in ("t_acc", "t_con", "t_dec", "t_move", "v_max", "a_max", "jerk",
                 "impulse_times", "impulse_amplitudes", "rms_displacement", "rms_worst",
                 "insensitivity", "added_time"):
-        assert key in data["rows"][0]
+        assert key in data["results"][0]
     assert data["model"] == "thesis-chain" and data["distance"] == 0.05
-    assert data["rows"][1]["impulse_amplitudes"] == pytest.approx(
+    assert data["results"][1]["impulse_amplitudes"] == pytest.approx(
         shaper("zv", data["frequencies_hz"][0], data["damping_ratios"][0]).amplitudes)
 
 
@@ -318,14 +318,14 @@ def test_robustness_command_takes_negative_ranges(capsys, tmp_path):
 
 
 @pytest.mark.parametrize(("args", "message"), [
-    (["shaper", "zv", "--frequency", "2", "--damping", "1.0"], "damping_ratio = 1.0"),
-    (["shaper", "ei", "--frequency", "2", "--tolerance", "1.5"], "tolerance = 1.5"),
+    (["shaper", "zv", "--frequency", "2", "--damping", "1.0"], "--damping = 1.0"),
+    (["shaper", "ei", "--frequency", "2", "--tolerance", "1.5"], "--tolerance = 1.5"),
     (["design", "thesis-chain", "--distance", "0.05", "--vmax", "0", "--amax", "0.1"],
-     "v_max = 0.0"),
+     "--vmax = 0.0"),
     (["design", "thesis-chain", "--distance", "0.05", "--vmax", "0.05", "--amax", "0.1",
-      "--target-modes", "1,7"], "mode = 7"),
+      "--target-modes", "1,7"], "--target-modes = 7"),
     (["design", "thesis-chain", "--distance", "0.05", "--vmax", "-1", "--amax", "0.1"],
-     "v_max = -1.0"),
+     "--vmax = -1.0"),
     (["design", "thesis-chain", "--distance", "0.05", "--vmax", "0.05", "--amax", "0.1",
       "--method", "optimal", "--max-time", "1.2"], "no feasible design"),
     (["design", "thesis-chain", "--distance", "0.05", "--vmax", "0.05", "--amax", "0.1",
@@ -333,7 +333,7 @@ def test_robustness_command_takes_negative_ranges(capsys, tmp_path):
     (["robustness", "thesis-chain", "--distance", "0.05", "--profile", "[*,0,2t1h,2]",
       "--errors", "-1:0.3:5"], "frequency error = -1"),
     (["robustness", "thesis-chain", "--distance", "0.05", "--profile", "[*,0,2t1h,2]",
-      "--mode", "9"], "mode = 9"),
+      "--mode", "9"], "--mode = 9"),
     (["design", "thesis-robot", "--angle", "30", "--vmax", "1", "--amax", "1"], "--from"),
 ])
 def test_design_errors_are_one_line(capsys, args, message):
@@ -379,7 +379,7 @@ def test_design_json_starts_with_the_command_inputs(capsys):
                          "60,30,50", "--vmax", "6", "--amax", "20", "--method", "rigid",
                          "--json")
     data = json.loads(out)
-    assert status == 0 and list(data)[:2] == ["inputs", "rows"]
+    assert status == 0 and list(data)[:2] == ["inputs", "results"]
     assert data["inputs"]["command"] == "design" and data["inputs"]["v_max"] == 6.0
     assert data["inputs"]["to_deg"] == [60.0, 30.0, 50.0]
     assert data["driven_inputs"] == ["theta1", "theta2", "theta3"]

@@ -111,12 +111,40 @@ def test_csv_path_errors(capsys, tmp_path, monkeypatch, command, target, message
     assert not any((tmp_path / "folder").iterdir())
 
 
-def test_step_csv_of_an_unstable_loop_is_an_error_and_no_file(capsys, tmp_path):
-    path = tmp_path / "step.csv"
-    status, err = _run(capsys, "step", "thesis-chain", "--pid", "1,100,0", "--csv",
-                       str(path))
-    assert status == 2 and "not stable" in err and err.count("\n") == 1
-    assert not path.exists() and not list(tmp_path.iterdir())
+@pytest.mark.parametrize("method", ["analytic", "newmark"])
+def test_an_unstable_step_is_one_answer_in_every_form(capsys, tmp_path, method):
+    """An unstable loop's step response is a valid answer that says "unstable": exit 0 as
+    text, as JSON and with --csv/--plot alike; the files hold the growing response up to
+    where it first exceeds GROWTH_LIMIT, and the text and the figure say where."""
+    import json
+
+    from resvib.control.step import GROWTH_LIMIT
+
+    unstable = ("step", "thesis-chain", "--pid", "1,100,0", "--method", method)
+    status = main(list(unstable))
+    out, err = capsys.readouterr()
+    assert status == 0 and err == ""
+    assert "stable              no" in out and "UNSTABLE" in out and "cut at t =" in out
+    status = main([*unstable, "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert status == 0 and data["stable"] is False
+    assert all(data[key] is None for key in ("RiseTime", "SettlingTime", "Peak", "rms"))
+    csv_path, png_path = tmp_path / "step.csv", tmp_path / "step.png"
+    status = main([*unstable, "--csv", str(csv_path), "--plot", str(png_path)])
+    out, err = capsys.readouterr()
+    assert status == 0 and err == "" and "UNSTABLE" in out
+    header, data = _read(csv_path)
+    assert header == ["t_s", "x4_m"] and np.all(np.isfinite(data))
+    assert np.max(np.abs(data[:, 1])) <= GROWTH_LIMIT  # cut where it leaves the limit,
+    assert data[-1, 0] < 60.0 and np.max(np.abs(data[:, 1])) > GROWTH_LIMIT / 20  # < t_end
+    assert png_path.stat().st_size > 0
+    result = step_response(load_system("thesis-chain"), (1, 100, 0), method=method)
+    ax = result.plot()
+    try:
+        assert "UNSTABLE" in ax.get_title() and not ax.patches  # no settling band
+        assert any(f"cut at t = {result.cut_at:.6g} s" in text for text in _legend(ax))
+    finally:
+        plt.close(ax.figure)
 
 
 def test_dt_with_the_exact_method_sets_the_csv_grid(capsys, tmp_path):

@@ -263,7 +263,7 @@ class ImpulseResponse:
         return ["t_s", "y_tip_m", "u_N"], np.column_stack(
             [self.time, self.tip, self.control]).tolist()
 
-    def plot(self, ax=None, label: str | None = None, band: bool = True):
+    def plot(self, ax=None, path=None, label: str | None = None, band: bool = True):
         """y_tip against time, with the settling band about 0; returns ax.
 
         The legend says whether the response settled (its settling time) or not within
@@ -272,7 +272,9 @@ class ImpulseResponse:
         Parameters
         ----------
         ax : matplotlib Axes, optional
-            Where to draw (default a new figure).
+            Where to draw (default a new figure); a file name here is taken as ``path``.
+        path : str or Path, optional
+            Write the figure there (the extension gives the format), atomically.
         label : str, optional
             Legend label; default the gains and the spectral radius. The settling time,
             or "not settled ...", is appended.
@@ -283,8 +285,10 @@ class ImpulseResponse:
         -------
         matplotlib Axes
         """
-        from ..plot import axes
+        from ..plot import axes, finish, target
 
+        ax, path = target(ax, path)
+        created = ax is None
         ax = axes(ax)
         label = label or (f"Kp={self.gains[0]:g}, Ki={self.gains[1]:g}, Kd={self.gains[2]:g} "
                           f"(rho={self.spectral_radius:.4f})")
@@ -300,7 +304,7 @@ class ImpulseResponse:
                              f"peak |y_tip| (±{limit:.3g} m)")
         ax.set(xlabel="time (s)", ylabel="tip displacement y_tip (m)")
         ax.grid(alpha=0.3)
-        return ax
+        return finish(ax, path, created)
 
     def __str__(self) -> str:
         lines = [f"impulse at the tip, PID {tuple(self.gains)} at Lc = "

@@ -7,6 +7,9 @@ model once and steps all positions together (one case per position of one
 one-step map; :func:`optimise_placement` refines the best grid point by a bounded scalar
 search (and optionally the gains by Nelder-Mead). This room imports the impulse
 experiment and the metrics.
+
+This module is long because the sweep's result prints, plots, tabulates and serialises
+itself beside the sweep and the optimisation that compute it.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import numpy as np
 from ..errors import ResvibError, check_positive
 from ..metrics import envelope_settling_time
 from ..parallel import chunk_slices, map_chunks
+from ..text import column
 from .impulse import (
     STABILITY_MODES,
     ImpulseResponse,
@@ -33,14 +37,18 @@ from .impulse import (
 )
 from .pid import as_pid
 
-__all__ = ["CRITERIA", "CSV_COLUMNS", "PlacementOptimum", "PlacementSweep",
+__all__ = ["CRITERIA", "CSV_COLUMNS", "CSV_UNITS", "PlacementOptimum", "PlacementSweep",
            "optimise_placement", "placement_sweep"]
 
 #: Placement criteria.
 CRITERIA = ("settling", "rms")
-#: Columns of :meth:`PlacementSweep.rows`.
-CSV_COLUMNS = ("position", "applied_position", "SettlingTime", "settling_time_interpolated",
-               "rms", "peak_displacement", "stable", "spectral_radius", "worst_mode")
+#: Columns of :meth:`PlacementSweep.rows` and their units (the CSV header names each with
+#: its unit, :meth:`PlacementSweep.table`; "" is dimensionless, a flag or a count).
+CSV_UNITS = {"position": "m", "applied_position": "m", "SettlingTime": "s",
+             "settling_time_interpolated": "s", "rms": "m", "peak_displacement": "m",
+             "stable": "", "spectral_radius": "", "worst_mode": ""}
+#: Keys of :meth:`PlacementSweep.rows`.
+CSV_COLUMNS = tuple(CSV_UNITS)
 
 
 def _none(value) -> float | None:
@@ -180,6 +188,20 @@ class PlacementSweep:
             for i in range(self.positions.size)
         ]
 
+    def table(self) -> tuple[list[str], list[list]]:
+        """(header, rows) of ``resvib place --csv``: the :meth:`rows` with units.
+
+        Returns
+        -------
+        header : list of str
+            ``position_m``, ``applied_position_m``, ``SettlingTime_s``, ... (the keys of
+            :data:`CSV_UNITS`, each with its unit).
+        rows : list of list
+            One per position (m, s, dimensionless).
+        """
+        return ([column(key, unit) for key, unit in CSV_UNITS.items()],
+                [[row[key] for key in CSV_UNITS] for row in self.rows()])
+
     def to_dict(self) -> dict:
         """``resvib place --json``: setup, optima, stable ranges and the rows.
 
@@ -187,7 +209,8 @@ class PlacementSweep:
         -------
         dict
             Setup (dt and t_end in s), ``optimum_settling``, ``optimum_rms``,
-            ``stable_ranges`` (m), ``stable_count``, :meth:`rows` and ``seconds``.
+            ``stable_ranges`` (m), ``stable_count``, ``results`` (:meth:`rows`) and
+            ``seconds``.
         """
         return {
             "gains": list(self.gains), "method": self.method, "modes": self.modes,
@@ -197,16 +220,18 @@ class PlacementSweep:
             "optimum_settling": self.optimum("settling"), "optimum_rms": self.optimum("rms"),
             "stable_ranges": [list(r) for r in self.stable_ranges()],
             "stable_count": int(np.count_nonzero(self.stable)),
-            "rows": self.rows(), "seconds": self.seconds,
+            "results": self.rows(), "seconds": self.seconds,
         }
 
-    def plot(self, axes=None, title: str = ""):
+    def plot(self, ax=None, path=None, title: str = ""):
         """Settling time, RMS and spectral radius against the position (three axes).
 
         Parameters
         ----------
-        axes : three matplotlib axes, optional
-            Where to draw (default a new figure).
+        ax : three matplotlib axes, optional
+            Where to draw (default a new figure); a file name here is taken as ``path``.
+        path : str or Path, optional
+            Write the figure there (the extension gives the format), atomically.
         title : str
             Title; default the method, model and step.
 
@@ -216,7 +241,9 @@ class PlacementSweep:
         """
         from .. import plot
 
-        if axes is None:
+        axes, path = plot.target(ax, path)
+        created = axes is None
+        if created:
             _, axes = plot.plt.subplots(3, 1, figsize=(7.0, 7.2), sharex=True)
         x = 1e3 * self.positions
         axes[0].plot(x, self.settling_time, ".", ms=2, label="t_s on the sample grid")
@@ -239,12 +266,12 @@ class PlacementSweep:
         axes[2].set_ylabel("spectral radius (-)")
         axes[2].legend(fontsize=8)
         axes[2].set_xlabel("position of the control force L_c (mm)")
-        for ax in axes:
-            ax.grid(alpha=0.3)
+        for one in axes:
+            one.grid(alpha=0.3)
         axes[0].set_title(title or (
             f"{self.method}, {'modes=' + str(self.modes) if self.truncated else 'full model'}, "
             f"dt={self.dt:g} s, gamma={self.gamma:g}"))
-        return axes
+        return plot.finish(axes, path, created)
 
     def __str__(self) -> str:
         lines = []

@@ -3,12 +3,17 @@
 :func:`step_response` returns a :class:`StepResult`: the response samples, the step
 figures (:class:`~resvib.metrics.StepMetrics`, python-control's ``step_info`` names, or
 the thesis' conventions that reproduce Tables 2.4-2.5), the continuous verdict and, for
-the sampled scheme, the discrete one. A loop that is not stable is not run: its figures
-would be garbage. This room imports the continuous and sampled loops and the metrics.
+the sampled scheme, the discrete one. A loop that is not stable is a valid answer that
+says so: it has no step figures (they would be garbage), and its response is kept up to
+where it first leaves :data:`GROWTH_LIMIT` times the unit step (it is cut there), so that
+it can be written and drawn. This room imports the continuous and sampled loops and the
+metrics.
 """
 
 from __future__ import annotations
 
+import contextlib
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -18,18 +23,28 @@ from ..errors import ResvibError, check_positive
 from ..metrics import CONVENTIONS, Conventions, StepMetrics, step_metrics
 from ..model import as_model
 from ..signals import time_grid
-from ..text import fields, number
+from ..text import column, fields, number
 from .continuous import output_row, pid_loop
 from .loop import SampledLoop, default_dt
 from .pid import PID, as_pid
 from .stability import Stability, continuous_stability
 
-__all__ = ["METHODS", "AnalyticStep", "StepResult", "analytic_step", "step_response"]
+__all__ = ["GROWTH_LIMIT", "METHODS", "STEP_INFO", "AnalyticStep", "StepResult",
+           "analytic_step", "step_response"]
 
 #: How the step response is computed.
 METHODS = ("analytic", "newmark")
 
-_FIGURES = ("SettlingTime", "steady_state_error", "rms", "Overshoot", "RiseTime", "PeakTime")
+#: python-control's ``step_info`` keys, in its order: every StepResult reports them all.
+STEP_INFO = ("RiseTime", "SettlingTime", "SettlingMin", "SettlingMax", "Overshoot",
+             "Undershoot", "Peak", "PeakTime", "SteadyStateValue")
+
+#: The step figures of ``resvib step --json``: :data:`STEP_INFO`, then resvib's own.
+_FIGURES = STEP_INFO + ("steady_state_error", "rms")
+
+#: An unstable loop's response is kept up to its first sample beyond this many times the
+#: unit step (or not finite), dimensionless: what grows past it shows nothing more.
+GROWTH_LIMIT = 1e3
 
 
 @dataclass(frozen=True)
@@ -98,7 +113,8 @@ def analytic_step(system, law, *, t_end: float = 60.0, dt: float = 1e-3,
         weights = model.weights(sensor)
         tf = symbolic(law.gains, weights, output_row(model, output)[1])
     if tf is not None:
-        y = np.asarray(control.step_response(tf, times).outputs, dtype=float).reshape(-1)
+        with _growing():
+            y = np.asarray(control.step_response(tf, times).outputs, dtype=float).reshape(-1)
         poles = np.roots(np.asarray(tf.den[0][0], dtype=float))
         system_used, actuator_signal = tf, None
         verdict = continuous_stability(poles)
@@ -106,7 +122,8 @@ def analytic_step(system, law, *, t_end: float = 60.0, dt: float = 1e-3,
         loop = pid_loop(model, law, sensor=sensor, actuator=actuator, output=output,
                         input_derivatives=input_derivatives)
         system_used = loop.to_statespace()
-        response = control.step_response(system_used, times)
+        with _growing():
+            response = control.step_response(system_used, times)
         outputs = np.asarray(response.outputs, dtype=float).reshape(2, -1)
         y, actuator_signal = outputs[0], outputs[1]
         poles = loop.poles
@@ -114,6 +131,24 @@ def analytic_step(system, law, *, t_end: float = 60.0, dt: float = 1e-3,
     dc = (float(np.real(np.atleast_1d(control.dcgain(system_used)).reshape(-1)[0]))
           if verdict.stable else np.nan)
     return AnalyticStep(times, y, actuator_signal, poles, dc, system_used)
+
+
+@contextlib.contextmanager
+def _growing():
+    """An unstable loop's response overflows: computed quietly, cut by :func:`_cut`."""
+    with warnings.catch_warnings(), np.errstate(over="ignore", invalid="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        yield
+
+
+def _cut(time: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, float | None]:
+    """The samples before the first one beyond GROWTH_LIMIT (or not finite), and the time
+    of that first sample (s; None when every sample stays within)."""
+    beyond = np.flatnonzero(~(np.abs(y) <= GROWTH_LIMIT))
+    if beyond.size == 0:
+        return time, y, None
+    end = max(int(beyond[0]), 2)
+    return time[:end], y[:end], float(time[min(end, time.size - 1)])
 
 
 def _pairs(values: np.ndarray) -> list[list[float]]:
@@ -133,8 +168,9 @@ class StepResult:
         The control law.
     conventions : str
         Metric conventions (``python-control`` or ``thesis``).
-    time, output : ndarray or None
-        The response (s, output units); None when the loop is not stable (not run).
+    time, output : ndarray
+        The response (s, output units). An unstable loop's is cut at its first sample
+        beyond :data:`GROWTH_LIMIT` times the unit step (see ``cut_at``).
     metrics : StepMetrics or None
         The step figures; None when not stable.
     continuous : Stability
@@ -145,6 +181,9 @@ class StepResult:
         The judged output.
     output_unit : str
         Its unit (``m`` or ``rad``; ``""`` where not known).
+    cut_at : float or None
+        Where an unstable loop's response left :data:`GROWTH_LIMIT` times the unit step
+        and was cut, s; None when it was not cut.
     """
 
     method: str
@@ -157,6 +196,7 @@ class StepResult:
     discrete: Stability | None = field(default=None, repr=False)
     output_name: str = ""
     output_unit: str = ""
+    cut_at: float | None = None
 
     @property
     def stable(self) -> bool:
@@ -166,25 +206,28 @@ class StepResult:
     def to_dict(self) -> dict:
         """The ``resvib step --json`` schema.
 
-        ``SettlingTime``, ``SteadyStateError``, ``RMS``, ``Overshoot``, ``RiseTime``,
-        ``PeakTime`` (None where undefined, all None when not stable), ``stable``,
-        ``poles`` ([[re, im], ...] of the continuous loop, 1/s), ``worst_pole`` ([re, im],
-        1/s: the continuous pole of largest real part; for Newmark the s-plane equivalent
+        python-control's nine ``step_info`` keys (:data:`STEP_INFO`: ``RiseTime``,
+        ``SettlingTime``, ``SettlingMin``, ``SettlingMax``, ``Overshoot``, ``Undershoot``,
+        ``Peak``, ``PeakTime``, ``SteadyStateValue``), then ``steady_state_error`` and
+        ``rms`` (None where undefined, all None when not stable; the thesis' conventions
+        differ as :class:`~resvib.metrics.StepMetrics` says), ``stable``, ``poles``
+        ([[re, im], ...] of the continuous loop, 1/s), ``worst_pole`` ([re, im], 1/s: the
+        continuous pole of largest real part; for Newmark the s-plane equivalent
         log(mu)/dt of the discrete map's eigenvalue mu of largest modulus, i.e. of what
-        really runs), ``SteadyStateValue`` and, for Newmark, ``spectral_radius`` (|mu|).
+        really runs) and, for Newmark, ``spectral_radius`` (|mu|).
 
         Returns
         -------
         dict
-            The keys above; times in s, output figures in output units, Overshoot in %.
+            The keys above; times in s, output figures in output units, Overshoot and
+            Undershoot in %.
         """
         figures = self.metrics.to_dict() if self.metrics is not None else {}
         out = {key: figures.get(key) for key in _FIGURES}
         worst = self.continuous.worst if self.discrete is None else \
             self.discrete.equivalent_pole
         out |= {"stable": self.stable, "poles": _pairs(self.continuous.eigenvalues),
-                "worst_pole": [float(worst.real), float(worst.imag)],
-                "SteadyStateValue": figures.get("SteadyStateValue")}
+                "worst_pole": [float(worst.real), float(worst.imag)]}
         if self.discrete is not None:
             out["spectral_radius"] = self.discrete.margin
         return out
@@ -195,9 +238,8 @@ class StepResult:
         return self.metrics is not None and self.metrics.SettlingTime is not None
 
     def _check_run(self) -> None:
-        if self.time is None or not self.stable:
-            raise ResvibError("step: the loop is not stable, so its response never settles; "
-                              "no response is drawn or written")
+        if self.time is None:
+            raise ResvibError("step: no response was computed")
 
     def _threshold(self) -> float:
         """The settling band's half-width relative to the final value (0.02)."""
@@ -235,11 +277,6 @@ class StepResult:
         -------
         float
             s.
-
-        Raises
-        ------
-        ResvibError
-            If the loop is not stable (not run, or run analytically and growing).
         """
         self._check_run()
         end = float(self.time[-1])
@@ -257,31 +294,29 @@ class StepResult:
         header : list of str
             ``t_s`` and the output with its unit (``x4_m``), per unit step.
         rows : list of list of float
-            One row per sample: t in s, the output in its unit (m or rad).
-
-        Raises
-        ------
-        ResvibError
-            If the loop is not stable (not run, or run analytically and growing).
+            One row per sample: t in s, the output in its unit (m or rad); an unstable
+            loop's up to where it was cut (:attr:`cut_at`).
         """
         self._check_run()
-        name = f"{self.output_name}_{self.output_unit}" if self.output_unit else \
-            self.output_name
-        return ["t_s", name], np.column_stack([self.time, self.output]).tolist()
+        return (["t_s", column(self.output_name, self.output_unit)],
+                np.column_stack([self.time, self.output]).tolist())
 
-    def plot(self, ax=None, label: str | None = None, title: str | None = None):
+    def plot(self, ax=None, path=None, label: str | None = None, title: str | None = None):
         """The step response zoomed to its active part, with the reference, the settling
         band and the settling time; returns ax.
 
         Every legend entry says what it is: the output (named, with its unit), the unit
         step reference, the +-2 % band about the final value and the settling time t_s,
         or "not settled within the ... s window" (also in the title) when the output
-        never stays in the band; the time axis then shows the whole run.
+        never stays in the band; the time axis then shows the whole run. An unstable loop
+        is drawn as it grows, up to where it was cut, and the title says "UNSTABLE".
 
         Parameters
         ----------
         ax : matplotlib Axes, optional
-            Where to draw (default a new figure).
+            Where to draw (default a new figure); a file name here is taken as ``path``.
+        path : str or Path, optional
+            Write the figure there (the extension gives the format), atomically.
         label : str, optional
             Legend label of the response; default the output, the method and the law.
         title : str, optional
@@ -290,20 +325,25 @@ class StepResult:
         Returns
         -------
         matplotlib Axes
-
-        Raises
-        ------
-        ResvibError
-            If the loop is not stable (not run, or run analytically and growing).
         """
-        from ..plot import axes
+        from ..plot import axes, finish, target
 
+        ax, path = target(ax, path)
+        created = ax is None
         ax = axes(ax)
         self._check_run()
         unit = f" ({self.output_unit})" if self.output_unit else ""
         ax.plot(self.time, self.output, lw=1, label=label or (
             f"{self.output_name}{unit}, {self.method} ({self.law.label()})"))
         ax.axhline(1.0, color="k", lw=0.6, ls="--", label=f"reference: unit step{unit}")
+        ax.set(xlabel="time (s)", ylabel=f"{self.output_name}{unit}")
+        ax.grid(True, alpha=0.3)
+        if not self.stable:
+            ax.plot([], [], " ", label=self._unstable_text())
+            ax.set_xlim(0.0, float(self.time[-1]))
+            ax.set_title(title or f"unit step, PID {self.law.label()}: UNSTABLE", fontsize=10)
+            ax.legend(fontsize=8, loc="upper left")
+            return finish(ax, path, created)
         low, high = self.band()
         percent = 100 * self._threshold()
         ax.axhspan(low, high, facecolor="tab:green", alpha=0.3, edgecolor="tab:green",
@@ -317,19 +357,32 @@ class StepResult:
         else:
             ax.plot([], [], " ", label=window)
         ax.set_xlim(0.0, self.time_limit())
-        ax.set(xlabel="time (s)", ylabel=f"{self.output_name}{unit}")
         ax.set_title(title or f"unit step, PID {self.law.label()}"
                      + ("" if self.settled else f": {window}"), fontsize=10)
-        ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc="lower right")
-        return ax
+        return finish(ax, path, created)
+
+    def _unstable_text(self) -> str:
+        """What an unstable loop's text and figure say: its worst pole and the cut."""
+        worst = self.to_dict()["worst_pole"]
+        text = f"UNSTABLE: worst pole {number(worst[0])} {'+-' if worst[1] else '+'} " \
+               f"{number(abs(worst[1]))}j 1/s"
+        if self.discrete is not None and not self.discrete.stable:
+            text += f", discrete spectral radius {self.discrete.margin:.6g} > 1"
+        if self.cut_at is not None:
+            limit = f"{GROWTH_LIMIT:g} {self.output_unit}".strip()
+            text += (f"; the response is cut at t = {self.cut_at:.6g} s, where "
+                     f"|{self.output_name}| first exceeds {limit}")
+        return text
 
     def __str__(self) -> str:
         lines = [f"unit step of the PID loop {self.law.label()} ({self.method}, "
                  f"{self.conventions} conventions)"]
         data = self.to_dict()
-        units = {"SettlingTime": "s", "RiseTime": "s", "PeakTime": "s", "Overshoot": "%",
-                 "steady_state_error": "m", "rms": "m", "SteadyStateValue": "m",
+        out = self.output_unit
+        units = {"RiseTime": "s", "SettlingTime": "s", "SettlingMin": out, "SettlingMax": out,
+                 "Overshoot": "%", "Undershoot": "%", "Peak": out, "PeakTime": "s",
+                 "SteadyStateValue": out, "steady_state_error": out, "rms": out,
                  "worst_pole": "1/s"}
         rows = [(key, value, units.get(key, "")) for key, value in data.items()
                 if key != "poles"]
@@ -338,9 +391,7 @@ class StepResult:
         rows.append(("poles", f"{len(poles)}, slowest {number(worst)} 1/s"))
         lines.append(fields(rows))
         if not self.stable:
-            radius = None if self.discrete is None else self.discrete.margin
-            lines.append("  UNSTABLE: no step metrics" + (
-                f" (the discrete loop's spectral radius is {radius:.6g} > 1)" if radius else ""))
+            lines.append(f"  {self._unstable_text()}; no step metrics")
         return "\n".join(lines)
 
 
@@ -399,17 +450,19 @@ def step_response(system, law, *, method: str = "analytic", t_end: float = 60.0,
                               actuator=actuator, sensor=sensor, gamma=gamma,
                               input_derivatives=input_derivatives)
         discrete = sampled.stability()
-        if loop.stability.stable and discrete.stable:
+        with _growing():
             response = sampled.run(t_end)
             times, y = response.time, response.output(output)
-    metrics = None
+    metrics, cut_at = None, None
     if loop.stability.stable and (discrete is None or discrete.stable):
         import control
 
         final = float(np.real(np.asarray(control.dcgain(loop.to_statespace())).reshape(-1)[0]))
         metrics = step_metrics(times, y, conventions=conventions, final_value=final,
                                stable=True)
+    else:  # a valid answer, "unstable": the growing response up to GROWTH_LIMIT
+        times, y, cut_at = _cut(times, y)
     name = list(loop.rows)[0]
     unit = model.output_unit(name) if name in model.output_names else ""
     return StepResult(method, law, conventions, times, y, metrics, loop.stability, discrete,
-                      name, unit)
+                      name, unit, cut_at)

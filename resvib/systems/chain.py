@@ -155,7 +155,7 @@ class Chain:
             names = tuple(f"x{i}" for i in range(1, self.n + 1))
             self._cache["model"] = LinearModel(
                 mass, damping, stiffness, B0=b0, B1=b1, input_names=("z",),
-                coordinate_names=names, name=self.name,
+                coordinate_names=names, name=self.name, input_units=("m",),
             )
         return self._cache["model"]
 

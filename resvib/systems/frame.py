@@ -889,8 +889,15 @@ class PlanarFrame:
             parts.M.toarray(), parts.C.toarray(), parts.K.toarray(), B0=parts.B0.toarray(),
             input_names=parts.input_names, output_matrix=outputs,
             output_names=parts.output_names, coordinate_names=parts.coordinate_names,
-            name=self.name,
+            name=self.name, input_units=tuple(self._input_unit(n) for n in parts.input_names),
         )
+
+    def _input_unit(self, name: str) -> str:
+        """An input's unit: N for point forces (x, y), N m for moments (rz), else ""."""
+        kinds = {d == DOFS.index("rz") for _, d in self._inputs[name]}
+        if self._distributed.get(name) or len(kinds) != 1:
+            return ""
+        return "N m" if kinds == {True} else "N"
 
     def total_mass(self) -> float:
         """Mass of all elements plus the lumped masses, kg.

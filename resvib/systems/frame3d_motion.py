@@ -968,13 +968,15 @@ class PoseUpdatedMove:
                                  self.updated.acceleration, self.frozen.displacement,
                                  self.frozen.acceleration]).tolist())
 
-    def plot(self, axes=None):
+    def plot(self, ax=None, path=None):
         """The sensor's absolute acceleration a_R of both solutions over the run.
 
         Parameters
         ----------
-        axes : matplotlib axes, optional
-            Where to draw (default a new figure).
+        ax : matplotlib axes, optional
+            Where to draw (default a new figure); a file name here is taken as ``path``.
+        path : str or Path, optional
+            Write the figure there (the extension gives the format), atomically.
 
         Returns
         -------
@@ -982,7 +984,9 @@ class PoseUpdatedMove:
         """
         from .. import plot
 
-        if axes is None:
+        axes, path = plot.target(ax, path)
+        created = axes is None
+        if created:
             _, axes = plot.plt.subplots(figsize=(6.4, 3.6))
         for history in (self.frozen, self.updated):
             axes.plot(history.time, history.acceleration, lw=1, label=history.label)
@@ -993,7 +997,7 @@ class PoseUpdatedMove:
                        f"(updated) vs {self.frozen.rms_acceleration:.4g} m/s² (frozen)")
         axes.grid(True, alpha=0.3)
         axes.legend()
-        return axes
+        return plot.finish(axes, path, created)
 
     def __str__(self) -> str:
         p = self.profile

@@ -486,10 +486,12 @@ class Link:
                 b0[:, j] = mass @ (parts["radius"] * parts["axial"])
             elif name.startswith("gravity_"):
                 b0[:, j] = parts["B0"][:, parts["input_names"].index(name)]
+        units = {"theta": "rad", "omega_squared": "rad^2/s^2"}
         return LinearModel(
             mass, parts["C"], parts["K"], B0=b0, B2=b2, input_names=names,
             output_matrix=parts["outputs"], output_names=parts["output_names"],
             coordinate_names=parts["names"], name=self.name,
+            input_units=tuple(units.get(name, "m/s^2") for name in names),
         )
 
     def rigid_rotation(self) -> np.ndarray:

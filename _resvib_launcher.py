@@ -1,0 +1,113 @@
+"""The ``resvib`` console script's first step: interruptions are handled before any import.
+
+The resvib package imports NumPy, SciPy, python-control, CasADi and Matplotlib at its top
+(1 s on an idle machine, 3-5 s on a loaded one). A SIGINT (Ctrl-C) or a SIGTERM in that
+time would print a traceback of the import machinery (40 lines). This module imports
+nothing but :mod:`os`, :mod:`signal` and :mod:`sys`: it handles both signals first, then
+imports :mod:`resvib.cli` and runs it, so that an interruption at any point of the
+start-up or of the run ends the process with one line on stderr and the status 130
+(SIGINT) or 143 (SIGTERM) (:func:`main` says how in each phase). :func:`resvib.cli.main`
+uses the same :func:`on_sigterm` and :func:`interrupted` once it runs, so the two never
+disagree. (Before this module runs, the interpreter imports its own ``site``; a signal in
+those first milliseconds is the interpreter's to report.)
+
+It lives outside the resvib package on purpose: importing anything inside the package
+runs the package's heavy top first.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+
+__all__ = ["Terminated", "interrupted", "main", "on_sigterm"]
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like SIGINT's KeyboardInterrupt so that the same clean-up runs."""
+
+
+#: The one line of each signal, and the exit status (128 + the signal's number, as a
+#: shell reports a process the signal ended)
+_STOPPED = {signal.SIGINT: ("resvib: interrupted (SIGINT); no file was written or changed",
+                            130),
+            signal.SIGTERM: ("resvib: terminated (SIGTERM); no file was written or changed",
+                             143)}
+
+
+def on_sigterm():
+    """Turn SIGTERM into :class:`Terminated` (main thread only).
+
+    Returns
+    -------
+    object
+        The previous handler (to restore), or None outside the main thread.
+    """
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        raise Terminated()
+
+    return signal.signal(signal.SIGTERM, handler)
+
+
+def interrupted(exc: BaseException) -> int:
+    """Say in one line on stderr that the command was stopped; the exit status.
+
+    Parameters
+    ----------
+    exc : KeyboardInterrupt
+        SIGINT's KeyboardInterrupt, or :class:`Terminated` for SIGTERM.
+
+    Returns
+    -------
+    int
+        143 for SIGTERM, 130 for SIGINT.
+    """
+    line, status = _STOPPED[signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT]
+    print(line, file=sys.stderr)
+    return status
+
+
+def _exit_now(signum, frame) -> None:
+    """During the imports: nothing is written yet, so the process ends at once (an
+    exception raised here could land in an import's clean-up callback and be ignored)."""
+    line, status = _STOPPED[signum]
+    os.write(2, (line + "\n").encode())
+    os._exit(status)
+
+
+def main() -> int:
+    """The console script: the signals handled, then resvib imported and run.
+
+    Until :mod:`resvib.cli` is imported, SIGINT and SIGTERM end the process at once with
+    their line; from then on they raise (KeyboardInterrupt, :class:`Terminated`) so that
+    :func:`resvib.cli.main` removes what it has staged; once the command is done they are
+    ignored (its files are in place, and the process only exits).
+
+    Returns
+    -------
+    int
+        The exit status of :func:`resvib.cli.main`, or 130/143 when interrupted.
+    """
+    for number in _STOPPED:
+        signal.signal(number, _exit_now)
+    from resvib.cli import main as run
+
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    on_sigterm()
+    try:
+        status = run()
+    except KeyboardInterrupt as exc:
+        status = interrupted(exc)
+    for number in _STOPPED:  # done: a signal now would only interrupt the exit
+        signal.signal(number, signal.SIG_IGN)
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
