@@ -730,6 +730,9 @@ def _cmd_design(args) -> int:
 
     system, travel = _design_system(args)
     limits = Limits(args.vmax, args.amax, args.jerk)
+    for option in ("max_residual", "max_time"):  # bad input, not a method "not available"
+        if getattr(args, option) is not None:
+            check_positive(f"--{option.replace('_', '-')}", getattr(args, option))
     methods = "all" if args.method == "all" else args.method.split(",")
     result = design(system, travel, limits, methods=methods,
                     target_modes=_modes_option(args.target_modes), robust=args.robust,
@@ -960,7 +963,8 @@ def build_parser() -> argparse.ArgumentParser:
                           description="Move the model's first input along a trapezoidal "
                           "profile and report the residual vibration of an output.")
     move.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
-    move.add_argument("--distance", type=float, help="travel d0, m (chains)")
+    move.add_argument("--distance", type=float, help="travel d0, m (chains); for a beam's "
+                      "force --input, the force's final value, N")
     move.add_argument("--angle", type=float, help="joint rotation, degrees (links)")
     move.add_argument("--from", dest="start", metavar="DEG,...",
                       help="start pose, joint angles in degrees ([frame] models; default 0)")
@@ -997,7 +1001,8 @@ def build_parser() -> argparse.ArgumentParser:
                          description="Vary one profile time (marked T in --profile) and "
                          "compute the residual RMS of every case in closed form.")
     swp.add_argument("model", metavar="MODEL", help=_MODEL_HELP)
-    swp.add_argument("--distance", type=float, help="travel d0, m (chains)")
+    swp.add_argument("--distance", type=float, help="travel d0, m (chains); for a beam's "
+                     "force --input, the force's final value, N")
     swp.add_argument("--angle", type=float, help="joint rotation, degrees (links)")
     swp.add_argument("--from", dest="start", metavar="DEG,...",
                      help="start pose, degrees ([frame] models)")
@@ -1005,7 +1010,9 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--timing-frequency", type=float, metavar="F",
                      help="frequency (Hz) whose half period times t1h (links)")
     swp.add_argument("--profile", required=True, help='e.g. "[*,0,T,2]" (T is varied)')
-    swp.add_argument("--vary", required=True, help="NAME=START:STOP:N, e.g. t_dec=0.1:2:100")
+    swp.add_argument("--vary", required=True, help="NAME=START:STOP:N, N values of the T "
+                     "time, both ends included; START and STOP in s or as multiples of a "
+                     "half period, e.g. t_dec=0.1:2:100 or t_dec=0.5t1h:4t1h:50")
     swp.add_argument("--residual", type=float, default=4.0, help="window t_res, s (4)")
     swp.add_argument("--output", default=None, help="output name (default: the last)")
     swp.add_argument("--input", default=None, help="the input moved (required for a beam)")
@@ -1075,17 +1082,20 @@ def build_parser() -> argparse.ArgumentParser:
         command.add_argument("--method", default="newmark", choices=["newmark", "exact"],
                              help="newmark (the thesis' scheme) or exact (zero-order hold)")
         command.add_argument("--modes", type=int, default=None,
-                             help="modal truncation: keep this many bending modes")
+                             help="modal truncation: keep this many bending modes "
+                             "(default all: the full FE model)")
         command.add_argument("--dt", type=float, default=0.02,
                              help="control period: the PID's sample step and the Newmark "
                              "step, s (0.02, the thesis' reading: 1/(20 x 2.5 Hz))")
         command.add_argument("--gamma", type=float, default=None,
-                             help="Newmark amplitude decay (the thesis' reading: 0.0185)")
+                             help="Newmark amplitude decay, 0...1 (0; the thesis' reading: "
+                             "0.0185)")
         command.add_argument("--t-end", type=float, default=3.0, help="run length, s (3)")
         command.add_argument("--load", default="consistent", choices=["consistent", "node"],
                              help="force at Lc: consistent nodal load, or the nearest node")
         command.add_argument("--damping-ratio", type=float, default=None,
-                             help="modal damping ratio added to every mode")
+                             help="modal damping ratio added to every mode (default none: "
+                             "the model's own damping)")
         command.add_argument("--json", action="store_true", help=_JSON_HELP)
 
     imp = sub.add_parser("impulse", help="tip impulse of a beam under PID control at Lc",
@@ -1126,10 +1136,10 @@ def build_parser() -> argparse.ArgumentParser:
     ctl.add_argument("--sign", default="negative", choices=["negative", "positive"],
                      help="u = -Kp s (negative) or +Kp s")
     ctl.add_argument("--bandwidth", type=float, default=100.0,
-                     help="velocity-loop bandwidth, Hz (velocity_loop)")
+                     help="velocity-loop bandwidth, Hz (100; --actuator velocity_loop)")
     ctl.add_argument("--k", type=float, default=1.0,
-                     help="acceleration gain, 1/s (acceleration; the thesis' fitted "
-                     "reading is 0.1566 with --sensing relative --sign positive)")
+                     help="acceleration gain, 1/s (1; --actuator acceleration; the thesis' "
+                     "fitted reading is 0.1566 with --sensing relative --sign positive)")
     ctl.add_argument("--timing-frequency", type=float, metavar="F",
                      help="frequency that times t_jh, Hz (default the model's f1)")
     ctl.add_argument("--residual", type=float, default=4.0, help="window t_res, s (4)")

@@ -221,3 +221,62 @@ def test_every_option_has_help_without_markup(name, command):
     assert not re.search(r"^\s*\.\. \w+::", text, re.M), name  # a directive
     if any(a.metavar == "MODEL" for a in command._actions):
         assert "built-in model" in text
+
+
+def test_a_force_moved_by_a_profile_is_reported_as_a_force(capsys, tmp_path):
+    """A beam's force input is not a distance: its final value in N, its peak rate in N/s,
+    in the text, the JSON and the sweep's CSV header (from LinearModel.input_units)."""
+    from resvib import design
+
+    beam = load_system("thesis-cantilever")
+    assert beam.linear_model().input_units == ("N",)
+    assert load_system("thesis-chain").linear_model().input_unit("z") == "m"
+    move = ("move", "thesis-cantilever", "--input", "F_tip", "--distance", "2", "--profile",
+            "[*,0,t1h,2]")
+    status, out, _ = run(capsys, *move)
+    assert status == 0 and re.search(r"^  force +2 N$", out, re.M)
+    assert re.search(r"^  rate_max +\S+ N/s$", out, re.M)
+    assert "distance" not in out and "v_max" not in out
+    status, out, _ = run(capsys, *move, "--json")
+    data = json.loads(out)
+    assert data["travel"] == 2.0 and data["input_unit"] == "N"
+    assert data["rate_max"] == pytest.approx(design.move(beam, 2.0, "[*,0,t1h,2]",
+                                                         input="F_tip").profile.v_max)
+    assert "distance" not in data and "v_max" not in data
+    path = tmp_path / "sweep.csv"
+    status, _, _ = run(capsys, "sweep", "thesis-cantilever", "--input", "F_tip", "--distance",
+                       "1", "--profile", "[*,0,T,2]", "--vary", "t_dec=0.5t1h:2t1h:3", "--csv",
+                       str(path))
+    assert status == 0
+    assert path.read_text().splitlines()[0] == ("t_dec_s,v_max_N_s,rms_displacement_m,"
+                                                "rms_acceleration_m_s2")
+
+
+def test_every_list_result_is_an_object_with_results(capsys):
+    for args, entry in ((("models",), {"name", "kind", "file", "description"}),
+                        (("reproduce", "list"), {"id", "title"})):
+        status, out, _ = run(capsys, *args, "--json")
+        data = json.loads(out)
+        assert status == 0 and list(data) == ["inputs", "results"]
+        assert data["inputs"]["command"] == args[0] and set(data["results"][0]) == entry
+
+
+@pytest.mark.parametrize(("name", "command"), _subcommands(), ids=lambda v: str(v)[:12])
+def test_every_default_is_stated_in_the_help(name, command):
+    """An option with a default says it in its --help (impulse's 0.02 s control period)."""
+    import argparse
+
+    for action in command._actions:
+        default = action.default
+        if (default in (None, False, argparse.SUPPRESS) or not action.option_strings
+                or action.dest in ("help", "option_names")):
+            continue
+        text = f"{default:g}" if isinstance(default, float) else str(default)
+        assert text in (action.help or ""), (name, action.option_strings, default)
+
+
+def test_impulse_help_states_the_control_period(capsys):
+    from resvib.cli import build_parser
+
+    text = build_parser()._subparsers._group_actions[0].choices["impulse"].format_help()
+    assert "control period" in text and "(0.02" in " ".join(text.split())

@@ -179,15 +179,41 @@ def test_discrete_eigenvalue_tends_to_continuous_pole(chain):
 
 
 # ------------------------------------------------------------------- metrics
-def test_python_control_conventions_match_step_info():
-    system = control.tf([25.0], [1.0, 3.0, 25.0])
+STEP_INFO = ("RiseTime", "SettlingTime", "SettlingMin", "SettlingMax", "Overshoot",
+             "Undershoot", "Peak", "PeakTime", "SteadyStateValue")
+
+
+@pytest.mark.parametrize("num", [[25.0], [-5.0, 25.0]],
+                         ids=["second order", "non-minimum phase (undershoot)"])
+def test_python_control_conventions_match_step_info(num):
+    """All nine of step_info's figures, on a response that overshoots and on one that
+    starts the wrong way (a right-half-plane zero: undershoot)."""
+    system = control.tf(num, [1.0, 3.0, 25.0])
     t = np.linspace(0.0, 8.0, 8001)
     y = np.asarray(control.step_response(system, t).outputs).reshape(-1)
     info = control.step_info(y, t, yfinal=1.0)
     m = mt.step_metrics(t, y, final_value=1.0)
-    for key in ("SettlingTime", "RiseTime", "Overshoot", "PeakTime", "SteadyStateValue",
-                "Peak"):
-        assert getattr(m, key) == pytest.approx(info[key], rel=1e-12), key
+    assert set(info) == set(STEP_INFO)
+    for key in STEP_INFO:
+        assert getattr(m, key) == pytest.approx(info[key], rel=1e-12, abs=1e-15), key
+    assert (m.Undershoot > 5.0) == (num[0] < 0)
+
+
+def test_step_result_gives_all_nine_step_info_figures_as_python_control(thesis_chain):
+    """resvib step --json (StepResult.to_dict) against control.step_info on the same closed
+    loop and time grid: every key present and equal (Peak, SettlingMin, ... included)."""
+    from resvib.control.step import STEP_INFO as RESVIB_STEP_INFO
+    from resvib.control.step import analytic_step
+
+    assert RESVIB_STEP_INFO == STEP_INFO
+    for gains in ((0.5, 3, 0.2), (10, 5, 0.5)):
+        data = step_response(thesis_chain, gains).to_dict()
+        step = analytic_step(thesis_chain, gains)
+        info = control.step_info(step.system, T=step.time)
+        assert list(data)[:9] == list(STEP_INFO)
+        for key in STEP_INFO:
+            assert data[key] is not None, key
+            assert data[key] == pytest.approx(info[key], rel=1e-9, abs=1e-12), key
 
 
 def test_thesis_overshoot_and_settling_conventions():

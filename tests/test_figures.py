@@ -289,3 +289,95 @@ def test_design_figure_names_the_output_unit(thesis_chain):
         assert axes[0].get_ylabel() == "velocity of z (m/s)"
     finally:
         plt.close(axes[0].figure)
+
+
+# ---------------------------------------------------------------- one plot signature
+def _plotting_classes() -> list[type]:
+    import importlib
+    import inspect
+    import pkgutil
+
+    found = {}
+    for info in pkgutil.walk_packages(resvib.__path__, "resvib."):
+        if info.name.startswith("resvib.thesis"):
+            continue
+        module = importlib.import_module(info.name)
+        for _, cls in inspect.getmembers(module, inspect.isclass):
+            if cls.__module__ == info.name and callable(getattr(cls, "plot", None)):
+                found[f"{cls.__module__}.{cls.__qualname__}"] = cls
+    return [found[name] for name in sorted(found)]
+
+
+def test_every_result_that_draws_has_plot_ax_none_path_none():
+    """python-control's TimeResponseData.plot(ax=None), with a file: ax and path first,
+    both None by default, for every result class that draws."""
+    import inspect
+
+    classes = _plotting_classes()
+    assert len(classes) >= 10
+    for cls in classes:
+        parameters = list(inspect.signature(cls.plot).parameters.values())[1:3]
+        assert [(p.name, p.default) for p in parameters] == [("ax", None), ("path", None)], cls
+
+
+def _results(thesis_chain, thesis_beam):
+    """One of every result that draws (small and fast), by class name."""
+    from resvib import design
+    from resvib.control import PID, SampledLoop
+    from resvib.control.placement import placement_sweep
+    from resvib.motion_design import design as design_moves
+    from resvib.optimal import Limits, residual_map
+    from resvib.robustness import ModalResidual, robustness
+    from resvib.systems.frame3d_motion import pose_updated_move
+
+    robot = load_system("thesis-robot")
+    stop = np.radians([2.0, 1.0, 1.0])
+    move = design.move(thesis_chain, 0.05, PROFILE, history=True)
+    engine = ModalResidual(design.motion_setup(thesis_chain), 0.05)
+    return {
+        "Response": move.response, "MoveResult": move,
+        "LoopResponse": SampledLoop(thesis_chain.linear_model(), PID(0.5, 3, 0.2), dt=1e-3,
+                                    sensor="average").run(2.0),
+        "SweepResult": design.sweep(thesis_chain, 0.05, "[*,0,T,2]", "t_dec", "t1h:3t1h:5"),
+        "FrequencyMap": design.frequency_map(robot, np.zeros(3), {1: np.radians([0, 10])}),
+        "StepResult": step_response(thesis_chain, (0.5, 3, 0.2), t_end=5),
+        "ImpulseResponse": impulse_response(thesis_beam, (8, 0.5, 0.5), 0.168),
+        "PlacementSweep": placement_sweep(thesis_beam, (8, 0.5, 0.5), [0.15, 0.2], t_end=1),
+        "RobustnessCurve": robustness(thesis_chain, 0.05, PROFILE, [-0.1, 0.0, 0.1]),
+        "ResidualMap": residual_map(engine, 2.0, np.linspace(0.3, 1.5, 5),
+                                    np.linspace(0.3, 1.5, 5)),
+        "DesignResult": design_moves(thesis_chain, 0.05, Limits(0.1, 0.2),
+                                     methods=["rigid", "zv"]),
+        "PoseUpdatedMove": pose_updated_move(robot, np.zeros(3), stop, "[*,0,2t1h,0.3]",
+                                             t_res=0.05, dt=0.005),
+    }
+
+
+def test_every_result_that_draws_writes_its_file(thesis_chain, thesis_beam, tmp_path):
+    """``plot(path=...)`` writes the figure and returns what it drew on; a file name given
+    as ``ax`` is the path (``Response.plot("x.png")``); a bad path is one ResvibError."""
+    results = _results(thesis_chain, thesis_beam)
+    assert set(results) == {cls.__name__ for cls in _plotting_classes()}
+    for name, result in results.items():
+        path = tmp_path / f"{name}.png"
+        drawn = result.plot(path=path)
+        assert path.stat().st_size > 1000, name
+        assert drawn is not None, name
+        first = tmp_path / f"{name}-positional.svg"
+        result.plot(str(first))
+        assert first.read_text().startswith("<?xml"), name
+        with pytest.raises(resvib.ResvibError, match="unknown plot format 'xyz'"):
+            result.plot(path=tmp_path / "figure.xyz")
+    count = len(results)
+    assert sorted(p.suffix for p in tmp_path.iterdir()) == [".png"] * count + [".svg"] * count
+    plt.close("all")
+
+
+def test_a_plot_on_the_callers_axes_leaves_the_figure_open(thesis_chain, tmp_path):
+    result = resvib.move(thesis_chain, 0.05, PROFILE, history=True)
+    fig, ax = plt.subplots()
+    try:
+        assert result.response.plot(ax, path=tmp_path / "mine.png") is ax
+        assert plt.fignum_exists(fig.number) and (tmp_path / "mine.png").exists()
+    finally:
+        plt.close(fig)

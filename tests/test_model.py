@@ -95,3 +95,16 @@ def test_unknown_names_and_keywords_are_rejected(thesis_chain):
         model.output_index("x9")
     with pytest.raises(TypeError):
         LinearModel(np.eye(1), np.eye(1), np.eye(1), dampin=1)  # type: ignore[call-arg]
+
+
+def test_input_units_are_checked_and_kept_by_the_modal_projection():
+    from resvib import Chain
+
+    model = Chain([1, 1], [0.5, 0.5], [100, 100]).linear_model()
+    assert model.input_units == ("m",) and model.input_unit() == "m"
+    assert model.modal(2)[0].input_unit("z") == "m"
+    with pytest.raises(ResvibError, match="input_units has 2 units: must have 1"):
+        LinearModel(model.M, model.C, model.K, B0=model.B0, input_names=("z",),
+                    input_units=("m", "N"))
+    assert LinearModel(model.M, model.C, model.K, B0=model.B0,
+                       input_names=("z",)).input_unit() == ""

@@ -135,3 +135,38 @@ def test_calibrate_a_spring_to_a_measured_frequency():
     assert build(result.value).modes().natural_frequencies_hz[0] == pytest.approx(1.0, rel=1e-9)
     with pytest.raises(ResvibError, match="cannot be reached"):
         calibrate(build, 100.0, 50.0)  # mode 1 of this chain stays below ~1.6 Hz
+
+
+def test_a_grid_of_times_takes_half_periods_as_the_notation_does(thesis_model):
+    """``0.5t1h:4t1h:50`` is 50 values from 0.5 t_1h to 4 t_1h, both included, equal to the
+    same grid in seconds; the notation's other spellings (``t_1h``, ``2T2H``) too."""
+    from resvib.notation import Grid, parse_grid, parse_grid_spec, parse_range_spec
+
+    halves = thesis_model.half_periods()
+    name, values = parse_range("t_dec=0.5t1h:4t1h:50", halves)
+    assert name == "t_dec"
+    np.testing.assert_array_equal(values, np.linspace(0.5 * halves[0], 4 * halves[0], 50))
+    assert parse_range_spec("t_dec=0.5t1h:4t1h:50", halves)[1] == Grid(
+        0.5 * halves[0], 4 * halves[0], 50)
+    np.testing.assert_array_equal(parse_grid("t_1h:2T2H:3", half_periods=halves),
+                                  np.linspace(halves[0], 2 * halves[1], 3))
+    assert parse_grid_spec("0.1:t1h:4", half_periods=halves).stop == halves[0]
+    with pytest.raises(ResvibError, match="refers to t9h but only 4 half period"):
+        parse_range("t_dec=t9h:1:3", halves)
+    with pytest.raises(ResvibError, match="START and STOP must be numbers$"):
+        parse_grid("t1h:1:3")  # a grid of something else (angles, errors): numbers only
+
+
+def test_sweep_over_half_periods_on_the_command_line_and_in_python(thesis_model, capsys):
+    halves = thesis_model.half_periods()
+    seconds = f"t_dec={float(0.5 * halves[0])!r}:{float(4 * halves[0])!r}:8"
+    runs = []
+    for vary in ("t_dec=0.5t1h:4t1h:8", seconds):
+        assert main(["sweep", "thesis-chain", "--distance", "0.05", "--profile", "[*,0,T,2]",
+                     "--vary", vary, "--json"]) == 0
+        runs.append(json.loads(capsys.readouterr().out))
+    assert runs[0]["values"] == runs[1]["values"]
+    assert runs[0]["rms_displacement"] == runs[1]["rms_displacement"]
+    chain = Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200])
+    spectrum = sweep(chain, 0.05, "[*,0,T,2]", "t_dec", "0.5t1h:4t1h:8")
+    np.testing.assert_array_equal(spectrum.values, runs[0]["values"])

@@ -13,6 +13,7 @@ import hashlib
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -80,6 +81,9 @@ FILES = {
     "frame_section.toml": FRAME.replace('section = "s"', 'section = "t"'),
     "frame_dims.toml": FRAME.replace("dimensions = [0.02, 0.015]", "dimensions = [0.02]"),
     "frame_elements.toml": FRAME.replace("elements = 4", "elements = 2.5"),
+    "frame_from.toml": FRAME.replace('from = "O"', 'from = "Q"'),
+    "frame_to.toml": FRAME.replace('to = "A"', 'to = "Q"'),
+    "frame_wall.toml": FRAME.replace("dimensions = [0.02, 0.015]", "dimensions = [-0.02, 0.015]"),
 }
 
 M = "thesis-chain"
@@ -182,6 +186,35 @@ CATALOGUE = [
     (("reproduce", "eq-2.41", "--out", ""), "give a folder name"),
     (("reproduce", "eq-2.41", "--out", "missing/report"), "does not exist"),
     (("map", "thesis-robot", "--joint", "2=0:10:3", "--csv", "folder"), "is a folder"),
+    # the option or the file key as the user typed it, never the library's parameter
+    ((*MOVE, "[*,0,2t1h]"), "--profile = '[*,0,2t1h]': must have 4 entries"),
+    (("design", M, "--distance", "0.05", "--vmax", "0.1", "--amax", "-0.2"),
+     "--amax = -0.2: must be positive"),
+    (("design", M, "--distance", "0.05", "--vmax", "0.1", "--amax", "0.2", "--jerk", "-1"),
+     "--jerk = -1.0: must be positive"),
+    (("design", M, "--distance", "0.05", "--vmax", "0.1", "--amax", "0.2", "--residual",
+      "-2"), "--residual = -2.0: must be positive"),
+    (("design", M, "--distance", "0.05", "--vmax", "0.1", "--amax", "0.2", "--max-residual",
+      "-1"), "--max-residual = -1.0: must be positive"),
+    (("shaper", "zv", "--frequency", "-1"), "--frequency = -1.0: must be positive"),
+    (("shaper", "ei", "--frequency", "1", "--damping", "2"), "--damping = 2.0: must be below 1"),
+    (("shaper", "foo", "--frequency", "1"), "invalid choice: 'foo'"),
+    (("step", M, "--pid", "10,5,0.5", "--t-end", "-1"), "--t-end = -1.0: must be positive"),
+    (("control", "thesis-steel-link", "--pid", "5", "--angle", "90", "--profile",
+      "[*,0,0.1,1]", "--actuator", "velocity_loop", "--bandwidth", "-1"),
+     "--bandwidth = -1.0: must be positive"),
+    (("place", "thesis-cantilever", "--pid", "8,0.5,0.5", "--range", "0.1:0.9:9"),
+     "--range value 6 = 0.6: the control force must act on the beam"),
+    (("move", "thesis-steel-link", "--angle", "90", "--profile", "[*,0,0.1,1]",
+      "--timing-frequency", "-1"), "--timing-frequency = -1.0: must be positive"),
+    ((*SWEEP, "t_dec=0.5t9h:4t1h:50"), "--vary = 't_dec=0.5t9h:4t1h:50': START '0.5t9h': "
+     "refers to t9h"),
+    ((*SWEEP, "t_dec=0.5x:4t1h:50"), "START and STOP must be numbers of seconds or "
+     "multiples of a half period"),
+    (("modes", "frame_from.toml"), "[frame.members #1] from = 'Q': no such node"),
+    (("modes", "frame_to.toml"), "[frame.members #1] to = 'Q': no such node"),
+    (("modes", "frame_wall.toml"), "[frame.sections #1] dimensions[0] = -0.02: must be "
+     "positive"),
 ]
 
 
@@ -218,6 +251,19 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(workdir, capsys, args, 
     assert "Traceback" not in err
     assert message in err, err
     assert _snapshot(workdir) == before
+
+
+def test_no_error_leads_with_a_library_parameter(workdir, capsys):
+    """The CLI names what the user typed: no catalogue message starts with a bare
+    parameter name (``a_max = ...``, ``text = ...``); argparse's own ``move: argument
+    --method ...`` names the command first."""
+    leads = []
+    for args, _ in CATALOGUE:
+        main(list(args))
+        message = capsys.readouterr().err.removeprefix("resvib: error: ")
+        if re.match(r"[a-z_]\w*(\[\d+\])? = ", message):
+            leads.append(message.strip())
+    assert not leads, leads
 
 
 # ---------------------------------------------------------------- files
@@ -310,14 +356,61 @@ def test_a_failing_report_leaves_the_previous_one(tmp_path, monkeypatch, capsys)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
 
 
+def _console_script() -> list[str]:
+    """The installed ``resvib`` script, or its launcher run as a module."""
+    script = Path(sys.executable).with_name("resvib")
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "_resvib_launcher"]
+
+
+def _importing(process, timeout: float = 30.0) -> None:
+    """Wait until the process has begun the heavy imports (NumPy's extension is mapped):
+    the console script's handlers are in place from then on. Where /proc does not exist,
+    wait 0.3 s."""
+    maps = Path(f"/proc/{process.pid}/maps")
+    if not maps.parent.exists():
+        time.sleep(0.3)
+        return
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        try:
+            if "numpy" in maps.read_text():
+                return
+        except OSError:
+            pass
+        time.sleep(0.002)
+    raise AssertionError("the process never began to import NumPy")
+
+
+@pytest.mark.parametrize(("sig", "status", "delay"), [
+    (signal.SIGINT, 130, 0.3), (signal.SIGINT, 130, 0.0), (signal.SIGTERM, 143, 0.3)])
+def test_an_interrupt_during_the_start_up_is_one_line(tmp_path, sig, status, delay):
+    """Ctrl-C (or SIGTERM) while the console script still imports NumPy, SciPy,
+    python-control and CasADi (1 s idle, 3-5 s loaded): one line and 130 (143), not the
+    import machinery's traceback. The signal is sent ``delay`` after NumPy's import began
+    (the interpreter's own first milliseconds, before any resvib code runs, are not
+    resvib's to handle)."""
+    process = subprocess.Popen(
+        [*_console_script(), "reproduce", "all", "--quiet"], cwd=tmp_path,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"})
+    _importing(process)
+    time.sleep(delay)
+    process.send_signal(sig)
+    out, err = process.communicate(timeout=60)
+    assert process.returncode == status, err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    stopped = "interrupted (SIGINT)" if sig == signal.SIGINT else "terminated (SIGTERM)"
+    assert err == f"resvib: {stopped}; no file was written or changed\n"
+    assert out == "" and not list(tmp_path.iterdir())
+
+
 @pytest.mark.parametrize(("sig", "status"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_signals_leave_no_partial_output(tmp_path, sig, status):
     report = tmp_path / "report"
     report.mkdir()
     (report / "README.md").write_text("the previous report\n")
     process = subprocess.Popen(
-        [sys.executable, "-m", "resvib.cli", "reproduce", "all", "--out", str(report),
-         "--quiet"],
+        [*_console_script(), "reproduce", "all", "--out", str(report), "--quiet"],
         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         env={**os.environ, "OMP_NUM_THREADS": "1"})
     time.sleep(4.0)  # past the imports, inside the computation

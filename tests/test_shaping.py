@@ -374,3 +374,75 @@ def test_bad_query_input():
 def test_damped_design_that_does_not_exist():
     with pytest.raises(ResvibError, match="damping_ratio = 0.3.*3hump-ei"):
         shaper("3hump-ei", F, 0.3, 0.1)
+
+
+# --- Klipper's names -------------------------------------------------------------------------
+def _klipper(name: str, f: float, v_tol: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
+    """Klipper's closed forms (klippy/extras/shaper_defs.py) at zero damping, normalised:
+    (times s, amplitudes)."""
+    t_d = 1.0 / f
+    if name == "zv":
+        a, t = [1.0, 1.0], [0.0, 0.5]
+    elif name == "mzv":
+        a1 = 1.0 - 1.0 / math.sqrt(2.0)
+        a, t = [a1, math.sqrt(2.0) - 1.0, a1], [0.0, 0.375, 0.75]
+    elif name == "zvd":
+        a, t = [1.0, 2.0, 1.0], [0.0, 0.5, 1.0]
+    elif name == "ei":
+        a1 = 0.25 * (1.0 + v_tol)
+        a, t = [a1, 0.5 * (1.0 - v_tol), a1], [0.0, 0.5, 1.0]
+    elif name == "2hump_ei":
+        v2 = v_tol ** 2
+        x = (v2 * (math.sqrt(1.0 - v2) + 1.0)) ** (1.0 / 3.0)
+        a1 = (3.0 * x * x + 2.0 * x + 3.0 * v2) / (16.0 * x)
+        a, t = [a1, 0.5 - a1, 0.5 - a1, a1], [0.0, 0.5, 1.0, 1.5]
+    else:  # 3hump_ei
+        a1 = 0.0625 * (1.0 + 3.0 * v_tol + 2.0 * math.sqrt(2.0 * (v_tol + 1.0) * v_tol))
+        a2 = 0.25 * (1.0 - v_tol)
+        a, t = [a1, a2, 0.5 * (1.0 + v_tol) - 2.0 * a1, a2, a1], [0.0, 0.5, 1.0, 1.5, 2.0]
+    a = np.array(a)
+    return np.array(t) * t_d, a / a.sum()
+
+
+KLIPPER = ("zv", "mzv", "zvd", "ei", "2hump_ei", "3hump_ei")
+
+
+@pytest.mark.parametrize("name", KLIPPER)
+def test_every_klipper_name_is_accepted_in_any_case_and_gives_klippers_impulses(name):
+    """Each of Klipper's shaper_type names (and its upper and mixed case) is the shaper of
+    that name: at zero damping Klipper's own closed form, to round-off."""
+    from resvib.shaping import shaper_name
+
+    key = shaper_name(name)
+    times, amplitudes = _klipper(name, F)
+    for spelling in (name, name.upper(), name.capitalize()):
+        assert shaper_name(spelling) == key
+        s = shaper(spelling, F, 0.0, 0.05)
+        assert s.name == key
+        np.testing.assert_allclose(s.times, times, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(s.amplitudes, amplitudes, rtol=1e-12, atol=1e-15)
+
+
+def test_every_alias_is_tested_and_leads_to_a_shaper():
+    from resvib.shaping import SHAPER_ALIASES
+
+    assert set(SHAPER_ALIASES) <= set(KLIPPER) and set(SHAPER_ALIASES.values()) <= set(SHAPERS)
+    assert set(KLIPPER) - set(SHAPER_ALIASES) <= set(SHAPERS)
+
+
+@pytest.mark.parametrize("name", ["MZV", "2hump_ei", "3HUMP_EI", "Zvd"])
+def test_the_command_line_takes_klippers_names(name, capsys):
+    from resvib.cli import main
+
+    assert main(["shaper", name, "--frequency", "40", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["name"] == shaper(name, 40.0).name
+    assert main(["robustness", "thesis-chain", "--distance", "0.05", "--profile",
+                 "[*,0,2t1h,2]", "--errors", "-0.1:0.1:3", "--shaper", name, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["inputs"]["shaper"] == shaper(name, 1.0).name
+
+
+def test_an_unknown_name_lists_the_known_ones_and_klippers():
+    with pytest.raises(ResvibError, match=r"name = 'hump': unknown shaper; known: zv, .*"
+                                          r"also Klipper's 2hump_ei, 3hump_ei"):
+        shaper("hump", F)

@@ -308,7 +308,8 @@ class ImpulseResponse:
 
     def __str__(self) -> str:
         lines = [f"impulse at the tip, PID {tuple(self.gains)} at Lc = "
-                 f"{self.position * 1e3:g} mm ({self.method})"]
+                 f"{self.position * 1e3:g} mm ({self.method}, control period dt = "
+                 f"{self.dt:g} s)"]
         units = {"SettlingTime": "s", "rms": "m", "peak_displacement": "m"}
         lines.append(fields((key, value, units.get(key, ""))
                             for key, value in self.summary().items()))

@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import ResvibError, check_positive
 from ..metrics import envelope_settling_time
 from ..parallel import chunk_slices, map_chunks
-from ..text import column
+from ..text import column, number
 from .impulse import (
     STABILITY_MODES,
     ImpulseResponse,
@@ -279,8 +279,8 @@ class PlacementSweep:
             best = self.optimum(criterion)
             lines.append(f"optimum for {criterion}: " + (
                 "no stable position" if best is None
-                else ", ".join(f"{k} {v}" for k, v in best.items())))
-        lines.append(f"stable ranges (m): {self.stable_ranges()}")
+                else ", ".join(f"{k} {number(v)}" for k, v in best.items())))
+        lines.append(f"stable ranges (m): {number([list(r) for r in self.stable_ranges()])}")
         return "\n".join(lines)
 
 
