@@ -309,7 +309,7 @@ def test_bad_force_positions():
     ('support = "clamped"', 'support = "welded"', "support = 'welded'"),
     ("elements = 3", "elements = 3\nlenght = 1", r"unknown key 'lenght' in \[beam\]"),
     ('support = "clamped"', 'support = "clamped"\n[[beam.masses]]\nposition = 0.9\nmass = 0.01',
-     r"masses\[0\].position = 0.9: must lie on the beam"),
+     r"\[beam.masses #1\] position = 0.9: must lie on the beam"),
     ('support = "clamped"', 'support = "clamped"\n[[beam.masses]]\nposition = 0.1\nmas = 1',
      r"unknown key 'mas' in \[beam.masses #1\]"),
     ("elements = 3", "", "missing the key 'elements'"),

@@ -240,7 +240,7 @@ def test_link_table_errors_name_the_key():
         link_from_table(dict(table, lenght=1.0), "x.toml")
     with pytest.raises(ResvibError, match="exactly one of youngs_modulus"):
         link_from_table({k: v for k, v in table.items() if k != "youngs_modulus"}, "x.toml")
-    with pytest.raises(ResvibError, match="sensor_position"):
+    with pytest.raises(ResvibError, match=r"x.toml: \[link.sensor\] position = 0.7"):
         link_from_table(dict(table, sensor={"position": 0.7}), "x.toml")
     with pytest.raises(ResvibError, match="payloads #1"):
         link_from_table(dict(table, payloads=[{"position": 0.4, "mas": 1.0}]), "x.toml")

@@ -44,6 +44,21 @@ def test_version_is_written_once():
             "attr": "resvib.__version__"}
 
 
+def test_the_console_script_is_the_launcher_and_it_imports_nothing_heavy():
+    """``resvib`` runs _resvib_launcher.main, which handles SIGINT and SIGTERM before it
+    imports resvib (whose top imports NumPy, SciPy, python-control and CasADi)."""
+    if PYPROJECT.is_file():
+        scripts = tomllib.loads(PYPROJECT.read_text(encoding="utf-8"))["project"]["scripts"]
+        assert scripts == {"resvib": "_resvib_launcher:main"}
+    entry = [e for e in metadata.entry_points(group="console_scripts") if e.name == "resvib"]
+    assert [e.value for e in entry] == ["_resvib_launcher:main"]
+    result = subprocess.run(
+        [sys.executable, "-c", "import sys, _resvib_launcher; print(sorted({m.split('.')[0] "
+         "for m in sys.modules} & {'numpy', 'scipy', 'control', 'casadi', 'resvib'}))"],
+        capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == "[]"
+
+
 def _floors() -> dict[str, str]:
     project = tomllib.loads(PYPROJECT.read_text(encoding="utf-8"))["project"]
     out = {}
@@ -95,7 +110,7 @@ def test_wheel_and_sdist_carry_what_they_need(tmp_path):
     for file in BUILTIN_MODELS.values():
         assert f"resvib/models/{file}" in names
     assert {"resvib/py.typed", "resvib/generated/chain.py",
-            "resvib/generated/beam.py"} <= names
+            "resvib/generated/beam.py", "_resvib_launcher.py"} <= names  # the console script
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
     sdist = next((tmp_path / "dist").glob("resvib-*.tar.gz"))
     with tarfile.open(sdist) as archive:
@@ -103,6 +118,7 @@ def test_wheel_and_sdist_carry_what_they_need(tmp_path):
     needed = {"LICENSE", "Makefile", "pyproject.toml", "tests/golden/reproductions.json",
               "tests/conftest.py", "derive/__main__.py", "generated/chain.py",
               "examples/bode_h41.py", "benchmarks/run.py", "resvib/py.typed",
+              "_resvib_launcher.py",
               ".ci/oldest-constraints.txt"}
     needed |= {f"resvib/models/{file}" for file in BUILTIN_MODELS.values()}
     needed |= {f"tests/{p.name}" for p in (ROOT / "tests").glob("test_*.py")}
