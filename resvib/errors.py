@@ -10,7 +10,7 @@ import functools
 
 import numpy as np
 
-__all__ = ["LARGEST", "MEMORY_FRACTION", "ResvibError", "check_count", "check_finite",
+__all__ = ["LARGEST", "MAX_COUNT", "MEMORY_FRACTION", "ResvibError", "check_count", "check_finite",
            "check_gains", "check_memory", "check_nonnegative", "check_positive", "check_record",
            "memory_limit"]
 
@@ -200,7 +200,17 @@ def check_count(name: str, value) -> int:
             raise ResvibError(f"{name} = {value!r}: must be a whole number >= 1")
     if value < 1:
         raise ResvibError(f"{name} = {value}: must be at least 1")
+    if value > MAX_COUNT:
+        digits = str(int(value))
+        shown = digits if len(digits) <= 20 else f"{digits[0]}.{digits[1:6]}e+{len(digits) - 1}"
+        raise ResvibError(f"{name} = {shown}: must be at most 2^53 = {MAX_COUNT} (the largest "
+                          "count a float holds exactly)")
     return int(value)
+
+
+#: The largest count :func:`check_count` accepts: 2^53, the largest integer below which
+#: every integer is a float (dimensionless); any memory estimate of more is refused anyway.
+MAX_COUNT = 2**53
 
 
 def check_record(cls, value, label: str):

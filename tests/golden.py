@@ -102,8 +102,9 @@ REASONS = {
     ("table-2.4", "Newmark"): "the Newmark loop with gamma = 0 is marginally damped: 60 s of "
                               "steps amplify round-off",
     ("table-2.5", "Newmark"): "as table-2.4",
-    **{f"figure-2.{k}": "as table-2.4 (the same Newmark loops)" for k in (15, 17, 18, 19,
-                                                                           20, 21)},
+    **{f"figure-2.{k}": "as table-2.4 (the same Newmark loops), and the analytic step "
+                        "response goes through python-control's companion realisation of a "
+                        "degree-9 polynomial" for k in (15, 17, 18, 19, 20, 21)},
     **{f"table-3.{k}": "residuals at even multiples of t_1h cancel to ~1e-3 of the k = 1 "
                        "case, which amplifies the round-off of f1 and of the modes by that "
                        "ratio" for k in (4, 5, 6, 7, 8)},
