@@ -39,6 +39,9 @@ __all__ = [
     "derive_planar",
     "derive_frame3d",
     "derive_frame3d_motion",
+    "derive_static_shapes",
+    "verify_static_shapes",
+    "StaticShapes",
     "textbook_geometric_stiffness",
     "verify_frame3d_motion",
     "FrameMotionIntegrals",
@@ -224,6 +227,76 @@ def derive_frame3d_motion() -> FrameMotionIntegrals:
     geometric = (_outer_integral(d_v, d_v, 1 / L) + _outer_integral(d_w, d_w, 1 / L)
                  + _outer_integral(d_t, d_t, Ip / (A * L)))
     return FrameMotionIntegrals(products, linear_load, geometric)
+
+
+@dataclass(frozen=True)
+class StaticShapes:
+    """Nodal values at x = xi L of an element's field in terms of its end DOFs.
+
+    ``planar`` (3 x 6): (u, v, th) at xi; ``frame3d`` (6 x 12): (u, v, w, tx, ty, tz) at
+    xi, th = tz = dv/dx and ty = -dw/dx, in the local DOF order of each element. Linear
+    (axial, twist) and Hermite cubic (bending) fields are the exact static solutions of a
+    uniform Euler-Bernoulli member loaded at its ends only, so a node placed there with
+    these values carries no interior force, whatever the mesh (:func:`verify_static_shapes`).
+    """
+
+    planar: sp.Matrix
+    frame3d: sp.Matrix
+
+
+def derive_static_shapes() -> StaticShapes:
+    """The static (Guyan) shapes of the planar and 3-D elements from their own rows."""
+    L = planar_symbols()["L"]
+    n1, n2 = _linear()
+    h1, h2, h3, h4 = _hermite(L)
+    n_u = _row(6, {0: n1, 3: n2})
+    n_v = _row(6, {1: h1, 2: h2, 4: h3, 5: h4})
+    planar = sp.Matrix.vstack(n_u, n_v, n_v.diff(xi) / L).applyfunc(sp.expand)
+    u, v, w, t = _frame3d_rows(L)
+    frame3d = sp.Matrix.vstack(u, v, w, t, -w.diff(xi) / L, v.diff(xi) / L).applyfunc(sp.expand)
+    return StaticShapes(planar, frame3d)
+
+
+def _scaled(element: sp.Matrix, length: sp.Expr) -> sp.Matrix:
+    return element.subs(planar_symbols()["L"], length)
+
+
+def _vanishes(matrix: sp.Matrix) -> bool:
+    """Every entry, a rational function of xi and the element's symbols, is zero."""
+    return all(sp.expand(sp.fraction(sp.together(entry))[0]) == 0 for entry in matrix)
+
+
+def verify_static_shapes(shapes: StaticShapes, planar: ElementMatrices,
+                         space: ElementMatrices) -> None:
+    """Stop unless the shapes interpolate the ends and are exact for statics.
+
+    For a node at xi splitting the element into two (lengths xi L and (1 - xi) L), the
+    node's rows of the two elements' stiffness applied to [u_a, N(xi) [u_a; u_b], u_b]
+    vanish identically (no interior force), and N-stacked, the two elements' stiffness is
+    the one element's of length L: the change of coordinates u_k = N(xi) [u_a; u_b] + w_k
+    makes the stiffness block-diagonal, ends (one element of length L) and interior.
+    """
+    L = planar_symbols()["L"]
+    for label, shape, element in (("planar", shapes.planar, planar.K),
+                                  ("3-D", shapes.frame3d, space.K)):
+        d = shape.rows
+        eye = sp.eye(2 * d)
+        for value, block in ((0, eye[:d, :]), (1, eye[d:, :])):
+            if (shape.subs(xi, value) - block).applyfunc(sp.expand) != sp.zeros(d, 2 * d):
+                raise BeamDerivationError(f"{label} static shape: not the end values at "
+                                          f"xi = {value}")
+        left, right = _scaled(element, xi * L), _scaled(element, (1 - xi) * L)
+        two = sp.zeros(3 * d, 3 * d)
+        two[:2 * d, :2 * d] += left
+        two[d:, d:] += right
+        expand = sp.Matrix.vstack(eye[:d, :], shape, eye[d:, :])  # (3d x 2d)
+        interior = (two * expand)[d:2 * d, :]
+        if not _vanishes(interior):
+            raise BeamDerivationError(f"{label} static shape: carries an interior force")
+        ends = expand.T * two * expand - element
+        if not _vanishes(ends):
+            raise BeamDerivationError(f"{label} static shape: the two elements' end stiffness "
+                                      "is not the one element's")
 
 
 def textbook_geometric_stiffness() -> sp.Matrix:

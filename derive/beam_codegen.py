@@ -20,12 +20,14 @@ from .beam import (
     derive_frame3d_motion,
     derive_planar,
     derive_planar_point_loads,
+    derive_static_shapes,
     planar_symbols,
     textbook_frame3d,
     textbook_planar,
     verify,
     verify_frame3d_motion,
     verify_point_loads,
+    verify_static_shapes,
 )
 from .emit import header
 
@@ -56,6 +58,11 @@ one sum ([w]^2)_ab P_ab of an angular velocity w follow; ``frame3d_linear_load``
 kg, kg m) turns the accelerations (m/s^2, local axes) of the two ends of an affine
 acceleration field into the consistent nodal loads; ``frame3d_geometric_stiffness`` is
 the geometric stiffness per newton of axial force (1/m, 1, m).
+
+``planar_static_shape`` and ``frame3d_static_shape`` (dimensionless and m, 1/m) give the
+nodal values at x = xi L of the element's field for given end DOFs: the exact static
+solution of a uniform member loaded at its ends (proved so before emission), with which
+the interior nodes of a finely meshed member are written relative to its ends.
 """
 
 
@@ -169,6 +176,8 @@ def module_source() -> str:
     verify_point_loads(point, planar.f)
     motion = derive_frame3d_motion()
     verify_frame3d_motion(motion, space)
+    shapes = derive_static_shapes()
+    verify_static_shapes(shapes, planar, space)
 
     specs = [
         ("planar_stiffness", ("E", "A", "I", "L"), planar.K, "K",
@@ -192,6 +201,10 @@ def module_source() -> str:
          "Consistent loads (12 x 6) of an acceleration varying linearly from end 1 to 2."),
         ("frame3d_geometric_stiffness", ("A", "Ip", "L"), motion.geometric, "K",
          "3-D element geometric stiffness (12 x 12) per unit axial force (tension > 0)."),
+        ("planar_static_shape", ("xi", "L"), shapes.planar, "N",
+         "(u, v, th) at x = xi L (3 x 6) of the static field of the planar end DOFs."),
+        ("frame3d_static_shape", ("xi", "L"), shapes.frame3d, "N",
+         "(u, v, w, tx, ty, tz) at x = xi L (6 x 12) of the static field of the end DOFs."),
     ]
     parts = [header("derive/beam.py", SUMMARY), "\n"]
     names = sorted([s[0] for s in specs] + ["planar_matrices", "frame3d_matrices"])

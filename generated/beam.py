@@ -23,9 +23,14 @@ one sum ([w]^2)_ab P_ab of an angular velocity w follow; ``frame3d_linear_load``
 kg, kg m) turns the accelerations (m/s^2, local axes) of the two ends of an affine
 acceleration field into the consistent nodal loads; ``frame3d_geometric_stiffness`` is
 the geometric stiffness per newton of axial force (1/m, 1, m).
+
+``planar_static_shape`` and ``frame3d_static_shape`` (dimensionless and m, 1/m) give the
+nodal values at x = xi L of the element's field for given end DOFs: the exact static
+solution of a uniform member loaded at its ends (proved so before emission), with which
+the interior nodes of a finely meshed member are written relative to its ends.
 """
 
-__all__ = ['PLANAR_DOFS', 'FRAME3D_DOFS', 'frame3d_geometric_stiffness', 'frame3d_linear_load', 'frame3d_loads', 'frame3d_mass', 'frame3d_matrices', 'frame3d_product_xx', 'frame3d_product_xy', 'frame3d_product_xz', 'frame3d_product_yy', 'frame3d_product_yz', 'frame3d_product_zz', 'frame3d_stiffness', 'planar_loads', 'planar_mass', 'planar_matrices', 'planar_point_loads', 'planar_stiffness']
+__all__ = ['PLANAR_DOFS', 'FRAME3D_DOFS', 'frame3d_geometric_stiffness', 'frame3d_linear_load', 'frame3d_loads', 'frame3d_mass', 'frame3d_matrices', 'frame3d_product_xx', 'frame3d_product_xy', 'frame3d_product_xz', 'frame3d_product_yy', 'frame3d_product_yz', 'frame3d_product_zz', 'frame3d_static_shape', 'frame3d_stiffness', 'planar_loads', 'planar_mass', 'planar_matrices', 'planar_point_loads', 'planar_static_shape', 'planar_stiffness']
 
 PLANAR_DOFS = ('u1', 'v1', 'th1', 'u2', 'v2', 'th2')
 FRAME3D_DOFS = ('u1', 'v1', 'w1', 'tx1', 'ty1', 'tz1', 'u2', 'v2', 'w2', 'tx2', 'ty2', 'tz2')
@@ -374,6 +379,44 @@ def frame3d_geometric_stiffness(A, Ip, L):
         [0.0, 1/10, 0.0, 0.0, 0.0, -L/30, 0.0, -1/10, 0.0, 0.0, 0.0, 2*L/15],
     ]
     return K
+
+
+def planar_static_shape(xi, L):
+    """(u, v, th) at x = xi L (3 x 6) of the static field of the planar end DOFs."""
+    N = [
+        [-xi + 1, 0.0, 0.0, xi, 0.0, 0.0],
+        [
+            0.0, 2*xi**3 - 3*xi**2 + 1, xi**3*L - 2*xi**2*L + xi*L, 0.0, -2*xi**3 + 3*xi**2,
+            xi**3*L - xi**2*L,
+        ],
+        [0.0, 6*xi**2/L - 6*xi/L, 3*xi**2 - 4*xi + 1, 0.0, -6*xi**2/L + 6*xi/L, 3*xi**2 - 2*xi],
+    ]
+    return N
+
+
+def frame3d_static_shape(xi, L):
+    """(u, v, w, tx, ty, tz) at x = xi L (6 x 12) of the static field of the end DOFs."""
+    N = [
+        [-xi + 1, 0.0, 0.0, 0.0, 0.0, 0.0, xi, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [
+            0.0, 2*xi**3 - 3*xi**2 + 1, 0.0, 0.0, 0.0, xi**3*L - 2*xi**2*L + xi*L, 0.0,
+            -2*xi**3 + 3*xi**2, 0.0, 0.0, 0.0, xi**3*L - xi**2*L,
+        ],
+        [
+            0.0, 0.0, 2*xi**3 - 3*xi**2 + 1, 0.0, -xi**3*L + 2*xi**2*L - xi*L, 0.0, 0.0, 0.0,
+            -2*xi**3 + 3*xi**2, 0.0, -xi**3*L + xi**2*L, 0.0,
+        ],
+        [0.0, 0.0, 0.0, -xi + 1, 0.0, 0.0, 0.0, 0.0, 0.0, xi, 0.0, 0.0],
+        [
+            0.0, 0.0, -6*xi**2/L + 6*xi/L, 0.0, 3*xi**2 - 4*xi + 1, 0.0, 0.0, 0.0,
+            6*xi**2/L - 6*xi/L, 0.0, 3*xi**2 - 2*xi, 0.0,
+        ],
+        [
+            0.0, 6*xi**2/L - 6*xi/L, 0.0, 0.0, 0.0, 3*xi**2 - 4*xi + 1, 0.0,
+            -6*xi**2/L + 6*xi/L, 0.0, 0.0, 0.0, 3*xi**2 - 2*xi,
+        ],
+    ]
+    return N
 
 
 def planar_matrices(E, A, I, rho, L):
