@@ -10,6 +10,7 @@ import scipy.sparse.linalg
 from resvib.generated import beam as generated
 
 from resvib.errors import ResvibError
+from resvib.modes import shift_invert_modes
 from resvib.systems import frame3d
 from resvib.systems.frame import rayleigh_coefficients
 from resvib.systems.frame3d import Frame3D, Section3D, rotation_matrix
@@ -23,9 +24,17 @@ ROOT = np.array([0.1, -0.2, 0.3])
 
 
 def frequencies(parts, count=None):
-    """Sorted natural frequencies, Hz (dense for small models)."""
-    lam = scipy.linalg.eigh(parts.K.toarray(), parts.M.toarray(), eigvals_only=True)
-    lam = lam if count is None else lam[:count]
+    """Sorted natural frequencies, Hz: all by dense eigh, or the lowest ``count``.
+
+    The lowest modes come from shift-invert: dense eigh resolves omega^2 only to about
+    eps * omega_max^2, a 1e-9 error on these frames' low modes, and comparing two models
+    in different coordinates (a joint's frame or none, two poses) is then a comparison of
+    two round-offs.
+    """
+    if count is not None:
+        lam = shift_invert_modes(parts.K, parts.M, count)[0]
+    else:
+        lam = scipy.linalg.eigh(parts.K.toarray(), parts.M.toarray(), eigvals_only=True)
     return np.sign(lam) * np.sqrt(np.abs(lam)) / (2 * math.pi)
 
 
@@ -124,11 +133,9 @@ def test_welded_joint_equals_stiff_spring_and_no_joint():
     np.testing.assert_allclose(welded, plain, rtol=1e-12)
     scale = ALU.youngs_modulus * ALU.iz / 0.4  # EI/L of the jointed member, N m/rad
     stiff = l_frame(1e12 * scale).assemble()
-    lam = scipy.sparse.linalg.eigsh(stiff.K.tocsc(), k=10, M=stiff.M.tocsc(), sigma=-1.0,
-                                    return_eigenvectors=False)
-    # error ~ (EI/L) / K_m: 1.9e-7 at 1e6 EI/L; ~6e-12 (round-off) at 1e12 EI/L. A dense
-    # eigh of this K (cond ~ 1e20) is off by 0.1: shift-invert is the way to solve it.
-    np.testing.assert_allclose(np.sort(np.sqrt(lam)) / (2 * math.pi), plain, rtol=1e-9)
+    # error ~ (EI/L) / K_m: 1.9e-7 at 1e6 EI/L, 1e-12 at 1e12 EI/L. A dense eigh of this K
+    # (K_m = 1e17 beside the members' 1e4 ... 1e9) is off by 0.1: shift-invert solves it.
+    np.testing.assert_allclose(frequencies(stiff, 10), plain, rtol=1e-11)
     soft = frequencies(l_frame(1e-2 * scale).assemble(), 10)
     assert soft[0] < 0.9 * plain[0]
 
@@ -303,20 +310,22 @@ def test_inertia_load_of_a_unit_angular_acceleration():
     s = 0.5 * (xi + 1)
     shapes = np.array([1 - 3 * s**2 + 2 * s**3, h * (s - 2 * s**2 + s**3),
                        3 * s**2 - 2 * s**3, h * (s**3 - s**2)])
-    expected = {}
+    load = np.zeros(6 * len(parts.node_names))  # over the nodes' global DOFs
     for e in range(ne):
         x = (e + s) * h
-        load = shapes @ (0.5 * w * h * rho_a * x)
-        for name, value in zip((f"n{nodes[e]}_uy", f"n{nodes[e]}_rz", f"n{nodes[e + 1]}_uy",
-                                f"n{nodes[e + 1]}_rz"), load, strict=True):
-            expected[name] = expected.get(name, 0.0) + value
-    expected["joint0_phi"] = expected.pop("nO_rz")
-    expected.pop("nO_uy")  # O's translations are the support's
-    expected["nE_uy"] += tip_mass * length
-    expected["nE_rz"] += izz
-    vector = np.array([expected.get(name, 0.0) for name in parts.coordinate_names])
+        element = shapes @ (0.5 * w * h * rho_a * x)
+        for node, offset, value in zip((nodes[e], nodes[e], nodes[e + 1], nodes[e + 1]),
+                                       (1, 5, 1, 5), element, strict=True):
+            load[6 * parts.node_names.index(node) + offset] += value
+    tip = 6 * parts.node_names.index("E")
+    load[tip + 1] += tip_mass * length
+    load[tip + 5] += izz
+    vector = parts.transformation.T @ load  # the coordinates' share of it, T^T f
     np.testing.assert_allclose(parts.M @ parts.rigid_rotations[:, 0], vector, rtol=1e-12,
                                atol=1e-12 * np.abs(vector).max())
+    # phi carries the whole moment about the axis: int rho A x^2 dx + m L^2 + Izz
+    moment = rho_a * length**3 / 3 + tip_mass * length**2 + izz
+    assert vector[parts.coordinate_names.index("joint0_phi")] == pytest.approx(moment, rel=1e-12)
 
 
 def test_welded_joint_inertia_load_drops_only_the_phi_row():
@@ -363,7 +372,10 @@ def test_output_rows_follow_the_member():
     names = parts.coordinate_names
     got = [row[names.index(f"nC_{d}")] for d in ("ux", "uy", "uz")]
     np.testing.assert_allclose(got, rot @ [0, 1, 0], atol=1e-15)
-    assert parts.output_names == ("sensor",) and np.count_nonzero(row) <= 3
+    tip = 6 * parts.node_names.index("C")  # and through T, C's displacement along it
+    along = (rot @ [0, 1, 0]) @ parts.transformation[tip:tip + 3].toarray()
+    np.testing.assert_allclose(row, along, atol=1e-15)
+    assert parts.output_names == ("sensor",)
 
 
 def test_thesis_sized_robot_assembles_sparse():

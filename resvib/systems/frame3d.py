@@ -73,6 +73,7 @@ from ..model import LinearModel
 from ..modes import shift_invert_modes
 from ..motion import MotionSetup
 from .frame import member_stations, rayleigh_coefficients
+from .segments import condensed_stiffness, expansion, find_segments, interior_nodes
 
 __all__ = ["DOFS3D", "Section3D", "Member3D", "Joint3D", "Frame3D", "Frame3DMatrices",
            "Frame3DMechanism", "rotation_matrix"]
@@ -391,6 +392,19 @@ class Frame3DMechanism:
         or 1 rotation, node whose body the direction turns with)].
     rayleigh : (float, float)
         (a in 1/s, b in s) of C = a M + b K.
+    placement : scipy.sparse.csr_matrix, shape (6N, n)
+        T_c: the nodal DOFs each coordinate moves by itself (its own DOF and, for an
+        interior node's w, nothing else); dimensionless.
+    propagation : scipy.sparse.csr_matrix, shape (6N, 6J)
+        B: the nodal DOFs that the displacement z_j of joint j's moving node (6 per joint,
+        translations m and rotations rad) moves rigidly: the body joint j carries, through
+        its end nodes and their members' static shapes (m/rad and dimensionless).
+    references : scipy.sparse.csr_matrix, shape (6J, n)
+        Z: z = Z q at this pose, z_j = (base node's displacement) + a_j phi_j; then
+        T = T_c + B Z (dimensionless and m/rad).
+    stiffness : scipy.sparse.csr_matrix, shape (n, n)
+        The stiffness over the coordinates without the joint springs (SI), written down
+        from the members' blocks: the same at every pose in the bodies' frames.
     """
 
     xyz: np.ndarray
@@ -415,6 +429,10 @@ class Frame3DMechanism:
     phi: dict
     outputs: dict
     rayleigh: tuple[float, float]
+    placement: scipy.sparse.csr_matrix
+    propagation: scipy.sparse.csr_matrix
+    references: scipy.sparse.csr_matrix
+    stiffness: scipy.sparse.csr_matrix
 
 
 def _stack(nested, count: int) -> np.ndarray:
@@ -424,6 +442,74 @@ def _stack(nested, count: int) -> np.ndarray:
         for j, value in enumerate(row):
             out[i, j] = value
     return np.moveaxis(out, 2, 0)
+
+
+def _to_global(blocks: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """Element matrices (E, 12, 12) from the local triads lam (E, 3, 3) to global axes."""
+    count = len(blocks)
+    g = np.einsum("eji,eajbk,ekl->eaibl", lam, blocks.reshape(count, 4, 3, 4, 3), lam,
+                  optimize=True).reshape(count, 12, 12)
+    return 0.5 * (g + g.transpose(0, 2, 1))
+
+
+def _propagation(offsets: np.ndarray) -> np.ndarray:
+    """(k, 6, 6) rigid maps of a reference displacement to points at ``offsets`` (k, 3).
+
+    u = u_ref + psi_ref x d, psi = psi_ref: [[I, -[d]], [0, I]] for d = p - p_ref (m).
+    """
+    out = np.zeros((len(offsets), 6, 6))
+    out[:, :3, :3] = out[:, 3:, 3:] = np.eye(3)
+    d = np.asarray(offsets, dtype=float)
+    out[:, 0, 4], out[:, 0, 5] = d[:, 2], -d[:, 1]
+    out[:, 1, 3], out[:, 1, 5] = -d[:, 2], d[:, 0]
+    out[:, 2, 3], out[:, 2, 4] = d[:, 1], -d[:, 0]
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class _Structure:
+    """A frame's elements at one pose: full K and M, segments, G and the condensed K."""
+
+    stiffness_full: scipy.sparse.csr_matrix  # K over 6 DOFs per node (not used to solve)
+    mass_full: scipy.sparse.csr_matrix
+    expansion: scipy.sparse.csr_matrix  # G: u = G c
+    condensed: scipy.sparse.csr_matrix  # the stiffness over c, written block by block
+
+
+@dataclass(frozen=True, eq=False)
+class _Layout:
+    """What the assembly of a frame needs that no pose changes."""
+
+    distal: np.ndarray  # (J, N) nodes each joint moves
+    order: tuple  # joints from the supports outward
+    starts: np.ndarray  # element end nodes
+    ends: np.ndarray
+    segments: tuple  # the straight uniform runs of elements (.segments)
+    interior: np.ndarray  # nodes inside a segment: their condensed DOFs are w
+    names: tuple  # the coordinates
+    source: np.ndarray  # the condensed DOF of every coordinate, -1 for a phi
+    phi: dict  # joint -> its phi coordinate
+    own: scipy.sparse.csr_matrix  # (6N, n): each coordinate's own condensed DOF
+    carrier: np.ndarray  # (N,) the innermost joint carrying each node, -1 the ground
+    bodies: list  # per joint: the end nodes of the body it carries
+    element_dofs: np.ndarray  # (E, 12)
+
+
+@dataclass(frozen=True, eq=False)
+class _Coordinates:
+    """The model coordinates q of a frame at one pose and what they map to."""
+
+    layout: _Layout
+    structure: _Structure
+    own: scipy.sparse.csr_matrix  # (6N, n): each coordinate's own condensed DOF
+    propagation: scipy.sparse.csr_matrix  # (6N, 6J): the joints' frames to their bodies
+    references: scipy.sparse.csr_matrix  # (6J, n): Z, the joints' moving nodes
+    local: scipy.sparse.csr_matrix  # (6N, n): c = (own + P Z) q
+    transformation: scipy.sparse.csr_matrix  # (6N, n): u = G c = T q
+    names: tuple
+    source: np.ndarray  # the condensed DOF of every coordinate, -1 for a phi
+    phi: dict
+    stiffness: scipy.sparse.csr_matrix  # (n, n), written down, without the joint springs
 
 
 class Frame3D:
@@ -464,6 +550,12 @@ class Frame3D:
         # the node whose rotation the direction follows
         self.rayleigh: tuple[float, float] = (0.0, 0.0)
         self._models: dict[tuple[float, ...], LinearModel] = {}  # by pose; cleared on change
+        self._shared: dict = {}  # what no pose changes (topology, layout); shared by poses
+
+    def _changed(self) -> None:
+        """Forget what was derived from the description (it was just changed)."""
+        self._models.clear()
+        self._shared = {}
 
     # ------------------------------------------------------------------ description
     @property
@@ -516,7 +608,7 @@ class Frame3D:
         xyz : (float, float, float)
             Position, m.
         """
-        self._models.clear()
+        self._changed()
         name = str(name)
         if not name or name in self._index:
             raise ResvibError(f"node = {name!r}: names must be non-empty and unique")
@@ -550,7 +642,7 @@ class Frame3D:
         list of str
             The member's nodes start to end; interior nodes are named ``"{start}-{end}#k"``.
         """
-        self._models.clear()
+        self._changed()
         a, b = self._node(start, "start"), self._node(end, "end")
         if not isinstance(section, Section3D):
             raise ResvibError(f"section = {section!r}: must be a Section3D")
@@ -601,7 +693,7 @@ class Frame3D:
         dofs : str or iterable of str
             ``"all"`` or names of :data:`DOFS3D`.
         """
-        self._models.clear()
+        self._changed()
         i = self._node(node)
         names = DOFS3D if dofs == "all" else ((dofs,) if isinstance(dofs, str) else tuple(dofs))
         for d in names:
@@ -624,7 +716,7 @@ class Frame3D:
         inertia : (float, float, float) or array_like, shape (3, 3)
             kg m^2.
         """
-        self._models.clear()
+        self._changed()
         i = self._node(node)
         m = check_nonnegative("mass", mass)
         tensor = np.asarray(inertia, dtype=float)
@@ -659,7 +751,7 @@ class Frame3D:
         int
             The joint's index j.
         """
-        self._models.clear()
+        self._changed()
         b, m = self._node(base, "base"), self._node(moving, "moving")
         pb, pm = np.array(self._xyz[b]), np.array(self._xyz[m])
         if b == m or np.linalg.norm(pb - pm) > 1e-9 * max(1.0, np.abs(pb).max()):
@@ -701,7 +793,7 @@ class Frame3D:
             The node whose member the direction is fixed to (default ``node``): e.g. the
             thesis robot's a_R, normal to member BC, measured on member D1D2D5.
         """
-        self._models.clear()
+        self._changed()
         i = self._node(node)
         frame = i if turns_with is None else self._node(turns_with, "turns_with")
         if kind not in _KINDS:
@@ -719,7 +811,7 @@ class Frame3D:
         b : float
             s.
         """
-        self._models.clear()
+        self._changed()
         self.rayleigh = (check_nonnegative("a", a), check_nonnegative("b", b))
 
     def set_damping_ratios(self, damping_ratios: Sequence[float],
@@ -757,6 +849,11 @@ class Frame3D:
 
     def _topology(self) -> tuple[np.ndarray, tuple[int, ...]]:
         """Distal masks (n_joints, n_nodes) and the joints from the supports outward."""
+        if "topology" not in self._shared:
+            self._shared["topology"] = self._find_topology()
+        return self._shared["topology"]
+
+    def _find_topology(self) -> tuple[np.ndarray, tuple[int, ...]]:
         n, joints = len(self._names), self._joints
         distal = np.zeros((len(joints), n), dtype=bool)
         if not joints:
@@ -862,6 +959,7 @@ class Frame3D:
         new._joints = [list(j) for j in self._joints]
         new._outputs = {name: list(items) for name, items in self._outputs.items()}
         new.rayleigh = self.rayleigh
+        new._shared = self._shared  # the same topology at every pose and joint stiffness
         return new
 
     def with_joint_stiffness(self, factor: float) -> Frame3D:
@@ -996,12 +1094,22 @@ class Frame3D:
                            output_acceleration_gain=gains)
 
     # ------------------------------------------------------------------ assembly
-    def _reduction(self):
-        """T (6 nodes x n), coordinate names, full DOF of each coordinate, phi columns."""
+    def _layout(self) -> _Layout:
+        """What the assembly needs that no pose changes (kept across :meth:`posed` copies)."""
+        if "layout" in self._shared:
+            return self._shared["layout"]
+        distal, order = self._topology()
+        xyz = np.array(self._xyz, dtype=float)
+        starts, ends = self._element_nodes()
+        keep = np.zeros(len(xyz), dtype=bool)
+        keep[list(self._supports)] = True
+        for base, moving, _, _ in self._joints:
+            keep[[base, moving]] = True
+        segments = find_segments(starts, ends, xyz, self._member_keys(xyz), keep)
+        interior = interior_nodes(segments, len(xyz))
         moving_of = {m: j for j, (_, m, _, _) in enumerate(self._joints)}
         names: list[str] = []
         source: list[int] = []
-        col: dict[int, int] = {}  # full DOF -> coordinate
         phi: dict[int, int] = {}  # joint -> coordinate
         for p, name in enumerate(self._names):
             if p in moving_of:
@@ -1011,39 +1119,70 @@ class Frame3D:
                     names.append(f"joint{j}_phi")
                     source.append(-1)
                 continue
+            prefix = "w" if interior[p] else "n"
             for d in range(6):
                 if d not in self._supports.get(p, ()):
-                    col[6 * p + d] = len(names)
-                    names.append(f"n{name}_{DOFS3D[d]}")
+                    names.append(f"{prefix}{name}_{DOFS3D[d]}")
                     source.append(6 * p + d)
-        rows_of: dict[int, list[dict[int, float]]] = {}
+        size = 6 * len(xyz)
+        source_array = np.array(source, dtype=int)
+        own_cols = np.flatnonzero(source_array >= 0)
+        own = scipy.sparse.csr_matrix((np.ones(own_cols.size), (source_array[own_cols],
+                                                                 own_cols)),
+                                      shape=(size, len(names)))
+        carrier = np.full(len(xyz), -1)
+        for j in order:  # supports outward: a later joint is further out
+            carrier[distal[j]] = j
+        bodies = [np.flatnonzero((carrier == j) & ~interior) for j in range(len(self._joints))]
+        index = np.concatenate([6 * starts[:, None] + np.arange(6),
+                                6 * ends[:, None] + np.arange(6)], axis=1)
+        layout = _Layout(distal, order, starts, ends, segments, interior, tuple(names),
+                         source_array, phi, own, carrier, bodies, index)
+        self._shared["layout"] = layout
+        return layout
 
-        def node_rows(p: int) -> list[dict[int, float]]:
-            if p not in rows_of:
-                if p in moving_of:
-                    j = moving_of[p]
-                    base, _, axis, _ = self._joints[j]
-                    rows_of[p] = []  # a placeholder: a loop of joints meets it
-                    rows = [dict(r) for r in node_rows(base)]
-                    for d in range(3):
-                        if j in phi and axis[d] != 0.0:
-                            rows[3 + d][phi[j]] = rows[3 + d].get(phi[j], 0.0) + axis[d]
-                else:
-                    rows = [{col[6 * p + d]: 1.0} if 6 * p + d in col else {} for d in range(6)]
-                rows_of[p] = rows
-            if not rows_of[p]:
-                raise ResvibError(f"node {self._names[p]!r}: its joints form a closed loop")
-            return rows_of[p]
+    def _member_keys(self, xyz: np.ndarray) -> np.ndarray:
+        """Per element: members of equal section, direction and local y share a key."""
+        keys: list[int] = []
+        for i, (a, b, sec, _, y) in enumerate(self._members):
+            ex = (xyz[b] - xyz[a]) / np.linalg.norm(xyz[b] - xyz[a])
+            key = i
+            for k in range(i):
+                a2, b2, sec2, _, y2 = self._members[k]
+                ex2 = (xyz[b2] - xyz[a2]) / np.linalg.norm(xyz[b2] - xyz[a2])
+                if (sec2 == sec and np.linalg.norm(np.cross(ex, ex2)) < 1e-12
+                        and np.linalg.norm(np.cross(y, y2)) < 1e-12):
+                    key = keys[k]
+                    break
+            keys.append(key)
+        counts = [len(m[3]) - 1 for m in self._members]
+        return np.repeat(np.array(keys, dtype=int), counts)
 
-        r, c, v = [], [], []
-        for p in range(len(self._names)):
-            for d, row in enumerate(node_rows(p)):
-                for k, value in row.items():
-                    r.append(6 * p + d)
-                    c.append(k)
-                    v.append(value)
-        t = scipy.sparse.csr_matrix((v, (r, c)), shape=(6 * len(self._names), len(names)))
-        return t, tuple(names), np.array(source, dtype=int), phi
+    def _references(self, layout: _Layout, xyz: np.ndarray):
+        """P (6N x 6J) and Z (6J x n) at ``xyz``: c = (own + P Z) q (see :meth:`_coordinates`)."""
+        size, count, n = 6 * len(xyz), len(self._joints), len(layout.names)
+        rows, cols, vals = [np.zeros(0, int)], [np.zeros(0, int)], [np.zeros(0)]
+        for j, (_, m, _, _) in enumerate(self._joints):
+            nodes = layout.bodies[j]
+            rows.append(np.repeat(6 * nodes[:, None] + np.arange(6), 6, axis=1).ravel())
+            cols.append(np.tile(6 * j + np.arange(6), 6 * nodes.size))
+            vals.append(_propagation(xyz[nodes] - xyz[m]).ravel())
+        prop = scipy.sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows),
+                                                               np.concatenate(cols))),
+                                       shape=(size, 6 * count))
+        prop.eliminate_zeros()
+        z = np.zeros((6 * count, n))
+        for j in layout.order:  # parents first
+            base, m, axis, _ = self._joints[j]
+            rows_j = layout.own[6 * base:6 * base + 6].toarray()
+            parent = layout.carrier[base]
+            if parent >= 0:
+                offset = _propagation((xyz[base] - xyz[self._joints[parent][1]])[None])[0]
+                rows_j = rows_j + offset @ z[6 * parent:6 * parent + 6]
+            if j in layout.phi:
+                rows_j[3:, layout.phi[j]] += axis
+            z[6 * j:6 * j + 6] = rows_j
+        return prop, scipy.sparse.csr_matrix(z)
 
     def _element_geometry(self, xyz: np.ndarray):
         """Element end nodes, local triads (rows x, y, z), lengths and a section lookup."""
@@ -1063,24 +1202,17 @@ class Frame3D:
         lam = np.stack([ex, ey, np.cross(ex, ey)], axis=1)  # rows: local x, y, z
         return starts, ends, lam, length, per_element
 
-    def _full_matrices(self, xyz: np.ndarray) -> tuple[scipy.sparse.csr_matrix, ...]:
-        """Element and lumped K_full, M_full over the 6 global DOFs of every node."""
+    def _structure(self, layout: _Layout, xyz: np.ndarray) -> _Structure:
+        """Full M and K over 6 DOFs per node at ``xyz``, G and the condensed stiffness."""
         starts, ends, lam, length, per_element = self._element_geometry(xyz)
+        sections = [per_element(key) for key in ("youngs_modulus", "shear_modulus", "area",
+                                                  "iy", "iz", "torsion")]
         k_local, m_local = generated.frame3d_matrices(
-            per_element("youngs_modulus"), per_element("shear_modulus"), per_element("area"),
-            per_element("iy"), per_element("iz"), per_element("torsion"),
-            per_element("density"), per_element("polar"), length)
-        ne, n_full = len(length), 6 * len(xyz)
-        index = np.concatenate([6 * starts[:, None] + np.arange(6),
-                                6 * ends[:, None] + np.arange(6)], axis=1)
+            *sections, per_element("density"), per_element("polar"), length)
+        ne, n_full, index = len(length), 6 * len(xyz), layout.element_dofs
         rows = np.repeat(index[:, :, None], 12, axis=2).ravel()
         cols = np.repeat(index[:, None, :], 12, axis=1).ravel()
-        out = []
-        for local in (k_local, m_local):
-            blocks = _stack(local, ne).reshape(ne, 4, 3, 4, 3)
-            g = np.einsum("eji,eajbk,ekl->eaibl", lam, blocks, lam, optimize=True)
-            g = g.reshape(ne, 12, 12)
-            out.append(0.5 * (g + g.transpose(0, 2, 1)))
+        k_global, m_global = (_to_global(_stack(local, ne), lam) for local in (k_local, m_local))
         lumped_r, lumped_c, lumped_v = [], [], []
         for p, (m, tensor) in self._masses.items():
             lumped_r += [6 * p, 6 * p + 1, 6 * p + 2] + [6 * p + 3 + i for i in range(3)
@@ -1088,12 +1220,31 @@ class Frame3D:
             lumped_c += [6 * p, 6 * p + 1, 6 * p + 2] + [6 * p + 3 + k for _ in range(3)
                                                          for k in range(3)]
             lumped_v += [m, m, m] + tensor.ravel().tolist()
-        stiffness = scipy.sparse.csr_matrix((out[0].ravel(), (rows, cols)), shape=(n_full,) * 2)
+        stiffness = scipy.sparse.csr_matrix((k_global.ravel(), (rows, cols)),
+                                            shape=(n_full,) * 2)
         mass = scipy.sparse.csr_matrix(
-            (np.concatenate([out[1].ravel(), lumped_v]),
+            (np.concatenate([m_global.ravel(), lumped_v]),
              (np.concatenate([rows, lumped_r]).astype(int),
               np.concatenate([cols, lumped_c]).astype(int))), shape=(n_full,) * 2)
-        return stiffness, mass
+        segments = layout.segments
+        long = [i for i, seg in enumerate(segments) if seg.interior.size]
+        first = np.array([seg.elements[0] for seg in segments], dtype=int)
+        chord = np.array([xyz[seg.nodes[-1]] - xyz[seg.nodes[0]] for seg in segments])
+        ex = chord / np.linalg.norm(chord, axis=1)[:, None]
+        ey = lam[first, 1] - np.einsum("si,si->s", lam[first, 1], ex)[:, None] * ex
+        ey /= np.linalg.norm(ey, axis=1)[:, None]
+        triads = np.stack([ex, ey, np.cross(ex, ey)], axis=1)  # rows: the segment's x, y, z
+        end_blocks = {}
+        if long:
+            lengths = np.array([segments[i].length for i in long])
+            k_end = generated.frame3d_stiffness(*(x[first[long]] for x in sections), lengths)
+            blocks = _to_global(_stack(k_end, len(long)), triads[long])
+            end_blocks = dict(zip(long, blocks, strict=True))
+        rotations = np.zeros((len(segments), 6, 6))
+        rotations[:, :3, :3] = rotations[:, 3:, 3:] = triads
+        expand = expansion(segments, rotations, generated.frame3d_static_shape, 6, len(xyz))
+        condensed = condensed_stiffness(segments, index, k_global, end_blocks, n_full)
+        return _Structure(stiffness, mass, expand, condensed)
 
     def mechanism(self) -> Frame3DMechanism:
         """The frame at its current pose as arrays: bodies, elements, full matrices, T.
@@ -1135,8 +1286,8 @@ class Frame3D:
         inertia = np.zeros((len(xyz), 3, 3))
         for i, (m, tensor) in self._masses.items():
             mass[i], inertia[i] = m, tensor
-        k_full, m_full = self._full_matrices(xyz)
-        t, names, source, phi = self._reduction()
+        c = self._coordinates(xyz)
+        g = c.structure.expansion
         return Frame3DMechanism(
             xyz, renumber[inverse.ravel()], parent, joint,
             np.array([j[0] for j in self._joints], dtype=int),
@@ -1144,9 +1295,60 @@ class Frame3D:
             np.array([j[2] for j in self._joints], dtype=float).reshape(-1, 3),
             np.array([j[3] for j in self._joints], dtype=float),
             np.stack([starts, ends], axis=1), lam, length, sections, mass, inertia,
-            m_full, k_full, t, names, source, dict(phi),
+            c.structure.mass_full, c.structure.stiffness_full, c.transformation, c.names,
+            c.source, dict(c.phi),
             {name: [(i, d.copy(), k, f) for i, d, k, f in items]
-             for name, items in self._outputs.items()}, self.rayleigh)
+             for name, items in self._outputs.items()}, self.rayleigh,
+            (g @ c.own).tocsr(), (g @ c.propagation).tocsr(), c.references, c.stiffness)
+
+    def _coordinates(self, xyz: np.ndarray) -> _Coordinates:
+        """The structure at ``xyz``, the coordinates, T and the stiffness over them.
+
+        c = (own + P Z) q: each coordinate's own condensed DOF (an end node's displacement
+        relative to the frame of the joint that carries its body, an interior node's w),
+        plus P z, the rigid motion of each body with z = Z q the displacement of its
+        joint's moving node (the base node's plus a phi about the axis); u = G c = T q.
+        The stiffness over q is written down: each body's blocks are strain energy
+        relative to its joint frame, so a rigid rotation of a joint is phi alone.
+        """
+        layout = self._layout()
+        names, source = layout.names, layout.source
+        if not names:
+            raise ResvibError("every DOF of the frame is fixed: nothing to analyse")
+        structure = self._structure(layout, xyz)
+        prop, z = self._references(layout, xyz)
+        local = (layout.own + prop @ z).tocsr()  # the condensed DOFs c of the coordinates
+        transformation = (structure.expansion @ local).tocsr()
+        kept = np.flatnonzero(source >= 0)
+        block = structure.condensed[source[kept]][:, source[kept]].tocoo()
+        stiffness = scipy.sparse.csr_matrix((block.data, (kept[block.row], kept[block.col])),
+                                            shape=(len(names),) * 2)
+        return _Coordinates(layout, structure, layout.own, prop, z, local, transformation,
+                            names, source, layout.phi, stiffness)
+
+    def _coordinates_of(self, c: _Coordinates, field: np.ndarray) -> np.ndarray:
+        """The coordinates q with T q = ``field`` (6N nodal DOFs) wherever q can hold it.
+
+        A joint's moving node takes its base node's displacement plus, with a spring, the
+        rotation phi = a . (psi_moving - psi_base) about the axis; the rest is exact.
+        """
+        u = np.array(field, dtype=float).reshape(-1, 6)
+        angles, z = {}, np.zeros(6 * len(self._joints))
+        for j in c.layout.order:
+            base, moving, axis, _ = self._joints[j]
+            value = u[base].copy()
+            if j in c.phi:
+                angles[j] = float(axis @ (u[moving, 3:] - u[base, 3:]))
+                value[3:] += axis * angles[j]
+            u[moving] = z[6 * j:6 * j + 6] = value
+        flat = u.ravel()
+        condensed = 2.0 * flat - c.structure.expansion @ flat - c.propagation @ z  # G^-1 = 2I - G
+        q = np.zeros(len(c.names))
+        kept = c.source >= 0
+        q[kept] = condensed[c.source[kept]]
+        for j, column in c.phi.items():
+            q[column] = angles[j]
+        return q
 
     def assemble(self, angles: Sequence[float] | None = None) -> Frame3DMatrices:
         """Sparse M, C, K, outputs, r_j and B2 at the current pose or at joint ``angles``.
@@ -1171,18 +1373,17 @@ class Frame3D:
             return self.posed(angles).assemble()
         if not self._members:
             raise ResvibError("the frame has no members")
-        distal, _ = self._topology()
+        distal, order = self._topology()
         xyz = np.array(self._xyz, dtype=float)
-        k_full, m_full = self._full_matrices(xyz)
-        t, names, source, phi = self._reduction()
-        if not names:
-            raise ResvibError("every DOF of the frame is fixed: nothing to analyse")
-        tt = t.T.tocsr()
-        mass = tt @ m_full @ t
+        c = self._coordinates(xyz)
+        names, t, phi = c.names, c.transformation, c.phi
+        g = c.structure.expansion
+        condensed_mass = (g.T @ c.structure.mass_full @ g).tocsr()
+        mass = c.local.T @ condensed_mass @ c.local
         springs = np.zeros(len(names))
         for j, column in phi.items():
             springs[column] = self._joints[j][3]
-        stiffness = tt @ k_full @ t + scipy.sparse.diags(springs)
+        stiffness = c.stiffness + scipy.sparse.diags(springs)
         mass, stiffness = (((x + x.T) * 0.5).tocsr() for x in (mass, stiffness))
         empty = np.flatnonzero(mass.diagonal() <= 0.0)
         if empty.size:
@@ -1196,10 +1397,12 @@ class Frame3D:
             field[6 * nodes[:, None] + np.arange(3), j] = np.cross(axis, xyz[nodes] - xyz[base])
             field[6 * nodes[:, None] + np.arange(3, 6), j] = axis
         rigid = np.zeros((len(names), len(self._joints)))
-        rigid[source >= 0] = field[source[source >= 0]]
-        for j, column in phi.items():
-            rigid[column, j] = 1.0
-        b2 = -(tt @ (m_full @ field))
+        for j in range(len(self._joints)):
+            if j in phi:  # exactly: the rotation of the joint frame, nothing relative to it
+                rigid[phi[j], j] = 1.0
+            else:  # a welded joint: the field where the coordinates can hold it
+                rigid[:, j] = self._coordinates_of(c, field[:, j])
+        b2 = -(c.local.T @ (g.T @ (c.structure.mass_full @ field)))
         out_r, out_c, out_v = [], [], []
         for row, items in enumerate(self._outputs.values()):
             for p, direction, kind, _ in items:
