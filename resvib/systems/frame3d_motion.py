@@ -111,7 +111,7 @@ from ..notation import profile_from_notation
 from ..signals import time_grid
 from ..solvers.modal import ModalSolver
 from ..solvers.varying import SteppedResponse, newmark_varying, split_grid
-from .frame3d import Frame3D, rotation_matrix
+from .frame3d import Frame3D, _propagation, rotation_matrix
 
 __all__ = ["TERMS", "FramePath", "SensorHistory", "PoseUpdatedMove", "path_history",
            "pose_updated_move"]
@@ -158,6 +158,37 @@ def _blockdiag(lam: np.ndarray, copies: int) -> np.ndarray:
     for c in range(copies):
         out[:, 3 * c:3 * c + 3, 3 * c:3 * c + 3] = lam
     return out
+
+
+class _Pattern:
+    """One CSR pattern holding several parts at fixed places: sums without re-indexing.
+
+    Every part is given by its (rows, cols) index arrays; :meth:`matrix` adds values in
+    those orders into the common pattern (the per-step matrices of a path have the same
+    places at every step, only the values change).
+    """
+
+    def __init__(self, shape: tuple[int, int], parts: Sequence[tuple[np.ndarray, np.ndarray]]):
+        keys = [np.asarray(r, dtype=np.int64) * shape[1] + np.asarray(c, dtype=np.int64)
+                for r, c in parts]
+        unique = np.unique(np.concatenate(keys)) if keys else np.zeros(0, dtype=np.int64)
+        self.shape, self.size = shape, unique.size
+        self.slots = [np.searchsorted(unique, k) for k in keys]
+        self.indices = (unique % shape[1]).astype(np.int32)
+        self.indptr = np.searchsorted(unique // shape[1], np.arange(shape[0] + 1)).astype(
+            np.int32)
+
+    def matrix(self, *terms: tuple[int, np.ndarray]) -> scipy.sparse.csr_matrix:
+        """The sum of (part, values) terms, values in the part's index order."""
+        data = np.zeros(self.size)
+        for part, values in terms:
+            np.add.at(data, self.slots[part], np.ravel(values))
+        return scipy.sparse.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
+
+
+def _entries(matrix) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    coo = scipy.sparse.coo_matrix(matrix)
+    return coo.row, coo.col, coo.data
 
 
 @dataclass(frozen=True, eq=False)
@@ -217,19 +248,30 @@ class FramePath:
         self._prepare_pattern()
         self._prepare_constraint()
         a, b = mech.rayleigh
-        self._m0, self._k0 = mech.mass_full, mech.stiffness_full
-        self._c0 = (a * self._m0 + b * self._k0).tocsr()
-        self._k0_data, self._c0_data = (self._in_pattern(x) for x in (self._k0, self._c0))
-        # T = T_s + T_m, T_s constant (every row but the joints' moving nodes): the constant
-        # parts of T^T X T are computed once, T_m's (a few rows) at every step
-        self._static = {key: (self._tst @ x @ self._ts, (x @ self._ts).tocsr(),
-                              (self._tst @ x).tocsr(), x)
-                        for key, x in (("m", self._m0), ("k", self._k0))}
+        self._m0 = mech.mass_full
+        # T = T_c + B Z(theta): the parts of T^T M0 T with the constant T_c and B are
+        # computed once, those with the small Z (6 rows per joint) at every step; the
+        # elastic stiffness T^T K0 T is the written-down one of the coordinates, the same
+        # at every pose (the bodies' strain energy relative to their joint frames)
+        tc, prop = self._tc, self._b
+        self._m_cc = (tc.T @ self._m0 @ tc).tocsr()
+        self._m_cb = np.asarray((tc.T @ (self._m0 @ prop)).todense())
+        self._m_bb = np.asarray((prop.T @ (self._m0 @ prop)).todense())
+        self._elastic = mech.stiffness.tocsr()
+        n, cols = self.n_dof, self._zcols
+        everything = np.arange(n)
+        self._parts = {"mcc": _entries(self._m_cc), "elastic": _entries(self._elastic)}
+        self._reduced = _Pattern((n, n), [
+            self._parts["mcc"][:2], self._parts["elastic"][:2], (everything, everything),
+            (np.repeat(everything, cols.size), np.tile(cols, n)),  # columns zcols
+            (np.repeat(cols, n), np.tile(everything, cols.size)),  # rows zcols
+            (np.repeat(cols, cols.size), np.tile(cols, cols.size))])  # both
         springs = np.zeros(self.n_dof)
         for j, column in mech.phi.items():
             springs[column] = mech.joint_stiffness[j]
         self._springs = scipy.sparse.diags(springs).tocsr()
         self._spring_damping = scipy.sparse.diags(b * springs).tocsr()
+        self._spring_values = springs
         self._cache: dict = {}
 
     # ---------------------------------------------------------------- preparation
@@ -292,15 +334,6 @@ class FramePath:
         if not np.array_equal(pattern.indices, unique % size):
             raise ResvibError("internal: the CSR pattern is not in canonical order")
 
-    def _in_pattern(self, matrix) -> np.ndarray:
-        """The entries of a full matrix as a data vector of the common pattern."""
-        coo = matrix.tocoo()
-        slots = np.searchsorted(self._keys, coo.row.astype(np.int64) * matrix.shape[1] + coo.col)
-        if not np.array_equal(self._keys[slots], coo.row.astype(np.int64) * matrix.shape[1]
-                              + coo.col):
-            raise ResvibError("internal: a full matrix has entries outside the pattern")
-        return np.bincount(slots, weights=coo.data, minlength=self._keys.size)
-
     def _matrix(self, data: np.ndarray) -> scipy.sparse.csr_matrix:
         p = self._pattern
         return scipy.sparse.csr_matrix((data, p.indices, p.indptr), shape=p.shape)
@@ -319,63 +352,46 @@ class FramePath:
         return self._matrix(data) if matrix else data
 
     def _prepare_constraint(self) -> None:
-        """The rows of every joint's moving node: R_m^T R_o on the owner's columns, phi."""
+        """T = T_c + B Z(theta) and the recursion of Z over the joints, parents first.
+
+        z_j, the displacement of joint j's moving node in its body's frame, is its base
+        node's (its own coordinates E_j plus the rigid motion P_j z_parent of the base's
+        body) turned by Q_j = R_m^T R_o, plus R_m^T a_j phi_j; B carries every z_j to the
+        body's nodes (constant in the bodies' frames), T_c places the coordinates' own DOFs.
+        """
         mech = self.mechanism
-        t0 = mech.transformation.tocsr()
-        moving_of = {int(m): j for j, m in enumerate(mech.joint_moving)}
-        column = {int(s): c for c, s in enumerate(mech.source) if s >= 0}
-        keep = np.ones(t0.shape[0])
-        rows, cols, where = [], [], []  # where: flat index into [blocks (J*9), vectors]
-        owners, pairs = [], []  # the node sharing each joint's coordinates; (joint, k, phi)
-        for j, m in enumerate(mech.joint_moving):
-            chain, node = [j], int(mech.joint_base[j])
-            while node in moving_of:
-                chain.append(moving_of[node])
-                node = int(mech.joint_base[moving_of[node]])
-            owners.append(node)
-            for part in (0, 3):
-                for d in range(3):
-                    for e in range(3):
-                        c = column.get(6 * node + part + e)
-                        if c is not None:
-                            rows.append(6 * int(m) + part + d)
-                            cols.append(c)
-                            where.append(9 * j + 3 * d + e)
-            for k in chain:
-                if k in mech.phi:
-                    pairs.append((j, k))
-                    for d in range(3):
-                        rows.append(6 * int(m) + 3 + d)
-                        cols.append(mech.phi[k])
-                        where.append(-(3 * (len(pairs) - 1) + d) - 1)  # vectors: negative
-            keep[6 * int(m):6 * int(m) + 6] = 0.0
-        where = np.array(where, dtype=int)
-        blocks = 9 * len(mech.joint_moving)
-        self._t_where = np.where(where >= 0, where, blocks - where - 1)
-        body = mech.body
-        self._t_bodies = (body[mech.joint_moving], body[np.array(owners, dtype=int)])
-        pairs = np.array(pairs, dtype=int).reshape(-1, 2)
-        self._t_pairs = (pairs[:, 0], pairs[:, 1], body[mech.joint_base[pairs[:, 1]]])
-        static = (scipy.sparse.diags(keep) @ t0).tocsr()
-        self._ts, self._tst = static, static.T.tocsr()
-        static = static.tocoo()
-        size = t0.shape[1]
-        moving = np.array(rows, dtype=np.int64) * size + np.array(cols, dtype=np.int64)
-        fixed = static.row.astype(np.int64) * size + static.col
-        self._t_shape = t0.shape
-        # T: the fixed rows and the moving nodes' slots in one CSR pattern (disjoint rows)
-        keys = np.concatenate([fixed, moving])
-        order = np.argsort(keys, kind="stable")
-        sorted_keys = keys[order]
-        self._t_pattern = (sorted_keys % size).astype(np.int32), np.searchsorted(
-            sorted_keys // size, np.arange(t0.shape[0] + 1)).astype(np.int32)
-        self._t_base = np.concatenate([static.data, np.zeros(moving.size)])[order]
-        self._t_slots = np.searchsorted(sorted_keys, moving)
-        # T', T'': the moving slots only
-        order_m = np.argsort(moving, kind="stable")
-        self._d_pattern = (moving[order_m] % size).astype(np.int32), np.searchsorted(
-            moving[order_m] // size, np.arange(t0.shape[0] + 1)).astype(np.int32)
-        self._d_order = order_m
+        self._tc, self._b = mech.placement.tocsr(), mech.propagation.tocsr()
+        body, count = mech.body, len(mech.joint_moving)
+        parent = np.array([mech.body_joint[body[b]] if body[b] > 0 else -1
+                           for b in mech.joint_base], dtype=int)
+        self._z_order = sorted(range(count), key=lambda j: body[mech.joint_moving[j]])
+        rows = self._tc[np.concatenate([6 * mech.joint_base[:, None] + np.arange(6)]).ravel()] \
+            if count else self._tc[:0]
+        used = set(rows.indices.tolist()) | set(mech.phi.values())
+        self._zcols = np.array(sorted(used), dtype=int)
+        where = {c: i for i, c in enumerate(self._zcols.tolist())}
+        own = np.zeros((count, 6, self._zcols.size))
+        dense = rows.toarray()[:, self._zcols] if count else np.zeros((0, 0))
+        for j in range(count):
+            own[j] = dense[6 * j:6 * j + 6]
+        offsets = np.zeros((count, 6, 6))
+        for j in range(count):
+            if parent[j] >= 0:
+                offsets[j] = _propagation((mech.xyz[mech.joint_base[j]]
+                                           - mech.xyz[mech.joint_moving[parent[j]]])[None])[0]
+        self._z_parent, self._z_own, self._z_offsets = parent, own, offsets
+        self._z_phi = {j: where[c] for j, c in mech.phi.items()}
+        self._t_bodies = (body[mech.joint_moving], body[mech.joint_base])
+        self._t_shape = self._tc.shape
+        # T_m = B Z lives in the rows B moves and the columns zcols: a dense block there
+        self._b_rows = np.unique(self._b.tocoo().row)
+        self._b_block = self._b[self._b_rows].tocsr()
+        block = (np.repeat(self._b_rows, self._zcols.size),
+                 np.tile(self._zcols, self._b_rows.size))
+        tc = self._tc.tocoo()
+        self._t_patterns = (_Pattern(self._t_shape, [(tc.row, tc.col), block]),
+                            _Pattern(self._t_shape, [block]))
+        self._tc_data = tc.data
 
     # ---------------------------------------------------------------- kinematics
     def _kinematics(self, angles, rates, accelerations) -> _Kinematics:
@@ -427,10 +443,18 @@ class FramePath:
         """T, T', the tangential and velocity parts of T'', and T_m (sparse, 6N x n)."""
         if self._cache.get("kinematics") is kin and "transformation" in self._cache:
             return self._cache["transformation"]
-        out = self._build_transformation(kin)
+        out, z = self._build_transformation(kin)
         if self._cache.get("kinematics") is kin:
-            self._cache["transformation"] = out
+            self._cache["transformation"], self._cache["references"] = out, z
+        self._last_references = (kin, z)
         return out
+
+    def _references(self, kin: _Kinematics) -> np.ndarray:
+        """Z, Z', Z''_t, Z''_v at ``kin``: (4, 6J, nz) over the columns ``_zcols``."""
+        self._transformation(kin)
+        if self._cache.get("kinematics") is kin:
+            return self._cache["references"]
+        return self._last_references[1]
 
     def _build_transformation(self, kin: _Kinematics):
         rot, omega = kin.rotation, kin.omega
@@ -442,33 +466,43 @@ class FramePath:
         def turn(middle):  # R_m^T middle R_o, (J, 3, 3)
             return np.einsum("jki,jkl,jlm->jim", rm, middle, ro)
 
+        # Q_j = R_m^T R_o and its derivatives: Q', the tangential and velocity parts of Q''
         blocks = (np.einsum("jki,jkl->jil", rm, ro), turn(x),
                   turn(_skew(om_t[bo] - om_t[bm])),
                   turn(_skew(om_v[bo] - om_v[bm]) + x @ _skew(omega[bo])
                        - _skew(omega[bm]) @ x))
-        pj, pk, pb = self._t_pairs
-        a, a_dot = kin.axes[pk], kin.axes_dot[pk]
-        wm, back = omega[bm[pj]], rm[pj]
-        vectors = (a, a_dot - _cross(wm, a),
-                   _cross(om_t[pb], a) - _cross(om_t[bm[pj]], a),
-                   _cross(om_v[pb], a) + _cross(omega[pb], a_dot) - 2.0 * _cross(wm, a_dot)
-                   - _cross(om_v[bm[pj]], a) + _cross(wm, _cross(wm, a)))
-        values = [np.concatenate([b.ravel(), np.einsum("pji,pj->pi", back, v).ravel()]
-                                 )[self._t_where] for b, v in zip(blocks, vectors, strict=True)]
-        out = []
-        for i in range(4):
-            data = values[i]
-            if i == 0:
-                full = self._t_base.copy()
-                full[self._t_slots] = data
-                out.append(scipy.sparse.csr_matrix((full, *self._t_pattern),
-                                                   shape=self._t_shape))
-            else:
-                out.append(scipy.sparse.csr_matrix((data[self._d_order], *self._d_pattern),
-                                                   shape=self._t_shape))
-        out.append(scipy.sparse.csr_matrix((values[0][self._d_order], *self._d_pattern),
-                                           shape=self._t_shape))  # T_m = T - T_s
-        return tuple(out)
+        a, a_dot, wm = kin.axes, kin.axes_dot, omega[bm]
+        vectors = (a, a_dot - _cross(wm, a),  # R_m^T a_j and its derivatives (body frame)
+                   _cross(om_t[bo], a) - _cross(om_t[bm], a),
+                   _cross(om_v[bo], a) + _cross(omega[bo], a_dot) - 2.0 * _cross(wm, a_dot)
+                   - _cross(om_v[bm], a) + _cross(wm, _cross(wm, a)))
+        vectors = [np.einsum("jki,jk->ji", rm, v) for v in vectors]
+
+        def apply(q, y):  # the 6 x 6 blockdiag(q, q) times y (6, k)
+            return np.concatenate([q @ y[:3], q @ y[3:]])
+
+        count = len(self._z_order)
+        z = np.zeros((4, count, 6, self._zcols.size))  # Z, Z', Z''_t, Z''_v
+        for j in self._z_order:  # parents first
+            y = self._z_own[j].copy()
+            up = np.zeros((4, 6, self._zcols.size))
+            if self._z_parent[j] >= 0:
+                up = np.einsum("ab,kbc->kac", self._z_offsets[j], z[:, self._z_parent[j]])
+                y = y + up[0]
+            q, q1, q2t, q2v = (b[j] for b in blocks)
+            z[0, j] = apply(q, y)
+            z[1, j] = apply(q1, y) + apply(q, up[1])
+            z[2, j] = apply(q2t, y) + apply(q, up[2])
+            z[3, j] = apply(q2v, y) + 2.0 * apply(q1, up[1]) + apply(q, up[3])
+            if j in self._z_phi:
+                for k in range(4):
+                    z[k, j, 3:, self._z_phi[j]] += vectors[k][j]
+        z = z.reshape(4, 6 * count, self._zcols.size)
+        full, block = self._t_patterns
+        values = [self._b_block @ z[k] for k in range(4)]  # (rows of B, nz) each
+        transformation = full.matrix((0, self._tc_data), (1, values[0]))
+        return (transformation, *(block.matrix((0, v)) for v in values[1:]),
+                block.matrix((0, values[0]))), z
 
     # ---------------------------------------------------------------- operators
     def _rate_blocks(self, kin: _Kinematics, gyro: bool, euler: bool, centrifugal: bool):
@@ -542,32 +576,33 @@ class FramePath:
     def _pose_matrices(self, kin: _Kinematics):
         """M, and the parts of C and K without the rate operators (exact, cheap).
 
-        T^T X T for the constant M0, C0, K0 from the sandwiches of T_s and the few rows
-        of T_m, and the frame-rate terms 2 M0 T', M0 T'', C0 T'.
+        T^T M0 T from the constant T_c^T M0 T_c, T_c^T M0 B, B^T M0 B and the small Z; the
+        frame-rate terms 2 M0 T', M0 T'', C0 T' through T' = B Z', T'' = B Z'' (K0 B = 0:
+        a body's rigid motion is strain free, so C0 T' is a M0 T').
         """
         g, e, c = self._flags()
-        t, t1, t2t, t2v, tm = self._transformation(kin)
-        tmt = tm.T.tocsr()
+        z = self._references(kin)  # (4, 6J, nz)
+        pattern, mcc, elastic = self._reduced, self._parts["mcc"][2], self._parts["elastic"][2]
 
-        def sandwich(key):  # the small corrections first, one add of the large part
-            a, xts, tsx, x = self._static[key]
-            return a + ((tsx @ tm + tmt @ xts) + tmt @ (x @ tm))
+        def left(dz):  # T^T M0 B dz, dz (6J, nz): (T_c^T M0 B + Z^T B^T M0 B) dz, 2 parts
+            return [(3, self._m_cb @ dz), (5, z[0].T @ (self._m_bb @ dz))]
 
-        def left(key, y):  # T^T X Y for a Y of a few rows
-            _, _, tsx, x = self._static[key]
-            return tsx @ y + tmt @ (x @ y)
+        def scaled(factor, terms):
+            return [(part, factor * values) for part, values in terms]
 
+        cross = self._m_cb @ z[0]  # T_c^T M0 B Z
+        mass = [(0, mcc), (3, cross), (4, cross.T), (5, z[0].T @ self._m_bb @ z[0])]
         a, b = self.mechanism.rayleigh
-        mass, elastic = sandwich("m"), sandwich("k")
-        extra_c, extra_k = self._spring_damping, self._springs
+        damping = scaled(a, mass) + [(1, b * elastic), (2, b * self._spring_values)]
+        stiffness = [(1, elastic), (2, self._spring_values)]
         if g:
-            frame_rate = left("m", t1)
-            extra_c = extra_c + 2.0 * frame_rate
-            extra_k = extra_k + (a * frame_rate + b * left("k", t1))
+            frame_rate = left(z[1])
+            damping += scaled(2.0, frame_rate)
+            if a:
+                stiffness += scaled(a, frame_rate)
         if e or c:
-            extra_k = extra_k + left("m", (t2t if e else 0) + (t2v if c else 0))
-        damping = (a * mass + b * elastic if a else b * elastic) + extra_c  # C0 = a M0 + b K0
-        return mass, damping, elastic + extra_k
+            stiffness += left((z[2] if e else 0.0) + (z[3] if c else 0.0))
+        return pattern.matrix(*mass), pattern.matrix(*damping), pattern.matrix(*stiffness)
 
     def _rate_matrices(self, kin: _Kinematics):
         """T^T Gy T (C) and T^T [(G(w') + Z(w) [+ K_geo]) T + Gy T'] (K), or None."""
@@ -590,7 +625,7 @@ class FramePath:
         force = -(tt @ self._rigid_load(kin, centripetal=True, tangential=False))
         if not np.any(force):
             return np.zeros(self._keys.size)
-        stiffness = (tt @ (self._k0 @ t) + self._springs).tocsc()
+        stiffness = (self._elastic + self._springs).tocsc()
         static = t @ scipy.sparse.linalg.spsolve(stiffness, force)
         ends = self.mechanism.element_nodes
         stretch = np.einsum("ej,ej->e", self.mechanism.element_axes[:, 0],
