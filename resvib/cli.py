@@ -2,7 +2,8 @@
 
 Every command takes ``--help``. Bad input prints one line ``resvib: error: ...``
 on stderr and exits with status 2, without a traceback and without writing
-partial output.
+partial output. A number computed but in doubt (a :class:`~resvib.errors.ResvibWarning`)
+prints one line ``resvib: warning: ...`` on stderr; the command goes on.
 
 This module is long because every command's options, help texts and JSON are declared
 here, at the edge, where degrees become radians once.
@@ -17,11 +18,12 @@ import math
 import re
 import signal
 import sys
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
 
-from .errors import ResvibError, check_count, check_finite, check_positive
+from .errors import ResvibError, ResvibWarning, check_count, check_finite, check_positive
 from .files import Outputs, check_file, check_folder, os_error
 from .progress import configure
 
@@ -1166,7 +1168,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         quiet = getattr(args, "quiet", False)
         configure(bar=sys.stderr.isatty() and not quiet, lines=not quiet)
         _check_outputs(args)
-        with Outputs() as outputs:  # every file of the command, renamed in at the end
+        with Outputs() as outputs, warnings.catch_warnings():  # files renamed in at the end
+            warnings.showwarning = _show_warning
             args.outputs = outputs
             return args.run(args)
     except ResvibError as exc:
@@ -1186,6 +1189,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A ResvibWarning as one line on stderr; other warnings as Python prints them."""
+    if issubclass(category, ResvibWarning):
+        print(f"resvib: warning: {message}", file=sys.stderr)
+    else:
+        print(warnings.formatwarning(message, category, filename, lineno, line),
+              file=sys.stderr, end="")
 
 
 class _Terminated(KeyboardInterrupt):

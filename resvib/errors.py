@@ -1,7 +1,9 @@
 """Errors raised by resvib.
 
 Every error that a user can cause is a :class:`ResvibError`, a ``ValueError``
-whose message names the parameter, its value and the rule that it broke.
+whose message names the parameter, its value and the rule that it broke. A result that
+double precision cannot resolve to the digits printed is computed anyway and flagged
+with a :class:`ResvibWarning` (``warnings.warn``) that says by how much it may be off.
 """
 
 from __future__ import annotations
@@ -10,9 +12,9 @@ import functools
 
 import numpy as np
 
-__all__ = ["LARGEST", "MEMORY_FRACTION", "ResvibError", "check_count", "check_finite",
-           "check_gains", "check_memory", "check_nonnegative", "check_positive", "check_record",
-           "memory_limit"]
+__all__ = ["LARGEST", "MEMORY_FRACTION", "ResvibError", "ResvibWarning", "check_count",
+           "check_finite", "check_gains", "check_memory", "check_nonnegative", "check_positive",
+           "check_record", "memory_limit"]
 
 #: Largest magnitude of an input number: beyond it squares and products overflow
 #: (a distance or an angle of 1e308 is garbage, not a move). Dimensionless.
@@ -25,6 +27,14 @@ MEMORY_FRACTION = 0.5
 
 class ResvibError(ValueError):
     """Bad input to resvib: the message names the parameter, value and rule."""
+
+
+class ResvibWarning(UserWarning):
+    """A number resvib computed but cannot vouch for to the digits it prints.
+
+    The message names the number, says by about how much it may be off and why; the
+    computation goes on (the command line prints it as one ``resvib: warning:`` line).
+    """
 
 
 def check_finite(name: str, value: float) -> float:

@@ -24,6 +24,7 @@ from .modes import (
     LARGE_MODEL_DOF,
     SPLICED_MODES,
     ModalResult,
+    check_rounding,
     classical_modal_damping,
     dense_modes,
     modal_from_classical,
@@ -661,6 +662,7 @@ class LinearModel:
             if count is not None:
                 omega2, shapes = omega2[:count], shapes[:, :count]
         wanted = n if count is None else count
+        errors = check_rounding(self.K, shapes, omega2, self.name or "the model")
         natural = np.sqrt(omega2) / (2 * np.pi)
         classical = classical_modal_damping(self.C, self.M, shapes)
         if classical is not None:
@@ -680,6 +682,7 @@ class LinearModel:
             damping_ratios=zeta,
             damped_frequencies_hz=damped,
             modal_damping=classical,
+            rounding_errors=errors,
         )
         self._cache[key] = result
         return result

@@ -10,17 +10,19 @@ room imports the errors only; :mod:`resvib.model` calls it.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 import scipy.sparse
 
-from .errors import ResvibError
+from .errors import ResvibError, ResvibWarning
 
-__all__ = ["LARGE_MODEL_DOF", "SPLICED_MODES", "ModalResult", "classical_modal_damping",
-           "dense_modes", "modal_from_classical", "modal_from_state_eigenvalues",
-           "shift_invert_modes", "state_eigenvalues_near_zero"]
+__all__ = ["LARGE_MODEL_DOF", "ROUNDING_WARNING", "SPLICED_MODES", "ModalResult",
+           "check_rounding", "classical_modal_damping", "dense_modes", "modal_from_classical",
+           "modal_from_state_eigenvalues", "rounding_errors", "shift_invert_modes",
+           "state_eigenvalues_near_zero"]
 
 
 @dataclass(frozen=True)
@@ -44,6 +46,9 @@ class ModalResult:
     modal_damping : ndarray or None
         c_j = phi_j^T C phi_j (1/s) where the damping is classical (C phi_j = c_j M phi_j
         for every mode), None otherwise.
+    rounding_errors : ndarray or None
+        The estimated relative error of each f_j from the round-off of K
+        (:func:`rounding_errors`, dimensionless; NaN for a rigid-body mode).
     """
 
     natural_frequencies_hz: np.ndarray
@@ -52,6 +57,7 @@ class ModalResult:
     damping_ratios: np.ndarray
     damped_frequencies_hz: np.ndarray
     modal_damping: np.ndarray | None = None
+    rounding_errors: np.ndarray | None = None
 
     @property
     def half_periods_s(self) -> np.ndarray:
@@ -173,6 +179,87 @@ def dense_modes(stiffness: np.ndarray, mass: np.ndarray) -> tuple[np.ndarray, np
     if np.any(omega2 < 0):
         raise _negative_stiffness(float(omega2.min()))
     return omega2, shapes
+
+
+#: Estimated relative error of a natural frequency above which :func:`check_rounding`
+#: warns (dimensionless): the sixth significant digit that resvib prints is then in doubt.
+ROUNDING_WARNING = 1e-5
+
+
+def rounding_errors(stiffness, shapes: np.ndarray, omega2: np.ndarray) -> np.ndarray:
+    """The estimated relative error of each f_j caused by the round-off of K's entries.
+
+    Every stored entry K_ab carries a rounding error of relative size eps; to first
+    order it moves omega_j^2 by phi_j^T dK phi_j, whose size for independent errors is
+    eps (sum_ab (K_ab phi_a phi_b)^2)^(1/2); relative to omega_j^2 and halved for f_j.
+    This is large exactly when the mode's strain energy is a small difference of large
+    terms: a joint's or a member's near-rigid motion through elements much stiffer than
+    what sets the mode (elements much shorter than their section). Against models that
+    resolve the same frequency it was between a third and 50 times the error: 2e-3 for
+    f1 of the thesis robot on 1 mm elements in absolute coordinates (6e-3 off), 2e-4 on
+    2 mm (1.4e-4 off), 1e-6 for a 504-element planar cantilever (1.3e-7 off), 1e-4 on
+    2,000 elements (3e-6 off): an order of magnitude, not a bound.
+
+    Parameters
+    ----------
+    stiffness : ndarray or sparse matrix, shape (n, n)
+        K, SI.
+    shapes : ndarray, shape (n, k)
+        Mass-normalised mode shapes (SI).
+    omega2 : ndarray, shape (k,)
+        Their omega^2, rad^2/s^2.
+
+    Returns
+    -------
+    ndarray, shape (k,)
+        Dimensionless; NaN where omega = 0 (a rigid-body mode).
+    """
+    squares = np.asarray(shapes, dtype=float) ** 2
+    k2 = stiffness.multiply(stiffness) if scipy.sparse.issparse(stiffness) else \
+        np.asarray(stiffness, dtype=float) ** 2
+    spread = np.sqrt(np.maximum(np.einsum("ij,ij->j", squares, k2 @ squares), 0.0))
+    omega2 = np.asarray(omega2, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(omega2 > 0, 0.5 * _EPS * spread / omega2, np.nan)
+
+
+def check_rounding(stiffness, shapes: np.ndarray, omega2: np.ndarray,
+                   label: str) -> np.ndarray:
+    """:func:`rounding_errors`, with a :class:`~resvib.errors.ResvibWarning` past the limit.
+
+    Warns once when a frequency's estimated error exceeds :data:`ROUNDING_WARNING`,
+    naming the lowest such mode of ``label`` (and the worst, if another).
+
+    Parameters
+    ----------
+    stiffness : ndarray or sparse matrix, shape (n, n)
+        K, SI.
+    shapes : ndarray, shape (n, k)
+        Mass-normalised mode shapes (SI).
+    omega2 : ndarray, shape (k,)
+        rad^2/s^2.
+    label : str
+        The model's name, for the message.
+
+    Returns
+    -------
+    ndarray, shape (k,)
+        The estimated relative errors, dimensionless.
+    """
+    errors = rounding_errors(stiffness, shapes, omega2)
+    finite = np.where(np.isfinite(errors), errors, 0.0)
+    over = np.flatnonzero(finite > ROUNDING_WARNING)
+    if over.size:
+        j, worst = int(over[0]), int(np.argmax(finite))  # the lowest mode past the limit
+        frequency = float(np.sqrt(omega2[j]) / (2 * np.pi))
+        also = f", f{worst + 1} by {finite[worst]:.1e}" if worst != j else ""
+        warnings.warn(
+            f"{label}: f{j + 1} = {frequency:.6g} Hz may be off by about "
+            f"{finite[j]:.1e}{also} (relative; estimated from the round-off of K, "
+            f"eps * |K_ab phi_a phi_b| / omega^2): its stiffness is ill-conditioned for "
+            "double precision, as elements much shorter than their section make it; a "
+            "coarser mesh resolves the frequency", ResvibWarning, stacklevel=3)
+    return errors
 
 
 def _rounding_level(stiffness, shapes: np.ndarray) -> np.ndarray:

@@ -14,14 +14,30 @@ start node to the end node, y the normal part of ``orientation``, z = x cross y)
 to global axes by k_g = T^T k_l T with T = diag(L, L, L, L) and L the rows x, y, z.
 They are built for all elements at once by broadcasting and assembled by one COO -> CSR.
 
-Joints are exact constraints, q_full = T q (no penalty): the moving node's translations
-and its rotation components normal to the unit axis a are the base node's, and one
-coordinate ``joint{j}_phi`` (the rotation of the moving node relative to the base about
-a) carries the spring K_m; the moving node's rotation is r_base + a phi. K_m = inf
-welds (no phi), K_m = 0 is a free hinge. Supports remove global DOFs. The reduced
-matrices are M = T^T M_full T, K = T^T K_full T + diag(K_m on phi), C = a M + b K.
-Coordinates are numbered node by node in the order the nodes were added (a joint's phi
-where its moving node comes), named ``n{node}_{dof}`` and ``joint{j}_phi``.
+Joints are exact constraints (no penalty): the moving node's translations and its
+rotation components normal to the unit axis a are the base node's, and one coordinate
+``joint{j}_phi`` (the rotation of the moving node relative to the base about a) carries
+the spring K_m; the moving node's rotation is r_base + a phi. K_m = inf welds (no phi),
+K_m = 0 is a free hinge. Supports remove global DOFs.
+
+Coordinates (u_full = T q, :attr:`Frame3DMatrices.transformation`), chosen so that
+round-off cannot put strain energy where the physics has none:
+
+* relative to the joint frames: the nodes of the body a joint carries move with the
+  joint's moving node rigidly (its displacement is the base node's plus a phi), and an
+  end node's coordinates ``n{node}_{dof}`` are its displacement relative to that; on
+  the ground they are the absolute displacements. A joint's rigid rotation is then
+  ``joint{j}_phi`` alone, carrying exactly K_m, whatever the mesh;
+* member interiors condensed onto their ends (:mod:`.segments`): every straight run of
+  one section and orientation between nodes that carry a joint, a support or a
+  junction is a segment, and its interior nodes' coordinates ``w{node}_{dof}`` are
+  their displacements relative to the static (Hermite, linear) field of the segment's
+  ends. The stiffness is then block-diagonal and written down: each body's ends carry
+  one element of each segment's whole length, each interior the stiffness of its
+  clamped mesh, each joint K_m; no cross terms are formed, so none can cancel.
+
+M = T^T M_full T, C = a M + b K. Coordinates are numbered node by node in the order
+the nodes were added (a joint's phi where its moving node comes).
 
 Poses: joint angles theta_j (rad) move everything on the moving ("distal") side of
 joint j, the nodes connected to its moving node without passing through the joint, by
@@ -31,19 +47,24 @@ ordered from the supports outward (:meth:`Frame3D.joint_order`). Member orientat
 lumped inertia tensors, distal joint axes and sensor directions turn with their nodes.
 
 Commanded joint angles: ``rigid_rotations[:, j]`` is r_j, the coordinates of a unit
-rigid rotation about joint j of its distal side (translations a x (p - p_j), rotations a,
-phi_j = 1). In coordinates relative to the joint frames, M q'' + C q' + K q = B2 theta''
-with ``B2 = -T^T M_full u_j`` (u_j the full rigid field), which equals -M r_j for a joint
-with finite K_m (T r_j = u_j); a welded joint has no phi, T r_j differs from u_j at its
-moving node and only ``B2`` is the consistent load. Gravity, centrifugal and Coriolis
-terms are not modelled here (chapter 4 keeps gravity out of the vibration direction); the
-pose-updated moves of :mod:`resvib.systems.frame3d_motion` add the rigid-motion terms,
-from the arrays of :meth:`Frame3D.mechanism`.
+rigid rotation about joint j of its distal side (for a joint with a spring: phi_j = 1,
+nothing else). In coordinates relative to the joint frames, M q'' + C q' + K q =
+B2 theta'' with ``B2 = -T^T M_full u_j`` (u_j the full rigid field: translations
+a x (p - p_j), rotations a), which equals -M r_j for a joint with finite K_m
+(T r_j = u_j); a welded joint has no phi, T r_j differs from u_j at its moving node and
+only ``B2`` is the consistent load. Gravity, centrifugal and Coriolis terms are not
+modelled here (chapter 4 keeps gravity out of the vibration direction); the pose-updated
+moves of :mod:`resvib.systems.frame3d_motion` add the rigid-motion terms, from the arrays
+of :meth:`Frame3D.mechanism`.
 
-Mesh size: K of Euler-Bernoulli elements much shorter than their section is badly
-conditioned (12 E I / h^3 against the soft joint modes). Chapter 4's 1 mm elements on
-its 30 cm tube give cond(K) ~ 1e16, and shift-invert frequencies then scatter by ~1e-3;
-elements of 2-5 cm with ``stations`` at the masses converge to ~1e-5 and solve cleanly.
+Mesh size: in nodal coordinates, K of Euler-Bernoulli elements much shorter than their
+section is ill-conditioned (12 E I / h^3 against the soft joint modes): chapter 4's 1 mm
+elements put eps * 1e17 of round-off on a joint's 28,000 N m/rad and f1 6e-3 off. In the
+coordinates above the thesis robot's f1 ... f3 agree from 25 mm to 0.5 mm to 1e-8 (the
+interior blocks' own conditioning, (L/h)^4, reaches the low modes only through their
+small share of the kinetic energy). What stays ill-conditioned is geometry itself: a
+segment much shorter and stiffer than what sets a mode; :meth:`LinearModel.modes` then
+warns (:func:`resvib.modes.check_rounding`).
 
 This module is long because a third of it is docstrings and the description, the
 mechanism's topology (distal sets, joint order, poses) and the constraint assembly share
@@ -70,7 +91,7 @@ from ..errors import (
 )
 from ..generated import beam as generated
 from ..model import LinearModel
-from ..modes import shift_invert_modes
+from ..modes import check_rounding, shift_invert_modes
 from ..motion import MotionSetup
 from .frame import member_stations, rayleigh_coefficients
 from .segments import condensed_stiffness, expansion, find_segments, interior_nodes
@@ -309,18 +330,21 @@ class Frame3DMatrices:
     M, C, K : scipy.sparse.csr_matrix, shape (n, n)
         Mass (kg, kg m, kg m^2), Rayleigh damping and stiffness (N/m, N, N m/rad).
     coordinate_names : tuple of str
-        ``n{node}_{dof}`` and ``joint{j}_phi``.
+        ``n{node}_{dof}`` (an end node, relative to its joint frame), ``w{node}_{dof}``
+        (a member's interior node, relative to its segment's static field) and
+        ``joint{j}_phi``.
     output_matrix : scipy.sparse.csr_matrix, shape (p, n)
         One row per output, in ``output_names`` order.
     output_names : tuple of str
     rigid_rotations : ndarray, shape (n, n_joints)
         Column j: r_j, the coordinates of a unit rigid rotation of joint j's distal side
-        (m/rad and rad/rad), phi_j = 1.
+        (m/rad and rad/rad): phi_j = 1 alone for a joint with a spring.
     B2 : ndarray, shape (n, n_joints)
         Inertia load of the commanded angles, -T^T M_full u_j (N per rad/s^2, N m per
         rad/s^2); equals -M r_j for joints with finite stiffness.
     transformation : scipy.sparse.csr_matrix, shape (6 nodes, n)
-        T: q_full = T q, the six global DOFs of every node (node order, DOFS3D order).
+        T: q_full = T q, the six global DOFs of every node (node order, DOFS3D order),
+        from the model coordinates (dimensionless and m/rad).
     node_names : tuple of str
     """
 
@@ -384,7 +408,7 @@ class Frame3DMechanism:
         T: q_full = T q (see :class:`Frame3DMatrices`).
     coordinate_names : tuple of str
     source : ndarray of int, shape (n,)
-        The full DOF of every coordinate (6 node + dof), -1 for a joint's phi.
+        The node DOF of every coordinate (6 node + dof), -1 for a joint's phi.
     phi : dict of int to int
         Joint -> its ``joint{j}_phi`` coordinate (joints with finite K_m).
     outputs : dict of str to list
@@ -1049,7 +1073,8 @@ class Frame3D:
             return self.linear_model(angles).modes(count).natural_frequencies_hz
         theta = self._pose(angles)
         parts = self.assemble(theta) if len(self._joints) else self.assemble()
-        omega2, _ = shift_invert_modes(parts.K, parts.M, min(count, parts.n_dof - 1))
+        omega2, shapes = shift_invert_modes(parts.K, parts.M, min(count, parts.n_dof - 1))
+        check_rounding(parts.K, shapes, omega2, self.name)
         return np.sqrt(omega2) / (2.0 * math.pi)
 
     def motion_setup(self, timing_frequency: float | None = None, modes: int = 20,

@@ -34,11 +34,17 @@ rotation-vector expansion of its kinetic energy to second order: gyroscopic
 J[w] + [w]J - [Jw], stiffness J[w'] - [Jw']/2 + [w]J[w] - S(w) with
 S = (h w^T + w h^T)/2 - (h . w) I, h = J w, and load J w' + w x J w.
 
-Joints: q_full = T(theta) q as in :class:`Frame3D`, but each node in its own body's frame,
-so the rows of a joint's moving node turn with the joint: they are R_m^T R_o times those
-of the node o whose coordinates it shares, and the phi column is R_m^T a_j. Its time
-derivatives T' and T'' (from the bodies' angular velocities and accelerations) are kept:
-u' = T q' + T' q and u'' = T q'' + 2 T' q' + T'' q, so that the reduced equations are
+Joints: q_full = T(theta) q in the coordinates of :class:`Frame3D` (relative to the
+joint frames, member interiors condensed onto their ends), but each node in its own
+body's frame. Every body moves rigidly with z_j, the displacement of the moving node of
+the joint j that carries it, so T = T_c + B Z(theta): T_c places each coordinate's own
+DOF and B carries every z_j through its body (both constant in the bodies' frames), and
+z_j = Q_j (E_j q + P_j z_parent) + R_m^T a_j phi_j with Q_j = R_m^T R_o (the moving
+node's body against the base node's), E_j the base node's own coordinates and P_j the
+rigid map from the parent joint's moving node to the base node; Z (6 rows per joint) is
+re-evaluated along the path, parents first, with its time derivatives Z', Z'' (from the
+bodies' angular velocities and accelerations): u' = T q' + T' q and u'' = T q'' + 2 T' q'
++ T'' q with T' = B Z', T'' = B Z'', so that the reduced equations are
 
     M = T^T M0 T,   C = T^T [(Gy + C0) T + 2 M0 T'] + b K_m,
     K = T^T [M0 T'' + (Gy + C0) T' + (G(w') + Z(w) + K0 [+ K_geo]) T] + K_m,
@@ -46,15 +52,16 @@ u' = T q' + T' q and u'' = T q'' + 2 T' q' + T'' q, so that the reduced equation
 
 with Gy = 2 G(w) (plus the lumped inertias' gyroscopic matrix), Rayleigh C0 = a M0 +
 b K0 acting on the rates relative to the body frames, and the motor spring K_m (and
-b K_m) on phi. M, C, K and f are re-evaluated at theta(t) at every step and stepped with
+b K_m) on phi. K0 B = 0 (a body's rigid motion is strain free), so T^T K0 T is the
+frame's written-down stiffness at every pose and C0 T' is a M0 T'. M, C, K and f are
+re-evaluated at theta(t) at every step and stepped with
 :func:`resvib.solvers.varying.newmark_varying` (average acceleration, the grid split at
-the profile breaks). T must be exact at every step: the moving nodes' rows carry the
-joints' rotation into T^T K0 T, whose axial entries (EA/L ~ 1e10 N/m) turn a stale rotation
-of a few mrad into large spurious axial forces, so holding or interpolating whole
-matrices fails. ``update_every = k`` therefore holds only the rate operators (those with
-G, Z, K_geo): evaluated every k steps and at the breaks, linear in time between; the
-pose part (T^T X T of the constant M0, C0, K0 from the constant T_s and the few rows of
-T_m = T - T_s, and the frame-rate terms with T', T'') stays exact.
+the profile breaks). T must be exact at every step: holding or interpolating whole
+matrices turns a stale rotation of a few mrad into spurious forces, so ``update_every =
+k`` holds only the rate operators (those with G, Z, K_geo): evaluated every k steps and
+at the breaks, linear in time between; the pose part (T^T M0 T from the constant
+T_c^T M0 T_c, T_c^T M0 B, B^T M0 B and the small Z, and the frame-rate terms with T',
+T'') stays exact.
 
 The terms, each switchable (``terms``), grouped by the rates they carry:
 

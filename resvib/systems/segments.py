@@ -60,7 +60,7 @@ class Segment:
 
     @property
     def interior(self) -> np.ndarray:
-        """The nodes strictly between the ends."""
+        """The nodes strictly between the ends (node indices, dimensionless)."""
         return self.nodes[1:-1]
 
 
@@ -167,7 +167,7 @@ def expansion(segments: tuple[Segment, ...], rotations: np.ndarray,
     ----------
     segments : tuple of Segment
     rotations : ndarray, shape (S, d, d)
-        Per segment: global node DOFs -> the segment's local node DOFs (orthogonal).
+        Dimensionless, per segment: global node DOFs -> the segment's local ones.
     shape : callable
         ``shape(xi, L)``: the local static shape, nested (d x 2d) lists of scalars and
         arrays (``generated.beam.planar_static_shape`` or ``frame3d_static_shape``).
