@@ -12,7 +12,7 @@ files (:mod:`resvib.io`).
 """
 
 from .design import move, sweep
-from .errors import ResvibError
+from .errors import ResvibError, ResvibWarning
 from .io import load_system
 from .model import LinearModel, coordinate_weights
 from .modes import ModalResult
@@ -25,7 +25,7 @@ from .systems.frame3d import Frame3D, Section3D
 from .systems.link import Link, Payload
 
 __all__ = ["Beam", "BeamMass", "BeamSpring", "Chain", "Frame3D", "LinearModel", "Link",
-           "ModalResult", "Payload", "PlanarFrame", "ResvibError", "Response", "Section",
-           "Section3D", "coordinate_weights", "load_system", "move", "rayleigh_coefficients",
-           "simulate", "sweep"]
+           "ModalResult", "Payload", "PlanarFrame", "ResvibError", "ResvibWarning", "Response",
+           "Section", "Section3D", "coordinate_weights", "load_system", "move",
+           "rayleigh_coefficients", "simulate", "sweep"]
 __version__ = "0.1.0"

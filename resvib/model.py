@@ -73,7 +73,10 @@ def _check_sparse_structure(mass, damping, stiffness) -> None:
     """Symmetry of M, C, K and positive definiteness of M, without forming dense matrices.
 
     M is factored as L D L^T (sparse LU with symmetric, diagonal pivoting); by Sylvester's
-    law its pivots are all positive exactly when M is positive definite.
+    law its pivots are all positive exactly when M is positive definite. The column
+    ordering is COLAMD: a minimum-degree ordering of A + A^T slows down on the few dense
+    rows and columns of a model in coordinates relative to its joint frames (a 0.5 mm
+    robot's M: 1.5 s against 0.2 s, the same fill to a factor of 2.5).
     """
     import scipy.sparse.linalg
 
@@ -83,7 +86,7 @@ def _check_sparse_structure(mass, damping, stiffness) -> None:
             raise ResvibError(
                 f"{label} is not symmetric: M, C and K must equal their transposes")
     try:
-        lu = scipy.sparse.linalg.splu(mass.tocsc(), permc_spec="MMD_AT_PLUS_A",
+        lu = scipy.sparse.linalg.splu(mass.tocsc(), permc_spec="COLAMD",
                                       diag_pivot_thresh=0.0, options={"SymmetricMode": True})
         pivots = lu.U.diagonal()
         positive = np.array_equal(lu.perm_r, lu.perm_c) and bool(np.all(pivots > 0))
@@ -94,7 +97,7 @@ def _check_sparse_structure(mass, damping, stiffness) -> None:
     shift = _stability_shift(stiffness.diagonal(), mass.diagonal())
     try:
         lu = scipy.sparse.linalg.splu((stiffness + shift * mass).tocsc(),
-                                      permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                      permc_spec="COLAMD", diag_pivot_thresh=0.0,
                                       options={"SymmetricMode": True})
         negative = int(np.count_nonzero(lu.U.diagonal() < 0)) \
             if np.array_equal(lu.perm_r, lu.perm_c) else 0

@@ -88,26 +88,26 @@ def find_segments(starts: np.ndarray, ends: np.ndarray, xyz: np.ndarray, keys: n
         Every element in exactly one segment.
     """
     starts, ends = np.asarray(starts, dtype=int), np.asarray(ends, dtype=int)
-    n = len(xyz)
-    incident: list[list[int]] = [[] for _ in range(n)]
-    for e, (a, b) in enumerate(zip(starts.tolist(), ends.tolist(), strict=True)):
-        incident[a].append(e)
-        incident[b].append(e)
     xyz = np.asarray(xyz, dtype=float)
-    is_end = np.array(keep, dtype=bool).copy()
-    for p in range(n):
-        if len(incident[p]) != 2:
-            is_end[p] = True
-            continue
-        e, f = incident[p]
-        d = xyz[starts[e] if ends[e] == p else ends[e]] - xyz[p]  # to the far ends
-        g = xyz[starts[f] if ends[f] == p else ends[f]] - xyz[p]
-        cross = float(np.linalg.norm(np.cross(d, g))) if d.size == 3 else abs(
-            float(d[0] * g[1] - d[1] * g[0]))
-        straight = float(d @ g) < 0.0 and cross <= _PARALLEL * float(
-            np.linalg.norm(d) * np.linalg.norm(g))
-        if keys[e] != keys[f] or not straight:
-            is_end[p] = True
+    n, count = len(xyz), len(starts)
+    node_of = np.concatenate([starts, ends])  # every (node, element, far end) incidence
+    element_of = np.tile(np.arange(count), 2)
+    far_of = np.concatenate([ends, starts])
+    order = np.argsort(node_of, kind="stable")
+    node_of, element_of, far_of = node_of[order], element_of[order], far_of[order]
+    first = np.searchsorted(node_of, np.arange(n + 1))  # node p: incidences first[p]:first[p+1]
+    degree = np.diff(first)
+    is_end = np.array(keep, dtype=bool) | (degree != 2)
+    inner = np.flatnonzero(degree == 2)
+    e, f = element_of[first[inner]], element_of[first[inner] + 1]
+    d = xyz[far_of[first[inner]]] - xyz[inner]  # to the far ends of the two elements
+    g = xyz[far_of[first[inner] + 1]] - xyz[inner]
+    cross = (np.linalg.norm(np.cross(d, g), axis=1) if xyz.shape[1] == 3
+             else np.abs(d[:, 0] * g[:, 1] - d[:, 1] * g[:, 0]))
+    straight = (np.einsum("ij,ij->i", d, g) < 0.0) & (
+        cross <= _PARALLEL * np.linalg.norm(d, axis=1) * np.linalg.norm(g, axis=1))
+    is_end[inner[(keys[e] != keys[f]) | ~straight]] = True
+    incident = [element_of[first[p]:first[p + 1]].tolist() for p in range(n)]
     segments: list[Segment] = []
     used = np.zeros(len(starts), dtype=bool)
 

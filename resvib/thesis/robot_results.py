@@ -521,21 +521,23 @@ def _sensitivity(rep: Reproduction) -> None:
 
 
 # ====================================================================== f1 map
-_MESHES = (0.2, 0.1, 0.05, 0.025, 0.0125, 0.00625, 0.001)
+_MESHES = (0.2, 0.1, 0.05, 0.025, 0.0125, 0.00625, 0.001, 0.0005)
 _MAP_AXES = {1: (-30.0, 60.0, 19), 2: (-30.0, 80.0, 23)}  # joint (0-based) -> degrees grid
 
 
 @register("robot-f1-map", "Robot: f1 over the workspace (theta2, theta3) and its mesh "
           "convergence")
 def _f1_map(rep: Reproduction) -> None:
-    study = {}
+    study, dofs = {}, {}
     for size in _MESHES:
         frame = frame_from_table(_table(), _MODEL, size)  # not cached: the 1 mm model is big
         model = frame.linear_model(STOP)
         study[size] = float(model.modes(1).natural_frequencies_hz[0])
-        dofs = model.n_dof
-        if size >= 0.01:  # the finer meshes' f1 is round-off (notes), not a stable cell
-            rep.add(f"mesh {size * 1e3:g} mm", "f1 at the stop pose (Hz)", None, study[size])
+        dofs[size] = model.n_dof
+        nodes = frame.nodes
+        elements = [(m.section, float(np.linalg.norm(np.subtract(nodes[m.end], nodes[m.start])))
+                     / (len(m.nodes) - 1)) for m in frame.members]  # the last: the finest
+        rep.add(f"mesh {size * 1e3:g} mm", "f1 at the stop pose (Hz)", None, study[size])
     sizes = list(study)
     changes = ", ".join(f"{fine * 1e3:g} mm {study[fine] / study[coarse] - 1:+.1e}"
                         for coarse, fine in zip(sizes[:-1], sizes[1:], strict=True))
@@ -554,17 +556,21 @@ def _f1_map(rep: Reproduction) -> None:
     rotated = float(frame.natural_frequencies(1, STOP * np.array([0, 1, 1]))[0])
     rep.add("stop pose with theta1 = 0", "f1 (Hz)", None, rotated)
     mesh = max(member["element_size"] for member in _table()["members"])  # the file's
-    coarser = sizes[sizes.index(mesh) - 1]
-    fine, finest = sizes[-2], sizes[-1]
+    thesis, finest = 0.001, sizes[-1]
+    stiffest = max(12 * sec.youngs_modulus * max(sec.iy, sec.iz) / h**3
+                   for sec, h in elements)
+    joint = min(j["stiffness"] for j in _table()["joints"])
+    spread = max(abs(study[size] / study[mesh] - 1) for size in sizes if size <= mesh)
     rep.notes += [
-        f"Mesh study at the stop pose: f1 changes from the next coarser mesh: {changes}; "
-        f"f1 = {study[fine]:.7g} Hz at {1e3 * fine:g} mm and {study[finest]:.7g} Hz at "
-        f"{1e3 * finest:g} mm. f1 changes by {abs(study[mesh] / study[coarser] - 1):.1e} "
-        f"from {1e3 * coarser:g} to {1e3 * mesh:g} mm (the model file's and the map's mesh: "
-        "converged, the joint springs and motor masses set f1); on the finer meshes the "
-        "changes are round-off, not discretisation: Euler-Bernoulli elements much shorter "
-        f"than their section make K ill-conditioned (the thesis' {1e3 * finest:g} mm mesh, "
-        f"{dofs} DOF, moves f1 by {abs(study[finest] / study[mesh] - 1):.1e}).",
+        f"Mesh study at the stop pose: f1 changes from the next coarser mesh: {changes}. "
+        f"f1 = {study[mesh]:.10g} Hz on the model file's (and the map's) {1e3 * mesh:g} mm, "
+        f"{study[thesis]:.10g} Hz on the thesis' {1e3 * thesis:g} mm mesh ({dofs[thesis]} "
+        f"DOF) and {study[finest]:.10g} Hz on {1e3 * finest:g} mm ({dofs[finest]} DOF): "
+        f"from {1e3 * mesh:g} mm down they agree to {spread:.1e} (converged; the joint "
+        "springs and motor masses set f1). The coordinates keep the finest meshes right: a "
+        "joint's rigid rotation is its phi alone and member interiors are condensed onto "
+        f"their ends, so no element's stiffness (12 E I / h^3 up to {stiffest:.1e} N/m on "
+        f"{1e3 * finest:g} mm) is formed against a joint's {joint:g} N m/rad.",
         f"Map: theta2 from {_MAP_AXES[1][0]:g} to {_MAP_AXES[1][1]:g} deg ({_MAP_AXES[1][2]} "
         f"values), theta3 from {_MAP_AXES[2][0]:g} to {_MAP_AXES[2][1]:g} deg "
         f"({_MAP_AXES[2][2]}), theta1 = {pub.STOP_DEG[0]:g} deg (f1 does not depend on "
