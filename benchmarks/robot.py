@@ -59,8 +59,9 @@ def bench_modes_1mm() -> None:
     print(f"  candidate assemble + LinearModel.modes(10)         {t_resvib * 1e3:9.1f} ms   "
           f"ratio {t_scipy / t_resvib:5.2f}x   target < 2 s: "
           f"{'PASS' if t_resvib < 2 else 'FAIL'}")
-    print(f"  agreement: {agreement:.1e} relative (f1 {f_resvib[0]:.6f} Hz; on this mesh f1 "
-          "carries ~5e-3 of round-off, see robot-f1-map)")
+    converged = _frame(0.025).natural_frequencies(10, rr.STOP, cache=False)
+    print(f"  agreement: {agreement:.1e} relative (f1 {f_resvib[0]:.9f} Hz; the 25 mm mesh's "
+          f"f1 ... f3 within {np.max(np.abs(f_resvib[:3] / converged[:3] - 1)):.1e})")
 
 
 def bench_f1_map() -> None:

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
 
+from ..errors import ResvibWarning
 from ..io import load_system
 from ..systems.beam import Beam, eigenvalue_parameters
 from .reproduce import Reproduction, register
@@ -98,7 +100,9 @@ def convergence_study(counts=CONVERGENCE_COUNTS, modes: int = 3) -> tuple[np.nda
     """
     counts = np.asarray(counts, dtype=int)
     exact = thesis_cantilever().analytic_frequencies(modes)
-    fe = np.array([fe_frequencies(int(n), modes, axial=False) for n in counts])
+    with warnings.catch_warnings():  # the finest meshes' round-off is what the study shows
+        warnings.simplefilter("ignore", ResvibWarning)
+        fe = np.array([fe_frequencies(int(n), modes, axial=False) for n in counts])
     return counts, fe, exact
 
 
