@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ResvibError, check_positive
+from .errors import ResvibError, ResvibWarning, check_positive
 from .model import LinearModel
 
 __all__ = ["Calibration", "ParameterInterval", "calibrate", "calibrate_parameter",
@@ -115,21 +116,23 @@ def calibrate(build, initial: float, target_hz: float, mode: int = 1,
 
     start = np.log(initial)
     lo = hi = start
-    f_lo = f_hi = frequency(start)
-    for decades in range(1, 13):  # bracket within a factor of 1e12 either way
-        if f_lo * f_hi <= 0:
-            break
-        lo, hi = start - decades * np.log(10), start + decades * np.log(10)
-        try:
-            f_lo, f_hi = frequency(lo), frequency(hi)
-        except (ResvibError, np.linalg.LinAlgError, FloatingPointError):
-            break
-    if not f_lo * f_hi <= 0:
-        raise ResvibError(
-            f"frequency = {target_hz} Hz: cannot be reached by varying the parameter "
-            f"within a factor of 1e12 of {initial:g}"
-        )
-    root = scipy.optimize.brentq(frequency, lo, hi, xtol=rtol, rtol=rtol)
+    with warnings.catch_warnings():  # the trial values may be absurd; the result is judged
+        warnings.simplefilter("ignore", ResvibWarning)
+        f_lo = f_hi = frequency(start)
+        for decades in range(1, 13):  # bracket within a factor of 1e12 either way
+            if f_lo * f_hi <= 0:
+                break
+            lo, hi = start - decades * np.log(10), start + decades * np.log(10)
+            try:
+                f_lo, f_hi = frequency(lo), frequency(hi)
+            except (ResvibError, np.linalg.LinAlgError, FloatingPointError):
+                break
+        if not f_lo * f_hi <= 0:
+            raise ResvibError(
+                f"frequency = {target_hz} Hz: cannot be reached by varying the parameter "
+                f"within a factor of 1e12 of {initial:g}"
+            )
+        root = scipy.optimize.brentq(frequency, lo, hi, xtol=rtol, rtol=rtol)
     value = float(np.exp(root))
     return Calibration(value, frequency(root) + target_hz, target_hz, count[0], mode=mode)
 
