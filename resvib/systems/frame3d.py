@@ -94,7 +94,7 @@ from ..model import LinearModel
 from ..modes import check_rounding, shift_invert_modes
 from ..motion import MotionSetup
 from .frame import member_stations, rayleigh_coefficients
-from .segments import condensed_stiffness, expansion, find_segments, interior_nodes
+from .segments import Condensation, find_segments
 
 __all__ = ["DOFS3D", "Section3D", "Member3D", "Joint3D", "Frame3D", "Frame3DMatrices",
            "Frame3DMechanism", "rotation_matrix"]
@@ -508,8 +508,7 @@ class _Layout:
     order: tuple  # joints from the supports outward
     starts: np.ndarray  # element end nodes
     ends: np.ndarray
-    segments: tuple  # the straight uniform runs of elements (.segments)
-    interior: np.ndarray  # nodes inside a segment: their condensed DOFs are w
+    condensation: Condensation  # the segments (straight uniform runs) and their G
     names: tuple  # the coordinates
     source: np.ndarray  # the condensed DOF of every coordinate, -1 for a phi
     phi: dict  # joint -> its phi coordinate
@@ -1131,7 +1130,10 @@ class Frame3D:
         for base, moving, _, _ in self._joints:
             keep[[base, moving]] = True
         segments = find_segments(starts, ends, xyz, self._member_keys(xyz), keep)
-        interior = interior_nodes(segments, len(xyz))
+        index = np.concatenate([6 * starts[:, None] + np.arange(6),
+                                6 * ends[:, None] + np.arange(6)], axis=1)
+        condensation = Condensation(segments, index, generated.frame3d_static_shape, len(xyz))
+        interior = condensation.interior
         moving_of = {m: j for j, (_, m, _, _) in enumerate(self._joints)}
         names: list[str] = []
         source: list[int] = []
@@ -1159,9 +1161,7 @@ class Frame3D:
         for j in order:  # supports outward: a later joint is further out
             carrier[distal[j]] = j
         bodies = [np.flatnonzero((carrier == j) & ~interior) for j in range(len(self._joints))]
-        index = np.concatenate([6 * starts[:, None] + np.arange(6),
-                                6 * ends[:, None] + np.arange(6)], axis=1)
-        layout = _Layout(distal, order, starts, ends, segments, interior, tuple(names),
+        layout = _Layout(distal, order, starts, ends, condensation, tuple(names),
                          source_array, phi, own, carrier, bodies, index)
         self._shared["layout"] = layout
         return layout
@@ -1251,24 +1251,23 @@ class Frame3D:
             (np.concatenate([m_global.ravel(), lumped_v]),
              (np.concatenate([rows, lumped_r]).astype(int),
               np.concatenate([cols, lumped_c]).astype(int))), shape=(n_full,) * 2)
-        segments = layout.segments
-        long = [i for i, seg in enumerate(segments) if seg.interior.size]
+        condensation = layout.condensation
+        segments, long = condensation.segments, condensation.long
         first = np.array([seg.elements[0] for seg in segments], dtype=int)
         chord = np.array([xyz[seg.nodes[-1]] - xyz[seg.nodes[0]] for seg in segments])
         ex = chord / np.linalg.norm(chord, axis=1)[:, None]
         ey = lam[first, 1] - np.einsum("si,si->s", lam[first, 1], ex)[:, None] * ex
         ey /= np.linalg.norm(ey, axis=1)[:, None]
         triads = np.stack([ex, ey, np.cross(ex, ey)], axis=1)  # rows: the segment's x, y, z
-        end_blocks = {}
+        blocks = np.zeros((0, 12, 12))
         if long:
             lengths = np.array([segments[i].length for i in long])
             k_end = generated.frame3d_stiffness(*(x[first[long]] for x in sections), lengths)
             blocks = _to_global(_stack(k_end, len(long)), triads[long])
-            end_blocks = dict(zip(long, blocks, strict=True))
         rotations = np.zeros((len(segments), 6, 6))
         rotations[:, :3, :3] = rotations[:, 3:, 3:] = triads
-        expand = expansion(segments, rotations, generated.frame3d_static_shape, 6, len(xyz))
-        condensed = condensed_stiffness(segments, index, k_global, end_blocks, n_full)
+        expand = condensation.expansion(rotations)
+        condensed = condensation.stiffness(k_global, blocks)
         return _Structure(stiffness, mass, expand, condensed)
 
     def mechanism(self) -> Frame3DMechanism:

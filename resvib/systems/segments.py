@@ -17,11 +17,11 @@ G^T K G, so that a motion strain-free over the segment stays strain-free to roun
 E I / L^3 instead of E I / h^3 (h the element length): on the 1 mm mesh of a 0.3 m member
 the entries differ by 10^7. Masses, loads and outputs transform as G^T M G, G^T f, C G.
 
-The builders (:mod:`.frame3d`, :mod:`.frame`) find their segments with
-:func:`find_segments`, build G with :func:`expansion` and the condensed stiffness with
-:func:`condensed_stiffness`, passing their own element formulas; nodes are numbered d DOFs
-each (d = 3 planar, 6 spatial) in the global axes, and a condensed vector c keeps that
-layout: end nodes hold their displacements, interior nodes their w.
+A builder finds its segments with :func:`find_segments` and prepares a
+:class:`Condensation` once; per pose it builds G and the condensed stiffness from its own
+element formulas. Nodes are numbered d DOFs each (d = 3 planar, 6 spatial) in the global
+axes, and a condensed vector c keeps that layout: end nodes hold their displacements,
+interior nodes their w.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse
 
-__all__ = ["Segment", "find_segments", "expansion", "condensed_stiffness", "interior_nodes"]
+__all__ = ["Condensation", "Segment", "find_segments"]
 
 _PARALLEL = 1e-9  # sine of the angle below which two elements continue one another
 
@@ -139,128 +139,119 @@ def find_segments(starts: np.ndarray, ends: np.ndarray, xyz: np.ndarray, keys: n
     return tuple(segments)
 
 
-def interior_nodes(segments: tuple[Segment, ...], count: int) -> np.ndarray:
-    """Mask (N,) of the nodes inside a segment (their condensed coordinates are w).
+class Condensation:
+    """The change of coordinates u = G c of a mesh's segments, prepared once.
 
-    Parameters
-    ----------
-    segments : tuple of Segment
-    count : int
-        Number of nodes N.
-
-    Returns
-    -------
-    ndarray of bool
-    """
-    mask = np.zeros(count, dtype=bool)
-    for s in segments:
-        mask[s.interior] = True
-    return mask
-
-
-def expansion(segments: tuple[Segment, ...], rotations: np.ndarray,
-              shape: Callable[[np.ndarray, np.ndarray], list], dofs: int,
-              count: int) -> scipy.sparse.csr_matrix:
-    """G of u = G c: interior rows N(xi) on their segment's ends, identity elsewhere.
-
-    Parameters
-    ----------
-    segments : tuple of Segment
-    rotations : ndarray, shape (S, d, d)
-        Dimensionless, per segment: global node DOFs -> the segment's local ones.
-    shape : callable
-        ``shape(xi, L)``: the local static shape, nested (d x 2d) lists of scalars and
-        arrays (``generated.beam.planar_static_shape`` or ``frame3d_static_shape``).
-    dofs : int
-        d, DOFs per node.
-    count : int
-        Number of nodes N.
-
-    Returns
-    -------
-    scipy.sparse.csr_matrix, shape (d N, d N)
-        Dimensionless and m, 1/m (translations per rotation and back).
-    """
-    size = dofs * count
-    rows, cols, vals = [np.arange(size)], [np.arange(size)], [np.ones(size)]
-    eye = np.arange(dofs)
-    for s, rot in zip(segments, rotations, strict=True):
-        inner = s.interior
-        if not inner.size:
-            continue
-        xi = s.positions[1:-1]
-        local = np.empty((2 * dofs, dofs, xi.size))  # (column, row, node) then moved
-        for i, row in enumerate(shape(xi, np.full(xi.size, s.length))):
-            for j, value in enumerate(row):
-                local[j, i] = value
-        local = np.moveaxis(local, 2, 0).transpose(0, 2, 1)  # (k, d, 2d)
-        ends = np.zeros((2 * dofs, 2 * dofs))
-        ends[:dofs, :dofs] = ends[dofs:, dofs:] = rot
-        block = np.einsum("ji,kjl,lm->kim", rot, local, ends, optimize=True)  # (k, d, 2d)
-        row_index = dofs * inner[:, None] + eye  # (k, d)
-        col_index = np.concatenate([dofs * s.nodes[0] + eye, dofs * s.nodes[-1] + eye])
-        rows.append(np.repeat(row_index, 2 * dofs, axis=1).ravel())
-        cols.append(np.tile(col_index, (inner.size, dofs)).ravel())
-        vals.append(block.ravel())
-    g = scipy.sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows),
-                                                        np.concatenate(cols))),
-                                shape=(size, size))
-    g.eliminate_zeros()
-    return g
-
-
-def condensed_stiffness(segments: tuple[Segment, ...], element_dofs: np.ndarray,
-                        element_blocks: np.ndarray, end_blocks: dict[int, np.ndarray],
-                        size: int) -> scipy.sparse.csr_matrix:
-    """The stiffness in condensed coordinates c, written down block by block.
-
-    A segment of one element keeps that element's stiffness; a longer one carries
-    ``end_blocks[s]`` (one element of its whole length, global axes) on its two ends and
-    its elements' entries between interior DOFs; entries between an end and the interior
-    vanish (the static shapes carry no interior force) and are not formed.
+    Everything that depends only on the segments (the interior nodes, the static shapes
+    at their xi, the places of every entry) is computed here; :meth:`expansion` and
+    :meth:`stiffness` then take what a pose changes (the segments' axes, the element
+    matrices in global axes).
 
     Parameters
     ----------
     segments : tuple of Segment
     element_dofs : ndarray of int, shape (E, 2d)
         The global DOFs of every element (start node's, then end node's).
-    element_blocks : ndarray, shape (E, 2d, 2d)
-        Element stiffness in global axes, SI.
-    end_blocks : dict of int to ndarray, shape (2d, 2d)
-        Segment index -> the stiffness of one element of its length in global axes (SI),
-        for every segment with interior nodes; DOFs ordered ``nodes[0]`` then ``nodes[-1]``.
-    size : int
-        Number of DOFs, d N.
-
-    Returns
-    -------
-    scipy.sparse.csr_matrix, shape (d N, d N)
-        SI (N/m, N, N m/rad).
+    shape : callable
+        ``shape(xi, L)``: the local static shape, nested (d x 2d) lists of scalars and
+        arrays (``generated.beam.planar_static_shape`` or ``frame3d_static_shape``).
+    count : int
+        Number of nodes N.
     """
-    dofs = element_dofs.shape[1] // 2
-    interior = np.zeros(size // dofs, dtype=bool)
-    for s in segments:
-        interior[s.interior] = True
-    inner_dof = np.repeat(interior, dofs)
-    keep = inner_dof[element_dofs]  # (E, 2d)
-    single = np.zeros(len(element_dofs), dtype=bool)
-    for s in segments:
-        if s.elements.size == 1:
-            single[s.elements] = True
-    mask = (keep[:, :, None] & keep[:, None, :]) | single[:, None, None]
-    rows = np.broadcast_to(element_dofs[:, :, None], element_blocks.shape)[mask]
-    cols = np.broadcast_to(element_dofs[:, None, :], element_blocks.shape)[mask]
-    vals = [element_blocks[mask]]
-    rows, cols = [rows], [cols]
-    eye = np.arange(dofs)
-    for index, block in end_blocks.items():
-        s = segments[index]
-        where = np.concatenate([dofs * s.nodes[0] + eye, dofs * s.nodes[-1] + eye])
-        rows.append(np.repeat(where, 2 * dofs))
-        cols.append(np.tile(where, 2 * dofs))
-        vals.append(np.asarray(block, dtype=float).ravel())
-    k = scipy.sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows),
-                                                        np.concatenate(cols))),
-                                shape=(size, size))
-    k.eliminate_zeros()
-    return k
+
+    def __init__(self, segments: tuple[Segment, ...], element_dofs: np.ndarray,
+                 shape: Callable[[np.ndarray, np.ndarray], list], count: int) -> None:
+        self.segments = segments
+        dofs = element_dofs.shape[1] // 2
+        self.dofs, self.size = dofs, dofs * count
+        self.interior = np.zeros(count, dtype=bool)
+        for seg in segments:
+            self.interior[seg.interior] = True
+        self.long = [i for i, seg in enumerate(segments) if seg.interior.size]
+        eye = np.arange(dofs)
+        rows, cols, local, owner = [], [], [], []
+        for i in self.long:
+            seg = segments[i]
+            xi = seg.positions[1:-1]
+            block = np.empty((2 * dofs, dofs, xi.size))  # (column, row, node)
+            for r, row in enumerate(shape(xi, np.full(xi.size, seg.length))):
+                for c, value in enumerate(row):
+                    block[c, r] = value
+            local.append(np.moveaxis(block, 2, 0).transpose(0, 2, 1))  # (k, d, 2d)
+            row_index = dofs * seg.interior[:, None] + eye  # (k, d)
+            col_index = np.concatenate([dofs * seg.nodes[0] + eye, dofs * seg.nodes[-1] + eye])
+            rows.append(np.repeat(row_index, 2 * dofs, axis=1).ravel())
+            cols.append(np.tile(col_index, (seg.interior.size, dofs)).ravel())
+            owner.append(np.full(seg.interior.size, len(owner)))
+        self._local = np.concatenate(local) if local else np.zeros((0, dofs, 2 * dofs))
+        self._owner = np.concatenate(owner) if owner else np.zeros(0, dtype=int)
+        self._g_rows = np.concatenate([np.arange(self.size)] + rows)
+        self._g_cols = np.concatenate([np.arange(self.size)] + cols)
+        # the stiffness: elements' entries between interior DOFs, whole single elements
+        inner = np.repeat(self.interior, dofs)[element_dofs]  # (E, 2d)
+        single = np.zeros(len(element_dofs), dtype=bool)
+        for seg in segments:
+            if seg.elements.size == 1:
+                single[seg.elements] = True
+        self._mask = (inner[:, :, None] & inner[:, None, :]) | single[:, None, None]
+        shape3 = (len(element_dofs), 2 * dofs, 2 * dofs)
+        where = [np.concatenate([dofs * segments[i].nodes[0] + eye,
+                                 dofs * segments[i].nodes[-1] + eye]) for i in self.long]
+        self._k_rows = np.concatenate(
+            [np.broadcast_to(element_dofs[:, :, None], shape3)[self._mask]]
+            + [np.repeat(w, 2 * dofs) for w in where])
+        self._k_cols = np.concatenate(
+            [np.broadcast_to(element_dofs[:, None, :], shape3)[self._mask]]
+            + [np.tile(w, 2 * dofs) for w in where])
+
+    def expansion(self, rotations: np.ndarray) -> scipy.sparse.csr_matrix:
+        """G of u = G c: interior rows N(xi) on their segment's ends, identity elsewhere.
+
+        Parameters
+        ----------
+        rotations : ndarray, shape (S, d, d)
+            Dimensionless, per segment: global node DOFs -> the segment's local ones.
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix, shape (d N, d N)
+            Dimensionless and m, 1/m (translations per rotation and back).
+        """
+        d = self.dofs
+        rot = np.asarray(rotations, dtype=float)[self.long][self._owner]  # per interior node
+        ends = np.zeros((len(rot), 2 * d, 2 * d))
+        ends[:, :d, :d] = ends[:, d:, d:] = rot
+        blocks = np.einsum("kji,kjl,klm->kim", rot, self._local, ends, optimize=True)
+        g = scipy.sparse.csr_matrix((np.concatenate([np.ones(self.size), blocks.ravel()]),
+                                     (self._g_rows, self._g_cols)), shape=(self.size,) * 2)
+        g.eliminate_zeros()
+        return g
+
+    def stiffness(self, element_blocks: np.ndarray,
+                  end_blocks: np.ndarray) -> scipy.sparse.csr_matrix:
+        """The stiffness in condensed coordinates c, written down block by block.
+
+        A segment of one element keeps that element's stiffness; a longer one carries its
+        end block (one element of its whole length) on its two ends and its elements'
+        entries between interior DOFs; entries between an end and the interior vanish (the
+        static shapes carry no interior force) and are not formed.
+
+        Parameters
+        ----------
+        element_blocks : ndarray, shape (E, 2d, 2d)
+            Element stiffness in global axes, SI.
+        end_blocks : ndarray, shape (len(long), 2d, 2d)
+            The stiffness of one element of each segment with interior nodes (in the order
+            of ``long``), global axes, SI; DOFs ``nodes[0]`` then ``nodes[-1]``.
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix, shape (d N, d N)
+            SI (N/m, N, N m/rad).
+        """
+        values = np.concatenate([np.asarray(element_blocks)[self._mask],
+                                 np.asarray(end_blocks, dtype=float).ravel()])
+        k = scipy.sparse.csr_matrix((values, (self._k_rows, self._k_cols)),
+                                    shape=(self.size,) * 2)
+        k.eliminate_zeros()
+        return k
