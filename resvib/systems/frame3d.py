@@ -1034,12 +1034,13 @@ class Frame3D:
             if len(self._models) >= _CACHED_POSES:
                 self._models.pop(next(iter(self._models)))
             self._models[key] = self._model(theta)
-        return self._models[key]
+        return self._models[key][0]
 
     def _pose(self, angles) -> np.ndarray:
         return np.zeros(len(self._joints)) if angles is None else self._angles(angles)
 
-    def _model(self, theta: np.ndarray) -> LinearModel:
+    def _model(self, theta: np.ndarray) -> tuple[LinearModel, np.ndarray]:
+        """The pose's LinearModel and its rigid rotations r_j (kept for motion_setup)."""
         parts = self.assemble(theta) if len(self._joints) else self.assemble()
         posed = bool(np.any(theta))
         return LinearModel(
@@ -1047,7 +1048,7 @@ class Frame3D:
             output_matrix=parts.output_matrix.toarray() if parts.output_names else None,
             output_names=parts.output_names, coordinate_names=parts.coordinate_names,
             name=f"{self.name} at ({', '.join(f'{np.degrees(v):.6g}' for v in theta)}) deg"
-            if posed else self.name)
+            if posed else self.name), parts.rigid_rotations
 
     def natural_frequencies(self, count: int = 3, angles: Sequence[float] | None = None,
                             cache: bool = True) -> np.ndarray:
@@ -1110,8 +1111,8 @@ class Frame3D:
             frequencies[0] = check_positive("timing_frequency", timing_frequency)
         with np.errstate(divide="ignore"):
             halves = np.where(frequencies > 0, 0.5 / frequencies, np.inf)
-        parts_rigid = self.assemble(self._angles(pose) if pose is not None else None) \
-            .rigid_rotations if len(self._joints) else np.zeros((model.n_dof, 0))
+        parts_rigid = self._models[tuple(float(v) for v in self._pose(pose))][1] \
+            if len(self._joints) else np.zeros((model.n_dof, 0))
         row = model.output_matrix[model.output_index(output)]
         gains = tuple(float(row @ parts_rigid[:, j]) for j in range(parts_rigid.shape[1]))
         return MotionSetup(modal, model.input_names, output, halves, rotational=True,
