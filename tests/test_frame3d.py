@@ -388,16 +388,16 @@ def test_thesis_sized_robot_assembles_sparse():
     parts = frame.assemble((math.radians(60), math.radians(30), math.radians(50)))
     assert sum(len(m.nodes) - 1 for m in frame.members) == 1982
     assert 11_800 < parts.n_dof < 12_000
-    assert parts.K.nnz < 40 * parts.n_dof
+    assert parts.K.nnz < 40 * parts.n_dof and parts.M.nnz < 100 * parts.n_dof
     lam = scipy.sparse.linalg.eigsh(parts.K.tocsc(), k=10, M=parts.M.tocsc(), sigma=-1.0,
                                     return_eigenvectors=False)
-    f = np.sort(np.sqrt(lam)) / (2 * math.pi)  # ~1e-3 only: 1 mm elements, cond(K) ~ 1e16
+    f = np.sort(np.sqrt(lam)) / (2 * math.pi)  # SciPy's own shift-invert on the matrices
     assert 5.0 < f[0] < 15.0 and np.all(np.diff(f) > 0)
     r = parts.rigid_rotations
-    residual = parts.K @ r
+    residual = parts.K @ r  # exactly K_m on phi_j and nothing else (tests/test_segments.py)
     for j in range(3):
         residual[parts.coordinate_names.index(f"joint{j}_phi"), j] -= 28000.0
-    assert np.max(np.abs(residual)) < 1e-10 * np.max(abs(parts.K) @ np.abs(r))
+    assert np.max(np.abs(residual)) == 0.0
 
 
 @pytest.mark.parametrize(

@@ -34,6 +34,8 @@ from resvib.systems.frame3d_motion import (
     pose_updated_move,
 )
 
+from .test_segments import universal_arm
+
 matplotlib.use("Agg")
 
 STOP = np.radians([60.0, 30.0, 50.0])
@@ -127,28 +129,31 @@ def test_reference_pose_matrices_and_loads_are_the_frozen_model():
         assert np.max(np.abs(load - parts.B2[:, j])) < 1e-13 * np.max(np.abs(parts.B2))
 
 
-def test_matrices_along_the_path_are_the_posed_frames_in_the_bodies_frames():
-    frame = coarse_robot()
+@pytest.mark.parametrize("chained", [False, True])
+def test_matrices_along_the_path_are_the_posed_frames_in_the_bodies_frames(chained):
+    frame = universal_arm() if chained else coarse_robot()
     path = FramePath(frame, terms=())
-    angles = np.radians([25.0, -40.0, 70.0])
-    mass, _, stiffness = path.matrices(angles, [0, 0, 0], [0, 0, 0])
-    s = rotations_of_coordinates(path, path._kinematics(tuple(angles), (0,) * 3, (0,) * 3))
+    angles = np.radians([25.0, -40.0, 70.0, 15.0][:path.n_joints])
+    still = (0.0,) * path.n_joints
+    mass, _, stiffness = path.matrices(angles, still, still)
+    s = rotations_of_coordinates(path, path._kinematics(tuple(angles), still, still))
     posed = frame.posed(angles).assemble()
     m_body = s.T @ posed.M.toarray() @ s
     k_body = s.T @ posed.K.toarray() @ s
     assert np.max(np.abs(m_body - mass.toarray())) < 1e-13 * np.max(np.abs(m_body))
     assert np.max(np.abs(k_body - stiffness.toarray())) < 1e-13 * np.max(np.abs(k_body))
-    positions = path._kinematics(tuple(angles), (0,) * 3, (0,) * 3).position
+    positions = path._kinematics(tuple(angles), still, still).position
     assert np.allclose(positions, np.array(list(frame.posed(angles).nodes.values())),
                        atol=1e-12)
 
 
-def test_kinematics_and_constraint_derivatives_match_finite_differences():
-    frame = arm()
+@pytest.mark.parametrize("chained", [False, True])
+def test_kinematics_and_constraint_derivatives_match_finite_differences(chained):
+    frame = universal_arm() if chained else arm()  # two joints at one point, and a weld
     path = FramePath(frame)
-    theta = np.radians([20.0, -35.0, 50.0])
-    rate = np.array([1.3, -0.7, 2.1])
-    acc = np.array([4.0, 3.0, -5.0])
+    theta = np.radians([20.0, -35.0, 50.0, 10.0][:path.n_joints])
+    rate = np.array([1.3, -0.7, 2.1, 0.9][:path.n_joints])
+    acc = np.array([4.0, 3.0, -5.0, 2.0][:path.n_joints])
 
     def at(t):  # a smooth path through (theta, rate, acc) at t = 0
         kin = path._kinematics(tuple(theta + rate * t + 0.5 * acc * t * t),

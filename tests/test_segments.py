@@ -345,3 +345,46 @@ mass = 1.0
     assert "Modes of stub" in out
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("resvib: warning: stub: f1 = ")
+
+
+def universal_arm():
+    """Two joints at one point (a universal joint: A-A2 about y, then A2-A3 about z) and a
+    welded one, on members of several elements."""
+    frame = Frame3D("universal")
+    for name, p in (("G", (0, 0, 0)), ("O", (0, 0, 0)), ("A", (0, 0, 0.4)),
+                    ("A2", (0, 0, 0.4)), ("A3", (0, 0, 0.4)), ("B", (0.3, 0.1, 0.5)),
+                    ("B2", (0.3, 0.1, 0.5)), ("C", (0.6, 0.1, 0.5))):
+        frame.add_node(name, p)
+    frame.add_member("O", "A", STEEL, elements=5)
+    frame.add_member("A3", "B", STEEL, elements=6, orientation=(0, 1, 0))
+    frame.add_member("B2", "C", STEEL, elements=4, orientation=(0, 0, 1))
+    frame.add_support("G")
+    frame.add_joint("G", "O", (0, 0, 1), 2e4)
+    frame.add_joint("A", "A2", (0, 1, 0), 8e3)
+    frame.add_joint("A2", "A3", (0, 0, 1), 5e3)
+    frame.add_joint("B", "B2", (1, 0, 0))  # welded
+    frame.add_mass("C", 0.8, (1e-3, 2e-3, 3e-3))
+    frame.add_output("sensor", "C", (0, 0, 1))
+    return frame
+
+
+def test_chained_and_welded_joints_agree_with_the_nodal_assembly():
+    frame = universal_arm().posed((0.3, -0.4, 0.7, 0.2))
+    parts, mech = frame.assemble(), frame.mechanism()
+    stiffness, mass = nodal_model(parts, mech)
+    omega2, shapes = shift_invert_modes(stiffness, mass, 8)
+    np.testing.assert_allclose(frequencies(parts.K, parts.M, 8),
+                               np.sqrt(omega2) / (2 * math.pi), rtol=1e-10)
+    for j, k_m in enumerate((2e4, 8e3, 5e3)):
+        r = parts.rigid_rotations[:, j]
+        assert exact_energy(parts.K, r) == k_m and np.count_nonzero(r) == 1
+    # the welded joint: its rigid rotation wherever the coordinates hold it, and B2 the
+    # consistent load of the full field
+    welded = parts.rigid_rotations[:, 3]
+    assert exact_energy(parts.K, welded) > 0  # it bends the member the weld joins
+    c = frame._coordinates(np.array(list(frame.nodes.values())))
+    field = parts.transformation @ welded
+    tip = 6 * parts.node_names.index("C")
+    axis = np.array(frame.joints[3].axis)
+    np.testing.assert_allclose(field[tip + 3:tip + 6], axis, atol=1e-12)
+    np.testing.assert_allclose(frame._coordinates_of(c, field), welded, atol=1e-12)
