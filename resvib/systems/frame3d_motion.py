@@ -277,7 +277,6 @@ class FramePath:
         for j, column in mech.phi.items():
             springs[column] = mech.joint_stiffness[j]
         self._springs = scipy.sparse.diags(springs).tocsr()
-        self._spring_damping = scipy.sparse.diags(b * springs).tocsr()
         self._spring_values = springs
         self._cache: dict = {}
 
@@ -372,7 +371,7 @@ class FramePath:
         parent = np.array([mech.body_joint[body[b]] if body[b] > 0 else -1
                            for b in mech.joint_base], dtype=int)
         self._z_order = sorted(range(count), key=lambda j: body[mech.joint_moving[j]])
-        rows = self._tc[np.concatenate([6 * mech.joint_base[:, None] + np.arange(6)]).ravel()] \
+        rows = self._tc[(6 * mech.joint_base[:, None] + np.arange(6)).ravel()] \
             if count else self._tc[:0]
         used = set(rows.indices.tolist()) | set(mech.phi.values())
         self._zcols = np.array(sorted(used), dtype=int)
