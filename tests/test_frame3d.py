@@ -356,8 +356,10 @@ def test_undamped_free_response_conserves_energy_and_rayleigh_damping():
         energy.append(0.5 * v @ m @ v + 0.5 * q @ k @ q)
     assert np.max(np.abs(np.array(energy) / energy[0] - 1)) < 1e-10
     assert np.max(np.abs(v)) > 0  # it did move
+    before = frame.linear_model().C.copy()
     a, b = frame.set_damping_ratios((0.01, 0.02), (5.0, 80.0))
     assert (a, b) == rayleigh_coefficients((0.01, 0.02), (5.0, 80.0))
+    assert abs(frame.linear_model().C - before).max() > 0  # not the model cached before
     damped = frame.assemble()
     np.testing.assert_allclose(damped.C.toarray(), a * damped.M.toarray() + b * damped.K.toarray())
     frame.set_rayleigh(0.0, 1e-3)  # eq. 4.1 with eta = 0, beta = 0.001 (Table 4.3)

@@ -860,6 +860,7 @@ class Frame3D:
             raise ResvibError(f"damping_ratios = {tuple(damping_ratios)!r} at "
                               f"{tuple(frequencies_hz)!r} Hz: give a = {a:.4g}, b = {b:.4g}; "
                               "Rayleigh damping needs both >= 0")
+        self._changed()  # a model cached before has the old damping
         self.rayleigh = (a, b)
         return a, b
 
