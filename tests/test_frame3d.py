@@ -453,3 +453,27 @@ def test_bad_mechanisms_are_reported():
     loop.add_member("C", "G", STEEL, elements=1)  # back to the ground node
     with pytest.raises(ResvibError, match=r"closed loop"):
         loop.joint_order()
+
+
+def test_shear_energy_of_a_tip_load_is_p_squared_l_over_2_kappa_g_a():
+    """A tip load P on a cantilever: every element carries the shear force P, so the shear
+    energy Timoshenko elements would store is P^2 L / (2 kappa G A), and the bending energy
+    the Euler-Bernoulli mesh stores exactly is P^2 L^3 / (6 E I)."""
+    length, load, kappa = 1.2, 150.0, 0.5
+    frame = skew_cantilever(8, length)
+    parts, elements = frame.assemble(), frame.elements()
+    assert elements.lengths.sum() == pytest.approx(length, rel=1e-14)
+    tip = parts.node_names.index("tip")
+    force = np.zeros(parts.transformation.shape[0])
+    force[6 * tip:6 * tip + 3] = load * elements.triads[-1][1]  # along the local y axis
+    static = scipy.sparse.linalg.spsolve(parts.K.tocsc(), parts.transformation.T @ force)
+    nodal = parts.transformation @ static
+    shear = elements.end_forces(nodal)[:, 1]
+    np.testing.assert_allclose(np.abs(shear), load, rtol=1e-9)
+    expected = load**2 * length / (2 * kappa * STEEL.shear_modulus * STEEL.area)
+    assert elements.shear_energy(nodal, kappa) == pytest.approx(expected, rel=1e-9)
+    bending = 0.5 * static @ (parts.K @ static)
+    assert bending == pytest.approx(load**2 * length**3 / (6 * STEEL.youngs_modulus * STEEL.iz),
+                                    rel=1e-9)
+    with pytest.raises(ResvibError, match="shear_coefficient"):
+        elements.shear_energy(nodal, 0.0)

@@ -950,6 +950,10 @@ def summary_facts() -> dict[str, str]:
     notes = " ".join(golden.reproduction("design-study").notes)
     less = [int(x) for x in re.findall(r"\((\d+) % less\)", notes)]
     facts["design"] = f"{min(less)}–{max(less)} % quieter"
+    shear = [-c.computed for c in golden.reproduction("robot-sensitivity").cells
+             if c.row.startswith("Timoshenko")]
+    facts["shear"] = (f"lower f1 by {shear[0]:.3f} %, f2 by {shear[1]:.3f} % and f3 by "
+                      f"{shear[2]:.3f} %")
     printed = [c for c in golden.reproduction("table-4.4").cells
                if c.reading_source == "printed"]
     facts["robot printed"] = (f"{sum(c.reading_matches for c in printed)} of {len(printed)} "

@@ -96,8 +96,8 @@ from ..motion import MotionSetup
 from .frame import member_stations, rayleigh_coefficients
 from .segments import Condensation, find_segments
 
-__all__ = ["DOFS3D", "Section3D", "Member3D", "Joint3D", "Frame3D", "Frame3DMatrices",
-           "Frame3DMechanism", "rotation_matrix"]
+__all__ = ["DOFS3D", "Section3D", "Member3D", "Joint3D", "Frame3D", "Frame3DElements",
+           "Frame3DMatrices", "Frame3DMechanism", "rotation_matrix"]
 
 #: DOF names of a node: translations (m) and rotations (rad) about the global axes.
 DOFS3D = ("ux", "uy", "uz", "rx", "ry", "rz")
@@ -363,6 +363,84 @@ class Frame3DMatrices:
     def n_dof(self) -> int:
         """Number of model coordinates."""
         return self.M.shape[0]
+
+
+@dataclass(frozen=True, eq=False)
+class Frame3DElements:
+    """The elements of a frame at one pose (:meth:`Frame3D.elements`), SI units.
+
+    Attributes
+    ----------
+    starts, ends : ndarray of int, shape (E,)
+        Node indices (``node_names`` order of :class:`Frame3DMatrices`) of each element.
+    triads : ndarray, shape (E, 3, 3)
+        Rows: the element's local x (along it), y and z axes, in global axes.
+    lengths : ndarray, shape (E,)
+        m.
+    shear_modulus, area : ndarray, shape (E,)
+        Pa and m^2.
+    stiffness : ndarray, shape (E, 12, 12)
+        The local element stiffness (N/m, N, N m), DOFs ``DOFS3D`` at the start node then
+        at the end node.
+    """
+
+    starts: np.ndarray
+    ends: np.ndarray
+    triads: np.ndarray
+    lengths: np.ndarray
+    shear_modulus: np.ndarray
+    area: np.ndarray
+    stiffness: np.ndarray
+
+    def end_forces(self, nodal: np.ndarray) -> np.ndarray:
+        """Local end forces K_e u_e of every element for a nodal field.
+
+        Parameters
+        ----------
+        nodal : ndarray, shape (6 nodes,) or (6 nodes, k)
+            The six global DOFs of every node (m, rad), as ``Frame3DMatrices.transformation``
+            gives them.
+
+        Returns
+        -------
+        ndarray, shape (E, 12) or (E, 12, k)
+            N and N m in the local axes, start node then end node.
+        """
+        field = np.asarray(nodal, dtype=float)
+        single = field.ndim == 1
+        field = field.reshape(-1, 6, 1) if single else field.reshape(-1, 6, field.shape[-1])
+        ends = np.stack([field[self.starts], field[self.ends]], axis=1)  # (E, 2, 6, k)
+        blocks = ends.reshape(len(self.starts), 4, 3, -1)
+        local = np.einsum("eij,eajk->eaik", self.triads, blocks).reshape(
+            len(self.starts), 12, -1)
+        forces = np.einsum("eij,ejk->eik", self.stiffness, local)
+        return forces[..., 0] if single else forces
+
+    def shear_energy(self, nodal: np.ndarray, shear_coefficient: float) -> float:
+        """Strain energy of the transverse shear forces of a nodal field if the elements
+        were shear-flexible (Timoshenko): sum L (V_y^2 + V_z^2) / (2 kappa G A).
+
+        Euler-Bernoulli elements carry no shear strain; this is the energy their shear
+        forces would store with the shear coefficient ``kappa`` (a first-order estimate of
+        what Timoshenko elements add).
+
+        Parameters
+        ----------
+        nodal : ndarray, shape (6 nodes,)
+            The six global DOFs of every node (m, rad).
+        shear_coefficient : float
+            kappa, dimensionless (5/6 for a solid rectangle, about 0.5 for a thin tube).
+
+        Returns
+        -------
+        float
+            J per unit field amplitude squared.
+        """
+        kappa = check_positive("shear_coefficient", shear_coefficient)
+        forces = self.end_forces(nodal)
+        shear = forces[:, 1] ** 2 + forces[:, 2] ** 2  # constant along a Hermite element
+        return float(np.sum(self.lengths * shear / (2 * kappa * self.shear_modulus
+                                                     * self.area)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -1228,6 +1306,30 @@ class Frame3D:
         ey /= np.linalg.norm(ey, axis=1)[:, None]
         lam = np.stack([ex, ey, np.cross(ex, ey)], axis=1)  # rows: local x, y, z
         return starts, ends, lam, length, per_element
+
+    def elements(self) -> Frame3DElements:
+        """The frame's elements at its current pose: end nodes, local triads, lengths,
+        sections and local stiffness matrices (for element-level post-processing).
+
+        Returns
+        -------
+        Frame3DElements
+            SI units.
+
+        Raises
+        ------
+        ResvibError
+            For a frame without members.
+        """
+        if not self._members:
+            raise ResvibError("the frame has no members")
+        starts, ends, lam, length, per_element = self._element_geometry(
+            np.array(self._xyz, dtype=float))
+        sections = {key: per_element(key) for key in ("youngs_modulus", "shear_modulus",
+                                                       "area", "iy", "iz", "torsion")}
+        stiffness = generated.frame3d_stiffness(*sections.values(), length)
+        return Frame3DElements(starts, ends, lam, length, sections["shear_modulus"],
+                               sections["area"], _stack(stiffness, len(length)))
 
     def _structure(self, layout: _Layout, xyz: np.ndarray) -> _Structure:
         """Full M and K over 6 DOFs per node at ``xyz``, G and the condensed stiffness."""

@@ -46,7 +46,8 @@ from . import published_robot as pub
 from .link_results import builtin_table
 from .reproduce import Reproduction, register
 
-__all__ = ["START", "STOP", "TRAVEL", "calibrated_robot", "fitted_joints", "robot", "robot_table"]
+__all__ = ["SHEAR_COEFFICIENT", "START", "STOP", "TRAVEL", "calibrated_robot", "fitted_joints",
+           "robot", "robot_table", "shear_flexibility"]
 
 #: start pose of motion M1, rad
 START = np.radians(pub.START_DEG)
@@ -419,6 +420,46 @@ def _degrees(angles) -> str:
     return "[" + ", ".join(f"{a:g}" for a in angles) + "]"
 
 
+#: Shear coefficient of the first-order Timoshenko estimate: below every section's own
+#: (5/6 for the solid rectangles, about 0.53 for a thin tube, web area / area ~0.4-0.5 for
+#: the boxes), so that the estimate errs on the large side (dimensionless).
+SHEAR_COEFFICIENT = 0.4
+
+
+def shear_flexibility(frame: Frame3D, angles, count: int = 3,
+                      shear_coefficient: float = SHEAR_COEFFICIENT) -> np.ndarray:
+    """First-order estimate of what Timoshenko elements would do to the lowest frequencies.
+
+    resvib's frame elements are Euler-Bernoulli; the thesis' BEAM188 elements also carry
+    shear strain. For each Euler-Bernoulli mode phi_j (mass-normalised, strain energy
+    omega_j^2 / 2) the shear forces of its elements would store U_s = sum L V^2 /
+    (2 kappa G A); to first order the frequency falls by U_s / omega_j^2 (half the
+    energy ratio), the more so the smaller kappa.
+
+    Parameters
+    ----------
+    frame : Frame3D
+    angles : sequence of float
+        The pose, rad.
+    count : int
+        Number of modes.
+    shear_coefficient : float
+        kappa, dimensionless.
+
+    Returns
+    -------
+    ndarray, shape (count,)
+        The estimated relative change of each frequency (negative: lower), dimensionless.
+    """
+    posed = frame.posed(angles)
+    parts, elements = posed.assemble(), posed.elements()
+    modes = LinearModel(parts.M, 0 * parts.M, parts.K).modes(count)
+    omega2 = (2 * math.pi * modes.natural_frequencies_hz) ** 2
+    nodal = parts.transformation @ modes.mode_shapes
+    return np.array([-elements.shear_energy(nodal[:, j], shear_coefficient) / omega2[j]
+                     for j in range(count)])
+
+
 def _variant(edit) -> Frame3D:
     table = robot_table()
     edit(table)
@@ -537,8 +578,17 @@ def _sensitivity(rep: Reproduction) -> None:
         rep.add(label, "f3 (Hz)", None, f[2])
         rep.add(label, "RMS a_R [*,0,t1h,1.5] (m/s²)", None, rms[0])
         rep.add(label, "reduction at 2t1h (%)", None, reduction(rms[1], rms[0]))
+    shear = shear_flexibility(robot(), STOP)
+    row = f"Timoshenko shear flexibility, kappa = {SHEAR_COEFFICIENT:g} (first-order estimate)"
+    for j, value in enumerate(shear, start=1):
+        rep.add(row, f"f{j} change (%)", None, 100 * value, scale=100.0)
     forearm = _VARIANTS["zero pose with the forearm along BC"][1]
     rep.notes += [
+        "The thesis' ANSYS BEAM188 elements are Timoshenko beams, resvib's Euler-Bernoulli: "
+        "the shear forces of each mode would store an energy that lowers f_j, to first "
+        f"order, by {', '.join(f'{-100 * v:.3f}' for v in shear)} % (f1, f2, f3, with a "
+        f"shear coefficient {SHEAR_COEFFICIENT:g} below every section's own, so an upper "
+        "estimate): far below the 40 % gap of the uncalibrated f1.",
         "Each row changes one assumption of the thesis-robot model file and recomputes f1 "
         f"at the stop pose {_degrees(pub.STOP_DEG)} deg and motion M1 (frozen pose, t_1h "
         f"from the row's own f1). The published {pub.TABLE_4_4_F1[1]:.2f} Hz (ANSYS) stands "
