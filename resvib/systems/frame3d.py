@@ -374,7 +374,8 @@ class Frame3DElements:
     starts, ends : ndarray of int, shape (E,)
         Node indices (``node_names`` order of :class:`Frame3DMatrices`) of each element.
     triads : ndarray, shape (E, 3, 3)
-        Rows: the element's local x (along it), y and z axes, in global axes.
+        Rows: the element's local x (along it), y and z axes, in global axes
+        (dimensionless direction cosines).
     lengths : ndarray, shape (E,)
         m.
     shear_modulus, area : ndarray, shape (E,)
@@ -398,8 +399,8 @@ class Frame3DElements:
         Parameters
         ----------
         nodal : ndarray, shape (6 nodes,) or (6 nodes, k)
-            The six global DOFs of every node (m, rad), as ``Frame3DMatrices.transformation``
-            gives them.
+            The six global DOFs of every node (SI: m, rad), as
+            ``Frame3DMatrices.transformation`` gives them.
 
         Returns
         -------
@@ -427,7 +428,7 @@ class Frame3DElements:
         Parameters
         ----------
         nodal : ndarray, shape (6 nodes,)
-            The six global DOFs of every node (m, rad).
+            The six global DOFs of every node (SI: m, rad).
         shear_coefficient : float
             kappa, dimensionless (5/6 for a solid rectangle, about 0.5 for a thin tube).
 
@@ -1126,8 +1127,18 @@ class Frame3D:
             parts.M, parts.C, parts.K, B2=parts.B2, input_names=self.input_names,
             output_matrix=parts.output_matrix.toarray() if parts.output_names else None,
             output_names=parts.output_names, coordinate_names=parts.coordinate_names,
+            output_units=self._output_units(),
             name=f"{self.name} at ({', '.join(f'{np.degrees(v):.6g}' for v in theta)}) deg"
             if posed else self.name), parts.rigid_rotations
+
+    def _output_units(self) -> tuple[str, ...]:
+        """m for an output of translations, rad for one of rotations, "" for a mixture (the
+        model coordinates, relative to the joints' frames, mix both in every output)."""
+        units = []
+        for items in self._outputs.values():
+            kinds = {kind for _, _, kind, _ in items}
+            units.append({0: "m", 1: "rad"}[kinds.pop()] if len(kinds) == 1 else "")
+        return tuple(units)
 
     def natural_frequencies(self, count: int = 3, angles: Sequence[float] | None = None,
                             cache: bool = True) -> np.ndarray:
