@@ -32,8 +32,10 @@ check-generated: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
+## the suite on both cores (pytest-xdist, a test file per worker: the same tests and results;
+## measured 4 min 55 s against 7 min 29 s in one process)
 test: $(STAMP) check-generated lint
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n 2 --dist loadfile
 
 ## the golden and reproduction tests under three other OpenBLAS kernels and NumPy's SIMD
 ## dispatch lowered to its baseline (other round-off; tests/platforms.py), two at a time
@@ -57,7 +59,8 @@ docs: $(STAMP)
 
 ## the oldest allowed set: every runtime floor of pyproject.toml exactly
 ## (.ci/oldest-constraints.txt) in a temporary venv, then a subset of the tests with the
-## golden copy; not part of `make test` or CI (it downloads the old releases)
+## golden copy; not part of `make test` or CI (it downloads the old releases; CasADi 3.6's
+## IPOPT plugin needs the system's libgfortran5)
 OLDEST_TESTS ?= tests/test_model.py tests/test_chain.py tests/test_motion.py \
 	tests/test_simulate.py tests/test_control.py tests/test_shaping.py tests/test_cli.py \
 	tests/test_packaging.py tests/test_golden.py tests/test_reproductions.py
@@ -66,9 +69,9 @@ check-oldest:
 	$(PYTHON) -m venv "$$tmp/venv" && \
 	"$$tmp/venv/bin/python" -m pip install --quiet --upgrade pip && \
 	"$$tmp/venv/bin/python" -m pip install --quiet --constraint .ci/oldest-constraints.txt \
-		-e . pytest hypothesis sympy==1.14.0 && \
+		-e . pytest hypothesis sympy==1.14.0 ruckig && \
 	echo "check-oldest: installed" $$("$$tmp/venv/bin/python" -m pip freeze | \
-		grep -iE '^(numpy|scipy|control|casadi|matplotlib|threadpoolctl|tqdm)==' | tr '\n' ' ') && \
+		grep -iE '^(numpy|scipy|control|casadi|matplotlib|threadpoolctl|tqdm|ruckig|pyuff)==' | tr '\n' ' ') && \
 	"$$tmp/venv/bin/python" -m pytest -p no:cacheprovider $(OLDEST_TESTS) && \
 	echo "check-oldest: passed with the oldest allowed dependencies"
 

@@ -91,8 +91,8 @@ def main() -> None:
         print(f"  spectral radius at {1e3 * x:.0f} mm: 32 modes + residual {cut:.12f}, dense "
               f"{2 * plant.n_dof + 3}-state eigenproblem {dense:.12f} ({seconds:.2f} s)")
     print(f"  stable positions {int(np.count_nonzero(sweep.stable))}/{POSITIONS.size}, "
-          f"optimum {1e3 * best['position']:.0f} mm, t_s {best['SettlingTime']:.2f} s "
-          f"(interpolated {best['value']:.4f} s)")
+          f"optimum {1e3 * best.position:.0f} mm, t_s {best.SettlingTime:.2f} s "
+          f"(interpolated {best.value:.4f} s)")
     record("cantilever", "L_c sweep vs rebuild per point", baseline_s=baseline,
            candidate_s=total, ratio=baseline / total, agreement={"sweep vs rebuilt": worst},
            spectral_radius_checks=[{"position_m": x, "truncated": cut, "dense": dense}

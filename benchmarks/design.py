@@ -1,7 +1,7 @@
 """Motion-design benchmarks (issue 11): speed targets and the comparison with Ruckig.
 
 1. A robustness curve of 61 frequency errors for the 4-mode thesis chain in closed form
-   (:func:`resvib.robustness.robustness`), against building the stiffened model and
+   (:func:`resvib.design.robustness`), against building the stiffened model and
    computing the move for every error. Target < 50 ms.
 2. An optimal two-mode design (the shortest move with the residual RMS of modes 1 and 2
    <= epsilon within +-10 %, CasADi/IPOPT, multi-start) against a brute-force grid of
@@ -12,6 +12,10 @@
    moves, alone and followed by ZV and ZVD, against ``resvib design`` (the thesis rule
    and the optimal design) on the thesis chain, the steel link and a composite link, at
    the limits of the design study: move time and residual RMS side by side.
+5. Time-optimal moves in closed form (issue 20, item 0): the shortest trapezoid and
+   seven-phase S-curve (times, then a profile object, then a profile evaluated), and the
+   time-synchronised three-joint robot move, against a fresh Ruckig ``calculate``.
+   Targets: the times within 5x of Ruckig's, a profile object under 20 us.
 
 Run ``python -m benchmarks.design``. Timings are wall-clock on this machine.
 """
@@ -22,16 +26,22 @@ import math
 
 import numpy as np
 
-from resvib.design import motion_setup, move
+from resvib.design import (
+    SHAPERS,
+    Limits,
+    ModalResidual,
+    motion_setup,
+    move,
+    robustness,
+    shaper,
+    shortest_move,
+)
 from resvib.io import load_system
 from resvib.model import LinearModel
 from resvib.motion import trapezoidal_batch
-from resvib.optimal import Limits, shortest_move
-from resvib.robustness import ModalResidual, robustness
-from resvib.shaping import SHAPERS, shaper
 from resvib.signals import PiecewiseBatch
 
-from .timing import best_of
+from .timing import best_of, record
 
 __all__ = ["main"]
 
@@ -128,7 +138,7 @@ def bench_ruckig() -> None:
         print("Ruckig comparison skipped: the optional ruckig package is not installed "
               "(pip install -e '.[bench]')")
         return
-    from resvib.motion_design import design, ruckig_profile
+    from resvib.design import design, ruckig_profile
     from resvib.thesis.design_results import STUDY_CASES
 
     print("Ruckig (time-optimal, no model of the structure) vs resvib design, same limits;"
@@ -169,8 +179,55 @@ def bench_ruckig() -> None:
                       f"{row.rms_displacement:10.3e}  worst {row.rms_worst:10.3e}")
 
 
+def bench_closed_form() -> None:
+    """The closed-form time-optimal moves against a fresh Ruckig calculate."""
+    from resvib.design import synchronised_move
+    from resvib.motion import shortest_profile, shortest_times
+
+    calls = 20000
+    joints = [math.radians(v) for v in (60.0, 60.0, 80.0)]
+
+    def per_call(function) -> float:
+        best, _ = best_of(lambda: [function() for _ in range(calls)], 3)
+        return best / calls
+
+    print("time-optimal moves in closed form, d = 1.047 rad, v 3, a 10, j 200 "
+          "(targets: within 5x of Ruckig, a profile under 20 us)")
+    figures = {
+        "trapezoid times": per_call(lambda: shortest_times(1.0471975511965976, 3.0, 10.0)),
+        "S-curve times": per_call(lambda: shortest_times(1.0471975511965976, 3.0, 10.0,
+                                                          200.0)),
+        "S-curve profile": per_call(lambda: shortest_profile(1.0471975511965976, 3.0, 10.0,
+                                                              200.0)),
+        "S-curve profile evaluated": per_call(lambda: shortest_profile(
+            1.0471975511965976, 3.0, 10.0, 200.0).position(0.3)),
+        "robot, time-synchronised (3 joints)": per_call(lambda: synchronised_move(
+            joints, 3.0, 10.0, 200.0)),
+    }
+    try:
+        import ruckig
+    except ImportError:
+        ruckig = None
+    if ruckig is not None:
+        for label, dofs, target in (("Ruckig calculate (1 axis)", 1, [1.0471975511965976]),
+                                    ("Ruckig calculate (robot, 3 joints)", 3, joints)):
+            def plan(dofs=dofs, target=target):
+                data = ruckig.InputParameter(dofs)
+                data.current_position, data.target_position = [0.0] * dofs, target
+                data.max_velocity, data.max_acceleration = [3.0] * dofs, [10.0] * dofs
+                data.max_jerk = [200.0] * dofs
+                trajectory = ruckig.Trajectory(dofs)
+                ruckig.Ruckig(dofs).calculate(data, trajectory)
+                return trajectory
+            figures[label] = per_call(plan)
+    for label, seconds in figures.items():
+        print(f"  {label:<38} {seconds * 1e6:8.2f} us")
+        record("closed-form moves", label, seconds=seconds)
+
+
 def main() -> None:
     """Run the design benchmarks."""
+    bench_closed_form()
     bench_robustness()
     bench_optimal()
     bench_shapers()

@@ -24,9 +24,10 @@ import time
 import numpy as np
 
 from resvib.design import move
+from resvib.design.pose_updated import path_history, pose_updated_move
 from resvib.io import load_system
 from resvib.notation import profile_from_notation
-from resvib.systems.frame3d_motion import TERMS, FramePath, path_history, pose_updated_move
+from resvib.systems.frame3d_path import TERMS, FramePath
 
 __all__ = ["main", "study", "START", "STOP"]
 

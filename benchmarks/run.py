@@ -20,7 +20,7 @@ import numpy as np
 
 from resvib import Chain
 
-from . import beam, cantilever, design, link, passive, pose_updated, robot, scale
+from . import beam, cantilever, design, identify, link, passive, pose_updated, robot, scale, startup
 from .timing import best_of, record, write_results
 
 #: Where the figures are written.
@@ -112,6 +112,8 @@ def main() -> None:
     pose_updated.main()
     design.main()
     scale.main()
+    identify.main()
+    startup.main()
     write_results(RESULTS_PATH)
     print(f"wrote {RESULTS_PATH}")
 

@@ -8,7 +8,7 @@
 2. The same 10^7 cases on a dask ``LocalCluster`` of two worker processes
    (:func:`resvib.design.sweep_to_file` with ``Client.get_executor()``): the file's
    SHA-256 must equal the serial one.
-3. A 2-D design map (:func:`resvib.optimal.residual_map`, 1000 x 1000 cells of
+3. A 2-D design map (:func:`resvib.design.residual_map`, 1000 x 1000 cells of
    (t_acc, t_dec) at t_m = 2.25 s) serially and on the same cluster: equal bit for bit.
 
 Run ``python -m benchmarks.scale`` (about five minutes on two cores; it needs
@@ -88,11 +88,9 @@ def _dask(folder: Path, serial_sha: str) -> None:
         print('note: dask.distributed is not installed (pip install "resvib[dask]"); the '
               "dask rows are skipped")
         return
-    from resvib.design import motion_setup, sweep_to_file
+    from resvib.design import ModalResidual, motion_setup, residual_map, sweep_to_file
     from resvib.io import load_system
     from resvib.notation import Grid
-    from resvib.optimal import residual_map
-    from resvib.robustness import ModalResidual
 
     chain = load_system("thesis-chain")
     engine = ModalResidual(motion_setup(chain), 0.05)

@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from resvib.io import load_system  # noqa: E402
-from resvib.model import accurate_transfer_function, polynomial_condition  # noqa: E402
+from resvib.transfer import accurate_transfer_function, polynomial_condition  # noqa: E402
 
 chain = load_system("thesis-chain")
 model = chain.linear_model()

@@ -1,5 +1,13 @@
-"""Calibration: one scalar parameter of a system to a measured natural frequency, or to
-a published result that holds over an interval of the parameter.
+"""Calibration: parameters of a model to its machine's measured modes, or one parameter to
+a published result that holds over an interval of it.
+
+:func:`calibrate_model` fits several parameters (any numeric key of a model file, read and
+set by :func:`resvib.io.get_key`/:func:`~resvib.io.set_key`, inside arrays of tables too:
+``frame.joints[1].stiffness``) to several measured frequencies, damped or undamped, and
+mode shapes by MAC (:class:`ModeTarget`), by bounded least squares on log(parameters),
+and reports the fit, its residuals and its conditioning (:class:`MultiCalibration`: the
+singular values of the relative sensitivities, and the parameter combinations the data
+cannot tell apart).
 
 :func:`calibrate` brackets and solves f_mode(value) = target for any ``build(value)``
 returning a LinearModel; :func:`calibrate_parameter` does it for a named field of a
@@ -16,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,8 +32,9 @@ import numpy as np
 from .errors import ResvibError, ResvibWarning, check_positive
 from .model import LinearModel
 
-__all__ = ["Calibration", "ParameterInterval", "calibrate", "calibrate_parameter",
-           "interval_where"]
+__all__ = ["RANK_TOLERANCE", "Calibration", "ModeTarget", "MultiCalibration",
+           "ParameterInterval", "calibrate", "calibrate_model", "calibrate_parameter",
+           "interval_where", "mac"]
 
 
 @dataclass(frozen=True)
@@ -337,3 +347,370 @@ def interval_where(holds, start: float, step: float, tolerance: float,
     (low, below), (high, above) = ends
     return ParameterInterval(low, high, below, above, float(start), step, tolerance, count,
                              parameter)
+
+
+# ====================================================================== several parameters
+#: A singular value of the scaled Jacobian (relative residual per unit of log parameter,
+#: dimensionless) below this carries no information: the parameter combination along it
+#: is not determined by the data. A 0.1 % error of the measured frequencies would move
+#: such a combination by more than a factor e (a frequency that goes as the square root of
+#: a stiffness has sensitivity 0.5).
+RANK_TOLERANCE = 1e-3
+
+@dataclass(frozen=True)
+class ModeTarget:
+    """A measured mode to calibrate to.
+
+    Parameters
+    ----------
+    mode : int
+        1-based, in ascending frequency.
+    frequency_hz : float
+        Measured frequency, Hz.
+    damped : bool
+        The measurement is the damped frequency f_d (a ring-down's, the thesis' F1d),
+        not the undamped f_n.
+    shape : sequence of float, optional
+        The measured mode shape at ``outputs`` (any scale and sign, units of the
+        outputs): compared by MAC.
+    outputs : sequence of str, optional
+        The model outputs the shape is measured at (default every output).
+    """
+
+    mode: int
+    frequency_hz: float
+    damped: bool = False
+    shape: tuple[float, ...] | None = None
+    outputs: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "frequency_hz", check_positive("frequency", self.frequency_hz))
+        if isinstance(self.mode, bool) or not isinstance(self.mode, int) or self.mode < 1:
+            raise ResvibError(f"mode = {self.mode!r}: must be a mode number 1, 2, ...")
+        if self.shape is not None:
+            shape = tuple(float(v) for v in self.shape)
+            if not all(math.isfinite(v) for v in shape) or not any(shape):
+                raise ResvibError(f"shape = {self.shape!r}: must be finite, not all zero")
+            object.__setattr__(self, "shape", shape)
+
+
+
+def mac(a, b) -> float:
+    """Modal assurance criterion |a.b|^2 / (|a|^2 |b|^2) of two real shapes.
+
+    Parameters
+    ----------
+    a, b : array_like
+        Mode shapes at the same points, in the units of the points (m or rad; any
+        scale and sign).
+
+    Returns
+    -------
+    float
+        Dimensionless, in [0, 1]: 1 for the same shape.
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return float((a @ b) ** 2 / ((a @ a) * (b @ b)))
+
+
+@dataclass(frozen=True)
+class MultiCalibration:
+    """Result of :func:`calibrate_model`: several parameters fitted to several measured
+    modes, with the fit's conditioning.
+
+    Attributes
+    ----------
+    parameters : tuple of str
+        The keys fitted.
+    initial, values : ndarray
+        Their values at the start and fitted, each in its key's SI unit.
+    lower, upper : ndarray
+        The bounds, each in its key's SI unit.
+    targets : tuple of ModeTarget
+        What was measured.
+    frequencies_hz : ndarray
+        The model's frequency of each target at the fit (damped or undamped as the
+        target), Hz.
+    macs : ndarray
+        MAC of each target with a shape (NaN without), dimensionless.
+    residuals : ndarray
+        The least-squares residuals: (f - f_measured)/f_measured per target, then
+        1 - MAC per shape target, dimensionless.
+    singular_values : ndarray
+        Of the Jacobian d residuals / d log(parameter) at the fit (relative
+        sensitivities), descending, dimensionless; as many as parameters (zeros where
+        there are fewer residuals).
+    directions : ndarray
+        Right singular vectors, one row per singular value: combinations of
+        log(parameters) (dimensionless weights).
+    evaluations : int
+        Modal analyses used.
+    status : str
+        The optimiser's message.
+    """
+
+    parameters: tuple[str, ...]
+    initial: np.ndarray
+    values: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    targets: tuple[ModeTarget, ...]
+    frequencies_hz: np.ndarray
+    macs: np.ndarray
+    residuals: np.ndarray
+    singular_values: np.ndarray
+    directions: np.ndarray
+    evaluations: int
+    status: str = ""
+
+    @property
+    def rank(self) -> int:
+        """How many parameter combinations the data determine (singular values of at
+        least :data:`RANK_TOLERANCE`)."""
+        return int(np.sum(self.singular_values >= RANK_TOLERANCE))
+
+    @property
+    def determined(self) -> bool:
+        """True when the data determine every parameter (rank = parameters)."""
+        return self.rank == len(self.parameters)
+
+    @property
+    def condition(self) -> float:
+        """s_max / s_min of the scaled Jacobian (inf when underdetermined),
+        dimensionless."""
+        s = self.singular_values
+        return float(s[0] / s[-1]) if s[-1] > 0 else math.inf
+
+    @property
+    def at_bounds(self) -> tuple[str, ...]:
+        """The parameters the fit left at a bound (relative 1e-6)."""
+        close = (np.abs(np.log(self.values / self.lower)) < 1e-6) | (
+            np.abs(np.log(self.upper / self.values)) < 1e-6)
+        return tuple(p for p, c in zip(self.parameters, close, strict=True) if c)
+
+    @property
+    def resolution(self) -> np.ndarray:
+        """How much of each parameter the data fix: the diagonal of the resolution matrix
+        V_r V_r^T of the determined combinations (1: fixed, 0: unseen; dimensionless),
+        one per parameter. Unlike a basis of the undetermined combinations it is unique."""
+        rows = self.directions[:self.rank]
+        return np.sum(rows**2, axis=0) if self.rank else np.zeros(len(self.parameters))
+
+    def undetermined(self) -> list[dict[str, float]]:
+        """The combinations of log(parameters) the data cannot tell apart: the right
+        singular vectors beyond the rank, each as {parameter: weight} (dimensionless, unit
+        norm, its largest weight positive; moving along it changes no residual to first
+        order). Where more than one, they are a basis of those combinations, not unique.
+
+        Returns
+        -------
+        list of dict
+        """
+        out = []
+        for row in self.directions[self.rank:]:
+            row = row if row[np.argmax(np.abs(row))] > 0 else -row
+            out.append(dict(zip(self.parameters, (float(w) for w in row), strict=True)))
+        return out
+
+    def to_dict(self) -> dict:
+        """The ``resvib calibrate --json`` schema of a fit of several parameters.
+
+        Returns
+        -------
+        dict
+            ``parameters`` (key, initial, value, lower, upper in its SI unit),
+            ``targets`` (mode, damped, measured and model frequency in Hz, residual, MAC),
+            ``singular_values``, ``rank``, ``determined``, ``condition``, ``resolution``
+            (per parameter), ``undetermined`` (combinations of log parameters),
+            ``at_bounds``,
+            ``evaluations`` and ``status``.
+        """
+        targets = []
+        for i, (t, f, m) in enumerate(zip(self.targets, self.frequencies_hz, self.macs,
+                                          strict=True)):
+            targets.append({"mode": t.mode, "damped": t.damped, "measured_hz": t.frequency_hz,
+                            "model_hz": float(f), "residual": float(self.residuals[i]),
+                            "mac": None if math.isnan(m) else float(m)})
+        return {"parameters": [{"key": k, "initial": float(a), "value": float(v),
+                                "lower": float(lo), "upper": float(hi)}
+                               for k, a, v, lo, hi in zip(self.parameters, self.initial,
+                                                          self.values, self.lower, self.upper,
+                                                          strict=True)],
+                "targets": targets, "singular_values": self.singular_values.tolist(),
+                "rank": self.rank, "determined": self.determined,
+                "condition": self.condition if math.isfinite(self.condition) else None,
+                "resolution": self.resolution.tolist(),
+                "undetermined": self.undetermined(), "at_bounds": list(self.at_bounds),
+                "evaluations": self.evaluations, "status": self.status}
+
+    def __str__(self) -> str:
+        width = max(len(p) for p in self.parameters)
+        lines = [f"{'parameter':<{width}} {'initial':>12} {'fitted':>12} {'ratio':>8}   bounds"]
+        for key, a, v, lo, hi in zip(self.parameters, self.initial, self.values, self.lower,
+                                     self.upper, strict=True):
+            lines.append(f"{key:<{width}} {a:>12.6g} {v:>12.6g} {v / a:>8.4g}"
+                         f"   [{lo:.3g}, {hi:.3g}]")
+        lines.append(f"{'target':<8} {'measured Hz':>12} {'model Hz':>12} {'residual':>10}"
+                     f" {'MAC':>6}")
+        for i, (t, f, m) in enumerate(zip(self.targets, self.frequencies_hz, self.macs,
+                                          strict=True)):
+            label = f"f_{t.mode}{'d' if t.damped else ''}"
+            lines.append(f"{label:<8} {t.frequency_hz:>12.6g} {f:>12.6g} "
+                         f"{self.residuals[i]:>+10.2e} {'' if math.isnan(m) else f'{m:.4f}':>6}")
+        s = ", ".join(f"{v:.3g}" for v in self.singular_values)
+        lines.append(f"conditioning: singular values of d(relative residuals)/d(log "
+                     f"parameters) {s}; rank {self.rank} of {len(self.parameters)}"
+                     + (f", condition {self.condition:.3g}" if self.determined else ""))
+        if not self.determined:
+            lines.append(f"UNDERDETERMINED: the data fix {self.rank} combination(s) of the "
+                         f"{len(self.parameters)} parameters; the fitted values are one of a "
+                         "family (where along the rest depends on the start)")
+        lines.append("resolution (1: fixed by the data, 0: unseen): " + ", ".join(
+            f"{k} {r:.3f}" for k, r in zip(self.parameters, self.resolution, strict=True)))
+        worst = float(np.max(np.abs(self.residuals)))
+        if worst > 1e-6:
+            lines.append(f"the largest residual is {worst:.3g}: with these parameters the "
+                         "model cannot match every target")
+        if self.at_bounds:
+            lines.append("at a bound: " + ", ".join(self.at_bounds)
+                         + " (the optimum may lie beyond it)")
+        lines.append(f"{self.evaluations} modal analyses; {self.status}")
+        return "\n".join(lines)
+
+
+def _model_values(model: LinearModel, targets: Sequence[ModeTarget]
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Each target's frequency (damped or not, Hz) and MAC (NaN without a shape)."""
+    count = max(t.mode for t in targets)
+    result = model.modes(count) if model.is_sparse else model.modes()
+    available = result.natural_frequencies_hz.size
+    if count > available:
+        raise ResvibError(f"mode = {count}: the model has {available} modes")
+    frequencies, macs = [], []
+    for t in targets:
+        source = result.damped_frequencies_hz if t.damped else result.natural_frequencies_hz
+        frequencies.append(float(source[t.mode - 1]))
+        if t.shape is None:
+            macs.append(math.nan)
+            continue
+        names = t.outputs or model.output_names
+        rows = np.array([model.output_matrix[model.output_index(n)] for n in names])
+        if len(t.shape) != rows.shape[0]:
+            raise ResvibError(f"shape of mode {t.mode}: {len(t.shape)} values for "
+                              f"{rows.shape[0]} outputs ({', '.join(names)})")
+        macs.append(mac(t.shape, rows @ result.mode_shapes[:, t.mode - 1]))
+    return np.array(frequencies), np.array(macs)
+
+
+def calibrate_model(build, initial: dict[str, float], targets: Sequence[ModeTarget],
+                    bounds: dict[str, tuple[float, float]] | None = None,
+                    step: float = 1e-6) -> MultiCalibration:
+    """Fit several positive parameters to several measured modes: bounded least squares
+    on log(parameters) with sensitivities, and the fit's conditioning.
+
+    The residuals are the relative frequency errors (f - f_measured)/f_measured of every
+    target (damped or undamped, as measured) and 1 - MAC of every measured shape; they
+    are minimised by :func:`scipy.optimize.least_squares` (trust-region reflective,
+    bounds on log p). At the fit the Jacobian of the residuals with respect to log p
+    (central differences of ``step``) is the matrix of relative sensitivities: its
+    singular values say how many parameter combinations the data determine
+    (those of at least :data:`RANK_TOLERANCE`), and its right singular vectors which
+    ones they cannot tell apart (three joint stiffnesses against one frequency: rank 1 of 3).
+
+    Parameters
+    ----------
+    build : callable
+        ``build({key: value}) -> LinearModel`` (values in each key's SI unit); the
+        model whose modes are compared (a link's bending model, a frame at its pose).
+    initial : dict of str to float
+        Starting value of every parameter (> 0, SI).
+    targets : sequence of ModeTarget
+        The measurements.
+    bounds : dict of str to (float, float), optional
+        (lower, upper) per parameter, SI, 0 < lower <= initial <= upper; default a factor
+        1000 either way.
+    step : float
+        Relative step of the sensitivities at the fit (of log p), dimensionless.
+
+    Returns
+    -------
+    MultiCalibration
+
+    Raises
+    ------
+    ResvibError
+        For no parameters or targets, bad bounds, a start outside them, or a model whose
+        modes cannot be computed at the start.
+    """
+    import scipy.optimize
+
+    if not initial:
+        raise ResvibError("parameters: give at least one")
+    targets = tuple(targets)
+    if not targets:
+        raise ResvibError("frequency: give at least one measured mode")
+    keys = tuple(initial)
+    start = np.array([check_positive(f"initial value of {k}", initial[k]) for k in keys])
+    bounds = dict(bounds or {})
+    unknown = sorted(set(bounds) - set(keys))
+    if unknown:
+        raise ResvibError(f"bounds: {unknown[0]!r} is not a fitted parameter")
+    lower, upper = [], []
+    for key, value in zip(keys, start, strict=True):
+        lo, hi = bounds.get(key, (value / 1e3, value * 1e3))
+        lo, hi = check_positive(f"lower bound of {key}", lo), check_positive(
+            f"upper bound of {key}", hi)
+        if not lo <= value <= hi:
+            raise ResvibError(f"bounds of {key} = {lo:g}:{hi:g}: must hold its start "
+                              f"{value:g} (LO <= start <= HI)")
+        lower.append(lo)
+        upper.append(hi)
+    lower, upper = np.array(lower), np.array(upper)
+    measured = np.array([t.frequency_hz for t in targets])
+    shaped = np.array([t.shape is not None for t in targets])
+    count = [0]
+
+    def residuals(x: np.ndarray) -> np.ndarray:
+        count[0] += 1
+        values = np.exp(x)
+        model = build(dict(zip(keys, values.tolist(), strict=True)))
+        frequencies, macs = _model_values(model, targets)
+        return np.concatenate([frequencies / measured - 1.0, 1.0 - macs[shaped]])
+
+    x0 = np.log(start)
+    lo, hi = np.log(lower), np.log(upper)
+    with warnings.catch_warnings():  # the trial values may be absurd; the result is judged
+        warnings.simplefilter("ignore", ResvibWarning)
+        residuals(x0)  # a model that cannot be built at the start is the caller's error
+        fixed = lo == hi
+        if np.all(fixed):
+            solution, status = x0, "every parameter fixed by its bounds"
+        else:
+            free = ~fixed
+
+            def reduced(y: np.ndarray) -> np.ndarray:
+                x = x0.copy()
+                x[free] = y
+                return residuals(x)
+
+            fit = scipy.optimize.least_squares(
+                reduced, np.clip(x0[free], lo[free], hi[free]), bounds=(lo[free], hi[free]),
+                method="trf", x_scale=1.0, xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
+            solution = x0.copy()
+            solution[free] = fit.x
+            status = fit.message
+        at_fit = residuals(solution)
+        jacobian = np.empty((at_fit.size, len(keys)))
+        for j in range(len(keys)):
+            plus, minus = solution.copy(), solution.copy()
+            plus[j] += step
+            minus[j] -= step
+            jacobian[:, j] = (residuals(plus) - residuals(minus)) / (2 * step)
+    _, s, vt = np.linalg.svd(jacobian, full_matrices=True)
+    singular = np.zeros(len(keys))
+    singular[:s.size] = s
+    values = np.exp(solution)
+    frequencies, macs = _model_values(build(dict(zip(keys, values.tolist(), strict=True))),
+                                      targets)
+    return MultiCalibration(keys, start, values, lower, upper, targets, frequencies, macs,
+                            at_fit, singular, vt, count[0] + 1, str(status))

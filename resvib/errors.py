@@ -9,12 +9,12 @@ with a :class:`ResvibWarning` (``warnings.warn``) that says by how much it may b
 from __future__ import annotations
 
 import functools
-
-import numpy as np
+import sys
 
 __all__ = ["LARGEST", "MAX_COUNT", "MEMORY_FRACTION", "ResvibError", "ResvibWarning",
-           "check_count", "check_finite", "check_gains", "check_memory", "check_nonnegative",
-           "check_positive", "check_record", "memory_limit"]
+           "check_count", "check_finite", "check_gains", "check_keys", "check_memory",
+           "check_nonnegative", "check_positive", "check_record", "memory_limit",
+           "record_keys"]
 
 #: Largest magnitude of an input number: beyond it squares and products overflow
 #: (a distance or an angle of 1e308 is garbage, not a move). Dimensionless.
@@ -52,7 +52,9 @@ def check_finite(name: str, value: float) -> float:
     float
         As a float, in the unit of ``value``.
     """
-    if isinstance(value, (bool, np.bool_)):
+    if type(value) is float and -LARGEST <= value <= LARGEST:  # the common case, same rule
+        return value
+    if isinstance(value, bool) or _is_numpy(value, "bool_"):
         raise ResvibError(f"{name} = {value!r}: must be a number, not a boolean")
     try:
         number = float(value)
@@ -67,6 +69,14 @@ def check_finite(name: str, value: float) -> float:
         raise ResvibError(f"{name} = {value!r}: is too large (at most {LARGEST:g} in "
                           "magnitude)")
     return number
+
+
+def _is_numpy(value, kind: str) -> bool:
+    """Whether ``value`` is a NumPy scalar of ``kind`` (``bool_``, ``integer``); NumPy is
+    not imported for it (without NumPy loaded no value can be one), so that the command
+    line's start-up (``resvib --version``) does not load it."""
+    numpy = sys.modules.get("numpy")
+    return numpy is not None and isinstance(value, getattr(numpy, kind))
 
 
 def _short(value) -> str:
@@ -203,7 +213,7 @@ def check_count(name: str, value) -> int:
     -------
     int
     """
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+    if isinstance(value, bool) or not (isinstance(value, int) or _is_numpy(value, "integer")):
         if isinstance(value, float) and value.is_integer():
             value = int(value)
         else:
@@ -223,8 +233,64 @@ def check_count(name: str, value) -> int:
 MAX_COUNT = 2**53
 
 
+def check_keys(value, allowed, required, where: str) -> None:
+    """The one check of a table's keys: a mapping with no key outside ``allowed`` and every
+    key of ``required`` (a model file's table and a record given as a dict alike).
+
+    Parameters
+    ----------
+    value : object
+        The table (must be a mapping).
+    allowed, required : iterable of str
+        Its allowed keys and the keys it must have.
+    where : str
+        The table as the message names it (``[beam.masses #2]``, ``masses[1]``).
+
+    Raises
+    ------
+    ResvibError
+        ``{where} = {value}: must be a table with ...``, ``unknown key {key} in {where}
+        (allowed: ...)`` (the first unknown key as written) or ``{where} is missing the key
+        {key}``.
+    """
+    from collections.abc import Mapping
+
+    allowed = tuple(allowed)
+    if not isinstance(value, Mapping):
+        raise ResvibError(f"{where} = {_short(value)}: must be a table with the keys "
+                          f"{', '.join(sorted(allowed))}")
+    for key in value:
+        if key not in allowed:
+            raise ResvibError(f"unknown key {key!r} in {where} (allowed: "
+                              f"{', '.join(sorted(allowed))})")
+    for key in required:
+        if key not in value:
+            raise ResvibError(f"{where} is missing the key {key!r}")
+
+
+def record_keys(cls) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(allowed, required) keys of a record type: its fields, and those without a default.
+
+    Parameters
+    ----------
+    cls : dataclass type
+        The record type.
+
+    Returns
+    -------
+    allowed, required : tuple of str
+    """
+    import dataclasses
+
+    fields = dataclasses.fields(cls)
+    return (tuple(f.name for f in fields),
+            tuple(f.name for f in fields if f.default is dataclasses.MISSING
+                  and f.default_factory is dataclasses.MISSING))
+
+
 def check_record(cls, value, label: str):
-    """``value`` as a ``cls`` record: itself, or ``cls(**value)`` for a mapping.
+    """``value`` as a ``cls`` record: itself, or ``cls(**value)`` for a mapping whose keys
+    pass :func:`check_keys`.
 
     Parameters
     ----------
@@ -244,22 +310,9 @@ def check_record(cls, value, label: str):
     ResvibError
         For a key the record does not have, a missing one, or another type.
     """
-    import dataclasses
-    from collections.abc import Mapping
-
     if isinstance(value, cls):
         return value
-    keys = [f.name for f in dataclasses.fields(cls)]
-    if not isinstance(value, Mapping):
-        raise ResvibError(f"{label} = {value!r}: must be a table with {', '.join(keys)}")
-    unknown = sorted(set(value) - set(keys))
-    if unknown:
-        raise ResvibError(f"{label}: unknown key {unknown[0]!r} (allowed: {', '.join(keys)})")
-    required = [f.name for f in dataclasses.fields(cls)
-                if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
-    for key in required:
-        if key not in value:
-            raise ResvibError(f"{label}: is missing the key {key!r}")
+    check_keys(value, *record_keys(cls), label)
     return cls(**value)
 
 

@@ -9,7 +9,8 @@ removes the temporary files and leaves every previous file as it was. The checks
 ``--out`` or ``--plot`` costs milliseconds, not the computation: a missing parent
 folder, a folder where a file is needed (or the reverse), an unwritable place (a probe
 file is created and removed: permissions do not show a root user's limits, a probe does)
-and an unknown plot format are reported naming the path and the reason.
+and an unknown plot format are reported naming the path and the reason. Tables leave as
+CSV (:func:`csv_text`, :func:`write_csv`), floats round-trip exact.
 
 A leaf room beside :mod:`resvib.errors`: it imports nothing else from resvib (matplotlib
 only when a plot format is checked).
@@ -26,8 +27,8 @@ from pathlib import Path
 
 from .errors import ResvibError
 
-__all__ = ["Outputs", "check_file", "check_folder", "os_error", "plot_formats",
-           "signals_held"]
+__all__ = ["Outputs", "check_file", "check_folder", "csv_text", "os_error", "plot_formats",
+           "signals_held", "write_csv", "write_text"]
 
 
 def os_error(exc: OSError, path: str | Path | None = None) -> ResvibError:
@@ -279,3 +280,72 @@ class Outputs:
             self.commit()
         else:
             self.discard()
+
+
+def csv_text(header, rows) -> str:
+    """CSV text of a table: a header row, then the rows (None becomes an empty cell).
+
+    Floats are written with ``repr`` precision (round-trip exact).
+
+    Parameters
+    ----------
+    header : sequence of str
+        Column names.
+    rows : iterable of sequences
+        The rows, values as they are (numbers in the units the table's columns name).
+
+    Returns
+    -------
+    str
+    """
+    import csv
+    import io as _io
+
+    buffer = _io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    for row in rows:
+        writer.writerow(["" if value is None else value for value in row])
+    return buffer.getvalue()
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (:class:`Outputs`): a temporary
+    file beside it, renamed when complete, so a failure never leaves a truncated file or
+    loses the previous one.
+
+    Parameters
+    ----------
+    path : str or Path
+    text : str
+
+    Returns
+    -------
+    Path
+        The file written.
+
+    Raises
+    ------
+    ResvibError
+        If the file cannot be written (naming the path and the reason).
+    """
+    with Outputs() as out:
+        out.write_text(path, text)
+    return Path(path)
+
+
+def write_csv(path: str | Path, header, rows) -> Path:
+    """Write a table as CSV (:func:`csv_text`) to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+    header, rows
+        See :func:`csv_text`.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    return write_text(path, csv_text(header, rows))

@@ -9,10 +9,6 @@ The residual window is [t_m, t_m + t_res]. RMS is the continuous-time RMS,
 (1/t_res int (y - y_rest)^2 dt)^(1/2), estimated by the trapezoidal rule on a
 sampled response (and computed in closed form by :mod:`resvib.solvers.modal`); y_rest
 is the output's static rest position for the final input.
-
-This module is long because its public functions and classes document every
-parameter, return and unit (numpydoc), which the house rules in
-``tests/test_docstrings.py`` require.
 """
 
 from __future__ import annotations

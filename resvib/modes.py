@@ -18,11 +18,12 @@ import scipy.linalg
 import scipy.sparse
 
 from .errors import ResvibError, ResvibWarning
+from .interop import data_frame
 
 __all__ = ["LARGE_MODEL_DOF", "ROUNDING_WARNING", "SPLICED_MODES", "SPLICE_SPAN", "ModalResult",
            "check_rounding", "classical_modal_damping", "dense_modes", "modal_from_classical",
-           "modal_from_state_eigenvalues", "rounding_errors", "shift_invert_modes",
-           "state_eigenvalues_near_zero"]
+           "modal_from_state_eigenvalues", "model_modes", "rounding_errors",
+           "shift_invert_modes", "state_eigenvalues_near_zero"]
 
 
 @dataclass(frozen=True)
@@ -90,6 +91,71 @@ class ModalResult:
             "damped_frequencies_hz": self.damped_frequencies_hz.tolist(),
             "half_periods": self.half_periods_s.tolist(),
         }
+
+    def table(self) -> tuple[list[str], list[list]]:
+        """(header, rows) of the modal table, one row a mode.
+
+        Returns
+        -------
+        header : list of str
+            ``mode``, ``natural_frequency_hz``, ``damping_ratio``, ``damped_frequency_hz``,
+            ``half_period_s``.
+        rows : list of list
+            The 1-based mode number, Hz, dimensionless, Hz and s.
+        """
+        return (["mode", "natural_frequency_hz", "damping_ratio", "damped_frequency_hz",
+                 "half_period_s"],
+                [[j, float(fn), float(zeta), float(fd), float(th)] for j, (fn, zeta, fd, th)
+                 in enumerate(zip(self.natural_frequencies_hz, self.damping_ratios,
+                                  self.damped_frequencies_hz, self.half_periods_s,
+                                  strict=True), start=1)])
+
+    def to_pandas(self):
+        """The modal table as a pandas DataFrame: the columns of :meth:`table`.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row a mode: Hz, dimensionless, Hz and s (pandas is optional).
+        """
+        return data_frame(*self.table())
+
+    def plot(self, ax=None, *, path=None):
+        """The natural frequency of every mode, each marked with its damping ratio.
+
+        Parameters
+        ----------
+        ax : matplotlib axes, optional
+            Where to draw (default a new figure); a file name here is taken as ``path``.
+        path : str or Path, optional
+            Write the figure there (the extension gives the format), atomically.
+
+        Returns
+        -------
+        The axes.
+        """
+        from . import plot
+
+        ax, path = plot.target(ax, path)
+        created = ax is None
+        if created:
+            _, ax = plot.plt.subplots(figsize=(6.4, 4.2))
+        number = np.arange(1, self.natural_frequencies_hz.size + 1)
+        ax.semilogy(number, self.natural_frequencies_hz, "o", label="f_n, undamped")
+        ax.semilogy(number, np.where(self.damped_frequencies_hz > 0,
+                                     self.damped_frequencies_hz, np.nan), "x",
+                    label="f_d, damped")
+        for j, fn, zeta in zip(number, self.natural_frequencies_hz, self.damping_ratios,
+                               strict=True):
+            if np.isfinite(zeta) and fn > 0:
+                ax.annotate(f"ζ {zeta:.3g}", (j, fn), textcoords="offset points",
+                            xytext=(6, 4), fontsize=7)
+        ax.set_xlabel("mode")
+        ax.set_ylabel("frequency (Hz)")
+        ax.set_xticks(number)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+        return plot.finish(ax, path, created)
 
 
 def modal_from_state_eigenvalues(
@@ -511,3 +577,76 @@ def state_eigenvalues_near_zero(mass, damping, stiffness, k: int) -> np.ndarray:
         )
         return np.asarray(values, dtype=complex)
     raise ResvibError("the state matrix is singular at every shift tried")
+
+
+def model_modes(model, count: int | None = None, cache: dict | None = None) -> ModalResult:
+    """The modal analysis of a linear model (what :meth:`resvib.model.LinearModel.modes`
+    returns; see it for the method): the eigensolver each size and count calls for.
+
+    Parameters
+    ----------
+    model : LinearModel
+        The model (SI).
+    count : int, optional
+        Number of lowest modes wanted (1 ... n); None: every mode.
+    cache : dict, optional
+        Where results are kept per count (the model's own cache).
+
+    Returns
+    -------
+    ModalResult
+        Frequencies in Hz, ascending.
+    """
+    cache = {} if cache is None else cache
+    n = model.n_dof
+    if count is not None:
+        if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or not (
+            1 <= count <= n
+        ):
+            raise ResvibError(f"count = {count!r}: must be a whole number 1 ... {n}")
+        count = int(count)
+    key = "modes" if count is None else ("modes", count)
+    if key in cache:
+        return cache[key]
+    if count is None and model.is_sparse and n > LARGE_MODEL_DOF:
+        raise ResvibError(f"{model.name}: a sparse model of {n} DOFs: give the number of "
+                          "modes wanted, modes(count)")
+    if count is not None and count < n - 1:
+        omega2, shapes = shift_invert_modes(model.K, model.M, count)
+    else:
+        omega2, shapes = dense_modes(model.dense_matrices()[2], model.dense_matrices()[0])
+        elastic = omega2[omega2 > 0]
+        low = min(n - 2, SPLICED_MODES)
+        # dense eigh resolves omega^2 to ~eps max(omega^2): where the spectrum spans
+        # more than SPLICE_SPAN the lowest modes come from shift-invert instead
+        if low >= 1 and (n > LARGE_MODEL_DOF or (
+                elastic.size and elastic[-1] > SPLICE_SPAN * elastic[0])):
+            omega2_low, shapes_low = shift_invert_modes(model.K, model.M, low)
+            omega2[:low], shapes[:, :low] = omega2_low, shapes_low
+        if count is not None:
+            omega2, shapes = omega2[:count], shapes[:, :count]
+    wanted = n if count is None else count
+    errors = check_rounding(model.K, shapes, omega2, model.name or "the model")
+    natural = np.sqrt(omega2) / (2 * np.pi)
+    classical = classical_modal_damping(model.C, model.M, shapes)
+    if classical is not None:
+        lam, zeta, damped = modal_from_classical(omega2, classical)
+    elif wanted == n or 2 * wanted + 2 >= 2 * n - 1:
+        lam, zeta, damped = modal_from_state_eigenvalues(
+            np.linalg.eigvals(model.state_matrix()), wanted
+        )
+    else:
+        lam, zeta, damped = modal_from_state_eigenvalues(
+            state_eigenvalues_near_zero(model.M, model.C, model.K, 2 * wanted + 2), wanted
+        )
+    result = ModalResult(
+        natural_frequencies_hz=natural,
+        mode_shapes=shapes,
+        eigenvalues=lam,
+        damping_ratios=zeta,
+        damped_frequencies_hz=damped,
+        modal_damping=classical,
+        rounding_errors=errors,
+    )
+    cache[key] = result
+    return result

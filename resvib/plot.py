@@ -5,7 +5,8 @@ result object's ``plot`` method can use :func:`axes` and :func:`save`; the ``plo
 functions draw the layouts of the reproduction figures from result objects passed in.
 
 Every result that draws has the signature of python-control's ``TimeResponseData.plot``
-with a file added: ``plot(ax=None, path=None, ...)``. ``ax`` is where to draw (an Axes, or
+with a file added: ``plot(ax=None, *, path=None, ...)`` (everything after ``ax`` by
+keyword). ``ax`` is where to draw (an Axes, or
 a sequence of Axes for a figure of several panels; default a new figure), ``path`` a file
 to write the figure to, atomically, in the format its extension names (a file name
 given as ``ax`` is taken as ``path``: ``result.plot("x.png")``); the result returns what
@@ -53,7 +54,7 @@ def save(fig, path: str | Path, close: bool = True) -> None:
 
 
 def target(ax, path):
-    """``(ax, path)`` of a result's ``plot(ax=None, path=None)``: a file name given as
+    """``(ax, path)`` of a result's ``plot(ax=None, *, path=None)``: a file name given as
     ``ax`` is the path; the path is checked before anything is drawn.
 
     Parameters

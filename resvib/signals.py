@@ -5,11 +5,17 @@ used through its attributes). A :class:`PiecewisePolynomial` is the exact form o
 motion profile and of anything the exact solvers consume; a :class:`PiecewiseBatch`
 stacks many of them for the batched modal closed form; an :class:`InputSignal` gives
 w, w' and w'' of one model input at any time, and :func:`forcing` the generalised load
-u(t) = B0 w + B1 w' + B2 w'' that every integrator sees.
+u(t) = B0 w + B1 w' + B2 w'' that every integrator sees. The uniform time grid
+(:func:`time_grid`) and the end of a run that covers a move and its residual window
+(:func:`run_end`, by :func:`ceil_to_grid`) have their one home here, and so have the
+signals of a rotating link's move beyond its joint angle: theta'^2 of the centripetal load
+(:func:`squared_velocity`) and the gravity components in the link's frame
+(:class:`AngleSignal`).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -22,8 +28,9 @@ from .errors import ResvibError, check_finite, check_memory, check_positive
 if TYPE_CHECKING:
     from .model import LinearModel
 
-__all__ = ["InputSignal", "PiecewiseBatch", "PiecewisePolynomial", "as_times", "forcing",
-           "input_signals", "shaped_like", "time_grid"]
+__all__ = ["GRAVITY", "AngleSignal", "InputSignal", "PiecewiseBatch", "PiecewisePolynomial",
+           "as_times", "ceil_to_grid", "forcing", "input_signals", "run_end", "shaped_like",
+           "squared_velocity", "time_grid"]
 
 
 def as_times(t: ArrayLike, name: str = "t") -> np.ndarray:
@@ -475,3 +482,169 @@ def time_grid(t_end: float, dt: float, t_start: float = 0.0,
     check_memory((count + 1) * max(8.0, bytes_per_sample),
                  f"a time history of {count + 1:.4g} samples (t_end = {t_end:g} s, dt = {dt:g} s)")
     return t_start + dt * np.arange(int(count) + 1)
+
+
+def ceil_to_grid(t: float, step: float) -> float:
+    """``t`` rounded up to the grid of ``step``: step ceil(t / step), to 1e-9 of a step
+    (a time that misses a grid point by rounding alone stays on it), s.
+
+    Parameters
+    ----------
+    t : float
+        A time, s.
+    step : float
+        The grid's step, s (> 0).
+
+    Returns
+    -------
+    float
+        The first grid time k step at or after t, s.
+    """
+    return step * math.ceil(t / step - 1e-9)
+
+
+def run_end(t_move: float, t_res: float, dt: float) -> float:
+    """The end of a run that covers a move and its residual window on the grid of ``dt``:
+    t_end = dt ceil((t_m + t_res) / dt), the first grid time at or after t_m + t_res (to
+    1e-9 of a step), s.
+
+    The one home of this rule: a move's sampled history (:func:`resvib.design.move`),
+    its verification (:func:`resvib.design.verify`) and a pose-updated move end there, on
+    :func:`time_grid` ``(t_end, dt)``.
+
+    Parameters
+    ----------
+    t_move : float
+        Motion time t_m, s.
+    t_res : float
+        Residual window after it, s.
+    dt : float
+        Grid step, s (> 0).
+
+    Returns
+    -------
+    float
+        t_end, s.
+    """
+    return ceil_to_grid(t_move + t_res, dt)
+
+
+#: Standard gravity for the gravity signals of a vertical motion plane, m/s^2.
+GRAVITY = 9.81
+
+
+def squared_velocity(profile) -> PiecewisePolynomial:
+    """theta'^2 of a piecewise-polynomial profile: the signal of a centripetal load.
+
+    Parameters
+    ----------
+    profile : motion profile
+        theta(t), rad, with ``as_piecewise()`` (a trapezoid, a shaped profile...).
+
+    Returns
+    -------
+    PiecewisePolynomial
+        theta'(t)^2, rad^2/s^2.
+
+    Raises
+    ------
+    ResvibError
+        For a profile that is not piecewise polynomial.
+    """
+    pp = profile.as_piecewise() if hasattr(profile, "as_piecewise") else None
+    if pp is None:
+        raise ResvibError("omega_squared: needs a piecewise-polynomial profile")
+    velocity = pp.derivative(1)
+    coefficients = np.array([np.convolve(c, c)
+                             for c in velocity.coefficients])
+    return PiecewisePolynomial(velocity.breaks, coefficients, before=0.0)
+
+
+class AngleSignal:
+    """A gravity component in the link frame along a move: -g cos or -g sin of the angle.
+
+    The absolute angle is phi(t) = theta_s + theta(t) from the horizontal; gravity -g Y
+    has the components g_transverse = -g cos(phi) and g_axial = -g sin(phi), m/s^2.
+    Offers position/velocity/acceleration (chain rule) for the time-stepping integrators;
+    not piecewise polynomial (``as_piecewise`` returns None).
+
+    Parameters
+    ----------
+    profile : motion profile
+        The joint angle theta(t), rad.
+    start_angle : float
+        theta_s, rad from the horizontal.
+    component : {"transverse", "axial"}
+        Which component.
+    g : float
+        Gravitational acceleration, m/s^2.
+    """
+
+    def __init__(self, profile, start_angle: float, component: str, g: float = GRAVITY) -> None:
+        self.profile = profile
+        self.start = check_finite("start_angle", start_angle)
+        if component not in ("transverse", "axial"):
+            raise ResvibError(f"component = {component!r}: must be 'transverse' or 'axial'")
+        self.component = component
+        self.g = check_finite("g", g)
+        self.breaks = np.asarray(getattr(profile, "breaks", []), dtype=float)
+
+    def _f(self, phi, order: int):
+        # derivatives of -g cos(phi) (transverse) or -g sin(phi) (axial) with respect to phi
+        cos_like = self.component == "transverse"
+        table = ([-np.cos, np.sin, np.cos] if cos_like else [-np.sin, lambda p: -np.cos(p),
+                                                               np.sin])
+        return self.g * table[order](phi)
+
+    def position(self, t):
+        """The gravity component at times t (s), m/s^2.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Times, s.
+
+        Returns
+        -------
+        float or ndarray
+            m/s^2.
+        """
+        return self._f(self.start + np.asarray(self.profile.position(t)), 0)
+
+    def velocity(self, t):
+        """Its time derivative, m/s^3.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Times, s.
+
+        Returns
+        -------
+        float or ndarray
+            m/s^3.
+        """
+        phi = self.start + np.asarray(self.profile.position(t))
+        return self._f(phi, 1) * np.asarray(self.profile.velocity(t))
+
+    def acceleration(self, t):
+        """Its second time derivative, m/s^4.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Times, s.
+
+        Returns
+        -------
+        float or ndarray
+            m/s^4.
+        """
+        phi = self.start + np.asarray(self.profile.position(t))
+        w = np.asarray(self.profile.velocity(t))
+        a = np.asarray(self.profile.acceleration(t))
+        return self._f(phi, 2) * w**2 + self._f(phi, 1) * a
+
+    def as_piecewise(self) -> None:
+        """None: not a polynomial."""
+        return None

@@ -2,16 +2,30 @@
 
 The thesis systems are the canonical sample systems of the tests (as sympy.physics.
 mechanics' ``models.py``): nothing here types their numbers again.
+
+The session runs with one BLAS/OpenMP thread (unless the environment names a number), as
+the golden copy is computed: the tests' matrices are small, and on a shared two-core
+machine a second OpenBLAS thread only spins (measured: the same suite took ~100 s more CPU
+with it). The variables reach the processes the tests start; ``threadpool_limits`` covers a
+BLAS that a plugin loaded before this file.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import os
 
-import pytest
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
 
-from resvib import Beam, Chain, LinearModel, Link
-from resvib.io import load_system
+import pytest  # noqa: E402
+from threadpoolctl import threadpool_limits  # noqa: E402
+
+from resvib import Beam, Chain, LinearModel, Link  # noqa: E402
+from resvib.io import load_system  # noqa: E402
+
+#: One BLAS thread for the session in the libraries already loaded (kept, never restored).
+_ONE_THREAD = threadpool_limits(limits=int(os.environ["OPENBLAS_NUM_THREADS"]))
 
 
 @pytest.fixture(scope="session")

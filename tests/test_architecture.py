@@ -1,5 +1,6 @@
-"""The house rules as tests: no import cycles, imports only downwards through the layers,
-rooms of a readable size, result objects that serialise and print themselves."""
+"""The house rules as tests: no import cycles, imports only downwards through the layers
+(the README's module map says the same), no room over 800 lines, result objects that
+serialise and print themselves."""
 
 from __future__ import annotations
 
@@ -7,32 +8,41 @@ import ast
 import dataclasses
 import importlib
 import inspect
+import re
 from pathlib import Path
 
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "resvib"
+README = PACKAGE.parent / "README.md"
 
 #: The rooms from the bottom up; a module may import its own layer or those below, never
 #: above (the README's module map). Subpackages are named by a prefix.
 LAYERS = (
-    ("resvib.errors", "resvib.files", "resvib.plot", "resvib.progress", "resvib.text",
-     "resvib.parallel"),
-    ("resvib.signals", "resvib.modes", "resvib.generated"),
+    ("resvib.errors", "resvib.files", "resvib.interop", "resvib.names", "resvib.plot",
+     "resvib.progress", "resvib.text", "resvib.parallel"),
+    ("resvib.signals", "resvib.modes", "resvib.matrices", "resvib.transfer", "resvib.generated"),
     ("resvib.model",),
     ("resvib.response", "resvib.motion"),
-    ("resvib.notation", "resvib.solvers", "resvib.shaping"),
+    ("resvib.notation", "resvib.solvers"),
     ("resvib.metrics",),
     ("resvib.systems",),
-    ("resvib.calibrate", "resvib.design", "resvib.robustness", "resvib.optimal",
-     "resvib.motion_design"),
+    ("resvib.measure",),
+    ("resvib.calibrate", "resvib.design"),
     ("resvib.control",),
     ("resvib.io",),
-    ("resvib.thesis", "resvib.cli", "resvib"),
+    ("resvib.thesis", "resvib.cli.common", "resvib.cli.travel"),
+    ("resvib.cli.models", "resvib.cli.moves", "resvib.cli.control", "resvib.cli.parameters",
+     "resvib.cli.reproduce", "resvib.cli.design", "resvib.cli.measure", "resvib.cli.identify"),
+    ("resvib.cli", "resvib"),
 )
 
-#: Modules longer than this must say at their top why (``This module is long because``).
-MAX_LINES = 550
+#: No room of resvib is longer than this (lines in total, docstrings included; generated/
+#: and the published-number tables aside).
+MAX_LINES = 800
+
+#: The published-number tables: data, not code, exempt from :data:`MAX_LINES`.
+TABLES = re.compile(r"resvib\.thesis\.published_\w+")
 
 
 def _module_name(path: Path) -> str:
@@ -122,15 +132,18 @@ def test_the_layer_check_can_fail():
     assert _layer("resvib.signals") < _layer("resvib.model")
 
 
-def test_long_modules_say_why():
-    unexplained = []
-    for name, path in _modules().items():
-        lines = path.read_text(encoding="utf-8").count("\n")
-        doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))) or ""
-        if lines > MAX_LINES and "This module is long because" not in doc:
-            unexplained.append(f"{name}: {lines} lines")
-    assert not unexplained, "long modules without a reason at the top: " + ", ".join(
-        unexplained)
+def test_no_room_is_over_800_lines():
+    lengths = {name: path.read_text(encoding="utf-8").count("\n")
+               for name, path in _modules().items() if not TABLES.fullmatch(name)}
+    long = [f"{name}: {n} lines" for name, n in sorted(lengths.items()) if n > MAX_LINES]
+    assert not long, (f"rooms over {MAX_LINES} lines (split them by idea; a sentence saying "
+                      "why a room is long does not count): " + ", ".join(long))
+
+
+def test_no_room_explains_its_length():
+    excuses = [name for name, path in _modules().items()
+               if "This module is long because" in path.read_text(encoding="utf-8")]
+    assert not excuses, f"rooms that excuse their length instead of fitting: {excuses}"
 
 
 def test_every_room_says_what_it_holds():
@@ -142,8 +155,9 @@ def test_every_room_says_what_it_holds():
 #: The result objects of the public computations: each serialises (``to_dict``, what
 #: ``--json`` prints) and prints itself (``__str__``).
 RESULTS = (
-    "resvib.modes.ModalResult", "resvib.response.Response", "resvib.design.MoveResult",
-    "resvib.design.SweepResult", "resvib.metrics.ResidualMetrics",
+    "resvib.modes.ModalResult", "resvib.response.Response", "resvib.design.moving.MoveResult",
+    "resvib.design.sweeps.SweepResult", "resvib.design.sweeps.StreamedSweep",
+    "resvib.design.maps.FrequencyMap", "resvib.metrics.ResidualMetrics",
     "resvib.metrics.StepMetrics", "resvib.calibrate.Calibration",
     "resvib.calibrate.ParameterInterval",
     "resvib.control.stability.Stability", "resvib.control.step.StepResult",
@@ -151,10 +165,14 @@ RESULTS = (
     "resvib.control.impulse.ImpulseResponse", "resvib.control.placement.PlacementSweep",
     "resvib.control.placement.PlacementOptimum", "resvib.control.after_move.ControlledMove",
     "resvib.control.after_move.ThesisSchemeResult", "resvib.thesis.reproduce.Reproduction",
-    "resvib.shaping.Shaper", "resvib.robustness.RobustnessCurve",
-    "resvib.optimal.ResidualMap", "resvib.motion_design.DesignResult",
-    "resvib.solvers.varying.SteppedResponse", "resvib.systems.frame3d_motion.SensorHistory",
-    "resvib.systems.frame3d_motion.PoseUpdatedMove",
+    "resvib.design.shapers.Shaper", "resvib.design.frequency_error.RobustnessCurve",
+    "resvib.design.maps.ResidualMap", "resvib.design.table.DesignResult",
+    "resvib.solvers.varying.SteppedResponse", "resvib.design.pose_updated.SensorHistory",
+    "resvib.response.TimeHistory", "resvib.control.lqr.ControllerComparison",
+    "resvib.control.placement.GridOptimum",
+    "resvib.design.pose_updated.PoseUpdatedMove", "resvib.measure.identify.Identification",
+    "resvib.calibrate.MultiCalibration", "resvib.measure.gains.GainFit",
+    "resvib.measure.gains.MoveIdentification",
 )
 
 
@@ -166,3 +184,26 @@ def test_result_objects_serialise_and_print_themselves(path):
     assert callable(getattr(cls, "to_dict", None)), f"{path}: no to_dict()"
     assert cls.__str__ is not object.__str__ and "__str__" in {
         k for klass in inspect.getmro(cls)[:-1] for k in vars(klass)}, f"{path}: no __str__"
+
+
+def _readme_map() -> list[set[str]]:
+    """The README's module map, one set of module names a line (continuation lines, which
+    start with the description column, hold none)."""
+    text = (PACKAGE.parent / "README.md").read_text(encoding="utf-8")
+    block = text[text.index("```text\nresvib/\n") + len("```text\nresvib/\n"):]
+    block = block[:block.index("```")]
+    rows = []
+    for line in block.splitlines():
+        names = set()
+        for word in line.split("   ")[0].split():
+            if not (word.endswith(".py") or word.endswith("/")):
+                break
+            parts = word.removesuffix("/").removesuffix(".py").split("/")
+            names.add(".".join(["resvib", *[p for p in parts if p != "__init__"]]))
+        if names:
+            rows.append(names)
+    return rows
+
+
+def test_the_readme_module_map_is_the_layers():
+    assert _readme_map() == [set(layer) for layer in LAYERS]

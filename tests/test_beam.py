@@ -322,6 +322,29 @@ def test_bad_beam_files_name_the_file(tmp_path, old, new, message):
     assert str(path) in str(info.value)
 
 
+def test_one_key_check_for_records_and_files(tmp_path):
+    """A record given as a dict and the same table in a file meet one key check
+    (:func:`resvib.errors.check_keys`): one message form, naming the table, the key and the
+    allowed keys; a file's record table is checked there once, a missing key included."""
+    allowed = "(allowed: mass, position, rotary_inertia)"
+    with pytest.raises(ResvibError) as record:
+        Beam(**{**THESIS, "elements": 3, "masses": [{"position": 0.1, "weight": 1}]})
+    assert str(record.value) == f"unknown key 'weight' in masses[0] {allowed}"
+    path = tmp_path / "bad.toml"
+    path.write_text(TOML.replace('support = "clamped"', 'support = "clamped"\n'
+                                 '[[beam.masses]]\nposition = 0.1\nweight = 1'))
+    with pytest.raises(ResvibError) as file:
+        load_system(path)
+    assert str(file.value) == f"{path}: unknown key 'weight' in [beam.masses #1] {allowed}"
+    path.write_text(TOML.replace('support = "clamped"', 'support = "clamped"\n'
+                                 '[[beam.masses]]\nmass = 1'))
+    with pytest.raises(ResvibError) as missing:
+        load_system(path)
+    assert str(missing.value) == f"{path}: [beam.masses #1] is missing the key 'position'"
+    with pytest.raises(ResvibError, match=r"masses\[0\] is missing the key 'position'"):
+        Beam(**{**THESIS, "elements": 3, "masses": [{"mass": 1}]})
+
+
 def test_model_file_with_masses_springs_forces_and_damping():
     text = TOML + """
 [beam.damping]

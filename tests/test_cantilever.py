@@ -13,7 +13,8 @@ import pytest
 from resvib import Beam, LinearModel, ResvibError
 from resvib.control import PID, SampledLoop, impulse
 from resvib.control import placement as cv
-from resvib.io import csv_text, load_system
+from resvib.files import csv_text
+from resvib.io import load_system
 from resvib.notation import parse_grid
 from resvib.signals import PiecewisePolynomial
 from resvib.solvers import exact
@@ -179,11 +180,11 @@ def test_sweep_reproduces_the_197_mm_optimum_and_its_gamma_window():
         best = sweep.optimum("settling")
         assert np.all(sweep.stable)
         if expected is None:
-            assert round(1e3 * best["position"]) != 197
+            assert round(1e3 * best.position) != 197
         else:
-            assert round(1e3 * best["position"]) == expected
+            assert round(1e3 * best.position) == expected
         if expected == 197:
-            assert best["SettlingTime"] == pytest.approx(0.72) and best["tied"] == [0.197]
+            assert best.SettlingTime == pytest.approx(0.72) and best.tied == [0.197]
     edge = cv.placement_sweep(b, GAINS, [0.26, 0.261], gamma=0.0185, load="node")
     assert edge.stable.tolist() == [True, False]
 

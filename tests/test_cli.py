@@ -90,7 +90,7 @@ def test_bad_model_file_errors(capsys, tmp_path):
 def test_reproduce_json_and_report(capsys, tmp_path):
     status, out, _ = run(capsys, "reproduce", "eq-2.41", "--json")
     data = json.loads(out)
-    assert status == 0 and data["id"] == "eq-2.41"
+    assert status == 0 and data["inputs"]["id"] == "eq-2.41" and "id" not in data
     assert set(data["cells"][0]) >= {"row", "column", "published", "computed", "deviation"}
     assert all(c["deviation"] == 0 for c in data["cells"] if c["published"])
     # `make run` (CI) reproduces everything; here two results and their files
@@ -114,7 +114,7 @@ def test_console_script_help():
         assert "usage: resvib" in result.stdout
 
 
-def test_step_and_tune_commands(capsys):
+def test_step_command(capsys):
     status, out, _ = run(capsys, "step", "thesis-chain", "--pid", "0.5,3,0.2", "--json")
     data = json.loads(out)
     assert status == 0 and list(data)[:14] == [
@@ -128,10 +128,8 @@ def test_step_and_tune_commands(capsys):
     data = json.loads(out)
     assert data["stable"] is False and data["SettlingTime"] is None
     assert data["spectral_radius"] > 1
-    status, out, _ = run(capsys, "tune", "thesis-chain", "--json")
-    data = json.loads(out)
-    assert status == 0 and set(data) == {"inputs", "Kp", "Ki", "Kd", "criterion_value",
-                                         "SettlingTime", "Overshoot"}
+    # `tune thesis-chain --json` (10 s of CPU) runs once, in tests/test_readme.py's JSON
+    # table, which checks these keys in order
 
 
 def test_link_commands(capsys):

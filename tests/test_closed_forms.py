@@ -16,7 +16,8 @@ from resvib.metrics import residual_metrics
 from resvib.motion import trapezoidal, trapezoidal_batch
 from resvib.signals import PiecewiseBatch
 from resvib.solvers import simulate
-from resvib.solvers.modal import JUMP_LIMIT, ModalSolver, exp_table, modal_solver, window_energy
+from resvib.solvers.modal import JUMP_LIMIT, ModalSolver, modal_solver, window_energy
+from resvib.solvers.phi_functions import exp_table
 
 
 def _random_chain(rng, n):

@@ -25,6 +25,8 @@ from resvib.errors import ResvibError
 from resvib.model import LinearModel
 from resvib.response import Response
 from resvib.systems.chain import Chain
+from resvib.thesis import control_results
+from resvib.thesis.chain_results import thesis_chain
 
 THESIS_GAINS = (0.5, 3.0, 0.2)
 
@@ -307,8 +309,14 @@ def _simulated_itae(chain, gains, dt=1e-3, horizon=10.0):
     return mt.itae(response.time, response.output())
 
 
+def _tuned(chain, criterion):
+    """tune_pid(chain, criterion) as section-2.4-tuning runs it: one run per process."""
+    assert chain == thesis_chain(True)  # the same built-in chain the reproduction tunes
+    return control_results.tuned_pid(criterion)
+
+
 def test_tuned_pid_beats_the_thesis_gains_on_itae_in_simulation(chain):
-    result = tune_pid(chain, "itae")
+    result = _tuned(chain, "itae")
     assert result.stable and min(result.gains) >= 0.0
     assert result.criterion_value < result.baseline["itae"]
     # verified by the Newmark + PID scheme that really runs (1 ms), not the tuner's model
@@ -325,7 +333,7 @@ def _simulated_metrics(chain, gains, dt=5e-4):
 
 
 def test_tuned_pid_beats_the_thesis_gains_on_settling_time_in_simulation(chain):
-    result = tune_pid(chain, "settling")
+    result = _tuned(chain, "settling")
     assert result.criterion_value < result.baseline["SettlingTime"]  # 1.58 s against 1.628 s
     tuned, thesis = _simulated_metrics(chain, result.gains), _simulated_metrics(
         chain, THESIS_GAINS)

@@ -115,3 +115,24 @@ def test_table_reproduction_cells(tables):
     assert all(cell.thesis_reading is not None or cell.published is None
                or cell.column.startswith("t_s") for cell in rep.cells)
     assert any("c1 in the numerator" in note for note in rep.notes)
+
+
+@pytest.mark.parametrize("run", [control_results.thesis_newmark,
+                                 control_results.thesis_analytic,
+                                 control_results.physical_newmark])
+def test_shared_runs_are_copies_of_one_computation(run):
+    """The tables and figures share each run (computed once per process): what a caller
+    gets is a copy, so changing it changes no later caller's run, and the run is the one
+    a fresh loop gives."""
+    gains = (0.5, 3.0, 0.2)
+    times, x4 = run(True, gains, 1.0)
+    expected = x4.copy()
+    times[:], x4[:] = -1.0, -1.0
+    again_times, again = run(True, gains, 1.0)
+    assert again_times[0] == 0.0 and again_times[-1] == pytest.approx(1.0)
+    assert (again == expected).all() and (again != -1.0).any()
+    if run is not control_results.thesis_analytic:
+        loop = SampledLoop(thesis_chain(True).linear_model(), PID(*gains), 1e-3,
+                           sensor="average",
+                           input_derivatives=run is control_results.physical_newmark)
+        assert (loop.run(1.0).output("x4") == expected).all()

@@ -14,23 +14,28 @@ import numpy as np
 import pytest
 
 from resvib.cli import main
-from resvib.design import motion_setup, move
+from resvib.design import (
+    Limits,
+    ModalResidual,
+    check_errors,
+    design,
+    motion_setup,
+    move,
+    residual_energy,
+    residual_map,
+    robustness,
+    ruckig_profile,
+    rule_residual_ratio,
+    shaper,
+    shortest_move,
+    trapezoid_spectrum,
+    verify,
+    zero_residual_move,
+)
 from resvib.errors import ResvibError
 from resvib.io import load_system
 from resvib.model import LinearModel
 from resvib.motion import SCurveProfile, TrapezoidalProfile
-from resvib.motion_design import design, ruckig_profile, verify
-from resvib.optimal import (
-    Limits,
-    residual_energy,
-    residual_map,
-    rule_residual_ratio,
-    shortest_move,
-    trapezoid_spectrum,
-    zero_residual_move,
-)
-from resvib.robustness import ModalResidual, check_errors, robustness
-from resvib.shaping import shaper
 
 D0 = 0.05  # m, the thesis chain's travel
 CHAIN_LIMITS = Limits(0.05, 0.1)  # m/s, m/s^2: a drive faster than one period per ramp
@@ -296,7 +301,9 @@ def test_design_json_schema(capsys):
                 "impulse_times", "impulse_amplitudes", "rms_displacement", "rms_worst",
                 "insensitivity", "added_time"):
         assert key in data["results"][0]
-    assert data["model"] == "thesis-chain" and data["distance"] == 0.05
+    assert data["inputs"]["model"] == "thesis-chain" and data["inputs"]["distance"] == 0.05
+    echoed = {"model", "distance", "v_max", "a_max", "method", "tolerance", "t_res"}
+    assert echoed <= set(data["inputs"]) and not echoed & set(data)  # each input once
     assert data["results"][1]["impulse_amplitudes"] == pytest.approx(
         shaper("zv", data["frequencies_hz"][0], data["damping_ratios"][0]).amplitudes)
 

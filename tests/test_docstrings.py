@@ -179,7 +179,8 @@ def _module_tree(name: str) -> ast.Module:
 def _constant_comment(module_name: str, attr: str) -> tuple[str | None, str]:
     """The ``#:`` comment (or following string) of a constant, and where it is defined.
 
-    Follows ``from .x import NAME`` re-exports to the defining module.
+    Follows ``from .x import NAME`` re-exports to the defining module, and the lazy ones of
+    a package's PEP 562 ``__getattr__`` to the submodule that holds the same object.
     """
     module = importlib.import_module(module_name)
     path = Path(module.__file__)
@@ -217,6 +218,14 @@ def _constant_comment(module_name: str, attr: str) -> tuple[str | None, str]:
                 origin = node.module or ""
             original = next(a.name for a in node.names if (a.asname or a.name) == attr)
             return _constant_comment(origin, original)
+    if path.name == "__init__.py" and "__getattr__" in vars(module):
+        value = getattr(module, attr)
+        for info in pkgutil.iter_modules(module.__path__, f"{module_name}."):
+            submodule = importlib.import_module(info.name)
+            if attr in vars(submodule) and vars(submodule)[attr] is value:
+                found = _constant_comment(info.name, attr)
+                if found[0] is not None or found[1] != info.name:
+                    return found
     return None, module_name
 
 

@@ -53,13 +53,19 @@ def test_move_csv_round_trips(capsys, tmp_path, thesis_chain):
     status, _ = _run(capsys, *MOVE, "--csv", str(path))
     assert status == 0
     header, data = _read(path)
-    assert header == ["t_s", "x1_m", "x2_m", "x3_m", "x4_m", "x4_acc_m_s2"]
+    assert header == ["t_s", "x1_m", "x2_m", "x3_m", "x4_m", "x4_acc_m_s2", "z_command_m",
+                      "z_command_velocity_m_s", "z_command_acceleration_m_s2"]
     result = resvib.move(thesis_chain, 0.05, PROFILE, history=True)
     response = result.response
     np.testing.assert_array_equal(data[:, 0], response.time)
     for j, name in enumerate(("x1", "x2", "x3", "x4"), start=1):
         np.testing.assert_array_equal(data[:, j], response.output(name))
     np.testing.assert_array_equal(data[:, 5], result.output_acceleration())
+    profile = result.profile  # the commanded input beside the outputs
+    for j, kinematics in enumerate((profile.position, profile.velocity, profile.acceleration),
+                                   start=6):
+        np.testing.assert_allclose(data[:, j], kinematics(response.time), rtol=1e-15,
+                                   atol=1e-17)
     assert result.history()[0] == header
 
 
@@ -69,8 +75,10 @@ def test_move_csv_of_a_link_names_rad_and_m(capsys, tmp_path):
                      "[*,0,t1h,1]", "--residual", "0.5", "--csv", str(path))
     assert status == 0
     header, data = _read(path)
-    assert header == ["t_s", "root_rz_rad", "tip_y_m", "sensor_m", "sensor_acc_m_s2"]
-    assert data.shape[1] == 5 and np.all(np.isfinite(data))
+    assert header == ["t_s", "root_rz_rad", "tip_y_m", "sensor_m", "sensor_acc_m_s2",
+                      "theta_command_rad", "theta_command_velocity_rad_s",
+                      "theta_command_acceleration_rad_s2"]
+    assert data.shape[1] == 8 and np.all(np.isfinite(data))
 
 
 def test_step_csv_round_trips(capsys, tmp_path, thesis_chain):
@@ -277,8 +285,7 @@ def test_sweep_figure_names_the_output(thesis_chain, tmp_path):
 
 
 def test_design_figure_names_the_output_unit(thesis_chain):
-    from resvib.motion_design import design
-    from resvib.optimal import Limits
+    from resvib.design import Limits, design
 
     result = design(thesis_chain, 0.05, Limits(0.1, 0.5), methods=["rigid", "rule"])
     assert result.output_unit == "m"
@@ -309,8 +316,9 @@ def _plotting_classes() -> list[type]:
 
 
 def test_every_result_that_draws_has_plot_ax_none_path_none():
-    """python-control's TimeResponseData.plot(ax=None), with a file: ax and path first,
-    both None by default, for every result class that draws."""
+    """python-control's TimeResponseData.plot(ax=None), with a file: ax first, then path
+    by keyword only (``plot(ax=None, *, path=None)``), both None by default, for every
+    result class that draws."""
     import inspect
 
     classes = _plotting_classes()
@@ -318,6 +326,9 @@ def test_every_result_that_draws_has_plot_ax_none_path_none():
     for cls in classes:
         parameters = list(inspect.signature(cls.plot).parameters.values())[1:3]
         assert [(p.name, p.default) for p in parameters] == [("ax", None), ("path", None)], cls
+        ax, path = parameters
+        assert ax.kind is inspect.Parameter.POSITIONAL_OR_KEYWORD, cls
+        assert path.kind is inspect.Parameter.KEYWORD_ONLY, cls
 
 
 def _results(thesis_chain, thesis_beam):
@@ -325,12 +336,15 @@ def _results(thesis_chain, thesis_beam):
     from resvib import design
     from resvib.control import PID, SampledLoop
     from resvib.control.placement import placement_sweep
-    from resvib.motion_design import design as design_moves
-    from resvib.optimal import Limits, residual_map
-    from resvib.robustness import ModalResidual, robustness
-    from resvib.systems.frame3d_motion import pose_updated_move
+    from resvib.design import Limits, ModalResidual, pose_updated_move, residual_map, robustness
+    from resvib.design import design as design_moves
+    from resvib.measure.readers import recording_from_arrays
+    from resvib.measure.residual import measured_residual
+    from resvib.response import TimeHistory
 
     robot = load_system("thesis-robot")
+    time = np.linspace(0.0, 1.0, 101)
+    recording = recording_from_arrays(time, {"a": np.sin(20 * time), "b": time}, units="m")
     stop = np.radians([2.0, 1.0, 1.0])
     move = design.move(thesis_chain, 0.05, PROFILE, history=True)
     engine = ModalResidual(design.motion_setup(thesis_chain), 0.05)
@@ -350,7 +364,37 @@ def _results(thesis_chain, thesis_beam):
                                      methods=["rigid", "zv"]),
         "PoseUpdatedMove": pose_updated_move(robot, np.zeros(3), stop, "[*,0,2t1h,0.3]",
                                              t_res=0.05, dt=0.005),
+        "ModalResult": thesis_chain.linear_model().modes(),
+        "TimeHistory": TimeHistory(np.linspace(0.0, 1.0, 11), {"a": np.zeros(11),
+                                                                "b": np.ones(11)},
+                                   {"a": "m"}, title="two signals"),
+        "Identification": _identification(),
+        "MoveIdentification": _move_identification(),
+        "Recording": recording,
+        "MeasuredResidual": measured_residual(recording, 0.2, window=0.5),
     }
+
+
+def _identification():
+    from pathlib import Path
+
+    from resvib.measure.frf import read_frfs
+    from resvib.measure.identify import identify_frf
+
+    data = Path(__file__).parent / "data"
+    frf = read_frfs([data / f"meas_point_{i}.txt" for i in (1, 2, 3)], unit="(m/s^2)/N",
+                    frequency_axis=(0, 1))
+    return identify_frf(frf, band=(10, 1000), order=30)
+
+
+def _move_identification():
+    from pathlib import Path
+
+    from resvib.measure.gains import identify_move
+    from resvib.measure.readers import read_recording
+
+    record = Path(__file__).parents[1] / "examples" / "recordings" / "chain_2t1h.csv"
+    return identify_move(read_recording(record), 0.05, "[*,0,2t1h,2]", band=(0.3, 10))
 
 
 def test_every_result_that_draws_writes_its_file(thesis_chain, thesis_beam, tmp_path):

@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 from resvib import Chain, LinearModel, PlanarFrame, ResvibError, Section, rayleigh_coefficients
 from resvib.modes import LARGE_MODEL_DOF
 from resvib.solvers.stepping import _bandwidth
-from resvib.systems.frame import element_matrices, rayleigh_damping_ratios, transformation
+from resvib.systems.frame import rayleigh_damping_ratios
+from resvib.systems.frame_elements import element_matrices, transformation
 
 STEEL = Section(200e9, 7800, 64e-6, 54.61e-12)  # the link of Table 2.10
 ALU = Section.rectangle(68e9, 2800, 0.0254, 0.0008)

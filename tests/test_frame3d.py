@@ -13,7 +13,8 @@ from resvib.errors import ResvibError
 from resvib.modes import shift_invert_modes
 from resvib.systems import frame3d
 from resvib.systems.frame import rayleigh_coefficients
-from resvib.systems.frame3d import Frame3D, Section3D, rotation_matrix
+from resvib.systems.frame3d import Frame3D, Section3D
+from resvib.systems.frame3d_members import rotation_matrix
 
 # a rectangular-ish steel section with distinct iy, iz (and polar != torsion)
 STEEL = Section3D("steel", 210e9, 80e9, 7850, 1e-3, 2e-7, 5e-7, 3e-7, 7e-7)

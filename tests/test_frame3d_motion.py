@@ -11,7 +11,6 @@ frozen pose.
 """
 
 import math
-import tomllib
 
 import matplotlib
 import numpy as np
@@ -19,20 +18,16 @@ import pytest
 import scipy.linalg
 import scipy.sparse.linalg
 
+from resvib.design import pose_updated_move
 from resvib.errors import ResvibError
-from resvib.io import frame_from_table, resolve_model
+from resvib.io import frame_from_table, model_table
 from resvib.metrics import window_rms
 from resvib.model import LinearModel
 from resvib.motion import TrapezoidalProfile
 from resvib.solvers import simulate
 from resvib.solvers.varying import newmark_varying, split_grid
 from resvib.systems.frame3d import Frame3D, Section3D
-from resvib.systems.frame3d_motion import (
-    TERMS,
-    FramePath,
-    _PathSystem,
-    pose_updated_move,
-)
+from resvib.systems.frame3d_path import TERMS, FramePath
 
 from .test_segments import universal_arm
 
@@ -44,7 +39,7 @@ THESIS_TRAVEL = np.radians([60.0, 60.0, 80.0])
 
 def coarse_robot(size=0.1):
     """The built-in thesis robot on a coarse mesh (f1 converged to ~1e-6 at 0.1 m)."""
-    table = tomllib.loads(resolve_model("thesis-robot")[1])["frame"]
+    table = model_table("thesis-robot", "frame")
     return frame_from_table(table, "thesis-robot", element_size=size)
 
 
@@ -258,7 +253,7 @@ def test_equations_are_the_euler_lagrange_equations_of_an_independent_lagrangian
     mech = path.mechanism
     travel, start = np.radians([17.0, 13.0, -20.0]), np.radians([-10.0, 20.0, 30.0])
     profiles = [TrapezoidalProfile(d, 0.06, 0.03, 0.05) for d in travel]
-    system = _PathSystem(path, profiles, start)
+    system = path.along(profiles, start)
     dt, breaks = 2e-4, [0.0, 0.06, 0.09, 0.14]
     response = newmark_varying(system, np.arange(0, 0.142, dt), breaks=breaks)
     x_gauss, w_gauss = np.polynomial.legendre.leggauss(4)
@@ -340,7 +335,7 @@ def test_every_term_off_at_the_stop_pose_is_the_frozen_newmark():
     travel = np.radians([6.0, 6.0, 8.0])
     profiles = [TrapezoidalProfile(d, 0.2, 0.05, 0.1) for d in travel]
     path = FramePath(frame, terms=())
-    system = _PathSystem(path, profiles, -travel, np.zeros(3))
+    system = path.along(profiles, -travel, frozen=True)
     times = np.arange(0, 0.6 + 1e-9, 0.0025)
     ours = newmark_varying(system, times)  # grid sampling, as stepping.newmark
     sparse = frame.linear_model()  # stepping.newmark takes dense matrices
@@ -366,7 +361,7 @@ def test_undamped_free_response_at_a_pose_conserves_energy():
     frame.set_rayleigh(0.0, 0.0)
     path = FramePath(frame)
     profiles = [TrapezoidalProfile(0.0, 0.1, 0.0, 0.1) for _ in range(3)]  # no motion
-    system = _PathSystem(path, profiles, STOP)
+    system = path.along(profiles, STOP)
     mass, _, stiffness = path.matrices(STOP, [0, 0, 0], [0, 0, 0])
     q0 = scipy.sparse.linalg.spsolve(stiffness.tocsc(), path.load(STOP, [0, 0, 0], [3, -2, 5]))
     response = newmark_varying(system, np.arange(0, 0.5, 0.0025),
@@ -383,7 +378,7 @@ def test_time_step_convergence_is_second_order_through_the_breaks():
     travel = np.radians([20.0, 20.0, 25.0])
     profiles = [TrapezoidalProfile(d, 0.1333, 0.0, 0.0667) for d in travel]  # off-grid breaks
     breaks = [0.0, 0.1333, 0.2]
-    system = _PathSystem(path, profiles, STOP - travel)
+    system = path.along(profiles, STOP - travel)
     runs = {}
     for dt in (0.004, 0.002, 0.001):
         response = newmark_varying(system, np.arange(0, 0.28 + 1e-9, dt), breaks=breaks)
@@ -435,6 +430,36 @@ def test_pose_updated_move_reports_both_solutions():
     assert result.plot() is not None
     rms = window_rms(result.updated.time, result.updated.acceleration, 0.4, 0.2)
     assert rms == result.rms_acceleration
+    # the run ends at the first grid time at or after t_m + t_res (signals.run_end)
+    assert result.updated.time[-1] == pytest.approx(0.6, abs=1e-12)
+    assert np.count_nonzero(result.updated.response.on_grid) == 121
+
+
+def test_a_move_assembles_once_and_its_results_are_tables_and_responses(monkeypatch):
+    from resvib.systems.frame3d_assembly import Frame3DAssembly
+
+    pandas = pytest.importorskip("pandas")
+    calls = []
+    structure = Frame3DAssembly._structure
+    monkeypatch.setattr(Frame3DAssembly, "_structure",
+                        lambda self, *args: calls.append(1) or structure(self, *args))
+    frame = coarse_robot()
+    result = pose_updated_move(frame, STOP - THESIS_TRAVEL / 60, STOP, "[*,0,2t1h,0.3]",
+                               t_res=0.05, dt=0.005)
+    assert len(calls) == 1  # the stop pose's model and both paths share one assembly
+    frame.motion_setup(pose=STOP)  # the frozen move's setup: the model and its r_j at once
+    assert len(calls) == 2
+    header, rows = result.history()
+    pandas.testing.assert_frame_equal(result.to_pandas(), pandas.DataFrame(rows, columns=header))
+    sensor = result.updated.to_pandas()
+    assert list(sensor.columns) == ["t_s", "displacement_m", "acceleration_m_s2"]
+    np.testing.assert_array_equal(sensor["acceleration_m_s2"], result.updated.acceleration)
+    np.testing.assert_array_equal(sensor["t_s"], result.updated.time)
+    data = result.to_control()
+    assert list(data.output_labels) == header[1:]
+    np.testing.assert_array_equal(data.outputs[2], result.frozen.displacement)
+    assert list(result.frozen.to_control().output_labels) == ["displacement_m",
+                                                               "acceleration_m_s2"]
 
 
 def test_bad_terms_and_poses_are_refused():

@@ -59,7 +59,7 @@ CALLS = {
         (_chain_model(), {"z": 0.01}, _grid()), {"gamma": 0.1})),
     "resvib.solvers.stepping.cvodes": (stepping.cvodes, lambda: (
         (_chain_model(), {"z": 0.01}, _grid()), {"rtol": 1e-6})),
-    "resvib.design.move": (move, lambda: (
+    "resvib.design.moving.move": (move, lambda: (
         (_chain_model(), 0.05, "[*,0,2t1h,2]"), {"method": "rk4", "dt": 0.01, "t_res": 0.1})),
     "resvib.control.continuous.closed_loop_statespace": (
         continuous.closed_loop_statespace, lambda: ((_chain_model(), (10.0, 5.0, 0.5)), {})),
@@ -76,7 +76,7 @@ CALLS = {
 EXACT_TAKES_NO_OPTIONS = {
     "resvib.solvers.simulate": (simulate, lambda: (
         (_chain_model(), {"z": 0.01}, 0.05, 0.01), {"method": "exact"})),
-    "resvib.design.move": (move, lambda: (
+    "resvib.design.moving.move": (move, lambda: (
         (_chain_model(), 0.05, "[*,0,2t1h,2]"), {"method": "exact"})),
 }
 

@@ -336,7 +336,7 @@ def test_closed_loop_response_integrates_to_the_window_rms(thesis_link):
     response = result.response
     state = np.concatenate([response.q[1000], response.qd[1000]])  # t = t_m = 1 s
     times = np.linspace(0.0, 4.0, 100001)
-    signal = loop.free_response(state, times)["sensor"]
+    signal = loop.free_response(state, times).output("sensor")
     run = gain_sweep(thesis_link, RIGHT, "[*,0,0.1,1]", [30.0])[0]
     assert window_rms(times, signal, 0.0, 4.0) == pytest.approx(run.rms_on, rel=2e-3)
 
@@ -363,11 +363,12 @@ def test_controlled_history_is_continuous_without_a_velocity_jump(thesis_link):
     result = move(thesis_link, RIGHT, "[*,0,0.1,1]")
     control = PControl(30.0, "acceleration", "relative", "positive", acceleration_gain=0.156)
     run = controlled_history(thesis_link, result, control, dt=1e-3)
-    i = int(np.argmin(np.abs(run["time"] - result.profile.t_move)))
-    assert run["time"][-1] == pytest.approx(5.0)
+    time, sensor = run.time, run.output("sensor")
+    i = int(np.argmin(np.abs(time - result.profile.t_move)))
+    assert time[-1] == pytest.approx(5.0)
     # theta'' = 0 on both sides of t_m: the sensor signal is continuous there
-    assert abs(run["sensor"][i + 1] - run["sensor"][i]) < 0.05 * np.max(np.abs(run["sensor"]))
-    assert window_rms(run["time"], run["sensor"], 1.0, 4.0) == pytest.approx(
+    assert abs(sensor[i + 1] - sensor[i]) < 0.05 * np.max(np.abs(sensor))
+    assert window_rms(time, sensor, 1.0, 4.0) == pytest.approx(
         controlled_moves(thesis_link, RIGHT, ["[*,0,0.1,1]"], [control])[0][0].rms_on, rel=2e-3)
 
 

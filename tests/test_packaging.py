@@ -33,6 +33,17 @@ def test_builtin_models_are_package_data():
     assert (resources.files("resvib") / "py.typed").is_file()
 
 
+def test_every_subpackage_is_packaged():
+    listed = set(tomllib.loads(PYPROJECT.read_text(encoding="utf-8"))["tool"]["setuptools"]
+                 ["packages"])
+    package = ROOT / "resvib"
+    found = {"resvib"} | {"resvib." + ".".join(init.parent.relative_to(package).parts)
+                          for init in package.rglob("__init__.py") if init.parent != package}
+    found |= {"resvib.generated"}  # generated/ is mapped into the package (package-dir)
+    assert found == listed, (f"not packaged: {sorted(found - listed)}; "
+                             f"stale: {sorted(listed - found)}")
+
+
 def test_version_is_written_once():
     assert re.fullmatch(r"\d+\.\d+\.\d+", resvib.__version__)
     assert metadata.version("resvib") == resvib.__version__

@@ -16,17 +16,25 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from resvib import ResvibError, design
-from resvib import cli as cli_module
+from resvib import ResvibError
 from resvib.cli import main
+from resvib.cli import moves as cli_module
 from resvib.control.placement import placement_sweep
 from resvib.control.tuning import tune_pid
-from resvib.design import frequency_map, motion_setup, sweep, sweep_histories, sweep_to_file
-from resvib.io import csv_text, load_system
+from resvib.design import (
+    ModalResidual,
+    frequency_map,
+    motion_setup,
+    residual_map,
+    sweep,
+    sweep_histories,
+    sweep_to_file,
+    sweeps,
+)
+from resvib.files import csv_text
+from resvib.io import load_system
 from resvib.notation import Grid, parse_range_spec
-from resvib.optimal import residual_map
 from resvib.parallel import chunk_slices, executor, map_chunks, worker_count
-from resvib.robustness import ModalResidual
 from resvib.thesis import reproduce
 
 CHAIN = "thesis-chain"
@@ -250,7 +258,7 @@ def test_a_streamed_sweep_on_processes_writes_the_same_file(chain, pool, tmp_pat
 
 
 def test_an_interrupted_stream_leaves_no_partial_file(chain, tmp_path, monkeypatch):
-    real, calls = design._stream_chunk, []
+    real, calls = sweeps._stream_chunk, []
 
     def interrupted(context, values):
         calls.append(1)
@@ -258,7 +266,7 @@ def test_an_interrupted_stream_leaves_no_partial_file(chain, tmp_path, monkeypat
             raise KeyboardInterrupt
         return real(context, values)
 
-    monkeypatch.setattr(design, "_stream_chunk", interrupted)
+    monkeypatch.setattr(sweeps, "_stream_chunk", interrupted)
     (tmp_path / "old.csv").write_text("kept\n")
     with pytest.raises(KeyboardInterrupt):
         sweep_to_file(chain, 0.05, PROFILE, "t_dec", Grid(0.1, 1.9, 10_000),

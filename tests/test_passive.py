@@ -99,9 +99,9 @@ def test_move_and_sweep_commands(thesis_model, capsys, tmp_path):
                    "--json"])
     data = json.loads(capsys.readouterr().out)
     assert status == 0
-    assert list(data) == ["inputs", "t_acc", "t_con", "t_dec", "t_move", "v_max", "distance",
+    assert list(data) == ["inputs", "t_acc", "t_con", "t_dec", "t_move", "v_max",
                           "timing_frequency_hz", "t_1h", "rms_displacement",
-                          "rms_acceleration", "t_res", "output", "method"]
+                          "rms_acceleration", "output"]  # each input once: in inputs
     assert data["inputs"] == {"command": "move", "model": "thesis-chain",
                               "profile": "[*,0,2t1h,2]", "distance": 0.05, "t_res": 4.0,
                               "method": "exact"}

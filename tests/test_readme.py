@@ -22,7 +22,12 @@ Conventions the README follows (and this test reads):
   its keys or columns are the ones listed, in order; every command that has ``--json`` or
   ``--csv`` has a row;
 - a ``resvib ...`` command written inline in the prose, with no placeholder in capitals,
-  runs too, unless a block or a table already runs it.
+  runs too, unless a block or a table already runs it;
+- a command that names a file of the repository by its path from the top (a recording
+  such as ``examples/recordings/chain_2t1h.csv``) runs with that file copied to the same
+  path in its temporary folder, and one that names a file another README command writes
+  with ``--out`` (``machine.toml``) or ``--export`` (``zvd.json``) runs after that
+  command, in the same folder.
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ import json
 import math
 import re
 import shlex
+import shutil
 import tomllib
 from pathlib import Path
 
@@ -134,6 +140,16 @@ def _run(line: str) -> tuple[int, str, str]:
     """Run one ``resvib ...`` command line in-process: status, stdout, stderr."""
     words = shlex.split(line)
     assert words[0] == "resvib", line
+    here = Path.cwd()
+    for word in words[1:]:  # the repository's files it names, copied to the same paths
+        source, target = ROOT / word, here / word
+        if here != ROOT and "/" in word and source.is_file() and not target.exists():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(source, target)
+    for word in words[1:]:  # a file another README command writes (--out) is written first
+        writer = _writer_of(word)
+        if here != ROOT and writer not in (None, line) and not (here / word).exists():
+            assert _run(writer)[0] == 0, writer
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         try:
@@ -141,6 +157,17 @@ def _run(line: str) -> tuple[int, str, str]:
         except SystemExit as exit_:
             status = exit_.code
     return status or 0, out.getvalue(), err.getvalue()
+
+
+def _writer_of(name: str) -> str | None:
+    """The README command that writes ``name`` with ``--out`` or ``--export``, if one
+    does."""
+    for line in [c for c, _ in CONSOLE] + [line for _, line in SH]:
+        words = shlex.split(line)
+        for option in ("--out", "--export"):
+            if option in words and words[words.index(option) + 1] == name:
+                return line
+    return None
 
 
 def _unit(text: str) -> float:
@@ -182,9 +209,10 @@ def _check_output(command: str, out: str, expected: str) -> None:
 
 
 def _files(line: str) -> list[str]:
-    """The files a command promises to write (its --csv, --plot and --out)."""
+    """The files a command promises to write (its --csv, --plot, --out and --export)."""
     words = shlex.split(line)
-    return [words[words.index(o) + 1] for o in ("--csv", "--plot", "--out") if o in words]
+    return [words[words.index(o) + 1] for o in ("--csv", "--plot", "--out", "--export")
+            if o in words]
 
 
 def _parser_commands() -> dict[str, argparse.ArgumentParser]:

@@ -56,6 +56,22 @@ axis = [0, 0, 1]
 stiffness = 1e4
 """
 
+MODAL = """[modal]
+input = "axis"
+input_unit = "m"
+outputs = ["accel_x"]
+output_units = ["m/s^2"]
+[[modal.modes]]
+frequency = 12.0
+damping = 0.02
+gains = [0.9]
+[[modal.modes]]
+frequency = 40.0
+damping = 0.03
+gains = [-0.1]
+"""
+FREE_DECAY = MODAL.replace("gains = [0.9]\n", "").replace("gains = [-0.1]\n", "")
+
 #: model files of the catalogue: name -> text
 FILES = {
     "good.toml": CHAIN,
@@ -84,6 +100,34 @@ FILES = {
     "frame_from.toml": FRAME.replace('from = "O"', 'from = "Q"'),
     "frame_to.toml": FRAME.replace('to = "A"', 'to = "Q"'),
     "frame_wall.toml": FRAME.replace("dimensions = [0.02, 0.015]", "dimensions = [-0.02, 0.015]"),
+    "modal.toml": MODAL,
+    "decay.toml": FREE_DECAY,
+    "modal_f0.toml": MODAL.replace("frequency = 40.0", "frequency = 0.0"),
+    "modal_finf.toml": MODAL.replace("frequency = 40.0", "frequency = inf"),
+    "modal_zeta.toml": MODAL.replace("damping = 0.03", "damping = 1.0"),
+    "modal_zneg.toml": MODAL.replace("damping = 0.03", "damping = -0.01"),
+    "modal_gains.toml": MODAL.replace("gains = [-0.1]", "gains = [-0.1, 0.2]"),
+    "modal_some.toml": MODAL.replace("gains = [-0.1]\n", ""),
+    "modal_unit.toml": MODAL.replace('output_units = ["m/s^2"]', 'output_units = ["furlong"]'),
+    "modal_force_unit.toml": MODAL.replace('output_units = ["m/s^2"]', 'output_units = ["N"]'),
+    "modal_units_count.toml": MODAL.replace('output_units = ["m/s^2"]',
+                                            'output_units = ["m/s^2", "m"]'),
+    "modal_input.toml": MODAL.replace('input = "axis"', 'input = "belt"'),
+    "modal_input_unit.toml": MODAL.replace('input_unit = "m"', 'input_unit = "N"'),
+    "modal_no_unit.toml": MODAL.replace('input_unit = "m"\n', ""),
+    "modal_key.toml": MODAL.replace("damping = 0.02", "damping = 0.02\nq = 3"),
+    "modal_no_modes.toml": MODAL.split("[[modal.modes]]")[0] + "modes = []\n",
+    # recordings (resvib residual)
+    "rec.csv": "time [s],a [m/s^2]\n" + "".join(f"{k / 100},{k % 3}\n" for k in range(200)),
+    "rec_nounit.csv": "time [s],a\n0,1\n0.1,2\n0.2,3\n",
+    "rec_nan.csv": "time [s],a [m]\n0,1\n0.1,nan\n0.2,1\n",
+    "rec_back.csv": "time [s],a [m]\n0,1\n0.2,1\n0.1,1\n",
+    "rec_short.csv": "time [s],a [m],b [m]\n0,1,1\n0.1,1\n",
+    "rec_gap.csv": "time [s],a [m]\n" + "".join(f"{k / 100},1\n" for k in range(50)
+                                                if k not in (20, 21)),
+    "rec_empty.csv": "",
+    "rec_klipper.csv": "##drops=0\n#time,accel_x,accel_y,accel_z\n1.000000,1,2,3\n"
+                       "1.000313,1,2,3\n1.000625,1,2,3\n",
 }
 
 M = "thesis-chain"
@@ -196,6 +240,20 @@ CATALOGUE = [
       "-2"), "--residual = -2.0: must be positive"),
     (("design", M, "--distance", "0.05", "--vmax", "0.1", "--amax", "0.2", "--max-residual",
       "-1"), "--max-residual = -1.0: must be positive"),
+    (("design", M, "--distance", "0.05", "--vmax", "0.1", "--amax", "0.2", "--export",
+      "a.txt"), "--export = 'a.txt': the extension names the format"),
+    (("design", M, "--distance", "0.05", "--vmax", "0.1", "--amax", "0.2", "--method",
+      "rigid", "--export", "a.cfg"), "the 'rigid' row is not shaped"),
+    (("design", M, "--distance", "0.05", "--vmax", "0.1", "--amax", "0.2", "--method",
+      "zvd", "--export", "a.gcode"), "Marlin's M593 runs a ZV shaper"),
+    (("design", M, "--distance", "0.05", "--vmax", "0.1", "--amax", "0.2", "--export",
+      "a.csv", "--rate", "-5"), "--rate = -5.0: must be positive"),
+    (("design", M, "--distance", "0.05", "--vmax", "0.1", "--amax", "0.2", "--export",
+      "a.cfg", "--rate", "500"), "--rate: only for a setpoint table"),
+    (("design", M, "--distance", "0.05", "--vmax", "0.1", "--amax", "0.2", "--rate", "500"),
+     "--rate: the servo rate of an --export setpoint table"),
+    (("move", M, "--profile-file", "malformed.toml"), "not JSON"),
+    (("move", M, "--profile-file", "missing.json"), "missing.json"),
     (("shaper", "zv", "--frequency", "-1"), "--frequency = -1.0: must be positive"),
     (("shaper", "ei", "--frequency", "1", "--damping", "2"), "--damping = 2.0: must be below 1"),
     (("shaper", "foo", "--frequency", "1"), "invalid choice: 'foo'"),
@@ -215,6 +273,82 @@ CATALOGUE = [
     (("modes", "frame_to.toml"), "[frame.members #1] to = 'Q': no such node"),
     (("modes", "frame_wall.toml"), "[frame.sections #1] dimensions[0] = -0.02: must be "
      "positive"),
+    # [modal] model files
+    (("modes", "modal_f0.toml"), "modal_f0.toml: [modal.modes #2] frequency = 0.0: must be > 0"),
+    (("modes", "modal_finf.toml"), "[modal.modes #2] frequency = inf: must be finite"),
+    (("modes", "modal_zeta.toml"), "[modal.modes #2] damping = 1.0: must be in [0, 1)"),
+    (("modes", "modal_zneg.toml"), "[modal.modes #2] damping = -0.01: must be in [0, 1)"),
+    (("modes", "modal_gains.toml"), "[modal.modes #2] gains = [-0.1, 0.2]: must give one "
+     "gain per output"),
+    (("modes", "modal_some.toml"), "[modal.modes #2] gains: missing while other modes"),
+    (("modes", "modal_unit.toml"), "[modal] output_units[0] = 'furlong': unit 'furlong' is "
+     "not known"),
+    (("modes", "modal_force_unit.toml"), "output_units[0] = 'N': 'N' is not a displacement"),
+    (("modes", "modal_units_count.toml"), "[modal] output_units = ['m/s^2', 'm']: must have "
+     "one entry per output"),
+    (("modes", "modal_input.toml"), "[modal] input = 'belt': must be one of axis, force"),
+    (("modes", "modal_input_unit.toml"), "[modal] input_unit = 'N': an input 'axis' is in m "
+     "or rad"),
+    (("modes", "modal_no_unit.toml"), "is missing the key 'input_unit'"),
+    (("modes", "modal_key.toml"), "unknown key 'q' in [modal.modes #1]"),
+    (("modes", "modal_no_modes.toml"), "give at least one [[modal.modes]]"),
+    (("move", "decay.toml", "--distance", "0.05", "--profile", P),
+     "decay.toml: the modal model's gains are unknown (identified from a free decay)"),
+    (("design", "decay.toml", "--distance", "0.05", "--vmax", "1", "--amax", "10"),
+     "decay.toml: the modal model's gains are unknown"),
+    (("robustness", "decay.toml", "--distance", "0.05", "--profile", P),
+     "decay.toml: the modal model's gains are unknown"),
+    (("sweep", "decay.toml", "--distance", "0.05", "--profile", "[*,0,T,2]", "--vary",
+      "t_dec=0.5t1h:4t1h:5"), "decay.toml: the modal model's gains are unknown"),
+    (("move", "modal.toml", "--angle", "5", "--profile", P), "--angle: only for rotating"),
+    (("shaper", "zv", "--model", "decay.toml", "--mode", "3"), "--mode = 3: the model "
+     "'decay.toml' has modes 1..2"),
+    (("shaper", "zv", "--model", "decay.toml", "--frequency", "3"), "give either --model or "
+     "--frequency"),
+    (("shaper", "zv", "--mode", "2", "--frequency", "3"), "--mode: goes with --model"),
+    (("shaper", "zv"), "--frequency: required"),
+    # calibrate
+    (("calibrate", M, "--parameter", "springs[9]", "--frequency", "1"),
+     "parameter = 'springs[9]': springs has 4 entries"),
+    (("calibrate", M, "--parameter", "springs[0]=5:1", "--frequency", "1"),
+     "bounds must be 0 < LO <= HI"),
+    (("calibrate", M, "--parameter", "springs[0]=1:2", "--frequency", "1"),
+     "must hold its start 600"),
+    (("calibrate", M, "--parameter", "springs[0]", "--frequency", "1.0x"),
+     "--frequency = '1.0x': F must be a number of Hz"),
+    (("calibrate", M, "--parameter", "springs[0]", "--frequency", "1", "--shape", "2:1,2"),
+     "--shape = '2:1,2': must be MODE:V1,V2,... for a mode given by --frequency"),
+    (("calibrate", "modal.toml", "--parameter", "modal.modes[0].frequency", "--frequency",
+      "1d"), "a [modal] model is its measured modes already"),
+    # recordings
+    (("residual", "rec_nounit.csv", "--t-move", "0", "--window", "0.1"),
+     "rec_nounit.csv: channel 'a': the file states no unit; state it"),
+    (("residual", "rec_nounit.csv", "--t-move", "0", "--window", "0.1", "--units", "parsec"),
+     "unit 'parsec' is not known"),
+    (("residual", "rec.csv", "--t-move", "1", "--units", "mm/s^2"),
+     "the file states 'm/s^2', units= says 'mm/s^2': they disagree"),
+    (("residual", "rec_nan.csv", "--t-move", "0", "--window", "0.1"),
+     "rec_nan.csv: a is nan at sample 1"),
+    (("residual", "rec_back.csv", "--t-move", "0", "--window", "0.1"),
+     "the time does not increase at sample 2"),
+    (("residual", "rec_short.csv", "--t-move", "0", "--window", "0.1"),
+     "line 3 has 2 values for 3 columns"),
+    (("residual", "rec_gap.csv", "--t-move", "0", "--window", "0.1"),
+     "rec_gap.csv: a gap after sample 19"),
+    (("residual", "rec_empty.csv", "--t-move", "0", "--window", "0.1"),
+     "rec_empty.csv: the file is empty"),
+    (("residual", "missing.csv", "--t-move", "1"), "missing.csv: no such file"),
+    (("residual", "rec_klipper.csv", "--t-move", "0", "--window", "0.001", "--resample",
+      "--units", "m/s^2"), "they disagree"),
+    (("residual", "rec.csv", "--t-move", "1", "--window", "4"),
+     "rec.csv: the residual window [1, 5] s ends after the record does (1.99 s)"),
+    (("residual", "rec.csv", "--t-move", "1", "--window", "0.5", "--rest", "1.5"),
+     "rest = 1.5 s: the span [0.49, 1.99] s starts before the move ends"),
+    (("residual", "rec.csv", "--t-move", "-1"), "--t-move = -1.0: must not be negative"),
+    (("residual", "rec.csv", "--t-move", "1", "--window", "0.5", "--channel", "b"),
+     "channel = 'b': no such channel"),
+    (("residual", "rec.csv", "--t-move", "1", "--window", "0.5", "--csv", "folder"),
+     "--csv"),
 ]
 
 
@@ -515,7 +649,7 @@ def _toml_value(value) -> str:
 
 
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.sampled_from(["chain", "beam", "link", "frame"]), st.data())
+@given(st.sampled_from(["chain", "beam", "link", "frame", "modal"]), st.data())
 def test_fuzzed_model_files_give_a_system_or_a_resvib_error(kind, data):
     keys = list(SCHEMAS[kind])
     chosen = data.draw(st.lists(st.sampled_from(keys + ["unknown"]), max_size=8, unique=True))
@@ -525,10 +659,15 @@ def test_fuzzed_model_files_give_a_system_or_a_resvib_error(kind, data):
         system = parse_system(text, "fuzz.toml")
     except ResvibError:
         return
+    if kind == "modal" and not system.gains_known:
+        assert system.modal_analysis().natural_frequencies_hz.size >= 1
+        return
     assert system.linear_model().n_dof >= 1
 
 
 _VALID = {
+    "modal": {"input": "axis", "input_unit": "m", "outputs": ["a"], "output_units": ["m/s^2"],
+              "modes": [{"frequency": 10.0, "damping": 0.01, "gains": [1.0]}]},
     "chain": {"masses": [1, 1], "dampers": [0.5, 0.5], "springs": [100, 100]},
     "beam": {"youngs_modulus": 68e9, "density": 2800, "length": 0.5, "width": 0.02,
              "thickness": 0.001, "elements": 4},
@@ -556,4 +695,4 @@ def test_negative_option_values_parse(capsys):
     assert main(["tf", M, "--pid", "-5,3,0.2", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["den"][0] == 1.0
     assert main(["move", M, "--distance", "-0.05", "--profile", P, "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["distance"] == -0.05
+    assert json.loads(capsys.readouterr().out)["inputs"]["distance"] == -0.05

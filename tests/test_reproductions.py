@@ -24,6 +24,7 @@ import pytest
 
 from resvib.calibrate import interval_where
 from resvib.errors import ResvibError
+from resvib.thesis import cantilever_loop, report, reproduce
 from resvib.thesis import cantilever_results as cantilever
 from resvib.thesis import published as pub_chain
 from resvib.thesis import published_cantilever as pub_cantilever
@@ -31,7 +32,6 @@ from resvib.thesis import published_control as pub_control
 from resvib.thesis import published_link as pub_link
 from resvib.thesis import published_passive as pub_passive
 from resvib.thesis import published_robot as pub_robot
-from resvib.thesis import report, reproduce
 
 from . import golden
 
@@ -809,21 +809,21 @@ def test_cantilever_gamma_is_fitted_to_the_optimum_on_every_position():
     all 504: the full sweeps at both ends reproduce the printed optimum (just outside, the
     candidate sweeps already fail, and a failure among candidates fails on all). The
     notes print the interval and the cells that fixed it."""
-    fit = cantilever.reading_gamma_fit()
+    fit = cantilever_loop.reading_gamma_fit()
     interval = fit["interval"]
     assert interval is not None, "no gamma near the start reproduces the optimum"
     assert 0.0175 < interval.below < interval.low < 0.0185 < interval.high < interval.above
     assert interval.above < 0.0195 and interval.high - interval.low < 0.002
     assert max(interval.low - interval.below, interval.above - interval.high) <= \
-        cantilever.GAMMA_TOLERANCE
-    assert cantilever.reading_gamma() == interval.midpoint == fit["gamma"]
+        cantilever_loop.GAMMA_TOLERANCE
+    assert cantilever_loop.reading_gamma() == interval.midpoint == fit["gamma"]
     for gamma in (interval.low, interval.high):
-        full = cantilever._sweep(tuple(sorted(dict(cantilever.SETTINGS["reading"],
+        full = cantilever_loop.sweep_with(tuple(sorted(dict(cantilever_loop.SETTINGS["reading"],
                                                    gamma=gamma).items())))
         assert full.positions.size == pub_cantilever.LC_SWEEP["count"]
-        assert cantilever._reproduces_optimum(full), gamma
+        assert cantilever_loop.reproduces_optimum(full), gamma
     for outside in (fit["below"], fit["above"]):
-        assert not cantilever._reproduces_optimum(outside)
+        assert not cantilever_loop.reproduces_optimum(outside)
     fitted = " ".join(golden.reproduction("lc-sweep").fitted)
     assert f"[{interval.low:.5f}, {interval.high:.5f}]" in fitted
     assert "the cells that fix it" in fitted and "L_c = 197 mm" in fitted
@@ -837,12 +837,12 @@ def test_cantilever_gamma_is_fitted_to_the_optimum_on_every_position():
 def test_cantilever_tables_do_not_narrow_gamma(identifier):
     """At both ends of the interval the reading still meets the tables' tolerances (t_s
     0.5 %, RMS 1.5 %, peak 0.5 %): the table cells fit the whole interval."""
-    interval = cantilever.reading_gamma_fit()["interval"]
+    interval = cantilever_loop.reading_gamma_fit()["interval"]
     rows = (cantilever.table_2_7_rows() if identifier == "table-2.7"
             else cantilever.table_2_8_rows())
     for gamma in (interval.low, interval.high):
         for row in rows:
-            run = cantilever.case(row["elements"], row["position"], row["gains"], "reading",
+            run = cantilever_loop.case(row["elements"], row["position"], row["gains"], "reading",
                                   gamma=gamma)
             printed = row["published"]
             assert within(run.settling_time_interpolated, printed["ts"], 0.005), (gamma, row)

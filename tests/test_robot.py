@@ -317,8 +317,8 @@ def test_cli_pose_updated_move(capsys):
                          "60,30,50", "--profile", "[*,0,t1h,0.4]", "--residual", "0.2",
                          "--pose-model", "updated", "--dt", "0.005", "--json")
     data = json.loads(out)
-    assert status == 0 and data["pose_model"] == "updated"
-    assert data["inputs"]["pose_model"] == "updated"
+    assert status == 0 and data["inputs"]["pose_model"] == "updated"
+    assert "pose_model" not in data  # each input once
     assert abs(data["relative_difference"]) < 0.05  # a 10 degree move: nearly frozen
     status, _, err = run(capsys, "move", "thesis-chain", "--distance", "0.05", "--profile",
                          "[*,0,2t1h,2]", "--pose-model", "updated")

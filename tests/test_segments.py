@@ -28,8 +28,9 @@ from resvib import cli
 from resvib.errors import ResvibWarning
 from resvib.model import LinearModel
 from resvib.modes import ROUNDING_WARNING, rounding_errors, shift_invert_modes
-from resvib.systems.frame import PlanarFrame, Section
+from resvib.systems.frame import PlanarFrame
 from resvib.systems.frame3d import Frame3D, Section3D
+from resvib.systems.frame_elements import Section
 from resvib.systems.segments import find_segments
 from resvib.thesis.robot_results import STOP, robot
 

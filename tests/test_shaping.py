@@ -1,4 +1,4 @@
-"""Tests of resvib.shaping: input shapers, residual vibration, insensitivity and shaping."""
+"""Tests of resvib.design.shapers: input shapers, residual vibration, insensitivity and shaping."""
 
 from __future__ import annotations
 
@@ -13,10 +13,9 @@ import scipy.linalg
 from scipy.optimize import brentq, minimize_scalar
 
 import resvib
-from resvib import shaping
+from resvib.design import SHAPERS, ShapedProfile, Shaper, shaper, shapers
 from resvib.errors import ResvibError
 from resvib.motion import MotionProfile, cycloidal, trapezoidal
-from resvib.shaping import SHAPERS, ShapedProfile, Shaper, shaper
 from resvib.signals import PiecewisePolynomial
 from resvib.solvers import exact, simulate
 
@@ -80,7 +79,7 @@ def humps(s: Shaper) -> list[float]:
 
 
 def test_doctests():
-    result = doctest.testmod(shaping, optionflags=doctest.NORMALIZE_WHITESPACE)
+    result = doctest.testmod(shapers, optionflags=doctest.NORMALIZE_WHITESPACE)
     assert result.failed == 0 and result.attempted > 0
 
 
@@ -269,7 +268,7 @@ def test_exact_solver_on_a_shaped_trapezoid():
     model = resvib.Chain([1, 1, 1, 1], [1.5, 1.2, 0.8, 0.8], [600, 400, 200, 200]).linear_model()
     modes = model.modes()
     first = modes.eigenvalues[0]
-    zv = shaping.zv(abs(first) / (2 * np.pi), modes.damping_ratios[0])
+    zv = shapers.zv(abs(first) / (2 * np.pi), modes.damping_ratios[0])
     assert zv.duration == pytest.approx(modes.half_periods_s[0], rel=1e-12)
     distance = 0.05
     profile = trapezoidal(distance, t_acc=0.3, t_con=0.4, t_dec=0.3)
@@ -411,7 +410,7 @@ KLIPPER = ("zv", "mzv", "zvd", "ei", "2hump_ei", "3hump_ei")
 def test_every_klipper_name_is_accepted_in_any_case_and_gives_klippers_impulses(name):
     """Each of Klipper's shaper_type names (and its upper and mixed case) is the shaper of
     that name: at zero damping Klipper's own closed form, to round-off."""
-    from resvib.shaping import shaper_name
+    from resvib.design import shaper_name
 
     key = shaper_name(name)
     times, amplitudes = _klipper(name, F)
@@ -424,7 +423,7 @@ def test_every_klipper_name_is_accepted_in_any_case_and_gives_klippers_impulses(
 
 
 def test_every_alias_is_tested_and_leads_to_a_shaper():
-    from resvib.shaping import SHAPER_ALIASES
+    from resvib.design import SHAPER_ALIASES
 
     assert set(SHAPER_ALIASES) <= set(KLIPPER) and set(SHAPER_ALIASES.values()) <= set(SHAPERS)
     assert set(KLIPPER) - set(SHAPER_ALIASES) <= set(SHAPERS)
@@ -436,7 +435,7 @@ def test_the_command_line_takes_klippers_names(name, capsys):
 
     assert main(["shaper", name, "--frequency", "40", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["name"] == shaper(name, 40.0).name
+    assert data["inputs"]["name"] == shaper(name, 40.0).name and "name" not in data
     assert main(["robustness", "thesis-chain", "--distance", "0.05", "--profile",
                  "[*,0,2t1h,2]", "--errors", "-0.1:0.1:3", "--shaper", name, "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["inputs"]["shaper"] == shaper(name, 1.0).name

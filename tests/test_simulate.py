@@ -12,7 +12,8 @@ from resvib.notation import profile_from_notation
 from resvib.signals import input_signals
 from resvib.solvers import exact, simulate
 from resvib.solvers.exact import _expm_states
-from resvib.solvers.modal import ModalSolver, phi
+from resvib.solvers.modal import ModalSolver
+from resvib.solvers.phi_functions import phi
 
 
 def test_phi_functions_match_their_definition():

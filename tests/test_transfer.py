@@ -15,7 +15,8 @@ import pytest
 
 from resvib import Chain, ResvibError, load_system
 from resvib.cli import main
-from resvib.model import (
+from resvib.systems.chain import chain_polynomials
+from resvib.transfer import (
     CONDITION_WARNING,
     POLYNOMIAL_TOLERANCE,
     PolynomialConditionWarning,
@@ -24,7 +25,6 @@ from resvib.model import (
     evaluation_condition,
     polynomial_condition,
 )
-from resvib.systems.chain import chain_polynomials
 
 U = 2.0**-53
 SIZES = range(1, 13)

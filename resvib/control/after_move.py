@@ -29,10 +29,6 @@ Sign (``feedback``)
 The window RMS of the absolute sensor signal (x_s theta'' + v_s'') is the exact integral
 of :meth:`ClosedLoop.window_energy`. Imports the design room (for the open-loop moves), the
 continuous and sampled loops and the metrics.
-
-This module is long because its public functions and classes document every
-parameter, return and unit (numpydoc), which the house rules in
-``tests/test_docstrings.py`` require.
 """
 
 from __future__ import annotations
@@ -47,10 +43,13 @@ import scipy.optimize
 from ..design import MoveResult, moves
 from ..errors import ResvibError, check_finite, check_nonnegative, check_positive
 from ..metrics import reduction, window_rms
+from ..names import FEEDBACK_SIGNS, MOTOR_ACTUATORS
+from ..response import TimeHistory
+from ..signals import time_grid
 from ..solvers import exact
 from ..solvers.modal import ModalSolver
 from ..text import fields
-from .continuous import ACTUATORS, SENSINGS, ClosedLoop, inertial_loop, pid_loop
+from .continuous import SENSINGS, ClosedLoop, inertial_loop, pid_loop
 from .loop import SampledLoop
 from .pid import PID
 from .stability import Stability
@@ -58,9 +57,6 @@ from .stability import Stability
 __all__ = ["ControlledMove", "PControl", "ThesisSchemeResult", "closed_loop",
            "controlled_history", "controlled_moves", "fit_acceleration_gain", "gain_sweep",
            "thesis_scheme", "thesis_scheme_stability"]
-
-#: actuator models of the motor under the P controller
-MOTOR_ACTUATORS = ACTUATORS[1:]
 
 
 @dataclass(frozen=True)
@@ -98,7 +94,7 @@ class PControl:
         if self.sensing not in SENSINGS:
             raise ResvibError(f"sensing = {self.sensing!r}: must be one of "
                               f"{', '.join(SENSINGS)}")
-        if self.feedback not in ("negative", "positive"):
+        if self.feedback not in FEEDBACK_SIGNS:
             raise ResvibError(f"feedback = {self.feedback!r}: must be 'negative' or 'positive'")
         object.__setattr__(self, "bandwidth_hz", check_positive("bandwidth_hz",
                                                                 self.bandwidth_hz))
@@ -332,7 +328,7 @@ def controlled_moves(link, angle: float, notations: Sequence[str],
 
 
 def controlled_history(link, move_result: MoveResult, control: PControl,
-                       dt: float = 1e-3, modes: int = 20) -> dict:
+                       dt: float = 1e-3, modes: int = 20) -> TimeHistory:
     """Time history of a move with the controller switched on at t_m (exact, modal model).
 
     Parameters
@@ -350,9 +346,10 @@ def controlled_history(link, move_result: MoveResult, control: PControl,
 
     Returns
     -------
-    dict of ndarray
-        ``time`` (s), ``sensor`` (absolute sensor signal, m/s^2; before t_m the open-loop
-        move), ``speed`` (motor speed theta', rad/s), ``deflection`` (sensor, m).
+    TimeHistory
+        ``time`` (s) and the signals ``sensor`` (absolute sensor signal, m/s^2; before t_m
+        the open-loop move), ``speed`` (motor speed theta', rad/s) and ``deflection``
+        (sensor, m).
     """
     dt = check_positive("dt", dt)
     profile = move_result.profile
@@ -363,14 +360,16 @@ def controlled_history(link, move_result: MoveResult, control: PControl,
     before = exact(model, {"theta": profile}, grid)
     sensor_before = link.sensor_acceleration(before, profile)
     state = np.concatenate([before.q[-1], before.qd[-1]])
-    after = np.arange(1, int(round(move_result.t_res / dt)) + 1) * dt
+    after = time_grid(move_result.t_res, dt)[1:]
     out = closed_loop(link, control, modes).free_response(state, after)
-    return {
-        "time": np.concatenate([grid, t_move + after]),
-        "sensor": np.concatenate([sensor_before, out["sensor"]]),
-        "speed": np.concatenate([profile.velocity(grid), out["speed"]]),
-        "deflection": np.concatenate([before.output("sensor"), out["sensor_displacement"]]),
-    }
+    return TimeHistory(
+        np.concatenate([grid, t_move + after]),
+        {"sensor": np.concatenate([sensor_before, out.output("sensor")]),
+         "speed": np.concatenate([profile.velocity(grid), out.output("speed")]),
+         "deflection": np.concatenate([before.output("sensor"),
+                                       out.output("sensor_displacement")])},
+        {"sensor": "m/s^2", "speed": "rad/s", "deflection": "m"},
+        title=f"move and P control (Kp = {control.gain:g} rad/m) after t_m = {t_move:g} s")
 
 
 def gain_sweep(link, angle: float, notation: str, gains: Sequence[float],

@@ -27,23 +27,21 @@ Both give a :class:`ClosedLoop`: its state matrix, output rows, poles, one
 :class:`~resvib.control.stability.Stability`, python-control conversion and free
 responses (step responses: :mod:`resvib.control.step`). This room imports the model, the
 solvers' modal closed form, the PID and the stability verdict.
-
-This module is long because its public functions and classes document every
-parameter, return and unit (numpydoc), which the house rules in
-``tests/test_docstrings.py`` require.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 
+from .. import names
 from ..errors import ResvibError, check_finite, check_positive
 from ..model import LinearModel
+from ..response import TimeHistory
 from .pid import PID, as_pid
 from .stability import Stability, continuous_stability
 
@@ -51,9 +49,9 @@ __all__ = ["ACTUATORS", "SENSINGS", "ClosedLoop", "LoopParts", "closed_loop_expr
            "closed_loop_statespace", "inertial_loop", "loop_parts", "output_row", "pid_loop"]
 
 #: How the actuator follows the controller output.
-ACTUATORS = ("position", "velocity", "velocity_loop", "acceleration")
+ACTUATORS = names.ACTUATORS
 #: Readings of a velocity sensor on an inertially driven plant.
-SENSINGS = ("absolute", "relative")
+SENSINGS = names.SENSINGS
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,7 +120,8 @@ class ClosedLoop:
         return control.ss(self.A, self.b.reshape(-1, 1), c, d, inputs=["r"], outputs=names,
                           states=list(self.states), name=name)
 
-    def free_response(self, plant_state, times, outputs: Sequence[str] | None = None) -> dict:
+    def free_response(self, plant_state, times,
+                      outputs: Sequence[str] | None = None) -> TimeHistory:
         """Outputs of the regulator started from the plant state [q, q'] at t = 0 (s).
 
         Parameters
@@ -136,14 +135,17 @@ class ClosedLoop:
 
         Returns
         -------
-        dict of ndarray
-            Output name -> samples at ``times``, in that output's units.
+        TimeHistory
+            The times (s) and each output's samples at them, in that output's units.
         """
         lam, vec = np.linalg.eig(self.A)
         eta = np.linalg.solve(vec, self.entry @ np.asarray(plant_state, float))
-        decay = np.exp(np.outer(np.asarray(times, float), lam)) * eta
+        times = np.asarray(times, float)
+        decay = np.exp(np.outer(times, lam)) * eta
         names = list(self.rows) if outputs is None else list(outputs)
-        return {key: np.real(decay @ (self.rows[key] @ vec)) for key in names}
+        return TimeHistory(times, {key: np.real(decay @ (self.rows[key] @ vec))
+                                   for key in names},
+                           title="free response of the closed loop")
 
     def window_energy(self, plant_states, output: str, window: float) -> np.ndarray:
         """int_0^T y(t)^2 dt of one output for a batch of plant states at switch-on.
@@ -323,7 +325,8 @@ def closed_loop_expressions(parts: LoopParts, kp, ki, kd, integral: bool, deriva
     ResvibError
         For a D term the loop's direct terms make improper, or a singular algebraic loop.
     """
-    sx = any(isinstance(v, (ca.SX, ca.MX)) for v in (kp, ki, kd))
+    ca = sys.modules.get("casadi")  # symbolic gains exist only once CasADi is loaded
+    sx = ca is not None and any(isinstance(v, (ca.SX, ca.MX)) for v in (kp, ki, kd))
     if parts.dd != 0.0 and (sx or kd != 0.0):
         raise ResvibError(
             "gains: Kd != 0 with a sensor that sees the actuator's B2 directly makes the "

@@ -45,8 +45,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ResvibError, check_finite, check_nonnegative, check_positive
+from ..interop import data_frame, history_response
 from ..metrics import envelope_settling_time, rms
 from ..model import LinearModel
+from ..names import SAMPLED_SCHEMES
 from ..text import fields
 from .loop import SampledLoop
 from .pid import as_pid
@@ -55,8 +57,8 @@ from .stability import Stability
 __all__ = ["METHODS", "STABILITY_MODES", "ImpulseResponse", "beam_plant", "beam_shapes",
            "impulse_response", "pulse_loop", "pulse_samples", "pulse_settings"]
 
-#: Integration methods of the loop.
-METHODS = ("newmark", "exact")
+#: Integration methods of the loop (the schemes of its sampled loop).
+METHODS = SAMPLED_SCHEMES
 #: Default number of modes in the eigenvalue problem of the stability check.
 STABILITY_MODES = 32
 
@@ -263,7 +265,28 @@ class ImpulseResponse:
         return ["t_s", "y_tip_m", "u_N"], np.column_stack(
             [self.time, self.tip, self.control]).tolist()
 
-    def plot(self, ax=None, path=None, label: str | None = None, band: bool = True):
+    def to_pandas(self):
+        """The run as a pandas DataFrame: the columns of :meth:`history` (pandas optional).
+
+        Returns
+        -------
+        pandas.DataFrame
+            ``t_s``, ``y_tip_m`` and ``u_N``: s, m and N.
+        """
+        return data_frame(*self.history())
+
+    def to_control(self):
+        """The run as python-control's ``TimeResponseData`` (imported here).
+
+        Returns
+        -------
+        control.TimeResponseData
+            Times in s; ``y_tip_m`` (m) and ``u_N`` (N) by name.
+        """
+        return history_response(*self.history(),
+                                title=f"tip impulse, control force at {self.position:g} m")
+
+    def plot(self, ax=None, *, path=None, label: str | None = None, band: bool = True):
         """y_tip against time, with the settling band about 0; returns ax.
 
         The legend says whether the response settled (its settling time) or not within

@@ -32,9 +32,6 @@ what really runs. The chain PID (Tables 2.4-2.5), the cantilever's digital loop
 (Tables 2.7-2.8, batched over actuator positions) and the link's thesis scheme are three
 ways of constructing a SampledLoop. This room imports the model, signals, response and
 the solvers' sampled-data steps (:mod:`resvib.solvers.sampled`).
-
-This module is long because the one SampledLoop keeps its state layout, its step, its
-one-step map, the truncated stability check and the runs together.
 """
 
 from __future__ import annotations
@@ -47,6 +44,7 @@ import numpy as np
 from ..errors import ResvibError, check_finite, check_nonnegative, check_positive
 from ..model import LinearModel
 from ..motion import step_pulse
+from ..names import SAMPLED_SCHEMES
 from ..response import Response
 from ..signals import PiecewisePolynomial, time_grid
 from ..solvers.sampled import HOLDS, MapSteps, discretise
@@ -57,7 +55,7 @@ __all__ = ["HOLDS", "PULSE_STEPS", "SCHEMES", "LoopResponse", "SampledLoop", "de
            "step_reference"]
 
 #: Schemes of the loop.
-SCHEMES = ("newmark", "exact")
+SCHEMES = SAMPLED_SCHEMES
 #: Number of steps of the unit-area velocity pulse that stands for a unit step.
 PULSE_STEPS = 4
 #: Loop states up to which a run uses the dense one-step map (the step itself beyond).
@@ -153,6 +151,13 @@ class LoopResponse(Response):
     def gains(self) -> tuple[float, float, float]:
         """(Kp, Ki, Kd), in the units of the loop (see :mod:`resvib.control.pid`)."""
         return self.law.gains
+
+    def _signals(self):
+        """The plant's outputs and the sensed signal; the reference and the plant's inputs
+        (the actuator among them)."""
+        outputs, inputs = super()._signals()
+        return outputs | {"sensor": (self.sensor, "")}, {"reference": (self.reference, "")
+                                                          } | inputs
 
 
 @dataclass(frozen=True, eq=False)
@@ -309,8 +314,11 @@ class SampledLoop:
 
         return times(b0, z) + times(b1, (z - z1) / dt) + times(b2, (z - 2.0 * z1 + z2) / dt**2)
 
-    def _step(self, x, r_next, b, feed, dist_prev=None, dist_next=None):
-        """X_{n+1} from X_n and r(t_{n+1}); X may be (size,) or (size, k) columns."""
+    def _step(self, x, r_next, b, feed, dist_prev=None, dist_next=None, f_prev=None):
+        """X_{n+1} from X_n and r(t_{n+1}); X may be (size,) or (size, k) columns.
+
+        ``f_prev``: the load at t_n where the caller has it (the previous step's f_next:
+        the same numbers, since X_n holds that step's z, z1 and z2), else computed."""
         plant = self.discretisation
         base = plant.size
         law, dt = self.law, self.dt
@@ -332,8 +340,9 @@ class SampledLoop:
         f_next = self._load(z, z1, z2, *b)
         if dist_next is not None:
             f_next = f_next + dist_next
-        f_prev = None
-        if plant.uses_previous_load:
+        if not plant.uses_previous_load:
+            f_prev = None
+        elif f_prev is None:
             f_prev = self._load(z1, z2, z3, *b)
             if dist_prev is not None:
                 f_prev = f_prev + dist_prev
@@ -500,10 +509,11 @@ class SampledLoop:
         y = np.zeros((cases, times.size))
         z = np.zeros((cases, times.size))
         feed = self._feed
+        load = None  # the previous step's f_next: this step's f_prev
         for k in range(1, times.size):
             dist_prev = None if w is None else (self._d * w[k - 1])[:, None]
             dist_next = None if w is None else (self._d * w[k])[:, None]
-            x, _ = self._step(x, r[k], self._b, feed, dist_prev, dist_next)
+            x, load = self._step(x, r[k], self._b, feed, dist_prev, dist_next, load)
             q, _ = plant.kinematics(x[: plant.size])
             y[:, k] = row @ q
             z[:, k] = x[plant.size + 2]
@@ -575,7 +585,8 @@ class SampledLoop:
             for k in range(1, times.size):
                 dist_prev = None if w is None else self._d * w[k - 1]
                 dist_next = None if w is None else self._d * w[k]
-                x, loads[k] = self._step(x, r[k], b, feed, dist_prev, dist_next)
+                x, loads[k] = self._step(x, r[k], b, feed, dist_prev, dist_next,
+                                         loads[k - 1] if k > 1 else None)
                 states[k] = x
         inner = states[:, : plant.size].T
         q, qd = plant.kinematics(inner)

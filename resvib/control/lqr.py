@@ -15,16 +15,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ResvibError, check_nonnegative, check_positive
+from ..interop import data_frame, time_response
 from ..metrics import StepMetrics, itae, step_metrics
 from ..model import as_model
 from ..signals import time_grid
+from ..text import number
 from .continuous import loop_parts
 from .loop import SampledLoop
 from .pid import PID, as_pid
 from .step import analytic_step
 from .tuning import TuneResult, tune_pid
 
-__all__ = ["LQRResult", "compare_controllers", "lqr_benchmark"]
+__all__ = ["ControllerComparison", "LQRResult", "compare_controllers", "lqr_benchmark"]
 
 
 @dataclass(frozen=True)
@@ -73,6 +75,29 @@ class LQRResult:
         return {"K": self.K.tolist(), "poles": [[p.real, p.imag] for p in self.poles],
                 "metrics": self.metrics.to_dict(), "itae": self.itae,
                 "peak_actuator": self.peak_actuator}
+
+    def to_pandas(self):
+        """The unit-step response as a pandas DataFrame (pandas is optional).
+
+        Returns
+        -------
+        pandas.DataFrame
+            ``t_s``, ``output`` and ``actuator``, one row a sample: s, and the output and
+            the actuator z per unit of reference (m/m for the chain).
+        """
+        return data_frame(["t_s", "output", "actuator"],
+                          np.column_stack([self.time, self.output, self.actuator]))
+
+    def to_control(self):
+        """The unit-step response as python-control's ``TimeResponseData`` (imported here).
+
+        Returns
+        -------
+        control.TimeResponseData
+            Times in s; ``output`` and ``actuator`` per unit of reference.
+        """
+        return time_response(self.time, {"output": self.output, "actuator": self.actuator},
+                             title="LQR with integral action, unit step")
 
     def __str__(self) -> str:
         return (f"LQR with integral action: settling time "
@@ -161,6 +186,76 @@ def lqr_benchmark(
                      itae(times[window], y[window]), float(np.max(np.abs(z))), q, r)
 
 
+#: The figures of a controller comparison, in the order of its table, with their units
+#: (``""``: per unit of reference or dimensionless).
+_COMPARED = {"ITAE": "s^2", "SettlingTime": "s", "Overshoot": "%", "RMS": "",
+             "PeakActuator": "", "PeakActuatorNoKick": ""}
+
+
+@dataclass(frozen=True)
+class ControllerComparison:
+    """Controllers side by side on one plant and step (:func:`compare_controllers`).
+
+    Attributes
+    ----------
+    rows : list of dict
+        One per controller: ``controller`` (its label), ``gains`` ((Kp, Ki, Kd) in the
+        units of the loop, None for the LQR), ``ITAE`` (output units x s^2, per unit step:
+        s^2 for the chain), ``SettlingTime`` (s), ``Overshoot`` (% of the final value),
+        ``RMS`` (output units), ``PeakActuator`` and ``PeakActuatorNoKick`` (max |z|, m for
+        the chain); see :func:`compare_controllers`.
+    """
+
+    rows: list
+
+    def to_dict(self) -> dict:
+        """The rows under ``results``.
+
+        Returns
+        -------
+        dict
+            ``{"results": [row, ...]}``, each row with the keys of :attr:`rows` (units as
+            there).
+        """
+        return {"results": [dict(row) for row in self.rows]}
+
+    def table(self) -> tuple[list[str], list[list]]:
+        """(header, rows) of the comparison, one row a controller.
+
+        Returns
+        -------
+        header : list of str
+            ``controller``, ``Kp``, ``Ki``, ``Kd`` and the figures with their units
+            (``SettlingTime_s``, ``Overshoot_percent``, ...).
+        rows : list of list
+            The label, the gains (units of the loop; None for the LQR) and the figures.
+        """
+        from ..text import column
+
+        header = ["controller", "Kp", "Ki", "Kd", *(column(k, u) for k, u in _COMPARED.items())]
+        return header, [[row["controller"], *(row["gains"] or (None, None, None)),
+                         *(row[k] for k in _COMPARED)] for row in self.rows]
+
+    def to_pandas(self):
+        """The comparison as a pandas DataFrame: the columns of :meth:`table`.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row a controller (units as in :meth:`table`; pandas is optional).
+        """
+        return data_frame(*self.table())
+
+    def __str__(self) -> str:
+        lines = []
+        for row in self.rows:
+            gains = "" if row["gains"] is None else f" {number(list(row['gains']))}"
+            figures = ", ".join(f"{k} {number(row[k])}{' ' + u if u else ''}"
+                                for k, u in _COMPARED.items())
+            lines.append(f"{row['controller']}{gains}: {figures}")
+        return "\n".join(lines)
+
+
 def compare_controllers(
     chain_or_model,
     *,
@@ -171,7 +266,7 @@ def compare_controllers(
     t_end: float = 20.0,
     dt: float = 1e-3,
     horizon: float = 10.0,
-) -> list[dict]:
+) -> ControllerComparison:
     """Thesis PID, tuned PID and LQR side by side on the same plant and step.
 
     Parameters
@@ -193,8 +288,9 @@ def compare_controllers(
 
     Returns
     -------
-    list of dict
-        One row per controller: ``controller``, ``gains``, ``ITAE``, ``SettlingTime``
+    ControllerComparison
+        Its :attr:`~ControllerComparison.rows`, one per controller: ``controller``,
+        ``gains``, ``ITAE``, ``SettlingTime``
         (s), ``Overshoot`` (% of final), ``RMS``, ``PeakActuator`` (max |z| in the
         Newmark + PID scheme (:class:`~resvib.control.loop.SampledLoop`) with the thesis'
         4-step pulse: includes the derivative kick Kd de/dt) and ``PeakActuatorNoKick``
@@ -229,4 +325,4 @@ def compare_controllers(
         "RMS": lqr.metrics.RMS, "PeakActuator": lqr.peak_actuator,
         "PeakActuatorNoKick": lqr.peak_actuator,
     })
-    return rows
+    return ControllerComparison(rows)

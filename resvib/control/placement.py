@@ -7,9 +7,6 @@ model once and steps all positions together (one case per position of one
 one-step map; :func:`optimise_placement` refines the best grid point by a bounded scalar
 search (and optionally the gains by Nelder-Mead). This room imports the impulse
 experiment and the metrics.
-
-This module is long because the sweep's result prints, plots, tabulates and serialises
-itself beside the sweep and the optimisation that compute it.
 """
 
 from __future__ import annotations
@@ -23,7 +20,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ResvibError, check_positive
+from ..interop import data_frame
 from ..metrics import envelope_settling_time
+from ..names import PLACEMENT_CRITERIA
 from ..parallel import chunk_slices, map_chunks
 from ..text import column, number
 from .impulse import (
@@ -37,11 +36,12 @@ from .impulse import (
 )
 from .pid import as_pid
 
-__all__ = ["CRITERIA", "CSV_COLUMNS", "CSV_UNITS", "PlacementOptimum", "PlacementSweep",
+__all__ = ["CRITERIA", "CSV_COLUMNS", "CSV_UNITS", "GridOptimum", "PlacementOptimum",
+           "PlacementSweep",
            "optimise_placement", "placement_sweep"]
 
 #: Placement criteria.
-CRITERIA = ("settling", "rms")
+CRITERIA = PLACEMENT_CRITERIA
 #: Columns of :meth:`PlacementSweep.rows` and their units (the CSV header names each with
 #: its unit, :meth:`PlacementSweep.table`; "" is dimensionless, a flag or a count).
 CSV_UNITS = {"position": "m", "applied_position": "m", "SettlingTime": "s",
@@ -53,6 +53,62 @@ CSV_COLUMNS = tuple(CSV_UNITS)
 
 def _none(value) -> float | None:
     return None if value is None or not math.isfinite(float(value)) else float(value)
+
+
+@dataclass(frozen=True)
+class GridOptimum:
+    """The best stable position of a placement sweep for one criterion.
+
+    The result of :meth:`PlacementSweep.optimum`: the grid position, not refined (see
+    :func:`optimise_placement` for the continuous search).
+
+    Attributes
+    ----------
+    position, applied_position : float
+        The requested position of the control force and where it acts, m.
+    criterion : str
+        ``settling`` (the interpolated settling time) or ``rms``.
+    value : float
+        The criterion there: s for ``settling``, m for ``rms``.
+    SettlingTime, settling_time_interpolated : float or None
+        The settling time on the sample grid and interpolated between samples, s (None
+        where the response does not settle).
+    rms, peak_displacement : float
+        RMS and peak of y_tip, m.
+    spectral_radius : float
+        Of the closed-loop one-step map, dimensionless.
+    tied : list of float
+        The stable positions with the same grid settling time, m (``settling`` only).
+    """
+
+    position: float
+    applied_position: float
+    criterion: str
+    value: float
+    SettlingTime: float | None
+    settling_time_interpolated: float | None
+    rms: float
+    peak_displacement: float
+    spectral_radius: float
+    tied: list
+
+    def to_dict(self) -> dict:
+        """The attributes, in their order (``optimum_settling`` of ``resvib place --json``).
+
+        Returns
+        -------
+        dict
+            m, s and dimensionless, as the attributes.
+        """
+        return {"position": self.position, "applied_position": self.applied_position,
+                "criterion": self.criterion, "value": self.value,
+                "SettlingTime": self.SettlingTime,
+                "settling_time_interpolated": self.settling_time_interpolated,
+                "rms": self.rms, "peak_displacement": self.peak_displacement,
+                "spectral_radius": self.spectral_radius, "tied": list(self.tied)}
+
+    def __str__(self) -> str:
+        return ", ".join(f"{k} {number(v)}" for k, v in self.to_dict().items())
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,7 +164,7 @@ class PlacementSweep:
     stability_modes: int
     seconds: float
 
-    def optimum(self, criterion: str = "settling") -> dict | None:
+    def optimum(self, criterion: str = "settling") -> GridOptimum | None:
         """Best stable position for a criterion, None if no position qualifies.
 
         Parameters
@@ -118,11 +174,9 @@ class PlacementSweep:
 
         Returns
         -------
-        dict or None
-            ``position``, ``applied_position`` (m), ``criterion``, ``value``,
-            ``SettlingTime``, ``SettlingTimeInterpolated``, ``RMS``,
-            ``PeakDisplacement``, ``spectral_radius`` and ``tied``: the positions (m)
-            with the same grid settling time (for 'settling').
+        GridOptimum or None
+            The position (m), the criterion's value (s or m), the settling times (s), RMS
+            and peak (m), the spectral radius (dimensionless) and the tied positions (m).
         """
         if criterion not in CRITERIA:
             raise ResvibError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
@@ -139,15 +193,14 @@ class PlacementSweep:
         if criterion == "settling":
             grid = self.settling_time[i]
             tied = [float(x) for x in self.positions[self.stable & (self.settling_time == grid)]]
-        return {
-            "position": float(self.positions[i]),
-            "applied_position": float(self.applied_positions[i]),
-            "criterion": criterion, "value": float(best),
-            "SettlingTime": _none(self.settling_time[i]),
-            "settling_time_interpolated": _none(self.settling_time_interpolated[i]),
-            "rms": float(self.rms[i]), "peak_displacement": float(self.peak[i]),
-            "spectral_radius": float(self.spectral_radius[i]), "tied": tied,
-        }
+        return GridOptimum(
+            position=float(self.positions[i]),
+            applied_position=float(self.applied_positions[i]),
+            criterion=criterion, value=float(best),
+            SettlingTime=_none(self.settling_time[i]),
+            settling_time_interpolated=_none(self.settling_time_interpolated[i]),
+            rms=float(self.rms[i]), peak_displacement=float(self.peak[i]),
+            spectral_radius=float(self.spectral_radius[i]), tied=tied)
 
     def stable_ranges(self) -> list[tuple[float, float]]:
         """Runs of consecutive stable positions as (first, last), m.
@@ -202,6 +255,17 @@ class PlacementSweep:
         return ([column(key, unit) for key, unit in CSV_UNITS.items()],
                 [[row[key] for key in CSV_UNITS] for row in self.rows()])
 
+    def to_pandas(self):
+        """The sweep as a pandas DataFrame: the columns of :meth:`table` (pandas is optional).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per position; ``position_m``, ``SettlingTime_s``, ``rms_m``, ... (m, s,
+            dimensionless).
+        """
+        return data_frame(*self.table())
+
     def to_dict(self) -> dict:
         """``resvib place --json``: setup, optima, stable ranges and the rows.
 
@@ -217,13 +281,14 @@ class PlacementSweep:
             "truncated": self.truncated, "dt": self.dt, "gamma": self.gamma,
             "t_end": self.t_end, "band": self.band, "load": self.load,
             "stability_modes": self.stability_modes,
-            "optimum_settling": self.optimum("settling"), "optimum_rms": self.optimum("rms"),
+            "optimum_settling": _optimum_dict(self.optimum("settling")),
+            "optimum_rms": _optimum_dict(self.optimum("rms")),
             "stable_ranges": [list(r) for r in self.stable_ranges()],
             "stable_count": int(np.count_nonzero(self.stable)),
             "results": self.rows(), "seconds": self.seconds,
         }
 
-    def plot(self, ax=None, path=None, title: str = ""):
+    def plot(self, ax=None, *, path=None, title: str = ""):
         """Settling time, RMS and spectral radius against the position (three axes).
 
         Parameters
@@ -251,9 +316,9 @@ class PlacementSweep:
                      label="t_s interpolated between samples")
         best = self.optimum("settling")
         if best is not None:
-            axes[0].plot(1e3 * best["position"], best["value"], "r*", ms=9,
-                         label=f"optimum {1e3 * best['position']:.1f} mm, "
-                               f"{best['value']:.3f} s")
+            axes[0].plot(1e3 * best.position, best.value, "r*", ms=9,
+                         label=f"optimum {1e3 * best.position:.1f} mm, "
+                               f"{best.value:.3f} s")
         axes[0].set_ylabel("settling time (s)")
         axes[0].legend(fontsize=8)
         axes[1].semilogy(x, np.where(self.stable, self.rms, np.nan), lw=0.9, label="stable")
@@ -278,10 +343,13 @@ class PlacementSweep:
         for criterion in CRITERIA:
             best = self.optimum(criterion)
             lines.append(f"optimum for {criterion}: " + (
-                "no stable position" if best is None
-                else ", ".join(f"{k} {number(v)}" for k, v in best.items())))
+                "no stable position" if best is None else str(best)))
         lines.append(f"stable ranges (m): {number([list(r) for r in self.stable_ranges()])}")
         return "\n".join(lines)
+
+
+def _optimum_dict(best: GridOptimum | None) -> dict | None:
+    return None if best is None else best.to_dict()
 
 
 def _figures(time, y, stable, band):

@@ -20,8 +20,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ResvibError, check_positive
+from ..interop import data_frame, history_response
 from ..metrics import CONVENTIONS, Conventions, StepMetrics, step_metrics
 from ..model import as_model
+from ..names import STEP_METHODS
 from ..signals import time_grid
 from ..text import column, fields, number
 from .continuous import output_row, pid_loop
@@ -33,7 +35,7 @@ __all__ = ["GROWTH_LIMIT", "METHODS", "STEP_INFO", "AnalyticStep", "StepResult",
            "analytic_step", "step_response"]
 
 #: How the step response is computed.
-METHODS = ("analytic", "newmark")
+METHODS = STEP_METHODS
 
 #: python-control's ``step_info`` keys, in its order: every StepResult reports them all.
 STEP_INFO = ("RiseTime", "SettlingTime", "SettlingMin", "SettlingMax", "Overshoot",
@@ -301,7 +303,27 @@ class StepResult:
         return (["t_s", column(self.output_name, self.output_unit)],
                 np.column_stack([self.time, self.output]).tolist())
 
-    def plot(self, ax=None, path=None, label: str | None = None, title: str | None = None):
+    def to_pandas(self):
+        """The step response as a pandas DataFrame: the columns of :meth:`history`.
+
+        Returns
+        -------
+        pandas.DataFrame
+            ``t_s`` and the output with its unit (``x4_m``), per unit step.
+        """
+        return data_frame(*self.history())
+
+    def to_control(self):
+        """The step response as python-control's ``TimeResponseData`` (imported here).
+
+        Returns
+        -------
+        control.TimeResponseData
+            Times in s; the output by its column name (``x4_m``), per unit step.
+        """
+        return history_response(*self.history(), title=f"step response, PID {self.law.gains}")
+
+    def plot(self, ax=None, *, path=None, label: str | None = None, title: str | None = None):
         """The step response zoomed to its active part, with the reference, the settling
         band and the settling time; returns ax.
 

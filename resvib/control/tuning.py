@@ -24,7 +24,9 @@ import scipy.linalg
 from ..errors import ResvibError, check_nonnegative, check_positive
 from ..metrics import itae, settling_time, step_metrics
 from ..model import as_model
+from ..names import TUNE_CRITERIA
 from ..parallel import chunk_slices, map_chunks
+from ..signals import time_grid
 from ..solvers.stepping import rk4_update
 from .continuous import LoopParts, closed_loop_expressions, loop_parts
 from .pid import DERIVATIVES, as_pid
@@ -121,7 +123,7 @@ class _Evaluator:
                  safety: float = 1.0):
         self.parts, self.horizon, self.dt, self.derivative = parts, horizon, dt, derivative
         self.safety = safety
-        self.times = dt * np.arange(int(round(horizon / dt)) + 1)
+        self.times = time_grid(horizon, dt)
 
     def abscissa(self, gains) -> float:
         kp, ki, kd = gains
@@ -351,7 +353,7 @@ def tune_pid(
     """
 
     started = _time.perf_counter()
-    if criterion not in ("itae", "settling"):
+    if criterion not in TUNE_CRITERIA:
         raise ResvibError(f"criterion = {criterion!r}: must be 'itae' or 'settling'")
     if max_overshoot is not None:
         max_overshoot = check_positive("max_overshoot", max_overshoot)

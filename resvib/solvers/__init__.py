@@ -7,8 +7,11 @@
     fixed-step and adaptive integrators (:mod:`resvib.solvers.stepping`).
 
 The modal closed form batched over many cases (sweeps, window energies) is
-:mod:`resvib.solvers.modal`. The layer imports the model, the signals and the response,
-never the systems, control or design rooms above it.
+:mod:`resvib.solvers.modal`; Newmark's method for matrices that change along the run
+(M(t), C(t), K(t) given by callables, as a machine carried along a path has them) is
+:mod:`resvib.solvers.varying`, and :mod:`resvib.solvers.reduced` is the room reserved for
+its reduced form. The layer imports the model, the signals and the response, never the
+systems, control or design rooms above it.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import numpy as np
 
 from ..errors import ResvibError
 from ..model import LinearModel
+from ..names import SOLVER_METHODS
 from ..response import Response
 from ..signals import time_grid
 from .exact import exact
@@ -26,8 +30,10 @@ from .stepping import INTEGRATORS
 
 __all__ = ["METHODS", "exact", "simulate"]
 
-#: The methods of :func:`simulate`: ``exact`` and the integrators.
-METHODS = ("exact", *INTEGRATORS)
+#: The methods of :func:`simulate`: ``exact`` and the integrators (their names are kept
+#: with the other option names in :mod:`resvib.names`; ``tests/test_startup.py`` checks
+#: that they are the integrators').
+METHODS = SOLVER_METHODS
 
 
 def simulate(

@@ -6,7 +6,8 @@ beta(tau) = sum_k beta_k tau^k of the local time tau,
 
     eta(tau) = e^(lambda tau) eta(0) + sum_k beta_k k! tau^(k+1) phi_(k+1)(lambda tau),
 
-with the phi-functions phi_k(z) = sum_i z^i/(i+k)! evaluated stably for small z.
+with the phi-functions phi_k(z) = sum_i z^i/(i+k)! evaluated stably for small z
+(:mod:`resvib.solvers.phi_functions`).
 Everything is NumPy broadcasting over (cases, times, modes): a 1000-case sweep
 with full histories, or 10^5 cases of metrics only, need no Python loop per case.
 
@@ -20,15 +21,19 @@ solution eta_p = sum_r p_r w^(r) (p_0 = -beta_0/lambda, p_r = (p_(r-1) - beta_r)
 follows the polynomial exactly, so eta = eta_p + e with a free decay e' = lambda e that
 only jumps where a derivative of w jumps (by -sum_r p_r [w^(r)]). The deviation from
 rest at the hold is then sum_k e^(lambda (t_h - s_k)) J_k (a few exponentials a case,
-shared between cases where the break offsets repeat or step evenly, :func:`exp_table`),
+shared between cases where the break offsets repeat or step evenly,
+:func:`~resvib.solvers.phi_functions.exp_table`),
 and a history is eta_p plus one shared basis e^(lambda t) times a coefficient per piece.
 This is the phi-function recursion written out, so it loses digits where the jumps are
 large against the result (|lambda tau| << 1 with a large jump): every case is checked
 (:data:`JUMP_LIMIT`) and such cases take the phi-function path above.
 
-This room of the solver layer imports the model and the signals only.
-This module is long because the two closed forms (phi-functions and jumps) and the
-window energy share one eigensystem and must agree to rounding: they live side by side.
+The window-energy kernel (:func:`window_kernel`) and the numbering of a real system's
+modes with their conjugate pairs (:func:`conjugate_modes`) have their one home here; the
+design engine (:mod:`resvib.design.engine`) builds on them. The two closed forms
+(phi-functions and jumps) and the window energy share one eigensystem and must agree to
+rounding: they live side by side. This room of the solver layer imports the model, the
+signals and the phi-functions only.
 
 This engine needs a diagonalisable state matrix with a well-conditioned
 eigenvector matrix (distinct modes, no rigid-body or critically damped mode);
@@ -38,7 +43,6 @@ then falls back to the augmented matrix exponential.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from math import factorial
 
@@ -47,14 +51,14 @@ import numpy as np
 from ..errors import ResvibError, check_positive
 from ..model import LinearModel
 from ..signals import PiecewiseBatch
+from .phi_functions import EXP_RANGE, exp_table, phi, phis
 
-__all__ = ["CONDITION_LIMIT", "JUMP_LIMIT", "ModalSolver", "exp_table", "modal_decomposition",
-           "modal_solver", "phi", "phis", "window_energy"]
+__all__ = ["CONDITION_LIMIT", "JUMP_LIMIT", "ModalSolver", "conjugate_modes",
+           "modal_decomposition", "modal_solver", "window_energy", "window_kernel"]
 
 _MAX_ELEMENTS = 4_000_000  # complex numbers per chunk of (cases, times, modes)
 _METRIC_CHUNK = 2048  # cases per block of the window-energy path (its arrays stay in cache)
 _FACTORIALS = np.array([float(factorial(k)) for k in range(171)])  # 0! ... 170! (float max)
-_EXP_RANGE = 600.0  # largest |Re(lambda) t| of a separated e^(lambda t) (e^600 ~ 1e260)
 
 #: A case takes the phi-function path when, for some mode, the sum of the magnitudes of
 #: its jumps exceeds this multiple of |free part| + |quasi-static part| at the start of
@@ -67,114 +71,6 @@ JUMP_LIMIT = 32.0
 #: :func:`resvib.solvers.exact` then falls back to the matrix exponential). The thesis
 #: models stay below 5e5. Dimensionless.
 CONDITION_LIMIT = 1e8
-
-
-def phis(count: int, z: np.ndarray) -> list[np.ndarray]:
-    """[phi_1(z), ..., phi_count(z)] with phi_k(z) = sum_{i>=0} z^i/(i+k)!, elementwise.
-
-    For |z| >= 1 the recursion phi_k = (phi_{k-1} - 1/(k-1)!)/z from phi_0 = e^z is
-    accurate; for |z| < 1 a Taylor series (24 terms) avoids its cancellation.
-
-    Parameters
-    ----------
-    count : int
-        The highest order.
-    z : array_like
-        Arguments (complex), dimensionless.
-
-    Returns
-    -------
-    list of ndarray
-        phi_1(z) ... phi_count(z), dimensionless, each of the shape of ``z``.
-    """
-    z = np.asarray(z, dtype=complex)
-    small = np.abs(z) < 1.0
-    safe = np.where(small, 1.0, z)
-    value = np.exp(z)
-    out = []
-    for k in range(1, count + 1):
-        value = (value - 1.0 / factorial(k - 1)) / safe
-        out.append(value)
-    if np.any(small):
-        zs = z[small]
-        for k in range(1, count + 1):
-            total = np.full_like(zs, 1.0 / factorial(k + 24))
-            for i in range(23, -1, -1):
-                total = total * zs + 1.0 / factorial(k + i)
-            out[k - 1] = out[k - 1].copy()
-            out[k - 1][small] = total
-    return out
-
-
-def phi(k: int, z: np.ndarray) -> np.ndarray:
-    """phi_k(z) = sum_{i>=0} z^i/(i+k)! (phi_0 = exp), elementwise, stable near z = 0.
-
-    Parameters
-    ----------
-    k : int
-        The order, >= 0.
-    z : array_like
-        Arguments (complex), dimensionless.
-
-    Returns
-    -------
-    ndarray of complex
-        phi_k(z), dimensionless.
-    """
-    if k == 0:
-        return np.exp(np.asarray(z, dtype=complex))
-    return phis(k, z)[k - 1]
-
-
-
-def exp_table(lam: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """e^(lam_j tau_i) for rates lam (m,) and times tau (N,) or columns of them (C, N).
-
-    Where every column of tau steps evenly (a uniform time grid, a linspace of a swept
-    time, a constant column) the table is the product of two short tables,
-    e^(lam (tau_0 + q L h)) e^(lam r h) for i = q L + r (block powers, L ~ sqrt(N)), times
-    1 + lam (tau_i - tau_0 - i h) for the rounding of tau: about 2 sqrt(N) m exponentials
-    a column instead of N m, within a few ulp of the direct ones (to the rounding of the
-    argument lam tau, which those carry too). Otherwise the exponentials are taken
-    directly. The modes run along the first axis so that every elementwise loop runs
-    along the long one.
-
-    Parameters
-    ----------
-    lam : ndarray, shape (m,)
-        Rates (complex), 1/s.
-    tau : array_like, shape (N,) or (C, N)
-        Times, s.
-
-    Returns
-    -------
-    ndarray of complex, shape (m, N) or (m, C, N)
-        Dimensionless.
-    """
-    lam = np.asarray(lam, dtype=complex)
-    tau = np.asarray(tau, dtype=float)
-    n = tau.shape[-1]
-    scale = lam.reshape((-1,) + (1,) * tau.ndim)
-    if n < 16:
-        return np.exp(scale * tau)
-    start = tau[..., :1]
-    step = (tau[..., -1:] - start) / (n - 1)
-    error = tau - (start + np.arange(n) * step)
-    rate = float(np.abs(lam).max(initial=0.0))
-    reach = float(np.abs(lam.real).max(initial=0.0)) * float(np.abs(tau).max())
-    if not (rate * float(np.abs(error).max()) <= 1e-8 and reach < _EXP_RANGE):
-        return np.exp(scale * tau)
-    block = math.isqrt(n - 1) + 1
-    fine = np.exp(scale * (np.arange(block) * step))  # (m, ..., L)
-    coarse = np.exp(scale * (start + np.arange(0, n, block) * step))  # (m, ..., Q)
-    out = (coarse[..., :, None] * fine[..., None, :]).reshape(coarse.shape[:-1] + (-1,))
-    out = out[..., :n]
-    if error.any():  # out + out (lam error), in one temporary
-        correction = scale * error
-        np.multiply(out, correction, out=correction)
-        correction += out
-        return correction
-    return np.ascontiguousarray(out)
 
 
 def modal_decomposition(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -237,9 +133,8 @@ def window_energy(a: np.ndarray, deviation: np.ndarray, rows: np.ndarray,
     return _energy(lam, vec, eta, np.atleast_2d(rows), window)
 
 
-def _energy(lam, vec, eta, rows, window, kernel=None) -> np.ndarray:
-    if kernel is None:
-        kernel = _window_kernel(lam, window)
+def _energy(lam, vec, eta, rows, window) -> np.ndarray:
+    kernel = window_kernel(lam, window)
     out = []
     for c in rows:
         g = eta * (c @ vec)
@@ -247,9 +142,58 @@ def _energy(lam, vec, eta, rows, window, kernel=None) -> np.ndarray:
     return np.maximum(np.array(out), 0.0)
 
 
-def _window_kernel(lam: np.ndarray, window: float) -> np.ndarray:
-    """K_ij = int_0^T e^((conj(l_i) + l_j) t) dt = T phi_1((conj(l_i) + l_j) T)."""
-    return window * phi(1, (lam.conj()[:, None] + lam[None, :]) * window)
+def window_kernel(lam: np.ndarray, window: float) -> np.ndarray:
+    """The window-energy kernel K_ij = int_0^T e^((conj(l_i) + l_j) t) dt = T phi_1((conj(l_i)
+    + l_j) T), for one set of rates or a batch of them.
+
+    The one home of the kernel: the window energy of a free decay sum_j g_j e^(l_j t) is
+    g^H K g, in :func:`window_energy`, in :class:`ModalSolver`'s residual RMS, in the
+    design engine's batched curves and in the quadratic form of its CasADi NLPs. It never
+    forms e^(+l T), so it holds for undamped, well-damped and stiff models alike.
+
+    Parameters
+    ----------
+    lam : ndarray of complex, shape (..., m)
+        Rates l (eigenvalues), 1/s; leading axes are a batch.
+    window : float
+        T > 0, s.
+
+    Returns
+    -------
+    ndarray of complex, shape (..., m, m)
+        K, s.
+    """
+    return window * phi(1, (lam.conj()[..., :, None] + lam[..., None, :]) * window)
+
+
+def conjugate_modes(lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The mode each eigenvalue of a real state matrix belongs to (conjugate pairs as one).
+
+    The eigenvalues with Im >= 0 stand for the modes, numbered from 1 by |lambda| (ties in
+    index order); the partner conj(lambda) of an oscillating one takes its number. The one
+    home of the mode numbering of the closed forms (:class:`ModalSolver` keeps the
+    representatives; the design engine numbers its modes by it).
+
+    Parameters
+    ----------
+    lam : ndarray of complex, shape (s,)
+        Eigenvalues of a real state matrix, 1/s.
+
+    Returns
+    -------
+    numbers : ndarray of int, shape (s,)
+        The 1-based mode of every eigenvalue.
+    order : ndarray of int, shape (modes,)
+        Index of each mode's eigenvalue with Im >= 0, mode 1 first.
+    """
+    upper = np.flatnonzero(lam.imag >= 0)
+    order = upper[np.argsort(np.abs(lam[upper]), kind="stable")]
+    numbers = np.zeros(lam.size, dtype=int)
+    for number, k in enumerate(order, 1):
+        numbers[k] = number
+        if lam[k].imag > 0:
+            numbers[np.argmin(np.abs(lam - lam[k].conj()))] = number
+    return numbers, order
 
 
 def modal_solver(model: LinearModel, input: str | Mapping[str, float] | None = None
@@ -293,6 +237,13 @@ class ModalSolver:
         The driven input (default: the first); other inputs are zero. A mapping
         {input: weight} drives several inputs by one signal, input j by weight_j times
         it (a robot's joints moved with one profile timing and their own travels).
+
+    Notes
+    -----
+    The whole eigensystem is kept as ``full`` (eigenvalues, eigenvectors and their
+    inverse) and its mode numbering as ``mode_numbers`` and ``mode_order``
+    (:func:`conjugate_modes`); the closed forms run on one representative of each
+    conjugate pair.
     """
 
     def __init__(self, model: LinearModel, input: str | Mapping[str, float] | None = None
@@ -312,7 +263,9 @@ class ModalSolver:
         # A real system's modal states come in conjugate pairs: keep one of each
         # (weight 2) and every real eigenvalue (weight 1), so x = Re(V_kept eta_kept).
         self.full = (lam, vec, np.linalg.inv(vec))  # the whole eigensystem (window energies)
-        keep = (lam.imag > 0) | (lam.imag == 0)
+        self.mode_numbers, self.mode_order = conjugate_modes(lam)
+        keep = np.zeros(lam.size, dtype=bool)
+        keep[self.mode_order] = True
         weight = np.where(lam.imag > 0, 2.0, 1.0)[keep]
         self.a, self.lam = a, lam[keep]
         self.vec = vec[:, keep] * weight
@@ -576,7 +529,7 @@ class ModalSolver:
         bounds = np.searchsorted(times, origins, side="left")
         bounds = np.concatenate([bounds, np.full((batch.size, 1), times.size)], axis=1)
         span = times[-1] - min(t0, times[0])
-        separable = float(np.max(np.abs(self.lam.real))) * span < _EXP_RANGE
+        separable = float(np.max(np.abs(self.lam.real))) * span < EXP_RANGE
         if separable:
             # e^(lambda (t - o)) e = [e^(lambda (t - t_ref))] [e^(-lambda (o - t_ref)) e]
             ref = times[0]
@@ -751,7 +704,7 @@ class ModalSolver:
 
         The kept modes stand for the whole eigensystem: a pair's partner carries the
         conjugate e, a real mode its real part, so eta = T X and Q_r = Re(T^H D_r^H K D_r T)
-        with K the window kernel (:func:`_window_kernel`) and D_r = diag(c_r V).
+        with K the window kernel (:func:`window_kernel`) and D_r = diag(c_r V).
         """
         key = ("energy", window, rows.tobytes())
         if key in self._cached:
@@ -766,7 +719,7 @@ class ModalSolver:
         t[pairs, m + pairs] = 1j
         t[m + np.arange(pairs.size), pairs] = 1.0
         t[m + np.arange(pairs.size), m + pairs] = -1j
-        kernel = _window_kernel(lam, window)
+        kernel = window_kernel(lam, window)
         forms = []
         for c in rows:
             g = c @ vec

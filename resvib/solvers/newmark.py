@@ -43,10 +43,6 @@ Each step is then one sparse product into the right-hand side, one LAPACK banded
 Cholesky solve (``dpbtrs``, in place), one sparse product for the force and one small
 matrix product that advances every state row at once. Accelerations are not stored:
 the response computes them on request (:class:`~resvib.solvers.common.Accelerations`).
-
-This module is long because it holds the scheme's coefficients, its single step for
-other solvers (:func:`newmark_update`), the integrator and its fast recursion, each
-documented in numpydoc with units.
 """
 
 from __future__ import annotations

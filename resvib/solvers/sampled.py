@@ -26,7 +26,7 @@ import scipy.linalg
 
 from ..errors import ResvibError
 from ..model import LinearModel
-from .modal import phis
+from .phi_functions import phis
 from .stepping import factor_spd, newmark_coefficients, newmark_update
 
 __all__ = ["HOLDS", "MapSteps", "NewmarkSteps", "discretise", "general_exact_maps",

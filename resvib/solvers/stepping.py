@@ -29,17 +29,13 @@ motion at every sample (u from :func:`resvib.signals.forcing`), computed when fi
     explicit CasADi expression of time built from the inputs' piecewise polynomials
     (or the cycloid formulas). The run is split at the input breaks so that no step
     straddles a discontinuity of the forcing or its derivatives.
-
-This module is long because it holds the RK4 and CVODES integrators with the CasADi
-forcing expressions CVODES needs; Newmark lives in :mod:`resvib.solvers.newmark` and the
-shared checks and operators in :mod:`resvib.solvers.common`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING
 
-import casadi as ca
 import numpy as np
 
 from ..errors import ResvibError, check_positive
@@ -56,6 +52,9 @@ from .common import (
     uniform_grid,
 )
 from .newmark import newmark, newmark_coefficients, newmark_update
+
+if TYPE_CHECKING:  # CasADi is imported where it is used: the closed form never loads it
+    import casadi as ca
 
 __all__ = ["INTEGRATORS", "check_rk4_step", "cvodes", "factor_spd", "newmark",
            "newmark_coefficients", "rk4_amplification",
@@ -212,6 +211,8 @@ def _fastest_undamped(model: LinearModel) -> np.ndarray:
 
 def _rk4_step(model: LinearModel, h: float) -> ca.Function:
     """CasADi function x_{n+1} = step(x_n, u_n, u_{n+1/2}, u_{n+1}) for step h (s)."""
+    import casadi as ca
+
     n = model.n_dof
     a = ca.DM(model.state_matrix())
     minv = ca.DM(np.linalg.inv(model.dense_matrices()[0]))
@@ -257,6 +258,8 @@ def rk4_update(f, x, h: float, inputs=None):
 # --------------------------------------------------------------------------- CVODES
 def _polynomial(coefficients: np.ndarray, tau: ca.SX) -> ca.SX:
     """sum_k c_k tau^k by Horner's rule."""
+    import casadi as ca
+
     value = ca.SX(float(coefficients[-1]))
     for c in coefficients[-2::-1]:
         value = value * tau + float(c)
@@ -270,6 +273,8 @@ def _piecewise_chain(pp: PiecewisePolynomial, t: ca.SX, s: ca.SX) -> list[ca.SX]
     with s fixed inside one interval between breaks the expression is a single smooth
     polynomial of t, also for t slightly beyond the interval.
     """
+    import casadi as ca
+
     breaks = pp.breaks
     out = []
     for order in range(3):
@@ -284,6 +289,8 @@ def _piecewise_chain(pp: PiecewisePolynomial, t: ca.SX, s: ca.SX) -> list[ca.SX]
 
 def _cycloid_chain(profile: CycloidalProfile, t: ca.SX, s: ca.SX) -> list[ca.SX]:
     """[w, w', w''](t) of a cycloidal profile, the phase (before/during/after) from s."""
+    import casadi as ca
+
     d0, period, start = profile.distance, profile.t_move, profile.start
     phase = (t - start) / period
     angle = 2.0 * np.pi * phase
@@ -305,6 +312,8 @@ def _forcing_expression(
     t: ca.SX, s: ca.SX,
 ) -> tuple[ca.SX, np.ndarray]:
     """u(t) = B0 w + B1 w' + B2 w'' as a CasADi expression, and all input breaks (s)."""
+    import casadi as ca
+
     sources = dict(inputs or {})
     u = ca.SX.zeros(model.n_dof)
     breaks = [np.zeros(0)]
@@ -375,6 +384,8 @@ def cvodes(
     integrator runs each interval, so discontinuities of u (or of its derivatives)
     fall on interval ends and CVODES never steps across them.
     """
+    import casadi as ca
+
     _check_options("cvodes", options, ("rtol", "atol"))
     rtol = check_positive("rtol", rtol)
     atol = check_positive("atol", atol)

@@ -1,10 +1,18 @@
 """Newmark's method for a linear system whose matrices change along the run.
 
 M(t) q'' + C(t) q' + K(t) q = f(t), as a flexible machine moving along a commanded path
-has it (:mod:`resvib.systems.frame3d_motion`). The system is anything with ``n_dof``,
-``matrices(time, side) -> (M, C, K)`` and ``load(time, side) -> f`` (sparse or dense, SI);
-``side`` is -1 for the left limit at ``time`` and +1 for the right limit, which differ
-only at the breaks of the commanded motion (where an acceleration jumps).
+has it (:class:`resvib.systems.frame3d_path.FramePath`, stepped by
+:func:`resvib.design.pose_updated.pose_updated_move`). The system is anything with
+``n_dof``, ``matrices(time, side) -> (M, C, K)`` and ``load(time, side) -> f`` (sparse or
+dense, SI); ``side`` is -1 for the left limit at ``time`` and +1 for the right limit,
+which differ only at the breaks of the commanded motion (where an acceleration jumps).
+
+:class:`ScheduledSystem` is such a system from callables of a schedule's state (a
+:class:`ProfileSchedule`: the positions, velocities and accelerations of motion profiles
+at the times of the run): an exact part evaluated at every call, a slowly varying part
+evaluated at anchors and interpolated linearly in time between them, and the load. The
+builder of a system supplies the callables and stays above the solvers
+(:mod:`resvib.solvers.reduced` is the room kept for the reduced form).
 
 Each step is the step of :func:`resvib.solvers.stepping.newmark_update` (thesis eq.
 2.36-2.38) with the matrices and the load of its end time t_{n+1}: equilibrium at
@@ -27,7 +35,7 @@ jumps): second order through the breaks.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -38,7 +46,8 @@ import scipy.sparse.linalg
 from ..errors import ResvibError, check_count
 from .stepping import newmark_coefficients, newmark_update
 
-__all__ = ["SteppedResponse", "TimeVaryingSystem", "newmark_varying", "split_grid"]
+__all__ = ["ProfileSchedule", "ScheduledSystem", "SteppedResponse", "TimeVaryingSystem",
+           "newmark_varying", "split_grid"]
 
 #: A break closer than this many steps to a grid time moves that time onto the break.
 _SNAP = 1e-9
@@ -119,6 +128,34 @@ class SteppedResponse:
         """
         return {"time": self.time.tolist(), "q": self.q.tolist(), "qd": self.qd.tolist(),
                 "qdd": self.qdd.tolist(), "factorizations": self.factorizations}
+
+    def to_pandas(self):
+        """The samples as a pandas DataFrame (pandas is optional).
+
+        Returns
+        -------
+        pandas.DataFrame
+            ``t_s``, then the coordinates ``q1 ... qn`` (SI), one row a sample.
+        """
+        from ..interop import data_frame
+
+        return data_frame(["t_s", *self._names()], np.column_stack([self.time, self.q]))
+
+    def to_control(self):
+        """The coordinates as python-control's ``TimeResponseData`` (imported there).
+
+        Returns
+        -------
+        control.TimeResponseData
+            Times in s; ``q1 ... qn`` as outputs (SI).
+        """
+        from ..interop import time_response
+
+        return time_response(self.time, dict(zip(self._names(), self.q.T, strict=True)),
+                             title="time-varying Newmark")
+
+    def _names(self) -> list[str]:
+        return [f"q{j + 1}" for j in range(self.q.shape[1])]
 
     def __str__(self) -> str:
         return (f"time-varying Newmark: {self.time.size} samples on [{self.time[0]:.6g}, "
@@ -273,3 +310,207 @@ def newmark_varying(system: TimeVaryingSystem, timepts, initial_state=None, *,
             out_qdd[last] = qdd
         k = last + 1
     return SteppedResponse(times, out_q, out_qd, out_qdd, on_grid, at_break, factorizations)
+
+
+class ProfileSchedule:
+    """Positions, velocities and accelerations of several motion profiles along a run.
+
+    Each state is ``(positions, velocities, accelerations)`` at a time, arrays of one
+    entry per profile; the left limit (side -1) takes the accelerations just before the
+    time, which differ from the right limit (+1) only at a profile's break.
+
+    Parameters
+    ----------
+    profiles : sequence of motion profiles
+        Each with vectorised ``position``, ``velocity``, ``acceleration`` of t (s), in its
+        unit (m or rad, and per s, per s^2).
+    offsets : ndarray, shape (k,)
+        Added to the positions (where each coordinate starts), in the units of the
+        profiles (m or rad).
+    hold : ndarray, shape (k,), optional
+        Positions given in place of the profiles' (a geometry held fixed while the rates
+        still come from the profiles), in the units of the profiles (m or rad).
+    """
+
+    def __init__(self, profiles: Sequence, offsets: np.ndarray,
+                 hold: np.ndarray | None = None) -> None:
+        self.profiles, self.offsets, self.hold = tuple(profiles), offsets, hold
+        self._states: dict = {}
+
+    def prepare(self, times: np.ndarray) -> None:
+        """Evaluate the profiles at all ``times`` (s), both limits, at once.
+
+        Parameters
+        ----------
+        times : ndarray
+            s.
+        """
+        times = np.asarray(times, dtype=float)
+        left = np.nextafter(times, -np.inf)
+        angles = np.array([p.position(times) for p in self.profiles]).T + self.offsets
+        rates = np.array([p.velocity(times) for p in self.profiles]).T
+        for side, at in ((-1, left), (1, times)):
+            acc = np.array([p.acceleration(at) for p in self.profiles]).T
+            for k, t in enumerate(times.tolist()):
+                self._states[t, side] = (angles[k], rates[k], acc[k])
+
+    def state(self, time: float, side: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The state at ``time``: positions (or the held ones), velocities, accelerations.
+
+        Parameters
+        ----------
+        time : float
+            s.
+        side : int
+            -1 (left limit) or +1.
+
+        Returns
+        -------
+        positions, velocities, accelerations : ndarray, shape (k,)
+            In the profiles' units (m or rad, per s, per s^2).
+        """
+        if (time, side) not in self._states:
+            self.prepare(np.array([time]))
+        angles, rates, accelerations = self._states[time, side]
+        return (angles if self.hold is None else self.hold), rates, accelerations
+
+
+class ScheduledSystem:
+    """A :class:`TimeVaryingSystem` from callables of a schedule's state.
+
+    M, C, K = ``exact(s)`` (+ ``slow(s)`` added to C and K) and f = ``load(s)`` at the
+    state s of ``schedule`` at each time. ``exact`` and ``load`` are evaluated at every
+    call; ``slow`` at the anchors, every ``update_every``-th time of :meth:`prepare` and
+    its breaks, and linearly interpolated in time between them (``update_every = 1``:
+    at every call). With ``constant`` the matrices of the first call are kept.
+
+    Parameters
+    ----------
+    n_dof : int
+        Number of coordinates.
+    schedule : ProfileSchedule
+        Anything with ``prepare(times)`` and ``state(time, side)``.
+    exact : callable
+        state -> (M, C, K), sparse or dense (n, n), SI.
+    load : callable
+        state -> f, shape (n,), N or N m.
+    slow : callable, optional
+        state -> (C_s, K_s) added to C and K (SI), or None where there is none.
+    update_every : int
+        Times between two evaluations of ``slow`` (>= 1).
+    constant : bool
+        The matrices do not change along the run: evaluate them once.
+    """
+
+    def __init__(self, n_dof: int, schedule, exact: Callable, load: Callable,
+                 slow: Callable | None = None, update_every: int = 1,
+                 constant: bool = False) -> None:
+        self.n_dof = int(n_dof)
+        self.schedule = schedule
+        self._exact, self._load, self._slow = exact, load, slow
+        self.update_every = check_count("update_every", update_every)
+        self._constant = bool(constant)
+        self._held = None
+        self._anchors = np.zeros(0)
+        self._rates: dict = {}
+
+    def prepare(self, times: np.ndarray, breaks: Sequence[float] = ()) -> None:
+        """Evaluate the schedule at all ``times`` (s); set the anchors of ``slow``.
+
+        Parameters
+        ----------
+        times : ndarray
+            The times of the run, s (the grid split at the breaks).
+        breaks : sequence of float
+            Breaks of the run, s: anchors too.
+        """
+        times = np.asarray(times, dtype=float)
+        self.schedule.prepare(times)
+        if times.size > 1:
+            marks = [times[::self.update_every], times[-1:]]
+            inside = [b for b in breaks if times[0] <= b <= times[-1]]
+            marks.append(times[np.isin(times, inside)])
+            self._anchors = np.unique(np.concatenate(marks))
+
+    def state(self, time: float, side: int):
+        """The schedule's state at ``time`` (s), side -1 (left limit) or +1.
+
+        Parameters
+        ----------
+        time : float
+            s.
+        side : int
+            -1 or +1.
+
+        Returns
+        -------
+        state
+            What the schedule gives (a :class:`ProfileSchedule`: positions, velocities,
+            accelerations, in the profiles' units).
+        """
+        return self.schedule.state(time, side)
+
+    def _slow_at(self, time: float, side: int):
+        key = (time, side)
+        if key not in self._rates:
+            if len(self._rates) > 4:
+                self._rates.clear()
+            self._rates[key] = None if self._slow is None else self._slow(
+                self.state(time, side))
+        return self._rates[key]
+
+    def matrices(self, time: float, side: int):
+        """(M, C, K) at ``time`` (s), the left (-1) or right (+1) limit.
+
+        Parameters
+        ----------
+        time : float
+            s.
+        side : int
+            -1 or +1.
+
+        Returns
+        -------
+        (M, C, K)
+            Sparse or dense (n, n), SI.
+        """
+        if self._constant:
+            if self._held is None:
+                state = self.state(time, side)
+                mass, damping, stiffness = self._exact(state)
+                rate = None if self._slow is None else self._slow(state)
+                if rate is not None:
+                    damping, stiffness = damping + rate[0], stiffness + rate[1]
+                self._held = mass, damping, stiffness
+            return self._held
+        mass, damping, stiffness = self._exact(self.state(time, side))
+        anchors = self._anchors
+        if self.update_every == 1 or anchors.size == 0 or time in anchors:
+            rate = self._slow_at(time, side)
+        else:  # between two anchors: linear in time
+            i = int(np.searchsorted(anchors, time))
+            t0, t1 = float(anchors[max(i - 1, 0)]), float(anchors[min(i, anchors.size - 1)])
+            r0, r1 = self._slow_at(t0, 1), self._slow_at(t1, -1)
+            w = (time - t0) / (t1 - t0) if t1 > t0 else 1.0
+            rate = None if r0 is None else tuple((1 - w) * a + w * b for a, b in zip(r0, r1,
+                                                                                  strict=True))
+        if rate is not None:
+            damping, stiffness = damping + rate[0], stiffness + rate[1]
+        return mass, damping, stiffness
+
+    def load(self, time: float, side: int) -> np.ndarray:
+        """f at ``time`` (s), the left (-1) or right (+1) limit.
+
+        Parameters
+        ----------
+        time : float
+            s.
+        side : int
+            -1 or +1.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            N or N m.
+        """
+        return self._load(self.state(time, side))

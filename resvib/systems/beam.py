@@ -21,10 +21,6 @@ Inputs (transverse forces +y, N): ``F_tip`` at x = L (unless the end is supporte
 then the named forces of the file and those of ``force_at``. Outputs (m, rad):
 ``y_<input>`` at every non-tip force, ``tip_x`` (with axial DOFs), ``tip_rz`` and
 ``tip_y`` last (the default output of a response).
-
-This module is long because its public functions and classes document every
-parameter, return and unit (numpydoc), which the house rules in
-``tests/test_docstrings.py`` require.
 """
 
 from __future__ import annotations
@@ -35,20 +31,18 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 
+from .. import names
 from ..errors import (
     ResvibError,
-    check_count,
     check_finite,
-    check_memory,
     check_nonnegative,
-    check_positive,
     check_record,
 )
 from ..generated import beam as generated
 from ..model import LinearModel
-from .frame import PlanarFrame, Section, member_stations
+from .frame import PlanarFrame
+from .frame_elements import Section, check_strip, member_stations
 
 __all__ = ["LOADS", "SPRING_KINDS", "SUPPORTS", "Beam", "BeamMass", "BeamSpring",
            "eigenvalue_parameters"]
@@ -56,7 +50,7 @@ __all__ = ["LOADS", "SPRING_KINDS", "SUPPORTS", "Beam", "BeamMass", "BeamSpring"
 #: Supports of a beam end: fixed DOFs (x, y, rz) of the end node.
 SUPPORTS = {"clamped": ("x", "y", "rz"), "pinned": ("x", "y"), "free": ()}
 #: How a point force between nodes is put on the FE model.
-LOADS = ("consistent", "node")
+LOADS = names.LOADS
 #: Spring kinds: the DOF the spring acts on, and its unit.
 SPRING_KINDS = {"translational": ("y", "N/m"), "rotational": ("rz", "N m/rad"),
                 "axial": ("x", "N/m")}
@@ -142,6 +136,8 @@ def eigenvalue_parameters(support: str, end_support: str, count: int) -> np.ndar
         return np.pi * np.arange(1, count + 1, dtype=float)
     else:
         raise ResvibError(f"supports {support!r}, {end_support!r}: no closed form")
+    import scipy.optimize  # here only: reading a model file needs no root finder
+
     return np.array([scipy.optimize.brentq(equation, a, b, xtol=1e-15, rtol=1e-15)
                      for a, b in brackets])
 
@@ -207,12 +203,7 @@ class Beam:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        for key in ("youngs_modulus", "density", "length", "width", "thickness"):
-            set_(self, key, check_positive(key, getattr(self, key)))
-        set_(self, "elements", check_count("elements", self.elements))
-        dofs = 3 * (self.elements + 1)  # dense M, C, K of at most this size
-        check_memory(3 * 8.0 * dofs**2, f"elements = {self.elements}: dense matrices of "
-                     f"{dofs} DOF")
+        check_strip(self, ("youngs_modulus", "density", "length", "width", "thickness"))
         for key in ("support", "end_support"):
             value = getattr(self, key)
             if value not in SUPPORTS:
@@ -269,7 +260,8 @@ class Beam:
     # ----------------------------------------------------------------- properties
     @property
     def section(self) -> Section:
-        """The rectangular :class:`~resvib.systems.frame.Section` (A = b h, I = b h^3/12)."""
+        """The rectangular section, A = b h and I = b h^3/12
+        (:class:`~resvib.systems.frame_elements.Section`)."""
         return Section.rectangle(self.youngs_modulus, self.density, self.width, self.thickness)
 
     @property

@@ -25,7 +25,8 @@ import numpy as np
 
 from ..errors import ResvibError, check_gains, check_memory, check_nonnegative, check_positive
 from ..generated import chain as generated
-from ..model import LinearModel, accurate_transfer_function, coordinate_weights
+from ..model import LinearModel, coordinate_weights
+from ..transfer import accurate_transfer_function
 
 __all__ = ["Chain", "assemble_chain_matrices", "chain_polynomials"]
 

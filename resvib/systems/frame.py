@@ -11,10 +11,11 @@ and control work unchanged.
 Conventions
 -----------
 Every node has three DOFs in the global axes: ``"x"`` and ``"y"`` translations (m) and
-the rotation ``"rz"`` about z (rad, counter-clockwise). Element matrices come from the
-SymPy-derived code in :mod:`resvib.generated.beam` in local axes (u along the element
-from its start node to its end node, v perpendicular, th = dv/dx) and are rotated by
-eq. 2.51-2.52: k_g = T^T k_l T, m_g = T^T m_l T, with d_l = T d_g (the thesis prints
+the rotation ``"rz"`` about z (rad, counter-clockwise). Element matrices
+(:mod:`resvib.systems.frame_elements`, with the sections and the stations of a member)
+come from the SymPy-derived code in :mod:`resvib.generated.beam` in local axes (u along
+the element from its start node to its end node, v perpendicular, th = dv/dx) and are
+rotated by eq. 2.51-2.52: k_g = T^T k_l T, m_g = T^T m_l T, with d_l = T d_g (the thesis prints
 d_g = T d_l and f_g = T f_l; with T orthogonal the consistent relations are
 d_g = T^T d_l and f_g = T^T f_l).
 
@@ -29,9 +30,8 @@ first node's translations (exact DOF sharing, no penalty stiffness) and joins th
 rotations by a rotational spring k (N m/rad): k = inf shares the rotation too (a rigid
 joint), k = 0 is a hinge.
 
-This module is long because one builder of planar frames keeps its parts together:
-sections, elements, supports, masses, springs, joints, DOF numbering and the sparse
-assembly.
+Rayleigh damping: :func:`rayleigh_coefficients` gives (a, b) for two target ratios at two
+frequencies, :func:`rayleigh_damping_ratios` the ratios that (a, b) give.
 """
 
 from __future__ import annotations
@@ -46,19 +46,10 @@ import scipy.sparse
 from ..errors import ResvibError, check_count, check_finite, check_nonnegative, check_positive
 from ..generated import beam as generated
 from ..model import LinearModel
+from .frame_elements import FrameElement, Section, element_matrices, member_stations, transformation
 
-__all__ = [
-    "DOFS",
-    "Section",
-    "FrameElement",
-    "FrameMatrices",
-    "PlanarFrame",
-    "transformation",
-    "element_matrices",
-    "rayleigh_coefficients",
-    "rayleigh_damping_ratios",
-    "member_stations",
-]
+__all__ = ["DOFS", "FrameMatrices", "PlanarFrame", "rayleigh_coefficients",
+           "rayleigh_damping_ratios"]
 
 #: DOF names of a planar-frame node: translations x, y (m), rotation rz (rad).
 DOFS = ("x", "y", "rz")
@@ -68,82 +59,6 @@ def _dof(dof: str) -> int:
     if dof not in DOFS:
         raise ResvibError(f"dof = {dof!r}: must be one of {', '.join(DOFS)}")
     return DOFS.index(dof)
-
-
-@dataclass(frozen=True)
-class Section:
-    """Material and cross-section of a frame element.
-
-    Parameters
-    ----------
-    youngs_modulus : float
-        E > 0, Pa.
-    density : float
-        rho > 0, kg/m^3.
-    area : float
-        A > 0, m^2.
-    second_moment : float
-        I > 0, second moment of area about the bending axis (z), m^4.
-    """
-
-    youngs_modulus: float
-    density: float
-    area: float
-    second_moment: float
-
-    def __post_init__(self) -> None:
-        for name in ("youngs_modulus", "density", "area", "second_moment"):
-            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
-
-    @classmethod
-    def rectangle(
-        cls, youngs_modulus: float, density: float, width: float, thickness: float
-    ) -> Section:
-        """A solid rectangle b x h bending about its width: A = b h, I = b h^3 / 12.
-
-        Parameters
-        ----------
-        youngs_modulus, density : float
-            Pa and kg/m^3.
-        width : float
-            b > 0, m (along z, out of the bending plane).
-        thickness : float
-            h > 0, m (in the bending plane).
-
-        Returns
-        -------
-        Section
-        """
-        b = check_positive("width", width)
-        h = check_positive("thickness", thickness)
-        return cls(youngs_modulus, density, b * h, b * h**3 / 12.0)
-
-    @property
-    def mass_per_length(self) -> float:
-        """rho A, kg/m."""
-        return self.density * self.area
-
-    @property
-    def bending_stiffness(self) -> float:
-        """E I, N m^2."""
-        return self.youngs_modulus * self.second_moment
-
-
-@dataclass(frozen=True)
-class FrameElement:
-    """An element from node ``start`` to node ``end`` (local x from start to end).
-
-    Parameters
-    ----------
-    start, end : int
-        Node indices.
-    section : Section
-        Its cross-section and material.
-    """
-
-    start: int
-    end: int
-    section: Section
 
 
 @dataclass(frozen=True)
@@ -183,57 +98,6 @@ class FrameMatrices:
         return int(np.max(np.abs(coo.row - coo.col))) if coo.nnz else 0
 
 
-def transformation(angle: float) -> np.ndarray:
-    """T of eq. 2.52 for an element at ``angle`` (rad, from global x): d_local = T d_global.
-
-    Parameters
-    ----------
-    angle : float
-        rad, from global x.
-
-    Returns
-    -------
-    ndarray, shape (6, 6)
-        Dimensionless rotation.
-    """
-    c, s = math.cos(angle), math.sin(angle)
-    block = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
-    t = np.zeros((6, 6))
-    t[:3, :3] = block
-    t[3:, 3:] = block
-    return t
-
-
-def element_matrices(
-    start: Sequence[float], end: Sequence[float], section: Section
-) -> tuple[np.ndarray, np.ndarray]:
-    """Global stiffness and consistent mass (6 x 6) of one element, eq. 2.51.
-
-    Parameters
-    ----------
-    start, end : (x, y)
-        Node coordinates, m.
-    section : Section
-
-    Returns
-    -------
-    (K, M) : ndarray
-        In the global DOFs (x1, y1, rz1, x2, y2, rz2), SI (N/m, kg and their
-        rotational counterparts).
-    """
-    dx, dy = float(end[0]) - float(start[0]), float(end[1]) - float(start[1])
-    length = math.hypot(dx, dy)
-    if not length > 0.0:
-        raise ResvibError(f"element from {tuple(start)} to {tuple(end)}: length must be > 0")
-    k_local, m_local = generated.planar_matrices(
-        section.youngs_modulus, section.area, section.second_moment, section.density, length
-    )
-    t = transformation(math.atan2(dy, dx))
-    k = t.T @ np.array(k_local, dtype=float) @ t
-    m = t.T @ np.array(m_local, dtype=float) @ t
-    return 0.5 * (k + k.T), 0.5 * (m + m.T)
-
-
 def rayleigh_coefficients(
     damping_ratios: Sequence[float], frequencies_hz: Sequence[float]
 ) -> tuple[float, float]:
@@ -252,6 +116,11 @@ def rayleigh_coefficients(
     -------
     (a, b) : float
         Mass coefficient a (1/s) and stiffness coefficient b (s).
+
+    Raises
+    ------
+    ResvibError
+        For bad targets, or targets that need a < 0 or b < 0 (not a passive damping).
     """
     if len(damping_ratios) != 2 or len(frequencies_hz) != 2:
         raise ResvibError(
@@ -264,6 +133,10 @@ def rayleigh_coefficients(
         raise ResvibError(f"frequencies_hz = {frequencies_hz!r}: the two must differ")
     w1, w2 = 2 * math.pi * f1, 2 * math.pi * f2
     a, b = np.linalg.solve([[0.5 / w1, 0.5 * w1], [0.5 / w2, 0.5 * w2]], [z1, z2])
+    if a < 0 or b < 0:
+        raise ResvibError(f"damping_ratios = {tuple(damping_ratios)!r} at "
+                          f"{tuple(frequencies_hz)!r} Hz: give a = {a:.4g}, b = {b:.4g}; "
+                          "Rayleigh damping needs both >= 0")
     return float(a), float(b)
 
 
@@ -665,11 +538,6 @@ class PlanarFrame:
             s.
         """
         a, b = rayleigh_coefficients(damping_ratios, frequencies_hz)
-        if a < 0 or b < 0:
-            raise ResvibError(
-                f"damping_ratios = {tuple(damping_ratios)!r} at {tuple(frequencies_hz)!r} Hz: "
-                f"give a = {a:.4g}, b = {b:.4g}; Rayleigh damping needs both >= 0"
-            )
         self.rayleigh = (a, b)
         return a, b
 
@@ -912,34 +780,3 @@ class PlanarFrame:
             (x1, y1), (x2, y2) = self._nodes[e.start], self._nodes[e.end]
             total += e.section.mass_per_length * math.hypot(x2 - x1, y2 - y1)
         return total + sum(m[0] for m in self._masses.values())
-
-
-def member_stations(length: float, elements: int, stations: Iterable[float] = ()) -> np.ndarray:
-    """Sorted node positions 0 ... length (m): equal divisions plus ``stations``.
-
-    A station closer than 1e-9 length to a division point is merged with it.
-
-    Parameters
-    ----------
-    length : float
-        m.
-    elements : int
-        Equal divisions.
-    stations : iterable of float
-        Extra positions, m.
-
-    Returns
-    -------
-    ndarray
-        m.
-    """
-    length = check_positive("length", length)
-    points = list(np.linspace(0.0, length, check_count("elements", elements) + 1))
-    tolerance = 1e-9 * length
-    for s in stations:
-        s = check_finite("station", s)
-        if not -tolerance <= s <= length + tolerance:
-            raise ResvibError(f"station = {s}: must lie on the member, 0 ... {length} m")
-        if min(abs(s - p) for p in points) > tolerance:
-            points.append(s)
-    return np.array(sorted(points))

@@ -58,9 +58,9 @@ node by node from the root ``n{k}_x`` (with ``axial=True``), ``n{k}_y`` (m), ``n
 the default output of a response). Units are SI throughout; angles in degrees appear
 only in :func:`move` and in model files' ply angles.
 
-This module is long because the link builder carries its laminate constructor, its input
-signals (joint angle, centripetal load, gravity) and two analyses of the physical link
-(out-of-plane bending, centrifugal stiffening), each documented.
+The signals of a move beyond the joint angle, theta'^2 of the centripetal load and the
+gravity components, are :func:`resvib.signals.squared_velocity` and
+:class:`resvib.signals.AngleSignal` (:meth:`Link.inputs` hands them out).
 """
 
 from __future__ import annotations
@@ -77,18 +77,18 @@ from ..errors import (
     ResvibError,
     check_count,
     check_finite,
-    check_memory,
     check_nonnegative,
     check_positive,
     check_record,
 )
 from ..model import LinearModel
 from ..motion import MotionSetup
-from ..signals import PiecewisePolynomial
-from .frame import PlanarFrame, Section, member_stations
+from ..signals import AngleSignal, squared_velocity
+from .frame import PlanarFrame
+from .frame_elements import Section, check_strip, member_stations
 from .laminate import STIFFNESS_MODELS, Laminate
 
-__all__ = ["BUILTIN_LINKS", "STIFFNESS_MODELS", "AngleSignal", "Link", "Payload"]
+__all__ = ["BUILTIN_LINKS", "STIFFNESS_MODELS", "Link", "Payload"]
 
 #: built-in link models -> file in resvib/models/ (for io.BUILTIN_MODELS)
 BUILTIN_LINKS = {
@@ -96,9 +96,6 @@ BUILTIN_LINKS = {
     "composite-0-90": "composite_0_90.toml",
     "composite-45-45": "composite_45_45.toml",
 }
-
-
-_G = 9.81  # m/s^2, used by the gravity option
 
 
 @dataclass(frozen=True)
@@ -201,12 +198,7 @@ class Link:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        for key in ("length", "width", "thickness", "density", "youngs_modulus"):
-            set_(self, key, check_positive(key, getattr(self, key)))
-        set_(self, "elements", check_count("elements", self.elements))
-        dofs = 3 * (self.elements + 1)  # dense M, C, K of at most this size
-        check_memory(3 * 8.0 * dofs**2, f"elements = {self.elements}: dense matrices of "
-                     f"{dofs} DOF")
+        check_strip(self, ("length", "width", "thickness", "density", "youngs_modulus"))
         k = self.joint_stiffness
         try:
             k = float(k)
@@ -329,7 +321,7 @@ class Link:
 
     @property
     def section(self) -> Section:
-        """The element :class:`~resvib.systems.frame.Section`."""
+        """The element :class:`~resvib.systems.frame_elements.Section`."""
         return Section(self.youngs_modulus, self.density, self.area, self.second_moment)
 
     def _lumps(self) -> list[Payload]:
@@ -765,111 +757,9 @@ class Link:
         """
         signals: dict[str, object] = {"theta": profile}
         if self.axial:
-            signals["omega_squared"] = _squared_velocity(profile)
+            signals["omega_squared"] = squared_velocity(profile)
         if self.gravity:
             signals["gravity_transverse"] = AngleSignal(profile, start_angle, "transverse")
             if self.axial:
                 signals["gravity_axial"] = AngleSignal(profile, start_angle, "axial")
         return signals
-
-
-
-def _squared_velocity(profile) -> PiecewisePolynomial:
-    """theta'^2 of a piecewise-polynomial profile, as a PiecewisePolynomial."""
-    pp = profile.as_piecewise() if hasattr(profile, "as_piecewise") else None
-    if pp is None:
-        raise ResvibError("omega_squared: needs a piecewise-polynomial profile")
-    velocity = pp.derivative(1)
-    coefficients = np.array([np.convolve(c, c)
-                             for c in velocity.coefficients])
-    return PiecewisePolynomial(velocity.breaks, coefficients, before=0.0)
-
-
-class AngleSignal:
-    """A gravity component in the link frame along a move: -g cos or -g sin of the angle.
-
-    The absolute angle is phi(t) = theta_s + theta(t) from the horizontal; gravity -g Y
-    has the components g_transverse = -g cos(phi) and g_axial = -g sin(phi), m/s^2.
-    Offers position/velocity/acceleration (chain rule) for the time-stepping integrators;
-    not piecewise polynomial (``as_piecewise`` returns None).
-
-    Parameters
-    ----------
-    profile : motion profile
-        The joint angle theta(t), rad.
-    start_angle : float
-        theta_s, rad from the horizontal.
-    component : {"transverse", "axial"}
-        Which component.
-    g : float
-        Gravitational acceleration, m/s^2.
-    """
-
-    def __init__(self, profile, start_angle: float, component: str, g: float = _G) -> None:
-        self.profile = profile
-        self.start = check_finite("start_angle", start_angle)
-        if component not in ("transverse", "axial"):
-            raise ResvibError(f"component = {component!r}: must be 'transverse' or 'axial'")
-        self.component = component
-        self.g = check_finite("g", g)
-        self.breaks = np.asarray(getattr(profile, "breaks", []), dtype=float)
-
-    def _f(self, phi, order: int):
-        # derivatives of -g cos(phi) (transverse) or -g sin(phi) (axial) with respect to phi
-        cos_like = self.component == "transverse"
-        table = ([-np.cos, np.sin, np.cos] if cos_like else [-np.sin, lambda p: -np.cos(p),
-                                                               np.sin])
-        return self.g * table[order](phi)
-
-    def position(self, t):
-        """The gravity component at times t (s), m/s^2.
-
-        Parameters
-        ----------
-        t : float or array_like
-            Times, s.
-
-        Returns
-        -------
-        float or ndarray
-            m/s^2.
-        """
-        return self._f(self.start + np.asarray(self.profile.position(t)), 0)
-
-    def velocity(self, t):
-        """Its time derivative, m/s^3.
-
-        Parameters
-        ----------
-        t : float or array_like
-            Times, s.
-
-        Returns
-        -------
-        float or ndarray
-            m/s^3.
-        """
-        phi = self.start + np.asarray(self.profile.position(t))
-        return self._f(phi, 1) * np.asarray(self.profile.velocity(t))
-
-    def acceleration(self, t):
-        """Its second time derivative, m/s^4.
-
-        Parameters
-        ----------
-        t : float or array_like
-            Times, s.
-
-        Returns
-        -------
-        float or ndarray
-            m/s^4.
-        """
-        phi = self.start + np.asarray(self.profile.position(t))
-        w = np.asarray(self.profile.velocity(t))
-        a = np.asarray(self.profile.acceleration(t))
-        return self._f(phi, 2) * w**2 + self._f(phi, 1) * a
-
-    def as_piecewise(self) -> None:
-        """None: not a polynomial."""
-        return None

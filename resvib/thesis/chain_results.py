@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from ..generated import chain as generated
@@ -16,7 +18,8 @@ __all__ = ["thesis_chain"]
 
 
 def thesis_chain(damped: bool = True) -> Chain:
-    """The chain of Figure 2.1 from the built-in model file (C = 0 if not ``damped``).
+    """The chain of Figure 2.1 from the built-in model file (C = 0 if not ``damped``), built
+    once per process (a frozen system: its model and modes are computed once too).
 
     Parameters
     ----------
@@ -27,9 +30,14 @@ def thesis_chain(damped: bool = True) -> Chain:
     -------
     Chain
     """
-    chain = load_system("thesis-chain")
+    return _thesis_chain(bool(damped))
+
+
+@functools.cache
+def _thesis_chain(damped: bool) -> Chain:
     if damped:
-        return chain
+        return load_system("thesis-chain")
+    chain = thesis_chain(True)
     return Chain(chain.masses, [0.0] * chain.n, chain.springs, name=chain.name + " (C = 0)")
 
 

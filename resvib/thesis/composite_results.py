@@ -18,12 +18,12 @@ import numpy as np
 
 from ..calibrate import calibrate_parameter
 from ..design import moves
-from ..io import link_from_table
+from ..io import link_from_table, model_table
 from ..metrics import reduction
 from ..systems.laminate import Laminate, Ply
 from ..systems.link import Link
 from . import published_link as pub
-from .link_results import T_RES, builtin_table
+from .link_results import T_RES
 from .reproduce import Reproduction, register
 
 __all__ = ["cancelled", "composite_link", "deviation_summary", "deviations", "fitted_moduli",
@@ -46,13 +46,13 @@ def composite_link(layup: str, stiffness: str) -> Link:
     -------
     Link
     """
-    file = "composite_0_90.toml" if layup == "0/90" else "composite_45_45.toml"
-    table = dict(builtin_table(file))
+    model = "composite-0-90" if layup == "0/90" else "composite-45-45"
+    table = model_table(model, "link")
     table.pop("calibrate_frequency", None)
     laminate = dict(table["laminate"])
     laminate["stiffness"] = stiffness if stiffness in ("narrow", "plate") else "narrow"
     table["laminate"] = laminate
-    link = link_from_table(table, file)
+    link = link_from_table(table, model)
     if stiffness in ("simulation", "experiment"):
         column = 0 if stiffness == "simulation" else 1
         link, _ = calibrate_parameter(link, "youngs_modulus", pub.TABLE_3_2[layup][1][column])

@@ -22,10 +22,6 @@ Common to both (the thesis' definitions, docs/design.md section 5): 60 s run, fi
 overshoot = 100 (max - final)/1 relative to the unit step and printed only where x4
 exceeds the step; Newmark gamma = 0, dt = 1 ms, error from the previous step's average
 position, the step as a unit-area trapezoidal velocity pulse of 4 steps.
-
-This module is long because its public functions and classes document every
-parameter, return and unit (numpydoc), which the house rules in
-``tests/test_docstrings.py`` require.
 """
 
 from __future__ import annotations
@@ -42,14 +38,16 @@ from .. import metrics
 from ..control import PID, SampledLoop, pid_loop
 from ..control.loop import PULSE_STEPS
 from ..control.lqr import compare_controllers, lqr_benchmark
-from ..control.tuning import tune_pid
+from ..control.tuning import TuneResult, tune_pid
+from ..signals import time_grid
 from . import published_control as published
 from .chain_results import thesis_chain
 from .reproduce import Reproduction, printed_half_unit, register
 
 __all__ = [
     "DT", "READING_CONVENTIONS", "TEXT_CONVENTIONS", "T_END", "physical_analytic",
-    "physical_newmark", "table_rows", "thesis_analytic", "thesis_newmark", "verdicts",
+    "physical_newmark", "table_rows", "thesis_analytic", "thesis_newmark", "tuned_pid",
+    "verdicts",
 ]
 
 #: Run length of Tables 2.4-2.5, s.
@@ -75,15 +73,20 @@ def _row_label(gains) -> str:
 
 
 # ------------------------------------------------------------------ responses
-def _step_grid(t_end: float, dt: float) -> np.ndarray:
-    return dt * np.arange(int(round(t_end / dt)) + 1)
-
-
 def _tf_step(num, den, t_end: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """The step response of num/den on the grid: computed once per process for each
+    (num, den, t_end, dt) (tables and figures share their runs); copies."""
+    key = (tuple(np.asarray(num, dtype=float).tolist()),
+           tuple(np.asarray(den, dtype=float).tolist()), float(t_end), float(dt))
+    return tuple(a.copy() for a in _tf_step_once(*key))
+
+
+@functools.lru_cache(maxsize=64)
+def _tf_step_once(num: tuple, den: tuple, t_end: float, dt: float):
     import control
 
-    times = _step_grid(t_end, dt)
-    response = control.step_response(control.tf(num, den), times)
+    times = time_grid(t_end, dt)
+    response = control.step_response(control.tf(np.array(num), np.array(den)), times)
     return times, np.asarray(response.outputs, dtype=float).reshape(-1)
 
 
@@ -146,12 +149,43 @@ def _thesis_transfer(damped: bool, gains) -> tuple[np.ndarray, np.ndarray]:
     return num, den
 
 
-def _newmark(model_or_chain, gains, input_derivatives: bool, t_end: float, dt: float):
-    """x4 by Newmark with the PID inside (gains 0: control off, z = the reference)."""
+def _sampled_loop(chain, gains, input_derivatives: bool, dt: float) -> SampledLoop:
+    """The Newmark + PID loop of the chain (gains 0: control off, z = the reference): the
+    one loop both the run and the discrete verdict use (the feed-forward that control off
+    takes acts on the reference only, so the one-step map is that of the bare gains)."""
     law = PID(*gains, feedforward=0.0 if any(gains) else 1.0)
-    response = SampledLoop(model_or_chain.linear_model(), law, dt, sensor="average",
-                           input_derivatives=input_derivatives).run(t_end)
+    return SampledLoop(chain.linear_model(), law, dt, sensor="average",
+                       input_derivatives=input_derivatives)
+
+
+def _newmark(loop: SampledLoop, t_end: float):
+    """x4 by Newmark with the PID inside: (times, x4)."""
+    response = loop.run(t_end)
     return response.time, response.output("x4")
+
+
+def _chain_newmark(damped: bool, gains, input_derivatives: bool, t_end: float, dt: float,
+                   loop: SampledLoop | None = None):
+    """:func:`_newmark` of the thesis chain's loop (``loop``, if its caller built it for a
+    verdict), run once per process for each (damped, gains, input_derivatives, t_end, dt):
+    the tables and the figures share their runs. Copies."""
+    key = (bool(damped), tuple(float(g) for g in gains), bool(input_derivatives),
+           float(t_end), float(dt))
+    if key not in _RUNS:
+        if loop is None:
+            loop = _sampled_loop(thesis_chain(damped), key[1], input_derivatives, dt)
+        _RUNS[key] = _newmark(loop, t_end)
+    return tuple(a.copy() for a in _RUNS[key])
+
+
+#: The runs of :func:`_chain_newmark` by their key (some 40 of 60 s each: ~30 MB).
+_RUNS: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _verdicts(loop: SampledLoop, gains):
+    """(continuous, discrete) Stability of a loop of :func:`_sampled_loop`."""
+    return (pid_loop(loop.plant, gains, input_derivatives=loop.input_derivatives).stability,
+            loop.stability())
 
 
 def verdicts(chain, gains, input_derivatives: bool = True, dt: float = DT):
@@ -173,10 +207,7 @@ def verdicts(chain, gains, input_derivatives: bool = True, dt: float = DT):
     -------
     continuous, discrete : Stability
     """
-    model = chain.linear_model()
-    return (pid_loop(model, gains, input_derivatives=input_derivatives).stability,
-            SampledLoop(model, PID(*gains), dt, input_derivatives=input_derivatives)
-            .stability())
+    return _verdicts(_sampled_loop(chain, gains, input_derivatives, dt), gains)
 
 
 def physical_newmark(damped: bool, gains, t_end: float = T_END, dt: float = DT):
@@ -192,7 +223,7 @@ def physical_newmark(damped: bool, gains, t_end: float = T_END, dt: float = DT):
     times, x4 : ndarray
         See :func:`physical_analytic`.
     """
-    return _newmark(thesis_chain(damped), gains, True, t_end, dt)
+    return _chain_newmark(damped, gains, True, t_end, dt)
 
 
 def thesis_newmark(damped: bool, gains, t_end: float = T_END, dt: float = DT):
@@ -208,7 +239,7 @@ def thesis_newmark(damped: bool, gains, t_end: float = T_END, dt: float = DT):
     times, x4 : ndarray
         See :func:`physical_analytic`.
     """
-    return _newmark(thesis_chain(damped), gains, False, t_end, dt)
+    return _chain_newmark(damped, gains, False, t_end, dt)
 
 
 def _metrics(times, y, conventions, stable: bool) -> dict[str, float | None]:
@@ -251,13 +282,17 @@ def _table_rows(damped: bool) -> list[dict]:
     rows = []
     for entry in table:
         gains = entry["gains"]
-        # physical loop, and the thesis' loop (k1 only in the feedback path), at 1 ms
-        physical = verdicts(chain, gains)
-        scheme = verdicts(chain, gains, input_derivatives=False)
+        # physical loop, and the thesis' loop (k1 only in the feedback path), at 1 ms: each
+        # built once, for its verdict and its run (shared with the figures)
+        loops = {key: _sampled_loop(chain, gains, key == "computed", DT)
+                 for key in ("computed", "reading")}
+        physical = _verdicts(loops["computed"], gains)
+        scheme = _verdicts(loops["reading"], gains)
         runs = {
-            "computed": (physical_newmark(damped, gains), physical_analytic(damped, gains),
-                         TEXT_CONVENTIONS, physical),
-            "reading": (thesis_newmark(damped, gains), thesis_analytic(damped, gains),
+            "computed": (_chain_newmark(damped, gains, True, T_END, DT, loops["computed"]),
+                         physical_analytic(damped, gains), TEXT_CONVENTIONS, physical),
+            "reading": (_chain_newmark(damped, gains, False, T_END, DT, loops["reading"]),
+                        thesis_analytic(damped, gains),
                         READING_CONVENTIONS, scheme),
         }
         row = {"gains": gains, "published": entry, "stability": (physical, scheme)}
@@ -588,10 +623,10 @@ def _figure_2_20_21(damped: bool):
 
 def _figure_cells(rep: Reproduction, damped: bool, gains, t_end: float = 10.0) -> None:
     """Peak, settling and Newmark-vs-analytic gap of a figure's closed loop."""
-    chain = thesis_chain(damped)
-    continuous, discrete = verdicts(chain, gains, input_derivatives=False)
+    loop = _sampled_loop(thesis_chain(damped), gains, False, DT)  # the thesis' scheme
+    continuous, discrete = _verdicts(loop, gains)
     t_a, y_a = thesis_analytic(damped, gains, T_END)
-    t_n, y_n = thesis_newmark(damped, gains, T_END)
+    t_n, y_n = _chain_newmark(damped, gains, False, T_END, DT, loop)
     m = metrics.step_metrics(t_a, y_a, conventions=READING_CONVENTIONS)
     gap = float(np.max(np.abs(y_n - np.interp(t_n, t_a, y_a))))
     label = _row_label(gains)
@@ -662,14 +697,35 @@ def _figure_2_21(rep: Reproduction) -> None:
 
 
 # --------------------------------------------------------- beyond the thesis
+def tuned_pid(criterion: str) -> TuneResult:
+    """``tune_pid(thesis_chain(True), criterion)`` with its defaults, computed once per
+    process (the tuning of section-2.4-tuning; the tests of tune_pid read the same run).
+
+    Parameters
+    ----------
+    criterion : {'itae', 'settling'}
+        See :func:`resvib.control.tuning.tune_pid`.
+
+    Returns
+    -------
+    TuneResult
+        A copy (gains m/m, 1/s, s; criterion in its units: ITAE m s^2, settling s).
+    """
+    return copy.deepcopy(_tuned_pid(str(criterion)))
+
+
+@functools.lru_cache(maxsize=2)
+def _tuned_pid(criterion: str) -> TuneResult:
+    return tune_pid(thesis_chain(True), criterion)
+
+
 @register("section-2.4-tuning", "Thesis PID gains against optimal PID (ITAE, settling) and LQR")
 def _tuning(rep: Reproduction) -> None:
     chain = thesis_chain(True)
-    tuned_itae = tune_pid(chain, "itae")
-    tuned_settling = tune_pid(chain, "settling")
+    tuned_itae, tuned_settling = tuned_pid("itae"), tuned_pid("settling")
     lqr = lqr_benchmark(chain)
-    rows = compare_controllers(chain, tuned=tuned_itae, lqr=lqr)
-    settling_rows = compare_controllers(chain, tuned=tuned_settling, lqr=lqr)
+    rows = compare_controllers(chain, tuned=tuned_itae, lqr=lqr).rows
+    settling_rows = compare_controllers(chain, tuned=tuned_settling, lqr=lqr).rows
     rows.insert(2, dict(settling_rows[1], controller="tuned PID (settling)"))
     rows[1]["controller"] = "tuned PID (ITAE)"
     thesis_row, thesis_gains = rows[0], tuple(tuned_itae.baseline["gains"])

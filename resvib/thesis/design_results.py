@@ -1,13 +1,13 @@
 """Beyond the thesis: the motion-design study (computed only, no published numbers).
 
 For every thesis system driven by a motion (the chain, the steel link, both composite
-links, the robot at its stop pose) :func:`resvib.motion_design.design` designs a move per
+links, the robot at its stop pose) :func:`resvib.design.design` designs a move per
 method under the limits of a fast drive, judges each in closed form, re-simulates each
 (sampled exact solution and Newmark), and compares the optimal design with the thesis'
 rule: it must be as short and quieter within +-10 % frequency error. Ruckig's moves
 (time-optimal, alone and followed by ZV/ZVD) are judged the same way when the optional
 ``ruckig`` package is installed. The rule's own residual against zeta and f t_m
-(:func:`resvib.optimal.rule_residual_ratio`) and a (t_acc, t_dec) residual map with the
+(:func:`resvib.design.rule_residual_ratio`) and a (t_acc, t_dec) residual map with the
 zero curves of mode 1 complete it.
 """
 
@@ -18,13 +18,20 @@ import math
 
 import numpy as np
 
-from ..design import motion_setup
-from ..io import load_system, write_csv
-from ..motion_design import design, ruckig_profile
-from ..optimal import Limits, residual_map, rule_residual_ratio, zero_residual_move
+from ..design import (
+    Limits,
+    ModalResidual,
+    design,
+    motion_setup,
+    residual_map,
+    ruckig_profile,
+    rule_residual_ratio,
+    shaper,
+    zero_residual_move,
+)
+from ..files import write_csv
+from ..io import load_system
 from ..plot import plt, save
-from ..robustness import ModalResidual
-from ..shaping import shaper
 from .reproduce import Reproduction, register
 
 __all__ = ["STUDY_CASES", "study"]
@@ -43,7 +50,9 @@ STUDY_CASES = {
 _RUCKIG_CASES = ("chain", "steel link", "composite [0/90]")  # the issue's comparison
 
 
+@functools.cache
 def _system(name: str):
+    """(system, travel) of a study case, loaded (and calibrated) once per process."""
     model, pose, travel, _ = STUDY_CASES[name]
     system = load_system(model)
     if pose is not None:

@@ -28,8 +28,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import tomllib
-from importlib import resources
 
 import numpy as np
 
@@ -44,13 +42,13 @@ from ..control.after_move import (
 )
 from ..control.after_move import closed_loop as link_loop
 from ..design import move, moves
-from ..io import link_from_table
+from ..io import load_system
 from ..metrics import reduction
 from ..systems.link import Link
 from . import published_link as pub
 from .reproduce import Reproduction, register
 
-__all__ = ["T_RES", "builtin_table", "fitted_acceleration_gain", "fitted_gain_statement",
+__all__ = ["T_RES", "fitted_acceleration_gain", "fitted_gain_statement",
            "physical_control", "reading_control", "steel_link"]
 
 #: Residual window of the thesis, s.
@@ -63,34 +61,15 @@ _SCHEME = {"dt": pub.STEEL["dt"], "gamma": pub.STEEL["gamma"]}
 _MODES = 20
 
 
-def builtin_table(file: str, kind: str = "link") -> dict:
-    """The ``[link]`` (or ``[kind]``) table of a built-in model file.
-
-    Parameters
-    ----------
-    file : str
-        The file's name in ``resvib/models``.
-    kind : str
-        The system table's name.
-
-    Returns
-    -------
-    dict
-        The table as parsed (SI units).
-    """
-    text = (resources.files("resvib") / "models" / file).read_text(encoding="utf-8")
-    return tomllib.loads(text)[kind]
-
-
 @functools.cache
 def steel_link() -> Link:
-    """The steel link of Table 2.10 from the built-in model file.
+    """The steel link of Table 2.10 from the built-in model file, built once per process.
 
     Returns
     -------
     Link
     """
-    return link_from_table(builtin_table("thesis_steel_link.toml"), "thesis_steel_link.toml")
+    return load_system("thesis-steel-link")
 
 
 def physical_control(gain: float) -> PControl:
@@ -355,10 +334,10 @@ def _history(link: Link, notation: str, controls, dt: float = _HISTORY_DT):
     curves = {}
     for label, control in [("control off", PControl(0.0))] + list(controls):
         run = controlled_history(link, result, control, dt)
-        curves[label] = run["sensor"][run["time"] >= t_move - 1e-12]
-        time = run["time"]
+        time, sensor = run.time, run.output("sensor")
+        curves[label] = sensor[time >= t_move - 1e-12]
     before = time <= t_move + 1e-12
-    return time[before], run["sensor"][before], time[time >= t_move - 1e-12], curves
+    return time[before], sensor[before], time[time >= t_move - 1e-12], curves
 
 
 def _history_figure(rep: Reproduction, case: int) -> None:

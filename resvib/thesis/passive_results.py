@@ -11,6 +11,7 @@ from ..metrics import reduction, residual_metrics, thesis_sample_reading
 from ..motion import trapezoidal_batch
 from ..notation import profile_from_notation
 from ..plot import plot_move, plot_profile, plot_spectrum
+from ..signals import time_grid
 from ..solvers import exact, simulate
 from ..solvers.modal import ModalSolver
 from . import published_passive as pub
@@ -61,7 +62,7 @@ def run_case(notation: str, half_periods, distance: float = pub.DISTANCE):
     model = _model()
     profile = profile_from_notation(notation, distance, half_periods)
     steps = int(round((profile.t_move + T_RES) / SAMPLE))
-    times = SAMPLE * np.arange(steps + 1)
+    times = time_grid(SAMPLE * steps, SAMPLE)
     response = exact(model, {"z": profile}, times)
     metrics = residual_metrics(response, profile.t_move, T_RES)
     sample = thesis_sample_reading(response, profile.t_move, delay=SAMPLE)

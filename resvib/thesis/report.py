@@ -1,7 +1,7 @@
 """The reproduction report: one Markdown table, CSV and JSON file per result, the figures,
 an index, and the plain-text summary of how much of the thesis is reproduced.
 
-Written all or nothing (:func:`write_report`); :mod:`.reproduce` computes the results.
+Written all or nothing (:func:`write_report`); :mod:`resvib.thesis.reproduce` computes the results.
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ def _markdown(rep: Reproduction, figure_files: list[str]) -> str:
 
 
 def _csv(rep: Reproduction) -> str:
-    from ..io import csv_text
+    from ..files import csv_text
 
     keys = ("row", "column", "published", "computed", "deviation", "thesis_reading",
             "reading_matches", "reading_source")

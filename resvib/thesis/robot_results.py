@@ -18,9 +18,6 @@ Conventions, checked here:
   whose three motor stiffnesses K_m are scaled by one factor to the thesis' ANSYS f1
   (9.20 Hz), the ``experiment`` columns with the one scaled to the measured f1 (9.03 Hz):
   a named calibration, reported with its factor.
-
-This module is long because each of its six results carries its own notes, which compute
-every number they quote from the model and from the printed tables.
 """
 
 from __future__ import annotations
@@ -34,7 +31,7 @@ import numpy as np
 from ..calibrate import Calibration, calibrate
 from ..design import frequency_map, moves, sweep
 from ..design import move as design_move
-from ..io import frame_from_table
+from ..io import frame_from_table, model_table
 from ..metrics import reduction
 from ..model import LinearModel
 from ..motion import trapezoidal_batch
@@ -43,7 +40,6 @@ from ..plot import plt
 from ..solvers.modal import ModalSolver
 from ..systems.frame3d import Frame3D, Section3D
 from . import published_robot as pub
-from .link_results import builtin_table
 from .reproduce import Reproduction, register
 
 __all__ = ["SHEAR_COEFFICIENT", "START", "STOP", "TRAVEL", "calibrated_robot", "fitted_joints",
@@ -55,7 +51,7 @@ START = np.radians(pub.START_DEG)
 STOP = np.radians(pub.STOP_DEG)
 #: travel of motion M1 (axes 1-3), rad
 TRAVEL = STOP - START
-_MODEL = "thesis_robot.toml"
+_MODEL = "thesis-robot"
 _KS = tuple(row[0] for row in pub.TABLE_4_4.values())
 _COLUMNS = {"ANSYS": (1, 3, 4), "experiment": (0, 1, 2)}  # f1 index, RMS and reduction fields
 
@@ -73,7 +69,7 @@ def robot_table() -> dict:
 
 @functools.cache
 def _table() -> dict:
-    return builtin_table(_MODEL, "frame")
+    return model_table(_MODEL, "frame")
 
 
 @functools.cache
@@ -674,7 +670,7 @@ def _f1_map(rep: Reproduction) -> None:
         plt.close(fig)
 
     def table(path) -> None:
-        from ..io import csv_text
+        from ..files import csv_text
 
         path.write_text(csv_text(*result.rows()), encoding="utf-8")
 
@@ -691,7 +687,8 @@ _POSE_MESH = 0.1
 @register("robot-pose-updated", "Robot motion M1: frozen pose against pose-updated, "
           "time-stepped at the thesis' 2.5 ms")
 def _pose_updated(rep: Reproduction) -> None:
-    from ..systems.frame3d_motion import TERMS, pose_updated_move
+    from ..design.pose_updated import pose_updated_move
+    from ..systems.frame3d_path import TERMS
 
     rep.fitted.append(fitted_joints(("ANSYS",)))
     dt = pub.TABLE_4_3["dt"]

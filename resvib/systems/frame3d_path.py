@@ -1,4 +1,4 @@
-"""Pose-updated moves of a spatial frame: the elastic frame carried along its joint path.
+"""The path of a spatial frame: the elastic frame carried along its joint angles.
 
 The frozen-pose solution (:func:`resvib.design.move` on ``frame.posed(stop)``) solves the
 linear model of the stop pose under the tangential inertia loads of the commanded
@@ -54,14 +54,15 @@ with Gy = 2 G(w) (plus the lumped inertias' gyroscopic matrix), Rayleigh C0 = a 
 b K0 acting on the rates relative to the body frames, and the motor spring K_m (and
 b K_m) on phi. K0 B = 0 (a body's rigid motion is strain free), so T^T K0 T is the
 frame's written-down stiffness at every pose and C0 T' is a M0 T'. M, C, K and f are
-re-evaluated at theta(t) at every step and stepped with
+re-evaluated at theta(t) at every step (:meth:`FramePath.along`, a
+:class:`~resvib.solvers.varying.ScheduledSystem`) and stepped with
 :func:`resvib.solvers.varying.newmark_varying` (average acceleration, the grid split at
-the profile breaks). T must be exact at every step: holding or interpolating whole
-matrices turns a stale rotation of a few mrad into spurious forces, so ``update_every =
-k`` holds only the rate operators (those with G, Z, K_geo): evaluated every k steps and
-at the breaks, linear in time between; the pose part (T^T M0 T from the constant
-T_c^T M0 T_c, T_c^T M0 B, B^T M0 B and the small Z, and the frame-rate terms with T',
-T'') stays exact.
+the profile breaks; the move and its results are :mod:`resvib.design.pose_updated`).
+T must be exact at every step: holding or interpolating whole matrices turns a stale
+rotation of a few mrad into spurious forces, so ``update_every = k`` holds only the rate
+operators (those with G, Z, K_geo): evaluated every k steps and at the breaks, linear in
+time between; the pose part (T^T M0 T from the constant T_c^T M0 T_c, T_c^T M0 B,
+B^T M0 B and the small Z, and the frame-rate terms with T', T'') stays exact.
 
 The terms, each switchable (``terms``), grouped by the rates they carry:
 
@@ -93,70 +94,29 @@ and a_R = c . u''. With every term off and the geometry held at the stop pose th
 resvib's frozen-pose Newmark to round-off. ``tests/test_frame3d_motion.py`` checks the
 equations against a Lagrangian built independently by quadrature (Jacobi's integral),
 Southwell's rotating cantilever, a spinning shaft and a rotor's gyroscopics.
-
-This module is long because the floating-frame formulation (kinematics of the bodies,
-element shape integrals, the moving joint constraint and its derivatives, the loads, the
-sensor) and the move's result object with its frozen comparison belong together.
 """
 
 from __future__ import annotations
 
-import math
-import time as _time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse
 import scipy.sparse.linalg
 
-from ..errors import ResvibError, check_count, check_positive
+from ..errors import ResvibError
 from ..generated import beam as generated
-from ..metrics import window_rms
-from ..motion import TrapezoidalProfile, trapezoidal_batch
-from ..notation import profile_from_notation
-from ..signals import time_grid
-from ..solvers.modal import ModalSolver
-from ..solvers.varying import SteppedResponse, newmark_varying, split_grid
-from .frame3d import Frame3D, _propagation, rotation_matrix
+from ..solvers.varying import ProfileSchedule, ScheduledSystem
+from .frame3d import Frame3D
+from .frame3d_mechanism import rigid_maps
+from .frame3d_members import cross, rotation_matrix, skew, stack_blocks
 
-__all__ = ["TERMS", "FramePath", "SensorHistory", "PoseUpdatedMove", "path_history",
-           "pose_updated_move"]
+__all__ = ["TERMS", "FramePath"]
 
 #: The loads and couplings of the rigid-body motion that a pose-updated run keeps by
 #: default (see the module notes); ``stiffening`` is a separate option.
 TERMS = ("centripetal", "gyroscopic", "euler", "centrifugal")
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    """[v]: the cross-product matrices of the last axis, shape (..., 3, 3)."""
-    v = np.asarray(v, dtype=float)
-    out = np.zeros(v.shape[:-1] + (3, 3))
-    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
-    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
-    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
-    return out
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b over the last axis (np.cross without its per-call overhead)."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    if a.ndim == 1 and b.ndim == 1:
-        (a0, a1, a2), (b0, b1, b2) = a.tolist(), b.tolist()
-        return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
-    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
-
-
-def _stack(nested, count: int) -> np.ndarray:
-    """Nested lists of scalars and length-``count`` arrays -> array (count, r, c)."""
-    rows, cols = len(nested), len(nested[0])
-    out = np.empty((rows, cols, count))
-    for i, row in enumerate(nested):
-        for j, value in enumerate(row):
-            out[i, j] = value
-    return np.moveaxis(out, 2, 0)
 
 
 def _blockdiag(lam: np.ndarray, copies: int) -> np.ndarray:
@@ -211,6 +171,7 @@ class _Kinematics:
     axes_dot: np.ndarray        # (J, 3)
     position: np.ndarray        # (N, 3) m
     acceleration: tuple         # (tangential, velocity) parts, (N, 3) m/s^2 each
+    angles: tuple               # the joint angles (rad) it is at: all that T depends on
 
 
 class FramePath:
@@ -279,6 +240,7 @@ class FramePath:
         self._springs = scipy.sparse.diags(springs).tocsr()
         self._spring_values = springs
         self._cache: dict = {}
+        self._held_placement = None  # (angles, T) of the last T built
 
     # ---------------------------------------------------------------- preparation
     def _prepare_elements(self) -> None:
@@ -289,7 +251,7 @@ class FramePath:
         count = len(length)
         local = {}
         for a, b in ("xx", "xy", "xz", "yy", "yz", "zz"):
-            block = _stack(getattr(generated, f"frame3d_product_{a}{b}")(rho, area, length),
+            block = stack_blocks(getattr(generated, f"frame3d_product_{a}{b}")(rho, area, length),
                            count)
             local[a, b] = block
             local[b, a] = np.transpose(block, (0, 2, 1))
@@ -302,11 +264,11 @@ class FramePath:
         eye = np.eye(3)
         trace = p[:, 0, 0] + p[:, 1, 1] + p[:, 2, 2]
         self._centrifugal = p - eye[None, :, :, None, None] * trace[:, None, None]
-        load = _stack(generated.frame3d_linear_load(rho, area, length), count)  # (E, 12, 6)
+        load = stack_blocks(generated.frame3d_linear_load(rho, area, length), count)  # (E, 12, 6)
         self._linear_load = np.einsum("eji,ejk,ekl->eil", lam12, load, _blockdiag(lam, 2),
                                       optimize=True)
         self._twist_factor = rho * length / 2.0  # per end: (rho L / 2) * section terms
-        kg = _stack(generated.frame3d_geometric_stiffness(area, sec["polar"], length), count)
+        kg = stack_blocks(generated.frame3d_geometric_stiffness(area, sec["polar"], length), count)
         self._geometric = np.einsum("eji,ejk,ekl->eil", lam12, kg, lam12, optimize=True)
         self._axial = sec["youngs_modulus"] * area / length
         self._element_body = mech.body[mech.element_nodes[:, 0]]
@@ -383,7 +345,7 @@ class FramePath:
         offsets = np.zeros((count, 6, 6))
         for j in range(count):
             if parent[j] >= 0:
-                offsets[j] = _propagation((mech.xyz[mech.joint_base[j]]
+                offsets[j] = rigid_maps((mech.xyz[mech.joint_base[j]]
                                            - mech.xyz[mech.joint_moving[parent[j]]])[None])[0]
         self._z_parent, self._z_own, self._z_offsets = parent, own, offsets
         self._z_phi = {j: where[c] for j, c in mech.phi.items()}
@@ -422,26 +384,26 @@ class FramePath:
             shift[b] = rot[p] @ (p0 - rj @ p0) + shift[p]
             a = rot[p] @ a0
             point = rot[p] @ p0 + shift[p]
-            a_dot = _cross(omega[p], a)
-            point_dot = _cross(omega[p], point) + vel[p]
+            a_dot = cross(omega[p], a)
+            point_dot = cross(omega[p], point) + vel[p]
             axes[j], axes_dot[j] = a, a_dot
             omega[b] = omega[p] + rates[j] * a
-            vel[b] = vel[p] + rates[j] * _cross(point, a)
+            vel[b] = vel[p] + rates[j] * cross(point, a)
             om_t[b] = om_t[p] + accelerations[j] * a
             om_v[b] = om_v[p] + rates[j] * a_dot
-            vd_t[b] = vd_t[p] + accelerations[j] * _cross(point, a)
-            vd_v[b] = vd_v[p] + rates[j] * (_cross(point_dot, a) + _cross(point, a_dot))
+            vd_t[b] = vd_t[p] + accelerations[j] * cross(point, a)
+            vd_v[b] = vd_v[p] + rates[j] * (cross(point_dot, a) + cross(point, a_dot))
         body = mech.body
         x = np.einsum("nij,nj->ni", rot[body], mech.xyz) + shift[body]
-        v = _cross(omega[body], x) + vel[body]
-        acc_t = _cross(om_t[body], x) + vd_t[body]
-        acc_v = _cross(om_v[body], x) + vd_v[body] + _cross(omega[body], v)
+        v = cross(omega[body], x) + vel[body]
+        acc_t = cross(om_t[body], x) + vd_t[body]
+        acc_v = cross(om_v[body], x) + vd_v[body] + cross(omega[body], v)
 
         def local(vectors):
             return np.einsum("bji,bj->bi", rot, vectors)
 
         kin = _Kinematics(rot, omega, (om_t, om_v), local(omega), (local(om_t), local(om_v)),
-                          axes, axes_dot, x, (acc_t, acc_v))
+                          axes, axes_dot, x, (acc_t, acc_v), key[0])
         self._cache = {"key": key, "kinematics": kin}
         return kin
 
@@ -455,6 +417,18 @@ class FramePath:
         self._last_references = (kin, z)
         return out
 
+    def _placement(self, kin: _Kinematics):
+        """T alone: it depends on the angles only (rotations and joint axes), so it is kept
+        while they stay (a frozen pose's run builds it once, not at every step)."""
+        if self._cache.get("kinematics") is kin and "transformation" in self._cache:
+            return self._cache["transformation"][0]
+        held = self._held_placement
+        if held is not None and held[0] == kin.angles:
+            return held[1]
+        t = self._transformation(kin)[0]
+        self._held_placement = (kin.angles, t)
+        return t
+
     def _references(self, kin: _Kinematics) -> np.ndarray:
         """Z, Z', Z''_t, Z''_v at ``kin``: (4, 6J, nz) over the columns ``_zcols``."""
         self._transformation(kin)
@@ -467,21 +441,21 @@ class FramePath:
         om_t, om_v = kin.omega_dot
         bm, bo = self._t_bodies
         rm, ro = rot[bm], rot[bo]
-        x = _skew(omega[bo] - omega[bm])
+        x = skew(omega[bo] - omega[bm])
 
         def turn(middle):  # R_m^T middle R_o, (J, 3, 3)
             return np.einsum("jki,jkl,jlm->jim", rm, middle, ro)
 
         # Q_j = R_m^T R_o and its derivatives: Q', the tangential and velocity parts of Q''
         blocks = (np.einsum("jki,jkl->jil", rm, ro), turn(x),
-                  turn(_skew(om_t[bo] - om_t[bm])),
-                  turn(_skew(om_v[bo] - om_v[bm]) + x @ _skew(omega[bo])
-                       - _skew(omega[bm]) @ x))
+                  turn(skew(om_t[bo] - om_t[bm])),
+                  turn(skew(om_v[bo] - om_v[bm]) + x @ skew(omega[bo])
+                       - skew(omega[bm]) @ x))
         a, a_dot, wm = kin.axes, kin.axes_dot, omega[bm]
-        vectors = (a, a_dot - _cross(wm, a),  # R_m^T a_j and its derivatives (body frame)
-                   _cross(om_t[bo], a) - _cross(om_t[bm], a),
-                   _cross(om_v[bo], a) + _cross(omega[bo], a_dot) - 2.0 * _cross(wm, a_dot)
-                   - _cross(om_v[bm], a) + _cross(wm, _cross(wm, a)))
+        vectors = (a, a_dot - cross(wm, a),  # R_m^T a_j and its derivatives (body frame)
+                   cross(om_t[bo], a) - cross(om_t[bm], a),
+                   cross(om_v[bo], a) + cross(omega[bo], a_dot) - 2.0 * cross(wm, a_dot)
+                   - cross(om_v[bm], a) + cross(wm, cross(wm, a)))
         vectors = [np.einsum("jki,jk->ji", rm, v) for v in vectors]
 
         def apply(q, y):  # the 6 x 6 blockdiag(q, q) times y (6, k)
@@ -524,15 +498,15 @@ class FramePath:
         body = mech.body
         for i in self._lumped:
             m = mech.lumped_mass[i]
-            node_g[i, :3, :3] = 2.0 * m * _skew(w[body[i]])
-            node_k[i, :3, :3] = m * _skew(wd[body[i]])
+            node_g[i, :3, :3] = 2.0 * m * skew(w[body[i]])
+            node_k[i, :3, :3] = m * skew(wd[body[i]])
             if centrifugal:
-                node_k[i, :3, :3] += m * _skew(w[body[i]]) @ _skew(w[body[i]])
+                node_k[i, :3, :3] += m * skew(w[body[i]]) @ skew(w[body[i]])
         for i in self._inertial:
             j0, om, omd = mech.lumped_inertia[i], w[body[i]], wd[body[i]]
-            h, s_om = j0 @ om, _skew(w[body[i]])
-            node_g[i, 3:, 3:] = j0 @ s_om + s_om @ j0 - _skew(h)
-            node_k[i, 3:, 3:] = j0 @ _skew(omd) - 0.5 * _skew(j0 @ omd)
+            h, s_om = j0 @ om, skew(w[body[i]])
+            node_g[i, 3:, 3:] = j0 @ s_om + s_om @ j0 - skew(h)
+            node_k[i, 3:, 3:] = j0 @ skew(omd) - 0.5 * skew(j0 @ omd)
             if centrifugal:
                 sym = 0.5 * (np.outer(h, om) + np.outer(om, h)) - (h @ om) * np.eye(3)
                 node_k[i, 3:, 3:] += s_om @ j0 @ s_om - sym
@@ -571,7 +545,7 @@ class FramePath:
             full[6 * i:6 * i + 3] += mech.lumped_mass[i] * local[i]
         for i in self._inertial:
             j0, om = mech.lumped_inertia[i], kin.w[body[i]]
-            moment = j0 @ w_dot[body[i]] + (_cross(om, j0 @ om) if centripetal else 0.0)
+            moment = j0 @ w_dot[body[i]] + (cross(om, j0 @ om) if centripetal else 0.0)
             full[6 * i + 3:6 * i + 6] += moment
         return full
 
@@ -685,7 +659,7 @@ class FramePath:
         """
         angles, rates, accelerations = self._check(angles, rates, accelerations)
         kin = self._kinematics(angles, rates, accelerations)
-        t = self._transformation(kin)[0]
+        t = self._placement(kin)
         return -(t.T @ self._rigid_load(kin, "centripetal" in self.terms))
 
     def sensor(self, angles, rates, accelerations, q, qd, qdd) -> tuple[float, float]:
@@ -713,7 +687,10 @@ class FramePath:
         kin = self._kinematics(angles, rates, accelerations)
         g, e, c = ("gyroscopic" in self.terms, "euler" in self.terms,
                    "centrifugal" in self.terms)
-        t, t1, t2t, t2v = self._transformation(kin)[:4]
+        if g or e or c:
+            t, t1, t2t, t2v = self._transformation(kin)[:4]
+        else:  # only T enters
+            t = self._placement(kin)
         u = (t @ q).reshape(-1, 6)
         rate = np.zeros_like(u)  # the transported rates: 2 w x (T q') and 2 w x (T' q)
         if g:
@@ -743,17 +720,57 @@ class FramePath:
             elastic = u2[node, part].copy()
             if kind == 0:
                 a += d_global @ rigid_acc[node]
-                elastic += 2.0 * _cross(w, rate[node, part])
+                elastic += 2.0 * cross(w, rate[node, part])
                 if e:
-                    elastic += _cross(wd_t, u[node, part])
+                    elastic += cross(wd_t, u[node, part])
                 if c:
-                    elastic += _cross(wd_v, u[node, part]) + _cross(
-                        w, _cross(w, u[node, part]))
+                    elastic += cross(wd_v, u[node, part]) + cross(
+                        w, cross(w, u[node, part]))
             else:  # the angular acceleration Omega' + R (psi'' + w x psi')
                 a += d_global @ rigid_rot[b]
-                elastic += _cross(w, rate[node, part])
+                elastic += cross(w, rate[node, part])
             a += cvec @ elastic
         return float(y), float(a)
+
+    def along(self, profiles: Sequence, offsets: np.ndarray, frozen: bool = False,
+              update_every: int = 1) -> ScheduledSystem:
+        """The frame carried along joint profiles: the system that newmark_varying steps.
+
+        The pose part of the matrices (M, and T^T X T of the constant M0, C0, K0 with the
+        frame-rate terms) and the load are exact at every call; the rate operators
+        (gyroscopic, Euler, centrifugal, stiffening) are evaluated at every
+        ``update_every``-th grid time and at the breaks (the anchors) and interpolated
+        linearly in time between them.
+
+        Parameters
+        ----------
+        profiles : sequence of TrapezoidalProfile
+            The joint angles' profiles from their start, rad (s), one per joint.
+        offsets : ndarray, shape (J,)
+            The angles at t = 0 from the reference pose, rad.
+        frozen : bool
+            Hold the geometry at the reference pose (the rates still come from the
+            profiles; with no terms kept, the frozen-pose model).
+        update_every : int
+            Grid times between two evaluations of the rate operators (>= 1).
+
+        Returns
+        -------
+        ScheduledSystem
+            Its states are (angles of the geometry, rates, accelerations): rad, rad/s,
+            rad/s^2.
+        """
+        def kinematics(state):
+            return self._kinematics(*map(tuple, state))
+
+        hold = np.zeros(len(offsets)) if frozen else None
+        return ScheduledSystem(
+            self.n_dof, ProfileSchedule(profiles, offsets, hold),
+            lambda state: self._pose_matrices(kinematics(state)),
+            lambda state: self.load(*state),
+            slow=lambda state: self._rate_matrices(kinematics(state)),
+            update_every=update_every,
+            constant=frozen and not self.terms and not self.stiffening)
 
     def _check(self, angles, rates, accelerations):
         out = []
@@ -765,414 +782,3 @@ class FramePath:
                                   "values, one per joint in the order added")
             out.append(tuple(v.tolist()))
         return out
-
-
-class _PathSystem:
-    """A FramePath along trapezoidal joint profiles: what newmark_varying steps.
-
-    The pose part of the matrices (M, and T^T X T of the constant M0, C0, K0 with the
-    frame-rate terms) is exact at every call; the rate operators (gyroscopic, Euler,
-    centrifugal, stiffening) are evaluated at every ``update_every``-th grid time and at
-    the breaks (the anchors) and interpolated linearly in time between them.
-    """
-
-    def __init__(self, path: FramePath, profiles: Sequence[TrapezoidalProfile],
-                 offsets: np.ndarray, geometry: np.ndarray | None = None,
-                 update_every: int = 1) -> None:
-        self.path, self.profiles, self.offsets = path, tuple(profiles), offsets
-        self.geometry = geometry  # fixed angles (frozen pose) or None (along the path)
-        self.n_dof = path.n_dof
-        self.update_every = check_count("update_every", update_every)
-        self._constant = (geometry is not None and not path.terms and not path.stiffening)
-        self._held = None
-        self._states: dict = {}
-        self._anchors = np.zeros(0)
-        self._rates: dict = {}
-
-    def prepare(self, times: np.ndarray, breaks=()) -> None:
-        """Evaluate the profiles at all ``times`` (s), both limits, at once; the anchors
-        of the rate operators are every ``update_every``-th time and the ``breaks`` (s)."""
-        times = np.asarray(times, dtype=float)
-        left = np.nextafter(times, -np.inf)
-        angles = np.array([p.position(times) for p in self.profiles]).T + self.offsets
-        rates = np.array([p.velocity(times) for p in self.profiles]).T
-        for side, at in ((-1, left), (1, times)):
-            acc = np.array([p.acceleration(at) for p in self.profiles]).T
-            for k, t in enumerate(times.tolist()):
-                self._states[t, side] = (angles[k], rates[k], acc[k])
-        if times.size > 1:
-            marks = [times[::self.update_every], times[-1:]]
-            inside = [b for b in breaks if times[0] <= b <= times[-1]]
-            marks.append(times[np.isin(times, inside)])
-            self._anchors = np.unique(np.concatenate(marks))
-
-    def state(self, time: float, side: int):
-        """Angles of the geometry, rates and accelerations at ``time`` (side -1: left)."""
-        if (time, side) not in self._states:
-            self.prepare(np.array([time]))
-        angles, rates, accelerations = self._states[time, side]
-        return (angles if self.geometry is None else self.geometry), rates, accelerations
-
-    def _rate_at(self, time: float, side: int):
-        key = (time, side)
-        if key not in self._rates:
-            if len(self._rates) > 4:
-                self._rates.clear()
-            kin = self.path._kinematics(*map(tuple, self.state(time, side)))
-            self._rates[key] = self.path._rate_matrices(kin)
-        return self._rates[key]
-
-    def matrices(self, time: float, side: int):
-        if self._constant:
-            if self._held is None:
-                self._held = self.path.matrices(*self.state(time, side))
-            return self._held
-        kin = self.path._kinematics(*map(tuple, self.state(time, side)))
-        mass, damping, stiffness = self.path._pose_matrices(kin)
-        anchors = self._anchors
-        if self.update_every == 1 or anchors.size == 0 or time in anchors:
-            rate = self._rate_at(time, side)
-        else:  # between two anchors: linear in time
-            i = int(np.searchsorted(anchors, time))
-            t0, t1 = float(anchors[max(i - 1, 0)]), float(anchors[min(i, anchors.size - 1)])
-            r0, r1 = self._rate_at(t0, 1), self._rate_at(t1, -1)
-            w = (time - t0) / (t1 - t0) if t1 > t0 else 1.0
-            rate = None if r0 is None else tuple((1 - w) * a + w * b for a, b in zip(r0, r1,
-                                                                                  strict=True))
-        if rate is not None:
-            damping, stiffness = damping + rate[0], stiffness + rate[1]
-        return mass, damping, stiffness
-
-    def load(self, time: float, side: int) -> np.ndarray:
-        return self.path.load(*self.state(time, side))
-
-
-@dataclass(frozen=True, eq=False)
-class SensorHistory:
-    """One solution of a move at the judged output.
-
-    Attributes
-    ----------
-    label : str
-        ``pose-updated`` or ``frozen``.
-    time : ndarray
-        Sample times, s.
-    displacement : ndarray
-        Elastic displacement of the output along its turning direction, m.
-    acceleration : ndarray
-        Its absolute acceleration a_R, m/s^2.
-    rms_displacement : float
-        Residual-window RMS of the displacement, m.
-    rms_acceleration : float
-        Residual-window RMS of a_R (trapezoidal rule on the samples), m/s^2.
-    elapsed : float
-        Wall-clock time of the run, s.
-    response : SteppedResponse
-        The coordinates (in the bodies' frames of the stop pose at the end).
-    """
-
-    label: str
-    time: np.ndarray
-    displacement: np.ndarray
-    acceleration: np.ndarray
-    rms_displacement: float
-    rms_acceleration: float
-    elapsed: float
-    response: SteppedResponse = field(repr=False)
-
-    def to_dict(self) -> dict:
-        """RMS values and the run time (SI).
-
-        Returns
-        -------
-        dict
-            ``rms_displacement`` (m), ``rms_acceleration`` (m/s^2), ``elapsed_s`` (s),
-            ``factorizations``.
-        """
-        return {"rms_displacement": self.rms_displacement,
-                "rms_acceleration": self.rms_acceleration, "elapsed_s": self.elapsed,
-                "factorizations": self.response.factorizations}
-
-    def __str__(self) -> str:
-        return (f"{self.label}: RMS a_R {self.rms_acceleration:.6g} m/s^2, RMS d_R "
-                f"{self.rms_displacement:.6g} m ({self.elapsed:.3g} s)")
-
-
-@dataclass(frozen=True, eq=False)
-class PoseUpdatedMove:
-    """A simultaneous multi-axis move solved pose-updated and frozen, and their residuals.
-
-    Attributes
-    ----------
-    notation : str
-        The thesis notation of the profile timing.
-    profile : TrapezoidalProfile
-        The first joint's profile (rad, s); every joint shares its timing.
-    travels : tuple of float
-        Travel of every joint, rad.
-    start, stop : tuple of float
-        Start and stop pose, rad (joint angles of the frame given).
-    t_res : float
-        Residual window length, s.
-    dt : float
-        Time step, s.
-    terms : tuple of str
-        The rigid-motion terms kept (:data:`TERMS`).
-    stiffening : bool
-        Whether the centrifugal geometric stiffness was added.
-    update_every : int
-        Steps between re-evaluations of the matrices.
-    timing_frequency : float
-        f1 at the stop pose (undamped) whose half period t_1h timed the profile, Hz.
-    updated : SensorHistory
-        The pose-updated solution.
-    frozen : SensorHistory
-        The frozen-pose solution on the same grid (stop-pose matrices, tangential
-        loads only: resvib's frozen Newmark).
-    frozen_exact : tuple of float
-        (RMS displacement m, RMS acceleration m/s^2) of the frozen pose in closed form
-        (the modal engine of :func:`resvib.design.move`).
-    """
-
-    notation: str
-    profile: TrapezoidalProfile
-    travels: tuple[float, ...]
-    start: tuple[float, ...]
-    stop: tuple[float, ...]
-    t_res: float
-    dt: float
-    terms: tuple[str, ...]
-    stiffening: bool
-    update_every: int
-    timing_frequency: float
-    updated: SensorHistory
-    frozen: SensorHistory
-    frozen_exact: tuple[float, float]
-
-    @property
-    def rms_acceleration(self) -> float:
-        """Residual RMS of a_R of the pose-updated solution, m/s^2."""
-        return self.updated.rms_acceleration
-
-    @property
-    def difference(self) -> float:
-        """Pose-updated minus frozen (same grid) residual RMS of a_R, m/s^2."""
-        return self.updated.rms_acceleration - self.frozen.rms_acceleration
-
-    @property
-    def relative_difference(self) -> float:
-        """:attr:`difference` relative to the frozen RMS, dimensionless."""
-        return self.difference / self.frozen.rms_acceleration
-
-    def to_dict(self) -> dict:
-        """The move and both solutions (SI; angles also in degrees).
-
-        Returns
-        -------
-        dict
-            Profile times (s), travels (rad and deg), f1 (Hz), t_1h (s), both RMS of each
-            solution (m, m/s^2), the closed-form frozen RMS, the difference (m/s^2) and
-            relative difference (dimensionless), the terms and the run times (s).
-        """
-        p = self.profile
-        return {
-            "notation": self.notation, "t_acc": p.t_acc, "t_con": p.t_con,
-            "t_dec": p.t_dec, "t_move": p.t_move, "t_res": self.t_res, "dt": self.dt,
-            "travels_rad": list(self.travels),
-            "travels_deg": [math.degrees(v) for v in self.travels],
-            "start_deg": [math.degrees(v) for v in self.start],
-            "stop_deg": [math.degrees(v) for v in self.stop],
-            "timing_frequency_hz": self.timing_frequency,
-            "t_1h": 0.5 / self.timing_frequency,
-            "terms": list(self.terms), "stiffening": self.stiffening,
-            "update_every": self.update_every,
-            "updated": self.updated.to_dict(), "frozen": self.frozen.to_dict(),
-            "frozen_exact": {"rms_displacement": self.frozen_exact[0],
-                             "rms_acceleration": self.frozen_exact[1]},
-            "difference": self.difference, "relative_difference": self.relative_difference,
-        }
-
-    def history(self) -> tuple[list[str], list[list[float]]]:
-        """(header, rows) of both solutions on their common grid (``move --csv``).
-
-        Returns
-        -------
-        header : list of str
-            ``t_s``, then ``updated_m`` and ``updated_acc_m_s2`` (the pose-updated elastic
-            displacement of the judged output and its absolute acceleration a_R), and
-            ``frozen_m``, ``frozen_acc_m_s2`` (the frozen pose, same grid).
-        rows : list of list of float
-            One row per sample: t in s, displacements in m, accelerations in m/s^2.
-        """
-        return (["t_s", "updated_m", "updated_acc_m_s2", "frozen_m", "frozen_acc_m_s2"],
-                np.column_stack([self.updated.time, self.updated.displacement,
-                                 self.updated.acceleration, self.frozen.displacement,
-                                 self.frozen.acceleration]).tolist())
-
-    def plot(self, ax=None, path=None):
-        """The sensor's absolute acceleration a_R of both solutions over the run.
-
-        Parameters
-        ----------
-        ax : matplotlib axes, optional
-            Where to draw (default a new figure); a file name here is taken as ``path``.
-        path : str or Path, optional
-            Write the figure there (the extension gives the format), atomically.
-
-        Returns
-        -------
-        The axes.
-        """
-        from .. import plot
-
-        axes, path = plot.target(ax, path)
-        created = axes is None
-        if created:
-            _, axes = plot.plt.subplots(figsize=(6.4, 3.6))
-        for history in (self.frozen, self.updated):
-            axes.plot(history.time, history.acceleration, lw=1, label=history.label)
-        axes.axvline(self.profile.t_move, color="grey", ls=":", lw=0.8)
-        axes.set_xlabel("time (s)")
-        axes.set_ylabel("a_R (m/s²)")
-        axes.set_title(f"{self.notation}: residual RMS {self.updated.rms_acceleration:.4g} "
-                       f"(updated) vs {self.frozen.rms_acceleration:.4g} m/s² (frozen)")
-        axes.grid(True, alpha=0.3)
-        axes.legend()
-        return plot.finish(axes, path, created)
-
-    def __str__(self) -> str:
-        p = self.profile
-        return (f"{self.notation}: t_acc {p.t_acc:.6g} s, t_dec {p.t_dec:.6g} s, t_m "
-                f"{p.t_move:.6g} s, f1 {self.timing_frequency:.6g} Hz, dt {self.dt:.6g} s\n"
-                f"  {self.updated}\n  {self.frozen}\n"
-                f"  frozen closed form: RMS a_R {self.frozen_exact[1]:.6g} m/s^2\n"
-                f"  updated - frozen: {self.difference:+.6g} m/s^2 "
-                f"({100 * self.relative_difference:+.3f} %); terms "
-                f"{', '.join(self.terms) or 'none'}"
-                f"{' + stiffening' if self.stiffening else ''}")
-
-
-def path_history(path: FramePath, travels: Sequence[float], profile: TrapezoidalProfile, *,
-                 t_res: float = 1.0, dt: float = 0.0025, update_every: int = 1,
-                 split_breaks: bool = True, frozen: bool = False,
-                 label: str | None = None) -> SensorHistory:
-    """One time-stepped solution of a move ending at ``path``'s reference pose.
-
-    Joint j travels ``travels[j]`` with ``profile``'s timing and arrives at the reference
-    pose of ``path`` (its frame is the frame at the stop pose); the judged output is
-    sampled at every step and its residual RMS taken over [t_m, t_m + t_res].
-
-    Parameters
-    ----------
-    path : FramePath
-        The frame at the stop pose, with the terms it keeps.
-    travels : sequence of float
-        Travel of every joint, rad.
-    profile : TrapezoidalProfile
-        The timing (its own travel is not used), s.
-    t_res : float
-        Residual window, s.
-    dt : float
-        Time step, s.
-    update_every : int
-        Evaluate the rate operators every this many steps and interpolate them between;
-        the pose (T and the constant matrices' T^T X T) is exact at every step.
-    split_breaks : bool
-        Split the grid at the profile breaks (see :func:`pose_updated_move`).
-    frozen : bool
-        Hold the geometry at the stop pose (the rates still come from the path; with no
-        terms kept this is the frozen-pose model).
-    label : str, optional
-        Default ``frozen`` or ``pose-updated``.
-
-    Returns
-    -------
-    SensorHistory
-    """
-    t_res, dt = check_positive("t_res", t_res), check_positive("dt", dt)
-    travels = np.atleast_1d(np.asarray(travels, dtype=float)).ravel()
-    profiles = [TrapezoidalProfile(float(d), profile.t_acc, profile.t_con, profile.t_dec)
-                for d in travels]
-    system = _PathSystem(path, profiles, -travels, np.zeros(travels.size) if frozen else None,
-                         update_every)
-    times = time_grid(dt * math.ceil((profile.t_move + t_res) / dt - 1e-9), dt)
-    breaks = profile.breaks.tolist() + [profile.t_move] if split_breaks else None
-    started = _time.perf_counter()
-    system.prepare(split_grid(times, breaks)[0], breaks or ())
-    response = newmark_varying(system, times, breaks=breaks)
-    y, a = np.empty(response.time.size), np.empty(response.time.size)
-    for k, t in enumerate(response.time):
-        y[k], a[k] = path.sensor(*system.state(t, 1), response.q[k], response.qd[k],
-                                 response.qdd[k])
-    elapsed = _time.perf_counter() - started
-    t_move = profile.t_move
-    return SensorHistory(label or ("frozen" if frozen else "pose-updated"), response.time, y, a,
-                         window_rms(response.time, y, t_move, t_res),
-                         window_rms(response.time, a, t_move, t_res), elapsed, response)
-
-
-def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[float],
-                      notation: str, *, t_res: float = 1.0, dt: float = 0.0025,
-                      terms: Sequence[str] = TERMS, stiffening: bool = False,
-                      update_every: int = 1, split_breaks: bool = True,
-                      modes: int = 20) -> PoseUpdatedMove:
-    """A simultaneous move of every joint from ``start`` to ``stop``, pose-updated.
-
-    Every joint follows the notation's trapezoidal profile (one timing, t_jh from the
-    undamped modes at the stop pose as in :meth:`Frame3D.motion_setup`) with its own
-    travel ``stop - start``. The frame is carried along the path in the frames of its
-    stop pose (module notes) and stepped at ``dt``; the frozen-pose solution is
-    computed on the same grid and in closed form for the comparison.
-
-    Parameters
-    ----------
-    frame : Frame3D
-        The frame at its zero pose (the angles are measured from it).
-    start, stop : sequence of float
-        Joint angles of the start and stop pose, rad.
-    notation : str
-        The profile timing, e.g. ``"[*,0,2t1h,1.5]"``.
-    t_res : float
-        Residual window, s.
-    dt : float
-        Time step, s (the thesis' 2.5 ms by default).
-    terms : sequence of str
-        Rigid-motion terms kept (:data:`TERMS`, all by default).
-    stiffening : bool
-        Add the centrifugal geometric stiffness.
-    update_every : int
-        Evaluate the rate operators (gyroscopic, Euler, centrifugal, stiffening) every
-        this many steps and interpolate them linearly between; the pose part of the
-        matrices and the load are exact at every step.
-    split_breaks : bool
-        Split the grid at the profile breaks (second order through them); ``False``
-        samples right-continuously on the grid like :func:`resvib.solvers.stepping.newmark`.
-    modes : int
-        Modes of the frozen closed form.
-
-    Returns
-    -------
-    PoseUpdatedMove
-    """
-    t_res = check_positive("t_res", t_res)
-    dt = check_positive("dt", dt)
-    theta0 = np.atleast_1d(np.asarray(start, dtype=float)).ravel()
-    theta1 = np.atleast_1d(np.asarray(stop, dtype=float)).ravel()
-    posed = frame.posed(theta1)
-    frame.posed(theta0)  # checks the start pose too
-    travels = theta1 - theta0
-    setup = posed.motion_setup(modes=modes)
-    profile = profile_from_notation(notation, float(travels[0]), setup.half_periods)
-    options = {"t_res": t_res, "dt": dt, "update_every": update_every,
-               "split_breaks": split_breaks}
-    updated = path_history(FramePath(posed, terms, stiffening), travels, profile, **options)
-    frozen = path_history(FramePath(posed, ()), travels, profile, frozen=True, **options)
-    solver = ModalSolver(setup.model, dict(zip(setup.inputs, travels.tolist(), strict=True)))
-    row = setup.model.output_matrix[setup.model.output_index(setup.output)]
-    batch = trapezoidal_batch(1.0, [profile.t_acc], [profile.t_con], [profile.t_dec])
-    rms_d, rms_a = solver.residual_rms(batch, t_res, row)
-    return PoseUpdatedMove(notation, profile, tuple(travels.tolist()), tuple(theta0.tolist()),
-                           tuple(theta1.tolist()), t_res, dt,
-                           tuple(t for t in TERMS if t in terms), bool(stiffening),
-                           int(update_every), setup.timing_frequency_hz, updated, frozen,
-                           (float(rms_d[0]), float(rms_a[0])))

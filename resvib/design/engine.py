@@ -1,4 +1,4 @@
-"""Robustness of a move to frequency error, in closed form, mode by mode.
+"""The modal-residual engine: one closed form for every move the design package judges.
 
 After a rest-to-rest move the judged output's deviation from rest is a free decay,
 ``y(t) - y_rest = sum_k r_k eta_k e^{lambda_k (t - t_m)}``, with the state
@@ -10,51 +10,141 @@ participation ``P_k`` of the model times the profile's spectrum
 ``J(lambda) = int v(tau) e^{lambda (t_m - tau)} d tau`` (v the velocity of the input).
 For a unit step, J = d0; so ``|J(lambda_k)| / |d0|`` is the *percentage residual
 vibration* of mode k that the input-shaping literature uses (for a shaped step it is
-the shaper's V(f), :meth:`resvib.shaping.Shaper.residual`).
+the shaper's V(f), :meth:`resvib.design.shapers.Shaper.residual`).
 
-A frequency error is a real machine whose modes are ``s = 1 + e`` times faster than the
-model's, with the same damping ratios and shapes:
+For a trapezoid or its S-curve, J follows from integrating by parts: for a velocity
+whose m-th derivative jumps by ``Delta_b`` at the breaks b,
 
-- **all modes** (``mode=None``): the model with ``M, s C, s^2 K`` (and the input's
-  stiffness and damping loads scaled alike) under a profile equals the nominal model
-  under the profile stretched ``s`` times in time, on a window ``s T``; the curve is
-  exact for every model;
-- **one mode j**: the eigenvalue pair of mode j becomes ``s lambda_j`` and its deviation
-  that of the stretched profile, ``P_j J(s lambda_j)``; the other modes keep theirs.
-  For classical (e.g. modal or Rayleigh) damping this is exactly the model whose mode j
-  has its stiffness scaled by s^2 and its damping by s.
+    J(lambda) = sum_b Delta_b lambda^-(m+1) e^{lambda (t_m - b)}
 
-The window energy ``int_0^T |sum_k r_k eta_k e^{lambda_k t}|^2 dt`` is the quadratic form
-of :func:`~resvib.solvers.modal.window_energy` with the scaled eigenvalues. No time
-stepping anywhere: a 61-point curve of a 4-mode model costs about a millisecond.
+(m = 1, acceleration jumps, for a trapezoid; m = 2, jerk jumps, for an S-curve). It is
+smooth in the times, so :func:`spectrum` is written once for NumPy and for CasADi
+symbols alike (the peak velocity by :func:`resvib.motion.peak_velocity`, whose operators
+work on symbols).
 
-This room of the design layer imports the motion, the solvers and :mod:`resvib.design`.
-This module is long because the curve and the engine behind it document every quantity
-with its unit and the result prints, plots and serialises itself.
+The window energy ``int_0^T |sum_k r_k eta_k e^{lambda_k t}|^2 dt`` is g^H K g with the
+one window kernel :func:`~resvib.solvers.modal.window_kernel`: batched over cases and
+frequency factors in :meth:`ModalResidual.energy` (the NumPy form) and a fixed quadratic
+form in ``[Re J, Im J]`` in :func:`residual_energy` (the form the CasADi NLPs of
+:mod:`resvib.design.optimal` bound; CasADi is imported only by the caller that passes it
+as the backend). The mode numbering (a conjugate pair is one mode) is
+:func:`~resvib.solvers.modal.conjugate_modes`. No time stepping anywhere: a 61-point
+robustness curve of a 4-mode model costs about a millisecond.
+
+The engine's parts, and where the coming inputs enter:
+
+- :func:`drive`, :func:`unit_batch`, :func:`trapezoid_rms` and :data:`CHUNK`: the batched
+  residual RMS of many trapezoids, the work of every sweep and residual map;
+- :class:`ModalResidual`: the modal data of one setup (eigenvalues, mode numbers,
+  participations, output coefficients) and the deviation of a profile from the time-domain
+  closed form. Everything after :meth:`ModalResidual.deviation` uses the modal data alone,
+  so a model given only by poles and gains (the participations and output coefficients
+  given, the deviation from J) and a pose-dependent basis (modal data per pose) replace the
+  constructor only; several inputs each with its own profile superpose their deviations
+  (linearity: one solver per input, the eta summed) before the same energies.
+
+This room imports the motion, the notation, the signals and the modal solver.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.optimize import brentq
 
-from .design import _solver, motion_setup
-from .errors import ResvibError, check_positive
-from .motion import MotionProfile, MotionSetup
-from .notation import profile_from_notation
-from .signals import PiecewiseBatch, PiecewisePolynomial
-from .solvers.modal import phi
-from .text import column, rate_unit
+from ..errors import ResvibError, check_positive
+from ..motion import MotionProfile, MotionSetup, peak_velocity, trapezoidal_batch
+from ..notation import profile_from_notation
+from ..signals import PiecewiseBatch, PiecewisePolynomial
+from ..solvers.modal import ModalSolver, modal_solver, window_kernel
 
-__all__ = ["ModalResidual", "RobustnessCurve", "as_profile", "check_errors", "robustness",
-           "stretch"]
+if TYPE_CHECKING:
+    from .shapers import Shaper
+
+__all__ = ["CHUNK", "ModalResidual", "as_profile", "check_errors", "drive", "residual_energy",
+           "spectrum", "stretch", "trapezoid_rms", "trapezoid_spectrum", "unit_batch"]
+
+#: Cases per chunk of a batched residual computation (a sweep's or a residual map's
+#: default): the batch of the closed form, so runs compared bit for bit use the same one.
+CHUNK = 20_000
 
 _BAND_GRID = np.geomspace(0.02, 10.0, 601)  # frequency ratios s searched for band edges
-_WORST_POINTS = 41  # points of the +-delta band on which the worst residual is taken
+
+
+# ---------------------------------------------------------------- batched trapezoids
+def drive(setup: MotionSetup, weights: dict[str, float]) -> tuple[ModalSolver, np.ndarray]:
+    """The closed-form solver driving every input by its travel times a unit profile.
+
+    Parameters
+    ----------
+    setup : MotionSetup
+        What is moved.
+    weights : dict of str to float
+        The travel of every driven input (:meth:`~resvib.motion.MotionSetup.weights`),
+        m or rad.
+
+    Returns
+    -------
+    solver : ModalSolver
+        Of the setup's model, driving its input (one input) or the load mix
+        sum_j d_j B_j (several), kept with the model.
+    row : ndarray, shape (n,)
+        The judged output's row on the coordinates (dimensionless weights).
+    """
+    model = setup.model
+    mix = setup.input if len(weights) == 1 else weights
+    return modal_solver(model, mix), model.output_matrix[model.output_index(setup.output)]
+
+
+def unit_batch(weights: dict[str, float], t_acc, t_con, t_dec) -> PiecewiseBatch:
+    """The batch of trapezoids the :func:`drive` solver is fed: the single input's own
+    travel, or unit ones where several inputs move (their travels are in the load mix).
+
+    Parameters
+    ----------
+    weights : dict of str to float
+        The travel of every driven input, m or rad.
+    t_acc, t_con, t_dec : array_like
+        The profile times of every case, s.
+
+    Returns
+    -------
+    PiecewiseBatch
+        Positions, m or rad (or a unit travel).
+    """
+    distance = next(iter(weights.values())) if len(weights) == 1 else 1.0
+    return trapezoidal_batch(distance, t_acc, t_con, t_dec)
+
+
+def trapezoid_rms(solver: ModalSolver, row: np.ndarray, weights: dict[str, float],
+                  t_res: float, times: tuple[np.ndarray, np.ndarray, np.ndarray]
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Residual RMS of one chunk of trapezoids: the work of a sweep or a residual map,
+    computed here or on an executor's worker.
+
+    Parameters
+    ----------
+    solver : ModalSolver
+        From :func:`drive`.
+    row : ndarray, shape (n,)
+        The judged output's row on the coordinates, from :func:`drive` (dimensionless
+        weights).
+    weights : dict of str to float
+        The travel of every driven input, m or rad.
+    t_res : float
+        Residual window, s.
+    times : tuple of ndarray
+        (t_acc, t_con, t_dec) of every case of the chunk, s.
+
+    Returns
+    -------
+    (rms_displacement, rms_acceleration) : ndarrays
+        Window RMS of y - y_rest and of y'' (output units, and per s^2).
+    """
+    return solver.residual_rms(unit_batch(weights, *times), t_res, row)
+
 
 
 def stretch(signal: PiecewisePolynomial, factor: float) -> PiecewisePolynomial:
@@ -185,7 +275,7 @@ class ModalResidual:
         self.setup = setup
         self.t_res = check_positive("t_res", t_res)
         weights = self.weights = setup.weights(travel)
-        self.solver, row = _solver(setup, weights)
+        self.solver, row = drive(setup, weights)
         self.distance = next(iter(weights.values())) if len(weights) == 1 else 1.0
         lam, vec, vec_inv = self.solver.full
         n = setup.model.n_dof
@@ -193,16 +283,8 @@ class ModalResidual:
         self._vec_inv = vec_inv
         self.output_row = row
         self.output_coefficients = row @ vec[:n]  # r_k of the displacement
-        upper = np.flatnonzero(lam.imag >= 0)
-        order = upper[np.argsort(np.abs(lam[upper]), kind="stable")]
-        numbers = np.zeros(lam.size, dtype=int)
-        for number, k in enumerate(order, 1):
-            numbers[k] = number
-            if lam[k].imag > 0:
-                partner = np.argmin(np.abs(lam - lam[k].conj()))
-                numbers[partner] = number
-        self.mode_numbers = numbers
-        self._first = {int(numbers[k]): int(k) for k in order}
+        self.mode_numbers = self.solver.mode_numbers
+        self._first = {number: int(k) for number, k in enumerate(self.solver.mode_order, 1)}
         modal_g = vec_inv @ self.solver.g
         self.participation = modal_g[:, 0] / lam + modal_g[:, 1] + modal_g[:, 2] * lam
 
@@ -286,7 +368,7 @@ class ModalResidual:
         Parameters
         ----------
         profile : str or motion profile
-            See :func:`robustness`.
+            See :func:`resvib.design.robustness`.
 
         Returns
         -------
@@ -310,8 +392,11 @@ class ModalResidual:
 
         Parameters
         ----------
-        signal : PiecewisePolynomial
-            Position (m or rad) from rest, ending in a constant hold.
+        signal : PiecewisePolynomial or mapping of str to PiecewisePolynomial
+            Position (m or rad) from rest, ending in a constant hold; or one such
+            position per driven input, each with its own travel and times (a
+            :class:`~resvib.design.synchronised.MultiAxisMove`'s ``signals()``), whose
+            deviations superpose.
         factors : array_like, shape (B,)
             Time-stretch factors s > 0, dimensionless.
 
@@ -320,16 +405,30 @@ class ModalResidual:
         ndarray of complex
             State units (SI).
         """
+        s = np.atleast_1d(np.asarray(factors, dtype=float))
+        if not isinstance(signal, Mapping):
+            return self._end_state(self.solver, signal, s) @ self._vec_inv.T
+        unknown = sorted(set(signal) - set(self.setup.inputs))
+        if unknown or not signal:
+            raise ResvibError(f"signals for {unknown or 'no input'}: give one per driven "
+                              f"input of {', '.join(self.setup.inputs)}")
+        # linearity: the deviations of the inputs, each with its own signal, add up (the
+        # physical end states are summed, then projected once)
+        state = sum(self._end_state(modal_solver(self.setup.model, {name: 1.0}), part, s)
+                    for name, part in signal.items())
+        return state @ self._vec_inv.T
+
+    @staticmethod
+    def _end_state(solver: ModalSolver, signal: PiecewisePolynomial, s: np.ndarray
+                   ) -> np.ndarray:
+        """x(t_m) - x_rest of one solver driven by the signal stretched by each s."""
         if np.any(signal.coefficients[-1, 1:]):
             raise ResvibError("the last piece of the profile must be a constant hold")
-        s = np.atleast_1d(np.asarray(factors, dtype=float))
         powers = s[:, None] ** -np.arange(signal.coefficients.shape[1])
         batch = PiecewiseBatch(s[:, None] * signal.breaks,
                                signal.coefficients[None] * powers[:, None, :],
                                np.full(s.size, signal.before))
-        state = self.solver.motion_end_state(batch) - self.solver.rest_state(
-            batch.coefficients[:, -1, 0])
-        return state @ self._vec_inv.T
+        return solver.motion_end_state(batch) - solver.rest_state(batch.coefficients[:, -1, 0])
 
     def energy(self, eta: np.ndarray, scales: np.ndarray, modes: Sequence[int] | None = None
                ) -> tuple[np.ndarray, np.ndarray]:
@@ -354,7 +453,7 @@ class ModalResidual:
         keep = np.isin(self.mode_numbers, self.check_modes(modes))
         lam = scales * self.eigenvalues
         g = np.where(keep, eta * self.output_coefficients, 0.0)
-        kernel = self.t_res * phi(1, (lam.conj()[:, :, None] + lam[:, None, :]) * self.t_res)
+        kernel = window_kernel(lam, self.t_res)
         out = []
         for factor in (1.0, lam**2):
             h = g * factor
@@ -434,6 +533,8 @@ class ModalResidual:
             end of the searched ratios s = 0.02 ... 10 (open); (0, 0) where the measure
             exceeds the tolerance at the nominal frequency.
         """
+        from scipy.optimize import brentq
+
         tolerance = check_positive("tolerance", tolerance)
         if measure == "residual_vibration" and tolerance >= 1.0:
             raise ResvibError(f"tolerance = {tolerance!r}: must be below 1 (a fraction of "
@@ -467,201 +568,137 @@ class ModalResidual:
         return low, high
 
 
-@dataclass(frozen=True, eq=False)
-class RobustnessCurve:
-    """Residual vibration of one move against the error of the model's frequencies.
-
-    Attributes
-    ----------
-    label : str
-        The move (its notation or method).
-    errors : ndarray
-        Frequency errors e (the machine's frequencies are 1 + e times the model's),
-        dimensionless.
-    rms_displacement, rms_acceleration : ndarray
-        Residual window RMS of y - y_rest (output units: m or rad) and of y'' (per s^2).
-    residual_vibration : ndarray, shape (errors, modes)
-        |J(s lambda_k)| / |d0| of every mode, dimensionless (a fraction of a step's).
-    mode : int or None
-        The mode whose frequency is in error (None: all modes).
-    t_move : float
-        Duration of the move, s.
-    tolerance : float
-        V of :attr:`band`, dimensionless.
-    band : tuple of float
-        Frequency errors (low, high) between which mode ``band_mode``'s residual
-        vibration stays at or below ``tolerance`` (dimensionless; +-inf where open).
-    band_mode : int
-        The mode of :attr:`band`.
-    output : str
-        The judged output.
-    frequencies_hz : tuple of float
-        Undamped natural frequencies of the modes, Hz.
-    output_unit : str
-        The judged output's unit (``m`` or ``rad``; ``""`` where not known).
-    """
-
-    label: str
-    errors: np.ndarray
-    rms_displacement: np.ndarray
-    rms_acceleration: np.ndarray
-    residual_vibration: np.ndarray
-    mode: int | None
-    t_move: float
-    tolerance: float
-    band: tuple[float, float]
-    band_mode: int = 1
-    output: str = ""
-    frequencies_hz: tuple[float, ...] = field(default=(), repr=False)
-    output_unit: str = ""
-
-    @property
-    def width(self) -> float:
-        """float: Insensitivity width high - low of :attr:`band`, dimensionless (inf if open)."""
-        return float(self.band[1] - self.band[0])
-
-    def to_dict(self) -> dict:
-        """The ``resvib robustness --json`` schema.
-
-        Returns
-        -------
-        dict
-            ``label``, ``errors`` (dimensionless), both RMS lists (output units, per s^2),
-            ``residual_vibration`` (per mode, dimensionless), ``mode``, ``t_move`` (s),
-            ``tolerance``, ``band`` and ``width`` (dimensionless; None where open).
-        """
-        def finite(value: float) -> float | None:
-            return float(value) if math.isfinite(value) else None
-
-        return {"label": self.label, "output": self.output, "mode": self.mode,
-                "t_move": self.t_move, "frequencies_hz": list(self.frequencies_hz),
-                "errors": self.errors.tolist(),
-                "rms_displacement": self.rms_displacement.tolist(),
-                "rms_acceleration": self.rms_acceleration.tolist(),
-                "residual_vibration": self.residual_vibration.T.tolist(),
-                "tolerance": self.tolerance, "band_mode": self.band_mode,
-                "band": [finite(v) for v in self.band], "width": finite(self.width)}
-
-    def table(self) -> tuple[list[str], list[list[float]]]:
-        """(header, rows) of ``resvib robustness --csv``: one row per frequency error.
-
-        Returns
-        -------
-        header : list of str
-            ``error`` (a fraction, dimensionless), ``rms_displacement_m`` and
-            ``rms_acceleration_m_s2`` (the output's unit, and per s^2).
-        rows : list of list of float
-            One row per error: the error (dimensionless), the RMS in the output's unit
-            and in that unit per s^2.
-        """
-        unit = self.output_unit
-        header = ["error", column("rms_displacement", unit),
-                  column("rms_acceleration", rate_unit(unit, 2))]
-        return header, [[float(e), float(d), float(a)] for e, d, a in zip(
-            self.errors, self.rms_displacement, self.rms_acceleration, strict=True)]
-
-    def plot(self, ax=None, path=None, label: str | None = None):
-        """Residual RMS displacement against frequency error (%) on one axes.
-
-        Parameters
-        ----------
-        ax : matplotlib axes, optional
-            Where to draw (default a new figure); a file name here is taken as ``path``.
-        path : str or Path, optional
-            Write the figure there (the extension gives the format), atomically.
-        label : str, optional
-            Legend label (default :attr:`label`).
-
-        Returns
-        -------
-        The axes.
-        """
-        from . import plot
-
-        ax, path = plot.target(ax, path)
-        created = ax is None
-        if created:
-            _, ax = plot.plt.subplots(figsize=(6.4, 4.2))
-        ax.semilogy(100 * self.errors, np.maximum(self.rms_displacement, 1e-300),
-                    label=label or self.label)
-        ax.set_xlabel("frequency error (%)" + ("" if self.mode is None else
-                                               f", mode {self.mode}"))
-        ax.set_ylabel(f"residual RMS of {self.output}"
-                      + (f" ({self.output_unit})" if self.output_unit else ""))
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
-        return plot.finish(ax, path, created)
-
-    def __str__(self) -> str:
-        low, high = (f"{100 * v:+.1f} %" if math.isfinite(v) else "open" for v in self.band)
-        head = (f"{self.label}: t_m {self.t_move:.6g} s; frequency error of "
-                f"{'all modes' if self.mode is None else f'mode {self.mode}'}; mode "
-                f"{self.band_mode} residual vibration <= {100 * self.tolerance:g} % from "
-                f"{low} to {high}")
-        lines = [head, f"{'error %':>9} {'rms_displacement':>18} {'rms_acceleration':>18} "
-                       f"{'V mode ' + str(self.band_mode) + ' %':>14}"]
-        for e, d, a, v in zip(self.errors, self.rms_displacement, self.rms_acceleration,
-                              self.residual_vibration[:, self.band_mode - 1], strict=True):
-            lines.append(f"{100 * e:>9.2f} {d:>18.6g} {a:>18.6g} {100 * v:>14.4g}")
-        return "\n".join(lines)
+# ---------------------------------------------------------------- the spectrum J
+def _jumps(x, family: str):
+    """Order m, [(break, jump of v^(m))] and t_m of the unit-distance profile x."""
+    if family == "trapezoid":
+        ta, tc, td = x[0], x[1], x[2]
+        vp = peak_velocity(1.0, ta, tc, td)
+        a1, a2, tm = vp / ta, vp / td, ta + tc + td
+        return 1, [(0.0, a1), (ta, -a1), (ta + tc, -a2), (tm, a2)], tm
+    ta, tc, td, ja_t, jd_t = x[0], x[1], x[2], x[3], x[4]
+    vp = peak_velocity(1.0, ta, tc, td)
+    ja, jd = vp / (ta - ja_t) / ja_t, vp / (td - jd_t) / jd_t
+    tm = ta + tc + td
+    return 2, [(0.0, ja), (ja_t, -ja), (ta - ja_t, -ja), (ta, ja), (ta + tc, -jd),
+               (ta + tc + jd_t, jd), (tm - jd_t, jd), (tm, -jd)], tm
 
 
-def robustness(system, travel, profile, errors, *, mode: int | None = None,
-               t_res: float = 4.0, tolerance: float = 0.05, band_mode: int = 1,
-               label: str | None = None, input: str | None = None,
-               output: str | None = None, timing_frequency: float | None = None,
-               modes: int = 20) -> RobustnessCurve:
-    """Residual vibration of a move against frequency error, in closed form.
+def spectrum(lam, x, family: str = "trapezoid", backend=np):
+    """Re and Im of J(lambda) / d0 of a unit-distance trapezoid or S-curve.
 
     Parameters
     ----------
-    system : LinearModel or a system
-        See :func:`resvib.design.motion_setup`.
-    travel : float or sequence of float
-        Travel of the driven input(s), m or rad.
-    profile : str or motion profile
-        The thesis notation (``"[*,0,2t1h,2]"``) or a piecewise-polynomial profile (a
-        trapezoid, an S-curve, a shaped profile), starting at t = 0 with the travel of the
-        (first) driven input; several inputs move with its timing, scaled to their travels.
-    errors : array_like
-        Frequency errors e > -1 (dimensionless; -0.3 ... 0.3 for +-30 %).
-    mode : int, optional
-        Only this mode's frequency is in error (default: all modes, s = 1 + e each).
-    t_res : float
-        Residual window, s.
-    tolerance : float
-        V in (0, 1) of the insensitivity band, dimensionless.
-    band_mode : int
-        The mode whose residual vibration the band measures.
-    label : str, optional
-        Name of the move (default the notation, or the profile's class).
-    input, output, timing_frequency, modes
-        See :func:`resvib.design.motion_setup`.
+    lam : array_like of complex
+        Eigenvalues lambda, 1/s (numbers, never symbols).
+    x : sequence
+        ``[t_acc, t_con, t_dec]`` (trapezoid) or ``[t_acc, t_con, t_dec, t_jerk_acc,
+        t_jerk_dec]`` (S-curve), s; numbers or CasADi symbols.
+    family : {"trapezoid", "scurve"}
+        The profile family.
+    backend : module
+        ``numpy`` or ``casadi`` (the functions exp, cos and sin).
 
     Returns
     -------
-    RobustnessCurve
-
-    Examples
-    --------
-    >>> from resvib.io import load_system
-    >>> curve = robustness(load_system("thesis-chain"), 0.05, "[*,0,2t1h,2]", [-0.1, 0, 0.1])
-    >>> [f"{v:.3g}" for v in curve.rms_displacement]
-    ['0.000613', '0.000407', '0.000562']
+    (re, im)
+        Arrays (or CasADi column vectors) of one entry per eigenvalue, s (J / d0 is the
+        percentage residual vibration phasor, dimensionless, times nothing else: J has the
+        unit of the travel).
     """
-    setup = motion_setup(system, input=input, output=output,
-                         timing_frequency=timing_frequency, modes=modes)
-    engine = ModalResidual(setup, travel, t_res)
-    move, signal = engine.signal(profile)
-    errors = check_errors(errors)
-    band_mode = engine.check_modes([band_mode])[0]
-    if mode is not None:
-        mode = engine.check_modes([mode])[0]
-    values = engine.curve(signal, errors, mode)
-    band = engine.band(signal, tolerance, band_mode)
-    return RobustnessCurve(
-        label or (profile if isinstance(profile, str) else type(profile).__name__), errors,
-        values["rms_displacement"], values["rms_acceleration"], values["residual_vibration"],
-        mode, float(move.t_move), float(tolerance), band, band_mode, setup.output,
-        tuple(engine.frequency_hz(j) for j in range(1, engine.n_modes + 1)),
-        setup.model.output_unit(setup.output))
+    lam = np.atleast_1d(np.asarray(lam, dtype=complex))
+    order, jumps, tm = _jumps(x, family)
+    coef = lam ** -(order + 1)
+    if backend is np:
+        def const(v):
+            return v
+    else:
+        const = backend.DM
+    a, b = const(lam.real), const(lam.imag)
+    cr, ci = const(coef.real), const(coef.imag)
+    re = im = 0.0
+    for time, jump in jumps:
+        tau = tm - time
+        decay = backend.exp(a * tau)
+        c, s = backend.cos(b * tau), backend.sin(b * tau)
+        re = re + jump * decay * (cr * c - ci * s)
+        im = im + jump * decay * (cr * s + ci * c)
+    return re, im
+
+
+def trapezoid_spectrum(lam, t_acc, t_con, t_dec) -> np.ndarray:
+    """J(lambda) / d0 of trapezoids, complex: the residual vibration phasor of a mode.
+
+    ``|J| / |d0|`` is the mode's residual relative to that of a step of the same travel
+    (the percentage residual vibration); zero means the move leaves the mode at rest.
+
+    Parameters
+    ----------
+    lam : complex
+        The mode's eigenvalue -zeta w + i w sqrt(1 - zeta^2), 1/s.
+    t_acc, t_con, t_dec : float or array_like
+        Profile times, s (broadcast).
+
+    Returns
+    -------
+    ndarray of complex
+        Dimensionless.
+    """
+    ta, tc, td = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (t_acc, t_con,
+                                                                               t_dec)))
+    re, im = spectrum(np.array([lam]), [ta[..., None], tc[..., None], td[..., None]])
+    return (re + 1j * im)[..., 0]
+
+
+# ---------------------------------------------------------------- the CasADi form
+def _energy_form(engine: ModalResidual, modes: Sequence[int], factor: float,
+                 shaper: Shaper | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (scaled) of the modes and Q with E = z^T Q z, z = [Re J; Im J].
+
+    A shaper multiplies the spectrum by sum_i A_i e^{lambda (t_N - t_i)}: a constant of
+    each eigenvalue, folded into Q.
+    """
+    index = np.flatnonzero(np.isin(engine.mode_numbers, modes))
+    lam = factor * engine.eigenvalues[index]
+    w = engine.output_coefficients[index] * engine.participation[index] * engine.distance
+    if shaper is not None:
+        w = w * (np.exp(np.multiply.outer(lam, shaper.duration - shaper.times))
+                 @ shaper.amplitudes)
+    kernel = window_kernel(lam, engine.t_res)
+    h = w.conj()[:, None] * kernel * w[None, :]
+    return lam, np.block([[h.real, -h.imag], [h.imag, h.real]])
+
+
+def residual_energy(engine: ModalResidual, x, family: str, modes: Sequence[int],
+                    factor: float = 1.0, backend=np, shaper: Shaper | None = None):
+    """Window energy int (y - y_rest)^2 dt of modes ``modes`` after profile x, at s.
+
+    Parameters
+    ----------
+    engine : ModalResidual
+        The setup, travel and window.
+    x : sequence
+        Profile times (see :func:`spectrum`), s; numbers or CasADi symbols.
+    family : {"trapezoid", "scurve"}
+        The profile family.
+    modes : sequence of int
+        1-based modes that count.
+    factor : float
+        Frequency factor s of every mode, dimensionless.
+    backend : module
+        ``numpy`` or ``casadi``.
+    shaper : Shaper, optional
+        The profile convolved with this shaper (its impulse times in s).
+
+    Returns
+    -------
+    float or CasADi expression
+        Output units squared times s.
+    """
+    lam, q = _energy_form(engine, modes, factor, shaper)
+    re, im = spectrum(lam, x, family, backend)
+    if backend is np:
+        z = np.concatenate([re, im])
+        return float(z @ q @ z)
+    z = backend.vertcat(re, im)
+    return backend.bilin(backend.DM(q), z, z)

@@ -1,18 +1,13 @@
 """Moves designed against residual vibration: exact zeros, shortest moves under limits.
 
 Every rest-to-rest profile of this room is a trapezoid (times ``t_acc, t_con, t_dec``) or
-its jerk-limited S-curve (jerk ramps ``t_jerk_acc, t_jerk_dec``). Their spectrum
-``J(lambda) = int v(tau) e^{lambda (t_m - tau)} d tau`` (see :mod:`resvib.robustness`:
-mode k's modal deviation after the move is ``P_k J(lambda_k)``) follows from integrating
-by parts: for a velocity whose m-th derivative jumps by ``Delta_b`` at the breaks b,
-
-    J(lambda) = sum_b Delta_b lambda^-(m+1) e^{lambda (t_m - b)}
-
-(m = 1, acceleration jumps, for a trapezoid; m = 2, jerk jumps, for an S-curve). It is
-smooth in the times, so it is written once for NumPy and for CasADi symbols alike, and
-:mod:`resvib.solvers.modal` checks it (the tests compare both). The residual energy of
-modes 1..m over the window, at a frequency factor s, is then a fixed quadratic form in
-``[Re J, Im J]`` at the scaled eigenvalues s lambda_k.
+its jerk-limited S-curve (jerk ramps ``t_jerk_acc, t_jerk_dec``). Mode k's modal deviation
+after the move is ``P_k J(lambda_k)`` with the profile's spectrum J
+(:func:`~resvib.design.engine.spectrum`, one formula for NumPy and for CasADi symbols,
+checked against :mod:`resvib.solvers.modal` by the tests), and the residual energy of
+modes 1..m over the window, at a frequency factor s, is a fixed quadratic form in
+``[Re J, Im J]`` at the scaled eigenvalues s lambda_k
+(:func:`~resvib.design.engine.residual_energy`): the engine's CasADi form.
 
 - :func:`zero_residual_move`: t_m fixed, t_acc and t_dec solved so that mode j's
   residual is exactly zero, with damping (the whole-period rule t_dec = 2k t_jh cancels
@@ -23,16 +18,17 @@ modes 1..m over the window, at a frequency factor s, is then a fixed quadratic f
   residual exactly zero, or the residual RMS of modes 1..m at most epsilon at the nominal
   frequencies and at s = 1 +- delta (robustness), solved by CasADi ``nlpsol``/IPOPT from
   several starts; no feasible design found is an error that says so;
-- :func:`residual_map`: the residual over a (t_acc, t_dec) grid at fixed t_m with the
-  zero-residual curves Re J = 0 and Im J = 0 of a mode.
+- :func:`quietest_move`: the move of the smallest worst residual within +-delta under a
+  time budget (the optimal row of :func:`resvib.design.design`).
 
-This module is long because each design documents its conditions beside the NLP that
-states them and the result objects print, plot and serialise themselves.
+The limits bind the peak speed, acceleration and jerk through the one home of the
+trapezoid's kinematics (:func:`resvib.motion.full_speed_time`,
+:func:`~resvib.motion.peak_velocity`, :func:`~resvib.motion.cruise_time`). CasADi is
+imported by the NLPs only. This room imports the motion, the engine and the shapers.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -40,15 +36,20 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from .errors import ResvibError, check_count, check_positive
-from .motion import SCurveProfile, TrapezoidalProfile
-from .parallel import chunk_slices, map_chunks
-from .robustness import ModalResidual
-from .shaping import ShapedProfile, Shaper
-from .solvers.modal import phi
+from ..errors import ResvibError, check_positive
+from ..motion import (
+    SCurveProfile,
+    TrapezoidalProfile,
+    cruise_time,
+    full_speed_time,
+    peak_velocity,
+    shortest_times,
+)
+from ..signals import ceil_to_grid
+from .engine import ModalResidual, residual_energy, spectrum, trapezoid_spectrum
+from .shapers import ShapedProfile, Shaper
 
-__all__ = ["Limits", "ResidualMap", "quietest_move", "residual_energy", "residual_map",
-           "rule_residual_ratio", "shortest_move", "spectrum", "trapezoid_spectrum",
+__all__ = ["Limits", "quietest_move", "rule_residual_ratio", "shortest_move",
            "zero_residual_move"]
 
 _FEASIBLE = 1e-6  # largest relative constraint violation of an accepted design
@@ -86,88 +87,6 @@ class Limits:
     def family(self) -> str:
         """``"scurve"`` with a jerk limit, else ``"trapezoid"``."""
         return "trapezoid" if self.jerk is None else "scurve"
-
-
-# ---------------------------------------------------------------- spectrum (one formula)
-def _jumps(x, family: str):
-    """Order m, [(break, jump of v^(m))] and t_m of the unit-distance profile x."""
-    if family == "trapezoid":
-        ta, tc, td = x[0], x[1], x[2]
-        vp = 1.0 / (0.5 * ta + tc + 0.5 * td)
-        a1, a2, tm = vp / ta, vp / td, ta + tc + td
-        return 1, [(0.0, a1), (ta, -a1), (ta + tc, -a2), (tm, a2)], tm
-    ta, tc, td, ja_t, jd_t = x[0], x[1], x[2], x[3], x[4]
-    vp = 1.0 / (0.5 * ta + tc + 0.5 * td)
-    ja, jd = vp / (ta - ja_t) / ja_t, vp / (td - jd_t) / jd_t
-    tm = ta + tc + td
-    return 2, [(0.0, ja), (ja_t, -ja), (ta - ja_t, -ja), (ta, ja), (ta + tc, -jd),
-               (ta + tc + jd_t, jd), (tm - jd_t, jd), (tm, -jd)], tm
-
-
-def spectrum(lam, x, family: str = "trapezoid", backend=np):
-    """Re and Im of J(lambda) / d0 of a unit-distance trapezoid or S-curve.
-
-    Parameters
-    ----------
-    lam : array_like of complex
-        Eigenvalues lambda, 1/s (numbers, never symbols).
-    x : sequence
-        ``[t_acc, t_con, t_dec]`` (trapezoid) or ``[t_acc, t_con, t_dec, t_jerk_acc,
-        t_jerk_dec]`` (S-curve), s; numbers or CasADi symbols.
-    family : {"trapezoid", "scurve"}
-        The profile family.
-    backend : module
-        ``numpy`` or ``casadi`` (the functions exp, cos and sin).
-
-    Returns
-    -------
-    (re, im)
-        Arrays (or CasADi column vectors) of one entry per eigenvalue, s (J / d0 is the
-        percentage residual vibration phasor, dimensionless, times nothing else: J has the
-        unit of the travel).
-    """
-    lam = np.atleast_1d(np.asarray(lam, dtype=complex))
-    order, jumps, tm = _jumps(x, family)
-    coef = lam ** -(order + 1)
-    if backend is np:
-        def const(v):
-            return v
-    else:
-        const = backend.DM
-    a, b = const(lam.real), const(lam.imag)
-    cr, ci = const(coef.real), const(coef.imag)
-    re = im = 0.0
-    for time, jump in jumps:
-        tau = tm - time
-        decay = backend.exp(a * tau)
-        c, s = backend.cos(b * tau), backend.sin(b * tau)
-        re = re + jump * decay * (cr * c - ci * s)
-        im = im + jump * decay * (cr * s + ci * c)
-    return re, im
-
-
-def trapezoid_spectrum(lam, t_acc, t_con, t_dec) -> np.ndarray:
-    """J(lambda) / d0 of trapezoids, complex: the residual vibration phasor of a mode.
-
-    ``|J| / |d0|`` is the mode's residual relative to that of a step of the same travel
-    (the percentage residual vibration); zero means the move leaves the mode at rest.
-
-    Parameters
-    ----------
-    lam : complex
-        The mode's eigenvalue -zeta w + i w sqrt(1 - zeta^2), 1/s.
-    t_acc, t_con, t_dec : float or array_like
-        Profile times, s (broadcast).
-
-    Returns
-    -------
-    ndarray of complex
-        Dimensionless.
-    """
-    ta, tc, td = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (t_acc, t_con,
-                                                                               t_dec)))
-    re, im = spectrum(np.array([lam]), [ta[..., None], tc[..., None], td[..., None]])
-    return (re + 1j * im)[..., 0]
 
 
 def _lambda(frequency_hz: float, zeta: float) -> complex:
@@ -304,205 +223,6 @@ def zero_residual_move(frequency_hz: float, damping_ratio: float, distance: floa
                       "free the motion time (shortest_move with zero_modes) or try another")
 
 
-# ---------------------------------------------------------------- maps
-@dataclass(frozen=True, eq=False)
-class ResidualMap:
-    """Residual RMS over a grid of (t_acc, t_dec) at a fixed motion time.
-
-    Attributes
-    ----------
-    t_acc, t_dec : ndarray
-        The grid axes, s.
-    t_move : float
-        The motion time, s (t_con = t_m - t_acc - t_dec; NaN where negative).
-    rms_displacement : ndarray, shape (len(t_dec), len(t_acc))
-        Residual window RMS of the judged output (output units: m or rad), NaN outside
-        t_acc + t_dec <= t_m.
-    spectrum : ndarray of complex, shape (len(t_dec), len(t_acc))
-        J / d0 of mode :attr:`mode` (dimensionless): its zero curves Re = 0 and Im = 0
-        cross where that mode's residual is exactly zero.
-    mode : int
-        The mode of :attr:`spectrum`.
-    output : str
-        The judged output.
-    """
-
-    t_acc: np.ndarray
-    t_dec: np.ndarray
-    t_move: float
-    rms_displacement: np.ndarray
-    spectrum: np.ndarray
-    mode: int
-    output: str
-
-    def to_dict(self) -> dict:
-        """Plain data: axes (s), ``t_move`` (s), RMS (output units, None outside), mode.
-
-        Returns
-        -------
-        dict
-            ``t_acc``, ``t_dec``, ``t_move`` (s), ``rms_displacement`` (rows per t_dec,
-            output units; None outside the triangle), ``mode`` and ``output``.
-        """
-        rms = [[None if not np.isfinite(v) else float(v) for v in row]
-               for row in self.rms_displacement]
-        return {"t_acc": self.t_acc.tolist(), "t_dec": self.t_dec.tolist(),
-                "t_move": self.t_move, "rms_displacement": rms, "mode": self.mode,
-                "output": self.output}
-
-    def plot(self, ax=None, path=None, marks: dict | None = None):
-        """log10 RMS as filled contours, the zero curves of mode j's spectrum on top.
-
-        Parameters
-        ----------
-        ax : matplotlib axes, optional
-            Where to draw (default a new figure); a file name here is taken as ``path``.
-        path : str or Path, optional
-            Write the figure there (the extension gives the format), atomically.
-        marks : dict of str to (t_acc, t_dec), optional
-            Designs to mark (s).
-
-        Returns
-        -------
-        The axes.
-        """
-        from . import plot
-
-        ax, path = plot.target(ax, path)
-        created = ax is None
-        if created:
-            _, ax = plot.plt.subplots(figsize=(6.4, 5.2))
-        level = np.log10(np.where(self.rms_displacement > 0, self.rms_displacement, np.nan))
-        filled = ax.contourf(self.t_acc, self.t_dec, level, 30, cmap="viridis")
-        ax.figure.colorbar(filled, ax=ax, label=f"log10 residual RMS of {self.output}")
-        inside = np.isfinite(self.rms_displacement)
-        for part, style in ((self.spectrum.real, "-"), (self.spectrum.imag, "--")):
-            ax.contour(self.t_acc, self.t_dec, np.where(inside, part, np.nan), [0.0],
-                       colors="white", linestyles=style, linewidths=1.0)
-        for name, (ta, td) in (marks or {}).items():
-            ax.plot(ta, td, "o", ms=6, label=name)
-        ax.set_xlabel("t_acc (s)")
-        ax.set_ylabel("t_dec (s)")
-        ax.set_title(f"t_m = {self.t_move:g} s; white: Re J = 0 (solid), Im J = 0 (dashed), "
-                     f"mode {self.mode}", fontsize=9)
-        if marks:
-            ax.legend(fontsize=8)
-        return plot.finish(ax, path, created)
-
-    def __str__(self) -> str:
-        best = np.nanargmin(self.rms_displacement)
-        row, col = np.unravel_index(best, self.rms_displacement.shape)
-        return (f"residual map at t_m = {self.t_move:g} s over {self.t_acc.size} x "
-                f"{self.t_dec.size} (t_acc, t_dec): smallest RMS "
-                f"{self.rms_displacement[row, col]:.6g} at t_acc {self.t_acc[col]:.6g} s, "
-                f"t_dec {self.t_dec[row]:.6g} s")
-
-
-def residual_map(engine: ModalResidual, t_move: float, t_acc, t_dec, mode: int = 1, *,
-                 executor=None, chunk: int | None = None) -> ResidualMap:
-    """Residual RMS over (t_acc, t_dec) at fixed t_m, with mode j's zero curves.
-
-    Parameters
-    ----------
-    engine : ModalResidual
-        The setup, travel and window.
-    t_move : float
-        Motion time, s.
-    t_acc, t_dec : array_like
-        Grid axes, s (> 0).
-    mode : int
-        The mode whose spectrum's zero curves are drawn.
-    executor : concurrent.futures.Executor, optional
-        Where the chunks of grid cells are computed (None: here); the numbers are those
-        of the serial run with the same chunk (see :func:`resvib.parallel.map_chunks`).
-    chunk : int, optional
-        Cells per chunk (default that of :func:`resvib.design.sweep`).
-
-    Returns
-    -------
-    ResidualMap
-    """
-    from .design import _CHUNK, _rms_chunk
-
-    t_move = check_positive("t_move", t_move)
-    ta = np.asarray(t_acc, dtype=float)
-    td = np.asarray(t_dec, dtype=float)
-    if np.any(ta <= 0) or np.any(td <= 0):
-        raise ResvibError("t_acc and t_dec must be positive")
-    mode = engine.check_modes([mode])[0]
-    grid_a, grid_d = np.meshgrid(ta, td)
-    tc = t_move - grid_a - grid_d
-    inside = tc >= 0
-    rms = np.full(grid_a.shape, np.nan)
-    cells = grid_a[inside], tc[inside], grid_d[inside]
-    slices = chunk_slices(cells[0].size, _CHUNK if chunk is None else check_count("chunk", chunk))
-    work = functools.partial(_rms_chunk, engine.solver, engine.output_row, engine.weights,
-                             engine.t_res)
-    parts = map_chunks(work, (tuple(c[sl] for c in cells) for sl in slices), executor=executor,
-                       total=len(slices), desc="map cells (chunks)")
-    values = [part[0] for part in parts]
-    rms[inside] = np.concatenate(values) if values else np.empty(0)
-    lam = engine.eigenvalues[engine.first_index(mode)]
-    return ResidualMap(ta, td, t_move, rms, trapezoid_spectrum(lam, grid_a, np.maximum(tc, 0),
-                                                               grid_d), mode,
-                       engine.setup.output)
-
-
-# ---------------------------------------------------------------- the NLP
-def _energy_matrix(engine: ModalResidual, modes: Sequence[int], factor: float,
-                   shaper: Shaper | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues (scaled) of the modes and Q with E = z^T Q z, z = [Re J; Im J].
-
-    A shaper multiplies the spectrum by sum_i A_i e^{lambda (t_N - t_i)}: a constant of
-    each eigenvalue, folded into Q.
-    """
-    index = np.flatnonzero(np.isin(engine.mode_numbers, modes))
-    lam = factor * engine.eigenvalues[index]
-    w = engine.output_coefficients[index] * engine.participation[index] * engine.distance
-    if shaper is not None:
-        w = w * (np.exp(np.multiply.outer(lam, shaper.duration - shaper.times))
-                 @ shaper.amplitudes)
-    window = engine.t_res
-    kernel = window * phi(1, (lam.conj()[:, None] + lam[None, :]) * window)
-    h = w.conj()[:, None] * kernel * w[None, :]
-    return lam, np.block([[h.real, -h.imag], [h.imag, h.real]])
-
-
-def residual_energy(engine: ModalResidual, x, family: str, modes: Sequence[int],
-                    factor: float = 1.0, backend=np, shaper: Shaper | None = None):
-    """Window energy int (y - y_rest)^2 dt of modes ``modes`` after profile x, at s.
-
-    Parameters
-    ----------
-    engine : ModalResidual
-        The setup, travel and window.
-    x : sequence
-        Profile times (see :func:`spectrum`), s; numbers or CasADi symbols.
-    family : {"trapezoid", "scurve"}
-        The profile family.
-    modes : sequence of int
-        1-based modes that count.
-    factor : float
-        Frequency factor s of every mode, dimensionless.
-    backend : module
-        ``numpy`` or ``casadi``.
-    shaper : Shaper, optional
-        The profile convolved with this shaper (its impulse times in s).
-
-    Returns
-    -------
-    float or CasADi expression
-        Output units squared times s.
-    """
-    lam, q = _energy_matrix(engine, modes, factor, shaper)
-    re, im = spectrum(lam, x, family, backend)
-    if backend is np:
-        z = np.concatenate([re, im])
-        return float(z @ q @ z)
-    z = backend.vertcat(re, im)
-    return backend.bilin(backend.DM(q), z, z)
-
-
 @dataclass(frozen=True)
 class _Problem:
     """What the shortest move must satisfy (see :func:`shortest_move`)."""
@@ -534,7 +254,7 @@ def _limit_rows(times, limits: Limits, scale: float):
     import casadi as ca
 
     ta, tc, td = times[0], times[1], times[2]
-    length = 0.5 * ta + tc + 0.5 * td
+    length = full_speed_time(ta, tc, td)
     one = 1.0 + _MARGIN
     g, lbg = [limits.v_max * length / scale], [one]
     jerks = (0.0, 0.0) if len(times) == 3 else (times[3], times[4])
@@ -554,7 +274,7 @@ def _within(x, limits: Limits, scale: float) -> list[float]:
     """x with its times stretched by the smallest factor >= 1 that puts the peak speed,
     acceleration and jerk within the limits (an NLP's last 1e-10 of excess)."""
     x = [float(v) for v in x]
-    speed = scale / (0.5 * x[0] + x[1] + 0.5 * x[2])
+    speed = peak_velocity(scale, x[0], x[1], x[2])
     jerks = (0.0, 0.0) if len(x) == 3 else (x[3], x[4])
     factor = max(1.0, speed / limits.v_max)
     for phase, jerk_time in zip((x[0], x[2]), jerks, strict=True):
@@ -572,9 +292,8 @@ def _violation(values, lbg, ubg) -> float:
 
 
 def _rigid_trapezoid(limits: Limits, scale: float) -> list[float]:
-    vp = min(limits.v_max, math.sqrt(limits.a_max * scale))
-    t = vp / limits.a_max
-    return [t, max(scale / vp - t, 0.0), t]
+    t_acc, t_con, _ = shortest_times(scale, limits.v_max, limits.a_max)
+    return [t_acc, t_con, t_acc]
 
 
 def _rule_trapezoid(limits: Limits, scale: float, t_dec: float) -> list[float]:
@@ -583,7 +302,7 @@ def _rule_trapezoid(limits: Limits, scale: float, t_dec: float) -> list[float]:
     vp_flat = (-0.5 * t_dec + math.sqrt(0.25 * t_dec**2 + 2 * scale / a)) * a
     vp = min(limits.v_max, a * t_dec, vp_flat)
     ta = vp / a
-    return [ta, max(scale / vp - 0.5 * (ta + t_dec), 0.0), t_dec]
+    return [ta, max(cruise_time(scale / vp, ta, t_dec), 0.0), t_dec]
 
 
 def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None = None,
@@ -605,7 +324,10 @@ def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None 
       frequencies and, with ``robust`` = delta, at s = 1 + f delta, f = +-1/4, +-1/2,
       +-3/4, +-1 (every mode scaled).
 
-    CasADi ``nlpsol`` with IPOPT runs from ``starts`` starting points (the rigid
+    Without residual conditions the move is a closed form: the time-optimal one
+    (:func:`~resvib.motion.shortest_times`, the profile a time-optimal planner such as
+    Ruckig gives), or with a fixed ``t_dec`` the shortest trapezoid of that deceleration.
+    Otherwise CasADi ``nlpsol`` with IPOPT runs from ``starts`` starting points (the rigid
     time-optimal move, the rule, moves stretched by half periods); the shortest feasible
     result wins. The jump form of J is exact, so the design's residual is that of the
     closed form that :class:`~resvib.solvers.modal.ModalSolver` computes.
@@ -667,10 +389,14 @@ def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None 
         raise ResvibError(f"robust = {robust!r}: must be in (0, 1) (a fraction, 0.1 = 10 %)")
     size = 3 if family == "trapezoid" else 5
     first = float(travels[0])
-    if family == "trapezoid" and not (problem.zero_modes or problem.residual_modes):
-        x = _rigid_trapezoid(limits, scale) if t_dec is None else _rule_trapezoid(
-            limits, scale, check_positive("t_dec", t_dec))
-        return _profile(x, family, first)  # closed forms
+    if not (problem.zero_modes or problem.residual_modes) and (t_dec is None
+                                                                 or family == "trapezoid"):
+        if t_dec is None:  # the time-optimal move, closed form (limits bound |scale|)
+            t_acc, t_con, t_jerk = shortest_times(scale, limits.v_max, limits.a_max,
+                                                  limits.jerk)
+            return _profile([t_acc, t_con, t_acc, t_jerk, t_jerk], family, first)
+        return _profile(_rule_trapezoid(limits, scale, check_positive("t_dec", t_dec)),
+                        family, first)  # closed form
     first_period = 1.0 / engine.frequency_hz(1)
     tiny = 1e-4 * first_period
     grid = np.linspace(-robust, robust, 41) if robust else np.zeros(1)
@@ -776,10 +502,10 @@ def _starts(limits: Limits, scale: float, t_dec: float | None, period: float,
     for k in (0.5, 1.0, 1.5, 2.0, 3.0, 0.75, 2.5, 4.0):
         ta = max(rigid[0], k * period)
         td = rigid[2] if t_dec is not None else max(rigid[2], k * period)
-        tc = max(scale / limits.v_max - 0.5 * (ta + td), 0.0)
+        tc = max(cruise_time(scale / limits.v_max, ta, td), 0.0)
         if k in (1.0, 2.0):  # phases of whole periods whose midpoints are whole periods
-            spacing = period * math.ceil((0.5 * (ta + td) + tc) / period - 1e-9)
-            out.append([ta, spacing - 0.5 * (ta + td), td])
+            spacing = ceil_to_grid(full_speed_time(ta, tc, td), period)
+            out.append([ta, cruise_time(spacing, ta, td), td])
         out.append([ta, tc, td])
     result = []
     for ta, tc, td in out[:max(count, 1) + 2]:

@@ -1,8 +1,8 @@
-"""The motion-design tool: a profile table for a motion controller, one row per method.
+"""The design table: a profile table for a motion controller, one row per method.
 
 For a system driven by a motion (any :func:`~resvib.design.motion_setup`), a travel and
 the drive's limits, :func:`design` computes a move per method and judges each the same
-way, in closed form (:mod:`resvib.robustness`):
+way, in closed form (the engine, :mod:`resvib.design.engine`):
 
 - ``rigid``: the time-optimal move under the limits alone (bang-coast-bang; with a jerk
   limit the seven-phase S-curve that Ruckig plans), the move a controller makes
@@ -12,7 +12,12 @@ way, in closed form (:mod:`resvib.robustness`):
   rule does not force a slower move), and the next multiple 2(k + 1) t_1h;
 - ``zero``: the shortest move that leaves the target modes exactly at rest (damped);
 - ``zv``, ``zvd``, ``ei``: the rigid move convolved with the shapers of the target modes
-  (:mod:`resvib.shaping`), which keeps every limit (positive amplitudes summing to 1);
+  (:mod:`resvib.design.shapers`), which keeps every limit (positive amplitudes summing to 1);
+  the other shapers (``zvdd``, ``mzv``, ``2hump-ei``, ``3hump-ei``, any case, Klipper's
+  ``2hump_ei``/``3hump_ei`` too) are rows of the same kind when named (``all`` keeps the
+  eight :data:`DESIGN_METHODS`). Each shaper is designed for the model's own damping
+  ratio of each target mode (Klipper's default is 0.1) and, with several target modes,
+  is their convolution (one shaper per mode);
 - ``optimal``: with ``max_residual`` (epsilon): the shortest move whose residual RMS
   stays <= epsilon at the nominal frequencies and at +-``robust``; without it, the
   move of the smallest worst residual over 1 + [-robust, robust] (every mode scaled)
@@ -24,10 +29,8 @@ frequencies, the worst over +-``band`` frequency error, mode 1's residual vibrat
 (a fraction of a step's) and its insensitivity band at ``tolerance``, and the time added
 to the rigid move; :func:`verify` re-simulates a row by the sampled exact solution and by
 Newmark at a fine step. :func:`ruckig_profile` reads a Ruckig trajectory (the optional
-``ruckig`` package) as a profile, so that Ruckig's moves are judged the same way.
-
-This module is long because the result objects print, plot and serialise the table
-beside the functions that compute it.
+``ruckig`` package) as a profile, so that Ruckig's moves are judged the same way. This
+room imports the metrics, the solvers and the other rooms of the design package.
 """
 
 from __future__ import annotations
@@ -38,22 +41,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .design import motion_setup
-from .errors import ResvibError, check_positive
-from .metrics import residual_metrics
-from .motion import SCurveProfile, TrapezoidalProfile
+from ..errors import ResvibError, check_positive
+from ..metrics import residual_metrics
+from ..motion import SCurveProfile, TrapezoidalProfile
+from ..names import DESIGN_METHODS, SHAPER_NAMES
+from ..signals import PiecewisePolynomial, run_end
+from ..solvers import simulate
+from ..text import column, rate_unit
+from .engine import ModalResidual
 from .optimal import Limits, quietest_move, shortest_move
-from .robustness import ModalResidual
-from .shaping import ShapedProfile, shaper
-from .signals import PiecewisePolynomial
-from .solvers import simulate
-from .text import column, rate_unit
+from .setup import motion_setup
+from .shapers import ShapedProfile, shaper, shaper_name
 
-__all__ = ["DESIGN_METHODS", "DesignResult", "DesignRow", "design", "ruckig_profile",
-           "verify"]
-
-#: The design methods of :func:`design`, in the order of its table.
-DESIGN_METHODS = ("rigid", "rule", "rule-next", "zero", "zv", "zvd", "ei", "optimal")
+__all__ = ["DesignResult", "DesignRow", "design", "ruckig_profile", "verify"]
 
 _BAND_POINTS = 41  # frequency errors on which the worst residual within +-band is taken
 
@@ -220,7 +220,9 @@ class DesignResult:
         header : list of str
             Column names with their units (the keys of :meth:`DesignRow.to_dict`, SI:
             ``t_acc_s``, ``v_max_m_s``, ``rms_displacement_m``, ...; the dimensionless
-            ``residual_vibration`` and ``insensitivity_low``/``_high`` bare).
+            ``residual_vibration`` and ``insensitivity_low``/``_high`` bare), then
+            ``shaper``, ``impulse_times_s`` and ``impulse_amplitudes`` (a shaped row's
+            impulses, space-separated in one cell; blank for an unshaped row).
         rows : list of list
             One per method.
         """
@@ -231,14 +233,31 @@ class DesignResult:
                  "rms_displacement": out, "rms_acceleration": rate_unit(out, 2),
                  "rms_worst": out, "residual_vibration": "", "insensitivity_low": "",
                  "insensitivity_high": "", "added_time": "s"}
+        units |= {"shaper": "", "impulse_times": "s", "impulse_amplitudes": ""}
         rows = []
         for row in self.rows:
             data = row.to_dict()
             data["insensitivity_low"], data["insensitivity_high"] = data["insensitivity"]
+            data["shaper"] = None if row.shaper is None else row.shaper.name
+            for key in ("impulse_times", "impulse_amplitudes"):  # one cell, space-separated
+                data[key] = None if data[key] is None else " ".join(map(repr, data[key]))
             rows.append([data[key] for key in units])
         return [column(key, unit) for key, unit in units.items()], rows
 
-    def plot(self, ax=None, path=None):
+    def to_pandas(self):
+        """The design table as a pandas DataFrame: the columns of :meth:`table` (pandas
+        optional).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row a method, each column named with its unit (s, m/s, m, ...).
+        """
+        from ..interop import data_frame
+
+        return data_frame(*self.table())
+
+    def plot(self, ax=None, *, path=None):
         """Velocity of each move (top) and residual RMS against frequency error (bottom).
 
         Parameters
@@ -252,7 +271,7 @@ class DesignResult:
         -------
         The two axes.
         """
-        from . import plot
+        from .. import plot
 
         axes, path = plot.target(ax, path)
         created = axes is None
@@ -317,14 +336,24 @@ class DesignResult:
 
 
 def _check_methods(methods) -> tuple[str, ...]:
+    """The methods asked: ``all`` (the :data:`DESIGN_METHODS`), their names, and any
+    shaper of :data:`~resvib.names.SHAPER_NAMES` (any case, Klipper's names too)."""
     if isinstance(methods, str):
-        methods = DESIGN_METHODS if methods == "all" else (methods,)
+        methods = (methods,)
     out = []
     for method in methods:
-        if method not in DESIGN_METHODS:
-            raise ResvibError(f"method = {method!r}: must be one of "
-                              f"{', '.join(DESIGN_METHODS)} or all")
-        out.append(method)
+        if method == "all":
+            out.extend(DESIGN_METHODS)
+        elif method in DESIGN_METHODS:
+            out.append(method)
+        else:
+            try:
+                out.append(shaper_name(method))
+            except ResvibError:
+                raise ResvibError(f"method = {method!r}: must be one of "
+                                  f"{', '.join(DESIGN_METHODS)}, a shaper "
+                                  f"({', '.join(SHAPER_NAMES)}; Klipper's names too) or "
+                                  "all") from None
     return tuple(dict.fromkeys(out))
 
 
@@ -423,10 +452,9 @@ def verify(setup, travel, profile, t_res: float = 4.0, dt: float | None = None,
                for name, d in weights.items()} if len(weights) > 1 else {
         setup.input if isinstance(setup.input, str) else setup.inputs[0]: signal}
     t_move = float(profile.t_move)
-    t_end = dt * math.ceil((t_move + t_res) / dt + 1)
     out = {"closed_form_rms": closed, "dt": dt}
     for method in ("exact", "newmark"):
-        response = simulate(setup.model, signals, t_end, dt, method=method)
+        response = simulate(setup.model, signals, run_end(t_move, t_res, dt), dt, method=method)
         value = residual_metrics(response, t_move, t_res, setup.output).rms_displacement
         out[f"{method}_rms"] = float(value)
         scale = max(closed, float(reference))
@@ -453,7 +481,9 @@ def design(system, travel, limits: Limits, *, methods="all",
     limits : Limits
         v_max, a_max (and jerk) of every input, SI units of the travel.
     methods : str or sequence of str
-        Names of :data:`DESIGN_METHODS`, or ``"all"``.
+        Names of :data:`DESIGN_METHODS` or of shapers (:data:`~resvib.names.SHAPER_NAMES`,
+        Klipper's names too), or ``"all"`` (the :data:`DESIGN_METHODS`; in a list, they
+        and the others named).
     target_modes : sequence of int, optional
         The modes the shapers and the zero design cancel (default mode 1) and whose
         residual the optimal design bounds (default every mode).
@@ -532,7 +562,7 @@ def design(system, travel, limits: Limits, *, methods="all",
             if len(chosen) == 1:
                 raise
             unavailable["zero"] = str(error)
-    for name in ("zv", "zvd", "ei"):
+    for name in SHAPER_NAMES:
         if name in chosen:
             designs[name] = (_shaper_for(name, engine, cancel, tolerance).shape(rigid), rigid,
                              f"rigid move shaped for modes {list(cancel)}")

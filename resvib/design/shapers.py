@@ -14,16 +14,16 @@ unused by the others). Shaped commands stay piecewise polynomial, so
 
 Examples
 --------
->>> from resvib.shaping import shaper
+>>> from resvib.design.shapers import shaper
 >>> zvd = shaper("zvd", 2.0)
 >>> zvd.times.tolist(), zvd.amplitudes.tolist()
 ([0.0, 0.25, 0.5], [0.25, 0.5, 0.25])
 >>> zvd.residual(2.0) < 1e-15, round(zvd.insensitivity(), 3)
 (True, 0.287)
 
-This module is long because the three EI shapers are designed exactly for a damped mode
-by solving their defining equations (7, 11 and 15 unknowns), beside the closed forms and
-the convolution of profiles.
+The three EI shapers are designed exactly for a damped mode by solving their defining
+equations (7, 11 and 15 unknowns), beside the closed forms and the convolution of
+profiles. This room imports the motion and the signals.
 """
 
 from __future__ import annotations
@@ -37,12 +37,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import brentq, least_squares, minimize_scalar
 
-from .errors import ResvibError, check_nonnegative, check_positive
-from .motion import MotionProfile, PiecewiseMotion
-from .signals import PiecewisePolynomial
+from ..errors import ResvibError, check_nonnegative, check_positive
+from ..motion import MotionProfile, PiecewiseMotion
+from ..names import SHAPER_ALIASES, SHAPER_NAMES
+from ..signals import PiecewisePolynomial
 
-__all__ = ["SHAPERS", "SHAPER_ALIASES", "ShapedProfile", "Shaper", "ei", "mzv", "shaper",
-           "shaper_name", "three_hump_ei", "two_hump_ei", "zv", "zvd", "zvdd"]
+__all__ = ["SHAPERS", "ShapedProfile", "Shaper", "ei", "mzv", "shaper", "shaper_name",
+           "three_hump_ei", "two_hump_ei", "zv", "zvd", "zvdd"]
 
 _SUM_TOLERANCE = 1e-12  # how far the amplitudes may sum away from 1
 _MERGE = 1e-12  # times closer than this times max(1 s, |t|) are merged
@@ -682,23 +683,8 @@ def three_hump_ei(frequency_hz: float, damping_ratio: float = 0.0,
 
 # --- Registry -------------------------------------------------------------------------------
 
-#: Shaper constructors by name, each ``(frequency_hz, damping_ratio=0.0, tolerance=0.05)``.
-SHAPERS: dict[str, Callable[..., Shaper]] = {
-    "zv": zv, "zvd": zvd, "zvdd": zvdd, "mzv": mzv,
-    "ei": ei, "2hump-ei": two_hump_ei, "3hump-ei": three_hump_ei,
-}
-
-
-#: Other spellings of the shaper names, read case-insensitively: Klipper's
-#: ``[input_shaper] shaper_type`` names (``klippy/extras/shaper_defs.py``: ``zv``, ``mzv``,
-#: ``zvd``, ``ei``, ``2hump_ei``, ``3hump_ei``; the first four are resvib's own names). At
-#: zero damping each gives Klipper's impulses exactly; for a damped mode resvib designs
-#: the EI family exactly for that damping, where Klipper uses fitted approximations.
-SHAPER_ALIASES: dict[str, str] = {"2hump_ei": "2hump-ei", "3hump_ei": "3hump-ei"}
-
-
 def shaper_name(name: str) -> str:
-    """The :data:`SHAPERS` key of a shaper name, in any case or Klipper's spelling.
+    """The :data:`SHAPER_NAMES` entry of a shaper name, in any case or Klipper's spelling.
 
     Parameters
     ----------
@@ -708,7 +694,7 @@ def shaper_name(name: str) -> str:
     Returns
     -------
     str
-        A key of :data:`SHAPERS`.
+        An entry of :data:`SHAPER_NAMES`.
 
     Raises
     ------
@@ -722,16 +708,21 @@ def shaper_name(name: str) -> str:
     """
     key = name.strip().lower() if isinstance(name, str) else name
     key = SHAPER_ALIASES.get(key, key)
-    if key not in SHAPERS:
-        raise ResvibError(f"name = {name!r}: unknown shaper; known: {', '.join(SHAPERS)} "
+    if key not in SHAPER_NAMES:
+        raise ResvibError(f"name = {name!r}: unknown shaper; known: {', '.join(SHAPER_NAMES)} "
                           f"(also Klipper's {', '.join(SHAPER_ALIASES)}; any case)")
     return key
 
 
+#: Shaper constructors by name (:data:`~resvib.names.SHAPER_NAMES`), each
+#: ``(frequency_hz, damping_ratio=0.0, tolerance=0.05)``.
+SHAPERS: dict[str, Callable[..., Shaper]] = dict(zip(SHAPER_NAMES, (
+    zv, zvd, zvdd, mzv, ei, two_hump_ei, three_hump_ei), strict=True))
+
 def shaper(name: str, frequency_hz: float, damping_ratio: float = 0.0,
            tolerance: float = 0.05) -> Shaper:
     """Build the shaper ``name`` (a key of :data:`SHAPERS`, any case, or an alias of
-    :data:`SHAPER_ALIASES`) for a mode.
+    :data:`~resvib.names.SHAPER_ALIASES`) for a mode.
 
     Parameters
     ----------

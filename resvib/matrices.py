@@ -1,0 +1,185 @@
+"""The matrices of a linear model as given: shapes, finite entries and their physics.
+
+:func:`as_matrix` and :func:`as_sparse` take what a builder or a user hands
+:class:`~resvib.model.LinearModel` (any array, dense or sparse) to a checked float matrix;
+:func:`check_structure` checks the physics of M, C and K once, when the model is made:
+symmetric matrices, M positive definite (every coordinate has mass), K positive
+semi-definite (no static instability), on the sparse pattern where the model is large.
+Below :mod:`resvib.model`, which calls it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse
+
+from .errors import ResvibError
+
+__all__ = ["SPARSE_CHECK_DOF", "as_matrix", "as_sparse", "check_structure"]
+
+#: Dense models of at least this many DOFs, mostly zeros, get the sparse structural checks.
+SPARSE_CHECK_DOF = 500
+
+
+def _mostly_zero(*matrices: np.ndarray) -> bool:
+    """True when every matrix has at most 5 % non-zero entries."""
+    return all(np.count_nonzero(m) <= 0.05 * m.size for m in matrices)
+
+
+def as_matrix(name: str, value, shape: tuple[int, int]) -> np.ndarray:
+    """A finite, read-only float matrix of the given shape (a column for a 1-D value), or
+    raise naming it.
+
+    Parameters
+    ----------
+    name : str
+        The matrix, for the message (``B0``).
+    value : array_like
+        Its entries, SI.
+    shape : (int, int)
+        The shape it must have.
+
+    Returns
+    -------
+    ndarray
+        Read-only, SI.
+    """
+    array = np.array(value, dtype=float)
+    if array.ndim == 1 and shape[1] == 1:
+        array = array.reshape(-1, 1)
+    if array.shape != shape:
+        raise ResvibError(f"{name} has shape {array.shape}: must be {shape}")
+    if not np.all(np.isfinite(array)):
+        raise ResvibError(f"{name} = {array.tolist()}: entries must be finite")
+    array.setflags(write=False)
+    return array
+
+
+def as_sparse(name: str, value, shape: tuple[int, int]) -> scipy.sparse.csr_matrix:
+    """A finite sparse CSR matrix of the given shape (read-only use), or raise.
+
+    Parameters
+    ----------
+    name : str
+        The matrix, for the message (``K``).
+    value : array_like or sparse matrix
+        Its entries, SI.
+    shape : (int, int)
+        The shape it must have.
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+        SI, explicit zeros removed.
+    """
+    matrix = scipy.sparse.csr_matrix(value, dtype=float)
+    if matrix.shape != shape:
+        raise ResvibError(f"{name} has shape {matrix.shape}: must be {shape}")
+    if not np.all(np.isfinite(matrix.data)):
+        raise ResvibError(f"{name}: entries must be finite")
+    matrix.eliminate_zeros()
+    return matrix
+
+
+def _check_sparse_structure(mass, damping, stiffness) -> None:
+    """Symmetry of M, C, K and positive definiteness of M, without forming dense matrices.
+
+    M is factored as L D L^T (sparse LU with symmetric, diagonal pivoting); by Sylvester's
+    law its pivots are all positive exactly when M is positive definite. The column
+    ordering is COLAMD: a minimum-degree ordering of A + A^T slows down on the few dense
+    rows and columns of a model in coordinates relative to its joint frames (a 0.5 mm
+    robot's M: 1.5 s against 0.2 s, the same fill to a factor of 2.5).
+    """
+    import scipy.sparse.linalg
+
+    for label, matrix in (("M", mass), ("K", stiffness), ("C", damping)):
+        scale = float(abs(matrix).max()) if matrix.nnz else 0.0
+        if matrix.nnz and float(abs(matrix - matrix.T).max()) > 1e-10 * scale:
+            raise ResvibError(
+                f"{label} is not symmetric: M, C and K must equal their transposes")
+    try:
+        lu = scipy.sparse.linalg.splu(mass.tocsc(), permc_spec="COLAMD",
+                                      diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+        pivots = lu.U.diagonal()
+        positive = np.array_equal(lu.perm_r, lu.perm_c) and bool(np.all(pivots > 0))
+    except RuntimeError:
+        positive = False
+    if not positive:
+        raise ResvibError("M is not positive definite: every coordinate needs mass")
+    shift = _stability_shift(stiffness.diagonal(), mass.diagonal())
+    try:
+        lu = scipy.sparse.linalg.splu((stiffness + shift * mass).tocsc(),
+                                      permc_spec="COLAMD", diag_pivot_thresh=0.0,
+                                      options={"SymmetricMode": True})
+        negative = int(np.count_nonzero(lu.U.diagonal() < 0)) \
+            if np.array_equal(lu.perm_r, lu.perm_c) else 0
+    except RuntimeError:
+        negative = 1
+    if negative:
+        raise ResvibError(f"K has {negative} negative eigenvalue(s): the model is statically "
+                          "unstable (a negative spring, or a mechanism loaded into a buckled "
+                          "state); resvib's models need K positive semi-definite")
+
+
+def _stability_shift(diag_k: np.ndarray, diag_m: np.ndarray) -> float:
+    """sigma > 0 below which an eigenvalue of (K, M) counts as rounding of zero, 1/s^2."""
+    ratio = np.abs(diag_k) / np.where(diag_m > 0, diag_m, np.inf)
+    return 1e-9 * max(float(np.max(ratio)) if ratio.size else 0.0, 1e-300)
+
+
+def _check_dense_stability(mass: np.ndarray, stiffness: np.ndarray) -> None:
+    """K positive semi-definite: K + sigma M has a Cholesky factor (sigma: rounding)."""
+    shift = _stability_shift(np.diag(stiffness), np.diag(mass))
+    try:
+        np.linalg.cholesky(stiffness + shift * mass)
+    except np.linalg.LinAlgError:
+        value = float(scipy.linalg.eigh(stiffness, mass, eigvals_only=True)[0])
+        raise ResvibError(f"K has a negative eigenvalue {value:.6g} (omega^2, 1/s^2): the "
+                          "model is statically unstable (a negative spring, or a mechanism "
+                          "loaded into a buckled state); resvib's models need K positive "
+                          "semi-definite") from None
+
+
+def check_structure(mass, damping, stiffness) -> tuple | None:
+    """The physics of M, C and K: symmetric, M positive definite, K positive semi-definite.
+
+    Sparse matrices are checked on their pattern (:func:`_check_sparse_structure`); so is a
+    dense model of at least :data:`SPARSE_CHECK_DOF` DOFs that is mostly zeros, whose
+    sparse copies are returned for the solvers to reuse.
+
+    Parameters
+    ----------
+    mass, damping, stiffness : ndarray or sparse matrix, shape (n, n)
+        M (kg), C (N s/m) and K (N/m), or their generalized units (SI).
+
+    Returns
+    -------
+    tuple of scipy.sparse.csr_matrix or None
+        (M, C, K) as sparse copies of a large, mostly zero dense model, else None.
+
+    Raises
+    ------
+    ResvibError
+        Naming the matrix and the rule it breaks.
+    """
+    if any(scipy.sparse.issparse(m) for m in (mass, damping, stiffness)):
+        _check_sparse_structure(mass, damping, stiffness)
+        return None
+    n = mass.shape[0]
+    if n >= SPARSE_CHECK_DOF and _mostly_zero(mass, stiffness):
+        # a large FE model stored dense: the same checks on its sparse pattern
+        matrices = tuple(scipy.sparse.csr_matrix(m) for m in (mass, damping, stiffness))
+        _check_sparse_structure(*matrices)
+        return matrices
+    for label, matrix in (("M", mass), ("K", stiffness), ("C", damping)):
+        if not np.allclose(matrix, matrix.T, rtol=1e-10, atol=1e-12 * np.abs(matrix).max()):
+            raise ResvibError(
+                f"{label} is not symmetric: M, C and K must equal their transposes"
+            )
+    try:
+        np.linalg.cholesky(mass)
+    except np.linalg.LinAlgError:
+        raise ResvibError("M is not positive definite: every coordinate needs mass") from None
+    _check_dense_stability(mass, stiffness)
+    return None
