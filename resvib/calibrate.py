@@ -145,8 +145,24 @@ def calibrate(build, initial: float, target_hz: float, mode: int = 1,
                 f"within a factor of 1e12 of {initial:g}"
             )
         root = scipy.optimize.brentq(frequency, lo, hi, xtol=1e-300, rtol=rtol, maxiter=200)
+        reached = frequency(root) + target_hz
     value = float(np.exp(root))
-    return Calibration(value, frequency(root) + target_hz, target_hz, count[0], mode=mode)
+    # Brent's method ends at a sign change, which is a root only where the frequency is
+    # continuous in the parameter (a mode order that swaps, a mode that appears or leaves
+    # makes it jump): the answer is judged against the target, never assumed
+    if not abs(reached - target_hz) <= CALIBRATION_RTOL * target_hz:
+        raise ResvibError(
+            f"frequency = {target_hz:g} Hz: not reached; the search ended at {value:.6g} "
+            f"(f_{mode} = {reached:.6g} Hz, {100 * (reached / target_hz - 1):+.3g} %), where "
+            f"f_{mode} jumps across the target instead of passing through it (a mode that "
+            "changes order or appears); the fit must agree to "
+            f"{CALIBRATION_RTOL:g} (relative)")
+    return Calibration(value, reached, target_hz, count[0], mode=mode)
+
+
+#: The largest relative misfit |f - target| / target of an answer of :func:`calibrate`
+#: (dimensionless): far above Brent's round-off, far below any measurement's error.
+CALIBRATION_RTOL = 1e-6
 
 
 def calibrate_parameter(system, parameter: str, frequency_hz: float, mode: int = 1):
@@ -568,7 +584,7 @@ class MultiCalibration:
         lines.append("resolution (1: fixed by the data, 0: unseen): " + ", ".join(
             f"{k} {r:.3f}" for k, r in zip(self.parameters, self.resolution, strict=True)))
         worst = float(np.max(np.abs(self.residuals)))
-        if worst > 1e-6:
+        if worst > CALIBRATION_RTOL:
             lines.append(f"the largest residual is {worst:.3g}: with these parameters the "
                          "model cannot match every target")
         if self.at_bounds:
@@ -700,6 +716,10 @@ def calibrate_model(build, initial: dict[str, float], targets: Sequence[ModeTarg
             solution[free] = fit.x
             status = fit.message
         at_fit = residuals(solution)
+        worst = float(np.max(np.abs(at_fit))) if at_fit.size else 0.0
+        if not worst <= CALIBRATION_RTOL:  # judged against the targets, never assumed
+            status = (f"targets not reached: the largest relative residual is {worst:.3g} "
+                      f"(a fit agrees to {CALIBRATION_RTOL:g}); the optimiser: {status}")
         jacobian = np.empty((at_fit.size, len(keys)))
         for j in range(len(keys)):
             plus, minus = solution.copy(), solution.copy()

@@ -27,6 +27,28 @@ def _mostly_zero(*matrices: np.ndarray) -> bool:
     return all(np.count_nonzero(m) <= 0.05 * m.size for m in matrices)
 
 
+def _check_real(name: str, value) -> None:
+    """Refuse a complex matrix (its imaginary part would be dropped with a warning only).
+
+    Parameters
+    ----------
+    name : str
+        The matrix, for the message (``K``).
+    value : array_like or sparse matrix
+        Its entries, SI.
+    """
+    kind = getattr(getattr(value, "dtype", None), "kind", None)
+    if kind is None and not isinstance(value, (int, float, str, bytes)):
+        try:
+            kind = np.asarray(value).dtype.kind
+        except (TypeError, ValueError):
+            return
+    if kind == "c":
+        raise ResvibError(f"{name}: has complex entries; the matrices of M q'' + C q' + K q = u "
+                          "must be real (a structural damping loss factor is a damping "
+                          "ratio, not an imaginary stiffness)")
+
+
 def as_matrix(name: str, value, shape: tuple[int, int]) -> np.ndarray:
     """A finite, read-only float matrix of the given shape (a column for a 1-D value), or
     raise naming it.
@@ -45,6 +67,7 @@ def as_matrix(name: str, value, shape: tuple[int, int]) -> np.ndarray:
     ndarray
         Read-only, SI.
     """
+    _check_real(name, value)
     array = np.array(value, dtype=float)
     if array.ndim == 1 and shape[1] == 1:
         array = array.reshape(-1, 1)
@@ -73,6 +96,7 @@ def as_sparse(name: str, value, shape: tuple[int, int]) -> scipy.sparse.csr_matr
     scipy.sparse.csr_matrix
         SI, explicit zeros removed.
     """
+    _check_real(name, value)
     matrix = scipy.sparse.csr_matrix(value, dtype=float)
     if matrix.shape != shape:
         raise ResvibError(f"{name} has shape {matrix.shape}: must be {shape}")

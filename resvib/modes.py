@@ -218,6 +218,77 @@ SPLICE_SPAN = 1e6
 _EPS = float(np.finfo(float).eps)
 
 
+def check_modal_damping(damping, shapes: np.ndarray, modal: np.ndarray, omega2: np.ndarray,
+                        label: str) -> None:
+    """Warn where a classical modal damping c_j = phi_j^T C phi_j is negative.
+
+    A negative c_j beyond its round-off (eps (sum_ab (C_ab phi_a phi_b)^2)^(1/2), as
+    :func:`rounding_errors` estimates for K) is a C that is not positive semidefinite: the
+    mode gains energy. One within its round-off is a damping below what double precision
+    resolves (Rayleigh damping beta K on elements much shorter than their section: the
+    mode's beta omega^2 is a small difference of large terms), and its damping ratio is
+    only known to be below that bound: either way a ``resvib: warning`` says so, never a
+    quiet negative ratio.
+
+    Parameters
+    ----------
+    damping : ndarray or sparse matrix, shape (n, n)
+        C, SI.
+    shapes : ndarray, shape (n, k)
+        Mass-normalised mode shapes (SI).
+    modal : ndarray, shape (k,)
+        c_j, 1/s.
+    omega2 : ndarray, shape (k,)
+        rad^2/s^2.
+    label : str
+        The model's name, for the message.
+    """
+    negative = np.flatnonzero((modal < 0) & (omega2 > 0))
+    if not negative.size:
+        return
+    squares = np.asarray(shapes[:, negative], dtype=float) ** 2
+    c2 = damping.multiply(damping) if scipy.sparse.issparse(damping) else \
+        np.asarray(damping, dtype=float) ** 2
+    spread = _EPS * np.sqrt(np.maximum(np.einsum("ij,ij->j", squares, c2 @ squares), 0.0))
+    j = int(negative[0])
+    omega = float(np.sqrt(omega2[j]))
+    zeta, bound = modal[j] / (2 * omega), spread[0] / (2 * omega)
+    where = f"{label}: mode {j + 1} ({omega / (2 * np.pi):.6g} Hz)"
+    if -modal[j] <= 10.0 * spread[0]:
+        warnings.warn(f"{where} has the damping ratio {zeta:.3g} < 0, within its round-off "
+                      f"(about {bound:.2g}): its damping is below the resolvable limit of "
+                      f"double precision (|zeta| < {bound:.2g}; elements much shorter than "
+                      "their section make the damping matrix ill-conditioned; a coarser mesh "
+                      "resolves it)", ResvibWarning, stacklevel=4)
+    else:
+        warnings.warn(f"{where} has the damping ratio {zeta:.3g} < 0: C is not positive "
+                      "semidefinite, the mode gains energy", ResvibWarning, stacklevel=4)
+
+
+def _unresolved_damping(spectrum: np.ndarray, natural_hz: np.ndarray, zeta: np.ndarray,
+                        damped: np.ndarray, label: str) -> tuple[np.ndarray, np.ndarray]:
+    """NaN (with a warning) for the damping of modes below the state eigenvalues' limit.
+
+    The eigenvalues of the state matrix are resolved to about eps max|lambda|; a mode
+    slower than 1e3 times that (masses 1e-12 beside 1e12) has no resolvable damping ratio
+    or damped frequency from them: NaN, and a warning naming the mode, not a made-up one.
+    """
+    limit = 1e3 * _EPS * max(float(np.max(np.abs(spectrum))), 1.0)
+    omega = 2 * np.pi * np.asarray(natural_hz[:zeta.size], dtype=float)
+    unresolved = (omega > 0) & (omega < limit)
+    if not np.any(unresolved):
+        return zeta, damped
+    zeta, damped = zeta.copy(), damped.copy()
+    zeta[unresolved], damped[unresolved] = np.nan, np.nan
+    j = int(np.flatnonzero(unresolved)[0])
+    warnings.warn(f"{label}: mode {j + 1} ({natural_hz[j]:.6g} Hz) is below the resolvable "
+                  f"limit of the state eigenvalues ({limit:.3g} 1/s, 1e3 eps times the fastest "
+                  "mode's): its damping ratio and damped frequency are not known (NaN); the "
+                  "model's masses or stiffnesses span too many decades", ResvibWarning,
+                  stacklevel=4)
+    return zeta, damped
+
+
 def _negative_stiffness(value: float) -> ResvibError:
     return ResvibError(
         f"K has a negative eigenvalue {value:.6g}: the model is statically unstable"
@@ -247,10 +318,46 @@ def dense_modes(stiffness: np.ndarray, mass: np.ndarray) -> tuple[np.ndarray, np
     omega2, shapes = scipy.linalg.eigh(stiffness, mass)
     # eigh resolves omega^2 to about eps * max|omega^2|: anything within 1e3 of that is 0
     tolerance = 1e3 * _EPS * max(float(np.abs(omega2).max()), 1.0)
-    omega2 = np.where(np.abs(omega2) < tolerance, 0.0, omega2)
+    small = np.abs(omega2) < tolerance
+    omega2 = np.where(small, 0.0, omega2)
     if np.any(omega2 < 0):
         raise _negative_stiffness(float(omega2.min()))
+    if np.any(small) and _positive_definite(stiffness):
+        omega2, shapes = _lowest_by_inverse(stiffness, mass, omega2, shapes, int(small.sum()))
     return omega2, shapes
+
+
+def _positive_definite(matrix: np.ndarray) -> bool:
+    """Whether a symmetric matrix is positive definite (it has a Cholesky factor)."""
+    try:
+        scipy.linalg.cholesky(matrix, lower=True, check_finite=False)
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
+def _lowest_by_inverse(stiffness: np.ndarray, mass: np.ndarray, omega2: np.ndarray,
+                       shapes: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``count`` lowest modes of a positive definite K from M phi = mu K phi.
+
+    Where the spectrum spans more than 1/eps (masses 1e-12 beside 1e12), K phi = omega^2
+    M phi resolves omega^2 only to eps max(omega^2) and the lowest modes come out as 0,
+    which a positive definite K (no rigid-body motion) rules out. The inverse problem
+    resolves mu = 1/omega^2 to eps max(mu): the lowest modes exactly where the direct one
+    cannot. A mode neither resolves is refused, never reported as 0 Hz.
+    """
+    mu, vectors = scipy.linalg.eigh(mass, stiffness)  # ascending mu: the lowest omega last
+    low_mu, low_vectors = mu[::-1][:count], vectors[:, ::-1][:, :count]
+    if not np.all(low_mu > 1e3 * _EPS * float(np.abs(mu).max())):
+        raise ResvibError(
+            "K is positive definite (no rigid-body motion), yet its lowest mode is below the "
+            "resolvable limit of double precision from either end of the spectrum (the "
+            "masses or stiffnesses span more than 1e16): rescale the model")
+    omega2, shapes = omega2.copy(), shapes.copy()
+    omega2[:count] = 1.0 / low_mu
+    shapes[:, :count] = low_vectors / np.sqrt(low_mu)  # phi^T K phi = 1 -> phi^T M phi = 1
+    order = np.argsort(omega2, kind="stable")
+    return omega2[order], shapes[:, order]
 
 
 #: Estimated relative error of a natural frequency above which :func:`check_rounding`
@@ -632,13 +739,22 @@ def model_modes(model, count: int | None = None, cache: dict | None = None) -> M
     if classical is not None:
         lam, zeta, damped = modal_from_classical(omega2, classical)
     elif wanted == n or 2 * wanted + 2 >= 2 * n - 1:
-        lam, zeta, damped = modal_from_state_eigenvalues(
-            np.linalg.eigvals(model.state_matrix()), wanted
-        )
+        spectrum = np.linalg.eigvals(model.state_matrix())
+        lam, zeta, damped = modal_from_state_eigenvalues(spectrum, wanted)
+        zeta, damped = _unresolved_damping(spectrum, natural, zeta, damped,
+                                           model.name or "the model")
     else:
         lam, zeta, damped = modal_from_state_eigenvalues(
             state_eigenvalues_near_zero(model.M, model.C, model.K, 2 * wanted + 2), wanted
         )
+    if classical is not None:
+        check_modal_damping(model.C, shapes, classical, omega2, model.name or "the model")
+    elif np.any(zeta[np.isfinite(zeta)] < 0):
+        j = int(np.flatnonzero(np.where(np.isfinite(zeta), zeta, 0.0) < 0)[0])
+        warnings.warn(f"{model.name or 'the model'}: mode {j + 1} ({natural[j]:.6g} Hz) has the "
+                      f"damping ratio {zeta[j]:.3g} < 0: its state eigenvalue has a positive "
+                      "real part, the model gains energy (C is not positive semidefinite)",
+                      ResvibWarning, stacklevel=3)
     result = ModalResult(
         natural_frequencies_hz=natural,
         mode_shapes=shapes,

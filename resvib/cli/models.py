@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from ..errors import ResvibError
+from ..errors import ResvibError, check_count
 from .common import MODEL_HELP, numbers, print_json
 from .travel import angles, is_frame, is_modal
 
@@ -44,13 +44,18 @@ def _cmd_models(args) -> int:
 def _cmd_modes(args) -> int:
     from ..io import load_system
 
+    if args.count is not None:
+        check_count("--count", args.count)
     system = load_system(args.model)
     pose = angles(args.pose, "--pose", system)
     if is_modal(system):
         return _modal_modes(system, args)
     if is_frame(system):
         model = system.linear_model(pose)
-        modes = model.modes(min(args.count or 10, model.n_dof - 1))
+        if args.count is not None and args.count > model.n_dof - 1:
+            raise ResvibError(f"--count = {args.count}: the model has {model.n_dof} DOF; at "
+                              f"most {model.n_dof - 1} of its lowest modes can be asked for")
+        modes = model.modes(min(10, model.n_dof - 1) if args.count is None else args.count)
     else:
         if args.count is not None:
             raise ResvibError("--count: only for [frame] models (the others list every mode)")

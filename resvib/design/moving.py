@@ -26,7 +26,7 @@ from ..motion import MotionSetup, SCurveProfile, TrapezoidalProfile
 from ..notation import profile_from_notation
 from ..response import Response
 from ..signals import run_end
-from ..solvers import METHODS, simulate
+from ..solvers import METHODS, check_resolution, simulate
 from ..text import column, fields, rate_unit
 from .engine import ModalResidual, as_profile, drive, unit_batch
 from .setup import motion_setup
@@ -422,6 +422,9 @@ def move(system, travel, notation: str, *, t_res: float = 4.0, method: str = "ex
     response = None
     if method != "exact" or history:
         dt = check_positive("dt", dt)
+        check_resolution(method, dt, np.concatenate(
+            [np.asarray(getattr(p, "breaks", ()), dtype=float).ravel() for p in signals.values()]),
+            [setup.timing_frequency_hz], gamma=float(options.get("gamma", 0.0) or 0.0))
         response = simulate(setup.model, signals, run_end(profile.t_move, t_res, dt), dt,
                             method=method, **options)
     if method == "exact" and not isinstance(profile, TrapezoidalProfile):

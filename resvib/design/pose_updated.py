@@ -28,6 +28,7 @@ from ..motion import TrapezoidalProfile, trapezoidal_batch
 from ..notation import profile_from_notation
 from ..signals import run_end, time_grid
 from ..solvers.modal import ModalSolver
+from ..solvers.resolution import check_resolution
 from ..solvers.varying import SteppedResponse, newmark_varying, split_grid
 from ..systems.frame3d import Frame3D
 from ..systems.frame3d_path import TERMS, FramePath
@@ -68,18 +69,27 @@ class SensorHistory:
     elapsed: float
     response: SteppedResponse = field(repr=False)
 
-    def to_dict(self) -> dict:
-        """RMS values and the run time (SI).
+    def to_dict(self, timings: bool = False) -> dict:
+        """RMS values (SI); the run time only when asked (a result document is the same
+        bytes on every run).
+
+        Parameters
+        ----------
+        timings : bool, optional
+            Add ``elapsed_s``, the wall-clock time of the run (s).
 
         Returns
         -------
         dict
-            ``rms_displacement`` (m), ``rms_acceleration`` (m/s^2), ``elapsed_s`` (s),
-            ``factorizations``.
+            ``rms_displacement`` (m), ``rms_acceleration`` (m/s^2), ``factorizations``,
+            and ``elapsed_s`` (s) with ``timings``.
         """
-        return {"rms_displacement": self.rms_displacement,
-                "rms_acceleration": self.rms_acceleration, "elapsed_s": self.elapsed,
-                "factorizations": self.response.factorizations}
+        out = {"rms_displacement": self.rms_displacement,
+               "rms_acceleration": self.rms_acceleration,
+               "factorizations": self.response.factorizations}
+        if timings:
+            out["elapsed_s"] = self.elapsed
+        return out
 
     def history(self) -> tuple[list[str], np.ndarray]:
         """(header, rows) of the samples.
@@ -122,7 +132,7 @@ class SensorHistory:
 
     def __str__(self) -> str:
         return (f"{self.label}: RMS a_R {self.rms_acceleration:.6g} m/s^2, RMS d_R "
-                f"{self.rms_displacement:.6g} m ({self.elapsed:.3g} s)")
+                f"{self.rms_displacement:.6g} m")
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,8 +201,14 @@ class PoseUpdatedMove:
         """:attr:`difference` relative to the frozen RMS, dimensionless."""
         return self.difference / self.frozen.rms_acceleration
 
-    def to_dict(self) -> dict:
+    def to_dict(self, timings: bool = False) -> dict:
         """The move and both solutions (SI; angles also in degrees).
+
+        Parameters
+        ----------
+        timings : bool, optional
+            Add each solution's wall-clock run time ``elapsed_s`` (s); without it the
+            document is the same bytes on every run.
 
         Returns
         -------
@@ -213,7 +229,7 @@ class PoseUpdatedMove:
             "t_1h": 0.5 / self.timing_frequency,
             "terms": list(self.terms), "stiffening": self.stiffening,
             "update_every": self.update_every,
-            "updated": self.updated.to_dict(), "frozen": self.frozen.to_dict(),
+            "updated": self.updated.to_dict(timings), "frozen": self.frozen.to_dict(timings),
             "frozen_exact": {"rms_displacement": self.frozen_exact[0],
                              "rms_acceleration": self.frozen_exact[1]},
             "difference": self.difference, "relative_difference": self.relative_difference,
@@ -343,6 +359,7 @@ def path_history(path: FramePath, travels: Sequence[float], profile: Trapezoidal
     SensorHistory
     """
     t_res, dt = check_positive("t_res", t_res), check_positive("dt", dt)
+    check_resolution("newmark", dt, profile.breaks)
     return _history(path, travels, profile, t_res=t_res, dt=dt, update_every=update_every,
                     split_breaks=split_breaks, frozen=frozen, label=label)
 
@@ -421,6 +438,7 @@ def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[flo
     travels = theta1 - theta0
     setup = posed.motion_setup(modes=modes)
     profile = profile_from_notation(notation, float(travels[0]), setup.half_periods)
+    check_resolution("newmark", dt, profile.breaks, [setup.timing_frequency_hz])
     options = {"t_res": t_res, "dt": dt, "update_every": update_every,
                "split_breaks": split_breaks}
     updated = _history(FramePath(posed, terms, stiffening), travels, profile, **options)

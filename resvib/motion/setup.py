@@ -86,8 +86,9 @@ class MotionSetup:
         ResvibError
             If the count differs from the inputs' or a travel is not finite.
         """
-        try:
-            values = np.atleast_1d(np.asarray(travel, dtype=float)).ravel()
+        try:  # as objects, so that check_finite sees a boolean as one (float(True) = 1)
+            values = np.atleast_1d(np.asarray(travel, dtype=object)).ravel()
+            np.asarray(values, dtype=float)
         except (TypeError, ValueError):
             raise ResvibError(f"travel = {travel!r}: must be a number or one number per "
                               f"driven input ({', '.join(self.inputs)})") from None

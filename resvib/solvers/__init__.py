@@ -26,9 +26,10 @@ from ..names import SOLVER_METHODS
 from ..response import Response
 from ..signals import time_grid
 from .exact import exact
+from .resolution import check_resolution
 from .stepping import INTEGRATORS
 
-__all__ = ["METHODS", "exact", "simulate"]
+__all__ = ["METHODS", "check_resolution", "exact", "simulate"]
 
 #: The methods of :func:`simulate`: ``exact`` and the integrators (their names are kept
 #: with the other option names in :mod:`resvib.names`; ``tests/test_startup.py`` checks
