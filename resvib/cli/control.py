@@ -125,7 +125,7 @@ def _cmd_place(args) -> int:
     if args.plot:
         result.plot(path=args.outputs.stage(args.plot),
                     title=f"control-force position, PID {args.pid}")
-    return report(args, result)
+    return report(args, result, result.to_dict(timings=args.timings))
 
 
 def _cmd_control(args) -> int:
@@ -242,6 +242,9 @@ def add_commands(sub) -> None:
     plc.add_argument("--range", required=True, help="START:STOP:N in m, e.g. 0.001:0.504:504")
     plc.add_argument("--csv", metavar="FILE", help="write one row per Lc as CSV")
     plc.add_argument("--plot", metavar="FILE", help="plot settling time and RMS against Lc")
+    plc.add_argument("--timings", action="store_true",
+                     help="add the wall-clock run time to --json (seconds; without it two "
+                     "runs print the same bytes)")
     parallel_options(plc, "chunks of positions")
     plc.set_defaults(run=_cmd_place)
 

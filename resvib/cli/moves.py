@@ -96,7 +96,7 @@ def _pose_updated_move(frame, args) -> int:
     write_history(args, result)
     if args.plot:
         result.plot(path=args.outputs.stage(args.plot))
-    return report(args, result, result.to_dict() | {"pose_model": "updated"})
+    return report(args, result, result.to_dict(timings=args.timings) | {"pose_model": "updated"})
 
 
 def _cmd_sweep(args) -> int:
@@ -121,7 +121,7 @@ def _cmd_sweep(args) -> int:
             streamed = sweep_to_file(setup, distance, args.profile, parameter, grid,
                                      args.outputs.stage(args.csv), residual, executor=pool)
         streamed = dataclasses.replace(streamed, path=str(args.csv))
-        return report(args, streamed)
+        return report(args, streamed, streamed.to_dict(timings=args.timings))
     with executor(args) as pool:
         result = sweep(setup, distance, args.profile, parameter, grid.values(), residual,
                        executor=pool)
@@ -224,6 +224,9 @@ def add_commands(sub) -> None:
                       "link's joint; required for a beam, whose inputs are forces)")
     move.add_argument("--output", default=None, help="output name (default: the last)")
     move.add_argument("--json", action="store_true", help="print JSON (SI units)")
+    move.add_argument("--timings", action="store_true",
+                      help="add the wall-clock run times of a --pose-model updated move to "
+                      "--json (elapsed_s; without it two runs print the same bytes)")
     move.add_argument("--plot", metavar="FILE", help="write a PNG of the response")
     move.add_argument("--csv", metavar="FILE", help="write the time history as CSV: t_s, "
                       "every output with its unit (x4_m, ...), the judged output's "
@@ -247,6 +250,9 @@ def add_commands(sub) -> None:
     swp.add_argument("--csv", metavar="FILE", help="write the spectrum as CSV")
     swp.add_argument("--plot", metavar="FILE", help="write the spectrum as PNG")
     swp.add_argument("--json", action="store_true", help="print JSON")
+    swp.add_argument("--timings", action="store_true",
+                     help="add the wall-clock run time of a streamed sweep to --json "
+                     "(seconds; without it two runs print the same bytes)")
     parallel_options(swp, "chunks of cases")
     swp.set_defaults(run=_cmd_sweep)
 

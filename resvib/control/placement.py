@@ -266,15 +266,21 @@ class PlacementSweep:
         """
         return data_frame(*self.table())
 
-    def to_dict(self) -> dict:
+    def to_dict(self, timings: bool = False) -> dict:
         """``resvib place --json``: setup, optima, stable ranges and the rows.
+
+        Parameters
+        ----------
+        timings : bool, optional
+            Add ``seconds``, the wall-clock time of the sweep (s); without it the document
+            is the same bytes on every run (``resvib place --timings``).
 
         Returns
         -------
         dict
             Setup (dt and t_end in s), ``optimum_settling``, ``optimum_rms``,
-            ``stable_ranges`` (m), ``stable_count``, ``results`` (:meth:`rows`) and
-            ``seconds``.
+            ``stable_ranges`` (m), ``stable_count``, ``results`` (:meth:`rows`), and
+            ``seconds`` with ``timings``.
         """
         return {
             "gains": list(self.gains), "method": self.method, "modes": self.modes,
@@ -285,8 +291,8 @@ class PlacementSweep:
             "optimum_rms": _optimum_dict(self.optimum("rms")),
             "stable_ranges": [list(r) for r in self.stable_ranges()],
             "stable_count": int(np.count_nonzero(self.stable)),
-            "results": self.rows(), "seconds": self.seconds,
-        }
+            "results": self.rows(),
+        } | ({"seconds": self.seconds} if timings else {})
 
     def plot(self, ax=None, *, path=None, title: str = ""):
         """Settling time, RMS and spectral radius against the position (three axes).
@@ -486,8 +492,14 @@ class PlacementOptimum:
     evaluations: int
     seconds: float
 
-    def to_dict(self) -> dict:
+    def to_dict(self, timings: bool = False) -> dict:
         """JSON-ready form.
+
+        Parameters
+        ----------
+        timings : bool, optional
+            Add ``seconds``, the wall-clock time of the search (s); without it the
+            document is the same bytes on every run.
 
         Returns
         -------
@@ -498,7 +510,7 @@ class PlacementOptimum:
                 "criterion": self.criterion, "value": self.value, "figures": self.figures,
                 "grid_position": self.grid_position, "grid_value": self.grid_value,
                 "bracket": list(self.bracket), "evaluations": self.evaluations,
-                "seconds": self.seconds}
+                } | ({"seconds": self.seconds} if timings else {})
 
     def __str__(self) -> str:
         return (f"best position {1e3 * self.position:.3f} mm for {self.criterion}: "

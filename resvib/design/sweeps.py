@@ -339,14 +339,20 @@ class StreamedSweep:
     best_acceleration: tuple[float, float]
     seconds: float
 
-    def to_dict(self) -> dict:
+    def to_dict(self, timings: bool = False) -> dict:
         """The ``resvib sweep --csv FILE --stream --json`` schema.
+
+        Parameters
+        ----------
+        timings : bool, optional
+            Add ``seconds``, the wall-clock time of the sweep (s); without it the document
+            is the same bytes on every run.
 
         Returns
         -------
         dict
             ``file``, ``parameter``, ``cases``, ``chunks``, the best cases (s and output
-            units) and ``seconds`` (s).
+            units), and ``seconds`` (s) with ``timings``.
         """
         return {"file": self.path, "parameter": self.parameter, "cases": self.cases,
                 "chunks": self.chunks,
@@ -354,7 +360,7 @@ class StreamedSweep:
                                       "rms_displacement": self.best_displacement[1]},
                 "best_acceleration": {self.parameter: self.best_acceleration[0],
                                       "rms_acceleration": self.best_acceleration[1]},
-                "seconds": self.seconds}
+                } | ({"seconds": self.seconds} if timings else {})
 
     def __str__(self) -> str:
         p = self.parameter
