@@ -81,6 +81,22 @@ def _exit_now(signum, frame) -> None:
     os._exit(status)
 
 
+def _signal_cause(exc: BaseException) -> KeyboardInterrupt | None:
+    """The SIGINT/SIGTERM behind ``exc``: itself, or the one it was raised from or during.
+
+    A signal that lands while a C extension initialises (Matplotlib's ``ft2font`` when a
+    command imports it late) comes out as ``ImportError: initialization failed`` raised
+    from the KeyboardInterrupt: that is the interruption, not an error of the command.
+    """
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
 def main() -> int:
     """The console script: the signals handled, then resvib imported and run.
 
@@ -102,8 +118,21 @@ def main() -> int:
     on_sigterm()
     try:
         status = run()
-    except KeyboardInterrupt as exc:
-        status = interrupted(exc)
+    except BaseException as exc:  # noqa: BLE001 - re-raised unless a signal caused it
+        stop = _signal_cause(exc)
+        if stop is None:
+            raise
+        status = interrupted(stop)
+    if status in (130, 143):
+        # stopped (here or in resvib.cli.main): the staged files are removed and the line
+        # is out; the interpreter's own finalisation (the libraries' exit handlers after a
+        # pool's workers were ended) took up to a second more, so the process ends now
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(status)
     for number in _STOPPED:  # done: a signal now would only interrupt the exit
         signal.signal(number, signal.SIG_IGN)
     return status

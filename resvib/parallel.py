@@ -24,14 +24,16 @@ from __future__ import annotations
 import concurrent.futures as _cf
 import contextlib
 import os
+import signal
+import threading
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, TypeVar
 
 from .errors import ResvibError
 from .progress import announce, track
 
-__all__ = ["DASK_HINT", "check_executor", "chunk_slices", "executor", "map_chunks",
-           "worker_count"]
+__all__ = ["DASK_HINT", "check_executor", "checkpoint", "chunk_slices", "deferred",
+           "executor", "interruptible", "map_chunks", "stop_requested", "worker_count"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -195,11 +197,48 @@ def _parallel(function, chunks, executor, total, desc, width, label) -> Iterator
 
 
 def _limit_threads() -> None:
-    """Worker initialiser: one BLAS/OpenMP thread per worker process (no oversubscription)."""
+    """Worker initialiser: one BLAS/OpenMP thread per worker process (no oversubscription),
+    and the signals left to the parent.
+
+    A Ctrl-C reaches the whole process group: a worker ignores SIGINT (the parent stops
+    the run and ends the workers, so no worker prints a traceback), and takes SIGTERM
+    with the system's default action (it ends at once, also when forked from a parent
+    whose handler raises in Python).
+    """
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     with contextlib.suppress(Exception):
         from threadpoolctl import threadpool_limits
 
         threadpool_limits(1)
+
+
+def _end_workers(pool: _cf.ProcessPoolExecutor) -> None:
+    """Terminate a pool's worker processes now (SIGTERM, then SIGKILL after 1 s).
+
+    ``shutdown`` alone waits for the chunks that are running (a reproduction can take
+    minutes): a stopped command must end within a second, its workers with it.
+    """
+    # the chunks cancelled before they started leave the queue first: the pool's manager
+    # marks every queued chunk broken when its workers end, and Python 3.11's raises on a
+    # cancelled one (InvalidStateError, a traceback of its thread)
+    queued = getattr(pool, "_pending_work_items", None)
+    if isinstance(queued, dict):
+        for key, item in list(queued.items()):
+            if getattr(getattr(item, "future", None), "cancelled", lambda: False)():
+                queued.pop(key, None)
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.terminate()
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.join(1.0)
+            if process.is_alive():
+                process.kill()
+                process.join(1.0)
 
 
 @contextlib.contextmanager
@@ -243,6 +282,9 @@ def executor(workers: int | None = None, scheduler: str | None = None,
         pool = _cf.ProcessPoolExecutor(workers, initializer=_limit_threads)
         try:
             yield pool
+        except BaseException:  # an error, Ctrl-C or SIGTERM: the workers' chunks are void
+            _end_workers(pool)
+            raise
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
         return
@@ -268,3 +310,92 @@ def executor(workers: int | None = None, scheduler: str | None = None,
         yield client.get_executor()
     finally:
         client.close()
+
+
+
+#: The signals an :func:`interruptible` block has caught (numbers), and how deep the
+#: blocks are nested (the outermost one installs and restores the handlers).
+_caught: list[int] = []
+_depth = [0]
+_deferring = [0]
+
+
+def stop_requested() -> bool:
+    """Whether an :func:`interruptible` block has caught SIGINT or SIGTERM (for a solver's
+    iteration callback, which stops the solver cleanly when it returns true)."""
+    return bool(_caught)
+
+
+@contextlib.contextmanager
+def deferred():
+    """Inside an :func:`interruptible` block: a signal here is only remembered, not raised.
+
+    For a call into a C solver that checks Python's signals and would turn a raised
+    KeyboardInterrupt into a warning of its own (CasADi prints one line per call); the
+    solver's iteration callback asks :func:`stop_requested` and ends the solve, and
+    :func:`checkpoint` after the call raises.
+    """
+    _deferring[0] += 1
+    try:
+        yield
+    finally:
+        _deferring[0] -= 1
+
+
+def checkpoint() -> None:
+    """Raise KeyboardInterrupt if an :func:`interruptible` block has caught a signal.
+
+    Called after each call of a C solver that may have swallowed the interruption (a
+    CasADi ``nlpsol``), so that a multi-start loop stops instead of going on to its next
+    start.
+    """
+    if _caught:
+        raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def interruptible():
+    """SIGINT and SIGTERM that reach through a C solver that swallows Python's exceptions.
+
+    CasADi checks for signals inside ``nlpsol``/IPOPT (and its other functions) and turns
+    the KeyboardInterrupt that Python's handler raises into an exception of its own,
+    which it reports as a warning and a status (``NonIpopt_Exception_Thrown``): the
+    interruption is lost, and a multi-start design goes on to its next start. Inside this
+    block (a ``with`` or a decorator) a signal is remembered, and raised as
+    KeyboardInterrupt except within :func:`deferred` (around the solver call, whose
+    iteration callback asks :func:`stop_requested`); :func:`checkpoint`, called after each
+    solver call, raises KeyboardInterrupt once one came; at the end of the block the
+    handlers in force before are restored and the signal is raised again, so that the
+    caller's own handler sees it (SIGTERM as resvib's ``Terminated`` on the command line,
+    SIGINT as KeyboardInterrupt, the default action where there is no handler). Outside
+    the main thread (where signals are not delivered) it does nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    if _depth[0]:  # inside another block: its handlers are in force
+        _depth[0] += 1
+        try:
+            yield
+        finally:
+            _depth[0] -= 1
+        return
+
+    def remember(signum, frame):
+        _caught.append(signum)
+        if not _deferring[0]:
+            raise KeyboardInterrupt
+
+    previous = {number: signal.signal(number, remember)
+                for number in (signal.SIGINT, signal.SIGTERM)}
+    _depth[0] = 1
+    try:
+        yield
+    finally:
+        _depth[0] = 0
+        for number, handler in previous.items():
+            signal.signal(number, handler if handler is not None else signal.SIG_DFL)
+        if _caught:
+            number = _caught[0]
+            _caught.clear()
+            signal.raise_signal(number)

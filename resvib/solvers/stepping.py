@@ -41,6 +41,7 @@ import numpy as np
 from ..errors import ResvibError, check_positive
 from ..model import LinearModel
 from ..motion import CycloidalProfile
+from ..parallel import checkpoint, interruptible
 from ..response import Response
 from ..signals import InputSignal, PiecewisePolynomial, forcing, input_signals
 from .common import (
@@ -139,7 +140,12 @@ def rk4(
     step = _rk4_step(model, h)
     run = step.mapaccum(steps)
     x0 = np.concatenate([q0, qd0])
-    states = np.asarray(run(x0, u_start[:-1].T, u_mid.T, u_end.T))  # (2n, N-1)
+    with interruptible():  # CasADi turns a Ctrl-C in its loop into a RuntimeError
+        try:
+            states = np.asarray(run(x0, u_start[:-1].T, u_mid.T, u_end.T))  # (2n, N-1)
+        except RuntimeError:
+            checkpoint()  # a signal: raised as one (SIGTERM, SIGINT), not as an error
+            raise
     x = np.vstack([x0, states.T])
     return _response(model, signals, times, x[:, :n], x[:, n:], "rk4")
 
@@ -414,6 +420,17 @@ def cvodes(
 
     states = np.empty((times.size, 2 * n))
     states[0] = np.concatenate([q0, qd0])
+    with interruptible():  # CasADi turns a Ctrl-C inside CVODES into a RuntimeError
+        _cvodes_pieces(dae, opts, times, ends, tolerance, states)
+    return _response(model, signals, times, states[:, :n], states[:, n:], "cvodes")
+
+
+def _cvodes_pieces(dae: dict, opts: dict, times: np.ndarray, ends: np.ndarray,
+                   tolerance: float, states: np.ndarray) -> None:
+    """One CVODES integrator per interval between ``ends`` (s), into ``states`` (SI)."""
+    import casadi as ca
+
+    n = states.shape[1] // 2
     state = states[0].copy()
     for a, b in zip(ends[:-1], ends[1:], strict=True):
         inside = np.nonzero((times > a + tolerance) & (times < b - tolerance))[0]
@@ -422,13 +439,13 @@ def cvodes(
         try:
             result = integrator(x0=state, p=0.5 * (a + b))
         except RuntimeError as error:
+            checkpoint()  # a signal: raised as one (SIGTERM, SIGINT), not as a failure
             raise ResvibError(f"method 'cvodes' failed on [{a}, {b}] s: {error}") from None
         xf = np.asarray(result["xf"]).reshape(2 * n, -1)
         states[inside] = xf[:, :-1].T
         state = xf[:, -1]
         end_index = np.nonzero(np.abs(times - b) <= tolerance)[0]
         states[end_index] = state
-    return _response(model, signals, times, states[:, :n], states[:, n:], "cvodes")
 
 
 #: The integrators by method name, each ``(model, inputs, timepts, initial_state=None,
