@@ -359,7 +359,7 @@ def path_history(path: FramePath, travels: Sequence[float], profile: Trapezoidal
     SensorHistory
     """
     t_res, dt = check_positive("t_res", t_res), check_positive("dt", dt)
-    check_resolution("newmark", dt, profile.breaks)
+    check_resolution("newmark", dt, profile.breaks, exact=False)
     return _history(path, travels, profile, t_res=t_res, dt=dt, update_every=update_every,
                     split_breaks=split_breaks, frozen=frozen, label=label)
 
@@ -438,7 +438,7 @@ def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[flo
     travels = theta1 - theta0
     setup = posed.motion_setup(modes=modes)
     profile = profile_from_notation(notation, float(travels[0]), setup.half_periods)
-    check_resolution("newmark", dt, profile.breaks, [setup.timing_frequency_hz])
+    check_resolution("newmark", dt, profile.breaks, [setup.timing_frequency_hz], exact=False)
     options = {"t_res": t_res, "dt": dt, "update_every": update_every,
                "split_breaks": split_breaks}
     updated = _history(FramePath(posed, terms, stiffening), travels, profile, **options)

@@ -90,7 +90,7 @@ def _largest_step(method: str, omega: float, gamma: float) -> float:
 
 def check_resolution(method: str, dt: float, breaks: Sequence[float] = (),
                      frequencies_hz: Sequence[float] = (), *, gamma: float = 0.0,
-                     option: str = "dt") -> None:
+                     option: str = "dt", exact: bool = True) -> None:
     """Refuse a step that cannot resolve the move's phases or its residual's modes.
 
     Parameters
@@ -107,6 +107,8 @@ def check_resolution(method: str, dt: float, breaks: Sequence[float] = (),
         Newmark's amplitude decay factor (dimensionless).
     option : str, optional
         The step's name in the message (``--dt`` on the command line).
+    exact : bool, optional
+        Whether the message may point to ``method exact`` (the closed form needs no step).
 
     Raises
     ------
@@ -138,4 +140,5 @@ def check_resolution(method: str, dt: float, breaks: Sequence[float] = (),
                 f"{option} = {dt:g} s: {method} cannot resolve the mode at {f:.4g} Hz that "
                 f"carries the residual (dt f = {dt * f:.3g}; its period error would be "
                 f"{shown}, the bound is {100 * PERIOD_ERROR:g} %): use {option} <= "
-                f"{_largest_step(method, omega, gamma):.4g} s, or method exact")
+                f"{_largest_step(method, omega, gamma):.4g} s"
+                + (", or method exact" if exact else ""))
