@@ -322,7 +322,12 @@ _deferring = [0]
 
 def stop_requested() -> bool:
     """Whether an :func:`interruptible` block has caught SIGINT or SIGTERM (for a solver's
-    iteration callback, which stops the solver cleanly when it returns true)."""
+    iteration callback, which stops the solver cleanly when it returns true).
+
+    Returns
+    -------
+    bool
+    """
     return bool(_caught)
 
 
@@ -334,6 +339,11 @@ def deferred():
     KeyboardInterrupt into a warning of its own (CasADi prints one line per call); the
     solver's iteration callback asks :func:`stop_requested` and ends the solve, and
     :func:`checkpoint` after the call raises.
+
+    Returns
+    -------
+    contextlib.AbstractContextManager
+        The block (it yields nothing).
     """
     _deferring[0] += 1
     try:
@@ -369,6 +379,11 @@ def interruptible():
     caller's own handler sees it (SIGTERM as resvib's ``Terminated`` on the command line,
     SIGINT as KeyboardInterrupt, the default action where there is no handler). Outside
     the main thread (where signals are not delivered) it does nothing.
+
+    Returns
+    -------
+    contextlib.AbstractContextManager
+        The block (it yields nothing; usable as a decorator).
     """
     if threading.current_thread() is not threading.main_thread():
         yield
