@@ -255,6 +255,8 @@ def check_modal_damping(damping, shapes: np.ndarray, modal: np.ndarray, omega2: 
     zeta, bound = modal[j] / (2 * omega), spread[0] / (2 * omega)
     where = f"{label}: mode {j + 1} ({omega / (2 * np.pi):.6g} Hz)"
     if -modal[j] <= 10.0 * spread[0]:
+        if bound <= DAMPING_RESOLVED:
+            return  # zero to round-off, and resolved far below any measurement
         warnings.warn(f"{where} has the damping ratio {zeta:.3g} < 0, within its round-off "
                       f"(about {bound:.2g}): its damping is below the resolvable limit of "
                       f"double precision (|zeta| < {bound:.2g}; elements much shorter than "
@@ -263,6 +265,17 @@ def check_modal_damping(damping, shapes: np.ndarray, modal: np.ndarray, omega2: 
     else:
         warnings.warn(f"{where} has the damping ratio {zeta:.3g} < 0: C is not positive "
                       "semidefinite, the mode gains energy", ResvibWarning, stacklevel=4)
+
+
+#: A damping ratio whose round-off bound is below this is resolved (dimensionless): far
+#: below any measured damping; a negative value within such a bound is zero, not news.
+DAMPING_RESOLVED = 1e-9
+
+
+def _state_rounding(lam: np.ndarray) -> float:
+    """The round-off of a state eigenvalue's real part, 1/s: 1e3 eps max|lambda|."""
+    finite = np.abs(lam[np.isfinite(lam)])
+    return 1e3 * _EPS * max(float(finite.max()) if finite.size else 0.0, 1.0)
 
 
 def _unresolved_damping(spectrum: np.ndarray, natural_hz: np.ndarray, zeta: np.ndarray,
@@ -749,8 +762,10 @@ def model_modes(model, count: int | None = None, cache: dict | None = None) -> M
         )
     if classical is not None:
         check_modal_damping(model.C, shapes, classical, omega2, model.name or "the model")
-    elif np.any(zeta[np.isfinite(zeta)] < 0):
-        j = int(np.flatnonzero(np.where(np.isfinite(zeta), zeta, 0.0) < 0)[0])
+    elif np.any(np.where(np.isfinite(zeta), zeta, 0.0) * np.abs(lam) < -_state_rounding(lam)):
+        # beyond the eigenvalues' round-off (a zeta of -3e-17 is an undamped mode's)
+        j = int(np.flatnonzero(np.where(np.isfinite(zeta), zeta, 0.0) * np.abs(lam)
+                               < -_state_rounding(lam))[0])
         warnings.warn(f"{model.name or 'the model'}: mode {j + 1} ({natural[j]:.6g} Hz) has the "
                       f"damping ratio {zeta[j]:.3g} < 0: its state eigenvalue has a positive "
                       "real part, the model gains energy (C is not positive semidefinite)",
