@@ -13,10 +13,13 @@ phase rule
     1 / PHASE_FRACTION = 4 steps (breaks closer than 1e-9 of the move apart are one break).
 mode rule
     the scheme's relative period error for the highest mode that carries the residual is at
-    most :data:`PERIOD_ERROR` (5 %): for the average-acceleration Newmark rule
-    ``omega dt / (2 arctan(omega dt / 2)) - 1 <= 0.05``, i.e. ``dt f <= 0.126``; for RK4
-    ``dt f <= 0.39``. The period error is computed from the scheme's own one-step
-    amplification (Newmark with any ``gamma``; RK4's polynomial), not from a series.
+    most :data:`PERIOD_ERROR` (1 %): for the average-acceleration Newmark rule
+    ``omega dt / (2 arctan(omega dt / 2)) - 1 <= 0.01``, i.e. ``dt f <= 0.055``; for RK4
+    ``dt f <= 0.195``. The period error is computed from the scheme's own one-step
+    amplification (Newmark with any ``gamma``; RK4's polynomial), not from a series. The
+    callers pass the mode that times the move (f1, or the timing frequency): on the thesis
+    chain, ``dt f1 = 0.052`` (just inside) gives the window RMS 2.8 % high, 0.104 gives
+    11 %.
 
 The rules are not error bounds of the answer (a step inside them can still be a few per
 cent off; :func:`resvib.design.move` with ``method="exact"`` is the reference), only the
