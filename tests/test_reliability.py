@@ -179,7 +179,7 @@ CATALOGUE = [
     ((*MOVE, P, "--method", "newmark", "--dt", "nan"), "--dt = nan: must be finite"),
     ((*MOVE, P, "--dt", "0.01"), "--dt: the exact method needs no step"),
     ((*MOVE, P, "--residual", "0"), "--residual = 0.0: must be positive"),
-    ((*MOVE, P, "--method", "rk4", "--dt", "1"), "outside RK4's stability region"),
+    ((*MOVE, P, "--method", "rk4", "--dt", "0.15"), "outside RK4's stability region"),
     ((*MOVE, P, "--method", "heun"), "invalid choice: 'heun'"),
     (("move", M, "--distance", "nan", "--profile", P), "--distance = nan: must be finite"),
     (("move", M, "--distance", "1e308", "--profile", P), "is too large"),
