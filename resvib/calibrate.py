@@ -498,6 +498,12 @@ class MultiCalibration:
         return float(s[0] / s[-1]) if s[-1] > 0 else math.inf
 
     @property
+    def reached(self) -> bool:
+        """Whether every target is matched: the largest relative residual at most
+        :data:`CALIBRATION_RTOL` (the fit judged against its targets, never assumed)."""
+        return bool(np.max(np.abs(self.residuals), initial=0.0) <= CALIBRATION_RTOL)
+
+    @property
     def at_bounds(self) -> tuple[str, ...]:
         """The parameters the fit left at a bound (relative 1e-6)."""
         close = (np.abs(np.log(self.values / self.lower)) < 1e-6) | (
@@ -539,7 +545,8 @@ class MultiCalibration:
             ``singular_values``, ``rank``, ``determined``, ``condition``, ``resolution``
             (per parameter), ``undetermined`` (combinations of log parameters),
             ``at_bounds``,
-            ``evaluations`` and ``status``.
+            ``evaluations``, ``status`` (the optimiser's) and ``reached`` (every target
+            matched to :data:`CALIBRATION_RTOL`: the fit is judged, not assumed).
         """
         targets = []
         for i, (t, f, m) in enumerate(zip(self.targets, self.frequencies_hz, self.macs,
@@ -557,7 +564,8 @@ class MultiCalibration:
                 "condition": self.condition if math.isfinite(self.condition) else None,
                 "resolution": self.resolution.tolist(),
                 "undetermined": self.undetermined(), "at_bounds": list(self.at_bounds),
-                "evaluations": self.evaluations, "status": self.status}
+                "evaluations": self.evaluations, "status": self.status,
+                "reached": self.reached}
 
     def __str__(self) -> str:
         width = max(len(p) for p in self.parameters)
@@ -584,7 +592,7 @@ class MultiCalibration:
         lines.append("resolution (1: fixed by the data, 0: unseen): " + ", ".join(
             f"{k} {r:.3f}" for k, r in zip(self.parameters, self.resolution, strict=True)))
         worst = float(np.max(np.abs(self.residuals)))
-        if worst > CALIBRATION_RTOL:
+        if not self.reached:
             lines.append(f"the largest residual is {worst:.3g}: with these parameters the "
                          "model cannot match every target")
         if self.at_bounds:
@@ -716,10 +724,6 @@ def calibrate_model(build, initial: dict[str, float], targets: Sequence[ModeTarg
             solution[free] = fit.x
             status = fit.message
         at_fit = residuals(solution)
-        worst = float(np.max(np.abs(at_fit))) if at_fit.size else 0.0
-        if not worst <= CALIBRATION_RTOL:  # judged against the targets, never assumed
-            status = (f"targets not reached: the largest relative residual is {worst:.3g} "
-                      f"(a fit agrees to {CALIBRATION_RTOL:g}); the optimiser: {status}")
         jacobian = np.empty((at_fit.size, len(keys)))
         for j in range(len(keys)):
             plus, minus = solution.copy(), solution.copy()

@@ -143,7 +143,7 @@ def test_a_multi_parameter_fit_says_it_missed(capsys):
                    "--frequency", "0.01", "--json"])
     data = json.loads(capsys.readouterr().out)
     assert status == 0
-    assert data["status"].startswith("targets not reached: the largest relative residual")
+    assert data["reached"] is False
     assert abs(data["targets"][0]["residual"]) > 1
 
 
