@@ -299,6 +299,14 @@ def _shaped(profile) -> bool:
     return hasattr(profile, "shaper") and hasattr(profile, "profile")
 
 
+def _gamma(options: dict) -> float:
+    """Newmark's ``gamma`` for the resolution check (0 where it is not a number yet: the
+    integrator's own check names a bad one)."""
+    value = options.get("gamma", 0.0)
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) \
+        and math.isfinite(value) and value >= 0 else 0.0
+
+
 def _base(profile):
     """The unshaped profile whose times (t_acc, t_con, t_dec) a move reports."""
     return profile.profile if _shaped(profile) else profile
@@ -422,9 +430,11 @@ def move(system, travel, notation: str, *, t_res: float = 4.0, method: str = "ex
     response = None
     if method != "exact" or history:
         dt = check_positive("dt", dt)
-        check_resolution(method, dt, np.concatenate(
-            [np.asarray(getattr(p, "breaks", ()), dtype=float).ravel() for p in signals.values()]),
-            [setup.timing_frequency_hz], gamma=float(options.get("gamma", 0.0) or 0.0))
+        # the move's phases are those of the unshaped profile (a shaper's convolution
+        # adds breaks close together that a step need not resolve one by one)
+        check_resolution(method, dt, np.asarray(getattr(_base(profile), "breaks", ()),
+                                                dtype=float).ravel(),
+                         [setup.timing_frequency_hz], gamma=_gamma(options))
         response = simulate(setup.model, signals, run_end(profile.t_move, t_res, dt), dt,
                             method=method, **options)
     if method == "exact" and not isinstance(profile, TrapezoidalProfile):
