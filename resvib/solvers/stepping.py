@@ -138,16 +138,29 @@ def rk4(
     u_end = forcing(model, signals, np.nextafter(times[1:], -np.inf))  # u(t_{n+1}^-)
 
     step = _rk4_step(model, h)
-    run = step.mapaccum(steps)
     x0 = np.concatenate([q0, qd0])
+    # blocks of _RK4_BLOCK steps, each one call of a mapaccum: the same steps in the same
+    # order as one mapaccum of the whole run, but built in milliseconds (CasADi took
+    # 10 s to build one of 3e6 steps, deaf to signals) and interruptible between blocks
+    x = np.empty((steps + 1, 2 * n))
+    x[0] = x0
+    runs: dict[int, object] = {}
     with interruptible():  # CasADi turns a Ctrl-C in its loop into a RuntimeError
-        try:
-            states = np.asarray(run(x0, u_start[:-1].T, u_mid.T, u_end.T))  # (2n, N-1)
-        except RuntimeError:
-            checkpoint()  # a signal: raised as one (SIGTERM, SIGINT), not as an error
-            raise
-    x = np.vstack([x0, states.T])
+        for lo in range(0, steps, _RK4_BLOCK):
+            hi = min(lo + _RK4_BLOCK, steps)
+            if hi - lo not in runs:
+                runs[hi - lo] = step.mapaccum(hi - lo)
+            try:
+                block = runs[hi - lo](x[lo], u_start[lo:hi].T, u_mid[lo:hi].T, u_end[lo:hi].T)
+            except RuntimeError:
+                checkpoint()  # a signal: raised as one (SIGTERM, SIGINT), not as an error
+                raise
+            x[lo + 1:hi + 1] = np.asarray(block).T
     return _response(model, signals, times, x[:, :n], x[:, n:], "rk4")
+
+
+#: RK4 steps per CasADi call (dimensionless count).
+_RK4_BLOCK = 2048
 
 
 def rk4_amplification(z: np.ndarray) -> np.ndarray:
