@@ -165,13 +165,19 @@ def _parallel(function, chunks, executor, total, desc, width, label) -> Iterator
     state = {"next": 0, "exhausted": False, "done": 0}
 
     def fill() -> None:
-        while not state["exhausted"] and len(pending) + len(finished) < width:
-            try:
-                index, chunk = next(source)
-            except StopIteration:
-                state["exhausted"] = True
-                return
-            pending[executor.submit(function, chunk)] = (index, chunk)
+        # a pool forks its workers inside submit(): a signal raised there lands in the
+        # fork's hooks, which print and drop it (the run went on, or exited 0), so it is
+        # only remembered there and raised after
+        with interruptible():
+            with deferred():
+                while not state["exhausted"] and len(pending) + len(finished) < width:
+                    try:
+                        index, chunk = next(source)
+                    except StopIteration:
+                        state["exhausted"] = True
+                        break
+                    pending[executor.submit(function, chunk)] = (index, chunk)
+            checkpoint()
 
     def completions() -> Iterator[None]:
         fill()
@@ -221,14 +227,6 @@ def _end_workers(pool: _cf.ProcessPoolExecutor) -> None:
     ``shutdown`` alone waits for the chunks that are running (a reproduction can take
     minutes): a stopped command must end within a second, its workers with it.
     """
-    # the chunks cancelled before they started leave the queue first: the pool's manager
-    # marks every queued chunk broken when its workers end, and Python 3.11's raises on a
-    # cancelled one (InvalidStateError, a traceback of its thread)
-    queued = getattr(pool, "_pending_work_items", None)
-    if isinstance(queued, dict):
-        for key, item in list(queued.items()):
-            if getattr(getattr(item, "future", None), "cancelled", lambda: False)():
-                queued.pop(key, None)
     processes = list((getattr(pool, "_processes", None) or {}).values())
     for process in processes:
         with contextlib.suppress(Exception):
@@ -283,7 +281,21 @@ def executor(workers: int | None = None, scheduler: str | None = None,
         try:
             yield pool
         except BaseException:  # an error, Ctrl-C or SIGTERM: the workers' chunks are void
-            _end_workers(pool)
+            # the pool's manager thread fails on the ended workers (Python 3.11 marks the
+            # cancelled chunks broken and raises): its traceback is noise, not news
+            manager = getattr(pool, "_executor_manager_thread", None)
+            hook = threading.excepthook
+
+            def quiet(args) -> None:
+                if args.thread is not manager:
+                    hook(args)
+
+            threading.excepthook = quiet
+            try:
+                _end_workers(pool)
+                pool.shutdown(wait=True, cancel_futures=True)
+            finally:
+                threading.excepthook = hook
             raise
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
@@ -377,8 +389,9 @@ def interruptible():
     solver call, raises KeyboardInterrupt once one came; at the end of the block the
     handlers in force before are restored and the signal is raised again, so that the
     caller's own handler sees it (SIGTERM as resvib's ``Terminated`` on the command line,
-    SIGINT as KeyboardInterrupt, the default action where there is no handler). Outside
-    the main thread (where signals are not delivered) it does nothing.
+    SIGINT as KeyboardInterrupt, the default action where there is no handler). An ignored
+    signal stays ignored; outside the main thread (where signals are not delivered) it
+    does nothing.
 
     Returns
     -------
@@ -401,8 +414,10 @@ def interruptible():
         if not _deferring[0]:
             raise KeyboardInterrupt
 
+    # an ignored signal stays ignored (a pool worker leaves SIGINT to its parent)
     previous = {number: signal.signal(number, remember)
-                for number in (signal.SIGINT, signal.SIGTERM)}
+                for number in (signal.SIGINT, signal.SIGTERM)
+                if signal.getsignal(number) is not signal.SIG_IGN}
     _depth[0] = 1
     try:
         yield
