@@ -594,7 +594,7 @@ def _model_values(model: LinearModel, targets: Sequence[ModeTarget]
             macs.append(math.nan)
             continue
         names = t.outputs or model.output_names
-        rows = np.array([model.output_matrix[model.output_index(n)] for n in names])
+        rows = np.array([model.output_row(n) for n in names])
         if len(t.shape) != rows.shape[0]:
             raise ResvibError(f"shape of mode {t.mode}: {len(t.shape)} values for "
                               f"{rows.shape[0]} outputs ({', '.join(names)})")

@@ -18,7 +18,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse
 
-from .errors import ResvibError, check_finite
+from .errors import ResvibError, check_finite, check_memory
 from .matrices import as_matrix, as_sparse, check_structure
 from .modes import ModalResult, model_modes
 from .transfer import model_transfer_function
@@ -114,7 +114,8 @@ class LinearModel:
     input_names : sequence of str
         One name per input signal, e.g. ``("z",)`` for a base displacement.
     output_matrix : array_like, shape (p, n), optional
-        Named outputs y = output_matrix @ q; defaults to the identity (every coordinate).
+        Named outputs y = output_matrix @ q (a sparse matrix is kept sparse); defaults to
+        the identity (every coordinate), sparse for a sparse model (never n x n dense).
         Dimensionless when the outputs are coordinates or their combinations.
     output_names : sequence of str, optional
         One name per output; defaults to the coordinate names.
@@ -167,8 +168,15 @@ class LinearModel:
             raise ResvibError(f"coordinate_names has {len(coordinates)} names: must have {n}")
         set_(self, "coordinate_names", coordinates)
         if self.output_matrix is None:
-            set_(self, "output_matrix", as_matrix("output_matrix", np.eye(n), (n, n)))
+            # every coordinate; a sparse model keeps it sparse (n nonzeros, never n x n)
+            every = scipy.sparse.identity(n, format="csr") if sparse else np.eye(n)
+            set_(self, "output_matrix", (as_sparse if sparse else as_matrix)(
+                "output_matrix", every, (n, n)))
             set_(self, "output_names", tuple(self.output_names) or coordinates)
+        elif scipy.sparse.issparse(self.output_matrix):
+            shape_out = (self.output_matrix.shape[0], n)
+            set_(self, "output_matrix", as_sparse("output_matrix", self.output_matrix,
+                                                  shape_out))
         else:
             out = np.array(self.output_matrix, dtype=float)
             out = out.reshape(1, -1) if out.ndim == 1 else out
@@ -279,6 +287,46 @@ class LinearModel:
             )
         return self.output_names.index(name)
 
+    def output_row(self, output: str | int | None = None) -> np.ndarray:
+        """The weights of one output on the coordinates q, as a new dense row.
+
+        Parameters
+        ----------
+        output : str or int, optional
+            The output's name or its index (default the last output).
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            y = row @ q; dimensionless for coordinate outputs (a copy: edit it freely).
+        """
+        if output is None:
+            index = len(self.output_names) - 1
+        elif isinstance(output, str):
+            index = self.output_index(output)
+        else:
+            index = int(output)
+        row = self.output_matrix[index]
+        if scipy.sparse.issparse(row):
+            return np.asarray(row.toarray(), dtype=float).reshape(-1)
+        return np.array(row, dtype=float).reshape(-1)
+
+    def dense_output_matrix(self) -> np.ndarray:
+        """The output matrix as a dense array (p x n; its memory is checked first).
+
+        Returns
+        -------
+        ndarray, shape (p, n)
+            Dimensionless for coordinate outputs. A sparse model keeps its output matrix
+            sparse (every coordinate is an n x n identity); only the callers that need the
+            dense form (a dense state-space realisation) ask for it.
+        """
+        if not scipy.sparse.issparse(self.output_matrix):
+            return self.output_matrix
+        check_memory(8.0 * self.output_matrix.shape[0] * self.n_dof,
+                     f"{self.name}: the dense output matrix")
+        return self.output_matrix.toarray()
+
     def output_unit(self, name: str | None = None) -> str:
         """SI unit of an output: ``"m"`` or ``"rad"``.
 
@@ -308,8 +356,7 @@ class LinearModel:
         index = len(self.output_names) - 1 if name is None else self.output_index(name)
         if self.output_units:
             return self.output_units[index]
-        row = np.asarray(self.output_matrix[index])
-        used = [self.coordinate_names[i] for i in np.flatnonzero(row.reshape(-1))]
+        used = [self.coordinate_names[i] for i in np.flatnonzero(self.output_row(index))]
         rotations = [c.rsplit("_", 1)[-1] in ("rx", "ry", "rz") for c in used]
         if rotations and all(rotations):
             return "rad"
@@ -413,8 +460,9 @@ class LinearModel:
         e1 = np.linalg.solve(mass, self.B1 - damping @ e2)
         a = self.state_matrix()
         b = np.vstack([e1, np.linalg.solve(mass, self.B0 - stiffness @ e2 - damping @ e1)])
-        c = np.hstack([self.output_matrix, np.zeros_like(self.output_matrix)])
-        d = self.output_matrix @ e2
+        outputs = self.dense_output_matrix()
+        c = np.hstack([outputs, np.zeros_like(outputs)])
+        d = outputs @ e2
         assert a.shape == (2 * n, 2 * n)
         return a, b, c, d
 
@@ -658,7 +706,7 @@ class LinearModel:
         float
             y_rest in the output's units (m or rad).
         """
-        row = self.output_matrix[-1 if output is None else self.output_index(output)]
+        row = self.output_row(output)
         load = self.B0 @ np.atleast_1d(np.asarray(inputs, float))
         if self.is_sparse:
             import scipy.sparse.linalg
@@ -684,7 +732,7 @@ class LinearModel:
             Dimensionless weights, not all zero.
         """
         if isinstance(sensor, str) and sensor in self.output_names:
-            return np.array(self.output_matrix[self.output_index(sensor)], dtype=float)
+            return self.output_row(sensor)
         weights = np.array(coordinate_weights(sensor, self.n_dof), dtype=float)
         if not np.any(weights):
             raise ResvibError(f"sensor = {sensor!r}: the weights must not all be zero")

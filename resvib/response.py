@@ -126,7 +126,7 @@ class Response:
 
     def _row(self, name: str | None) -> np.ndarray:
         index = len(self.output_names) - 1 if name is None else self.model.output_index(name)
-        return self.model.output_matrix[index]
+        return self.model.output_row(index)
 
     def to_dict(self) -> dict:
         """The histories as plain lists: time (s), every output and its acceleration.

@@ -448,7 +448,7 @@ def _pencil_polynomials(model, col: int, row: int, poles: np.ndarray
         roots = -eigen.astype(complex)  # in u = s^2
         size = model.n_dof
         first = np.block([[stiffness, model.B0[:, [col]]],
-                          [model.output_matrix[[row]], np.zeros((1, 1))]])
+                          [model.output_row(row)[None, :], np.zeros((1, 1))]])
         second = np.zeros_like(first)
         second[:size, :size] = mass
         second[:size, size:] = model.B2[:, [col]]

@@ -478,3 +478,32 @@ def test_shear_energy_of_a_tip_load_is_p_squared_l_over_2_kappa_g_a():
                                     rel=1e-9)
     with pytest.raises(ResvibError, match="shear_coefficient"):
         elements.shear_energy(nodal, 0.0)
+
+
+def test_a_frame_without_a_sensor_keeps_its_every_coordinate_output_sparse():
+    # every coordinate as an output: an n x n identity held sparse (n nonzeros), never
+    # dense (at the thesis' 1 mm mesh a dense one is 1.1 GB and took 9 s to build)
+    from resvib.io import frame_from_table
+    from resvib.thesis.robot_results import robot_table
+
+    table = {key: value for key, value in robot_table().items() if key != "sensor"}
+    bare = frame_from_table(table, "no sensor").linear_model()
+    named = frame_from_table(robot_table(), "thesis_robot.toml").linear_model()
+    n = bare.n_dof
+    assert scipy.sparse.issparse(bare.output_matrix) and bare.output_matrix.nnz == n
+    assert bare.output_names == bare.coordinate_names
+    column = bare.coordinate_names.index("joint0_phi")
+    assert np.array_equal(bare.output_row("joint0_phi"), np.eye(n)[column])
+    np.testing.assert_allclose(bare.modes(3).natural_frequencies_hz,
+                               named.modes(3).natural_frequencies_hz, rtol=1e-12)
+    # the every-coordinate response is the solution vector itself
+    s = 2j * math.pi * 3.0
+    direct = scipy.sparse.linalg.spsolve(
+        (s**2 * bare.M + s * bare.C + bare.K).tocsc(),
+        (bare.B0 + s * bare.B1 + s**2 * bare.B2)[:, 0].astype(complex))
+    np.testing.assert_allclose(bare.frequency_response(s)[:, 0], direct, rtol=1e-12,
+                               atol=1e-12 * np.abs(direct).max())
+    assert scipy.sparse.issparse(bare.with_damping(bare.C).output_matrix)
+    modal, shapes = bare.modal(4)
+    assert isinstance(modal.output_matrix, np.ndarray) and modal.output_matrix.shape == (n, 4)
+    np.testing.assert_array_equal(modal.output_matrix, shapes)

@@ -141,7 +141,7 @@ def _parts(link, modes: int):
     _, shapes = link.bending_model().modal(model.n_dof)
     rigid = -model.B2[:, model.input_index("theta")]  # M = I: q'' = ... - r theta''
     average = link.bending_only().average_weights() @ shapes
-    sensor = model.output_matrix[model.output_index("sensor")]
+    sensor = model.output_row("sensor")
     return model, rigid, average, sensor
 
 

@@ -250,7 +250,7 @@ def output_row(model: LinearModel, output: str | None) -> tuple[np.ndarray, str]
     name : str
     """
     index = len(model.output_names) - 1 if output is None else model.output_index(output)
-    return np.array(model.output_matrix[index], dtype=float), model.output_names[index]
+    return model.output_row(index), model.output_names[index]
 
 
 def loop_parts(model: LinearModel, sensor: str | Sequence[float] = "average",

@@ -494,9 +494,7 @@ class SampledLoop:
         times = self._grid(t_end)
         r = _sample_reference(reference, times, self.dt, pulse_steps)
         w = self._disturbance_loads(disturbance, times)
-        row = self.plant.output_matrix[
-            len(self.plant.output_names) - 1 if output is None
-            else self.plant.output_index(output)]
+        row = self.plant.output_row(output)
         plant = self.discretisation
         cases = self.cases
         n = self.plant.n_dof

@@ -95,7 +95,7 @@ def drive(setup: MotionSetup, weights: dict[str, float]) -> tuple[ModalSolver, n
     """
     model = setup.model
     mix = setup.input if len(weights) == 1 else weights
-    return modal_solver(model, mix), model.output_matrix[model.output_index(setup.output)]
+    return modal_solver(model, mix), model.output_row(setup.output)
 
 
 def unit_batch(weights: dict[str, float], t_acc, t_con, t_dec) -> PiecewiseBatch:

@@ -426,7 +426,7 @@ def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[flo
     updated = _history(FramePath(posed, terms, stiffening), travels, profile, **options)
     frozen = _history(FramePath(posed, ()), travels, profile, frozen=True, **options)
     solver = ModalSolver(setup.model, dict(zip(setup.inputs, travels.tolist(), strict=True)))
-    row = setup.model.output_matrix[setup.model.output_index(setup.output)]
+    row = setup.model.output_row(setup.output)
     batch = trapezoidal_batch(1.0, [profile.t_acc], [profile.t_con], [profile.t_dec])
     rms_d, rms_a = solver.residual_rms(batch, t_res, row)
     return PoseUpdatedMove(notation, profile, tuple(travels.tolist()), tuple(theta0.tolist()),

@@ -533,7 +533,7 @@ class Frame3D(Frame3DAssembly):
             frequencies[0] = check_positive("timing_frequency", timing_frequency)
         with np.errstate(divide="ignore"):
             halves = np.where(frequencies > 0, 0.5 / frequencies, np.inf)
-        row = model.output_matrix[model.output_index(output)]
+        row = model.output_row(output)
         gains = tuple(float(row @ rigid[:, j]) for j in range(rigid.shape[1]))
         return MotionSetup(modal, model.input_names, output, halves, rotational=True,
                            output_acceleration_gain=gains)

@@ -460,7 +460,7 @@ class ModalSystem:
         participation = -shapes.T @ (model.B2[:, index] - mass @ rigid)
         zeta = np.einsum("ir,ij,jr->r", shapes, damping, shapes) / (2.0 * omega)
         names = tuple(model.output_names) if outputs is None else tuple(outputs)
-        rows = np.array([model.output_matrix[model.output_index(k)] for k in names])
+        rows = np.array([model.output_row(k) for k in names])
         gains = (rows @ shapes) * participation
         units = []
         for k in names:

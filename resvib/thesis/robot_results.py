@@ -128,7 +128,7 @@ def _mode_rms(frame: Frame3D, k: float) -> tuple[np.ndarray, np.ndarray]:
     modal = setup.model
     profile = profile_from_notation(f"[*,0,{k:g}t1h,{pub.T_MOVE:g}]", 1.0, setup.half_periods)
     batch = trapezoidal_batch(1.0, profile.t_acc, profile.t_con, profile.t_dec)
-    row = modal.output_matrix[modal.output_index("sensor")]
+    row = modal.output_row("sensor")
     rms = np.empty(modal.n_dof)
     for i in range(modal.n_dof):
         one = LinearModel(modal.M[i:i + 1, i:i + 1], modal.C[i:i + 1, i:i + 1],
