@@ -99,7 +99,8 @@ def _cmd_design(args) -> int:
         export(result, args.export, method,
                DEFAULT_RATE if args.rate is None else args.rate, outputs=args.outputs)
         row = default_row(result, method)
-        print(f"exported the {row.method} row to {args.export}", file=sys.stderr)
+        how = "" if method is not None else ", the recommended row,"
+        print(f"exported the {row.method} row{how} to {args.export}", file=sys.stderr)
     return report(args, result)
 
 
@@ -247,7 +248,12 @@ def add_commands(sub) -> None:
                          description="Design a move under the drive's limits by every method "
                          "(rigid, thesis rule, zero-residual, shapers, optimal) and judge "
                          "each in closed form: residual RMS, worst within the frequency "
-                         "band, insensitivity, added time.")
+                         "band, insensitivity, added time; then Klipper's figures per row "
+                         "(remaining vibration, smoothing, max accel) and the recommended "
+                         "row for the goal (--max-residual, --max-time, default the "
+                         "quietest row as short as the thesis rule), with the reason. "
+                         "--method chooses what is computed, --export writes the row it "
+                         "names or else the recommended one.")
     _travel_options(des)
     des.add_argument("--vmax", type=float, required=True, help="speed limit, m/s or rad/s")
     des.add_argument("--amax", type=float, required=True,
@@ -266,13 +272,16 @@ def add_commands(sub) -> None:
                      "the first eight). Shapers use the model's damping of each target "
                      "mode (Klipper's default is 0.1) and convolve one per --target-modes "
                      "mode. --export writes the one row named here; with several, the "
-                     "quietest in the worst case. --max-residual/--max-time set the "
-                     "optimal row's goal")
+                     "recommended row. --max-residual/--max-time set the goal of the "
+                     "optimal row and of the recommendation")
     des.add_argument("--max-residual", type=float, default=None, metavar="EPS",
                      help="optimal: the shortest move with residual RMS <= EPS (output "
-                     "units) within +-DELTA; default: the quietest move as short as the rule")
+                     "units) within +-DELTA; the recommendation: the shortest row whose "
+                     "worst residual within the band is <= EPS. Default (neither option): "
+                     "the quietest move (row) as short as the rule")
     des.add_argument("--max-time", type=float, default=None, metavar="T",
-                     help="optimal without --max-residual: longest t_m, s (the rule's)")
+                     help="without --max-residual: the optimal move's longest t_m, s (the "
+                     "rule's), and the recommendation: the quietest row with t_m <= T")
     des.add_argument("--verify", action="store_true",
                      help="re-simulate every move (sampled exact and Newmark)")
     des.add_argument("--json", action="store_true", help="print JSON (SI units)")
@@ -284,7 +293,8 @@ def add_commands(sub) -> None:
                      ".csv/.json setpoint table at --rate (.json also rebuilds the move: "
                      "resvib move --profile-file), .cfg Klipper [input_shaper], .gcode "
                      "Marlin M593 (shaper rows). The row: the one --method names; with "
-                     "several or all methods, the row of the smallest worst-case RMS")
+                     "several or all methods, the recommended row (see --max-residual, "
+                     "--max-time)")
     des.add_argument("--rate", type=float, default=None, metavar="HZ",
                      help="servo rate of the --export setpoint table, Hz (1000)")
     des.set_defaults(run=_cmd_design)

@@ -20,12 +20,14 @@ design package):
   frequency error;
 - :mod:`~resvib.design.optimal`: exact zeros and the shortest and quietest moves under
   drive limits (CasADi/IPOPT);
+- :mod:`~resvib.design.recommendation`: :func:`recommend`, the row of a design table to
+  use for a goal and why, with Klipper's figures (vibrations, smoothing, max_accel);
 - :mod:`~resvib.design.table`: :func:`design`, the profile table of every method, and
   :func:`verify`;
 - :mod:`~resvib.design.synchronised`: multi-axis moves under per-axis limits, time-,
   phase- or not synchronised, in closed form (Ruckig's trajectories);
-- reserved for the coming issues, empty today: :mod:`~resvib.design.exporters` and
-  :mod:`~resvib.design.recommendation`.
+- :mod:`~resvib.design.exporters`: setpoint tables, the move's JSON description and the
+  firmware sections of a design row.
 
 Every public name is importable from the package (``from resvib.design import move,
 design, Limits``), each from its one room; the rooms load when first used (PEP 562), so
@@ -61,6 +63,10 @@ _HOMES = {
     **dict.fromkeys(("EXPORT_FORMATS", "SampledMove", "describe", "export", "export_text",
                      "klipper_section", "klipper_shaper", "marlin_gcode", "read_move", "replay",
                      "setpoint_table"), "exporters"),
+    **dict.fromkeys(("KLIPPER_SCV", "KLIPPER_TARGET_SMOOTHING", "KLIPPER_TEST_DAMPING_RATIOS",
+                     "KLIPPER_VIBRATION_REDUCTION", "Recommendation", "RowFigures",
+                     "klipper_max_acceleration", "klipper_smoothing", "klipper_vibrations",
+                     "recommend", "row_figures"), "recommendation"),
     **dict.fromkeys(("SYNCHRONIZATIONS", "MultiAxisMove", "axis_limits", "synchronised_move"),
                     "synchronised"),
     # the names are defined once, in resvib.names (import-light, for the command line)

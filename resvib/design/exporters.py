@@ -18,9 +18,8 @@ format its file's extension names (:data:`EXPORT_FORMATS`), atomically
 - ``.gcode``: Marlin's ``M593`` (:func:`marlin_gcode`), which implements ZV only.
 
 Which row: ``method`` names it; without it, the default row (:func:`default_row`) is
-the one of the smallest worst-case residual RMS within the table's band, the shorter
-on a tie (every row meets the limits by construction); the recommendation room
-(:mod:`resvib.design.recommendation`) will replace this default.
+the table's recommendation (:mod:`resvib.design.recommendation`: for the table's goal,
+by default the quietest row within the band that is no longer than the thesis rule).
 
 Klipper's EI, 2-hump and 3-hump EI shapers are curve fits in the damping ratio with the
 vibration tolerance fixed at 5 %, not the exact designs of :mod:`resvib.design.shapers`;
@@ -201,7 +200,7 @@ def _axes(result) -> list[tuple[str, float]]:
 
 
 def default_row(result, method: str | None = None):
-    """The row :func:`export` writes: the one ``method`` names, else the quietest.
+    """The row :func:`export` writes: the one ``method`` names, else the recommended.
 
     Parameters
     ----------
@@ -213,12 +212,10 @@ def default_row(result, method: str | None = None):
     Returns
     -------
     DesignRow
-        That row; without ``method``, the row of the smallest ``rms_worst`` (output
-        units), the shorter ``t_move`` (s) on a tie.
+        That row; without ``method``, the one the table recommends
+        (``result.recommendation``, :func:`resvib.design.recommendation.recommend`).
     """
-    if method is not None:
-        return result.row(method)
-    return min(result.rows, key=lambda row: (row.rms_worst, float(row.profile.t_move)))
+    return result.row(result.recommendation.method if method is None else method)
 
 
 def describe(result, method: str | None = None) -> dict:

@@ -50,6 +50,7 @@ from ..solvers import simulate
 from ..text import column, rate_unit
 from .engine import ModalResidual
 from .optimal import Limits, quietest_move, shortest_move
+from .recommendation import Recommendation, recommend
 from .setup import motion_setup
 from .shapers import ShapedProfile, shaper, shaper_name
 
@@ -200,6 +201,13 @@ class DesignResult:
         raise ResvibError(f"method = {method!r}: not in this table "
                           f"({', '.join(r.method for r in self.rows)})")
 
+    @property
+    def recommendation(self) -> Recommendation:
+        """The row to use for the table's goal and why, with Klipper's figures
+        (:func:`resvib.design.recommendation.recommend` with the echoed ``max_residual``
+        / ``max_time``)."""
+        return recommend(self)
+
     def to_dict(self) -> dict:
         """The ``resvib design --json`` schema: ``{"results": [...], **inputs}``.
 
@@ -207,10 +215,11 @@ class DesignResult:
         -------
         dict
             ``results`` (one :meth:`DesignRow.to_dict` per method), ``band``
-            (dimensionless) and the echoed inputs.
+            (dimensionless), the echoed inputs and ``recommendation``
+            (:meth:`Recommendation.to_dict`).
         """
         return {"results": [row.to_dict() for row in self.rows], **self.inputs,
-                "band": self.band}
+                "band": self.band, "recommendation": self.recommendation.to_dict()}
 
     def table(self) -> tuple[list[str], list[list]]:
         """(header, rows) of the CSV: the scalar columns of every row.
@@ -332,7 +341,7 @@ class DesignResult:
                              f"({100 * v['newmark_difference']:+.3f} %)")
         for method, reason in self.inputs.get("unavailable", {}).items():
             lines.append(f"{method:<10}not available: {reason}")
-        return "\n".join(lines)
+        return "\n".join(lines + self.recommendation.lines())
 
 
 def _check_methods(methods) -> tuple[str, ...]:
