@@ -75,9 +75,10 @@ __all__ = ["KLIPPER_SCV", "KLIPPER_TARGET_SMOOTHING", "KLIPPER_TEST_DAMPING_RATI
 KLIPPER_TARGET_SMOOTHING = 0.12e-3
 #: Klipper's default square corner velocity of the smoothing, m/s (5 mm/s).
 KLIPPER_SCV = 5e-3
-#: Klipper's SHAPER_VIBRATION_REDUCTION: vibrations below max(psd) / 20 are ignored.
+#: Klipper's SHAPER_VIBRATION_REDUCTION (dimensionless): vibrations below max(psd) / 20
+#: are ignored.
 KLIPPER_VIBRATION_REDUCTION = 20.0
-#: Klipper's TEST_DAMPING_RATIOS, over which its vibrations are pessimised.
+#: Klipper's TEST_DAMPING_RATIOS (dimensionless), over which its vibrations are pessimised.
 KLIPPER_TEST_DAMPING_RATIOS = (0.075, 0.1, 0.15)
 
 _TIE = 1e-9  # residuals within this fraction of the rigid move's are a tie
@@ -172,7 +173,8 @@ def klipper_vibrations(shaper, frequencies_hz, psd,
     psd : array_like
         The power spectral density on them (any unit; only its shape counts).
     damping_ratios : sequence of float
-        The damping ratios the figure is pessimised over (Klipper's 0.075, 0.1, 0.15).
+        The damping ratios the figure is pessimised over, dimensionless (Klipper's 0.075,
+        0.1, 0.15).
 
     Returns
     -------
@@ -227,7 +229,14 @@ class RowFigures:
     max_acceleration: float | None
 
     def to_dict(self) -> dict:
-        """The fields (SI; an infinite max_acceleration as None)."""
+        """The fields as a dict.
+
+        Returns
+        -------
+        dict
+            Every attribute (SI units: s, output units, %, unit per s^2, unit); an
+            infinite ``max_acceleration`` as None.
+        """
         out = dict(self.__dict__)
         if out["max_acceleration"] is not None and not math.isfinite(out["max_acceleration"]):
             out["max_acceleration"] = None
@@ -302,8 +311,14 @@ class Recommendation:
                 "rows": [one.to_dict() for one in self.figures]}
 
     def lines(self) -> list[str]:
-        """The text of the recommendation: Klipper's figures per row, the choice, the
-        warnings."""
+        """The text of the recommendation.
+
+        Returns
+        -------
+        list of str
+            Klipper's figures per row (smoothing in mm or mrad, max accel in the travel's
+            unit per s^2), the recommended row with its reason, the warnings.
+        """
         milli = {"m": "mm", "rad": "mrad"}.get(self.unit)
         head = ("Klipper's figures: vibr % = worst residual RMS within the band over the "
                 "rigid move's")
