@@ -165,6 +165,9 @@ def test_rotary_joint_figures_are_the_tools_at_the_reach(table):
                 klipper_smoothing(shaped, mine.acceleration * reach), rel=1e-12)
             top = klipper_max_acceleration(shaped)
             assert mine.max_acceleration * reach == pytest.approx(top, rel=1e-12)
+    rec = recommend(rotary, reach=0.4)
+    assert "smoothing (mrad)" in str(rec) and "at 0.4 m from the joint" in str(rec)
+    assert rec.to_dict()["reach"] == 0.4 and rec.smoothing_target == pytest.approx(3e-4)
     force = dataclasses.replace(table, input_unit="N")
     assert all(one.smoothing is None for one in row_figures(force))
 

@@ -266,6 +266,8 @@ class Recommendation:
     scv, smoothing_target : float or None
         Klipper's 5 mm/s and 0.12 mm in that unit (per s), None where it has no
         smoothing.
+    reach : float
+        For a rotary joint, the distance from it at which they are Klipper's, m.
     """
 
     method: str
@@ -277,6 +279,7 @@ class Recommendation:
     unit: str
     scv: float | None
     smoothing_target: float | None
+    reach: float = 1.0
 
     def figure(self, method: str) -> RowFigures:
         """The figures of one row.
@@ -302,12 +305,14 @@ class Recommendation:
         -------
         dict
             ``method``, ``goal``, ``target``, ``reason``, ``warnings``, ``unit``, ``scv``
-            (unit/s), ``smoothing_target`` (unit) and ``rows`` (each
+            (unit/s), ``smoothing_target`` (unit), ``reach`` (m, a rotary joint's; else
+            None) and ``rows`` (each
             :meth:`RowFigures.to_dict`).
         """
         return {"method": self.method, "goal": self.goal, "target": self.target,
                 "reason": self.reason, "warnings": list(self.warnings), "unit": self.unit,
                 "scv": self.scv, "smoothing_target": self.smoothing_target,
+                "reach": self.reach if self.unit == "rad" else None,
                 "rows": [one.to_dict() for one in self.figures]}
 
     def lines(self) -> list[str]:
@@ -326,6 +331,8 @@ class Recommendation:
             head += (f"; smoothing ({milli}) at the row's acceleration with scv "
                      f"{1e3 * self.scv:.4g} {milli}/s; max accel ({self.unit}/s^2) keeping "
                      f"smoothing <= {1e3 * self.smoothing_target:.4g} {milli}")
+            if self.unit == "rad":
+                head += f" (Klipper's mm at {self.reach:g} m from the joint)"
         out = [head, f"{'method':<10}{'vibr %':>9}{'smoothing':>11}{'max accel':>11}"]
         for one in self.figures:
             vibration = ("-" if one.vibration_percent is None
@@ -498,4 +505,5 @@ def recommend(result, max_residual: float | None = None, max_time: float | None 
             "the rule on this machine")
     unit_in, scv, smoothing_target = _travel_scale(result, reach)
     return Recommendation(chosen.method, goal, target, reason + ".", tuple(warnings),
-                          row_figures(result, reach), unit_in, scv, smoothing_target)
+                          row_figures(result, reach), unit_in, scv, smoothing_target,
+                          float(reach))
