@@ -192,6 +192,11 @@ def test_default_goal_is_the_quietest_as_short_as_the_rule(table):
     assert "quietest" in rec.reason and "rule's" in rec.reason and not rec.warnings
     assert rec.figure("rigid").vibration_percent == 100.0
     assert "recommended: optimal:" in str(table)
+    header, cells = table.table()
+    for name, key in (("vibration_percent", "vibration_percent"), ("smoothing_m", "smoothing"),
+                      ("max_acceleration_m_s2", "max_acceleration")):
+        column = [line[header.index(name)] for line in cells]
+        assert column == [getattr(rec.figure(r.method), key) for r in table.rows]
     data = json.loads(json.dumps(table.to_dict()))
     assert data["recommendation"]["method"] == "optimal"
     assert [r["method"] for r in data["recommendation"]["rows"]] == \

@@ -229,9 +229,12 @@ class DesignResult:
         header : list of str
             Column names with their units (the keys of :meth:`DesignRow.to_dict`, SI:
             ``t_acc_s``, ``v_max_m_s``, ``rms_displacement_m``, ...; the dimensionless
-            ``residual_vibration`` and ``insensitivity_low``/``_high`` bare), then
-            ``shaper``, ``impulse_times_s`` and ``impulse_amplitudes`` (a shaped row's
-            impulses, space-separated in one cell; blank for an unshaped row).
+            ``residual_vibration`` and ``insensitivity_low``/``_high`` bare), Klipper's
+            figures of :attr:`recommendation` (``vibration_percent``, ``smoothing``
+            in the travel's unit and ``max_acceleration`` per s^2, blank for an unshaped
+            row or an unbounded one), then ``shaper``, ``impulse_times_s`` and
+            ``impulse_amplitudes`` (a shaped row's impulses, space-separated in one cell;
+            blank for an unshaped row).
         rows : list of list
             One per method.
         """
@@ -241,11 +244,14 @@ class DesignResult:
                  "a_max": rate_unit(travel, 2), "jerk": rate_unit(travel, 3),
                  "rms_displacement": out, "rms_acceleration": rate_unit(out, 2),
                  "rms_worst": out, "residual_vibration": "", "insensitivity_low": "",
-                 "insensitivity_high": "", "added_time": "s"}
+                 "insensitivity_high": "", "added_time": "s", "vibration": "%",
+                 "smoothing": travel, "max_acceleration": rate_unit(travel, 2)}
         units |= {"shaper": "", "impulse_times": "s", "impulse_amplitudes": ""}
         rows = []
-        for row in self.rows:
-            data = row.to_dict()
+        figures = self.recommendation.figures
+        for row, figure in zip(self.rows, figures, strict=True):
+            data = row.to_dict() | {"vibration": figure.vibration_percent}
+            data |= {key: figure.to_dict()[key] for key in ("smoothing", "max_acceleration")}
             data["insensitivity_low"], data["insensitivity_high"] = data["insensitivity"]
             data["shaper"] = None if row.shaper is None else row.shaper.name
             for key in ("impulse_times", "impulse_amplitudes"):  # one cell, space-separated
