@@ -50,6 +50,7 @@ from ..solvers import simulate
 from ..text import column, rate_unit
 from .engine import ModalResidual
 from .optimal import Limits, quietest_move, shortest_move
+from .recommendation import Recommendation, recommend
 from .setup import motion_setup
 from .shapers import ShapedProfile, shaper, shaper_name
 
@@ -200,6 +201,13 @@ class DesignResult:
         raise ResvibError(f"method = {method!r}: not in this table "
                           f"({', '.join(r.method for r in self.rows)})")
 
+    @property
+    def recommendation(self) -> Recommendation:
+        """The row to use for the table's goal and why, with Klipper's figures
+        (:func:`resvib.design.recommendation.recommend` with the echoed ``max_residual``
+        / ``max_time``)."""
+        return recommend(self)
+
     def to_dict(self) -> dict:
         """The ``resvib design --json`` schema: ``{"results": [...], **inputs}``.
 
@@ -207,10 +215,11 @@ class DesignResult:
         -------
         dict
             ``results`` (one :meth:`DesignRow.to_dict` per method), ``band``
-            (dimensionless) and the echoed inputs.
+            (dimensionless), the echoed inputs and ``recommendation``
+            (:meth:`Recommendation.to_dict`).
         """
         return {"results": [row.to_dict() for row in self.rows], **self.inputs,
-                "band": self.band}
+                "band": self.band, "recommendation": self.recommendation.to_dict()}
 
     def table(self) -> tuple[list[str], list[list]]:
         """(header, rows) of the CSV: the scalar columns of every row.
@@ -220,9 +229,12 @@ class DesignResult:
         header : list of str
             Column names with their units (the keys of :meth:`DesignRow.to_dict`, SI:
             ``t_acc_s``, ``v_max_m_s``, ``rms_displacement_m``, ...; the dimensionless
-            ``residual_vibration`` and ``insensitivity_low``/``_high`` bare), then
-            ``shaper``, ``impulse_times_s`` and ``impulse_amplitudes`` (a shaped row's
-            impulses, space-separated in one cell; blank for an unshaped row).
+            ``residual_vibration`` and ``insensitivity_low``/``_high`` bare), Klipper's
+            figures of :attr:`recommendation` (``vibration_percent``, ``smoothing``
+            in the travel's unit and ``max_acceleration`` per s^2, blank for an unshaped
+            row or an unbounded one), then ``shaper``, ``impulse_times_s`` and
+            ``impulse_amplitudes`` (a shaped row's impulses, space-separated in one cell;
+            blank for an unshaped row).
         rows : list of list
             One per method.
         """
@@ -232,11 +244,14 @@ class DesignResult:
                  "a_max": rate_unit(travel, 2), "jerk": rate_unit(travel, 3),
                  "rms_displacement": out, "rms_acceleration": rate_unit(out, 2),
                  "rms_worst": out, "residual_vibration": "", "insensitivity_low": "",
-                 "insensitivity_high": "", "added_time": "s"}
+                 "insensitivity_high": "", "added_time": "s", "vibration": "%",
+                 "smoothing": travel, "max_acceleration": rate_unit(travel, 2)}
         units |= {"shaper": "", "impulse_times": "s", "impulse_amplitudes": ""}
         rows = []
-        for row in self.rows:
-            data = row.to_dict()
+        figures = self.recommendation.figures
+        for row, figure in zip(self.rows, figures, strict=True):
+            data = row.to_dict() | {"vibration": figure.vibration_percent}
+            data |= {key: figure.to_dict()[key] for key in ("smoothing", "max_acceleration")}
             data["insensitivity_low"], data["insensitivity_high"] = data["insensitivity"]
             data["shaper"] = None if row.shaper is None else row.shaper.name
             for key in ("impulse_times", "impulse_amplitudes"):  # one cell, space-separated
@@ -332,7 +347,7 @@ class DesignResult:
                              f"({100 * v['newmark_difference']:+.3f} %)")
         for method, reason in self.inputs.get("unavailable", {}).items():
             lines.append(f"{method:<10}not available: {reason}")
-        return "\n".join(lines)
+        return "\n".join(lines + self.recommendation.lines())
 
 
 def _check_methods(methods) -> tuple[str, ...]:
