@@ -172,7 +172,7 @@ RESULTS = (
     "resvib.control.placement.GridOptimum",
     "resvib.design.pose_updated.PoseUpdatedMove", "resvib.measure.identify.Identification",
     "resvib.calibrate.MultiCalibration", "resvib.measure.gains.GainFit",
-    "resvib.measure.gains.MoveIdentification",
+    "resvib.measure.gains.MoveIdentification", "resvib.design.recommendation.Recommendation",
 )
 
 
