@@ -24,6 +24,8 @@ design package):
   :func:`verify`;
 - :mod:`~resvib.design.synchronised`: multi-axis moves under per-axis limits, time-,
   phase- or not synchronised, in closed form (Ruckig's trajectories);
+- :mod:`~resvib.design.multiaxis`: the quietest multi-axis move, every input its own
+  S-curve within its own limits (CasADi/IPOPT);
 - reserved for the coming issues, empty today: :mod:`~resvib.design.exporters` and
   :mod:`~resvib.design.recommendation`.
 
@@ -61,6 +63,7 @@ _HOMES = {
     **dict.fromkeys(("EXPORT_FORMATS", "SampledMove", "describe", "export", "export_text",
                      "klipper_section", "klipper_shaper", "marlin_gcode", "read_move", "replay",
                      "setpoint_table"), "exporters"),
+    "quietest_multiaxis": "multiaxis",
     **dict.fromkeys(("SYNCHRONIZATIONS", "MultiAxisMove", "axis_limits", "synchronised_move"),
                     "synchronised"),
     # the names are defined once, in resvib.names (import-light, for the command line)

@@ -48,45 +48,124 @@ from ..motion import (
 from ..signals import ceil_to_grid
 from .engine import ModalResidual, residual_energy, spectrum, trapezoid_spectrum
 from .shapers import ShapedProfile, Shaper
+from .synchronised import axis_limits
 
-__all__ = ["Limits", "quietest_move", "rule_residual_ratio", "shortest_move",
+__all__ = ["FEASIBLE", "MARGIN", "ROBUST_POINTS", "Limits", "constraint_violation",
+           "limit_rows", "quietest_move", "rule_residual_ratio", "shortest_move",
            "zero_residual_move"]
 
-_FEASIBLE = 1e-6  # largest relative constraint violation of an accepted design
-_MARGIN = 1e-9  # the NLPs keep this relative margin from the limits and the time budget
+#: Largest relative constraint violation of an accepted design.
+#: Largest relative constraint violation of an accepted design (dimensionless).
+FEASIBLE = 1e-6
+#: Relative margin the NLPs keep from the limits and the time budget (dimensionless).
+MARGIN = 1e-9
 _ZERO = 1e-10  # |J| / d of an accepted zero-residual design
-_ROBUST_POINTS = (-1.0, -0.75, -0.5, -0.25, 0.25, 0.5, 0.75, 1.0)  # fractions of delta
-# where the residual is bounded
+#: Fractions of delta at which the NLPs bound the residual (besides s = 1).
+ROBUST_POINTS = (-1.0, -0.75, -0.5, -0.25, 0.25, 0.5, 0.75, 1.0)
 
 
 @dataclass(frozen=True)
 class Limits:
     """Drive limits of a move; every driven input must respect them.
 
+    Each limit is one value for every input or one per input (a robot's joints in the
+    order of its inputs, :func:`~resvib.design.synchronised.axis_limits`).
+
     Parameters
     ----------
-    v_max : float
+    v_max : float or sequence of float
         Largest speed, m/s (rad/s for a joint), > 0.
-    a_max : float
+    a_max : float or sequence of float
         Largest acceleration and deceleration, m/s^2 (rad/s^2), > 0.
-    jerk : float or None
+    jerk : float, sequence of float or None
         Largest jerk, m/s^3 (rad/s^3), > 0; None: unlimited (trapezoids).
     """
 
-    v_max: float
-    a_max: float
-    jerk: float | None = None
+    v_max: float | tuple[float, ...]
+    a_max: float | tuple[float, ...]
+    jerk: float | tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "v_max", check_positive("v_max", self.v_max))
-        object.__setattr__(self, "a_max", check_positive("a_max", self.a_max))
-        if self.jerk is not None:
-            object.__setattr__(self, "jerk", check_positive("jerk", self.jerk))
+        for name in ("v_max", "a_max", "jerk"):
+            value = getattr(self, name)
+            if value is None and name == "jerk":
+                continue
+            if isinstance(value, (list, tuple, np.ndarray)):
+                if not len(value) or any(v is None for v in value):
+                    raise ResvibError(f"{name} = {value!r}: give one positive number per "
+                                      "input, or one for all")
+                values = tuple(check_positive(name, float(v)) for v in value)
+                object.__setattr__(self, name, values if len(values) > 1 else values[0])
+            else:
+                object.__setattr__(self, name, check_positive(name, value))
 
     @property
     def family(self) -> str:
         """``"scurve"`` with a jerk limit, else ``"trapezoid"``."""
         return "trapezoid" if self.jerk is None else "scurve"
+
+    @property
+    def per_axis(self) -> bool:
+        """bool: Whether a limit is given per input (a tuple)."""
+        return any(isinstance(v, tuple) for v in (self.v_max, self.a_max, self.jerk))
+
+    def axes(self, count: int) -> tuple[Limits, ...]:
+        """The limits of each of ``count`` inputs, one scalar Limits each.
+
+        Parameters
+        ----------
+        count : int
+            Number of driven inputs.
+
+        Returns
+        -------
+        tuple of Limits
+            SI units of the travels.
+
+        Raises
+        ------
+        ResvibError
+            If a per-input limit has another count (naming it and the count).
+        """
+        vs, accs, jerks = axis_limits(count, self.v_max, self.a_max, self.jerk)
+        return tuple(Limits(*one) for one in zip(vs, accs, jerks, strict=True))
+
+    def one_timing(self, travels: Sequence[float]) -> Limits:
+        """Scalar limits of one timing for every input, on the largest travel.
+
+        Every input follows one profile scaled to its travel d_i; the profile of the
+        largest travel D keeps input i's limits when its speed, acceleration and jerk stay
+        within min_i limit_i D / |d_i| (inputs that do not move bind nothing).
+
+        Parameters
+        ----------
+        travels : sequence of float
+            Travel of every driven input, m or rad.
+
+        Returns
+        -------
+        Limits
+            Scalar, SI units of the largest travel; equal to these limits where they are
+            scalar.
+        """
+        if not self.per_axis:
+            return self
+        travels = [abs(float(d)) for d in travels]
+        largest = max(travels)
+        axes = self.axes(len(travels))
+        moving = [(d, one) for d, one in zip(travels, axes, strict=True) if d > 0]
+        if not moving:
+            raise ResvibError(f"travels = {travels!r}: no input moves")
+        jerk = None if self.jerk is None else min(one.jerk * largest / d for d, one in moving)
+        return Limits(min(one.v_max * largest / d for d, one in moving),
+                      min(one.a_max * largest / d for d, one in moving), jerk)
+
+
+def _scalar(limits: Limits) -> Limits:
+    if limits.per_axis:
+        raise ResvibError(f"limits = {limits!r}: per-input limits; give scalar ones (for one "
+                          "timing of every input: limits.one_timing(travels))")
+    return limits
 
 
 def _lambda(frequency_hz: float, zeta: float) -> complex:
@@ -244,8 +323,11 @@ def _profile(x, family: str, distance: float) -> TrapezoidalProfile | SCurveProf
                          min(x[4], 0.5 * x[2]))
 
 
-def _limit_rows(times, limits: Limits, scale: float):
-    """Constraints g >= lbg of the limits on profile times (trapezoid: 3, S-curve: 5).
+def limit_rows(times, limits: Limits, scale: float):
+    """Constraints lbg <= g <= ubg of the limits on profile times (trapezoid: 3, S-curve: 5).
+
+    ``times`` are CasADi symbols (s), ``scale`` the travel (m or rad) the scalar limits
+    bind; returns (g, lbg, ubg), lists.
 
     v_max (0.5 t_acc + t_con + 0.5 t_dec) >= |d|, a_max (t_phase - t_jerk) (...) >= |d|,
     j_max t_jerk (t_phase - t_jerk) (...) >= |d| with a jerk limit, t_phase >= 2 t_jerk;
@@ -255,7 +337,7 @@ def _limit_rows(times, limits: Limits, scale: float):
 
     ta, tc, td = times[0], times[1], times[2]
     length = full_speed_time(ta, tc, td)
-    one = 1.0 + _MARGIN
+    one = 1.0 + MARGIN
     g, lbg = [limits.v_max * length / scale], [one]
     jerks = (0.0, 0.0) if len(times) == 3 else (times[3], times[4])
     for phase, jerk_time in zip((ta, td), jerks, strict=True):
@@ -270,9 +352,9 @@ def _limit_rows(times, limits: Limits, scale: float):
     return g, lbg, [ca.inf] * len(g)
 
 
-def _within(x, limits: Limits, scale: float) -> list[float]:
-    """x with its times stretched by the smallest factor >= 1 that puts the peak speed,
-    acceleration and jerk within the limits (an NLP's last 1e-10 of excess)."""
+def within_limits(x, limits: Limits, scale: float) -> list[float]:
+    """Profile times x (s) stretched by the smallest factor >= 1 that puts the peak
+    speed, acceleration and jerk within the limits (an NLP's last 1e-10 of excess)."""
     x = [float(v) for v in x]
     speed = peak_velocity(scale, x[0], x[1], x[2])
     jerks = (0.0, 0.0) if len(x) == 3 else (x[3], x[4])
@@ -285,7 +367,8 @@ def _within(x, limits: Limits, scale: float) -> list[float]:
     return [v * factor for v in x]
 
 
-def _violation(values, lbg, ubg) -> float:
+def constraint_violation(values, lbg, ubg) -> float:
+    """Largest relative violation of lbg <= values <= ubg (dimensionless, 0 if met)."""
     lo, hi = np.array(lbg, dtype=float), np.array(ubg, dtype=float)
     return float(np.max(np.concatenate([np.maximum(lo - values, 0.0) / np.maximum(1.0, np.abs(
         lo)), np.maximum(values - hi, 0.0) / np.maximum(1.0, np.abs(hi))]), initial=0.0))
@@ -369,6 +452,7 @@ def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None 
     """
     import casadi as ca
 
+    limits = _scalar(limits)
     travels = np.array(list(engine.weights.values()))
     scale = float(np.max(np.abs(travels))) if scale is None else check_positive("scale",
                                                                                scale)
@@ -416,7 +500,7 @@ def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None 
             lbx[2] = ubx[2] = check_positive("t_dec", t_dec)
         factors = [1.0]
         if robust:
-            factors += [1.0 + f * robust for f in _ROBUST_POINTS]
+            factors += [1.0 + f * robust for f in ROBUST_POINTS]
         for _ in range(4):  # cutting planes: the worst error of the grid joins the points
             found = _solve_shortest(engine, limits, problem, kind, size, factors, lbx, ubx,
                                     _starts(limits, scale, t_dec, first_period, starts),
@@ -442,7 +526,7 @@ def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None 
                           + (f", jerk = {limits.jerk:g}" if limits.jerk else "")
                           + (f", t_dec = {t_dec:g} s" if t_dec is not None else "")
                           + (": " + ", ".join(wanted) if wanted else ""))
-    return _shaped(_profile(_within(best, limits, scale), "trapezoid" if len(best) == 3
+    return _shaped(_profile(within_limits(best, limits, scale), "trapezoid" if len(best) == 3
                             else "scurve", first), shaper)
 
 
@@ -457,7 +541,7 @@ def _solve_shortest(engine, limits, problem, family, size, factors, lbx, ubx, st
 
     x = ca.SX.sym("x", size)
     times = [x[i] for i in range(size)]
-    g, lbg, ubg = _limit_rows(times, limits, problem.scale)
+    g, lbg, ubg = limit_rows(times, limits, problem.scale)
     for mode in problem.zero_modes:
         lam = engine.eigenvalues[engine.first_index(mode)]
         re, im = spectrum([lam], times, family, ca)
@@ -485,7 +569,7 @@ def _solve_shortest(engine, limits, problem, family, size, factors, lbx, ubx, st
         start[2] = lbx[2] if lbx[2] == ubx[2] else max(start[2], lbx[2])
         result = solver(x0=start, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         xs = np.minimum(np.maximum(np.array(result["x"]).ravel(), lbx), ubx)
-        if _violation(np.array(check(xs)).ravel(), lbg, ubg) <= _FEASIBLE and (
+        if constraint_violation(np.array(check(xs)).ravel(), lbg, ubg) <= FEASIBLE and (
                 best is None or xs[:3].sum() < best[:3].sum()):
             best = xs
     return best
@@ -563,11 +647,12 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
     """
     import casadi as ca
 
+    limits = _scalar(limits)
     max_time = check_positive("max_time", max_time)
     if not 0 < robust < 1:
         raise ResvibError(f"robust = {robust!r}: must be in (0, 1) (a fraction, 0.1 = 10 %)")
     modes = engine.check_modes(modes)
-    factors = [1.0] + [1.0 + f * robust for f in _ROBUST_POINTS]
+    factors = [1.0] + [1.0 + f * robust for f in ROBUST_POINTS]
     tiny = 1e-4 / engine.frequency_hz(1)
     first = next(iter(engine.weights.values()))
     scale = float(np.max(np.abs(list(engine.weights.values()))))
@@ -605,10 +690,10 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
         for size in ((3, 5) if limits.jerk is None else (5,)):
             x = ca.SX.sym("x", size + 1)
             times = [x[i] for i in range(size)]
-            g, lbg, ubg = _limit_rows(times, limits, scale)
+            g, lbg, ubg = limit_rows(times, limits, scale)
             g.append(times[0] + times[1] + times[2])
             lbg.append(0.0)
-            ubg.append(budget * (1 - _MARGIN))
+            ubg.append(budget * (1 - MARGIN))
             count = len(g)
             for f in factors:
                 g.append(residual_energy(engine, times, family(size), modes, f, ca, shaper)
@@ -629,8 +714,8 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
                 result = solver(x0=start + [worst(start, shaper) / reference], lbx=lbx,
                                 ubx=[ca.inf] * (size + 1), lbg=lbg, ubg=ubg)
                 xs = np.maximum(np.array(result["x"]).ravel(), lbx)[:size]
-                if _violation(np.array(check(np.append(xs, 0.0))).ravel(), lbg[:count],
-                              ubg[:count]) <= _FEASIBLE:
+                if constraint_violation(np.array(check(np.append(xs, 0.0))).ravel(), lbg[:count],
+                              ubg[:count]) <= FEASIBLE:
                     value = ranked(list(xs), shaper)
                     if value < best_value:
                         best, best_value, best_shaper = list(xs), value, shaper
@@ -642,5 +727,6 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
         best[3:] = [0.0 if v <= tiny * (1 + 1e-6) else v for v in best[3:]]
         if best[3] == best[4] == 0.0:
             best = best[:3]
-    return _shaped(_profile(_within(best, limits, scale), family(len(best)), first),
+    return _shaped(_profile(within_limits(best, limits, scale), family(len(best)), first),
                    best_shaper)
+

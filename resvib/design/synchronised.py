@@ -136,8 +136,24 @@ class MultiAxisMove:
         dict of str to PiecewisePolynomial
             m or rad against s.
         """
-        return {name: p.as_piecewise() for name, p in zip(self.inputs, self.profiles,
-                                                           strict=True)}
+        return {name: _held_until(p.as_piecewise(), self.t_move)
+                for name, p in zip(self.inputs, self.profiles, strict=True)}
+
+
+def _held_until(signal: PiecewisePolynomial, end: float) -> PiecewisePolynomial:
+    """The signal with its last piece (the hold) starting at ``end`` (s) or later.
+
+    The engine measures each input's deviation at the start of its last piece; an axis
+    that arrives before the others holds still until the move's end, so that every
+    input's deviation is taken at the same time and they superpose.
+    """
+    start = float(signal.breaks[-2])
+    if start >= end * (1 - 1e-12):
+        return signal
+    hold = signal.coefficients[-1:]
+    breaks = np.concatenate([signal.breaks[:-1], [end, end + max(end, 1.0)]])
+    return PiecewisePolynomial(breaks, np.vstack([signal.coefficients, hold]),
+                               before=signal.before)
 
 
 def _profile(distance, times, jerk):

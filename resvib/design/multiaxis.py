@@ -1,0 +1,238 @@
+"""The quietest multi-axis move: every input its own S-curve within its own limits.
+
+A move of several inputs (a robot's joints), each with its own profile (the larger
+space that :func:`~resvib.design.synchronised.synchronised_move` opens: Ruckig's
+time-synchronised trajectory is one point of it), designed for the smallest worst
+residual within a frequency band in a given time, by CasADi/IPOPT on the superposed
+closed form: mode k's deviation after the move is ``eta_k = sum_i P_ik d_i J_i(lambda_k)``
+with input i's participation P_ik, travel d_i and unit spectrum J_i
+(:func:`~resvib.design.engine.spectrum`), and its window energy a fixed quadratic form in
+the stacked ``[Re J_i; Im J_i]``. The limits are the constraint rows of
+:func:`~resvib.design.optimal.shortest_move`, one set per input. This room imports the
+motion, the modal solver, the engine, the optimal and the synchronised rooms.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import ResvibError, check_positive
+from ..motion import SCurveProfile, shortest_times
+from ..solvers.modal import window_kernel
+from .engine import ModalResidual, spectrum
+from .optimal import (
+    FEASIBLE,
+    MARGIN,
+    ROBUST_POINTS,
+    Limits,
+    constraint_violation,
+    limit_rows,
+    within_limits,
+)
+from .synchronised import MultiAxisMove
+
+__all__ = ["quietest_multiaxis"]
+
+
+# ---------------------------------------------------------------- several inputs
+def _axes_weights(engine: ModalResidual, modes: Sequence[int], names: Sequence[str]
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues of the modes and the weights r_k P_ik d_i of every input of ``names``
+    stacked (input by input, mode by mode), output units per unit spectrum.
+
+    Input i drives eta_k = sum_i P_ik d_i J_i(lambda_k): its weights come from an engine
+    of that input's travel alone (the modal data are the model's, so the eigenvalues
+    agree).
+    """
+    index = np.flatnonzero(np.isin(engine.mode_numbers, modes))
+    rows = []
+    for name in names:
+        alone = [engine.weights[name] if other == name else 0.0 for other in engine.weights]
+        part = ModalResidual(engine.setup, alone, engine.t_res)
+        if not np.allclose(part.eigenvalues, engine.eigenvalues, rtol=1e-12, atol=0.0):
+            raise ResvibError("the model's eigenvalues differ between its inputs' solvers")
+        rows.append(part.output_coefficients[index] * part.participation[index])
+    return engine.eigenvalues[index], np.concatenate(rows)
+
+
+def _axes_form(engine: ModalResidual, weights, factor: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (scaled by ``factor``) and Q with E = z^T Q z, z = [Re J; Im J] of the
+    unit spectra stacked as the weights (:func:`_axes_weights`)."""
+    eigenvalues, w = weights
+    lam = factor * eigenvalues
+    count = w.size // lam.size
+    kernel = np.tile(window_kernel(lam, engine.t_res), (count, count))
+    h = w.conj()[:, None] * kernel * w[None, :]
+    return lam, np.block([[h.real, -h.imag], [h.imag, h.real]])
+
+
+def _axes_energy(form, xs, backend=np):
+    """E = z^T Q z of the inputs' profile times xs (S-curves), see :func:`_axes_form`."""
+    lam, q = form
+    parts = [spectrum(lam, x, "scurve", backend) for x in xs]
+    if backend is np:
+        z = np.concatenate([p[0] for p in parts] + [p[1] for p in parts])
+        return float(z @ q @ z)
+    z = backend.vertcat(*[p[0] for p in parts], *[p[1] for p in parts])
+    return backend.bilin(backend.DM(q), z, z)
+
+
+def _axis_times(profile, tiny: float) -> list[float]:
+    """[t_acc, t_con, t_dec, t_jerk_acc, t_jerk_dec] of a profile (ramps at least tiny)."""
+    return [profile.t_acc, profile.t_con, profile.t_dec,
+            max(getattr(profile, "t_jerk_acc", 0.0), tiny),
+            max(getattr(profile, "t_jerk_dec", 0.0), tiny)]
+
+
+def quietest_multiaxis(engine: ModalResidual, limits: Limits, modes: Sequence[int],
+                       robust: float, t_move: float, seeds: Sequence[MultiAxisMove],
+                       errors: np.ndarray) -> MultiAxisMove:
+    """The multi-axis move of the smallest worst residual within +-robust, in t_move.
+
+    Every input has its own S-curve (t_acc, t_con, t_dec and two jerk ramps: five design
+    variables per input, within that input's limits, :func:`shortest_move`'s constraint
+    rows) and all end at t_move; an input whose own shortest move takes t_move (the
+    slowest, when t_move is the time-optimal duration) keeps that move, the only one it
+    has. The superposed residual energy of every input's spectrum is bounded at s = 1 and
+    at 1 + f delta (f = +-1/4, ..., +-1; every mode scaled) in the epigraph form of
+    :func:`quietest_move`, by CasADi ``nlpsol``/IPOPT from the seeds' profiles and from
+    symmetric S-curves; candidates and the seeds are ranked by the worst residual RMS on
+    ``errors`` (every mode), so the result is never louder there than the best seed.
+
+    Parameters
+    ----------
+    engine : ModalResidual
+        The setup, the travel of every input and the window.
+    limits : Limits
+        v_max, a_max and jerk of every input (one value for all or one per input), SI.
+    modes : sequence of int
+        1-based modes whose residual the NLP bounds.
+    robust : float
+        delta in (0, 1), dimensionless.
+    t_move : float
+        The move's duration, s; at least the slowest input's shortest move.
+    seeds : sequence of MultiAxisMove
+        Starting moves (e.g. Ruckig's time-synchronised one), travels m or rad.
+    errors : ndarray
+        Frequency errors of the ranking, dimensionless.
+
+    Returns
+    -------
+    MultiAxisMove
+        Every input's profile, ``synchronization`` ``"time"`` (all end at t_move).
+
+    Raises
+    ------
+    ResvibError
+        If t_move is shorter than the slowest input's shortest move.
+    """
+    import casadi as ca
+
+    if not 0 < robust < 1:
+        raise ResvibError(f"robust = {robust!r}: must be in (0, 1) (a fraction, 0.1 = 10 %)")
+    modes = engine.check_modes(modes)
+    names, travels = list(engine.weights), list(engine.weights.values())
+    axes = limits.axes(len(travels))
+    own = [shortest_times(abs(d), a.v_max, a.a_max, a.jerk) if d else None
+           for d, a in zip(travels, axes, strict=True)]
+    slowest = max(2 * t[0] + t[1] for t in own if t is not None)
+    t_move = check_positive("t_move", t_move)
+    if t_move < slowest * (1 - 1e-9):
+        raise ResvibError(f"t_move = {t_move!r}: shorter than the slowest input's shortest "
+                          f"move ({slowest:.6g} s)")
+    tiny = 1e-4 / engine.frequency_hz(1)
+    fixed = {i: [t[0], t[1], t[0], t[2], t[2]] for i, t in enumerate(own)
+             if t is not None and 2 * t[0] + t[1] >= t_move * (1 - 1e-9)}
+    held = {i for i, d in enumerate(travels) if not d}
+    free = [i for i in range(len(travels)) if i not in fixed and i not in held]
+    moving = [i for i in range(len(travels)) if i not in held]
+    weights = _axes_weights(engine, modes, [names[i] for i in moving])
+    forms = [_axes_form(engine, weights, f) for f in [1.0] + [1.0 + f * robust
+                                                             for f in ROBUST_POINTS]]
+
+    def times_of(x):
+        out = [fixed.get(i) for i in moving]
+        for k, i in enumerate(free):
+            out[moving.index(i)] = [x[5 * k + j] for j in range(5)]
+        return out
+
+    def energy(xs_moving, backend=np):
+        values = [_axes_energy(form, xs_moving, backend) for form in forms]
+        return max(values) if backend is np else values
+
+    def move_of(xs_moving) -> MultiAxisMove:
+        profiles = []
+        for i, d in enumerate(travels):
+            if i in held:
+                x = [t_move / 2, 0.0, t_move / 2, tiny, tiny]
+            else:
+                x = within_limits(xs_moving[moving.index(i)], axes[i], abs(d))
+                x[1] = max(x[1], 0.0)
+            profiles.append(SCurveProfile(d, x[0], x[1], x[2], min(x[3], 0.5 * x[0]),
+                                          min(x[4], 0.5 * x[2])))
+        return MultiAxisMove(tuple(names), tuple(profiles), "time")
+
+    grid = [_axes_form(engine, weights, 1.0 + e) for e in np.asarray(errors, float)]
+
+    def ranked(move: MultiAxisMove) -> float:
+        """Worst residual RMS on the errors (the modes of the NLP), output units."""
+        if any(abs(move.profiles[i].t_move - t_move) > 1e-9 * t_move for i in moving):
+            return float(np.max(engine.curve(move.signals(), errors,  # axes end apart
+                                             modes=modes)["rms_displacement"]))
+        xs = [_axis_times(move.profiles[i], 0.0) for i in moving]
+        return math.sqrt(max(_axes_energy(form, xs) for form in grid) / engine.t_res)
+
+    best, best_value = None, math.inf
+    for seed in seeds:  # a seed within the time competes as it is
+        if seed.t_move <= t_move * (1 + 1e-9) and ranked(seed) < best_value:
+            best, best_value = seed, ranked(seed)
+    if not free:
+        return best if best is not None else move_of(times_of([]))
+    seed_times = [[_axis_times(s.profiles[i], tiny) for i in moving] for s in seeds
+                  if abs(s.t_move - t_move) <= 1e-9 * t_move]
+    reference = max([energy(xs) for xs in seed_times] + [0.0]) or 1.0
+    x = ca.SX.sym("x", 5 * len(free) + 1)
+    symbolic = times_of(x)
+    g, lbg, ubg = [], [], []
+    for k, i in enumerate(free):
+        times = [x[5 * k + j] for j in range(5)]
+        rows, low, high = limit_rows(times, axes[i], abs(travels[i]))
+        g += rows + [times[0] + times[1] + times[2]]
+        lbg += low + [t_move * (1 - MARGIN)]
+        ubg += high + [t_move * (1 - MARGIN)]
+    count = len(g)
+    for value in energy(symbolic, ca):
+        g.append(value / reference - x[-1])
+        lbg.append(-ca.inf)
+        ubg.append(0.0)
+    options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+               "show_eval_warnings": False, "ipopt.max_iter": 400, "ipopt.tol": 1e-12,
+               "ipopt.constr_viol_tol": 1e-12, "ipopt.bound_push": 1e-9,
+               "ipopt.bound_frac": 1e-9, "ipopt.mu_init": 1e-6}
+    solver = ca.nlpsol("quietest_multiaxis", "ipopt",
+                       {"x": x, "f": x[-1], "g": ca.vertcat(*g)}, options)
+    check = ca.Function("check", [x], [ca.vertcat(*g[:count])])
+    lbx = [tiny, 0.0, tiny, tiny, tiny] * len(free) + [0.0]
+    starts = [sum((xs[moving.index(i)] for i in free), []) for xs in seed_times]
+    for share in (0.3, 0.4):  # symmetric S-curves of the move's time
+        for ramp in (0.1, 0.25, 0.45):
+            starts.append([share * t_move, (1 - 2 * share) * t_move, share * t_move,
+                           ramp * share * t_move, ramp * share * t_move] * len(free))
+    for start in starts:
+        start = [max(v, lo) for v, lo in zip(start, lbx, strict=False)]
+        result = solver(x0=start + [1.0], lbx=lbx, ubx=[ca.inf] * len(lbx), lbg=lbg,
+                        ubg=ubg)
+        xs = np.maximum(np.array(result["x"]).ravel(), lbx)
+        if constraint_violation(np.array(check(xs)).ravel(), lbg[:count], ubg[:count]) > FEASIBLE:
+            continue
+        candidate = move_of(times_of(list(xs)))
+        value = ranked(candidate)
+        if value < best_value:
+            best, best_value = candidate, value
+    if best is None:
+        raise ResvibError(f"no feasible multi-axis design found in t_move = {t_move:.6g} s")
+    return best
