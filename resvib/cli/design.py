@@ -71,12 +71,44 @@ def _export_method(args) -> str | None:
     return shaper_name(names[0])
 
 
+def _limit(text: str | None, option: str, count: int):
+    """``--vmax 3`` or ``--vmax 3,3,4``: one value for every joint or one per joint."""
+    if text is None:
+        return None
+    values = numbers(text, option)
+    if len(values) not in (1, count):
+        raise ResvibError(f"{option} = {text!r}: give one value for every joint or one per "
+                          f"joint; the model moves {count} (count must equal the joints)")
+    for value in values:
+        check_positive(option, value)
+    return values[0] if len(values) == 1 else tuple(values)
+
+
+def _limits(args, distance):
+    """The drive's limits from --vmax/--amax/--jerk, one per joint where given so."""
+    import numpy as np
+
+    from ..design import Limits
+    from ..design.synchronised import SYNCHRONIZATIONS
+
+    if args.sync not in SYNCHRONIZATIONS:
+        raise ResvibError(f"--sync = {args.sync!r}: must be one of "
+                          f"{', '.join(SYNCHRONIZATIONS)}")
+    count = np.atleast_1d(distance).size
+    limits = Limits(*(_limit(getattr(args, key), option, count) for key, option in (
+        ("vmax", "--vmax"), ("amax", "--amax"), ("jerk", "--jerk"))))
+    if count == 1 and args.sync != "phase":
+        raise ResvibError(f"--sync = {args.sync!r}: synchronises several joints; this model "
+                          "moves one input")
+    return limits
+
+
 def _cmd_design(args) -> int:
-    from ..design import Limits, design
+    from ..design import design
 
     _check_export(args)
     system, distance = _moved(args)
-    limits = Limits(args.vmax, args.amax, args.jerk)
+    limits = _limits(args, distance)
     for option in ("max_residual", "max_time"):  # bad input, not a method "not available"
         if getattr(args, option) is not None:
             check_positive(f"--{option.replace('_', '-')}", getattr(args, option))
@@ -85,7 +117,7 @@ def _cmd_design(args) -> int:
                     target_modes=_target_modes(args.target_modes), robust=args.robust,
                     tolerance=args.tolerance, max_residual=args.max_residual,
                     max_time=args.max_time, t_res=args.residual, check=args.verify,
-                    model_name=args.model)
+                    model_name=args.model, synchronization=args.sync)
     if args.csv:
         from ..files import csv_text
 
@@ -96,6 +128,11 @@ def _cmd_design(args) -> int:
         from ..design.exporters import DEFAULT_RATE, default_row, export
 
         method = _export_method(args)
+        chosen = default_row(result, method)
+        if chosen.move is not None:
+            raise ResvibError(f"--export = {args.export!r}: the {chosen.method} row gives "
+                              "every joint its own profile, which the export does not write "
+                              "yet; export a row of one timing (--sync phase)")
         export(result, args.export, method,
                DEFAULT_RATE if args.rate is None else args.rate, outputs=args.outputs)
         row = default_row(result, method)
@@ -249,11 +286,22 @@ def add_commands(sub) -> None:
                          "each in closed form: residual RMS, worst within the frequency "
                          "band, insensitivity, added time.")
     _travel_options(des)
-    des.add_argument("--vmax", type=float, required=True, help="speed limit, m/s or rad/s")
-    des.add_argument("--amax", type=float, required=True,
-                     help="acceleration limit, m/s^2 or rad/s^2")
-    des.add_argument("--jerk", type=float, default=None,
-                     help="jerk limit, m/s^3 or rad/s^3 (S-curves; default none: trapezoids)")
+    per_joint = ("; one value for every joint or one per joint, e.g. 3,3,4 ([frame] "
+                 "models)")
+    des.add_argument("--vmax", required=True, metavar="V[,V...]",
+                     help="speed limit, m/s or rad/s" + per_joint)
+    des.add_argument("--amax", required=True, metavar="A[,A...]",
+                     help="acceleration limit, m/s^2 or rad/s^2" + per_joint)
+    des.add_argument("--jerk", default=None, metavar="J[,J...]",
+                     help="jerk limit, m/s^3 or rad/s^3 (S-curves; default none: "
+                     "trapezoids)" + per_joint)
+    des.add_argument("--sync", default="phase", metavar="time|phase|none",
+                     help="how the joints of a [frame] model are synchronised: phase "
+                     "(default) one timing for every joint, scaled to its travel; time "
+                     "every joint its own profile, all ending together (Ruckig's default): "
+                     "rigid is Ruckig's time-synchronised move and optimal the quietest "
+                     "move of per-joint S-curves in its time (or --max-time); none every "
+                     "joint its own shortest move for rigid")
     des.add_argument("--target-modes", default=None, metavar="1,2",
                      help="modes the shapers and the zero design cancel (default 1) and "
                      "whose residual the optimal design bounds (default all)")

@@ -49,9 +49,11 @@ from ..signals import PiecewisePolynomial, run_end
 from ..solvers import simulate
 from ..text import column, rate_unit
 from .engine import ModalResidual
+from .multiaxis import quietest_multiaxis
 from .optimal import Limits, quietest_move, shortest_move
 from .setup import motion_setup
 from .shapers import ShapedProfile, shaper, shaper_name
+from .synchronised import SYNCHRONIZATIONS, MultiAxisMove, synchronised_move
 
 __all__ = ["DesignResult", "DesignRow", "design", "ruckig_profile", "verify"]
 
@@ -91,6 +93,9 @@ class DesignRow:
         Largest |travel| of the driven inputs over the first input's, dimensionless: the
         reported speed, acceleration and jerk are those of that input (the one the limits
         bind).
+    move : MultiAxisMove or None
+        Where every driven input has its own profile (``synchronization`` ``"time"`` or
+        ``"none"``): all of them (``profile`` is then the first input's, ``scale`` 1).
     """
 
     method: str
@@ -105,6 +110,7 @@ class DesignRow:
     note: str = ""
     verification: dict | None = None
     scale: float = 1.0
+    move: MultiAxisMove | None = None
 
     @property
     def shaper(self):
@@ -122,7 +128,10 @@ class DesignRow:
             ``jerk`` (per s^3, None for a trapezoid) of the input the limits bind,
             ``impulse_times`` (s) and ``impulse_amplitudes`` (dimensionless) where shaped,
             the residual numbers (output units; ``residual_vibration`` and
-            ``insensitivity`` dimensionless, None where open) and ``added_time`` (s).
+            ``insensitivity`` dimensionless, None where open) and ``added_time`` (s); a
+            row of per-input profiles adds ``axes``, one dict per input (``input``, its
+            times, ``t_move``, ``v_max``, ``a_max``, ``jerk``) and its ``t_move`` is the
+            move's.
         """
         base, shaped = self.base, self.shaper
         jerk = base.jerk if isinstance(base, SCurveProfile) else None
@@ -143,9 +152,26 @@ class DesignRow:
                "insensitivity": [_finite(v) for v in self.insensitivity],
                "insensitivity_width": _finite(self.insensitivity[1] - self.insensitivity[0]),
                "added_time": self.added_time, "note": self.note}
+        if self.move is not None:
+            out["t_move"] = self.move.t_move
+            out["axes"] = [{"input": name, **_times(p), "t_move": float(p.t_move),
+                            "v_max": abs(float(p.v_max)),
+                            "a_max": max(abs(float(p.max_acceleration)),
+                                         abs(float(p.max_deceleration))),
+                            "jerk": _finite(p.jerk) if isinstance(p, SCurveProfile)
+                            else None}
+                           for name, p in zip(self.move.inputs, self.move.profiles,
+                                              strict=True)]
         if self.verification is not None:
             out["verification"] = self.verification
         return out
+
+
+def _times(profile) -> dict:
+    """The phase times of a trapezoid or S-curve, s."""
+    return {"t_acc": profile.t_acc, "t_con": profile.t_con, "t_dec": profile.t_dec,
+            "t_jerk_acc": getattr(profile, "t_jerk_acc", 0.0),
+            "t_jerk_dec": getattr(profile, "t_jerk_dec", 0.0)}
 
 
 def _finite(value: float) -> float | None:
@@ -301,10 +327,11 @@ class DesignResult:
     def __str__(self) -> str:
         unit = self.input_unit or ("rad" if self.inputs.get("rotational") else "m")
         out = self.output_unit or "its unit"
-        lines = [f"design for {self.inputs['model']}: limits v_max {self.inputs['v_max']:g} "
-                 f"{rate_unit(unit)}, a_max {self.inputs['a_max']:g} {rate_unit(unit, 2)}"
-                 + (f", jerk {self.inputs['jerk']:g} {rate_unit(unit, 3)}" if self.inputs["jerk"]
-                    else "") + f"; residual RMS of {self.inputs['output']} ({out}) over "
+        lines = [f"design for {self.inputs['model']}: limits v_max {_limit(self.inputs['v_max'])} "
+                 f"{rate_unit(unit)}, a_max {_limit(self.inputs['a_max'])} {rate_unit(unit, 2)}"
+                 + (f", jerk {_limit(self.inputs['jerk'])} {rate_unit(unit, 3)}"
+                    if self.inputs["jerk"] else "")
+                 + f"; residual RMS of {self.inputs['output']} ({out}) over "
                  f"{self.inputs['t_res']:g} s; worst within +-{100 * self.band:g} % "
                  f"frequency error",
                  f"{'method':<10}{'t_acc s':>9}{'t_con s':>9}{'t_dec s':>9}{'t_m s':>9}"
@@ -324,6 +351,13 @@ class DesignResult:
                 times = ", ".join(f"{t:.5g}" for t in row.shaper.times)
                 amplitudes = ", ".join(f"{a:.5g}" for a in row.shaper.amplitudes)
                 lines.append(f"{'':<10}impulses at [{times}] s, amplitudes [{amplitudes}]")
+            if row.move is not None:
+                for axis in d["axes"]:
+                    lines.append(f"{'':<3}{axis['input']:<7}{axis['t_acc']:>9.4f}"
+                                 f"{axis['t_con']:>9.4f}{axis['t_dec']:>9.4f}"
+                                 f"{axis['t_move']:>9.4f}{'':>8}{axis['v_max']:>9.4g}"
+                                 f"{axis['a_max']:>9.4g}  jerk ramps {axis['t_jerk_acc']:.4g}, "
+                                 f"{axis['t_jerk_dec']:.4g} s")
             if row.verification is not None:
                 v = row.verification
                 lines.append(f"{'':<10}verified: exact sampled {v['exact_rms']:.6g} "
@@ -333,6 +367,12 @@ class DesignResult:
         for method, reason in self.inputs.get("unavailable", {}).items():
             lines.append(f"{method:<10}not available: {reason}")
         return "\n".join(lines)
+
+
+def _limit(value) -> str:
+    """A limit for the header: one number, or one per input."""
+    return ",".join(f"{v:g}" for v in value) if isinstance(value, (list, tuple)) \
+        else f"{value:g}"
 
 
 def _check_methods(methods) -> tuple[str, ...]:
@@ -422,9 +462,9 @@ def verify(setup, travel, profile, t_res: float = 4.0, dt: float | None = None,
         What is moved.
     travel : float or sequence of float
         Travel of every driven input, m or rad.
-    profile : motion profile
+    profile : motion profile or MultiAxisMove
         The move of the first input (m or rad), with ``as_piecewise()``; the other inputs
-        follow it scaled to their travels.
+        follow it scaled to their travels. A MultiAxisMove gives every input its own.
     t_res : float
         Residual window, s.
     dt : float, optional
@@ -442,15 +482,19 @@ def verify(setup, travel, profile, t_res: float = 4.0, dt: float | None = None,
         ``reference``) (``*_difference``, dimensionless), and ``dt`` (s).
     """
     engine = ModalResidual(setup, travel, t_res)
-    _, signal = engine.signal(profile)
+    if isinstance(profile, MultiAxisMove):
+        signal = signals = profile.signals()
+    else:
+        _, signal = engine.signal(profile)
     closed = float(engine.curve(signal, [0.0])["rms_displacement"][0])
     dt = 1.0 / (250.0 * engine.frequency_hz(1)) if dt is None else check_positive("dt", dt)
     weights = engine.weights
     scale = engine.distance
-    signals = {name: PiecewisePolynomial(signal.breaks, signal.coefficients * d / scale,
-                                         before=signal.before * d / scale)
-               for name, d in weights.items()} if len(weights) > 1 else {
-        setup.input if isinstance(setup.input, str) else setup.inputs[0]: signal}
+    if not isinstance(profile, MultiAxisMove):
+        signals = {name: PiecewisePolynomial(signal.breaks, signal.coefficients * d / scale,
+                                             before=signal.before * d / scale)
+                   for name, d in weights.items()} if len(weights) > 1 else {
+            setup.input if isinstance(setup.input, str) else setup.inputs[0]: signal}
     t_move = float(profile.t_move)
     out = {"closed_form_rms": closed, "dt": dt}
     for method in ("exact", "newmark"):
@@ -468,7 +512,7 @@ def design(system, travel, limits: Limits, *, methods="all",
            max_time: float | None = None, t_res: float = 4.0, check: bool = False,
            model_name: str | None = None, input: str | None = None,
            output: str | None = None, timing_frequency: float | None = None,
-           modes: int = 20) -> DesignResult:
+           modes: int = 20, synchronization: str = "phase") -> DesignResult:
     """Design a move per method and judge each in closed form (see the module notes).
 
     Parameters
@@ -479,7 +523,8 @@ def design(system, travel, limits: Limits, *, methods="all",
     travel : float or sequence of float
         Travel of every driven input, m or rad.
     limits : Limits
-        v_max, a_max (and jerk) of every input, SI units of the travel.
+        v_max, a_max (and jerk), SI units of the travel: one value for every input or one
+        per input (:class:`Limits` of tuples).
     methods : str or sequence of str
         Names of :data:`DESIGN_METHODS` or of shapers (:data:`~resvib.names.SHAPER_NAMES`,
         Klipper's names too), or ``"all"`` (the :data:`DESIGN_METHODS`; in a list, they
@@ -499,7 +544,7 @@ def design(system, travel, limits: Limits, *, methods="all",
         residual RMS <= epsilon within +-robust.
     max_time : float, optional
         The optimal design's longest t_m when ``max_residual`` is not given, s (default
-        the rule's).
+        the rule's; with per-input profiles the rigid move's, Ruckig's duration).
     t_res : float
         Residual window, s.
     check : bool
@@ -508,6 +553,17 @@ def design(system, travel, limits: Limits, *, methods="all",
         The name echoed as ``model`` (default the setup model's name).
     input, output, timing_frequency, modes
         See :func:`resvib.design.motion_setup`.
+    synchronization : {"phase", "time", "none"}
+        With several driven inputs: ``"phase"`` (default) moves every input by one
+        timing scaled to its travel (a straight line in joint space; under limits per
+        input, the tightest of them on the largest travel, :meth:`Limits.one_timing`), so
+        ``rigid`` is Ruckig's phase-synchronised move; ``"time"`` and ``"none"`` give
+        every input its own profile: ``rigid`` is Ruckig's time-synchronised (or
+        unsynchronised) move (:func:`~resvib.design.synchronised.synchronised_move`) and
+        ``optimal`` the quietest move of per-input S-curves within each input's limits
+        (:func:`~resvib.design.multiaxis.quietest_multiaxis`) in ``max_time`` (default
+        the rigid move's duration: no time lost against Ruckig). The rule, zero and
+        shaper rows keep one timing; so does ``optimal`` with ``max_residual``.
 
     Returns
     -------
@@ -521,6 +577,9 @@ def design(system, travel, limits: Limits, *, methods="all",
     """
     if not isinstance(limits, Limits):
         raise ResvibError(f"limits = {limits!r}: must be a Limits(v_max, a_max, jerk)")
+    if synchronization not in SYNCHRONIZATIONS:
+        raise ResvibError(f"synchronization = {synchronization!r}: must be one of "
+                          f"{', '.join(SYNCHRONIZATIONS)}")
     chosen = requested = _check_methods(methods)
     band = check_positive("band", band)
     if not band < 1:
@@ -537,10 +596,25 @@ def design(system, travel, limits: Limits, *, methods="all",
     first = next(iter(engine.weights.values()))
     if not first:
         raise ResvibError("travel: the first driven input must move (a nonzero travel)")
+    travels = list(engine.weights.values())
+    per_input = limits
+    if limits.per_axis:
+        per_input.axes(len(travels))  # the count is checked, naming the limit
+    limits = limits.one_timing(travels)  # one timing for every input
+    multi = synchronization != "phase" and sum(1 for d in travels if d) > 1
     half = float(setup.half_periods[0])
-    designs: dict[str, tuple[object, object, str]] = {}
+    designs: dict[str, tuple] = {}
     rigid = shortest_move(engine, limits)
-    designs["rigid"] = (rigid, rigid, "time-optimal under the limits alone")
+    designs["rigid"] = (rigid, rigid, "time-optimal under the limits alone"
+                        + (", one timing for every input" if len(travels) > 1 else ""))
+    if multi:
+        axes = per_input.axes(len(travels))
+        sync = synchronised_move(travels, [a.v_max for a in axes], [a.a_max for a in axes],
+                                 None if per_input.jerk is None else [a.jerk for a in axes],
+                                 synchronization, list(engine.weights))
+        designs["rigid"] = (sync.profiles[0], sync.profiles[0],
+                            f"time-optimal, every input its own profile ({sync.synchronization}"
+                            "-synchronised, as Ruckig plans it)", sync)
     # the rule under limits: the smallest even multiple 2k t_1h that does not force a
     # slower deceleration than the rigid move's (k >= 1), and the next one
     k_rule = max(1, math.ceil(rigid.t_dec / (2 * half) - 1e-9))
@@ -568,9 +642,14 @@ def design(system, travel, limits: Limits, *, methods="all",
                              f"rigid move shaped for modes {list(cancel)}")
     if "optimal" in chosen:
         try:
-            designs["optimal"] = _optimal(engine, limits, designs, rule, targets, cancel,
-                                          band if robust is None else robust, tolerance,
-                                          max_residual, max_time)
+            if multi and max_residual is None:
+                designs["optimal"] = _optimal_axes(engine, per_input, designs, rigid,
+                                                   targets, band if robust is None
+                                                   else robust, max_time)
+            else:
+                designs["optimal"] = _optimal(engine, limits, designs, rule, targets,
+                                              cancel, band if robust is None else robust,
+                                              tolerance, max_residual, max_time)
         except ResvibError as error:
             if len(chosen) == 1:
                 raise
@@ -579,26 +658,29 @@ def design(system, travel, limits: Limits, *, methods="all",
     errors = np.linspace(-band, band, _BAND_POINTS)
     curves = {"errors": errors}
     ratio = float(np.max(np.abs(list(engine.weights.values())))) / abs(first)
-    _, rigid_signal = engine.signal(rigid)
+    rigid_move = designs["rigid"][3] if len(designs["rigid"]) > 3 else rigid
+    rigid_signal = rigid_move.signals() if multi else engine.signal(rigid)[1]
     reference = float(engine.curve(rigid_signal, [0.0])["rms_displacement"][0])
     rows = []
     for name in chosen:
-        profile, base, note = designs[name]
-        _, signal = engine.signal(profile)
+        profile, base, note, *axes_move = designs[name]
+        move = axes_move[0] if axes_move else None
+        signal = move.signals() if move is not None else engine.signal(profile)[1]
         values = engine.curve(signal, errors)
         nominal = engine.curve(signal, [0.0])
         curves[name] = values["rms_displacement"]
+        judged = profile if move is None else move
         rows.append(DesignRow(
             name, profile, base, float(nominal["rms_displacement"][0]),
             float(nominal["rms_acceleration"][0]), float(values["rms_displacement"].max()),
             float(nominal["residual_vibration"][0, 0]), engine.band(signal, tolerance, 1),
-            float(profile.t_move - rigid.t_move), note,
-            verify(setup, travel, profile, t_res, reference=reference) if check else None,
-            ratio))
-    travels = list(engine.weights.values())
+            float(judged.t_move - rigid_move.t_move), note,
+            verify(setup, travel, judged, t_res, reference=reference) if check else None,
+            ratio if move is None else 1.0, move))
     inputs = {"model": model_name or setup.model.name, "output": setup.output,
               "driven_inputs": list(engine.weights), "rotational": setup.rotational,
-              "v_max": limits.v_max, "a_max": limits.a_max, "jerk": limits.jerk,
+              "v_max": _echo(per_input.v_max), "a_max": _echo(per_input.a_max),
+              "jerk": _echo(per_input.jerk), "synchronization": synchronization,
               "method": "all" if requested == DESIGN_METHODS else list(requested),
               "target_modes": None if targets is None else list(targets),
               "robust": band if robust is None else robust, "tolerance": tolerance,
@@ -616,6 +698,28 @@ def design(system, travel, limits: Limits, *, methods="all",
         inputs["distance"] = travels if len(travels) > 1 else travels[0]
     return DesignResult(rows, inputs, band, curves, setup.model.output_unit(setup.output),
                         setup.input_unit)
+
+
+def _echo(value):
+    """A limit for the inputs: a number, or a list of one per input."""
+    return list(value) if isinstance(value, tuple) else value
+
+
+def _optimal_axes(engine, limits, designs, rigid, targets, delta, max_time):
+    """The optimal row of per-input profiles: (profile, base, note, move)."""
+    sync = designs["rigid"][3]
+    phase = synchronised_move(list(engine.weights.values()), limits.v_max, limits.a_max,
+                              limits.jerk, "phase", list(engine.weights))
+    seeds = [sync] + ([phase] if phase.synchronization == "phase" else [])
+    residual_modes = targets or _relevant_modes(engine, [rigid], np.linspace(
+        -delta, delta, 9))
+    budget = sync.t_move if max_time is None else check_positive("max_time", max_time)
+    move = quietest_multiaxis(engine, limits, residual_modes, delta, budget, seeds,
+                              np.linspace(-delta, delta, _BAND_POINTS))
+    note = (f"smallest worst residual within +-{100 * delta:g} % with t_m <= "
+            f"{budget:.6g} s" + (" (the rigid move's)" if max_time is None else "")
+            + ", every input its own S-curve")
+    return move.profiles[0], move.profiles[0], note, move
 
 
 def _optimal(engine, limits, designs, rule, targets, cancel, delta, tolerance, max_residual,
