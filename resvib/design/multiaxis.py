@@ -38,24 +38,42 @@ __all__ = ["quietest_multiaxis"]
 
 
 # ---------------------------------------------------------------- several inputs
-def _axes_weights(engine: ModalResidual, modes: Sequence[int], names: Sequence[str]
+def _axes_weights(engine: ModalResidual, names: Sequence[str]
                   ) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues of the modes and the weights r_k P_ik d_i of every input of ``names``
-    stacked (input by input, mode by mode), output units per unit spectrum.
+    """The eigenvalues (1/s) and, shape (inputs, eigenvalues), the weights r_k P_ik d_i of
+    every input of ``names``, output units per unit spectrum.
 
     Input i drives eta_k = sum_i P_ik d_i J_i(lambda_k): its weights come from an engine
     of that input's travel alone (the modal data are the model's, so the eigenvalues
     agree).
     """
-    index = np.flatnonzero(np.isin(engine.mode_numbers, modes))
     rows = []
     for name in names:
         alone = [engine.weights[name] if other == name else 0.0 for other in engine.weights]
         part = ModalResidual(engine.setup, alone, engine.t_res)
         if not np.allclose(part.eigenvalues, engine.eigenvalues, rtol=1e-12, atol=0.0):
             raise ResvibError("the model's eigenvalues differ between its inputs' solvers")
-        rows.append(part.output_coefficients[index] * part.participation[index])
-    return engine.eigenvalues[index], np.concatenate(rows)
+        rows.append(part.output_coefficients * part.participation)
+    return engine.eigenvalues, np.array(rows)
+
+
+def _of_modes(engine: ModalResidual, weights, modes: Sequence[int]):
+    """The weights of :func:`_axes_weights` restricted to the modes, stacked input by
+    input (the order of :func:`_axes_energy`'s spectra)."""
+    keep = np.isin(engine.mode_numbers, modes)
+    return weights[0][keep], weights[1][:, keep].ravel()
+
+
+def _relevant(engine: ModalResidual, weights, seed_times, factors) -> tuple[int, ...]:
+    """The modes whose worst residual energy after the seed, on the factors, reaches 1e-8
+    of the total's (1e-4 in RMS, as the one-timing optimal keeps)."""
+    every = engine.check_modes(None)
+    total = max(_axes_energy(_axes_form(engine, _of_modes(engine, weights, every), f),
+                             seed_times) for f in factors)
+    keep = [mode for mode in every if max(_axes_energy(_axes_form(
+        engine, _of_modes(engine, weights, [mode]), f), seed_times) for f in factors)
+        >= 1e-8 * total]
+    return tuple(keep) or (1,)
 
 
 def _axes_form(engine: ModalResidual, weights, factor: float
@@ -88,7 +106,7 @@ def _axis_times(profile, tiny: float) -> list[float]:
             max(getattr(profile, "t_jerk_dec", 0.0), tiny)]
 
 
-def quietest_multiaxis(engine: ModalResidual, limits: Limits, modes: Sequence[int],
+def quietest_multiaxis(engine: ModalResidual, limits: Limits, modes: Sequence[int] | None,
                        robust: float, t_move: float, seeds: Sequence[MultiAxisMove],
                        errors: np.ndarray) -> MultiAxisMove:
     """The multi-axis move of the smallest worst residual within +-robust, in t_move.
@@ -109,8 +127,9 @@ def quietest_multiaxis(engine: ModalResidual, limits: Limits, modes: Sequence[in
         The setup, the travel of every input and the window.
     limits : Limits
         v_max, a_max and jerk of every input (one value for all or one per input), SI.
-    modes : sequence of int
-        1-based modes whose residual the NLP bounds.
+    modes : sequence of int or None
+        1-based modes whose residual the NLP bounds; None: those whose worst residual
+        RMS after the first seed reaches 1e-4 of its total within +-robust (9 points).
     robust : float
         delta in (0, 1), dimensionless.
     t_move : float
@@ -134,7 +153,6 @@ def quietest_multiaxis(engine: ModalResidual, limits: Limits, modes: Sequence[in
 
     if not 0 < robust < 1:
         raise ResvibError(f"robust = {robust!r}: must be in (0, 1) (a fraction, 0.1 = 10 %)")
-    modes = engine.check_modes(modes)
     names, travels = list(engine.weights), list(engine.weights.values())
     axes = limits.axes(len(travels))
     own = [shortest_times(abs(d), a.v_max, a.a_max, a.jerk) if d else None
@@ -150,7 +168,12 @@ def quietest_multiaxis(engine: ModalResidual, limits: Limits, modes: Sequence[in
     held = {i for i, d in enumerate(travels) if not d}
     free = [i for i in range(len(travels)) if i not in fixed and i not in held]
     moving = [i for i in range(len(travels)) if i not in held]
-    weights = _axes_weights(engine, modes, [names[i] for i in moving])
+    every = _axes_weights(engine, [names[i] for i in moving])
+    if modes is None:
+        seed = [_axis_times(seeds[0].profiles[i], tiny) for i in moving]
+        modes = _relevant(engine, every, seed, 1.0 + robust * np.linspace(-1.0, 1.0, 9))
+    modes = engine.check_modes(modes)
+    weights = _of_modes(engine, every, modes)
     forms = [_axes_form(engine, weights, f) for f in [1.0] + [1.0 + f * robust
                                                              for f in ROBUST_POINTS]]
 

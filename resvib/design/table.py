@@ -643,9 +643,9 @@ def design(system, travel, limits: Limits, *, methods="all",
     if "optimal" in chosen:
         try:
             if multi and max_residual is None:
-                designs["optimal"] = _optimal_axes(engine, per_input, designs, rigid,
-                                                   targets, band if robust is None
-                                                   else robust, max_time)
+                designs["optimal"] = _optimal_axes(engine, per_input, designs, targets,
+                                                   band if robust is None else robust,
+                                                   max_time)
             else:
                 designs["optimal"] = _optimal(engine, limits, designs, rule, targets,
                                               cancel, band if robust is None else robust,
@@ -705,16 +705,14 @@ def _echo(value):
     return list(value) if isinstance(value, tuple) else value
 
 
-def _optimal_axes(engine, limits, designs, rigid, targets, delta, max_time):
+def _optimal_axes(engine, limits, designs, targets, delta, max_time):
     """The optimal row of per-input profiles: (profile, base, note, move)."""
     sync = designs["rigid"][3]
     phase = synchronised_move(list(engine.weights.values()), limits.v_max, limits.a_max,
                               limits.jerk, "phase", list(engine.weights))
     seeds = [sync] + ([phase] if phase.synchronization == "phase" else [])
-    residual_modes = targets or _relevant_modes(engine, [rigid], np.linspace(
-        -delta, delta, 9))
     budget = sync.t_move if max_time is None else check_positive("max_time", max_time)
-    move = quietest_multiaxis(engine, limits, residual_modes, delta, budget, seeds,
+    move = quietest_multiaxis(engine, limits, targets, delta, budget, seeds,
                               np.linspace(-delta, delta, _BAND_POINTS))
     note = (f"smallest worst residual within +-{100 * delta:g} % with t_m <= "
             f"{budget:.6g} s" + (" (the rigid move's)" if max_time is None else "")
