@@ -95,8 +95,11 @@ def _limits(args, distance):
         raise ResvibError(f"--sync = {args.sync!r}: must be one of "
                           f"{', '.join(SYNCHRONIZATIONS)}")
     count = np.atleast_1d(distance).size
-    limits = Limits(*(_limit(getattr(args, key), option, count) for key, option in (
-        ("vmax", "--vmax"), ("amax", "--amax"), ("jerk", "--jerk"))))
+    values = {key: _limit(getattr(args, key), option, count) for key, option in (
+        ("vmax", "--vmax"), ("amax", "--amax"), ("jerk", "--jerk"))}
+    for key, value in values.items():  # the JSON echo: one number as given; a list per
+        setattr(args, key, None if isinstance(value, tuple) else value)  # joint: the result's
+    limits = Limits(values["vmax"], values["amax"], values["jerk"])
     if count == 1 and args.sync != "phase":
         raise ResvibError(f"--sync = {args.sync!r}: synchronises several joints; this model "
                           "moves one input")
