@@ -18,13 +18,38 @@ from .travel import subject, travel
 __all__ = ["add_commands"]
 
 
-def _moved(args):
-    """(what the library moves, travel in SI): --distance, --angle, or --from/--to."""
+def _moved(args, frame: bool = False):
+    """(what the library moves, travel in SI): --distance, --angle, or --from/--to; with
+    ``frame`` also the model and a frame's start and stop pose (rad, None otherwise)."""
     from ..io import load_system
 
     system = load_system(args.model)
     distance, stop = travel(system, args)
-    return subject(system, stop)[0], distance
+    if not frame:
+        return subject(system, stop)[0], distance
+    start = None if stop is None else stop - distance
+    return subject(system, stop)[0], distance, system, start, stop
+
+
+def _band(args, system, start, stop):
+    """``--band FRACTION`` or ``--band path`` (the band f1 spans along a frame's path):
+    (band, the PathBand or None)."""
+    if args.band.strip().lower() == "path":
+        if stop is None:
+            raise ResvibError("--band path: the band f1 spans along a [frame] model's path; "
+                              "give a frame with --from/--to, or a fraction")
+        from ..design import path_band
+
+        found = path_band(system, start, stop)
+        return found.band, found
+    try:
+        band = float(args.band)
+    except ValueError:
+        raise ResvibError(f"--band = {args.band!r}: must be a fraction (0.1 = +-10 %) or "
+                          "path") from None
+    if not 0 < band < 1:
+        raise ResvibError(f"--band = {args.band!r}: must be in (0, 1) (a fraction) or path")
+    return band, None
 
 
 def _target_modes(text: str | None):
@@ -110,8 +135,12 @@ def _cmd_design(args) -> int:
     from ..design import design
 
     _check_export(args)
-    system, distance = _moved(args)
+    system, distance, model, start, stop = _moved(args, frame=True)
     limits = _limits(args, distance)
+    band, along = _band(args, model, start, stop)
+    if args.pose_check and stop is None:
+        raise ResvibError("--pose-check: steps the move on a [frame] model carried along its "
+                          "path; give a frame with --from/--to")
     for option in ("max_residual", "max_time"):  # bad input, not a method "not available"
         if getattr(args, option) is not None:
             check_positive(f"--{option.replace('_', '-')}", getattr(args, option))
@@ -120,7 +149,18 @@ def _cmd_design(args) -> int:
                     target_modes=_target_modes(args.target_modes), robust=args.robust,
                     tolerance=args.tolerance, max_residual=args.max_residual,
                     max_time=args.max_time, t_res=args.residual, check=args.verify,
-                    model_name=args.model, synchronization=args.sync)
+                    model_name=args.model, synchronization=args.sync, band=band)
+    extra = {}
+    if along is not None:
+        extra["path_band"] = along.to_dict()
+    if args.pose_check:
+        from ..design import pose_updated_check
+        from ..design.exporters import default_row
+
+        row = default_row(result, _export_method(args))
+        extra["pose_check"] = {"method": row.method, **pose_updated_check(
+            model, start, stop, row.move if row.move is not None else row.profile,
+            t_res=args.residual)}
     if args.csv:
         from ..files import csv_text
 
@@ -140,7 +180,18 @@ def _cmd_design(args) -> int:
                DEFAULT_RATE if args.rate is None else args.rate, outputs=args.outputs)
         row = default_row(result, method)
         print(f"exported the {row.method} row to {args.export}", file=sys.stderr)
-    return report(args, result)
+    if args.json:
+        return report(args, result, result.to_dict() | extra)
+    report(args, result)
+    if along is not None:
+        print(f"{along}; --band path: +-{100 * along.band:.1f} %")
+    if "pose_check" in extra:
+        check = extra["pose_check"]
+        print(f"pose-updated check of the {check['method']} row (the frame carried along its "
+              f"path, Newmark dt {check['dt']:g} s): residual RMS {check['pose_updated_rms']:.4g}"
+              f" against {check['frozen_rms']:.4g} frozen at the stop pose on the same grid "
+              f"({check['ratio']:.3g}x)")
+    return 0
 
 
 def _model_mode(args) -> tuple[float, float]:
@@ -324,6 +375,15 @@ def add_commands(sub) -> None:
                      "units) within +-DELTA; default: the quietest move as short as the rule")
     des.add_argument("--max-time", type=float, default=None, metavar="T",
                      help="optimal without --max-residual: longest t_m, s (the rule's)")
+    des.add_argument("--band", default="0.1", metavar="FRACTION|path",
+                     help="frequency error of every mode within which rms_worst is taken and "
+                     "(without --robust) the optimal design is robust, a fraction (0.1); "
+                     "path: the band f1 spans along a [frame] model's path from --from to "
+                     "--to, relative to the frozen stop pose's f1 (reported)")
+    des.add_argument("--pose-check", action="store_true",
+                     help="[frame] models: step the row --export would write on the frame "
+                     "carried along its path (pose-updated, every rigid-motion term) against "
+                     "the frozen stop pose (seconds)")
     des.add_argument("--verify", action="store_true",
                      help="re-simulate every move (sampled exact and Newmark)")
     des.add_argument("--json", action="store_true", help="print JSON (SI units)")

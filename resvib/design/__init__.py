@@ -63,7 +63,8 @@ _HOMES = {
     **dict.fromkeys(("EXPORT_FORMATS", "SampledMove", "describe", "export", "export_text",
                      "klipper_section", "klipper_shaper", "marlin_gcode", "read_move", "replay",
                      "setpoint_table"), "exporters"),
-    "quietest_multiaxis": "multiaxis",
+    **dict.fromkeys(("PathBand", "path_band", "pose_updated_check", "quietest_multiaxis"),
+                    "multiaxis"),
     **dict.fromkeys(("SYNCHRONIZATIONS", "MultiAxisMove", "axis_limits", "synchronised_move"),
                     "synchronised"),
     # the names are defined once, in resvib.names (import-light, for the command line)

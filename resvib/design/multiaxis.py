@@ -8,19 +8,27 @@ closed form: mode k's deviation after the move is ``eta_k = sum_i P_ik d_i J_i(l
 with input i's participation P_ik, travel d_i and unit spectrum J_i
 (:func:`~resvib.design.engine.spectrum`), and its window energy a fixed quadratic form in
 the stacked ``[Re J_i; Im J_i]``. The limits are the constraint rows of
-:func:`~resvib.design.optimal.shortest_move`, one set per input. This room imports the
-motion, the modal solver, the engine, the optimal and the synchronised rooms.
+:func:`~resvib.design.optimal.shortest_move`, one set per input.
+
+A robot's frequencies change along its path (the thesis robot's f1 from 7.61 Hz at the
+start of the Table 4.4 move to 5.48 Hz at its stop): :func:`path_band` gives f1 along the
+straight joint-space path and the frequency-error band of the frozen stop-pose model that
+covers it (``resvib design --band path``), :func:`pose_updated_check` steps a designed move
+on the pose-updated frame (:mod:`resvib.design.pose_updated`) against the frozen one. This
+room imports the motion, the modal solver, the systems' frame path, the engine and the
+optimal, synchronised and pose-updated rooms.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import ResvibError, check_positive
-from ..motion import SCurveProfile, shortest_times
+from ..motion import SCurveProfile, TrapezoidalProfile, shortest_times
 from ..solvers.modal import window_kernel
 from .engine import ModalResidual, spectrum
 from .optimal import (
@@ -34,7 +42,7 @@ from .optimal import (
 )
 from .synchronised import MultiAxisMove
 
-__all__ = ["quietest_multiaxis"]
+__all__ = ["PathBand", "path_band", "pose_updated_check", "quietest_multiaxis"]
 
 
 # ---------------------------------------------------------------- several inputs
@@ -259,3 +267,149 @@ def quietest_multiaxis(engine: ModalResidual, limits: Limits, modes: Sequence[in
     if best is None:
         raise ResvibError(f"no feasible multi-axis design found in t_move = {t_move:.6g} s")
     return best
+
+
+# ---------------------------------------------------------------- along the path
+@dataclass(frozen=True, eq=False)
+class PathBand:
+    """The first natural frequency along a straight joint-space move, and the band it spans.
+
+    Attributes
+    ----------
+    poses : ndarray, shape (N, J)
+        Joint angles from the start (first) to the stop pose (last), rad.
+    f1 : ndarray, shape (N,)
+        Undamped f1 at each pose, Hz.
+    """
+
+    poses: np.ndarray
+    f1: np.ndarray
+
+    @property
+    def low(self) -> float:
+        """float: Smallest f1 along the path over the stop pose's, minus 1 (dimensionless:
+        the frequency error of the frozen stop-pose model it means)."""
+        return float(self.f1.min() / self.f1[-1] - 1.0)
+
+    @property
+    def high(self) -> float:
+        """float: Largest f1 along the path over the stop pose's, minus 1 (dimensionless)."""
+        return float(self.f1.max() / self.f1[-1] - 1.0)
+
+    @property
+    def band(self) -> float:
+        """float: The symmetric frequency-error band of the frozen stop-pose model that
+        covers the path, max(|low|, |high|) (dimensionless; ``--band path``)."""
+        return max(abs(self.low), abs(self.high))
+
+    @property
+    def spread(self) -> float:
+        """float: Half the range of f1 about its midpoint, (max - min) / (max + min)
+        (dimensionless)."""
+        return float(np.ptp(self.f1) / (self.f1.max() + self.f1.min()))
+
+    def to_dict(self) -> dict:
+        """``f1_start_hz``, ``f1_stop_hz``, ``f1_min_hz``, ``f1_max_hz`` (Hz), ``low``,
+        ``high``, ``band``, ``spread`` (dimensionless) and ``points``.
+
+        Returns
+        -------
+        dict
+        """
+        return {"f1_start_hz": float(self.f1[0]), "f1_stop_hz": float(self.f1[-1]),
+                "f1_min_hz": float(self.f1.min()), "f1_max_hz": float(self.f1.max()),
+                "low": self.low, "high": self.high, "band": self.band,
+                "spread": self.spread, "points": int(self.f1.size)}
+
+    def __str__(self) -> str:
+        return (f"f1 along the path: {self.f1[0]:.4g} Hz at the start, {self.f1[-1]:.4g} Hz "
+                f"at the stop ({self.f1.min():.4g}..{self.f1.max():.4g} Hz over "
+                f"{self.f1.size} poses): {100 * self.low:+.1f} to {100 * self.high:+.1f} % "
+                f"of the frozen stop pose's, +-{100 * self.spread:.1f} % about the midpoint")
+
+
+def path_band(system, start: Sequence[float], stop: Sequence[float], points: int = 21
+              ) -> PathBand:
+    """f1 along the straight joint-space path from ``start`` to ``stop``.
+
+    Parameters
+    ----------
+    system : Frame3D
+        Anything with ``natural_frequencies(count, angles)``.
+    start, stop : sequence of float
+        Joint angles, rad.
+    points : int
+        Poses, evenly spaced in the path parameter (>= 2).
+
+    Returns
+    -------
+    PathBand
+    """
+    if not hasattr(system, "natural_frequencies"):
+        raise ResvibError(f"system = {getattr(system, 'name', system)!r}: has no poses "
+                          "(a [frame] model has)")
+    if isinstance(points, bool) or not isinstance(points, int) or points < 2:
+        raise ResvibError(f"points = {points!r}: must be a whole number >= 2")
+    a, b = (np.asarray(v, dtype=float) for v in (start, stop))
+    poses = a + np.linspace(0.0, 1.0, points)[:, None] * (b - a)
+    f1 = np.array([system.natural_frequencies(1, pose, cache=False)[0] for pose in poses])
+    return PathBand(poses, f1)
+
+
+def pose_updated_check(frame, start: Sequence[float], stop: Sequence[float], move, *,
+                       t_res: float = 4.0, dt: float = 0.0025) -> dict:
+    """A designed move on the frame carried along its path, against the frozen stop pose.
+
+    The move (every joint's profile, or one profile every joint follows scaled) is
+    stepped on the pose-updated frame (:func:`~resvib.design.pose_updated.path_history`,
+    every rigid-motion term) and on the frozen stop pose on the same grid; a design for a
+    pose-varying machine is so judged on the machine that moves. Seconds per move.
+
+    Parameters
+    ----------
+    frame : Frame3D
+        At its zero pose.
+    start, stop : sequence of float
+        Joint angles, rad.
+    move : MultiAxisMove or motion profile
+        Per-joint profiles, or the first joint's profile (rad) that the others follow
+        scaled to their travels.
+    t_res : float
+        Residual window, s.
+    dt : float
+        Time step, s.
+
+    Returns
+    -------
+    dict
+        ``pose_updated_rms`` and ``frozen_rms`` (residual RMS of the judged output, its
+        unit), ``ratio`` (pose-updated over frozen, dimensionless), ``t_res`` and ``dt``
+        (s).
+    """
+    from ..systems.frame3d_path import FramePath
+    from .pose_updated import path_history
+
+    a, b = frame.joint_angles(start), frame.joint_angles(stop)
+    travels = b - a
+    if isinstance(move, MultiAxisMove):
+        profiles = list(move.profiles)
+    else:
+        scale = travels / travels[0]
+        profiles = [_scaled(move, float(s)) for s in scale]
+    posed = frame.posed(b)
+    updated = path_history(FramePath(posed), travels, profiles, t_res=t_res, dt=dt)
+    frozen = path_history(FramePath(posed, ()), travels, profiles, t_res=t_res, dt=dt,
+                          frozen=True)
+    return {"pose_updated_rms": float(updated.rms_displacement),
+            "frozen_rms": float(frozen.rms_displacement),
+            "ratio": float(updated.rms_displacement / frozen.rms_displacement)
+            if frozen.rms_displacement else math.inf, "t_res": t_res, "dt": dt}
+
+
+def _scaled(profile, factor: float):
+    """A trapezoid or S-curve of the same times and ``factor`` times the travel."""
+    if isinstance(profile, SCurveProfile):
+        return SCurveProfile(factor * profile.distance, profile.t_acc, profile.t_con,
+                             profile.t_dec, profile.t_jerk_acc, profile.t_jerk_dec)
+    return TrapezoidalProfile(factor * profile.distance, profile.t_acc, profile.t_con,
+                              profile.t_dec)

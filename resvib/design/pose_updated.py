@@ -321,8 +321,9 @@ def path_history(path: FramePath, travels: Sequence[float], profile: Trapezoidal
         The frame at the stop pose, with the terms it keeps.
     travels : sequence of float
         Travel of every joint, rad.
-    profile : TrapezoidalProfile
-        The timing (its own travel is not used), s.
+    profile : TrapezoidalProfile or sequence of motion profiles
+        The timing (its own travel is not used), s; or every joint's own profile (of its
+        travel, rad: a multi-axis move's ``profiles``), the run then ends with the last.
     t_res : float
         Residual window, s.
     dt : float
@@ -352,11 +353,19 @@ def _history(path: FramePath, travels, profile: TrapezoidalProfile, *, t_res: fl
              label: str | None = None) -> SensorHistory:
     """:func:`path_history` on inputs checked by its caller."""
     travels = np.atleast_1d(np.asarray(travels, dtype=float)).ravel()
-    profiles = [TrapezoidalProfile(float(d), profile.t_acc, profile.t_con, profile.t_dec)
-                for d in travels]
+    if isinstance(profile, (list, tuple)):  # every joint its own profile
+        profiles = list(profile)
+        t_move = max(float(p.t_move) for p in profiles)
+        edges = np.unique(np.concatenate([np.append(p.breaks, p.t_move) for p in profiles]))
+        edges = edges[np.append(True, np.diff(edges) > 1e-12 * max(t_move, 1.0))]
+    else:
+        profiles = [TrapezoidalProfile(float(d), profile.t_acc, profile.t_con, profile.t_dec)
+                    for d in travels]
+        t_move = profile.t_move
+        edges = profile.breaks.tolist() + [profile.t_move]
     system = path.along(profiles, -travels, frozen=frozen, update_every=update_every)
-    times = time_grid(run_end(profile.t_move, t_res, dt), dt)
-    breaks = profile.breaks.tolist() + [profile.t_move] if split_breaks else None
+    times = time_grid(run_end(t_move, t_res, dt), dt)
+    breaks = list(map(float, edges)) if split_breaks else None
     started = _time.perf_counter()
     system.prepare(split_grid(times, breaks)[0], breaks or ())
     response = newmark_varying(system, times, breaks=breaks)
@@ -365,7 +374,6 @@ def _history(path: FramePath, travels, profile: TrapezoidalProfile, *, t_res: fl
         y[k], a[k] = path.sensor(*system.state(t, 1), response.q[k], response.qd[k],
                                  response.qdd[k])
     elapsed = _time.perf_counter() - started
-    t_move = profile.t_move
     return SensorHistory(label or ("frozen" if frozen else "pose-updated"), response.time, y, a,
                          window_rms(response.time, y, t_move, t_res),
                          window_rms(response.time, a, t_move, t_res), elapsed, response)
