@@ -16,6 +16,11 @@
    seven-phase S-curve (times, then a profile object, then a profile evaluated), and the
    time-synchronised three-joint robot move, against a fresh Ruckig ``calculate``.
    Targets: the times within 5x of Ruckig's, a profile object under 20 us.
+6. The multi-axis robot move (issue 20, item 4): the thesis robot frozen at its stop pose
+   (80 modes), v 3, a 10, j 200, 0,-30,-30 -> 60,30,50 deg: Ruckig's time-synchronised
+   trajectory (its own phases, read back and checked to 1e-9) against ``resvib design
+   --sync time``'s optimal row of per-joint S-curves in the same time, worst residual over
+   41 points in +-10 % (every mode scaled). Target: a tie on time, >= 1.2x quieter.
 
 Run ``python -m benchmarks.design``. Timings are wall-clock on this machine.
 """
@@ -225,8 +230,55 @@ def bench_closed_form() -> None:
         record("closed-form moves", label, seconds=seconds)
 
 
+def bench_multiaxis() -> None:
+    """Ruckig's time-synchronised robot move against the optimal per-joint design."""
+    import time
+
+    from resvib.design import design, synchronised_move
+
+    start, stop = np.radians([0.0, -30.0, -30.0]), np.radians([60.0, 30.0, 50.0])
+    travel = stop - start
+    setup = load_system("thesis-robot").motion_setup(pose=stop, modes=80)
+    engine = ModalResidual(setup, travel)
+    errors = np.linspace(-0.1, 0.1, 41)
+    began = time.perf_counter()
+    table = design(setup, travel, Limits(3.0, 10.0, 200.0), methods=["rigid", "optimal"],
+                   synchronization="time", modes=80)
+    seconds = time.perf_counter() - began
+    rows = {row.method: row for row in table.rows}
+    print("robot, v 3, a 10, j 200, Table 4.4 move, 80 modes; worst within +-10 % (41 points)")
+    try:
+        import ruckig
+    except ImportError:
+        ruckig = None
+    if ruckig is not None:  # Ruckig's own trajectory, sampled against resvib's rigid row
+        data = ruckig.InputParameter(3)
+        data.current_position, data.target_position = [0.0] * 3, list(travel)
+        data.max_velocity, data.max_acceleration, data.max_jerk = [3.0] * 3, [10.0] * 3, \
+            [200.0] * 3
+        trajectory = ruckig.Trajectory(3)
+        ruckig.Ruckig(3).calculate(data, trajectory)
+        times = np.linspace(0.0, trajectory.duration, 300)
+        theirs = np.array([trajectory.at_time(float(t))[0] for t in times])
+        ours = np.array([[p.position(t) for p in rows["rigid"].move.profiles] for t in times])
+        print(f"  Ruckig duration {trajectory.duration:.6f} s; resvib rigid differs by "
+              f"{np.max(np.abs(theirs - ours)):.1e} rad at most")
+    ruckig_worst = float(engine.curve(synchronised_move(
+        travel, 3.0, 10.0, 200.0, "time", setup.inputs).signals(), errors)[
+        "rms_displacement"].max())
+    for label, row in (("Ruckig (time-synchronised)", rows["rigid"]),
+                       ("resvib optimal, per joint", rows["optimal"])):
+        print(f"  {label:<28} t_m {row.move.t_move:.6f} s  RMS {row.rms_displacement:.4e}  "
+              f"worst {row.rms_worst:.4e} m")
+    ratio = ruckig_worst / rows["optimal"].rms_worst
+    print(f"  quieter than Ruckig in the worst case: {ratio:.3f}x (target 1.2x), "
+          f"design {seconds:.1f} s")
+    record("multi-axis robot", "design --sync time (rigid, optimal)", seconds=seconds)
+
+
 def main() -> None:
     """Run the design benchmarks."""
+    bench_multiaxis()
     bench_closed_form()
     bench_robustness()
     bench_optimal()

@@ -183,3 +183,51 @@ def test_sync_help_names_the_librarys_synchronisations(capsys):
         main(["design", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "time|phase|none" in text and all(name in text for name in SYNCHRONIZATIONS)
+
+
+# ------------------------------------------------------------------ along the path
+def test_path_band_is_f1_along_the_move(capsys):
+    from resvib.design import path_band
+
+    robot = load_system("thesis-robot")
+    found = path_band(robot, np.radians(START), np.radians(STOP), points=5)
+    assert found.f1[0] == pytest.approx(7.61, abs=5e-3)  # the issue's figures
+    assert found.f1[-1] == pytest.approx(5.48, abs=5e-3)
+    assert found.low == 0.0 and found.band == pytest.approx(found.f1[0] / found.f1[-1] - 1)
+    assert found.spread == pytest.approx((7.61 - 5.476) / (7.61 + 5.476), abs=1e-3)
+    with pytest.raises(ResvibError, match="points = 1"):
+        path_band(robot, np.radians(START), np.radians(STOP), points=1)
+    status, out, _ = run(capsys, "design", "thesis-robot", "--from", "0,-30,-30", "--to",
+                         "60,30,50", "--vmax", "3", "--amax", "10", "--method", "rigid",
+                         "--band", "path", "--json")
+    data = json.loads(out)
+    assert status == 0 and data["band"] == pytest.approx(data["path_band"]["band"])
+    assert data["path_band"]["f1_start_hz"] == pytest.approx(7.61, abs=5e-3)
+    status, _, err = run(capsys, "design", "thesis-chain", "--distance", "0.1", "--vmax", "1",
+                         "--amax", "5", "--band", "path")
+    assert status == 2 and "--band path" in err
+    status, _, err = run(capsys, "design", "thesis-chain", "--distance", "0.1", "--vmax", "1",
+                         "--amax", "5", "--pose-check")
+    assert status == 2 and "--pose-check" in err
+
+
+def test_pose_updated_check_of_a_per_joint_move(setup):
+    """Stepped frozen, the per-joint move's residual is the closed form's; carried along
+    the path, another (one short window, a coarse step: seconds)."""
+    from resvib.design import pose_updated_check
+
+    robot = load_system("thesis-robot")
+    move = synchronised_move(TRAVEL, *ROBOT, "time", setup.inputs)
+    check = pose_updated_check(robot, np.radians(START), np.radians(STOP), move, t_res=0.3,
+                               dt=0.005)
+    closed = ModalResidual(setup, TRAVEL, 0.3).curve(move.signals(), [0.0])[
+        "rms_displacement"][0]
+    assert check["frozen_rms"] == pytest.approx(closed, rel=0.05)  # Newmark at 5 ms
+    assert check["pose_updated_rms"] > 0 and abs(check["ratio"] - 1) > 1e-3
+    # one timing for every joint, given as the first joint's profile: the same as per joint
+    phase = synchronised_move(TRAVEL, *ROBOT, "phase", setup.inputs)
+    one = pose_updated_check(robot, np.radians(START), np.radians(STOP), phase.profiles[0],
+                             t_res=0.05, dt=0.01)
+    each = pose_updated_check(robot, np.radians(START), np.radians(STOP), phase, t_res=0.05,
+                              dt=0.01)
+    assert one["pose_updated_rms"] == pytest.approx(each["pose_updated_rms"], rel=1e-9)
