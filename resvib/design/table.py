@@ -24,6 +24,11 @@ way, in closed form (the engine, :mod:`resvib.design.engine`):
   that is no longer than ``max_time`` (default: the rule's t_m), i.e. as short as the
   thesis rule and never louder than it within the band. CasADi/IPOPT, multi-start.
 
+With several driven inputs (a robot's joints) every row above moves them with one
+timing; with ``synchronization="time"`` or ``"none"`` ``rigid`` is Ruckig's synchronised
+move and ``optimal`` per-joint S-curves (:mod:`resvib.design.multiaxis`), each row then
+carrying every joint's profile (:attr:`DesignRow.move`).
+
 Each row reports the residual RMS (displacement and acceleration) at the model's
 frequencies, the worst over +-``band`` frequency error, mode 1's residual vibration
 (a fraction of a step's) and its insensitivity band at ``tolerance``, and the time added
