@@ -142,10 +142,8 @@ def test_robot_ties_ruckig_and_is_1_2_times_quieter(setup):
     result = design(setup, TRAVEL, Limits(*ROBOT), methods=["rigid", "optimal"],
                     synchronization="time")
     rigid, optimal = result.row("rigid"), result.row("optimal")
-    trajectory = ruckig_plan(TRAVEL, *ROBOT)
-    assert rigid.move.t_move == pytest.approx(trajectory.duration, rel=1e-9)
-    assert trajectory.duration == pytest.approx(0.815, abs=5e-4)
-    assert optimal.move.t_move <= trajectory.duration * (1 + 1e-8)  # a tie is the limit
+    assert rigid.move.t_move == pytest.approx(0.815, abs=5e-4)  # the Ruckig figure
+    assert optimal.move.t_move <= rigid.move.t_move * (1 + 1e-8)  # a tie is the limit
     for profile in optimal.move.profiles:
         assert within(profile, *ROBOT)
     ratio = rigid.rms_worst / optimal.rms_worst
@@ -153,6 +151,15 @@ def test_robot_ties_ruckig_and_is_1_2_times_quieter(setup):
     # the one-timing optimal of today needs the rule's 0.823 s and is louder
     assert optimal.rms_worst < design(setup, TRAVEL, Limits(*ROBOT), methods=["optimal"]).row(
         "optimal").rms_worst
+    # the rigid row is Ruckig's own trajectory (where ruckig is installed)
+    try:
+        import ruckig  # noqa: F401
+    except ImportError:
+        return
+    trajectory = ruckig_plan(TRAVEL, *ROBOT)
+    assert rigid.move.t_move == pytest.approx(trajectory.duration, rel=1e-9)
+    for axis, profile in enumerate(rigid.move.profiles):
+        assert_same_motion(profile, trajectory, axis=axis, scale=max(map(abs, TRAVEL)))
 
 
 # ------------------------------------------------------------------ the command line
