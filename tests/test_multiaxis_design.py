@@ -117,9 +117,12 @@ def test_an_axis_that_ends_early_is_judged_at_the_moves_end(setup):
 
 
 # ------------------------------------------------------------------ the optimal row
-def test_quietest_multiaxis_keeps_each_joints_limits_and_the_time(setup):
+@pytest.mark.parametrize("j", [(200.0, 100.0, 300.0), None])
+def test_quietest_multiaxis_keeps_each_joints_limits_and_the_time(setup, j):
+    """With a jerk limit per joint, and without one (the slowest joint keeps its
+    trapezoid, the others take S-curves: their jerk ramps are free smoothing)."""
     engine = ModalResidual(setup, TRAVEL)
-    v, a, j = (3.0, 2.5, 4.0), 10.0, (200.0, 100.0, 300.0)
+    v, a = (3.0, 2.5, 4.0), 10.0
     seed = synchronised_move(TRAVEL, v, a, j, "time", setup.inputs)
     move = quietest_multiaxis(engine, Limits(v, a, j), (1,), 0.1, seed.t_move, [seed],
                               ERRORS)

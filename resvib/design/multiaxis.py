@@ -97,9 +97,10 @@ def _axes_form(engine: ModalResidual, weights, factor: float
 
 
 def _axes_energy(form, xs, backend=np):
-    """E = z^T Q z of the inputs' profile times xs (S-curves), see :func:`_axes_form`."""
+    """E = z^T Q z of the inputs' profile times xs (3 for a trapezoid, 5 for an S-curve),
+    see :func:`_axes_form`."""
     lam, q = form
-    parts = [spectrum(lam, x, "scurve", backend) for x in xs]
+    parts = [spectrum(lam, x, "trapezoid" if len(x) == 3 else "scurve", backend) for x in xs]
     if backend is np:
         z = np.concatenate([p[0] for p in parts] + [p[1] for p in parts])
         return float(z @ q @ z)
@@ -108,10 +109,18 @@ def _axes_energy(form, xs, backend=np):
 
 
 def _axis_times(profile, tiny: float) -> list[float]:
-    """[t_acc, t_con, t_dec, t_jerk_acc, t_jerk_dec] of a profile (ramps at least tiny)."""
-    return [profile.t_acc, profile.t_con, profile.t_dec,
-            max(getattr(profile, "t_jerk_acc", 0.0), tiny),
-            max(getattr(profile, "t_jerk_dec", 0.0), tiny)]
+    """[t_acc, t_con, t_dec] of a trapezoid, with [t_jerk_acc, t_jerk_dec] (at least tiny)
+    of an S-curve, s."""
+    times = [profile.t_acc, profile.t_con, profile.t_dec]
+    if not isinstance(profile, SCurveProfile):
+        return times
+    return times + [max(profile.t_jerk_acc, tiny), max(profile.t_jerk_dec, tiny)]
+
+
+def _start(times: list[float], tiny: float) -> list[float]:
+    """Five S-curve times from a trapezoid's three (ramps tiny) or an S-curve's five."""
+    return list(times) if len(times) == 5 else [times[0] + 2 * tiny, times[1],
+                                                times[2] + 2 * tiny, tiny, tiny]
 
 
 def quietest_multiaxis(engine: ModalResidual, limits: Limits, modes: Sequence[int] | None,
@@ -171,7 +180,8 @@ def quietest_multiaxis(engine: ModalResidual, limits: Limits, modes: Sequence[in
         raise ResvibError(f"t_move = {t_move!r}: shorter than the slowest input's shortest "
                           f"move ({slowest:.6g} s)")
     tiny = 1e-4 / engine.frequency_hz(1)
-    fixed = {i: [t[0], t[1], t[0], t[2], t[2]] for i, t in enumerate(own)
+    fixed = {i: [t[0], t[1], t[0]] + ([t[2], t[2]] if axes[i].jerk is not None else [])
+             for i, t in enumerate(own)
              if t is not None and 2 * t[0] + t[1] >= t_move * (1 - 1e-9)}
     held = {i for i, d in enumerate(travels) if not d}
     free = [i for i in range(len(travels)) if i not in fixed and i not in held]
@@ -203,8 +213,8 @@ def quietest_multiaxis(engine: ModalResidual, limits: Limits, modes: Sequence[in
             else:
                 x = within_limits(xs_moving[moving.index(i)], axes[i], abs(d))
                 x[1] = max(x[1], 0.0)
-            profiles.append(SCurveProfile(d, x[0], x[1], x[2], min(x[3], 0.5 * x[0]),
-                                          min(x[4], 0.5 * x[2])))
+            profiles.append(TrapezoidalProfile(d, *x) if len(x) == 3 else SCurveProfile(
+                d, x[0], x[1], x[2], min(x[3], 0.5 * x[0]), min(x[4], 0.5 * x[2])))
         return MultiAxisMove(tuple(names), tuple(profiles), "time")
 
     grid = [_axes_form(engine, weights, 1.0 + e) for e in np.asarray(errors, float)]
@@ -248,7 +258,7 @@ def quietest_multiaxis(engine: ModalResidual, limits: Limits, modes: Sequence[in
                        {"x": x, "f": x[-1], "g": ca.vertcat(*g)}, options)
     check = ca.Function("check", [x], [ca.vertcat(*g[:count])])
     lbx = [tiny, 0.0, tiny, tiny, tiny] * len(free) + [0.0]
-    starts = [sum((xs[moving.index(i)] for i in free), []) for xs in seed_times]
+    starts = [sum((_start(xs[moving.index(i)], tiny) for i in free), []) for xs in seed_times]
     for share in (0.3, 0.4):  # symmetric S-curves of the move's time
         for ramp in (0.1, 0.25, 0.45):
             starts.append([share * t_move, (1 - 2 * share) * t_move, share * t_move,
