@@ -27,7 +27,9 @@ design package):
 - :mod:`~resvib.design.synchronised`: multi-axis moves under per-axis limits, time-,
   phase- or not synchronised, in closed form (Ruckig's trajectories);
 - :mod:`~resvib.design.exporters`: setpoint tables, the move's JSON description and the
-  firmware sections of a design row.
+  firmware sections of a design row;
+- :mod:`~resvib.design.multiaxis`: the quietest multi-axis move, every input its own
+  S-curve within its own limits (CasADi/IPOPT).
 
 Every public name is importable from the package (``from resvib.design import move,
 design, Limits``), each from its one room; the rooms load when first used (PEP 562), so
@@ -67,6 +69,8 @@ _HOMES = {
                      "KLIPPER_VIBRATION_REDUCTION", "Recommendation", "RowFigures",
                      "klipper_max_acceleration", "klipper_smoothing", "klipper_vibrations",
                      "recommend", "row_figures"), "recommendation"),
+    **dict.fromkeys(("PathBand", "path_band", "pose_updated_check", "quietest_multiaxis"),
+                    "multiaxis"),
     **dict.fromkeys(("SYNCHRONIZATIONS", "MultiAxisMove", "axis_limits", "synchronised_move"),
                     "synchronised"),
     # the names are defined once, in resvib.names (import-light, for the command line)

@@ -199,6 +199,19 @@ def _axes(result) -> list[tuple[str, float]]:
     return list(zip(result.inputs["driven_inputs"], (float(v) for v in travels), strict=True))
 
 
+def _row_axes(result, row) -> list[tuple[str, float, object]]:
+    """(name, travel, profile) of every driven input of one row (m or rad, s).
+
+    A row of one timing (``row.move`` is None) gives every input the row's profile, to be
+    scaled to its travel; a per-joint row (``--sync time``/``none``) gives each input its
+    own profile (:class:`~resvib.design.synchronised.MultiAxisMove`).
+    """
+    if row.move is None:
+        return [(name, travel, row.profile) for name, travel in _axes(result)]
+    return [(name, float(profile.distance), profile)
+            for name, profile in zip(row.move.inputs, row.move.profiles, strict=True)]
+
+
 def default_row(result, method: str | None = None):
     """The row :func:`export` writes: the one ``method`` names, else the recommended.
 
@@ -233,17 +246,24 @@ def describe(result, method: str | None = None) -> dict:
     dict
         ``format`` (``resvib-move``), ``version``, ``method``, ``model``, ``output``,
         ``unit`` (the travel's, m or rad), ``inputs`` (each driven input's ``name`` and
-        ``travel``, m or rad; the profile is the first one's, the others follow it scaled
-        to their travels), ``profile`` (:func:`profile_to_dict`), ``t_move`` (s) and the
-        row's residual ``rms_displacement`` and ``rms_worst`` (output units) and ``band``
-        (dimensionless).
+        ``travel``, m or rad; in a row of one timing the profile is the first one's, the
+        others follow it scaled to their travels; in a per-joint row each entry also holds
+        its own ``profile`` and the description its ``synchronization``), ``profile``
+        (:func:`profile_to_dict`, the first input's), ``t_move`` (s) and the row's residual
+        ``rms_displacement`` and ``rms_worst`` (output units) and ``band`` (dimensionless).
     """
     row = default_row(result, method)
+    inputs = [{"name": name, "travel": travel} for name, travel, _ in _row_axes(result, row)]
+    extra = {}
+    if row.move is not None:
+        for entry, profile in zip(inputs, row.move.profiles, strict=True):
+            entry["profile"] = profile_to_dict(profile)
+        extra = {"synchronization": row.move.synchronization}
+    t_move = float(row.profile.t_move if row.move is None else row.move.t_move)
     return {"format": _FORMAT, "version": _VERSION, "method": row.method,
             "model": result.inputs["model"], "output": result.inputs["output"],
-            "unit": result.input_unit, "inputs": [{"name": name, "travel": travel}
-                                                  for name, travel in _axes(result)],
-            "profile": profile_to_dict(row.profile), "t_move": float(row.profile.t_move),
+            "unit": result.input_unit, "inputs": inputs, **extra,
+            "profile": profile_to_dict(row.profile), "t_move": t_move,
             "rms_displacement": row.rms_displacement, "rms_worst": row.rms_worst,
             "band": result.band}
 
@@ -294,6 +314,11 @@ def read_move(data: dict | str | Path) -> tuple[object, list[tuple[str, float]],
     if not isinstance(inputs, list) or not inputs:
         raise ResvibError(f"inputs = {inputs!r}: must list each driven input's name and travel")
     axes = [(str(one.get("name")), _number(one, "travel", "inputs[].")) for one in inputs]
+    if any(isinstance(one, dict) and "profile" in one for one in inputs):
+        raise ResvibError(f"synchronization = {data.get('synchronization')!r}: this is a "
+                          "per-joint move (every joint its own profile), and a profile file "
+                          "gives one timing to every joint; load its setpoint table "
+                          "(--export FILE.csv) into the drive instead")
     profile = profile_from_dict(data.get("profile"))
     if abs(float(profile.distance) - axes[0][1]) > 1e-12 * max(1.0, abs(axes[0][1])):
         raise ResvibError(f"profile.distance = {profile.distance!r}: must be the first "
@@ -318,9 +343,9 @@ def _jumps(profile) -> np.ndarray:
     return np.concatenate([first, inner])
 
 
-def _samples(profile, rate: float) -> np.ndarray:
+def _samples_until(end: float, rate: float) -> np.ndarray:
+    """Sample times k / rate (s) from 0 to the first at or after ``end`` (s)."""
     rate = check_positive("rate", rate)
-    end = float(profile.start + profile.t_move)
     count = math.ceil(end * rate - 1e-9)
     return np.arange(count + 1) / rate
 
@@ -350,29 +375,37 @@ def setpoint_table(result, method: str | None = None, rate: float = DEFAULT_RATE
         [t_k, t_k + 1/rate).
     """
     row = default_row(result, method)
-    return _table(row.profile, _axes(result), result.input_unit, rate)
+    return _table(_row_axes(result, row), result.input_unit, rate)
 
 
-def _table(profile, axes, unit, rate):
-    times = _samples(profile, rate)
-    piecewise = profile.as_piecewise()
-    values = [piecewise.derivative(k)(times) for k in range(4)]
-    jumps = _jumps(profile)
-    impulsive = np.zeros(times.size, dtype=bool)
-    if jumps.size:
-        index = np.floor(jumps * rate + 1e-9).astype(int)
-        impulsive[index[(index >= 0) & (index < times.size)]] = True
-    first = axes[0][1]
-    header, columns = ["t_s"], [times]
-    for name, travel in axes:
-        factor = travel / first if first else 0.0
+def _table(axes, unit, rate):
+    """The setpoint table of (name, travel, profile) axes: each axis sampled from its own
+    profile (scaled to its travel where the profile's own distance differs) and held at
+    its end until the longest one ends."""
+    end = max(float(profile.start + profile.t_move) for _, _, profile in axes)
+    times = _samples_until(end, rate)
+    header, columns, impulsive = ["t_s"], [times], []
+    for name, travel, profile in axes:
+        own = float(profile.distance)
+        factor = travel / own if own else 0.0
+        piecewise = profile.as_piecewise()
+        stop = float(profile.start + profile.t_move)
+        held = times > stop
+        rest = float(piecewise(np.array([stop]))[0])
+        jumps = _jumps(profile)
+        flags = np.zeros(times.size, dtype=bool)
+        if jumps.size:
+            index = np.floor(jumps * rate + 1e-9).astype(int)
+            flags[index[(index >= 0) & (index < times.size)]] = True
+        impulsive.append(flags)
         for k, word in enumerate(("position", "velocity", "acceleration", "jerk")):
             header.append(column(f"{name}_{word}", rate_unit(unit, k) if k else unit))
-            columns.append(factor * values[k])
-    jerk_columns = set(range(4, len(columns), 4))
+            values = piecewise.derivative(k)(times)
+            values[held] = rest if k == 0 else 0.0
+            columns.append(factor * values)
     rows = []
     for i in range(times.size):
-        rows.append([None if (j in jerk_columns and impulsive[i]) else float(c[i])
+        rows.append([None if (j % 4 == 0 and j and impulsive[j // 4 - 1][i]) else float(c[i])
                      for j, c in enumerate(columns)])
     return header, rows
 
