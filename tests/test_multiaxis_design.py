@@ -241,3 +241,31 @@ def test_pose_updated_check_of_a_per_joint_move(setup):
     each = pose_updated_check(robot, np.radians(START), np.radians(STOP), phase, t_res=0.05,
                               dt=0.01)
     assert one["pose_updated_rms"] == pytest.approx(each["pose_updated_rms"], rel=1e-9)
+
+
+def test_a_per_joint_row_exports_each_joints_own_setpoints(setup, tmp_path):
+    """Without synchronisation each joint has its own profile: the setpoint table samples
+    each from its own (held after its end), and a profile file of it is refused."""
+    from resvib.design import describe, export, read_move, setpoint_table
+
+    result = design(setup, TRAVEL, Limits(*ROBOT), methods=["rigid"], synchronization="none")
+    row = result.row("rigid")
+    header, rows = setpoint_table(result, "rigid", rate=1000.0)
+    table = np.array([[np.nan if v is None else v for v in r] for r in rows])
+    assert table[-1, 0] >= row.move.t_move > table[-2, 0]
+    for axis, (name, profile) in enumerate(zip(row.move.inputs, row.move.profiles,
+                                               strict=True)):
+        position = table[:, 1 + 4 * axis]
+        assert header[1 + 4 * axis].startswith(f"{name}_position")
+        inside = table[:, 0] <= profile.t_move
+        np.testing.assert_allclose(position[inside],
+                                   profile.as_piecewise()(table[inside, 0]), rtol=0,
+                                   atol=1e-12)
+        np.testing.assert_allclose(position[~inside], profile.distance, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(table[~inside, 2 + 4 * axis], 0.0)
+    data = describe(result, "rigid")
+    assert data["synchronization"] == "none" and data["t_move"] == row.move.t_move
+    assert [one["profile"]["distance"] for one in data["inputs"]] == pytest.approx(TRAVEL)
+    path = export(result, tmp_path / "move.json", "rigid")
+    with pytest.raises(ResvibError, match="per-joint move"):
+        read_move(path)
