@@ -13,8 +13,8 @@ import sys
 
 __all__ = ["LARGEST", "MAX_COUNT", "MEMORY_FRACTION", "ResvibError", "ResvibWarning",
            "check_count", "check_finite", "check_gains", "check_keys", "check_memory",
-           "check_nonnegative", "check_positive", "check_record", "memory_limit",
-           "record_keys"]
+           "check_nonnegative", "check_positive", "check_record", "format_bytes",
+           "memory_limit", "memory_limits", "record_keys"]
 
 #: Largest magnitude of an input number: beyond it squares and products overflow
 #: (a distance or an angle of 1e308 is garbage, not a move). Dimensionless.
@@ -85,13 +85,18 @@ def _short(value) -> str:
     return text if len(text) <= 40 else f"{text[:20]}...({len(text)} characters)"
 
 
-def memory_limit() -> int:
-    """Bytes one computation may hold: ``RESVIB_MEMORY_LIMIT`` or a share of the RAM.
+def memory_limits() -> list[tuple[int, str]]:
+    """Every limit on the memory one computation may hold, bytes, with how to change it.
+
+    ``RESVIB_MEMORY_LIMIT`` if set (bytes, or with a K/M/G/T suffix), else a share
+    :data:`MEMORY_FRACTION` of the RAM; and always the limits the process really has: the
+    address-space limit (``ulimit -v``, less what the process has mapped already) and the
+    cgroup's ``memory.max`` (or ``memory.limit_in_bytes``), less what the cgroup uses.
 
     Returns
     -------
-    int
-        Bytes.
+    list of (int, str)
+        (bytes, the limit's name and how to change it).
 
     Raises
     ------
@@ -100,6 +105,7 @@ def memory_limit() -> int:
     """
     import os
 
+    out = []
     text = os.environ.get("RESVIB_MEMORY_LIMIT", "").strip()
     if text:
         scale = {"K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
@@ -111,8 +117,85 @@ def memory_limit() -> int:
         if not value > 0 or value != value or value == float("inf"):
             raise ResvibError(f"RESVIB_MEMORY_LIMIT = {text!r}: must be a positive number of "
                               "bytes, optionally with K, M, G or T")
-        return int(value)
-    return int(MEMORY_FRACTION * _physical_memory())
+        out.append((int(value), f"RESVIB_MEMORY_LIMIT = {text} (set it to change the limit)"))
+    else:
+        out.append((int(MEMORY_FRACTION * _physical_memory()),
+                    f"{MEMORY_FRACTION:g} of the RAM (set RESVIB_MEMORY_LIMIT to change it)"))
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+        if soft != resource.RLIM_INFINITY:
+            out.append((max(0, soft - _mapped()), "the address-space limit RLIMIT_AS "
+                        f"({format_bytes(soft)}; raise it with ulimit -v)"))
+    except (ImportError, OSError, ValueError):
+        pass
+    cgroup = _cgroup_memory()
+    if cgroup is not None:
+        out.append(cgroup)
+    return out
+
+
+def memory_limit() -> int:
+    """Bytes one computation may hold: the smallest of :func:`memory_limits`.
+
+    Returns
+    -------
+    int
+        Bytes.
+
+    Raises
+    ------
+    ResvibError
+        For an unreadable ``RESVIB_MEMORY_LIMIT``.
+    """
+    return min(value for value, _ in memory_limits())
+
+
+def _mapped() -> int:
+    """Bytes of address space the process has mapped (0 where it cannot be read)."""
+    try:
+        with open("/proc/self/statm", encoding="ascii") as statm:
+            import os
+
+            return int(statm.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError, AttributeError):
+        return 0
+
+
+def _cgroup_memory() -> tuple[int, str] | None:
+    """(bytes left, name) of the cgroup's memory limit (v2 memory.max, v1
+    memory.limit_in_bytes), or None without one."""
+    from pathlib import Path
+
+    try:
+        lines = Path("/proc/self/cgroup").read_text().splitlines()
+    except OSError:
+        return None
+    for line in lines:
+        parts = line.split(":", 2)
+        if len(parts) != 3:
+            continue
+        v2 = parts[0] == "0" and parts[1] == ""
+        if not v2 and "memory" not in parts[1].split(","):
+            continue
+        root = Path("/sys/fs/cgroup") if v2 else Path("/sys/fs/cgroup/memory")
+        for folder in (root / parts[2].lstrip("/"), root):
+            limit_file = folder / ("memory.max" if v2 else "memory.limit_in_bytes")
+            used_file = folder / ("memory.current" if v2 else "memory.usage_in_bytes")
+            try:
+                text = limit_file.read_text().strip()
+            except OSError:
+                continue
+            if text == "max" or not text.isdigit() or int(text) >= 2**60:
+                return None
+            try:
+                used = int(used_file.read_text().strip())
+            except (OSError, ValueError):
+                used = 0
+            return (max(0, int(text) - used), f"the cgroup's {limit_file.name} "
+                    f"({format_bytes(int(text))}; {limit_file})")
+    return None
 
 
 @functools.lru_cache(maxsize=1)
@@ -139,16 +222,28 @@ def check_memory(nbytes: float, what: str) -> None:
     Raises
     ------
     ResvibError
-        With the estimate and the limit.
+        With the estimate and the limit that binds (named, with how to change it).
     """
-    limit = memory_limit()
+    limit, name = min(memory_limits())
     if not nbytes <= limit:
-        raise ResvibError(f"{what}: needs about {_bytes(nbytes)}, more than the limit of "
-                          f"{_bytes(limit)} (set RESVIB_MEMORY_LIMIT to change it)")
+        raise ResvibError(f"{what}: needs about {format_bytes(nbytes)}, more than the "
+                          f"{format_bytes(limit)} allowed by {name}")
 
 
-def _bytes(value: float) -> str:
-    for unit, size in (("TB", 2**40), ("GB", 2**30), ("MB", 2**20), ("kB", 2**10)):
+def format_bytes(value: float) -> str:
+    """A number of bytes for a message: ``65 TB``, ``1.2 GB``, ``512 B``.
+
+    Parameters
+    ----------
+    value : float
+        Bytes.
+
+    Returns
+    -------
+    str
+    """
+    for unit, size in (("PB", 2**50), ("TB", 2**40), ("GB", 2**30), ("MB", 2**20),
+                       ("kB", 2**10)):
         if value >= size:
             return f"{value / size:.3g} {unit}"
     return f"{value:.0f} B"

@@ -12,6 +12,16 @@ file is created and removed: permissions do not show a root user's limits, a pro
 and an unknown plot format are reported naming the path and the reason. Tables leave as
 CSV (:func:`csv_text`, :func:`write_csv`), floats round-trip exact.
 
+The output-path policy, one for every file: an output that is one of the command's
+inputs (the same file, through a link or a hard link) or another output of the same
+command is refused (:func:`check_outputs`, :meth:`Outputs.stage`); a regular file is
+replaced atomically, keeping its mode (a new file gets ``0o666 & ~umask``, as ``touch``
+would); a symbolic link is followed (its target replaced, the link kept); a character
+device, a FIFO, a socket or ``/proc/self/fd/1`` is never replaced: what was staged is
+streamed into it on commit. Every message names the path the user gave, never a
+temporary name; the temporary names fit NAME_MAX whatever the target's length. The
+output's size is checked against the free space of its folder (:func:`check_space`).
+
 A leaf room beside :mod:`resvib.errors`: it imports nothing else from resvib (matplotlib
 only when a plot format is checked).
 """
@@ -20,15 +30,21 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import signal
+import stat
 import tempfile
 import threading
 from pathlib import Path
 
 from .errors import ResvibError
 
-__all__ = ["Outputs", "check_file", "check_folder", "csv_text", "os_error", "plot_formats",
-           "signals_held", "write_csv", "write_text"]
+__all__ = ["Outputs", "check_file", "check_folder", "check_outputs", "check_space", "csv_text",
+           "input_files", "os_error", "plot_formats", "signals_held", "write_csv",
+           "write_text"]
+
+#: Longest extension kept on a temporary name (matplotlib picks the format by it).
+_SUFFIX = 16
 
 
 def os_error(exc: OSError, path: str | Path | None = None) -> ResvibError:
@@ -47,6 +63,126 @@ def os_error(exc: OSError, path: str | Path | None = None) -> ResvibError:
     """
     where = path if path is not None else (exc.filename or "file")
     return ResvibError(f"{where}: {exc.strerror or exc}")
+
+
+def _umask() -> int:
+    """The process's umask (read from /proc where it can be, else set and restored)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _streamed(path: Path) -> bool:
+    """Whether ``path`` (links followed) is a device, FIFO or socket: written as a stream."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return False
+    return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
+
+
+def _identity(path: str | Path) -> tuple[int, int] | None:
+    try:
+        info = os.stat(path)
+    except (OSError, ValueError):
+        return None
+    return info.st_dev, info.st_ino
+
+
+def input_files(values) -> list[Path]:
+    """The existing regular files among ``values`` (strings, paths or lists of them).
+
+    Parameters
+    ----------
+    values : iterable
+        Everything a command was given (e.g. ``vars(args).values()``).
+
+    Returns
+    -------
+    list of Path
+        Each existing regular file once (the files the command reads).
+    """
+    out: list[Path] = []
+    for value in values:
+        for item in value if isinstance(value, (list, tuple)) else (value,):
+            if isinstance(item, (str, Path)) and str(item).strip():
+                with contextlib.suppress(OSError, ValueError):
+                    if os.path.isfile(item) and Path(item) not in out:
+                        out.append(Path(item))
+    return out
+
+
+def check_outputs(outputs: dict[str, str | Path], inputs=()) -> None:
+    """Refuse an output that is an input or another output (links and hard links seen).
+
+    Parameters
+    ----------
+    outputs : dict of str to path
+        Option (as typed, ``--csv``) -> the output path.
+    inputs : iterable of path
+        The files the command reads (the model, a recording, a profile file).
+
+    Raises
+    ------
+    ResvibError
+        Naming both options or the input, and the path.
+    """
+    read = [(Path(p), _identity(p), os.path.realpath(p)) for p in inputs]
+    seen: dict[str, tuple[str, tuple[int, int] | None]] = {}
+    for option, path in outputs.items():
+        real, ident = os.path.realpath(path), _identity(path)
+        for source, source_ident, source_real in read:
+            if real == source_real or (ident is not None and ident == source_ident):
+                raise ResvibError(f"{option} = {str(path)!r}: is the input file "
+                                  f"{str(source)!r}; writing it would destroy what the "
+                                  "command reads (give another file)")
+        for other, (other_real, other_ident) in seen.items():
+            if real == other_real or (ident is not None and ident == other_ident):
+                if _streamed(Path(path)):
+                    continue  # two streams into /dev/null are harmless
+                raise ResvibError(f"{option} = {str(path)!r}: is also the file of {other}; "
+                                  "give each output its own file")
+        seen[option] = (real, ident)
+
+
+def check_space(path: str | Path, nbytes: float, what: str) -> None:
+    """Refuse an output of ``nbytes`` that the free space of its folder cannot hold.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file (a device or FIFO is a stream: not checked).
+    nbytes : float
+        The estimated size of the output, bytes.
+    what : str
+        What is written, for the message ("a streamed sweep of 1e12 cases").
+
+    Raises
+    ------
+    ResvibError
+        Naming the estimate, the free space and the folder.
+    """
+    from .errors import format_bytes
+
+    target = Path(path)
+    if _streamed(target):
+        return
+    folder = Path(os.path.realpath(target)).parent
+    try:
+        free = shutil.disk_usage(folder).free
+    except OSError:
+        return
+    if not nbytes <= free:
+        raise ResvibError(f"{what}: writes about {format_bytes(nbytes)} to {str(path)!r}, "
+                          f"more than the {format_bytes(free)} free in {str(folder)!r} "
+                          "(free space there, or write less)")
 
 
 def plot_formats() -> dict[str, str]:
@@ -77,6 +213,9 @@ def _probe(folder: Path, label: str, text: str) -> None:
 def check_file(path: str | Path, option: str = "path", plot: bool = False) -> Path:
     """Check that a file can be written at ``path`` (before the computation that fills it).
 
+    A symbolic link is followed (its target's folder must exist); a device or a FIFO must
+    be writable (it is streamed to, never replaced).
+
     Parameters
     ----------
     path : str or Path
@@ -102,11 +241,6 @@ def check_file(path: str | Path, option: str = "path", plot: bool = False) -> Pa
     target = Path(text)
     if target.is_dir():
         raise ResvibError(f"{option} = {text!r}: is a folder; a file is needed")
-    parent = target.parent
-    if not parent.exists():
-        raise ResvibError(f"{option} = {text!r}: the folder {str(parent)!r} does not exist")
-    if not parent.is_dir():
-        raise ResvibError(f"{option} = {text!r}: {str(parent)!r} is not a folder")
     if plot:
         formats = plot_formats()
         suffix = target.suffix.lower().lstrip(".")
@@ -116,6 +250,15 @@ def check_file(path: str | Path, option: str = "path", plot: bool = False) -> Pa
         if suffix not in formats:
             raise ResvibError(f"{option} = {text!r}: unknown plot format {suffix!r} "
                               f"(matplotlib writes {', '.join(sorted(formats))})")
+    if _streamed(target):  # a device, a FIFO: written as a stream, never replaced
+        if not os.access(target, os.W_OK):
+            raise ResvibError(f"{option} = {text!r}: cannot be written (permission denied)")
+        return target
+    parent = Path(os.path.realpath(target)).parent if target.is_symlink() else target.parent
+    if not parent.exists():
+        raise ResvibError(f"{option} = {text!r}: the folder {str(parent)!r} does not exist")
+    if not parent.is_dir():
+        raise ResvibError(f"{option} = {text!r}: {str(parent)!r} is not a folder")
     _probe(parent, option, text)
     return target
 
@@ -174,11 +317,17 @@ def signals_held():
 
 
 class Outputs:
-    """A set of files written all or nothing.
+    """A set of files written all or nothing, by the output-path policy of this module.
 
     Use as a context manager: on a normal exit the staged files are renamed into place
     (:meth:`commit`), on an exception (including KeyboardInterrupt) they are removed and
-    the targets stay as they were.
+    the targets stay as they were. An error that names a temporary file is re-raised
+    naming its target.
+
+    Parameters
+    ----------
+    inputs : iterable of path, optional
+        Files the computation reads: staging one of them is refused.
 
     Examples
     --------
@@ -190,14 +339,19 @@ class Outputs:
     'x\\n1\\n'
     """
 
-    def __init__(self) -> None:
-        self._staged: list[tuple[Path, Path]] = []
+    def __init__(self, inputs=()) -> None:
+        self._inputs = [Path(p) for p in inputs]
+        # (temporary, target as given, where it goes: the real file, or the stream)
+        self._staged: list[tuple[Path, Path, Path, bool]] = []
 
     def stage(self, path: str | Path) -> Path:
-        """A temporary file beside ``path`` to write instead; renamed to it on commit.
+        """A temporary file to write instead of ``path``; moved or streamed to it on commit.
 
-        The temporary name keeps the target's extension (matplotlib picks the format by
-        it).
+        The temporary file is beside the (link-followed) target, so that the commit is a
+        rename, with the target's mode (or ``0o666 & ~umask`` for a new file); for a
+        device, FIFO or socket it is in the temporary folder and streamed in on commit.
+        Its name keeps the target's extension (matplotlib picks the format by it) and fits
+        NAME_MAX.
 
         Parameters
         ----------
@@ -212,18 +366,37 @@ class Outputs:
         Raises
         ------
         ResvibError
-            If no file can be created in the target's folder.
+            If the target is an input or already staged, or no file can be created.
         """
         target = Path(path)
-        folder = target.parent if str(target.parent) else Path(".")
+        named = {str(t): str(given) for _, given, t, _ in self._staged}
+        check_outputs({**{f"output {given!r}": real for real, given in named.items()},
+                       str(target): target}, self._inputs)
+        stream = _streamed(target)
+        real = target if stream else Path(os.path.realpath(target))
+        folder = Path(tempfile.gettempdir()) if stream else real.parent
         try:
-            handle, name = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.",
-                                            suffix=f".tmp{target.suffix}")
+            mode = stat.S_IMODE(os.stat(real).st_mode) if not stream else 0o600
+        except OSError:
+            mode = 0o666 & ~_umask()
+        try:
+            limit = os.pathconf(folder, "PC_NAME_MAX")
+        except (OSError, ValueError):
+            limit = 255
+        suffix = ".tmp" + (real.suffix if len(real.suffix) <= _SUFFIX else "")
+        keep = max(1, limit - len(suffix) - 8 - 2)  # mkstemp adds 8 characters
+        name = real.name.encode()[:keep].decode(errors="ignore") or "out"
+        try:
+            handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{name}.",
+                                                 suffix=suffix)
+            try:
+                os.fchmod(handle, mode)
+            finally:
+                os.close(handle)
         except OSError as exc:
             raise os_error(exc, target) from None
-        os.close(handle)
-        self._staged.append((Path(name), target))
-        return Path(name)
+        self._staged.append((Path(temporary), target, real, stream))
+        return Path(temporary)
 
     def write_text(self, path: str | Path, text: str) -> Path:
         """Stage ``text`` (UTF-8) for ``path``.
@@ -247,30 +420,57 @@ class Outputs:
         return Path(path)
 
     def commit(self) -> list[Path]:
-        """Rename every staged file into place (signals held); returns the targets.
+        """Move every staged file into place (renames with signals held, then the streams).
 
         Returns
         -------
         list of Path
+            The targets as given.
         """
         done = []
-        with signals_held():
-            try:
-                for temporary, target in self._staged:
-                    os.replace(temporary, target)
-                    done.append(target)
-            except OSError as exc:
-                self.discard()
-                raise os_error(exc, target) from None
-            self._staged = []
+        streams = [item for item in self._staged if item[3]]
+        given = None
+        try:
+            with signals_held():
+                for temporary, given, real, stream in self._staged:
+                    if not stream:
+                        os.replace(temporary, real)
+                        done.append(given)
+            for temporary, given, _, _ in streams:  # a reader may block: signals stay on
+                with open(temporary, "rb") as source, open(given, "wb") as sink:
+                    shutil.copyfileobj(source, sink)
+                done.append(given)
+        except OSError as exc:
+            self.discard()
+            raise os_error(exc, given) from None
+        self.discard()
         return done
 
     def discard(self) -> None:
         """Remove the staged files that were not committed."""
-        for temporary, _ in self._staged:
+        for temporary, *_ in self._staged:
             with contextlib.suppress(OSError):
                 temporary.unlink()
         self._staged = []
+
+    def _in_user_terms(self, exc: BaseException) -> BaseException | None:
+        """An OSError or ResvibError that names a temporary file, naming its target."""
+        if not isinstance(exc, (OSError, ResvibError)) or isinstance(exc, BrokenPipeError):
+            return None
+        if isinstance(exc, OSError) and not self._staged:
+            return None
+        message = str(exc.strerror or exc) if isinstance(exc, OSError) else str(exc)
+        where = getattr(exc, "filename", None)
+        text = message if where is None else f"{where}: {message}"
+        changed = False
+        for temporary, given, _, _ in self._staged:
+            for form in (str(temporary), temporary.name):
+                if form in text:
+                    text, changed = text.replace(form, str(given)), True
+        if isinstance(exc, OSError) and not changed and where is None:
+            text, changed = f"{', '.join(str(g) for _, g, _, _ in self._staged)}: {message}", \
+                bool(self._staged)
+        return ResvibError(text) if changed else None
 
     def __enter__(self) -> Outputs:
         return self
@@ -278,8 +478,11 @@ class Outputs:
     def __exit__(self, kind, value, traceback) -> None:
         if kind is None:
             self.commit()
-        else:
-            self.discard()
+            return
+        renamed = self._in_user_terms(value)
+        self.discard()
+        if renamed is not None:
+            raise renamed from None
 
 
 def csv_text(header, rows) -> str:

@@ -18,12 +18,13 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse
 
-from .errors import ResvibError, check_finite
+from .errors import ResvibError, check_finite, check_memory
 from .matrices import as_matrix, as_sparse, check_structure
 from .modes import ModalResult, model_modes
 from .transfer import model_transfer_function
 
-__all__ = ["DENSE_LIMIT", "LinearModel", "as_model", "coordinate_weights"]
+__all__ = ["DENSE_LIMIT", "LinearModel", "as_model", "check_coordinate_outputs",
+           "coordinate_weights"]
 
 #: Largest sparse model (DOFs) given a dense state space; beyond it project on modes.
 DENSE_LIMIT = 2000
@@ -99,6 +100,20 @@ def as_model(system) -> LinearModel:
     return build()
 
 
+def check_coordinate_outputs(n: float) -> None:
+    """Refuse a model of ``n`` coordinates whose outputs would be every coordinate (a
+    dense n x n output matrix) when it does not fit the memory limit.
+
+    Parameters
+    ----------
+    n : float
+        The number of coordinates (degrees of freedom).
+    """
+    check_memory(8.0 * n * n, f"a model of {n:.0f} degrees of freedom without named outputs "
+                 "(fewer elements, or name outputs: [frame.sensor], [[frame.outputs]]) has "
+                 "every coordinate an output, an n x n matrix")
+
+
 @dataclass(frozen=True)
 class LinearModel:
     """A linear time-invariant model M q'' + C q' + K q = B0 w + B1 w' + B2 w''.
@@ -167,6 +182,7 @@ class LinearModel:
             raise ResvibError(f"coordinate_names has {len(coordinates)} names: must have {n}")
         set_(self, "coordinate_names", coordinates)
         if self.output_matrix is None:
+            check_coordinate_outputs(n)
             set_(self, "output_matrix", as_matrix("output_matrix", np.eye(n), (n, n)))
             set_(self, "output_names", tuple(self.output_names) or coordinates)
         else:

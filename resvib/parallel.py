@@ -24,14 +24,15 @@ from __future__ import annotations
 import concurrent.futures as _cf
 import contextlib
 import os
+import re
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, TypeVar
 
 from .errors import ResvibError
 from .progress import announce, track
 
-__all__ = ["DASK_HINT", "check_executor", "chunk_slices", "executor", "map_chunks",
-           "worker_count"]
+__all__ = ["DASK_HINT", "WORKERS_PER_CPU", "check_executor", "check_scheduler", "chunk_slices",
+           "executor", "map_chunks", "max_workers", "worker_count"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -202,6 +203,65 @@ def _limit_threads() -> None:
         threadpool_limits(1)
 
 
+#: Worker processes allowed per CPU this process may run on (more only queue up).
+WORKERS_PER_CPU = 4
+
+_ADDRESS = re.compile(r"^(?:(?P<scheme>[a-z][a-z0-9+.-]*)://)?(?P<host>\[[0-9a-fA-F:.]+\]|"
+                      r"[^\s:/\[\]]+):(?P<port>\d{1,5})/?$")
+
+
+def max_workers() -> tuple[int, str]:
+    """The most worker processes ``--workers`` may start, and the limit that sets it.
+
+    :data:`WORKERS_PER_CPU` per CPU the process may run on, and at most half the
+    processes ``RLIMIT_NPROC`` (``ulimit -u``) still allows.
+
+    Returns
+    -------
+    (int, str)
+        The count and the limit's name.
+    """
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cpus = os.cpu_count() or 1
+    bound = (WORKERS_PER_CPU * cpus, f"{WORKERS_PER_CPU} per CPU, {cpus} CPUs")
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_NPROC)[0]
+        if soft != resource.RLIM_INFINITY and soft // 2 < bound[0]:
+            bound = (max(1, soft // 2), f"half the process limit RLIMIT_NPROC = {soft}; "
+                     "ulimit -u")
+    except (ImportError, OSError, ValueError):
+        pass
+    return bound
+
+
+def check_scheduler(scheduler: str, option: str = "--scheduler") -> str:
+    """A scheduler address as ``[scheme://]host:port`` (refused at once without a port).
+
+    Parameters
+    ----------
+    scheduler : str
+        As given.
+    option : str
+        How it is named in the message.
+
+    Returns
+    -------
+    str
+        The address, stripped.
+    """
+    text = str(scheduler).strip()
+    match = _ADDRESS.match(text)
+    if match is None or not 1 <= int(match["port"]) <= 65535:
+        raise ResvibError(f"{option} = {scheduler!r}: must be a scheduler address "
+                          "[tcp://]HOST:PORT with a port in 1..65535, such as "
+                          "tcp://127.0.0.1:8786")
+    return text
+
+
 @contextlib.contextmanager
 def executor(workers: int | None = None, scheduler: str | None = None,
              option_names: tuple[str, str] = ("--workers", "--scheduler")):
@@ -240,6 +300,10 @@ def executor(workers: int | None = None, scheduler: str | None = None,
         if workers == 1:
             yield None
             return
+        bound, why = max_workers()
+        if workers > bound:
+            raise ResvibError(f"{name_w} = {workers}: at most {bound} worker processes "
+                              f"({why}); more would only queue up")
         pool = _cf.ProcessPoolExecutor(workers, initializer=_limit_threads)
         try:
             yield pool
@@ -249,14 +313,11 @@ def executor(workers: int | None = None, scheduler: str | None = None,
     if scheduler is None:
         yield None
         return
+    text = check_scheduler(scheduler, name_s)
     try:
         from distributed import Client
     except ImportError:
         raise ResvibError(f"{name_s}: needs dask.distributed ({DASK_HINT})") from None
-    text = str(scheduler).strip()
-    if not text or any(c.isspace() for c in text):
-        raise ResvibError(f"{name_s} = {scheduler!r}: must be a scheduler address such as "
-                          "tcp://127.0.0.1:8786")
     try:
         client = Client(text, timeout=10, set_as_default=False)
     except Exception as exc:  # noqa: BLE001 - dask raises OSError, TimeoutError, ValueError ...

@@ -21,6 +21,7 @@ with it.
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import signal
 import sys
@@ -30,7 +31,7 @@ from collections.abc import Sequence
 from _resvib_launcher import interrupted, on_sigterm
 
 from ..errors import ResvibError, ResvibWarning
-from ..files import Outputs, check_file, check_folder, os_error
+from ..files import Outputs, check_file, check_folder, check_outputs, input_files, os_error
 from ..progress import configure
 from . import control, design, identify, measure, models, moves, parameters, reproduce
 from .common import user_terms
@@ -103,17 +104,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     previous = on_sigterm()
     args = None
+    _printable(sys.stdout)
+    _printable(sys.stderr)
+    if "matplotlib" not in sys.modules:  # the command line draws files only, never windows:
+        os.environ["MPLBACKEND"] = "agg"  # a bogus or GUI MPLBACKEND does not apply
     try:
         args = build_parser().parse_args(argv)
         quiet = getattr(args, "quiet", False)
         configure(bar=sys.stderr.isatty() and not quiet, lines=not quiet)
-        _check_outputs(args)
-        with Outputs() as outputs, warnings.catch_warnings():  # files renamed in at the end
+        inputs = _check_outputs(args)
+        with Outputs(inputs) as outputs, warnings.catch_warnings():  # renamed in at the end
             warnings.showwarning = _show_warning
             args.outputs = outputs
             return args.run(args)
     except ResvibError as exc:
         print(f"resvib: error: {user_terms(str(exc), args)}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("resvib: error: out of memory (the computation needed more than the process "
+              "may hold; ask for fewer cases, samples or elements, or raise the limit: "
+              "ulimit -v, RESVIB_MEMORY_LIMIT)", file=sys.stderr)
         return 2
     except BrokenPipeError:  # e.g. `resvib ... | head`
         return 0
@@ -136,11 +146,35 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
               file=sys.stderr, end="")
 
 
-def _check_outputs(args) -> None:
-    """Every output path is checked before the computation (not after it)."""
-    for option in ("csv", "plot", "export"):
-        value = getattr(args, option, None)
+#: argparse dest -> the option of every output file (checked before the computation)
+_OUTPUT_FILES = {"csv": "--csv", "plot": "--plot", "export": "--export", "model_out": "--out"}
+
+
+def _check_outputs(args) -> list:
+    """Every output path is checked before the computation (not after it): writable, not
+    one of the command's inputs, not another output (:func:`resvib.files.check_outputs`).
+    Returns the input files (every existing file the command was given)."""
+    outputs = {}
+    for dest, option in _OUTPUT_FILES.items():
+        value = getattr(args, dest, None)
         if value is not None:
-            check_file(value, f"--{option}", plot=option == "plot")
+            check_file(value, option, plot=dest == "plot")
+            outputs[option] = value
     if getattr(args, "out", None) is not None:
         check_folder(args.out, "--out")
+    given = {key: value for key, value in vars(args).items()
+             if key not in _OUTPUT_FILES and key not in ("out", "option_names")}
+    inputs = input_files(given.values())
+    check_outputs(outputs, inputs)
+    return inputs
+
+
+def _printable(stream) -> None:
+    """A text stream that cannot encode every character (an ASCII terminal, LANG=C)
+    replaces them instead of failing with UnicodeEncodeError."""
+    encoding = (getattr(stream, "encoding", None) or "").lower().replace("-", "")
+    if encoding not in ("utf8", "utf16", "utf32") and hasattr(stream, "reconfigure"):
+        try:
+            stream.reconfigure(errors="backslashreplace")
+        except (ValueError, OSError):  # a stream already written to in another way
+            pass

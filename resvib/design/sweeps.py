@@ -402,7 +402,7 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
     -------
     StreamedSweep
     """
-    from ..files import Outputs, os_error
+    from ..files import Outputs, check_space, os_error
     from ..notation import Grid
 
     started = _time.perf_counter()
@@ -442,6 +442,11 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
     solver, row = drive(setup, weights)
     context = _Stream(solver, row, weights, t_res, notation, parameter,
                       np.asarray(setup.half_periods, dtype=float), form)
+    # the output's size, before a byte is written: at least 12 characters a CSV number
+    # (repr of a float is 17-24; 4 bytes a compressed Parquet number), a lower bound
+    header = _header(parameter, setup)
+    check_space(path, float(count) * len(header) * (12 if form == "csv" else 4),
+                f"a streamed sweep of {count} cases ({len(header)} columns)")
     best_d, best_a = (math.nan, math.inf), (math.nan, math.inf)
     written = 0
     with Outputs() as outputs:
@@ -449,7 +454,7 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
         results = map_chunks(functools.partial(_stream_chunk, context), chunks,
                              executor=executor, total=total, desc="cases (chunks)")
         try:
-            with _writer(temporary, form, _header(parameter, setup)) as write:
+            with _writer(temporary, form, header) as write:
                 for rows, vd, d, va, a, size in results:
                     write(rows)
                     written += size

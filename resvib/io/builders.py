@@ -15,6 +15,7 @@ from pathlib import Path
 from ..calibrate import calibrate_parameter
 from ..errors import ResvibError
 from ..measure.units import derivative_order, si_unit
+from ..model import check_coordinate_outputs
 from ..systems.beam import Beam, BeamMass, BeamSpring
 from ..systems.chain import Chain
 from ..systems.frame import rayleigh_coefficients
@@ -327,14 +328,22 @@ def frame_from_table(table: Mapping, source: str = "<string>",
             if item["name"] in sections:
                 raise ResvibError(f"name = {item['name']!r}: used by two sections")
             sections[item["name"]] = _section(item, where, source)
-        for i, item in enumerate(check_tables(table, "members", "frame.members", source)):
+        where = "frame"
+        members = check_tables(table, "members", "frame.members", source)
+        if "sensor" not in table and not table.get("outputs") and element_size is None:
+            # admission before building: every coordinate an output (6 per node)
+            counts = [item.get("elements", 1) for item in members]
+            if all(isinstance(c, (int, float)) and math.isfinite(c) for c in counts):
+                check_coordinate_outputs(6.0 * (sum(counts) + len(table["nodes"])))
+        for i, item in enumerate(members):
             where = f"frame.members #{i + 1}"
             if item["section"] not in sections:
                 raise ResvibError(f"section = {item['section']!r}: no such section (the file "
                                   f"has {', '.join(sections) or 'none'})")
             mesh = {"element_size": element_size} if element_size is not None else {
                 key: item[key] for key in ("elements", "element_size") if key in item}
-            if "elements" in mesh and mesh["elements"] != int(mesh["elements"]):
+            if "elements" in mesh and not (isinstance(mesh["elements"], int) or (
+                    isinstance(mesh["elements"], float) and mesh["elements"].is_integer())):
                 raise ResvibError(f"elements = {mesh['elements']!r}: must be a whole number")
             frame.add_member(item["from"], item["to"], sections[item["section"]],
                              **{k: int(v) if k == "elements" else v for k, v in mesh.items()},
@@ -373,6 +382,7 @@ def frame_from_table(table: Mapping, source: str = "<string>",
                                          damping.get("frequencies", ()))
             else:
                 frame.set_rayleigh(damping.get("mass", 0.0), damping.get("stiffness", 0.0))
+        where = "frame"
         frame.joint_order()  # the mechanism's topology is checked here, not at first use
         return frame
     except ResvibError as exc:

@@ -90,7 +90,11 @@ def resolve_model(model: str | Path) -> tuple[str, str]:
             f"({', '.join(sorted(BUILTIN_MODELS))})"
         )
     try:
-        return str(path), path.read_text(encoding="utf-8")
+        size = path.stat().st_size
+        if size > 4 * MAX_TEXT:  # refused by its size, before it is read
+            raise ResvibError(f"MODEL = {text_name!r}: a file of {size} bytes; a model file "
+                              f"holds at most {MAX_TEXT} characters")
+        return str(path), path.read_text(encoding="utf-8-sig")  # a byte-order mark is fine
     except (OSError, UnicodeDecodeError) as exc:
         raise ResvibError(f"MODEL = {text_name!r}: cannot be read ({exc})") from None
 
@@ -117,6 +121,7 @@ def parse_document(text: str, source: str = "<string>") -> dict[str, Any]:
     if len(text) > MAX_TEXT:
         raise ResvibError(f"{source}: {len(text)} characters; a model file holds at most "
                           f"{MAX_TEXT}")
+    text = text.removeprefix("\ufeff")  # a UTF-8 byte-order mark (Windows editors)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
