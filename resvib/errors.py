@@ -117,10 +117,10 @@ def memory_limits() -> list[tuple[int, str]]:
         if not value > 0 or value != value or value == float("inf"):
             raise ResvibError(f"RESVIB_MEMORY_LIMIT = {text!r}: must be a positive number of "
                               "bytes, optionally with K, M, G or T")
-        out.append((int(value), f"RESVIB_MEMORY_LIMIT = {text} (set it to change the limit)"))
+        out.append((int(value), f"RESVIB_MEMORY_LIMIT = {text}; set it to change the limit"))
     else:
         out.append((int(MEMORY_FRACTION * _physical_memory()),
-                    f"{MEMORY_FRACTION:g} of the RAM (set RESVIB_MEMORY_LIMIT to change it)"))
+                    f"{MEMORY_FRACTION:g} of the RAM; set RESVIB_MEMORY_LIMIT to change it"))
     try:
         import resource
 
@@ -226,8 +226,8 @@ def check_memory(nbytes: float, what: str) -> None:
     """
     limit, name = min(memory_limits())
     if not nbytes <= limit:
-        raise ResvibError(f"{what}: needs about {format_bytes(nbytes)}, more than the "
-                          f"{format_bytes(limit)} allowed by {name}")
+        raise ResvibError(f"{what}: needs about {format_bytes(nbytes)}, more than the limit "
+                          f"of {format_bytes(limit)} ({name})")
 
 
 def format_bytes(value: float) -> str:

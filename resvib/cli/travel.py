@@ -117,6 +117,9 @@ def travel(system, args):
             import numpy as np
 
             start = np.zeros_like(stop)
+        if not _nonzero(stop - start):
+            raise ResvibError(f"--to = {args.to!r}: equals the start pose; a move needs a "
+                              "travel (a zero move has no residual vibration to compute)")
         return stop - start, stop
     for option, name in (("start", "--from"), ("to", "--to")):
         if getattr(args, option) is not None:
@@ -130,7 +133,7 @@ def travel(system, args):
                               "--angle (degrees)")
         if args.angle is None:
             raise ResvibError(f"MODEL = {args.model!r} is a rotating link: give --angle DEG")
-        return math.radians(check_finite("--angle", args.angle)), None
+        return math.radians(_travel("--angle", args.angle)), None
     if args.angle is not None:
         raise ResvibError(f"--angle: only for rotating links and frames; {args.model!r} moves "
                           "by --distance (m)")
@@ -138,7 +141,21 @@ def travel(system, args):
         raise ResvibError("--distance: required for this model (travel d0, m)")
     if args.timing_frequency is not None:
         raise ResvibError("--timing-frequency: only for rotating links")
-    return check_finite("--distance", args.distance), None
+    return _travel("--distance", args.distance), None
+
+
+def _travel(option: str, value: float) -> float:
+    """A finite, non-zero travel (a zero move has nothing to compute: its answers are 0/0)."""
+    number = check_finite(option, value)
+    if number == 0.0:
+        raise ResvibError(f"{option} = {value!r}: must not be zero (a move needs a travel; "
+                          "a zero move has no residual vibration to compute)")
+    return number
+
+
+def _nonzero(values) -> bool:
+    """Whether any entry of ``values`` is non-zero."""
+    return any(float(v) != 0.0 for v in values)
 
 
 def subject(system, stop, timing_frequency: float | None = None):

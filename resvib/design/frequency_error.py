@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import check_memory
 from ..text import column, rate_unit
 from .engine import ModalResidual, check_errors
 from .setup import motion_setup
@@ -231,6 +232,8 @@ def robustness(system, travel, profile, errors, *, mode: int | None = None,
     engine = ModalResidual(setup, travel, t_res)
     move, signal = engine.signal(profile)
     errors = check_errors(errors)
+    # measured about 4.5 kB an error (the batched modal responses and the curve's rows)
+    check_memory(4096.0 * np.size(errors), f"a robustness curve of {np.size(errors)} errors")
     band_mode = engine.check_modes([band_mode])[0]
     if mode is not None:
         mode = engine.check_modes([mode])[0]

@@ -299,7 +299,9 @@ def _rigid_trapezoid(limits: Limits, scale: float) -> list[float]:
 def _rule_trapezoid(limits: Limits, scale: float, t_dec: float) -> list[float]:
     """The shortest trapezoid with a given t_dec (closed form, see the module notes)."""
     a = limits.a_max
-    vp_flat = (-0.5 * t_dec + math.sqrt(0.25 * t_dec**2 + 2 * scale / a)) * a
+    # the positive root of vp^2/a + vp t_dec = 2 scale, in the form without cancellation
+    # (-t/2 + sqrt(t^2/4 + 2s/a)) a loses every digit when 2s/a << t^2: 0 at a = 1e99)
+    vp_flat = 2 * scale / (0.5 * t_dec + math.sqrt(0.25 * t_dec**2 + 2 * scale / a))
     vp = min(limits.v_max, a * t_dec, vp_flat)
     ta = vp / a
     return [ta, max(cruise_time(scale / vp, ta, t_dec), 0.0), t_dec]

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import check_positive
+from ..errors import check_memory, check_positive
 from ..metrics import window_rms
 from ..motion import TrapezoidalProfile, trapezoidal_batch
 from ..notation import profile_from_notation
@@ -354,8 +354,12 @@ def _history(path: FramePath, travels, profile: TrapezoidalProfile, *, t_res: fl
     travels = np.atleast_1d(np.asarray(travels, dtype=float)).ravel()
     profiles = [TrapezoidalProfile(float(d), profile.t_acc, profile.t_con, profile.t_dec)
                 for d in travels]
+    end = run_end(profile.t_move, t_res, dt)
+    # admission before anything is built: q, q', q'' of every step, the sensor's y and a
+    check_memory(8.0 * (end / dt + 1) * (3 * path.n_dof + 4), f"a pose-updated move of "
+                 f"{end / dt:.3g} steps (dt = {dt:g} s) x {path.n_dof} degrees of freedom")
     system = path.along(profiles, -travels, frozen=frozen, update_every=update_every)
-    times = time_grid(run_end(profile.t_move, t_res, dt), dt)
+    times = time_grid(end, dt)
     breaks = profile.breaks.tolist() + [profile.t_move] if split_breaks else None
     started = _time.perf_counter()
     system.prepare(split_grid(times, breaks)[0], breaks or ())

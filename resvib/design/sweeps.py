@@ -211,7 +211,9 @@ def sweep(system, travel, notation: str, parameter: str, values, t_res: float = 
         values = values.values()
     values = np.atleast_1d(np.asarray(values, dtype=float))
     # held per case: the value, four profile times, v_max and both RMS
-    check_memory(8.0 * 8 * values.size, f"a sweep of {values.size} cases held in memory")
+    # measured about 1 kB a case with its table and JSON document (64 B in the arrays)
+    check_memory(1024.0 * values.size, f"a sweep of {values.size} cases held in memory (its "
+                 "table and JSON document; a --csv of more than 100000 cases is streamed)")
     if not np.all(np.isfinite(values)):
         raise ResvibError(f"values: the {parameter} values must be finite")
     t_res = check_positive("t_res", t_res)

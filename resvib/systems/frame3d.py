@@ -495,7 +495,10 @@ class Frame3D(Frame3DAssembly):
             return self.linear_model(angles).modes(count).natural_frequencies_hz
         theta = self._pose(angles)
         parts = self.assemble(theta) if np.any(theta) else self.assemble()
-        omega2, shapes = shift_invert_modes(parts.K, parts.M, min(count, parts.n_dof - 1))
+        if count > parts.n_dof - 1:
+            raise ResvibError(f"count = {count}: the frame has {parts.n_dof} degrees of "
+                              f"freedom; at most {parts.n_dof - 1} frequencies are computed")
+        omega2, shapes = shift_invert_modes(parts.K, parts.M, count)
         check_rounding(parts.K, shapes, omega2, self.name)
         return np.sqrt(omega2) / (2.0 * math.pi)
 
