@@ -696,3 +696,185 @@ def test_negative_option_values_parse(capsys):
     assert json.loads(capsys.readouterr().out)["den"][0] == 1.0
     assert main(["move", M, "--distance", "-0.05", "--profile", P, "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["inputs"]["distance"] == -0.05
+
+
+# ================================================================ issue 21, sections 1, 4, 5:
+# the output-path policy, admission before the computation, one line for every bad input
+FRAME_BIG = FRAME.replace("elements = 4", "elements = 100000")
+FRAME_INF = FRAME.replace("elements = 4", "elements = inf")
+FRAME_RATIOS = "[frame.damping]\nratios = [0.01, 0.01]\nfrequencies = [1, 10]\n"
+FRAME_NO_SUPPORT = FRAME.replace('[[frame.supports]]\nnode = "G"\n', "") + FRAME_RATIOS
+FRAME_SWAPPED = FRAME.replace('base = "G"\nmoving = "O"', 'base = "O"\nmoving = "G"') \
+    + FRAME_RATIOS
+Q = ("move", "good.toml", "--distance", "0.05", "--profile", P)
+ROBUST = ("robustness", "good.toml", "--distance", "0.05", "--profile", P)
+
+#: (files to write, arguments, a fragment of the one-line message, environment)
+CATALOGUE_21 = [
+    # 1. an output that is an input, or another output
+    ({}, (*Q, "--csv", "good.toml"), "--csv = 'good.toml': is the input file 'good.toml'", {}),
+    ({}, (*Q, "--csv", "./good.toml"), "is the input file", {}),
+    ({}, ("sweep", "good.toml", "--distance", "0.05", "--profile", "[*,0,T,2]", "--vary",
+          "t_dec=0.1:1:3", "--csv", "good.toml"), "is the input file", {}),
+    ({}, ("design", "good.toml", "--distance", "0.05", "--vmax", "0.1", "--amax", "0.2",
+          "--csv", "good.toml"), "is the input file", {}),
+    ({}, (*Q, "--csv", "a.png", "--plot", "a.png"), "--plot = 'a.png': is also the file of "
+     "--csv", {}),
+    ({}, ("residual", "rec.csv", "--t-move", "1", "--window", "0.5", "--csv", "rec.csv"),
+     "is the input file 'rec.csv'", {}),
+    # 4. refused before it runs, naming the limit
+    ({}, ("sweep", "good.toml", "--distance", "0.05", "--profile", "[*,0,T,2]", "--vary",
+          "t_dec=0.1:1:1000000000000", "--csv", "big.csv"),
+     "a streamed sweep of 1000000000000 cases (4 columns): writes about", {}),
+    ({"big.toml": FRAME_BIG}, ("modes", "big.toml"), "big.toml: [frame] a model of 600018 "
+     "degrees of freedom", {}),
+    ({}, ("sweep", "good.toml", "--distance", "0.05", "--profile", "[*,0,T,2]", "--vary",
+          "t_dec=0.1:1:200000", "--json"), "limit of 64 MB (RESVIB_MEMORY_LIMIT = 64M",
+     {"RESVIB_MEMORY_LIMIT": "64M"}),
+    ({}, (*ROBUST, "--errors", "-0.5:0.5:200000"), "a robustness curve of 200000 errors: "
+     "needs about", {"RESVIB_MEMORY_LIMIT": "64M"}),
+    ({}, ("move", "thesis-robot", "--to", "30,0,0", "--profile", "[*,0,0.2,0.5]",
+          "--pose-model", "updated", "--dt", "1e-6"), "a pose-updated move of 4.5e+06 steps",
+     {}),
+    ({}, ("sweep", "good.toml", "--distance", "0.05", "--profile", "[*,0,T,2]", "--vary",
+          "t_dec=0.1:1:30", "--workers", "1000000"), "--workers = 1000000: at most", {}),
+    ({}, ("sweep", "good.toml", "--distance", "0.05", "--profile", "[*,0,T,2]", "--vary",
+          "t_dec=0.1:1:30", "--scheduler", "127.0.0.1"), "--scheduler = '127.0.0.1': must be "
+     "a scheduler address [tcp://]HOST:PORT", {}),
+    # 5. one line, the right table, nothing computed from nothing
+    ({"inf.toml": FRAME_INF}, ("modes", "inf.toml"), "[frame.members #1] elements = inf: "
+     "must be a whole number", {}),
+    ({}, ("map", "thesis-robot", "--joint", "2=0:10:3", "--count", "100000"),
+     "--count = 100000: the frame has 495 degrees of freedom", {}),
+    ({}, ("robustness", "good.toml", "--distance", "0", "--profile", P),
+     "--distance = 0.0: must not be zero", {}),
+    ({}, ("move", "thesis-robot", "--to", "0,0,0", "--profile", P), "equals the start pose",
+     {}),
+    ({"ns.toml": FRAME_NO_SUPPORT}, ("modes", "ns.toml"), "ns.toml: [frame] the frame has 1 "
+     "joints but no supports", {}),
+    ({"sw.toml": FRAME_SWAPPED}, ("modes", "sw.toml"), "sw.toml: [frame] joint 0", {}),
+]
+
+
+@pytest.mark.parametrize(("files", "args", "message", "env"), CATALOGUE_21,
+                         ids=[" ".join(a)[:60] for _, a, _, _ in CATALOGUE_21])
+def test_issue_21_bad_input_is_one_line_exit_2_and_writes_nothing(workdir, capsys, monkeypatch,
+                                                                  files, args, message, env):
+    for name, text in files.items():
+        (workdir / name).write_text(text)
+    for key, value in env.items():
+        monkeypatch.setenv(key, value)
+    before = _snapshot(workdir)
+    start = time.perf_counter()
+    status = main(list(args))
+    out, err = capsys.readouterr()
+    assert status == 2, err
+    assert out == "" and "Traceback" not in err
+    assert err.startswith("resvib: error: ") and err.count("\n") == 1, err
+    assert message in err, err
+    assert _snapshot(workdir) == before
+    assert time.perf_counter() - start < 30  # refused, not run (a refusal takes ~1 s)
+
+
+def _move_csv(path, folder: Path) -> int:
+    return main(["move", str(folder / "good.toml"), "--distance", "0.05", "--profile", P,
+                 "--csv", str(path)])
+
+
+def test_a_link_is_followed_and_the_mode_kept(workdir, capsys):
+    target = workdir / "target.csv"
+    target.write_text("old\n")
+    target.chmod(0o640)
+    (workdir / "link.csv").symlink_to("target.csv")
+    assert _move_csv(workdir / "link.csv", workdir) == 0
+    assert (workdir / "link.csv").is_symlink()
+    assert target.read_text().startswith("t_s,") and (target.stat().st_mode & 0o777) == 0o640
+    old = os.umask(0o022)
+    try:
+        assert _move_csv(workdir / "new.csv", workdir) == 0
+    finally:
+        os.umask(old)
+    assert ((workdir / "new.csv").stat().st_mode & 0o777) == 0o644  # not mkstemp's 600
+    capsys.readouterr()
+
+
+def test_a_fifo_and_a_device_are_streamed_not_replaced(workdir, capsys):
+    import threading
+
+    fifo = workdir / "fifo"
+    os.mkfifo(fifo)
+    got = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()))
+    reader.start()
+    assert _move_csv(fifo, workdir) == 0
+    reader.join(10)
+    assert got and got[0].startswith(b"t_s,") and fifo.is_fifo()
+    assert _move_csv("/dev/null", workdir) == 0
+    assert Path("/dev/null").is_char_device()
+    assert not [p for p in workdir.iterdir() if p.name.startswith(".")]  # no staging left
+    capsys.readouterr()
+
+
+def test_a_long_file_name_is_accepted(workdir, capsys):
+    name = "x" * 246 + ".csv"  # 250 characters: legal; its temporary name must fit too
+    assert _move_csv(workdir / name, workdir) == 0
+    assert main(["move", "good.toml", "--distance", "0.05", "--profile", P, "--plot",
+                 name + ".png"]) == 0
+    assert (workdir / name).is_file() and (workdir / (name + ".png")).is_file()
+    capsys.readouterr()
+
+
+def test_a_full_disk_names_the_users_path_not_the_temporary_file(tmp_path):
+    with pytest.raises(ResvibError, match=r"^.*out\.csv: No space left on device$"):
+        with Outputs() as out:
+            out.stage(tmp_path / "out.csv")
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_model_file_is_refused_by_its_size_before_it_is_read(workdir, capsys, monkeypatch):
+    big = workdir / "huge.toml"
+    with open(big, "wb") as stream:  # sparse: 300 MB on paper, nothing on the disk
+        stream.truncate(300 * 2**20)
+    monkeypatch.setattr(Path, "read_text", lambda *a, **k: pytest.fail("read"))
+    assert main(["modes", "huge.toml"]) == 2
+    assert "MODEL = 'huge.toml': a file of 314572800 bytes" in capsys.readouterr().err
+
+
+def test_a_memory_error_is_one_line(workdir, capsys, monkeypatch):
+    from resvib.cli import models
+
+    monkeypatch.setattr(models, "_cmd_modes", lambda args: (_ for _ in ()).throw(MemoryError))
+    parser_status = main(["modes", M])
+    err = capsys.readouterr().err
+    assert parser_status == 2 and err.startswith("resvib: error: out of memory")
+    assert err.count("\n") == 1
+
+
+def test_a_byte_order_mark_is_accepted(workdir, capsys):
+    (workdir / "bom.toml").write_bytes(b"\xef\xbb\xbf" + CHAIN.encode())
+    assert main(["modes", "bom.toml"]) == 0
+    capsys.readouterr()
+
+
+def test_the_memory_limit_names_the_address_space_limit(monkeypatch):
+    import resource
+
+    from resvib.errors import check_memory, memory_limits
+
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    monkeypatch.setattr(resource, "getrlimit", lambda which: (2**30, hard)
+                        if which == resource.RLIMIT_AS else (soft, hard))
+    assert any("RLIMIT_AS" in name for _, name in memory_limits())
+    with pytest.raises(ResvibError, match="RLIMIT_AS"):
+        check_memory(2.0**31, "a test")
+
+
+def test_ascii_stdout_and_a_bogus_backend_are_not_tracebacks(tmp_path):
+    env = dict(os.environ, PYTHONIOENCODING="ascii", MPLBACKEND="bogus")
+    done = subprocess.run([*_console_script(), "move", M, "--distance", "0.05", "--profile",
+                           P, "--plot", str(tmp_path / "a.png")], env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "m/s" in done.stdout and "Traceback" not in done.stderr
+    assert (tmp_path / "a.png").is_file()
