@@ -107,7 +107,7 @@ def check_coordinate_outputs(n: float) -> None:
     Parameters
     ----------
     n : float
-        The number of coordinates (degrees of freedom).
+        The number of coordinates (degrees of freedom), dimensionless.
     """
     check_memory(8.0 * n * n, f"a model of {n:.0f} degrees of freedom without named outputs "
                  "(fewer elements, or name outputs: [frame.sensor], [[frame.outputs]]) has "

@@ -30,7 +30,7 @@ from collections.abc import Sequence
 
 from _resvib_launcher import interrupted, on_sigterm
 
-from ..errors import ResvibError, ResvibWarning
+from ..errors import ResvibError, ResvibWarning, memory_limit
 from ..files import Outputs, check_file, check_folder, check_outputs, input_files, os_error
 from ..progress import configure
 from . import control, design, identify, measure, models, moves, parameters, reproduce
@@ -110,6 +110,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.environ["MPLBACKEND"] = "agg"  # a bogus or GUI MPLBACKEND does not apply
     try:
         args = build_parser().parse_args(argv)
+        memory_limit()  # an unreadable RESVIB_MEMORY_LIMIT is the environment's error
         quiet = getattr(args, "quiet", False)
         configure(bar=sys.stderr.isatty() and not quiet, lines=not quiet)
         inputs = _check_outputs(args)
@@ -138,12 +139,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    """A ResvibWarning as one line on stderr; other warnings as Python prints them."""
+    """A warning as one labelled line on stderr: a ResvibWarning as it is, another (NumPy's
+    RuntimeWarning, a library's) with its category and where it came from."""
     if issubclass(category, ResvibWarning):
         print(f"resvib: warning: {message}", file=sys.stderr)
     else:
-        print(warnings.formatwarning(message, category, filename, lineno, line),
-              file=sys.stderr, end="")
+        text = " ".join(str(message).split())
+        print(f"resvib: warning: {category.__name__}: {text} (from {filename}:{lineno}; "
+              "the numbers printed may be affected)", file=sys.stderr)
 
 
 #: argparse dest -> the option of every output file (checked before the computation)

@@ -336,7 +336,7 @@ def file_error(source: str, where: str, exc: Exception) -> ResvibError:
         The same rule, naming the file, the table and the file's key.
     """
     text = str(exc)
-    if text.startswith(source):
+    if text.startswith((source, "RESVIB_")):  # the file's already, or the environment's
         return ResvibError(text)
     table = where.split(" #", 1)[0]
     match = _LEADING.match(text)
