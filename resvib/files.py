@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import shutil
 import signal
 import stat
@@ -79,8 +80,16 @@ def _umask() -> int:
     return mask
 
 
+#: A file descriptor named as a path: always a stream (written into, even when it is a
+#: regular file that the shell's redirection opened: replacing that file would lose the text)
+_DESCRIPTOR = re.compile(r"^/(dev/(stdout|stderr|fd/\d+)|proc/(self|thread-self|\d+)/fd/\d+)$")
+
+
 def _streamed(path: Path) -> bool:
-    """Whether ``path`` (links followed) is a device, FIFO or socket: written as a stream."""
+    """Whether ``path`` (links followed) is a device, FIFO, socket or a file descriptor
+    (``/dev/stdout``, ``/proc/self/fd/1``): written as a stream, never replaced."""
+    if _DESCRIPTOR.match(os.path.normpath(str(path))) and os.path.exists(path):
+        return True
     try:
         mode = os.stat(path).st_mode
     except OSError:
@@ -436,8 +445,15 @@ class Outputs:
                     if not stream:
                         os.replace(temporary, real)
                         done.append(given)
+            if streams:  # what was printed comes first (a stream may be stdout itself)
+                import sys
+
+                for text in (sys.stdout, sys.stderr):
+                    with contextlib.suppress(AttributeError, OSError, ValueError):
+                        text.flush()
             for temporary, given, _, _ in streams:  # a reader may block: signals stay on
-                with open(temporary, "rb") as source, open(given, "wb") as sink:
+                # appended, never truncated: /proc/self/fd/1 may be the shell's `> file`
+                with open(temporary, "rb") as source, open(given, "ab") as sink:
                     shutil.copyfileobj(source, sink)
                 done.append(given)
         except OSError as exc:

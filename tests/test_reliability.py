@@ -870,11 +870,17 @@ def test_the_memory_limit_names_the_address_space_limit(monkeypatch):
         check_memory(2.0**31, "a test")
 
 
-def test_ascii_stdout_and_a_bogus_backend_are_not_tracebacks(tmp_path):
+def test_ascii_stdout_a_bogus_backend_and_stdout_as_the_csv(tmp_path):
+    """One run: an ASCII-only stdout, MPLBACKEND=bogus, and --csv /proc/self/fd/1 with
+    stdout redirected to a regular file (the text and the CSV both end up in it)."""
     env = dict(os.environ, PYTHONIOENCODING="ascii", MPLBACKEND="bogus")
-    done = subprocess.run([*_console_script(), "move", M, "--distance", "0.05", "--profile",
-                           P, "--plot", str(tmp_path / "a.png")], env=env,
-                          capture_output=True, text=True, timeout=120)
+    printed = tmp_path / "printed.txt"
+    with open(printed, "w") as stdout:
+        done = subprocess.run([*_console_script(), "move", M, "--distance", "0.05",
+                               "--profile", P, "--plot", str(tmp_path / "a.png"), "--csv",
+                               "/proc/self/fd/1"], env=env, stdout=stdout,
+                              stderr=subprocess.PIPE, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert "m/s" in done.stdout and "Traceback" not in done.stderr
+    text = printed.read_text()
+    assert "m/s\\xb2" in text and "\nt_s,x1_m," in text and "Traceback" not in done.stderr
     assert (tmp_path / "a.png").is_file()
