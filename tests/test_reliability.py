@@ -836,7 +836,13 @@ def test_a_model_file_is_refused_by_its_size_before_it_is_read(workdir, capsys, 
     big = workdir / "huge.toml"
     with open(big, "wb") as stream:  # sparse: 300 MB on paper, nothing on the disk
         stream.truncate(300 * 2**20)
-    monkeypatch.setattr(Path, "read_text", lambda *a, **k: pytest.fail("read"))
+    read_text = Path.read_text
+
+    def guarded(self, *args, **kwargs):
+        assert self.name != "huge.toml", "the 300 MB file was read"
+        return read_text(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "read_text", guarded)
     assert main(["modes", "huge.toml"]) == 2
     assert "MODEL = 'huge.toml': a file of 314572800 bytes" in capsys.readouterr().err
 
@@ -884,3 +890,20 @@ def test_ascii_stdout_a_bogus_backend_and_stdout_as_the_csv(tmp_path):
     text = printed.read_text()
     assert "m/s\\xb2" in text and "\nt_s,x1_m," in text and "Traceback" not in done.stderr
     assert (tmp_path / "a.png").is_file()
+
+
+def test_a_library_warning_is_one_labelled_line(workdir, capsys, monkeypatch):
+    import warnings
+
+    from resvib.cli import models
+
+    def noisy(args):
+        warnings.warn("invalid value encountered in divide", RuntimeWarning, stacklevel=1)
+        print("answer")
+        return 0
+
+    monkeypatch.setattr(models, "_cmd_modes", noisy)
+    assert main(["modes", M]) == 0
+    out, err = capsys.readouterr()
+    assert out == "answer\n" and err.count("\n") == 1
+    assert err.startswith("resvib: warning: RuntimeWarning: invalid value encountered")
