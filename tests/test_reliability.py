@@ -907,3 +907,15 @@ def test_a_library_warning_is_one_labelled_line(workdir, capsys, monkeypatch):
     out, err = capsys.readouterr()
     assert out == "answer\n" and err.count("\n") == 1
     assert err.startswith("resvib: warning: RuntimeWarning: invalid value encountered")
+
+
+def test_a_dead_worker_is_one_line(workdir, capsys, monkeypatch):
+    from concurrent.futures.process import BrokenProcessPool
+
+    from resvib.cli import models
+
+    monkeypatch.setattr(models, "_cmd_modes",
+                        lambda args: (_ for _ in ()).throw(BrokenProcessPool("gone")))
+    assert main(["modes", M]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("resvib: error: a worker process died") and err.count("\n") == 1

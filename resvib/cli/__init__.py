@@ -126,6 +126,12 @@ def main(argv: Sequence[str] | None = None) -> int:
               "may hold; ask for fewer cases, samples or elements, or raise the limit: "
               "ulimit -v, RESVIB_MEMORY_LIMIT)", file=sys.stderr)
         return 2
+    except RuntimeError as exc:
+        if type(exc).__name__ != "BrokenProcessPool":  # concurrent.futures' (not imported)
+            raise
+        print("resvib: error: a worker process died (killed by the system, e.g. out of "
+              "memory); try fewer --workers or a smaller request", file=sys.stderr)
+        return 2
     except BrokenPipeError:  # e.g. `resvib ... | head`
         return 0
     except OSError as exc:
