@@ -13,8 +13,9 @@ import sys
 
 __all__ = ["LARGEST", "MAX_COUNT", "MEMORY_FRACTION", "ResvibError", "ResvibWarning",
            "check_count", "check_finite", "check_gains", "check_keys", "check_memory",
-           "check_nonnegative", "check_positive", "check_record", "format_bytes",
-           "memory_limit", "memory_limits", "record_keys"]
+           "check_nonnegative", "check_positive", "check_record", "check_time",
+           "format_bytes", "memory_limit", "memory_limits", "record_keys", "TIME_LIMIT",
+           "time_limits"]
 
 #: Largest magnitude of an input number: beyond it squares and products overflow
 #: (a distance or an angle of 1e308 is garbage, not a move). Dimensionless.
@@ -247,6 +248,84 @@ def format_bytes(value: float) -> str:
         if value >= size:
             return f"{value / size:.3g} {unit}"
     return f"{value:.0f} B"
+
+
+#: Default longest computation admitted, s (one day; ``RESVIB_TIME_LIMIT`` overrides it).
+TIME_LIMIT = 86400.0
+
+
+def time_limits() -> list[tuple[float, str]]:
+    """Every limit on how long one computation may run, s, with how to change it.
+
+    ``RESVIB_TIME_LIMIT`` if set (seconds, or with an s/m/h/d suffix), else
+    :data:`TIME_LIMIT`; and the CPU-time limit ``RLIMIT_CPU`` (``ulimit -t``) less the CPU
+    time used already.
+
+    Returns
+    -------
+    list of (float, str)
+        (s, the limit's name and how to change it).
+
+    Raises
+    ------
+    ResvibError
+        For an unreadable ``RESVIB_TIME_LIMIT``.
+    """
+    import os
+
+    text = os.environ.get("RESVIB_TIME_LIMIT", "").strip()
+    if text:
+        scale = {"S": 1.0, "M": 60.0, "H": 3600.0, "D": 86400.0}
+        factor = scale.get(text[-1].upper(), 0.0)
+        try:
+            value = float(text[:-1] if factor else text) * (factor or 1.0)
+        except ValueError:
+            value = -1.0
+        if not value > 0 or value != value or value == float("inf"):
+            raise ResvibError(f"RESVIB_TIME_LIMIT = {text!r}: must be a positive number of "
+                              "seconds, optionally with s, m, h or d")
+        out = [(value, f"RESVIB_TIME_LIMIT = {text}; set it to change the limit")]
+    else:
+        out = [(TIME_LIMIT, "one day by default; set RESVIB_TIME_LIMIT to change it")]
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_CPU)[0]
+        if soft != resource.RLIM_INFINITY:
+            used = resource.getrusage(resource.RUSAGE_SELF)
+            out.append((max(0.0, soft - used.ru_utime - used.ru_stime),
+                        f"the CPU-time limit RLIMIT_CPU ({soft} s; raise it with ulimit -t)"))
+    except (ImportError, OSError, ValueError):
+        pass
+    return out
+
+
+def check_time(seconds: float, what: str) -> None:
+    """Refuse a computation whose estimated run time (a lower bound) exceeds the limit.
+
+    Parameters
+    ----------
+    seconds : float
+        The estimate, s (a lower bound: what is refused could not finish in time).
+    what : str
+        What is computed, for the message.
+
+    Raises
+    ------
+    ResvibError
+        With the estimate and the limit that binds.
+    """
+    limit, name = min(time_limits())
+    if not seconds <= limit:
+        raise ResvibError(f"{what}: takes at least {_duration(seconds)}, more than the limit "
+                          f"of {_duration(limit)} ({name})")
+
+
+def _duration(seconds: float) -> str:
+    for unit, size in (("d", 86400.0), ("h", 3600.0), ("min", 60.0)):
+        if seconds >= size:
+            return f"{seconds / size:.3g} {unit}"
+    return f"{seconds:.3g} s"
 
 
 def check_positive(name: str, value: float) -> float:

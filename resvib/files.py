@@ -47,6 +47,9 @@ __all__ = ["Outputs", "check_file", "check_folder", "check_outputs", "check_spac
 #: Longest extension kept on a temporary name (matplotlib picks the format by it).
 _SUFFIX = 16
 
+#: Temporary files staged for a stream (a device, a FIFO): no disk space is needed for them
+_STREAM_TEMPORARIES: set[str] = set()
+
 
 def os_error(exc: OSError, path: str | Path | None = None) -> ResvibError:
     """A ResvibError naming the path and the operating system's reason.
@@ -181,7 +184,7 @@ def check_space(path: str | Path, nbytes: float, what: str) -> None:
     from .errors import format_bytes
 
     target = Path(path)
-    if _streamed(target):
+    if _streamed(target) or os.path.realpath(target) in _STREAM_TEMPORARIES:
         return
     folder = Path(os.path.realpath(target)).parent
     try:
@@ -405,6 +408,8 @@ class Outputs:
         except OSError as exc:
             raise os_error(exc, target) from None
         self._staged.append((Path(temporary), target, real, stream))
+        if stream:
+            _STREAM_TEMPORARIES.add(os.path.realpath(temporary))
         return Path(temporary)
 
     def write_text(self, path: str | Path, text: str) -> Path:
@@ -465,6 +470,7 @@ class Outputs:
     def discard(self) -> None:
         """Remove the staged files that were not committed."""
         for temporary, *_ in self._staged:
+            _STREAM_TEMPORARIES.discard(os.path.realpath(temporary))
             with contextlib.suppress(OSError):
                 temporary.unlink()
         self._staged = []

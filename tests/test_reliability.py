@@ -726,6 +726,13 @@ CATALOGUE_21 = [
     ({}, ("sweep", "good.toml", "--distance", "0.05", "--profile", "[*,0,T,2]", "--vary",
           "t_dec=0.1:1:1000000000000", "--csv", "big.csv"),
      "a streamed sweep of 1000000000000 cases (4 columns): writes about", {}),
+    ({}, ("sweep", "good.toml", "--distance", "0.05", "--profile", "[*,0,T,2]", "--vary",
+          "t_dec=0.1:1:1000000000000", "--csv", "/dev/null"), "a streamed sweep of "
+     "1000000000000 cases: takes at least 11.6 d, more than the limit of 1 d", {}),
+    ({}, ("modes", "good.toml"), "RESVIB_TIME_LIMIT = 'x': must be a positive number",
+     {"RESVIB_TIME_LIMIT": "x"}),
+    ({}, ("modes", "good.toml"), "error: RESVIB_MEMORY_LIMIT = 'lots'",
+     {"RESVIB_MEMORY_LIMIT": "lots"}),
     ({"big.toml": FRAME_BIG}, ("modes", "big.toml"), "big.toml: [frame] a model of 600018 "
      "degrees of freedom", {}),
     ({}, ("sweep", "good.toml", "--distance", "0.05", "--profile", "[*,0,T,2]", "--vary",

@@ -30,7 +30,7 @@ from collections.abc import Sequence
 
 from _resvib_launcher import interrupted, on_sigterm
 
-from ..errors import ResvibError, ResvibWarning, memory_limit
+from ..errors import ResvibError, ResvibWarning, memory_limit, time_limits
 from ..files import Outputs, check_file, check_folder, check_outputs, input_files, os_error
 from ..progress import configure
 from . import control, design, identify, measure, models, moves, parameters, reproduce
@@ -110,7 +110,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.environ["MPLBACKEND"] = "agg"  # a bogus or GUI MPLBACKEND does not apply
     try:
         args = build_parser().parse_args(argv)
-        memory_limit()  # an unreadable RESVIB_MEMORY_LIMIT is the environment's error
+        memory_limit()  # an unreadable RESVIB_MEMORY_LIMIT (or _TIME_LIMIT) is the
+        time_limits()  # environment's error, before any model is read
         quiet = getattr(args, "quiet", False)
         configure(bar=sys.stderr.isatty() and not quiet, lines=not quiet)
         inputs = _check_outputs(args)

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ResvibError, check_count, check_memory, check_positive
+from ..errors import ResvibError, check_count, check_memory, check_positive, check_time
 from ..motion import MotionSetup, peak_velocity
 from ..notation import profile_arrays
 from ..parallel import chunk_slices, map_chunks, worker_count
@@ -449,6 +449,9 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
     header = _header(parameter, setup)
     check_space(path, float(count) * len(header) * (12 if form == "csv" else 4),
                 f"a streamed sweep of {count} cases ({len(header)} columns)")
+    # its time: measured 3 us of CPU a case (5 us wall on two shared cores); 1 us bounds it
+    check_time(1e-6 * count / max(1, worker_count(executor)),
+               f"a streamed sweep of {count} cases")
     best_d, best_a = (math.nan, math.inf), (math.nan, math.inf)
     written = 0
     with Outputs() as outputs:
