@@ -23,7 +23,8 @@ from .matrices import as_matrix, as_sparse, check_structure
 from .modes import ModalResult, model_modes
 from .transfer import model_transfer_function
 
-__all__ = ["DENSE_LIMIT", "LinearModel", "as_model", "coordinate_weights"]
+__all__ = ["DENSE_LIMIT", "LinearModel", "as_model", "check_coordinate_outputs",
+           "coordinate_weights"]
 
 #: Largest sparse model (DOFs) given a dense state space; beyond it project on modes.
 DENSE_LIMIT = 2000
@@ -99,6 +100,21 @@ def as_model(system) -> LinearModel:
     return build()
 
 
+def check_coordinate_outputs(n: float) -> None:
+    """Refuse a dense model of ``n`` coordinates whose outputs would be every coordinate
+    (a dense n x n output matrix) when it does not fit the memory limit (a sparse model
+    keeps that identity sparse).
+
+    Parameters
+    ----------
+    n : float
+        The number of coordinates (degrees of freedom), dimensionless.
+    """
+    check_memory(8.0 * n * n, f"a model of {n:.0f} degrees of freedom without named outputs "
+                 "(fewer elements, or name outputs: [frame.sensor], [[frame.outputs]]) has "
+                 "every coordinate an output, an n x n matrix")
+
+
 @dataclass(frozen=True)
 class LinearModel:
     """A linear time-invariant model M q'' + C q' + K q = B0 w + B1 w' + B2 w''.
@@ -169,6 +185,8 @@ class LinearModel:
         set_(self, "coordinate_names", coordinates)
         if self.output_matrix is None:
             # every coordinate; a sparse model keeps it sparse (n nonzeros, never n x n)
+            if not sparse:
+                check_coordinate_outputs(n)
             every = scipy.sparse.identity(n, format="csr") if sparse else np.eye(n)
             set_(self, "output_matrix", (as_sparse if sparse else as_matrix)(
                 "output_matrix", every, (n, n)))

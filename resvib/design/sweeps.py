@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ResvibError, check_count, check_memory, check_positive
+from ..errors import ResvibError, check_count, check_memory, check_positive, check_time
 from ..motion import MotionSetup, peak_velocity
 from ..notation import profile_arrays
 from ..parallel import chunk_slices, map_chunks, worker_count
@@ -211,7 +211,9 @@ def sweep(system, travel, notation: str, parameter: str, values, t_res: float = 
         values = values.values()
     values = np.atleast_1d(np.asarray(values, dtype=float))
     # held per case: the value, four profile times, v_max and both RMS
-    check_memory(8.0 * 8 * values.size, f"a sweep of {values.size} cases held in memory")
+    # measured about 1 kB a case with its table and JSON document (64 B in the arrays)
+    check_memory(1024.0 * values.size, f"a sweep of {values.size} cases held in memory (its "
+                 "table and JSON document; a --csv of more than 100000 cases is streamed)")
     if not np.all(np.isfinite(values)):
         raise ResvibError(f"values: the {parameter} values must be finite")
     t_res = check_positive("t_res", t_res)
@@ -402,7 +404,7 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
     -------
     StreamedSweep
     """
-    from ..files import Outputs, os_error
+    from ..files import Outputs, check_space, os_error
     from ..notation import Grid
 
     started = _time.perf_counter()
@@ -442,6 +444,14 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
     solver, row = drive(setup, weights)
     context = _Stream(solver, row, weights, t_res, notation, parameter,
                       np.asarray(setup.half_periods, dtype=float), form)
+    # the output's size, before a byte is written: at least 12 characters a CSV number
+    # (repr of a float is 17-24; 4 bytes a compressed Parquet number), a lower bound
+    header = _header(parameter, setup)
+    check_space(path, float(count) * len(header) * (12 if form == "csv" else 4),
+                f"a streamed sweep of {count} cases ({len(header)} columns)")
+    # its time: measured 3 us of CPU a case (5 us wall on two shared cores); 1 us bounds it
+    check_time(1e-6 * count / max(1, worker_count(executor)),
+               f"a streamed sweep of {count} cases")
     best_d, best_a = (math.nan, math.inf), (math.nan, math.inf)
     written = 0
     with Outputs() as outputs:
@@ -449,7 +459,7 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
         results = map_chunks(functools.partial(_stream_chunk, context), chunks,
                              executor=executor, total=total, desc="cases (chunks)")
         try:
-            with _writer(temporary, form, _header(parameter, setup)) as write:
+            with _writer(temporary, form, header) as write:
                 for rows, vd, d, va, a, size in results:
                     write(rows)
                     written += size
