@@ -106,7 +106,9 @@ def _check_sparse_structure(mass, damping, stiffness) -> None:
     except RuntimeError:
         positive = False
     if not positive:
-        raise ResvibError("M is not positive definite: every coordinate needs mass")
+        raise ResvibError("M is not positive definite: every coordinate needs mass (or, on "
+                          "a very fine mesh, M's factorisation lost its positive pivots to "
+                          "round-off: use fewer, longer elements)")
     shift = _stability_shift(stiffness.diagonal(), mass.diagonal())
     try:
         lu = scipy.sparse.linalg.splu((stiffness + shift * mass).tocsc(),

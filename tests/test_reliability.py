@@ -733,8 +733,10 @@ CATALOGUE_21 = [
      {"RESVIB_TIME_LIMIT": "x"}),
     ({}, ("modes", "good.toml"), "error: RESVIB_MEMORY_LIMIT = 'lots'",
      {"RESVIB_MEMORY_LIMIT": "lots"}),
-    ({"big.toml": FRAME_BIG}, ("modes", "big.toml"), "big.toml: [frame] a model of 600018 "
-     "degrees of freedom", {}),
+    # 1e5 elements of 5 um on a 2 cm tube: built sparse (no n x n output matrix) in seconds,
+    # then M's factorisation loses its positive pivots to round-off, said in one line
+    ({"big.toml": FRAME_BIG}, ("modes", "big.toml"), "lost its positive pivots to "
+     "round-off: use fewer, longer elements", {}),
     ({}, ("sweep", "good.toml", "--distance", "0.05", "--profile", "[*,0,T,2]", "--vary",
           "t_dec=0.1:1:200000", "--json"), "limit of 64 MB (RESVIB_MEMORY_LIMIT = 64M",
      {"RESVIB_MEMORY_LIMIT": "64M"}),
