@@ -18,13 +18,38 @@ from .travel import subject, travel
 __all__ = ["add_commands"]
 
 
-def _moved(args):
-    """(what the library moves, travel in SI): --distance, --angle, or --from/--to."""
+def _moved(args, frame: bool = False):
+    """(what the library moves, travel in SI): --distance, --angle, or --from/--to; with
+    ``frame`` also the model and a frame's start and stop pose (rad, None otherwise)."""
     from ..io import load_system
 
     system = load_system(args.model)
     distance, stop = travel(system, args)
-    return subject(system, stop)[0], distance
+    if not frame:
+        return subject(system, stop)[0], distance
+    start = None if stop is None else stop - distance
+    return subject(system, stop)[0], distance, system, start, stop
+
+
+def _band(args, system, start, stop):
+    """``--band FRACTION`` or ``--band path`` (the band f1 spans along a frame's path):
+    (band, the PathBand or None)."""
+    if args.band.strip().lower() == "path":
+        if stop is None:
+            raise ResvibError("--band path: the band f1 spans along a [frame] model's path; "
+                              "give a frame with --from/--to, or a fraction")
+        from ..design import path_band
+
+        found = path_band(system, start, stop)
+        return found.band, found
+    try:
+        band = float(args.band)
+    except ValueError:
+        raise ResvibError(f"--band = {args.band!r}: must be a fraction (0.1 = +-10 %) or "
+                          "path") from None
+    if not 0 < band < 1:
+        raise ResvibError(f"--band = {args.band!r}: must be in (0, 1) (a fraction) or path")
+    return band, None
 
 
 def _target_modes(text: str | None):
@@ -71,12 +96,51 @@ def _export_method(args) -> str | None:
     return shaper_name(names[0])
 
 
+def _limit(text: str | None, option: str, count: int):
+    """``--vmax 3`` or ``--vmax 3,3,4``: one value for every joint or one per joint."""
+    if text is None:
+        return None
+    values = numbers(text, option)
+    if len(values) not in (1, count):
+        raise ResvibError(f"{option} = {text!r}: give one value for every joint or one per "
+                          f"joint; the model moves {count} (count must equal the joints)")
+    for value in values:
+        check_positive(option, value)
+    return values[0] if len(values) == 1 else tuple(values)
+
+
+def _limits(args, distance):
+    """The drive's limits from --vmax/--amax/--jerk, one per joint where given so."""
+    import numpy as np
+
+    from ..design import Limits
+    from ..design.synchronised import SYNCHRONIZATIONS
+
+    if args.sync not in SYNCHRONIZATIONS:
+        raise ResvibError(f"--sync = {args.sync!r}: must be one of "
+                          f"{', '.join(SYNCHRONIZATIONS)}")
+    count = np.atleast_1d(distance).size
+    values = {key: _limit(getattr(args, key), option, count) for key, option in (
+        ("vmax", "--vmax"), ("amax", "--amax"), ("jerk", "--jerk"))}
+    for key, value in values.items():  # the JSON echo: one number as given; a list per
+        setattr(args, key, None if isinstance(value, tuple) else value)  # joint: the result's
+    limits = Limits(values["vmax"], values["amax"], values["jerk"])
+    if count == 1 and args.sync != "phase":
+        raise ResvibError(f"--sync = {args.sync!r}: synchronises several joints; this model "
+                          "moves one input")
+    return limits
+
+
 def _cmd_design(args) -> int:
-    from ..design import Limits, design
+    from ..design import design
 
     _check_export(args)
-    system, distance = _moved(args)
-    limits = Limits(args.vmax, args.amax, args.jerk)
+    system, distance, model, start, stop = _moved(args, frame=True)
+    limits = _limits(args, distance)
+    band, along = _band(args, model, start, stop)
+    if args.pose_check and stop is None:
+        raise ResvibError("--pose-check: steps the move on a [frame] model carried along its "
+                          "path; give a frame with --from/--to")
     for option in ("max_residual", "max_time"):  # bad input, not a method "not available"
         if getattr(args, option) is not None:
             check_positive(f"--{option.replace('_', '-')}", getattr(args, option))
@@ -85,7 +149,18 @@ def _cmd_design(args) -> int:
                     target_modes=_target_modes(args.target_modes), robust=args.robust,
                     tolerance=args.tolerance, max_residual=args.max_residual,
                     max_time=args.max_time, t_res=args.residual, check=args.verify,
-                    model_name=args.model)
+                    model_name=args.model, synchronization=args.sync, band=band)
+    extra = {}
+    if along is not None:
+        extra["path_band"] = along.to_dict()
+    if args.pose_check:
+        from ..design import pose_updated_check
+        from ..design.exporters import default_row
+
+        row = default_row(result, _export_method(args))
+        extra["pose_check"] = {"method": row.method, **pose_updated_check(
+            model, start, stop, row.move if row.move is not None else row.profile,
+            t_res=args.residual)}
     if args.csv:
         from ..files import csv_text
 
@@ -99,8 +174,20 @@ def _cmd_design(args) -> int:
         export(result, args.export, method,
                DEFAULT_RATE if args.rate is None else args.rate, outputs=args.outputs)
         row = default_row(result, method)
-        print(f"exported the {row.method} row to {args.export}", file=sys.stderr)
-    return report(args, result)
+        how = "" if method is not None else ", the recommended row,"
+        print(f"exported the {row.method} row{how} to {args.export}", file=sys.stderr)
+    if args.json:
+        return report(args, result, result.to_dict() | extra)
+    report(args, result)
+    if along is not None:
+        print(f"{along}; --band path: +-{100 * along.band:.1f} %")
+    if "pose_check" in extra:
+        check = extra["pose_check"]
+        print(f"pose-updated check of the {check['method']} row (the frame carried along its "
+              f"path, Newmark dt {check['dt']:g} s): residual RMS {check['pose_updated_rms']:.4g}"
+              f" against {check['frozen_rms']:.4g} frozen at the stop pose on the same grid "
+              f"({check['ratio']:.3g}x)")
+    return 0
 
 
 def _model_mode(args) -> tuple[float, float]:
@@ -247,13 +334,29 @@ def add_commands(sub) -> None:
                          description="Design a move under the drive's limits by every method "
                          "(rigid, thesis rule, zero-residual, shapers, optimal) and judge "
                          "each in closed form: residual RMS, worst within the frequency "
-                         "band, insensitivity, added time.")
+                         "band, insensitivity, added time; then Klipper's figures per row "
+                         "(remaining vibration, smoothing, max accel) and the recommended "
+                         "row for the goal (--max-residual, --max-time, default the "
+                         "quietest row as short as the thesis rule), with the reason. "
+                         "--method chooses what is computed, --export writes the row it "
+                         "names or else the recommended one.")
     _travel_options(des)
-    des.add_argument("--vmax", type=float, required=True, help="speed limit, m/s or rad/s")
-    des.add_argument("--amax", type=float, required=True,
-                     help="acceleration limit, m/s^2 or rad/s^2")
-    des.add_argument("--jerk", type=float, default=None,
-                     help="jerk limit, m/s^3 or rad/s^3 (S-curves; default none: trapezoids)")
+    per_joint = ("; one value for every joint or one per joint, e.g. 3,3,4 ([frame] "
+                 "models)")
+    des.add_argument("--vmax", required=True, metavar="V[,V...]",
+                     help="speed limit, m/s or rad/s" + per_joint)
+    des.add_argument("--amax", required=True, metavar="A[,A...]",
+                     help="acceleration limit, m/s^2 or rad/s^2" + per_joint)
+    des.add_argument("--jerk", default=None, metavar="J[,J...]",
+                     help="jerk limit, m/s^3 or rad/s^3 (S-curves; default none: "
+                     "trapezoids)" + per_joint)
+    des.add_argument("--sync", default="phase", metavar="time|phase|none",
+                     help="how the joints of a [frame] model are synchronised: phase "
+                     "(default) one timing for every joint, scaled to its travel; time "
+                     "every joint its own profile, all ending together (Ruckig's default): "
+                     "rigid is Ruckig's time-synchronised move and optimal the quietest "
+                     "move of per-joint S-curves in its time (or --max-time); none every "
+                     "joint its own shortest move for rigid")
     des.add_argument("--target-modes", default=None, metavar="1,2",
                      help="modes the shapers and the zero design cancel (default 1) and "
                      "whose residual the optimal design bounds (default all)")
@@ -266,13 +369,25 @@ def add_commands(sub) -> None:
                      "the first eight). Shapers use the model's damping of each target "
                      "mode (Klipper's default is 0.1) and convolve one per --target-modes "
                      "mode. --export writes the one row named here; with several, the "
-                     "quietest in the worst case. --max-residual/--max-time set the "
-                     "optimal row's goal")
+                     "recommended row. --max-residual/--max-time set the goal of the "
+                     "optimal row and of the recommendation")
     des.add_argument("--max-residual", type=float, default=None, metavar="EPS",
                      help="optimal: the shortest move with residual RMS <= EPS (output "
-                     "units) within +-DELTA; default: the quietest move as short as the rule")
+                     "units) within +-DELTA; the recommendation: the shortest row whose "
+                     "worst residual within the band is <= EPS. Default (neither option): "
+                     "the quietest move (row) as short as the rule")
     des.add_argument("--max-time", type=float, default=None, metavar="T",
-                     help="optimal without --max-residual: longest t_m, s (the rule's)")
+                     help="without --max-residual: the optimal move's longest t_m, s (the "
+                     "rule's), and the recommendation: the quietest row with t_m <= T")
+    des.add_argument("--band", default="0.1", metavar="FRACTION|path",
+                     help="frequency error of every mode within which rms_worst is taken and "
+                     "(without --robust) the optimal design is robust, a fraction (0.1); "
+                     "path: the band f1 spans along a [frame] model's path from --from to "
+                     "--to, relative to the frozen stop pose's f1 (reported)")
+    des.add_argument("--pose-check", action="store_true",
+                     help="[frame] models: step the row --export would write on the frame "
+                     "carried along its path (pose-updated, every rigid-motion term) against "
+                     "the frozen stop pose (seconds)")
     des.add_argument("--verify", action="store_true",
                      help="re-simulate every move (sampled exact and Newmark)")
     des.add_argument("--json", action="store_true", help="print JSON (SI units)")
@@ -284,7 +399,8 @@ def add_commands(sub) -> None:
                      ".csv/.json setpoint table at --rate (.json also rebuilds the move: "
                      "resvib move --profile-file), .cfg Klipper [input_shaper], .gcode "
                      "Marlin M593 (shaper rows). The row: the one --method names; with "
-                     "several or all methods, the row of the smallest worst-case RMS")
+                     "several or all methods, the recommended row (see --max-residual, "
+                     "--max-time)")
     des.add_argument("--rate", type=float, default=None, metavar="HZ",
                      help="servo rate of the --export setpoint table, Hz (1000)")
     des.set_defaults(run=_cmd_design)

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import check_positive
+from ..errors import check_memory, check_positive
 from ..metrics import window_rms
 from ..motion import TrapezoidalProfile, trapezoidal_batch
 from ..notation import profile_from_notation
@@ -337,8 +337,9 @@ def path_history(path: FramePath, travels: Sequence[float], profile: Trapezoidal
         The frame at the stop pose, with the terms it keeps.
     travels : sequence of float
         Travel of every joint, rad.
-    profile : TrapezoidalProfile
-        The timing (its own travel is not used), s.
+    profile : TrapezoidalProfile or sequence of motion profiles
+        The timing (its own travel is not used), s; or every joint's own profile (of its
+        travel, rad: a multi-axis move's ``profiles``), the run then ends with the last.
     t_res : float
         Residual window, s.
     dt : float
@@ -369,11 +370,23 @@ def _history(path: FramePath, travels, profile: TrapezoidalProfile, *, t_res: fl
              label: str | None = None) -> SensorHistory:
     """:func:`path_history` on inputs checked by its caller."""
     travels = np.atleast_1d(np.asarray(travels, dtype=float)).ravel()
-    profiles = [TrapezoidalProfile(float(d), profile.t_acc, profile.t_con, profile.t_dec)
-                for d in travels]
+    if isinstance(profile, (list, tuple)):  # every joint its own profile
+        profiles = list(profile)
+        t_move = max(float(p.t_move) for p in profiles)
+        edges = np.unique(np.concatenate([np.append(p.breaks, p.t_move) for p in profiles]))
+        edges = edges[np.append(True, np.diff(edges) > 1e-12 * max(t_move, 1.0))]
+    else:
+        profiles = [TrapezoidalProfile(float(d), profile.t_acc, profile.t_con, profile.t_dec)
+                    for d in travels]
+        t_move = profile.t_move
+        edges = profile.breaks.tolist() + [profile.t_move]
+    end = run_end(t_move, t_res, dt)
+    # admission before anything is built: q, q', q'' of every step, the sensor's y and a
+    check_memory(8.0 * (end / dt + 1) * (3 * path.n_dof + 4), f"a pose-updated move of "
+                 f"{end / dt:.3g} steps (dt = {dt:g} s) x {path.n_dof} degrees of freedom")
     system = path.along(profiles, -travels, frozen=frozen, update_every=update_every)
-    times = time_grid(run_end(profile.t_move, t_res, dt), dt)
-    breaks = profile.breaks.tolist() + [profile.t_move] if split_breaks else None
+    times = time_grid(end, dt)
+    breaks = list(map(float, edges)) if split_breaks else None
     started = _time.perf_counter()
     system.prepare(split_grid(times, breaks)[0], breaks or ())
     response = newmark_varying(system, times, breaks=breaks)
@@ -382,7 +395,6 @@ def _history(path: FramePath, travels, profile: TrapezoidalProfile, *, t_res: fl
         y[k], a[k] = path.sensor(*system.state(t, 1), response.q[k], response.qd[k],
                                  response.qdd[k])
     elapsed = _time.perf_counter() - started
-    t_move = profile.t_move
     return SensorHistory(label or ("frozen" if frozen else "pose-updated"), response.time, y, a,
                          window_rms(response.time, y, t_move, t_res),
                          window_rms(response.time, a, t_move, t_res), elapsed, response)
@@ -444,7 +456,7 @@ def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[flo
     updated = _history(FramePath(posed, terms, stiffening), travels, profile, **options)
     frozen = _history(FramePath(posed, ()), travels, profile, frozen=True, **options)
     solver = ModalSolver(setup.model, dict(zip(setup.inputs, travels.tolist(), strict=True)))
-    row = setup.model.output_matrix[setup.model.output_index(setup.output)]
+    row = setup.model.output_row(setup.output)
     batch = trapezoidal_batch(1.0, [profile.t_acc], [profile.t_con], [profile.t_dec])
     rms_d, rms_a = solver.residual_rms(batch, t_res, row)
     return PoseUpdatedMove(notation, profile, tuple(travels.tolist()), tuple(theta0.tolist()),
