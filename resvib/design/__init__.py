@@ -57,7 +57,7 @@ _HOMES = {
     **dict.fromkeys(("RobustnessCurve", "robustness"), "frequency_error"),
     **dict.fromkeys(("Limits", "quietest_move", "rule_residual_ratio", "shortest_move",
                      "zero_residual_move"), "optimal"),
-    **dict.fromkeys(("DesignResult", "DesignRow", "design", "ruckig_profile", "verify"),
+    **dict.fromkeys(("DesignResult", "DesignRow", "design", "verify"),
                     "table"),
     **dict.fromkeys(("SHAPERS", "ShapedProfile", "Shaper", "ei", "mzv", "shaper",
                      "shaper_name", "three_hump_ei", "two_hump_ei", "zv", "zvd", "zvdd",
@@ -71,7 +71,8 @@ _HOMES = {
                      "recommend", "row_figures"), "recommendation"),
     **dict.fromkeys(("PathBand", "path_band", "pose_updated_check", "quietest_multiaxis"),
                     "multiaxis"),
-    **dict.fromkeys(("SYNCHRONIZATIONS", "MultiAxisMove", "axis_limits", "synchronised_move"),
+    **dict.fromkeys(("SYNCHRONIZATIONS", "MultiAxisMove", "axis_limits", "ruckig_profile",
+                     "synchronised_move"),
                     "synchronised"),
     # the names are defined once, in resvib.names (import-light, for the command line)
     "DESIGN_METHODS": "table",

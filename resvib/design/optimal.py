@@ -327,12 +327,26 @@ def _profile(x, family: str, distance: float) -> TrapezoidalProfile | SCurveProf
 def limit_rows(times, limits: Limits, scale: float):
     """Constraints lbg <= g <= ubg of the limits on profile times (trapezoid: 3, S-curve: 5).
 
-    ``times`` are CasADi symbols (s), ``scale`` the travel (m or rad) the scalar limits
-    bind; returns (g, lbg, ubg), lists.
-
     v_max (0.5 t_acc + t_con + 0.5 t_dec) >= |d|, a_max (t_phase - t_jerk) (...) >= |d|,
     j_max t_jerk (t_phase - t_jerk) (...) >= |d| with a jerk limit, t_phase >= 2 t_jerk;
     each scaled to be 1 at the limit.
+
+    Parameters
+    ----------
+    times : sequence of casadi.MX or casadi.SX
+        The profile's phase durations t_acc, t_con, t_dec (and the two jerk times of an
+        S-curve), s.
+    limits : Limits
+        The drive's limits (SI).
+    scale : float
+        The travel |d| the scalar limits bind, m or rad.
+
+    Returns
+    -------
+    g : list
+        The constraint expressions (dimensionless, 1 at a limit).
+    lbg, ubg : list of float
+        Their lower and upper bounds.
     """
     import casadi as ca
 
@@ -369,7 +383,21 @@ def within_limits(x, limits: Limits, scale: float) -> list[float]:
 
 
 def constraint_violation(values, lbg, ubg) -> float:
-    """Largest relative violation of lbg <= values <= ubg (dimensionless, 0 if met)."""
+    """Largest relative violation of lbg <= values <= ubg.
+
+    Parameters
+    ----------
+    values : array_like
+        The constraint values g (dimensionless, as :func:`limit_rows` scales them).
+    lbg, ubg : sequence of float
+        Their lower and upper bounds.
+
+    Returns
+    -------
+    float
+        max over rows of the violation divided by max(1, |bound|); dimensionless, 0 if
+        every row is met.
+    """
     lo, hi = np.array(lbg, dtype=float), np.array(ubg, dtype=float)
     return float(np.max(np.concatenate([np.maximum(lo - values, 0.0) / np.maximum(1.0, np.abs(
         lo)), np.maximum(values - hi, 0.0) / np.maximum(1.0, np.abs(hi))]), initial=0.0))

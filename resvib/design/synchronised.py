@@ -18,8 +18,10 @@ a mapping of input to signal). This room imports the motion, the errors and the 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -33,7 +35,11 @@ from ..motion import (
 )
 from ..signals import PiecewisePolynomial
 
-__all__ = ["SYNCHRONIZATIONS", "MultiAxisMove", "axis_limits", "synchronised_move"]
+if TYPE_CHECKING:
+    from .optimal import Limits
+
+__all__ = ["SYNCHRONIZATIONS", "MultiAxisMove", "axis_limits", "ruckig_profile",
+           "synchronised_move"]
 
 #: The synchronisations offered, as Ruckig names them (lower case).
 SYNCHRONIZATIONS = ("time", "phase", "none")
@@ -254,3 +260,58 @@ def synchronised_move(distances: Sequence[float], v_max, a_max, jerk=None,
     profiles = tuple(_profile(d, t, j) for d, t, j in zip(distances, times, jerks,
                                                           strict=True))
     return MultiAxisMove(names, profiles, synchronization)
+
+
+def ruckig_profile(travel: float, limits: Limits) -> SCurveProfile | TrapezoidalProfile:
+    """Ruckig's time-optimal rest-to-rest move as a profile (needs ``ruckig``).
+
+    Ruckig plans a seven-phase jerk-limited move (a trapezoid when the jerk is
+    unlimited); its phase durations become an :class:`~resvib.motion.SCurveProfile`,
+    checked against Ruckig's own positions at 200 times (to 1e-9 of the travel).
+
+    Parameters
+    ----------
+    travel : float
+        Travel, m or rad (nonzero).
+    limits : Limits
+        v_max, a_max and the jerk (infinite when None), SI units of the travel.
+
+    Returns
+    -------
+    SCurveProfile or TrapezoidalProfile
+        The latter without a jerk limit.
+
+    Raises
+    ------
+    ResvibError
+        If ruckig is not installed, or its trajectory is not of the seven-phase form.
+    """
+    try:
+        from ruckig import InputParameter, Result, Ruckig, Trajectory
+    except ImportError:
+        raise ResvibError("ruckig is not installed (pip install ruckig, or the bench "
+                          "extra: pip install -e '.[bench]')") from None
+    if not travel:
+        raise ResvibError("travel = 0: nothing to move")
+    data = InputParameter(1)
+    data.current_position, data.current_velocity, data.current_acceleration = [0.0], [0.0], \
+        [0.0]
+    data.target_position, data.target_velocity, data.target_acceleration = [float(travel)], \
+        [0.0], [0.0]
+    data.max_velocity, data.max_acceleration = [limits.v_max], [limits.a_max]
+    data.max_jerk = [math.inf if limits.jerk is None else limits.jerk]
+    trajectory = Trajectory(1)
+    if Ruckig(1).calculate(data, trajectory) not in (Result.Working, Result.Finished):
+        raise ResvibError("ruckig found no trajectory for these limits")
+    phases = trajectory.profiles[0][0]
+    t = list(phases.t)
+    if not any(phases.j):  # unlimited jerk: Ruckig's second-order profile, three phases
+        profile = TrapezoidalProfile(travel, t[0], t[1], t[2])
+    else:
+        profile = SCurveProfile(travel, t[0] + t[1] + t[2], t[3], t[4] + t[5] + t[6], t[0],
+                                t[4])
+    times = np.linspace(0.0, trajectory.duration, 200)
+    theirs = np.array([trajectory.at_time(v)[0][0] for v in times])
+    if np.max(np.abs(theirs - profile.position(times))) > 1e-9 * abs(travel):
+        raise ResvibError("ruckig's trajectory is not a seven-phase S-curve here")
+    return profile
