@@ -29,7 +29,9 @@ import numpy as np
 
 from ..errors import ResvibError, check_positive
 from ..motion import SCurveProfile, TrapezoidalProfile, shortest_times
+from ..parallel import interruptible
 from ..solvers.modal import window_kernel
+from ..solvers.nlp import InterruptibleNLP
 from .engine import ModalResidual, spectrum
 from .optimal import (
     FEASIBLE,
@@ -123,6 +125,7 @@ def _start(times: list[float], tiny: float) -> list[float]:
                                                 times[2] + 2 * tiny, tiny, tiny]
 
 
+@interruptible()
 def quietest_multiaxis(engine: ModalResidual, limits: Limits, modes: Sequence[int] | None,
                        robust: float, t_move: float, seeds: Sequence[MultiAxisMove],
                        errors: np.ndarray) -> MultiAxisMove:
@@ -254,8 +257,8 @@ def quietest_multiaxis(engine: ModalResidual, limits: Limits, modes: Sequence[in
                "show_eval_warnings": False, "ipopt.max_iter": 400, "ipopt.tol": 1e-12,
                "ipopt.constr_viol_tol": 1e-12, "ipopt.bound_push": 1e-9,
                "ipopt.bound_frac": 1e-9, "ipopt.mu_init": 1e-6}
-    solver = ca.nlpsol("quietest_multiaxis", "ipopt",
-                       {"x": x, "f": x[-1], "g": ca.vertcat(*g)}, options)
+    solver = InterruptibleNLP("quietest_multiaxis", {"x": x, "f": x[-1], "g": ca.vertcat(*g)},
+                              options)
     check = ca.Function("check", [x], [ca.vertcat(*g[:count])])
     lbx = [tiny, 0.0, tiny, tiny, tiny] * len(free) + [0.0]
     starts = [sum((_start(xs[moving.index(i)], tiny) for i in free), []) for xs in seed_times]

@@ -45,8 +45,9 @@ from ..motion import (
     peak_velocity,
     shortest_times,
 )
-from ..parallel import checkpoint, deferred, interruptible, stop_requested
+from ..parallel import interruptible
 from ..signals import ceil_to_grid
+from ..solvers.nlp import InterruptibleNLP
 from .engine import ModalResidual, residual_energy, spectrum, trapezoid_spectrum
 from .shapers import ShapedProfile, Shaper
 from .synchronised import axis_limits
@@ -562,55 +563,6 @@ def shortest_move(engine: ModalResidual, limits: Limits, *, scale: float | None 
                             else "scurve", first), shaper)
 
 
-def _StopOnSignal(n_x: int, n_g: int):  # noqa: N802 - builds a CasADi Callback instance
-    """IPOPT's iteration callback: end the solve when SIGINT or SIGTERM came
-    (:func:`resvib.parallel.stop_requested`), so that a design stops within an iteration.
-
-    Parameters
-    ----------
-    n_x, n_g : int
-        Sizes of the NLP's variables and constraints.
-
-    Returns
-    -------
-    casadi.Callback
-        Keep a reference while the solver lives (CasADi does not).
-    """
-    import casadi as ca
-
-    class Stop(ca.Callback):
-        def __init__(self) -> None:
-            ca.Callback.__init__(self)
-            self.construct("stop_on_signal", {})
-
-        def get_n_in(self) -> int:
-            return ca.nlpsol_n_out()
-
-        def get_n_out(self) -> int:
-            return 1
-
-        def get_name_in(self, i: int) -> str:
-            return ca.nlpsol_out(i)
-
-        def get_name_out(self, i: int) -> str:
-            return "ret"
-
-        def get_sparsity_in(self, i: int):
-            name = ca.nlpsol_out(i)
-            if name == "f":
-                return ca.Sparsity.scalar()
-            if name in ("x", "lam_x"):
-                return ca.Sparsity.dense(n_x)
-            if name in ("g", "lam_g"):
-                return ca.Sparsity.dense(n_g)
-            return ca.Sparsity(0, 0)
-
-        def eval(self, arg):
-            return [1 if stop_requested() else 0]
-
-    return Stop()
-
-
 def _shaped(profile, shaper: Shaper | None):
     return profile if shaper is None else ShapedProfile(profile, shaper)
 
@@ -639,19 +591,16 @@ def _solve_shortest(engine, limits, problem, family, size, factors, lbx, ubx, st
     options = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
                "show_eval_warnings": False, "ipopt.max_iter": 300, "ipopt.tol": 1e-10,
                "ipopt.constr_viol_tol": 1e-10}
-    stop = _StopOnSignal(size, len(g))
-    solver = ca.nlpsol("shortest_move", "ipopt",
-                       {"x": x, "f": times[0] + times[1] + times[2], "g": ca.vertcat(*g)},
-                       options | {"iteration_callback": stop})
+    solver = InterruptibleNLP(
+        "shortest_move", {"x": x, "f": times[0] + times[1] + times[2], "g": ca.vertcat(*g)},
+        options)
     check = ca.Function("check", [x], [ca.vertcat(*g)])
     best = None
     for start in starts:
         start = start[:size]
         start[0] = max(start[0], lbx[0])
         start[2] = lbx[2] if lbx[2] == ubx[2] else max(start[2], lbx[2])
-        with deferred():
-            result = solver(x0=start, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        checkpoint()  # stopped by a signal: here, not at the next start
+        result = solver(x0=start, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         xs = np.minimum(np.maximum(np.array(result["x"]).ravel(), lbx), ubx)
         if constraint_violation(np.array(check(xs)).ravel(), lbg, ubg) <= FEASIBLE and (
                 best is None or xs[:3].sum() < best[:3].sum()):
@@ -785,10 +734,8 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
                          / reference - x[size])
                 lbg.append(-ca.inf)
                 ubg.append(0.0)
-            stop = _StopOnSignal(size + 1, len(g))
-            solver = ca.nlpsol("quietest_move", "ipopt",
-                               {"x": x, "f": x[size], "g": ca.vertcat(*g)},
-                               options | {"iteration_callback": stop})
+            solver = InterruptibleNLP("quietest_move",
+                                      {"x": x, "f": x[size], "g": ca.vertcat(*g)}, options)
             check = ca.Function("check", [x], [ca.vertcat(*g[:count])])
             lbx = [tiny, 0.0, tiny] + [tiny] * (size - 3) + [0.0]
             bases = list(seeds) if shaper is None else [_profile(rigid, "trapezoid", first)]
@@ -798,10 +745,8 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
                            for f in (0.1, 0.25, 0.45)]
             for start in starts:
                 start = [max(v, lo) for v, lo in zip(start, lbx, strict=False)]
-                with deferred():
-                    result = solver(x0=start + [worst(start, shaper) / reference], lbx=lbx,
-                                    ubx=[ca.inf] * (size + 1), lbg=lbg, ubg=ubg)
-                checkpoint()  # stopped by a signal: here, not at the next start
+                result = solver(x0=start + [worst(start, shaper) / reference], lbx=lbx,
+                                ubx=[ca.inf] * (size + 1), lbg=lbg, ubg=ubg)
                 xs = np.maximum(np.array(result["x"]).ravel(), lbx)[:size]
                 if constraint_violation(np.array(check(np.append(xs, 0.0))).ravel(), lbg[:count],
                               ubg[:count]) <= FEASIBLE:

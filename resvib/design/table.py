@@ -48,7 +48,7 @@ import numpy as np
 
 from ..errors import ResvibError, check_positive
 from ..metrics import residual_metrics
-from ..motion import SCurveProfile, TrapezoidalProfile
+from ..motion import SCurveProfile
 from ..names import DESIGN_METHODS, SHAPER_NAMES
 from ..signals import PiecewisePolynomial, run_end
 from ..solvers import simulate
@@ -61,7 +61,7 @@ from .setup import motion_setup
 from .shapers import ShapedProfile, shaper, shaper_name
 from .synchronised import SYNCHRONIZATIONS, MultiAxisMove, synchronised_move
 
-__all__ = ["DesignResult", "DesignRow", "design", "ruckig_profile", "verify"]
+__all__ = ["DesignResult", "DesignRow", "design", "verify"]
 
 _BAND_POINTS = 41  # frequency errors on which the worst residual within +-band is taken
 
