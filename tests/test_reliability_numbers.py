@@ -253,26 +253,23 @@ _IPOPT = textwrap.dedent("""
     import signal, sys
     import casadi as ca
     from _resvib_launcher import interrupted, on_sigterm
-    from resvib.design.optimal import _StopOnSignal
-    from resvib.parallel import checkpoint, deferred, interruptible
+    from resvib.parallel import interruptible
+    from resvib.solvers.nlp import InterruptibleNLP
 
     signal.signal(signal.SIGINT, signal.default_int_handler)
     on_sigterm()
     n = 300
     x = ca.SX.sym("x", n)
     f = sum((1 - x[i]) ** 2 + 100 * (x[i + 1] - x[i] ** 2) ** 2 for i in range(n - 1))
-    stop = _StopOnSignal(n, 0)
-    solver = ca.nlpsol("s", "ipopt", {"x": x, "f": f}, {
+    solver = InterruptibleNLP("s", {"x": x, "f": f}, {
         "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
         "ipopt.max_iter": 10**7, "ipopt.tol": 1e-300,
-        "ipopt.hessian_approximation": "limited-memory", "iteration_callback": stop})
+        "ipopt.hessian_approximation": "limited-memory"})
     try:
         with interruptible():
             print("solving", flush=True)
             for start in range(1000):  # a multi-start: each solve runs to max_iter
-                with deferred():
-                    solver(x0=[-1.2] * n)
-                checkpoint()
+                solver(x0=[-1.2] * n)
     except KeyboardInterrupt as exc:
         sys.exit(interrupted(exc))
     sys.exit(0)

@@ -347,7 +347,7 @@ def limit_rows(times, limits: Limits, scale: float):
     g : list
         The constraint expressions (dimensionless, 1 at a limit).
     lbg, ubg : list of float
-        Their lower and upper bounds.
+        Their lower and upper bounds (dimensionless).
     """
     import casadi as ca
 
@@ -391,7 +391,7 @@ def constraint_violation(values, lbg, ubg) -> float:
     values : array_like
         The constraint values g (dimensionless, as :func:`limit_rows` scales them).
     lbg, ubg : sequence of float
-        Their lower and upper bounds.
+        Their lower and upper bounds (dimensionless, as the values).
 
     Returns
     -------

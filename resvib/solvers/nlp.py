@@ -113,5 +113,11 @@ class InterruptibleNLP:
         return result
 
     def stats(self) -> dict:
-        """IPOPT's statistics of the last solve (``return_status``, ``iter_count``, ...)."""
+        """IPOPT's statistics of the last solve.
+
+        Returns
+        -------
+        dict
+            CasADi's ``stats()``: ``return_status``, ``iter_count`` (dimensionless), ...
+        """
         return self._solver.stats()
