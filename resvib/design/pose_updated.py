@@ -360,7 +360,8 @@ def path_history(path: FramePath, travels: Sequence[float], profile: Trapezoidal
     SensorHistory
     """
     t_res, dt = check_positive("t_res", t_res), check_positive("dt", dt)
-    check_resolution("newmark", dt, profile.breaks, exact=False)
+    for one in profile if isinstance(profile, (list, tuple)) else [profile]:
+        check_resolution("newmark", dt, one.breaks, exact=False)
     return _history(path, travels, profile, t_res=t_res, dt=dt, update_every=update_every,
                     split_breaks=split_breaks, frozen=frozen, label=label)
 
