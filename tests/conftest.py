@@ -56,3 +56,26 @@ def thesis_beam() -> Beam:
 def steel_link() -> Link:
     """The rotating steel link of Table 2.10 (built-in ``thesis-steel-link``)."""
     return load_system("thesis-steel-link")
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config, items) -> None:
+    """One ``xdist_group`` per test file, and one for every file that uses the shared
+    reproductions, so that ``pytest -n 2 --dist loadgroup`` (``make test``) computes every
+    reproduction once.
+
+    :func:`tests.golden.reproduction` caches each reproduction per process; under
+    ``--dist loadfile`` tests/test_golden.py and tests/test_reproductions.py usually ran on
+    different workers and computed every reproduction twice (~120-150 s of CPU). Here a
+    file that imports :mod:`tests.golden` (and so may call the cache) joins the group
+    ``reproductions``: one worker runs them all, as one process does without xdist. Every
+    other file is a group of its own, which is what ``--dist loadfile`` did (a file's
+    module fixtures computed once). Without xdist the marks do nothing.
+    """
+    from . import golden
+
+    for item in items:
+        module = getattr(item, "module", None)
+        shared = module is not None and getattr(module, "golden", None) is golden
+        group = "reproductions" if shared else item.nodeid.split("::", 1)[0]
+        item.add_marker(pytest.mark.xdist_group(group))

@@ -358,12 +358,14 @@ def _history(path: FramePath, travels, profile: TrapezoidalProfile, *, t_res: fl
     times = time_grid(run_end(profile.t_move, t_res, dt), dt)
     breaks = profile.breaks.tolist() + [profile.t_move] if split_breaks else None
     started = _time.perf_counter()
-    system.prepare(split_grid(times, breaks)[0], breaks or ())
-    response = newmark_varying(system, times, breaks=breaks)
-    y, a = np.empty(response.time.size), np.empty(response.time.size)
-    for k, t in enumerate(response.time):
-        y[k], a[k] = path.sensor(*system.state(t, 1), response.q[k], response.qd[k],
-                                 response.qdd[k])
+    grid = split_grid(times, breaks)[0]
+    system.prepare(grid, breaks or ())
+    y, a = np.empty(grid.size), np.empty(grid.size)
+
+    def observe(k, t, q, qd, qdd):  # the sensor as the step is taken: the path still
+        y[k], a[k] = path.sensor(*system.state(t, 1), q, qd, qdd)  # holds T, T', T''
+
+    response = newmark_varying(system, times, breaks=breaks, observe=observe)
     elapsed = _time.perf_counter() - started
     t_move = profile.t_move
     return SensorHistory(label or ("frozen" if frozen else "pose-updated"), response.time, y, a,

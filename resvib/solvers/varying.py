@@ -221,7 +221,7 @@ def _factor(matrix):
 
 def newmark_varying(system: TimeVaryingSystem, timepts, initial_state=None, *,
                     breaks: Sequence[float] | None = None, update_every: int = 1,
-                    gamma: float = 0.0) -> SteppedResponse:
+                    gamma: float = 0.0, observe: Callable | None = None) -> SteppedResponse:
     """Newmark's method on M(t) q'' + C(t) q' + K(t) q = f(t) (see the module notes).
 
     Parameters
@@ -245,6 +245,13 @@ def newmark_varying(system: TimeVaryingSystem, timepts, initial_state=None, *,
     gamma : float
         Newmark's amplitude decay factor (dimensionless), >= 0; 0 is the average
         acceleration rule (second order, no numerical damping).
+    observe : callable, optional
+        ``observe(i, time, q, qd, qdd)``, called once per sample in order as soon as the
+        sample is final (at a break after the re-equilibration), right after the
+        system's ``load`` at that time (``matrices`` too, where they were evaluated
+        there): a system that keeps what it computed at the last time serves an
+        output of the sample without computing it again. The arrays are the
+        response's rows (SI): read them, do not change them.
 
     Returns
     -------
@@ -272,6 +279,8 @@ def newmark_varying(system: TimeVaryingSystem, timepts, initial_state=None, *,
     start, qdd = equilibrium(times[0], q, qd)
     out_q, out_qd, out_qdd = (np.empty((times.size, n)) for _ in range(3))
     out_q[0], out_qd[0], out_qdd[0] = q, qd, qdd
+    if observe is not None:
+        observe(0, float(times[0]), out_q[0], out_qd[0], out_qdd[0])
     current, solve, key, factorizations = None, None, None, 0
     coefficients = newmark_coefficients(float(times[1] - times[0]), gamma)
     ends = np.flatnonzero(at_break) if split else np.zeros(0, dtype=int)
@@ -304,10 +313,14 @@ def newmark_varying(system: TimeVaryingSystem, timepts, initial_state=None, *,
                                         qdd, np.asarray(system.load(times[i], side),
                                                         dtype=float))
             out_q[i], out_qd[i], out_qdd[i] = q, qd, qdd
+            if observe is not None and not (i == last and split and at_break[last]):
+                observe(i, float(times[i]), out_q[i], out_qd[i], out_qdd[i])
         start = end
         if split and at_break[last]:  # q'' jumps: equilibrium with the right limits
             start, qdd = equilibrium(times[last], q, qd)
             out_qdd[last] = qdd
+            if observe is not None:
+                observe(last, float(times[last]), out_q[last], out_qd[last], out_qdd[last])
         k = last + 1
     return SteppedResponse(times, out_q, out_qd, out_qdd, on_grid, at_break, factorizations)
 
@@ -382,7 +395,10 @@ class ScheduledSystem:
     state s of ``schedule`` at each time. ``exact`` and ``load`` are evaluated at every
     call; ``slow`` at the anchors, every ``update_every``-th time of :meth:`prepare` and
     its breaks, and linearly interpolated in time between them (``update_every = 1``:
-    at every call). With ``constant`` the matrices of the first call are kept.
+    at every call). With ``constant`` the matrices of the first call are kept. The
+    callables are functions of the state alone: where the state repeats that of the
+    previous call (a move after its end, at rest), the previous matrices and load are
+    returned, the very same objects (so :func:`newmark_varying` does not refactor).
 
     Parameters
     ----------
@@ -413,6 +429,8 @@ class ScheduledSystem:
         self._held = None
         self._anchors = np.zeros(0)
         self._rates: dict = {}
+        self._last_matrices: tuple | None = None  # (state key, (M, C, K))
+        self._last_load: tuple | None = None  # (state key, f)
 
     def prepare(self, times: np.ndarray, breaks: Sequence[float] = ()) -> None:
         """Evaluate the schedule at all ``times`` (s); set the anchors of ``slow``.
@@ -483,9 +501,15 @@ class ScheduledSystem:
                     damping, stiffness = damping + rate[0], stiffness + rate[1]
                 self._held = mass, damping, stiffness
             return self._held
-        mass, damping, stiffness = self._exact(self.state(time, side))
+        state = self.state(time, side)
         anchors = self._anchors
-        if self.update_every == 1 or anchors.size == 0 or time in anchors:
+        evaluated = self.update_every == 1 or anchors.size == 0 or time in anchors
+        key = _state_key(state) if evaluated else None
+        if key is not None and self._last_matrices is not None \
+                and self._last_matrices[0] == key:
+            return self._last_matrices[1]
+        mass, damping, stiffness = self._exact(state)
+        if evaluated:
             rate = self._slow_at(time, side)
         else:  # between two anchors: linear in time
             i = int(np.searchsorted(anchors, time))
@@ -496,6 +520,8 @@ class ScheduledSystem:
                                                                                   strict=True))
         if rate is not None:
             damping, stiffness = damping + rate[0], stiffness + rate[1]
+        if key is not None:
+            self._last_matrices = key, (mass, damping, stiffness)
         return mass, damping, stiffness
 
     def load(self, time: float, side: int) -> np.ndarray:
@@ -513,4 +539,13 @@ class ScheduledSystem:
         ndarray, shape (n,)
             N or N m.
         """
-        return self._load(self.state(time, side))
+        state = self.state(time, side)
+        key = _state_key(state)
+        if self._last_load is None or self._last_load[0] != key:
+            self._last_load = key, self._load(state)
+        return self._last_load[1]
+
+
+def _state_key(state) -> tuple:
+    """A schedule's state as a hashable, exactly comparable key (its values)."""
+    return tuple(tuple(np.ravel(part).tolist()) for part in state)
