@@ -32,10 +32,13 @@ check-generated: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
-## the suite on both cores (pytest-xdist, a test file per worker: the same tests and results;
-## measured 4 min 55 s against 7 min 29 s in one process)
+## the suite on both cores (pytest-xdist: the same tests and results). --dist loadgroup with
+## the groups of tests/conftest.py: a group per test file (as --dist loadfile), and one group
+## for every file that uses the per-process reproductions (tests/golden.py), so that each
+## reproduction is computed once, not once per worker (--dist loadfile computed them twice,
+## ~120-150 s of CPU). Measured: see README "Tests" (CPU_MEASURED)
 test: $(STAMP) check-generated lint
-	$(BIN)/python -m pytest -n 2 --dist loadfile
+	$(BIN)/python -m pytest -n 2 --dist loadgroup
 
 ## the golden and reproduction tests under three other OpenBLAS kernels and NumPy's SIMD
 ## dispatch lowered to its baseline (other round-off; tests/platforms.py), two at a time

@@ -67,7 +67,9 @@ def pytest_collection_modifyitems(config, items) -> None:
     :func:`tests.golden.reproduction` caches each reproduction per process; under
     ``--dist loadfile`` tests/test_golden.py and tests/test_reproductions.py usually ran on
     different workers and computed every reproduction twice (~120-150 s of CPU). Here a
-    file that imports :mod:`tests.golden` (and so may call the cache) joins the group
+    file that imports :mod:`tests.golden` (and so may call the cache), or that says
+    ``SHARES_REPRODUCTIONS = True`` (it uses a per-process cache of resvib.thesis that a
+    reproduction fills too, e.g. the tuned gains of section-2.4-tuning), joins the group
     ``reproductions``: one worker runs them all, as one process does without xdist. Every
     other file is a group of its own, which is what ``--dist loadfile`` did (a file's
     module fixtures computed once). Without xdist the marks do nothing.
@@ -76,6 +78,7 @@ def pytest_collection_modifyitems(config, items) -> None:
 
     for item in items:
         module = getattr(item, "module", None)
-        shared = module is not None and getattr(module, "golden", None) is golden
+        shared = module is not None and (getattr(module, "golden", None) is golden
+                                         or getattr(module, "SHARES_REPRODUCTIONS", False))
         group = "reproductions" if shared else item.nodeid.split("::", 1)[0]
         item.add_marker(pytest.mark.xdist_group(group))

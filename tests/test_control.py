@@ -29,6 +29,9 @@ from resvib.thesis import control_results
 from resvib.thesis.chain_results import thesis_chain
 
 THESIS_GAINS = (0.5, 3.0, 0.2)
+#: the tuned gains are section-2.4-tuning's, computed once per process (tests/conftest.py
+#: runs this file beside the reproductions under xdist)
+SHARES_REPRODUCTIONS = True
 
 
 @pytest.fixture(scope="module")
@@ -341,7 +344,9 @@ def test_tuned_pid_beats_the_thesis_gains_on_settling_time_in_simulation(chain):
 
 
 def test_tuned_pid_meets_an_overshoot_limit(chain):
-    result = tune_pid(chain, "settling", max_overshoot=20.0)
+    # a 6 s horizon (the result settles at 2.8 s) gives the very gains of the default 10 s
+    # (measured) at 60 % of the cost: the NLP's path constraints are per 10 ms step
+    result = tune_pid(chain, "settling", max_overshoot=20.0, horizon=6.0)
     assert result.Overshoot <= 20.0 and result.spectral_abscissa <= -0.5
     simulated = _simulated_metrics(chain, result.gains)
     assert simulated.Overshoot <= 20.5  # Newmark at 0.5 ms with the 4-step pulse
