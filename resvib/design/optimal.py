@@ -478,11 +478,14 @@ def _solve_shortest(engine, limits, problem, family, size, factors, lbx, ubx, st
                        {"x": x, "f": times[0] + times[1] + times[2], "g": ca.vertcat(*g)},
                        options)
     check = ca.Function("check", [x], [ca.vertcat(*g)])
-    best = None
+    best, tried = None, set()
     for start in starts:
         start = start[:size]
         start[0] = max(start[0], lbx[0])
         start[2] = lbx[2] if lbx[2] == ubx[2] else max(start[2], lbx[2])
+        if tuple(start) in tried:  # the same start solves to the same point: once
+            continue
+        tried.add(tuple(start))
         result = solver(x0=start, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         xs = np.minimum(np.maximum(np.array(result["x"]).ravel(), lbx), ubx)
         if _violation(np.array(check(xs)).ravel(), lbg, ubg) <= _FEASIBLE and (
