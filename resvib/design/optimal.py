@@ -627,8 +627,12 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
             if size == 5:
                 starts += [params(b, 3) + [f * b.t_acc, f * b.t_dec] for b in bases
                            for f in (0.1, 0.25, 0.45)]
+            tried = set()
             for start in starts:
                 start = [max(v, lo) for v, lo in zip(start, lbx, strict=False)]
+                if tuple(start) in tried:  # the same start solves to the same point
+                    continue
+                tried.add(tuple(start))
                 result = solver(x0=start + [worst(start, shaper) / reference], lbx=lbx,
                                 ubx=[ca.inf] * (size + 1), lbg=lbg, ubg=ubg)
                 xs = np.maximum(np.array(result["x"]).ravel(), lbx)[:size]
