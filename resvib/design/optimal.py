@@ -595,11 +595,14 @@ def _solve_shortest(engine, limits, problem, family, size, factors, lbx, ubx, st
         "shortest_move", {"x": x, "f": times[0] + times[1] + times[2], "g": ca.vertcat(*g)},
         options)
     check = ca.Function("check", [x], [ca.vertcat(*g)])
-    best = None
+    best, tried = None, set()
     for start in starts:
         start = start[:size]
         start[0] = max(start[0], lbx[0])
         start[2] = lbx[2] if lbx[2] == ubx[2] else max(start[2], lbx[2])
+        if tuple(start) in tried:  # the same start solves to the same point: once
+            continue
+        tried.add(tuple(start))
         result = solver(x0=start, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         xs = np.minimum(np.maximum(np.array(result["x"]).ravel(), lbx), ubx)
         if constraint_violation(np.array(check(xs)).ravel(), lbg, ubg) <= FEASIBLE and (
@@ -743,8 +746,12 @@ def quietest_move(engine: ModalResidual, limits: Limits, modes: Sequence[int], r
             if size == 5:
                 starts += [params(b, 3) + [f * b.t_acc, f * b.t_dec] for b in bases
                            for f in (0.1, 0.25, 0.45)]
+            tried = set()
             for start in starts:
                 start = [max(v, lo) for v, lo in zip(start, lbx, strict=False)]
+                if tuple(start) in tried:  # the same start solves to the same point
+                    continue
+                tried.add(tuple(start))
                 result = solver(x0=start + [worst(start, shaper) / reference], lbx=lbx,
                                 ubx=[ca.inf] * (size + 1), lbg=lbg, ubg=ubg)
                 xs = np.maximum(np.array(result["x"]).ravel(), lbx)[:size]
