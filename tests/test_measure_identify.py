@@ -266,7 +266,7 @@ def test_the_identify_command_writes_its_files_and_refuses_in_one_line(tmp_path,
     assert cli.main(["identify", *base, "--quiet"]) == 2
     assert "states no unit" in capsys.readouterr().err
     assert cli.main(["identify", *base, "--units", UNIT, "--out", files[0], "--quiet"]) == 2
-    assert "is one of the inputs" in capsys.readouterr().err
+    assert "is the input file" in capsys.readouterr().err
     out = tmp_path / "machine.toml"
     assert cli.main(["identify", *base, "--units", UNIT, "--out", str(out), "--csv",
                      str(tmp_path / "modes.csv"), "--frequencies", "142,687",

@@ -51,10 +51,7 @@ def _cmd_identify(args) -> int:
             raise ResvibError(f"{p}: no such file")
     out = None
     if args.model_out is not None:
-        out = check_file(args.model_out, "--out")
-        if any(out.resolve() == p.resolve() for p in paths):
-            raise ResvibError(f"--out = {args.model_out!r}: is one of the inputs; "
-                              "give another file")
+        out = check_file(args.model_out, "--out")  # never an input: resvib.files' policy
     band = _pair(args.band, "--band")
     axis = _pair(args.frequency_axis, "--frequency-axis")
     frequencies = numbers(args.frequencies, "--frequencies") if args.frequencies else None

@@ -447,7 +447,7 @@ def recommend(result, max_residual: float | None = None, max_time: float | None 
     rigid = next((row for row in rows if row.method == "rigid"), None)
     tie = _TIE * (rigid.rms_worst if rigid is not None else min(r.rms_worst for r in rows))
     unit = result.output_unit or "output units"
-    band = f"within +-{100 * result.band:g} %"
+    band = f"within +-{100 * result.band:.4g} %"
 
     def said(row) -> str:
         text = f"t_m {float(row.profile.t_move):.4g} s, worst residual {row.rms_worst:.3e} {unit}"

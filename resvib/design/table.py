@@ -352,7 +352,7 @@ class DesignResult:
                  + (f", jerk {_limit(self.inputs['jerk'])} {rate_unit(unit, 3)}"
                     if self.inputs["jerk"] else "")
                  + f"; residual RMS of {self.inputs['output']} ({out}) over "
-                 f"{self.inputs['t_res']:g} s; worst within +-{100 * self.band:g} % "
+                 f"{self.inputs['t_res']:g} s; worst within +-{100 * self.band:.4g} % "
                  f"frequency error",
                  f"{'method':<10}{'t_acc s':>9}{'t_con s':>9}{'t_dec s':>9}{'t_m s':>9}"
                  f"{'+t s':>8}{'v_max':>9}{'a_max':>9}{'rms':>11}{'rms_worst':>11}"
