@@ -36,6 +36,17 @@ _STOPPED = {signal.SIGINT: ("resvib: interrupted (SIGINT); no file was written o
                              143)}
 
 
+#: The signals the raising handlers below have received (numbers), for an exception that a
+#: C extension raised in place of the KeyboardInterrupt it swallowed
+_RECEIVED: list[int] = []
+
+
+def _raise_interrupt(signum, frame) -> None:
+    """SIGINT as :func:`signal.default_int_handler` raises it, remembered first."""
+    _RECEIVED.append(signum)
+    raise KeyboardInterrupt
+
+
 def on_sigterm():
     """Turn SIGTERM into :class:`Terminated` (main thread only).
 
@@ -50,6 +61,7 @@ def on_sigterm():
         return None
 
     def handler(signum, frame):
+        _RECEIVED.append(signum)
         raise Terminated()
 
     return signal.signal(signal.SIGTERM, handler)
@@ -114,12 +126,16 @@ def main() -> int:
         signal.signal(number, _exit_now)
     from resvib.cli import main as run
 
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGINT, _raise_interrupt)
     on_sigterm()
     try:
         status = run()
     except BaseException as exc:  # noqa: BLE001 - re-raised unless a signal caused it
         stop = _signal_cause(exc)
+        if stop is None and _RECEIVED:
+            # a C extension initialising when the signal came (NumPy imported late by a
+            # lazy command) raises an ImportError of its own that drops the interrupt
+            stop = Terminated() if _RECEIVED[-1] == signal.SIGTERM else KeyboardInterrupt()
         if stop is None:
             raise
         status = interrupted(stop)
