@@ -296,16 +296,28 @@ class ModalSolver:
                         self.modal_g[:, order]
         return np.einsum("bpj,jkm->bpkm", coefficients, mixing, optimize=True)
 
-    def _advance(self, eta, beta, tau):
-        """eta(tau) for start values eta (..., 2n) and piece forcing beta (..., K, 2n)."""
+    def _advance(self, eta, beta, tau, terms=None):
+        """eta(tau) for start values eta (..., 2n) and piece forcing beta (..., K, 2n);
+        ``terms`` are :meth:`_advance_terms` of this ``tau`` where already computed."""
+        exp_z, powers, values = (self._advance_terms(beta.shape[-2], tau) if terms is None
+                                 else terms)
+        result = exp_z * eta
+        for k, (power, value) in enumerate(zip(powers, values, strict=True)):
+            result = result + (factorial(k) * beta[..., k, :]) * power * value
+        return result
+
+    def _advance_terms(self, order: int, tau):
+        """e^(lambda tau), tau^(k+1) and phi_(k+1)(lambda tau), k < ``order``, of a
+        duration ``tau`` (s): what :meth:`_advance` needs of it (shared by equal ones; the
+        arithmetic of the sum stays as it was, bit for bit)."""
         tau = tau[..., None]
         z = self.lam * tau
-        result = np.exp(z) * eta
-        power = tau
-        for k, value in enumerate(phis(beta.shape[-2], z)):
-            result = result + (factorial(k) * beta[..., k, :]) * power * value
+        power, powers, values = tau, [], []
+        for value in phis(order, z):
+            powers.append(power)
+            values.append(value)
             power = power * tau
-        return result
+        return np.exp(z), powers, values
 
     def _segments(self, batch: PiecewiseBatch, initial: np.ndarray, t0: float):
         """Segments [t0, b_0), [b_0, b_1), ..., [b_{P-1}, inf) of every case.
@@ -322,10 +334,13 @@ class ModalSolver:
         origins = _origins(batch, t0)
         eta = np.broadcast_to(initial, (batch.size, self.lam.size)).astype(complex)
         starts = [eta]
+        known = None  # (durations, terms): a sampled move repeats one sample spacing
         for p in range(origins.shape[1] - 1):
             duration = origins[:, p + 1] - origins[:, p]
             if np.any(duration):
-                eta = self._advance(eta, forcing[:, p], duration)
+                if known is None or not np.array_equal(known[0], duration):
+                    known = duration, self._advance_terms(forcing.shape[-2], duration)
+                eta = self._advance(eta, forcing[:, p], duration, known[1])
             starts.append(eta)
         return origins, np.stack(starts, axis=1), forcing
 
