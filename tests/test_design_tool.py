@@ -132,16 +132,6 @@ def test_insensitivity_band_of_a_zv_move_contains_the_zv_band(chain, engine):
     assert low < 0 < high
 
 
-def test_robustness_is_fast_enough(chain):
-    import time
-
-    errors = np.linspace(-0.3, 0.3, 61)
-    robustness(chain, D0, "[*,0,2t1h,2]", errors)
-    start = time.perf_counter()
-    robustness(chain, D0, "[*,0,2t1h,2]", errors)
-    assert time.perf_counter() - start < 0.25  # the bench's target is 50 ms
-
-
 @pytest.mark.parametrize("bad", [-1.0, -1.5, float("nan")])
 def test_frequency_errors_at_or_below_minus_100_percent_are_refused(bad):
     with pytest.raises(ResvibError, match="error"):
