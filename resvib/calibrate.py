@@ -31,7 +31,6 @@ import numpy as np
 
 from .errors import ResvibError, ResvibWarning, check_positive
 from .model import LinearModel
-from .modes import undamped_modes
 
 __all__ = ["RANK_TOLERANCE", "Calibration", "ModeTarget", "MultiCalibration",
            "ParameterInterval", "calibrate", "calibrate_model", "calibrate_parameter",
@@ -122,12 +121,10 @@ def calibrate(build, initial: float, target_hz: float, mode: int = 1,
     def frequency(log_value: float) -> float:
         count[0] += 1
         model = build(float(np.exp(log_value)))
-        # the frequencies alone, bit for bit those of model.modes(): the eigenproblem
-        # without the damping and the rounding estimates, at every step of the search
-        if mode > model.n_dof:
-            raise ResvibError(f"mode = {mode}: the model has {model.n_dof}")
-        omega2, _ = undamped_modes(model, mode if model.is_sparse else None)
-        return float(np.sqrt(omega2[mode - 1]) / (2 * np.pi)) - target_hz
+        modes = model.modes(mode) if model.is_sparse else model.modes()
+        if mode > modes.natural_frequencies_hz.size:
+            raise ResvibError(f"mode = {mode}: the model has {modes.natural_frequencies_hz.size}")
+        return float(modes.natural_frequencies_hz[mode - 1]) - target_hz
 
     start = np.log(initial)
     lo = hi = start

@@ -23,7 +23,7 @@ from .interop import data_frame
 __all__ = ["LARGE_MODEL_DOF", "ROUNDING_WARNING", "SPLICED_MODES", "SPLICE_SPAN", "ModalResult",
            "check_rounding", "classical_modal_damping", "dense_modes", "modal_from_classical",
            "modal_from_state_eigenvalues", "model_modes", "rounding_errors",
-           "shift_invert_modes", "state_eigenvalues_near_zero", "undamped_modes"]
+           "shift_invert_modes", "state_eigenvalues_near_zero"]
 
 
 @dataclass(frozen=True)
@@ -699,47 +699,6 @@ def state_eigenvalues_near_zero(mass, damping, stiffness, k: int) -> np.ndarray:
     raise ResvibError("the state matrix is singular at every shift tried")
 
 
-def undamped_modes(model, count: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The undamped (omega^2, mass-normalised shapes) that :func:`model_modes` reports.
-
-    Only the eigenproblem K phi = omega^2 M phi, by the eigensolver that
-    :func:`model_modes` uses for this size and count (its frequencies are
-    sqrt(omega^2) / (2 pi), bit for bit): for a search that needs the frequencies alone
-    (:func:`resvib.calibrate.calibrate`), without the damping, the rounding estimates and
-    the result's other fields.
-
-    Parameters
-    ----------
-    model : LinearModel
-        The model (SI).
-    count : int, optional
-        Number of lowest modes wanted, 1 ... n (checked by :func:`model_modes`; here
-        trusted); None: every mode.
-
-    Returns
-    -------
-    omega2 : ndarray, shape (count,) or (n,)
-        Squared undamped natural frequencies, ascending, rad^2/s^2.
-    shapes : ndarray, shape (n, count) or (n, n)
-        Mass-normalised mode shapes, one per column (SI).
-    """
-    n = model.n_dof
-    if count is not None and count < n - 1:
-        return shift_invert_modes(model.K, model.M, count)
-    omega2, shapes = dense_modes(model.dense_matrices()[2], model.dense_matrices()[0])
-    elastic = omega2[omega2 > 0]
-    low = min(n - 2, SPLICED_MODES)
-    # dense eigh resolves omega^2 to ~eps max(omega^2): where the spectrum spans
-    # more than SPLICE_SPAN the lowest modes come from shift-invert instead
-    if low >= 1 and (n > LARGE_MODEL_DOF or (
-            elastic.size and elastic[-1] > SPLICE_SPAN * elastic[0])):
-        omega2_low, shapes_low = shift_invert_modes(model.K, model.M, low)
-        omega2[:low], shapes[:, :low] = omega2_low, shapes_low
-    if count is not None:
-        omega2, shapes = omega2[:count], shapes[:, :count]
-    return omega2, shapes
-
-
 def model_modes(model, count: int | None = None, cache: dict | None = None) -> ModalResult:
     """The modal analysis of a linear model (what :meth:`resvib.model.LinearModel.modes`
     returns; see it for the method): the eigensolver each size and count calls for.
@@ -772,7 +731,20 @@ def model_modes(model, count: int | None = None, cache: dict | None = None) -> M
     if count is None and model.is_sparse and n > LARGE_MODEL_DOF:
         raise ResvibError(f"{model.name}: a sparse model of {n} DOFs: give the number of "
                           "modes wanted, modes(count)")
-    omega2, shapes = undamped_modes(model, count)
+    if count is not None and count < n - 1:
+        omega2, shapes = shift_invert_modes(model.K, model.M, count)
+    else:
+        omega2, shapes = dense_modes(model.dense_matrices()[2], model.dense_matrices()[0])
+        elastic = omega2[omega2 > 0]
+        low = min(n - 2, SPLICED_MODES)
+        # dense eigh resolves omega^2 to ~eps max(omega^2): where the spectrum spans
+        # more than SPLICE_SPAN the lowest modes come from shift-invert instead
+        if low >= 1 and (n > LARGE_MODEL_DOF or (
+                elastic.size and elastic[-1] > SPLICE_SPAN * elastic[0])):
+            omega2_low, shapes_low = shift_invert_modes(model.K, model.M, low)
+            omega2[:low], shapes[:, :low] = omega2_low, shapes_low
+        if count is not None:
+            omega2, shapes = omega2[:count], shapes[:, :count]
     wanted = n if count is None else count
     errors = check_rounding(model.K, shapes, omega2, model.name or "the model")
     natural = np.sqrt(omega2) / (2 * np.pi)
