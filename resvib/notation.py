@@ -190,7 +190,10 @@ class Grid(NamedTuple):
 
     ``Grid(a, b, n).values()`` is ``numpy.linspace(a, b, n)`` bit for bit, and
     ``values(lo, hi)`` its slice ``[lo:hi]`` without the rest: a grid of 10^7 values is
-    streamed in chunks.
+    streamed in chunks. The number of values is ``count``; ``len()`` is that of the
+    3-tuple. (A ``__len__`` returning ``count`` made every ``tuple(grid)`` -- the pickling
+    of each chunk sent to a worker -- preallocate ``count`` slots: 80 MB and 79 ms a chunk
+    at 10^7 values, the whole slowdown of two workers at that size.)
 
     Attributes
     ----------
@@ -209,9 +212,6 @@ class Grid(NamedTuple):
     start: float
     stop: float
     count: int
-
-    def __len__(self) -> int:  # noqa: D105
-        return int(self.count)
 
     def values(self, lo: int = 0, hi: int | None = None) -> np.ndarray:
         """Values ``lo`` to ``hi - 1`` (default all), as numpy.linspace computes them.

@@ -154,6 +154,24 @@ def test_cli_rejects_bad_executor_options_in_one_line(capsys, argv):
 
 
 # ------------------------------------------------------------------ grids
+def test_a_grid_travels_to_a_worker_as_three_numbers():
+    """Each streamed chunk pickles the Grid: its size and memory are those of three numbers,
+    whatever the count (a ``__len__`` of ``count`` had tuple() preallocate that many slots:
+    80 MB a chunk at 10^7 values, the two-worker slowdown)."""
+    import pickle
+
+    grid = Grid(0.1, 1.9, 10**8)
+    tracemalloc.start()
+    try:
+        text = pickle.dumps(grid)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert pickle.loads(text) == grid and len(text) < 200
+    assert peak < 100_000  # bytes; a slot per value would be 800 MB
+    assert tuple(grid) == (0.1, 1.9, 10**8)
+
+
 def test_grid_slices_are_linspace_bit_for_bit():
     rng = np.random.default_rng(4)
     for _ in range(300):
@@ -165,7 +183,7 @@ def test_grid_slices_are_linspace_bit_for_bit():
         assert np.array_equal(Grid(lo, hi, n).values(), full)
         assert np.array_equal(Grid(lo, hi, n).values(a, b), full[a:b])
     name, grid = parse_range_spec("t_dec=0.1:2:1e7")
-    assert name == "t_dec" and grid == Grid(0.1, 2.0, 10_000_000) and len(grid) == 10**7
+    assert name == "t_dec" and grid == Grid(0.1, 2.0, 10_000_000) and grid.count == 10**7
     with pytest.raises(ResvibError, match="N = '1.5' must be a whole number"):
         parse_range_spec("t_dec=0.1:2:1.5")
 

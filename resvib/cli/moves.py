@@ -112,9 +112,9 @@ def _cmd_sweep(args) -> int:
     setup = motion_setup(moved, input=args.input, output=args.output, timing_frequency=timing)
     parameter, grid = parse_range_spec(args.vary, setup.half_periods)
     residual = check_positive("--residual", args.residual)
-    if args.csv and len(grid) > STREAM_CASES:
+    if args.csv and grid.count > STREAM_CASES:
         if args.plot:
-            raise ResvibError(f"--plot: a sweep of {len(grid)} cases (more than "
+            raise ResvibError(f"--plot: a sweep of {grid.count} cases (more than "
                               f"{STREAM_CASES}) is streamed to --csv, not plotted; plot a "
                               "coarser --vary")
         with executor(args) as pool:

@@ -428,7 +428,7 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
                          timing_frequency=timing_frequency, modes=modes)
     values = _grid_values(values, setup)
     if isinstance(values, Grid):
-        count = len(values)
+        count = int(values.count)
         ends = np.array([values.start, values.stop])
         grid = values
         chunks = ((grid, lo, min(lo + chunk, count)) for lo in range(0, count, chunk))
