@@ -1,8 +1,10 @@
 """Six-axis robot benchmarks (thesis chapter 4): each a ratio against a baseline.
 
-1. Modal analysis (10 modes) at the thesis' 1 mm mesh (about 12,000 DOF) at the stop pose:
-   assembly and ``LinearModel.modes`` against SciPy's ``eigsh(K, 10, M, sigma=0)`` on the
-   same sparse matrices (what a user holding the matrices would call). Target < 2 s.
+1. Modal analysis (10 modes) at the stop pose on the 25 mm mesh and the thesis' 1 mm mesh
+   (about 12,000 DOF): the assembly, the model's checks, ``LinearModel.modes`` alone and
+   end to end, each as a ratio to SciPy's ``eigsh(K, 10, M, sigma=0)`` on the same sparse
+   matrices (what a user holding the matrices would call). Targets (issue 22): assembly
+   <= 0.5x, modes <= 1.15x, end to end <= 1.8x (25 mm) and <= 3x (1 mm).
 2. A 100-pose f1 map (theta2 x theta3, 10 x 10) on the model file's 25 mm mesh (converged
    to 1e-8 in f1, ``resvib reproduce robot-f1-map``): :func:`resvib.design.frequency_map`
    against a loop of assembly + ``eigsh`` per pose. Target < 60 s.
@@ -25,7 +27,7 @@ from resvib import design
 from resvib.io import frame_from_table
 from resvib.thesis import robot_results as rr
 
-from .timing import best_of
+from .timing import best_of, record
 
 __all__ = ["main", "bench_modes_1mm", "bench_f1_map", "bench_frozen_move"]
 
@@ -34,34 +36,78 @@ def _frame(size: float):
     return frame_from_table(rr.robot_table(), "thesis_robot.toml", element_size=size)
 
 
-def bench_modes_1mm() -> None:
-    """10 modes of the robot on 1 mm elements at the stop pose."""
+#: Issue 22's targets for the modal analysis, as ratios to ``eigsh`` on the same matrices:
+#: assembly, ``LinearModel.modes`` alone, and end to end per mesh (element size in m).
+MODES_TARGETS = {"assembly": 0.5, "modes": 1.15, "end to end": {0.025: 1.8, 0.001: 3.0}}
+
+
+def _modes_case(size: float) -> np.ndarray:
+    """One mesh: eigsh, assembly, the model's checks, modes alone and end to end."""
     import scipy.sparse.linalg
 
-    frame = _frame(0.001)
+    from resvib.model import LinearModel
 
-    def candidate():
+    frame = _frame(size)
+    parts = frame.assemble(rr.STOP)
+    k, m = parts.K.tocsc(), parts.M.tocsc()
+
+    def baseline():  # what a user holding the matrices calls (with the shapes, as modes)
+        values, _ = scipy.sparse.linalg.eigsh(k, 10, m, sigma=0.0)
+        return np.sort(np.sqrt(values)) / (2 * math.pi)
+
+    def model():
+        return LinearModel(parts.M, parts.C, parts.K, B2=parts.B2,
+                           input_names=frame.input_names, output_matrix=parts.output_matrix,
+                           output_names=parts.output_names,
+                           coordinate_names=parts.coordinate_names)
+
+    def modes_alone() -> tuple[float, np.ndarray]:  # a fresh model's first modes(10)
+        best, result = float("inf"), None
+        for _ in range(3):
+            fresh = model()
+            start = time.perf_counter()
+            result = fresh.modes(10).natural_frequencies_hz
+            best = min(best, time.perf_counter() - start)
+        return best, result
+
+    def end_to_end():
         frame._models.clear()
         return frame.linear_model(rr.STOP).modes(10).natural_frequencies_hz
 
-    t_resvib, f_resvib = best_of(candidate, 3)
-    parts = frame.assemble(rr.STOP)
+    t_eigsh, f_eigsh = best_of(baseline, 3)
+    t_assembly, _ = best_of(lambda: frame.assemble(rr.STOP), 3)
+    t_model, _ = best_of(model, 3)
+    t_modes, f_modes = modes_alone()
+    t_total, f_total = best_of(end_to_end, 3)
+    agreement = float(max(np.max(np.abs(f_modes / f_eigsh - 1)),
+                          np.max(np.abs(f_total / f_eigsh - 1))))
+    print(f"robot modes, {size * 1e3:g} mm mesh, {parts.n_dof} DOF, 10 modes at the stop pose")
+    print(f"  baseline  scipy eigsh(K, 10, M, sigma=0) (matrices given)   "
+          f"{t_eigsh * 1e3:9.2f} ms")
+    rows = [("assembly", "frame.assemble", t_assembly, MODES_TARGETS["assembly"]),
+            ("model checks", "LinearModel(M, C, K, ...)", t_model, None),
+            ("modes", "LinearModel.modes(10) alone", t_modes, MODES_TARGETS["modes"]),
+            ("end to end", "assemble + LinearModel.modes(10)", t_total,
+             MODES_TARGETS["end to end"][size])]
+    for key, label, seconds, target in rows:
+        ratio = seconds / t_eigsh
+        verdict = "" if target is None else \
+            f"   target <= {target:g}x: {'PASS' if ratio <= target else 'FAIL'}"
+        print(f"  {label:<36} {seconds * 1e3:9.2f} ms   {ratio:5.2f}x eigsh{verdict}")
+        record("robot", f"modes 10, {size * 1e3:g} mm mesh: {key} vs eigsh", baseline_s=t_eigsh,
+               candidate_s=seconds, ratio=ratio, target_ratio=target, n_dof=parts.n_dof,
+               agreement=agreement)
+    print(f"  agreement: {agreement:.1e} relative (f1 {f_total[0]:.9f} Hz)")
+    return f_total
 
-    def baseline():
-        values = scipy.sparse.linalg.eigsh(parts.K.tocsc(), k=10, M=parts.M.tocsc(), sigma=0.0,
-                                           return_eigenvectors=False)
-        return np.sort(np.sqrt(values)) / (2 * math.pi)
 
-    t_scipy, f_scipy = best_of(baseline, 3)
-    agreement = np.max(np.abs(f_resvib / f_scipy - 1))
-    print(f"robot modes, 1 mm mesh, {parts.n_dof} DOF, 10 modes at the stop pose")
-    print(f"  baseline  scipy eigsh(K, M, sigma=0) (matrices given) {t_scipy * 1e3:9.1f} ms")
-    print(f"  candidate assemble + LinearModel.modes(10)         {t_resvib * 1e3:9.1f} ms   "
-          f"ratio {t_scipy / t_resvib:5.2f}x   target < 2 s: "
-          f"{'PASS' if t_resvib < 2 else 'FAIL'}")
-    converged = _frame(0.025).natural_frequencies(10, rr.STOP, cache=False)
-    print(f"  agreement: {agreement:.1e} relative (f1 {f_resvib[0]:.9f} Hz; the 25 mm mesh's "
-          f"f1 ... f3 within {np.max(np.abs(f_resvib[:3] / converged[:3] - 1)):.1e})")
+def bench_modes_1mm() -> None:
+    """10 modes of the robot at the stop pose, on the 25 mm and the thesis' 1 mm mesh: the
+    time of each part as a ratio to ``eigsh`` on the same matrices (targets of issue 22)."""
+    coarse = _modes_case(0.025)
+    fine = _modes_case(0.001)
+    print(f"  the meshes agree: f1 ... f3 of 1 mm and 25 mm within "
+          f"{np.max(np.abs(fine[:3] / coarse[:3] - 1)):.1e}")
 
 
 def bench_f1_map() -> None:

@@ -16,7 +16,8 @@ import scipy.sparse
 
 from .errors import ResvibError
 
-__all__ = ["SPARSE_CHECK_DOF", "as_matrix", "as_sparse", "check_structure"]
+__all__ = ["SPARSE_CHECK_DOF", "as_matrix", "as_sparse", "check_structure",
+           "symmetric_factor"]
 
 #: Dense models of at least this many DOFs, mostly zeros, get the sparse structural checks.
 SPARSE_CHECK_DOF = 500
@@ -106,20 +107,69 @@ def as_sparse(name: str, value, shape: tuple[int, int]) -> scipy.sparse.csr_matr
     return matrix
 
 
-def _check_sparse_structure(mass, damping, stiffness) -> None:
+def symmetric_factor(matrix):
+    """LU of a symmetric sparse matrix with symmetric (diagonal) pivoting, and its negative pivots.
+
+    The ordering is a minimum degree on A + A^T (``MMD_AT_PLUS_A``); with a symmetric
+    permutation the pivots are those of an L D L^T factorisation, so by Sylvester's law
+    their signs count the negative eigenvalues. The one factorisation of K that both the
+    model's stability check and the shift-invert modal analysis (about sigma = 0) use.
+
+    Parameters
+    ----------
+    matrix : sparse matrix, shape (n, n)
+        Symmetric, SI (K - sigma M).
+
+    Returns
+    -------
+    lu : scipy.sparse.linalg.SuperLU
+        The factorisation.
+    negative : int or None
+        The number of negative pivots; None if SuperLU's row pivots broke the symmetry.
+
+    Raises
+    ------
+    RuntimeError
+        If the matrix is exactly singular (SuperLU's error).
+    """
+    import scipy.sparse.linalg
+
+    lu = scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(matrix), permc_spec="MMD_AT_PLUS_A",
+                                  diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    negative = None
+    if np.array_equal(lu.perm_r, lu.perm_c):
+        negative = int(np.count_nonzero(lu.U.diagonal() < 0))
+    return lu, negative
+
+
+def _asymmetry(matrix) -> float:
+    """max |A - A^T| of a sparse matrix: on the data where A^T has A's pattern."""
+    csr = scipy.sparse.csr_matrix(matrix)
+    csr = csr if csr.has_sorted_indices else csr.sorted_indices()
+    transpose = csr.T.tocsr()  # sorted indices
+    if (np.array_equal(csr.indptr, transpose.indptr)
+            and np.array_equal(csr.indices, transpose.indices)):
+        return float(np.max(np.abs(csr.data - transpose.data))) if csr.nnz else 0.0
+    return float(abs(csr - transpose).max())
+
+
+def _check_sparse_structure(mass, damping, stiffness):
     """Symmetry of M, C, K and positive definiteness of M, without forming dense matrices.
 
     M is factored as L D L^T (sparse LU with symmetric, diagonal pivoting); by Sylvester's
     law its pivots are all positive exactly when M is positive definite. The column
     ordering is COLAMD: a minimum-degree ordering of A + A^T slows down on the few dense
     rows and columns of a model in coordinates relative to its joint frames (a 0.5 mm
-    robot's M: 1.5 s against 0.2 s, the same fill to a factor of 2.5).
+    robot's M: 1.5 s against 0.2 s, the same fill to a factor of 2.5). K is first factored
+    as the modal analysis factors it (:func:`symmetric_factor`): positive pivots prove K
+    positive definite, and that factorisation is returned for the analysis to reuse; only
+    otherwise (a singular K, rigid-body modes) is K + sigma M factored for the check.
     """
     import scipy.sparse.linalg
 
     for label, matrix in (("M", mass), ("K", stiffness), ("C", damping)):
-        scale = float(abs(matrix).max()) if matrix.nnz else 0.0
-        if matrix.nnz and float(abs(matrix - matrix.T).max()) > 1e-10 * scale:
+        scale = float(np.max(np.abs(matrix.data))) if matrix.nnz else 0.0
+        if matrix.nnz and _asymmetry(matrix) > 1e-10 * scale:
             raise ResvibError(
                 f"{label} is not symmetric: M, C and K must equal their transposes")
     try:
@@ -133,6 +183,12 @@ def _check_sparse_structure(mass, damping, stiffness) -> None:
         raise ResvibError("M is not positive definite: every coordinate needs mass (or, on "
                           "a very fine mesh, M's factorisation lost its positive pivots to "
                           "round-off: use fewer, longer elements)")
+    try:
+        factor, negative = symmetric_factor(stiffness)
+        if negative == 0 and bool(np.all(factor.U.diagonal() > 0)):
+            return factor  # K positive definite, so K + sigma M is too
+    except RuntimeError:
+        pass
     shift = _stability_shift(stiffness.diagonal(), mass.diagonal())
     try:
         lu = scipy.sparse.linalg.splu((stiffness + shift * mass).tocsc(),
@@ -146,6 +202,7 @@ def _check_sparse_structure(mass, damping, stiffness) -> None:
         raise ResvibError(f"K has {negative} negative eigenvalue(s): the model is statically "
                           "unstable (a negative spring, or a mechanism loaded into a buckled "
                           "state); resvib's models need K positive semi-definite")
+    return None
 
 
 def _stability_shift(diag_k: np.ndarray, diag_m: np.ndarray) -> float:
@@ -167,7 +224,7 @@ def _check_dense_stability(mass: np.ndarray, stiffness: np.ndarray) -> None:
                           "semi-definite") from None
 
 
-def check_structure(mass, damping, stiffness) -> tuple | None:
+def check_structure(mass, damping, stiffness) -> tuple[tuple | None, object]:
     """The physics of M, C and K: symmetric, M positive definite, K positive semi-definite.
 
     Sparse matrices are checked on their pattern (:func:`_check_sparse_structure`); so is a
@@ -181,8 +238,11 @@ def check_structure(mass, damping, stiffness) -> tuple | None:
 
     Returns
     -------
-    tuple of scipy.sparse.csr_matrix or None
+    copies : tuple of scipy.sparse.csr_matrix or None
         (M, C, K) as sparse copies of a large, mostly zero dense model, else None.
+    stiffness_factor : scipy.sparse.linalg.SuperLU or None
+        :func:`symmetric_factor` of a sparse, positive definite K (for the modal
+        analysis to reuse), else None.
 
     Raises
     ------
@@ -190,14 +250,12 @@ def check_structure(mass, damping, stiffness) -> tuple | None:
         Naming the matrix and the rule it breaks.
     """
     if any(scipy.sparse.issparse(m) for m in (mass, damping, stiffness)):
-        _check_sparse_structure(mass, damping, stiffness)
-        return None
+        return None, _check_sparse_structure(mass, damping, stiffness)
     n = mass.shape[0]
     if n >= SPARSE_CHECK_DOF and _mostly_zero(mass, stiffness):
         # a large FE model stored dense: the same checks on its sparse pattern
         matrices = tuple(scipy.sparse.csr_matrix(m) for m in (mass, damping, stiffness))
-        _check_sparse_structure(*matrices)
-        return matrices
+        return matrices, _check_sparse_structure(*matrices)
     for label, matrix in (("M", mass), ("K", stiffness), ("C", damping)):
         if not np.allclose(matrix, matrix.T, rtol=1e-10, atol=1e-12 * np.abs(matrix).max()):
             raise ResvibError(
@@ -208,4 +266,4 @@ def check_structure(mass, damping, stiffness) -> tuple | None:
     except np.linalg.LinAlgError:
         raise ResvibError("M is not positive definite: every coordinate needs mass") from None
     _check_dense_stability(mass, stiffness)
-    return None
+    return None, None

@@ -214,9 +214,11 @@ class LinearModel:
         if self.input_units and len(self.input_units) != m:
             raise ResvibError(f"input_units has {len(self.input_units)} units: must have "
                               f"{m} (one per input)")
-        sparse_copies = check_structure(self.M, self.C, self.K)
+        sparse_copies, stiffness_factor = check_structure(self.M, self.C, self.K)
         if sparse_copies is not None:
             self._cache["sparse_mck"] = sparse_copies
+        if stiffness_factor is not None:  # the check's LU of K, for the first modes(count)
+            self._cache["stiffness_factor"] = stiffness_factor
 
     def state_vector(self, initial_state=None) -> np.ndarray:
         """An initial state [q, q'] checked against the model (zeros for None).

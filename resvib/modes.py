@@ -19,6 +19,7 @@ import scipy.sparse
 
 from .errors import ResvibError, ResvibWarning
 from .interop import data_frame
+from .matrices import symmetric_factor
 
 __all__ = ["LARGE_MODEL_DOF", "ROUNDING_WARNING", "SPLICED_MODES", "SPLICE_SPAN", "ModalResult",
            "check_rounding", "classical_modal_damping", "dense_modes", "modal_from_classical",
@@ -460,7 +461,8 @@ def _rounding_level(stiffness, shapes: np.ndarray) -> np.ndarray:
     return np.einsum("ij,ij->j", magnitude, abs(stiffness) @ magnitude)
 
 
-def shift_invert_modes(stiffness, mass, count: int) -> tuple[np.ndarray, np.ndarray]:
+def shift_invert_modes(stiffness, mass, count: int,
+                       stiffness_factor=None) -> tuple[np.ndarray, np.ndarray]:
     """The ``count`` lowest (omega^2, mass-normalised shapes) by shift-invert eigsh.
 
     The shift is sigma = 0 when K can be factored with positive pivots; for a
@@ -478,6 +480,9 @@ def shift_invert_modes(stiffness, mass, count: int) -> tuple[np.ndarray, np.ndar
         K and M, SI units.
     count : int
         Number of modes wanted.
+    stiffness_factor : scipy.sparse.linalg.SuperLU, optional
+        :func:`resvib.matrices.symmetric_factor` of this K, already computed (the model's
+        stability check): used for sigma = 0 instead of factoring K again.
 
     Returns
     -------
@@ -502,19 +507,15 @@ def shift_invert_modes(stiffness, mass, count: int) -> tuple[np.ndarray, np.ndar
     ratio_scale = ratio_scale if ratio_scale > 0 else 1.0
     start = np.random.default_rng(0).standard_normal(n)
 
-    def factor(sigma: float):
-        """LU of K - sigma M with symmetric (diagonal) pivoting, and its negative pivots.
-
-        With a symmetric permutation the pivots are those of an L D L^T factorisation,
-        so by Sylvester's law their signs count the eigenvalues below sigma.
-        """
-        lu = scipy.sparse.linalg.splu(
-            (k_sparse - sigma * m_sparse).tocsc(), permc_spec="MMD_AT_PLUS_A",
-            diag_pivot_thresh=0.0, options={"SymmetricMode": True},
-        )
-        negative = None
-        if np.array_equal(lu.perm_r, lu.perm_c):
-            negative = int(np.count_nonzero(lu.U.diagonal() < 0))
+    def factor(sigma: float, given=None):
+        """LU of K - sigma M with symmetric (diagonal) pivoting, and its negative pivots
+        (:func:`resvib.matrices.symmetric_factor`: their signs count the eigenvalues below
+        sigma); ``given``: that of K, already computed."""
+        if given is not None:
+            lu, negative = given, 0
+        else:
+            lu, negative = symmetric_factor(k_sparse if sigma == 0.0 else
+                                            (k_sparse - sigma * m_sparse).tocsc())
         probe = lu.solve(m_sparse @ start)
         if not np.all(np.isfinite(probe)):
             raise RuntimeError("singular")
@@ -538,7 +539,7 @@ def shift_invert_modes(stiffness, mass, count: int) -> tuple[np.ndarray, np.ndar
         )
 
     try:
-        lu, negative = factor(0.0)
+        lu, negative = factor(0.0, stiffness_factor)
         if negative:
             raise RuntimeError("indefinite or singular at sigma = 0")
         values, vectors = solve(0.0, lu)
@@ -732,7 +733,8 @@ def model_modes(model, count: int | None = None, cache: dict | None = None) -> M
         raise ResvibError(f"{model.name}: a sparse model of {n} DOFs: give the number of "
                           "modes wanted, modes(count)")
     if count is not None and count < n - 1:
-        omega2, shapes = shift_invert_modes(model.K, model.M, count)
+        omega2, shapes = shift_invert_modes(model.K, model.M, count,
+                                            cache.pop("stiffness_factor", None))
     else:
         omega2, shapes = dense_modes(model.dense_matrices()[2], model.dense_matrices()[0])
         elastic = omega2[omega2 > 0]

@@ -63,6 +63,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse
@@ -123,19 +124,42 @@ class Frame3DMatrices:
 def _to_global(blocks: np.ndarray, lam: np.ndarray) -> np.ndarray:
     """Element matrices (E, 12, 12) from the local triads lam (E, 3, 3) to global axes."""
     count = len(blocks)
-    g = np.einsum("eji,eajbk,ekl->eaibl", lam, blocks.reshape(count, 4, 3, 4, 3), lam,
-                  optimize=True).reshape(count, 12, 12)
+    right = np.matmul(blocks.reshape(count, 48, 3), lam)  # each 3-column block times L
+    g = np.matmul(lam.transpose(0, 2, 1)[:, None], right.reshape(count, 4, 3, 12))
+    g = g.reshape(count, 12, 12)
     return 0.5 * (g + g.transpose(0, 2, 1))
+
+
+def _symmetric_part(matrix: scipy.sparse.spmatrix) -> scipy.sparse.csr_matrix:
+    """(A + A^T) / 2 as CSR: on the data alone where A's pattern is symmetric (as an
+    assembled M's and K's is), else by a sparse sum."""
+    transpose = scipy.sparse.csr_matrix(matrix).T.tocsr()  # sorted indices
+    csr = transpose.T.tocsr()  # A itself, sorted (faster than sorting a product's rows)
+    if (np.array_equal(csr.indptr, transpose.indptr)
+            and np.array_equal(csr.indices, transpose.indices)):
+        return scipy.sparse.csr_matrix(((csr.data + transpose.data) * 0.5, csr.indices.copy(),
+                                        csr.indptr.copy()), shape=csr.shape)
+    return ((csr + transpose) * 0.5).tocsr()
 
 
 @dataclass(frozen=True, eq=False)
 class _Structure:
     """A frame's elements at one pose: full K and M, segments, G and the condensed K."""
 
-    stiffness_full: scipy.sparse.csr_matrix  # K over 6 DOFs per node (not used to solve)
+    element_stiffness: np.ndarray  # (E, 12, 12) in global axes
+    element_dofs: np.ndarray  # (E, 12)
     mass_full: scipy.sparse.csr_matrix
     expansion: scipy.sparse.csr_matrix  # G: u = G c
     condensed: scipy.sparse.csr_matrix  # the stiffness over c, written block by block
+
+    @cached_property
+    def stiffness_full(self) -> scipy.sparse.csr_matrix:
+        """K over 6 DOFs per node (for path solvers; not used to solve), on first use."""
+        index = self.element_dofs
+        rows = np.repeat(index[:, :, None], 12, axis=2).ravel()
+        cols = np.repeat(index[:, None, :], 12, axis=1).ravel()
+        return scipy.sparse.csr_matrix((self.element_stiffness.ravel(), (rows, cols)),
+                                       shape=self.mass_full.shape)
 
 
 @dataclass(frozen=True, eq=False)
@@ -339,8 +363,6 @@ class Frame3DAssembly(Frame3DPoses):
             lumped_c += [6 * p, 6 * p + 1, 6 * p + 2] + [6 * p + 3 + k for _ in range(3)
                                                          for k in range(3)]
             lumped_v += [m, m, m] + tensor.ravel().tolist()
-        stiffness = scipy.sparse.csr_matrix((k_global.ravel(), (rows, cols)),
-                                            shape=(n_full,) * 2)
         mass = scipy.sparse.csr_matrix(
             (np.concatenate([m_global.ravel(), lumped_v]),
              (np.concatenate([rows, lumped_r]).astype(int),
@@ -362,7 +384,7 @@ class Frame3DAssembly(Frame3DPoses):
         rotations[:, :3, :3] = rotations[:, 3:, 3:] = triads
         expand = condensation.expansion(rotations)
         condensed = condensation.stiffness(k_global, blocks)
-        return _Structure(stiffness, mass, expand, condensed)
+        return _Structure(k_global, index, mass, expand, condensed)
 
     def mechanism(self) -> Frame3DMechanism:
         """The frame at its current pose as arrays: bodies, elements, full matrices, T.
@@ -478,14 +500,14 @@ class Frame3DAssembly(Frame3DPoses):
         xyz = np.array(self._xyz, dtype=float)
         c = self._current()
         names, t, phi = c.names, c.transformation, c.phi
-        g = c.structure.expansion
-        condensed_mass = (g.T @ c.structure.mass_full @ g).tocsr()
+        g, mass_full = c.structure.expansion, c.structure.mass_full
+        condensed_mass = (g.T @ mass_full @ g).tocsr()
         mass = c.local.T @ condensed_mass @ c.local
         springs = np.zeros(len(names))
         for j, column in phi.items():
             springs[column] = self._joints[j][3]
         stiffness = c.stiffness + scipy.sparse.diags(springs)
-        mass, stiffness = (((x + x.T) * 0.5).tocsr() for x in (mass, stiffness))
+        mass, stiffness = (_symmetric_part(x) for x in (mass, stiffness))
         empty = np.flatnonzero(mass.diagonal() <= 0.0)
         if empty.size:
             raise ResvibError(f"coordinate {names[empty[0]]!r}: has no mass (is its node on "
@@ -503,7 +525,7 @@ class Frame3DAssembly(Frame3DPoses):
                 rigid[phi[j], j] = 1.0
             else:  # a welded joint: the field where the coordinates can hold it
                 rigid[:, j] = self._coordinates_of(c, field[:, j])
-        b2 = -(c.local.T @ (g.T @ (c.structure.mass_full @ field)))
+        b2 = -(c.local.T @ (g.T @ (mass_full @ field)))
         out_r, out_c, out_v = [], [], []
         for row, items in enumerate(self._outputs.values()):
             for p, direction, kind, _ in items:
