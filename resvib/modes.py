@@ -521,12 +521,17 @@ def shift_invert_modes(stiffness, mass, count: int,
             raise RuntimeError("singular")
         return lu, negative
 
+    # M x as ARPACK asks for it (twice per iteration): the product alone, without the
+    # layers of a sparse matrix wrapped as an operator (the same sums, bit for bit)
+    mass_operator = scipy.sparse.linalg.LinearOperator(
+        (n, n), matvec=lambda x: m_sparse @ x, dtype=float)
+
     def solve(sigma: float, lu) -> tuple[np.ndarray, np.ndarray]:
         operator = scipy.sparse.linalg.LinearOperator((n, n), matvec=lu.solve, dtype=float)
         try:
             return scipy.sparse.linalg.eigsh(
-                k_sparse, k=count, M=m_sparse, sigma=sigma, which="LM", OPinv=operator,
-                v0=start)
+                k_sparse, k=count, M=mass_operator, sigma=sigma, which="LM",
+                OPinv=operator, v0=start)
         except (scipy.sparse.linalg.ArpackError, scipy.sparse.linalg.ArpackNoConvergence):
             raise ResvibError(
                 "the modal analysis did not converge (ARPACK); check the model's values "
