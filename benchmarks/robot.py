@@ -61,24 +61,31 @@ def _modes_case(size: float) -> np.ndarray:
                            output_names=parts.output_names,
                            coordinate_names=parts.coordinate_names)
 
-    def modes_alone() -> tuple[float, np.ndarray]:  # a fresh model's first modes(10)
-        best, result = float("inf"), None
-        for _ in range(3):
-            fresh = model()
-            start = time.perf_counter()
-            result = fresh.modes(10).natural_frequencies_hz
-            best = min(best, time.perf_counter() - start)
-        return best, result
+    def modes_alone():  # a fresh model's first modes(10), timed alone
+        fresh = model()
+        start = time.perf_counter()
+        result = fresh.modes(10).natural_frequencies_hz
+        return time.perf_counter() - start, result
 
     def end_to_end():
         frame._models.clear()
         return frame.linear_model(rr.STOP).modes(10).natural_frequencies_hz
 
-    t_eigsh, f_eigsh = best_of(baseline, 3)
-    t_assembly, _ = best_of(lambda: frame.assemble(rr.STOP), 3)
-    t_model, _ = best_of(model, 3)
-    t_modes, f_modes = modes_alone()
-    t_total, f_total = best_of(end_to_end, 3)
+    # paired rounds: every part once per round, the best of each over the rounds (a load
+    # spike on the shared machine then falls on one round of all, not on one part)
+    parts_timed = {"eigsh": baseline, "assembly": lambda: frame.assemble(rr.STOP),
+                   "model": model, "end to end": end_to_end}
+    best = dict.fromkeys([*parts_timed, "modes"], float("inf"))
+    results = {}
+    for _ in range(7):
+        for key, function in parts_timed.items():
+            seconds, results[key] = best_of(function, 1)
+            best[key] = min(best[key], seconds)
+        seconds, results["modes"] = modes_alone()
+        best["modes"] = min(best["modes"], seconds)
+    t_eigsh, t_assembly, t_model, t_modes, t_total = (
+        best[key] for key in ("eigsh", "assembly", "model", "modes", "end to end"))
+    f_eigsh, f_modes, f_total = results["eigsh"], results["modes"], results["end to end"]
     agreement = float(max(np.max(np.abs(f_modes / f_eigsh - 1)),
                           np.max(np.abs(f_total / f_eigsh - 1))))
     print(f"robot modes, {size * 1e3:g} mm mesh, {parts.n_dof} DOF, 10 modes at the stop pose")

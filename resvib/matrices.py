@@ -153,6 +153,53 @@ def _asymmetry(matrix) -> float:
     return float(abs(csr - transpose).max())
 
 
+#: A row of M with more than this many times the median count of entries is a dense one
+#: (a joint's coordinate, which moves a whole body): :func:`_positive_definite` sets at
+#: most :data:`DENSE_ROWS` of them apart.
+DENSE_ROW_FACTOR = 8
+DENSE_ROWS = 200
+
+
+def _positive_definite(matrix) -> bool:
+    """Whether a symmetric sparse matrix is positive definite, by the signs of its pivots.
+
+    The few dense rows and columns (see :data:`DENSE_ROW_FACTOR`) are set apart: with the
+    sparse part A and the dense rows' block [B^T D], the matrix is positive definite
+    exactly when A is (the pivots of its L D L^T, COLAMD ordering, all positive) and so
+    is the Schur complement D - B^T A^-1 B (a dense Cholesky factor). The robot's M at
+    1 mm (39 dense rows of 11,895) takes about half the time of factoring it whole.
+    Without such rows, the matrix is factored whole (COLAMD, symmetric pivots).
+    """
+    import scipy.sparse.linalg
+
+    def pivots_positive(a) -> tuple[bool, object]:
+        try:
+            lu = scipy.sparse.linalg.splu(a, permc_spec="COLAMD", diag_pivot_thresh=0.0,
+                                          options={"SymmetricMode": True})
+        except RuntimeError:
+            return False, None
+        return (np.array_equal(lu.perm_r, lu.perm_c)
+                and bool(np.all(lu.U.diagonal() > 0))), lu
+
+    csr = scipy.sparse.csr_matrix(matrix)
+    counts = np.diff(csr.indptr)
+    dense = np.flatnonzero(counts > DENSE_ROW_FACTOR * max(float(np.median(counts)), 1.0))
+    if not 0 < dense.size <= min(DENSE_ROWS, csr.shape[0] // 2):
+        return pivots_positive(csr.tocsc())[0]
+    keep = np.setdiff1d(np.arange(csr.shape[0]), dense)
+    rows = csr[keep]
+    positive, lu = pivots_positive(rows[:, keep].tocsc())
+    if not positive:
+        return False
+    coupling = rows[:, dense].toarray()
+    schur = csr[dense][:, dense].toarray() - coupling.T @ lu.solve(coupling)
+    try:
+        np.linalg.cholesky(0.5 * (schur + schur.T))
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
 def _check_sparse_structure(mass, damping, stiffness):
     """Symmetry of M, C, K and positive definiteness of M, without forming dense matrices.
 
@@ -160,7 +207,8 @@ def _check_sparse_structure(mass, damping, stiffness):
     law its pivots are all positive exactly when M is positive definite. The column
     ordering is COLAMD: a minimum-degree ordering of A + A^T slows down on the few dense
     rows and columns of a model in coordinates relative to its joint frames (a 0.5 mm
-    robot's M: 1.5 s against 0.2 s, the same fill to a factor of 2.5). K is first factored
+    robot's M: 1.5 s against 0.2 s, the same fill to a factor of 2.5); those rows are set
+    apart, their Schur complement checked dense (:func:`_positive_definite`). K is first factored
     as the modal analysis factors it (:func:`symmetric_factor`): positive pivots prove K
     positive definite, and that factorisation is returned for the analysis to reuse; only
     otherwise (a singular K, rigid-body modes) is K + sigma M factored for the check.
@@ -172,14 +220,7 @@ def _check_sparse_structure(mass, damping, stiffness):
         if matrix.nnz and _asymmetry(matrix) > 1e-10 * scale:
             raise ResvibError(
                 f"{label} is not symmetric: M, C and K must equal their transposes")
-    try:
-        lu = scipy.sparse.linalg.splu(mass.tocsc(), permc_spec="COLAMD",
-                                      diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-        pivots = lu.U.diagonal()
-        positive = np.array_equal(lu.perm_r, lu.perm_c) and bool(np.all(pivots > 0))
-    except RuntimeError:
-        positive = False
-    if not positive:
+    if not _positive_definite(mass):
         raise ResvibError("M is not positive definite: every coordinate needs mass (or, on "
                           "a very fine mesh, M's factorisation lost its positive pivots to "
                           "round-off: use fewer, longer elements)")

@@ -114,3 +114,30 @@ def test_input_units_are_checked_and_kept_by_the_modal_projection():
                     input_units=("m", "N"))
     assert LinearModel(model.M, model.C, model.K, B0=model.B0,
                        input_names=("z",)).input_unit() == ""
+
+
+def _arrow(n: int, corner: float):
+    """A tridiagonal SPD matrix bordered by one dense row and column (like a joint's
+    coordinate in a frame's M), its corner entry ``corner``."""
+    import scipy.sparse
+
+    main = scipy.sparse.diags([np.full(n - 1, -1.0), np.full(n, 4.0), np.full(n - 1, -1.0)],
+                              [-1, 0, 1])
+    border = np.full(n, 0.5)
+    return scipy.sparse.bmat([[main, border[:, None]], [border[None], [[corner]]]],
+                             format="csr")
+
+
+def test_sparse_mass_with_dense_rows_is_checked_through_its_schur_complement():
+    import scipy.linalg
+    import scipy.sparse
+
+    n = 200
+    good, bad = _arrow(n, 60.0), _arrow(n, 1.0)  # the corner decides the sign
+    assert scipy.linalg.eigvalsh(good.toarray())[0] > 0 > scipy.linalg.eigvalsh(
+        bad.toarray())[0]
+    stiffness = scipy.sparse.identity(n + 1, format="csr")
+    damping = scipy.sparse.csr_matrix((n + 1, n + 1))
+    assert LinearModel(good, damping, stiffness).n_dof == n + 1
+    with pytest.raises(ResvibError, match="M is not positive definite"):
+        LinearModel(bad, damping, stiffness)
