@@ -16,7 +16,7 @@ import scipy.sparse
 
 from .errors import ResvibError
 
-__all__ = ["SPARSE_CHECK_DOF", "as_matrix", "as_sparse", "check_structure",
+__all__ = ["SPARSE_CHECK_DOF", "as_compressed", "as_matrix", "as_sparse", "check_structure",
            "symmetric_factor"]
 
 #: Dense models of at least this many DOFs, mostly zeros, get the sparse structural checks.
@@ -107,6 +107,28 @@ def as_sparse(name: str, value, shape: tuple[int, int]) -> scipy.sparse.csr_matr
     return matrix
 
 
+def as_compressed(matrix):
+    """A sparse CSR or CSC matrix with sorted indices as it is, anything else as CSC.
+
+    Its products with vectors then sum each row's entries in column order whichever of
+    the two it is, so they agree bit for bit with those of a CSC copy (not made).
+
+    Parameters
+    ----------
+    matrix : array_like or sparse matrix, shape (n, n)
+        SI.
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix or scipy.sparse.csc_matrix
+        The same entries, SI.
+    """
+    if (scipy.sparse.issparse(matrix) and matrix.format in ("csr", "csc")
+            and matrix.has_sorted_indices):
+        return matrix
+    return scipy.sparse.csc_matrix(matrix)
+
+
 def symmetric_factor(matrix):
     """LU of a symmetric sparse matrix with symmetric (diagonal) pivoting, and its negative pivots.
 
@@ -158,6 +180,9 @@ def _asymmetry(matrix) -> float:
 #: most :data:`DENSE_ROWS` of them apart.
 DENSE_ROW_FACTOR = 8
 DENSE_ROWS = 200
+#: Below this many rows a matrix is factored whole (setting rows apart costs more there:
+#: the robot's M at 25 mm, 495 rows, 4.1 ms against 3.8 ms).
+SCHUR_MIN_ROWS = 2000
 
 
 def _positive_definite(matrix) -> bool:
@@ -168,7 +193,8 @@ def _positive_definite(matrix) -> bool:
     exactly when A is (the pivots of its L D L^T, COLAMD ordering, all positive) and so
     is the Schur complement D - B^T A^-1 B (a dense Cholesky factor). The robot's M at
     1 mm (39 dense rows of 11,895) takes about half the time of factoring it whole.
-    Without such rows, the matrix is factored whole (COLAMD, symmetric pivots).
+    Without such rows, or below :data:`SCHUR_MIN_ROWS`, the matrix is factored whole
+    (COLAMD, symmetric pivots).
     """
     import scipy.sparse.linalg
 
@@ -181,6 +207,8 @@ def _positive_definite(matrix) -> bool:
         return (np.array_equal(lu.perm_r, lu.perm_c)
                 and bool(np.all(lu.U.diagonal() > 0))), lu
 
+    if matrix.shape[0] < SCHUR_MIN_ROWS:
+        return pivots_positive(scipy.sparse.csc_matrix(matrix))[0]
     csr = scipy.sparse.csr_matrix(matrix)
     counts = np.diff(csr.indptr)
     dense = np.flatnonzero(counts > DENSE_ROW_FACTOR * max(float(np.median(counts)), 1.0))

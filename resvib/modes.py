@@ -19,7 +19,7 @@ import scipy.sparse
 
 from .errors import ResvibError, ResvibWarning
 from .interop import data_frame
-from .matrices import symmetric_factor
+from .matrices import as_compressed, symmetric_factor
 
 __all__ = ["LARGE_MODEL_DOF", "ROUNDING_WARNING", "SPLICED_MODES", "SPLICE_SPAN", "ModalResult",
            "check_rounding", "classical_modal_damping", "dense_modes", "modal_from_classical",
@@ -499,8 +499,7 @@ def shift_invert_modes(stiffness, mass, count: int,
     import scipy.sparse
     import scipy.sparse.linalg
 
-    k_sparse = scipy.sparse.csc_matrix(stiffness)
-    m_sparse = scipy.sparse.csc_matrix(mass)
+    k_sparse, m_sparse = as_compressed(stiffness), as_compressed(mass)
     n = k_sparse.shape[0]
     diag_k, diag_m = k_sparse.diagonal(), m_sparse.diagonal()
     ratio_scale = float(np.max(np.abs(diag_k) / np.where(diag_m > 0, diag_m, np.inf)))
@@ -602,6 +601,11 @@ def classical_modal_damping(damping, mass, shapes: np.ndarray) -> np.ndarray | N
     m_phi = mass @ shapes
     modal = np.einsum("ij,ij->j", shapes, c_phi)
     residual = np.linalg.norm(c_phi - m_phi * modal, axis=0)
+    # |C| |phi| >= |C phi| entry by entry: a residual within the tolerance of that lower
+    # bound of the scale is within the scale's (the usual case; |C| and |M| not formed)
+    lower = np.linalg.norm(c_phi, axis=0) + np.abs(modal) * np.linalg.norm(m_phi, axis=0)
+    if np.all(residual <= 1e-8 * lower):
+        return modal
     magnitude = np.abs(shapes)
     damping, mass = abs(damping), abs(mass)
     scale = np.linalg.norm(damping @ magnitude, axis=0) + np.abs(modal) * np.linalg.norm(

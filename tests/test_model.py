@@ -129,13 +129,13 @@ def _arrow(n: int, corner: float):
 
 
 def test_sparse_mass_with_dense_rows_is_checked_through_its_schur_complement():
-    import scipy.linalg
     import scipy.sparse
 
-    n = 200
-    good, bad = _arrow(n, 60.0), _arrow(n, 1.0)  # the corner decides the sign
-    assert scipy.linalg.eigvalsh(good.toarray())[0] > 0 > scipy.linalg.eigvalsh(
-        bad.toarray())[0]
+    n = 2500  # above SCHUR_MIN_ROWS, where the dense row is set apart
+    good, bad = _arrow(n, 400.0), _arrow(n, 1.0)  # the corner decides the sign
+    np.linalg.cholesky(good.toarray())  # positive definite (dense, independently)
+    with pytest.raises(np.linalg.LinAlgError):
+        np.linalg.cholesky(bad.toarray())
     stiffness = scipy.sparse.identity(n + 1, format="csr")
     damping = scipy.sparse.csr_matrix((n + 1, n + 1))
     assert LinearModel(good, damping, stiffness).n_dof == n + 1

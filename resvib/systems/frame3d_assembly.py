@@ -133,8 +133,10 @@ def _to_global(blocks: np.ndarray, lam: np.ndarray) -> np.ndarray:
 def _symmetric_part(matrix: scipy.sparse.spmatrix) -> scipy.sparse.csr_matrix:
     """(A + A^T) / 2 as CSR: on the data alone where A's pattern is symmetric (as an
     assembled M's and K's is), else by a sparse sum."""
-    transpose = scipy.sparse.csr_matrix(matrix).T.tocsr()  # sorted indices
-    csr = transpose.T.tocsr()  # A itself, sorted (faster than sorting a product's rows)
+    csr = scipy.sparse.csr_matrix(matrix)
+    transpose = csr.T.tocsr()  # sorted indices
+    if not csr.has_sorted_indices:
+        csr = transpose.T.tocsr()  # A itself, sorted (faster than sorting a product's rows)
     if (np.array_equal(csr.indptr, transpose.indptr)
             and np.array_equal(csr.indices, transpose.indices)):
         return scipy.sparse.csr_matrix(((csr.data + transpose.data) * 0.5, csr.indices.copy(),
@@ -344,6 +346,25 @@ class Frame3DAssembly(Frame3DPoses):
         return Frame3DElements(starts, ends, lam, length, sections["shear_modulus"],
                                sections["area"], stack_blocks(stiffness, len(length)))
 
+    def _mass_pattern(self, layout: _Layout) -> tuple[np.ndarray, np.ndarray]:
+        """The COO rows and columns of the full M: elements, then the lumped masses (the
+        same at every pose: kept with the layout)."""
+        if "mass_pattern" in self._shared:
+            return self._shared["mass_pattern"]
+        index = layout.element_dofs
+        rows = np.repeat(index[:, :, None], 12, axis=2).ravel()
+        cols = np.repeat(index[:, None, :], 12, axis=1).ravel()
+        lumped_r, lumped_c = [], []
+        for p in self._masses:
+            lumped_r += [6 * p, 6 * p + 1, 6 * p + 2] + [6 * p + 3 + i for i in range(3)
+                                                         for _ in range(3)]
+            lumped_c += [6 * p, 6 * p + 1, 6 * p + 2] + [6 * p + 3 + k for _ in range(3)
+                                                         for k in range(3)]
+        pattern = (np.concatenate([rows, lumped_r]).astype(int),
+                   np.concatenate([cols, lumped_c]).astype(int))
+        self._shared["mass_pattern"] = pattern
+        return pattern
+
     def _structure(self, layout: _Layout, xyz: np.ndarray) -> _Structure:
         """Full M and K over 6 DOFs per node at ``xyz``, G and the condensed stiffness."""
         starts, ends, lam, length, per_element = self._element_geometry(xyz)
@@ -352,21 +373,14 @@ class Frame3DAssembly(Frame3DPoses):
         k_local, m_local = generated.frame3d_matrices(
             *sections, per_element("density"), per_element("polar"), length)
         ne, n_full, index = len(length), 6 * len(xyz), layout.element_dofs
-        rows = np.repeat(index[:, :, None], 12, axis=2).ravel()
-        cols = np.repeat(index[:, None, :], 12, axis=1).ravel()
         k_global, m_global = (_to_global(stack_blocks(local, ne), lam)
                               for local in (k_local, m_local))
-        lumped_r, lumped_c, lumped_v = [], [], []
-        for p, (m, tensor) in self._masses.items():
-            lumped_r += [6 * p, 6 * p + 1, 6 * p + 2] + [6 * p + 3 + i for i in range(3)
-                                                         for _ in range(3)]
-            lumped_c += [6 * p, 6 * p + 1, 6 * p + 2] + [6 * p + 3 + k for _ in range(3)
-                                                         for k in range(3)]
+        lumped_v = []
+        for m, tensor in self._masses.values():
             lumped_v += [m, m, m] + tensor.ravel().tolist()
-        mass = scipy.sparse.csr_matrix(
-            (np.concatenate([m_global.ravel(), lumped_v]),
-             (np.concatenate([rows, lumped_r]).astype(int),
-              np.concatenate([cols, lumped_c]).astype(int))), shape=(n_full,) * 2)
+        rows, cols = self._mass_pattern(layout)
+        mass = scipy.sparse.csr_matrix((np.concatenate([m_global.ravel(), lumped_v]),
+                                        (rows, cols)), shape=(n_full,) * 2)
         condensation = layout.condensation
         segments, long = condensation.segments, condensation.long
         first = np.array([seg.elements[0] for seg in segments], dtype=int)
