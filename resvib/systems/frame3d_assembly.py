@@ -294,7 +294,7 @@ class Frame3DAssembly(Frame3DPoses):
         z = np.zeros((6 * count, n))
         for j in layout.order:  # parents first
             base, m, axis, _ = self._joints[j]
-            rows_j = layout.own[6 * base:6 * base + 6].toarray()
+            rows_j = self._own_rows(layout, base)
             parent = layout.carrier[base]
             if parent >= 0:
                 offset = rigid_maps((xyz[base] - xyz[self._joints[parent][1]])[None])[0]
@@ -303,6 +303,14 @@ class Frame3DAssembly(Frame3DPoses):
                 rows_j[3:, layout.phi[j]] += axis
             z[6 * j:6 * j + 6] = rows_j
         return prop, scipy.sparse.csr_matrix(z)
+
+    def _own_rows(self, layout: _Layout, node: int) -> np.ndarray:
+        """The six rows of ``layout.own`` of a node, dense (a new array; the same at every
+        pose: kept with the layout)."""
+        rows = self._shared.setdefault("own_rows", {})
+        if node not in rows:
+            rows[node] = layout.own[6 * node:6 * node + 6].toarray()
+        return rows[node].copy()
 
     def _element_geometry(self, xyz: np.ndarray):
         """Element end nodes, local triads (rows x, y, z), lengths and a section lookup."""

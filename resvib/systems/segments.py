@@ -184,6 +184,7 @@ class Condensation:
             cols.append(np.tile(col_index, (seg.interior.size, dofs)).ravel())
             owner.append(np.full(seg.interior.size, len(owner)))
         self._local = np.concatenate(local) if local else np.zeros((0, dofs, 2 * dofs))
+        self._path = None  # expansion's einsum contraction order
         self._owner = np.concatenate(owner) if owner else np.zeros(0, dtype=int)
         self._g_rows = np.concatenate([np.arange(self.size)] + rows)
         self._g_cols = np.concatenate([np.arange(self.size)] + cols)
@@ -221,7 +222,10 @@ class Condensation:
         rot = np.asarray(rotations, dtype=float)[self.long][self._owner]  # per interior node
         ends = np.zeros((len(rot), 2 * d, 2 * d))
         ends[:, :d, :d] = ends[:, d:, d:] = rot
-        blocks = np.einsum("kji,kjl,klm->kim", rot, self._local, ends, optimize=True)
+        if self._path is None:  # the contraction order (greedy), found once: same shapes
+            self._path = np.einsum_path("kji,kjl,klm->kim", rot, self._local, ends,
+                                        optimize="greedy")[0]
+        blocks = np.einsum("kji,kjl,klm->kim", rot, self._local, ends, optimize=self._path)
         g = scipy.sparse.csr_matrix((np.concatenate([np.ones(self.size), blocks.ravel()]),
                                      (self._g_rows, self._g_cols)), shape=(self.size,) * 2)
         g.eliminate_zeros()
