@@ -16,7 +16,8 @@ import scipy.sparse
 
 from .errors import ResvibError
 
-__all__ = ["SPARSE_CHECK_DOF", "as_matrix", "as_sparse", "check_structure"]
+__all__ = ["SPARSE_CHECK_DOF", "as_compressed", "as_matrix", "as_sparse", "check_structure",
+           "symmetric_factor"]
 
 #: Dense models of at least this many DOFs, mostly zeros, get the sparse structural checks.
 SPARSE_CHECK_DOF = 500
@@ -106,33 +107,157 @@ def as_sparse(name: str, value, shape: tuple[int, int]) -> scipy.sparse.csr_matr
     return matrix
 
 
-def _check_sparse_structure(mass, damping, stiffness) -> None:
+def as_compressed(matrix):
+    """A sparse CSR or CSC matrix with sorted indices as it is, anything else as CSC.
+
+    Its products with vectors then sum each row's entries in column order whichever of
+    the two it is, so they agree bit for bit with those of a CSC copy (not made).
+
+    Parameters
+    ----------
+    matrix : array_like or sparse matrix, shape (n, n)
+        SI.
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix or scipy.sparse.csc_matrix
+        The same entries, SI.
+    """
+    if (scipy.sparse.issparse(matrix) and matrix.format in ("csr", "csc")
+            and matrix.has_sorted_indices):
+        return matrix
+    return scipy.sparse.csc_matrix(matrix)
+
+
+def symmetric_factor(matrix):
+    """LU of a symmetric sparse matrix with symmetric (diagonal) pivoting, and its negative pivots.
+
+    The ordering is a minimum degree on A + A^T (``MMD_AT_PLUS_A``); with a symmetric
+    permutation the pivots are those of an L D L^T factorisation, so by Sylvester's law
+    their signs count the negative eigenvalues. The one factorisation of K that both the
+    model's stability check and the shift-invert modal analysis (about sigma = 0) use.
+
+    Parameters
+    ----------
+    matrix : sparse matrix, shape (n, n)
+        Symmetric, SI (K - sigma M).
+
+    Returns
+    -------
+    lu : scipy.sparse.linalg.SuperLU
+        The factorisation.
+    negative : int or None
+        The number of negative pivots; None if SuperLU's row pivots broke the symmetry.
+
+    Raises
+    ------
+    RuntimeError
+        If the matrix is exactly singular (SuperLU's error).
+    """
+    import scipy.sparse.linalg
+
+    lu = scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(matrix), permc_spec="MMD_AT_PLUS_A",
+                                  diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    negative = None
+    if np.array_equal(lu.perm_r, lu.perm_c):
+        negative = int(np.count_nonzero(lu.U.diagonal() < 0))
+    return lu, negative
+
+
+def _asymmetry(matrix) -> float:
+    """max |A - A^T| of a sparse matrix: on the data where A^T has A's pattern."""
+    csr = scipy.sparse.csr_matrix(matrix)
+    csr = csr if csr.has_sorted_indices else csr.sorted_indices()
+    transpose = csr.T.tocsr()  # sorted indices
+    if (np.array_equal(csr.indptr, transpose.indptr)
+            and np.array_equal(csr.indices, transpose.indices)):
+        return float(np.max(np.abs(csr.data - transpose.data))) if csr.nnz else 0.0
+    return float(abs(csr - transpose).max())
+
+
+#: A row of M with more than this many times the median count of entries is a dense one
+#: (a joint's coordinate, which moves a whole body): :func:`_positive_definite` sets at
+#: most :data:`DENSE_ROWS` of them apart.
+DENSE_ROW_FACTOR = 8
+DENSE_ROWS = 200
+#: Below this many rows a matrix is factored whole (setting rows apart costs more there:
+#: the robot's M at 25 mm, 495 rows, 4.1 ms against 3.8 ms).
+SCHUR_MIN_ROWS = 2000
+
+
+def _positive_definite(matrix) -> bool:
+    """Whether a symmetric sparse matrix is positive definite, by the signs of its pivots.
+
+    The few dense rows and columns (see :data:`DENSE_ROW_FACTOR`) are set apart: with the
+    sparse part A and the dense rows' block [B^T D], the matrix is positive definite
+    exactly when A is (the pivots of its L D L^T, COLAMD ordering, all positive) and so
+    is the Schur complement D - B^T A^-1 B (a dense Cholesky factor). The robot's M at
+    1 mm (39 dense rows of 11,895) takes about half the time of factoring it whole.
+    Without such rows, or below :data:`SCHUR_MIN_ROWS`, the matrix is factored whole
+    (COLAMD, symmetric pivots).
+    """
+    import scipy.sparse.linalg
+
+    def pivots_positive(a) -> tuple[bool, object]:
+        try:
+            lu = scipy.sparse.linalg.splu(a, permc_spec="COLAMD", diag_pivot_thresh=0.0,
+                                          options={"SymmetricMode": True})
+        except RuntimeError:
+            return False, None
+        return (np.array_equal(lu.perm_r, lu.perm_c)
+                and bool(np.all(lu.U.diagonal() > 0))), lu
+
+    if matrix.shape[0] < SCHUR_MIN_ROWS:
+        return pivots_positive(scipy.sparse.csc_matrix(matrix))[0]
+    csr = scipy.sparse.csr_matrix(matrix)
+    counts = np.diff(csr.indptr)
+    dense = np.flatnonzero(counts > DENSE_ROW_FACTOR * max(float(np.median(counts)), 1.0))
+    if not 0 < dense.size <= min(DENSE_ROWS, csr.shape[0] // 2):
+        return pivots_positive(csr.tocsc())[0]
+    keep = np.setdiff1d(np.arange(csr.shape[0]), dense)
+    rows = csr[keep]
+    positive, lu = pivots_positive(rows[:, keep].tocsc())
+    if not positive:
+        return False
+    coupling = rows[:, dense].toarray()
+    schur = csr[dense][:, dense].toarray() - coupling.T @ lu.solve(coupling)
+    try:
+        np.linalg.cholesky(0.5 * (schur + schur.T))
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
+def _check_sparse_structure(mass, damping, stiffness):
     """Symmetry of M, C, K and positive definiteness of M, without forming dense matrices.
 
     M is factored as L D L^T (sparse LU with symmetric, diagonal pivoting); by Sylvester's
     law its pivots are all positive exactly when M is positive definite. The column
     ordering is COLAMD: a minimum-degree ordering of A + A^T slows down on the few dense
     rows and columns of a model in coordinates relative to its joint frames (a 0.5 mm
-    robot's M: 1.5 s against 0.2 s, the same fill to a factor of 2.5).
+    robot's M: 1.5 s against 0.2 s, the same fill to a factor of 2.5); those rows are set
+    apart, their Schur complement checked dense (:func:`_positive_definite`). K is first factored
+    as the modal analysis factors it (:func:`symmetric_factor`): positive pivots prove K
+    positive definite, and that factorisation is returned for the analysis to reuse; only
+    otherwise (a singular K, rigid-body modes) is K + sigma M factored for the check.
     """
     import scipy.sparse.linalg
 
     for label, matrix in (("M", mass), ("K", stiffness), ("C", damping)):
-        scale = float(abs(matrix).max()) if matrix.nnz else 0.0
-        if matrix.nnz and float(abs(matrix - matrix.T).max()) > 1e-10 * scale:
+        scale = float(np.max(np.abs(matrix.data))) if matrix.nnz else 0.0
+        if matrix.nnz and _asymmetry(matrix) > 1e-10 * scale:
             raise ResvibError(
                 f"{label} is not symmetric: M, C and K must equal their transposes")
-    try:
-        lu = scipy.sparse.linalg.splu(mass.tocsc(), permc_spec="COLAMD",
-                                      diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-        pivots = lu.U.diagonal()
-        positive = np.array_equal(lu.perm_r, lu.perm_c) and bool(np.all(pivots > 0))
-    except RuntimeError:
-        positive = False
-    if not positive:
+    if not _positive_definite(mass):
         raise ResvibError("M is not positive definite: every coordinate needs mass (or, on "
                           "a very fine mesh, M's factorisation lost its positive pivots to "
                           "round-off: use fewer, longer elements)")
+    try:
+        factor, negative = symmetric_factor(stiffness)
+        if negative == 0 and bool(np.all(factor.U.diagonal() > 0)):
+            return factor  # K positive definite, so K + sigma M is too
+    except RuntimeError:
+        pass
     shift = _stability_shift(stiffness.diagonal(), mass.diagonal())
     try:
         lu = scipy.sparse.linalg.splu((stiffness + shift * mass).tocsc(),
@@ -146,6 +271,7 @@ def _check_sparse_structure(mass, damping, stiffness) -> None:
         raise ResvibError(f"K has {negative} negative eigenvalue(s): the model is statically "
                           "unstable (a negative spring, or a mechanism loaded into a buckled "
                           "state); resvib's models need K positive semi-definite")
+    return None
 
 
 def _stability_shift(diag_k: np.ndarray, diag_m: np.ndarray) -> float:
@@ -167,7 +293,7 @@ def _check_dense_stability(mass: np.ndarray, stiffness: np.ndarray) -> None:
                           "semi-definite") from None
 
 
-def check_structure(mass, damping, stiffness) -> tuple | None:
+def check_structure(mass, damping, stiffness) -> tuple[tuple | None, object]:
     """The physics of M, C and K: symmetric, M positive definite, K positive semi-definite.
 
     Sparse matrices are checked on their pattern (:func:`_check_sparse_structure`); so is a
@@ -181,8 +307,11 @@ def check_structure(mass, damping, stiffness) -> tuple | None:
 
     Returns
     -------
-    tuple of scipy.sparse.csr_matrix or None
+    copies : tuple of scipy.sparse.csr_matrix or None
         (M, C, K) as sparse copies of a large, mostly zero dense model, else None.
+    stiffness_factor : scipy.sparse.linalg.SuperLU or None
+        :func:`symmetric_factor` of a sparse, positive definite K (for the modal
+        analysis to reuse), else None.
 
     Raises
     ------
@@ -190,14 +319,12 @@ def check_structure(mass, damping, stiffness) -> tuple | None:
         Naming the matrix and the rule it breaks.
     """
     if any(scipy.sparse.issparse(m) for m in (mass, damping, stiffness)):
-        _check_sparse_structure(mass, damping, stiffness)
-        return None
+        return None, _check_sparse_structure(mass, damping, stiffness)
     n = mass.shape[0]
     if n >= SPARSE_CHECK_DOF and _mostly_zero(mass, stiffness):
         # a large FE model stored dense: the same checks on its sparse pattern
         matrices = tuple(scipy.sparse.csr_matrix(m) for m in (mass, damping, stiffness))
-        _check_sparse_structure(*matrices)
-        return matrices
+        return matrices, _check_sparse_structure(*matrices)
     for label, matrix in (("M", mass), ("K", stiffness), ("C", damping)):
         if not np.allclose(matrix, matrix.T, rtol=1e-10, atol=1e-12 * np.abs(matrix).max()):
             raise ResvibError(
@@ -208,4 +335,4 @@ def check_structure(mass, damping, stiffness) -> tuple | None:
     except np.linalg.LinAlgError:
         raise ResvibError("M is not positive definite: every coordinate needs mass") from None
     _check_dense_stability(mass, stiffness)
-    return None
+    return None, None

@@ -19,6 +19,7 @@ import scipy.sparse
 
 from .errors import ResvibError, ResvibWarning
 from .interop import data_frame
+from .matrices import as_compressed, symmetric_factor
 
 __all__ = ["LARGE_MODEL_DOF", "ROUNDING_WARNING", "SPLICED_MODES", "SPLICE_SPAN", "ModalResult",
            "check_rounding", "classical_modal_damping", "dense_modes", "modal_from_classical",
@@ -460,7 +461,8 @@ def _rounding_level(stiffness, shapes: np.ndarray) -> np.ndarray:
     return np.einsum("ij,ij->j", magnitude, abs(stiffness) @ magnitude)
 
 
-def shift_invert_modes(stiffness, mass, count: int) -> tuple[np.ndarray, np.ndarray]:
+def shift_invert_modes(stiffness, mass, count: int,
+                       stiffness_factor=None) -> tuple[np.ndarray, np.ndarray]:
     """The ``count`` lowest (omega^2, mass-normalised shapes) by shift-invert eigsh.
 
     The shift is sigma = 0 when K can be factored with positive pivots; for a
@@ -478,6 +480,9 @@ def shift_invert_modes(stiffness, mass, count: int) -> tuple[np.ndarray, np.ndar
         K and M, SI units.
     count : int
         Number of modes wanted.
+    stiffness_factor : scipy.sparse.linalg.SuperLU, optional
+        :func:`resvib.matrices.symmetric_factor` of this K, already computed (the model's
+        stability check): used for sigma = 0 instead of factoring K again.
 
     Returns
     -------
@@ -494,38 +499,38 @@ def shift_invert_modes(stiffness, mass, count: int) -> tuple[np.ndarray, np.ndar
     import scipy.sparse
     import scipy.sparse.linalg
 
-    k_sparse = scipy.sparse.csc_matrix(stiffness)
-    m_sparse = scipy.sparse.csc_matrix(mass)
+    k_sparse, m_sparse = as_compressed(stiffness), as_compressed(mass)
     n = k_sparse.shape[0]
     diag_k, diag_m = k_sparse.diagonal(), m_sparse.diagonal()
     ratio_scale = float(np.max(np.abs(diag_k) / np.where(diag_m > 0, diag_m, np.inf)))
     ratio_scale = ratio_scale if ratio_scale > 0 else 1.0
     start = np.random.default_rng(0).standard_normal(n)
 
-    def factor(sigma: float):
-        """LU of K - sigma M with symmetric (diagonal) pivoting, and its negative pivots.
-
-        With a symmetric permutation the pivots are those of an L D L^T factorisation,
-        so by Sylvester's law their signs count the eigenvalues below sigma.
-        """
-        lu = scipy.sparse.linalg.splu(
-            (k_sparse - sigma * m_sparse).tocsc(), permc_spec="MMD_AT_PLUS_A",
-            diag_pivot_thresh=0.0, options={"SymmetricMode": True},
-        )
-        negative = None
-        if np.array_equal(lu.perm_r, lu.perm_c):
-            negative = int(np.count_nonzero(lu.U.diagonal() < 0))
+    def factor(sigma: float, given=None):
+        """LU of K - sigma M with symmetric (diagonal) pivoting, and its negative pivots
+        (:func:`resvib.matrices.symmetric_factor`: their signs count the eigenvalues below
+        sigma); ``given``: that of K, already computed."""
+        if given is not None:
+            lu, negative = given, 0
+        else:
+            lu, negative = symmetric_factor(k_sparse if sigma == 0.0 else
+                                            (k_sparse - sigma * m_sparse).tocsc())
         probe = lu.solve(m_sparse @ start)
         if not np.all(np.isfinite(probe)):
             raise RuntimeError("singular")
         return lu, negative
 
+    # M x as ARPACK asks for it (twice per iteration): the product alone, without the
+    # layers of a sparse matrix wrapped as an operator (the same sums, bit for bit)
+    mass_operator = scipy.sparse.linalg.LinearOperator(
+        (n, n), matvec=lambda x: m_sparse @ x, dtype=float)
+
     def solve(sigma: float, lu) -> tuple[np.ndarray, np.ndarray]:
         operator = scipy.sparse.linalg.LinearOperator((n, n), matvec=lu.solve, dtype=float)
         try:
             return scipy.sparse.linalg.eigsh(
-                k_sparse, k=count, M=m_sparse, sigma=sigma, which="LM", OPinv=operator,
-                v0=start)
+                k_sparse, k=count, M=mass_operator, sigma=sigma, which="LM",
+                OPinv=operator, v0=start)
         except (scipy.sparse.linalg.ArpackError, scipy.sparse.linalg.ArpackNoConvergence):
             raise ResvibError(
                 "the modal analysis did not converge (ARPACK); check the model's values "
@@ -538,7 +543,7 @@ def shift_invert_modes(stiffness, mass, count: int) -> tuple[np.ndarray, np.ndar
         )
 
     try:
-        lu, negative = factor(0.0)
+        lu, negative = factor(0.0, stiffness_factor)
         if negative:
             raise RuntimeError("indefinite or singular at sigma = 0")
         values, vectors = solve(0.0, lu)
@@ -596,6 +601,11 @@ def classical_modal_damping(damping, mass, shapes: np.ndarray) -> np.ndarray | N
     m_phi = mass @ shapes
     modal = np.einsum("ij,ij->j", shapes, c_phi)
     residual = np.linalg.norm(c_phi - m_phi * modal, axis=0)
+    # |C| |phi| >= |C phi| entry by entry: a residual within the tolerance of that lower
+    # bound of the scale is within the scale's (the usual case; |C| and |M| not formed)
+    lower = np.linalg.norm(c_phi, axis=0) + np.abs(modal) * np.linalg.norm(m_phi, axis=0)
+    if np.all(residual <= 1e-8 * lower):
+        return modal
     magnitude = np.abs(shapes)
     damping, mass = abs(damping), abs(mass)
     scale = np.linalg.norm(damping @ magnitude, axis=0) + np.abs(modal) * np.linalg.norm(
@@ -732,7 +742,8 @@ def model_modes(model, count: int | None = None, cache: dict | None = None) -> M
         raise ResvibError(f"{model.name}: a sparse model of {n} DOFs: give the number of "
                           "modes wanted, modes(count)")
     if count is not None and count < n - 1:
-        omega2, shapes = shift_invert_modes(model.K, model.M, count)
+        omega2, shapes = shift_invert_modes(model.K, model.M, count,
+                                            cache.pop("stiffness_factor", None))
     else:
         omega2, shapes = dense_modes(model.dense_matrices()[2], model.dense_matrices()[0])
         elastic = omega2[omega2 > 0]

@@ -114,3 +114,30 @@ def test_input_units_are_checked_and_kept_by_the_modal_projection():
                     input_units=("m", "N"))
     assert LinearModel(model.M, model.C, model.K, B0=model.B0,
                        input_names=("z",)).input_unit() == ""
+
+
+def _arrow(n: int, corner: float):
+    """A tridiagonal SPD matrix bordered by one dense row and column (like a joint's
+    coordinate in a frame's M), its corner entry ``corner``."""
+    import scipy.sparse
+
+    main = scipy.sparse.diags([np.full(n - 1, -1.0), np.full(n, 4.0), np.full(n - 1, -1.0)],
+                              [-1, 0, 1])
+    border = np.full(n, 0.5)
+    return scipy.sparse.bmat([[main, border[:, None]], [border[None], [[corner]]]],
+                             format="csr")
+
+
+def test_sparse_mass_with_dense_rows_is_checked_through_its_schur_complement():
+    import scipy.sparse
+
+    n = 2500  # above SCHUR_MIN_ROWS, where the dense row is set apart
+    good, bad = _arrow(n, 400.0), _arrow(n, 1.0)  # the corner decides the sign
+    np.linalg.cholesky(good.toarray())  # positive definite (dense, independently)
+    with pytest.raises(np.linalg.LinAlgError):
+        np.linalg.cholesky(bad.toarray())
+    stiffness = scipy.sparse.identity(n + 1, format="csr")
+    damping = scipy.sparse.csr_matrix((n + 1, n + 1))
+    assert LinearModel(good, damping, stiffness).n_dof == n + 1
+    with pytest.raises(ResvibError, match="M is not positive definite"):
+        LinearModel(bad, damping, stiffness)

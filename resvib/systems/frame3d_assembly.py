@@ -63,6 +63,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse
@@ -123,19 +124,44 @@ class Frame3DMatrices:
 def _to_global(blocks: np.ndarray, lam: np.ndarray) -> np.ndarray:
     """Element matrices (E, 12, 12) from the local triads lam (E, 3, 3) to global axes."""
     count = len(blocks)
-    g = np.einsum("eji,eajbk,ekl->eaibl", lam, blocks.reshape(count, 4, 3, 4, 3), lam,
-                  optimize=True).reshape(count, 12, 12)
+    right = np.matmul(blocks.reshape(count, 48, 3), lam)  # each 3-column block times L
+    g = np.matmul(lam.transpose(0, 2, 1)[:, None], right.reshape(count, 4, 3, 12))
+    g = g.reshape(count, 12, 12)
     return 0.5 * (g + g.transpose(0, 2, 1))
+
+
+def _symmetric_part(matrix: scipy.sparse.spmatrix) -> scipy.sparse.csr_matrix:
+    """(A + A^T) / 2 as CSR: on the data alone where A's pattern is symmetric (as an
+    assembled M's and K's is), else by a sparse sum."""
+    csr = scipy.sparse.csr_matrix(matrix)
+    transpose = csr.T.tocsr()  # sorted indices
+    if not csr.has_sorted_indices:
+        csr = transpose.T.tocsr()  # A itself, sorted (faster than sorting a product's rows)
+    if (np.array_equal(csr.indptr, transpose.indptr)
+            and np.array_equal(csr.indices, transpose.indices)):
+        return scipy.sparse.csr_matrix(((csr.data + transpose.data) * 0.5, csr.indices.copy(),
+                                        csr.indptr.copy()), shape=csr.shape)
+    return ((csr + transpose) * 0.5).tocsr()
 
 
 @dataclass(frozen=True, eq=False)
 class _Structure:
     """A frame's elements at one pose: full K and M, segments, G and the condensed K."""
 
-    stiffness_full: scipy.sparse.csr_matrix  # K over 6 DOFs per node (not used to solve)
+    element_stiffness: np.ndarray  # (E, 12, 12) in global axes
+    element_dofs: np.ndarray  # (E, 12)
     mass_full: scipy.sparse.csr_matrix
     expansion: scipy.sparse.csr_matrix  # G: u = G c
     condensed: scipy.sparse.csr_matrix  # the stiffness over c, written block by block
+
+    @cached_property
+    def stiffness_full(self) -> scipy.sparse.csr_matrix:
+        """K over 6 DOFs per node (for path solvers; not used to solve), on first use."""
+        index = self.element_dofs
+        rows = np.repeat(index[:, :, None], 12, axis=2).ravel()
+        cols = np.repeat(index[:, None, :], 12, axis=1).ravel()
+        return scipy.sparse.csr_matrix((self.element_stiffness.ravel(), (rows, cols)),
+                                       shape=self.mass_full.shape)
 
 
 @dataclass(frozen=True, eq=False)
@@ -268,7 +294,7 @@ class Frame3DAssembly(Frame3DPoses):
         z = np.zeros((6 * count, n))
         for j in layout.order:  # parents first
             base, m, axis, _ = self._joints[j]
-            rows_j = layout.own[6 * base:6 * base + 6].toarray()
+            rows_j = self._own_rows(layout, base)
             parent = layout.carrier[base]
             if parent >= 0:
                 offset = rigid_maps((xyz[base] - xyz[self._joints[parent][1]])[None])[0]
@@ -277,6 +303,14 @@ class Frame3DAssembly(Frame3DPoses):
                 rows_j[3:, layout.phi[j]] += axis
             z[6 * j:6 * j + 6] = rows_j
         return prop, scipy.sparse.csr_matrix(z)
+
+    def _own_rows(self, layout: _Layout, node: int) -> np.ndarray:
+        """The six rows of ``layout.own`` of a node, dense (a new array; the same at every
+        pose: kept with the layout)."""
+        rows = self._shared.setdefault("own_rows", {})
+        if node not in rows:
+            rows[node] = layout.own[6 * node:6 * node + 6].toarray()
+        return rows[node].copy()
 
     def _element_geometry(self, xyz: np.ndarray):
         """Element end nodes, local triads (rows x, y, z), lengths and a section lookup."""
@@ -320,6 +354,25 @@ class Frame3DAssembly(Frame3DPoses):
         return Frame3DElements(starts, ends, lam, length, sections["shear_modulus"],
                                sections["area"], stack_blocks(stiffness, len(length)))
 
+    def _mass_pattern(self, layout: _Layout) -> tuple[np.ndarray, np.ndarray]:
+        """The COO rows and columns of the full M: elements, then the lumped masses (the
+        same at every pose: kept with the layout)."""
+        if "mass_pattern" in self._shared:
+            return self._shared["mass_pattern"]
+        index = layout.element_dofs
+        rows = np.repeat(index[:, :, None], 12, axis=2).ravel()
+        cols = np.repeat(index[:, None, :], 12, axis=1).ravel()
+        lumped_r, lumped_c = [], []
+        for p in self._masses:
+            lumped_r += [6 * p, 6 * p + 1, 6 * p + 2] + [6 * p + 3 + i for i in range(3)
+                                                         for _ in range(3)]
+            lumped_c += [6 * p, 6 * p + 1, 6 * p + 2] + [6 * p + 3 + k for _ in range(3)
+                                                         for k in range(3)]
+        pattern = (np.concatenate([rows, lumped_r]).astype(int),
+                   np.concatenate([cols, lumped_c]).astype(int))
+        self._shared["mass_pattern"] = pattern
+        return pattern
+
     def _structure(self, layout: _Layout, xyz: np.ndarray) -> _Structure:
         """Full M and K over 6 DOFs per node at ``xyz``, G and the condensed stiffness."""
         starts, ends, lam, length, per_element = self._element_geometry(xyz)
@@ -328,23 +381,14 @@ class Frame3DAssembly(Frame3DPoses):
         k_local, m_local = generated.frame3d_matrices(
             *sections, per_element("density"), per_element("polar"), length)
         ne, n_full, index = len(length), 6 * len(xyz), layout.element_dofs
-        rows = np.repeat(index[:, :, None], 12, axis=2).ravel()
-        cols = np.repeat(index[:, None, :], 12, axis=1).ravel()
         k_global, m_global = (_to_global(stack_blocks(local, ne), lam)
                               for local in (k_local, m_local))
-        lumped_r, lumped_c, lumped_v = [], [], []
-        for p, (m, tensor) in self._masses.items():
-            lumped_r += [6 * p, 6 * p + 1, 6 * p + 2] + [6 * p + 3 + i for i in range(3)
-                                                         for _ in range(3)]
-            lumped_c += [6 * p, 6 * p + 1, 6 * p + 2] + [6 * p + 3 + k for _ in range(3)
-                                                         for k in range(3)]
+        lumped_v = []
+        for m, tensor in self._masses.values():
             lumped_v += [m, m, m] + tensor.ravel().tolist()
-        stiffness = scipy.sparse.csr_matrix((k_global.ravel(), (rows, cols)),
-                                            shape=(n_full,) * 2)
-        mass = scipy.sparse.csr_matrix(
-            (np.concatenate([m_global.ravel(), lumped_v]),
-             (np.concatenate([rows, lumped_r]).astype(int),
-              np.concatenate([cols, lumped_c]).astype(int))), shape=(n_full,) * 2)
+        rows, cols = self._mass_pattern(layout)
+        mass = scipy.sparse.csr_matrix((np.concatenate([m_global.ravel(), lumped_v]),
+                                        (rows, cols)), shape=(n_full,) * 2)
         condensation = layout.condensation
         segments, long = condensation.segments, condensation.long
         first = np.array([seg.elements[0] for seg in segments], dtype=int)
@@ -362,7 +406,7 @@ class Frame3DAssembly(Frame3DPoses):
         rotations[:, :3, :3] = rotations[:, 3:, 3:] = triads
         expand = condensation.expansion(rotations)
         condensed = condensation.stiffness(k_global, blocks)
-        return _Structure(stiffness, mass, expand, condensed)
+        return _Structure(k_global, index, mass, expand, condensed)
 
     def mechanism(self) -> Frame3DMechanism:
         """The frame at its current pose as arrays: bodies, elements, full matrices, T.
@@ -478,14 +522,14 @@ class Frame3DAssembly(Frame3DPoses):
         xyz = np.array(self._xyz, dtype=float)
         c = self._current()
         names, t, phi = c.names, c.transformation, c.phi
-        g = c.structure.expansion
-        condensed_mass = (g.T @ c.structure.mass_full @ g).tocsr()
+        g, mass_full = c.structure.expansion, c.structure.mass_full
+        condensed_mass = (g.T @ mass_full @ g).tocsr()
         mass = c.local.T @ condensed_mass @ c.local
         springs = np.zeros(len(names))
         for j, column in phi.items():
             springs[column] = self._joints[j][3]
         stiffness = c.stiffness + scipy.sparse.diags(springs)
-        mass, stiffness = (((x + x.T) * 0.5).tocsr() for x in (mass, stiffness))
+        mass, stiffness = (_symmetric_part(x) for x in (mass, stiffness))
         empty = np.flatnonzero(mass.diagonal() <= 0.0)
         if empty.size:
             raise ResvibError(f"coordinate {names[empty[0]]!r}: has no mass (is its node on "
@@ -503,7 +547,7 @@ class Frame3DAssembly(Frame3DPoses):
                 rigid[phi[j], j] = 1.0
             else:  # a welded joint: the field where the coordinates can hold it
                 rigid[:, j] = self._coordinates_of(c, field[:, j])
-        b2 = -(c.local.T @ (g.T @ (c.structure.mass_full @ field)))
+        b2 = -(c.local.T @ (g.T @ (mass_full @ field)))
         out_r, out_c, out_v = [], [], []
         for row, items in enumerate(self._outputs.values()):
             for p, direction, kind, _ in items:
