@@ -255,6 +255,32 @@ def _gflops() -> float:
     return 2e9 / seconds / 1e9
 
 
+def _exponentials_per_case(call, cases: int) -> float:
+    """Complex exponentials (np.exp elements) the metric takes per case, counted on a run."""
+    count = [0]
+    real_exp = np.exp
+
+    def counting(x, *args, **kwargs):
+        x = np.asarray(x)
+        if np.iscomplexobj(x):
+            count[0] += x.size
+        return real_exp(x, *args, **kwargs)
+
+    np.exp = counting  # the library calls np.exp through the module: every call counted
+    try:
+        call()
+    finally:
+        np.exp = real_exp
+    return count[0] / cases
+
+
+def _exp_rate() -> float:
+    """Measured complex128 np.exp throughput of one core, exponentials/s."""
+    z = np.random.default_rng(1).standard_normal(1_000_000) * (-0.05 + 1j)
+    seconds, _ = best_of(lambda: np.exp(z), 5)
+    return z.size / seconds
+
+
 def bench_metric_spectrum() -> None:
     """Metric-only spectrum: cases per second of the closed-form residual RMS."""
     values = np.linspace(0.05, 1.95, 100_000)
@@ -282,6 +308,13 @@ def bench_metric_spectrum() -> None:
     rate, plain_rate, few_rate = values.size / t_metric, sample.size / t_plain, few.size / t_few
     gflops = _gflops()
     bound = gflops * 1e9 / 3e3  # about 3e3 flops a case (4 modes, closed-form window energy)
+    # the second bound: complex exponentials, as taken (block tables on a uniform sweep) and
+    # as a direct evaluation would take them (one per mode and phase: 3 x 4 a case)
+    per_case = _exponentials_per_case(
+        lambda: sweep(MODEL, 0.05, "[*,0,T,2]", "t_dec", values), values.size)
+    exp_rate = _exp_rate()
+    direct = 3 * MODEL.n_dof
+    exp_bound = exp_rate / max(per_case, 1e-300)
     print("metric-only spectrum (residual RMS of x4 over 4 s after the move)")
     print(f"  baseline  plain closed-form history + RMS {plain_rate:12.0f} cases/s")
     print(f"  candidate resvib, 10^5 cases              {rate:12.0f} cases/s   ratio "
@@ -291,13 +324,19 @@ def bench_metric_spectrum() -> None:
           f"{few_rate / plain_rate:7.0f}")
     print(f"  bound     ~3e3 flops a case at {gflops:.0f} GFLOP/s   {bound:12.0f} cases/s   "
           f"(resvib at {bound / rate:.1f}x below it)")
+    print(f"  bound     {per_case:.2f} complex exp a case at {exp_rate / 1e6:.0f}e6/s"
+          f" {exp_bound:12.0f} cases/s   (direct: {direct} a case, "
+          f"{exp_rate / direct:.0f} cases/s; the block tables of a uniform sweep take "
+          f"{per_case:.2f})")
     print(f"  target    >= 2e6 cases/s on one core        {rate:12.0f} cases/s   "
           f"{'met' if rate >= 2e6 else 'NOT met'} (10^3 cases: "
           f"{'met' if few_rate >= 2e6 else 'not met'})")
     record("passive", "metric spectrum", baseline_cases_per_s=plain_rate,
            candidate_cases_per_s=rate, ratio=rate / plain_rate,
            agreement={"closed-form RMS vs sampled RMS": agreement},
-           bound={"cases_per_s": bound, "gflops": gflops, "bound / candidate": bound / rate},
+           bound={"cases_per_s": bound, "gflops": gflops, "bound / candidate": bound / rate,
+                  "exp_cases_per_s": exp_bound, "exp_per_case": per_case,
+                  "exp_per_s": exp_rate, "exp_direct_cases_per_s": exp_rate / direct},
            target=">= 2e6 cases/s on one core")
     record("passive", "metric spectrum, 1000 cases a call", baseline_cases_per_s=plain_rate,
            candidate_cases_per_s=few_rate, ratio=few_rate / plain_rate,
