@@ -164,9 +164,11 @@ def _mapped() -> int:
         return 0
 
 
-def _cgroup_memory() -> tuple[int, str] | None:
-    """(bytes left, name) of the cgroup's memory limit (v2 memory.max, v1
-    memory.limit_in_bytes), or None without one."""
+@functools.cache
+def _cgroup_files():
+    """(limit file, usage file) of the process's cgroup memory controller (v2 memory.max,
+    v1 memory.limit_in_bytes), or None: found once per process (its cgroup stays), read
+    at every admission."""
     from pathlib import Path
 
     try:
@@ -183,20 +185,31 @@ def _cgroup_memory() -> tuple[int, str] | None:
         root = Path("/sys/fs/cgroup") if v2 else Path("/sys/fs/cgroup/memory")
         for folder in (root / parts[2].lstrip("/"), root):
             limit_file = folder / ("memory.max" if v2 else "memory.limit_in_bytes")
-            used_file = folder / ("memory.current" if v2 else "memory.usage_in_bytes")
-            try:
-                text = limit_file.read_text().strip()
-            except OSError:
-                continue
-            if text == "max" or not text.isdigit() or int(text) >= 2**60:
-                return None
-            try:
-                used = int(used_file.read_text().strip())
-            except (OSError, ValueError):
-                used = 0
-            return (max(0, int(text) - used), f"the cgroup's {limit_file.name} "
-                    f"({format_bytes(int(text))}; {limit_file})")
+            if limit_file.is_file():
+                return limit_file, folder / ("memory.current" if v2
+                                             else "memory.usage_in_bytes")
     return None
+
+
+def _cgroup_memory() -> tuple[int, str] | None:
+    """(bytes left, name) of the cgroup's memory limit (v2 memory.max, v1
+    memory.limit_in_bytes), or None without one."""
+    files = _cgroup_files()
+    if files is None:
+        return None
+    limit_file, used_file = files
+    try:
+        text = limit_file.read_text().strip()
+    except OSError:
+        return None
+    if text == "max" or not text.isdigit() or int(text) >= 2**60:
+        return None
+    try:
+        used = int(used_file.read_text().strip())
+    except (OSError, ValueError):
+        used = 0
+    return (max(0, int(text) - used), f"the cgroup's {limit_file.name} "
+            f"({format_bytes(int(text))}; {limit_file})")
 
 
 @functools.lru_cache(maxsize=1)
