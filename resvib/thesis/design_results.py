@@ -105,10 +105,10 @@ def _design_study(rep: Reproduction) -> None:
             rep.add(label, f"worst RMS within +-10 % ({unit})", None, row.rms_worst)
             # the differences are of near-equal RMS values, relative to the closed form:
             # their operands are cells of their own, their round-off relative to 1
-            for method, name in (("exact", "exact simulation"), ("newmark", "Newmark")):
-                rep.add(label, f"{name} RMS ({unit})", None,
+            for method, solver in (("exact", "exact simulation"), ("newmark", "Newmark")):
+                rep.add(label, f"{solver} RMS ({unit})", None,
                         row.verification[f"{method}_rms"])
-                rep.add(label, f"{name} vs closed form", None,
+                rep.add(label, f"{solver} vs closed form", None,
                         row.verification[f"{method}_difference"], scale=1.0)
             worst_check = max(worst_check, abs(row.verification["exact_difference"]),
                               abs(row.verification["newmark_difference"]))
