@@ -19,7 +19,10 @@ A cell's tolerance follows its conditioning, not a round number:
   value is not the magnitude its round-off follows — a difference of near-equal numbers
   (relative to its operands, which are cells of their own), a near-cancelled residual
   (relative to the un-cancelled one, its cancellation ratio being the amplification), or a
-  number that is round-off by nature (an overshoot of 1e-11 %, relative to the whole step).
+  number that is round-off by nature (an overshoot of 1e-11 %, relative to the whole step);
+- where the libraries' versions move a cell more than the floor while its spread here is
+  zero, :data:`VERSION_FLOORS` raises its floor to ten times the move measured against the
+  oldest allowed releases (``make check-oldest``).
 
 Every cell whose tolerance comes out looser than LOOSE_LIMIT of its value has its reason
 written in :data:`REASONS` (a test checks that none is missing). A deliberate change of a
@@ -55,6 +58,15 @@ SPREAD_FACTOR = 10.0
 #: The smallest tolerance, relative to the cell's value (or its declared scale): about
 #: 4500 units in the last place, for numbers whose spread is zero on this machine.
 RTOL_FLOOR = 1e-12
+#: Relative floors above RTOL_FLOOR where the libraries' versions move a cell that the
+#: round-off environments of one installation leave alone (its spread is zero here): ten
+#: times the move measured between the newest releases and the oldest allowed set
+#: (``make check-oldest``: NumPy 2.0.0, SciPy 1.13.0 against NumPy 2.4, SciPy 1.17), keyed
+#: as :data:`REASONS`.
+VERSION_FLOORS = {
+    # 1.1e-12 relative: Newmark's sparse LU of the robot and the links over ~10^3 steps
+    ("design-study", "Newmark RMS"): 1.1e-11,
+}
 #: Tolerances looser than this, relative to the value (or its declared scale), must have a
 #: written reason.
 LOOSE_LIMIT = 1e-9
@@ -172,7 +184,29 @@ def load(path: Path = GOLDEN) -> dict:
     return json.loads(path.read_text(encoding="utf-8"))
 
 
-def tolerance(value: float, spread: float | None, scale: float | None) -> float:
+def version_floor(identifier: str, column: str) -> float:
+    """The relative floor of a cell: :data:`VERSION_FLOORS` where it names the cell, else
+    :data:`RTOL_FLOOR`.
+
+    Parameters
+    ----------
+    identifier : str
+        The reproduction ID.
+    column : str
+        The cell's column.
+
+    Returns
+    -------
+    float
+    """
+    for (key, fragment), floor in VERSION_FLOORS.items():
+        if key == identifier and fragment in column:
+            return max(floor, RTOL_FLOOR)
+    return RTOL_FLOOR
+
+
+def tolerance(value: float, spread: float | None, scale: float | None,
+              floor: float = RTOL_FLOOR) -> float:
     """The absolute tolerance of one number (see the module docstring).
 
     Parameters
@@ -183,13 +217,15 @@ def tolerance(value: float, spread: float | None, scale: float | None) -> float:
         Its measured spread over the round-off environments (None: not measured).
     scale : float or None
         The cell's declared round-off scale (None: the value).
+    floor : float
+        The relative floor (:func:`version_floor`).
 
     Returns
     -------
     float
     """
     magnitude = max(abs(value), abs(scale) if scale is not None else 0.0)
-    return max(SPREAD_FACTOR * (spread or 0.0), RTOL_FLOOR * magnitude)
+    return max(SPREAD_FACTOR * (spread or 0.0), floor * magnitude)
 
 
 def _close(a, b, tol: float) -> bool:
@@ -234,7 +270,8 @@ def differences(golden: dict, current: dict[str, list[list]]) -> list[str]:
                 lines.append(f"{identifier} | {a[0]} | {a[1]} | published: golden {a[2]!r}, "
                              f"now {b[2]!r}")
             for (k, name), s in zip(FIELDS, spread, strict=True):
-                tol = None if a[k] is None else tolerance(a[k], s, a[5])
+                tol = None if a[k] is None else tolerance(a[k], s, a[5],
+                                                           version_floor(identifier, a[1]))
                 if not _close(a[k], b[k], tol or 0.0):
                     lines.append(f"{identifier} | {a[0]} | {a[1]} | {name}: golden {a[k]!r}, "
                                  f"now {b[k]!r} (tolerance {tol:.1e})" if tol is not None
@@ -263,7 +300,7 @@ def loose_without_reason(golden: dict) -> list[str]:
                 value = cell[k]
                 if value is None or not math.isfinite(value):
                     continue
-                tol = tolerance(value, s, cell[5])
+                tol = tolerance(value, s, cell[5], version_floor(identifier, cell[1]))
                 magnitude = max(abs(value), abs(cell[5]) if cell[5] is not None else 0.0)
                 if tol > LOOSE_LIMIT * magnitude and reason(identifier, cell[1]) is None:
                     lines.append(f"{identifier} | {cell[0]} | {cell[1]} | {name}: tolerance "
