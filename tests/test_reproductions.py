@@ -973,3 +973,21 @@ def test_readme_summary_states_what_is_computed():
     missing = [f"{key}: {value}" for key, value in summary_facts().items()
                if value not in section]
     assert not missing, "the README's summary does not state:\n" + "\n".join(missing)
+
+
+def test_design_study_names_every_row_and_figure_by_its_case():
+    """Each row of the design study is labelled '<case>: <method>' and each case draws its
+    own figure and table (a shadowed loop variable once labelled 245 rows 'Newmark: ...'
+    and wrote the five cases' files over one another)."""
+    from resvib.thesis.design_results import STUDY_CASES
+
+    rep = golden.reproduction("design-study")
+    cases = {row.split(": ", 1)[0] for row in (c.row for c in rep.cells)}
+    assert cases == set(STUDY_CASES)
+    slugs = {"".join(ch if ch.isalnum() else "-" for ch in name).strip("-").replace("--", "-")
+             for name in STUDY_CASES}
+    for slug in slugs:
+        assert {f"design-study-{slug}.png", f"design-study-{slug}.csv"} <= set(rep.figures)
+    notes = " ".join(rep.notes)
+    assert all(f"{name}: optimal t_m" in notes for name in STUDY_CASES)
+    assert notes.count(": optimal t_m") == len(STUDY_CASES)
