@@ -15,14 +15,27 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[test]"
 	touch $(STAMP)
 
+## derive/ needs SymPy alone: its own small venv with the `derive` extra's pins (read from
+## pyproject.toml), so that derive and check-generated do not wait for the whole install
+## (measured on a fresh clone: about 11 s to install, 17 s to derive)
+DERIVE_VENV  := .venv-derive
+DERIVE_STAMP := $(DERIVE_VENV)/.installed-stamp
+
+$(DERIVE_STAMP): pyproject.toml
+	$(PYTHON) -m venv $(DERIVE_VENV)
+	$(DERIVE_VENV)/bin/python -m pip install --quiet $$($(PYTHON) -c "import tomllib; \
+		print(' '.join(tomllib.load(open('pyproject.toml', 'rb'))['project'] \
+		['optional-dependencies']['derive']))")
+	touch $(DERIVE_STAMP)
+
 ## regenerate generated/ from derive/ (deterministic)
-derive: $(STAMP)
-	$(BIN)/python -m derive generated
+derive: $(DERIVE_STAMP)
+	$(DERIVE_VENV)/bin/python -m derive generated
 
 ## fail with a diff when the checked-in generated/ is stale
-check-generated: $(STAMP)
+check-generated: $(DERIVE_STAMP)
 	@tmp=$$(mktemp -d); \
-	$(BIN)/python -m derive $$tmp || { rm -rf $$tmp; exit 1; }; \
+	$(DERIVE_VENV)/bin/python -m derive $$tmp || { rm -rf $$tmp; exit 1; }; \
 	if diff -ru -x __pycache__ generated $$tmp; then \
 		echo "check-generated: generated/ is up to date"; rm -rf $$tmp; \
 	else \
@@ -87,4 +100,4 @@ check-package: $(STAMP)
 	RESVIB_PACKAGE_BUILD=1 $(BIN)/python -m pytest -p no:cacheprovider tests/test_packaging.py
 
 clean:
-	rm -rf $(VENV) report .pytest_cache
+	rm -rf $(VENV) $(DERIVE_VENV) report .pytest_cache
