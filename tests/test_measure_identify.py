@@ -4,6 +4,7 @@ on pyuff's real accelerances, against synthetic truths, and the ``identify`` com
 from __future__ import annotations
 
 import json
+import re
 import tomllib
 import warnings
 from pathlib import Path
@@ -200,7 +201,10 @@ def test_the_result_serialises_prints_and_writes_a_modal_model(identified, tmp_p
     data = json.loads(json.dumps(identified.to_dict()))
     assert len(data["modes"]) == 6 and len(data["modes"][0]["gains"]) == 3
     assert "mode" in str(identified) and "LSCF" in str(identified)
-    model = tomllib.loads(identified.modal_toml(command="resvib identify test"))["modal"]
+    text = identified.modal_toml(command="resvib identify test")
+    # a document of the data alone: no date or clock in it, the same bytes on every run
+    assert not re.search(r"\d{4}-\d{2}-\d{2}", text)
+    model = tomllib.loads(text)["modal"]
     assert model["input"] == "force" and model["input_unit"] == "N"
     assert model["output_units"] == ["m/s^2"] * 3
     mode = identified.modes[1]

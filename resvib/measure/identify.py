@@ -16,7 +16,6 @@ the ``[modal]`` model file (:meth:`Identification.modal_toml`) in the gain conve
 
 from __future__ import annotations
 
-import datetime
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -333,22 +332,18 @@ class Identification:
         str
             TOML text.
         """
-        date = datetime.date.today().isoformat()
         what = command or f"resvib.measure ({self.source})"
         response = (self.unit[1:].split(")")[0] if self.unit.startswith("(") else
                     self.unit.split("/")[0]) if self.method == "lscf" else self.unit
         comment = [f"identified by {what} ({self.method}, band {self.band[0]:g}.."
-                   f"{self.band[1]:g} Hz, orders 1..{self.order}, {self.selection}) on {date}"]
+                   f"{self.band[1]:g} Hz, orders 1..{self.order}, {self.selection})"]
         if not self.has_gains:
             comment.append("the gains are unknown (identified from a free decay or a record "
                            "without a known input)")
 
-        def known(value: float) -> float | None:
-            return float(value) if np.isfinite(value) else None
-
         modes = tuple(ModalMode(m.frequency_hz, m.damping,
                                 tuple(float(g) for g in m.gains()) if self.has_gains else None,
-                                known(m.frequency_std_hz), known(m.damping_std))
+                                _plain(m.frequency_std_hz), _plain(m.damping_std))
                       for m in self.modes)
         points = tuple(self.points)
         system = ModalSystem(modes, "force" if self.has_gains else "axis",
