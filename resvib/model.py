@@ -220,6 +220,17 @@ class LinearModel:
         if stiffness_factor is not None:  # the check's LU of K, for the first modes(count)
             self._cache["stiffness_factor"] = stiffness_factor
 
+    def __getstate__(self) -> dict:
+        """The fields and the cache for pickling, without the stiffness factorisation
+        (a SuperLU object cannot be pickled; modes() factors K again where it is gone)."""
+        state = dict(self.__dict__)
+        state["_cache"] = {k: v for k, v in self._cache.items() if k != "stiffness_factor"}
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        """Restore a pickled model (see :meth:`__getstate__`)."""
+        self.__dict__.update(state)
+
     def state_vector(self, initial_state=None) -> np.ndarray:
         """An initial state [q, q'] checked against the model (zeros for None).
 

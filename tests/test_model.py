@@ -141,3 +141,22 @@ def test_sparse_mass_with_dense_rows_is_checked_through_its_schur_complement():
     assert LinearModel(good, damping, stiffness).n_dof == n + 1
     with pytest.raises(ResvibError, match="M is not positive definite"):
         LinearModel(bad, damping, stiffness)
+
+
+def test_a_sparse_model_pickles_and_its_workers_find_the_same_modes():
+    """The stability check keeps K's LU for the first modes(count); a model sent to a
+    process worker pickles without it (SuperLU cannot be pickled) and finds the same modes
+    by factoring again."""
+    import pickle
+
+    import scipy.sparse
+
+    n = 600
+    k = scipy.sparse.diags([np.full(n - 1, -1.0), np.full(n, 2.5), np.full(n - 1, -1.0)],
+                           [-1, 0, 1], format="csr")
+    model = LinearModel(scipy.sparse.identity(n, format="csr"), 0.01 * k, k)
+    assert "stiffness_factor" in model._cache
+    copy = pickle.loads(pickle.dumps(model))
+    assert "stiffness_factor" not in copy._cache and "stiffness_factor" in model._cache
+    np.testing.assert_array_equal(copy.modes(3).natural_frequencies_hz,
+                                  model.modes(3).natural_frequencies_hz)
