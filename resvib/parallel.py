@@ -184,7 +184,16 @@ def _parallel(function, chunks, executor, total, desc, width, label) -> Iterator
     def completions() -> Iterator[None]:
         fill()
         while pending:
-            done, _ = _cf.wait(list(pending), return_when=_cf.FIRST_COMPLETED)
+            # the futures' locks are taken and given back in Python code: a signal raised
+            # between two of them left one taken, and the pool's manager thread (which
+            # sets the results) waited for it for ever; here it is remembered, raised after
+            with interruptible():
+                with deferred():
+                    done, _ = _cf.wait(list(pending), timeout=_POLL,
+                                       return_when=_cf.FIRST_COMPLETED)
+                checkpoint()
+            if not done:
+                _check_workers(executor)
             for future in done:
                 index, chunk = pending.pop(future)
                 finished[index] = future.result()
@@ -223,11 +232,38 @@ def _limit_threads() -> None:
         threadpool_limits(1)
 
 
+#: Seconds between two looks at a pool's workers while no chunk finishes.
+_POLL = 0.2
+
+
+def _check_workers(pool) -> None:
+    """Raise BrokenProcessPool, the workers ended, if one of a process pool's workers died.
+
+    A worker killed while it sends its result (by the system's out-of-memory killer, or
+    ended with the run) leaves the pool's result pipe in the middle of a message: the
+    pool's manager thread waits for the rest for ever and never marks the chunks broken,
+    and the run hung. No other executor is looked at.
+    """
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    dead = [p.exitcode for p in processes if p.exitcode not in (None, 0)]
+    if dead:
+        from concurrent.futures.process import BrokenProcessPool
+
+        _end_workers(pool)
+        raise BrokenProcessPool(f"a worker process died (exit code {dead[0]}) and its "
+                                "chunk is lost")
+
+
 def _end_workers(pool: _cf.ProcessPoolExecutor) -> None:
-    """Terminate a pool's worker processes now (SIGTERM, then SIGKILL after 1 s).
+    """Terminate a pool's worker processes now (SIGTERM, then SIGKILL after 1 s), and
+    release the pool's manager thread.
 
     ``shutdown`` alone waits for the chunks that are running (a reproduction can take
-    minutes): a stopped command must end within a second, its workers with it.
+    minutes): a stopped command must end within a second, its workers with it. A worker
+    ended while it sent its result leaves half a message in the result pipe, which the
+    manager thread would wait to complete for ever (and ``shutdown`` with it): this
+    process's copy of the pipe's writing end is closed, the last one once the workers
+    are gone, so that the manager reads the end of the file and stops.
     """
     processes = list((getattr(pool, "_processes", None) or {}).values())
     for process in processes:
@@ -239,6 +275,8 @@ def _end_workers(pool: _cf.ProcessPoolExecutor) -> None:
             if process.is_alive():
                 process.kill()
                 process.join(1.0)
+    with contextlib.suppress(Exception):
+        pool._result_queue._writer.close()
 
 
 #: Worker processes allowed per CPU this process may run on (more only queue up).

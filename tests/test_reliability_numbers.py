@@ -12,6 +12,7 @@ command stops when asked.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -314,6 +315,96 @@ def test_a_signal_ends_the_workers_of_a_parallel_run(tmp_path, sig, status):
     assert process.returncode == status, err
     assert err.startswith("resvib: ") and err.count("\n") == 1 and "Traceback" not in err
     assert not list(tmp_path.iterdir())
+    deadline = time.monotonic() + 5
+    while any(_alive(p) for p in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(p) for p in workers), "a worker outlived its parent"
+
+
+_MID_SEND = textwrap.dedent("""
+    import os, signal, sys, threading, time
+    from resvib.parallel import executor, map_chunks
+
+    def _sending_payload(ident):
+        # the frame of Connection._send with the payload: its 4-byte header is already in
+        # the pipe, so the pool's manager thread is committed to reading the whole message
+        frame = sys._current_frames().get(ident)
+        while frame is not None:
+            buf = frame.f_locals.get("buf") if frame.f_code.co_name == "_send" else None
+            if buf is not None and len(buf) > 4096:
+                return True
+            frame = frame.f_back
+        return False
+
+    def big(action):
+        ident = threading.get_ident()
+        def watch():
+            while not _sending_payload(ident):
+                time.sleep(0.0002)
+            os.kill(os.getpid(), getattr(signal, action))
+        threading.Thread(target=watch, daemon=True).start()
+        return bytes(32 << 20)
+
+    if __name__ == "__main__":
+        try:
+            with executor(2) as pool:
+                print("started", flush=True)
+                for _ in map_chunks(big, [sys.argv[1]] * 4, executor=pool):
+                    pass
+        except KeyboardInterrupt:
+            sys.exit(130)
+        except RuntimeError as exc:
+            print(type(exc).__name__, exc, file=sys.stderr)
+            sys.exit(3)
+        sys.exit(0)
+""")
+
+
+def _state(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return "?"
+
+
+def test_a_worker_killed_while_it_sends_its_result_breaks_the_pool():
+    """A worker killed (the out-of-memory killer's SIGKILL) in the middle of sending its
+    result left half a message in the pool's result pipe: the manager thread waited for
+    the rest for ever and the run hung. It ends with BrokenProcessPool, the workers gone."""
+    process = subprocess.Popen([sys.executable, "-c", _MID_SEND, "SIGKILL"], cwd=ROOT,
+                               text=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        out, err = process.communicate(timeout=60)  # without the fix: never ends
+    finally:
+        process.kill()
+    assert process.returncode == 3, err
+    assert err.startswith("BrokenProcessPool a worker process died (exit code -9)"), err
+
+
+def test_a_signal_ends_a_run_whose_worker_stopped_while_sending_its_result():
+    """The signal tests' rare hang (`reproduce all --workers 2` went on past SIGINT in
+    CI): a worker ended while it sent its result left the pool's manager thread reading
+    half a message, and shutdown waited for it for ever. A worker stopped (SIGSTOP) in the
+    middle of sending: SIGINT still ends the run, 130, and its workers."""
+    process = subprocess.Popen([sys.executable, "-c", _MID_SEND, "SIGSTOP"], cwd=ROOT,
+                               text=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    workers: set[int] = set()
+    try:
+        assert process.stdout.readline() == "started\n"
+        end = time.monotonic() + 60
+        while time.monotonic() < end and not any(_state(p) == "T" for p in workers):
+            workers = _children(process.pid)
+            time.sleep(0.01)
+        assert any(_state(p) == "T" for p in workers), "no worker stopped while sending"
+        time.sleep(0.2)
+        process.send_signal(signal.SIGINT)
+        out, err = process.communicate(timeout=30)  # without the fix: never ends
+    finally:
+        process.kill()
+        for pid in workers:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
+    assert process.returncode == 130, err
     deadline = time.monotonic() + 5
     while any(_alive(p) for p in workers) and time.monotonic() < deadline:
         time.sleep(0.05)
