@@ -1,59 +1,99 @@
 """Benchmark and study: the pose-updated three-axis move of the thesis robot (chapter 4).
 
-Benchmark (``make bench``): Figure 4.7's move, axes 1-3 from [0, -30, -30] to [60, 30, 50]
-deg in t_m = 1.5 s, profile [*,0,2t1h,1.5], residual window 1 s, on the built-in
-``thesis-robot`` with its converged mesh (0.025 m elements, 495 DOF), time-stepped at the
-thesis' 2.5 ms. Candidate: the pose-updated solution (matrices and loads re-evaluated at
-every step, every rigid-motion term); baseline, timed in the same run: the frozen-pose
-Newmark of the same model on the same grid. Target < 60 s. Both residual RMS of a_R,
-their difference and the frozen closed form are printed.
+Benchmark (``make bench``, or ``python -m benchmarks.pose_updated`` on its own, about 3
+minutes, which replaces its rows of ``benchmarks/results.json``): the six moves
+[*,0,k t1h,1.5], k = 1..6 (Table 4.4), axes 1-3 from [0, -30, -30] to [60, 30, 50] deg,
+residual window 1 s, on the built-in ``thesis-robot`` (0.025 m elements, 495 DOF),
+time-stepped at the thesis' 2.5 ms and at 1.25 ms. Candidate: the reduced pose-updated
+solution (``solution="reduced"``, the CLI's ``--pose-model updated``); baseline, timed in
+the same run on the same grid: the full pose-updated solution (every coordinate stepped,
+matrices and loads re-evaluated at every step; ``--pose-model updated-full``). Printed
+per row: both times and their ratio, both residual RMS of a_R, the relative error of the
+reduced RMS and the RMS of the difference of the two a_R histories (relative), the
+reduced solution's own convergence checks, and the targets: the reduced solution under
+0.5 s at 2.5 ms, and within 1 % of the full solution at 1.25 ms.
 
 Study (``python -m benchmarks.pose_updated --study [--quick]``, about 20 minutes, or 5
 with ``--quick``, the 2.5 ms step only): the table [*,0,k t1h,1.5], k = 1..6, frozen
 (closed form and Newmark) against pose-updated at 2.5, 1.25 and 0.625 ms with the
 Richardson extrapolation to dt -> 0, each rigid-motion term switched off in turn, the
 pose change alone (every rate term off), centrifugal stiffening switched on, and the rate
-operators evaluated every 2, 4 and 8 steps.
+operators evaluated every 2, 4 and 8 steps (all on the full solution).
 """
 
 from __future__ import annotations
 
 import sys
-import time
+from pathlib import Path
 
 import numpy as np
 
 from resvib.design import move
 from resvib.design.pose_updated import path_history, pose_updated_move
 from resvib.io import load_system
+from resvib.metrics import window_rms
 from resvib.notation import profile_from_notation
 from resvib.systems.frame3d_path import TERMS, FramePath
 
-__all__ = ["main", "study", "START", "STOP"]
+from .timing import merge_section, record
+
+__all__ = ["main", "study", "START", "STOP", "TARGET_AGREEMENT", "TARGET_S"]
 
 START = np.radians([0.0, -30.0, -30.0])
 STOP = np.radians([60.0, 30.0, 50.0])
 
 
+#: The reduced solution's targets: its run time at 2.5 ms (s) and its RMS of a_R against
+#: the full solution's at 1.25 ms (relative, dimensionless).
+TARGET_S, TARGET_AGREEMENT = 0.5, 0.01
+
+
 def main() -> None:
-    """Time the pose-updated thesis move against the frozen-pose Newmark."""
+    """Time the reduced pose-updated thesis moves against the full solution."""
     frame = load_system("thesis-robot")
-    started = time.perf_counter()
-    result = pose_updated_move(frame, START, STOP, "[*,0,2t1h,1.5]", t_res=1.0, dt=0.0025)
-    total = time.perf_counter() - started
-    up, fr = result.updated, result.frozen
-    n = up.response.q.shape[1]
-    print(f"pose-updated thesis move [*,0,2t1h,1.5], thesis-robot 0.025 m mesh ({n} DOF), "
-          f"dt = 2.5 ms ({up.time.size - 1} steps)")
-    print(f"  baseline  frozen-pose Newmark (matrices factored once) {fr.elapsed:9.2f} s   "
-          f"RMS a_R {fr.rms_acceleration:.5f} m/s^2")
-    print(f"  candidate pose-updated (matrices every step, {up.response.factorizations} LU) "
-          f"{up.elapsed:9.2f} s   RMS a_R {up.rms_acceleration:.5f} m/s^2   cost "
-          f"{up.elapsed / fr.elapsed:5.1f}x   target < 60 s: "
-          f"{'PASS' if up.elapsed < 60 else 'FAIL'}")
-    print(f"  difference updated - frozen {result.difference:+.5f} m/s^2 "
-          f"({100 * result.relative_difference:+.2f} %); frozen closed form "
-          f"{result.frozen_exact[1]:.5f} m/s^2; whole call {total:.1f} s")
+    fine: dict[int, float] = {}
+    for dt in (0.0025, 0.00125):
+        print(f"pose-updated thesis moves on thesis-robot (0.025 m mesh), dt = {dt * 1e3:g} ms:"
+              " full (matrices every step) vs reduced (a basis over the path)")
+        for k in range(1, 7):
+            notation = f"[*,0,{k}t1h,1.5]"
+
+            def run(solution, notation=notation, dt=dt):
+                return pose_updated_move(frame, START, STOP, notation, t_res=1.0, dt=dt,
+                                         solution=solution)
+
+            full = run("full")
+            reduced = min((run("reduced") for _ in range(3)), key=lambda r: r.updated.elapsed)
+            f, r = full.updated, reduced.updated
+            error = r.rms_acceleration / f.rms_acceleration - 1
+            history = window_rms(r.time, r.acceleration - f.acceleration, 1.5, 1.0) \
+                / f.rms_acceleration
+            check = reduced.checks[0]
+            line = (f"  k={k}: full {f.elapsed:6.2f} s, reduced {r.elapsed:5.3f} s "
+                    f"({f.elapsed / r.elapsed:4.1f}x); RMS a_R {f.rms_acceleration:.6g} / "
+                    f"{r.rms_acceleration:.6g} m/s^2, error {error:+.1e}, history {history:.1e};"
+                    f" checks: basis {check.basis_change:.1e}, interpolation "
+                    f"{check.anchor_change:.1e}")
+            fields = {"baseline": "full pose-updated Newmark", "candidate": "reduced",
+                      "baseline_s": f.elapsed, "candidate_s": r.elapsed,
+                      "ratio": f.elapsed / r.elapsed,
+                      "agreement": {"rms relative": error, "history rms relative": history},
+                      "checks": check.to_dict(), "dt_s": dt}
+            if dt == 0.0025:
+                fine[k] = r.rms_acceleration
+                met = r.elapsed < TARGET_S
+                line += f"; < {TARGET_S:g} s: {'PASS' if met else 'FAIL'}"
+                fields["bound"] = {"target_s": TARGET_S, "met": met}
+            else:
+                met = abs(error) < TARGET_AGREEMENT
+                coarse = fine[k] / f.rms_acceleration - 1
+                line += (f"; within {TARGET_AGREEMENT:.0%} of full: "
+                         f"{'PASS' if met else 'FAIL'} (the reduced at 2.5 ms: {coarse:+.1e})")
+                fields["bound"] = {"target_agreement": TARGET_AGREEMENT, "met": met,
+                                   "reduced_2.5ms_vs_full": coarse}
+            print(line)
+            record("pose_updated", f"{notation} dt {dt * 1e3:g} ms", **fields)
+            sys.stdout.flush()
 
 
 def study(ks=range(1, 7), dts=(0.0025, 0.00125, 0.000625)) -> None:
@@ -113,3 +153,4 @@ if __name__ == "__main__":
         study(dts=(0.0025,) if "--quick" in sys.argv[1:] else (0.0025, 0.00125, 0.000625))
     else:
         main()
+        merge_section(Path(__file__).parent / "results.json", "pose_updated")

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .timing import record
+from .timing import merge_section, record
 
 __all__ = ["main"]
 
@@ -158,18 +158,6 @@ def main() -> None:
         _dask(folder, serial["sha256"])
 
 
-def _merge(path: Path) -> None:
-    """Replace this section's rows of ``results.json``, keep the others."""
-    from .timing import RESULTS, environment
-
-    data = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {"results": []}
-    rows = [r for r in data.get("results", []) if r.get("section") != "scale"] + RESULTS
-    data["results"] = rows
-    data.setdefault("environment", environment())
-    data["scale_environment"] = environment()
-    path.write_text(json.dumps(data, indent=1, default=float) + "\n", encoding="utf-8")
-
-
 if __name__ == "__main__":
     main()
-    _merge(Path(__file__).parent / "results.json")
+    merge_section(Path(__file__).parent / "results.json", "scale")

@@ -76,3 +76,15 @@ def write_results(path: Path) -> None:
     """Write the environment and every recorded figure to ``path`` (JSON)."""
     path.write_text(json.dumps({"environment": environment(), "results": RESULTS}, indent=1,
                                default=float) + "\n", encoding="utf-8")
+
+
+def merge_section(path: Path, section: str) -> None:
+    """Replace ``section``'s rows of the results file at ``path`` with the ones recorded in
+    this run and keep the others (a benchmark run on its own); its environment is kept as
+    ``<section>_environment``."""
+    data = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {"results": []}
+    data["results"] = [r for r in data.get("results", []) if r.get("section") != section] + [
+        r for r in RESULTS if r.get("section") == section]
+    data.setdefault("environment", environment())
+    data[f"{section}_environment"] = environment()
+    path.write_text(json.dumps(data, indent=1, default=float) + "\n", encoding="utf-8")

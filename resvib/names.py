@@ -47,8 +47,9 @@ TUNE_CRITERIA = ("itae", "settling")
 PLACEMENT_CRITERIA = ("settling", "rms")
 
 #: A frame's move: on the linear model frozen at the stop pose, or pose-updated along the
-#: joint path (:mod:`resvib.design.pose_updated`).
-POSE_MODELS = ("frozen", "updated")
+#: joint path (:mod:`resvib.design.pose_updated`), reduced onto a basis over the path or
+#: with every coordinate stepped (updated-full).
+POSE_MODELS = ("frozen", "updated", "updated-full")
 
 #: The input shapers by name (the keys of :data:`resvib.design.SHAPERS`, in order).
 SHAPER_NAMES = ("zv", "zvd", "zvdd", "mzv", "ei", "2hump-ei", "3hump-ei")

@@ -417,13 +417,14 @@ def test_pose_updated_move_reports_both_solutions():
     frame = coarse_robot()
     start = STOP - THESIS_TRAVEL / 6
     result = pose_updated_move(frame, start, STOP, "[*,0,2t1h,0.4]", t_res=0.2, dt=0.005,
-                               update_every=2)
+                               update_every=2, solution="full")
     out = result.to_dict()
     assert out["terms"] == list(TERMS) and out["update_every"] == 2
     assert out["travels_deg"] == pytest.approx([10.0, 10.0, 40 / 3])
     assert out["relative_difference"] == pytest.approx(result.difference
                                                        / result.frozen.rms_acceleration)
-    every = pose_updated_move(frame, start, STOP, "[*,0,2t1h,0.4]", t_res=0.2, dt=0.005)
+    every = pose_updated_move(frame, start, STOP, "[*,0,2t1h,0.4]", t_res=0.2, dt=0.005,
+                              solution="full")
     # the rate operators every 2nd step, interpolated: second order in the interval
     assert abs(result.rms_acceleration / every.rms_acceleration - 1) < 1e-3
     assert "updated - frozen" in str(result) and "pose-updated" in str(result)

@@ -320,6 +320,20 @@ def test_cli_pose_updated_move(capsys):
     assert status == 0 and data["inputs"]["pose_model"] == "updated"
     assert "pose_model" not in data  # each input once
     assert abs(data["relative_difference"]) < 0.05  # a 10 degree move: nearly frozen
+    assert data["solution"] == "reduced" and data["reduced"]["updated"]["basis_vectors"] > 0
+    status, out, _ = run(capsys, "move", "thesis-robot", "--from", "50,20,40", "--to",
+                         "60,30,50", "--profile", "[*,0,t1h,0.4]", "--residual", "0.2",
+                         "--pose-model", "updated-full", "--dt", "0.005", "--json")
+    full = json.loads(out)
+    assert status == 0 and full["solution"] == "full" and "reduced" not in full
+    assert full["inputs"]["pose_model"] == "updated-full"
+    # the reduced solution is the full one to its convergence checks (here ~1e-4)
+    assert data["updated"]["rms_acceleration"] == pytest.approx(
+        full["updated"]["rms_acceleration"], rel=2e-3)
+    status, out, _ = run(capsys, "move", "thesis-robot", "--from", "50,20,40", "--to",
+                         "60,30,50", "--profile", "[*,0,t1h,0.4]", "--residual", "0.2",
+                         "--pose-model", "updated", "--dt", "0.005")
+    assert status == 0 and "reduced: " in out and "basis vectors" in out
     status, _, err = run(capsys, "move", "thesis-chain", "--distance", "0.05", "--profile",
                          "[*,0,2t1h,2]", "--pose-model", "updated")
     assert status == 2 and "--pose-model: only for [frame] models" in err

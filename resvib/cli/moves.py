@@ -40,7 +40,7 @@ def _cmd_move(args) -> int:
     profile = args.profile
     if args.profile_file is not None:
         profile = _profile_file(model, args)
-    if args.pose_model == "updated":
+    if args.pose_model in ("updated", "updated-full"):
         if args.profile_file is not None:
             raise ResvibError("--profile-file: the pose-updated move takes --profile (a "
                               "notation)")
@@ -92,11 +92,14 @@ def _pose_updated_move(frame, args) -> int:
     result = pose_updated_move(frame, stop - distance, stop, args.profile,
                                t_res=check_positive("--residual", args.residual),
                                dt=check_positive("--dt", args.dt) if args.dt is not None
-                               else 0.0025)
+                               else 0.0025,
+                               solution="full" if args.pose_model == "updated-full"
+                               else "reduced")
     write_history(args, result)
     if args.plot:
         result.plot(path=args.outputs.stage(args.plot))
-    return report(args, result, result.to_dict(timings=args.timings) | {"pose_model": "updated"})
+    return report(args, result, result.to_dict(timings=args.timings)
+                  | {"pose_model": args.pose_model})
 
 
 def _cmd_sweep(args) -> int:
@@ -217,8 +220,10 @@ def add_commands(sub) -> None:
                       help="Newmark amplitude decay factor, 0...1 (0; --method newmark only)")
     move.add_argument("--pose-model", choices=POSE_MODELS, default=None,
                       help="[frame] models: frozen (the stop pose's linear model, closed "
-                      "form; the default) or updated (matrices and the rigid-body loads "
-                      "along the joint path, Newmark at --dt, default 0.0025 s)")
+                      "form; the default), updated (matrices and the rigid-body loads "
+                      "along the joint path, Newmark at --dt, default 0.0025 s, on a basis "
+                      "over the path with its convergence checks) or updated-full (every "
+                      "coordinate stepped, the matrices at every step)")
     move.add_argument("--input", default=None,
                       help="the input moved (default the model's own: a chain's base, a "
                       "link's joint; required for a beam, whose inputs are forces)")

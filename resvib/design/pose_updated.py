@@ -11,29 +11,100 @@ closed form (:class:`~resvib.solvers.modal.ModalSolver`) for the comparison.
 :func:`path_history` is one time-stepped solution; :class:`SensorHistory` holds it at the
 judged output, :class:`PoseUpdatedMove` both solutions and their residuals. The run ends
 at :func:`resvib.signals.run_end` on :func:`resvib.signals.time_grid`, as every move.
+
+By default (``solution="reduced"``) both time-stepped solutions run on a basis over the
+path (:mod:`resvib.solvers.reduced`): the lowest modes at states along the move and the
+static responses to its loads, the frame evaluated at anchors at most ``anchor_step``
+apart and interpolated between them, each with two convergence checks (half the modes
+per state; every other anchor, Richardson) that it reports, and warns past 1 %; ``solution="full"``
+steps every coordinate and evaluates the frame at every step (the reproductions).
 """
 
 from __future__ import annotations
 
 import math
 import time as _time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import check_memory, check_positive
+from ..errors import ResvibError, ResvibWarning, check_count, check_memory, check_positive
 from ..metrics import window_rms
 from ..motion import TrapezoidalProfile, trapezoidal_batch
 from ..notation import profile_from_notation
 from ..signals import run_end, time_grid
 from ..solvers.modal import ModalSolver
+from ..solvers.reduced import newmark_reduced, path_basis
 from ..solvers.resolution import check_resolution
 from ..solvers.varying import SteppedResponse, newmark_varying, split_grid
 from ..systems.frame3d import Frame3D
 from ..systems.frame3d_path import TERMS, FramePath
 
-__all__ = ["PoseUpdatedMove", "SensorHistory", "path_history", "pose_updated_move"]
+__all__ = ["ANCHOR_STEP", "BASIS_MODES", "BASIS_STATES", "REDUCED_WARNING", "SOLUTIONS",
+           "PoseUpdatedMove", "ReducedCheck", "SensorHistory", "path_history",
+           "pose_updated_move"]
+
+#: The reduced solution's basis: this many lowest modes at each of BASIS_STATES states
+#: along the move (and the static responses to the load there).
+BASIS_MODES = 8
+#: States where the basis is sampled, evenly spaced in time over the move (both ends).
+BASIS_STATES = 3
+#: Longest time between two evaluations of the full frame in the reduced solution, s.
+ANCHOR_STEP = 0.05
+#: The time-stepped solutions of :func:`pose_updated_move`.
+SOLUTIONS = ("reduced", "full")
+#: Relative change (dimensionless) of the RMS in a reduced solution's convergence
+#: checks beyond which it warns.
+REDUCED_WARNING = 0.01
+
+
+@dataclass(frozen=True)
+class ReducedCheck:
+    """How the reduced pose-updated solution was made and how well it has converged.
+
+    Attributes
+    ----------
+    size : int
+        Basis vectors.
+    half : int
+        Vectors of the leading basis with half the modes per state.
+    anchors : int
+        Evaluations of the full frame (anchors, one per side at a break).
+    basis_change : float
+        Residual-window RMS of the difference of a_R between the half basis and the whole
+        one, relative to the RMS of a_R (dimensionless): the convergence estimate in the
+        number of basis vectors (it bounds the change of the RMS).
+    anchor_change : float
+        The same between every other anchor and all of them, over 2^4 - 1 (dimensionless):
+        the Richardson estimate of the error of the interpolation in time, which is
+        fourth order in the anchor spacing.
+    """
+
+    size: int
+    half: int
+    anchors: int
+    basis_change: float
+    anchor_change: float
+
+    def __str__(self) -> str:
+        return (f"{self.size} basis vectors (a_R changes by {self.basis_change:.1e} of its "
+                f"RMS from {self.half}), {self.anchors} evaluations of the frame "
+                f"(interpolation error about {self.anchor_change:.1e} of it)")
+
+    def to_dict(self) -> dict:
+        """The check as numbers.
+
+        Returns
+        -------
+        dict
+            ``basis_vectors``, ``half_basis_vectors``, ``anchors`` (counts) and the two
+            relative RMS changes (dimensionless).
+        """
+        return {"basis_vectors": self.size, "half_basis_vectors": self.half,
+                "anchors": self.anchors, "rms_change_from_half_basis": self.basis_change,
+                "rms_change_from_half_anchors": self.anchor_change}
 
 
 @dataclass(frozen=True, eq=False)
@@ -169,6 +240,11 @@ class PoseUpdatedMove:
     frozen_exact : tuple of float
         (RMS displacement m, RMS acceleration m/s^2) of the frozen pose in closed form
         (the modal engine of :func:`resvib.design.move`).
+    solution : str
+        ``reduced`` (on a basis over the path, :mod:`resvib.solvers.reduced`) or ``full``
+        (every coordinate stepped, the matrices at every step).
+    checks : tuple of ReducedCheck
+        The reduced solution's convergence checks (updated, frozen); empty when full.
     """
 
     notation: str
@@ -185,6 +261,8 @@ class PoseUpdatedMove:
     updated: SensorHistory
     frozen: SensorHistory
     frozen_exact: tuple[float, float]
+    solution: str = "full"
+    checks: tuple = ()
 
     @property
     def rms_acceleration(self) -> float:
@@ -233,6 +311,9 @@ class PoseUpdatedMove:
             "frozen_exact": {"rms_displacement": self.frozen_exact[0],
                              "rms_acceleration": self.frozen_exact[1]},
             "difference": self.difference, "relative_difference": self.relative_difference,
+            "solution": self.solution,
+            **({"reduced": {"updated": self.checks[0].to_dict(),
+                            "frozen": self.checks[1].to_dict()}} if self.checks else {}),
         }
 
     def history(self) -> tuple[list[str], list[list[float]]]:
@@ -318,7 +399,8 @@ class PoseUpdatedMove:
                 f"  updated - frozen: {self.difference:+.6g} m/s^2 "
                 f"({100 * self.relative_difference:+.3f} %); terms "
                 f"{', '.join(self.terms) or 'none'}"
-                f"{' + stiffening' if self.stiffening else ''}")
+                f"{' + stiffening' if self.stiffening else ''}"
+                + (f"\n  reduced: {self.checks[0]}" if self.checks else "\n  full solution"))
 
 
 def path_history(path: FramePath, travels: Sequence[float], profile: TrapezoidalProfile, *,
@@ -403,11 +485,63 @@ def _history(path: FramePath, travels, profile: TrapezoidalProfile, *, t_res: fl
                          window_rms(response.time, a, t_move, t_res), elapsed, response)
 
 
+def _reduced_history(path: FramePath, travels, profile: TrapezoidalProfile, *, t_res: float,
+                     dt: float, frozen: bool = False, basis_modes: int = BASIS_MODES,
+                     anchor_step: float = ANCHOR_STEP,
+                     label: str | None = None) -> tuple[SensorHistory, ReducedCheck]:
+    """:func:`path_history` on a basis over the path (:mod:`resvib.solvers.reduced`), and
+    its check against the leading basis of half the modes."""
+    travels = np.atleast_1d(np.asarray(travels, dtype=float)).ravel()
+    profiles = [TrapezoidalProfile(float(d), profile.t_acc, profile.t_con, profile.t_dec)
+                for d in travels]
+    t_move = profile.t_move
+    breaks = [float(b) for b in np.unique(np.append(profile.breaks, t_move))]
+    end = run_end(t_move, t_res, dt)
+    check_memory(8.0 * (end / dt + 1) * (3 * path.n_dof + 4), f"a pose-updated move of "
+                 f"{end / dt:.3g} steps (dt = {dt:g} s) x {path.n_dof} degrees of freedom")
+    started = _time.perf_counter()
+    system = path.along(profiles, -travels, frozen=frozen)
+    times = time_grid(end, dt)
+    system.prepare(split_grid(times, breaks)[0], breaks)
+    states = np.linspace(0.0, t_move, BASIS_STATES)
+    modes = min(check_count("basis_modes", basis_modes), path.n_dof)
+    basis = path_basis(system, states, modes)
+    half = basis.groups[max(1, modes // 2)]
+
+    def outputs(t: float, side: int):
+        y, rigid, a_q, a_qd, a_qdd = path.sensor_rows(*system.state(t, side))
+        zero = np.zeros_like(y)
+        return np.array([0.0, rigid]), np.array([[y, a_q], [zero, a_qd], [zero, a_qdd]])
+
+    run = newmark_reduced(system, basis.vectors, times, breaks=breaks,
+                          anchor_step=anchor_step, outputs=outputs, sizes=(half, basis.size))
+    small, whole = run.responses
+    elapsed = _time.perf_counter() - started
+    time, y, a = whole.time, whole.outputs[:, 0], whole.outputs[:, 1]
+    v = basis.vectors
+    response = SteppedResponse(time, whole.p @ v.T, whole.pd @ v.T, whole.pdd @ v.T,
+                               whole.on_grid, whole.at_break, time.size - 1)
+    rms_a = window_rms(time, a, t_move, t_res)
+    def change(other) -> float:  # the RMS of the difference (no cancellation of errors)
+        gap = window_rms(time, other.outputs[:, 1] - a, t_move, t_res)
+        return gap / rms_a if rms_a else 0.0
+
+    # the interpolation is fourth order: every other anchor is 2^4 times further off, so
+    # the error of all of them is about the difference over 2^4 - 1 (Richardson)
+    check = ReducedCheck(basis.size, half, run.anchors, change(small),
+                         change(run.coarse) / 15.0)
+    history = SensorHistory(label or ("frozen" if frozen else "pose-updated"), time, y, a,
+                            window_rms(time, y, t_move, t_res), rms_a, elapsed, response)
+    return history, check
+
+
 def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[float],
                       notation: str, *, t_res: float = 1.0, dt: float = 0.0025,
                       terms: Sequence[str] = TERMS, stiffening: bool = False,
                       update_every: int = 1, split_breaks: bool = True,
-                      modes: int = 20) -> PoseUpdatedMove:
+                      modes: int = 20, solution: str = "reduced",
+                      basis_modes: int = BASIS_MODES,
+                      anchor_step: float = ANCHOR_STEP) -> PoseUpdatedMove:
     """A simultaneous move of every joint from ``start`` to ``stop``, pose-updated.
 
     Every joint follows the notation's trapezoidal profile (one timing, t_jh from the
@@ -441,11 +575,27 @@ def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[flo
         samples right-continuously on the grid like :func:`resvib.solvers.stepping.newmark`.
     modes : int
         Modes of the frozen closed form.
+    solution : str
+        ``reduced`` (default): both time-stepped solutions on a basis over the path,
+        :data:`BASIS_MODES` modes at :data:`BASIS_STATES` states and the static responses,
+        the frame evaluated every ``anchor_step`` at most, with their convergence checks
+        (a :class:`~resvib.errors.ResvibWarning` past 1 %); ``full``: every coordinate
+        stepped and the matrices evaluated at every step (the reproductions' solution).
+    basis_modes : int
+        Modes per state of the reduced basis.
+    anchor_step : float
+        Longest time between two evaluations of the frame in the reduced solution, s.
 
     Returns
     -------
     PoseUpdatedMove
     """
+    if solution not in SOLUTIONS:
+        raise ResvibError(f"solution = {solution!r}: choose one of {', '.join(SOLUTIONS)}")
+    if solution == "reduced" and (update_every != 1 or not split_breaks):
+        raise ResvibError("update_every/split_breaks: options of the full solution (the "
+                          "reduced one interpolates along the pieces between the breaks); "
+                          "give solution='full'")
     t_res = check_positive("t_res", t_res)
     dt = check_positive("dt", dt)
     theta0, theta1 = frame.joint_angles(start), frame.joint_angles(stop)
@@ -454,10 +604,28 @@ def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[flo
     setup = posed.motion_setup(modes=modes)
     profile = profile_from_notation(notation, float(travels[0]), setup.half_periods)
     check_resolution("newmark", dt, profile.breaks, [setup.timing_frequency_hz], exact=False)
-    options = {"t_res": t_res, "dt": dt, "update_every": update_every,
-               "split_breaks": split_breaks}
-    updated = _history(FramePath(posed, terms, stiffening), travels, profile, **options)
-    frozen = _history(FramePath(posed, ()), travels, profile, frozen=True, **options)
+    checks: tuple = ()
+    if solution == "full":
+        options = {"t_res": t_res, "dt": dt, "update_every": update_every,
+                   "split_breaks": split_breaks}
+        updated = _history(FramePath(posed, terms, stiffening), travels, profile, **options)
+        frozen = _history(FramePath(posed, ()), travels, profile, frozen=True, **options)
+    else:
+        options = {"t_res": t_res, "dt": dt, "basis_modes": basis_modes,
+                   "anchor_step": check_positive("anchor_step", anchor_step)}
+        updated, up = _reduced_history(FramePath(posed, terms, stiffening), travels, profile,
+                                       **options)
+        frozen, fr = _reduced_history(FramePath(posed, ()), travels, profile, frozen=True,
+                                      **options)
+        checks = (up, fr)
+        worst = max(up.basis_change, up.anchor_change, fr.basis_change, fr.anchor_change)
+        if worst > REDUCED_WARNING:
+            warnings.warn(ResvibWarning(
+                f"the reduced pose-updated solution may be off by {worst:.2g} of its "
+                "residual RMS (its a_R changes by as much from half its basis, or its "
+                "interpolation between evaluations of the frame is estimated that far "
+                "off); solve it with solution='full' (--pose-model updated-full)"),
+                stacklevel=2)
     solver = ModalSolver(setup.model, dict(zip(setup.inputs, travels.tolist(), strict=True)))
     row = setup.model.output_row(setup.output)
     batch = trapezoidal_batch(1.0, [profile.t_acc], [profile.t_con], [profile.t_dec])
@@ -466,4 +634,4 @@ def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[flo
                            tuple(theta1.tolist()), t_res, dt,
                            tuple(t for t in TERMS if t in terms), bool(stiffening),
                            int(update_every), setup.timing_frequency_hz, updated, frozen,
-                           (float(rms_d[0]), float(rms_a[0])))
+                           (float(rms_d[0]), float(rms_a[0])), solution, checks)

@@ -667,12 +667,8 @@ class FramePath:
 
         Parameters
         ----------
-        angles : sequence of float
-            rad.
-        rates : sequence of float
-            rad/s.
-        accelerations : sequence of float
-            rad/s^2.
+        angles, rates, accelerations : sequence of float
+            rad, rad/s, rad/s^2.
         q, qd, qdd : ndarray, shape (n,)
             The reduced coordinates and their rates, SI.
 
@@ -683,54 +679,72 @@ class FramePath:
         acceleration : float
             Absolute acceleration along it, m/s^2 (rad/s^2).
         """
+        y, rigid, a_q, a_qd, a_qdd = self.sensor_rows(angles, rates, accelerations)
+        return float(y @ q), float(rigid + a_q @ q + a_qd @ qd + a_qdd @ qdd)
+
+    def sensor_rows(self, angles, rates, accelerations):
+        """The judged output as linear maps of (q, q', q''): y = Y q and a_R = a_rigid +
+        A_q q + A_qd q' + A_qdd q'' at the state (the module notes' sensor terms).
+
+        Parameters
+        ----------
+        angles, rates, accelerations : sequence of float
+            rad, rad/s, rad/s^2.
+
+        Returns
+        -------
+        Y : ndarray, shape (n,)
+            m (rad) per coordinate.
+        a_rigid : float
+            The rigid motion's acceleration along the direction, m/s^2 (rad/s^2).
+        A_q, A_qd, A_qdd : ndarray, shape (n,)
+            m/s^2 per coordinate, its rate and its acceleration (SI).
+        """
         angles, rates, accelerations = self._check(angles, rates, accelerations)
         kin = self._kinematics(angles, rates, accelerations)
-        g, e, c = ("gyroscopic" in self.terms, "euler" in self.terms,
-                   "centrifugal" in self.terms)
+        g, e, c = self._flags()
         if g or e or c:
             t, t1, t2t, t2v = self._transformation(kin)[:4]
         else:  # only T enters
             t = self._placement(kin)
-        u = (t @ q).reshape(-1, 6)
-        rate = np.zeros_like(u)  # the transported rates: 2 w x (T q') and 2 w x (T' q)
-        if g:
-            rate = rate + (t @ qd).reshape(-1, 6)
-        if c:
-            rate = rate + (t1 @ q).reshape(-1, 6)
-        u2 = t @ qdd
-        if g:
-            u2 = u2 + 2.0 * (t1 @ qd)
-        if e:
-            u2 = u2 + t2t @ q
-        if c:
-            u2 = u2 + t2v @ q
-        u2 = u2.reshape(-1, 6)
         mech, body = self.mechanism, self.mechanism.body
         centripetal = "centripetal" in self.terms
         rigid_acc = kin.acceleration[0] + (kin.acceleration[1] if centripetal else 0.0)
         rigid_rot = kin.omega_dot[0] + (kin.omega_dot[1] if centripetal else 0.0)
-        y = a = 0.0
+        n = self.n_dof
+        y, a_q, a_qd, a_qdd, rigid = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), 0.0
         for node, direction, kind, frame in mech.outputs[self.output]:
             b = body[node]
             d_global = kin.rotation[body[frame]] @ direction
             cvec = kin.rotation[b].T @ d_global
             w, wd_t, wd_v = kin.w[b], kin.w_dot[0][b], kin.w_dot[1][b]
-            part = slice(0, 3) if kind == 0 else slice(3, 6)
-            y += cvec @ u[node, part]
-            elastic = u2[node, part].copy()
+            rows = 6 * node + (np.arange(3) if kind == 0 else np.arange(3, 6))
+
+            def row(matrix, vector, rows=rows):  # vector . matrix[rows] over the coordinates
+                spread = np.zeros(matrix.shape[0])
+                spread[rows] = vector
+                return matrix.T @ spread
+
+            u_row = row(t, cvec)
+            y += u_row
+            a_qdd += u_row
+            # the transported rates 2 w x (T q' [+ T' q]) (w x for a rotation)
+            turned = (2.0 if kind == 0 else 1.0) * (cvec @ skew(w))
+            if g:
+                a_qd += 2.0 * row(t1, cvec) + row(t, turned)
+            if e:
+                a_q += row(t2t, cvec)
+            if c:
+                a_q += row(t2v, cvec) + row(t1, turned)
             if kind == 0:
-                a += d_global @ rigid_acc[node]
-                elastic += 2.0 * cross(w, rate[node, part])
-                if e:
-                    elastic += cross(wd_t, u[node, part])
-                if c:
-                    elastic += cross(wd_v, u[node, part]) + cross(
-                        w, cross(w, u[node, part]))
+                rigid += d_global @ rigid_acc[node]
+                spin = (skew(wd_t) if e else 0.0) + ((skew(wd_v) + skew(w) @ skew(w))
+                                                     if c else 0.0)
+                if e or c:
+                    a_q += row(t, cvec @ spin)
             else:  # the angular acceleration Omega' + R (psi'' + w x psi')
-                a += d_global @ rigid_rot[b]
-                elastic += cross(w, rate[node, part])
-            a += cvec @ elastic
-        return float(y), float(a)
+                rigid += d_global @ rigid_rot[b]
+        return y, float(rigid), a_q, a_qd, a_qdd
 
     def along(self, profiles: Sequence, offsets: np.ndarray, frozen: bool = False,
               update_every: int = 1) -> ScheduledSystem:

@@ -698,7 +698,7 @@ def _pose_updated(rep: Reproduction) -> None:
     for motion, row in pub.TABLE_4_4.items():
         k = row[0]
         result = pose_updated_move(frame, START, STOP, f"[*,0,{k}t1h,{pub.T_MOVE:g}]",
-                                   t_res=pub.T_RES, dt=dt)
+                                   t_res=pub.T_RES, dt=dt, solution="full")
         label = f"{motion} [*,0,{k}t1h,1.5]"
         rep.add(label, "frozen pose, closed form (m/s²)", row[3], result.frozen_exact[1])
         rep.add(label, f"frozen pose, Newmark {dt * 1e3:g} ms (m/s²)", row[3],
