@@ -117,8 +117,9 @@ def study(ks=range(1, 7), dts=(0.0025, 0.00125, 0.000625)) -> None:
               f"frozen closed form {exact:.5f} m/s^2")
         rows = {}
         for dt in dts:
-            fr = path_history(paths["none"], travels, profile, dt=dt, frozen=True)
-            up = path_history(paths["all"], travels, profile, dt=dt)
+            fr = path_history(paths["none"], travels, profile, dt=dt, frozen=True,
+                              solution="full")
+            up = path_history(paths["all"], travels, profile, dt=dt, solution="full")
             rows[dt] = (fr.rms_acceleration, up.rms_acceleration)
             gap = up.rms_acceleration - fr.rms_acceleration
             print(f"  dt {dt * 1e3:6.3f} ms  frozen {fr.rms_acceleration:.5f}  updated "
@@ -136,12 +137,13 @@ def study(ks=range(1, 7), dts=(0.0025, 0.00125, 0.000625)) -> None:
         for name, path in paths.items():
             if name in ("all", "none"):
                 continue  # "pose only": the path's geometry with every rate term off
-            variant = path_history(path, travels, profile, dt=dts[0])
+            variant = path_history(path, travels, profile, dt=dts[0], solution="full")
             print(f"  {name:<18} {variant.rms_acceleration:.5f}  change "
                   f"{variant.rms_acceleration - base:+.5f} "
                   f"({100 * (variant.rms_acceleration / base - 1):+.3f} %)")
         for every in (2, 4, 8):
-            held = path_history(paths["all"], travels, profile, dt=dts[0], update_every=every)
+            held = path_history(paths["all"], travels, profile, dt=dts[0], update_every=every,
+                                solution="full")
             print(f"  matrices every {every} steps {held.rms_acceleration:.5f}  change "
                   f"{100 * (held.rms_acceleration / base - 1):+.3f} %  time {held.elapsed:.1f} s "
                   f"({held.response.factorizations} LU)")

@@ -148,7 +148,8 @@ def test_the_reduced_robot_move_agrees_with_the_full_one_and_reports_its_checks(
     assert check.basis_change < 1e-3 and check.anchor_change < 1e-2
     out = reduced.to_dict()
     assert out["solution"] == "reduced" and full.to_dict()["solution"] == "full"
-    assert out["reduced"]["updated"]["basis_vectors"] == check.size > check.half
+    assert out["updated"]["reduced"]["basis_vectors"] == check.size > check.half
+    assert reduced.updated.check is check and full.updated.check is None
     assert "reduced: " in str(reduced) and "full solution" in str(full)
     with pytest.raises(ResvibError, match="update_every/split_breaks"):
         pose_updated_move(frame, start, STOP, "[*,0,2t1h,0.5]", update_every=2, **options)

@@ -320,12 +320,12 @@ def test_cli_pose_updated_move(capsys):
     assert status == 0 and data["inputs"]["pose_model"] == "updated"
     assert "pose_model" not in data  # each input once
     assert abs(data["relative_difference"]) < 0.05  # a 10 degree move: nearly frozen
-    assert data["solution"] == "reduced" and data["reduced"]["updated"]["basis_vectors"] > 0
+    assert data["solution"] == "reduced" and data["updated"]["reduced"]["basis_vectors"] > 0
     status, out, _ = run(capsys, "move", "thesis-robot", "--from", "50,20,40", "--to",
                          "60,30,50", "--profile", "[*,0,t1h,0.4]", "--residual", "0.2",
                          "--pose-model", "updated-full", "--dt", "0.005", "--json")
     full = json.loads(out)
-    assert status == 0 and full["solution"] == "full" and "reduced" not in full
+    assert status == 0 and full["solution"] == "full" and "reduced" not in full["updated"]
     assert full["inputs"]["pose_model"] == "updated-full"
     # the reduced solution is the full one to its convergence checks (here ~1e-4)
     assert data["updated"]["rms_acceleration"] == pytest.approx(

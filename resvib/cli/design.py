@@ -184,7 +184,8 @@ def _cmd_design(args) -> int:
     if "pose_check" in extra:
         check = extra["pose_check"]
         print(f"pose-updated check of the {check['method']} row (the frame carried along its "
-              f"path, Newmark dt {check['dt']:g} s): residual RMS {check['pose_updated_rms']:.4g}"
+              f"path, Newmark dt {check['dt']:g} s, {check['solution']}): residual RMS "
+              f"{check['pose_updated_rms']:.4g}"
               f" against {check['frozen_rms']:.4g} frozen at the stop pose on the same grid "
               f"({check['ratio']:.3g}x)")
     return 0
@@ -387,7 +388,7 @@ def add_commands(sub) -> None:
     des.add_argument("--pose-check", action="store_true",
                      help="[frame] models: step the row --export would write on the frame "
                      "carried along its path (pose-updated, every rigid-motion term) against "
-                     "the frozen stop pose (seconds)")
+                     "the frozen stop pose (the reduced solution: about a second)")
     des.add_argument("--verify", action="store_true",
                      help="re-simulate every move (sampled exact and Newmark)")
     des.add_argument("--json", action="store_true", help="print JSON (SI units)")

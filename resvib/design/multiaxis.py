@@ -370,13 +370,15 @@ def path_band(system, start: Sequence[float], stop: Sequence[float], points: int
 
 
 def pose_updated_check(frame, start: Sequence[float], stop: Sequence[float], move, *,
-                       t_res: float = 4.0, dt: float = 0.0025) -> dict:
+                       t_res: float = 4.0, dt: float = 0.0025,
+                       solution: str = "reduced") -> dict:
     """A designed move on the frame carried along its path, against the frozen stop pose.
 
     The move (every joint's profile, or one profile every joint follows scaled) is
     stepped on the pose-updated frame (:func:`~resvib.design.pose_updated.path_history`,
     every rigid-motion term) and on the frozen stop pose on the same grid; a design for a
-    pose-varying machine is so judged on the machine that moves. Seconds per move.
+    pose-varying machine is so judged on the machine that moves. Under a second per move
+    reduced (the default), seconds to a minute with ``solution="full"``.
 
     Parameters
     ----------
@@ -391,13 +393,15 @@ def pose_updated_check(frame, start: Sequence[float], stop: Sequence[float], mov
         Residual window, s.
     dt : float
         Time step, s.
+    solution : str
+        ``reduced`` or ``full`` (:func:`~resvib.design.pose_updated.path_history`).
 
     Returns
     -------
     dict
         ``pose_updated_rms`` and ``frozen_rms`` (residual RMS of the judged output, its
         unit), ``ratio`` (pose-updated over frozen, dimensionless), ``t_res`` and ``dt``
-        (s).
+        (s), ``solution``.
     """
     from ..systems.frame3d_path import FramePath
     from .pose_updated import path_history
@@ -410,13 +414,15 @@ def pose_updated_check(frame, start: Sequence[float], stop: Sequence[float], mov
         scale = travels / travels[0]
         profiles = [_scaled(move, float(s)) for s in scale]
     posed = frame.posed(b)
-    updated = path_history(FramePath(posed), travels, profiles, t_res=t_res, dt=dt)
+    updated = path_history(FramePath(posed), travels, profiles, t_res=t_res, dt=dt,
+                           solution=solution)
     frozen = path_history(FramePath(posed, ()), travels, profiles, t_res=t_res, dt=dt,
-                          frozen=True)
+                          frozen=True, solution=solution)
     return {"pose_updated_rms": float(updated.rms_displacement),
             "frozen_rms": float(frozen.rms_displacement),
             "ratio": float(updated.rms_displacement / frozen.rms_displacement)
-            if frozen.rms_displacement else math.inf, "t_res": t_res, "dt": dt}
+            if frozen.rms_displacement else math.inf, "t_res": t_res, "dt": dt,
+            "solution": solution}
 
 
 def _scaled(profile, factor: float):

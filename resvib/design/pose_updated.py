@@ -129,6 +129,8 @@ class SensorHistory:
         Wall-clock time of the run, s.
     response : SteppedResponse
         The coordinates (in the bodies' frames of the stop pose at the end).
+    check : ReducedCheck or None
+        A reduced solution's convergence checks (None for the full solution).
     """
 
     label: str
@@ -139,6 +141,7 @@ class SensorHistory:
     rms_acceleration: float
     elapsed: float
     response: SteppedResponse = field(repr=False)
+    check: ReducedCheck | None = None
 
     def to_dict(self, timings: bool = False) -> dict:
         """RMS values (SI); the run time only when asked (a result document is the same
@@ -158,6 +161,8 @@ class SensorHistory:
         out = {"rms_displacement": self.rms_displacement,
                "rms_acceleration": self.rms_acceleration,
                "factorizations": self.response.factorizations}
+        if self.check is not None:
+            out["reduced"] = self.check.to_dict()
         if timings:
             out["elapsed_s"] = self.elapsed
         return out
@@ -293,7 +298,8 @@ class PoseUpdatedMove:
         dict
             Profile times (s), travels (rad and deg), f1 (Hz), t_1h (s), both RMS of each
             solution (m, m/s^2), the closed-form frozen RMS, the difference (m/s^2) and
-            relative difference (dimensionless), the terms and the run times (s).
+            relative difference (dimensionless), the terms, the run times (s) and the
+            ``solution`` (each reduced solution with its checks under ``reduced``).
         """
         p = self.profile
         return {
@@ -312,8 +318,6 @@ class PoseUpdatedMove:
                              "rms_acceleration": self.frozen_exact[1]},
             "difference": self.difference, "relative_difference": self.relative_difference,
             "solution": self.solution,
-            **({"reduced": {"updated": self.checks[0].to_dict(),
-                            "frozen": self.checks[1].to_dict()}} if self.checks else {}),
         }
 
     def history(self) -> tuple[list[str], list[list[float]]]:
@@ -406,7 +410,7 @@ class PoseUpdatedMove:
 def path_history(path: FramePath, travels: Sequence[float], profile: TrapezoidalProfile, *,
                  t_res: float = 1.0, dt: float = 0.0025, update_every: int = 1,
                  split_breaks: bool = True, frozen: bool = False,
-                 label: str | None = None) -> SensorHistory:
+                 label: str | None = None, solution: str = "reduced") -> SensorHistory:
     """One time-stepped solution of a move ending at ``path``'s reference pose.
 
     Joint j travels ``travels[j]`` with ``profile``'s timing and arrives at the reference
@@ -436,22 +440,38 @@ def path_history(path: FramePath, travels: Sequence[float], profile: Trapezoidal
         terms kept this is the frozen-pose model).
     label : str, optional
         Default ``frozen`` or ``pose-updated``.
+    solution : str
+        ``reduced`` (a basis over the path, with its checks in ``check``) or ``full``
+        (see :func:`pose_updated_move`); ``update_every`` and ``split_breaks`` are the
+        full solution's.
 
     Returns
     -------
     SensorHistory
     """
     t_res, dt = check_positive("t_res", t_res), check_positive("dt", dt)
+    _check_solution(solution, update_every, split_breaks)
     for one in profile if isinstance(profile, (list, tuple)) else [profile]:
         check_resolution("newmark", dt, one.breaks, exact=False)
+    if solution == "reduced":
+        return _reduced_history(path, travels, profile, t_res=t_res, dt=dt, frozen=frozen,
+                                label=label)
     return _history(path, travels, profile, t_res=t_res, dt=dt, update_every=update_every,
                     split_breaks=split_breaks, frozen=frozen, label=label)
 
 
-def _history(path: FramePath, travels, profile: TrapezoidalProfile, *, t_res: float, dt: float,
-             update_every: int, split_breaks: bool, frozen: bool = False,
-             label: str | None = None) -> SensorHistory:
-    """:func:`path_history` on inputs checked by its caller."""
+def _check_solution(solution: str, update_every: int, split_breaks: bool) -> None:
+    if solution not in SOLUTIONS:
+        raise ResvibError(f"solution = {solution!r}: choose one of {', '.join(SOLUTIONS)}")
+    if solution == "reduced" and (update_every != 1 or not split_breaks):
+        raise ResvibError("update_every/split_breaks: options of the full solution (the "
+                          "reduced one interpolates along the pieces between the breaks); "
+                          "give solution='full'")
+
+
+def _timing(path: FramePath, travels, profile, t_res: float, dt: float):
+    """Every joint's profile, t_m, the breaks and the run's end of a move (its memory
+    admitted before anything is built: q, q', q'' of every step, the sensor's y and a)."""
     travels = np.atleast_1d(np.asarray(travels, dtype=float)).ravel()
     if isinstance(profile, (list, tuple)):  # every joint its own profile
         profiles = list(profile)
@@ -464,12 +484,19 @@ def _history(path: FramePath, travels, profile: TrapezoidalProfile, *, t_res: fl
         t_move = profile.t_move
         edges = profile.breaks.tolist() + [profile.t_move]
     end = run_end(t_move, t_res, dt)
-    # admission before anything is built: q, q', q'' of every step, the sensor's y and a
     check_memory(8.0 * (end / dt + 1) * (3 * path.n_dof + 4), f"a pose-updated move of "
                  f"{end / dt:.3g} steps (dt = {dt:g} s) x {path.n_dof} degrees of freedom")
+    return travels, profiles, t_move, [float(b) for b in edges], end
+
+
+def _history(path: FramePath, travels, profile: TrapezoidalProfile, *, t_res: float, dt: float,
+             update_every: int, split_breaks: bool, frozen: bool = False,
+             label: str | None = None) -> SensorHistory:
+    """:func:`path_history` on inputs checked by its caller (the full solution)."""
+    travels, profiles, t_move, edges, end = _timing(path, travels, profile, t_res, dt)
     system = path.along(profiles, -travels, frozen=frozen, update_every=update_every)
     times = time_grid(end, dt)
-    breaks = list(map(float, edges)) if split_breaks else None
+    breaks = edges if split_breaks else None
     started = _time.perf_counter()
     grid = split_grid(times, breaks)[0]
     system.prepare(grid, breaks or ())
@@ -488,17 +515,10 @@ def _history(path: FramePath, travels, profile: TrapezoidalProfile, *, t_res: fl
 def _reduced_history(path: FramePath, travels, profile: TrapezoidalProfile, *, t_res: float,
                      dt: float, frozen: bool = False, basis_modes: int = BASIS_MODES,
                      anchor_step: float = ANCHOR_STEP,
-                     label: str | None = None) -> tuple[SensorHistory, ReducedCheck]:
+                     label: str | None = None) -> SensorHistory:
     """:func:`path_history` on a basis over the path (:mod:`resvib.solvers.reduced`), and
-    its check against the leading basis of half the modes."""
-    travels = np.atleast_1d(np.asarray(travels, dtype=float)).ravel()
-    profiles = [TrapezoidalProfile(float(d), profile.t_acc, profile.t_con, profile.t_dec)
-                for d in travels]
-    t_move = profile.t_move
-    breaks = [float(b) for b in np.unique(np.append(profile.breaks, t_move))]
-    end = run_end(t_move, t_res, dt)
-    check_memory(8.0 * (end / dt + 1) * (3 * path.n_dof + 4), f"a pose-updated move of "
-                 f"{end / dt:.3g} steps (dt = {dt:g} s) x {path.n_dof} degrees of freedom")
+    its convergence checks."""
+    travels, profiles, t_move, breaks, end = _timing(path, travels, profile, t_res, dt)
     started = _time.perf_counter()
     system = path.along(profiles, -travels, frozen=frozen)
     times = time_grid(end, dt)
@@ -530,9 +550,16 @@ def _reduced_history(path: FramePath, travels, profile: TrapezoidalProfile, *, t
     # the error of all of them is about the difference over 2^4 - 1 (Richardson)
     check = ReducedCheck(basis.size, half, run.anchors, change(small),
                          change(run.coarse) / 15.0)
-    history = SensorHistory(label or ("frozen" if frozen else "pose-updated"), time, y, a,
-                            window_rms(time, y, t_move, t_res), rms_a, elapsed, response)
-    return history, check
+    label = label or ("frozen" if frozen else "pose-updated")
+    worst = max(check.basis_change, check.anchor_change)
+    if worst > REDUCED_WARNING:
+        warnings.warn(ResvibWarning(
+            f"the reduced {label} solution may be off by {worst:.2g} of its residual RMS "
+            "(its a_R changes by as much from half its basis, or its interpolation between "
+            "evaluations of the frame is estimated that far off); solve it with "
+            "solution='full' (--pose-model updated-full)"), stacklevel=3)
+    return SensorHistory(label, time, y, a, window_rms(time, y, t_move, t_res), rms_a,
+                         elapsed, response, check)
 
 
 def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[float],
@@ -590,12 +617,7 @@ def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[flo
     -------
     PoseUpdatedMove
     """
-    if solution not in SOLUTIONS:
-        raise ResvibError(f"solution = {solution!r}: choose one of {', '.join(SOLUTIONS)}")
-    if solution == "reduced" and (update_every != 1 or not split_breaks):
-        raise ResvibError("update_every/split_breaks: options of the full solution (the "
-                          "reduced one interpolates along the pieces between the breaks); "
-                          "give solution='full'")
+    _check_solution(solution, update_every, split_breaks)
     t_res = check_positive("t_res", t_res)
     dt = check_positive("dt", dt)
     theta0, theta1 = frame.joint_angles(start), frame.joint_angles(stop)
@@ -613,19 +635,11 @@ def pose_updated_move(frame: Frame3D, start: Sequence[float], stop: Sequence[flo
     else:
         options = {"t_res": t_res, "dt": dt, "basis_modes": basis_modes,
                    "anchor_step": check_positive("anchor_step", anchor_step)}
-        updated, up = _reduced_history(FramePath(posed, terms, stiffening), travels, profile,
-                                       **options)
-        frozen, fr = _reduced_history(FramePath(posed, ()), travels, profile, frozen=True,
-                                      **options)
-        checks = (up, fr)
-        worst = max(up.basis_change, up.anchor_change, fr.basis_change, fr.anchor_change)
-        if worst > REDUCED_WARNING:
-            warnings.warn(ResvibWarning(
-                f"the reduced pose-updated solution may be off by {worst:.2g} of its "
-                "residual RMS (its a_R changes by as much from half its basis, or its "
-                "interpolation between evaluations of the frame is estimated that far "
-                "off); solve it with solution='full' (--pose-model updated-full)"),
-                stacklevel=2)
+        updated = _reduced_history(FramePath(posed, terms, stiffening), travels, profile,
+                                   **options)
+        frozen = _reduced_history(FramePath(posed, ()), travels, profile, frozen=True,
+                                  **options)
+        checks = (updated.check, frozen.check)
     solver = ModalSolver(setup.model, dict(zip(setup.inputs, travels.tolist(), strict=True)))
     row = setup.model.output_row(setup.output)
     batch = trapezoidal_batch(1.0, [profile.t_acc], [profile.t_con], [profile.t_dec])
