@@ -394,12 +394,36 @@ def test_csv_columns_are_the_documented_ones(command, columns, tmp_path, monkeyp
     assert header.split(",") == columns
 
 
+def _ci_recipes() -> set[str]:
+    """The ``resvib ...`` commands of the Makefile targets that ``.ci/run`` makes: CI runs
+    each of them there, from a fresh clone (``make run``: ``reproduce all --workers 2 --out
+    report``, about 200 s of CPU, which ``make test`` would otherwise compute a second
+    time after the golden test's own reproductions)."""
+    targets = re.findall(r"^make (\S+)$", (ROOT / ".ci" / "run").read_text(), re.MULTILINE)
+    makefile = (ROOT / "Makefile").read_text()
+    found = set()
+    for target in targets:
+        recipe = re.search(rf"^{re.escape(target)}:.*\n((?:\t.*\n)+)", makefile, re.MULTILINE)
+        for line in recipe.group(1).splitlines() if recipe else []:
+            if line.strip().startswith("$(BIN)/resvib "):
+                found.add(line.strip().removeprefix("$(BIN)/"))
+    return found
+
+
+def test_the_readme_s_reproduce_all_is_what_ci_runs():
+    """The one prose command left to CI (``make run``) is the README's, word for word."""
+    assert "resvib reproduce all --workers 2 --out report" in _ci_recipes()
+    assert "`resvib reproduce all --workers 2 --out report`" in FENCE.sub("", README)
+
+
 def _prose_commands() -> list[str]:
     """The concrete ``resvib ...`` commands written inline in the prose that no block or
-    table runs (a word in capitals, or ``...``, is a placeholder: not concrete)."""
+    table runs (a word in capitals, or ``...``, is a placeholder: not concrete), nor CI's
+    ``make`` targets (:func:`_ci_recipes`)."""
     prose = FENCE.sub("", README)
     tested = ({c for c, _ in CONSOLE} | {w for w, _ in _sh()} | {c for c, _ in JSON_KEYS}
-              | {c for c, _, _ in JSON_ENTRIES} | {c for c, _ in CSV_COLUMNS})
+              | {c for c, _, _ in JSON_ENTRIES} | {c for c, _ in CSV_COLUMNS}
+              | _ci_recipes())
     spans = set(re.findall(r"`(resvib [^`]+)`", prose))
     return sorted(s for s in spans - tested
                   if "..." not in s and not re.search(r"\b[A-Z]{2,}\b", s))
