@@ -81,41 +81,76 @@ def _cli_sweep(folder: Path, workers: int | None) -> dict:
     return figures
 
 
-def _dask(folder: Path, serial_sha: str) -> None:
+def _dask_sweep(folder: Path, environ: dict) -> tuple[float, str, int]:
+    """The 10^7-case sweep on a two-process LocalCluster whose nanny starts the workers
+    with ``environ`` (dask's ``distributed.nanny.pre-spawn-environ``): (wall s, sha, cases)."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    from resvib.design import sweep_to_file
+    from resvib.io import load_system
+    from resvib.notation import Grid
+
+    chain = load_system("thesis-chain")
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}), LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True,
+            dashboard_address=None) as cluster, Client(cluster) as client:
+        target = folder / "sweep-dask.csv"
+        start = time.perf_counter()
+        streamed = sweep_to_file(chain, 0.05, "[*,0,T,2]", "t_dec", Grid(0.1, 1.9, CASES),
+                                 target, executor=client.get_executor())
+        wall = time.perf_counter() - start
+        sha = _sha256(target)
+        target.unlink()
+    return wall, sha, streamed.cases
+
+
+def _dask(folder: Path, serial_sha: str, serial_wall: float) -> None:
     try:
+        import dask
         from distributed import Client, LocalCluster
     except ImportError:
         print('note: dask.distributed is not installed (pip install "resvib[dask]"); the '
               "dask rows are skipped")
         return
-    from resvib.design import ModalResidual, motion_setup, residual_map, sweep_to_file
+    from resvib.design import ModalResidual, motion_setup, residual_map
     from resvib.io import load_system
-    from resvib.notation import Grid
 
+    # dask's nanny starts every worker with MALLOC_TRIM_THRESHOLD_=65536: glibc then gives
+    # back every freed block above 64 kB, so each chunk's arrays are fresh pages (a chunk
+    # of 20,000 cases takes 0.10 s on such a worker against 0.055 s in a plain process)
+    default = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
+    untrimmed = {k: v for k, v in default.items() if k != "MALLOC_TRIM_THRESHOLD_"}
+    same = True
+    for label, environ in (("dask's defaults", default),
+                           ("without MALLOC_TRIM_THRESHOLD_", untrimmed)):
+        # each cluster from a fresh process: a second LocalCluster in the same process
+        # ran the same sweep 1.7x slower (18.1 s first, 30.7 s third), whatever its workers
+        done = subprocess.run(
+            [sys.executable, "-m", "benchmarks.scale", "--dask-child", str(folder),
+             json.dumps(environ)], capture_output=True, text=True, check=True,
+            cwd=Path(__file__).parent.parent)
+        wall, sha, cases = json.loads(done.stdout.strip().splitlines()[-1])
+        same = same and sha == serial_sha
+        print(f"10^7-case sweep on a dask LocalCluster (2 processes, {label}): {wall:.1f} s, "
+              f"{serial_wall / wall:.2f}x serial, file "
+              f"{'identical to' if sha == serial_sha else 'DIFFERENT from'} the serial one")
+        record("scale", f"10^7-case sweep on a dask LocalCluster ({label})", cases=cases,
+               workers=2, wall_s=wall, speedup_over_serial=serial_wall / wall, sha256=sha,
+               identical_to_serial=sha == serial_sha,
+               worker_environ={k: str(v) for k, v in environ.items()})
     chain = load_system("thesis-chain")
     engine = ModalResidual(motion_setup(chain), 0.05)
     axis = np.linspace(0.05, 2.2, 1000)
     start = time.perf_counter()
     serial_map = residual_map(engine, 2.25, axis, axis)
     serial_map_s = time.perf_counter() - start
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
-        pool = client.get_executor()
-        target = folder / "sweep-dask.csv"
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": untrimmed}), LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True,
+            dashboard_address=None) as cluster, Client(cluster) as client:
         start = time.perf_counter()
-        streamed = sweep_to_file(chain, 0.05, "[*,0,T,2]", "t_dec", Grid(0.1, 1.9, CASES),
-                                 target, executor=pool)
-        wall = time.perf_counter() - start
-        sha = _sha256(target)
-        target.unlink()
-        start = time.perf_counter()
-        remote_map = residual_map(engine, 2.25, axis, axis, executor=pool)
+        remote_map = residual_map(engine, 2.25, axis, axis, executor=client.get_executor())
         remote_map_s = time.perf_counter() - start
-    same = sha == serial_sha
-    print(f"10^7-case sweep on a dask LocalCluster (2 processes): {wall:.1f} s, file "
-          f"{'identical to' if same else 'DIFFERENT from'} the serial one")
-    record("scale", "10^7-case sweep on a dask LocalCluster", cases=streamed.cases,
-           workers=2, wall_s=wall, sha256=sha, identical_to_serial=same)
     equal = bool(np.array_equal(serial_map.rms_displacement, remote_map.rms_displacement,
                                 equal_nan=True))
     cells = int(np.isfinite(serial_map.rms_displacement).sum())
@@ -155,9 +190,14 @@ def main() -> None:
                speedup=serial["wall_s"] / parallel["wall_s"], identical_files=same)
         if not same:
             raise AssertionError("the parallel file differs from the serial one")
-        _dask(folder, serial["sha256"])
+        _dask(folder, serial["sha256"], serial["wall_s"])
 
 
 if __name__ == "__main__":
-    main()
-    merge_section(Path(__file__).parent / "results.json", "scale")
+    if sys.argv[1:2] == ["--dask-child"]:  # one dask sweep (_dask): (wall s, sha, cases)
+        import distributed  # noqa: F401 - registers dask's distributed config
+
+        print(json.dumps(_dask_sweep(Path(sys.argv[2]), json.loads(sys.argv[3]))))
+    else:
+        main()
+        merge_section(Path(__file__).parent / "results.json", "scale")
