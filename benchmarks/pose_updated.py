@@ -7,7 +7,9 @@ residual window 1 s, on the built-in ``thesis-robot`` (0.025 m elements, 495 DOF
 time-stepped at the thesis' 2.5 ms and at 1.25 ms. Candidate: the reduced pose-updated
 solution (``solution="reduced"``, the CLI's ``--pose-model updated``); baseline, timed in
 the same run on the same grid: the full pose-updated solution (every coordinate stepped,
-matrices and loads re-evaluated at every step; ``--pose-model updated-full``). Printed
+matrices and loads re-evaluated at every step; ``--pose-model updated-full``); each
+solution's own run time (``elapsed``), the reduced one the best of three runs, the full
+one a single run (6 to 12 s, where a load spike weighs little). Printed
 per row: both times and their ratio, both residual RMS of a_R, the relative error of the
 reduced RMS and the RMS of the difference of the two a_R histories (relative), the
 reduced solution's own convergence checks, and the targets: the reduced solution under

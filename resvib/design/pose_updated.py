@@ -540,8 +540,9 @@ def _reduced_history(path: FramePath, travels, profile: TrapezoidalProfile, *, t
     time, y, a = whole.time, whole.outputs[:, 0], whole.outputs[:, 1]
     v = basis.vectors
     response = SteppedResponse(time, whole.p @ v.T, whole.pd @ v.T, whole.pdd @ v.T,
-                               whole.on_grid, whole.at_break, time.size - 1)
+                               whole.on_grid, whole.at_break, whole.factorizations)
     rms_a = window_rms(time, a, t_move, t_res)
+
     def change(other) -> float:  # the RMS of the difference (no cancellation of errors)
         gap = window_rms(time, other.outputs[:, 1] - a, t_move, t_res)
         return gap / rms_a if rms_a else 0.0

@@ -31,23 +31,23 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 import scipy.sparse
-import scipy.sparse.linalg
 from scipy.interpolate import make_interp_spline
 
-from ..errors import ResvibError, check_count, check_positive
+from ..errors import ResvibError, check_count, check_memory, check_positive
+from ..matrices import symmetric_factor
+from ..modes import dense_modes, shift_invert_modes
 from .newmark import newmark_coefficients, newmark_update
 from .varying import TimeVaryingSystem, split_grid
 
 __all__ = ["PathBasis", "ReducedResponse", "ReducedRun", "newmark_reduced", "path_basis"]
 
+#: Up to this many coordinates the modes come from a dense eigensolver.
+_DENSE = 300
+
 #: A candidate vector whose part outside the basis so far is below this fraction of its
 #: M-norm adds nothing new and is dropped.
 _DEPENDENT = 1e-8
-
-#: Up to this many coordinates the modes come from a dense eigensolver.
-_DENSE = 300
 
 
 @dataclass(frozen=True)
@@ -92,6 +92,9 @@ class ReducedResponse:
         As in :class:`~resvib.solvers.varying.SteppedResponse`.
     size : int
         Basis vectors used.
+    factorizations : int
+        Effective stiffness matrices (size x size) inverted: one a step where the system
+        moves, one a step length where it is at rest.
     """
 
     time: np.ndarray
@@ -102,6 +105,7 @@ class ReducedResponse:
     on_grid: np.ndarray
     at_break: np.ndarray
     size: int
+    factorizations: int
 
 
 def _symmetric(matrix):
@@ -109,20 +113,21 @@ def _symmetric(matrix):
 
 
 def _lowest_modes(stiffness, mass, count: int):
-    """The ``count`` lowest eigenpairs of (K_sym, M_sym), omega^2 (1/s^2) and shapes, and
-    the solve b -> K_sym^-1 b."""
+    """The ``count`` lowest (omega^2 in 1/s^2, shapes) of (K_sym, M_sym) by the house's
+    eigensolvers (:func:`resvib.modes.dense_modes` up to :data:`_DENSE` coordinates,
+    :func:`resvib.modes.shift_invert_modes` above), and the solve b -> K_sym^-1 b."""
     k, m = _symmetric(stiffness), _symmetric(mass)
-    n = k.shape[0]
-    if n <= _DENSE or not scipy.sparse.issparse(k):
-        dense = [x.toarray() if scipy.sparse.issparse(x) else np.asarray(x) for x in (k, m)]
-        values, vectors = scipy.linalg.eigh(*dense, subset_by_index=[0, min(count, n) - 1])
-        return values, vectors, lambda b: np.linalg.solve(dense[0], b)
-    lu = scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(k))
-    inverse = scipy.sparse.linalg.LinearOperator((n, n), matvec=lu.solve, dtype=float)
-    values, vectors = scipy.sparse.linalg.eigsh(k, k=count, M=scipy.sparse.csr_matrix(m),
-                                                sigma=0.0, OPinv=inverse)
-    order = np.argsort(values)
-    return values[order], vectors[:, order], lu.solve
+    if k.shape[0] <= _DENSE:
+        k, m = (x.toarray() if scipy.sparse.issparse(x) else np.asarray(x) for x in (k, m))
+        values, vectors = dense_modes(k, m)
+        return values[:count], vectors[:, :count], lambda b: np.linalg.solve(k, b)
+    try:
+        lu, negative = symmetric_factor(scipy.sparse.csc_matrix(k))
+    except RuntimeError:  # singular: the modal analysis shifts; no K^-1 for the statics
+        lu, negative = None, None
+    values, vectors = shift_invert_modes(k, m, count,
+                                         stiffness_factor=lu if negative == 0 else None)
+    return values, vectors, None if lu is None else lu.solve
 
 
 def path_basis(system: TimeVaryingSystem, times: Sequence[float], modes: int, *,
@@ -170,12 +175,19 @@ def path_basis(system: TimeVaryingSystem, times: Sequence[float], modes: int, *,
         if loads:
             f = np.asarray(system.load(t, 1), dtype=float)
             if np.any(f):
-                statics.append(np.asarray(solve(f)).ravel())
+                try:
+                    if solve is None:
+                        raise np.linalg.LinAlgError("singular")
+                    statics.append(np.asarray(solve(f)).ravel())
+                except np.linalg.LinAlgError:
+                    raise ResvibError(f"K at t = {t:g} s is singular (a rigid-body mode): "
+                                      "the static response to the load needs K^-1; give "
+                                      "loads=False") from None
     weight = system.matrices(times[-1], 1)[0]
     weight = _symmetric(weight)
     groups_in = [statics] + [[s[:, i] for s in shapes] for i in range(modes)]
-    columns: list[np.ndarray] = []
-    groups = []
+    basis = np.zeros((n, sum(len(g) for g in groups_in)))
+    size, groups = 0, []
     for group in groups_in:
         for x in group:
             norm0 = float(np.sqrt(abs(x @ (weight @ x))))
@@ -183,14 +195,13 @@ def path_basis(system: TimeVaryingSystem, times: Sequence[float], modes: int, *,
                 continue
             x = x / norm0
             for _ in range(2):  # twice is enough (Kahan-Parlett)
-                if columns:
-                    basis = np.column_stack(columns)
-                    x = x - basis @ (basis.T @ (weight @ x))
+                x = x - basis[:, :size] @ (basis[:, :size].T @ (weight @ x))
             norm = float(np.sqrt(abs(x @ (weight @ x))))
             if norm > _DEPENDENT:
-                columns.append(x / norm)
-        groups.append(len(columns))
-    return PathBasis(np.column_stack(columns), tuple(groups), np.array(frequencies))
+                basis[:, size] = x / norm
+                size += 1
+        groups.append(size)
+    return PathBasis(basis[:, :size].copy(), tuple(groups), np.array(frequencies))
 
 
 def _pieces(times: np.ndarray, at_break: np.ndarray) -> list[tuple[int, int]]:
@@ -278,6 +289,7 @@ def newmark_reduced(system: TimeVaryingSystem, basis: np.ndarray, timepts, *,
         return np.concatenate([np.ravel(x) for x in parts])
 
     fine, coarse = [], []  # per piece: the data at its samples (the ends one-sided)
+    moving = 0  # samples of the pieces that move: the interpolated data held
     for first, last in _pieces(times, at_break):
         t0, t1 = float(times[first]), float(times[last])
         half = max(4, int(np.ceil((t1 - t0) / (2 * anchor_step) - 1e-9)) + 1)
@@ -288,6 +300,10 @@ def newmark_reduced(system: TimeVaryingSystem, basis: np.ndarray, timepts, *,
             fine.append((first, last, ends[0][None]))  # nothing changes (at rest)
             coarse.append(fine[-1])
             continue
+        moving += last - first + 1
+        check_memory(16.0 * moving * ends[0].size, f"the reduced run's interpolated "
+                     f"matrices, load and outputs: {moving} samples x {ends[0].size} values, "
+                     "twice (the coarse check)")
         data = np.array([ends[0], *(middle if i == half - 1 else projected(float(t), 1)
                                     for i, t in enumerate(knots[1:-1], start=1)), ends[1]])
         for target, every in ((fine, 1), (coarse, 2)):
@@ -324,24 +340,23 @@ def _step(times, on_grid, at_break, pieces, r: int, size: int, k_out: int,
     out = [np.zeros((times.size, size)) for _ in range(3)]
     y = np.zeros((times.size, k_out))
     p, pd = np.zeros(size), np.zeros(size)
+    inverted = 0
     for index, (first, last, values) in enumerate(pieces):
         m, c, k, f = unpack(values)
         pdd = np.linalg.solve(m[0], f[0] - c[0] @ pd - k[0] @ p)  # right limits
         out[0][first], out[1][first], out[2][first] = p, pd, pdd
-        steps = np.diff(times[first:last + 1])
-        coefficients = [newmark_coefficients(float(h), gamma) for h in steps]
-        a0 = np.array([c_[0] for c_ in coefficients])[:, None, None]
-        a1 = np.array([c_[1] for c_ in coefficients])[:, None, None]
-        held = len(values) == 1  # at rest: one row for the whole piece
-        if held:  # one inverse per step length
-            lengths, which = np.unique(steps, return_inverse=True)
-            first_of = [int(np.flatnonzero(which == u)[0]) for u in range(lengths.size)]
-            inverse = np.linalg.inv(a0[first_of] * m + a1[first_of] * c + k)[which]
-        else:
-            inverse = np.linalg.inv(a0 * m[1:] + a1 * c[1:] + k[1:])
-        for step in range(last - first):
+        # the step lengths (those at a break differ) and each step's Newmark constants
+        lengths, which = np.unique(np.diff(times[first:last + 1]), return_inverse=True)
+        coefficients = [newmark_coefficients(float(h), gamma) for h in lengths]
+        a0, a1 = (np.array([c_[i] for c_ in coefficients])[:, None, None] for i in (0, 1))
+        held = len(values) == 1  # at rest: one row for the whole piece, one inverse a length
+        inverse = np.linalg.inv(a0 * m + a1 * c + k if held else
+                                a0[which] * m[1:] + a1[which] * c[1:] + k[1:])
+        inverted += inverse.shape[0]
+        for step, length in enumerate(which):
             i, j = first + step + 1, 0 if held else step + 1
-            p, pd, pdd = newmark_update(coefficients[step], inverse[step].__matmul__, m[j],
+            p, pd, pdd = newmark_update(coefficients[length],
+                                        inverse[length if held else step].__matmul__, m[j],
                                         c[j], p, pd, pdd, f[j])
             out[0][i], out[1][i], out[2][i] = p, pd, pdd
         if k_out:  # a break's sample is the next piece's first (re-equilibrated)
@@ -349,4 +364,4 @@ def _step(times, on_grid, at_break, pieces, r: int, size: int, k_out: int,
             span = slice(first, stop)
             y[span] = observe(np.broadcast_to(values, (stop - first, values.shape[1]))
                               if held else values[:stop - first], span)
-    return ReducedResponse(times, *out, y, on_grid, at_break, size)
+    return ReducedResponse(times, *out, y, on_grid, at_break, size, inverted)
