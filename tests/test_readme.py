@@ -178,11 +178,19 @@ def _unit(text: str) -> float:
 
 
 def _same_line(actual: str, expected: str) -> bool:
-    """The text alike (runs of spaces aside) and every number to its last printed digit."""
+    """The text alike (runs of spaces aside) and every number to its last printed digit,
+    except one the README writes ``~N``: an iteration count, which follows the machine's
+    round-off (a root finder's 20 modal analyses were 22 under OPENBLAS_CORETYPE=Prescott)."""
+    free = {i for i, m in enumerate(NUMBER.finditer(expected))
+            if m.start() and expected[m.start() - 1] == "~"}
+    expected = re.sub(r"~(?=[-+]?[\d.])", "", expected)
     words = [NUMBER.split(actual), NUMBER.split(expected)]
     if [" ".join(w.split()) for w in words[0]] != [" ".join(w.split()) for w in words[1]]:
         return False
-    for got, shown in zip(NUMBER.findall(actual), NUMBER.findall(expected), strict=True):
+    for i, (got, shown) in enumerate(zip(NUMBER.findall(actual), NUMBER.findall(expected),
+                                         strict=True)):
+        if i in free:
+            continue
         a, e = float(got), float(shown)
         if abs(a) < ZERO and abs(e) < ZERO:
             continue
@@ -228,6 +236,13 @@ def _with(option: str) -> set[str]:
 
 
 # ------------------------------------------------------------------ the tests
+def test_an_iteration_count_written_with_a_tilde_is_not_pinned():
+    line = "x = 7.3113632e+10 gives f_1 = 2.6 Hz (target 2.6 Hz, 22 modal analyses)"
+    assert _same_line(line, line.replace("22", "~20"))
+    assert not _same_line(line, line.replace("22", "20"))
+    assert not _same_line(line, line.replace("22", "~20").replace("7.3113632", "7.3113637"))
+
+
 def test_the_readme_has_what_the_test_reads():
     assert len(CONSOLE) >= 20 and len(SH) >= 4 and len(PYTHON) >= 5 and len(TOML) >= 4
     assert {"[chain]", "[beam]", "[link]", "[frame]"} <= {t.splitlines()[0] for t in TOML}
