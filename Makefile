@@ -55,7 +55,7 @@ lint: $(STAMP)
 test: $(STAMP) check-generated lint
 	$(BIN)/python -m pytest -n 2 --dist loadgroup
 
-## the golden and reproduction tests under three other OpenBLAS kernels and NumPy's SIMD
+## the golden, reproduction and README tests under three other OpenBLAS kernels and NumPy's SIMD
 ## dispatch lowered to its baseline (other round-off; tests/platforms.py), two at a time
 check-platforms: $(STAMP)
 	$(BIN)/python -m tests.platforms

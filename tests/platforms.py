@@ -1,4 +1,4 @@
-"""The golden and reproduction tests under other round-off: OpenBLAS kernels and NumPy's
+"""The golden, reproduction and README tests under other round-off: OpenBLAS kernels and NumPy's
 SIMD dispatch lowered to its baseline (``make check-platforms``).
 
 The golden copy's tolerances (tests/golden.py) are measured from the spread of every cell
@@ -26,8 +26,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 #: OpenBLAS kernels that run on any x86-64 machine of this kind besides its default.
 KERNELS = ("Sandybridge", "Nehalem", "Prescott")
-#: The tests that hold the reproduced numbers.
-TESTS = ("tests/test_golden.py", "tests/test_reproductions.py")
+#: The tests that hold the reproduced numbers, and the README's examples (printed to
+#: their last digit: one that follows the round-off is found here, not on a user's CPU).
+TESTS = ("tests/test_golden.py", "tests/test_reproductions.py", "tests/test_readme.py")
 
 
 def lowered_dispatch() -> str | None:
