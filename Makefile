@@ -90,7 +90,7 @@ check-oldest:
 	"$$tmp/venv/bin/python" -m pip install --quiet --constraint .ci/oldest-constraints.txt \
 		-e . pytest hypothesis sympy==1.14.0 ruckig && \
 	echo "check-oldest: installed" $$("$$tmp/venv/bin/python" -m pip freeze | \
-		grep -iE '^(numpy|scipy|control|casadi|matplotlib|threadpoolctl|tqdm|ruckig|pyuff)==' | tr '\n' ' ') && \
+		grep -iE '^(numpy|scipy|control|casadi|matplotlib|threadpoolctl|tqdm|ruckig|pyuff|orjson)==' | tr '\n' ' ') && \
 	"$$tmp/venv/bin/python" -m pytest -p no:cacheprovider $(OLDEST_TESTS) && \
 	echo "check-oldest: passed with the oldest allowed dependencies"
 

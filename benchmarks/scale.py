@@ -4,14 +4,17 @@
    process, serially and with ``--workers 2``: wall time, the peak resident memory of the
    command (``VmHWM`` of ``/proc/self/status``; ``ru_maxrss`` would keep the benchmark
    parent's peak across the exec) and of its largest worker process
-   (``RUSAGE_CHILDREN``), and the SHA-256 of the file (the two must be equal).
+   (``RUSAGE_CHILDREN``), and the SHA-256 of the file (the two must be equal); in
+   :data:`ROUNDS` pairs, each run once the load average is at most 0.5, the speed-up the
+   median of the pairs' (targets: serial >= 10^6 cases/s, two workers >= 1.6x).
 2. The same 10^7 cases on a dask ``LocalCluster`` of two worker processes
    (:func:`resvib.design.sweep_to_file` with ``Client.get_executor()``): the file's
    SHA-256 must equal the serial one.
 3. A 2-D design map (:func:`resvib.design.residual_map`, 1000 x 1000 cells of
    (t_acc, t_dec) at t_m = 2.25 s) serially and on the same cluster: equal bit for bit.
 
-Run ``python -m benchmarks.scale`` (about five minutes on two cores; it needs
+Run ``python -m benchmarks.scale`` (about ten minutes on two cores, most of it waiting for
+the load to fall; it needs
 ``pip install "resvib[dask]"`` for 2 and 3, skipped with a note otherwise). On its own
 it replaces its own rows of ``benchmarks/results.json`` and keeps the others.
 """
@@ -29,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .timing import merge_section, record
+from .timing import merge_section, quiet_load, record
 
 __all__ = ["main"]
 
@@ -116,9 +119,10 @@ def _dask(folder: Path, serial_sha: str, serial_wall: float) -> None:
     from resvib.design import ModalResidual, motion_setup, residual_map
     from resvib.io import load_system
 
-    # dask's nanny starts every worker with MALLOC_TRIM_THRESHOLD_=65536: glibc then gives
-    # back every freed block above 64 kB, so each chunk's arrays are fresh pages (a chunk
-    # of 20,000 cases takes 0.10 s on such a worker against 0.055 s in a plain process)
+    # dask's nanny starts every worker with MALLOC_TRIM_THRESHOLD_=65536: glibc then maps
+    # every array above 128 kB afresh, so a chunk's arrays are new pages; resvib computes
+    # each chunk with the heap kept and trims it after (resvib.parallel._heap_kept): both
+    # environments are measured
     default = dict(dask.config.get("distributed.nanny.pre-spawn-environ"))
     untrimmed = {k: v for k, v in default.items() if k != "MALLOC_TRIM_THRESHOLD_"}
     same = True
@@ -126,6 +130,7 @@ def _dask(folder: Path, serial_sha: str, serial_wall: float) -> None:
                            ("without MALLOC_TRIM_THRESHOLD_", untrimmed)):
         # each cluster from a fresh process: a second LocalCluster in the same process
         # ran the same sweep 1.7x slower (18.1 s first, 30.7 s third), whatever its workers
+        quiet_load()
         done = subprocess.run(
             [sys.executable, "-m", "benchmarks.scale", "--dask-child", str(folder),
              json.dumps(environ)], capture_output=True, text=True, check=True,
@@ -162,32 +167,95 @@ def _dask(folder: Path, serial_sha: str, serial_wall: float) -> None:
         raise AssertionError("dask results differ from the serial run")
 
 
+ROUNDS = 3
+
+
+def _python_kernel(_) -> float:
+    total = 0
+    for i in range(6_000_000):
+        total += i * i
+    return float(total)
+
+
+def _numpy_kernel(_) -> float:
+    # the size of the engine's blocks: 4 x 4 complex numbers for each of 2048 cases
+    x = np.linspace(0.0, 1.0, 16 * 2048).reshape(16, 2048) * (1.0 + 1.0j)
+    total = 0.0
+    for _ in range(600):
+        total += float(np.exp(x).real.sum())
+    return total
+
+
+def _machine_scaling() -> dict[str, float]:
+    """How much faster two processes do four equal tasks than one process here: a pure
+    Python loop, and a NumPy kernel on arrays of the engine's block size (what the
+    two-worker sweep can at best gain on this machine)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    out = {}
+    for name, kernel in (("python", _python_kernel), ("numpy", _numpy_kernel)):
+        quiet_load()
+        start = time.perf_counter()
+        [kernel(i) for i in range(4)]
+        serial = time.perf_counter() - start
+        with ProcessPoolExecutor(2) as pool:
+            list(pool.map(kernel, range(2)))
+            start = time.perf_counter()
+            list(pool.map(kernel, range(4)))
+            out[name] = serial / (time.perf_counter() - start)
+    return out
+
+
 def main() -> None:
-    """Measure and print the scale figures (and record them for results.json)."""
+    """Measure and print the scale figures (and record them for results.json).
+
+    The serial and the two-worker sweep are measured in :data:`ROUNDS` pairs, each run
+    started once the load average is at most 0.5 (:func:`benchmarks.timing.quiet_load`);
+    the speed-up is the median of the pairs' ratios.
+    """
     with tempfile.TemporaryDirectory(prefix="resvib-scale-") as name:
         folder = Path(name)
-        serial = _cli_sweep(folder, None)
-        parallel = _cli_sweep(folder, 2)
+        pairs = []
+        for _ in range(ROUNDS):
+            pair = []
+            for workers in (None, 2):
+                load = quiet_load()
+                pair.append(_cli_sweep(folder, workers) | {"load": load})
+            pairs.append(tuple(pair))
+        ratios = [s["wall_s"] / p["wall_s"] for s, p in pairs]
+        middle = sorted(range(ROUNDS), key=ratios.__getitem__)[ROUNDS // 2]
+        serial, parallel = pairs[middle]
         for label, fig in (("serial", serial), ("--workers 2", parallel)):
-            print(f"10^7-case sweep --csv ({label}): {fig['wall_s']:.1f} s, peak RSS "
+            print(f"10^7-case sweep --csv ({label}): {fig['wall_s']:.1f} s "
+                  f"({CASES / fig['wall_s'] / 1e6:.2f}e6 cases/s), peak RSS "
                   f"{fig['self_kb'] / 1024:.0f} MB (command), {fig['children_kb'] / 1024:.0f}"
                   f" MB (largest worker), {fig['bytes'] / 1e6:.0f} MB of CSV; CPU "
                   f"{fig['self_cpu_s']:.1f} s (command) + {fig['children_cpu_s']:.1f} s "
-                  f"(workers); load average {os.getloadavg()[0]:.1f} on "
-                  f"{os.cpu_count()} cores")
-        same = serial["sha256"] == parallel["sha256"]
-        print(f"  the two files are {'identical' if same else 'DIFFERENT'}; speed-up "
-              f"{serial['wall_s'] / parallel['wall_s']:.2f}x")
+                  f"(workers); load average {fig['load']:.2f} on {os.cpu_count()} cores")
+        same = all(s["sha256"] == p["sha256"] == serial["sha256"] for s, p in pairs)
+        rate = CASES / serial["wall_s"]
+        print(f"  the files are {'identical' if same else 'DIFFERENT'}; speed-up "
+              f"{ratios[middle]:.2f}x (median of {ROUNDS} pairs: "
+              f"{', '.join(f'{r:.2f}' for r in ratios)}); target >= 1.6x "
+              f"{'met' if ratios[middle] >= 1.6 else 'NOT met'}; serial "
+              f"{rate / 1e6:.2f}e6 cases/s, target >= 1e6 "
+              f"{'met' if rate >= 1e6 else 'NOT met'}")
         for label, fig in (("serial", serial), ("workers 2", parallel)):
             record("scale", f"10^7-case sweep streamed to CSV ({label})",
                    cases=fig["cases"], chunks=fig["chunks"], wall_s=fig["wall_s"],
+                   cases_per_s=CASES / fig["wall_s"],
                    peak_rss_mb=fig["self_kb"] / 1024,
                    largest_worker_rss_mb=fig["children_kb"] / 1024 if label != "serial"
                    else None, cpu_command_s=fig["self_cpu_s"],
-                   cpu_workers_s=fig["children_cpu_s"], load_average=os.getloadavg()[0],
+                   cpu_workers_s=fig["children_cpu_s"], load_average=fig["load"],
                    csv_bytes=fig["bytes"], sha256=fig["sha256"])
+        scaling = _machine_scaling()
+        print(f"  this machine's two-process scaling of equal tasks: pure Python "
+              f"{scaling['python']:.2f}x, NumPy on 2048-case blocks {scaling['numpy']:.2f}x")
         record("scale", "10^7-case sweep: workers 2 against serial",
-               speedup=serial["wall_s"] / parallel["wall_s"], identical_files=same)
+               speedup=ratios[middle], speedups=ratios, identical_files=same,
+               machine_scaling=scaling,
+               target=">= 1.6x (paired, load <= 0.5); serial >= 1e6 cases/s")
         if not same:
             raise AssertionError("the parallel file differs from the serial one")
         _dask(folder, serial["sha256"], serial["wall_s"])

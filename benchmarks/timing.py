@@ -11,7 +11,7 @@ from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["RESULTS", "best_of", "environment", "record", "write_results"]
+__all__ = ["RESULTS", "best_of", "environment", "quiet_load", "record", "write_results"]
 
 #: Every recorded figure, in the order measured (see :func:`record`).
 RESULTS: list[dict] = []
@@ -25,6 +25,15 @@ def best_of(function: Callable[[], object], repeat: int = 3) -> tuple[float, obj
         result = function()
         best = min(best, time.perf_counter() - start)
     return best, result
+
+
+def quiet_load(limit: float = 0.5, timeout: float = 180.0) -> float:
+    """Wait until the one-minute load average is at most ``limit`` (or ``timeout`` s have
+    passed); the load average then, for the record beside a timing."""
+    deadline = time.monotonic() + timeout
+    while os.getloadavg()[0] > limit and time.monotonic() < deadline:
+        time.sleep(2.0)
+    return os.getloadavg()[0]
 
 
 def record(section: str, name: str, **fields) -> None:

@@ -29,6 +29,7 @@ only when a plot format is checked).
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import re
 import shutil
@@ -41,7 +42,7 @@ from pathlib import Path
 from .errors import ResvibError
 
 __all__ = ["Outputs", "check_file", "check_folder", "check_outputs", "check_space", "csv_text",
-           "input_files", "os_error", "plot_formats", "signals_held", "write_csv",
+           "float_rows", "input_files", "os_error", "plot_formats", "signals_held", "write_csv",
            "write_text"]
 
 #: Longest extension kept on a temporary name (matplotlib picks the format by it).
@@ -532,6 +533,99 @@ def csv_text(header, rows) -> str:
     for row in rows:
         writer.writerow(["" if value is None else value for value in row])
     return buffer.getvalue()
+
+
+def float_rows(columns) -> bytes:
+    """CSV rows of float columns, every number as :func:`csv_text` writes it (``repr``).
+
+    The same text as ``csv_text`` without its header, fast: where orjson is installed, its
+    shortest round-trip digits (the digits ``repr`` picks) are put into ``repr``'s notation
+    by array operations on the bytes (``e-6`` gets its second exponent digit; a decimal
+    exponent of -5, which orjson writes positionally, becomes ``d.dde-05``), about 0.5 us a
+    row of four numbers against 3 us for ``repr``. orjson's notation is checked against
+    ``repr`` once per process on numbers of every decade (:func:`_fast_rows_agree`); where
+    it differs, where orjson is absent, or for a chunk holding NaN or infinity, ``repr``
+    writes the rows.
+
+    Parameters
+    ----------
+    columns : sequence of array_like
+        The columns, equal lengths (any units: the numbers are written as they are).
+
+    Returns
+    -------
+    bytes
+        ASCII: one line per row, numbers separated by commas, each line ending in a
+        newline (for a file opened in binary mode).
+    """
+    import numpy as np
+
+    table = np.column_stack([np.asarray(c, dtype=float) for c in columns])
+    if table.size and _fast_rows_agree() and np.isfinite(table).all():
+        return _fast_rows(table)
+    return _repr_rows(table)
+
+
+def _repr_rows(table) -> bytes:
+    """:func:`float_rows` by ``repr``: the reference."""
+    line = ",".join(["%r"] * table.shape[1]) + "\n"
+    return "".join([line % tuple(row) for row in table.tolist()]).encode("ascii")
+
+
+def _fast_rows(table) -> bytes:
+    """:func:`float_rows` by orjson's digits in ``repr``'s notation (finite numbers)."""
+    import numpy as np
+    import orjson
+
+    text = orjson.dumps(np.ascontiguousarray(table).ravel(), option=orjson.OPT_SERIALIZE_NUMPY)
+    u = np.frombuffer(text, np.uint8).copy()  # "[a,b,c,...]"
+    zero, dot, minus, e, comma, newline = b"0.-e,\n"
+    ends = np.flatnonzero(u == comma)  # where each number ends: its comma, or the "]"
+    ends = np.append(ends, u.size - 1)
+    starts = np.concatenate(([1], ends[:-1] + 1))
+    u[ends] = comma
+    u[ends[table.shape[1] - 1::table.shape[1]]] = newline
+    u[0] = 0  # the "[" (bytes 0 are dropped at the end)
+    # a one-digit negative exponent: e-6 -> e-06
+    short = (u[ends - 3] == e) & (u[ends - 2] == minus)
+    at, put = [ends[short] - 1], [np.full(int(short.sum()), zero, np.uint8)]
+    # a decimal exponent of -5, written 0.0000ddd: d.dde-05 (de-05 for one digit)
+    first = starts + (u[starts] == minus)
+    five = np.flatnonzero(u[np.minimum(first + 5, u.size - 1)] == zero)
+    for j in (4, 3, 2, 1, 0):
+        five = five[u[first[five] + j] == b"0.0000"[j]]
+    if five.size:
+        lead, end = first[five], ends[five]
+        u[lead[:, None] + np.arange(6)] = 0
+        more = end - lead > 7
+        at += [lead[more] + 7, np.repeat(end, 4)]
+        put += [np.full(int(more.sum()), dot, np.uint8),
+                np.tile(np.frombuffer(b"e-05", np.uint8), end.size)]
+    at, put = np.concatenate(at), np.concatenate(put)
+    if at.size:
+        u = np.insert(u, at, put)
+    return u[u != 0].tobytes()
+
+
+@functools.cache
+def _fast_rows_agree() -> bool:
+    """Whether orjson is installed and :func:`_fast_rows` writes exactly ``repr``'s text on
+    numbers of every decade (normal and subnormal, both signs, the notation's borders)."""
+    import numpy as np
+
+    try:
+        import orjson  # noqa: F401
+    except ImportError:
+        return False
+    rng = np.random.default_rng(0)
+    decades = 10.0 ** np.arange(-323, 309, dtype=float)
+    scaled = decades * rng.uniform(1, 1.79, decades.size)  # 1.79e308 is the largest
+    probe = np.concatenate([decades, scaled,
+                            np.nextafter(decades, 0), np.nextafter(decades, np.inf),
+                            [0.0, 5e-324, 1.5, 0.1, 2.0 / 3.0]])
+    probe = np.concatenate([probe, -probe])
+    probe = probe[: probe.size // 3 * 3].reshape(-1, 3)
+    return _fast_rows(probe) == _repr_rows(probe)
 
 
 def write_text(path: str | Path, text: str) -> Path:

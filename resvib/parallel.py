@@ -150,6 +150,8 @@ def map_chunks(function: Callable[[T], R], chunks: Iterable[T], *, executor=None
     if executor is None:
         return _serial(function, chunks, total, desc, label)
     width = max(1, int(window) if window is not None else 2 * worker_count(executor))
+    if not isinstance(executor, _cf.ProcessPoolExecutor):  # dask's workers trim the heap
+        function = _HeapKept(function)
     return _parallel(function, chunks, executor, total, desc, width, label)
 
 
@@ -211,6 +213,73 @@ def _parallel(function, chunks, executor, total, desc, width, label) -> Iterator
     finally:
         for future in pending:
             future.cancel()
+
+
+#: glibc's mallopt parameters (malloc.h) and the heap kept while a chunk is computed.
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_HEAP_KEPT = 32 * 2**20
+_HEAP_LOCK = threading.Lock()
+_HEAP_USERS = [0]
+
+
+def _glibc():
+    """glibc (ctypes) where this process runs on it with a trimming environment, else None."""
+    if "MALLOC_TRIM_THRESHOLD_" not in os.environ:
+        return None
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL("libc.so.6")
+        libc.mallopt, libc.malloc_trim  # noqa: B018 - both exist on glibc
+    except (OSError, AttributeError):
+        return None
+    return libc
+
+
+@contextlib.contextmanager
+def _heap_kept():
+    """glibc's usual heap while a chunk is computed on a worker that trims it, the
+    environment's thresholds and a ``malloc_trim`` after.
+
+    dask's nanny starts its workers with ``MALLOC_TRIM_THRESHOLD_=65536`` (so that freed
+    memory goes back to the system at once); that also fixes glibc's mmap threshold at
+    128 kB, so every array of a chunk is a fresh mapping whose pages fault in: measured on
+    a 10^7-case sweep, 24.9 s on a two-worker LocalCluster against 8.1 s without the
+    variable. Here the thresholds are raised to 32 MB for the chunk (its arrays reuse the
+    heap), then set back to the environment's values and the heap trimmed, as the
+    variable intends.
+    """
+    libc = _glibc()
+    if libc is None:
+        yield
+        return
+    with _HEAP_LOCK:
+        _HEAP_USERS[0] += 1
+        if _HEAP_USERS[0] == 1:
+            libc.mallopt(_M_MMAP_THRESHOLD, _HEAP_KEPT)
+            libc.mallopt(_M_TRIM_THRESHOLD, _HEAP_KEPT)
+    try:
+        yield
+    finally:
+        with _HEAP_LOCK:
+            _HEAP_USERS[0] -= 1
+            if _HEAP_USERS[0] == 0:
+                with contextlib.suppress(ValueError):
+                    libc.mallopt(_M_TRIM_THRESHOLD, int(os.environ["MALLOC_TRIM_THRESHOLD_"]))
+                    libc.mallopt(_M_MMAP_THRESHOLD,
+                                 int(os.environ.get("MALLOC_MMAP_THRESHOLD_", 128 * 1024)))
+                libc.malloc_trim(0)
+
+
+class _HeapKept:
+    """``function`` computed inside :func:`_heap_kept` (picklable: sent to the workers)."""
+
+    def __init__(self, function: Callable):
+        self.function = function
+
+    def __call__(self, chunk):
+        with _heap_kept():
+            return self.function(chunk)
 
 
 def _limit_threads() -> None:

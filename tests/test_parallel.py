@@ -15,8 +15,10 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from resvib import ResvibError
+from resvib import ResvibError, files
 from resvib.cli import main
 from resvib.cli import moves as cli_module
 from resvib.control.placement import placement_sweep
@@ -31,7 +33,7 @@ from resvib.design import (
     sweep_to_file,
     sweeps,
 )
-from resvib.files import csv_text
+from resvib.files import csv_text, float_rows
 from resvib.io import load_system
 from resvib.notation import Grid, parse_range_spec
 from resvib.parallel import chunk_slices, executor, map_chunks, worker_count
@@ -273,6 +275,66 @@ def test_a_streamed_sweep_on_processes_writes_the_same_file(chain, pool, tmp_pat
     sweep_to_file(chain, 0.05, PROFILE, "t_dec", grid, tmp_path / "b.csv", chunk=3000,
                   executor=pool)
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+    # the workers' spooled chunks are appended and gone, their folder with them
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "b.csv"]
+
+
+def test_the_spool_of_an_interrupted_stream_on_processes_is_removed(chain, pool, tmp_path,
+                                                                     monkeypatch):
+    real, calls = sweeps._append, []
+
+    def interrupted(target, path):
+        calls.append(path)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        real(target, path)
+
+    monkeypatch.setattr(sweeps, "_append", interrupted)
+    (tmp_path / "old.csv").write_text("kept\n")
+    with pytest.raises(KeyboardInterrupt):
+        sweep_to_file(chain, 0.05, PROFILE, "t_dec", Grid(0.1, 1.9, 20_000),
+                      tmp_path / "old.csv", chunk=2000, executor=pool)
+    assert len(calls) == 2 and all(".resvib-spool-" in path for path in calls)
+    assert list(tmp_path.iterdir()) == [tmp_path / "old.csv"]
+    assert (tmp_path / "old.csv").read_text() == "kept\n"
+
+
+def test_chunks_on_a_trimming_worker_keep_the_heap_and_give_it_back(monkeypatch):
+    """dask's workers run with MALLOC_TRIM_THRESHOLD_: each chunk is computed with glibc's
+    thresholds raised, set back to the environment's and the heap trimmed after it."""
+    from resvib import parallel
+
+    calls = []
+
+    class Libc:
+        def mallopt(self, parameter, value):
+            calls.append(("mallopt", parameter, value))
+
+        def malloc_trim(self, pad):
+            calls.append(("malloc_trim", pad))
+
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")
+    monkeypatch.delenv("MALLOC_MMAP_THRESHOLD_", raising=False)
+    monkeypatch.setattr(parallel, "_glibc", Libc)
+    with ThreadPoolExecutor(1) as threads:  # not a process pool: the chunks are wrapped
+        assert list(map_chunks(_square, range(3), executor=threads)) == [0, 1, 4]
+    kept = [("mallopt", -3, 32 * 2**20), ("mallopt", -1, 32 * 2**20)]
+    given_back = [("mallopt", -1, 65536), ("mallopt", -3, 128 * 1024), ("malloc_trim", 0)]
+    assert calls == (kept + given_back) * 3 and parallel._HEAP_USERS == [0]
+    sent = []
+    monkeypatch.setattr(parallel, "_parallel", lambda function, *rest: iter(sent.append(
+        function) or ()))
+    with ProcessPoolExecutor(1) as processes:  # resvib's own workers: the function as it is
+        list(map_chunks(_square, range(3), executor=processes))
+        list(map_chunks(_square, range(3), executor=ThreadPoolExecutor(1)))
+    assert sent[0] is _square and isinstance(sent[1], parallel._HeapKept)
+    calls.clear()
+    monkeypatch.undo()
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "65536")  # the real glibc, where it runs
+    with ThreadPoolExecutor(2) as threads:
+        assert list(map_chunks(_square, range(50), executor=threads)) == [
+            x * x for x in range(50)]
+    assert calls == [] and parallel._HEAP_USERS == [0]
 
 
 def test_an_interrupted_stream_leaves_no_partial_file(chain, tmp_path, monkeypatch):
@@ -291,6 +353,43 @@ def test_an_interrupted_stream_leaves_no_partial_file(chain, tmp_path, monkeypat
                       tmp_path / "old.csv", chunk=1000)
     assert list(tmp_path.iterdir()) == [tmp_path / "old.csv"]
     assert (tmp_path / "old.csv").read_text() == "kept\n"
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(allow_nan=False, allow_infinity=False, width=64), min_size=1,
+                max_size=60), st.integers(1, 5))
+def test_the_fast_csv_rows_are_repr_for_any_float(numbers, width):
+    """float_rows (orjson's digits put into repr's notation) is csv_text's text exactly."""
+    numbers = numbers * width
+    table = np.array(numbers, dtype=float).reshape(-1, width)
+    text = csv_text(["x"] * width, table.tolist()).encode()
+    assert float_rows(table.T) == text.split(b"\n", 1)[1]
+
+
+def test_the_fast_csv_rows_at_the_notation_borders_and_when_they_cannot_serve(monkeypatch):
+    pytest.importorskip("orjson")
+    rng = np.random.default_rng(1)
+    decades = 10.0 ** np.arange(-12, 18, dtype=float)
+    numbers = np.concatenate([decades, np.nextafter(decades, 0), np.nextafter(decades, 1e300),
+                              decades * rng.uniform(1, 10, decades.size), [0.0, -0.0, 5e-324],
+                              10.0 ** rng.uniform(-320, 308, 5000)])
+    numbers = np.concatenate([numbers, -numbers])[:, None]
+    assert files._fast_rows_agree()
+    assert files._fast_rows(numbers) == files._repr_rows(numbers)
+    expected = "".join(f"{x!r}\n" for x in numbers[:, 0].tolist()).encode()
+    assert float_rows([numbers[:, 0]]) == expected
+    # NaN and infinity (orjson writes null): the chunk by repr
+    special = [np.array([np.nan, np.inf]), np.array([1e-5, -np.inf])]
+    assert float_rows(special) == b"nan,1e-05\ninf,-inf\n"
+    # a notation the check does not accept: repr writes every chunk
+    monkeypatch.setattr(files, "_fast_rows", lambda table: b"differs")
+    assert not files._fast_rows_agree.__wrapped__()
+    files._fast_rows_agree.cache_clear()
+    try:
+        assert float_rows([numbers[:, 0]]) == expected
+    finally:
+        monkeypatch.undo()
+        files._fast_rows_agree.cache_clear()
 
 
 def test_the_cli_streams_a_large_sweep_to_csv(tmp_path, capsys, monkeypatch):

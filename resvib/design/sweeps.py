@@ -11,15 +11,22 @@ notation, the engine and the motion setup.
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
+import dataclasses
 import functools
 import math
+import os
+import shutil
+import tempfile
 import time as _time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from ..errors import ResvibError, check_count, check_memory, check_positive, check_time
+from ..files import float_rows
 from ..motion import MotionSetup, peak_velocity
 from ..notation import profile_arrays
 from ..parallel import chunk_slices, map_chunks, worker_count
@@ -284,10 +291,19 @@ class _Stream:
     parameter: str
     half_periods: np.ndarray
     form: str
+    spool: str | None = None  # a folder for the chunks' CSV files (local process workers)
+
+
+class _Spooled(NamedTuple):
+    """A chunk's CSV rows left by a local worker in a file of the spool folder: the parent
+    appends it to the output in the kernel (``os.copy_file_range``) instead of receiving
+    1.3 MB a chunk through the pool's pipe and writing it again."""
+
+    path: str
 
 
 def _stream_chunk(context: _Stream, values) -> tuple[object, float, float, float, float, int]:
-    """One chunk of a streamed sweep: its rows (CSV text or columns) and the chunk's least
+    """One chunk of a streamed sweep: its rows (CSV bytes or columns) and the chunk's least
     RMS displacement and acceleration with the varied value where they occur."""
     if isinstance(values, tuple):  # (grid, lo, hi): the values computed here
         grid, lo, hi = values
@@ -299,8 +315,12 @@ def _stream_chunk(context: _Stream, values) -> tuple[object, float, float, float
                           times["t_con"], times["t_dec"])
     columns = (values, v_max, rms_d, rms_a)
     if context.form == "csv":
-        rows = "".join([f"{a!r},{b!r},{c!r},{d!r}\n" for a, b, c, d in
-                        zip(*(c.tolist() for c in columns), strict=True)])
+        rows = float_rows(columns)
+        if context.spool is not None:
+            handle, name = tempfile.mkstemp(suffix=".csv", dir=context.spool)
+            with open(handle, "wb") as stream:
+                stream.write(rows)
+            rows = _Spooled(name)
     else:
         rows = columns
     i, j = _nanargmin(rms_d), _nanargmin(rms_a)
@@ -450,6 +470,7 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
     solver, row = drive(setup, weights)
     context = _Stream(solver, row, weights, t_res, notation, parameter,
                       np.asarray(setup.half_periods, dtype=float), form)
+    local = isinstance(executor, concurrent.futures.ProcessPoolExecutor)
     # the output's size, before a byte is written: at least 12 characters a CSV number
     # (repr of a float is 17-24; 4 bytes a compressed Parquet number), a lower bound
     header = _header(parameter, setup)
@@ -462,9 +483,12 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
     written = 0
     with Outputs() as outputs:
         temporary = outputs.stage(path)
-        results = map_chunks(functools.partial(_stream_chunk, context), chunks,
-                             executor=executor, total=total, desc="cases (chunks)")
         try:
+            if local and form == "csv":  # the workers' rows are spooled beside the output
+                spool = tempfile.mkdtemp(prefix=".resvib-spool-", dir=temporary.parent)
+                context = dataclasses.replace(context, spool=spool)
+            results = map_chunks(functools.partial(_stream_chunk, context), chunks,
+                                 executor=executor, total=total, desc="cases (chunks)")
             with _writer(temporary, form, header) as write:
                 for rows, vd, d, va, a, size in results:
                     write(rows)
@@ -475,6 +499,9 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
                         best_a = (va, a)
         except OSError as exc:
             raise os_error(exc, path) from None
+        finally:
+            if context.spool is not None:
+                shutil.rmtree(context.spool, ignore_errors=True)
     return StreamedSweep(str(path), parameter, written, total, best_d, best_a,
                          _time.perf_counter() - started)
 
@@ -482,10 +509,18 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
 @contextlib.contextmanager
 def _writer(path, form: str, header: list[str]):
     """A function writing one chunk's rows to ``path`` (CSV text, or Parquet columns)."""
-    if form == "csv":
-        with open(path, "w", encoding="utf-8", newline="") as stream:
-            stream.write(",".join(header) + "\n")
-            yield stream.write
+    if form == "csv":  # the rows come as ASCII bytes (float_rows) or spooled
+        with open(path, "wb") as stream:
+            stream.write((",".join(header) + "\n").encode("utf-8"))
+
+            def write(rows):
+                if isinstance(rows, _Spooled):
+                    stream.flush()
+                    _append(stream.fileno(), rows.path)
+                else:
+                    stream.write(rows)
+
+            yield write
         return
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -494,6 +529,23 @@ def _writer(path, form: str, header: list[str]):
     with pq.ParquetWriter(str(path), schema) as parquet:
         yield lambda columns: parquet.write_table(
             pa.table(dict(zip(header, columns, strict=True)), schema=schema))
+
+
+def _append(target: int, path: str) -> None:
+    """Append the file ``path`` to the open file ``target`` in the kernel, and remove it."""
+    with open(path, "rb") as source:
+        left = os.fstat(source.fileno()).st_size
+        try:
+            while left > 0:
+                done = os.copy_file_range(source.fileno(), target, left)
+                if done == 0:
+                    break
+                left -= done
+        except OSError:  # a file system without copy_file_range: through user space
+            source.seek(-left, os.SEEK_END)
+            with open(target, "wb", closefd=False) as sink:
+                shutil.copyfileobj(source, sink)
+    os.unlink(path)
 
 
 def sweep_histories(system, travel, notation: str, parameter: str, values,
