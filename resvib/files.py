@@ -541,7 +541,7 @@ def float_rows(columns) -> bytes:
     The same text as ``csv_text`` without its header, fast: where orjson is installed, its
     shortest round-trip digits (the digits ``repr`` picks) are put into ``repr``'s notation
     by array operations on the bytes (``e-6`` gets its second exponent digit; a decimal
-    exponent of -5, which orjson writes positionally, becomes ``d.dde-05``), about 0.5 us a
+    exponent of -5, which orjson writes positionally, becomes ``d.dde-05``), about 0.3 us a
     row of four numbers against 3 us for ``repr``. orjson's notation is checked against
     ``repr`` once per process on numbers of every decade (:func:`_fast_rows_agree`); where
     it differs, where orjson is absent, or for a chunk holding NaN or infinity, ``repr``

@@ -295,8 +295,25 @@ def test_the_spool_of_an_interrupted_stream_on_processes_is_removed(chain, pool,
         sweep_to_file(chain, 0.05, PROFILE, "t_dec", Grid(0.1, 1.9, 20_000),
                       tmp_path / "old.csv", chunk=2000, executor=pool)
     assert len(calls) == 2 and all(".resvib-spool-" in path for path in calls)
+    # the workers still computing when the run stopped find no file to write: none is left
+    list(pool.map(time.sleep, [0.3, 0.3]))  # both workers past the stopped run's chunks
     assert list(tmp_path.iterdir()) == [tmp_path / "old.csv"]
     assert (tmp_path / "old.csv").read_text() == "kept\n"
+
+
+def test_a_spooled_chunk_is_appended_also_where_the_kernel_cannot_copy(tmp_path, monkeypatch):
+    source, target = tmp_path / "chunk.csv", tmp_path / "out.csv"
+    source.write_bytes(b"1.5,2.5\n" * 10_000)
+
+    def refused(*args):
+        raise OSError(18, "Invalid cross-device link")
+
+    monkeypatch.setattr(sweeps.os, "copy_file_range", refused)
+    with open(target, "wb") as stream:
+        stream.write(b"x,y\n")
+        stream.flush()
+        sweeps._append(stream.fileno(), str(source))
+    assert target.read_bytes() == b"x,y\n" + b"1.5,2.5\n" * 10_000 and not source.exists()
 
 
 def test_chunks_on_a_trimming_worker_keep_the_heap_and_give_it_back(monkeypatch):

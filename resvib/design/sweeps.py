@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import concurrent.futures
 import contextlib
-import dataclasses
 import functools
 import math
 import os
@@ -291,20 +290,25 @@ class _Stream:
     parameter: str
     half_periods: np.ndarray
     form: str
-    spool: str | None = None  # a folder for the chunks' CSV files (local process workers)
 
 
 class _Spooled(NamedTuple):
     """A chunk's CSV rows left by a local worker in a file of the spool folder: the parent
     appends it to the output in the kernel (``os.copy_file_range``) instead of receiving
-    1.3 MB a chunk through the pool's pipe and writing it again."""
+    1.3 MB a chunk through the pool's pipe and writing it again. The parent creates the
+    (empty) file before it sends the chunk, and the worker only opens it: once the parent
+    has removed the folder (a failed or interrupted run) no worker can leave a file."""
 
+    values: object
     path: str
 
 
 def _stream_chunk(context: _Stream, values) -> tuple[object, float, float, float, float, int]:
     """One chunk of a streamed sweep: its rows (CSV bytes or columns) and the chunk's least
     RMS displacement and acceleration with the varied value where they occur."""
+    spooled = values if isinstance(values, _Spooled) else None
+    if spooled is not None:
+        values = spooled.values
     if isinstance(values, tuple):  # (grid, lo, hi): the values computed here
         grid, lo, hi = values
         values = grid.values(lo, hi)
@@ -316,11 +320,10 @@ def _stream_chunk(context: _Stream, values) -> tuple[object, float, float, float
     columns = (values, v_max, rms_d, rms_a)
     if context.form == "csv":
         rows = float_rows(columns)
-        if context.spool is not None:
-            handle, name = tempfile.mkstemp(suffix=".csv", dir=context.spool)
-            with open(handle, "wb") as stream:
+        if spooled is not None:
+            with open(spooled.path, "r+b") as stream:  # never created here
                 stream.write(rows)
-            rows = _Spooled(name)
+            rows = _Spooled(None, spooled.path)
     else:
         rows = columns
     i, j = _nanargmin(rms_d), _nanargmin(rms_a)
@@ -470,7 +473,7 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
     solver, row = drive(setup, weights)
     context = _Stream(solver, row, weights, t_res, notation, parameter,
                       np.asarray(setup.half_periods, dtype=float), form)
-    local = isinstance(executor, concurrent.futures.ProcessPoolExecutor)
+    spool = None
     # the output's size, before a byte is written: at least 12 characters a CSV number
     # (repr of a float is 17-24; 4 bytes a compressed Parquet number), a lower bound
     header = _header(parameter, setup)
@@ -484,9 +487,10 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
     with Outputs() as outputs:
         temporary = outputs.stage(path)
         try:
-            if local and form == "csv":  # the workers' rows are spooled beside the output
+            if form == "csv" and isinstance(executor, concurrent.futures.ProcessPoolExecutor):
+                # local workers: their rows are spooled beside the output
                 spool = tempfile.mkdtemp(prefix=".resvib-spool-", dir=temporary.parent)
-                context = dataclasses.replace(context, spool=spool)
+                chunks = _spooled(chunks, spool)
             results = map_chunks(functools.partial(_stream_chunk, context), chunks,
                                  executor=executor, total=total, desc="cases (chunks)")
             with _writer(temporary, form, header) as write:
@@ -500,8 +504,8 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
         except OSError as exc:
             raise os_error(exc, path) from None
         finally:
-            if context.spool is not None:
-                shutil.rmtree(context.spool, ignore_errors=True)
+            if spool is not None:
+                shutil.rmtree(spool, ignore_errors=True)
     return StreamedSweep(str(path), parameter, written, total, best_d, best_a,
                          _time.perf_counter() - started)
 
@@ -529,6 +533,14 @@ def _writer(path, form: str, header: list[str]):
     with pq.ParquetWriter(str(path), schema) as parquet:
         yield lambda columns: parquet.write_table(
             pa.table(dict(zip(header, columns, strict=True)), schema=schema))
+
+
+def _spooled(chunks, folder: str):
+    """Each chunk with the empty file of ``folder`` its worker writes its rows to."""
+    for chunk in chunks:
+        handle, name = tempfile.mkstemp(suffix=".csv", dir=folder)
+        os.close(handle)
+        yield _Spooled(chunk, name)
 
 
 def _append(target: int, path: str) -> None:
