@@ -32,13 +32,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .timing import merge_section, quiet_load, record
+from .timing import PROCESS_ENVIRONMENT, merge_section, quiet_load, record
 
 __all__ = ["main"]
 
 CASES = 10_000_000
 ARGS = ["sweep", "thesis-chain", "--distance", "0.05", "--profile", "[*,0,T,2]",
-        "--vary", f"t_dec=0.1:1.9:{CASES:.0e}", "--quiet", "--json"]
+        "--quiet", "--json"]
 
 _CHILD = """
 import json, resource, sys, time
@@ -67,13 +67,14 @@ def _sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
-def _cli_sweep(folder: Path, workers: int | None) -> dict:
-    """The 10^7-case CLI sweep in a child process: its figures and the file's hash."""
+def _cli_sweep(folder: Path, workers: int | None, cases: int = CASES) -> dict:
+    """The CLI sweep (10^7 cases) in a child process: its figures and the file's hash."""
     target = folder / f"sweep-{workers or 1}.csv"
     extra = [] if workers is None else ["--workers", str(workers)]
-    done = subprocess.run([sys.executable, "-c", _CHILD, *ARGS, "--csv", str(target), *extra],
+    done = subprocess.run([sys.executable, "-c", _CHILD, *ARGS, "--vary",
+                           f"t_dec=0.1:1.9:{cases:.0e}", "--csv", str(target), *extra],
                           capture_output=True, text=True, check=False,
-                          env=os.environ | {"PYTHONPATH": str(Path(__file__).parents[1])})
+                          env=PROCESS_ENVIRONMENT | {"PYTHONPATH": str(Path(__file__).parents[1])})
     figures = json.loads(done.stderr.strip().splitlines()[-1])
     if figures["status"] != 0:
         raise RuntimeError(done.stderr)
@@ -84,9 +85,11 @@ def _cli_sweep(folder: Path, workers: int | None) -> dict:
     return figures
 
 
-def _dask_sweep(folder: Path, environ: dict) -> tuple[float, str, int]:
-    """The 10^7-case sweep on a two-process LocalCluster whose nanny starts the workers
-    with ``environ`` (dask's ``distributed.nanny.pre-spawn-environ``): (wall s, sha, cases)."""
+def _dask_sweep(folder: Path, environ: dict) -> tuple[float, float, str, int]:
+    """The 10^7-case sweep here (serially) and on a two-process LocalCluster whose nanny
+    starts the workers with ``environ`` (dask's ``distributed.nanny.pre-spawn-environ``),
+    both timed in this process around :func:`~resvib.design.sweep_to_file` alone:
+    (serial wall s, dask wall s, sha, cases)."""
     import dask
     from distributed import Client, LocalCluster
 
@@ -95,6 +98,12 @@ def _dask_sweep(folder: Path, environ: dict) -> tuple[float, str, int]:
     from resvib.notation import Grid
 
     chain = load_system("thesis-chain")
+    target = folder / "sweep-here.csv"
+    start = time.perf_counter()
+    sweep_to_file(chain, 0.05, "[*,0,T,2]", "t_dec", Grid(0.1, 1.9, CASES), target)
+    here = time.perf_counter() - start
+    target.unlink()
+    quiet_load()
     with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}), LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True,
             dashboard_address=None) as cluster, Client(cluster) as client:
@@ -105,10 +114,10 @@ def _dask_sweep(folder: Path, environ: dict) -> tuple[float, str, int]:
         wall = time.perf_counter() - start
         sha = _sha256(target)
         target.unlink()
-    return wall, sha, streamed.cases
+    return here, wall, sha, streamed.cases
 
 
-def _dask(folder: Path, serial_sha: str, serial_wall: float) -> None:
+def _dask(folder: Path, serial_sha: str) -> None:
     try:
         import dask
         from distributed import Client, LocalCluster
@@ -134,14 +143,17 @@ def _dask(folder: Path, serial_sha: str, serial_wall: float) -> None:
         done = subprocess.run(
             [sys.executable, "-m", "benchmarks.scale", "--dask-child", str(folder),
              json.dumps(environ)], capture_output=True, text=True, check=True,
-            cwd=Path(__file__).parent.parent)
-        wall, sha, cases = json.loads(done.stdout.strip().splitlines()[-1])
+            cwd=Path(__file__).parent.parent, env=PROCESS_ENVIRONMENT)
+        serial_wall, wall, sha, cases = json.loads(done.stdout.strip().splitlines()[-1])
         same = same and sha == serial_sha
-        print(f"10^7-case sweep on a dask LocalCluster (2 processes, {label}): {wall:.1f} s, "
-              f"{serial_wall / wall:.2f}x serial, file "
+        print(f"10^7-case sweep_to_file on a dask LocalCluster (2 processes, {label}): "
+              f"{wall:.1f} s against {serial_wall:.1f} s serially in the same process, "
+              f"{serial_wall / wall:.2f}x (target >= 1x "
+              f"{'met' if wall <= serial_wall else 'NOT met'}), file "
               f"{'identical to' if sha == serial_sha else 'DIFFERENT from'} the serial one")
         record("scale", f"10^7-case sweep on a dask LocalCluster ({label})", cases=cases,
-               workers=2, wall_s=wall, speedup_over_serial=serial_wall / wall, sha256=sha,
+               workers=2, wall_s=wall, serial_wall_s=serial_wall,
+               speedup_over_serial=serial_wall / wall, sha256=sha,
                identical_to_serial=sha == serial_sha,
                worker_environ={k: str(v) for k, v in environ.items()})
     chain = load_system("thesis-chain")
@@ -215,6 +227,7 @@ def main() -> None:
     """
     with tempfile.TemporaryDirectory(prefix="resvib-scale-") as name:
         folder = Path(name)
+        _cli_sweep(folder, 2, 200_000)  # the bytecode written, the files cached
         pairs = []
         for _ in range(ROUNDS):
             pair = []
@@ -258,7 +271,7 @@ def main() -> None:
                target=">= 1.6x (paired, load <= 0.5); serial >= 1e6 cases/s")
         if not same:
             raise AssertionError("the parallel file differs from the serial one")
-        _dask(folder, serial["sha256"], serial["wall_s"])
+        _dask(folder, serial["sha256"])
 
 
 if __name__ == "__main__":

@@ -18,26 +18,21 @@ runs it), or the same launcher through ``python -c`` where there is none. Run
 
 from __future__ import annotations
 
-import os
 import resource
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-from .timing import record
+from .timing import PROCESS_ENVIRONMENT, record
 
 __all__ = ["main"]
 
 #: Fresh processes per figure (the best is kept).
 REPEAT = 9
 
-#: The processes' environment: one BLAS thread, and bytecode cached as an installed
-#: package has it (``PYTHONDONTWRITEBYTECODE`` would compile every module of an editable
-#: install from source at every start, which no installed copy does).
-_ENVIRONMENT = {key: value for key, value in os.environ.items()
-                if key != "PYTHONDONTWRITEBYTECODE"} | {"OPENBLAS_NUM_THREADS": "1",
-                                                        "OMP_NUM_THREADS": "1"}
+#: The processes' environment (one BLAS thread, bytecode cached as installed).
+_ENVIRONMENT = PROCESS_ENVIRONMENT
 
 _MOVE = ["move", "thesis-chain", "--distance", "0.1", "--profile", "[*,0,2t1h,2]"]
 

@@ -11,10 +11,19 @@ from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["RESULTS", "best_of", "environment", "quiet_load", "record", "write_results"]
+__all__ = ["PROCESS_ENVIRONMENT", "RESULTS", "best_of", "environment", "quiet_load", "record",
+           "write_results"]
 
 #: Every recorded figure, in the order measured (see :func:`record`).
 RESULTS: list[dict] = []
+
+
+#: The environment of a benchmark's child processes: one BLAS thread, and bytecode cached
+#: as an installed package has it (``PYTHONDONTWRITEBYTECODE`` would compile every module
+#: of an editable install from source at every start, which no installed copy does).
+PROCESS_ENVIRONMENT = {key: value for key, value in os.environ.items()
+                       if key != "PYTHONDONTWRITEBYTECODE"} | {"OPENBLAS_NUM_THREADS": "1",
+                                                               "OMP_NUM_THREADS": "1"}
 
 
 def best_of(function: Callable[[], object], repeat: int = 3) -> tuple[float, object]:
