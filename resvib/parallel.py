@@ -222,9 +222,10 @@ _HEAP_LOCK = threading.Lock()
 _HEAP_USERS = [0]
 
 
-def _glibc():
-    """glibc (ctypes) where this process runs on it with a trimming environment, else None."""
-    if "MALLOC_TRIM_THRESHOLD_" not in os.environ:
+def _glibc(trimming: bool = True):
+    """glibc (ctypes) where this process runs on it (with ``trimming``: and its environment
+    sets ``MALLOC_TRIM_THRESHOLD_``), else None."""
+    if trimming and "MALLOC_TRIM_THRESHOLD_" not in os.environ:
         return None
     try:
         import ctypes
@@ -284,17 +285,25 @@ class _HeapKept:
 
 def _limit_threads() -> None:
     """Worker initialiser: one BLAS/OpenMP thread per worker process (no oversubscription),
-    and the signals left to the parent.
+    the signals left to the parent, and glibc's heap kept.
 
     A Ctrl-C reaches the whole process group: a worker ignores SIGINT (the parent stops
     the run and ends the workers, so no worker prints a traceback), and takes SIGTERM
     with the system's default action (it ends at once, also when forked from a parent
-    whose handler raises in Python).
+    whose handler raises in Python). The worker's mmap and trim thresholds are 32 and 64 MB
+    for its life: with glibc's own (adaptive) ones, a forked worker of a 10^7-case sweep
+    mapped its chunks' arrays afresh, 873,000 page faults and 2.9 s of system time against
+    82,000 and 0.5 s serially (5.6 s with two workers against 6.9 s serially; 4.5 s with
+    these thresholds).
     """
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    libc = _glibc(trimming=False)
+    if libc is not None:
+        libc.mallopt(_M_MMAP_THRESHOLD, _HEAP_KEPT)
+        libc.mallopt(_M_TRIM_THRESHOLD, 2 * _HEAP_KEPT)
     with contextlib.suppress(Exception):
         from threadpoolctl import threadpool_limits
 
