@@ -13,7 +13,7 @@
 3. A 2-D design map (:func:`resvib.design.residual_map`, 1000 x 1000 cells of
    (t_acc, t_dec) at t_m = 2.25 s) serially and on the same cluster: equal bit for bit.
 
-Run ``python -m benchmarks.scale`` (about ten minutes on two cores, most of it waiting for
+Run ``python -m benchmarks.scale`` (about fifteen minutes on two cores, most of it waiting for
 the load to fall; it needs
 ``pip install "resvib[dask]"`` for 2 and 3, skipped with a note otherwise). On its own
 it replaces its own rows of ``benchmarks/results.json`` and keeps the others.
@@ -179,7 +179,7 @@ def _dask(folder: Path, serial_sha: str) -> None:
         raise AssertionError("dask results differ from the serial run")
 
 
-ROUNDS = 3
+ROUNDS = 5
 
 
 def _python_kernel(_) -> float:
