@@ -550,8 +550,8 @@ def _append(target: int, path: str) -> None:
         try:
             while left > 0:
                 done = os.copy_file_range(source.fileno(), target, left)
-                if done == 0:
-                    break
+                if done == 0:  # the kernel copies nothing more: the rest as below
+                    raise OSError("copy_file_range copied nothing")
                 left -= done
         except OSError:  # a file system without copy_file_range: through user space
             source.seek(-left, os.SEEK_END)
