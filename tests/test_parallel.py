@@ -279,6 +279,37 @@ def test_a_streamed_sweep_on_processes_writes_the_same_file(chain, pool, tmp_pat
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "b.csv"]
 
 
+def test_a_streamed_parquet_sweep_is_the_in_memory_table_serially_and_on_processes(
+        chain, pool, tmp_path, monkeypatch):
+    pq = pytest.importorskip("pyarrow.parquet")
+    grid = Grid(0.1, 1.9, 20_001)
+    held = sweep(chain, 0.05, PROFILE, "t_dec", grid.values(), chunk=3000)
+    header, rows = held.rows()
+    for name, where in (("a.parquet", None), ("b.parquet", pool)):
+        streamed = sweep_to_file(chain, 0.05, PROFILE, "t_dec", grid, tmp_path / name,
+                                 chunk=3000, executor=where)
+        assert streamed.cases == 20_001 and streamed.chunks == 7
+    first, second = (pq.read_table(tmp_path / name) for name in ("a.parquet", "b.parquet"))
+    assert first.equals(second) and first.column_names == list(header)
+    assert np.array_equal(np.column_stack([first.column(k).to_numpy() for k in header]),
+                          np.array(rows, dtype=float))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.parquet", "b.parquet"]
+    import builtins
+
+    real = builtins.__import__
+
+    def no_pyarrow(name, *args, **kwargs):
+        if name.startswith("pyarrow"):
+            raise ImportError(name)
+        return real(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_pyarrow)
+    with pytest.raises(ResvibError, match=r"path = '.*c.parquet': Parquet needs pyarrow "
+                                          r'\(pip install "resvib\[parquet\]"\), or write CSV'):
+        sweep_to_file(chain, 0.05, PROFILE, "t_dec", grid, tmp_path / "c.parquet")
+    assert not (tmp_path / "c.parquet").exists()
+
+
 def test_the_spool_of_an_interrupted_stream_on_processes_is_removed(chain, pool, tmp_path,
                                                                      monkeypatch):
     real, calls = sweeps._append, []

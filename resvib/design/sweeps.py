@@ -420,7 +420,8 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
         or its text as :func:`sweep` reads it) is computed by the chunk, never held
         whole.
     path : str or Path
-        The file: ``.parquet`` writes Parquet (needs pyarrow), anything else CSV.
+        The file: ``.parquet`` writes Parquet (needs pyarrow: the ``parquet`` extra),
+        anything else CSV.
     executor : concurrent.futures.Executor, optional
         Where the chunks are computed (see :func:`resvib.parallel.map_chunks`); the
         rows are written in order as they arrive.
@@ -446,7 +447,7 @@ def sweep_to_file(system, travel, notation: str, parameter: str, values, path,
             import pyarrow  # noqa: F401
         except ImportError:
             raise ResvibError(f"path = {str(path)!r}: Parquet needs pyarrow "
-                              "(pip install pyarrow), or write CSV") from None
+                              '(pip install "resvib[parquet]"), or write CSV') from None
     setup = motion_setup(system, input=input, output=output,
                          timing_frequency=timing_frequency, modes=modes)
     values = _grid_values(values, setup)
