@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .timing import PROCESS_ENVIRONMENT, merge_section, quiet_load, record
+from .timing import PROCESS_ENVIRONMENT, best_of, merge_section, quiet_load, record
 
 __all__ = ["main"]
 
@@ -182,6 +182,40 @@ def _dask(folder: Path, serial_sha: str) -> None:
 ROUNDS = 5
 
 
+def _bench_rows() -> None:
+    """The CSV rows of a 20,000-case chunk (four columns): resvib.files.float_rows against
+    ``repr`` (what the stream wrote before, and the text it must equal), with orjson's own
+    formatting of the same numbers as the bound."""
+    import orjson
+
+    from resvib.files import float_rows
+
+    rng = np.random.default_rng(0)
+    n = 20_000
+    columns = [np.linspace(0.1, 1.9, n), rng.uniform(0.0, 0.3, n),
+               10.0 ** rng.uniform(-9.0, -4.0, n), rng.uniform(0.0, 1e-3, n)]
+    table = np.column_stack(columns)
+
+    def plain():  # the rows as a user writes them (and as the stream wrote them before)
+        return "".join([f"{a!r},{b!r},{c!r},{d!r}\n" for a, b, c, d in
+                        zip(*(c.tolist() for c in columns), strict=True)]).encode()
+
+    t_repr, text = best_of(plain, 5)
+    t_fast, fast = best_of(lambda: float_rows(columns), 20)
+    t_bound, _ = best_of(lambda: orjson.dumps(table.ravel(),
+                                              option=orjson.OPT_SERIALIZE_NUMPY), 20)
+    same = fast == text
+    print(f"CSV rows of a 20,000-case chunk: repr {t_repr * 1e3:.1f} ms, float_rows "
+          f"{t_fast * 1e3:.1f} ms ({t_repr / t_fast:.1f}x, {t_fast / n * 1e6:.2f} us a row), "
+          f"{'the same bytes' if same else 'DIFFERENT bytes'}; bound: orjson's own text "
+          f"{t_bound * 1e3:.1f} ms ({t_fast / t_bound:.1f}x below float_rows)")
+    record("scale", "CSV rows of a 20,000-case chunk (float_rows vs repr)", baseline_s=t_repr,
+           candidate_s=t_fast, ratio=t_repr / t_fast, agreement={"identical bytes": same},
+           bound={"orjson.dumps s": t_bound, "candidate / bound": t_fast / t_bound})
+    if not same:
+        raise AssertionError("float_rows differs from repr")
+
+
 def _python_kernel(_) -> float:
     total = 0
     for i in range(6_000_000):
@@ -227,6 +261,7 @@ def main() -> None:
     """
     with tempfile.TemporaryDirectory(prefix="resvib-scale-") as name:
         folder = Path(name)
+        _bench_rows()
         _cli_sweep(folder, 2, 200_000)  # the bytecode written, the files cached
         pairs = []
         for _ in range(ROUNDS):
