@@ -195,6 +195,7 @@ def _bench_rows() -> None:
     columns = [np.linspace(0.1, 1.9, n), rng.uniform(0.0, 0.3, n),
                10.0 ** rng.uniform(-9.0, -4.0, n), rng.uniform(0.0, 1e-3, n)]
     table = np.column_stack(columns)
+    quiet_load()
 
     def plain():  # the rows as a user writes them (and as the stream wrote them before)
         return "".join([f"{a!r},{b!r},{c!r},{d!r}\n" for a, b, c, d in
