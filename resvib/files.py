@@ -23,7 +23,7 @@ temporary name; the temporary names fit NAME_MAX whatever the target's length. T
 output's size is checked against the free space of its folder (:func:`check_space`).
 
 A leaf room beside :mod:`resvib.errors`: it imports nothing else from resvib (matplotlib
-only when a plot format is checked).
+only when a plot format is checked, NumPy and orjson only when :func:`float_rows` writes).
 """
 
 from __future__ import annotations

@@ -293,8 +293,8 @@ def _limit_threads() -> None:
     whose handler raises in Python). The worker's mmap and trim thresholds are 32 and 64 MB
     for its life: with glibc's own (adaptive) ones, a forked worker of a 10^7-case sweep
     mapped its chunks' arrays afresh, 873,000 page faults and 2.9 s of system time against
-    82,000 and 0.5 s serially (5.6 s with two workers against 6.9 s serially; 4.5 s with
-    these thresholds).
+    82,000 and 0.5 s serially (5.6 s with two workers against 6.9 s serially; 4.3-4.8 s
+    with these thresholds, 34,000 page faults).
     """
     import signal
 

@@ -183,8 +183,7 @@ def path_basis(system: TimeVaryingSystem, times: Sequence[float], modes: int, *,
                     raise ResvibError(f"K at t = {t:g} s is singular (a rigid-body mode): "
                                       "the static response to the load needs K^-1; give "
                                       "loads=False") from None
-    weight = system.matrices(times[-1], 1)[0]
-    weight = _symmetric(weight)
+    weight = _symmetric(mass)  # the mass matrix of the last time (the loop's last)
     groups_in = [statics] + [[s[:, i] for s in shapes] for i in range(modes)]
     basis = np.zeros((n, sum(len(g) for g in groups_in)))
     size, groups = 0, []
