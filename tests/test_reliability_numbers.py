@@ -322,8 +322,13 @@ def test_a_signal_ends_the_workers_of_a_parallel_run(tmp_path, sig, status):
 
 
 _MID_SEND = textwrap.dedent("""
-    import os, signal, sys, threading, time
+    import faulthandler, os, signal, sys, threading, time
     from resvib.parallel import executor, map_chunks
+
+    faulthandler.register(signal.SIGUSR1, all_threads=True)  # the test's report of a hang
+    # SIGINT as an interactive Python has it, also when the suite runs as a background job
+    # (whose children start with SIGINT ignored, which the executor leaves ignored)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
     def _sending_payload(ident):
         # the frame of Connection._send with the payload: its 4-byte header is already in
@@ -381,6 +386,26 @@ def test_a_worker_killed_while_it_sends_its_result_breaks_the_pool():
     assert err.startswith("BrokenProcessPool a worker process died (exit code -9)"), err
 
 
+def _hang_report(process: subprocess.Popen, workers: set[int]) -> str:
+    """What a run that did not end after SIGINT was doing: its threads' stacks
+    (faulthandler on SIGUSR1), and the state and kernel wait of it and its workers."""
+    states = {pid: (_state(pid), _wchan(pid)) for pid in [process.pid, *sorted(workers)]}
+    process.send_signal(signal.SIGUSR1)
+    time.sleep(1.0)
+    for pid in [process.pid, *workers]:  # a stopped worker holds the pipes open
+        with contextlib.suppress(OSError):
+            os.kill(pid, signal.SIGKILL)
+    _, err = process.communicate(timeout=10)
+    return f"the run did not end 30 s after SIGINT; (state, wchan) {states}; stderr:\n{err}"
+
+
+def _wchan(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/wchan").read_text()
+    except OSError:
+        return "?"
+
+
 def test_a_signal_ends_a_run_whose_worker_stopped_while_sending_its_result():
     """The signal tests' rare hang (`reproduce all --workers 2` went on past SIGINT in
     CI): a worker ended while it sent its result left the pool's manager thread reading
@@ -398,7 +423,10 @@ def test_a_signal_ends_a_run_whose_worker_stopped_while_sending_its_result():
         assert any(_state(p) == "T" for p in workers), "no worker stopped while sending"
         time.sleep(0.2)
         process.send_signal(signal.SIGINT)
-        out, err = process.communicate(timeout=30)  # without the fix: never ends
+        try:
+            out, err = process.communicate(timeout=30)  # without the fix: never ends
+        except subprocess.TimeoutExpired:
+            pytest.fail(_hang_report(process, workers))
     finally:
         process.kill()
         for pid in workers:
