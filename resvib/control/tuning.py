@@ -137,15 +137,10 @@ class _Evaluator:
         big = np.zeros((nx + 1, nx + 1))
         big[:nx, :nx], big[:nx, nx] = a * self.dt, b.reshape(-1) * self.dt
         propagator = scipy.linalg.expm(big)
-        ad, bd = propagator[:nx, :nx], propagator[:nx, nx]
-        x = np.zeros(nx)
-        states = np.empty((self.times.size, nx))
-        for k in range(self.times.size):
-            states[k] = x
-            x = ad @ x + bd
         c, d = c.reshape(-1), float(np.asarray(d).reshape(-1)[0])
+        y = _held_step(propagator[:nx, :nx], propagator[:nx, nx], c, self.times.size) + d
         final = d - float(c @ np.linalg.solve(a, b.reshape(-1)))
-        return self.times, states @ c + d, final
+        return self.times, y, final
 
     def figures(self, gains, max_overshoot) -> dict:
         gains = tuple(float(g) for g in gains)
@@ -165,6 +160,55 @@ class _Evaluator:
         if not ok:
             out["itae"] = math.inf
         return out
+
+
+#: Samples per block of :func:`_held_step` (about the square root of the 5,001 samples of
+#: the exact evaluator's 10 s at 2 ms: as many blocks as samples per block).
+_BLOCK = 64
+
+
+def _held_step(ad: np.ndarray, bd: np.ndarray, c: np.ndarray, count: int) -> np.ndarray:
+    """c x_k for k < ``count`` of x_{k+1} = A x_k + b from x_0 = 0, in blocks of samples.
+
+    Within a block starting at sample j, c x_{j+r} = (c A^r) x_j + c x_r, with the rows
+    c A^r (r < B) and the first block's c x_r computed once; x_{j+B} = A^B x_j + x_B.
+    So the Python loop runs count / B times instead of count times (the recursion one
+    sample at a time took 10 ms of the 11 ms of an exact evaluation at 5,001 samples);
+    the sums are reassociated, a round-off change of the order of the recursion's own.
+
+    Parameters
+    ----------
+    ad : ndarray, shape (n, n)
+        A, the state transition over one sample (dimensionless).
+    bd : ndarray, shape (n,)
+        b, the state change of one sample of the unit input (state units).
+    c : ndarray, shape (n,)
+        The output row (output units per state unit).
+    count : int
+        Samples.
+
+    Returns
+    -------
+    ndarray, shape (count,)
+        Output units.
+    """
+    block = min(_BLOCK, max(count, 1))
+    rows = np.empty((block, c.size))
+    rows[0] = c
+    for r in range(1, block):
+        rows[r] = rows[r - 1] @ ad
+    forced = np.empty((block + 1, c.size))  # x_r of the first block, r <= B
+    forced[0] = 0.0
+    for r in range(block):
+        forced[r + 1] = ad @ forced[r] + bd
+    power = np.linalg.matrix_power(ad, block)
+    own = forced[:block] @ c  # c x_r, r < B
+    out = np.empty(-(-count // block) * block)
+    x = np.zeros(c.size)
+    for start in range(0, out.size, block):
+        out[start:start + block] = rows @ x + own
+        x = power @ x + forced[block]
+    return out[:count]
 
 
 def _itae_solver(parts, horizon, h, max_overshoot, derivative):

@@ -5,7 +5,8 @@ rectangle and box constructors), :class:`Member3D` and :class:`Joint3D` describe
 :class:`~resvib.systems.frame3d.Frame3D` holds, :class:`Frame3DElements` the elements of
 a frame at one pose for element-level post-processing (local end forces, the shear
 energy a Timoshenko element would add), :func:`rotation_matrix` the finite rotation of a
-pose (with :func:`skew` and :func:`cross`, the cross products of the moving frames) and
+pose (with :func:`skew` and :func:`cross`, the cross products of the moving frames),
+:func:`row_combination` a few rows of a sparse map combined (a sensor's) and
 :func:`stack_blocks` the array form of the generated element matrices
 (:mod:`resvib.generated.beam`, SymPy-derived in the member's local triad: x from the start
 node to the end node, y the normal part of the member's orientation, z = x cross y).
@@ -16,13 +17,17 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import ResvibError, check_nonnegative, check_positive
 
+if TYPE_CHECKING:
+    import scipy.sparse
+
 __all__ = ["DOFS3D", "Frame3DElements", "Joint3D", "Member3D", "Section3D", "cross",
-           "rotation_matrix", "skew", "stack_blocks"]
+           "rotation_matrix", "row_combination", "skew", "stack_blocks"]
 
 #: DOF names of a node: translations (m) and rotations (rad) about the global axes.
 DOFS3D = ("ux", "uy", "uz", "rx", "ry", "rz")
@@ -90,6 +95,37 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
                      a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
                      a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
+def row_combination(matrix: scipy.sparse.csr_matrix, rows: np.ndarray,
+                     vector: np.ndarray) -> np.ndarray:
+    """sum_i vector[i] matrix[rows[i]]: ``matrix.T @ spread`` with ``spread`` zero but at
+    ``rows``, from those rows of the CSR data alone.
+
+    The rows are added in increasing order, each entry as data * vector[i]: the very sums
+    of SciPy's transposed product (its other terms are zeros that change no sum), without
+    building the transpose and a full-length product for a few rows (a sensor's three).
+
+    Parameters
+    ----------
+    matrix : scipy.sparse.csr_matrix, shape (m, n)
+        Canonical (sorted, no duplicate entries in a row).
+    rows : ndarray of int, shape (r,)
+        Increasing row indices.
+    vector : ndarray, shape (r,)
+        Their weights (any unit).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        In the units of the matrix times those of the weights.
+    """
+    out = np.zeros(matrix.shape[1])
+    indptr, indices, data = matrix.indptr, matrix.indices, matrix.data
+    for r, weight in zip(rows.tolist(), np.asarray(vector, dtype=float).tolist(), strict=True):
+        lo, hi = indptr[r], indptr[r + 1]
+        out[indices[lo:hi]] += data[lo:hi] * weight
+    return out
 
 
 def stack_blocks(nested, count: int) -> np.ndarray:

@@ -110,7 +110,7 @@ from ..generated import beam as generated
 from ..solvers.varying import ProfileSchedule, ScheduledSystem
 from .frame3d import Frame3D
 from .frame3d_mechanism import rigid_maps
-from .frame3d_members import cross, rotation_matrix, skew, stack_blocks
+from .frame3d_members import cross, rotation_matrix, row_combination, skew, stack_blocks
 
 __all__ = ["TERMS", "FramePath"]
 
@@ -721,9 +721,7 @@ class FramePath:
             rows = 6 * node + (np.arange(3) if kind == 0 else np.arange(3, 6))
 
             def row(matrix, vector, rows=rows):  # vector . matrix[rows] over the coordinates
-                spread = np.zeros(matrix.shape[0])
-                spread[rows] = vector
-                return matrix.T @ spread
+                return row_combination(matrix, rows, vector)
 
             u_row = row(t, cvec)
             y += u_row
