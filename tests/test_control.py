@@ -382,3 +382,23 @@ def test_state_feedback_on_the_sensor_equals_a_p_controller(chain):
     np.testing.assert_allclose(run.actuator[1:], expected, rtol=1e-12, atol=1e-15)
     with pytest.raises(ResvibError, match="one per coordinate"):
         StateFeedback([1.0, 2.0], [1.0])
+
+
+@pytest.mark.parametrize("count", [1, 63, 64, 65, 5001])
+def test_the_tuners_blocked_step_response_is_the_sample_by_sample_recursion(count):
+    """The exact evaluator's response in blocks of samples (c A^r x_j + c x_r) is the
+    recursion x_{k+1} = A x_k + b to round-off, whatever the count's remainder."""
+    from resvib.control.tuning import _held_step
+
+    rng = np.random.default_rng(count)
+    q, _ = np.linalg.qr(rng.standard_normal((9, 9)))
+    ad = q @ np.diag(rng.uniform(0.9, 0.9995, 9)) @ q.T  # stable, slow: long memory
+    bd, c = rng.standard_normal(9), rng.standard_normal(9)
+    x, loop = np.zeros(9), np.empty(count)
+    for k in range(count):
+        loop[k] = c @ x
+        x = ad @ x + bd
+    blocked = _held_step(ad, bd, c, count)
+    assert blocked.shape == (count,)
+    scale = np.max(np.abs(loop)) + np.abs(c) @ np.abs(bd)
+    assert np.max(np.abs(blocked - loop)) <= 1e-12 * scale

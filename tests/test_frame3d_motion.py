@@ -471,3 +471,24 @@ def test_bad_terms_and_poses_are_refused():
         pose_updated_move(frame, [0, 0], STOP, "[*,0,2t1h,0.5]")
     with pytest.raises(ResvibError, match="rates = "):
         FramePath(frame).matrices(STOP, [0, 0], [0, 0, 0])
+
+
+def test_a_sensors_rows_are_the_transposed_product_bit_for_bit():
+    """row_combination (a few rows of a sparse map, weighted) gives the very floating-point
+    sums of ``matrix.T @ spread`` with the weights at those rows and zeros elsewhere."""
+    import scipy.sparse
+
+    from resvib.systems.frame3d_members import row_combination
+
+    rng = np.random.default_rng(7)
+    for trial in range(50):
+        m, n = int(rng.integers(3, 60)), int(rng.integers(3, 80))
+        matrix = scipy.sparse.random(m, n, density=0.3, random_state=trial, format="csr")
+        matrix.data = rng.standard_normal(matrix.data.size) * 10.0 ** rng.integers(
+            -8, 8, matrix.data.size)
+        rows = np.sort(rng.choice(m, size=3, replace=False))
+        weights = rng.standard_normal(3)
+        spread = np.zeros(m)
+        spread[rows] = weights
+        expected = matrix.T @ spread
+        np.testing.assert_array_equal(row_combination(matrix, rows, weights), expected)
