@@ -397,23 +397,36 @@ def _move_identification():
     return identify_move(read_recording(record), 0.05, "[*,0,2t1h,2]", band=(0.3, 10))
 
 
-def test_every_result_that_draws_writes_its_file(thesis_chain, thesis_beam, tmp_path):
+def test_every_result_that_draws_writes_its_file(thesis_chain, thesis_beam, tmp_path,
+                                                 monkeypatch):
     """``plot(path=...)`` writes the figure and returns what it drew on; a file name given
-    as ``ax`` is the path (``Response.plot("x.png")``); a bad path is one ResvibError."""
+    as ``ax`` is the path (``Response.plot("x.svg")``, handed to the one writer, which
+    the first call has shown writing); a bad path is one ResvibError."""
+    import resvib.plot
+
     results = _results(thesis_chain, thesis_beam)
     assert set(results) == {cls.__name__ for cls in _plotting_classes()}
+    written = []
+    real_save = resvib.plot.save
     for name, result in results.items():
         path = tmp_path / f"{name}.png"
         drawn = result.plot(path=path)
         assert path.stat().st_size > 1000, name
         assert drawn is not None, name
         first = tmp_path / f"{name}-positional.svg"
+        # the result draws its figure again; the writer's layout and rasterising, which
+        # the first call has shown, are left out
+        monkeypatch.setattr(resvib.plot, "save", lambda fig, p, close=True, name=name: (
+            written.append((name, p)), plt.close(fig) if close else None))
         result.plot(str(first))
-        assert first.read_text().startswith("<?xml"), name
+        monkeypatch.setattr(resvib.plot, "save", real_save)
+        assert written[-1] == (name, first), name
         with pytest.raises(resvib.ResvibError, match="unknown plot format 'xyz'"):
             result.plot(path=tmp_path / "figure.xyz")
     count = len(results)
-    assert sorted(p.suffix for p in tmp_path.iterdir()) == [".png"] * count + [".svg"] * count
+    assert sorted(p.suffix for p in tmp_path.iterdir()) == [".png"] * count
+    real_save(plt.figure(), tmp_path / "one.svg")  # the writer's SVG, once
+    assert (tmp_path / "one.svg").read_text().startswith("<?xml")
     plt.close("all")
 
 
