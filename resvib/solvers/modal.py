@@ -57,6 +57,9 @@ __all__ = ["CONDITION_LIMIT", "JUMP_LIMIT", "ModalSolver", "conjugate_modes",
            "modal_decomposition", "modal_solver", "window_energy", "window_kernel"]
 
 _MAX_ELEMENTS = 4_000_000  # complex numbers per chunk of (cases, times, modes)
+#: Bytes of the advance terms of distinct segment durations kept while a batch's segments
+#: are stepped (see ``ModalSolver._segments``); at least one set is always kept.
+_KEPT_TERMS_BYTES = 32 << 20
 _METRIC_CHUNK = 2048  # cases per block of the window-energy path (its arrays stay in cache)
 _FACTORIALS = np.array([float(factorial(k)) for k in range(171)])  # 0! ... 170! (float max)
 
@@ -334,13 +337,21 @@ class ModalSolver:
         origins = _origins(batch, t0)
         eta = np.broadcast_to(initial, (batch.size, self.lam.size)).astype(complex)
         starts = [eta]
-        known = None  # (durations, terms): a sampled move repeats one sample spacing
+        # the terms of the durations met, by exact value: a sampled move's spacings
+        # k/rate - (k-1)/rate take a few values in the last bits (8,840 samples: 13)
+        order = forcing.shape[-2]
+        kept: dict[bytes, tuple] = {}
+        room = max(1, _KEPT_TERMS_BYTES // (16 * eta.size * (2 * order + 1)))
         for p in range(origins.shape[1] - 1):
             duration = origins[:, p + 1] - origins[:, p]
             if np.any(duration):
-                if known is None or not np.array_equal(known[0], duration):
-                    known = duration, self._advance_terms(forcing.shape[-2], duration)
-                eta = self._advance(eta, forcing[:, p], duration, known[1])
+                key = duration.tobytes()
+                terms = kept.get(key)
+                if terms is None:
+                    if len(kept) >= room:
+                        kept.clear()
+                    terms = kept[key] = self._advance_terms(order, duration)
+                eta = self._advance(eta, forcing[:, p], duration, terms)
             starts.append(eta)
         return origins, np.stack(starts, axis=1), forcing
 
