@@ -15,6 +15,7 @@ from resvib.systems import frame3d
 from resvib.systems.frame import rayleigh_coefficients
 from resvib.systems.frame3d import Frame3D, Section3D
 from resvib.systems.frame3d_members import rotation_matrix
+from resvib.systems.frame_elements import member_stations
 
 # a rectangular-ish steel section with distinct iy, iz (and polar != torsion)
 STEEL = Section3D("steel", 210e9, 80e9, 7850, 1e-3, 2e-7, 5e-7, 3e-7, 7e-7)
@@ -507,3 +508,24 @@ def test_a_frame_without_a_sensor_keeps_its_every_coordinate_output_sparse():
     modal, shapes = bare.modal(4)
     assert isinstance(modal.output_matrix, np.ndarray) and modal.output_matrix.shape == (n, 4)
     np.testing.assert_array_equal(modal.output_matrix, shapes)
+
+
+def test_a_members_interior_nodes_are_placed_and_named_as_one_by_one():
+    """add_member adds its interior nodes at once: at p0 + (p1 - p0) s / L bit for bit,
+    named start-end#k; a name already taken is one error naming it, and nothing added."""
+    frame = Frame3D("names")
+    frame.add_node("A", (0.0, 0.0, 0.0))
+    frame.add_node("B", (0.3, -0.2, 0.7))
+    names = frame.add_member("A", "B", STEEL, elements=7, stations=[0.05])
+    p0, p1 = np.array([0.0, 0.0, 0.0]), np.array([0.3, -0.2, 0.7])
+    length = float(np.linalg.norm(p1 - p0))
+    stations = member_stations(length, 7, [0.05])
+    assert names == ["A", *[f"A-B#{k}" for k in range(1, stations.size - 1)], "B"]
+    for k, s in enumerate(stations[1:-1], start=1):
+        assert frame.nodes[f"A-B#{k}"] == tuple((p0 + (p1 - p0) * s / length).tolist())
+    frame.add_node("C", (1.0, 0.0, 0.0))
+    frame.add_node("A-C#2", (5.0, 5.0, 5.0))
+    before = dict(frame.nodes)
+    with pytest.raises(ResvibError, match=r"node = 'A-C#2': names must be .*unique"):
+        frame.add_member("A", "C", STEEL, elements=3)
+    assert frame.nodes == before

@@ -252,11 +252,18 @@ class Frame3D(Frame3DAssembly):
             o = np.array([1.0, 0.0, 0.0])
         y = o - (o @ ex) * ex
         points = member_stations(length, count, stations)
-        nodes = [a]
-        for k, s in enumerate(points[1:-1], start=1):
-            self.add_node(f"{self._names[a]}-{self._names[b]}#{k}", p0 + (p1 - p0) * s / length)
-            nodes.append(len(self._names) - 1)
-        nodes.append(b)
+        # the interior nodes at once (add_node's checks per node took 34 us, 3.4 s for
+        # 10^5 elements): the same positions, p0 + (p1 - p0) s / L
+        names = [f"{self._names[a]}-{self._names[b]}#{k}" for k in range(1, points.size - 1)]
+        taken = [name for name in names if name in self._index]
+        if taken:
+            raise ResvibError(f"node = {taken[0]!r}: names must be non-empty and unique (an "
+                              "interior node of this member takes that name)")
+        first = len(self._names)
+        self._index.update({name: first + k for k, name in enumerate(names)})
+        self._names.extend(names)
+        self._xyz.extend(map(tuple, (p0 + (p1 - p0) * points[1:-1, None] / length).tolist()))
+        nodes = [a, *range(first, first + len(names)), b]
         self._members.append([a, b, section, np.array(nodes), y / np.linalg.norm(y)])
         return [self._names[i] for i in nodes]
 
