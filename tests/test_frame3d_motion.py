@@ -492,3 +492,8 @@ def test_a_sensors_rows_are_the_transposed_product_bit_for_bit():
         spread[rows] = weights
         expected = matrix.T @ spread
         np.testing.assert_array_equal(row_combination(matrix, rows, weights), expected)
+    # a row with a duplicate entry (not canonical): both entries count
+    duplicated = scipy.sparse.csr_matrix((np.array([1.0, 2.0, 4.0]), np.array([1, 1, 0]),
+                                          np.array([0, 2, 3])), shape=(2, 3))
+    np.testing.assert_array_equal(row_combination(duplicated, np.array([0, 1]),
+                                                  np.array([1.0, 10.0])), [40.0, 3.0, 0.0])

@@ -109,7 +109,9 @@ def row_combination(matrix: scipy.sparse.csr_matrix, rows: np.ndarray,
     Parameters
     ----------
     matrix : scipy.sparse.csr_matrix, shape (m, n)
-        Canonical (sorted, no duplicate entries in a row).
+        Any CSR matrix; one not in canonical form (sorted, no duplicate entries in a row:
+        SciPy's flag, which the path's pattern matrices carry) takes the transposed
+        product itself.
     rows : ndarray of int, shape (r,)
         Increasing row indices.
     vector : ndarray, shape (r,)
@@ -120,6 +122,10 @@ def row_combination(matrix: scipy.sparse.csr_matrix, rows: np.ndarray,
     ndarray, shape (n,)
         In the units of the matrix times those of the weights.
     """
+    if not matrix.has_canonical_format:  # a row's duplicates would be lost below
+        spread = np.zeros(matrix.shape[0])
+        spread[rows] = vector
+        return matrix.T @ spread
     out = np.zeros(matrix.shape[1])
     indptr, indices, data = matrix.indptr, matrix.indices, matrix.data
     for r, weight in zip(rows.tolist(), np.asarray(vector, dtype=float).tolist(), strict=True):

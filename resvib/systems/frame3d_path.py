@@ -150,7 +150,9 @@ class _Pattern:
         data = np.zeros(self.size)
         for part, values in terms:
             np.add.at(data, self.slots[part], np.ravel(values))
-        return scipy.sparse.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
+        matrix = scipy.sparse.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
+        matrix.has_canonical_format = True  # unique sorted keys: so by construction
+        return matrix
 
 
 def _entries(matrix) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
